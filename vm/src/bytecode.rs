@@ -1,0 +1,862 @@
+//! The wgsim bytecode: the one interface between the compiler and the VM.
+//!
+//! # Model
+//!
+//! A [`Program`] is one entry point with every function it calls inlined.
+//! It runs on a *warp* of `W` lanes. Its state is:
+//!
+//! - a register file of [`Program::num_regs`] *scalar* registers. One register
+//!   holds one 32-bit value (the bits of an `f32`, `i32`, `u32` or `bool`) for
+//!   every lane of the warp, so a `vec4<f32>` occupies four consecutive
+//!   registers and a `mat4x4<f32>` sixteen (column-major: column `c`, row `r`
+//!   is register `base + c * rows + r`). A `bool` is `0` or `1`.
+//! - the *exec mask*: which lanes are active, plus a stack of [`Frame`]s that
+//!   save masks for structured control flow (see below).
+//! - memories: the buffers bound to the program ([`MemorySlot`]) and the
+//!   workgroup's shared memory, addressed in bytes.
+//!
+//! # Masking
+//!
+//! *ALU instructions write every lane.* The value an ALU instruction leaves in
+//! an inactive lane is unspecified, and the compiler guarantees it is never
+//! observed: a temporary is only read under the mask (or a subset of the
+//! mask) it was written under. This keeps the lane loops free of masks, so the
+//! Rust compiler vectorises them. Everything with an effect that outlives the
+//! current mask respects it: [`Op::MovMasked`] (stores to `var`s),
+//! [`Op::StoreIdx`], memory stores, atomics, and the mask instructions.
+//!
+//! Division by zero, out-of-range shifts and conversions, and out-of-bounds
+//! addresses are all defined (WGSL's rules, or the robust-access policy
+//! below), so computing garbage lanes can never trap.
+//!
+//! # Structured control flow
+//!
+//! naga's IR is structured (`If`, `Switch`, `Loop`), so the merge point of
+//! every construct is its end, which is also the immediate post-dominator:
+//! lanes that diverge inside a construct reconverge when it ends. Each
+//! construct pushes a [`Frame`] holding the masks needed to restore the exec
+//! mask at its end. Lanes leaving early (`break`, `continue`, `return`,
+//! `discard`) are removed from the exec mask *and* from the saved masks of
+//! every frame between the current point and the construct they leave, so
+//! they stay inactive until that construct's end. Every instruction that may
+//! empty the exec mask takes a `skip` target: the next instruction that can
+//! re-enable lanes (an `Else`, `EndIf`, `Case`, `SwitchEnd`,
+//! `LoopContinuing`, `LoopEnd` or `CallEnd`), so no code runs with no lane
+//! active.
+//!
+//! # Robust access
+//!
+//! Out-of-bounds accesses never trap (policy named after naga's
+//! `BoundsCheckPolicy`):
+//! - indices into arrays, vectors and matrices are clamped to the last
+//!   element by the compiler (`Restrict`), for runtime-sized arrays against
+//!   `arrayLength`;
+//! - a memory access whose 4 bytes do not lie inside its memory reads `0`
+//!   and skips the write (`ReadZeroSkipWrite`); this only happens when a
+//!   bound buffer is smaller than the shader's declared type.
+//!
+//! # Invariants (checked by [`Program::verify`])
+//! - every register operand is `< num_regs`; every multi-register operand
+//!   range fits;
+//! - every jump target is `<= code.len()`;
+//! - every memory operand names an entry of [`Program::memories`];
+//! - the code ends with [`Op::End`] and constructs are well nested.
+
+use std::fmt;
+
+/// A scalar virtual register (one 32-bit value per lane).
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Debug, Default)]
+pub struct Reg(pub u32);
+
+impl Reg {
+    /// The register `n` places after this one (the `n`-th component).
+    pub fn offset(self, n: u32) -> Reg {
+        Reg(self.0 + n)
+    }
+    /// Index into the register file.
+    #[inline(always)]
+    pub fn idx(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl fmt::Display for Reg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "r{}", self.0)
+    }
+}
+
+/// An index into [`Program::code`].
+pub type Pc = u32;
+
+/// An index into [`Program::memories`].
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub struct Mem(pub u16);
+
+impl fmt::Display for Mem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "m{}", self.0)
+    }
+}
+
+/// Unary float functions, applied per lane: `dst[l] = f(a[l])`.
+///
+/// Accuracy is documented in [`crate::math`]; every function meets WGSL's
+/// accuracy table for f32.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Math1 {
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    Asinh,
+    Acosh,
+    Atanh,
+    Exp,
+    Exp2,
+    Log,
+    Log2,
+    Sqrt,
+    InverseSqrt,
+    Floor,
+    Ceil,
+    /// Round half to even.
+    Round,
+    Trunc,
+    /// `x - floor(x)`.
+    Fract,
+    /// `1.0`, `-1.0` or `0.0` (the sign of zero is kept); NaN gives `0.0`.
+    Sign,
+    /// `clamp(x, 0.0, 1.0)`; NaN gives `0.0`.
+    Saturate,
+    /// `x * 57.295779513082322865`.
+    Degrees,
+    /// `x * 0.017453292519943295474`.
+    Radians,
+    /// Round to the nearest f16 value and back (`quantizeToF16`).
+    QuantizeToF16,
+    /// Mantissa part of `frexp(x)`: in `[0.5, 1)` with the sign of `x`; `0`, Inf and NaN map to themselves.
+    FrexpFract,
+    /// Exponent part of `frexp(x)`, as an `i32` (0 for zero, Inf and NaN).
+    FrexpExp,
+}
+
+/// Binary float functions, applied per lane: `dst[l] = f(a[l], b[l])`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Math2 {
+    /// `atan2(y = a, x = b)`.
+    Atan2,
+    /// `pow(a, b)`, inherited from `exp2(b * log2(a))`.
+    Pow,
+    /// `step(edge = a, x = b)`: `1.0` if `b >= a`, else `0.0`.
+    Step,
+    /// `ldexp(a, b)`: `a * 2^b` with `b` an `i32`, correctly rounded.
+    Ldexp,
+}
+
+/// Bit-manipulation functions on one 32-bit operand: `dst[l] = f(a[l])`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Bits1 {
+    /// `countOneBits`.
+    CountOneBits,
+    /// `countLeadingZeros`.
+    CountLeadingZeros,
+    /// `countTrailingZeros`.
+    CountTrailingZeros,
+    /// `reverseBits`.
+    ReverseBits,
+    /// `firstLeadingBit` for `u32`: index of the most significant 1 bit, `0xffffffff` for 0.
+    FirstLeadingBitU,
+    /// `firstLeadingBit` for `i32`: index of the most significant bit that
+    /// differs from the sign bit, `-1` for `0` and `-1`.
+    FirstLeadingBitS,
+    /// `firstTrailingBit`: index of the least significant 1 bit, `0xffffffff` for 0.
+    FirstTrailingBit,
+}
+
+/// Packing functions: read `n` consecutive registers from `src`, write one `u32`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Pack {
+    /// `pack4x8snorm(vec4<f32>)`.
+    Snorm4x8,
+    /// `pack4x8unorm(vec4<f32>)`.
+    Unorm4x8,
+    /// `pack2x16snorm(vec2<f32>)`.
+    Snorm2x16,
+    /// `pack2x16unorm(vec2<f32>)`.
+    Unorm2x16,
+    /// `pack2x16float(vec2<f32>)`.
+    Float2x16,
+    /// `pack4xI8(vec4<i32>)`: low 8 bits of each.
+    I4x8,
+    /// `pack4xU8(vec4<u32>)`: low 8 bits of each.
+    U4x8,
+    /// `pack4xI8Clamp(vec4<i32>)`: each clamped to `[-128, 127]`.
+    I4x8Clamp,
+    /// `pack4xU8Clamp(vec4<u32>)`: each clamped to `[0, 255]`.
+    U4x8Clamp,
+}
+
+impl Pack {
+    /// How many components the packed vector has.
+    pub fn components(self) -> u32 {
+        match self {
+            Pack::Snorm2x16 | Pack::Unorm2x16 | Pack::Float2x16 => 2,
+            _ => 4,
+        }
+    }
+}
+
+/// Atomic read-modify-write operations ([`Op::Atomic`]).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum AtomicOp {
+    /// Plain atomic load (`value` ignored).
+    Load,
+    /// Atomic store (`dst` not written).
+    Store,
+    Add,
+    Sub,
+    And,
+    Or,
+    Xor,
+    /// Signed minimum.
+    SMin,
+    /// Unsigned minimum.
+    UMin,
+    /// Signed maximum.
+    SMax,
+    /// Unsigned maximum.
+    UMax,
+    Exchange,
+}
+
+/// What a [`Op::Barrier`] orders. Every kind also synchronises all warps of
+/// the workgroup, which is what the VM's sequential warp scheduling needs
+/// for all of them.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Barrier {
+    Workgroup,
+    Storage,
+    Texture,
+}
+
+/// One bytecode instruction.
+///
+/// Each variant documents its per-lane formula. `l` ranges over all lanes
+/// of the warp; "active" means set in the exec mask. Integer ops treat the
+/// register bits as `u32` unless the name says signed (`S`); float ops treat
+/// them as `f32`; booleans are `0`/`1`.
+#[derive(Clone, Copy, PartialEq, Debug)]
+pub enum Op {
+    // ---- moves -------------------------------------------------------------
+    /// `dst[l] = src[l]` for every lane.
+    Mov { dst: Reg, src: Reg },
+    /// `dst[l] = src[l]` for active lanes only; inactive lanes keep `dst`.
+    /// Used for every store to a `var` and for return values.
+    MovMasked { dst: Reg, src: Reg },
+    /// `dst[l] = cond[l] != 0 ? t[l] : f[l]` (WGSL `select(f, t, cond)`).
+    Select { dst: Reg, cond: Reg, t: Reg, f: Reg },
+    /// Dynamic register indexing (arrays, vectors and matrices in registers):
+    /// `dst[l] = reg(base + min(index[l], len - 1) * stride)[l]`.
+    LoadIdx { dst: Reg, base: Reg, index: Reg, stride: u32, len: u32 },
+    /// Dynamic register store, active lanes only:
+    /// `reg(base + min(index[l], len - 1) * stride)[l] = src[l]`.
+    StoreIdx { base: Reg, index: Reg, stride: u32, len: u32, src: Reg },
+
+    // ---- integer arithmetic (wrapping) -------------------------------------
+    /// `dst = a + b` (mod 2^32).
+    IAdd { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a - b` (mod 2^32).
+    ISub { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a * b` (mod 2^32; the same bits for signed and unsigned).
+    IMul { dst: Reg, a: Reg, b: Reg },
+    /// Signed division: `b == 0 ? a : (a == i32::MIN && b == -1 ? a : a / b)` (truncating).
+    SDiv { dst: Reg, a: Reg, b: Reg },
+    /// Unsigned division: `b == 0 ? a : a / b`.
+    UDiv { dst: Reg, a: Reg, b: Reg },
+    /// Signed remainder (sign of `a`): `b == 0 ? 0 : (a == i32::MIN && b == -1 ? 0 : a % b)`.
+    SRem { dst: Reg, a: Reg, b: Reg },
+    /// Unsigned remainder: `b == 0 ? 0 : a % b`.
+    URem { dst: Reg, a: Reg, b: Reg },
+    /// `dst = -a` (mod 2^32).
+    INeg { dst: Reg, a: Reg },
+    /// `dst = |a|` as `i32`, with `|i32::MIN| = i32::MIN`.
+    SAbs { dst: Reg, a: Reg },
+    /// Signed minimum.
+    SMin { dst: Reg, a: Reg, b: Reg },
+    /// Signed maximum.
+    SMax { dst: Reg, a: Reg, b: Reg },
+    /// Unsigned minimum.
+    UMin { dst: Reg, a: Reg, b: Reg },
+    /// Unsigned maximum.
+    UMax { dst: Reg, a: Reg, b: Reg },
+
+    // ---- bitwise -----------------------------------------------------------
+    /// `dst = a & b` (also logical and of bools).
+    And { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a | b` (also logical or of bools).
+    Or { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a ^ b`.
+    Xor { dst: Reg, a: Reg, b: Reg },
+    /// `dst = !a` (bitwise complement).
+    Not { dst: Reg, a: Reg },
+    /// Logical not of a bool: `dst = a ^ 1`.
+    BoolNot { dst: Reg, a: Reg },
+    /// `dst = a << (b % 32)`.
+    Shl { dst: Reg, a: Reg, b: Reg },
+    /// Logical shift right: `dst = a >> (b % 32)`.
+    ShrU { dst: Reg, a: Reg, b: Reg },
+    /// Arithmetic shift right: `dst = (a as i32) >> (b % 32)`.
+    ShrS { dst: Reg, a: Reg, b: Reg },
+    /// One-operand bit functions: `dst = f(a)`.
+    Bits { f: Bits1, dst: Reg, a: Reg },
+    /// `extractBits(e, offset, count)` for `u32` (`signed == false`) or `i32`
+    /// (sign-extending), with WGSL's clamping: `o = min(offset, 32)`,
+    /// `c = min(count, 32 - o)`; `c == 0` gives `0`.
+    ExtractBits { dst: Reg, e: Reg, offset: Reg, count: Reg, signed: bool },
+    /// `insertBits(e, newbits, offset, count)` with the same clamping.
+    InsertBits { dst: Reg, e: Reg, newbits: Reg, offset: Reg, count: Reg },
+
+    // ---- integer comparisons (bool results) --------------------------------
+    /// `dst = a == b`.
+    IEq { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a != b`.
+    INe { dst: Reg, a: Reg, b: Reg },
+    /// Signed `dst = a < b`.
+    SLt { dst: Reg, a: Reg, b: Reg },
+    /// Signed `dst = a <= b`.
+    SLe { dst: Reg, a: Reg, b: Reg },
+    /// Unsigned `dst = a < b`.
+    ULt { dst: Reg, a: Reg, b: Reg },
+    /// Unsigned `dst = a <= b`.
+    ULe { dst: Reg, a: Reg, b: Reg },
+
+    // ---- float arithmetic (IEEE 754 binary32, round to nearest even) -------
+    /// `dst = a + b`.
+    FAdd { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a - b`.
+    FSub { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a * b`.
+    FMul { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a / b` (correctly rounded, within WGSL's 2.5 ULP).
+    FDiv { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a - b * trunc(a / b)` (WGSL's `%` for floats).
+    FRem { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a * b + c`, rounded once (`fma`).
+    Fma { dst: Reg, a: Reg, b: Reg, c: Reg },
+    /// `dst = -a` (flips the sign bit).
+    FNeg { dst: Reg, a: Reg },
+    /// `dst = |a|` (clears the sign bit).
+    FAbs { dst: Reg, a: Reg },
+    /// `dst = min(a, b)`; if one operand is NaN the other is returned.
+    FMin { dst: Reg, a: Reg, b: Reg },
+    /// `dst = max(a, b)`; if one operand is NaN the other is returned.
+    FMax { dst: Reg, a: Reg, b: Reg },
+    /// One-operand float builtins: `dst = f(a)`.
+    Math1 { f: Math1, dst: Reg, a: Reg },
+    /// Two-operand float builtins: `dst = f(a, b)`.
+    Math2 { f: Math2, dst: Reg, a: Reg, b: Reg },
+
+    // ---- float comparisons (bool results; ordered except FNe) --------------
+    /// `dst = a == b` (false if either is NaN).
+    FEq { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a != b` (true if either is NaN).
+    FNe { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a < b` (false if either is NaN).
+    FLt { dst: Reg, a: Reg, b: Reg },
+    /// `dst = a <= b` (false if either is NaN).
+    FLe { dst: Reg, a: Reg, b: Reg },
+
+    // ---- conversions -------------------------------------------------------
+    /// `f32 -> i32`: clamp to `[-2^31, 2^31 - 128]` (the f32 range of i32),
+    /// then truncate toward zero; NaN gives `0`.
+    F2S { dst: Reg, a: Reg },
+    /// `f32 -> u32`: clamp to `[0, 2^32 - 256]`, then truncate; NaN gives `0`.
+    F2U { dst: Reg, a: Reg },
+    /// `i32 -> f32`, round to nearest even.
+    S2F { dst: Reg, a: Reg },
+    /// `u32 -> f32`, round to nearest even.
+    U2F { dst: Reg, a: Reg },
+    /// Packing builtins: `dst = f(src, src + 1, ...)` over `f.components()` registers.
+    Pack { f: Pack, dst: Reg, src: Reg },
+    /// Unpacking builtins: `dst, dst + 1, ... = f(src)` (the inverse of [`Op::Pack`]
+    /// with the same `f`; the `*Clamp` variants unpack like their plain forms).
+    Unpack { f: Pack, dst: Reg, src: Reg },
+
+    // ---- memory ------------------------------------------------------------
+    /// `dst[l] = load32(mem, addr[l] + offset)`; `0` when out of bounds.
+    Load { dst: Reg, mem: Mem, addr: Reg, offset: u32 },
+    /// `store32(mem, addr[l] + offset, src[l])` for active lanes in lane
+    /// order; skipped when out of bounds.
+    Store { mem: Mem, addr: Reg, offset: u32, src: Reg },
+    /// `arrayLength`: `dst = (size(mem) - offset) / stride`, `0` if the memory
+    /// is smaller than `offset`.
+    ArrayLength { dst: Reg, mem: Mem, offset: u32, stride: u32 },
+    /// Atomic read-modify-write on the 32-bit word at `addr[l] + offset`,
+    /// for active lanes in lane order: `dst[l] = old; word = op(old, value[l])`.
+    /// Out of bounds: no effect, `dst[l] = 0`.
+    Atomic { op: AtomicOp, dst: Reg, mem: Mem, addr: Reg, offset: u32, value: Reg },
+    /// `atomicCompareExchangeWeak`, active lanes in lane order:
+    /// `dst[l] = old; dst+1[l] = (old == cmp[l]); if equal { word = value[l] }`.
+    /// Never fails spuriously.
+    AtomicCmpXchg { dst: Reg, mem: Mem, addr: Reg, offset: u32, cmp: Reg, value: Reg },
+    /// Wait until every warp of the workgroup reaches a barrier (the warp
+    /// yields to the scheduler). Executed in uniform control flow only
+    /// (naga's uniformity analysis enforces this).
+    Barrier { kind: Barrier },
+
+    // ---- structured control flow -------------------------------------------
+    /// Push `If { parent: exec, else: exec & !cond }`; `exec &= cond`;
+    /// if `exec` is empty jump to `else_pc` (an [`Op::Else`] or the `EndIf`).
+    If { cond: Reg, else_pc: Pc },
+    /// `exec = frame.else`; if empty jump to `end_pc` (the `EndIf`).
+    Else { end_pc: Pc },
+    /// `exec = frame.parent`; pop the `If` frame. Lanes that left the
+    /// construct early were removed from `parent` when they left.
+    EndIf,
+    /// Push `Loop { parent: exec, running: exec }`. If `exec` is empty, jump
+    /// to `exit_pc` (just past the `LoopEnd`) without pushing.
+    LoopBegin { exit_pc: Pc },
+    /// Start of the `continuing` block: `exec = frame.running` (lanes that
+    /// `continue`d rejoin). If that is empty jump to `end_pc` (the `LoopEnd`).
+    LoopContinuing { end_pc: Pc },
+    /// `break if cond`: `running &= !(exec & cond)`, `exec &= !cond`.
+    BreakIf { cond: Reg },
+    /// Back edge: if `frame.running` is not empty, `exec = running` and jump to
+    /// `body_pc`; otherwise `exec = frame.parent` and pop. Checks the
+    /// instruction budget.
+    LoopEnd { body_pc: Pc },
+    /// Push `Switch { parent: exec }` (case conditions are computed before it).
+    SwitchBegin,
+    /// One case clause: `exec = (frame.parent & cond) | (fallthrough ? exec : 0)`;
+    /// if empty jump to `next_pc` (the next `Case` or `SwitchEnd`).
+    Case { cond: Reg, fallthrough: bool, next_pc: Pc },
+    /// `exec = frame.parent`; pop the `Switch` frame.
+    SwitchEnd,
+    /// `break`: the active lanes leave the innermost `Loop` or `Switch`.
+    /// They are removed from `exec` and from every frame above it (and from
+    /// the loop's `running`). If `exec` becomes empty jump to `skip`.
+    Break { skip: Pc },
+    /// `continue`: the active lanes leave this iteration of the innermost
+    /// `Loop`: removed from `exec` and every frame above the loop (they stay
+    /// in `running`). If `exec` becomes empty jump to `skip`.
+    Continue { skip: Pc },
+    /// `return` from the innermost inlined call (or the entry point): active
+    /// lanes are removed from `exec` and every frame above the `Call` frame.
+    /// Return values are moved (masked) into the result registers first.
+    Return { skip: Pc },
+    /// `discard`: active lanes are removed from `exec` and every frame, and
+    /// marked discarded (a fragment's lane stays a helper). If `exec`
+    /// becomes empty jump to `skip`.
+    Kill { skip: Pc },
+    /// Start of an inlined call of [`Program::functions`]`[func]`:
+    /// push `Call { parent: exec, func }`.
+    CallBegin { func: u32 },
+    /// End of an inlined call: `exec = frame.parent`; pop.
+    CallEnd,
+    /// End of the program.
+    End,
+}
+
+/// A saved mask state of one structured construct (the VM's SIMT stack).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Frame {
+    /// An `if`: `parent` is restored at `EndIf`, `else_mask` at `Else`.
+    If { parent: u64, else_mask: u64 },
+    /// A loop: `parent` is restored when it exits; `running` are the lanes
+    /// still iterating (not broken out).
+    Loop { parent: u64, running: u64 },
+    /// A switch: `parent` is restored at `SwitchEnd`.
+    Switch { parent: u64 },
+    /// An inlined call of `func`: `parent` is restored at `CallEnd`.
+    Call { parent: u64, func: u32 },
+}
+
+/// The shader stage of a program.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Stage {
+    Vertex,
+    Fragment,
+    Compute,
+}
+
+/// Builtin values (names follow naga's `BuiltIn`).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum BuiltIn {
+    Position,
+    VertexIndex,
+    InstanceIndex,
+    FrontFacing,
+    FragDepth,
+    SampleIndex,
+    SampleMask,
+    GlobalInvocationId,
+    LocalInvocationId,
+    LocalInvocationIndex,
+    WorkgroupId,
+    NumWorkgroups,
+}
+
+/// Where a stage input or output lives.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum IoBinding {
+    BuiltIn(BuiltIn),
+    /// A user `@location(n)`.
+    Location(u32),
+}
+
+/// Scalar interpretation of register bits.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum ScalarKind {
+    Bool,
+    Sint,
+    Uint,
+    Float,
+}
+
+/// Interpolation of a user varying (naga's `Interpolation` and `Sampling`).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Default)]
+pub enum Interpolation {
+    #[default]
+    Perspective,
+    Linear,
+    Flat,
+}
+
+/// Where within a pixel a varying is interpolated.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Default)]
+pub enum Sampling {
+    #[default]
+    Center,
+    Centroid,
+    Sample,
+    First,
+    Either,
+}
+
+/// One stage input or output: `components` consecutive registers from `first`.
+#[derive(Clone, PartialEq, Debug)]
+pub struct IoSlot {
+    pub binding: IoBinding,
+    pub first: Reg,
+    pub components: u32,
+    pub kind: ScalarKind,
+    pub interpolation: Interpolation,
+    pub sampling: Sampling,
+    /// The WGSL name (argument or struct member), for messages.
+    pub name: String,
+}
+
+/// What kind of memory a [`MemorySlot`] is.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum MemoryKind {
+    /// `var<uniform>`.
+    Uniform,
+    /// `var<storage, read>` (`read_only`) or `var<storage, read_write>`.
+    Storage { read_only: bool },
+    /// The workgroup's shared memory (all `var<workgroup>` variables).
+    Workgroup,
+}
+
+/// A memory the program addresses ([`Mem`] indexes these).
+#[derive(Clone, PartialEq, Debug)]
+pub struct MemorySlot {
+    pub kind: MemoryKind,
+    /// `@group` and `@binding` (`None` for workgroup memory).
+    pub binding: Option<(u32, u32)>,
+    /// The size of the declared type in bytes (for a runtime-sized array,
+    /// the size with zero elements); workgroup memory is exactly this big.
+    pub min_size: u32,
+    /// For a runtime-sized array at the end: its element stride.
+    pub runtime_stride: Option<u32>,
+    /// The WGSL variable name and type, for messages (`buf: array<u32>`).
+    pub name: String,
+    pub type_name: String,
+}
+
+/// A source location: 1-based line and column.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug, Default)]
+pub struct SourceLoc {
+    pub line: u32,
+    pub column: u32,
+}
+
+/// A named WGSL variable the debugger can show.
+#[derive(Clone, PartialEq, Debug)]
+pub struct VarInfo {
+    pub name: String,
+    /// The WGSL type, e.g. `vec3<f32>`.
+    pub type_name: String,
+    /// The scalar kind of each component register, in order.
+    pub components: Vec<ScalarKind>,
+    pub first: Reg,
+    /// The instructions during which the variable is in scope.
+    pub scope: std::ops::Range<Pc>,
+    /// The inlined call (index into [`Program::functions`]) it belongs to.
+    pub function: u32,
+}
+
+/// A WGSL function, as it was inlined (index 0 is the entry point).
+#[derive(Clone, PartialEq, Debug)]
+pub struct FunctionInfo {
+    pub name: String,
+}
+
+/// Debug information: maps instructions back to WGSL.
+#[derive(Clone, PartialEq, Debug, Default)]
+pub struct DebugInfo {
+    /// The source file name, for messages.
+    pub file: String,
+    /// `locs[pc]` is where `code[pc]` came from.
+    pub locs: Vec<SourceLoc>,
+    pub vars: Vec<VarInfo>,
+}
+
+/// One compiled entry point.
+#[derive(Clone, PartialEq, Debug)]
+pub struct Program {
+    pub entry: String,
+    pub stage: Stage,
+    /// `@workgroup_size` (compute) or `[1, 1, 1]`.
+    pub workgroup_size: [u32; 3],
+    pub code: Vec<Op>,
+    pub num_regs: u32,
+    /// Registers preloaded in every lane before the program starts:
+    /// `(register, bits)`. Constants and zero-initialised `var`s.
+    pub constants: Vec<(Reg, u32)>,
+    pub inputs: Vec<IoSlot>,
+    pub outputs: Vec<IoSlot>,
+    pub memories: Vec<MemorySlot>,
+    /// Functions by call id ([`Op::CallBegin`]); `functions[0]` is the entry point.
+    pub functions: Vec<FunctionInfo>,
+    pub debug: DebugInfo,
+}
+
+/// A structural error in a [`Program`] (a compiler bug, never user error).
+#[derive(Clone, PartialEq, Debug)]
+pub struct VerifyError {
+    pub pc: Pc,
+    pub message: String,
+}
+
+impl fmt::Display for VerifyError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "invalid bytecode at {}: {}", self.pc, self.message)
+    }
+}
+
+impl std::error::Error for VerifyError {}
+
+impl Op {
+    /// Registers this instruction reads and writes, as `(first, count)` ranges.
+    pub fn reg_ranges(&self) -> Vec<(Reg, u32)> {
+        use Op::*;
+        let one = |r: &Reg| (*r, 1u32);
+        match self {
+            Mov { dst, src } | MovMasked { dst, src } => vec![one(dst), one(src)],
+            Select { dst, cond, t, f } => vec![one(dst), one(cond), one(t), one(f)],
+            LoadIdx { dst, base, index, stride, len } => {
+                vec![one(dst), one(index), (*base, (len.max(&1) - 1) * stride + 1)]
+            }
+            StoreIdx { base, index, stride, len, src } => {
+                vec![one(src), one(index), (*base, (len.max(&1) - 1) * stride + 1)]
+            }
+            IAdd { dst, a, b }
+            | ISub { dst, a, b }
+            | IMul { dst, a, b }
+            | SDiv { dst, a, b }
+            | UDiv { dst, a, b }
+            | SRem { dst, a, b }
+            | URem { dst, a, b }
+            | SMin { dst, a, b }
+            | SMax { dst, a, b }
+            | UMin { dst, a, b }
+            | UMax { dst, a, b }
+            | And { dst, a, b }
+            | Or { dst, a, b }
+            | Xor { dst, a, b }
+            | Shl { dst, a, b }
+            | ShrU { dst, a, b }
+            | ShrS { dst, a, b }
+            | IEq { dst, a, b }
+            | INe { dst, a, b }
+            | SLt { dst, a, b }
+            | SLe { dst, a, b }
+            | ULt { dst, a, b }
+            | ULe { dst, a, b }
+            | FAdd { dst, a, b }
+            | FSub { dst, a, b }
+            | FMul { dst, a, b }
+            | FDiv { dst, a, b }
+            | FRem { dst, a, b }
+            | FMin { dst, a, b }
+            | FMax { dst, a, b }
+            | Math2 { dst, a, b, .. }
+            | FEq { dst, a, b }
+            | FNe { dst, a, b }
+            | FLt { dst, a, b }
+            | FLe { dst, a, b } => vec![one(dst), one(a), one(b)],
+            INeg { dst, a }
+            | SAbs { dst, a }
+            | Not { dst, a }
+            | BoolNot { dst, a }
+            | Bits { dst, a, .. }
+            | FNeg { dst, a }
+            | FAbs { dst, a }
+            | Math1 { dst, a, .. }
+            | F2S { dst, a }
+            | F2U { dst, a }
+            | S2F { dst, a }
+            | U2F { dst, a } => vec![one(dst), one(a)],
+            Fma { dst, a, b, c } => vec![one(dst), one(a), one(b), one(c)],
+            ExtractBits { dst, e, offset, count, .. } => {
+                vec![one(dst), one(e), one(offset), one(count)]
+            }
+            InsertBits { dst, e, newbits, offset, count } => {
+                vec![one(dst), one(e), one(newbits), one(offset), one(count)]
+            }
+            Pack { f, dst, src } => vec![one(dst), (*src, f.components())],
+            Unpack { f, dst, src } => vec![(*dst, f.components()), one(src)],
+            Load { dst, addr, .. } => vec![one(dst), one(addr)],
+            Store { addr, src, .. } => vec![one(addr), one(src)],
+            ArrayLength { dst, .. } => vec![one(dst)],
+            Atomic { dst, addr, value, .. } => vec![one(dst), one(addr), one(value)],
+            AtomicCmpXchg { dst, addr, cmp, value, .. } => {
+                vec![(*dst, 2), one(addr), one(cmp), one(value)]
+            }
+            If { cond, .. } | BreakIf { cond } | Case { cond, .. } => vec![one(cond)],
+            Barrier { .. }
+            | Else { .. }
+            | EndIf
+            | LoopBegin { .. }
+            | LoopContinuing { .. }
+            | LoopEnd { .. }
+            | SwitchBegin
+            | SwitchEnd
+            | Break { .. }
+            | Continue { .. }
+            | Return { .. }
+            | Kill { .. }
+            | CallBegin { .. }
+            | CallEnd
+            | End => vec![],
+        }
+    }
+
+    /// Jump targets of this instruction.
+    pub fn targets(&self) -> Option<Pc> {
+        use Op::*;
+        match *self {
+            If { else_pc, .. } => Some(else_pc),
+            Else { end_pc } | LoopContinuing { end_pc } => Some(end_pc),
+            LoopBegin { exit_pc } => Some(exit_pc),
+            LoopEnd { body_pc } => Some(body_pc),
+            Case { next_pc, .. } => Some(next_pc),
+            Break { skip } | Continue { skip } | Return { skip } | Kill { skip } => Some(skip),
+            _ => None,
+        }
+    }
+
+    /// The memory operand, if any.
+    pub fn mem(&self) -> Option<Mem> {
+        use Op::*;
+        match *self {
+            Load { mem, .. }
+            | Store { mem, .. }
+            | ArrayLength { mem, .. }
+            | Atomic { mem, .. }
+            | AtomicCmpXchg { mem, .. } => Some(mem),
+            _ => None,
+        }
+    }
+}
+
+impl Program {
+    /// Check the structural invariants listed in the module documentation.
+    pub fn verify(&self) -> Result<(), VerifyError> {
+        let err = |pc: usize, message: String| VerifyError { pc: pc as Pc, message };
+        if self.code.last() != Some(&Op::End) {
+            return Err(err(self.code.len(), "code does not end with End".into()));
+        }
+        if self.debug.locs.len() != self.code.len() {
+            return Err(err(0, "debug.locs does not cover the code".into()));
+        }
+        let n = self.num_regs;
+        let check_reg = |pc: usize, (r, count): (Reg, u32)| {
+            if r.0.checked_add(count).is_none_or(|end| end > n) {
+                Err(err(pc, format!("register {r} (+{count}) out of range ({n} registers)")))
+            } else {
+                Ok(())
+            }
+        };
+        for &(r, _) in &self.constants {
+            check_reg(0, (r, 1))?;
+        }
+        for slot in self.inputs.iter().chain(&self.outputs) {
+            check_reg(0, (slot.first, slot.components))?;
+        }
+        for var in &self.debug.vars {
+            check_reg(0, (var.first, var.components.len() as u32))?;
+        }
+        // Nesting: every construct opener is matched by its closer.
+        let mut nest: Vec<&'static str> = Vec::new();
+        for (pc, op) in self.code.iter().enumerate() {
+            for range in op.reg_ranges() {
+                check_reg(pc, range)?;
+            }
+            if let Some(t) = op.targets() {
+                if t as usize > self.code.len() {
+                    return Err(err(pc, format!("jump target {t} out of range")));
+                }
+            }
+            if let Some(m) = op.mem() {
+                if m.0 as usize >= self.memories.len() {
+                    return Err(err(pc, format!("memory {m} not declared")));
+                }
+            }
+            match op {
+                Op::If { .. } => nest.push("if"),
+                Op::LoopBegin { .. } => nest.push("loop"),
+                Op::SwitchBegin => nest.push("switch"),
+                Op::CallBegin { func } => {
+                    if *func as usize >= self.functions.len() {
+                        return Err(err(pc, format!("function {func} not declared")));
+                    }
+                    nest.push("call")
+                }
+                Op::Else { .. } if nest.last() != Some(&"if") => {
+                    return Err(err(pc, "Else outside if".into()))
+                }
+                Op::Case { .. } if nest.last() != Some(&"switch") => {
+                    return Err(err(pc, "Case outside switch".into()))
+                }
+                Op::LoopContinuing { .. } | Op::BreakIf { .. }
+                    if nest.last() != Some(&"loop") =>
+                {
+                    return Err(err(pc, format!("{op:?} outside loop")))
+                }
+                Op::EndIf | Op::LoopEnd { .. } | Op::SwitchEnd | Op::CallEnd => {
+                    let want = match op {
+                        Op::EndIf => "if",
+                        Op::LoopEnd { .. } => "loop",
+                        Op::SwitchEnd => "switch",
+                        _ => "call",
+                    };
+                    if nest.pop() != Some(want) {
+                        return Err(err(pc, format!("{op:?} does not close a {want}")));
+                    }
+                }
+                _ => {}
+            }
+        }
+        if !nest.is_empty() {
+            return Err(err(self.code.len(), format!("unclosed constructs: {nest:?}")));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,220 @@
+//! Text form of the bytecode: one instruction per line, each source line of
+//! WGSL printed above the instructions it produced.
+
+use crate::bytecode::{MemoryKind, Op, Program, ScalarKind};
+use std::fmt::{self, Write};
+
+impl fmt::Display for Op {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        use Op::*;
+        match *self {
+            Mov { dst, src } => write!(f, "mov {dst}, {src}"),
+            MovMasked { dst, src } => write!(f, "mov.masked {dst}, {src}"),
+            Select { dst, cond, t, f: e } => write!(f, "select {dst}, {cond} ? {t} : {e}"),
+            LoadIdx { dst, base, index, stride, len } => {
+                write!(f, "load.idx {dst}, {base}[{index} * {stride}; len {len}]")
+            }
+            StoreIdx { base, index, stride, len, src } => {
+                write!(f, "store.idx {base}[{index} * {stride}; len {len}], {src}")
+            }
+            IAdd { dst, a, b } => write!(f, "iadd {dst}, {a}, {b}"),
+            ISub { dst, a, b } => write!(f, "isub {dst}, {a}, {b}"),
+            IMul { dst, a, b } => write!(f, "imul {dst}, {a}, {b}"),
+            SDiv { dst, a, b } => write!(f, "sdiv {dst}, {a}, {b}"),
+            UDiv { dst, a, b } => write!(f, "udiv {dst}, {a}, {b}"),
+            SRem { dst, a, b } => write!(f, "srem {dst}, {a}, {b}"),
+            URem { dst, a, b } => write!(f, "urem {dst}, {a}, {b}"),
+            INeg { dst, a } => write!(f, "ineg {dst}, {a}"),
+            SAbs { dst, a } => write!(f, "sabs {dst}, {a}"),
+            SMin { dst, a, b } => write!(f, "smin {dst}, {a}, {b}"),
+            SMax { dst, a, b } => write!(f, "smax {dst}, {a}, {b}"),
+            UMin { dst, a, b } => write!(f, "umin {dst}, {a}, {b}"),
+            UMax { dst, a, b } => write!(f, "umax {dst}, {a}, {b}"),
+            And { dst, a, b } => write!(f, "and {dst}, {a}, {b}"),
+            Or { dst, a, b } => write!(f, "or {dst}, {a}, {b}"),
+            Xor { dst, a, b } => write!(f, "xor {dst}, {a}, {b}"),
+            Not { dst, a } => write!(f, "not {dst}, {a}"),
+            BoolNot { dst, a } => write!(f, "bnot {dst}, {a}"),
+            Shl { dst, a, b } => write!(f, "shl {dst}, {a}, {b}"),
+            ShrU { dst, a, b } => write!(f, "shr.u {dst}, {a}, {b}"),
+            ShrS { dst, a, b } => write!(f, "shr.s {dst}, {a}, {b}"),
+            Bits { f: func, dst, a } => write!(f, "bits.{} {dst}, {a}", lower(&func)),
+            ExtractBits { dst, e, offset, count, signed } => {
+                let s = if signed { "s" } else { "u" };
+                write!(f, "extract_bits.{s} {dst}, {e}, {offset}, {count}")
+            }
+            InsertBits { dst, e, newbits, offset, count } => {
+                write!(f, "insert_bits {dst}, {e}, {newbits}, {offset}, {count}")
+            }
+            IEq { dst, a, b } => write!(f, "ieq {dst}, {a}, {b}"),
+            INe { dst, a, b } => write!(f, "ine {dst}, {a}, {b}"),
+            SLt { dst, a, b } => write!(f, "slt {dst}, {a}, {b}"),
+            SLe { dst, a, b } => write!(f, "sle {dst}, {a}, {b}"),
+            ULt { dst, a, b } => write!(f, "ult {dst}, {a}, {b}"),
+            ULe { dst, a, b } => write!(f, "ule {dst}, {a}, {b}"),
+            FAdd { dst, a, b } => write!(f, "fadd {dst}, {a}, {b}"),
+            FSub { dst, a, b } => write!(f, "fsub {dst}, {a}, {b}"),
+            FMul { dst, a, b } => write!(f, "fmul {dst}, {a}, {b}"),
+            FDiv { dst, a, b } => write!(f, "fdiv {dst}, {a}, {b}"),
+            FRem { dst, a, b } => write!(f, "frem {dst}, {a}, {b}"),
+            Fma { dst, a, b, c } => write!(f, "fma {dst}, {a}, {b}, {c}"),
+            FNeg { dst, a } => write!(f, "fneg {dst}, {a}"),
+            FAbs { dst, a } => write!(f, "fabs {dst}, {a}"),
+            FMin { dst, a, b } => write!(f, "fmin {dst}, {a}, {b}"),
+            FMax { dst, a, b } => write!(f, "fmax {dst}, {a}, {b}"),
+            Math1 { f: func, dst, a } => write!(f, "{} {dst}, {a}", lower(&func)),
+            Math2 { f: func, dst, a, b } => write!(f, "{} {dst}, {a}, {b}", lower(&func)),
+            FEq { dst, a, b } => write!(f, "feq {dst}, {a}, {b}"),
+            FNe { dst, a, b } => write!(f, "fne {dst}, {a}, {b}"),
+            FLt { dst, a, b } => write!(f, "flt {dst}, {a}, {b}"),
+            FLe { dst, a, b } => write!(f, "fle {dst}, {a}, {b}"),
+            F2S { dst, a } => write!(f, "f2s {dst}, {a}"),
+            F2U { dst, a } => write!(f, "f2u {dst}, {a}"),
+            S2F { dst, a } => write!(f, "s2f {dst}, {a}"),
+            U2F { dst, a } => write!(f, "u2f {dst}, {a}"),
+            Pack { f: func, dst, src } => {
+                let n = func.components();
+                write!(f, "pack.{} {dst}, {src}..+{n}", lower(&func))
+            }
+            Unpack { f: func, dst, src } => {
+                let n = func.components();
+                write!(f, "unpack.{} {dst}..+{n}, {src}", lower(&func))
+            }
+            Load { dst, mem, addr, offset } => write!(f, "load {dst}, {mem}[{addr} + {offset}]"),
+            Store { mem, addr, offset, src } => write!(f, "store {mem}[{addr} + {offset}], {src}"),
+            ArrayLength { dst, mem, offset, stride } => {
+                write!(f, "array_length {dst}, {mem}, offset {offset}, stride {stride}")
+            }
+            Atomic { op, dst, mem, addr, offset, value } => {
+                write!(f, "atomic.{} {dst}, {mem}[{addr} + {offset}], {value}", lower(&op))
+            }
+            AtomicCmpXchg { dst, mem, addr, offset, cmp, value } => write!(
+                f,
+                "atomic.cmpxchg {dst}..+2, {mem}[{addr} + {offset}], {cmp}, {value}"
+            ),
+            Barrier { kind } => write!(f, "barrier.{}", lower(&kind)),
+            If { cond, else_pc } => write!(f, "if {cond} else @{else_pc}"),
+            Else { end_pc } => write!(f, "else end @{end_pc}"),
+            EndIf => write!(f, "end_if"),
+            LoopBegin { exit_pc } => write!(f, "loop exit @{exit_pc}"),
+            LoopContinuing { end_pc } => write!(f, "continuing end @{end_pc}"),
+            BreakIf { cond } => write!(f, "break_if {cond}"),
+            LoopEnd { body_pc } => write!(f, "end_loop body @{body_pc}"),
+            SwitchBegin => write!(f, "switch"),
+            Case { cond, fallthrough, next_pc } => {
+                let ft = if fallthrough { ".fallthrough" } else { "" };
+                write!(f, "case{ft} {cond} next @{next_pc}")
+            }
+            SwitchEnd => write!(f, "end_switch"),
+            Break { skip } => write!(f, "break skip @{skip}"),
+            Continue { skip } => write!(f, "continue skip @{skip}"),
+            Return { skip } => write!(f, "return skip @{skip}"),
+            Kill { skip } => write!(f, "kill skip @{skip}"),
+            CallBegin { func } => write!(f, "call_begin fn{func}"),
+            CallEnd => write!(f, "call_end"),
+            End => write!(f, "end"),
+        }
+    }
+}
+
+/// `Debug` name of a field-less enum value, in snake case (`InverseSqrt` ->
+/// `inverse_sqrt`).
+fn lower(value: &impl fmt::Debug) -> String {
+    let name = format!("{value:?}");
+    let mut out = String::with_capacity(name.len() + 4);
+    for (i, c) in name.chars().enumerate() {
+        if c.is_ascii_uppercase() {
+            if i > 0 {
+                out.push('_');
+            }
+            out.push(c.to_ascii_lowercase());
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+fn kind_name(kind: ScalarKind) -> &'static str {
+    match kind {
+        ScalarKind::Bool => "bool",
+        ScalarKind::Sint => "i32",
+        ScalarKind::Uint => "u32",
+        ScalarKind::Float => "f32",
+    }
+}
+
+/// Print `program` as text. With `source`, each WGSL line is printed (as a
+/// `;` comment) above the first instruction it produced.
+pub fn disassemble(program: &Program, source: Option<&str>) -> String {
+    let mut out = String::new();
+    let lines: Vec<&str> = source.map(|s| s.lines().collect()).unwrap_or_default();
+    let [x, y, z] = program.workgroup_size;
+    let _ = writeln!(
+        out,
+        "; entry point `{}` ({:?}, workgroup_size {x},{y},{z}): {} instructions, {} registers",
+        program.entry,
+        program.stage,
+        program.code.len(),
+        program.num_regs
+    );
+    for (i, m) in program.memories.iter().enumerate() {
+        let kind = match m.kind {
+            MemoryKind::Uniform => "uniform".to_string(),
+            MemoryKind::Storage { read_only: true } => "storage, read".to_string(),
+            MemoryKind::Storage { read_only: false } => "storage, read_write".to_string(),
+            MemoryKind::Workgroup => "workgroup".to_string(),
+        };
+        let binding = match m.binding {
+            Some((g, b)) => format!("@group({g}) @binding({b}) "),
+            None => String::new(),
+        };
+        let stride = match m.runtime_stride {
+            Some(s) => format!(", then {s} per element"),
+            None => String::new(),
+        };
+        let _ = writeln!(
+            out,
+            "; m{i}: {binding}var<{kind}> {}: {} ({} bytes{stride})",
+            m.name, m.type_name, m.min_size
+        );
+    }
+    for (dir, slots) in [("in", &program.inputs), ("out", &program.outputs)] {
+        for s in slots {
+            let _ = writeln!(
+                out,
+                "; {dir} {:?} `{}`: {}x{} at {}",
+                s.binding,
+                s.name,
+                s.components,
+                kind_name(s.kind),
+                s.first
+            );
+        }
+    }
+    for &(r, bits) in &program.constants {
+        let _ = writeln!(
+            out,
+            "; const {r} = 0x{bits:08x} ({} | {})",
+            bits as i32,
+            f32::from_bits(bits)
+        );
+    }
+    let mut last_line = 0;
+    for (pc, op) in program.code.iter().enumerate() {
+        let loc = program.debug.locs.get(pc).copied().unwrap_or_default();
+        if loc.line != 0 && loc.line != last_line {
+            last_line = loc.line;
+            match lines.get(loc.line as usize - 1) {
+                Some(text) => {
+                    let _ = writeln!(out, "; {:>4} | {}", loc.line, text.trim_end());
+                }
+                None => {
+                    let _ = writeln!(out, "; line {}", loc.line);
+                }
+            }
+        }
+        let _ = writeln!(out, "{pc:>5}  {op}");
+    }
+    out
+}

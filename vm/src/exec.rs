@@ -1,0 +1,1448 @@
+//! The interpreter: runs a [`Program`] on one warp.
+//!
+//! A warp of `W` lanes keeps one `[u32; W]` per register, so every handler
+//! is a loop over all lanes that the Rust compiler vectorises; the dispatch
+//! loop ([`Lanes::run`]) decodes one instruction per iteration, never one per
+//! lane. `W` is a const generic; [`Warp`] picks the monomorphised warp for
+//! the width chosen at run time.
+//!
+//! Masks are `u64` bit sets (bit `l` = lane `l`). Masked writes use a per-lane
+//! copy of the exec mask (`0` or `!0` per lane) so that they vectorise too.
+//!
+//! The SIMT stack algebra (see [`crate::bytecode`] for the model):
+//!
+//! ```text
+//! if (c) { A } else { B }      If: push {parent: E, else: E & !c}; E &= c
+//!                              Else: E = else          EndIf: E = parent; pop
+//! loop { A continuing { B      LoopBegin: push {parent: E, running: E}
+//!        break if c } }        LoopContinuing: E = running; BreakIf: running &= !(E & c)
+//!                              LoopEnd: running != 0 ? (E = running; repeat) : (E = parent; pop)
+//! break / continue / return    remove E from every frame up to the target
+//! ```
+
+use crate::bytecode::{
+    AtomicOp, Bits1, Frame, Math1, Math2, Mem, Op, Pack, Pc, Program, Reg, VerifyError,
+};
+use crate::math;
+use std::fmt;
+
+/// How a program run ended (for now).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum Status {
+    /// Reached [`Op::End`].
+    Done,
+    /// Stopped at a barrier: run again once every warp of the workgroup is there.
+    Barrier,
+    /// Stopped because the step limit of [`ExecOptions::step_limit`] was reached.
+    Paused,
+}
+
+/// Run-time limits and switches.
+#[derive(Clone, Copy, Debug)]
+pub struct ExecOptions {
+    /// The most instructions one warp may issue (all runs of it together)
+    /// before it traps with [`TrapKind::BudgetExceeded`].
+    pub budget: u64,
+    /// Pause after issuing this many more instructions (debugger stepping).
+    pub step_limit: Option<u64>,
+    /// Count issued and active lanes per instruction ([`Stats::profile`]).
+    pub profile: bool,
+}
+
+impl Default for ExecOptions {
+    fn default() -> Self {
+        ExecOptions { budget: DEFAULT_BUDGET, step_limit: None, profile: false }
+    }
+}
+
+/// The default instruction budget per warp: generous (seconds of work), but
+/// an endless loop stops.
+pub const DEFAULT_BUDGET: u64 = 1 << 32;
+
+/// Why a run stopped with an error.
+#[derive(Clone, PartialEq, Debug)]
+pub enum TrapKind {
+    /// The warp issued more than the budget of instructions.
+    BudgetExceeded { budget: u64 },
+    /// The program failed [`Program::verify`].
+    InvalidProgram(VerifyError),
+    /// A memory operand has no memory bound.
+    MissingMemory(Mem),
+}
+
+/// A run-time error, with where it happened.
+#[derive(Clone, PartialEq, Debug)]
+pub struct Trap {
+    pub kind: TrapKind,
+    /// The instruction executing when it happened.
+    pub pc: Pc,
+    /// The first lane active at that moment.
+    pub lane: Option<usize>,
+}
+
+impl fmt::Display for Trap {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match &self.kind {
+            TrapKind::BudgetExceeded { budget } => {
+                write!(f, "instruction budget of {budget} exceeded (endless loop?)")
+            }
+            TrapKind::InvalidProgram(e) => write!(f, "{e}"),
+            TrapKind::MissingMemory(m) => write!(f, "memory {m} is not bound"),
+        }
+    }
+}
+
+impl std::error::Error for Trap {}
+
+/// Branch statistics of one branch site (`If`, `Case` or `BreakIf`).
+#[derive(Clone, Copy, Default, PartialEq, Eq, Debug)]
+pub struct BranchSite {
+    /// How often a warp executed the branch.
+    pub executed: u64,
+    /// How often the active lanes split (some took it, some did not).
+    pub divergent: u64,
+    /// Active lanes arriving, summed over executions.
+    pub lanes_in: u64,
+    /// Lanes taking the branch (condition true), summed over executions.
+    pub lanes_taken: u64,
+}
+
+/// Execution counters of one or more warps.
+#[derive(Clone, Default, PartialEq, Debug)]
+pub struct Stats {
+    /// Warp runs started.
+    pub warps: u64,
+    /// The width of the warps counted.
+    pub width: u32,
+    /// Instructions issued (once per warp per instruction).
+    pub issued: u64,
+    /// Sum over issued instructions of the active lanes.
+    pub active_lanes: u64,
+    /// Branch executions that split the warp.
+    pub divergent_branches: u64,
+    /// Per-site branch counters, indexed by the pc of the branch.
+    pub sites: Vec<BranchSite>,
+    /// With [`ExecOptions::profile`]: `(issued, active lanes)` per pc.
+    pub profile: Vec<(u64, u64)>,
+}
+
+impl Stats {
+    /// Active lane-instructions over issued lane slots: 1.0 when no lane
+    /// ever idles.
+    pub fn simd_efficiency(&self) -> f64 {
+        if self.issued == 0 {
+            return 1.0;
+        }
+        self.active_lanes as f64 / (self.issued as f64 * self.width.max(1) as f64)
+    }
+
+    /// Add `other`'s counts to these.
+    pub fn merge(&mut self, other: &Stats) {
+        self.warps += other.warps;
+        self.width = self.width.max(other.width);
+        self.issued += other.issued;
+        self.active_lanes += other.active_lanes;
+        self.divergent_branches += other.divergent_branches;
+        if self.sites.len() < other.sites.len() {
+            self.sites.resize(other.sites.len(), BranchSite::default());
+        }
+        for (s, o) in self.sites.iter_mut().zip(&other.sites) {
+            s.executed += o.executed;
+            s.divergent += o.divergent;
+            s.lanes_in += o.lanes_in;
+            s.lanes_taken += o.lanes_taken;
+        }
+        if self.profile.len() < other.profile.len() {
+            self.profile.resize(other.profile.len(), (0, 0));
+        }
+        for (s, o) in self.profile.iter_mut().zip(&other.profile) {
+            s.0 += o.0;
+            s.1 += o.1;
+        }
+    }
+}
+
+/// The warp widths the VM supports.
+pub const WIDTHS: [usize; 7] = [1, 2, 4, 8, 16, 32, 64];
+
+/// A warp of any supported width, ready to run one program.
+pub struct Warp {
+    inner: Box<dyn WarpExec>,
+}
+
+impl Warp {
+    /// A warp of `width` lanes for `program` (which must pass
+    /// [`Program::verify`]). Constant registers are loaded once here.
+    pub fn new(program: &Program, width: usize) -> Result<Warp, Trap> {
+        program.verify().map_err(|e| Trap {
+            pc: e.pc,
+            kind: TrapKind::InvalidProgram(e),
+            lane: None,
+        })?;
+        let inner: Box<dyn WarpExec> = match width {
+            1 => Box::new(Lanes::<1>::new(program)),
+            2 => Box::new(Lanes::<2>::new(program)),
+            4 => Box::new(Lanes::<4>::new(program)),
+            8 => Box::new(Lanes::<8>::new(program)),
+            16 => Box::new(Lanes::<16>::new(program)),
+            32 => Box::new(Lanes::<32>::new(program)),
+            64 => Box::new(Lanes::<64>::new(program)),
+            _ => {
+                return Err(Trap {
+                    pc: 0,
+                    kind: TrapKind::InvalidProgram(VerifyError {
+                        pc: 0,
+                        message: format!("unsupported warp width {width} (one of {WIDTHS:?})"),
+                    }),
+                    lane: None,
+                })
+            }
+        };
+        Ok(Warp { inner })
+    }
+
+    /// Lanes in this warp.
+    pub fn width(&self) -> usize {
+        self.inner.width()
+    }
+
+    /// Prepare a new run from the first instruction with the lanes in
+    /// `active` enabled. Registers other than constants keep stale values
+    /// (the compiler never reads a register it did not write).
+    pub fn start(&mut self, active: u64) {
+        self.inner.start(active)
+    }
+
+    /// All lanes of register `reg`, to read inputs and outputs.
+    pub fn reg(&self, reg: Reg) -> &[u32] {
+        self.inner.reg(reg)
+    }
+
+    /// All lanes of register `reg`, to write inputs.
+    pub fn reg_mut(&mut self, reg: Reg) -> &mut [u32] {
+        self.inner.reg_mut(reg)
+    }
+
+    /// Run until the program ends, reaches a barrier or pauses.
+    /// `memories[i]` backs `program.memories[i]`.
+    pub fn run(
+        &mut self,
+        program: &Program,
+        memories: &mut [&mut [u8]],
+        options: &ExecOptions,
+    ) -> Result<Status, Trap> {
+        self.inner.run(program, memories, options)
+    }
+
+    /// The current exec mask.
+    pub fn exec_mask(&self) -> u64 {
+        self.inner.state().exec
+    }
+
+    /// Lanes that executed `discard`.
+    pub fn discarded(&self) -> u64 {
+        self.inner.state().killed
+    }
+
+    /// The next instruction to execute.
+    pub fn pc(&self) -> Pc {
+        self.inner.state().pc
+    }
+
+    /// The SIMT stack, innermost frame last.
+    pub fn frames(&self) -> &[Frame] {
+        &self.inner.state().stack
+    }
+
+    /// Counters accumulated by this warp since it was created or taken.
+    pub fn stats(&self) -> &Stats {
+        &self.inner.state().stats
+    }
+
+    /// Take the counters, leaving fresh ones.
+    pub fn take_stats(&mut self) -> Stats {
+        self.inner.take_stats()
+    }
+}
+
+/// Width-independent state of a warp.
+struct State {
+    pc: Pc,
+    exec: u64,
+    /// Lanes that executed `discard`.
+    killed: u64,
+    stack: Vec<Frame>,
+    stats: Stats,
+}
+
+trait WarpExec {
+    fn width(&self) -> usize;
+    fn start(&mut self, active: u64);
+    fn reg(&self, reg: Reg) -> &[u32];
+    fn reg_mut(&mut self, reg: Reg) -> &mut [u32];
+    fn run(
+        &mut self,
+        program: &Program,
+        memories: &mut [&mut [u8]],
+        options: &ExecOptions,
+    ) -> Result<Status, Trap>;
+    fn state(&self) -> &State;
+    fn take_stats(&mut self) -> Stats;
+}
+
+/// Where lanes leave to with `break`, `continue`, `return` and `discard`.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Leave {
+    Break,
+    Continue,
+    Return,
+    Kill,
+}
+
+struct Lanes<const W: usize> {
+    regs: Vec<[u32; W]>,
+    /// `!0` in the lanes of `state.exec`, `0` elsewhere.
+    exec_lanes: [u32; W],
+    state: State,
+    code_len: usize,
+}
+
+#[inline(always)]
+fn f(bits: u32) -> f32 {
+    f32::from_bits(bits)
+}
+
+#[inline(always)]
+fn lane_mask(width: usize) -> u64 {
+    if width >= 64 {
+        !0
+    } else {
+        (1u64 << width) - 1
+    }
+}
+
+impl<const W: usize> Lanes<W> {
+    fn new(program: &Program) -> Self {
+        let mut regs = vec![[0u32; W]; program.num_regs as usize];
+        for &(r, bits) in &program.constants {
+            regs[r.idx()] = [bits; W];
+        }
+        let stats = Stats {
+            width: W as u32,
+            sites: vec![BranchSite::default(); program.code.len()],
+            ..Stats::default()
+        };
+        Lanes {
+            regs,
+            exec_lanes: [0; W],
+            state: State { pc: 0, exec: 0, killed: 0, stack: Vec::new(), stats },
+            code_len: program.code.len(),
+        }
+    }
+
+    #[inline(always)]
+    fn set_exec(&mut self, mask: u64) {
+        self.state.exec = mask;
+        for (l, m) in self.exec_lanes.iter_mut().enumerate() {
+            *m = 0u32.wrapping_sub(((mask >> l) & 1) as u32);
+        }
+    }
+
+    /// Remove `lanes` from the exec mask and from the frames they leave.
+    fn leave(&mut self, lanes: u64, to: Leave) {
+        for frame in self.state.stack.iter_mut().rev() {
+            match (frame, to) {
+                (Frame::Loop { running, .. }, Leave::Break) => {
+                    *running &= !lanes;
+                    break;
+                }
+                (Frame::Switch { .. }, Leave::Break)
+                | (Frame::Loop { .. }, Leave::Continue)
+                | (Frame::Call { .. }, Leave::Return) => break,
+                // (`else_mask` never holds a leaving lane: the lanes active
+                // in the then-branch are not in it, and by the time the
+                // else-branch runs it has been used.)
+                (Frame::If { parent, .. }, _) => *parent &= !lanes,
+                (Frame::Loop { parent, running }, _) => {
+                    *parent &= !lanes;
+                    *running &= !lanes;
+                }
+                (Frame::Switch { parent }, _) | (Frame::Call { parent, .. }, _) => {
+                    *parent &= !lanes;
+                }
+            }
+        }
+        if to == Leave::Kill {
+            self.state.killed |= lanes;
+        }
+        let exec = self.state.exec & !lanes;
+        self.set_exec(exec);
+    }
+
+    #[inline(always)]
+    fn branch(&mut self, pc: Pc, arriving: u64, taken: u64) {
+        let site = &mut self.state.stats.sites[pc as usize];
+        site.executed += 1;
+        site.lanes_in += arriving.count_ones() as u64;
+        site.lanes_taken += taken.count_ones() as u64;
+        if taken != 0 && taken != arriving {
+            site.divergent += 1;
+            self.state.stats.divergent_branches += 1;
+        }
+    }
+
+    #[inline(always)]
+    fn mask_of(&self, cond: Reg) -> u64 {
+        let c = &self.regs[cond.idx()];
+        let mut m = 0u64;
+        for (l, v) in c.iter().enumerate() {
+            m |= ((*v != 0) as u64) << l;
+        }
+        m
+    }
+
+    fn trap(&self, kind: TrapKind, pc: Pc) -> Trap {
+        let exec = self.state.exec;
+        let lane = (exec != 0).then(|| exec.trailing_zeros() as usize);
+        Trap { kind, pc, lane }
+    }
+}
+
+/// `d = op(a, b)` over all lanes, on raw bits.
+macro_rules! bin {
+    ($s:ident, $dst:expr, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        let av = $s.regs[$a.idx()];
+        let bv = $s.regs[$b.idx()];
+        let mut d = [0u32; W];
+        for l in 0..W {
+            let ($x, $y) = (av[l], bv[l]);
+            d[l] = $e;
+        }
+        $s.regs[$dst.idx()] = d;
+    }};
+}
+
+/// `d = op(a)` over all lanes, on raw bits.
+macro_rules! un {
+    ($s:ident, $dst:expr, $a:expr, |$x:ident| $e:expr) => {{
+        let av = $s.regs[$a.idx()];
+        let mut d = [0u32; W];
+        for l in 0..W {
+            let $x = av[l];
+            d[l] = $e;
+        }
+        $s.regs[$dst.idx()] = d;
+    }};
+}
+
+/// Float binary op.
+macro_rules! binf {
+    ($s:ident, $dst:expr, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {
+        bin!($s, $dst, $a, $b, |p, q| {
+            let ($x, $y) = (f(p), f(q));
+            let r: f32 = $e;
+            r.to_bits()
+        })
+    };
+}
+
+/// Float unary op.
+macro_rules! unf {
+    ($s:ident, $dst:expr, $a:expr, |$x:ident| $e:expr) => {
+        un!($s, $dst, $a, |p| {
+            let $x = f(p);
+            let r: f32 = $e;
+            r.to_bits()
+        })
+    };
+}
+
+#[inline(always)]
+fn load32(mem: &[u8], addr: u64) -> u32 {
+    match mem.get(addr as usize..addr as usize + 4) {
+        Some(b) if addr <= usize::MAX as u64 - 4 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+        _ => 0,
+    }
+}
+
+#[inline(always)]
+fn word_mut(mem: &mut [u8], addr: u64) -> Option<&mut [u8]> {
+    if addr > usize::MAX as u64 - 4 {
+        return None;
+    }
+    mem.get_mut(addr as usize..addr as usize + 4)
+}
+
+impl<const W: usize> WarpExec for Lanes<W> {
+    fn width(&self) -> usize {
+        W
+    }
+
+    fn start(&mut self, active: u64) {
+        self.state.pc = 0;
+        self.state.killed = 0;
+        self.state.stack.clear();
+        self.set_exec(active & lane_mask(W));
+        self.state.stats.warps += 1;
+    }
+
+    fn reg(&self, reg: Reg) -> &[u32] {
+        &self.regs[reg.idx()]
+    }
+
+    fn reg_mut(&mut self, reg: Reg) -> &mut [u32] {
+        &mut self.regs[reg.idx()]
+    }
+
+    fn state(&self) -> &State {
+        &self.state
+    }
+
+    fn take_stats(&mut self) -> Stats {
+        let fresh = Stats {
+            width: W as u32,
+            sites: vec![BranchSite::default(); self.code_len],
+            ..Stats::default()
+        };
+        std::mem::replace(&mut self.state.stats, fresh)
+    }
+
+    fn run(
+        &mut self,
+        program: &Program,
+        memories: &mut [&mut [u8]],
+        options: &ExecOptions,
+    ) -> Result<Status, Trap> {
+        if memories.len() < program.memories.len() {
+            let missing = Mem(memories.len() as u16);
+            return Err(self.trap(TrapKind::MissingMemory(missing), self.state.pc));
+        }
+        if options.profile && self.state.stats.profile.len() < program.code.len() {
+            self.state.stats.profile.resize(program.code.len(), (0, 0));
+        }
+        let code = &program.code[..];
+        let mut pc = self.state.pc;
+        let mut steps_left = options.step_limit.unwrap_or(u64::MAX);
+        loop {
+            let Some(&op) = code.get(pc as usize) else {
+                self.state.pc = pc;
+                return Ok(Status::Done);
+            };
+            if steps_left == 0 {
+                self.state.pc = pc;
+                return Ok(Status::Paused);
+            }
+            steps_left -= 1;
+            let active = self.state.exec.count_ones() as u64;
+            let stats = &mut self.state.stats;
+            stats.issued += 1;
+            stats.active_lanes += active;
+            if options.profile {
+                let p = &mut stats.profile[pc as usize];
+                p.0 += 1;
+                p.1 += active;
+            }
+            let this = pc;
+            pc += 1;
+            match op {
+                Op::Mov { dst, src } => self.regs[dst.idx()] = self.regs[src.idx()],
+                Op::MovMasked { dst, src } => {
+                    let s = self.regs[src.idx()];
+                    let d = &mut self.regs[dst.idx()];
+                    for l in 0..W {
+                        let m = self.exec_lanes[l];
+                        d[l] = (s[l] & m) | (d[l] & !m);
+                    }
+                }
+                Op::Select { dst, cond, t, f: e } => {
+                    let (c, tv, fv) =
+                        (self.regs[cond.idx()], self.regs[t.idx()], self.regs[e.idx()]);
+                    let mut d = [0u32; W];
+                    for l in 0..W {
+                        d[l] = if c[l] != 0 { tv[l] } else { fv[l] };
+                    }
+                    self.regs[dst.idx()] = d;
+                }
+                Op::LoadIdx { dst, base, index, stride, len } => {
+                    let iv = self.regs[index.idx()];
+                    let mut d = [0u32; W];
+                    for l in 0..W {
+                        let i = iv[l].min(len.saturating_sub(1));
+                        d[l] = self.regs[base.idx() + (i * stride) as usize][l];
+                    }
+                    self.regs[dst.idx()] = d;
+                }
+                Op::StoreIdx { base, index, stride, len, src } => {
+                    let (iv, sv) = (self.regs[index.idx()], self.regs[src.idx()]);
+                    let exec = self.state.exec;
+                    for l in 0..W {
+                        if exec >> l & 1 != 0 {
+                            let i = iv[l].min(len.saturating_sub(1));
+                            self.regs[base.idx() + (i * stride) as usize][l] = sv[l];
+                        }
+                    }
+                }
+
+                Op::IAdd { dst, a, b } => bin!(self, dst, a, b, |x, y| x.wrapping_add(y)),
+                Op::ISub { dst, a, b } => bin!(self, dst, a, b, |x, y| x.wrapping_sub(y)),
+                Op::IMul { dst, a, b } => bin!(self, dst, a, b, |x, y| x.wrapping_mul(y)),
+                Op::SDiv { dst, a, b } => bin!(self, dst, a, b, |x, y| {
+                    let (x, y) = (x as i32, y as i32);
+                    if y == 0 {
+                        x as u32
+                    } else {
+                        x.wrapping_div(y) as u32
+                    }
+                }),
+                Op::UDiv { dst, a, b } => {
+                    bin!(self, dst, a, b, |x, y| if y == 0 { x } else { x / y })
+                }
+                Op::SRem { dst, a, b } => bin!(self, dst, a, b, |x, y| {
+                    let (x, y) = (x as i32, y as i32);
+                    if y == 0 {
+                        0
+                    } else {
+                        x.wrapping_rem(y) as u32
+                    }
+                }),
+                Op::URem { dst, a, b } => {
+                    bin!(self, dst, a, b, |x, y| if y == 0 { 0 } else { x % y })
+                }
+                Op::INeg { dst, a } => un!(self, dst, a, |x| x.wrapping_neg()),
+                Op::SAbs { dst, a } => un!(self, dst, a, |x| (x as i32).wrapping_abs() as u32),
+                Op::SMin { dst, a, b } => {
+                    bin!(self, dst, a, b, |x, y| (x as i32).min(y as i32) as u32)
+                }
+                Op::SMax { dst, a, b } => {
+                    bin!(self, dst, a, b, |x, y| (x as i32).max(y as i32) as u32)
+                }
+                Op::UMin { dst, a, b } => bin!(self, dst, a, b, |x, y| x.min(y)),
+                Op::UMax { dst, a, b } => bin!(self, dst, a, b, |x, y| x.max(y)),
+
+                Op::And { dst, a, b } => bin!(self, dst, a, b, |x, y| x & y),
+                Op::Or { dst, a, b } => bin!(self, dst, a, b, |x, y| x | y),
+                Op::Xor { dst, a, b } => bin!(self, dst, a, b, |x, y| x ^ y),
+                Op::Not { dst, a } => un!(self, dst, a, |x| !x),
+                Op::BoolNot { dst, a } => un!(self, dst, a, |x| x ^ 1),
+                Op::Shl { dst, a, b } => bin!(self, dst, a, b, |x, y| x << (y & 31)),
+                Op::ShrU { dst, a, b } => bin!(self, dst, a, b, |x, y| x >> (y & 31)),
+                Op::ShrS { dst, a, b } => {
+                    bin!(self, dst, a, b, |x, y| ((x as i32) >> (y & 31)) as u32)
+                }
+                Op::Bits { f: func, dst, a } => match func {
+                    Bits1::CountOneBits => un!(self, dst, a, |x| x.count_ones()),
+                    Bits1::CountLeadingZeros => un!(self, dst, a, |x| x.leading_zeros()),
+                    Bits1::CountTrailingZeros => un!(self, dst, a, |x| x.trailing_zeros()),
+                    Bits1::ReverseBits => un!(self, dst, a, |x| x.reverse_bits()),
+                    Bits1::FirstLeadingBitU => un!(self, dst, a, |x| {
+                        if x == 0 {
+                            !0
+                        } else {
+                            31 - x.leading_zeros()
+                        }
+                    }),
+                    Bits1::FirstLeadingBitS => un!(self, dst, a, |x| {
+                        // Bits equal to the sign bit are skipped.
+                        let y = if (x as i32) < 0 { !x } else { x };
+                        if y == 0 {
+                            !0
+                        } else {
+                            31 - y.leading_zeros()
+                        }
+                    }),
+                    Bits1::FirstTrailingBit => un!(self, dst, a, |x| {
+                        if x == 0 {
+                            !0
+                        } else {
+                            x.trailing_zeros()
+                        }
+                    }),
+                },
+                Op::ExtractBits { dst, e, offset, count, signed } => {
+                    let (ev, ov, cv) =
+                        (self.regs[e.idx()], self.regs[offset.idx()], self.regs[count.idx()]);
+                    let mut d = [0u32; W];
+                    for l in 0..W {
+                        d[l] = extract_bits(ev[l], ov[l], cv[l], signed);
+                    }
+                    self.regs[dst.idx()] = d;
+                }
+                Op::InsertBits { dst, e, newbits, offset, count } => {
+                    let (ev, nv) = (self.regs[e.idx()], self.regs[newbits.idx()]);
+                    let (ov, cv) = (self.regs[offset.idx()], self.regs[count.idx()]);
+                    let mut d = [0u32; W];
+                    for l in 0..W {
+                        d[l] = insert_bits(ev[l], nv[l], ov[l], cv[l]);
+                    }
+                    self.regs[dst.idx()] = d;
+                }
+
+                Op::IEq { dst, a, b } => bin!(self, dst, a, b, |x, y| (x == y) as u32),
+                Op::INe { dst, a, b } => bin!(self, dst, a, b, |x, y| (x != y) as u32),
+                Op::SLt { dst, a, b } => {
+                    bin!(self, dst, a, b, |x, y| ((x as i32) < (y as i32)) as u32)
+                }
+                Op::SLe { dst, a, b } => {
+                    bin!(self, dst, a, b, |x, y| ((x as i32) <= (y as i32)) as u32)
+                }
+                Op::ULt { dst, a, b } => bin!(self, dst, a, b, |x, y| (x < y) as u32),
+                Op::ULe { dst, a, b } => bin!(self, dst, a, b, |x, y| (x <= y) as u32),
+
+                Op::FAdd { dst, a, b } => binf!(self, dst, a, b, |x, y| x + y),
+                Op::FSub { dst, a, b } => binf!(self, dst, a, b, |x, y| x - y),
+                Op::FMul { dst, a, b } => binf!(self, dst, a, b, |x, y| x * y),
+                Op::FDiv { dst, a, b } => binf!(self, dst, a, b, |x, y| x / y),
+                Op::FRem { dst, a, b } => {
+                    binf!(self, dst, a, b, |x, y| x - y * math::trunc(x / y))
+                }
+                Op::Fma { dst, a, b, c } => {
+                    let (av, bv, cv) = (self.regs[a.idx()], self.regs[b.idx()], self.regs[c.idx()]);
+                    let mut d = [0u32; W];
+                    for l in 0..W {
+                        d[l] = f(av[l]).mul_add(f(bv[l]), f(cv[l])).to_bits();
+                    }
+                    self.regs[dst.idx()] = d;
+                }
+                Op::FNeg { dst, a } => un!(self, dst, a, |x| x ^ 0x8000_0000),
+                Op::FAbs { dst, a } => un!(self, dst, a, |x| x & 0x7fff_ffff),
+                Op::FMin { dst, a, b } => binf!(self, dst, a, b, |x, y| x.min(y)),
+                Op::FMax { dst, a, b } => binf!(self, dst, a, b, |x, y| x.max(y)),
+                Op::Math1 { f: func, dst, a } => self.math1(func, dst, a),
+                Op::Math2 { f: func, dst, a, b } => match func {
+                    Math2::Atan2 => binf!(self, dst, a, b, |y, x| math::atan2(y, x)),
+                    Math2::Pow => binf!(self, dst, a, b, |x, y| math::pow(x, y)),
+                    Math2::Step => {
+                        binf!(self, dst, a, b, |edge, x| if x >= edge { 1.0 } else { 0.0 })
+                    }
+                    Math2::Ldexp => bin!(self, dst, a, b, |x, e| math::ldexp(f(x), e as i32)
+                        .to_bits()),
+                },
+
+                Op::FEq { dst, a, b } => bin!(self, dst, a, b, |x, y| (f(x) == f(y)) as u32),
+                Op::FNe { dst, a, b } => bin!(self, dst, a, b, |x, y| (f(x) != f(y)) as u32),
+                Op::FLt { dst, a, b } => bin!(self, dst, a, b, |x, y| (f(x) < f(y)) as u32),
+                Op::FLe { dst, a, b } => bin!(self, dst, a, b, |x, y| (f(x) <= f(y)) as u32),
+
+                Op::F2S { dst, a } => un!(self, dst, a, |x| f32_to_i32(f(x)) as u32),
+                Op::F2U { dst, a } => un!(self, dst, a, |x| f32_to_u32(f(x))),
+                Op::S2F { dst, a } => un!(self, dst, a, |x| (x as i32 as f32).to_bits()),
+                Op::U2F { dst, a } => un!(self, dst, a, |x| (x as f32).to_bits()),
+                Op::Pack { f: func, dst, src } => {
+                    let n = func.components() as usize;
+                    let mut d = [0u32; W];
+                    for (l, out) in d.iter_mut().enumerate() {
+                        let mut v = [0u32; 4];
+                        for (k, c) in v.iter_mut().enumerate().take(n) {
+                            *c = self.regs[src.idx() + k][l];
+                        }
+                        *out = pack(func, v);
+                    }
+                    self.regs[dst.idx()] = d;
+                }
+                Op::Unpack { f: func, dst, src } => {
+                    let n = func.components() as usize;
+                    let s = self.regs[src.idx()];
+                    for (l, &bits) in s.iter().enumerate() {
+                        let v = unpack(func, bits);
+                        for (k, &c) in v.iter().enumerate().take(n) {
+                            self.regs[dst.idx() + k][l] = c;
+                        }
+                    }
+                }
+
+                Op::Load { dst, mem, addr, offset } => {
+                    let m = &*memories[mem.0 as usize];
+                    let av = self.regs[addr.idx()];
+                    let mut d = [0u32; W];
+                    for l in 0..W {
+                        d[l] = load32(m, av[l] as u64 + offset as u64);
+                    }
+                    self.regs[dst.idx()] = d;
+                }
+                Op::Store { mem, addr, offset, src } => {
+                    let m = &mut *memories[mem.0 as usize];
+                    let (av, sv) = (self.regs[addr.idx()], self.regs[src.idx()]);
+                    let exec = self.state.exec;
+                    for l in 0..W {
+                        if exec >> l & 1 != 0 {
+                            if let Some(w) = word_mut(m, av[l] as u64 + offset as u64) {
+                                w.copy_from_slice(&sv[l].to_le_bytes());
+                            }
+                        }
+                    }
+                }
+                Op::ArrayLength { dst, mem, offset, stride } => {
+                    let size = memories[mem.0 as usize].len() as u64;
+                    let n = size.saturating_sub(offset as u64) / stride.max(1) as u64;
+                    self.regs[dst.idx()] = [n.min(u32::MAX as u64) as u32; W];
+                }
+                Op::Atomic { op: aop, dst, mem, addr, offset, value } => {
+                    let m = &mut *memories[mem.0 as usize];
+                    let (av, vv) = (self.regs[addr.idx()], self.regs[value.idx()]);
+                    let exec = self.state.exec;
+                    let mut d = self.regs[dst.idx()];
+                    for l in 0..W {
+                        if exec >> l & 1 == 0 {
+                            continue;
+                        }
+                        d[l] = match word_mut(m, av[l] as u64 + offset as u64) {
+                            Some(w) => {
+                                let old = u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
+                                let new = atomic(aop, old, vv[l]);
+                                w.copy_from_slice(&new.to_le_bytes());
+                                old
+                            }
+                            None => 0,
+                        };
+                    }
+                    if aop != AtomicOp::Store {
+                        self.regs[dst.idx()] = d;
+                    }
+                }
+                Op::AtomicCmpXchg { dst, mem, addr, offset, cmp, value } => {
+                    let m = &mut *memories[mem.0 as usize];
+                    let (av, cv, vv) =
+                        (self.regs[addr.idx()], self.regs[cmp.idx()], self.regs[value.idx()]);
+                    let exec = self.state.exec;
+                    for l in 0..W {
+                        if exec >> l & 1 == 0 {
+                            continue;
+                        }
+                        let (old, ok) = match word_mut(m, av[l] as u64 + offset as u64) {
+                            Some(w) => {
+                                let old = u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
+                                if old == cv[l] {
+                                    w.copy_from_slice(&vv[l].to_le_bytes());
+                                }
+                                (old, old == cv[l])
+                            }
+                            None => (0, false),
+                        };
+                        self.regs[dst.idx()][l] = old;
+                        self.regs[dst.idx() + 1][l] = ok as u32;
+                    }
+                }
+                Op::Barrier { .. } => {
+                    self.state.pc = pc;
+                    return Ok(Status::Barrier);
+                }
+
+                Op::If { cond, else_pc } => {
+                    let exec = self.state.exec;
+                    let c = self.mask_of(cond);
+                    let taken = exec & c;
+                    self.branch(this, exec, taken);
+                    self.state.stack.push(Frame::If { parent: exec, else_mask: exec & !c });
+                    self.set_exec(taken);
+                    if taken == 0 {
+                        pc = else_pc;
+                    }
+                }
+                Op::Else { end_pc } => {
+                    if let Some(&Frame::If { else_mask, .. }) = self.state.stack.last() {
+                        self.set_exec(else_mask);
+                        if else_mask == 0 {
+                            pc = end_pc;
+                        }
+                    }
+                }
+                Op::EndIf | Op::SwitchEnd | Op::CallEnd => {
+                    if let Some(
+                        Frame::If { parent, .. }
+                        | Frame::Switch { parent }
+                        | Frame::Call { parent, .. },
+                    ) = self.state.stack.pop()
+                    {
+                        self.set_exec(parent);
+                    }
+                }
+                Op::LoopBegin { exit_pc } => {
+                    let exec = self.state.exec;
+                    if exec == 0 {
+                        pc = exit_pc;
+                    } else {
+                        self.state.stack.push(Frame::Loop { parent: exec, running: exec });
+                    }
+                }
+                Op::LoopContinuing { end_pc } => {
+                    if let Some(&Frame::Loop { running, .. }) = self.state.stack.last() {
+                        self.set_exec(running);
+                        if running == 0 {
+                            pc = end_pc;
+                        }
+                    }
+                }
+                Op::BreakIf { cond } => {
+                    let exec = self.state.exec;
+                    let leaving = exec & self.mask_of(cond);
+                    self.branch(this, exec, leaving);
+                    if let Some(Frame::Loop { running, .. }) = self.state.stack.last_mut() {
+                        *running &= !leaving;
+                    }
+                    self.set_exec(exec & !leaving);
+                }
+                Op::LoopEnd { body_pc } => {
+                    if self.state.stats.issued > options.budget {
+                        let budget = options.budget;
+                        return Err(self.trap(TrapKind::BudgetExceeded { budget }, this));
+                    }
+                    if let Some(&Frame::Loop { parent, running }) = self.state.stack.last() {
+                        if running != 0 {
+                            self.set_exec(running);
+                            pc = body_pc;
+                        } else {
+                            self.state.stack.pop();
+                            self.set_exec(parent);
+                        }
+                    }
+                }
+                Op::SwitchBegin => {
+                    let parent = self.state.exec;
+                    self.state.stack.push(Frame::Switch { parent });
+                }
+                Op::Case { cond, fallthrough, next_pc } => {
+                    if let Some(&Frame::Switch { parent }) = self.state.stack.last() {
+                        let taken = parent & self.mask_of(cond);
+                        self.branch(this, parent, taken);
+                        let carried = if fallthrough { self.state.exec } else { 0 };
+                        let exec = taken | carried;
+                        self.set_exec(exec);
+                        if exec == 0 {
+                            pc = next_pc;
+                        }
+                    }
+                }
+                Op::Break { skip } | Op::Continue { skip } | Op::Return { skip } | Op::Kill { skip } => {
+                    let to = match op {
+                        Op::Break { .. } => Leave::Break,
+                        Op::Continue { .. } => Leave::Continue,
+                        Op::Return { .. } => Leave::Return,
+                        _ => Leave::Kill,
+                    };
+                    self.leave(self.state.exec, to);
+                    if self.state.exec == 0 {
+                        pc = skip;
+                    }
+                }
+                Op::CallBegin { func } => {
+                    let parent = self.state.exec;
+                    self.state.stack.push(Frame::Call { parent, func });
+                }
+                Op::End => {
+                    self.state.pc = this;
+                    return Ok(Status::Done);
+                }
+            }
+        }
+    }
+}
+
+impl<const W: usize> Lanes<W> {
+    fn math1(&mut self, func: Math1, dst: Reg, a: Reg) {
+        use Math1::*;
+        match func {
+            Sin => unf!(self, dst, a, |x| math::sin(x)),
+            Cos => unf!(self, dst, a, |x| math::cos(x)),
+            Tan => unf!(self, dst, a, |x| math::tan(x)),
+            Asin => unf!(self, dst, a, |x| math::asin(x)),
+            Acos => unf!(self, dst, a, |x| math::acos(x)),
+            Atan => unf!(self, dst, a, |x| math::atan(x)),
+            Sinh => unf!(self, dst, a, |x| math::sinh(x)),
+            Cosh => unf!(self, dst, a, |x| math::cosh(x)),
+            Tanh => unf!(self, dst, a, |x| math::tanh(x)),
+            Asinh => unf!(self, dst, a, |x| math::asinh(x)),
+            Acosh => unf!(self, dst, a, |x| math::acosh(x)),
+            Atanh => unf!(self, dst, a, |x| math::atanh(x)),
+            Exp => unf!(self, dst, a, |x| math::exp(x)),
+            Exp2 => unf!(self, dst, a, |x| math::exp2(x)),
+            Log => unf!(self, dst, a, |x| math::log(x)),
+            Log2 => unf!(self, dst, a, |x| math::log2(x)),
+            Sqrt => unf!(self, dst, a, |x| x.sqrt()),
+            InverseSqrt => unf!(self, dst, a, |x| math::inverse_sqrt(x)),
+            Floor => unf!(self, dst, a, |x| math::floor(x)),
+            Ceil => unf!(self, dst, a, |x| math::ceil(x)),
+            Round => unf!(self, dst, a, |x| math::round(x)),
+            Trunc => unf!(self, dst, a, |x| math::trunc(x)),
+            Fract => unf!(self, dst, a, |x| math::fract(x)),
+            Sign => un!(self, dst, a, |x| {
+                let v = f(x);
+                if v > 0.0 {
+                    1.0f32.to_bits()
+                } else if v < 0.0 {
+                    (-1.0f32).to_bits()
+                } else if v == 0.0 {
+                    x // keeps the sign of zero
+                } else {
+                    0
+                }
+            }),
+            Saturate => unf!(self, dst, a, |x| if x > 0.0 { x.min(1.0) } else { 0.0 }),
+            Degrees => unf!(self, dst, a, |x| x * 57.295_78),
+            Radians => unf!(self, dst, a, |x| x * 0.017_453_292),
+            QuantizeToF16 => unf!(self, dst, a, |x| half::f16::from_f32(x).to_f32()),
+            FrexpFract => unf!(self, dst, a, |x| math::frexp(x).0),
+            FrexpExp => un!(self, dst, a, |x| math::frexp(f(x)).1 as u32),
+        }
+    }
+}
+
+/// WGSL `f32 -> i32`: clamp to the f32-representable range of i32, truncate.
+#[inline(always)]
+pub fn f32_to_i32(x: f32) -> i32 {
+    if x.is_nan() {
+        0
+    } else {
+        x.clamp(-2147483648.0, 2147483520.0) as i32
+    }
+}
+
+/// WGSL `f32 -> u32`: clamp to the f32-representable range of u32, truncate.
+#[inline(always)]
+pub fn f32_to_u32(x: f32) -> u32 {
+    if x.is_nan() {
+        0
+    } else {
+        x.clamp(0.0, 4294967040.0) as u32
+    }
+}
+
+/// WGSL `extractBits` with its clamping of `offset` and `count`.
+pub fn extract_bits(e: u32, offset: u32, count: u32, signed: bool) -> u32 {
+    let o = offset.min(32);
+    let c = count.min(32 - o);
+    if c == 0 {
+        return 0;
+    }
+    let shifted = (e as u64) >> o;
+    let field = (shifted as u32) & (((1u64 << c) - 1) as u32);
+    if signed && c < 32 && (field >> (c - 1)) & 1 != 0 {
+        field | !(((1u64 << c) - 1) as u32)
+    } else {
+        field
+    }
+}
+
+/// WGSL `insertBits` with its clamping of `offset` and `count`.
+pub fn insert_bits(e: u32, newbits: u32, offset: u32, count: u32) -> u32 {
+    let o = offset.min(32);
+    let c = count.min(32 - o);
+    if c == 0 {
+        return e;
+    }
+    let mask = ((((1u64 << c) - 1) << o) & 0xffff_ffff) as u32;
+    (e & !mask) | (((newbits as u64) << o) as u32 & mask)
+}
+
+fn atomic(op: AtomicOp, old: u32, v: u32) -> u32 {
+    match op {
+        AtomicOp::Load => old,
+        AtomicOp::Store | AtomicOp::Exchange => v,
+        AtomicOp::Add => old.wrapping_add(v),
+        AtomicOp::Sub => old.wrapping_sub(v),
+        AtomicOp::And => old & v,
+        AtomicOp::Or => old | v,
+        AtomicOp::Xor => old ^ v,
+        AtomicOp::SMin => (old as i32).min(v as i32) as u32,
+        AtomicOp::UMin => old.min(v),
+        AtomicOp::SMax => (old as i32).max(v as i32) as u32,
+        AtomicOp::UMax => old.max(v),
+    }
+}
+
+/// WGSL's `floor(0.5 + scale * clamp(x, lo, 1))`, as the packing builtins
+/// define their rounding.
+fn quantize(x: f32, lo: f32, scale: f32) -> i32 {
+    let c = if x.is_nan() { 0.0 } else { x.clamp(lo, 1.0) };
+    (0.5 + scale * c).floor() as i32
+}
+
+/// The packing builtins over `func.components()` values of `v`.
+pub fn pack(func: Pack, v: [u32; 4]) -> u32 {
+    let fl = |i: usize| f32::from_bits(v[i]);
+    let bytes = |g: &dyn Fn(usize) -> u32| (0..4).fold(0, |acc, i| acc | (g(i) & 0xff) << (8 * i));
+    match func {
+        Pack::Snorm4x8 => bytes(&|i| quantize(fl(i), -1.0, 127.0) as u32),
+        Pack::Unorm4x8 => bytes(&|i| quantize(fl(i), 0.0, 255.0) as u32),
+        Pack::Snorm2x16 => (0..2).fold(0, |acc, i| {
+            acc | ((quantize(fl(i), -1.0, 32767.0) as u32) & 0xffff) << (16 * i)
+        }),
+        Pack::Unorm2x16 => (0..2).fold(0, |acc, i| {
+            acc | ((quantize(fl(i), 0.0, 65535.0) as u32) & 0xffff) << (16 * i)
+        }),
+        Pack::Float2x16 => (0..2).fold(0, |acc, i| {
+            acc | (half::f16::from_f32(fl(i)).to_bits() as u32) << (16 * i)
+        }),
+        Pack::I4x8 | Pack::U4x8 => bytes(&|i| v[i]),
+        Pack::I4x8Clamp => bytes(&|i| (v[i] as i32).clamp(-128, 127) as u32),
+        Pack::U4x8Clamp => bytes(&|i| v[i].min(255)),
+    }
+}
+
+/// The unpacking builtins: the inverse of [`pack`].
+pub fn unpack(func: Pack, bits: u32) -> [u32; 4] {
+    let byte = |i: usize| (bits >> (8 * i)) & 0xff;
+    let half16 = |i: usize| (bits >> (16 * i)) & 0xffff;
+    let mut out = [0u32; 4];
+    for (i, o) in out.iter_mut().enumerate().take(func.components() as usize) {
+        *o = match func {
+            Pack::Snorm4x8 => ((byte(i) as u8 as i8 as f32) / 127.0).max(-1.0).to_bits(),
+            Pack::Unorm4x8 => (byte(i) as f32 / 255.0).to_bits(),
+            Pack::Snorm2x16 => ((half16(i) as u16 as i16 as f32) / 32767.0).max(-1.0).to_bits(),
+            Pack::Unorm2x16 => (half16(i) as f32 / 65535.0).to_bits(),
+            Pack::Float2x16 => half::f16::from_bits(half16(i) as u16).to_f32().to_bits(),
+            Pack::I4x8 | Pack::I4x8Clamp => byte(i) as u8 as i8 as i32 as u32,
+            Pack::U4x8 | Pack::U4x8Clamp => byte(i),
+        };
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bytecode::{DebugInfo, FunctionInfo, MemoryKind, MemorySlot, SourceLoc, Stage};
+
+    /// A compute program over `code` (an `End` is appended) with `num_regs`
+    /// registers and the given constants.
+    fn program(mut code: Vec<Op>, num_regs: u32, constants: Vec<(Reg, u32)>) -> Program {
+        code.push(Op::End);
+        let n = code.len();
+        Program {
+            entry: "test".into(),
+            stage: Stage::Compute,
+            workgroup_size: [1, 1, 1],
+            code,
+            num_regs,
+            constants,
+            inputs: vec![],
+            outputs: vec![],
+            memories: vec![MemorySlot {
+                kind: MemoryKind::Storage { read_only: false },
+                binding: Some((0, 0)),
+                min_size: 0,
+                runtime_stride: Some(4),
+                name: "buf".into(),
+                type_name: "array<u32>".into(),
+            }],
+            functions: vec![FunctionInfo { name: "test".into() }],
+            debug: DebugInfo { file: "test.wgsl".into(), locs: vec![SourceLoc::default(); n], vars: vec![] },
+        }
+    }
+
+    /// Run `p` on every width with lane `l`'s register `r0` set to `inputs[l]`
+    /// (lanes past the inputs are inactive); returns register `out` per lane,
+    /// checking that every width agrees with the one-lane reference.
+    fn run_all(p: &Program, inputs: &[u32], out: Reg, mem: &mut Vec<u8>) -> (Vec<u32>, Stats) {
+        let mut reference: Option<(Vec<u32>, Vec<u8>)> = None;
+        let mut last_stats = Stats::default();
+        for &w in WIDTHS.iter().rev() {
+            let mut m = mem.clone();
+            let mut results = vec![0; inputs.len()];
+            let mut stats = Stats::default();
+            for chunk in 0..inputs.len().div_ceil(w) {
+                let mut warp = Warp::new(p, w).unwrap();
+                let lanes = w.min(inputs.len() - chunk * w);
+                warp.start(if lanes == 64 { !0 } else { (1 << lanes) - 1 });
+                for l in 0..lanes {
+                    warp.reg_mut(Reg(0))[l] = inputs[chunk * w + l];
+                }
+                let status = warp.run(p, &mut [&mut m[..]], &ExecOptions::default()).unwrap();
+                assert_eq!(status, Status::Done);
+                for l in 0..lanes {
+                    results[chunk * w + l] = warp.reg(out)[l];
+                }
+                stats.merge(warp.stats());
+            }
+            if w == 64 {
+                last_stats = stats;
+            }
+            match &reference {
+                None => reference = Some((results, m)),
+                Some((r, rm)) => {
+                    assert_eq!(&results, r, "width {w} differs");
+                    assert_eq!(&m, rm, "memory at width {w} differs");
+                }
+            }
+        }
+        let (r, m) = reference.unwrap();
+        *mem = m;
+        (r, last_stats)
+    }
+
+    const EDGE: [u32; 10] =
+        [0, 1, 2, 3, 0xffff_ffff, 0x8000_0000, 0x7fff_ffff, 31, 32, 0xdead_beef];
+
+    #[test]
+    fn integer_ops_follow_wgsl() {
+        // r0 = a (per lane), r1 = b (constant per program), r2 = result.
+        type Case = (fn(Reg, Reg, Reg) -> Op, fn(u32, u32) -> u32);
+        let cases: Vec<Case> = vec![
+            (|d, a, b| Op::IAdd { dst: d, a, b }, |x, y| x.wrapping_add(y)),
+            (|d, a, b| Op::ISub { dst: d, a, b }, |x, y| x.wrapping_sub(y)),
+            (|d, a, b| Op::IMul { dst: d, a, b }, |x, y| x.wrapping_mul(y)),
+            (|d, a, b| Op::SDiv { dst: d, a, b }, |x, y| {
+                let (x, y) = (x as i32, y as i32);
+                if y == 0 || (x == i32::MIN && y == -1) { x as u32 } else { (x / y) as u32 }
+            }),
+            (|d, a, b| Op::SRem { dst: d, a, b }, |x, y| {
+                let (x, y) = (x as i32, y as i32);
+                if y == 0 || (x == i32::MIN && y == -1) { 0 } else { (x % y) as u32 }
+            }),
+            (|d, a, b| Op::UDiv { dst: d, a, b }, |x, y| if y == 0 { x } else { x / y }),
+            (|d, a, b| Op::URem { dst: d, a, b }, |x, y| if y == 0 { 0 } else { x % y }),
+            (|d, a, b| Op::Shl { dst: d, a, b }, |x, y| x << (y % 32)),
+            (|d, a, b| Op::ShrU { dst: d, a, b }, |x, y| x >> (y % 32)),
+            (|d, a, b| Op::ShrS { dst: d, a, b }, |x, y| ((x as i32) >> (y % 32)) as u32),
+            (|d, a, b| Op::SMin { dst: d, a, b }, |x, y| (x as i32).min(y as i32) as u32),
+            (|d, a, b| Op::UMax { dst: d, a, b }, |x, y| x.max(y)),
+            (|d, a, b| Op::SLt { dst: d, a, b }, |x, y| ((x as i32) < (y as i32)) as u32),
+            (|d, a, b| Op::ULe { dst: d, a, b }, |x, y| (x <= y) as u32),
+        ];
+        for (make, reference) in cases {
+            for &b in &EDGE {
+                let p = program(vec![make(Reg(2), Reg(0), Reg(1))], 3, vec![(Reg(1), b)]);
+                let (got, _) = run_all(&p, &EDGE, Reg(2), &mut vec![]);
+                let want: Vec<u32> = EDGE.iter().map(|&a| reference(a, b)).collect();
+                assert_eq!(got, want, "{:?} with b = {b:#x}", make(Reg(2), Reg(0), Reg(1)));
+            }
+        }
+    }
+
+    #[test]
+    fn float_to_int_conversion_clamps() {
+        let inputs: Vec<u32> = [1e20f32, -1e20, -1.0, 3.9, -3.9, f32::NAN, f32::INFINITY, 2147483520.0]
+            .iter()
+            .map(|x| x.to_bits())
+            .collect();
+        let p = program(vec![Op::F2S { dst: Reg(1), a: Reg(0) }], 2, vec![]);
+        let (got, _) = run_all(&p, &inputs, Reg(1), &mut vec![]);
+        let got: Vec<i32> = got.iter().map(|&x| x as i32).collect();
+        assert_eq!(got, [2147483520, i32::MIN, -1, 3, -3, 0, 2147483520, 2147483520]);
+        let p = program(vec![Op::F2U { dst: Reg(1), a: Reg(0) }], 2, vec![]);
+        let (got, _) = run_all(&p, &inputs, Reg(1), &mut vec![]);
+        assert_eq!(got, [4294967040, 0, 0, 3, 0, 0, 4294967040, 2147483520]);
+    }
+
+    #[test]
+    fn bit_functions() {
+        assert_eq!(extract_bits(0xf0, 4, 4, false), 0xf);
+        assert_eq!(extract_bits(0xf0, 4, 4, true), 0xffff_ffff);
+        assert_eq!(extract_bits(0x8000_0000, 0, 32, true), 0x8000_0000);
+        assert_eq!(extract_bits(0xabcd, 40, 4, false), 0);
+        assert_eq!(extract_bits(0xabcd, 30, 10, false), 0);
+        assert_eq!(insert_bits(0xffff_ffff, 0, 8, 8), 0xffff_00ff);
+        assert_eq!(insert_bits(0, 0xffff_ffff, 0, 32), 0xffff_ffff);
+        assert_eq!(insert_bits(0x1234, 0xf, 32, 4), 0x1234);
+        let fl = |x: u32| {
+            let p = program(vec![Op::Bits { f: Bits1::FirstLeadingBitS, dst: Reg(1), a: Reg(0) }], 2, vec![]);
+            run_all(&p, &[x], Reg(1), &mut vec![]).0[0]
+        };
+        assert_eq!(fl(0), !0);
+        assert_eq!(fl(!0), !0);
+        assert_eq!(fl(1), 0);
+        assert_eq!(fl(0x8000_0000), 30);
+        assert_eq!(fl(0x7fff_ffff), 30);
+    }
+
+    #[test]
+    fn packing_round_trips() {
+        let v = [0.5f32, -1.0, 1.0, 0.25].map(f32::to_bits);
+        let packed = pack(Pack::Snorm4x8, v);
+        assert_eq!(packed & 0xff, 64); // floor(0.5 + 127 * 0.5) = 64
+        assert_eq!((packed >> 8) & 0xff, 0x81); // -127
+        let back = unpack(Pack::Snorm4x8, packed).map(f32::from_bits);
+        assert_eq!(back[1], -1.0);
+        assert_eq!(back[2], 1.0);
+        let u = pack(Pack::Unorm4x8, [1.0f32, 0.0, 2.0, -1.0].map(f32::to_bits));
+        assert_eq!(u, 0x00ff_00ff); // 2.0 clamps to 1.0, -1.0 to 0.0
+        let h = pack(Pack::Float2x16, [1.0f32, -2.0, 0.0, 0.0].map(f32::to_bits));
+        assert_eq!(h, 0xc000_3c00);
+        assert_eq!(unpack(Pack::Float2x16, h)[1], (-2.0f32).to_bits());
+        assert_eq!(pack(Pack::I4x8Clamp, [300, -300i32 as u32, 5, -5i32 as u32]), 0xfb05_807f);
+        assert_eq!(unpack(Pack::I4x8, 0xfb05_807f)[3], -5i32 as u32);
+    }
+
+    /// `if (r0 & 1) { r2 = 10 } else { r2 = 20 }` then `r2 += r0`.
+    #[test]
+    fn if_else_diverges_and_reconverges() {
+        let one = Reg(1);
+        let (ten, twenty, cond, out) = (Reg(3), Reg(4), Reg(5), Reg(2));
+        let code = vec![
+            Op::And { dst: cond, a: Reg(0), b: one },
+            Op::If { cond, else_pc: 3 },
+            Op::MovMasked { dst: out, src: ten },
+            Op::Else { end_pc: 5 },
+            Op::MovMasked { dst: out, src: twenty },
+            Op::EndIf,
+            Op::IAdd { dst: out, a: out, b: Reg(0) },
+        ];
+        let p = program(code, 6, vec![(one, 1), (ten, 10), (twenty, 20)]);
+        let inputs: Vec<u32> = (0..100).collect();
+        let (got, stats) = run_all(&p, &inputs, out, &mut vec![]);
+        let want: Vec<u32> = inputs.iter().map(|&i| if i & 1 == 1 { 10 + i } else { 20 + i }).collect();
+        assert_eq!(got, want);
+        assert_eq!(stats.sites[1].executed, 2); // two 64-lane warps
+        assert_eq!(stats.sites[1].divergent, 2);
+        // Uniform condition: no divergence, the else branch is skipped.
+        let inputs = vec![1u32; 64];
+        let (got, stats) = run_all(&p, &inputs, out, &mut vec![]);
+        assert!(got.iter().all(|&v| v == 11));
+        assert_eq!(stats.divergent_branches, 0);
+        assert_eq!(stats.issued, 7); // and, if, mov, else (skipped to end_if), end_if, iadd, end
+    }
+
+    /// `var n = 0; loop { if n >= r0 { break; } n += 1; continuing { break if n == 50 } }`
+    #[test]
+    fn loop_with_break_and_break_if() {
+        let (n, one, fifty, c, c2) = (Reg(2), Reg(1), Reg(3), Reg(4), Reg(5));
+        let code = vec![
+            Op::LoopBegin { exit_pc: 10 },           // 0
+            Op::ULe { dst: c, a: Reg(0), b: n },     // 1
+            Op::If { cond: c, else_pc: 4 },          // 2
+            Op::Break { skip: 4 },                   // 3
+            Op::EndIf,                               // 4
+            Op::IAdd { dst: c2, a: n, b: one },      // 5
+            Op::MovMasked { dst: n, src: c2 },       // 6
+            Op::LoopContinuing { end_pc: 9 },        // 7
+            Op::IEq { dst: c, a: n, b: fifty },      // 8
+            Op::BreakIf { cond: c },                 // 9 -> must be before LoopEnd
+            Op::LoopEnd { body_pc: 1 },              // 10
+        ];
+        // Fix up: BreakIf at 9, LoopEnd at 10, exit after it (11).
+        let mut code = code;
+        code[0] = Op::LoopBegin { exit_pc: 11 };
+        code[7] = Op::LoopContinuing { end_pc: 10 };
+        let p = program(code, 6, vec![(one, 1), (fifty, 50), (n, 0)]);
+        let inputs: Vec<u32> = (0..70).collect();
+        let (got, stats) = run_all(&p, &inputs, n, &mut vec![]);
+        let want: Vec<u32> = inputs.iter().map(|&i| i.min(50)).collect();
+        assert_eq!(got, want);
+        assert!(stats.divergent_branches > 0);
+        assert!(stats.simd_efficiency() < 1.0);
+    }
+
+    /// `loop { if (r0 > 3) { return } continue-ish }` inside a call, then code
+    /// after the call still runs for every lane.
+    #[test]
+    fn return_from_call_reconverges_at_call_end() {
+        let (c, out, three, seven, nine) = (Reg(2), Reg(3), Reg(4), Reg(5), Reg(6));
+        let code = vec![
+            Op::CallBegin { func: 0 },           // 0
+            Op::ULt { dst: c, a: three, b: Reg(0) }, // 1
+            Op::If { cond: c, else_pc: 5 },      // 2
+            Op::MovMasked { dst: out, src: seven }, // 3
+            Op::Return { skip: 5 },              // 4
+            Op::EndIf,                           // 5
+            Op::MovMasked { dst: out, src: nine },  // 6
+            Op::CallEnd,                         // 7
+            Op::IAdd { dst: out, a: out, b: Reg(0) }, // 8
+        ];
+        let p = program(code, 7, vec![(three, 3), (seven, 7), (nine, 9)]);
+        let inputs: Vec<u32> = (0..8).collect();
+        let (got, _) = run_all(&p, &inputs, out, &mut vec![]);
+        let want: Vec<u32> = inputs.iter().map(|&i| if i > 3 { 7 + i } else { 9 + i }).collect();
+        assert_eq!(got, want);
+    }
+
+    /// `switch r0 { case 1, 2: { out = 5 } case 3: { out = 6; break } default: { out = 7 } }`
+    /// with `case 1` falling through into `case 2`'s body.
+    #[test]
+    fn switch_with_fallthrough_and_default() {
+        let (out, c1, c2, c3, cd) = (Reg(1), Reg(2), Reg(3), Reg(4), Reg(5));
+        let (k1, k2, k3, five, six, seven, t) = (Reg(6), Reg(7), Reg(8), Reg(9), Reg(10), Reg(11), Reg(12));
+        let code = vec![
+            Op::IEq { dst: c1, a: Reg(0), b: k1 },                    // 0
+            Op::IEq { dst: c2, a: Reg(0), b: k2 },                    // 1
+            Op::IEq { dst: c3, a: Reg(0), b: k3 },                    // 2
+            Op::Or { dst: t, a: c1, b: c2 },                          // 3
+            Op::Or { dst: t, a: t, b: c3 },                           // 4
+            Op::BoolNot { dst: cd, a: t },                            // 5
+            Op::SwitchBegin,                                          // 6
+            Op::Case { cond: c1, fallthrough: false, next_pc: 8 },    // 7 (empty body, falls through)
+            Op::Case { cond: c2, fallthrough: true, next_pc: 10 },    // 8
+            Op::MovMasked { dst: out, src: five },                    // 9
+            Op::Case { cond: c3, fallthrough: false, next_pc: 13 },   // 10
+            Op::MovMasked { dst: out, src: six },                     // 11
+            Op::Break { skip: 13 },                                   // 12
+            Op::Case { cond: cd, fallthrough: false, next_pc: 15 },   // 13
+            Op::MovMasked { dst: out, src: seven },                   // 14
+            Op::SwitchEnd,                                            // 15
+        ];
+        let consts = vec![(k1, 1), (k2, 2), (k3, 3), (five, 5), (six, 6), (seven, 7), (out, 0)];
+        let p = program(code, 13, consts);
+        let (got, _) = run_all(&p, &[0, 1, 2, 3, 4, 1, 3], out, &mut vec![]);
+        assert_eq!(got, [7, 5, 5, 6, 7, 5, 6]);
+    }
+
+    #[test]
+    fn kill_removes_lanes_for_good() {
+        let (c, out, one, two) = (Reg(2), Reg(3), Reg(4), Reg(5));
+        let code = vec![
+            Op::MovMasked { dst: out, src: one },
+            Op::And { dst: c, a: Reg(0), b: one },
+            Op::If { cond: c, else_pc: 4 },
+            Op::Kill { skip: 4 },
+            Op::EndIf,
+            Op::MovMasked { dst: out, src: two },
+        ];
+        let p = program(code, 6, vec![(one, 1), (two, 2)]);
+        let mut warp = Warp::new(&p, 8).unwrap();
+        warp.start(0xff);
+        for l in 0..8 {
+            warp.reg_mut(Reg(0))[l] = l as u32;
+        }
+        warp.run(&p, &mut [&mut []], &ExecOptions::default()).unwrap();
+        assert_eq!(warp.discarded(), 0xaa);
+        assert_eq!(warp.reg(out), [2, 1, 2, 1, 2, 1, 2, 1]);
+    }
+
+    #[test]
+    fn endless_loop_hits_the_budget() {
+        let p = program(vec![Op::LoopBegin { exit_pc: 2 }, Op::LoopEnd { body_pc: 1 }], 1, vec![]);
+        let mut warp = Warp::new(&p, 4).unwrap();
+        warp.start(0b0110);
+        let options = ExecOptions { budget: 10_000, ..ExecOptions::default() };
+        let err = warp.run(&p, &mut [&mut []], &options).unwrap_err();
+        assert_eq!(err.kind, TrapKind::BudgetExceeded { budget: 10_000 });
+        assert_eq!(err.pc, 1);
+        assert_eq!(err.lane, Some(1));
+    }
+
+    #[test]
+    fn memory_is_robust_and_atomics_run_in_lane_order() {
+        let (addr, four, v, old) = (Reg(1), Reg(2), Reg(3), Reg(4));
+        let code = vec![
+            Op::IMul { dst: addr, a: Reg(0), b: four },
+            // Each lane stores its index at word r0; out-of-range lanes skip.
+            Op::Store { mem: Mem(0), addr, offset: 0, src: Reg(0) },
+            Op::Load { dst: v, mem: Mem(0), addr, offset: 0 },
+            // Every lane adds 1 to word 0 and sees the count before it.
+            Op::Atomic { op: AtomicOp::Add, dst: old, mem: Mem(0), addr: Reg(5), offset: 0, value: Reg(6) },
+            Op::IAdd { dst: v, a: v, b: old },
+        ];
+        let p = program(code, 7, vec![(four, 4), (Reg(5), 0), (Reg(6), 1)]);
+        let mut mem = vec![0u8; 16];
+        let inputs: Vec<u32> = (0..6).collect();
+        let (got, _) = run_all(&p, &inputs, v, &mut mem);
+        // Lanes 4 and 5 are out of bounds: their store is skipped and load reads 0.
+        assert_eq!(got, [0, 1 + 1, 2 + 2, 3 + 3, 4, 5]);
+        let words: Vec<u32> = mem.chunks(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect();
+        assert_eq!(words, [6, 1, 2, 3]);
+    }
+
+    #[test]
+    fn dynamic_register_indexing_clamps() {
+        // r2..r6 = [10, 11, 12, 13]; out = reg[2 + min(r0, 3)]; then store 99 at r0.
+        let (out, v) = (Reg(6), Reg(7));
+        let code = vec![
+            Op::LoadIdx { dst: out, base: Reg(2), index: Reg(0), stride: 1, len: 4 },
+            Op::StoreIdx { base: Reg(2), index: Reg(0), stride: 1, len: 4, src: v },
+            Op::LoadIdx { dst: Reg(1), base: Reg(2), index: Reg(0), stride: 1, len: 4 },
+            Op::IAdd { dst: out, a: out, b: Reg(1) },
+        ];
+        let consts = vec![(Reg(2), 10), (Reg(3), 11), (Reg(4), 12), (Reg(5), 13), (v, 99)];
+        let p = program(code, 8, consts);
+        let (got, _) = run_all(&p, &[0, 2, 3, 7, 1_000_000], out, &mut vec![]);
+        assert_eq!(got, [109, 111, 112, 112, 112]);
+    }
+}

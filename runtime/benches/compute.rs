@@ -1,0 +1,74 @@
+//! Compute throughput: invocations per second of a few kernels from
+//! `shaders/compute/`, per warp width, on one thread.
+//!
+//! Run with `cargo bench -p wgsim-runtime --bench compute`; criterion prints
+//! `thrpt` in elements (= invocations) per second.
+
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
+use std::time::Duration;
+use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions};
+use wgsim_vm::bytecode::Program;
+
+struct Kernel {
+    name: &'static str,
+    groups: [u32; 3],
+    buffers: Vec<Buffer>,
+}
+
+fn load(name: &str) -> Program {
+    let path = format!("{}/../shaders/compute/{name}.wgsl", env!("CARGO_MANIFEST_DIR"));
+    let source = std::fs::read_to_string(&path).expect("kernel source");
+    let module = ShaderModule::parse(&path, &source).unwrap_or_else(|e| panic!("{e}"));
+    compile(&module, None, &CompileOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn kernels() -> Vec<Kernel> {
+    let n = 1 << 20;
+    vec![
+        Kernel {
+            name: "blinn_phong",
+            groups: [128, 128, 1],
+            buffers: vec![Buffer::zeroed(0, 0, 4 * n)],
+        },
+        Kernel {
+            name: "mandelbrot",
+            groups: [32, 32, 1],
+            buffers: vec![Buffer::zeroed(0, 0, 4 * 256 * 256)],
+        },
+        Kernel {
+            name: "saxpy",
+            groups: [(n / 256) as u32, 1, 1],
+            buffers: vec![
+                Buffer::from_u32(0, 0, &vec![1.5f32.to_bits(); n]),
+                Buffer::from_u32(0, 1, &vec![0.25f32.to_bits(); n]),
+                Buffer::from_u32(0, 2, &[2.0f32.to_bits(), 0, 0, 0]),
+            ],
+        },
+    ]
+}
+
+fn throughput(c: &mut Criterion) {
+    for kernel in kernels() {
+        let program = load(kernel.name);
+        let [x, y, z] = kernel.groups;
+        let [sx, sy, sz] = program.workgroup_size;
+        let invocations = (x * y * z * sx * sy * sz) as u64;
+        let mut group = c.benchmark_group(kernel.name);
+        group.throughput(Throughput::Elements(invocations));
+        group.sample_size(10);
+        group.warm_up_time(Duration::from_millis(500));
+        group.measurement_time(Duration::from_secs(4));
+        for warp_size in [1usize, 8, 32, 64] {
+            let options = ComputeOptions { warp_size, ..ComputeOptions::default() };
+            let mut buffers = kernel.buffers.clone();
+            group.bench_function(BenchmarkId::new("warp", warp_size), |b| {
+                b.iter(|| dispatch(&program, &mut buffers, kernel.groups, &options).unwrap())
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, throughput);
+criterion_main!(benches);

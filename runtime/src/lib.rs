@@ -1,0 +1,7 @@
+//! wgsim's runtime: binds resources, drives the VM through the stages of
+//! WebGPU's pipelines. Today: compute dispatch.
+
+pub mod compute;
+pub mod error;
+
+pub use error::RuntimeError;

@@ -1,0 +1,371 @@
+//! Subcommands: `compute`, `disasm`.
+
+use clap::{Args, Parser, Subcommand};
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions, ComputeReport};
+use wgsim_vm::bytecode::{MemoryKind, Op, Program};
+use wgsim_vm::exec::WIDTHS;
+
+/// wgsim: a WGSL compiler and SIMT virtual GPU on the CPU.
+#[derive(Parser)]
+#[command(name = "wgsim", version, about)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a compute shader and print its storage buffers.
+    Compute(ComputeArgs),
+    /// Print the bytecode of an entry point beside its WGSL source.
+    Disasm(DisasmArgs),
+}
+
+#[derive(Args)]
+struct ShaderArgs {
+    /// The WGSL file.
+    shader: PathBuf,
+    /// The entry point (needed when the shader has several).
+    #[arg(long)]
+    entry: Option<String>,
+    /// Pipeline-overridable constant: NAME=VALUE (repeatable).
+    #[arg(long = "override", value_name = "NAME=VALUE")]
+    overrides: Vec<String>,
+}
+
+#[derive(Args)]
+struct ComputeArgs {
+    #[command(flatten)]
+    shader: ShaderArgs,
+    /// Workgroups to dispatch: X[,Y[,Z]].
+    #[arg(long, value_name = "X[,Y[,Z]]")]
+    dispatch: String,
+    /// A storage buffer: G:B:SIZE (zero-filled, SIZE bytes) or G:B=FILE (its bytes).
+    #[arg(long = "buffer", value_name = "G:B:SIZE|G:B=FILE")]
+    buffers: Vec<String>,
+    /// A uniform buffer filled from a file: G:B=FILE.
+    #[arg(long = "uniform", value_name = "G:B=FILE")]
+    uniforms: Vec<String>,
+    /// Lanes per warp: 1, 2, 4, 8, 16, 32 or 64.
+    #[arg(long, default_value_t = 32)]
+    warp_size: usize,
+    /// Instruction budget per warp (stops endless loops).
+    #[arg(long)]
+    budget: Option<u64>,
+    /// Print execution statistics (to stderr, or in the JSON).
+    #[arg(long)]
+    stats: bool,
+    /// Print one JSON object with every buffer's words and the statistics.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct DisasmArgs {
+    #[command(flatten)]
+    shader: ShaderArgs,
+}
+
+pub fn run() -> Result<ExitCode, String> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Compute(args) => compute_cmd(args),
+        Command::Disasm(args) => {
+            let (module, program) = load(&args.shader)?;
+            print!("{}", wgsim_vm::disasm::disassemble(&program, Some(module.source())));
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn load(args: &ShaderArgs) -> Result<(ShaderModule, Program), String> {
+    let path = &args.shader;
+    let source = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read shader {}: {e}", path.display()))?;
+    let module = ShaderModule::parse(&path.display().to_string(), &source)
+        .map_err(|d| d.to_string())?;
+    let mut options = CompileOptions::default();
+    for o in &args.overrides {
+        let (name, value) = o
+            .split_once('=')
+            .ok_or_else(|| format!("--override {o}: expected NAME=VALUE"))?;
+        let v = parse_number(value)
+            .ok_or_else(|| format!("--override {o}: `{value}` is not a number or bool"))?;
+        options.overrides.insert(name.to_string(), v);
+    }
+    let program = compile(&module, args.entry.as_deref(), &options).map_err(|d| d.to_string())?;
+    Ok((module, program))
+}
+
+fn parse_number(s: &str) -> Option<f64> {
+    match s {
+        "true" => Some(1.0),
+        "false" => Some(0.0),
+        _ => s.parse().ok(),
+    }
+}
+
+/// `G:B` of a binding argument.
+fn parse_binding(arg: &str, flag: &str, text: &str) -> Result<(u32, u32), String> {
+    let (g, b) = text
+        .split_once(':')
+        .ok_or_else(|| format!("{flag} {arg}: expected G:B (group and binding)"))?;
+    let num = |s: &str, what: &str| {
+        s.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{flag} {arg}: {what} `{s}` is not a non-negative integer"))
+    };
+    Ok((num(g, "group")?, num(b, "binding")?))
+}
+
+fn parse_buffer(arg: &str, flag: &str, allow_size: bool) -> Result<Buffer, String> {
+    if let Some((binding, file)) = arg.split_once('=') {
+        let (g, b) = parse_binding(arg, flag, binding)?;
+        let data =
+            std::fs::read(file).map_err(|e| format!("{flag} {arg}: cannot read {file}: {e}"))?;
+        return Ok(Buffer { group: g, binding: b, data });
+    }
+    if !allow_size {
+        return Err(format!("{flag} {arg}: expected G:B=FILE"));
+    }
+    let mut parts = arg.rsplitn(2, ':');
+    let size = parts.next().unwrap_or_default();
+    let binding = parts
+        .next()
+        .ok_or_else(|| format!("{flag} {arg}: expected G:B:SIZE or G:B=FILE"))?;
+    let (g, b) = parse_binding(arg, flag, binding)?;
+    let size: usize = size
+        .parse()
+        .map_err(|_| format!("{flag} {arg}: size `{size}` is not a byte count"))?;
+    if size > 1 << 32 {
+        return Err(format!("{flag} {arg}: {size} bytes is more than the 4 GiB wgsim allows"));
+    }
+    Ok(Buffer::zeroed(g, b, size))
+}
+
+fn parse_dispatch(text: &str) -> Result<[u32; 3], String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    if parts.is_empty() || parts.len() > 3 {
+        return Err(format!("--dispatch {text}: expected X[,Y[,Z]]"));
+    }
+    let mut out = [1u32; 3];
+    for (i, p) in parts.iter().enumerate() {
+        out[i] = p
+            .trim()
+            .parse()
+            .map_err(|_| format!("--dispatch {text}: `{p}` is not a workgroup count"))?;
+    }
+    Ok(out)
+}
+
+fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
+    if !WIDTHS.contains(&args.warp_size) {
+        return Err(format!("--warp-size {}: must be one of {WIDTHS:?}", args.warp_size));
+    }
+    let groups = parse_dispatch(&args.dispatch)?;
+    let mut buffers = Vec::new();
+    for b in &args.buffers {
+        buffers.push(parse_buffer(b, "--buffer", true)?);
+    }
+    for u in &args.uniforms {
+        buffers.push(parse_buffer(u, "--uniform", false)?);
+    }
+    let mut seen = HashMap::new();
+    for b in &buffers {
+        if seen.insert((b.group, b.binding), ()).is_some() {
+            return Err(format!("@group({}) @binding({}) is bound twice", b.group, b.binding));
+        }
+    }
+    let (module, program) = load(&args.shader)?;
+    let options = ComputeOptions {
+        warp_size: args.warp_size,
+        budget: args.budget.unwrap_or(ComputeOptions::default().budget),
+        profile: args.stats,
+    };
+    let report = dispatch(&program, &mut buffers, groups, &options).map_err(|e| e.to_string())?;
+
+    // Print the buffers in the order the shader declares them.
+    let mut shown = Vec::new();
+    for slot in &program.memories {
+        if let (MemoryKind::Storage { .. } | MemoryKind::Uniform, Some((g, b))) =
+            (slot.kind, slot.binding)
+        {
+            if let Some(buf) = buffers.iter().find(|x| x.group == g && x.binding == b) {
+                shown.push((slot, buf));
+            }
+        }
+    }
+    if args.json {
+        let bufs: Vec<serde_json::Value> = shown
+            .iter()
+            .map(|(slot, buf)| {
+                serde_json::json!({
+                    "group": buf.group,
+                    "binding": buf.binding,
+                    "name": slot.name,
+                    "type": slot.type_name,
+                    "u32": buf.words(),
+                })
+            })
+            .collect();
+        let mut out = serde_json::json!({ "buffers": bufs });
+        if args.stats {
+            out["stats"] = stats_json(&program, &report);
+        }
+        println!("{out}");
+    } else {
+        for (slot, buf) in &shown {
+            if !matches!(slot.kind, MemoryKind::Storage { read_only: false }) {
+                continue;
+            }
+            println!(
+                "@group({}) @binding({}) {}: {} ({} bytes)",
+                buf.group,
+                buf.binding,
+                slot.name,
+                slot.type_name,
+                buf.data.len()
+            );
+            print!("{}", format_words(&buf.words(), &slot.type_name));
+        }
+        if args.stats {
+            eprint!("{}", stats_text(&program, module.source(), &report));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Words eight to a line, as floats when the type is made of `f32`s,
+/// as signed integers for `i32`s, else as unsigned integers.
+fn format_words(words: &[u32], type_name: &str) -> String {
+    let floats = type_name.contains("f32");
+    let signed = !floats && type_name.contains("i32");
+    let mut out = String::new();
+    for (row, chunk) in words.chunks(8).enumerate() {
+        let _ = write!(out, "  [{:>5}]", row * 8);
+        for &w in chunk {
+            if floats {
+                let _ = write!(out, " {:>12}", format!("{}", f32::from_bits(w)));
+            } else if signed {
+                let _ = write!(out, " {:>11}", w as i32);
+            } else {
+                let _ = write!(out, " {w:>10}");
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn stats_text(program: &Program, source: &str, r: &ComputeReport) -> String {
+    let s = &r.stats;
+    let mut out = String::new();
+    let secs = r.elapsed.as_secs_f64();
+    let _ = writeln!(out, "stats: entry point `{}`, warp size {}", program.entry, s.width);
+    let _ = writeln!(
+        out,
+        "  {} invocations in {} workgroups, {} warps, {:.3} ms ({:.2} M invocations/s)",
+        r.invocations,
+        r.workgroups,
+        s.warps,
+        secs * 1e3,
+        r.invocations as f64 / secs.max(1e-9) / 1e6
+    );
+    let _ = writeln!(
+        out,
+        "  {} instructions issued, {} active lane-instructions, SIMD efficiency {:.1}%",
+        s.issued,
+        s.active_lanes,
+        100.0 * s.simd_efficiency()
+    );
+    let branches: u64 = s.sites.iter().map(|b| b.executed).sum();
+    let _ = writeln!(
+        out,
+        "  {branches} branches executed, {} divergent",
+        s.divergent_branches
+    );
+    let lines: Vec<&str> = source.lines().collect();
+    // Hot lines: instructions issued per source line, with the lanes active.
+    let mut per_line: std::collections::BTreeMap<u32, (u64, u64)> = Default::default();
+    for (pc, &(issued, active)) in s.profile.iter().enumerate() {
+        let line = program.debug.locs.get(pc).map_or(0, |l| l.line);
+        let e = per_line.entry(line).or_default();
+        e.0 += issued;
+        e.1 += active;
+    }
+    let mut hot: Vec<_> = per_line.into_iter().filter(|(_, (i, _))| *i > 0).collect();
+    hot.sort_by(|a, b| b.1 .0.cmp(&a.1 .0).then(a.0.cmp(&b.0)));
+    if !hot.is_empty() {
+        let _ = writeln!(out, "  hottest lines (instructions issued, SIMD efficiency):");
+    }
+    for (line, (issued, active)) in hot.iter().take(8) {
+        let text = lines.get((*line as usize).wrapping_sub(1)).map(|t| t.trim()).unwrap_or("");
+        let _ = writeln!(
+            out,
+            "    line {line:>4} {:>5.1}% of issued, {:>5.1}% efficient   {text}",
+            100.0 * *issued as f64 / s.issued.max(1) as f64,
+            100.0 * *active as f64 / (*issued as f64 * s.width.max(1) as f64),
+        );
+    }
+    if s.sites.iter().any(|b| b.executed > 0) {
+        let _ = writeln!(out, "  branch sites:");
+    }
+    for (pc, site) in s.sites.iter().enumerate() {
+        if site.executed == 0 {
+            continue;
+        }
+        let loc = program.debug.locs.get(pc).copied().unwrap_or_default();
+        let kind = match program.code[pc] {
+            Op::If { .. } => "if",
+            Op::Case { .. } => "case",
+            Op::BreakIf { .. } => "break if",
+            _ => "branch",
+        };
+        let text = lines.get((loc.line as usize).wrapping_sub(1)).map(|t| t.trim()).unwrap_or("");
+        let _ = writeln!(
+            out,
+            "    line {:>4} {kind:<8} executed {:>9}, divergent {:>9} ({:>5.1}%), lanes taken {:>5.1}%   {text}",
+            loc.line,
+            site.executed,
+            site.divergent,
+            100.0 * site.divergent as f64 / site.executed as f64,
+            100.0 * site.lanes_taken as f64 / site.lanes_in.max(1) as f64,
+        );
+    }
+    out
+}
+
+fn stats_json(program: &Program, r: &ComputeReport) -> serde_json::Value {
+    let s = &r.stats;
+    let sites: Vec<serde_json::Value> = s
+        .sites
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.executed > 0)
+        .map(|(pc, b)| {
+            let loc = program.debug.locs.get(pc).copied().unwrap_or_default();
+            serde_json::json!({
+                "pc": pc, "line": loc.line, "executed": b.executed, "divergent": b.divergent,
+                "lanes_in": b.lanes_in, "lanes_taken": b.lanes_taken,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "warp_size": s.width,
+        "invocations": r.invocations,
+        "workgroups": r.workgroups,
+        "warps": s.warps,
+        "issued": s.issued,
+        "active_lane_instructions": s.active_lanes,
+        "simd_efficiency": s.simd_efficiency(),
+        "divergent_branches": s.divergent_branches,
+        "branch_sites": sites,
+        "elapsed_ms": r.elapsed.as_secs_f64() * 1e3,
+    })
+}
+

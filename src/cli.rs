@@ -77,7 +77,10 @@ pub fn run() -> Result<ExitCode, String> {
         Command::Compute(args) => compute_cmd(args),
         Command::Disasm(args) => {
             let (module, program) = load(&args.shader)?;
-            print!("{}", wgsim_vm::disasm::disassemble(&program, Some(module.source())));
+            print!(
+                "{}",
+                wgsim_vm::disasm::disassemble(&program, Some(module.source()))
+            );
             Ok(ExitCode::SUCCESS)
         }
     }
@@ -87,8 +90,8 @@ fn load(args: &ShaderArgs) -> Result<(ShaderModule, Program), String> {
     let path = &args.shader;
     let source = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read shader {}: {e}", path.display()))?;
-    let module = ShaderModule::parse(&path.display().to_string(), &source)
-        .map_err(|d| d.to_string())?;
+    let module =
+        ShaderModule::parse(&path.display().to_string(), &source).map_err(|d| d.to_string())?;
     let mut options = CompileOptions::default();
     for o in &args.overrides {
         let (name, value) = o
@@ -128,7 +131,11 @@ fn parse_buffer(arg: &str, flag: &str, allow_size: bool) -> Result<Buffer, Strin
         let (g, b) = parse_binding(arg, flag, binding)?;
         let data =
             std::fs::read(file).map_err(|e| format!("{flag} {arg}: cannot read {file}: {e}"))?;
-        return Ok(Buffer { group: g, binding: b, data });
+        return Ok(Buffer {
+            group: g,
+            binding: b,
+            data,
+        });
     }
     if !allow_size {
         return Err(format!("{flag} {arg}: expected G:B=FILE"));
@@ -143,7 +150,9 @@ fn parse_buffer(arg: &str, flag: &str, allow_size: bool) -> Result<Buffer, Strin
         .parse()
         .map_err(|_| format!("{flag} {arg}: size `{size}` is not a byte count"))?;
     if size > 1 << 32 {
-        return Err(format!("{flag} {arg}: {size} bytes is more than the 4 GiB wgsim allows"));
+        return Err(format!(
+            "{flag} {arg}: {size} bytes is more than the 4 GiB wgsim allows"
+        ));
     }
     Ok(Buffer::zeroed(g, b, size))
 }
@@ -165,7 +174,10 @@ fn parse_dispatch(text: &str) -> Result<[u32; 3], String> {
 
 fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
     if !WIDTHS.contains(&args.warp_size) {
-        return Err(format!("--warp-size {}: must be one of {WIDTHS:?}", args.warp_size));
+        return Err(format!(
+            "--warp-size {}: must be one of {WIDTHS:?}",
+            args.warp_size
+        ));
     }
     let groups = parse_dispatch(&args.dispatch)?;
     let mut buffers = Vec::new();
@@ -178,7 +190,10 @@ fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
     let mut seen = HashMap::new();
     for b in &buffers {
         if seen.insert((b.group, b.binding), ()).is_some() {
-            return Err(format!("@group({}) @binding({}) is bound twice", b.group, b.binding));
+            return Err(format!(
+                "@group({}) @binding({}) is bound twice",
+                b.group, b.binding
+            ));
         }
     }
     let (module, program) = load(&args.shader)?;
@@ -266,7 +281,11 @@ fn stats_text(program: &Program, source: &str, r: &ComputeReport) -> String {
     let s = &r.stats;
     let mut out = String::new();
     let secs = r.elapsed.as_secs_f64();
-    let _ = writeln!(out, "stats: entry point `{}`, warp size {}", program.entry, s.width);
+    let _ = writeln!(
+        out,
+        "stats: entry point `{}`, warp size {}",
+        program.entry, s.width
+    );
     let _ = writeln!(
         out,
         "  {} invocations in {} workgroups, {} warps, {:.3} ms ({:.2} M invocations/s)",
@@ -301,10 +320,16 @@ fn stats_text(program: &Program, source: &str, r: &ComputeReport) -> String {
     let mut hot: Vec<_> = per_line.into_iter().filter(|(_, (i, _))| *i > 0).collect();
     hot.sort_by(|a, b| b.1 .0.cmp(&a.1 .0).then(a.0.cmp(&b.0)));
     if !hot.is_empty() {
-        let _ = writeln!(out, "  hottest lines (instructions issued, SIMD efficiency):");
+        let _ = writeln!(
+            out,
+            "  hottest lines (instructions issued, SIMD efficiency):"
+        );
     }
     for (line, (issued, active)) in hot.iter().take(8) {
-        let text = lines.get((*line as usize).wrapping_sub(1)).map(|t| t.trim()).unwrap_or("");
+        let text = lines
+            .get((*line as usize).wrapping_sub(1))
+            .map(|t| t.trim())
+            .unwrap_or("");
         let _ = writeln!(
             out,
             "    line {line:>4} {:>5.1}% of issued, {:>5.1}% efficient   {text}",
@@ -326,7 +351,10 @@ fn stats_text(program: &Program, source: &str, r: &ComputeReport) -> String {
             Op::BreakIf { .. } => "break if",
             _ => "branch",
         };
-        let text = lines.get((loc.line as usize).wrapping_sub(1)).map(|t| t.trim()).unwrap_or("");
+        let text = lines
+            .get((loc.line as usize).wrapping_sub(1))
+            .map(|t| t.trim())
+            .unwrap_or("");
         let _ = writeln!(
             out,
             "    line {:>4} {kind:<8} executed {:>9}, divergent {:>9} ({:>5.1}%), lanes taken {:>5.1}%   {text}",
@@ -368,4 +396,3 @@ fn stats_json(program: &Program, r: &ComputeReport) -> serde_json::Value {
         "elapsed_ms": r.elapsed.as_secs_f64() * 1e3,
     })
 }
-

@@ -38,12 +38,24 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {\n\
 #[test]
 fn compute_json_prints_every_word() {
     let shader = scratch("squares.wgsl", SQUARES);
-    let o = wgsim(&["compute", shader.to_str().unwrap(), "--dispatch", "2", "--buffer", "0:0:32", "--json", "--stats"]);
+    let o = wgsim(&[
+        "compute",
+        shader.to_str().unwrap(),
+        "--dispatch",
+        "2",
+        "--buffer",
+        "0:0:32",
+        "--json",
+        "--stats",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["buffers"][0]["group"], 0);
     assert_eq!(v["buffers"][0]["binding"], 0);
-    assert_eq!(v["buffers"][0]["u32"], serde_json::json!([0, 1, 4, 9, 16, 25, 36, 49]));
+    assert_eq!(
+        v["buffers"][0]["u32"],
+        serde_json::json!([0, 1, 4, 9, 16, 25, 36, 49])
+    );
     assert_eq!(v["stats"]["invocations"], 8);
     assert_eq!(v["stats"]["warp_size"], 32);
 }
@@ -55,21 +67,42 @@ fn compute_reads_buffers_from_files_and_prints_text() {
         "@group(0) @binding(0) var<storage, read_write> v: array<f32>;\n\
          @compute @workgroup_size(2) fn main(@builtin(global_invocation_id) id: vec3<u32>) { v[id.x] *= 2.0; }\n",
     );
-    let data: Vec<u8> = [1.5f32, -3.0].iter().flat_map(|f| f.to_le_bytes()).collect();
+    let data: Vec<u8> = [1.5f32, -3.0]
+        .iter()
+        .flat_map(|f| f.to_le_bytes())
+        .collect();
     let file = scratch("double.bin", "");
     std::fs::write(&file, data).unwrap();
     let binding = format!("0:0={}", file.display());
-    let o = wgsim(&["compute", shader.to_str().unwrap(), "--dispatch", "1", "--buffer", &binding, "--warp-size", "1"]);
+    let o = wgsim(&[
+        "compute",
+        shader.to_str().unwrap(),
+        "--dispatch",
+        "1",
+        "--buffer",
+        &binding,
+        "--warp-size",
+        "1",
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    assert!(out.contains("@group(0) @binding(0) v: array<f32> (8 bytes)"), "{out}");
+    assert!(
+        out.contains("@group(0) @binding(0) v: array<f32> (8 bytes)"),
+        "{out}"
+    );
     assert!(out.contains(" 3 ") && out.contains("-6"), "{out}");
 }
 
 #[test]
 fn stats_show_divergence_per_branch() {
     let o = wgsim(&[
-        "compute", "shaders/compute/mandelbrot.wgsl", "--dispatch", "4,4", "--buffer", "0:0:262144", "--stats",
+        "compute",
+        "shaders/compute/mandelbrot.wgsl",
+        "--dispatch",
+        "4,4",
+        "--buffer",
+        "0:0:262144",
+        "--stats",
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
@@ -91,7 +124,10 @@ fn missing_binding_names_group_binding_and_type() {
 
 #[test]
 fn wgsl_errors_show_file_line_and_excerpt() {
-    let shader = scratch("broken.wgsl", "@compute @workgroup_size(1)\nfn main() {\n    let x: u32 = 1.5;\n}\n");
+    let shader = scratch(
+        "broken.wgsl",
+        "@compute @workgroup_size(1)\nfn main() {\n    let x: u32 = 1.5;\n}\n",
+    );
     let o = wgsim(&["compute", shader.to_str().unwrap(), "--dispatch", "1"]);
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
@@ -105,11 +141,33 @@ fn bad_arguments_get_one_line_errors() {
     let s = shader.to_str().unwrap();
     let cases: [(&[&str], &str); 6] = [
         (&["compute", s, "--dispatch", "x"], "--dispatch x"),
-        (&["compute", s, "--dispatch", "1", "--buffer", "0:0"], "--buffer 0:0"),
-        (&["compute", s, "--dispatch", "1", "--buffer", "0:0:abc"], "size `abc`"),
-        (&["compute", s, "--dispatch", "1", "--buffer", "0:0=/nonexistent/file"], "cannot read"),
-        (&["compute", s, "--dispatch", "1", "--warp-size", "3"], "--warp-size 3"),
-        (&["compute", "/nonexistent.wgsl", "--dispatch", "1"], "cannot read shader"),
+        (
+            &["compute", s, "--dispatch", "1", "--buffer", "0:0"],
+            "--buffer 0:0",
+        ),
+        (
+            &["compute", s, "--dispatch", "1", "--buffer", "0:0:abc"],
+            "size `abc`",
+        ),
+        (
+            &[
+                "compute",
+                s,
+                "--dispatch",
+                "1",
+                "--buffer",
+                "0:0=/nonexistent/file",
+            ],
+            "cannot read",
+        ),
+        (
+            &["compute", s, "--dispatch", "1", "--warp-size", "3"],
+            "--warp-size 3",
+        ),
+        (
+            &["compute", "/nonexistent.wgsl", "--dispatch", "1"],
+            "cannot read shader",
+        ),
     ];
     for (args, want) in cases {
         let o = wgsim(args);
@@ -131,7 +189,16 @@ fn endless_loop_error_names_the_line() {
          \x20   loop { i += 1u; }\n\
          }\n",
     );
-    let o = wgsim(&["compute", shader.to_str().unwrap(), "--dispatch", "1", "--buffer", "0:0:4", "--budget", "10000"]);
+    let o = wgsim(&[
+        "compute",
+        shader.to_str().unwrap(),
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:4",
+        "--budget",
+        "10000",
+    ]);
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
     assert!(err.contains("spin.wgsl:5:"), "{err}");
@@ -144,7 +211,10 @@ fn disasm_prints_source_lines_beside_instructions() {
     let o = wgsim(&["disasm", "shaders/compute/mandelbrot.wgsl"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = stdout(&o);
-    assert!(out.contains("break if n >= MAX_ITER || dot(z, z) > 4.0;"), "{out}");
+    assert!(
+        out.contains("break if n >= MAX_ITER || dot(z, z) > 4.0;"),
+        "{out}"
+    );
     assert!(out.contains("break_if r"), "{out}");
     assert!(out.contains("end_loop"), "{out}");
 }

@@ -57,7 +57,13 @@ impl E {
             E::Lit(Ty::I32, v) => format!("(i32({}) + zi)", *v as i32),
             E::Lit(Ty::U32, v) => format!("({v}u + zu)"),
             E::Lit(Ty::F32, v) => format!("bitcast<f32>({v}u + zu)"),
-            E::Lit(Ty::Bool, v) => if *v != 0 { "(zu == 0u)".into() } else { "(zu != 0u)".into() },
+            E::Lit(Ty::Bool, v) => {
+                if *v != 0 {
+                    "(zu == 0u)".into()
+                } else {
+                    "(zu != 0u)".into()
+                }
+            }
             E::Bin(op, _, a, b) if op.chars().all(|c| c.is_alphabetic()) => {
                 format!("{op}({}, {})", a.text(), b.text())
             }
@@ -101,13 +107,33 @@ fn eval(e: &E, input: &[u32; 8]) -> u32 {
                 ("-", _) => x.wrapping_sub(y),
                 ("*", _) => x.wrapping_mul(y),
                 ("/", Ty::I32) => {
-                    if yi == 0 || (xi == i32::MIN && yi == -1) { x } else { (xi / yi) as u32 }
+                    if yi == 0 || (xi == i32::MIN && yi == -1) {
+                        x
+                    } else {
+                        (xi / yi) as u32
+                    }
                 }
                 ("%", Ty::I32) => {
-                    if yi == 0 || (xi == i32::MIN && yi == -1) { 0 } else { (xi % yi) as u32 }
+                    if yi == 0 || (xi == i32::MIN && yi == -1) {
+                        0
+                    } else {
+                        (xi % yi) as u32
+                    }
                 }
-                ("/", _) => if y == 0 { x } else { x / y },
-                ("%", _) => if y == 0 { 0 } else { x % y },
+                ("/", _) => {
+                    if y == 0 {
+                        x
+                    } else {
+                        x / y
+                    }
+                }
+                ("%", _) => {
+                    if y == 0 {
+                        0
+                    } else {
+                        x % y
+                    }
+                }
                 ("&", _) => x & y,
                 ("|", _) => x | y,
                 ("^", _) => x ^ y,
@@ -150,23 +176,53 @@ fn eval(e: &E, input: &[u32; 8]) -> u32 {
                 ("reverseBits", ..) => x.reverse_bits(),
                 ("countLeadingZeros", ..) => x.leading_zeros(),
                 ("countTrailingZeros", ..) => x.trailing_zeros(),
-                ("firstTrailingBit", ..) => if x == 0 { !0 } else { x.trailing_zeros() },
-                ("firstLeadingBit", Ty::U32, _) => if x == 0 { !0 } else { 31 - x.leading_zeros() },
+                ("firstTrailingBit", ..) => {
+                    if x == 0 {
+                        !0
+                    } else {
+                        x.trailing_zeros()
+                    }
+                }
+                ("firstLeadingBit", Ty::U32, _) => {
+                    if x == 0 {
+                        !0
+                    } else {
+                        31 - x.leading_zeros()
+                    }
+                }
                 ("firstLeadingBit", Ty::I32, _) => {
                     let y = if (x as i32) < 0 { !x } else { x };
-                    if y == 0 { !0 } else { 31 - y.leading_zeros() }
+                    if y == 0 {
+                        !0
+                    } else {
+                        31 - y.leading_zeros()
+                    }
                 }
                 ("conv", Ty::F32, Ty::I32) => {
                     let v = fl(x);
-                    if v.is_nan() { 0 } else { v.clamp(-2147483648.0, 2147483520.0) as i32 as u32 }
+                    if v.is_nan() {
+                        0
+                    } else {
+                        v.clamp(-2147483648.0, 2147483520.0) as i32 as u32
+                    }
                 }
                 ("conv", Ty::F32, Ty::U32) => {
                     let v = fl(x);
-                    if v.is_nan() { 0 } else { v.clamp(0.0, 4294967040.0) as u32 }
+                    if v.is_nan() {
+                        0
+                    } else {
+                        v.clamp(0.0, 4294967040.0) as u32
+                    }
                 }
                 ("conv", Ty::I32, Ty::F32) => (x as i32 as f32).to_bits(),
                 ("conv", Ty::U32, Ty::F32) => (x as f32).to_bits(),
-                ("conv", Ty::Bool, Ty::F32) => if x != 0 { 1.0f32.to_bits() } else { 0 },
+                ("conv", Ty::Bool, Ty::F32) => {
+                    if x != 0 {
+                        1.0f32.to_bits()
+                    } else {
+                        0
+                    }
+                }
                 ("conv", Ty::Bool, _) => x,
                 ("conv", _, Ty::Bool) if at == Ty::F32 => (fl(x) != 0.0) as u32,
                 ("conv", _, Ty::Bool) => (x != 0) as u32,
@@ -175,7 +231,11 @@ fn eval(e: &E, input: &[u32; 8]) -> u32 {
             }
         }
         E::Select(_, c, t, f) => {
-            if eval(c, input) != 0 { eval(t, input) } else { eval(f, input) }
+            if eval(c, input) != 0 {
+                eval(t, input)
+            } else {
+                eval(f, input)
+            }
         }
         E::Call3(f, t, a, b, c) => {
             let (x, y, z) = (eval(a, input), eval(b, input), eval(c, input));
@@ -248,14 +308,26 @@ fn expr(t: Ty, depth: u32) -> BoxedStrategy<E> {
     match t {
         Ty::I32 | Ty::U32 => {
             let other = if t == Ty::I32 { Ty::U32 } else { Ty::I32 };
-            choices.push(bin(vec!["+", "-", "*", "/", "%", "&", "|", "^", "min", "max"], t, t));
+            choices.push(bin(
+                vec!["+", "-", "*", "/", "%", "&", "|", "^", "min", "max"],
+                t,
+                t,
+            ));
             choices.push(
                 (prop::sample::select(vec!["<<", ">>"]), sub(t), sub(Ty::U32))
                     .prop_map(move |(op, a, b)| E::Bin(op, t, a.into(), b.into()))
                     .boxed(),
             );
-            let mut unary = vec!["~", "abs", "countOneBits", "reverseBits", "firstLeadingBit",
-                                 "firstTrailingBit", "countLeadingZeros", "countTrailingZeros"];
+            let mut unary = vec![
+                "~",
+                "abs",
+                "countOneBits",
+                "reverseBits",
+                "firstLeadingBit",
+                "firstTrailingBit",
+                "countLeadingZeros",
+                "countTrailingZeros",
+            ];
             if t == Ty::I32 {
                 unary.push("-"); // WGSL has no unary minus for u32
             }
@@ -278,7 +350,11 @@ fn expr(t: Ty, depth: u32) -> BoxedStrategy<E> {
         }
         Ty::F32 => {
             choices.push(bin(vec!["+", "-", "*", "/", "min", "max"], t, t));
-            choices.push(un(vec!["-", "abs", "floor", "ceil", "trunc", "round", "sqrt"], t, t));
+            choices.push(un(
+                vec!["-", "abs", "floor", "ceil", "trunc", "round", "sqrt"],
+                t,
+                t,
+            ));
             choices.push(un(vec!["conv"], Ty::I32, t));
             choices.push(un(vec!["conv"], Ty::U32, t));
             choices.push(un(vec!["conv"], Ty::Bool, t));

@@ -40,7 +40,8 @@ fn words(kind: &str, values: &[&str], at: &str) -> Vec<u32> {
         .map(|v| {
             let parsed = match kind {
                 "u32" => v.parse::<u32>().ok().or_else(|| {
-                    v.strip_prefix("0x").and_then(|h| u32::from_str_radix(h, 16).ok())
+                    v.strip_prefix("0x")
+                        .and_then(|h| u32::from_str_radix(h, 16).ok())
                 }),
                 "i32" => v.parse::<i32>().ok().map(|x| x as u32),
                 "f32" => v.parse::<f32>().ok().map(f32::to_bits),
@@ -52,14 +53,21 @@ fn words(kind: &str, values: &[&str], at: &str) -> Vec<u32> {
 }
 
 fn binding(text: &str, at: &str) -> (u32, u32) {
-    let (g, b) = text.split_once(':').unwrap_or_else(|| panic!("{at}: expected G:B"));
+    let (g, b) = text
+        .split_once(':')
+        .unwrap_or_else(|| panic!("{at}: expected G:B"));
     (g.parse().unwrap(), b.parse().unwrap())
 }
 
 fn parse_spec(path: &Path, source: &str) -> Spec {
-    let mut spec = Spec { dispatch: [1, 1, 1], ..Spec::default() };
+    let mut spec = Spec {
+        dispatch: [1, 1, 1],
+        ..Spec::default()
+    };
     for (n, line) in source.lines().enumerate() {
-        let Some(d) = line.trim().strip_prefix("//!") else { continue };
+        let Some(d) = line.trim().strip_prefix("//!") else {
+            continue;
+        };
         let at = format!("{}:{}", path.display(), n + 1);
         let parts: Vec<&str> = d.split_whitespace().collect();
         match parts.as_slice() {
@@ -76,15 +84,22 @@ fn parse_spec(path: &Path, source: &str) -> Spec {
             ["budget", n] => spec.budget = Some(n.parse().unwrap()),
             ["buffer", gb, "size", size] => {
                 let (g, b) = binding(gb, &at);
-                spec.buffers.push(Buffer::zeroed(g, b, size.parse().unwrap()));
+                spec.buffers
+                    .push(Buffer::zeroed(g, b, size.parse().unwrap()));
             }
             ["buffer" | "uniform", gb, kind, values @ ..] => {
                 let (g, b) = binding(gb, &at);
-                spec.buffers.push(Buffer::from_u32(g, b, &words(kind, values, &at)));
+                spec.buffers
+                    .push(Buffer::from_u32(g, b, &words(kind, values, &at)));
             }
             ["expect", gb, kind, values @ ..] => {
                 let (g, b) = binding(gb, &at);
-                spec.expects.push((g, b, kind.to_string(), values.iter().map(|s| s.to_string()).collect()));
+                spec.expects.push((
+                    g,
+                    b,
+                    kind.to_string(),
+                    values.iter().map(|s| s.to_string()).collect(),
+                ));
             }
             ["error", text @ ..] => spec.error = Some(text.join(" ")),
             _ => panic!("{at}: unknown directive `{d}`"),
@@ -96,14 +111,23 @@ fn parse_spec(path: &Path, source: &str) -> Spec {
 fn ulp_distance(a: f32, b: f32) -> u64 {
     let key = |x: f32| {
         let i = x.to_bits() as i32;
-        if i < 0 { i64::from(i32::MIN) - i64::from(i) } else { i64::from(i) }
+        if i < 0 {
+            i64::from(i32::MIN) - i64::from(i)
+        } else {
+            i64::from(i)
+        }
     };
     (key(a) - key(b)).unsigned_abs()
 }
 
 fn check_expect(at: &str, buf: &Buffer, kind: &str, values: &[String]) {
     let got = buf.words();
-    assert!(got.len() >= values.len(), "{at}: buffer has {} words, expected {}", got.len(), values.len());
+    assert!(
+        got.len() >= values.len(),
+        "{at}: buffer has {} words, expected {}",
+        got.len(),
+        values.len()
+    );
     for (i, v) in values.iter().enumerate() {
         let g = got[i];
         let ok = match kind {
@@ -125,7 +149,11 @@ fn check_expect(at: &str, buf: &Buffer, kind: &str, values: &[String]) {
             "f32" => format!("{:?}", f32::from_bits(g)),
             _ => format!("{g}"),
         };
-        assert!(ok, "{at}: word {i} of @group({}) @binding({}): got {shown}, expected {v}", buf.group, buf.binding);
+        assert!(
+            ok,
+            "{at}: word {i} of @group({}) @binding({}): got {shown}, expected {v}",
+            buf.group, buf.binding
+        );
     }
 }
 
@@ -138,7 +166,10 @@ fn run_file(path: &Path) {
         .and_then(|m| compile(&m, spec.entry.as_deref(), &spec.options).map_err(|d| d.to_string()));
     let program = match (result, &spec.error) {
         (Err(message), Some(want)) => {
-            assert!(message.contains(want.as_str()), "{at}: error `{message}` lacks `{want}`");
+            assert!(
+                message.contains(want.as_str()),
+                "{at}: error `{message}` lacks `{want}`"
+            );
             return;
         }
         (Err(message), None) => panic!("{at}: {message}"),
@@ -147,7 +178,10 @@ fn run_file(path: &Path) {
     let mut reference: Option<Vec<Buffer>> = None;
     for &w in &WIDTHS {
         let mut buffers = spec.buffers.clone();
-        let mut options = ComputeOptions { warp_size: w, ..ComputeOptions::default() };
+        let mut options = ComputeOptions {
+            warp_size: w,
+            ..ComputeOptions::default()
+        };
         if let Some(b) = spec.budget {
             options.budget = b;
         }
@@ -155,7 +189,10 @@ fn run_file(path: &Path) {
         match (run, &spec.error) {
             (Err(e), Some(want)) => {
                 let message = e.to_string();
-                assert!(message.contains(want.as_str()), "{at} (warp {w}): error `{message}` lacks `{want}`");
+                assert!(
+                    message.contains(want.as_str()),
+                    "{at} (warp {w}): error `{message}` lacks `{want}`"
+                );
                 continue;
             }
             (Err(e), None) => panic!("{at} (warp {w}): {e}"),
@@ -166,12 +203,21 @@ fn run_file(path: &Path) {
             None => reference = Some(buffers.clone()),
             Some(r) => {
                 for (a, b) in r.iter().zip(&buffers) {
-                    assert_eq!(a.words(), b.words(), "{at}: warp {w} differs from warp 1 at @group({}) @binding({})", a.group, a.binding);
+                    assert_eq!(
+                        a.words(),
+                        b.words(),
+                        "{at}: warp {w} differs from warp 1 at @group({}) @binding({})",
+                        a.group,
+                        a.binding
+                    );
                 }
             }
         }
         for (g, b, kind, values) in &spec.expects {
-            let buf = buffers.iter().find(|x| x.group == *g && x.binding == *b).unwrap_or_else(|| panic!("{at}: no buffer {g}:{b}"));
+            let buf = buffers
+                .iter()
+                .find(|x| x.group == *g && x.binding == *b)
+                .unwrap_or_else(|| panic!("{at}: no buffer {g}:{b}"));
             check_expect(&format!("{at} (warp {w})"), buf, kind, values);
         }
     }
@@ -190,9 +236,18 @@ fn wgsl_file_tests() {
     let mut failures = Vec::new();
     for f in &files {
         if let Err(e) = std::panic::catch_unwind(|| run_file(f)) {
-            let msg = e.downcast_ref::<String>().cloned().or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()));
+            let msg = e
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()));
             failures.push(msg.unwrap_or_default());
         }
     }
-    assert!(failures.is_empty(), "{} of {} files failed:\n{}", failures.len(), files.len(), failures.join("\n"));
+    assert!(
+        failures.is_empty(),
+        "{} of {} files failed:\n{}",
+        failures.len(),
+        files.len(),
+        failures.join("\n")
+    );
 }

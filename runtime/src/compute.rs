@@ -22,13 +22,21 @@ pub struct Buffer {
 impl Buffer {
     /// A zero-filled buffer of `size` bytes.
     pub fn zeroed(group: u32, binding: u32, size: usize) -> Buffer {
-        Buffer { group, binding, data: vec![0; size] }
+        Buffer {
+            group,
+            binding,
+            data: vec![0; size],
+        }
     }
 
     /// A buffer holding `words` (little-endian).
     pub fn from_u32(group: u32, binding: u32, words: &[u32]) -> Buffer {
         let data = words.iter().flat_map(|w| w.to_le_bytes()).collect();
-        Buffer { group, binding, data }
+        Buffer {
+            group,
+            binding,
+            data,
+        }
     }
 
     /// The contents as little-endian 32-bit words (a trailing partial word is
@@ -58,7 +66,11 @@ pub struct ComputeOptions {
 
 impl Default for ComputeOptions {
     fn default() -> Self {
-        ComputeOptions { warp_size: 32, budget: DEFAULT_BUDGET, profile: false }
+        ComputeOptions {
+            warp_size: 32,
+            budget: DEFAULT_BUDGET,
+            profile: false,
+        }
     }
 }
 
@@ -97,7 +109,9 @@ pub fn dispatch(
                 backing.push(None);
             }
             (_, Some((g, b))) => {
-                let found = buffers.iter().position(|buf| buf.group == g && buf.binding == b);
+                let found = buffers
+                    .iter()
+                    .position(|buf| buf.group == g && buf.binding == b);
                 let Some(i) = found else {
                     return Err(RuntimeError::MissingBinding {
                         group: g,
@@ -132,8 +146,11 @@ pub fn dispatch(
         .collect::<Result<_, _>>()
         .map_err(trap)?;
     let mut shared = vec![0u8; workgroup_size];
-    let exec_options =
-        ExecOptions { budget: options.budget, step_limit: None, profile: options.profile };
+    let exec_options = ExecOptions {
+        budget: options.budget,
+        step_limit: None,
+        profile: options.profile,
+    };
 
     let mut report = ComputeReport::default();
     let [gx, gy, gz] = groups;
@@ -153,11 +170,9 @@ pub fn dispatch(
                             let value: [u32; 3] = match input.binding {
                                 IoBinding::BuiltIn(BuiltIn::LocalInvocationId) => local,
                                 IoBinding::BuiltIn(BuiltIn::LocalInvocationIndex) => [index, 0, 0],
-                                IoBinding::BuiltIn(BuiltIn::GlobalInvocationId) => [
-                                    wx * sx + local[0],
-                                    wy * sy + local[1],
-                                    wz * sz + local[2],
-                                ],
+                                IoBinding::BuiltIn(BuiltIn::GlobalInvocationId) => {
+                                    [wx * sx + local[0], wy * sy + local[1], wz * sz + local[2]]
+                                }
                                 IoBinding::BuiltIn(BuiltIn::WorkgroupId) => wg,
                                 IoBinding::BuiltIn(BuiltIn::NumWorkgroups) => groups,
                                 _ => {
@@ -174,17 +189,24 @@ pub fn dispatch(
                         }
                     }
                 }
-                run_workgroup(program, &mut warps, buffers, &backing, &mut shared, &exec_options)
-                    .map_err(|(k, e)| {
-                        let local_index = k * w + e.lane.unwrap_or(0);
-                        let local = local_index as u32;
-                        let id = [
-                            wx * sx + local % sx,
-                            wy * sy + (local / sx) % sy,
-                            wz * sz + local / (sx * sy),
-                        ];
-                        RuntimeError::from_trap(program, e, Some(id))
-                    })?;
+                run_workgroup(
+                    program,
+                    &mut warps,
+                    buffers,
+                    &backing,
+                    &mut shared,
+                    &exec_options,
+                )
+                .map_err(|(k, e)| {
+                    let local_index = k * w + e.lane.unwrap_or(0);
+                    let local = local_index as u32;
+                    let id = [
+                        wx * sx + local % sx,
+                        wy * sy + (local / sx) % sy,
+                        wz * sz + local / (sx * sy),
+                    ];
+                    RuntimeError::from_trap(program, e, Some(id))
+                })?;
                 report.workgroups += 1;
                 report.invocations += wg_invocations as u64;
             }
@@ -208,25 +230,30 @@ fn run_workgroup(
     options: &ExecOptions,
 ) -> Result<(), (usize, wgsim_vm::exec::Trap)> {
     let mut done = vec![false; warps.len()];
+    // Borrow each backing buffer once, in slot order.
+    let mut by_buffer: Vec<Option<&mut [u8]>> = buffers
+        .iter_mut()
+        .map(|b| Some(b.data.as_mut_slice()))
+        .collect();
+    let mut shared_slot = Some(shared);
+    let mut memories: Vec<&mut [u8]> = Vec::with_capacity(backing.len());
+    for b in backing {
+        let m = match b {
+            Some(i) => by_buffer[*i].take(),
+            None => shared_slot.take(),
+        };
+        memories.push(m.unwrap_or_default());
+    }
     loop {
-        // Borrow each backing buffer once, in slot order.
-        let mut by_buffer: Vec<Option<&mut [u8]>> =
-            buffers.iter_mut().map(|b| Some(b.data.as_mut_slice())).collect();
-        let mut shared_slot = Some(&mut *shared);
-        let mut memories: Vec<&mut [u8]> = Vec::with_capacity(backing.len());
-        for b in backing {
-            let m = match b {
-                Some(i) => by_buffer[*i].take(),
-                None => shared_slot.take(),
-            };
-            memories.push(m.unwrap_or_default());
-        }
         let mut all_done = true;
         for (k, warp) in warps.iter_mut().enumerate() {
             if done[k] {
                 continue;
             }
-            match warp.run(program, &mut memories, options).map_err(|e| (k, e))? {
+            match warp
+                .run(program, &mut memories, options)
+                .map_err(|e| (k, e))?
+            {
                 Status::Done => done[k] = true,
                 Status::Barrier | Status::Paused => all_done = false,
             }

@@ -263,10 +263,22 @@ pub enum Op {
     Select { dst: Reg, cond: Reg, t: Reg, f: Reg },
     /// Dynamic register indexing (arrays, vectors and matrices in registers):
     /// `dst[l] = reg(base + min(index[l], len - 1) * stride)[l]`.
-    LoadIdx { dst: Reg, base: Reg, index: Reg, stride: u32, len: u32 },
+    LoadIdx {
+        dst: Reg,
+        base: Reg,
+        index: Reg,
+        stride: u32,
+        len: u32,
+    },
     /// Dynamic register store, active lanes only:
     /// `reg(base + min(index[l], len - 1) * stride)[l] = src[l]`.
-    StoreIdx { base: Reg, index: Reg, stride: u32, len: u32, src: Reg },
+    StoreIdx {
+        base: Reg,
+        index: Reg,
+        stride: u32,
+        len: u32,
+        src: Reg,
+    },
 
     // ---- integer arithmetic (wrapping) -------------------------------------
     /// `dst = a + b` (mod 2^32).
@@ -318,9 +330,21 @@ pub enum Op {
     /// `extractBits(e, offset, count)` for `u32` (`signed == false`) or `i32`
     /// (sign-extending), with WGSL's clamping: `o = min(offset, 32)`,
     /// `c = min(count, 32 - o)`; `c == 0` gives `0`.
-    ExtractBits { dst: Reg, e: Reg, offset: Reg, count: Reg, signed: bool },
+    ExtractBits {
+        dst: Reg,
+        e: Reg,
+        offset: Reg,
+        count: Reg,
+        signed: bool,
+    },
     /// `insertBits(e, newbits, offset, count)` with the same clamping.
-    InsertBits { dst: Reg, e: Reg, newbits: Reg, offset: Reg, count: Reg },
+    InsertBits {
+        dst: Reg,
+        e: Reg,
+        newbits: Reg,
+        offset: Reg,
+        count: Reg,
+    },
 
     // ---- integer comparisons (bool results) --------------------------------
     /// `dst = a == b`.
@@ -390,21 +414,50 @@ pub enum Op {
 
     // ---- memory ------------------------------------------------------------
     /// `dst[l] = load32(mem, addr[l] + offset)`; `0` when out of bounds.
-    Load { dst: Reg, mem: Mem, addr: Reg, offset: u32 },
+    Load {
+        dst: Reg,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+    },
     /// `store32(mem, addr[l] + offset, src[l])` for active lanes in lane
     /// order; skipped when out of bounds.
-    Store { mem: Mem, addr: Reg, offset: u32, src: Reg },
+    Store {
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+        src: Reg,
+    },
     /// `arrayLength`: `dst = (size(mem) - offset) / stride`, `0` if the memory
     /// is smaller than `offset`.
-    ArrayLength { dst: Reg, mem: Mem, offset: u32, stride: u32 },
+    ArrayLength {
+        dst: Reg,
+        mem: Mem,
+        offset: u32,
+        stride: u32,
+    },
     /// Atomic read-modify-write on the 32-bit word at `addr[l] + offset`,
     /// for active lanes in lane order: `dst[l] = old; word = op(old, value[l])`.
     /// Out of bounds: no effect, `dst[l] = 0`.
-    Atomic { op: AtomicOp, dst: Reg, mem: Mem, addr: Reg, offset: u32, value: Reg },
+    Atomic {
+        op: AtomicOp,
+        dst: Reg,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+        value: Reg,
+    },
     /// `atomicCompareExchangeWeak`, active lanes in lane order:
     /// `dst[l] = old; dst+1[l] = (old == cmp[l]); if equal { word = value[l] }`.
     /// Never fails spuriously.
-    AtomicCmpXchg { dst: Reg, mem: Mem, addr: Reg, offset: u32, cmp: Reg, value: Reg },
+    AtomicCmpXchg {
+        dst: Reg,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+        cmp: Reg,
+        value: Reg,
+    },
     /// Wait until every warp of the workgroup reaches a barrier (the warp
     /// yields to the scheduler). Executed in uniform control flow only
     /// (naga's uniformity analysis enforces this).
@@ -435,7 +488,11 @@ pub enum Op {
     SwitchBegin,
     /// One case clause: `exec = (frame.parent & cond) | (fallthrough ? exec : 0)`;
     /// if empty jump to `next_pc` (the next `Case` or `SwitchEnd`).
-    Case { cond: Reg, fallthrough: bool, next_pc: Pc },
+    Case {
+        cond: Reg,
+        fallthrough: bool,
+        next_pc: Pc,
+    },
     /// `exec = frame.parent`; pop the `Switch` frame.
     SwitchEnd,
     /// `break`: the active lanes leave the innermost `Loop` or `Switch`.
@@ -660,11 +717,31 @@ impl Op {
         match self {
             Mov { dst, src } | MovMasked { dst, src } => vec![one(dst), one(src)],
             Select { dst, cond, t, f } => vec![one(dst), one(cond), one(t), one(f)],
-            LoadIdx { dst, base, index, stride, len } => {
-                vec![one(dst), one(index), (*base, (len.max(&1) - 1) * stride + 1)]
+            LoadIdx {
+                dst,
+                base,
+                index,
+                stride,
+                len,
+            } => {
+                vec![
+                    one(dst),
+                    one(index),
+                    (*base, (len.max(&1) - 1) * stride + 1),
+                ]
             }
-            StoreIdx { base, index, stride, len, src } => {
-                vec![one(src), one(index), (*base, (len.max(&1) - 1) * stride + 1)]
+            StoreIdx {
+                base,
+                index,
+                stride,
+                len,
+                src,
+            } => {
+                vec![
+                    one(src),
+                    one(index),
+                    (*base, (len.max(&1) - 1) * stride + 1),
+                ]
             }
             IAdd { dst, a, b }
             | ISub { dst, a, b }
@@ -714,10 +791,22 @@ impl Op {
             | S2F { dst, a }
             | U2F { dst, a } => vec![one(dst), one(a)],
             Fma { dst, a, b, c } => vec![one(dst), one(a), one(b), one(c)],
-            ExtractBits { dst, e, offset, count, .. } => {
+            ExtractBits {
+                dst,
+                e,
+                offset,
+                count,
+                ..
+            } => {
                 vec![one(dst), one(e), one(offset), one(count)]
             }
-            InsertBits { dst, e, newbits, offset, count } => {
+            InsertBits {
+                dst,
+                e,
+                newbits,
+                offset,
+                count,
+            } => {
                 vec![one(dst), one(e), one(newbits), one(offset), one(count)]
             }
             Pack { f, dst, src } => vec![one(dst), (*src, f.components())],
@@ -725,8 +814,16 @@ impl Op {
             Load { dst, addr, .. } => vec![one(dst), one(addr)],
             Store { addr, src, .. } => vec![one(addr), one(src)],
             ArrayLength { dst, .. } => vec![one(dst)],
-            Atomic { dst, addr, value, .. } => vec![one(dst), one(addr), one(value)],
-            AtomicCmpXchg { dst, addr, cmp, value, .. } => {
+            Atomic {
+                dst, addr, value, ..
+            } => vec![one(dst), one(addr), one(value)],
+            AtomicCmpXchg {
+                dst,
+                addr,
+                cmp,
+                value,
+                ..
+            } => {
                 vec![(*dst, 2), one(addr), one(cmp), one(value)]
             }
             If { cond, .. } | BreakIf { cond } | Case { cond, .. } => vec![one(cond)],
@@ -779,7 +876,10 @@ impl Op {
 impl Program {
     /// Check the structural invariants listed in the module documentation.
     pub fn verify(&self) -> Result<(), VerifyError> {
-        let err = |pc: usize, message: String| VerifyError { pc: pc as Pc, message };
+        let err = |pc: usize, message: String| VerifyError {
+            pc: pc as Pc,
+            message,
+        };
         if self.code.last() != Some(&Op::End) {
             return Err(err(self.code.len(), "code does not end with End".into()));
         }
@@ -789,7 +889,10 @@ impl Program {
         let n = self.num_regs;
         let check_reg = |pc: usize, (r, count): (Reg, u32)| {
             if r.0.checked_add(count).is_none_or(|end| end > n) {
-                Err(err(pc, format!("register {r} (+{count}) out of range ({n} registers)")))
+                Err(err(
+                    pc,
+                    format!("register {r} (+{count}) out of range ({n} registers)"),
+                ))
             } else {
                 Ok(())
             }
@@ -835,9 +938,7 @@ impl Program {
                 Op::Case { .. } if nest.last() != Some(&"switch") => {
                     return Err(err(pc, "Case outside switch".into()))
                 }
-                Op::LoopContinuing { .. } | Op::BreakIf { .. }
-                    if nest.last() != Some(&"loop") =>
-                {
+                Op::LoopContinuing { .. } | Op::BreakIf { .. } if nest.last() != Some(&"loop") => {
                     return Err(err(pc, format!("{op:?} outside loop")))
                 }
                 Op::EndIf | Op::LoopEnd { .. } | Op::SwitchEnd | Op::CallEnd => {
@@ -855,7 +956,10 @@ impl Program {
             }
         }
         if !nest.is_empty() {
-            return Err(err(self.code.len(), format!("unclosed constructs: {nest:?}")));
+            return Err(err(
+                self.code.len(),
+                format!("unclosed constructs: {nest:?}"),
+            ));
         }
         Ok(())
     }

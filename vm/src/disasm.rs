@@ -11,10 +11,22 @@ impl fmt::Display for Op {
             Mov { dst, src } => write!(f, "mov {dst}, {src}"),
             MovMasked { dst, src } => write!(f, "mov.masked {dst}, {src}"),
             Select { dst, cond, t, f: e } => write!(f, "select {dst}, {cond} ? {t} : {e}"),
-            LoadIdx { dst, base, index, stride, len } => {
+            LoadIdx {
+                dst,
+                base,
+                index,
+                stride,
+                len,
+            } => {
                 write!(f, "load.idx {dst}, {base}[{index} * {stride}; len {len}]")
             }
-            StoreIdx { base, index, stride, len, src } => {
+            StoreIdx {
+                base,
+                index,
+                stride,
+                len,
+                src,
+            } => {
                 write!(f, "store.idx {base}[{index} * {stride}; len {len}], {src}")
             }
             IAdd { dst, a, b } => write!(f, "iadd {dst}, {a}, {b}"),
@@ -39,11 +51,23 @@ impl fmt::Display for Op {
             ShrU { dst, a, b } => write!(f, "shr.u {dst}, {a}, {b}"),
             ShrS { dst, a, b } => write!(f, "shr.s {dst}, {a}, {b}"),
             Bits { f: func, dst, a } => write!(f, "bits.{} {dst}, {a}", lower(&func)),
-            ExtractBits { dst, e, offset, count, signed } => {
+            ExtractBits {
+                dst,
+                e,
+                offset,
+                count,
+                signed,
+            } => {
                 let s = if signed { "s" } else { "u" };
                 write!(f, "extract_bits.{s} {dst}, {e}, {offset}, {count}")
             }
-            InsertBits { dst, e, newbits, offset, count } => {
+            InsertBits {
+                dst,
+                e,
+                newbits,
+                offset,
+                count,
+            } => {
                 write!(f, "insert_bits {dst}, {e}, {newbits}, {offset}, {count}")
             }
             IEq { dst, a, b } => write!(f, "ieq {dst}, {a}, {b}"),
@@ -80,15 +104,51 @@ impl fmt::Display for Op {
                 let n = func.components();
                 write!(f, "unpack.{} {dst}..+{n}, {src}", lower(&func))
             }
-            Load { dst, mem, addr, offset } => write!(f, "load {dst}, {mem}[{addr} + {offset}]"),
-            Store { mem, addr, offset, src } => write!(f, "store {mem}[{addr} + {offset}], {src}"),
-            ArrayLength { dst, mem, offset, stride } => {
-                write!(f, "array_length {dst}, {mem}, offset {offset}, stride {stride}")
+            Load {
+                dst,
+                mem,
+                addr,
+                offset,
+            } => write!(f, "load {dst}, {mem}[{addr} + {offset}]"),
+            Store {
+                mem,
+                addr,
+                offset,
+                src,
+            } => write!(f, "store {mem}[{addr} + {offset}], {src}"),
+            ArrayLength {
+                dst,
+                mem,
+                offset,
+                stride,
+            } => {
+                write!(
+                    f,
+                    "array_length {dst}, {mem}, offset {offset}, stride {stride}"
+                )
             }
-            Atomic { op, dst, mem, addr, offset, value } => {
-                write!(f, "atomic.{} {dst}, {mem}[{addr} + {offset}], {value}", lower(&op))
+            Atomic {
+                op,
+                dst,
+                mem,
+                addr,
+                offset,
+                value,
+            } => {
+                write!(
+                    f,
+                    "atomic.{} {dst}, {mem}[{addr} + {offset}], {value}",
+                    lower(&op)
+                )
             }
-            AtomicCmpXchg { dst, mem, addr, offset, cmp, value } => write!(
+            AtomicCmpXchg {
+                dst,
+                mem,
+                addr,
+                offset,
+                cmp,
+                value,
+            } => write!(
                 f,
                 "atomic.cmpxchg {dst}..+2, {mem}[{addr} + {offset}], {cmp}, {value}"
             ),
@@ -101,7 +161,11 @@ impl fmt::Display for Op {
             BreakIf { cond } => write!(f, "break_if {cond}"),
             LoopEnd { body_pc } => write!(f, "end_loop body @{body_pc}"),
             SwitchBegin => write!(f, "switch"),
-            Case { cond, fallthrough, next_pc } => {
+            Case {
+                cond,
+                fallthrough,
+                next_pc,
+            } => {
                 let ft = if fallthrough { ".fallthrough" } else { "" };
                 write!(f, "case{ft} {cond} next @{next_pc}")
             }

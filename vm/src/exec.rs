@@ -51,7 +51,11 @@ pub struct ExecOptions {
 
 impl Default for ExecOptions {
     fn default() -> Self {
-        ExecOptions { budget: DEFAULT_BUDGET, step_limit: None, profile: false }
+        ExecOptions {
+            budget: DEFAULT_BUDGET,
+            step_limit: None,
+            profile: false,
+        }
     }
 }
 
@@ -303,6 +307,8 @@ struct Lanes<const W: usize> {
     regs: Vec<[u32; W]>,
     /// `!0` in the lanes of `state.exec`, `0` elsewhere.
     exec_lanes: [u32; W],
+    /// `state.exec.count_ones()`.
+    active: u32,
     state: State,
     code_len: usize,
 }
@@ -335,7 +341,14 @@ impl<const W: usize> Lanes<W> {
         Lanes {
             regs,
             exec_lanes: [0; W],
-            state: State { pc: 0, exec: 0, killed: 0, stack: Vec::new(), stats },
+            active: 0,
+            state: State {
+                pc: 0,
+                exec: 0,
+                killed: 0,
+                stack: Vec::new(),
+                stats,
+            },
             code_len: program.code.len(),
         }
     }
@@ -343,6 +356,7 @@ impl<const W: usize> Lanes<W> {
     #[inline(always)]
     fn set_exec(&mut self, mask: u64) {
         self.state.exec = mask;
+        self.active = mask.count_ones();
         for (l, m) in self.exec_lanes.iter_mut().enumerate() {
             *m = 0u32.wrapping_sub(((mask >> l) & 1) as u32);
         }
@@ -409,29 +423,45 @@ impl<const W: usize> Lanes<W> {
 }
 
 /// `d = op(a, b)` over all lanes, on raw bits.
+///
+/// Operands are accessed in place through raw pointers: copying them into
+/// locals first made LLVM call `memcpy` for every operand. Each lane is read
+/// before it is written, so `dst` may equal an operand.
 macro_rules! bin {
     ($s:ident, $dst:expr, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
-        let av = $s.regs[$a.idx()];
-        let bv = $s.regs[$b.idx()];
-        let mut d = [0u32; W];
-        for l in 0..W {
-            let ($x, $y) = (av[l], bv[l]);
-            d[l] = $e;
+        let (a, b, d) = ($a.idx(), $b.idx(), $dst.idx());
+        let n = $s.regs.len();
+        assert!(a < n && b < n && d < n, "register out of range");
+        let base = $s.regs.as_mut_ptr();
+        // SAFETY: the three registers are in bounds (checked above), and
+        // the loop reads lane `l` of the operands before writing lane `l`.
+        unsafe {
+            let (ap, bp) = (base.add(a) as *const u32, base.add(b) as *const u32);
+            let dp = base.add(d) as *mut u32;
+            for l in 0..W {
+                let ($x, $y) = (*ap.add(l), *bp.add(l));
+                *dp.add(l) = $e;
+            }
         }
-        $s.regs[$dst.idx()] = d;
     }};
 }
 
-/// `d = op(a)` over all lanes, on raw bits.
+/// `d = op(a)` over all lanes, on raw bits (see [`bin!`]).
 macro_rules! un {
     ($s:ident, $dst:expr, $a:expr, |$x:ident| $e:expr) => {{
-        let av = $s.regs[$a.idx()];
-        let mut d = [0u32; W];
-        for l in 0..W {
-            let $x = av[l];
-            d[l] = $e;
+        let (a, d) = ($a.idx(), $dst.idx());
+        let n = $s.regs.len();
+        assert!(a < n && d < n, "register out of range");
+        let base = $s.regs.as_mut_ptr();
+        // SAFETY: as in `bin!`.
+        unsafe {
+            let ap = base.add(a) as *const u32;
+            let dp = base.add(d) as *mut u32;
+            for l in 0..W {
+                let $x = *ap.add(l);
+                *dp.add(l) = $e;
+            }
         }
-        $s.regs[$dst.idx()] = d;
     }};
 }
 
@@ -522,25 +552,24 @@ impl<const W: usize> WarpExec for Lanes<W> {
         }
         let code = &program.code[..];
         let mut pc = self.state.pc;
-        let mut steps_left = options.step_limit.unwrap_or(u64::MAX);
-        loop {
+        // Counters live in locals during the loop and are written back once.
+        let mut issued = 0u64;
+        let mut active_lanes = 0u64;
+        let step_limit = options.step_limit.unwrap_or(u64::MAX);
+        let budget_left = options.budget.saturating_sub(self.state.stats.issued);
+        let status = loop {
             let Some(&op) = code.get(pc as usize) else {
-                self.state.pc = pc;
-                return Ok(Status::Done);
+                break Ok(Status::Done);
             };
-            if steps_left == 0 {
-                self.state.pc = pc;
-                return Ok(Status::Paused);
+            if issued == step_limit {
+                break Ok(Status::Paused);
             }
-            steps_left -= 1;
-            let active = self.state.exec.count_ones() as u64;
-            let stats = &mut self.state.stats;
-            stats.issued += 1;
-            stats.active_lanes += active;
+            issued += 1;
+            active_lanes += self.active as u64;
             if options.profile {
-                let p = &mut stats.profile[pc as usize];
+                let p = &mut self.state.stats.profile[pc as usize];
                 p.0 += 1;
-                p.1 += active;
+                p.1 += self.active as u64;
             }
             let this = pc;
             pc += 1;
@@ -555,15 +584,24 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     }
                 }
                 Op::Select { dst, cond, t, f: e } => {
-                    let (c, tv, fv) =
-                        (self.regs[cond.idx()], self.regs[t.idx()], self.regs[e.idx()]);
+                    let (c, tv, fv) = (
+                        self.regs[cond.idx()],
+                        self.regs[t.idx()],
+                        self.regs[e.idx()],
+                    );
                     let mut d = [0u32; W];
                     for l in 0..W {
                         d[l] = if c[l] != 0 { tv[l] } else { fv[l] };
                     }
                     self.regs[dst.idx()] = d;
                 }
-                Op::LoadIdx { dst, base, index, stride, len } => {
+                Op::LoadIdx {
+                    dst,
+                    base,
+                    index,
+                    stride,
+                    len,
+                } => {
                     let iv = self.regs[index.idx()];
                     let mut d = [0u32; W];
                     for l in 0..W {
@@ -572,7 +610,13 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     }
                     self.regs[dst.idx()] = d;
                 }
-                Op::StoreIdx { base, index, stride, len, src } => {
+                Op::StoreIdx {
+                    base,
+                    index,
+                    stride,
+                    len,
+                    src,
+                } => {
                     let (iv, sv) = (self.regs[index.idx()], self.regs[src.idx()]);
                     let exec = self.state.exec;
                     for l in 0..W {
@@ -658,16 +702,31 @@ impl<const W: usize> WarpExec for Lanes<W> {
                         }
                     }),
                 },
-                Op::ExtractBits { dst, e, offset, count, signed } => {
-                    let (ev, ov, cv) =
-                        (self.regs[e.idx()], self.regs[offset.idx()], self.regs[count.idx()]);
+                Op::ExtractBits {
+                    dst,
+                    e,
+                    offset,
+                    count,
+                    signed,
+                } => {
+                    let (ev, ov, cv) = (
+                        self.regs[e.idx()],
+                        self.regs[offset.idx()],
+                        self.regs[count.idx()],
+                    );
                     let mut d = [0u32; W];
                     for l in 0..W {
                         d[l] = extract_bits(ev[l], ov[l], cv[l], signed);
                     }
                     self.regs[dst.idx()] = d;
                 }
-                Op::InsertBits { dst, e, newbits, offset, count } => {
+                Op::InsertBits {
+                    dst,
+                    e,
+                    newbits,
+                    offset,
+                    count,
+                } => {
                     let (ev, nv) = (self.regs[e.idx()], self.regs[newbits.idx()]);
                     let (ov, cv) = (self.regs[offset.idx()], self.regs[count.idx()]);
                     let mut d = [0u32; W];
@@ -750,7 +809,12 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     }
                 }
 
-                Op::Load { dst, mem, addr, offset } => {
+                Op::Load {
+                    dst,
+                    mem,
+                    addr,
+                    offset,
+                } => {
                     let m = &*memories[mem.0 as usize];
                     let av = self.regs[addr.idx()];
                     let mut d = [0u32; W];
@@ -759,7 +823,12 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     }
                     self.regs[dst.idx()] = d;
                 }
-                Op::Store { mem, addr, offset, src } => {
+                Op::Store {
+                    mem,
+                    addr,
+                    offset,
+                    src,
+                } => {
                     let m = &mut *memories[mem.0 as usize];
                     let (av, sv) = (self.regs[addr.idx()], self.regs[src.idx()]);
                     let exec = self.state.exec;
@@ -771,12 +840,24 @@ impl<const W: usize> WarpExec for Lanes<W> {
                         }
                     }
                 }
-                Op::ArrayLength { dst, mem, offset, stride } => {
+                Op::ArrayLength {
+                    dst,
+                    mem,
+                    offset,
+                    stride,
+                } => {
                     let size = memories[mem.0 as usize].len() as u64;
                     let n = size.saturating_sub(offset as u64) / stride.max(1) as u64;
                     self.regs[dst.idx()] = [n.min(u32::MAX as u64) as u32; W];
                 }
-                Op::Atomic { op: aop, dst, mem, addr, offset, value } => {
+                Op::Atomic {
+                    op: aop,
+                    dst,
+                    mem,
+                    addr,
+                    offset,
+                    value,
+                } => {
                     let m = &mut *memories[mem.0 as usize];
                     let (av, vv) = (self.regs[addr.idx()], self.regs[value.idx()]);
                     let exec = self.state.exec;
@@ -799,10 +880,20 @@ impl<const W: usize> WarpExec for Lanes<W> {
                         self.regs[dst.idx()] = d;
                     }
                 }
-                Op::AtomicCmpXchg { dst, mem, addr, offset, cmp, value } => {
+                Op::AtomicCmpXchg {
+                    dst,
+                    mem,
+                    addr,
+                    offset,
+                    cmp,
+                    value,
+                } => {
                     let m = &mut *memories[mem.0 as usize];
-                    let (av, cv, vv) =
-                        (self.regs[addr.idx()], self.regs[cmp.idx()], self.regs[value.idx()]);
+                    let (av, cv, vv) = (
+                        self.regs[addr.idx()],
+                        self.regs[cmp.idx()],
+                        self.regs[value.idx()],
+                    );
                     let exec = self.state.exec;
                     for l in 0..W {
                         if exec >> l & 1 == 0 {
@@ -823,8 +914,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     }
                 }
                 Op::Barrier { .. } => {
-                    self.state.pc = pc;
-                    return Ok(Status::Barrier);
+                    break Ok(Status::Barrier);
                 }
 
                 Op::If { cond, else_pc } => {
@@ -832,7 +922,10 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     let c = self.mask_of(cond);
                     let taken = exec & c;
                     self.branch(this, exec, taken);
-                    self.state.stack.push(Frame::If { parent: exec, else_mask: exec & !c });
+                    self.state.stack.push(Frame::If {
+                        parent: exec,
+                        else_mask: exec & !c,
+                    });
                     self.set_exec(taken);
                     if taken == 0 {
                         pc = else_pc;
@@ -861,7 +954,10 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     if exec == 0 {
                         pc = exit_pc;
                     } else {
-                        self.state.stack.push(Frame::Loop { parent: exec, running: exec });
+                        self.state.stack.push(Frame::Loop {
+                            parent: exec,
+                            running: exec,
+                        });
                     }
                 }
                 Op::LoopContinuing { end_pc } => {
@@ -882,9 +978,10 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     self.set_exec(exec & !leaving);
                 }
                 Op::LoopEnd { body_pc } => {
-                    if self.state.stats.issued > options.budget {
+                    if issued > budget_left {
                         let budget = options.budget;
-                        return Err(self.trap(TrapKind::BudgetExceeded { budget }, this));
+                        pc = this;
+                        break Err(self.trap(TrapKind::BudgetExceeded { budget }, this));
                     }
                     if let Some(&Frame::Loop { parent, running }) = self.state.stack.last() {
                         if running != 0 {
@@ -900,7 +997,11 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     let parent = self.state.exec;
                     self.state.stack.push(Frame::Switch { parent });
                 }
-                Op::Case { cond, fallthrough, next_pc } => {
+                Op::Case {
+                    cond,
+                    fallthrough,
+                    next_pc,
+                } => {
                     if let Some(&Frame::Switch { parent }) = self.state.stack.last() {
                         let taken = parent & self.mask_of(cond);
                         self.branch(this, parent, taken);
@@ -912,7 +1013,10 @@ impl<const W: usize> WarpExec for Lanes<W> {
                         }
                     }
                 }
-                Op::Break { skip } | Op::Continue { skip } | Op::Return { skip } | Op::Kill { skip } => {
+                Op::Break { skip }
+                | Op::Continue { skip }
+                | Op::Return { skip }
+                | Op::Kill { skip } => {
                     let to = match op {
                         Op::Break { .. } => Leave::Break,
                         Op::Continue { .. } => Leave::Continue,
@@ -929,11 +1033,15 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     self.state.stack.push(Frame::Call { parent, func });
                 }
                 Op::End => {
-                    self.state.pc = this;
-                    return Ok(Status::Done);
+                    pc = this;
+                    break Ok(Status::Done);
                 }
             }
-        }
+        };
+        self.state.pc = pc;
+        self.state.stats.issued += issued;
+        self.state.stats.active_lanes += active_lanes;
+        status
     }
 }
 
@@ -1051,31 +1159,55 @@ fn atomic(op: AtomicOp, old: u32, v: u32) -> u32 {
 
 /// WGSL's `floor(0.5 + scale * clamp(x, lo, 1))`, as the packing builtins
 /// define their rounding.
+#[inline(always)]
 fn quantize(x: f32, lo: f32, scale: f32) -> i32 {
     let c = if x.is_nan() { 0.0 } else { x.clamp(lo, 1.0) };
-    (0.5 + scale * c).floor() as i32
+    math::floor(0.5 + scale * c) as i32
 }
 
 /// The packing builtins over `func.components()` values of `v`.
+#[inline]
 pub fn pack(func: Pack, v: [u32; 4]) -> u32 {
     let fl = |i: usize| f32::from_bits(v[i]);
-    let bytes = |g: &dyn Fn(usize) -> u32| (0..4).fold(0, |acc, i| acc | (g(i) & 0xff) << (8 * i));
+    let mut out = 0u32;
     match func {
-        Pack::Snorm4x8 => bytes(&|i| quantize(fl(i), -1.0, 127.0) as u32),
-        Pack::Unorm4x8 => bytes(&|i| quantize(fl(i), 0.0, 255.0) as u32),
-        Pack::Snorm2x16 => (0..2).fold(0, |acc, i| {
-            acc | ((quantize(fl(i), -1.0, 32767.0) as u32) & 0xffff) << (16 * i)
-        }),
-        Pack::Unorm2x16 => (0..2).fold(0, |acc, i| {
-            acc | ((quantize(fl(i), 0.0, 65535.0) as u32) & 0xffff) << (16 * i)
-        }),
-        Pack::Float2x16 => (0..2).fold(0, |acc, i| {
-            acc | (half::f16::from_f32(fl(i)).to_bits() as u32) << (16 * i)
-        }),
-        Pack::I4x8 | Pack::U4x8 => bytes(&|i| v[i]),
-        Pack::I4x8Clamp => bytes(&|i| (v[i] as i32).clamp(-128, 127) as u32),
-        Pack::U4x8Clamp => bytes(&|i| v[i].min(255)),
+        Pack::Snorm4x8 | Pack::Unorm4x8 => {
+            let (lo, scale) = if func == Pack::Snorm4x8 {
+                (-1.0, 127.0)
+            } else {
+                (0.0, 255.0)
+            };
+            for i in 0..4 {
+                out |= (quantize(fl(i), lo, scale) as u32 & 0xff) << (8 * i);
+            }
+        }
+        Pack::Snorm2x16 | Pack::Unorm2x16 => {
+            let (lo, scale) = if func == Pack::Snorm2x16 {
+                (-1.0, 32767.0)
+            } else {
+                (0.0, 65535.0)
+            };
+            for i in 0..2 {
+                out |= (quantize(fl(i), lo, scale) as u32 & 0xffff) << (16 * i);
+            }
+        }
+        Pack::Float2x16 => {
+            for i in 0..2 {
+                out |= (half::f16::from_f32(fl(i)).to_bits() as u32) << (16 * i);
+            }
+        }
+        Pack::I4x8 | Pack::U4x8 | Pack::I4x8Clamp | Pack::U4x8Clamp => {
+            for (i, &x) in v.iter().enumerate() {
+                let byte = match func {
+                    Pack::I4x8Clamp => (x as i32).clamp(-128, 127) as u32,
+                    Pack::U4x8Clamp => x.min(255),
+                    _ => x,
+                };
+                out |= (byte & 0xff) << (8 * i);
+            }
+        }
     }
+    out
 }
 
 /// The unpacking builtins: the inverse of [`pack`].
@@ -1087,7 +1219,9 @@ pub fn unpack(func: Pack, bits: u32) -> [u32; 4] {
         *o = match func {
             Pack::Snorm4x8 => ((byte(i) as u8 as i8 as f32) / 127.0).max(-1.0).to_bits(),
             Pack::Unorm4x8 => (byte(i) as f32 / 255.0).to_bits(),
-            Pack::Snorm2x16 => ((half16(i) as u16 as i16 as f32) / 32767.0).max(-1.0).to_bits(),
+            Pack::Snorm2x16 => ((half16(i) as u16 as i16 as f32) / 32767.0)
+                .max(-1.0)
+                .to_bits(),
             Pack::Unorm2x16 => (half16(i) as f32 / 65535.0).to_bits(),
             Pack::Float2x16 => half::f16::from_bits(half16(i) as u16).to_f32().to_bits(),
             Pack::I4x8 | Pack::I4x8Clamp => byte(i) as u8 as i8 as i32 as u32,
@@ -1124,8 +1258,14 @@ mod tests {
                 name: "buf".into(),
                 type_name: "array<u32>".into(),
             }],
-            functions: vec![FunctionInfo { name: "test".into() }],
-            debug: DebugInfo { file: "test.wgsl".into(), locs: vec![SourceLoc::default(); n], vars: vec![] },
+            functions: vec![FunctionInfo {
+                name: "test".into(),
+            }],
+            debug: DebugInfo {
+                file: "test.wgsl".into(),
+                locs: vec![SourceLoc::default(); n],
+                vars: vec![],
+            },
         }
     }
 
@@ -1146,7 +1286,9 @@ mod tests {
                 for l in 0..lanes {
                     warp.reg_mut(Reg(0))[l] = inputs[chunk * w + l];
                 }
-                let status = warp.run(p, &mut [&mut m[..]], &ExecOptions::default()).unwrap();
+                let status = warp
+                    .run(p, &mut [&mut m[..]], &ExecOptions::default())
+                    .unwrap();
                 assert_eq!(status, Status::Done);
                 for l in 0..lanes {
                     results[chunk * w + l] = warp.reg(out)[l];
@@ -1169,33 +1311,81 @@ mod tests {
         (r, last_stats)
     }
 
-    const EDGE: [u32; 10] =
-        [0, 1, 2, 3, 0xffff_ffff, 0x8000_0000, 0x7fff_ffff, 31, 32, 0xdead_beef];
+    const EDGE: [u32; 10] = [
+        0,
+        1,
+        2,
+        3,
+        0xffff_ffff,
+        0x8000_0000,
+        0x7fff_ffff,
+        31,
+        32,
+        0xdead_beef,
+    ];
 
     #[test]
     fn integer_ops_follow_wgsl() {
         // r0 = a (per lane), r1 = b (constant per program), r2 = result.
         type Case = (fn(Reg, Reg, Reg) -> Op, fn(u32, u32) -> u32);
         let cases: Vec<Case> = vec![
-            (|d, a, b| Op::IAdd { dst: d, a, b }, |x, y| x.wrapping_add(y)),
-            (|d, a, b| Op::ISub { dst: d, a, b }, |x, y| x.wrapping_sub(y)),
-            (|d, a, b| Op::IMul { dst: d, a, b }, |x, y| x.wrapping_mul(y)),
-            (|d, a, b| Op::SDiv { dst: d, a, b }, |x, y| {
-                let (x, y) = (x as i32, y as i32);
-                if y == 0 || (x == i32::MIN && y == -1) { x as u32 } else { (x / y) as u32 }
-            }),
-            (|d, a, b| Op::SRem { dst: d, a, b }, |x, y| {
-                let (x, y) = (x as i32, y as i32);
-                if y == 0 || (x == i32::MIN && y == -1) { 0 } else { (x % y) as u32 }
-            }),
-            (|d, a, b| Op::UDiv { dst: d, a, b }, |x, y| if y == 0 { x } else { x / y }),
-            (|d, a, b| Op::URem { dst: d, a, b }, |x, y| if y == 0 { 0 } else { x % y }),
+            (
+                |d, a, b| Op::IAdd { dst: d, a, b },
+                |x, y| x.wrapping_add(y),
+            ),
+            (
+                |d, a, b| Op::ISub { dst: d, a, b },
+                |x, y| x.wrapping_sub(y),
+            ),
+            (
+                |d, a, b| Op::IMul { dst: d, a, b },
+                |x, y| x.wrapping_mul(y),
+            ),
+            (
+                |d, a, b| Op::SDiv { dst: d, a, b },
+                |x, y| {
+                    let (x, y) = (x as i32, y as i32);
+                    if y == 0 || (x == i32::MIN && y == -1) {
+                        x as u32
+                    } else {
+                        (x / y) as u32
+                    }
+                },
+            ),
+            (
+                |d, a, b| Op::SRem { dst: d, a, b },
+                |x, y| {
+                    let (x, y) = (x as i32, y as i32);
+                    if y == 0 || (x == i32::MIN && y == -1) {
+                        0
+                    } else {
+                        (x % y) as u32
+                    }
+                },
+            ),
+            (
+                |d, a, b| Op::UDiv { dst: d, a, b },
+                |x, y| if y == 0 { x } else { x / y },
+            ),
+            (
+                |d, a, b| Op::URem { dst: d, a, b },
+                |x, y| if y == 0 { 0 } else { x % y },
+            ),
             (|d, a, b| Op::Shl { dst: d, a, b }, |x, y| x << (y % 32)),
             (|d, a, b| Op::ShrU { dst: d, a, b }, |x, y| x >> (y % 32)),
-            (|d, a, b| Op::ShrS { dst: d, a, b }, |x, y| ((x as i32) >> (y % 32)) as u32),
-            (|d, a, b| Op::SMin { dst: d, a, b }, |x, y| (x as i32).min(y as i32) as u32),
+            (
+                |d, a, b| Op::ShrS { dst: d, a, b },
+                |x, y| ((x as i32) >> (y % 32)) as u32,
+            ),
+            (
+                |d, a, b| Op::SMin { dst: d, a, b },
+                |x, y| (x as i32).min(y as i32) as u32,
+            ),
             (|d, a, b| Op::UMax { dst: d, a, b }, |x, y| x.max(y)),
-            (|d, a, b| Op::SLt { dst: d, a, b }, |x, y| ((x as i32) < (y as i32)) as u32),
+            (
+                |d, a, b| Op::SLt { dst: d, a, b },
+                |x, y| ((x as i32) < (y as i32)) as u32,
+            ),
             (|d, a, b| Op::ULe { dst: d, a, b }, |x, y| (x <= y) as u32),
         ];
         for (make, reference) in cases {
@@ -1203,24 +1393,292 @@ mod tests {
                 let p = program(vec![make(Reg(2), Reg(0), Reg(1))], 3, vec![(Reg(1), b)]);
                 let (got, _) = run_all(&p, &EDGE, Reg(2), &mut vec![]);
                 let want: Vec<u32> = EDGE.iter().map(|&a| reference(a, b)).collect();
-                assert_eq!(got, want, "{:?} with b = {b:#x}", make(Reg(2), Reg(0), Reg(1)));
+                assert_eq!(
+                    got,
+                    want,
+                    "{:?} with b = {b:#x}",
+                    make(Reg(2), Reg(0), Reg(1))
+                );
             }
         }
     }
 
     #[test]
     fn float_to_int_conversion_clamps() {
-        let inputs: Vec<u32> = [1e20f32, -1e20, -1.0, 3.9, -3.9, f32::NAN, f32::INFINITY, 2147483520.0]
-            .iter()
-            .map(|x| x.to_bits())
-            .collect();
-        let p = program(vec![Op::F2S { dst: Reg(1), a: Reg(0) }], 2, vec![]);
+        let inputs: Vec<u32> = [
+            1e20f32,
+            -1e20,
+            -1.0,
+            3.9,
+            -3.9,
+            f32::NAN,
+            f32::INFINITY,
+            2147483520.0,
+        ]
+        .iter()
+        .map(|x| x.to_bits())
+        .collect();
+        let p = program(
+            vec![Op::F2S {
+                dst: Reg(1),
+                a: Reg(0),
+            }],
+            2,
+            vec![],
+        );
         let (got, _) = run_all(&p, &inputs, Reg(1), &mut vec![]);
         let got: Vec<i32> = got.iter().map(|&x| x as i32).collect();
-        assert_eq!(got, [2147483520, i32::MIN, -1, 3, -3, 0, 2147483520, 2147483520]);
-        let p = program(vec![Op::F2U { dst: Reg(1), a: Reg(0) }], 2, vec![]);
+        assert_eq!(
+            got,
+            [2147483520, i32::MIN, -1, 3, -3, 0, 2147483520, 2147483520]
+        );
+        let p = program(
+            vec![Op::F2U {
+                dst: Reg(1),
+                a: Reg(0),
+            }],
+            2,
+            vec![],
+        );
         let (got, _) = run_all(&p, &inputs, Reg(1), &mut vec![]);
         assert_eq!(got, [4294967040, 0, 0, 3, 0, 0, 4294967040, 2147483520]);
+    }
+
+    /// Each `Math1`/`Math2` function is wired to the right implementation:
+    /// checked against `f64` references on a few in-domain inputs.
+    #[test]
+    fn math_functions_are_wired_to_their_formulas() {
+        let xs = [0.3f32, 0.7, -0.4, 0.95, -0.05];
+        type R = fn(f64) -> f64;
+        let cases: [(Math1, R); 27] = [
+            (Math1::Sin, f64::sin),
+            (Math1::Cos, f64::cos),
+            (Math1::Tan, f64::tan),
+            (Math1::Asin, f64::asin),
+            (Math1::Acos, f64::acos),
+            (Math1::Atan, f64::atan),
+            (Math1::Sinh, f64::sinh),
+            (Math1::Cosh, f64::cosh),
+            (Math1::Tanh, f64::tanh),
+            (Math1::Asinh, f64::asinh),
+            (Math1::Acosh, |x| (x + 1.5).acosh()),
+            (Math1::Atanh, f64::atanh),
+            (Math1::Exp, f64::exp),
+            (Math1::Exp2, f64::exp2),
+            (Math1::Log, |x| x.abs().ln()),
+            (Math1::Log2, |x| x.abs().log2()),
+            (Math1::Sqrt, |x| x.abs().sqrt()),
+            (Math1::InverseSqrt, |x| 1.0 / x.abs().sqrt()),
+            (Math1::Floor, f64::floor),
+            (Math1::Ceil, f64::ceil),
+            (Math1::Round, f64::round_ties_even),
+            (Math1::Trunc, f64::trunc),
+            (Math1::Fract, |x| x - x.floor()),
+            (Math1::Sign, f64::signum),
+            (Math1::Saturate, |x| x.clamp(0.0, 1.0)),
+            (Math1::Degrees, f64::to_degrees),
+            (Math1::Radians, f64::to_radians),
+        ];
+        for (func, reference) in cases {
+            // Shift or fold inputs into the function's domain where needed.
+            let input = |x: f32| match func {
+                Math1::Acosh => x + 1.5,
+                Math1::Log | Math1::Log2 | Math1::Sqrt | Math1::InverseSqrt => x.abs(),
+                _ => x,
+            };
+            let inputs: Vec<u32> = xs.iter().map(|&x| input(x).to_bits()).collect();
+            let p = program(
+                vec![Op::Math1 {
+                    f: func,
+                    dst: Reg(1),
+                    a: Reg(0),
+                }],
+                2,
+                vec![],
+            );
+            let (got, _) = run_all(&p, &inputs, Reg(1), &mut vec![]);
+            for (&x, g) in xs.iter().zip(got) {
+                let want = reference(x as f64);
+                let g = f32::from_bits(g) as f64;
+                assert!(
+                    (g - want).abs() <= 1e-5 * want.abs().max(1.0),
+                    "{func:?}({x}) = {g}, want {want}"
+                );
+            }
+        }
+        let p = program(
+            vec![Op::Math2 {
+                f: Math2::Atan2,
+                dst: Reg(2),
+                a: Reg(0),
+                b: Reg(1),
+            }],
+            3,
+            vec![(Reg(1), 2.0f32.to_bits())],
+        );
+        let (got, _) = run_all(&p, &[1.0f32.to_bits()], Reg(2), &mut vec![]);
+        assert!((f32::from_bits(got[0]) as f64 - 0.5f64.atan()).abs() < 1e-6);
+        let p = program(
+            vec![Op::Math2 {
+                f: Math2::Step,
+                dst: Reg(2),
+                a: Reg(1),
+                b: Reg(0),
+            }],
+            3,
+            vec![(Reg(1), 0.5f32.to_bits())],
+        );
+        let (got, _) = run_all(
+            &p,
+            &[0.4f32.to_bits(), 0.5f32.to_bits()],
+            Reg(2),
+            &mut vec![],
+        );
+        assert_eq!(got, [0.0f32.to_bits(), 1.0f32.to_bits()]);
+        let p = program(
+            vec![Op::Math2 {
+                f: Math2::Ldexp,
+                dst: Reg(2),
+                a: Reg(0),
+                b: Reg(1),
+            }],
+            3,
+            vec![(Reg(1), -3i32 as u32)],
+        );
+        let (got, _) = run_all(&p, &[12.0f32.to_bits()], Reg(2), &mut vec![]);
+        assert_eq!(f32::from_bits(got[0]), 1.5);
+        let p = program(
+            vec![Op::Math2 {
+                f: Math2::Pow,
+                dst: Reg(2),
+                a: Reg(0),
+                b: Reg(1),
+            }],
+            3,
+            vec![(Reg(1), 3.0f32.to_bits())],
+        );
+        let (got, _) = run_all(&p, &[2.0f32.to_bits()], Reg(2), &mut vec![]);
+        assert!((f32::from_bits(got[0]) - 8.0).abs() < 1e-5);
+        for (func, x, want) in [
+            (Math1::FrexpFract, 12.0f32, 0.75f32.to_bits()),
+            (Math1::FrexpExp, 12.0, 4),
+            (Math1::QuantizeToF16, 1.0 + 1e-4, 1.0f32.to_bits()),
+        ] {
+            let p = program(
+                vec![Op::Math1 {
+                    f: func,
+                    dst: Reg(1),
+                    a: Reg(0),
+                }],
+                2,
+                vec![],
+            );
+            assert_eq!(
+                run_all(&p, &[x.to_bits()], Reg(1), &mut vec![]).0,
+                [want],
+                "{func:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn float_arithmetic_is_ieee() {
+        let a = [1.5f32, -0.0, f32::INFINITY, 1e-45, 3.0];
+        let b = [2.25f32, 0.0, f32::INFINITY, 2.0, 0.0];
+        for (op, reference) in [
+            (
+                Op::FAdd {
+                    dst: Reg(2),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+                (|x: f32, y: f32| x + y) as fn(f32, f32) -> f32,
+            ),
+            (
+                Op::FSub {
+                    dst: Reg(2),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+                |x, y| x - y,
+            ),
+            (
+                Op::FMul {
+                    dst: Reg(2),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+                |x, y| x * y,
+            ),
+            (
+                Op::FDiv {
+                    dst: Reg(2),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+                |x, y| x / y,
+            ),
+            (
+                Op::FRem {
+                    dst: Reg(2),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+                |x, y| x - y * (x / y).trunc(),
+            ),
+            (
+                Op::FMin {
+                    dst: Reg(2),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+                f32::min,
+            ),
+            (
+                Op::FMax {
+                    dst: Reg(2),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+                f32::max,
+            ),
+        ] {
+            for (&x, &y) in a.iter().zip(&b) {
+                let p = program(vec![op], 3, vec![(Reg(1), y.to_bits())]);
+                let got = run_all(&p, &[x.to_bits()], Reg(2), &mut vec![]).0[0];
+                let want = reference(x, y);
+                assert!(
+                    got == want.to_bits() || (want.is_nan() && f32::from_bits(got).is_nan()),
+                    "{op:?} {x} {y}"
+                );
+            }
+        }
+        let p = program(
+            vec![
+                Op::FNe {
+                    dst: Reg(2),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+                Op::FLt {
+                    dst: Reg(3),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+            ],
+            4,
+            vec![(Reg(1), f32::NAN.to_bits())],
+        );
+        let mut warp = Warp::new(&p, 1).unwrap();
+        warp.start(1);
+        warp.reg_mut(Reg(0))[0] = 1.0f32.to_bits();
+        warp.run(&p, &mut [&mut []], &ExecOptions::default())
+            .unwrap();
+        assert_eq!(
+            (warp.reg(Reg(2))[0], warp.reg(Reg(3))[0]),
+            (1, 0),
+            "NaN: != is true, < is false"
+        );
     }
 
     #[test]
@@ -1234,7 +1692,15 @@ mod tests {
         assert_eq!(insert_bits(0, 0xffff_ffff, 0, 32), 0xffff_ffff);
         assert_eq!(insert_bits(0x1234, 0xf, 32, 4), 0x1234);
         let fl = |x: u32| {
-            let p = program(vec![Op::Bits { f: Bits1::FirstLeadingBitS, dst: Reg(1), a: Reg(0) }], 2, vec![]);
+            let p = program(
+                vec![Op::Bits {
+                    f: Bits1::FirstLeadingBitS,
+                    dst: Reg(1),
+                    a: Reg(0),
+                }],
+                2,
+                vec![],
+            );
             run_all(&p, &[x], Reg(1), &mut vec![]).0[0]
         };
         assert_eq!(fl(0), !0);
@@ -1258,7 +1724,10 @@ mod tests {
         let h = pack(Pack::Float2x16, [1.0f32, -2.0, 0.0, 0.0].map(f32::to_bits));
         assert_eq!(h, 0xc000_3c00);
         assert_eq!(unpack(Pack::Float2x16, h)[1], (-2.0f32).to_bits());
-        assert_eq!(pack(Pack::I4x8Clamp, [300, -300i32 as u32, 5, -5i32 as u32]), 0xfb05_807f);
+        assert_eq!(
+            pack(Pack::I4x8Clamp, [300, -300i32 as u32, 5, -5i32 as u32]),
+            0xfb05_807f
+        );
         assert_eq!(unpack(Pack::I4x8, 0xfb05_807f)[3], -5i32 as u32);
     }
 
@@ -1268,18 +1737,32 @@ mod tests {
         let one = Reg(1);
         let (ten, twenty, cond, out) = (Reg(3), Reg(4), Reg(5), Reg(2));
         let code = vec![
-            Op::And { dst: cond, a: Reg(0), b: one },
+            Op::And {
+                dst: cond,
+                a: Reg(0),
+                b: one,
+            },
             Op::If { cond, else_pc: 3 },
             Op::MovMasked { dst: out, src: ten },
             Op::Else { end_pc: 5 },
-            Op::MovMasked { dst: out, src: twenty },
+            Op::MovMasked {
+                dst: out,
+                src: twenty,
+            },
             Op::EndIf,
-            Op::IAdd { dst: out, a: out, b: Reg(0) },
+            Op::IAdd {
+                dst: out,
+                a: out,
+                b: Reg(0),
+            },
         ];
         let p = program(code, 6, vec![(one, 1), (ten, 10), (twenty, 20)]);
         let inputs: Vec<u32> = (0..100).collect();
         let (got, stats) = run_all(&p, &inputs, out, &mut vec![]);
-        let want: Vec<u32> = inputs.iter().map(|&i| if i & 1 == 1 { 10 + i } else { 20 + i }).collect();
+        let want: Vec<u32> = inputs
+            .iter()
+            .map(|&i| if i & 1 == 1 { 10 + i } else { 20 + i })
+            .collect();
         assert_eq!(got, want);
         assert_eq!(stats.sites[1].executed, 2); // two 64-lane warps
         assert_eq!(stats.sites[1].divergent, 2);
@@ -1296,17 +1779,32 @@ mod tests {
     fn loop_with_break_and_break_if() {
         let (n, one, fifty, c, c2) = (Reg(2), Reg(1), Reg(3), Reg(4), Reg(5));
         let code = vec![
-            Op::LoopBegin { exit_pc: 10 },           // 0
-            Op::ULe { dst: c, a: Reg(0), b: n },     // 1
-            Op::If { cond: c, else_pc: 4 },          // 2
-            Op::Break { skip: 4 },                   // 3
-            Op::EndIf,                               // 4
-            Op::IAdd { dst: c2, a: n, b: one },      // 5
-            Op::MovMasked { dst: n, src: c2 },       // 6
-            Op::LoopContinuing { end_pc: 9 },        // 7
-            Op::IEq { dst: c, a: n, b: fifty },      // 8
-            Op::BreakIf { cond: c },                 // 9 -> must be before LoopEnd
-            Op::LoopEnd { body_pc: 1 },              // 10
+            Op::LoopBegin { exit_pc: 10 }, // 0
+            Op::ULe {
+                dst: c,
+                a: Reg(0),
+                b: n,
+            }, // 1
+            Op::If {
+                cond: c,
+                else_pc: 4,
+            }, // 2
+            Op::Break { skip: 4 },         // 3
+            Op::EndIf,                     // 4
+            Op::IAdd {
+                dst: c2,
+                a: n,
+                b: one,
+            }, // 5
+            Op::MovMasked { dst: n, src: c2 }, // 6
+            Op::LoopContinuing { end_pc: 9 }, // 7
+            Op::IEq {
+                dst: c,
+                a: n,
+                b: fifty,
+            }, // 8
+            Op::BreakIf { cond: c },       // 9 -> must be before LoopEnd
+            Op::LoopEnd { body_pc: 1 },    // 10
         ];
         // Fix up: BreakIf at 9, LoopEnd at 10, exit after it (11).
         let mut code = code;
@@ -1327,20 +1825,40 @@ mod tests {
     fn return_from_call_reconverges_at_call_end() {
         let (c, out, three, seven, nine) = (Reg(2), Reg(3), Reg(4), Reg(5), Reg(6));
         let code = vec![
-            Op::CallBegin { func: 0 },           // 0
-            Op::ULt { dst: c, a: three, b: Reg(0) }, // 1
-            Op::If { cond: c, else_pc: 5 },      // 2
-            Op::MovMasked { dst: out, src: seven }, // 3
-            Op::Return { skip: 5 },              // 4
-            Op::EndIf,                           // 5
-            Op::MovMasked { dst: out, src: nine },  // 6
-            Op::CallEnd,                         // 7
-            Op::IAdd { dst: out, a: out, b: Reg(0) }, // 8
+            Op::CallBegin { func: 0 }, // 0
+            Op::ULt {
+                dst: c,
+                a: three,
+                b: Reg(0),
+            }, // 1
+            Op::If {
+                cond: c,
+                else_pc: 5,
+            }, // 2
+            Op::MovMasked {
+                dst: out,
+                src: seven,
+            }, // 3
+            Op::Return { skip: 5 },    // 4
+            Op::EndIf,                 // 5
+            Op::MovMasked {
+                dst: out,
+                src: nine,
+            }, // 6
+            Op::CallEnd,               // 7
+            Op::IAdd {
+                dst: out,
+                a: out,
+                b: Reg(0),
+            }, // 8
         ];
         let p = program(code, 7, vec![(three, 3), (seven, 7), (nine, 9)]);
         let inputs: Vec<u32> = (0..8).collect();
         let (got, _) = run_all(&p, &inputs, out, &mut vec![]);
-        let want: Vec<u32> = inputs.iter().map(|&i| if i > 3 { 7 + i } else { 9 + i }).collect();
+        let want: Vec<u32> = inputs
+            .iter()
+            .map(|&i| if i > 3 { 7 + i } else { 9 + i })
+            .collect();
         assert_eq!(got, want);
     }
 
@@ -1349,26 +1867,77 @@ mod tests {
     #[test]
     fn switch_with_fallthrough_and_default() {
         let (out, c1, c2, c3, cd) = (Reg(1), Reg(2), Reg(3), Reg(4), Reg(5));
-        let (k1, k2, k3, five, six, seven, t) = (Reg(6), Reg(7), Reg(8), Reg(9), Reg(10), Reg(11), Reg(12));
+        let (k1, k2, k3, five, six, seven, t) =
+            (Reg(6), Reg(7), Reg(8), Reg(9), Reg(10), Reg(11), Reg(12));
         let code = vec![
-            Op::IEq { dst: c1, a: Reg(0), b: k1 },                    // 0
-            Op::IEq { dst: c2, a: Reg(0), b: k2 },                    // 1
-            Op::IEq { dst: c3, a: Reg(0), b: k3 },                    // 2
-            Op::Or { dst: t, a: c1, b: c2 },                          // 3
-            Op::Or { dst: t, a: t, b: c3 },                           // 4
-            Op::BoolNot { dst: cd, a: t },                            // 5
-            Op::SwitchBegin,                                          // 6
-            Op::Case { cond: c1, fallthrough: false, next_pc: 8 },    // 7 (empty body, falls through)
-            Op::Case { cond: c2, fallthrough: true, next_pc: 10 },    // 8
-            Op::MovMasked { dst: out, src: five },                    // 9
-            Op::Case { cond: c3, fallthrough: false, next_pc: 13 },   // 10
-            Op::MovMasked { dst: out, src: six },                     // 11
-            Op::Break { skip: 13 },                                   // 12
-            Op::Case { cond: cd, fallthrough: false, next_pc: 15 },   // 13
-            Op::MovMasked { dst: out, src: seven },                   // 14
-            Op::SwitchEnd,                                            // 15
+            Op::IEq {
+                dst: c1,
+                a: Reg(0),
+                b: k1,
+            }, // 0
+            Op::IEq {
+                dst: c2,
+                a: Reg(0),
+                b: k2,
+            }, // 1
+            Op::IEq {
+                dst: c3,
+                a: Reg(0),
+                b: k3,
+            }, // 2
+            Op::Or {
+                dst: t,
+                a: c1,
+                b: c2,
+            }, // 3
+            Op::Or {
+                dst: t,
+                a: t,
+                b: c3,
+            }, // 4
+            Op::BoolNot { dst: cd, a: t }, // 5
+            Op::SwitchBegin,               // 6
+            Op::Case {
+                cond: c1,
+                fallthrough: false,
+                next_pc: 8,
+            }, // 7 (empty body, falls through)
+            Op::Case {
+                cond: c2,
+                fallthrough: true,
+                next_pc: 10,
+            }, // 8
+            Op::MovMasked {
+                dst: out,
+                src: five,
+            }, // 9
+            Op::Case {
+                cond: c3,
+                fallthrough: false,
+                next_pc: 13,
+            }, // 10
+            Op::MovMasked { dst: out, src: six }, // 11
+            Op::Break { skip: 13 },        // 12
+            Op::Case {
+                cond: cd,
+                fallthrough: false,
+                next_pc: 15,
+            }, // 13
+            Op::MovMasked {
+                dst: out,
+                src: seven,
+            }, // 14
+            Op::SwitchEnd,                 // 15
         ];
-        let consts = vec![(k1, 1), (k2, 2), (k3, 3), (five, 5), (six, 6), (seven, 7), (out, 0)];
+        let consts = vec![
+            (k1, 1),
+            (k2, 2),
+            (k3, 3),
+            (five, 5),
+            (six, 6),
+            (seven, 7),
+            (out, 0),
+        ];
         let p = program(code, 13, consts);
         let (got, _) = run_all(&p, &[0, 1, 2, 3, 4, 1, 3], out, &mut vec![]);
         assert_eq!(got, [7, 5, 5, 6, 7, 5, 6]);
@@ -1379,8 +1948,15 @@ mod tests {
         let (c, out, one, two) = (Reg(2), Reg(3), Reg(4), Reg(5));
         let code = vec![
             Op::MovMasked { dst: out, src: one },
-            Op::And { dst: c, a: Reg(0), b: one },
-            Op::If { cond: c, else_pc: 4 },
+            Op::And {
+                dst: c,
+                a: Reg(0),
+                b: one,
+            },
+            Op::If {
+                cond: c,
+                else_pc: 4,
+            },
             Op::Kill { skip: 4 },
             Op::EndIf,
             Op::MovMasked { dst: out, src: two },
@@ -1391,17 +1967,25 @@ mod tests {
         for l in 0..8 {
             warp.reg_mut(Reg(0))[l] = l as u32;
         }
-        warp.run(&p, &mut [&mut []], &ExecOptions::default()).unwrap();
+        warp.run(&p, &mut [&mut []], &ExecOptions::default())
+            .unwrap();
         assert_eq!(warp.discarded(), 0xaa);
         assert_eq!(warp.reg(out), [2, 1, 2, 1, 2, 1, 2, 1]);
     }
 
     #[test]
     fn endless_loop_hits_the_budget() {
-        let p = program(vec![Op::LoopBegin { exit_pc: 2 }, Op::LoopEnd { body_pc: 1 }], 1, vec![]);
+        let p = program(
+            vec![Op::LoopBegin { exit_pc: 2 }, Op::LoopEnd { body_pc: 1 }],
+            1,
+            vec![],
+        );
         let mut warp = Warp::new(&p, 4).unwrap();
         warp.start(0b0110);
-        let options = ExecOptions { budget: 10_000, ..ExecOptions::default() };
+        let options = ExecOptions {
+            budget: 10_000,
+            ..ExecOptions::default()
+        };
         let err = warp.run(&p, &mut [&mut []], &options).unwrap_err();
         assert_eq!(err.kind, TrapKind::BudgetExceeded { budget: 10_000 });
         assert_eq!(err.pc, 1);
@@ -1412,13 +1996,38 @@ mod tests {
     fn memory_is_robust_and_atomics_run_in_lane_order() {
         let (addr, four, v, old) = (Reg(1), Reg(2), Reg(3), Reg(4));
         let code = vec![
-            Op::IMul { dst: addr, a: Reg(0), b: four },
+            Op::IMul {
+                dst: addr,
+                a: Reg(0),
+                b: four,
+            },
             // Each lane stores its index at word r0; out-of-range lanes skip.
-            Op::Store { mem: Mem(0), addr, offset: 0, src: Reg(0) },
-            Op::Load { dst: v, mem: Mem(0), addr, offset: 0 },
+            Op::Store {
+                mem: Mem(0),
+                addr,
+                offset: 0,
+                src: Reg(0),
+            },
+            Op::Load {
+                dst: v,
+                mem: Mem(0),
+                addr,
+                offset: 0,
+            },
             // Every lane adds 1 to word 0 and sees the count before it.
-            Op::Atomic { op: AtomicOp::Add, dst: old, mem: Mem(0), addr: Reg(5), offset: 0, value: Reg(6) },
-            Op::IAdd { dst: v, a: v, b: old },
+            Op::Atomic {
+                op: AtomicOp::Add,
+                dst: old,
+                mem: Mem(0),
+                addr: Reg(5),
+                offset: 0,
+                value: Reg(6),
+            },
+            Op::IAdd {
+                dst: v,
+                a: v,
+                b: old,
+            },
         ];
         let p = program(code, 7, vec![(four, 4), (Reg(5), 0), (Reg(6), 1)]);
         let mut mem = vec![0u8; 16];
@@ -1426,7 +2035,10 @@ mod tests {
         let (got, _) = run_all(&p, &inputs, v, &mut mem);
         // Lanes 4 and 5 are out of bounds: their store is skipped and load reads 0.
         assert_eq!(got, [0, 1 + 1, 2 + 2, 3 + 3, 4, 5]);
-        let words: Vec<u32> = mem.chunks(4).map(|c| u32::from_le_bytes(c.try_into().unwrap())).collect();
+        let words: Vec<u32> = mem
+            .chunks(4)
+            .map(|c| u32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
         assert_eq!(words, [6, 1, 2, 3]);
     }
 
@@ -1435,12 +2047,40 @@ mod tests {
         // r2..r6 = [10, 11, 12, 13]; out = reg[2 + min(r0, 3)]; then store 99 at r0.
         let (out, v) = (Reg(6), Reg(7));
         let code = vec![
-            Op::LoadIdx { dst: out, base: Reg(2), index: Reg(0), stride: 1, len: 4 },
-            Op::StoreIdx { base: Reg(2), index: Reg(0), stride: 1, len: 4, src: v },
-            Op::LoadIdx { dst: Reg(1), base: Reg(2), index: Reg(0), stride: 1, len: 4 },
-            Op::IAdd { dst: out, a: out, b: Reg(1) },
+            Op::LoadIdx {
+                dst: out,
+                base: Reg(2),
+                index: Reg(0),
+                stride: 1,
+                len: 4,
+            },
+            Op::StoreIdx {
+                base: Reg(2),
+                index: Reg(0),
+                stride: 1,
+                len: 4,
+                src: v,
+            },
+            Op::LoadIdx {
+                dst: Reg(1),
+                base: Reg(2),
+                index: Reg(0),
+                stride: 1,
+                len: 4,
+            },
+            Op::IAdd {
+                dst: out,
+                a: out,
+                b: Reg(1),
+            },
         ];
-        let consts = vec![(Reg(2), 10), (Reg(3), 11), (Reg(4), 12), (Reg(5), 13), (v, 99)];
+        let consts = vec![
+            (Reg(2), 10),
+            (Reg(3), 11),
+            (Reg(4), 12),
+            (Reg(5), 13),
+            (v, 99),
+        ];
         let p = program(code, 8, consts);
         let (got, _) = run_all(&p, &[0, 2, 3, 7, 1_000_000], out, &mut vec![]);
         assert_eq!(got, [109, 111, 112, 112, 112]);

@@ -689,7 +689,19 @@ fn exp2_f64_to_f32(t: f64) -> f32 {
     (p * scale) as f32
 }
 
-/// `pow(x, y)`: WGSL inherits `exp2(y * log2(x))`; here `log2(x)`, the
+/// `pow(x, y)` as WGSL defines it: `exp2(y * log2(x))` evaluated in `f32`
+/// (as lavapipe and GPUs do), with the special values of [`pow_exact`].
+/// Error: within the bound WGSL inherits from that formula,
+/// `3 + 2 |y log2 x|` ULP plus the propagated `log2` error (checked by
+/// `pow_within_inherited_bound`).
+/// About four times cheaper than [`pow_exact`].
+#[inline(always)]
+pub fn pow(x: f32, y: f32) -> f32 {
+    let r = exp2(y * log2(x));
+    sel(y == 0.0 || x == 1.0, 1.0, r)
+}
+
+/// `pow(x, y)` to within 1 ULP: WGSL inherits `exp2(y * log2(x))`; here `log2(x)`, the
 /// product and `exp2` are done in `f64` and rounded once, so the result is
 /// <= 1 ULP for every `x > 0` and every `y` (measured 0.5002: correctly
 /// rounded in practice, subnormal results included), far tighter than the
@@ -702,7 +714,7 @@ fn exp2_f64_to_f32(t: f64) -> f32 {
 /// `pow(0 < x < 1, +Inf) == +0`, `pow(x > 1, +Inf) == +Inf` (and the
 /// reverse for `-Inf`), other NaN inputs -> NaN.
 #[inline(always)]
-pub fn pow(x: f32, y: f32) -> f32 {
+pub fn pow_exact(x: f32, y: f32) -> f32 {
     let t = y as f64 * log2_f64(x);
     let r = exp2_f64_to_f32(t);
     sel(y == 0.0 || x == 1.0, 1.0, r)
@@ -1382,21 +1394,21 @@ mod tests {
     }
 
     #[test]
-    fn pow_accuracy() {
+    fn pow_exact_accuracy() {
         let mut w = Worst::new("pow (ULP)");
         let ys: Vec<f32> = lin(-40.0, 40.0, 401)
             .chain([0.5, -0.5, 1.0, 2.0, 3.0, 1e-3])
             .collect();
         for x in bits(f32::from_bits(1), f32::MAX, 1000).chain(lin(0.0, 4.0, 1001)) {
             for &y in &ys {
-                let (got, want) = (pow(x, y), (x as f64).powf(y as f64));
+                let (got, want) = (pow_exact(x, y), (x as f64).powf(y as f64));
                 w.add(ulp_err(got, want), x, y, got, want);
             }
         }
         // large y on bases near 1
         for x in bits(0.9, 1.1, 2000) {
             for y in lin(-2000.0, 2000.0, 101) {
-                let (got, want) = (pow(x, y), (x as f64).powf(y as f64));
+                let (got, want) = (pow_exact(x, y), (x as f64).powf(y as f64));
                 w.add(ulp_err(got, want), x, y, got, want);
             }
         }
@@ -1411,37 +1423,78 @@ mod tests {
             if !x.is_finite() {
                 continue;
             }
-            let (got, want) = (pow(x, y), (x as f64).powf(y as f64));
+            let (got, want) = (pow_exact(x, y), (x as f64).powf(y as f64));
             w.add(ulp_err(got, want), x, y, got, want);
         }
         w.check(1.0);
         let inf = f32::INFINITY;
         let nan = f32::NAN;
         for x in [0.0, -0.0, 2.0, -2.0, inf, -inf, nan] {
-            assert_eq!(pow(x, 0.0), 1.0);
-            assert_eq!(pow(x, -0.0), 1.0);
+            assert_eq!(pow_exact(x, 0.0), 1.0);
+            assert_eq!(pow_exact(x, -0.0), 1.0);
         }
         for y in [0.0, 2.0, -2.0, inf, -inf, nan] {
-            assert_eq!(pow(1.0, y), 1.0);
+            assert_eq!(pow_exact(1.0, y), 1.0);
         }
-        assert!(same(pow(0.0, 3.0), 0.0) && same(pow(-0.0, 2.5), 0.0));
-        assert_eq!(pow(0.0, -1.0), inf);
-        assert_eq!(pow(-0.0, -1.0), inf);
-        assert!(pow(-2.0, 2.0).is_nan() && pow(-2.0, 0.5).is_nan() && pow(-inf, 1.0).is_nan());
-        assert_eq!(pow(inf, 0.5), inf);
-        assert_eq!(pow(inf, -0.5), 0.0);
-        assert_eq!(pow(0.5, inf), 0.0);
-        assert_eq!(pow(2.0, inf), inf);
-        assert_eq!(pow(0.5, -inf), inf);
-        assert_eq!(pow(2.0, -inf), 0.0);
-        assert!(pow(nan, 1.0).is_nan() && pow(2.0, nan).is_nan());
-        assert_eq!(pow(2.0, 128.0), inf);
-        assert_eq!(pow(2.0, -149.0), f32::from_bits(1));
-        assert_eq!(pow(2.0, -151.0), 0.0);
-        assert_eq!(pow(3.0, 4.0), 81.0);
+        assert!(same(pow_exact(0.0, 3.0), 0.0) && same(pow_exact(-0.0, 2.5), 0.0));
+        assert_eq!(pow_exact(0.0, -1.0), inf);
+        assert_eq!(pow_exact(-0.0, -1.0), inf);
+        assert!(
+            pow_exact(-2.0, 2.0).is_nan()
+                && pow_exact(-2.0, 0.5).is_nan()
+                && pow_exact(-inf, 1.0).is_nan()
+        );
+        assert_eq!(pow_exact(inf, 0.5), inf);
+        assert_eq!(pow_exact(inf, -0.5), 0.0);
+        assert_eq!(pow_exact(0.5, inf), 0.0);
+        assert_eq!(pow_exact(2.0, inf), inf);
+        assert_eq!(pow_exact(0.5, -inf), inf);
+        assert_eq!(pow_exact(2.0, -inf), 0.0);
+        assert!(pow_exact(nan, 1.0).is_nan() && pow_exact(2.0, nan).is_nan());
+        assert_eq!(pow_exact(2.0, 128.0), inf);
+        assert_eq!(pow_exact(2.0, -149.0), f32::from_bits(1));
+        assert_eq!(pow_exact(2.0, -151.0), 0.0);
+        assert_eq!(pow_exact(3.0, 4.0), 81.0);
     }
 
     // ---- hyperbolic -------------------------------------------------------
+
+    /// The f32 `pow` against WGSL's inherited bound: `exp2`'s `3 + 2|t|` ULP
+    /// at `t = y * log2(x)`, plus `log2`'s error carried through `exp2`.
+    #[test]
+    fn pow_within_inherited_bound() {
+        let mut worst_ratio = 0.0f64;
+        let ys: Vec<f32> = lin(-40.0, 40.0, 201)
+            .chain([0.5, 2.0, 5.0, 48.0, 128.0])
+            .collect();
+        for x in bits(1e-20, 1e20, 2000).chain(lin(0.0, 4.0, 401)) {
+            for &y in &ys {
+                let want = (x as f64).powf(y as f64);
+                if !(want > 1e-30 && want < 1e30) || x == 0.0 {
+                    continue; // near over/underflow ULPs are not comparable
+                }
+                let t = (y as f64 * (x as f64).log2()).abs();
+                let log2_err = (6e-8f64).max((x as f64).log2().abs() * 2f64.powi(-23));
+                let bound = 3.0
+                    + 2.0 * t
+                    + std::f64::consts::LN_2 * y.abs() as f64 * log2_err * 2f64.powi(24);
+                let err = ulp_err(pow(x, y), want);
+                assert!(
+                    err <= bound,
+                    "pow({x}, {y}) = {} vs {want}: {err} ULP > {bound}",
+                    pow(x, y)
+                );
+                worst_ratio = worst_ratio.max(err / bound);
+            }
+        }
+        assert!(worst_ratio <= 1.0);
+        assert_eq!(pow(3.0, 0.0), 1.0);
+        assert_eq!(pow(1.0, f32::NAN), 1.0);
+        assert_eq!(pow(0.0, 2.0), 0.0);
+        assert_eq!(pow(0.0, -2.0), f32::INFINITY);
+        assert!(pow(-2.0, 2.0).is_nan());
+        assert_eq!(pow(2.0, 10.0), 1024.0);
+    }
 
     #[test]
     fn hyperbolic() {

@@ -43,7 +43,10 @@ enum Stmt {
 }
 
 fn expr() -> impl Strategy<Value = Expr> {
-    let leaf = prop_oneof![(0..VARS).prop_map(Expr::Var), any::<u32>().prop_map(Expr::Const)];
+    let leaf = prop_oneof![
+        (0..VARS).prop_map(Expr::Var),
+        any::<u32>().prop_map(Expr::Const)
+    ];
     leaf.prop_recursive(3, 8, 2, |inner| {
         prop_oneof![
             (inner.clone(), inner.clone()).prop_map(|(a, b)| Expr::Add(a.into(), b.into())),
@@ -63,7 +66,11 @@ fn cond() -> impl Strategy<Value = Cond> {
 
 /// Statements; `in_loop` allows break/continue, `in_call` allows return.
 fn stmts(depth: u32, in_loop: bool, in_call: bool) -> BoxedStrategy<Vec<Stmt>> {
-    let assign = || (0..VARS, expr()).prop_map(|(v, e)| Stmt::Assign(v, e)).boxed();
+    let assign = || {
+        (0..VARS, expr())
+            .prop_map(|(v, e)| Stmt::Assign(v, e))
+            .boxed()
+    };
     let mut simple: Vec<BoxedStrategy<Stmt>> = vec![assign(), assign()];
     if in_loop {
         simple.push(Just(Stmt::Break).boxed());
@@ -263,39 +270,68 @@ impl Asm {
         match s {
             Stmt::Assign(v, e) => {
                 let r = self.expr(e);
-                self.emit(Op::MovMasked { dst: Reg(*v as u32), src: r });
+                self.emit(Op::MovMasked {
+                    dst: Reg(*v as u32),
+                    src: r,
+                });
             }
             Stmt::If(c, a, b) => {
                 let c = self.cond(c);
-                let at_if = self.emit(Op::If { cond: c, else_pc: 0 });
+                let at_if = self.emit(Op::If {
+                    cond: c,
+                    else_pc: 0,
+                });
                 self.region(a);
                 let at_else = self.emit(Op::Else { end_pc: 0 });
                 self.region(b);
                 let end = self.emit(Op::EndIf) as Pc;
-                self.code[at_if] = Op::If { cond: c, else_pc: at_else as Pc };
+                self.code[at_if] = Op::If {
+                    cond: c,
+                    else_pc: at_else as Pc,
+                };
                 self.code[at_else] = Op::Else { end_pc: end };
             }
             Stmt::Loop(body, limit, brk) => {
                 let counter = self.reg();
                 let zero = self.konst(0);
-                self.emit(Op::Mov { dst: counter, src: zero });
+                self.emit(Op::Mov {
+                    dst: counter,
+                    src: zero,
+                });
                 let at_begin = self.emit(Op::LoopBegin { exit_pc: 0 });
                 let body_pc = self.pc();
                 self.region(body);
                 let at_cont = self.emit(Op::LoopContinuing { end_pc: 0 });
                 let (one, lim) = (self.konst(1), self.konst(*limit));
                 let next = self.reg();
-                self.emit(Op::IAdd { dst: next, a: counter, b: one });
-                self.emit(Op::MovMasked { dst: counter, src: next });
+                self.emit(Op::IAdd {
+                    dst: next,
+                    a: counter,
+                    b: one,
+                });
+                self.emit(Op::MovMasked {
+                    dst: counter,
+                    src: next,
+                });
                 let done = self.reg();
-                self.emit(Op::ULe { dst: done, a: lim, b: counter });
+                self.emit(Op::ULe {
+                    dst: done,
+                    a: lim,
+                    b: counter,
+                });
                 if let Some(c) = brk {
                     let c = self.cond(c);
-                    self.emit(Op::Or { dst: done, a: done, b: c });
+                    self.emit(Op::Or {
+                        dst: done,
+                        a: done,
+                        b: c,
+                    });
                 }
                 self.emit(Op::BreakIf { cond: done });
                 let end = self.emit(Op::LoopEnd { body_pc });
-                self.code[at_begin] = Op::LoopBegin { exit_pc: end as Pc + 1 };
+                self.code[at_begin] = Op::LoopBegin {
+                    exit_pc: end as Pc + 1,
+                };
                 self.code[at_cont] = Op::LoopContinuing { end_pc: end as Pc };
             }
             Stmt::Break | Stmt::Continue | Stmt::Return => {
@@ -311,28 +347,65 @@ impl Asm {
                 let e = self.expr(e);
                 let four = self.konst(4);
                 let sel = self.reg();
-                self.emit(Op::URem { dst: sel, a: e, b: four });
+                self.emit(Op::URem {
+                    dst: sel,
+                    a: e,
+                    b: four,
+                });
                 let (k0, k1, k2) = (self.konst(0), self.konst(1), self.konst(2));
                 let (c0, c1, c2, cd) = (self.reg(), self.reg(), self.reg(), self.reg());
-                self.emit(Op::IEq { dst: c0, a: sel, b: k0 });
-                self.emit(Op::IEq { dst: c1, a: sel, b: k1 });
-                self.emit(Op::IEq { dst: c2, a: sel, b: k2 });
+                self.emit(Op::IEq {
+                    dst: c0,
+                    a: sel,
+                    b: k0,
+                });
+                self.emit(Op::IEq {
+                    dst: c1,
+                    a: sel,
+                    b: k1,
+                });
+                self.emit(Op::IEq {
+                    dst: c2,
+                    a: sel,
+                    b: k2,
+                });
                 // `case 1, 2` as two cases, the first falling through (naga's form).
                 let t = self.reg();
-                self.emit(Op::Or { dst: t, a: c0, b: c1 });
-                self.emit(Op::Or { dst: t, a: t, b: c2 });
+                self.emit(Op::Or {
+                    dst: t,
+                    a: c0,
+                    b: c1,
+                });
+                self.emit(Op::Or {
+                    dst: t,
+                    a: t,
+                    b: c2,
+                });
                 self.emit(Op::BoolNot { dst: cd, a: t });
                 self.emit(Op::SwitchBegin);
                 let mut cases = vec![];
-                for (cond, body, ft) in [(c0, a, false), (c1, &vec![], false), (c2, b, true), (cd, c, false)] {
-                    let at = self.emit(Op::Case { cond, fallthrough: ft, next_pc: 0 });
+                for (cond, body, ft) in [
+                    (c0, a, false),
+                    (c1, &vec![], false),
+                    (c2, b, true),
+                    (cd, c, false),
+                ] {
+                    let at = self.emit(Op::Case {
+                        cond,
+                        fallthrough: ft,
+                        next_pc: 0,
+                    });
                     cases.push((at, cond, ft));
                     self.region(body);
                 }
                 let end = self.emit(Op::SwitchEnd) as Pc;
                 for (i, &(at, cond, fallthrough)) in cases.iter().enumerate() {
                     let next_pc = cases.get(i + 1).map_or(end, |c| c.0 as Pc);
-                    self.code[at] = Op::Case { cond, fallthrough, next_pc };
+                    self.code[at] = Op::Case {
+                        cond,
+                        fallthrough,
+                        next_pc,
+                    };
                 }
             }
             Stmt::Call(body) => {
@@ -345,7 +418,12 @@ impl Asm {
 }
 
 fn lower(body: &[Stmt]) -> Program {
-    let mut asm = Asm { code: vec![], next_reg: VARS as u32, constants: vec![], pending_skips: vec![vec![]] };
+    let mut asm = Asm {
+        code: vec![],
+        next_reg: VARS as u32,
+        constants: vec![],
+        pending_skips: vec![vec![]],
+    };
     asm.block(body);
     let end = asm.pc();
     asm.close_region(end);
@@ -361,8 +439,14 @@ fn lower(body: &[Stmt]) -> Program {
         inputs: vec![],
         outputs: vec![],
         memories: vec![],
-        functions: vec![FunctionInfo { name: "random".into() }],
-        debug: DebugInfo { file: "random".into(), locs: vec![SourceLoc::default(); n], vars: vec![] },
+        functions: vec![FunctionInfo {
+            name: "random".into(),
+        }],
+        debug: DebugInfo {
+            file: "random".into(),
+            locs: vec![SourceLoc::default(); n],
+            vars: vec![],
+        },
     }
 }
 
@@ -370,7 +454,11 @@ fn run_vm(p: &Program, inputs: &[[u32; VARS]], width: usize) -> Vec<[u32; VARS]>
     let mut out = vec![];
     for chunk in inputs.chunks(width) {
         let mut warp = Warp::new(p, width).unwrap();
-        warp.start(if chunk.len() == 64 { !0 } else { (1u64 << chunk.len()) - 1 });
+        warp.start(if chunk.len() == 64 {
+            !0
+        } else {
+            (1u64 << chunk.len()) - 1
+        });
         for (l, vals) in chunk.iter().enumerate() {
             for (v, &x) in vals.iter().enumerate() {
                 warp.reg_mut(Reg(v as u32))[l] = x;

@@ -17,7 +17,10 @@ struct Kernel {
 }
 
 fn load(name: &str) -> Program {
-    let path = format!("{}/../shaders/compute/{name}.wgsl", env!("CARGO_MANIFEST_DIR"));
+    let path = format!(
+        "{}/../shaders/compute/{name}.wgsl",
+        env!("CARGO_MANIFEST_DIR")
+    );
     let source = std::fs::read_to_string(&path).expect("kernel source");
     let module = ShaderModule::parse(&path, &source).unwrap_or_else(|e| panic!("{e}"));
     compile(&module, None, &CompileOptions::default()).unwrap_or_else(|e| panic!("{e}"))
@@ -60,7 +63,10 @@ fn throughput(c: &mut Criterion) {
         group.warm_up_time(Duration::from_millis(500));
         group.measurement_time(Duration::from_secs(4));
         for warp_size in [1usize, 8, 32, 64] {
-            let options = ComputeOptions { warp_size, ..ComputeOptions::default() };
+            let options = ComputeOptions {
+                warp_size,
+                ..ComputeOptions::default()
+            };
             let mut buffers = kernel.buffers.clone();
             group.bench_function(BenchmarkId::new("warp", warp_size), |b| {
                 b.iter(|| dispatch(&program, &mut buffers, kernel.groups, &options).unwrap())

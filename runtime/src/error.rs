@@ -9,7 +9,13 @@ use wgsim_vm::exec::Trap;
 #[derive(Clone, Debug, PartialEq)]
 pub enum RuntimeError {
     /// The shader declares a binding nobody provided.
-    MissingBinding { group: u32, binding: u32, name: String, type_name: String, kind: MemoryKind },
+    MissingBinding {
+        group: u32,
+        binding: u32,
+        name: String,
+        type_name: String,
+        kind: MemoryKind,
+    },
     /// A provided buffer is smaller than the shader's type.
     BufferTooSmall {
         group: u32,
@@ -22,7 +28,11 @@ pub enum RuntimeError {
     /// The entry point is not of the stage the command runs.
     WrongStage { entry: String, stage: Stage },
     /// An input the runtime cannot provide for this stage.
-    UnsupportedInput { entry: String, name: String, binding: IoBinding },
+    UnsupportedInput {
+        entry: String,
+        name: String,
+        binding: IoBinding,
+    },
     /// The VM stopped the program.
     Trap {
         entry: String,
@@ -37,7 +47,12 @@ pub enum RuntimeError {
 impl RuntimeError {
     /// Attach the program's names and the source location to a VM trap.
     pub fn from_trap(program: &Program, trap: Trap, invocation: Option<[u32; 3]>) -> Self {
-        let loc = program.debug.locs.get(trap.pc as usize).copied().unwrap_or_default();
+        let loc = program
+            .debug
+            .locs
+            .get(trap.pc as usize)
+            .copied()
+            .unwrap_or_default();
         RuntimeError::Trap {
             entry: program.entry.clone(),
             invocation,

@@ -259,7 +259,7 @@ pub fn disassemble(program: &Program, source: Option<&str>) -> String {
     for &(r, bits) in &program.constants {
         let _ = writeln!(
             out,
-            "; const {r} = 0x{bits:08x} ({} | {})",
+            "; const {r} = 0x{bits:08x} ({} | {:?})",
             bits as i32,
             f32::from_bits(bits)
         );

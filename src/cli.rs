@@ -54,6 +54,11 @@ struct ComputeArgs {
     /// Lanes per warp: 1, 2, 4, 8, 16, 32 or 64.
     #[arg(long, default_value_t = 32)]
     warp_size: usize,
+    /// Worker threads running workgroups in parallel. With 1 (the default)
+    /// runs are bit-reproducible; with more, shaders whose workgroups race
+    /// on memory may vary from run to run.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
     /// Instruction budget per warp (stops endless loops).
     #[arg(long)]
     budget: Option<u64>,
@@ -179,6 +184,12 @@ fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
             args.warp_size
         ));
     }
+    if args.threads == 0 || args.threads > 256 {
+        return Err(format!(
+            "--threads {}: must be between 1 and 256",
+            args.threads
+        ));
+    }
     let groups = parse_dispatch(&args.dispatch)?;
     let mut buffers = Vec::new();
     for b in &args.buffers {
@@ -201,6 +212,7 @@ fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         warp_size: args.warp_size,
         budget: args.budget.unwrap_or(ComputeOptions::default().budget),
         profile: args.stats,
+        threads: args.threads,
     };
     let report = dispatch(&program, &mut buffers, groups, &options).map_err(|e| e.to_string())?;
 

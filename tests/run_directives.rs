@@ -176,10 +176,14 @@ fn run_file(path: &Path) {
         (Ok(p), _) => p,
     };
     let mut reference: Option<Vec<Buffer>> = None;
-    for &w in &WIDTHS {
+    // Every width on one thread, then width 32 on three threads (the file
+    // tests are free of races between workgroups, so all must agree).
+    let configs = WIDTHS.iter().map(|&w| (w, 1)).chain([(32, 3)]);
+    for (w, threads) in configs {
         let mut buffers = spec.buffers.clone();
         let mut options = ComputeOptions {
             warp_size: w,
+            threads,
             ..ComputeOptions::default()
         };
         if let Some(b) = spec.budget {
@@ -206,7 +210,7 @@ fn run_file(path: &Path) {
                     assert_eq!(
                         a.words(),
                         b.words(),
-                        "{at}: warp {w} differs from warp 1 at @group({}) @binding({})",
+                        "{at}: warp {w} ({threads} threads) differs from warp 1 at @group({}) @binding({})",
                         a.group,
                         a.binding
                     );

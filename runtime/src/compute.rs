@@ -7,9 +7,12 @@
 //! Workgroups run in order of `workgroup_id` (x fastest).
 
 use crate::error::RuntimeError;
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 use wgsim_vm::bytecode::{BuiltIn, IoBinding, MemoryKind, Program, Stage};
-use wgsim_vm::exec::{ExecOptions, Stats, Status, Warp, DEFAULT_BUDGET};
+use wgsim_vm::exec::{
+    bytes_from_words, words_from_bytes, ExecOptions, Memory, Stats, Status, Warp, DEFAULT_BUDGET,
+};
 
 /// A buffer bound at `@group(group) @binding(binding)`.
 #[derive(Clone, Debug, PartialEq)]
@@ -62,6 +65,12 @@ pub struct ComputeOptions {
     pub budget: u64,
     /// Count instructions per pc (for `--stats` hot spots).
     pub profile: bool,
+    /// Worker threads, each running a contiguous range of workgroups.
+    /// With 1 (the default) every run is bit-reproducible; with more, a
+    /// shader whose workgroups race on the same memory (non-atomic writes
+    /// to one address, or atomics whose returned values depend on order)
+    /// may give different results from run to run.
+    pub threads: usize,
 }
 
 impl Default for ComputeOptions {
@@ -70,6 +79,7 @@ impl Default for ComputeOptions {
             warp_size: 32,
             budget: DEFAULT_BUDGET,
             profile: false,
+            threads: 1,
         }
     }
 }
@@ -136,87 +146,168 @@ pub fn dispatch(
         }
     }
 
-    let w = options.warp_size;
-    let [sx, sy, sz] = program.workgroup_size;
-    let wg_invocations = (sx * sy * sz) as usize;
-    let warps_per_group = wg_invocations.div_ceil(w);
-    let trap = |e: wgsim_vm::exec::Trap| RuntimeError::from_trap(program, e, None);
-    let mut warps: Vec<Warp> = (0..warps_per_group)
-        .map(|_| Warp::new(program, w))
-        .collect::<Result<_, _>>()
-        .map_err(trap)?;
-    let mut shared = vec![0u8; workgroup_size];
-    let exec_options = ExecOptions {
-        budget: options.budget,
-        step_limit: None,
-        profile: options.profile,
-    };
-
-    let mut report = ComputeReport::default();
+    // Inputs this runtime cannot provide are an error before anything runs.
+    for input in &program.inputs {
+        if !matches!(
+            input.binding,
+            IoBinding::BuiltIn(
+                BuiltIn::LocalInvocationId
+                    | BuiltIn::LocalInvocationIndex
+                    | BuiltIn::GlobalInvocationId
+                    | BuiltIn::WorkgroupId
+                    | BuiltIn::NumWorkgroups
+            )
+        ) {
+            return Err(RuntimeError::UnsupportedInput {
+                entry: program.entry.clone(),
+                name: input.name.clone(),
+                binding: input.binding,
+            });
+        }
+    }
+    // The VM addresses memories as words; copy in now, back at the end.
+    let words: Vec<Vec<AtomicU32>> = buffers.iter().map(|b| words_from_bytes(&b.data)).collect();
     let [gx, gy, gz] = groups;
-    for wz in 0..gz {
-        for wy in 0..gy {
-            for wx in 0..gx {
-                shared.fill(0);
-                let wg = [wx, wy, wz];
-                for (k, warp) in warps.iter_mut().enumerate() {
-                    let first = k * w;
-                    let lanes = w.min(wg_invocations - first);
-                    warp.start(if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 });
-                    for input in &program.inputs {
-                        for lane in 0..w {
-                            let index = (first + lane.min(lanes - 1)) as u32;
-                            let local = [index % sx, (index / sx) % sy, index / (sx * sy)];
-                            let value: [u32; 3] = match input.binding {
-                                IoBinding::BuiltIn(BuiltIn::LocalInvocationId) => local,
-                                IoBinding::BuiltIn(BuiltIn::LocalInvocationIndex) => [index, 0, 0],
-                                IoBinding::BuiltIn(BuiltIn::GlobalInvocationId) => {
-                                    [wx * sx + local[0], wy * sy + local[1], wz * sz + local[2]]
-                                }
-                                IoBinding::BuiltIn(BuiltIn::WorkgroupId) => wg,
-                                IoBinding::BuiltIn(BuiltIn::NumWorkgroups) => groups,
-                                _ => {
-                                    return Err(RuntimeError::UnsupportedInput {
-                                        entry: program.entry.clone(),
-                                        name: input.name.clone(),
-                                        binding: input.binding,
-                                    })
-                                }
-                            };
-                            for c in 0..input.components.min(3) {
-                                warp.reg_mut(input.first.offset(c))[lane] = value[c as usize];
-                            }
-                        }
-                    }
+    let total = gx as u64 * gy as u64 * gz as u64;
+    let threads = (options.threads.max(1) as u64).min(total.max(1));
+    let job = Job {
+        program,
+        groups,
+        backing: &backing,
+        words: &words,
+        shared_words: workgroup_size.div_ceil(4),
+        options,
+    };
+    // Contiguous ranges of workgroups, one per thread.
+    let ranges: Vec<std::ops::Range<u64>> = (0..threads)
+        .map(|t| total * t / threads..total * (t + 1) / threads)
+        .collect();
+    let results: Vec<Result<Stats, (u64, RuntimeError)>> = if threads == 1 {
+        vec![job.run(ranges[0].clone())]
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = ranges
+                .iter()
+                .map(|r| scope.spawn(|| job.run(r.clone())))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("compute worker panicked"))
+                .collect()
+        })
+    };
+    let mut report = ComputeReport::default();
+    let mut first_error: Option<(u64, RuntimeError)> = None;
+    for r in results {
+        match r {
+            Ok(stats) => report.stats.merge(&stats),
+            Err((at, e)) => {
+                if first_error.as_ref().is_none_or(|(a, _)| at < *a) {
+                    first_error = Some((at, e));
                 }
-                run_workgroup(
-                    program,
-                    &mut warps,
-                    buffers,
-                    &backing,
-                    &mut shared,
-                    &exec_options,
-                )
-                .map_err(|(k, e)| {
-                    let local_index = k * w + e.lane.unwrap_or(0);
-                    let local = local_index as u32;
-                    let id = [
-                        wx * sx + local % sx,
-                        wy * sy + (local / sx) % sy,
-                        wz * sz + local / (sx * sy),
-                    ];
-                    RuntimeError::from_trap(program, e, Some(id))
-                })?;
-                report.workgroups += 1;
-                report.invocations += wg_invocations as u64;
             }
         }
     }
-    for warp in &mut warps {
-        report.stats.merge(&warp.take_stats());
+    // Buffers are written back even after an error: what ran is kept.
+    for (b, w) in buffers.iter_mut().zip(&words) {
+        bytes_from_words(w, &mut b.data);
     }
+    if let Some((_, e)) = first_error {
+        return Err(e);
+    }
+    let [sx, sy, sz] = program.workgroup_size;
+    report.workgroups = total;
+    report.invocations = total * (sx * sy * sz) as u64;
     report.elapsed = started.elapsed();
     Ok(report)
+}
+
+/// What every worker thread of one dispatch shares.
+struct Job<'a> {
+    program: &'a Program,
+    groups: [u32; 3],
+    backing: &'a [Option<usize>],
+    words: &'a [Vec<AtomicU32>],
+    shared_words: usize,
+    options: &'a ComputeOptions,
+}
+
+impl Job<'_> {
+    /// Run the workgroups with linear indices in `range` (x fastest). On an
+    /// error, returns the index of the workgroup it happened in.
+    fn run(&self, range: std::ops::Range<u64>) -> Result<Stats, (u64, RuntimeError)> {
+        let program = self.program;
+        let w = self.options.warp_size;
+        let [sx, sy, sz] = program.workgroup_size;
+        let wg_invocations = (sx * sy * sz) as usize;
+        let mut warps: Vec<Warp> = (0..wg_invocations.div_ceil(w))
+            .map(|_| Warp::new(program, w))
+            .collect::<Result<_, _>>()
+            .map_err(|e| (range.start, RuntimeError::from_trap(program, e, None)))?;
+        let shared: Vec<AtomicU32> = (0..self.shared_words).map(|_| AtomicU32::new(0)).collect();
+        let memories: Vec<Memory> = self
+            .backing
+            .iter()
+            .map(|b| match b {
+                Some(i) => &self.words[*i][..],
+                None => &shared[..],
+            })
+            .collect();
+        let exec_options = ExecOptions {
+            budget: self.options.budget,
+            step_limit: None,
+            profile: self.options.profile,
+        };
+        let [gx, gy, _] = self.groups;
+        for linear in range {
+            let g = linear as u32;
+            let wg = [g % gx, (g / gx) % gy, g / (gx * gy)];
+            for word in &shared {
+                word.store(0, Ordering::Relaxed);
+            }
+            for (k, warp) in warps.iter_mut().enumerate() {
+                let first = k * w;
+                let lanes = w.min(wg_invocations - first);
+                warp.start(if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 });
+                for input in &program.inputs {
+                    for lane in 0..w {
+                        // Lanes past the workgroup's end repeat the last
+                        // invocation's values (they stay inactive).
+                        let index = (first + lane.min(lanes - 1)) as u32;
+                        let local = [index % sx, (index / sx) % sy, index / (sx * sy)];
+                        let value: [u32; 3] = match input.binding {
+                            IoBinding::BuiltIn(BuiltIn::LocalInvocationId) => local,
+                            IoBinding::BuiltIn(BuiltIn::LocalInvocationIndex) => [index, 0, 0],
+                            IoBinding::BuiltIn(BuiltIn::GlobalInvocationId) => [
+                                wg[0] * sx + local[0],
+                                wg[1] * sy + local[1],
+                                wg[2] * sz + local[2],
+                            ],
+                            IoBinding::BuiltIn(BuiltIn::WorkgroupId) => wg,
+                            _ => self.groups, // NumWorkgroups (checked in `dispatch`)
+                        };
+                        for c in 0..input.components.min(3) {
+                            warp.reg_mut(input.first.offset(c))[lane] = value[c as usize];
+                        }
+                    }
+                }
+            }
+            run_workgroup(program, &mut warps, &memories, &exec_options).map_err(|(k, e)| {
+                let local = (k * w + e.lane.unwrap_or(0)) as u32;
+                let id = [
+                    wg[0] * sx + local % sx,
+                    wg[1] * sy + (local / sx) % sy,
+                    wg[2] * sz + local / (sx * sy),
+                ];
+                (linear, RuntimeError::from_trap(program, e, Some(id)))
+            })?;
+        }
+        let mut stats = Stats::default();
+        for warp in &mut warps {
+            stats.merge(&warp.take_stats());
+        }
+        Ok(stats)
+    }
 }
 
 /// Run every warp of one workgroup to the end, synchronising at barriers.
@@ -224,36 +315,17 @@ pub fn dispatch(
 fn run_workgroup(
     program: &Program,
     warps: &mut [Warp],
-    buffers: &mut [Buffer],
-    backing: &[Option<usize>],
-    shared: &mut [u8],
+    memories: &[Memory],
     options: &ExecOptions,
 ) -> Result<(), (usize, wgsim_vm::exec::Trap)> {
     let mut done = vec![false; warps.len()];
-    // Borrow each backing buffer once, in slot order.
-    let mut by_buffer: Vec<Option<&mut [u8]>> = buffers
-        .iter_mut()
-        .map(|b| Some(b.data.as_mut_slice()))
-        .collect();
-    let mut shared_slot = Some(shared);
-    let mut memories: Vec<&mut [u8]> = Vec::with_capacity(backing.len());
-    for b in backing {
-        let m = match b {
-            Some(i) => by_buffer[*i].take(),
-            None => shared_slot.take(),
-        };
-        memories.push(m.unwrap_or_default());
-    }
     loop {
         let mut all_done = true;
         for (k, warp) in warps.iter_mut().enumerate() {
             if done[k] {
                 continue;
             }
-            match warp
-                .run(program, &mut memories, options)
-                .map_err(|e| (k, e))?
-            {
+            match warp.run(program, memories, options).map_err(|e| (k, e))? {
                 Status::Done => done[k] = true,
                 Status::Barrier | Status::Paused => all_done = false,
             }

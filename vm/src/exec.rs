@@ -25,6 +25,7 @@ use crate::bytecode::{
 };
 use crate::math;
 use std::fmt;
+use std::sync::atomic::{AtomicU32, Ordering};
 
 /// How a program run ended (for now).
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -232,7 +233,7 @@ impl Warp {
     pub fn run(
         &mut self,
         program: &Program,
-        memories: &mut [&mut [u8]],
+        memories: &[Memory],
         options: &ExecOptions,
     ) -> Result<Status, Trap> {
         self.inner.run(program, memories, options)
@@ -287,7 +288,7 @@ trait WarpExec {
     fn run(
         &mut self,
         program: &Program,
-        memories: &mut [&mut [u8]],
+        memories: &[Memory],
         options: &ExecOptions,
     ) -> Result<Status, Trap>;
     fn state(&self) -> &State;
@@ -487,20 +488,40 @@ macro_rules! unf {
     };
 }
 
-#[inline(always)]
-fn load32(mem: &[u8], addr: u64) -> u32 {
-    match mem.get(addr as usize..addr as usize + 4) {
-        Some(b) if addr <= usize::MAX as u64 - 4 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
-        _ => 0,
+/// One memory as the VM sees it: 32-bit words, little-endian byte
+/// addresses (`word = addr / 4`). Words are atomics so that workgroups may
+/// run on several threads over the same buffers without undefined
+/// behaviour; plain loads and stores are `Relaxed` (ordinary moves on
+/// x86-64 and AArch64).
+pub type Memory<'a> = &'a [AtomicU32];
+
+/// Bytes as words for a [`Memory`] (a trailing partial word is zero-padded).
+pub fn words_from_bytes(bytes: &[u8]) -> Vec<AtomicU32> {
+    bytes
+        .chunks(4)
+        .map(|c| {
+            let mut w = [0u8; 4];
+            w[..c.len()].copy_from_slice(c);
+            AtomicU32::new(u32::from_le_bytes(w))
+        })
+        .collect()
+}
+
+/// Copy words back into `bytes` (as many as fit).
+pub fn bytes_from_words(words: &[AtomicU32], bytes: &mut [u8]) {
+    for (c, w) in bytes.chunks_mut(4).zip(words) {
+        let v = w.load(Ordering::Relaxed).to_le_bytes();
+        c.copy_from_slice(&v[..c.len()]);
     }
 }
 
+/// The word at byte address `addr`, if it is aligned and inside `mem`.
 #[inline(always)]
-fn word_mut(mem: &mut [u8], addr: u64) -> Option<&mut [u8]> {
-    if addr > usize::MAX as u64 - 4 {
+fn word(mem: &[AtomicU32], addr: u64) -> Option<&AtomicU32> {
+    if addr % 4 != 0 {
         return None;
     }
-    mem.get_mut(addr as usize..addr as usize + 4)
+    mem.get(usize::try_from(addr / 4).ok()?)
 }
 
 impl<const W: usize> WarpExec for Lanes<W> {
@@ -540,7 +561,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
     fn run(
         &mut self,
         program: &Program,
-        memories: &mut [&mut [u8]],
+        memories: &[Memory],
         options: &ExecOptions,
     ) -> Result<Status, Trap> {
         if memories.len() < program.memories.len() {
@@ -815,11 +836,12 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     addr,
                     offset,
                 } => {
-                    let m = &*memories[mem.0 as usize];
+                    let m = memories[mem.0 as usize];
                     let av = self.regs[addr.idx()];
                     let mut d = [0u32; W];
                     for l in 0..W {
-                        d[l] = load32(m, av[l] as u64 + offset as u64);
+                        let w = word(m, av[l] as u64 + offset as u64);
+                        d[l] = w.map_or(0, |w| w.load(Ordering::Relaxed));
                     }
                     self.regs[dst.idx()] = d;
                 }
@@ -829,13 +851,13 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     offset,
                     src,
                 } => {
-                    let m = &mut *memories[mem.0 as usize];
+                    let m = memories[mem.0 as usize];
                     let (av, sv) = (self.regs[addr.idx()], self.regs[src.idx()]);
                     let exec = self.state.exec;
                     for l in 0..W {
                         if exec >> l & 1 != 0 {
-                            if let Some(w) = word_mut(m, av[l] as u64 + offset as u64) {
-                                w.copy_from_slice(&sv[l].to_le_bytes());
+                            if let Some(w) = word(m, av[l] as u64 + offset as u64) {
+                                w.store(sv[l], Ordering::Relaxed);
                             }
                         }
                     }
@@ -846,7 +868,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     offset,
                     stride,
                 } => {
-                    let size = memories[mem.0 as usize].len() as u64;
+                    let size = memories[mem.0 as usize].len() as u64 * 4;
                     let n = size.saturating_sub(offset as u64) / stride.max(1) as u64;
                     self.regs[dst.idx()] = [n.min(u32::MAX as u64) as u32; W];
                 }
@@ -858,7 +880,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     offset,
                     value,
                 } => {
-                    let m = &mut *memories[mem.0 as usize];
+                    let m = memories[mem.0 as usize];
                     let (av, vv) = (self.regs[addr.idx()], self.regs[value.idx()]);
                     let exec = self.state.exec;
                     let mut d = self.regs[dst.idx()];
@@ -866,13 +888,8 @@ impl<const W: usize> WarpExec for Lanes<W> {
                         if exec >> l & 1 == 0 {
                             continue;
                         }
-                        d[l] = match word_mut(m, av[l] as u64 + offset as u64) {
-                            Some(w) => {
-                                let old = u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
-                                let new = atomic(aop, old, vv[l]);
-                                w.copy_from_slice(&new.to_le_bytes());
-                                old
-                            }
+                        d[l] = match word(m, av[l] as u64 + offset as u64) {
+                            Some(w) => atomic(aop, w, vv[l]),
                             None => 0,
                         };
                     }
@@ -888,7 +905,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     cmp,
                     value,
                 } => {
-                    let m = &mut *memories[mem.0 as usize];
+                    let m = memories[mem.0 as usize];
                     let (av, cv, vv) = (
                         self.regs[addr.idx()],
                         self.regs[cmp.idx()],
@@ -899,13 +916,17 @@ impl<const W: usize> WarpExec for Lanes<W> {
                         if exec >> l & 1 == 0 {
                             continue;
                         }
-                        let (old, ok) = match word_mut(m, av[l] as u64 + offset as u64) {
+                        let (old, ok) = match word(m, av[l] as u64 + offset as u64) {
                             Some(w) => {
-                                let old = u32::from_le_bytes([w[0], w[1], w[2], w[3]]);
-                                if old == cv[l] {
-                                    w.copy_from_slice(&vv[l].to_le_bytes());
+                                match w.compare_exchange(
+                                    cv[l],
+                                    vv[l],
+                                    Ordering::SeqCst,
+                                    Ordering::SeqCst,
+                                ) {
+                                    Ok(old) => (old, true),
+                                    Err(old) => (old, false),
                                 }
-                                (old, old == cv[l])
                             }
                             None => (0, false),
                         };
@@ -1141,19 +1162,29 @@ pub fn insert_bits(e: u32, newbits: u32, offset: u32, count: u32) -> u32 {
     (e & !mask) | (((newbits as u64) << o) as u32 & mask)
 }
 
-fn atomic(op: AtomicOp, old: u32, v: u32) -> u32 {
+/// Apply `op` to the word and return its old value.
+fn atomic(op: AtomicOp, w: &AtomicU32, v: u32) -> u32 {
+    use Ordering::SeqCst;
     match op {
-        AtomicOp::Load => old,
-        AtomicOp::Store | AtomicOp::Exchange => v,
-        AtomicOp::Add => old.wrapping_add(v),
-        AtomicOp::Sub => old.wrapping_sub(v),
-        AtomicOp::And => old & v,
-        AtomicOp::Or => old | v,
-        AtomicOp::Xor => old ^ v,
-        AtomicOp::SMin => (old as i32).min(v as i32) as u32,
-        AtomicOp::UMin => old.min(v),
-        AtomicOp::SMax => (old as i32).max(v as i32) as u32,
-        AtomicOp::UMax => old.max(v),
+        AtomicOp::Load => w.load(SeqCst),
+        AtomicOp::Store => {
+            w.store(v, SeqCst);
+            0
+        }
+        AtomicOp::Exchange => w.swap(v, SeqCst),
+        AtomicOp::Add => w.fetch_add(v, SeqCst),
+        AtomicOp::Sub => w.fetch_sub(v, SeqCst),
+        AtomicOp::And => w.fetch_and(v, SeqCst),
+        AtomicOp::Or => w.fetch_or(v, SeqCst),
+        AtomicOp::Xor => w.fetch_xor(v, SeqCst),
+        AtomicOp::SMin => w
+            .fetch_update(SeqCst, SeqCst, |o| Some((o as i32).min(v as i32) as u32))
+            .unwrap_or_default(),
+        AtomicOp::UMin => w.fetch_min(v, SeqCst),
+        AtomicOp::SMax => w
+            .fetch_update(SeqCst, SeqCst, |o| Some((o as i32).max(v as i32) as u32))
+            .unwrap_or_default(),
+        AtomicOp::UMax => w.fetch_max(v, SeqCst),
     }
 }
 
@@ -1276,7 +1307,7 @@ mod tests {
         let mut reference: Option<(Vec<u32>, Vec<u8>)> = None;
         let mut last_stats = Stats::default();
         for &w in WIDTHS.iter().rev() {
-            let mut m = mem.clone();
+            let words = words_from_bytes(mem);
             let mut results = vec![0; inputs.len()];
             let mut stats = Stats::default();
             for chunk in 0..inputs.len().div_ceil(w) {
@@ -1286,9 +1317,7 @@ mod tests {
                 for l in 0..lanes {
                     warp.reg_mut(Reg(0))[l] = inputs[chunk * w + l];
                 }
-                let status = warp
-                    .run(p, &mut [&mut m[..]], &ExecOptions::default())
-                    .unwrap();
+                let status = warp.run(p, &[&words], &ExecOptions::default()).unwrap();
                 assert_eq!(status, Status::Done);
                 for l in 0..lanes {
                     results[chunk * w + l] = warp.reg(out)[l];
@@ -1298,6 +1327,8 @@ mod tests {
             if w == 64 {
                 last_stats = stats;
             }
+            let mut m = mem.clone();
+            bytes_from_words(&words, &mut m);
             match &reference {
                 None => reference = Some((results, m)),
                 Some((r, rm)) => {
@@ -1672,8 +1703,7 @@ mod tests {
         let mut warp = Warp::new(&p, 1).unwrap();
         warp.start(1);
         warp.reg_mut(Reg(0))[0] = 1.0f32.to_bits();
-        warp.run(&p, &mut [&mut []], &ExecOptions::default())
-            .unwrap();
+        warp.run(&p, &[&[]], &ExecOptions::default()).unwrap();
         assert_eq!(
             (warp.reg(Reg(2))[0], warp.reg(Reg(3))[0]),
             (1, 0),
@@ -1967,8 +1997,7 @@ mod tests {
         for l in 0..8 {
             warp.reg_mut(Reg(0))[l] = l as u32;
         }
-        warp.run(&p, &mut [&mut []], &ExecOptions::default())
-            .unwrap();
+        warp.run(&p, &[&[]], &ExecOptions::default()).unwrap();
         assert_eq!(warp.discarded(), 0xaa);
         assert_eq!(warp.reg(out), [2, 1, 2, 1, 2, 1, 2, 1]);
     }
@@ -1986,7 +2015,7 @@ mod tests {
             budget: 10_000,
             ..ExecOptions::default()
         };
-        let err = warp.run(&p, &mut [&mut []], &options).unwrap_err();
+        let err = warp.run(&p, &[&[]], &options).unwrap_err();
         assert_eq!(err.kind, TrapKind::BudgetExceeded { budget: 10_000 });
         assert_eq!(err.pc, 1);
         assert_eq!(err.lane, Some(1));

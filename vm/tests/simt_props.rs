@@ -464,7 +464,7 @@ fn run_vm(p: &Program, inputs: &[[u32; VARS]], width: usize) -> Vec<[u32; VARS]>
                 warp.reg_mut(Reg(v as u32))[l] = x;
             }
         }
-        let status = warp.run(p, &mut [], &ExecOptions::default()).unwrap();
+        let status = warp.run(p, &[], &ExecOptions::default()).unwrap();
         assert_eq!(status, Status::Done);
         for l in 0..chunk.len() {
             out.push(std::array::from_fn(|v| warp.reg(Reg(v as u32))[l]));

@@ -270,9 +270,11 @@ impl Job<'_> {
                 let lanes = w.min(wg_invocations - first);
                 warp.start(if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 });
                 for input in &program.inputs {
+                    // One column of values per component, then one register
+                    // write each. Lanes past the workgroup's end repeat the
+                    // last invocation's values (they stay inactive).
+                    let mut columns = [[0u32; 64]; 3];
                     for lane in 0..w {
-                        // Lanes past the workgroup's end repeat the last
-                        // invocation's values (they stay inactive).
                         let index = (first + lane.min(lanes - 1)) as u32;
                         let local = [index % sx, (index / sx) % sy, index / (sx * sy)];
                         let value: [u32; 3] = match input.binding {
@@ -286,9 +288,13 @@ impl Job<'_> {
                             IoBinding::BuiltIn(BuiltIn::WorkgroupId) => wg,
                             _ => self.groups, // NumWorkgroups (checked in `dispatch`)
                         };
-                        for c in 0..input.components.min(3) {
-                            warp.reg_mut(input.first.offset(c))[lane] = value[c as usize];
+                        for c in 0..3 {
+                            columns[c][lane] = value[c];
                         }
+                    }
+                    for c in 0..input.components.min(3) {
+                        warp.reg_mut(input.first.offset(c))
+                            .copy_from_slice(&columns[c as usize][..w]);
                     }
                 }
             }

@@ -807,6 +807,25 @@ impl<const W: usize> WarpExec for Lanes<W> {
                 Op::F2U { dst, a } => un!(self, dst, a, |x| f32_to_u32(f(x))),
                 Op::S2F { dst, a } => un!(self, dst, a, |x| (x as i32 as f32).to_bits()),
                 Op::U2F { dst, a } => un!(self, dst, a, |x| (x as f32).to_bits()),
+                Op::Pack {
+                    f: func @ (Pack::Unorm4x8 | Pack::Snorm4x8),
+                    dst,
+                    src,
+                } => {
+                    // The common colour packing, vectorised across lanes.
+                    let (lo, scale) = match func {
+                        Pack::Snorm4x8 => (-1.0, 127.0),
+                        _ => (0.0, 255.0),
+                    };
+                    let mut d = [0u32; W];
+                    for k in 0..4 {
+                        let c = &self.regs[src.idx() + k];
+                        for l in 0..W {
+                            d[l] |= (quantize(f(c[l]), lo, scale) as u32 & 0xff) << (8 * k);
+                        }
+                    }
+                    self.regs[dst.idx()] = d;
+                }
                 Op::Pack { f: func, dst, src } => {
                     let n = func.components() as usize;
                     let mut d = [0u32; W];
@@ -1759,6 +1778,49 @@ mod tests {
             0xfb05_807f
         );
         assert_eq!(unpack(Pack::I4x8, 0xfb05_807f)[3], -5i32 as u32);
+    }
+
+    /// The vectorised colour packing agrees with the reference `pack`.
+    #[test]
+    fn pack_op_matches_reference() {
+        let values = [
+            0.0f32,
+            1.0,
+            -1.0,
+            0.5,
+            0.499,
+            0.25,
+            2.0,
+            f32::NAN,
+            -0.7,
+            0.998,
+        ];
+        for func in [
+            Pack::Unorm4x8,
+            Pack::Snorm4x8,
+            Pack::Unorm2x16,
+            Pack::Float2x16,
+        ] {
+            let code = vec![Op::Pack {
+                f: func,
+                dst: Reg(5),
+                src: Reg(1),
+            }];
+            for (i, &x) in values.iter().enumerate() {
+                let v = [
+                    x,
+                    values[(i + 1) % 10],
+                    values[(i + 3) % 10],
+                    values[(i + 7) % 10],
+                ];
+                let consts = (0..4)
+                    .map(|k| (Reg(1 + k), v[k as usize].to_bits()))
+                    .collect();
+                let p = program(code.clone(), 6, consts);
+                let got = run_all(&p, &[0, 0, 0], Reg(5), &mut vec![]).0;
+                assert_eq!(got, [pack(func, v.map(f32::to_bits)); 3], "{func:?} {v:?}");
+            }
+        }
     }
 
     /// `if (r0 & 1) { r2 = 10 } else { r2 = 20 }` then `r2 += r0`.

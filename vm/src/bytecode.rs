@@ -41,8 +41,11 @@
 //! they stay inactive until that construct's end. Every instruction that may
 //! empty the exec mask takes a `skip` target: the next instruction that can
 //! re-enable lanes (an `Else`, `EndIf`, `Case`, `SwitchEnd`,
-//! `LoopContinuing`, `LoopEnd` or `CallEnd`), so no code runs with no lane
-//! active.
+//! `LoopContinuing`, `LoopEnd` or `CallEnd`), so straight-line code after
+//! an early exit is skipped. (`EndIf` itself has no skip target: if every
+//! lane left inside an `if`, the code after it runs with an empty mask up to
+//! the next construct, harmlessly; the compiler rewrites the common
+//! `if c { break } rest` into `if c { break } else { rest }` to avoid it.)
 //!
 //! # Robust access
 //!
@@ -459,8 +462,10 @@ pub enum Op {
         value: Reg,
     },
     /// Wait until every warp of the workgroup reaches a barrier (the warp
-    /// yields to the scheduler). Executed in uniform control flow only
-    /// (naga's uniformity analysis enforces this).
+    /// yields to the scheduler). WGSL requires barriers in uniform control
+    /// flow, but naga 30 does not reject one in a non-uniform branch: there
+    /// the warp still yields once, whatever lanes are active, so the
+    /// program cannot deadlock.
     Barrier { kind: Barrier },
 
     // ---- structured control flow -------------------------------------------
@@ -683,8 +688,10 @@ pub struct Program {
     pub workgroup_size: [u32; 3],
     pub code: Vec<Op>,
     pub num_regs: u32,
-    /// Registers preloaded in every lane before the program starts:
-    /// `(register, bits)`. Constants and zero-initialised `var`s.
+    /// Registers preloaded in every lane when a warp is created:
+    /// `(register, bits)`. The compiler never writes them, so they survive
+    /// from one run of the warp to the next; `var` initial values are
+    /// ordinary `Mov`s at the start of the program.
     pub constants: Vec<(Reg, u32)>,
     pub inputs: Vec<IoSlot>,
     pub outputs: Vec<IoSlot>,

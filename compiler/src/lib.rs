@@ -1,0 +1,205 @@
+//! wgsim's WGSL front end: parsing and validation with naga, and lowering
+//! of one entry point to wgsim bytecode ([`wgsim_vm::bytecode::Program`]).
+//!
+//! ```text
+//! WGSL --naga parse + validate--> ShaderModule --process_overrides--> naga Module
+//!      --lower (inline calls, scalarise, structured masks)--> Program (verified)
+//! ```
+//!
+//! # API boundary
+//!
+//! [`ShaderModule::parse`] and [`compile`] are the whole interface; the
+//! runtime and the CLI see only [`wgsim_vm::bytecode`] types and
+//! [`Diagnostic`]s.
+//!
+//! # Architecture invariants
+//!
+//! - The compiler never panics on user WGSL: every failure is a
+//!   [`Diagnostic`] with file, line, column and an excerpt. Features it does
+//!   not implement are `unsupported: <feature>` at the expression or
+//!   statement using them.
+//! - A returned [`Program`] passes
+//!   `Program::verify`; a program that does not is reported as an internal
+//!   compiler error, never returned.
+//! - The VM never sees naga: lowering is the only place that knows both.
+
+mod diagnostic;
+mod layout;
+mod lower;
+
+pub use diagnostic::Diagnostic;
+
+use std::collections::HashMap;
+use wgsim_vm::bytecode::{Program, Stage};
+
+/// A parsed and validated WGSL module.
+pub struct ShaderModule {
+    file: String,
+    source: String,
+    module: naga::Module,
+    info: naga::valid::ModuleInfo,
+}
+
+impl ShaderModule {
+    /// Parse and validate `source`; `file` names it in diagnostics.
+    ///
+    /// Validation accepts every capability naga knows, so that a shader
+    /// using a feature wgsim lacks (f16, subgroups, ...) gets an
+    /// `unsupported` diagnostic at the place of use rather than a
+    /// capability error.
+    pub fn parse(file: &str, source: &str) -> Result<ShaderModule, Diagnostic> {
+        let module = naga::front::wgsl::parse_str(source)
+            .map_err(|e| Diagnostic::from_parse(file, source, &e))?;
+        let info = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .map_err(|e| Diagnostic::from_validation(file, source, &e))?;
+        Ok(ShaderModule {
+            file: file.to_string(),
+            source: source.to_string(),
+            module,
+            info,
+        })
+    }
+
+    /// The entry points of a stage wgsim runs (vertex, fragment, compute),
+    /// in source order.
+    pub fn entry_points(&self) -> Vec<(String, Stage)> {
+        self.module
+            .entry_points
+            .iter()
+            .filter_map(|ep| Some((ep.name.clone(), stage(ep.stage)?)))
+            .collect()
+    }
+
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
+    pub fn file(&self) -> &str {
+        &self.file
+    }
+
+    /// The naga IR.
+    pub fn naga(&self) -> &naga::Module {
+        &self.module
+    }
+
+    /// naga's validation results (expression types, uniformity).
+    pub fn naga_info(&self) -> &naga::valid::ModuleInfo {
+        &self.info
+    }
+}
+
+fn stage(stage: naga::ShaderStage) -> Option<Stage> {
+    match stage {
+        naga::ShaderStage::Vertex => Some(Stage::Vertex),
+        naga::ShaderStage::Fragment => Some(Stage::Fragment),
+        naga::ShaderStage::Compute => Some(Stage::Compute),
+        _ => None,
+    }
+}
+
+/// Options of [`compile`].
+#[derive(Clone, Debug, Default)]
+pub struct CompileOptions {
+    /// Values of `override` declarations, keyed by name, or by the `@id`
+    /// number (as a decimal string) for those that have one.
+    pub overrides: HashMap<String, f64>,
+}
+
+/// Compile entry point `entry` of `module` (`None`: its only entry point).
+pub fn compile(
+    module: &ShaderModule,
+    entry: Option<&str>,
+    options: &CompileOptions,
+) -> Result<Program, Diagnostic> {
+    let file = module.file.as_str();
+    let no_location = |message: String| Diagnostic::without_location(file, message);
+    let list = || {
+        module
+            .module
+            .entry_points
+            .iter()
+            .map(|ep| format!("`{}` ({:?})", ep.name, ep.stage))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let eps = &module.module.entry_points;
+    let ep = match entry {
+        Some(name) => eps.iter().find(|ep| ep.name == name).ok_or_else(|| {
+            no_location(if eps.is_empty() {
+                format!("no entry point named `{name}`: the shader has no entry points")
+            } else {
+                format!("no entry point named `{name}`; the shader has {}", list())
+            })
+        })?,
+        None => match &eps[..] {
+            [ep] => ep,
+            [] => return Err(no_location("the shader has no entry point".into())),
+            _ => {
+                return Err(no_location(format!(
+                    "the shader has several entry points, choose one of {}",
+                    list()
+                )))
+            }
+        },
+    };
+
+    let mut constants = naga::back::PipelineConstants::default();
+    for (name, &value) in &options.overrides {
+        constants.insert(name.clone(), value);
+    }
+    let (processed, info) = naga::back::pipeline_constants::process_overrides(
+        &module.module,
+        &module.info,
+        Some((ep.stage, &ep.name)),
+        &constants,
+    )
+    .map_err(|e| override_error(module, e))?;
+    let index = processed
+        .entry_points
+        .iter()
+        .position(|e| e.name == ep.name && e.stage == ep.stage)
+        .ok_or_else(|| {
+            no_location("internal compiler error: entry point lost in override processing".into())
+        })?;
+    lower::lower_entry_point(&processed, &info, index, file, &module.source)
+}
+
+fn override_error(
+    module: &ShaderModule,
+    e: naga::back::pipeline_constants::PipelineConstantError,
+) -> Diagnostic {
+    use naga::back::pipeline_constants::PipelineConstantError as P;
+    let (file, source) = (module.file.as_str(), module.source.as_str());
+    match e {
+        P::MissingValue(name) => {
+            let span = module
+                .module
+                .overrides
+                .iter()
+                .find(|(_, o)| {
+                    o.name.as_deref() == Some(name.as_str())
+                        || o.id.map(|id| id.to_string()) == Some(name.clone())
+                })
+                .map_or(naga::Span::UNDEFINED, |(h, _)| {
+                    module.module.overrides.get_span(h)
+                });
+            Diagnostic::at(
+                file,
+                source,
+                span,
+                format!("missing value for override `{name}`, which has no default"),
+            )
+        }
+        P::NotFound(name) => Diagnostic::without_location(
+            file,
+            format!("override `{name}` is not declared in the shader"),
+        ),
+        P::ValidationError(e) => Diagnostic::from_validation(file, source, &e),
+        other => Diagnostic::without_location(file, format!("invalid override value: {other}")),
+    }
+}

@@ -1,0 +1,1016 @@
+//! Lowering of one naga entry point to a [`Program`].
+//!
+//! The lowering walks the entry point's body in statement order, inlining
+//! every call (WGSL has no recursion), and writes scalar bytecode:
+//!
+//! - [`expr`]: expressions (evaluated at the `Emit` that covers them),
+//!   operators, conversions and constants;
+//! - [`builtins`]: WGSL's built-in functions (`naga::MathFunction`,
+//!   `naga::RelationalFunction`);
+//! - [`memory`]: pointers, loads, stores, atomics;
+//! - [`stmt`]: statements and structured control flow, inlined calls;
+//! - [`entry`]: entry point inputs and outputs, bound memories, the
+//!   prologue;
+//! - [`alias`]: which loads of `var`s may use the variable's registers
+//!   instead of a copy.
+//!
+//! # Values and registers
+//!
+//! A value is the list of registers of its scalar components, in the
+//! flattening order of [`crate::layout`]. Every instruction result is a
+//! fresh register and registers are never reused, so a value never changes
+//! once computed; swizzles, `AccessIndex` on values, splats and composes
+//! therefore just rearrange register lists instead of copying. Where the
+//! bytecode needs consecutive registers (`LoadIdx` over a value, packing,
+//! debug variables) the compiler makes a consecutive copy when the list is
+//! not one already.
+//!
+//! Only `var`s (function and private address space) and call results are
+//! written more than once, always with [`Op::MovMasked`] / [`Op::StoreIdx`]
+//! (active lanes only), except for their initialisation at the start of the
+//! program or of an inlined call, where a plain `Mov` is enough: no lane can
+//! observe a `var` of a call it is not executing.
+//!
+//! A `Load` of a `var` is a copy of its registers, except where [`alias`]
+//! proves that no store can happen before the loaded value's last use:
+//! then the value simply is the variable's registers.
+//!
+//! Constants are deduplicated by bit pattern into [`Program::constants`]
+//! (one register per distinct 32-bit value). They are never written. The
+//! only other preloaded registers are consecutive copies of constant
+//! composites that a debugger variable (a named `let`) needs.
+//!
+//! # Masks
+//!
+//! ALU instructions write every lane. The compiler only reads a register
+//! under (a subset of) the mask it was written under: expressions are
+//! evaluated at their `Emit`, whose block dominates every use, and leaf
+//! expressions that are lowered on first use (literals, constants,
+//! arguments, variable pointers) produce no code.
+
+mod alias;
+mod builtins;
+mod entry;
+mod expr;
+mod memory;
+mod stmt;
+
+use crate::diagnostic::{Diagnostic, LineIndex};
+use crate::layout::{self, Unsupported};
+use naga::{Handle, Span};
+use std::collections::HashMap;
+use wgsim_vm::bytecode::{
+    FunctionInfo, Mem, MemorySlot, Op, Pc, Program, Reg, ScalarKind, SourceLoc, VarInfo,
+};
+
+pub(crate) type Result<T> = std::result::Result<T, Diagnostic>;
+
+/// The most registers one program may use: a register is one `u32` per lane
+/// of every warp, so this bounds the VM's memory use (64 MiB at 64 lanes).
+const MAX_REGS: u32 = 1 << 18;
+
+/// What a lowered expression is: a value in registers, or a pointer (a
+/// compile-time description of a place).
+#[derive(Clone, Debug)]
+pub(crate) enum Lowered {
+    Value(Vec<Reg>),
+    Pointer(Place),
+}
+
+/// A place a pointer designates.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Place {
+    /// Registers of a `var` (function or private address space), from
+    /// `base`, with an optional dynamic index.
+    Regs { base: Reg, index: Option<RegIndex> },
+    /// Memory `mem`, at byte `addr[l] + offset` (`addr` absent: 0).
+    Mem {
+        mem: Mem,
+        addr: Option<Reg>,
+        offset: u32,
+    },
+}
+
+/// A dynamic index into registers: element `min(reg, len - 1)` of
+/// `stride` registers each ([`Op::LoadIdx`] / [`Op::StoreIdx`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct RegIndex {
+    pub reg: Reg,
+    pub stride: u32,
+    pub len: u32,
+}
+
+/// The length of a runtime-sized array, computed once in the prologue.
+#[derive(Clone, Copy, Debug)]
+struct RuntimeArray {
+    /// `arrayLength`.
+    len: Reg,
+    /// The largest valid index: `len - 1`, or 0 when `len` is 0.
+    last: Reg,
+}
+
+/// A declaration the debugger should see, made when lowering reaches the
+/// source position of its declaration.
+#[derive(Clone, Copy, Debug)]
+enum Pending {
+    Var(Handle<naga::LocalVariable>),
+    /// A named `let` whose value no `Emit` covers (a constant).
+    Let(Handle<naga::Expression>),
+}
+
+/// One inlined function (or the entry point) being lowered.
+pub(crate) struct FnCtx<'a> {
+    fun: &'a naga::Function,
+    info: &'a naga::valid::FunctionInfo,
+    /// Index into [`Program::functions`].
+    id: u32,
+    /// The arguments' values or pointers.
+    args: Vec<Lowered>,
+    /// Lowered expressions, by handle index.
+    values: Vec<Option<Lowered>>,
+    /// The first register of each local variable, by handle index.
+    locals: Vec<Reg>,
+    /// Consecutive registers receiving the return value; with
+    /// `direct_result`, empty until the function's only (tail) `return`
+    /// names the registers of its value.
+    result: Vec<Reg>,
+    direct_result: bool,
+    /// Declarations not reached yet, sorted by descending source position.
+    pending: Vec<(u32, Pending)>,
+    /// Per expression: a `Load` that may share its variable's registers
+    /// ([`alias`]).
+    shareable: Vec<bool>,
+    /// Per emitted expression: the statement sequence it was evaluated in.
+    emitted_in: Vec<u32>,
+}
+
+impl<'a> FnCtx<'a> {
+    fn new(
+        module: &'a naga::Module,
+        module_info: &'a naga::valid::ModuleInfo,
+        fun: &'a naga::Function,
+        info: &'a naga::valid::FunctionInfo,
+        id: u32,
+        args: Vec<Lowered>,
+        result: Vec<Reg>,
+    ) -> Self {
+        let mut emitted = vec![false; fun.expressions.len()];
+        mark_emitted(&fun.body, &mut emitted);
+        let mut pending = Vec::new();
+        for (h, var) in fun.local_variables.iter() {
+            let span = fun.local_variables.get_span(h);
+            if var.name.is_some() && span.is_defined() {
+                pending.push((crate::diagnostic::span_start(span), Pending::Var(h)));
+            }
+        }
+        for &h in fun.named_expressions.keys() {
+            let span = fun.expressions.get_span(h);
+            // Results of calls and atomics are declared by their statement,
+            // arguments (which naga names too) with the call.
+            let result = matches!(
+                fun.expressions[h],
+                naga::Expression::FunctionArgument(_)
+                    | naga::Expression::CallResult(_)
+                    | naga::Expression::AtomicResult { .. }
+                    | naga::Expression::WorkGroupUniformLoadResult { .. }
+                    | naga::Expression::SubgroupBallotResult
+                    | naga::Expression::SubgroupOperationResult { .. }
+                    | naga::Expression::RayQueryProceedResult
+            );
+            if !emitted[h.index()] && !result && span.is_defined() {
+                pending.push((crate::diagnostic::span_start(span), Pending::Let(h)));
+            }
+        }
+        pending.sort_by_key(|&(start, _)| std::cmp::Reverse(start));
+        let shareable = alias::shareable_loads(module, module_info, fun);
+        FnCtx {
+            fun,
+            info,
+            id,
+            args,
+            values: vec![None; fun.expressions.len()],
+            locals: Vec::new(),
+            result,
+            direct_result: false,
+            pending,
+            shareable,
+            emitted_in: vec![u32::MAX; fun.expressions.len()],
+        }
+    }
+}
+
+/// Mark the expressions some `Emit` in `block` covers.
+fn mark_emitted(block: &naga::Block, emitted: &mut [bool]) {
+    use naga::Statement as S;
+    for stmt in block.iter() {
+        match *stmt {
+            S::Emit(ref range) => {
+                for h in range.clone() {
+                    if let Some(e) = emitted.get_mut(h.index()) {
+                        *e = true;
+                    }
+                }
+            }
+            S::Block(ref b) => mark_emitted(b, emitted),
+            S::If {
+                ref accept,
+                ref reject,
+                ..
+            } => {
+                mark_emitted(accept, emitted);
+                mark_emitted(reject, emitted);
+            }
+            S::Switch { ref cases, .. } => {
+                for case in cases {
+                    mark_emitted(&case.body, emitted);
+                }
+            }
+            S::Loop {
+                ref body,
+                ref continuing,
+                ..
+            } => {
+                mark_emitted(body, emitted);
+                mark_emitted(continuing, emitted);
+            }
+            _ => {}
+        }
+    }
+}
+
+/// The state of lowering one entry point.
+pub(crate) struct Lowerer<'a> {
+    module: &'a naga::Module,
+    info: &'a naga::valid::ModuleInfo,
+    file: &'a str,
+    source: &'a str,
+    lines: LineIndex,
+
+    code: Vec<Op>,
+    locs: Vec<SourceLoc>,
+    num_regs: u32,
+    constants: Vec<(Reg, u32)>,
+    /// Constant registers by bit pattern, and back.
+    const_regs: HashMap<u32, Reg>,
+    const_bits: HashMap<Reg, u32>,
+    memories: Vec<MemorySlot>,
+    /// Places of the global variables the entry point uses.
+    globals: HashMap<Handle<naga::GlobalVariable>, Place>,
+    runtime_arrays: HashMap<Mem, RuntimeArray>,
+    functions: Vec<FunctionInfo>,
+    function_ids: HashMap<Handle<naga::Function>, u32>,
+    vars: Vec<VarInfo>,
+
+    /// The span of the statement or expression being lowered (for errors
+    /// and debug locations).
+    span: Span,
+    loc: SourceLoc,
+    /// Early exits (`break`, `continue`, `return`, `discard`) waiting for
+    /// their skip target, per enclosing re-enable point.
+    regions: Vec<Vec<usize>>,
+    /// Debug variables whose scope ends with the current block.
+    scopes: Vec<Vec<usize>>,
+    /// The statement sequence being lowered (a new one for each block and
+    /// each branch): values computed in it share its mask.
+    block_id: u32,
+    next_block_id: u32,
+    /// The consecutive copy the last `index_value` made, if any.
+    last_copy: Option<Reg>,
+    /// Registers of `var`s (written after their definition), by index.
+    var_regs: Vec<bool>,
+}
+
+/// Lower entry point `index` of `module` (already processed for overrides).
+pub(crate) fn lower_entry_point(
+    module: &naga::Module,
+    info: &naga::valid::ModuleInfo,
+    index: usize,
+    file: &str,
+    source: &str,
+) -> Result<Program> {
+    let lowerer = Lowerer {
+        module,
+        info,
+        file,
+        source,
+        lines: LineIndex::new(source),
+        code: Vec::new(),
+        locs: Vec::new(),
+        num_regs: 0,
+        constants: Vec::new(),
+        const_regs: HashMap::new(),
+        const_bits: HashMap::new(),
+        memories: Vec::new(),
+        globals: HashMap::new(),
+        runtime_arrays: HashMap::new(),
+        functions: Vec::new(),
+        function_ids: HashMap::new(),
+        vars: Vec::new(),
+        span: Span::UNDEFINED,
+        loc: SourceLoc::default(),
+        regions: Vec::new(),
+        scopes: Vec::new(),
+        block_id: 0,
+        next_block_id: 1,
+        last_copy: None,
+        var_regs: Vec::new(),
+    };
+    lowerer.entry_point(index)
+}
+
+impl<'a> Lowerer<'a> {
+    // ---- errors -------------------------------------------------------------
+
+    /// An error at the current statement or expression.
+    fn error(&self, message: impl Into<String>) -> Diagnostic {
+        Diagnostic::at(self.file, self.source, self.span, message.into())
+    }
+
+    /// `unsupported: <what>` at the current statement or expression.
+    fn unsupported(&self, what: impl std::fmt::Display) -> Diagnostic {
+        self.error(format!("unsupported: {what}"))
+    }
+
+    /// A compiler bug at the current position.
+    fn internal(&self, message: impl std::fmt::Display) -> Diagnostic {
+        Diagnostic::internal(self.file, self.source, self.span, message)
+    }
+
+    fn layout_error(&self, e: Unsupported) -> Diagnostic {
+        self.unsupported(e.0)
+    }
+
+    /// Make `span` the current position; returns the previous one for
+    /// [`Self::restore_span`].
+    fn enter_span(&mut self, span: Span) -> (Span, SourceLoc) {
+        let saved = (self.span, self.loc);
+        if span.is_defined() {
+            self.span = span;
+            self.loc = self.lines.location(span);
+        }
+        saved
+    }
+
+    fn restore_span(&mut self, saved: (Span, SourceLoc)) {
+        (self.span, self.loc) = saved;
+    }
+
+    // ---- code and registers -------------------------------------------------
+
+    fn pc(&self) -> Pc {
+        self.code.len() as Pc
+    }
+
+    /// Append `op` at the current source location; returns its pc.
+    fn emit(&mut self, op: Op) -> usize {
+        self.code.push(op);
+        self.locs.push(self.loc);
+        self.code.len() - 1
+    }
+
+    /// `n` fresh consecutive registers.
+    fn alloc(&mut self, n: u32) -> Result<Reg> {
+        let first = self.num_regs;
+        match first.checked_add(n) {
+            Some(end) if end <= MAX_REGS => {
+                self.num_regs = end;
+                Ok(Reg(first))
+            }
+            _ => Err(self.unsupported(format!("programs needing more than {MAX_REGS} registers"))),
+        }
+    }
+
+    /// `n` fresh consecutive registers, as a value.
+    fn alloc_value(&mut self, n: u32) -> Result<Vec<Reg>> {
+        let first = self.alloc(n)?;
+        Ok((0..n).map(|i| first.offset(i)).collect())
+    }
+
+    /// Mark `n` registers from `base` as holding a `var`.
+    fn mark_var(&mut self, base: Reg, n: u32) {
+        let end = (base.0 + n) as usize;
+        if self.var_regs.len() < end {
+            self.var_regs.resize(end, false);
+        }
+        self.var_regs[base.idx()..end].fill(true);
+    }
+
+    fn is_var(&self, r: Reg) -> bool {
+        self.var_regs.get(r.idx()).copied().unwrap_or(false)
+    }
+
+    /// The constant register holding `bits`.
+    fn konst(&mut self, bits: u32) -> Result<Reg> {
+        if let Some(&r) = self.const_regs.get(&bits) {
+            return Ok(r);
+        }
+        let r = self.alloc(1)?;
+        self.constants.push((r, bits));
+        self.const_regs.insert(bits, r);
+        self.const_bits.insert(r, bits);
+        Ok(r)
+    }
+
+    fn konst_f32(&mut self, value: f32) -> Result<Reg> {
+        self.konst(value.to_bits())
+    }
+
+    /// The bits of `reg` if it is a constant register.
+    fn const_value(&self, reg: Reg) -> Option<u32> {
+        self.const_bits.get(&reg).copied()
+    }
+
+    /// `dst = make(dst, a)` into a fresh register, or the constant result
+    /// when `a` is constant and the operation folds ([`fold`]).
+    fn op1(&mut self, make: impl Fn(Reg, Reg) -> Op, a: Reg) -> Result<Reg> {
+        if let Some(bits) = fold(&make(Reg(0), a), |r| self.const_value(r)) {
+            return self.konst(bits);
+        }
+        let dst = self.alloc(1)?;
+        self.emit(make(dst, a));
+        Ok(dst)
+    }
+
+    /// `dst = make(dst, a, b)` into a fresh register, or the constant result.
+    fn op2(&mut self, make: impl Fn(Reg, Reg, Reg) -> Op, a: Reg, b: Reg) -> Result<Reg> {
+        if let Some(bits) = fold(&make(Reg(0), a, b), |r| self.const_value(r)) {
+            return self.konst(bits);
+        }
+        let dst = self.alloc(1)?;
+        self.emit(make(dst, a, b));
+        Ok(dst)
+    }
+
+    /// Make `dst` hold `value`, a result just computed for this purpose:
+    /// the instruction that computed it (the last one) is made to write
+    /// `dst` instead, else (a folded constant) `value` is copied.
+    ///
+    /// Only for values no other expression has seen yet.
+    fn place(&mut self, value: Reg, dst: Reg) {
+        let constant = self.const_value(value).is_some();
+        if let Some(last) = self.code.last_mut().and_then(single_dst_mut) {
+            if *last == value && !constant {
+                *last = dst;
+                return;
+            }
+        }
+        self.emit(Op::Mov { dst, src: value });
+    }
+
+    /// The first of consecutive registers holding `regs`: `regs` itself when
+    /// they already are consecutive, else a copy (constants are copied by
+    /// preloading, not by instructions).
+    fn contiguous(&mut self, regs: &[Reg]) -> Result<Reg> {
+        let Some(&first) = regs.first() else {
+            return self.alloc(0);
+        };
+        if regs
+            .iter()
+            .enumerate()
+            .all(|(i, r)| r.0 == first.0 + i as u32)
+        {
+            return Ok(first);
+        }
+        let dst = self.alloc(regs.len() as u32)?;
+        let consts: Option<Vec<u32>> = regs.iter().map(|&r| self.const_value(r)).collect();
+        match consts {
+            Some(bits) => {
+                for (i, b) in bits.into_iter().enumerate() {
+                    self.constants.push((dst.offset(i as u32), b));
+                }
+            }
+            None => {
+                for (i, &src) in regs.iter().enumerate() {
+                    self.emit(Op::Mov {
+                        dst: dst.offset(i as u32),
+                        src,
+                    });
+                }
+            }
+        }
+        Ok(dst)
+    }
+
+    // ---- skip targets -------------------------------------------------------
+
+    /// Start a region whose early exits skip to an instruction emitted later.
+    fn push_region(&mut self) {
+        self.regions.push(Vec::new());
+    }
+
+    /// End the innermost region: its early exits skip to `target`.
+    fn pop_region(&mut self, target: usize) {
+        for pc in self.regions.pop().unwrap_or_default() {
+            if let Some(
+                Op::Break { skip }
+                | Op::Continue { skip }
+                | Op::Return { skip }
+                | Op::Kill { skip },
+            ) = self.code.get_mut(pc)
+            {
+                *skip = target as Pc;
+            }
+        }
+    }
+
+    /// Emit an early exit whose skip target is patched by [`Self::pop_region`].
+    fn emit_exit(&mut self, make: fn(Pc) -> Op) -> Result<()> {
+        let pc = self.emit(make(0));
+        match self.regions.last_mut() {
+            Some(region) => {
+                region.push(pc);
+                Ok(())
+            }
+            None => Err(self.internal("early exit outside any region")),
+        }
+    }
+
+    // ---- debug variables ----------------------------------------------------
+
+    fn function_id(&mut self, handle: Handle<naga::Function>) -> u32 {
+        if let Some(&id) = self.function_ids.get(&handle) {
+            return id;
+        }
+        let id = self.functions.len() as u32;
+        let name = self.module.functions[handle]
+            .name
+            .clone()
+            .unwrap_or_else(|| format!("function{}", handle.index()));
+        self.functions.push(FunctionInfo { name });
+        self.function_ids.insert(handle, id);
+        id
+    }
+
+    /// Record a debugger-visible variable from now to the end of the
+    /// current scope.
+    fn declare(
+        &mut self,
+        function: u32,
+        name: String,
+        type_name: String,
+        components: Vec<ScalarKind>,
+        first: Reg,
+    ) {
+        let pc = self.pc();
+        let index = self.vars.len();
+        self.vars.push(VarInfo {
+            name,
+            type_name,
+            components,
+            first,
+            scope: pc..pc,
+            function,
+        });
+        if let Some(scope) = self.scopes.last_mut() {
+            scope.push(index);
+        }
+    }
+
+    fn open_scope(&mut self) {
+        self.scopes.push(Vec::new());
+    }
+
+    fn close_scope(&mut self) {
+        let end = self.pc();
+        for index in self.scopes.pop().unwrap_or_default() {
+            self.vars[index].scope.end = end;
+        }
+    }
+
+    /// Declare the pending variables declared at or before source offset `upto`.
+    fn declare_pending(&mut self, ctx: &mut FnCtx<'a>, upto: u32) -> Result<()> {
+        while let Some(&(start, pending)) = ctx.pending.last() {
+            if start > upto {
+                break;
+            }
+            ctx.pending.pop();
+            match pending {
+                Pending::Var(h) => self.declare_var(ctx, h)?,
+                Pending::Let(h) => {
+                    if let Some(name) = ctx.fun.named_expressions.get(&h) {
+                        let name = name.clone();
+                        self.declare_let(ctx, h, name)?;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn declare_var(&mut self, ctx: &FnCtx<'a>, h: Handle<naga::LocalVariable>) -> Result<()> {
+        use naga::common::wgsl::TypeContext;
+        let var = &ctx.fun.local_variables[h];
+        let Some(name) = var.name.clone() else {
+            return Ok(());
+        };
+        let Some(&first) = ctx.locals.get(h.index()) else {
+            return Err(self.internal("local variable without registers"));
+        };
+        let mut kinds = Vec::new();
+        layout::component_kinds(
+            &self.module.types,
+            &self.module.types[var.ty].inner,
+            &mut kinds,
+        )
+        .map_err(|e| self.layout_error(e))?;
+        let type_name = self.module.to_ctx().type_to_string(var.ty);
+        self.declare(ctx.id, name, type_name, kinds, first);
+        Ok(())
+    }
+
+    /// Declare the `let` `name` bound to expression `h` (already lowered or
+    /// a constant).
+    fn declare_let(
+        &mut self,
+        ctx: &mut FnCtx<'a>,
+        h: Handle<naga::Expression>,
+        name: String,
+    ) -> Result<()> {
+        use naga::common::wgsl::TypeContext;
+        let module = self.module;
+        let types = &module.types;
+        let info = ctx.info;
+        let resolution = &info[h].ty;
+        let inner = resolution.inner_with(types);
+        let (first, ty) = match self.expr(ctx, h)? {
+            Lowered::Value(regs) => {
+                let first = self.contiguous(&regs)?;
+                // Later uses read the consecutive copy too (it is made where
+                // the value is, so under the same mask).
+                if regs.first() != Some(&first) {
+                    let copy = (0..regs.len() as u32).map(|i| first.offset(i)).collect();
+                    if let Some(slot) = ctx.values.get_mut(h.index()) {
+                        *slot = Some(Lowered::Value(copy));
+                    }
+                }
+                (first, std::borrow::Cow::Borrowed(inner))
+            }
+            Lowered::Pointer(Place::Regs { base, index: None }) => {
+                match layout::pointee(types, inner) {
+                    Some(pointee) => (base, pointee),
+                    None => return Ok(()),
+                }
+            }
+            // Pointers into memory or with a dynamic index have no register
+            // form to show.
+            Lowered::Pointer(_) => return Ok(()),
+        };
+        let mut kinds = Vec::new();
+        layout::component_kinds(types, &ty, &mut kinds).map_err(|e| self.layout_error(e))?;
+        let type_name = module.to_ctx().type_resolution_to_string(resolution);
+        self.declare(ctx.id, name, type_name, kinds, first);
+        Ok(())
+    }
+
+    /// Finish the program: the code must already end with `End`.
+    fn finish(
+        self,
+        entry: String,
+        stage: wgsim_vm::bytecode::Stage,
+        workgroup_size: [u32; 3],
+        inputs: Vec<wgsim_vm::bytecode::IoSlot>,
+        outputs: Vec<wgsim_vm::bytecode::IoSlot>,
+    ) -> Result<Program> {
+        let program = Program {
+            entry,
+            stage,
+            workgroup_size,
+            code: self.code,
+            num_regs: self.num_regs,
+            constants: self.constants,
+            inputs,
+            outputs,
+            memories: self.memories,
+            functions: self.functions,
+            debug: wgsim_vm::bytecode::DebugInfo {
+                file: self.file.to_string(),
+                locs: self.locs,
+                vars: self.vars,
+            },
+        };
+        program.verify().map_err(|e| {
+            Diagnostic::internal(
+                self.file,
+                self.source,
+                Span::UNDEFINED,
+                format!("generated {e}"),
+            )
+        })?;
+        Ok(program)
+    }
+}
+
+/// The result of `op` when its operands are constants (`value` gives the
+/// bits of constant registers), for operations whose result the compiler
+/// computes exactly as the VM does (IEEE `f32` arithmetic with Rust's
+/// operators, wrapping integers, comparisons). Transcendental functions
+/// and divisions by zero are left to the VM.
+fn fold(op: &Op, value: impl Fn(Reg) -> Option<u32>) -> Option<u32> {
+    let f = |r: Reg| value(r).map(f32::from_bits);
+    let s = |r: Reg| value(r).map(|b| b as i32);
+    Some(match *op {
+        Op::FAdd { a, b, .. } => (f(a)? + f(b)?).to_bits(),
+        Op::FSub { a, b, .. } => (f(a)? - f(b)?).to_bits(),
+        Op::FMul { a, b, .. } => (f(a)? * f(b)?).to_bits(),
+        Op::FDiv { a, b, .. } => (f(a)? / f(b)?).to_bits(),
+        Op::FNeg { a, .. } => value(a)? ^ 0x8000_0000,
+        Op::FAbs { a, .. } => value(a)? & 0x7fff_ffff,
+        Op::FMin { a, b, .. } => f(a)?.min(f(b)?).to_bits(),
+        Op::FMax { a, b, .. } => f(a)?.max(f(b)?).to_bits(),
+        Op::FEq { a, b, .. } => (f(a)? == f(b)?) as u32,
+        Op::FNe { a, b, .. } => (f(a)? != f(b)?) as u32,
+        Op::FLt { a, b, .. } => (f(a)? < f(b)?) as u32,
+        Op::FLe { a, b, .. } => (f(a)? <= f(b)?) as u32,
+        Op::IAdd { a, b, .. } => value(a)?.wrapping_add(value(b)?),
+        Op::ISub { a, b, .. } => value(a)?.wrapping_sub(value(b)?),
+        Op::IMul { a, b, .. } => value(a)?.wrapping_mul(value(b)?),
+        Op::INeg { a, .. } => value(a)?.wrapping_neg(),
+        Op::And { a, b, .. } => value(a)? & value(b)?,
+        Op::Or { a, b, .. } => value(a)? | value(b)?,
+        Op::Xor { a, b, .. } => value(a)? ^ value(b)?,
+        Op::Not { a, .. } => !value(a)?,
+        Op::BoolNot { a, .. } => value(a)? ^ 1,
+        Op::IEq { a, b, .. } => (value(a)? == value(b)?) as u32,
+        Op::INe { a, b, .. } => (value(a)? != value(b)?) as u32,
+        Op::ULt { a, b, .. } => (value(a)? < value(b)?) as u32,
+        Op::ULe { a, b, .. } => (value(a)? <= value(b)?) as u32,
+        Op::SLt { a, b, .. } => (s(a)? < s(b)?) as u32,
+        Op::SLe { a, b, .. } => (s(a)? <= s(b)?) as u32,
+        Op::UMin { a, b, .. } => value(a)?.min(value(b)?),
+        Op::UMax { a, b, .. } => value(a)?.max(value(b)?),
+        Op::SMin { a, b, .. } => s(a)?.min(s(b)?) as u32,
+        Op::SMax { a, b, .. } => s(a)?.max(s(b)?) as u32,
+        Op::S2F { a, .. } => (s(a)? as f32).to_bits(),
+        Op::U2F { a, .. } => (value(a)? as f32).to_bits(),
+        _ => return None,
+    })
+}
+
+/// The destination of an instruction writing exactly one register.
+fn single_dst_mut(op: &mut Op) -> Option<&mut Reg> {
+    use Op::*;
+    match op {
+        Mov { dst, .. }
+        | Select { dst, .. }
+        | LoadIdx { dst, .. }
+        | IAdd { dst, .. }
+        | ISub { dst, .. }
+        | IMul { dst, .. }
+        | SDiv { dst, .. }
+        | UDiv { dst, .. }
+        | SRem { dst, .. }
+        | URem { dst, .. }
+        | INeg { dst, .. }
+        | SAbs { dst, .. }
+        | SMin { dst, .. }
+        | SMax { dst, .. }
+        | UMin { dst, .. }
+        | UMax { dst, .. }
+        | And { dst, .. }
+        | Or { dst, .. }
+        | Xor { dst, .. }
+        | Not { dst, .. }
+        | BoolNot { dst, .. }
+        | Shl { dst, .. }
+        | ShrU { dst, .. }
+        | ShrS { dst, .. }
+        | Bits { dst, .. }
+        | ExtractBits { dst, .. }
+        | InsertBits { dst, .. }
+        | IEq { dst, .. }
+        | INe { dst, .. }
+        | SLt { dst, .. }
+        | SLe { dst, .. }
+        | ULt { dst, .. }
+        | ULe { dst, .. }
+        | FAdd { dst, .. }
+        | FSub { dst, .. }
+        | FMul { dst, .. }
+        | FDiv { dst, .. }
+        | FRem { dst, .. }
+        | Fma { dst, .. }
+        | FNeg { dst, .. }
+        | FAbs { dst, .. }
+        | FMin { dst, .. }
+        | FMax { dst, .. }
+        | Math1 { dst, .. }
+        | Math2 { dst, .. }
+        | FEq { dst, .. }
+        | FNe { dst, .. }
+        | FLt { dst, .. }
+        | FLe { dst, .. }
+        | F2S { dst, .. }
+        | F2U { dst, .. }
+        | S2F { dst, .. }
+        | U2F { dst, .. }
+        | Pack { dst, .. } => Some(dst),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn compile(source: &str) -> Program {
+        let module = naga::front::wgsl::parse_str(source).expect("test WGSL parses");
+        let info = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            naga::valid::Capabilities::all(),
+        )
+        .validate(&module)
+        .expect("test WGSL validates");
+        lower_entry_point(&module, &info, 0, "test.wgsl", source).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    #[test]
+    fn nested_dynamic_indices_fold_into_one_clamped_index() {
+        // grid: 4 rows of (w: f32, cols: array<f32, 3>) = 4 registers per row.
+        let program = compile(
+            "struct Row { w: f32, cols: array<f32, 3> }
+            @group(0) @binding(0) var<storage, read_write> out: array<f32, 4>;
+            @compute @workgroup_size(1)
+            fn main(@builtin(local_invocation_index) i: u32) {
+                var grid: array<Row, 4>;
+                grid[i].cols[i + 1u] = 1.0;
+                out[0] = grid[i].w;
+            }",
+        );
+        let stores: Vec<Op> = program
+            .code
+            .iter()
+            .filter(|op| matches!(op, Op::StoreIdx { .. }))
+            .copied()
+            .collect();
+        // Base = grid + 1 (`cols`), flat index = min(i, 3) * 4 + min(i + 1, 2):
+        // largest 14, so len 15, stride 1.
+        let [Op::StoreIdx {
+            stride: 1, len: 15, ..
+        }] = stores[..]
+        else {
+            panic!("{stores:?}")
+        };
+        let loads: Vec<Op> = program
+            .code
+            .iter()
+            .filter(|op| matches!(op, Op::LoadIdx { .. }))
+            .copied()
+            .collect();
+        let [Op::LoadIdx {
+            stride: 4, len: 4, ..
+        }] = loads[..]
+        else {
+            panic!("{loads:?}")
+        };
+        let clamps = program
+            .code
+            .iter()
+            .filter(|op| matches!(op, Op::UMin { .. }))
+            .count();
+        assert!(clamps >= 2, "both indices are clamped before folding");
+    }
+
+    #[test]
+    fn constant_folding_matches_the_vm_formulas() {
+        let constants: HashMap<Reg, u32> = [
+            (Reg(1), 3.0f32.to_bits()),
+            (Reg(2), 0.5f32.to_bits()),
+            (Reg(3), u32::MAX),
+            (Reg(4), 2),
+        ]
+        .into();
+        let value = |r: Reg| constants.get(&r).copied();
+        let dst = Reg(0);
+        assert_eq!(
+            fold(
+                &Op::FMul {
+                    dst,
+                    a: Reg(1),
+                    b: Reg(2)
+                },
+                value
+            ),
+            Some(1.5f32.to_bits())
+        );
+        assert_eq!(
+            fold(
+                &Op::IAdd {
+                    dst,
+                    a: Reg(3),
+                    b: Reg(4)
+                },
+                value
+            ),
+            Some(1)
+        );
+        assert_eq!(
+            fold(
+                &Op::SLt {
+                    dst,
+                    a: Reg(3),
+                    b: Reg(4)
+                },
+                value
+            ),
+            Some(1)
+        );
+        assert_eq!(
+            fold(
+                &Op::ULt {
+                    dst,
+                    a: Reg(3),
+                    b: Reg(4)
+                },
+                value
+            ),
+            Some(0)
+        );
+        assert_eq!(
+            fold(&Op::FNeg { dst, a: Reg(2) }, value),
+            Some((-0.5f32).to_bits())
+        );
+        // Not constant, or not folded (left to the VM).
+        assert_eq!(
+            fold(
+                &Op::FAdd {
+                    dst,
+                    a: Reg(1),
+                    b: Reg(9)
+                },
+                value
+            ),
+            None
+        );
+        assert_eq!(
+            fold(
+                &Op::SDiv {
+                    dst,
+                    a: Reg(3),
+                    b: Reg(4)
+                },
+                value
+            ),
+            None
+        );
+        assert_eq!(
+            fold(
+                &Op::Math1 {
+                    f: wgsim_vm::bytecode::Math1::Sin,
+                    dst,
+                    a: Reg(1)
+                },
+                value
+            ),
+            None
+        );
+    }
+
+    #[test]
+    fn exits_skip_to_the_next_reenable_point() {
+        let program = compile(
+            "@group(0) @binding(0) var<storage, read_write> out: array<u32, 8>;
+            @compute @workgroup_size(8)
+            fn main(@builtin(local_invocation_index) i: u32) {
+                var n = 0u;
+                loop {
+                    if (n == i) { break; }
+                    switch (n) {
+                        case 1u: { n += 2u; continue; }
+                        default: { n += 1u; }
+                    }
+                }
+                out[i] = n;
+            }",
+        );
+        for (pc, op) in program.code.iter().enumerate() {
+            if let Some(skip) = match *op {
+                Op::Break { skip }
+                | Op::Continue { skip }
+                | Op::Return { skip }
+                | Op::Kill { skip } => Some(skip),
+                _ => None,
+            } {
+                let target = program.code[skip as usize];
+                assert!(
+                    matches!(
+                        target,
+                        Op::Else { .. }
+                            | Op::EndIf
+                            | Op::Case { .. }
+                            | Op::SwitchEnd
+                            | Op::LoopContinuing { .. }
+                            | Op::LoopEnd { .. }
+                            | Op::CallEnd
+                            | Op::End
+                    ),
+                    "{pc}: {op:?} skips to {target:?}"
+                );
+                assert!(skip as usize > pc);
+            }
+        }
+        assert!(program
+            .code
+            .iter()
+            .any(|op| matches!(op, Op::Continue { .. })));
+    }
+}

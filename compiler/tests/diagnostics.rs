@@ -1,0 +1,205 @@
+//! Errors the compiler reports about WGSL: each names the file, line and
+//! column, shows the source excerpt, and never panics.
+
+use wgsim_compiler::{compile, CompileOptions, Diagnostic, ShaderModule};
+
+fn parse_error(source: &str) -> Diagnostic {
+    match ShaderModule::parse("bad.wgsl", source) {
+        Ok(_) => panic!("expected an error"),
+        Err(e) => e,
+    }
+}
+
+fn compile_error(source: &str, entry: Option<&str>, options: &CompileOptions) -> Diagnostic {
+    let module = ShaderModule::parse("bad.wgsl", source).unwrap_or_else(|e| panic!("{e}"));
+    match compile(&module, entry, options) {
+        Ok(_) => panic!("expected an error"),
+        Err(e) => e,
+    }
+}
+
+fn unsupported(source: &str) -> Diagnostic {
+    compile_error(source, None, &CompileOptions::default())
+}
+
+#[test]
+fn parse_error_shows_file_line_column_and_excerpt() {
+    let d = parse_error("@compute @workgroup_size(1)\nfn main() {\n    let x = 1 +;\n}\n");
+    assert_eq!((d.file.as_str(), d.line, d.column), ("bad.wgsl", 3, 16));
+    let text = d.to_string();
+    assert!(
+        text.starts_with("bad.wgsl:3:16: error: expected expression, found \";\""),
+        "{text}"
+    );
+    assert!(text.contains("┌─ bad.wgsl:3:16"), "{text}");
+    assert!(text.contains("let x = 1 +;"), "{text}");
+    assert!(text.contains('^'), "{text}");
+}
+
+#[test]
+fn validation_error_points_at_the_offending_expression() {
+    // Parses, but naga's validator rejects the constant shift amount.
+    let source = "@compute @workgroup_size(1)
+fn main() {
+    let x: i32 = 1;
+    let y = x << 40u;
+}
+";
+    let d = parse_error(source);
+    assert_eq!((d.line, d.column), (4, 13), "{d}");
+    assert_eq!(
+        d.message,
+        "Entry point main at Compute is invalid: Expression [2] is invalid: \
+         Shift amount exceeds the bit width of Scalar(Scalar { kind: Sint, width: 4 })"
+    );
+    let text = d.to_string();
+    assert!(
+        text.starts_with("bad.wgsl:4:13: error: Entry point main"),
+        "{text}"
+    );
+    assert!(text.contains("let y = x << 40u;"), "{text}");
+}
+
+#[test]
+fn type_error_is_a_diagnostic() {
+    let d = parse_error("fn f() -> u32 {\n    return 1.5;\n}\n");
+    assert_eq!(d.line, 2, "{d}");
+    assert!(d.to_string().contains("return 1.5;"), "{d}");
+}
+
+#[test]
+fn unsupported_features_are_named_with_their_line() {
+    let texture = "@group(0) @binding(0) var t: texture_2d<f32>;
+@group(0) @binding(1) var s: sampler;
+@group(0) @binding(2) var<storage, read_write> out: array<vec4<f32>>;
+@compute @workgroup_size(1)
+fn main() {
+    out[0] = textureSampleLevel(t, s, vec2<f32>(0.5), 0.0);
+}
+";
+    let d = unsupported(texture);
+    assert_eq!(d.message, "unsupported: texture sampling");
+    assert_eq!(d.line, 6, "{d}");
+    assert!(d.to_string().contains("textureSampleLevel"), "{d}");
+
+    let f16 = "enable f16;
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@compute @workgroup_size(1)
+fn main() {
+    let h = f16(out[0]);
+    out[1] = f32(h * h);
+}
+";
+    let d = unsupported(f16);
+    assert_eq!(d.message, "unsupported: f16");
+    assert_eq!(d.line, 5, "{d}");
+
+    let derivative = "@fragment
+fn main(@location(0) x: f32) -> @location(0) vec4<f32> {
+    return vec4<f32>(dpdx(x));
+}
+";
+    let d = unsupported(derivative);
+    assert_eq!(d.message, "unsupported: derivatives (dpdx, dpdy, fwidth)");
+    assert_eq!(d.line, 3, "{d}");
+
+    let builtin = "enable clip_distances;
+struct Out { @builtin(position) p: vec4<f32>, @builtin(clip_distances) c: array<f32, 1> }
+@vertex
+fn main() -> Out {
+    return Out(vec4<f32>(0.0), array<f32, 1>(1.0));
+}
+";
+    let d = unsupported(builtin);
+    assert_eq!(d.message, "unsupported: builtin `clip_distances`");
+    assert_eq!(d.line, 4, "{d}");
+}
+
+#[test]
+fn entry_point_selection_errors_list_the_entry_points() {
+    let source = "@compute @workgroup_size(1) fn a() {}
+@compute @workgroup_size(1) fn b() {}
+";
+    let d = compile_error(source, None, &CompileOptions::default());
+    assert_eq!(
+        d.message,
+        "the shader has several entry points, choose one of `a` (Compute), `b` (Compute)"
+    );
+    assert_eq!(d.to_string(), format!("bad.wgsl: error: {}", d.message));
+    let d = compile_error(source, Some("c"), &CompileOptions::default());
+    assert_eq!(
+        d.message,
+        "no entry point named `c`; the shader has `a` (Compute), `b` (Compute)"
+    );
+    let module = ShaderModule::parse("ok.wgsl", source).unwrap();
+    assert_eq!(
+        compile(&module, Some("b"), &CompileOptions::default())
+            .unwrap()
+            .entry,
+        "b"
+    );
+}
+
+#[test]
+fn missing_override_is_named_at_its_declaration() {
+    let source = "@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+override gain: f32;
+@compute @workgroup_size(1)
+fn main() {
+    out[0] = gain;
+}
+";
+    let d = compile_error(source, None, &CompileOptions::default());
+    assert_eq!(
+        d.message,
+        "missing value for override `gain`, which has no default"
+    );
+    assert_eq!(d.line, 2, "{d}");
+    let mut options = CompileOptions::default();
+    options.overrides.insert("gain".into(), 2.0);
+    options.overrides.insert("nope".into(), 1.0);
+    let d = compile_error(source, None, &options);
+    assert_eq!(d.message, "override `nope` is not declared in the shader");
+}
+
+#[test]
+fn every_shipped_shader_compiles() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+    let mut count = 0;
+    for dir in ["shaders/compute", "tests/wgsl", "compiler/tests/wgsl"] {
+        let Ok(entries) = std::fs::read_dir(format!("{root}/{dir}")) else {
+            continue;
+        };
+        for entry in entries.flatten() {
+            let path = entry.path();
+            if path.extension().and_then(|e| e.to_str()) != Some("wgsl") {
+                continue;
+            }
+            let source = std::fs::read_to_string(&path).unwrap();
+            let file = path.display().to_string();
+            // File tests that expect an error say so in a directive.
+            if source.contains("//! error") {
+                continue;
+            }
+            let module = ShaderModule::parse(&file, &source).unwrap_or_else(|e| panic!("{e}"));
+            let mut options = CompileOptions::default();
+            for line in source.lines() {
+                if let Some((name, value)) = line
+                    .strip_prefix("//! override ")
+                    .and_then(|r| r.split_once('='))
+                {
+                    options
+                        .overrides
+                        .insert(name.trim().into(), value.trim().parse().unwrap());
+                }
+            }
+            for (name, _) in module.entry_points() {
+                let program =
+                    compile(&module, Some(&name), &options).unwrap_or_else(|e| panic!("{e}"));
+                program.verify().unwrap();
+                count += 1;
+            }
+        }
+    }
+    assert!(count >= 10, "only {count} entry points found");
+}

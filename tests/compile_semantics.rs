@@ -18,18 +18,30 @@ fn run(source: &str, groups: [u32; 3], buffers: &[Buffer]) -> Vec<Vec<u32>> {
     run_with(source, &CompileOptions::default(), groups, buffers)
 }
 
-fn run_with(source: &str, options: &CompileOptions, groups: [u32; 3], buffers: &[Buffer]) -> Vec<Vec<u32>> {
+fn run_with(
+    source: &str,
+    options: &CompileOptions,
+    groups: [u32; 3],
+    buffers: &[Buffer],
+) -> Vec<Vec<u32>> {
     let module = ShaderModule::parse("test.wgsl", source).unwrap_or_else(|e| panic!("{e}"));
     let program = compile(&module, None, options).unwrap_or_else(|e| panic!("{e}"));
     let mut first: Option<Vec<Vec<u32>>> = None;
     for warp_size in [1, 4, 32] {
         let mut bufs = buffers.to_vec();
-        let options = ComputeOptions { warp_size, ..ComputeOptions::default() };
-        dispatch(&program, &mut bufs, groups, &options).unwrap_or_else(|e| panic!("warp width {warp_size}: {e}"));
+        let options = ComputeOptions {
+            warp_size,
+            ..ComputeOptions::default()
+        };
+        dispatch(&program, &mut bufs, groups, &options)
+            .unwrap_or_else(|e| panic!("warp width {warp_size}: {e}"));
         let words: Vec<Vec<u32>> = bufs.iter().map(Buffer::words).collect();
         match &first {
             None => first = Some(words),
-            Some(reference) => assert_eq!(reference, &words, "warp width {warp_size} differs from width 1"),
+            Some(reference) => assert_eq!(
+                reference, &words,
+                "warp width {warp_size} differs from width 1"
+            ),
         }
     }
     first.unwrap_or_default()
@@ -216,8 +228,16 @@ fn nested_dynamic_indices_are_clamped_and_folded() {
         }
         taps[li.min(1) as usize][li.min(2) as usize] += 1000 * li;
         let values = [li, li * 2, li * 3];
-        let expected = [taps[(li / 2).min(1) as usize][li.min(2) as usize], li.min(1) + 100, values[li.min(2) as usize]];
-        assert_eq!(&out[0][(li * 3) as usize..(li * 3 + 3) as usize], expected, "lane {li}");
+        let expected = [
+            taps[(li / 2).min(1) as usize][li.min(2) as usize],
+            li.min(1) + 100,
+            values[li.min(2) as usize],
+        ];
+        assert_eq!(
+            &out[0][(li * 3) as usize..(li * 3 + 3) as usize],
+            expected,
+            "lane {li}"
+        );
     }
 }
 
@@ -265,24 +285,44 @@ fn matrix_products_are_unfused_sums_in_index_order() {
     let out = run(
         source,
         [1, 1, 1],
-        &[Buffer::from_u32(0, 0, &m_words), Buffer::from_u32(0, 1, &v_words), Buffer::zeroed(0, 2, 4 * 32)],
+        &[
+            Buffer::from_u32(0, 0, &m_words),
+            Buffer::from_u32(0, 1, &v_words),
+            Buffer::zeroed(0, 2, 4 * 32),
+        ],
     );
     let got = f32s(&out[2]);
     let dot3 = |x: [f32; 3], y: [f32; 3]| x[0] * y[0] + x[1] * y[1] + x[2] * y[2];
     let row = |m: [[f32; 3]; 3], r: usize| [m[0][r], m[1][r], m[2][r]];
     for i in 0..3 {
-        assert_eq!(got[i].to_bits(), dot3(row(a, i), v).to_bits(), "m * v [{i}]");
+        assert_eq!(
+            got[i].to_bits(),
+            dot3(row(a, i), v).to_bits(),
+            "m * v [{i}]"
+        );
         assert_eq!(got[3 + i].to_bits(), dot3(v, a[i]).to_bits(), "v * m [{i}]");
         for r in 0..3 {
             let ab = dot3(row(a, r), b[i]);
-            assert_eq!(got[6 + 3 * r + i].to_bits(), ab.to_bits(), "a * b [{i}][{r}]");
+            assert_eq!(
+                got[6 + 3 * r + i].to_bits(),
+                ab.to_bits(),
+                "a * b [{i}][{r}]"
+            );
         }
         assert_eq!(got[15 + i], a[0][i], "transpose [{i}][0]");
     }
-    let det = a[0][0] * (a[1][1] * a[2][2] - a[2][1] * a[1][2]) - a[1][0] * (a[0][1] * a[2][2] - a[2][1] * a[0][2])
+    let det = a[0][0] * (a[1][1] * a[2][2] - a[2][1] * a[1][2])
+        - a[1][0] * (a[0][1] * a[2][2] - a[2][1] * a[0][2])
         + a[2][0] * (a[0][1] * a[1][2] - a[1][1] * a[0][2]);
-    assert!(close(got[18], det, 1e-6), "determinant {} vs {det}", got[18]);
-    assert_eq!(got[19].to_bits(), (a[2][1] * 2.0 + b[2][1] - a[2][1]).to_bits());
+    assert!(
+        close(got[18], det, 1e-6),
+        "determinant {} vs {det}",
+        got[18]
+    );
+    assert_eq!(
+        got[19].to_bits(),
+        (a[2][1] * 2.0 + b[2][1] - a[2][1]).to_bits()
+    );
 }
 
 #[test]
@@ -351,11 +391,21 @@ fn builtins_follow_the_wgsl_formulas() {
         let g = &got[li * 16..li * 16 + 16];
         let v = [x, 1.0 - x, 0.5];
         let t = ((x + 1.0) / 2.5).clamp(0.0, 1.0);
-        let sign = if x > 0.0 { 1.0 } else if x < 0.0 { -1.0 } else { 0.0 };
+        let sign = if x > 0.0 {
+            1.0
+        } else if x < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
         let whole = (x * 5.0).trunc();
         let (fr, ex) = {
             let y = x * 7.0;
-            let e = if y == 0.0 { 0 } else { y.abs().log2().floor() as i32 + 1 };
+            let e = if y == 0.0 {
+                0
+            } else {
+                y.abs().log2().floor() as i32 + 1
+            };
             (y / 2f32.powi(e), e)
         };
         let d = dot(n, v);
@@ -371,7 +421,11 @@ fn builtins_follow_the_wgsl_formulas() {
                 eta * i[0] - (eta * d + k.sqrt()) * n[0]
             }
         };
-        let face_z = if dot(n, [x, 0.0, 0.0]) < 0.0 { v[2] } else { -v[2] };
+        let face_z = if dot(n, [x, 0.0, 0.0]) < 0.0 {
+            v[2]
+        } else {
+            -v[2]
+        };
         let len = dot(v, v).sqrt();
         let dist = {
             let w = [v[0] - n[0], v[1] - n[1], v[2] - n[2]];
@@ -402,7 +456,11 @@ fn builtins_follow_the_wgsl_formulas() {
         }
         // Formulas without transcendental functions are bit-exact.
         for k in [1, 2, 3, 5, 7, 14] {
-            assert_eq!(g[k].to_bits(), expected[k].to_bits(), "lane {li} result {k}");
+            assert_eq!(
+                g[k].to_bits(),
+                expected[k].to_bits(),
+                "lane {li} result {k}"
+            );
         }
     }
     for (li, &x) in xs.iter().enumerate() {
@@ -418,7 +476,11 @@ fn builtins_follow_the_wgsl_formulas() {
                 31 - y.leading_zeros() as i32
             }
         };
-        let flb_u = if u == 0 { u32::MAX } else { 31 - u.leading_zeros() };
+        let flb_u = if u == 0 {
+            u32::MAX
+        } else {
+            31 - u.leading_zeros()
+        };
         let ftb = if u == 0 { u32::MAX } else { u.trailing_zeros() };
         let extract_u = (u >> li) & 0x1f;
         let extract_s = {
@@ -440,12 +502,15 @@ fn builtins_follow_the_wgsl_formulas() {
         };
         let half = |v: f32| half_bits(v) as u32;
         let unorm = |v: f32| (v.clamp(0.0, 1.0) * 255.0).round() as u32;
-        let packs = (half(x) | half(-2.5) << 16) ^ (unorm(x) | unorm(0.2) << 8 | unorm(0.9) << 16 | unorm(1.5) << 24);
+        let packs = (half(x) | half(-2.5) << 16)
+            ^ (unorm(x) | unorm(0.2) << 8 | unorm(0.9) << 16 | unorm(1.5) << 24);
         let sign = (i.signum() + 1) as u32;
         let expected = [
             u.count_ones() + u.leading_zeros() * 100 + u.trailing_zeros() * 10000,
             u.reverse_bits(),
-            flb_u.wrapping_add((flb_s as u32).wrapping_mul(100)).wrapping_add(ftb.wrapping_mul(10000)),
+            flb_u
+                .wrapping_add((flb_s as u32).wrapping_mul(100))
+                .wrapping_add(ftb.wrapping_mul(10000)),
             extract_u.wrapping_add(extract_s),
             insert,
             dot4,
@@ -587,7 +652,14 @@ fn memory_layout_and_runtime_array_clamping() {
     "#;
     // count @0, items @16, stride 32: pos @0, id @12, m @16 (columns @16, @24).
     let items = 3;
-    let out = run(source, [1, 1, 1], &[Buffer::zeroed(0, 0, 16 + 32 * items), Buffer::zeroed(0, 1, 16)]);
+    let out = run(
+        source,
+        [1, 1, 1],
+        &[
+            Buffer::zeroed(0, 0, 16 + 32 * items),
+            Buffer::zeroed(0, 1, 16),
+        ],
+    );
     let buf = &out[0];
     assert_eq!(buf[0], items as u32, "arrayLength");
     for k in 0..items {
@@ -595,8 +667,16 @@ fn memory_layout_and_runtime_array_clamping() {
         // Lanes 2 and 3 both clamp to the last item; lane 3 stores last.
         let li = if k == items - 1 { 3 } else { k as u32 };
         assert_eq!(w(12), li + 100, "item {k} id");
-        assert_eq!([w(0), w(4), w(8)], [li as f32, 2.0, 3.0].map(f32::to_bits), "item {k} pos");
-        assert_eq!([w(16), w(20), w(24), w(28)], [0.0, 0.0, 5.0, li as f32].map(f32::to_bits), "item {k} m");
+        assert_eq!(
+            [w(0), w(4), w(8)],
+            [li as f32, 2.0, 3.0].map(f32::to_bits),
+            "item {k} pos"
+        );
+        assert_eq!(
+            [w(16), w(20), w(24), w(28)],
+            [0.0, 0.0, 5.0, li as f32].map(f32::to_bits),
+            "item {k} m"
+        );
     }
     assert_eq!(out[1], [100, 1101, 0, 3103]);
 }
@@ -628,7 +708,11 @@ fn prefix_sum_shader_scans_each_block() {
     let out = run(
         &shader("prefix_sum.wgsl"),
         [4, 1, 1],
-        &[Buffer::from_u32(0, 0, &input), Buffer::zeroed(0, 1, 4 * n), Buffer::zeroed(0, 2, 4 * 4)],
+        &[
+            Buffer::from_u32(0, 0, &input),
+            Buffer::zeroed(0, 1, 4 * n),
+            Buffer::zeroed(0, 2, 4 * 4),
+        ],
     );
     for block in 0..4 {
         let mut sum = 0u32;
@@ -646,7 +730,11 @@ fn prefix_sum_shader_scans_each_block() {
 #[test]
 fn histogram_shader_counts_every_byte() {
     let data = noise(3000, 99);
-    let out = run(&shader("histogram.wgsl"), [3, 1, 1], &[Buffer::from_u32(0, 0, &data), Buffer::zeroed(0, 1, 1024)]);
+    let out = run(
+        &shader("histogram.wgsl"),
+        [3, 1, 1],
+        &[Buffer::from_u32(0, 0, &data), Buffer::zeroed(0, 1, 1024)],
+    );
     let mut expected = [0u32; 256];
     for w in &data {
         for b in w.to_le_bytes() {
@@ -660,7 +748,11 @@ fn histogram_shader_counts_every_byte() {
 #[test]
 fn mandelbrot_shader_iterates_like_rust() {
     // 8x8 workgroups of 8x8: the top-left 64x64 pixels of the 256x256 image.
-    let out = run(&shader("mandelbrot.wgsl"), [8, 8, 1], &[Buffer::zeroed(0, 0, 4 * 256 * 256)]);
+    let out = run(
+        &shader("mandelbrot.wgsl"),
+        [8, 8, 1],
+        &[Buffer::zeroed(0, 0, 4 * 256 * 256)],
+    );
     for y in 0..64u32 {
         for x in 0..64u32 {
             let c = (x as f32 / 256.0 * 3.0 - 2.2, y as f32 / 256.0 * 3.0 - 1.5);
@@ -683,7 +775,11 @@ fn mandelbrot_shader_iterates_like_rust() {
 #[test]
 fn blinn_phong_shader_lights_like_rust() {
     // 4x4 workgroups of 8x8: the top-left 32x32 pixels.
-    let out = run(&shader("blinn_phong.wgsl"), [4, 4, 1], &[Buffer::zeroed(0, 0, 4 * 1024 * 1024)]);
+    let out = run(
+        &shader("blinn_phong.wgsl"),
+        [4, 4, 1],
+        &[Buffer::zeroed(0, 0, 4 * 1024 * 1024)],
+    );
     type V = [f32; 3];
     let sub = |a: V, b: V| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     let add = |a: V, b: V| [a[0] + b[0], a[1] + b[1], a[2] + b[2]];
@@ -699,7 +795,10 @@ fn blinn_phong_shader_lights_like_rust() {
         let diffuse = dot(n, l).max(0.0);
         let specular = dot(n, h).max(0.0).powf(48.0);
         let attenuation = 1.0 / (1.0 + 0.15 * d2);
-        scale(mul(add(scale(albedo, diffuse), [specular; 3]), color), attenuation)
+        scale(
+            mul(add(scale(albedo, diffuse), [specular; 3]), color),
+            attenuation,
+        )
     };
     for y in 0..32u32 {
         for x in 0..32u32 {
@@ -711,12 +810,22 @@ fn blinn_phong_shader_lights_like_rust() {
             let v = normalize(sub([0.0, 0.0, 3.0], p));
             let albedo = [0.8, 0.55, 0.35];
             let mut color = scale(albedo, 0.03);
-            color = add(color, light([-0.6, 0.7, 1.2], [1.0, 0.95, 0.85], p, n, v, albedo));
-            color = add(color, light([0.9, -0.4, 0.8], [0.3, 0.4, 0.9], p, n, v, albedo));
+            color = add(
+                color,
+                light([-0.6, 0.7, 1.2], [1.0, 0.95, 0.85], p, n, v, albedo),
+            );
+            color = add(
+                color,
+                light([0.9, -0.4, 0.8], [0.3, 0.4, 0.9], p, n, v, albedo),
+            );
             let got = out[0][(y * 1024 + x) as usize].to_le_bytes();
             for c in 0..3 {
                 let expected = (color[c].clamp(0.0, 1.0) * 255.0).round();
-                assert!((got[c] as f32 - expected).abs() <= 1.0, "pixel ({x}, {y}) channel {c}: {} vs {expected}", got[c]);
+                assert!(
+                    (got[c] as f32 - expected).abs() <= 1.0,
+                    "pixel ({x}, {y}) channel {c}: {} vs {expected}",
+                    got[c]
+                );
             }
             assert_eq!(got[3], 255);
         }
@@ -794,7 +903,11 @@ fn assorted_language_features() {
     let out = run(
         source,
         [1, 1, 1],
-        &[Buffer::from_u32(0, 0, &outer), Buffer::zeroed(0, 1, 32), Buffer::zeroed(0, 2, 20)],
+        &[
+            Buffer::from_u32(0, 0, &outer),
+            Buffer::zeroed(0, 1, 32),
+            Buffer::zeroed(0, 2, 20),
+        ],
     );
     for li in 0..8u32 {
         let x = if li % 2 == 0 { 15 } else { 25 };

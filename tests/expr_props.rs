@@ -120,13 +120,7 @@ fn eval(e: &E, input: &[u32; 8]) -> u32 {
                         (xi % yi) as u32
                     }
                 }
-                ("/", _) => {
-                    if y == 0 {
-                        x
-                    } else {
-                        x / y
-                    }
-                }
+                ("/", _) => x.checked_div(y).unwrap_or(x), // x / 0 == x
                 ("%", _) => {
                     if y == 0 {
                         0

@@ -288,8 +288,8 @@ impl Job<'_> {
                             IoBinding::BuiltIn(BuiltIn::WorkgroupId) => wg,
                             _ => self.groups, // NumWorkgroups (checked in `dispatch`)
                         };
-                        for c in 0..3 {
-                            columns[c][lane] = value[c];
+                        for (column, v) in columns.iter_mut().zip(value) {
+                            column[lane] = v;
                         }
                     }
                     for c in 0..input.components.min(3) {

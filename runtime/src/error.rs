@@ -40,7 +40,7 @@ pub enum RuntimeError {
         invocation: Option<[u32; 3]>,
         file: String,
         loc: SourceLoc,
-        trap: Trap,
+        trap: Box<Trap>,
     },
 }
 
@@ -58,7 +58,7 @@ impl RuntimeError {
             invocation,
             file: program.debug.file.clone(),
             loc,
-            trap,
+            trap: Box::new(trap),
         }
     }
 }

@@ -518,7 +518,7 @@ pub fn bytes_from_words(words: &[AtomicU32], bytes: &mut [u8]) {
 /// The word at byte address `addr`, if it is aligned and inside `mem`.
 #[inline(always)]
 fn word(mem: &[AtomicU32], addr: u64) -> Option<&AtomicU32> {
-    if addr % 4 != 0 {
+    if !addr.is_multiple_of(4) {
         return None;
     }
     mem.get(usize::try_from(addr / 4).ok()?)
@@ -625,9 +625,9 @@ impl<const W: usize> WarpExec for Lanes<W> {
                 } => {
                     let iv = self.regs[index.idx()];
                     let mut d = [0u32; W];
-                    for l in 0..W {
-                        let i = iv[l].min(len.saturating_sub(1));
-                        d[l] = self.regs[base.idx() + (i * stride) as usize][l];
+                    for (l, (out, &i)) in d.iter_mut().zip(&iv).enumerate() {
+                        let i = i.min(len.saturating_sub(1));
+                        *out = self.regs[base.idx() + (i * stride) as usize][l];
                     }
                     self.regs[dst.idx()] = d;
                 }
@@ -660,7 +660,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     }
                 }),
                 Op::UDiv { dst, a, b } => {
-                    bin!(self, dst, a, b, |x, y| if y == 0 { x } else { x / y })
+                    bin!(self, dst, a, b, |x, y| x.checked_div(y).unwrap_or(x))
                 }
                 Op::SRem { dst, a, b } => bin!(self, dst, a, b, |x, y| {
                     let (x, y) = (x as i32, y as i32);
@@ -1415,7 +1415,7 @@ mod tests {
             ),
             (
                 |d, a, b| Op::UDiv { dst: d, a, b },
-                |x, y| if y == 0 { x } else { x / y },
+                |x, y| x.checked_div(y).unwrap_or(x),
             ),
             (
                 |d, a, b| Op::URem { dst: d, a, b },

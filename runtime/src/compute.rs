@@ -274,9 +274,12 @@ impl Job<'_> {
                     // write each. Lanes past the workgroup's end repeat the
                     // last invocation's values (they stay inactive).
                     let mut columns = [[0u32; 64]; 3];
+                    // local_invocation_id of the warp's first lane, then
+                    // stepped lane by lane (x fastest) without dividing.
+                    let first = first as u32;
+                    let mut local = [first % sx, (first / sx) % sy, first / (sx * sy)];
                     for lane in 0..w {
-                        let index = (first + lane.min(lanes - 1)) as u32;
-                        let local = [index % sx, (index / sx) % sy, index / (sx * sy)];
+                        let index = first + lane.min(lanes - 1) as u32;
                         let value: [u32; 3] = match input.binding {
                             IoBinding::BuiltIn(BuiltIn::LocalInvocationId) => local,
                             IoBinding::BuiltIn(BuiltIn::LocalInvocationIndex) => [index, 0, 0],
@@ -290,6 +293,17 @@ impl Job<'_> {
                         };
                         for (column, v) in columns.iter_mut().zip(value) {
                             column[lane] = v;
+                        }
+                        if lane + 1 < lanes {
+                            local[0] += 1;
+                            if local[0] == sx {
+                                local[0] = 0;
+                                local[1] += 1;
+                                if local[1] == sy {
+                                    local[1] = 0;
+                                    local[2] += 1;
+                                }
+                            }
                         }
                     }
                     for c in 0..input.components.min(3) {

@@ -26,6 +26,7 @@
 mod diagnostic;
 mod layout;
 mod lower;
+mod peephole;
 
 pub use diagnostic::Diagnostic;
 

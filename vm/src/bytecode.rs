@@ -376,6 +376,10 @@ pub enum Op {
     FRem { dst: Reg, a: Reg, b: Reg },
     /// `dst = a * b + c`, rounded once (`fma`).
     Fma { dst: Reg, a: Reg, b: Reg, c: Reg },
+    /// `dst = (a * b) + c`, rounded after the multiply and again after the
+    /// add: exactly an `FMul` followed by an `FAdd`, in one dispatch. The
+    /// compiler fuses such pairs when the product has no other use.
+    FMulAdd { dst: Reg, a: Reg, b: Reg, c: Reg },
     /// `dst = -a` (flips the sign bit).
     FNeg { dst: Reg, a: Reg },
     /// `dst = |a|` (clears the sign bit).
@@ -797,7 +801,9 @@ impl Op {
             | F2U { dst, a }
             | S2F { dst, a }
             | U2F { dst, a } => vec![one(dst), one(a)],
-            Fma { dst, a, b, c } => vec![one(dst), one(a), one(b), one(c)],
+            Fma { dst, a, b, c } | FMulAdd { dst, a, b, c } => {
+                vec![one(dst), one(a), one(b), one(c)]
+            }
             ExtractBits {
                 dst,
                 e,

@@ -82,6 +82,7 @@ impl fmt::Display for Op {
             FDiv { dst, a, b } => write!(f, "fdiv {dst}, {a}, {b}"),
             FRem { dst, a, b } => write!(f, "frem {dst}, {a}, {b}"),
             Fma { dst, a, b, c } => write!(f, "fma {dst}, {a}, {b}, {c}"),
+            FMulAdd { dst, a, b, c } => write!(f, "fmul_add {dst}, {a}, {b}, {c}"),
             FNeg { dst, a } => write!(f, "fneg {dst}, {a}"),
             FAbs { dst, a } => write!(f, "fabs {dst}, {a}"),
             FMin { dst, a, b } => write!(f, "fmin {dst}, {a}, {b}"),

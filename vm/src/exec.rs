@@ -783,6 +783,24 @@ impl<const W: usize> WarpExec for Lanes<W> {
                     }
                     self.regs[dst.idx()] = d;
                 }
+                Op::FMulAdd { dst, a, b, c } => {
+                    let (ai, bi, ci, di) = (a.idx(), b.idx(), c.idx(), dst.idx());
+                    let n = self.regs.len();
+                    assert!(
+                        ai < n && bi < n && ci < n && di < n,
+                        "register out of range"
+                    );
+                    let base = self.regs.as_mut_ptr();
+                    // SAFETY: as in `bin!`: in bounds, each lane read before written.
+                    unsafe {
+                        let (ap, bp) = (base.add(ai) as *const u32, base.add(bi) as *const u32);
+                        let (cp, dp) = (base.add(ci) as *const u32, base.add(di) as *mut u32);
+                        for l in 0..W {
+                            let p = f(*ap.add(l)) * f(*bp.add(l));
+                            *dp.add(l) = (p + f(*cp.add(l))).to_bits();
+                        }
+                    }
+                }
                 Op::FNeg { dst, a } => un!(self, dst, a, |x| x ^ 0x8000_0000),
                 Op::FAbs { dst, a } => un!(self, dst, a, |x| x & 0x7fff_ffff),
                 Op::FMin { dst, a, b } => binf!(self, dst, a, b, |x, y| x.min(y)),
@@ -1629,6 +1647,58 @@ mod tests {
                 "{func:?}"
             );
         }
+    }
+
+    /// `FMulAdd` rounds twice, exactly like `FMul` then `FAdd` (unlike `Fma`).
+    #[test]
+    fn fmul_add_rounds_twice() {
+        let a = 1.0f32 + f32::EPSILON; // (1 + 2^-23)^2 = 1 + 2^-22 + 2^-46
+        let c = -(1.0f32 + 2.0 * f32::EPSILON);
+        let consts = vec![(Reg(1), a.to_bits()), (Reg(2), c.to_bits())];
+        let fused = program(
+            vec![Op::FMulAdd {
+                dst: Reg(3),
+                a: Reg(0),
+                b: Reg(1),
+                c: Reg(2),
+            }],
+            4,
+            consts.clone(),
+        );
+        let pair = program(
+            vec![
+                Op::FMul {
+                    dst: Reg(4),
+                    a: Reg(0),
+                    b: Reg(1),
+                },
+                Op::FAdd {
+                    dst: Reg(3),
+                    a: Reg(4),
+                    b: Reg(2),
+                },
+            ],
+            5,
+            consts.clone(),
+        );
+        let fma = program(
+            vec![Op::Fma {
+                dst: Reg(3),
+                a: Reg(0),
+                b: Reg(1),
+                c: Reg(2),
+            }],
+            4,
+            consts,
+        );
+        let x = [a.to_bits()];
+        let got = run_all(&fused, &x, Reg(3), &mut vec![]).0;
+        assert_eq!(got, run_all(&pair, &x, Reg(3), &mut vec![]).0);
+        assert_eq!(f32::from_bits(got[0]), 0.0);
+        assert_eq!(
+            f32::from_bits(run_all(&fma, &x, Reg(3), &mut vec![]).0[0]),
+            2f32.powi(-46)
+        );
     }
 
     #[test]

@@ -671,7 +671,7 @@ impl<'a> Lowerer<'a> {
         inputs: Vec<wgsim_vm::bytecode::IoSlot>,
         outputs: Vec<wgsim_vm::bytecode::IoSlot>,
     ) -> Result<Program> {
-        let program = Program {
+        let mut program = Program {
             entry,
             stage,
             workgroup_size,
@@ -688,6 +688,7 @@ impl<'a> Lowerer<'a> {
                 vars: self.vars,
             },
         };
+        crate::peephole::fuse_mul_add(&mut program);
         program.verify().map_err(|e| {
             Diagnostic::internal(
                 self.file,

@@ -48,29 +48,37 @@ pub fn fuse_mul_add(program: &mut Program) {
         pin(r, 1);
     }
 
+    // Find the pairs first (each add fused at most once), then rewrite.
     let mut removed = vec![false; program.code.len()];
-    for i in 0..program.code.len() {
-        let Op::FMul { dst: t, a, b } = program.code[i] else {
+    let mut fused: Vec<Option<Op>> = vec![None; program.code.len()];
+    for (i, op) in program.code.iter().enumerate() {
+        let Op::FMul { dst: t, a, b } = *op else {
             continue;
         };
         if uses[t.idx()] != 2 || pinned[t.idx()] {
             continue;
         }
-        for j in i + 1..program.code.len() {
-            let op = program.code[j];
-            if let Op::FAdd { dst, a: x, b: y } = op {
-                if x == t || y == t {
+        for (j, &later) in program.code.iter().enumerate().skip(i + 1) {
+            if let Op::FAdd { dst, a: x, b: y } = later {
+                if (x == t) != (y == t) && fused[j].is_none() {
                     let c = if x == t { y } else { x };
-                    if c != t {
-                        program.code[j] = Op::FMulAdd { dst, a, b, c };
-                        removed[i] = true;
-                    }
+                    fused[j] = Some(Op::FMulAdd { dst, a, b, c });
+                    removed[i] = true;
                     break;
                 }
             }
-            if is_control(&op) || may_write(&op, a) || may_write(&op, b) || mentions(&op, t) {
+            if is_control(&later)
+                || may_write(&later, a)
+                || may_write(&later, b)
+                || mentions(&later, t)
+            {
                 break;
             }
+        }
+    }
+    for (op, f) in program.code.iter_mut().zip(fused) {
+        if let Some(f) = f {
+            *op = f;
         }
     }
     if removed.iter().any(|&r| r) {

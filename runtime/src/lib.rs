@@ -3,5 +3,6 @@
 
 pub mod compute;
 pub mod error;
+pub mod raster;
 
 pub use error::RuntimeError;

@@ -1,5 +1,5 @@
 //! Compute throughput: invocations per second of a few kernels from
-//! `shaders/compute/`, per warp width, on one thread.
+//! `shaders/compute/`, per warp width, on one and two threads.
 //!
 //! Run with `cargo bench -p wgsim-runtime --bench compute`; criterion prints
 //! `thrpt` in elements (= invocations) per second.
@@ -62,13 +62,16 @@ fn throughput(c: &mut Criterion) {
         group.sample_size(10);
         group.warm_up_time(Duration::from_millis(500));
         group.measurement_time(Duration::from_secs(4));
-        for warp_size in [1usize, 8, 32, 64] {
+        let configs = [(1usize, 1usize), (8, 1), (32, 1), (64, 1), (32, 2), (64, 2)];
+        for (warp_size, threads) in configs {
             let options = ComputeOptions {
                 warp_size,
+                threads,
                 ..ComputeOptions::default()
             };
             let mut buffers = kernel.buffers.clone();
-            group.bench_function(BenchmarkId::new("warp", warp_size), |b| {
+            let id = BenchmarkId::new(format!("threads{threads}/warp"), warp_size);
+            group.bench_function(id, |b| {
                 b.iter(|| dispatch(&program, &mut buffers, kernel.groups, &options).unwrap())
             });
         }

@@ -1229,8 +1229,13 @@ fn atomic(op: AtomicOp, w: &AtomicU32, v: u32) -> u32 {
 /// define their rounding.
 #[inline(always)]
 fn quantize(x: f32, lo: f32, scale: f32) -> i32 {
-    let c = if x.is_nan() { 0.0 } else { x.clamp(lo, 1.0) };
-    math::floor(0.5 + scale * c) as i32
+    // max/min rather than clamp: NaN becomes `lo` first, then 0 below.
+    let c = if x.is_nan() { 0.0 } else { x.max(lo).min(1.0) };
+    let v = math::floor(0.5 + scale * c);
+    // SAFETY: `v` is finite and within [-32767, 65535] (`c` is in [-1, 1]
+    // and `scale` at most 65535), so the conversion is exact and in range;
+    // the plain `as` cast's saturation checks kept the lane loop scalar.
+    unsafe { v.to_int_unchecked::<i32>() }
 }
 
 /// The packing builtins over `func.components()` values of `v`.

@@ -1104,6 +1104,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
 }
 
 impl<const W: usize> Lanes<W> {
+    #[inline(never)]
     fn math1(&mut self, func: Math1, dst: Reg, a: Reg) {
         use Math1::*;
         match func {

@@ -139,7 +139,7 @@ fn wgsl_errors_show_file_line_and_excerpt() {
 fn bad_arguments_get_one_line_errors() {
     let shader = scratch("squares3.wgsl", SQUARES);
     let s = shader.to_str().unwrap();
-    let cases: [(&[&str], &str); 6] = [
+    let cases: [(&[&str], &str); 7] = [
         (&["compute", s, "--dispatch", "x"], "--dispatch x"),
         (
             &["compute", s, "--dispatch", "1", "--buffer", "0:0"],
@@ -167,6 +167,10 @@ fn bad_arguments_get_one_line_errors() {
         (
             &["compute", "/nonexistent.wgsl", "--dispatch", "1"],
             "cannot read shader",
+        ),
+        (
+            &["compute", s, "--dispatch", "70000", "--buffer", "0:0:4"],
+            "limit of 65535",
         ),
     ];
     for (args, want) in cases {

@@ -109,6 +109,25 @@ pub fn dispatch(
             stage: program.stage,
         });
     }
+    // WebGPU's default limits (`maxComputeWorkgroupsPerDimension`,
+    // `maxComputeWorkgroupSize*`, `maxComputeInvocationsPerWorkgroup`).
+    let limit = |what: String, value: u64, limit: u64| {
+        if value > limit {
+            Err(RuntimeError::Limit { what, value, limit })
+        } else {
+            Ok(())
+        }
+    };
+    for (axis, &n) in ["x", "y", "z"].iter().zip(&groups) {
+        limit(format!("the dispatch's workgroup count in {axis}"), n as u64, 65535)?;
+    }
+    let [sx, sy, sz] = program.workgroup_size;
+    let entry = &program.entry;
+    limit(format!("`{entry}`'s @workgroup_size x"), sx as u64, 256)?;
+    limit(format!("`{entry}`'s @workgroup_size y"), sy as u64, 256)?;
+    limit(format!("`{entry}`'s @workgroup_size z"), sz as u64, 64)?;
+    let invocations = sx as u64 * sy as u64 * sz as u64;
+    limit(format!("`{entry}`'s invocations per workgroup"), invocations, 256)?;
     // Which buffer backs each memory slot (None: workgroup memory).
     let mut backing: Vec<Option<usize>> = Vec::with_capacity(program.memories.len());
     let mut workgroup_size = 0usize;
@@ -146,6 +165,11 @@ pub fn dispatch(
         }
     }
 
+    limit(
+        format!("`{entry}`'s workgroup memory (bytes)"),
+        workgroup_size as u64,
+        16384,
+    )?;
     // Inputs this runtime cannot provide are an error before anything runs.
     for input in &program.inputs {
         if !matches!(
@@ -215,7 +239,6 @@ pub fn dispatch(
     if let Some((_, e)) = first_error {
         return Err(e);
     }
-    let [sx, sy, sz] = program.workgroup_size;
     report.workgroups = total;
     report.invocations = total * (sx * sy * sz) as u64;
     report.elapsed = started.elapsed();

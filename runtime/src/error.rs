@@ -27,6 +27,8 @@ pub enum RuntimeError {
     },
     /// The entry point is not of the stage the command runs.
     WrongStage { entry: String, stage: Stage },
+    /// A request beyond one of WebGPU's default limits.
+    Limit { what: String, value: u64, limit: u64 },
     /// An input the runtime cannot provide for this stage.
     UnsupportedInput {
         entry: String,
@@ -89,6 +91,9 @@ impl fmt::Display for RuntimeError {
                 "the buffer at @group({group}) @binding({binding}) ({name}: {type_name}) is {size} bytes, \
                  but its type needs at least {min_size}"
             ),
+            RuntimeError::Limit { what, value, limit } => {
+                write!(f, "{what} is {value}, beyond WebGPU's limit of {limit}")
+            }
             RuntimeError::WrongStage { entry, stage } => {
                 write!(f, "entry point `{entry}` is a {stage:?} shader, not a compute shader")
             }

@@ -1,4 +1,4 @@
-//! Subcommands: `compute`, `disasm`.
+//! Subcommands: `compute`, `disasm`, `render`.
 
 use clap::{Args, Parser, Subcommand};
 use std::collections::HashMap;
@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
 use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions, ComputeReport};
-use wgsim_vm::bytecode::{MemoryKind, Op, Program};
+use wgsim_runtime::render::{self, DrawReport, RenderOptions, Target};
+use wgsim_vm::bytecode::{MemoryKind, Op, Program, Stage};
 use wgsim_vm::exec::WIDTHS;
 
 /// wgsim: a WGSL compiler and SIMT virtual GPU on the CPU.
@@ -24,6 +25,8 @@ enum Command {
     Compute(ComputeArgs),
     /// Print the bytecode of an entry point beside its WGSL source.
     Disasm(DisasmArgs),
+    /// Draw a shader's @vertex and @fragment entry points into a PNG.
+    Render(RenderArgs),
 }
 
 #[derive(Args)]
@@ -71,6 +74,36 @@ struct ComputeArgs {
 }
 
 #[derive(Args)]
+struct RenderArgs {
+    /// The WGSL file: one @vertex and one @fragment entry point, no bindings.
+    shader: PathBuf,
+    /// Target size in pixels.
+    #[arg(long, value_name = "WxH", default_value = "256x256")]
+    size: String,
+    /// Vertices to draw (triangle-list: every three make a triangle).
+    #[arg(long, default_value_t = 3)]
+    vertices: u32,
+    /// The PNG to write (default: the shader's name with .png, here).
+    #[arg(short, long, value_name = "FILE")]
+    output: Option<PathBuf>,
+    /// Lanes per warp: 1, 2, 4, 8, 16, 32 or 64.
+    #[arg(long, default_value_t = 32)]
+    warp_size: usize,
+    /// The vertex entry point (needed when the shader has several).
+    #[arg(long, value_name = "NAME")]
+    vertex_entry: Option<String>,
+    /// The fragment entry point (needed when the shader has several).
+    #[arg(long, value_name = "NAME")]
+    fragment_entry: Option<String>,
+    /// Pipeline-overridable constant: NAME=VALUE (repeatable).
+    #[arg(long = "override", value_name = "NAME=VALUE")]
+    overrides: Vec<String>,
+    /// Print what each stage did and how long it took.
+    #[arg(long)]
+    stats: bool,
+}
+
+#[derive(Args)]
 struct DisasmArgs {
     #[command(flatten)]
     shader: ShaderArgs,
@@ -88,17 +121,26 @@ pub fn run() -> Result<ExitCode, String> {
             );
             Ok(ExitCode::SUCCESS)
         }
+        Command::Render(args) => render_cmd(args),
     }
 }
 
 fn load(args: &ShaderArgs) -> Result<(ShaderModule, Program), String> {
-    let path = &args.shader;
+    let module = parse_module(&args.shader)?;
+    let options = compile_options(&args.overrides)?;
+    let program = compile(&module, args.entry.as_deref(), &options).map_err(|d| d.to_string())?;
+    Ok((module, program))
+}
+
+fn parse_module(path: &std::path::Path) -> Result<ShaderModule, String> {
     let source = std::fs::read_to_string(path)
         .map_err(|e| format!("cannot read shader {}: {e}", path.display()))?;
-    let module =
-        ShaderModule::parse(&path.display().to_string(), &source).map_err(|d| d.to_string())?;
+    ShaderModule::parse(&path.display().to_string(), &source).map_err(|d| d.to_string())
+}
+
+fn compile_options(overrides: &[String]) -> Result<CompileOptions, String> {
     let mut options = CompileOptions::default();
-    for o in &args.overrides {
+    for o in overrides {
         let (name, value) = o
             .split_once('=')
             .ok_or_else(|| format!("--override {o}: expected NAME=VALUE"))?;
@@ -106,8 +148,7 @@ fn load(args: &ShaderArgs) -> Result<(ShaderModule, Program), String> {
             .ok_or_else(|| format!("--override {o}: `{value}` is not a number or bool"))?;
         options.overrides.insert(name.to_string(), v);
     }
-    let program = compile(&module, args.entry.as_deref(), &options).map_err(|d| d.to_string())?;
-    Ok((module, program))
+    Ok(options)
 }
 
 fn parse_number(s: &str) -> Option<f64> {
@@ -407,4 +448,187 @@ fn stats_json(program: &Program, r: &ComputeReport) -> serde_json::Value {
         "branch_sites": sites,
         "elapsed_ms": r.elapsed.as_secs_f64() * 1e3,
     })
+}
+
+/// The largest target side `render` accepts (WebGPU's default
+/// `maxTextureDimension2D`).
+const MAX_SIDE: u32 = 8192;
+
+/// The most vertices `render` draws: this slice keeps every vertex's outputs
+/// in memory for the whole draw.
+const MAX_VERTICES: u32 = 1 << 24;
+
+fn parse_size(text: &str) -> Result<(u32, u32), String> {
+    let bad = || {
+        format!("--size {text}: expected WxH (like 256x256), each side from 1 to {MAX_SIDE} pixels")
+    };
+    let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    let side = |s: &str| {
+        s.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|v| (1..=MAX_SIDE).contains(v))
+            .ok_or_else(bad)
+    };
+    Ok((side(w)?, side(h)?))
+}
+
+/// The one entry point of `stage` (or the one named `wanted`).
+fn pick_entry(
+    module: &ShaderModule,
+    stage: Stage,
+    wanted: Option<&str>,
+    flag: &str,
+) -> Result<String, String> {
+    let attr = if stage == Stage::Vertex {
+        "@vertex"
+    } else {
+        "@fragment"
+    };
+    let all: Vec<String> = module
+        .entry_points()
+        .into_iter()
+        .filter(|(_, s)| *s == stage)
+        .map(|(n, _)| n)
+        .collect();
+    if let Some(name) = wanted {
+        return if all.iter().any(|n| n == name) {
+            Ok(name.to_string())
+        } else {
+            Err(format!(
+                "{}: {flag} {name}: no {attr} entry point of that name (found: {})",
+                module.file(),
+                if all.is_empty() {
+                    "none".to_string()
+                } else {
+                    all.join(", ")
+                }
+            ))
+        };
+    }
+    match all.len() {
+        1 => Ok(all[0].clone()),
+        0 => Err(format!(
+            "{}: no {attr} entry point to render with",
+            module.file()
+        )),
+        _ => Err(format!(
+            "{}: several {attr} entry points ({}); pick one with {flag}",
+            module.file(),
+            all.join(", ")
+        )),
+    }
+}
+
+fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
+    if !WIDTHS.contains(&args.warp_size) {
+        return Err(format!(
+            "--warp-size {}: must be one of {WIDTHS:?}",
+            args.warp_size
+        ));
+    }
+    let (width, height) = parse_size(&args.size)?;
+    if args.vertices > MAX_VERTICES {
+        return Err(format!(
+            "--vertices {}: at most {MAX_VERTICES} vertices in one draw",
+            args.vertices
+        ));
+    }
+    let module = parse_module(&args.shader)?;
+    let vs_name = pick_entry(
+        &module,
+        Stage::Vertex,
+        args.vertex_entry.as_deref(),
+        "--vertex-entry",
+    )?;
+    let fs_name = pick_entry(
+        &module,
+        Stage::Fragment,
+        args.fragment_entry.as_deref(),
+        "--fragment-entry",
+    )?;
+    let options = compile_options(&args.overrides)?;
+    let vs = compile(&module, Some(&vs_name), &options).map_err(|d| d.to_string())?;
+    let fs = compile(&module, Some(&fs_name), &options).map_err(|d| d.to_string())?;
+    let output = args.output.clone().unwrap_or_else(|| {
+        let stem = args
+            .shader
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "out".into());
+        PathBuf::from(format!("{stem}.png"))
+    });
+    let mut target = Target::new(width, height);
+    let render_options = RenderOptions {
+        warp_size: args.warp_size,
+        ..RenderOptions::default()
+    };
+    let report = render::draw(&vs, &fs, args.vertices, &mut target, &render_options)
+        .map_err(|e| e.to_string())?;
+    target.write_png(&output).map_err(|e| e.to_string())?;
+    println!(
+        "wrote {} ({width}x{height}, {} vertices)",
+        output.display(),
+        args.vertices
+    );
+    if args.stats {
+        print!("{}", render_stats_text(&vs, &fs, &report));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn render_stats_text(vs: &Program, fs: &Program, r: &DrawReport) -> String {
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let t = &r.times;
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "stats: vertex `{}`, fragment `{}`, warp size {}",
+        vs.entry,
+        fs.entry,
+        r.vertex_stats.width.max(r.fragment_stats.width)
+    );
+    let _ = writeln!(
+        out,
+        "  vertex processing    {:>9.3} ms  {} vertices shaded in {} warps, SIMD efficiency {:.1}%",
+        ms(t.vertex),
+        r.vertices,
+        r.vertex_stats.warps,
+        100.0 * r.vertex_stats.simd_efficiency()
+    );
+    let _ = writeln!(
+        out,
+        "  primitive assembly   {:>9.3} ms  {} triangles in: {} clipped, {} dropped by clipping, {} culled, {} degenerate; {} rasterized",
+        ms(t.primitive),
+        r.triangles,
+        r.clipped,
+        r.clip_rejected,
+        r.culled,
+        r.degenerate,
+        r.rasterized
+    );
+    let _ = writeln!(
+        out,
+        "  rasterization        {:>9.3} ms  {} quads",
+        ms(t.rasterization),
+        r.quads
+    );
+    let _ = writeln!(
+        out,
+        "  fragment processing  {:>9.3} ms  {} fragments shaded in {} warps ({} idle quad lanes), {} discarded, SIMD efficiency {:.1}%",
+        ms(t.fragment),
+        r.fragments,
+        r.fragment_stats.warps,
+        r.idle_quad_lanes,
+        r.discarded,
+        100.0 * r.fragment_stats.simd_efficiency()
+    );
+    let _ = writeln!(
+        out,
+        "  output merging       {:>9.3} ms  {} pixels written",
+        ms(t.output),
+        r.written
+    );
+    let _ = writeln!(out, "  total                {:>9.3} ms", ms(t.total));
+    out
 }

@@ -119,7 +119,11 @@ pub fn dispatch(
         }
     };
     for (axis, &n) in ["x", "y", "z"].iter().zip(&groups) {
-        limit(format!("the dispatch's workgroup count in {axis}"), n as u64, 65535)?;
+        limit(
+            format!("the dispatch's workgroup count in {axis}"),
+            n as u64,
+            65535,
+        )?;
     }
     let [sx, sy, sz] = program.workgroup_size;
     let entry = &program.entry;
@@ -127,7 +131,11 @@ pub fn dispatch(
     limit(format!("`{entry}`'s @workgroup_size y"), sy as u64, 256)?;
     limit(format!("`{entry}`'s @workgroup_size z"), sz as u64, 64)?;
     let invocations = sx as u64 * sy as u64 * sz as u64;
-    limit(format!("`{entry}`'s invocations per workgroup"), invocations, 256)?;
+    limit(
+        format!("`{entry}`'s invocations per workgroup"),
+        invocations,
+        256,
+    )?;
     // Which buffer backs each memory slot (None: workgroup memory).
     let mut backing: Vec<Option<usize>> = Vec::with_capacity(program.memories.len());
     let mut workgroup_size = 0usize;

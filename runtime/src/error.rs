@@ -28,13 +28,52 @@ pub enum RuntimeError {
     /// The entry point is not of the stage the command runs.
     WrongStage { entry: String, stage: Stage },
     /// A request beyond one of WebGPU's default limits.
-    Limit { what: String, value: u64, limit: u64 },
+    Limit {
+        what: String,
+        value: u64,
+        limit: u64,
+    },
     /// An input the runtime cannot provide for this stage.
     UnsupportedInput {
         entry: String,
         name: String,
         binding: IoBinding,
     },
+    /// The render pipeline got a program of another stage.
+    ExpectedStage {
+        entry: String,
+        stage: Stage,
+        expected: Stage,
+    },
+    /// A render-pipeline shader uses a resource binding (the render
+    /// pipeline has no bind groups yet).
+    UnboundResource {
+        file: String,
+        entry: String,
+        group: u32,
+        binding: u32,
+        name: String,
+        type_name: String,
+    },
+    /// A render-pipeline shader lacks an output the pipeline needs.
+    MissingOutput {
+        file: String,
+        entry: String,
+        /// What is missing, as "a @builtin(position) `vec4<f32>` output".
+        what: String,
+    },
+    /// A fragment input that the vertex stage does not provide.
+    InterfaceMismatch {
+        file: String,
+        entry: String,
+        name: String,
+        location: u32,
+        message: String,
+    },
+    /// Unsupported render state (target size, warp size).
+    Render { message: String },
+    /// The image could not be written.
+    Output { path: String, message: String },
     /// The VM stopped the program.
     Trap {
         entry: String,
@@ -97,6 +136,23 @@ impl fmt::Display for RuntimeError {
             RuntimeError::WrongStage { entry, stage } => {
                 write!(f, "entry point `{entry}` is a {stage:?} shader, not a compute shader")
             }
+            RuntimeError::ExpectedStage { entry, stage, expected } => {
+                write!(f, "entry point `{entry}` is a {stage:?} shader, not a {expected:?} shader")
+            }
+            RuntimeError::UnboundResource { file, entry, group, binding, name, type_name } => write!(
+                f,
+                "{file}: entry point `{entry}` uses @group({group}) @binding({binding}) {name}: {type_name}, \
+                 but render pipelines have no bind groups yet"
+            ),
+            RuntimeError::MissingOutput { file, entry, what } => {
+                write!(f, "{file}: entry point `{entry}` needs {what}")
+            }
+            RuntimeError::InterfaceMismatch { file, entry, name, location, message } => write!(
+                f,
+                "{file}: entry point `{entry}`: input `{name}` at @location({location}): {message}"
+            ),
+            RuntimeError::Render { message } => write!(f, "{message}"),
+            RuntimeError::Output { path, message } => write!(f, "cannot write {path}: {message}"),
             RuntimeError::UnsupportedInput { entry, name, binding } => {
                 write!(f, "entry point `{entry}`: input `{name}` ({binding:?}) is not available here")
             }

@@ -1,8 +1,9 @@
 //! wgsim's runtime: binds resources, drives the VM through the stages of
-//! WebGPU's pipelines. Today: compute dispatch.
+//! WebGPU's pipelines: compute dispatch and a first render pipeline.
 
 pub mod compute;
 pub mod error;
 pub mod raster;
+pub mod render;
 
 pub use error::RuntimeError;

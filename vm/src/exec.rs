@@ -311,6 +311,10 @@ struct Lanes<const W: usize> {
     /// `state.exec.count_ones()`.
     active: u32,
     state: State,
+    /// The warp's own copy of the program's code, verified when the warp was
+    /// created: every register operand is below `regs.len()`, which lets the
+    /// lane loops skip bounds checks. Taken out of `self` while `run` runs.
+    code: Vec<Op>,
     code_len: usize,
 }
 
@@ -350,6 +354,7 @@ impl<const W: usize> Lanes<W> {
                 stack: Vec::new(),
                 stats,
             },
+            code: program.code.clone(),
             code_len: program.code.len(),
         }
     }
@@ -432,10 +437,12 @@ macro_rules! bin {
     ($s:ident, $dst:expr, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
         let (a, b, d) = ($a.idx(), $b.idx(), $dst.idx());
         let n = $s.regs.len();
-        assert!(a < n && b < n && d < n, "register out of range");
+        debug_assert!(a < n && b < n && d < n, "register out of range");
         let base = $s.regs.as_mut_ptr();
-        // SAFETY: the three registers are in bounds (checked above), and
-        // the loop reads lane `l` of the operands before writing lane `l`.
+        // SAFETY: the three registers are in bounds (the warp runs its own
+        // copy of the code, verified against `regs.len()` when it was
+        // created), and the loop reads lane `l` of the operands before
+        // writing lane `l`.
         unsafe {
             let (ap, bp) = (base.add(a) as *const u32, base.add(b) as *const u32);
             let dp = base.add(d) as *mut u32;
@@ -452,7 +459,7 @@ macro_rules! un {
     ($s:ident, $dst:expr, $a:expr, |$x:ident| $e:expr) => {{
         let (a, d) = ($a.idx(), $dst.idx());
         let n = $s.regs.len();
-        assert!(a < n && d < n, "register out of range");
+        debug_assert!(a < n && d < n, "register out of range");
         let base = $s.regs.as_mut_ptr();
         // SAFETY: as in `bin!`.
         unsafe {
@@ -568,10 +575,17 @@ impl<const W: usize> WarpExec for Lanes<W> {
             let missing = Mem(memories.len() as u16);
             return Err(self.trap(TrapKind::MissingMemory(missing), self.state.pc));
         }
+        if program.code.len() != self.code_len || program.num_regs as usize != self.regs.len() {
+            let message = "run with a different program than the warp was created for".into();
+            let e = VerifyError { pc: 0, message };
+            return Err(self.trap(TrapKind::InvalidProgram(e), self.state.pc));
+        }
         if options.profile && self.state.stats.profile.len() < program.code.len() {
             self.state.stats.profile.resize(program.code.len(), (0, 0));
         }
-        let code = &program.code[..];
+        // The verified copy; `program.code` is not trusted for unchecked access.
+        let code_vec = std::mem::take(&mut self.code);
+        let code = &code_vec[..];
         let mut pc = self.state.pc;
         // Counters live in locals during the loop and are written back once.
         let mut issued = 0u64;
@@ -1096,6 +1110,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
                 }
             }
         };
+        self.code = code_vec;
         self.state.pc = pc;
         self.state.stats.issued += issued;
         self.state.stats.active_lanes += active_lanes;

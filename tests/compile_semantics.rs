@@ -625,10 +625,10 @@ fn early_exits_in_loops_and_calls() {
 }
 
 #[test]
-fn memory_layout_and_runtime_array_clamping() {
+fn memory_layout_and_runtime_array_robust_access() {
     // Struct member offsets (vec3 alignment 16, matrix column stride) and a
-    // runtime-sized array whose out-of-range indices clamp to the last
-    // element; arrayLength of the bound buffer.
+    // runtime-sized array whose out-of-range accesses read zero and skip
+    // the write (as lavapipe does); arrayLength of the bound buffer.
     let source = r#"
         struct Item { pos: vec3<f32>, id: u32, m: mat2x2<f32> }
         struct Buf { count: u32, items: array<Item> }
@@ -644,10 +644,8 @@ fn memory_layout_and_runtime_array_clamping() {
             if (li == 0u) {
                 buf.count = n;
             }
-            // Lane 2 shares the clamped item with lane 3: skip its read-back.
-            if (li != 2u) {
-                out[li] = u32(buf.items[li].pos.x) * 1000u + buf.items[li].id;
-            }
+            // Lane 3 is past the end: its writes are skipped, its reads are 0.
+            out[li] = u32(buf.items[li].pos.x) * 1000u + buf.items[li].id;
         }
     "#;
     // count @0, items @16, stride 32: pos @0, id @12, m @16 (columns @16, @24).
@@ -664,8 +662,7 @@ fn memory_layout_and_runtime_array_clamping() {
     assert_eq!(buf[0], items as u32, "arrayLength");
     for k in 0..items {
         let w = |off: usize| buf[(16 + 32 * k + off) / 4];
-        // Lanes 2 and 3 both clamp to the last item; lane 3 stores last.
-        let li = if k == items - 1 { 3 } else { k as u32 };
+        let li = k as u32;
         assert_eq!(w(12), li + 100, "item {k} id");
         assert_eq!(
             [w(0), w(4), w(8)],
@@ -678,7 +675,7 @@ fn memory_layout_and_runtime_array_clamping() {
             "item {k} m"
         );
     }
-    assert_eq!(out[1], [100, 1101, 0, 3103]);
+    assert_eq!(out[1], [100, 1101, 2102, 0]);
 }
 
 #[test]

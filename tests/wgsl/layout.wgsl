@@ -5,7 +5,7 @@
 //! buffer 0:2 size 64
 //! buffer 0:3 size 12
 //! expect 0:2 f32 1 2 3 0 4 5 6 4 0 9 6 13 6
-//! expect 0:3 u32 6 15 15
+//! expect 0:3 u32 6 0 0
 
 struct Params {
     a: vec3<f32>,   // offset 0
@@ -36,7 +36,8 @@ fn main() {
     out[11] = dot(params.a, params.c) - 19.0;
     out[12] = params.m[0][0] + 5.0;
     lens[0] = arrayLength(&words);
-    // Out-of-range indices clamp to the last element (robust access).
+    // Out-of-range indices into a runtime-sized array read zero (robust
+    // access as lavapipe does it; fixed-size arrays clamp instead).
     lens[1] = words[arrayLength(&words) + 5u];
     let big = 1000000u;
     lens[2] = words[big];

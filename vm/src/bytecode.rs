@@ -51,12 +51,14 @@
 //!
 //! Out-of-bounds accesses never trap (policy named after naga's
 //! `BoundsCheckPolicy`):
-//! - indices into arrays, vectors and matrices are clamped to the last
-//!   element by the compiler (`Restrict`), for runtime-sized arrays against
-//!   `arrayLength`;
+//! - indices into fixed-size arrays, vectors and matrices are clamped to the
+//!   last element by the compiler (`Restrict`);
+//! - indices into runtime-sized arrays are clamped to `arrayLength`, one
+//!   past the end, so an out-of-range access lands outside the memory;
 //! - a memory access whose 4 bytes do not lie inside its memory reads `0`
-//!   and skips the write (`ReadZeroSkipWrite`); this only happens when a
-//!   bound buffer is smaller than the shader's declared type.
+//!   and skips the write (`ReadZeroSkipWrite`): out-of-range runtime-array
+//!   accesses, and buffers smaller than the shader's declared type. This is
+//!   what lavapipe does (Vulkan robust buffer access).
 //!
 //! # Invariants (checked by [`Program::verify`])
 //! - every register operand is `< num_regs`; every multi-register operand

@@ -178,11 +178,7 @@ impl<'a> Lowerer<'a> {
                     offset,
                     stride,
                 });
-                let one = self.konst(1)?;
-                let minus_one = self.op2(|dst, a, b| Op::ISub { dst, a, b }, len, one)?;
-                // len - 1, or 0 when len is 0.
-                let last = self.op2(|dst, a, b| Op::UMin { dst, a, b }, minus_one, len)?;
-                self.runtime_arrays.insert(mem, RuntimeArray { len, last });
+                self.runtime_arrays.insert(mem, RuntimeArray { len });
             }
             self.restore_span(saved);
         }

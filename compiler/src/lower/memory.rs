@@ -6,9 +6,13 @@
 //! each clamped first, so that one `LoadIdx`/`StoreIdx` per scalar does the
 //! access (`Restrict` policy). In memory (uniform, storage, workgroup)
 //! `AccessIndex` adds to the static byte offset and `Access` adds
-//! `min(index, len - 1) * stride` to a per-lane address register; a
-//! runtime-sized array's `len - 1` is computed once in the prologue (0 for
-//! an empty array, whose access then reads zero: `ReadZeroSkipWrite`).
+//! `min(index, len - 1) * stride` to a per-lane address register
+//! (`Restrict`) for fixed-size arrays. A runtime-sized array's index is
+//! clamped to `arrayLength` (computed once in the prologue) instead: an
+//! index past the end then addresses the first byte after the buffer, so
+//! the load reads zero and the store is skipped (`ReadZeroSkipWrite`, what
+//! lavapipe gives through Vulkan's robust buffer access), and the address
+//! cannot wrap around into the buffer.
 
 use super::{FnCtx, Lowerer, Place, RegIndex, Result};
 use crate::layout;
@@ -84,7 +88,10 @@ impl<'a> Lowerer<'a> {
                         self.konst(n - 1)?
                     }
                     None => match self.runtime_arrays.get(&mem) {
-                        Some(array) => array.last,
+                        // Clamped to one past the end: the access is out of
+                        // bounds, so it reads zero and the write is skipped,
+                        // as Vulkan's robust buffer access does on lavapipe.
+                        Some(array) => array.len,
                         None => return Err(self.internal("runtime-sized array without a length")),
                     },
                 };

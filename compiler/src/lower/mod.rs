@@ -103,10 +103,9 @@ pub(crate) struct RegIndex {
 /// The length of a runtime-sized array, computed once in the prologue.
 #[derive(Clone, Copy, Debug)]
 struct RuntimeArray {
-    /// `arrayLength`.
+    /// `arrayLength`: indices are clamped to it (one past the last element),
+    /// so an out-of-range index reads zero and skips the write.
     len: Reg,
-    /// The largest valid index: `len - 1`, or 0 when `len` is 0.
-    last: Reg,
 }
 
 /// A declaration the debugger should see, made when lowering reaches the

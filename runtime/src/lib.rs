@@ -3,6 +3,7 @@
 
 pub mod compute;
 pub mod error;
+pub mod filetest;
 pub mod raster;
 pub mod render;
 

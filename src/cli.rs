@@ -65,7 +65,8 @@ struct ComputeArgs {
     /// Instruction budget per warp (stops endless loops).
     #[arg(long)]
     budget: Option<u64>,
-    /// Print execution statistics (to stderr, or in the JSON).
+    /// Print execution statistics to stderr, with the hottest source lines
+    /// (the JSON output always carries the counters).
     #[arg(long)]
     stats: bool,
     /// Print one JSON object with every buffer's words and the statistics.
@@ -281,10 +282,9 @@ fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
                 })
             })
             .collect();
-        let mut out = serde_json::json!({ "buffers": bufs });
-        if args.stats {
-            out["stats"] = stats_json(&program, &report);
-        }
+        // Counters are always gathered; `--stats` adds the per-line profile
+        // to the text output only.
+        let out = serde_json::json!({ "buffers": bufs, "stats": stats_json(&program, &report) });
         println!("{out}");
     } else {
         for (slot, buf) in &shown {

@@ -61,6 +61,28 @@ fn compute_json_prints_every_word() {
 }
 
 #[test]
+fn compute_json_always_carries_the_counters() {
+    let shader = scratch("squares4.wgsl", SQUARES);
+    let o = wgsim(&[
+        "compute",
+        shader.to_str().unwrap(),
+        "--dispatch",
+        "3",
+        "--buffer",
+        "0:0:48",
+        "--json",
+        "--warp-size",
+        "4",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["stats"]["invocations"], 12);
+    assert_eq!(v["stats"]["warp_size"], 4);
+    assert_eq!(v["stats"]["warps"], 3);
+    assert_eq!(v["stats"]["simd_efficiency"], 1.0);
+}
+
+#[test]
 fn compute_reads_buffers_from_files_and_prints_text() {
     let shader = scratch(
         "double.wgsl",

@@ -571,6 +571,24 @@ impl<const W: usize> WarpExec for Lanes<W> {
         memories: &[Memory],
         options: &ExecOptions,
     ) -> Result<Status, Trap> {
+        // The plain loop has no per-instruction test for stepping or
+        // profiling at all; the debugger and `--stats` take the other one.
+        if options.profile || options.step_limit.is_some() {
+            self.exec::<true>(program, memories, options)
+        } else {
+            self.exec::<false>(program, memories, options)
+        }
+    }
+}
+
+impl<const W: usize> Lanes<W> {
+    /// The interpreter loop; `INSTRUMENTED` adds step limits and profiling.
+    fn exec<const INSTRUMENTED: bool>(
+        &mut self,
+        program: &Program,
+        memories: &[Memory],
+        options: &ExecOptions,
+    ) -> Result<Status, Trap> {
         if memories.len() < program.memories.len() {
             let missing = Mem(memories.len() as u16);
             return Err(self.trap(TrapKind::MissingMemory(missing), self.state.pc));
@@ -596,16 +614,18 @@ impl<const W: usize> WarpExec for Lanes<W> {
             let Some(&op) = code.get(pc as usize) else {
                 break Ok(Status::Done);
             };
-            if issued == step_limit {
-                break Ok(Status::Paused);
+            if INSTRUMENTED {
+                if issued == step_limit {
+                    break Ok(Status::Paused);
+                }
+                if options.profile {
+                    let p = &mut self.state.stats.profile[pc as usize];
+                    p.0 += 1;
+                    p.1 += self.active as u64;
+                }
             }
             issued += 1;
             active_lanes += self.active as u64;
-            if options.profile {
-                let p = &mut self.state.stats.profile[pc as usize];
-                p.0 += 1;
-                p.1 += self.active as u64;
-            }
             let this = pc;
             pc += 1;
             match op {
@@ -1116,9 +1136,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
         self.state.stats.active_lanes += active_lanes;
         status
     }
-}
 
-impl<const W: usize> Lanes<W> {
     #[inline(never)]
     fn math1(&mut self, func: Math1, dst: Reg, a: Reg) {
         use Math1::*;
@@ -2153,6 +2171,54 @@ mod tests {
         warp.run(&p, &[&[]], &ExecOptions::default()).unwrap();
         assert_eq!(warp.discarded(), 0xaa);
         assert_eq!(warp.reg(out), [2, 1, 2, 1, 2, 1, 2, 1]);
+    }
+
+    /// A step limit pauses the warp; running again resumes where it stopped
+    /// and gives the same result and counts as one uninterrupted run.
+    #[test]
+    fn stepping_pauses_and_resumes() {
+        let (one, out) = (Reg(1), Reg(2));
+        let code = vec![
+            Op::IAdd {
+                dst: out,
+                a: Reg(0),
+                b: one,
+            },
+            Op::IAdd {
+                dst: out,
+                a: out,
+                b: one,
+            },
+            Op::IAdd {
+                dst: out,
+                a: out,
+                b: one,
+            },
+        ];
+        let p = program(code, 3, vec![(one, 1)]);
+        let mut warp = Warp::new(&p, 4).unwrap();
+        warp.start(0b1111);
+        for l in 0..4 {
+            warp.reg_mut(Reg(0))[l] = l as u32 * 10;
+        }
+        let step = ExecOptions {
+            step_limit: Some(1),
+            profile: true,
+            ..ExecOptions::default()
+        };
+        let mut pcs = vec![];
+        loop {
+            match warp.run(&p, &[&[]], &step).unwrap() {
+                Status::Paused => pcs.push(warp.pc()),
+                Status::Done => break,
+                Status::Barrier => unreachable!(),
+            }
+        }
+        assert_eq!(pcs, [1, 2, 3]);
+        assert_eq!(warp.reg(out), [3, 13, 23, 33]);
+        assert_eq!(warp.stats().issued, 4); // three adds and End
+        assert_eq!(warp.stats().active_lanes, 16);
+        assert_eq!(warp.stats().profile[..4], [(1, 4); 4]);
     }
 
     #[test]

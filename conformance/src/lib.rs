@@ -11,6 +11,10 @@
 //! Mesa's on-disk shader cache is left on so that later runs are faster.
 
 use std::sync::OnceLock;
+use wgsim_runtime::compute::le_words as words;
+
+/// ULP distance between two f32 values (shared with the file-test format).
+pub use wgsim_runtime::filetest::ulp_distance;
 
 /// How a buffer is bound (`var<storage, read_write>`, `var<storage, read>`,
 /// `var<uniform>`).
@@ -337,43 +341,12 @@ impl Comparison {
     }
 }
 
-/// ULP distance between two f32 values: the number of representable f32
-/// values between them, with +0 and -0 equal. `u64::MAX` when exactly one
-/// is NaN; 0 when both are.
-pub fn ulp_distance(a: f32, b: f32) -> u64 {
-    match (a.is_nan(), b.is_nan()) {
-        (true, true) => return 0,
-        (true, false) | (false, true) => return u64::MAX,
-        _ => {}
-    }
-    let key = |x: f32| {
-        let i = x.to_bits() as i32;
-        if i < 0 {
-            -i64::from(i & i32::MAX)
-        } else {
-            i64::from(i)
-        }
-    };
-    (key(a) - key(b)).unsigned_abs()
-}
-
 fn show(word: u32, elem: ElemKind) -> String {
     match elem {
         ElemKind::U32 => format!("{word}"),
         ElemKind::I32 => format!("{}", word as i32),
         ElemKind::F32 { .. } => format!("{:?} (0x{word:08x})", f32::from_bits(word)),
     }
-}
-
-fn words(bytes: &[u8]) -> Vec<u32> {
-    bytes
-        .chunks(4)
-        .map(|c| {
-            let mut w = [0u8; 4];
-            w[..c.len()].copy_from_slice(c);
-            u32::from_le_bytes(w)
-        })
-        .collect()
 }
 
 /// Compare `wgsim`'s buffer with `reference`'s, as 32-bit little-endian

@@ -45,15 +45,21 @@ impl Buffer {
     /// The contents as little-endian 32-bit words (a trailing partial word is
     /// zero-padded).
     pub fn words(&self) -> Vec<u32> {
-        self.data
-            .chunks(4)
-            .map(|c| {
-                let mut w = [0u8; 4];
-                w[..c.len()].copy_from_slice(c);
-                u32::from_le_bytes(w)
-            })
-            .collect()
+        le_words(&self.data)
     }
+}
+
+/// `bytes` as little-endian 32-bit words (a trailing partial word is
+/// zero-padded).
+pub fn le_words(bytes: &[u8]) -> Vec<u32> {
+    bytes
+        .chunks(4)
+        .map(|c| {
+            let mut w = [0u8; 4];
+            w[..c.len()].copy_from_slice(c);
+            u32::from_le_bytes(w)
+        })
+        .collect()
 }
 
 /// Knobs of a dispatch.

@@ -67,13 +67,19 @@ pub struct FileTest {
     pub budget: Option<u64>,
 }
 
-/// The distance in ULPs between two floats (0 for equal values, counting
-/// across zero; NaNs are not handled here).
+/// ULP distance between two f32 values: the number of representable f32
+/// values between them, with +0 and -0 equal. `u64::MAX` when exactly one
+/// is NaN; 0 when both are.
 pub fn ulp_distance(a: f32, b: f32) -> u64 {
+    match (a.is_nan(), b.is_nan()) {
+        (true, true) => return 0,
+        (true, false) | (false, true) => return u64::MAX,
+        _ => {}
+    }
     let key = |x: f32| {
         let i = x.to_bits() as i32;
         if i < 0 {
-            i64::from(i32::MIN) - i64::from(i)
+            -i64::from(i & i32::MAX)
         } else {
             i64::from(i)
         }

@@ -13,3 +13,4 @@ pub mod bytecode;
 pub mod disasm;
 pub mod exec;
 pub mod math;
+pub mod texture;

@@ -1,0 +1,498 @@
+//! The scene file format (TOML), parsed with serde.
+//!
+//! Every table rejects unknown keys, so a typo is an error at its line
+//! rather than a silently ignored setting. Pipeline state uses wgpu-types'
+//! enums with WebGPU's spelling (`"triangle-strip"`, `"less-equal"`,
+//! `"one-minus-src-alpha"`, `"rgba8unorm-srgb"`). Names that refer to other
+//! entries (meshes, targets, shaders, bindings) keep their position in the
+//! file ([`Spanned`]) so that a dangling name is reported at its line.
+//!
+//! A minimal scene:
+//!
+//! ```toml
+//! size = [512, 512]
+//!
+//! [cameras.main]
+//! eye = [0, 1, 3]
+//! fov-y = 45
+//!
+//! [meshes.ball]
+//! kind = "sphere"
+//!
+//! [buffers.object]
+//! fields = [{ mat4 = { mvp = { camera = "main" } } }]
+//!
+//! [targets.color]
+//! format = "rgba8unorm"
+//!
+//! [targets.depth]
+//! format = "depth24plus"
+//!
+//! [[pass]]
+//! color = [{ target = "color", clear = [0, 0, 0, 1] }]
+//! depth = { target = "depth", clear = 1.0 }
+//!
+//! [[pass.draw]]
+//! shader = "render/lit.wgsl"
+//! mesh = "ball"
+//! cull = "back"
+//! depth-compare = "less"
+//! bind = { "0:0" = "object" }
+//! ```
+
+use super::transform::Camera;
+use super::uniform::Field;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+pub use toml::Spanned;
+use wgpu_types::{
+    AddressMode, BlendFactor, BlendOperation, CompareFunction, Face, FilterMode, FrontFace,
+    IndexFormat, MipmapFilterMode, PrimitiveTopology, SamplerBorderColor, StencilOperation,
+    TextureFormat,
+};
+
+/// A whole scene file.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct SceneFile {
+    /// What the scene shows (printed by `--stats`).
+    pub description: Option<String>,
+    /// Default size of targets, `[width, height]` (512 x 512 if absent);
+    /// `--size` overrides it.
+    pub size: Option<[u32; 2]>,
+    #[serde(default)]
+    pub cameras: BTreeMap<String, Camera>,
+    #[serde(default)]
+    pub meshes: BTreeMap<String, MeshDesc>,
+    #[serde(default)]
+    pub textures: BTreeMap<String, TextureDesc>,
+    #[serde(default)]
+    pub samplers: BTreeMap<String, SamplerDesc>,
+    #[serde(default)]
+    pub buffers: BTreeMap<String, BufferDesc>,
+    #[serde(default)]
+    pub targets: BTreeMap<String, TargetDesc>,
+    #[serde(default, rename = "pass")]
+    pub passes: Vec<PassDesc>,
+    /// Targets to write as PNG files (`DIR/NAME.png`); by default the
+    /// first colour target of the last pass.
+    #[serde(default)]
+    pub output: Vec<Spanned<String>>,
+}
+
+/// A mesh: generated, read from an OBJ file, or written inline. Meshes
+/// feed the standard vertex layout: `@location(0)` position, `(1)` normal,
+/// `(2)` uv, `(3)` tangent (`vec4`, `w` the bitangent sign).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum MeshDesc {
+    Cube {
+        #[serde(default = "one")]
+        size: f32,
+    },
+    Sphere {
+        #[serde(default = "one")]
+        radius: f32,
+        #[serde(default = "segments")]
+        segments: u32,
+        #[serde(default = "rings")]
+        rings: u32,
+    },
+    Plane {
+        #[serde(default = "one")]
+        size: f32,
+        #[serde(default = "one_u32")]
+        subdivisions: u32,
+    },
+    Torus {
+        #[serde(default = "one")]
+        major: f32,
+        #[serde(default = "quarter")]
+        minor: f32,
+        #[serde(default = "segments")]
+        segments: u32,
+        #[serde(default = "rings")]
+        sides: u32,
+    },
+    /// The XY square from -1 to 1 facing +z, uv (0, 0) at the top left.
+    Quad {},
+    /// A Wavefront OBJ file, relative to the scene file.
+    Obj { file: Spanned<String> },
+    /// Vertices written out; `normals`, `uvs` are optional (zeros), and
+    /// without `indices` the vertices are drawn in order.
+    Inline {
+        positions: Vec<[f32; 3]>,
+        normals: Option<Vec<[f32; 3]>>,
+        uvs: Option<Vec<[f32; 2]>>,
+        indices: Option<Vec<u32>>,
+    },
+}
+
+fn one() -> f32 {
+    1.0
+}
+fn one_u32() -> u32 {
+    1
+}
+fn quarter() -> f32 {
+    0.25
+}
+fn segments() -> u32 {
+    32
+}
+fn rings() -> u32 {
+    16
+}
+fn yes() -> bool {
+    true
+}
+
+/// A texture: generated or read from a PNG file.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
+pub enum TextureDesc {
+    /// A checkerboard of `cells` x `cells` squares in two colours (linear
+    /// RGBA in `[0, 1]`).
+    Checker {
+        size: [u32; 2],
+        #[serde(default = "cells")]
+        cells: u32,
+        #[serde(default = "checker_colors")]
+        colors: [[f32; 4]; 2],
+        #[serde(default)]
+        mips: bool,
+    },
+    /// Deterministic fractal value noise.
+    Noise {
+        size: [u32; 2],
+        #[serde(default)]
+        seed: u32,
+        #[serde(default = "octaves")]
+        octaves: u32,
+        #[serde(default)]
+        mips: bool,
+    },
+    /// A PNG file relative to the scene file.
+    File {
+        file: Spanned<String>,
+        /// Whether the file's colours are sRGB-encoded (rgba8unorm-srgb).
+        #[serde(default = "yes")]
+        srgb: bool,
+        #[serde(default)]
+        mips: bool,
+    },
+    /// A generated sky cube map (gradient with a sun), for environment mapping.
+    Sky {
+        size: u32,
+        #[serde(default)]
+        mips: bool,
+    },
+}
+
+fn cells() -> u32 {
+    8
+}
+fn octaves() -> u32 {
+    4
+}
+fn checker_colors() -> [[f32; 4]; 2] {
+    [[0.9, 0.9, 0.9, 1.0], [0.1, 0.1, 0.1, 1.0]]
+}
+
+/// One address mode for all axes, or one per axis `[u, v, w]`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum Address {
+    All(AddressMode),
+    Axes([AddressMode; 3]),
+}
+
+/// A sampler (WebGPU's `GPUSamplerDescriptor`).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct SamplerDesc {
+    /// Magnification and minification filter (overridden by the two below).
+    pub filter: Option<FilterMode>,
+    pub mag_filter: Option<FilterMode>,
+    pub min_filter: Option<FilterMode>,
+    pub mipmap_filter: Option<MipmapFilterMode>,
+    pub address: Option<Address>,
+    #[serde(default = "one_u16")]
+    pub anisotropy: u16,
+    pub compare: Option<CompareFunction>,
+    pub border: Option<SamplerBorderColor>,
+    pub lod_min: Option<f32>,
+    pub lod_max: Option<f32>,
+}
+
+fn one_u16() -> u16 {
+    1
+}
+
+/// A buffer's contents: struct members in order (see
+/// [`super::uniform`]), padded with zeros to `size` bytes if given.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct BufferDesc {
+    #[serde(default)]
+    pub fields: Vec<Field>,
+    pub size: Option<u64>,
+}
+
+/// A render target (a texture that passes render into and later passes
+/// may sample).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct TargetDesc {
+    pub format: TextureFormat,
+    /// `[width, height]`; the scene's size by default.
+    pub size: Option<[u32; 2]>,
+    #[serde(default = "one_u32")]
+    pub samples: u32,
+}
+
+/// A render pass: its attachments and draws.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct PassDesc {
+    pub name: Option<String>,
+    #[serde(default)]
+    pub color: Vec<ColorDesc>,
+    pub depth: Option<DepthDesc>,
+    pub viewport: Option<ViewportDesc>,
+    /// `[x, y, width, height]` in pixels.
+    pub scissor: Option<[u32; 4]>,
+    #[serde(default, rename = "draw")]
+    pub draws: Vec<DrawDesc>,
+}
+
+/// A colour attachment: cleared (`clear = [r, g, b, a]`) or loaded.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct ColorDesc {
+    pub target: Spanned<String>,
+    pub clear: Option<[f64; 4]>,
+    /// A single-sample target the multisampled one resolves into.
+    pub resolve: Option<Spanned<String>>,
+}
+
+/// The depth-stencil attachment: cleared or loaded.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct DepthDesc {
+    pub target: Spanned<String>,
+    pub clear: Option<f32>,
+    pub stencil_clear: Option<u32>,
+}
+
+/// The viewport (WebGPU's `setViewport`).
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct ViewportDesc {
+    pub x: f32,
+    pub y: f32,
+    pub width: f32,
+    pub height: f32,
+    #[serde(default)]
+    pub min_depth: f32,
+    #[serde(default = "one")]
+    pub max_depth: f32,
+}
+
+/// One draw: a pipeline and what it draws.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct DrawDesc {
+    /// The WGSL file, relative to the scene file.
+    pub shader: Spanned<String>,
+    pub vertex_entry: Option<String>,
+    pub fragment_entry: Option<String>,
+    /// Pipeline-overridable constants, by name or id.
+    #[serde(default)]
+    pub overrides: BTreeMap<String, f64>,
+    /// The mesh whose vertex (and index) buffer is drawn.
+    pub mesh: Option<Spanned<String>>,
+    /// Vertex count without a mesh (or to draw fewer of its vertices).
+    pub vertices: Option<u32>,
+    #[serde(default = "one_u32")]
+    pub instances: u32,
+    #[serde(default = "triangle_list")]
+    pub topology: PrimitiveTopology,
+    pub strip_index_format: Option<IndexFormat>,
+    #[serde(default)]
+    pub front_face: FrontFace,
+    pub cull: Option<Face>,
+    /// The depth test (with a depth attachment); `always` if absent.
+    pub depth_compare: Option<CompareFunction>,
+    #[serde(default = "yes")]
+    pub depth_write: bool,
+    pub stencil: Option<StencilDesc>,
+    /// Blending of every colour target.
+    pub blend: Option<BlendDesc>,
+    #[serde(default)]
+    pub blend_constant: [f64; 4],
+    /// Channels written, as in `"rgba"`, `"rgb"`, `""`.
+    pub write_mask: Option<String>,
+    #[serde(default)]
+    pub alpha_to_coverage: bool,
+    /// Resources by `"group:binding"`: a buffer, texture, target or sampler name.
+    #[serde(default)]
+    pub bind: BTreeMap<String, Spanned<String>>,
+}
+
+fn triangle_list() -> PrimitiveTopology {
+    PrimitiveTopology::TriangleList
+}
+
+/// Stencil state of a draw: one face state for both faces unless `back`
+/// is given.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct StencilDesc {
+    pub front: StencilFaceDesc,
+    pub back: Option<StencilFaceDesc>,
+    #[serde(default = "full_mask")]
+    pub read_mask: u32,
+    #[serde(default = "full_mask")]
+    pub write_mask: u32,
+    #[serde(default)]
+    pub reference: u32,
+}
+
+fn full_mask() -> u32 {
+    0xff
+}
+
+/// WebGPU's `GPUStencilFaceState`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct StencilFaceDesc {
+    #[serde(default = "always")]
+    pub compare: CompareFunction,
+    #[serde(default)]
+    pub fail: StencilOperation,
+    #[serde(default)]
+    pub depth_fail: StencilOperation,
+    #[serde(default)]
+    pub pass: StencilOperation,
+}
+
+fn always() -> CompareFunction {
+    CompareFunction::Always
+}
+
+/// Blending: a preset name or both components spelled out.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum BlendDesc {
+    /// `"alpha"` (straight alpha over), `"premultiplied"`, `"additive"`.
+    Preset(BlendPreset),
+    Custom {
+        color: BlendComponentDesc,
+        alpha: BlendComponentDesc,
+    },
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum BlendPreset {
+    Alpha,
+    Premultiplied,
+    Additive,
+}
+
+/// WebGPU's `GPUBlendComponent`.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct BlendComponentDesc {
+    pub src: BlendFactor,
+    pub dst: BlendFactor,
+    #[serde(default)]
+    pub operation: BlendOperation,
+}
+
+/// `line:column` (1-based) of byte `offset` in `text`.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let before = &text[..offset.min(text.len())];
+    let line = before.matches('\n').count() + 1;
+    let col = before.chars().rev().take_while(|&c| c != '\n').count() + 1;
+    (line, col)
+}
+
+/// Parse a scene file; the error carries toml's message (with line,
+/// column and an excerpt).
+pub fn parse(text: &str) -> Result<SceneFile, toml::de::Error> {
+    toml::from_str(text)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_module_example_parses() {
+        let doc = include_str!("file.rs");
+        let start = doc.find("//! ```toml\n").unwrap() + 12;
+        let end = start + doc[start..].find("//! ```").unwrap();
+        let text: String = doc[start..end]
+            .lines()
+            .map(|l| l.trim_start_matches("//!").trim_start_matches(' '))
+            .collect::<Vec<_>>()
+            .join("\n");
+        let scene = parse(&text).unwrap();
+        assert_eq!(scene.passes.len(), 1);
+        let draw = &scene.passes[0].draws[0];
+        assert_eq!(draw.cull, Some(Face::Back));
+        assert_eq!(draw.depth_compare, Some(CompareFunction::Less));
+        assert_eq!(draw.topology, PrimitiveTopology::TriangleList);
+        assert_eq!(scene.targets["depth"].format, TextureFormat::Depth24Plus);
+        assert_eq!(
+            scene.meshes["ball"],
+            MeshDesc::Sphere {
+                radius: 1.0,
+                segments: 32,
+                rings: 16
+            }
+        );
+        assert_eq!(&text[draw.shader.span()], "\"render/lit.wgsl\"");
+    }
+
+    #[test]
+    fn unknown_keys_and_wrong_types_name_the_line() {
+        let err = parse("[meshes.a]\nkind = \"cube\"\nsise = 2\n").unwrap_err();
+        assert!(err.to_string().contains("line 1"), "{err}");
+        assert!(err.to_string().contains("sise"), "{err}");
+        let err = parse("[[pass]]\n[[pass.draw]]\nshader = \"a.wgsl\"\ncull = \"sideways\"\n")
+            .unwrap_err();
+        assert!(err.to_string().contains("line 4"), "{err}");
+        let err = parse("size = \"big\"\n").unwrap_err();
+        assert!(err.to_string().contains("line 1"), "{err}");
+    }
+
+    #[test]
+    fn blend_presets_and_components() {
+        #[derive(Deserialize)]
+        struct T {
+            b: BlendDesc,
+        }
+        let t: T = toml::from_str("b = \"alpha\"").unwrap();
+        assert_eq!(t.b, BlendDesc::Preset(BlendPreset::Alpha));
+        let t: T = toml::from_str(
+            "b = { color = { src = \"src-alpha\", dst = \"one-minus-src-alpha\" }, \
+             alpha = { src = \"one\", dst = \"zero\", operation = \"max\" } }",
+        )
+        .unwrap();
+        let BlendDesc::Custom { color, alpha } = t.b else {
+            panic!()
+        };
+        assert_eq!(color.src, BlendFactor::SrcAlpha);
+        assert_eq!(color.operation, BlendOperation::Add);
+        assert_eq!(alpha.operation, BlendOperation::Max);
+    }
+
+    #[test]
+    fn line_col_counts_from_one() {
+        assert_eq!(line_col("ab\ncd", 0), (1, 1));
+        assert_eq!(line_col("ab\ncd", 4), (2, 2));
+    }
+}

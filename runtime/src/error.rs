@@ -72,6 +72,14 @@ pub enum RuntimeError {
     },
     /// Unsupported render state (target size, warp size).
     Render { message: String },
+    /// A scene file is wrong at `line:column` (0 when the place is the
+    /// whole file).
+    Scene {
+        file: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
     /// The image could not be written.
     Output { path: String, message: String },
     /// The VM stopped the program.
@@ -152,6 +160,10 @@ impl fmt::Display for RuntimeError {
                 "{file}: entry point `{entry}`: input `{name}` at @location({location}): {message}"
             ),
             RuntimeError::Render { message } => write!(f, "{message}"),
+            RuntimeError::Scene { file, line: 0, message, .. } => write!(f, "{file}: {message}"),
+            RuntimeError::Scene { file, line, column, message } => {
+                write!(f, "{file}:{line}:{column}: {message}")
+            }
             RuntimeError::Output { path, message } => write!(f, "cannot write {path}: {message}"),
             RuntimeError::UnsupportedInput { entry, name, binding } => {
                 write!(f, "entry point `{entry}`: input `{name}` ({binding:?}) is not available here")

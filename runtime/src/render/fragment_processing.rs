@@ -1,20 +1,38 @@
-//! Fragment processing (WebGPU #fragment-processing): covered pixels run in
-//! warps made of 2x2 quads (see [`super`] for the lane layout), with their
-//! inputs interpolated at the pixel centre (or the input's sampling point).
-//! Fragments that `discard` write nothing; the others hand `@location(0)`
-//! to the output merger in order.
+//! Fragment processing (WebGPU #fragment-processing) and the per-sample
+//! output merging that follows it, for one tile of the framebuffer.
+//!
+//! Covered pixels run in warps made of 2x2 quads (lanes `4q..4q+3` are quad
+//! `q`'s top-left, top-right, bottom-left, bottom-right pixels; quads of
+//! consecutive primitives may share a warp; with `W < 4` a quad spans
+//! `4/W` warps, which only shaders without derivatives may do). Inputs are
+//! interpolated at the pixel centre or the input's sampling point.
+//!
+//! Only what the shader and state need runs:
+//! - **Helper lanes** (uncovered pixels of a covered quad, executing but
+//!   never writing) only when the shader uses derivatives or implicit-LOD
+//!   sampling ([`Program::uses_derivatives`]); otherwise those lanes are
+//!   simply inactive.
+//! - **Early depth and stencil tests**, before shading, when the shader
+//!   neither discards nor writes `frag_depth` (then the result is the same
+//!   as testing after shading, and failing fragments are never shaded).
+//! - **Per-sample shading** only when the shader reads `sample_index` or
+//!   interpolates at `@interpolate(.., sample)`; otherwise each pixel runs
+//!   once and its colour goes to every covered sample that passes.
+//! - Depth, stencil, blending: as [`MergeState`] decided for the pipeline.
 
-use super::output_merging::Target;
+use super::attachment::{ColorAttachment, DepthStencilAttachment};
+use super::merge::MergeState;
 use super::primitive_assembly::Primitive;
-use super::rasterization::Quad;
 use super::vertex_processing::Vertices;
 use super::{slot, used_registers, DrawReport};
 use crate::error::RuntimeError;
+use crate::raster::coverage::{rasterize, QuadCoverage, TileSize};
 use crate::raster::interpolation::{eval_point, frag_coord, Interpolation, Sampling};
-use crate::raster::RasterState;
+use crate::raster::{PixelBounds, RasterState};
 use std::time::Instant;
-use wgsim_vm::bytecode::{self, BuiltIn, IoBinding, Program, Reg, ScalarKind};
-use wgsim_vm::exec::{ExecOptions, Memory, Stats, Status, Warp};
+use wgsim_vm::bytecode::{self, BuiltIn, IoBinding, Op, Program, Reg, ScalarKind};
+use wgsim_vm::exec::{ExecOptions, Memory, Status, Warp};
+use wgsim_vm::texture::TextureUnit;
 
 /// One scalar component of a varying the fragment shader reads.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -38,10 +56,17 @@ pub struct FragmentLayout {
 }
 
 impl FragmentLayout {
-    /// Match `fragment`'s `@location` inputs with `vertex`'s outputs.
-    pub fn new(vertex: &Program, fragment: &Program) -> Result<FragmentLayout, RuntimeError> {
-        let used = used_registers(fragment);
+    /// Match `fragment`'s `@location` inputs with `vertex`'s outputs
+    /// (no fragment stage: nothing is carried).
+    pub fn new(
+        vertex: &Program,
+        fragment: Option<&Program>,
+    ) -> Result<FragmentLayout, RuntimeError> {
         let mut layout = FragmentLayout::default();
+        let Some(fragment) = fragment else {
+            return Ok(layout);
+        };
+        let used = used_registers(fragment);
         for input in &fragment.inputs {
             let IoBinding::Location(location) = input.binding else {
                 continue;
@@ -114,35 +139,47 @@ enum Source {
     Flat(usize),
 }
 
-/// The fragment stage of one draw: its warp, the primitives and the quads
-/// waiting for a warp.
-pub struct FragmentShader<'a> {
-    program: &'a Program,
+/// What the fragment program of a draw is, decided once per draw and
+/// shared by every tile.
+pub struct FragmentProgram<'a> {
+    pub program: &'a Program,
     layout: &'a FragmentLayout,
-    warp: Warp,
-    width: usize,
-    memories: &'a [Memory<'a>],
-    exec: ExecOptions,
     inputs: Vec<(Reg, Source)>,
-    color: Reg,
-    columns: Vec<[u32; 64]>,
-    /// Primitives of the draw so far, indexed by [`Quad`]s.
-    pub primitives: Vec<Primitive>,
-    /// Quads not shaded yet.
-    pub pending: Vec<Quad>,
+    /// Per colour target: the `@location(i)` output registers and count.
+    colors: Vec<Option<(Reg, u32)>>,
+    frag_depth: Option<Reg>,
+    sample_mask: Option<Reg>,
+    pub memories: &'a [Memory<'a>],
+    pub textures: &'a dyn TextureUnit,
+    pub exec: ExecOptions,
+    /// Lanes per warp (at least 4 with derivatives).
+    pub width: usize,
+    /// Quads carry helper lanes.
+    pub helpers: bool,
+    /// The program may `discard`.
+    pub discards: bool,
+    /// The shader runs once per covered sample.
+    pub per_sample: bool,
 }
 
-impl<'a> FragmentShader<'a> {
+impl<'a> FragmentProgram<'a> {
+    /// Decide the fragment stage for `program` drawing into `targets`
+    /// colour targets (`writes[i]`: target `i` has a format and a non-empty
+    /// write mask, so the shader must output `@location(i)`).
+    #[allow(clippy::too_many_arguments)]
     pub fn new(
         program: &'a Program,
         layout: &'a FragmentLayout,
-        width: usize,
+        writes: &[bool],
         memories: &'a [Memory<'a>],
+        textures: &'a dyn TextureUnit,
         exec: ExecOptions,
-    ) -> Result<FragmentShader<'a>, RuntimeError> {
+        width: usize,
+    ) -> Result<FragmentProgram<'a>, RuntimeError> {
         let used = used_registers(program);
         let is_used = |r: Reg| used.get(r.idx()).copied().unwrap_or(false);
         let mut inputs = Vec::new();
+        let mut per_sample = layout.smooth.iter().any(|v| v.sampling == Sampling::Sample);
         for input in &program.inputs {
             match input.binding {
                 IoBinding::BuiltIn(BuiltIn::Position) => {
@@ -154,6 +191,9 @@ impl<'a> FragmentShader<'a> {
                     inputs.push((input.first, Source::FrontFacing))
                 }
                 IoBinding::BuiltIn(BuiltIn::SampleIndex) => {
+                    if is_used(input.first) {
+                        per_sample = true;
+                    }
                     inputs.push((input.first, Source::SampleIndex))
                 }
                 IoBinding::BuiltIn(BuiltIn::SampleMask) => {
@@ -184,165 +224,442 @@ impl<'a> FragmentShader<'a> {
                 .map(|(c, v)| (v.fragment_reg, Source::Flat(c))),
         );
         inputs.retain(|&(r, _)| is_used(r));
-        let color = slot(&program.outputs, IoBinding::Location(0))
-            .filter(|s| s.components == 4 && s.kind == ScalarKind::Float)
-            .ok_or_else(|| RuntimeError::MissingOutput {
-                file: program.debug.file.clone(),
-                entry: program.entry.clone(),
-                what: "a @location(0) vec4<f32> output for the rgba8unorm target".into(),
-            })?
-            .first;
-        let warp =
-            Warp::new(program, width).map_err(|e| RuntimeError::from_trap(program, e, None))?;
-        Ok(FragmentShader {
+        let mut colors = Vec::new();
+        for (i, &writes) in writes.iter().enumerate() {
+            let out = slot(&program.outputs, IoBinding::Location(i as u32));
+            match out {
+                Some(s) => colors.push(Some((s.first, s.components))),
+                None if writes => {
+                    return Err(RuntimeError::MissingOutput {
+                        file: program.debug.file.clone(),
+                        entry: program.entry.clone(),
+                        what: format!("a @location({i}) output for colour target {i}"),
+                    })
+                }
+                None => colors.push(None),
+            }
+        }
+        let builtin = |b| slot(&program.outputs, IoBinding::BuiltIn(b)).map(|s| s.first);
+        let helpers = program.uses_derivatives;
+        let width = if helpers { width.max(4) } else { width };
+        Ok(FragmentProgram {
             program,
             layout,
-            warp,
-            width,
-            memories,
-            exec,
-            columns: vec![[0; 64]; inputs.len()],
             inputs,
-            color,
-            primitives: Vec::new(),
-            pending: Vec::new(),
+            colors,
+            frag_depth: builtin(BuiltIn::FragDepth),
+            sample_mask: builtin(BuiltIn::SampleMask),
+            memories,
+            textures,
+            exec,
+            width,
+            helpers,
+            discards: program.code.iter().any(|op| matches!(op, Op::Kill { .. })),
+            per_sample,
         })
     }
 
-    /// Quads per warp (at least one; with `W < 4` a quad takes several).
-    fn quads_per_warp(&self) -> usize {
-        (self.width / 4).max(1)
+    /// Whether depth and stencil tests may run before shading.
+    pub fn early_tests(&self) -> bool {
+        !self.discards && self.frag_depth.is_none()
     }
+}
 
-    /// Shade the pending quads that fill whole warps.
-    pub fn shade_full_warps(
-        &mut self,
-        vertices: &Vertices,
-        state: &RasterState,
-        target: &mut Target,
-        report: &mut DrawReport,
-    ) -> Result<(), RuntimeError> {
-        let per = self.quads_per_warp();
-        let full = self.pending.len() / per * per;
-        if full == 0 {
-            return Ok(());
+/// A horizontal band of the framebuffer and its local copy of the
+/// attachments (local rows `0..height` are framebuffer rows `y0..`).
+pub struct Tile {
+    pub bounds: PixelBounds,
+    pub colors: Vec<Option<ColorAttachment>>,
+    pub depth: Option<DepthStencilAttachment>,
+    /// Fragment shader invocations per pixel (overdraw), when asked.
+    pub overdraw: Option<Vec<u32>>,
+}
+
+/// Everything one tile's fragment work reads.
+pub struct TileInputs<'a> {
+    pub fragment: Option<&'a FragmentProgram<'a>>,
+    pub merge: &'a MergeState,
+    pub primitives: &'a [Primitive],
+    pub vertices: &'a Vertices,
+    pub state: &'a RasterState,
+    /// `GPUMultisampleState.mask`.
+    pub sample_mask: u32,
+    pub alpha_to_coverage: bool,
+    /// The viewport's depth range, to clamp `frag_depth`.
+    pub depth_range: [f32; 2],
+}
+
+/// A covered quad and the index of its primitive.
+type Quad = (QuadCoverage, u32);
+
+/// Rasterize and shade the primitives `list` (indices into
+/// `inputs.primitives`, in draw order) over `tile`.
+pub fn shade_tile(
+    inputs: &TileInputs,
+    list: &[u32],
+    tile: &mut Tile,
+    report: &mut DrawReport,
+) -> Result<(), RuntimeError> {
+    let mut shader = match inputs.fragment {
+        Some(f) => Some(TileShader::new(f)?),
+        None => None,
+    };
+    let per_warp = shader
+        .as_ref()
+        .map_or(16, |s| (s.program.width / 4).max(1));
+    let mut pending: Vec<Quad> = Vec::new();
+    let tile_size = TileSize::default();
+    let pattern = inputs.state.pattern();
+    for &p in list {
+        let prim = &inputs.primitives[p as usize];
+        let Some(bounds) = prim.bounds.intersect(&tile.bounds) else {
+            continue;
+        };
+        let t = Instant::now();
+        let start = pending.len();
+        rasterize(&prim.edges, bounds, pattern, tile_size, |q| {
+            pending.push((q, p))
+        });
+        report.quads += (pending.len() - start) as u64;
+        report.times.rasterization += t.elapsed();
+        if pending.len() >= per_warp * 4 {
+            let full = pending.len() / per_warp * per_warp;
+            shade_quads(inputs, shader.as_mut(), &pending[..full], tile, report)?;
+            pending.drain(..full);
         }
-        let quads = std::mem::take(&mut self.pending);
-        let result = self.shade(&quads[..full], vertices, state, target, report);
-        self.pending = quads;
-        self.pending.drain(..full);
-        result
+    }
+    shade_quads(inputs, shader.as_mut(), &pending, tile, report)?;
+    if let Some(s) = shader {
+        report.fragment_stats.merge(&s.warp_stats());
+    }
+    Ok(())
+}
+
+/// A tile's fragment warp and its input staging.
+struct TileShader<'a> {
+    program: &'a FragmentProgram<'a>,
+    warp: Warp,
+    columns: Vec<[u32; 64]>,
+}
+
+impl<'a> TileShader<'a> {
+    fn new(program: &'a FragmentProgram<'a>) -> Result<TileShader<'a>, RuntimeError> {
+        let warp = Warp::new(program.program, program.width)
+            .map_err(|e| RuntimeError::from_trap(program.program, e, None))?;
+        Ok(TileShader {
+            program,
+            warp,
+            columns: vec![[0; 64]; program.inputs.len()],
+        })
     }
 
-    /// Shade every pending quad.
-    pub fn finish(
-        &mut self,
-        vertices: &Vertices,
-        state: &RasterState,
-        target: &mut Target,
-        report: &mut DrawReport,
-    ) -> Result<(), RuntimeError> {
-        let quads = std::mem::take(&mut self.pending);
-        self.shade(&quads, vertices, state, target, report)
-    }
-
-    /// The VM counters of every warp run so far.
-    pub fn take_stats(&mut self) -> Stats {
+    fn warp_stats(mut self) -> wgsim_vm::exec::Stats {
         self.warp.take_stats()
     }
+}
 
-    fn shade(
-        &mut self,
-        quads: &[Quad],
-        vertices: &Vertices,
-        state: &RasterState,
-        target: &mut Target,
-        report: &mut DrawReport,
-    ) -> Result<(), RuntimeError> {
-        let w = self.width;
-        let slots = quads.len() * 4;
-        let pattern = state.pattern();
-        for chunk in (0..slots).step_by(w) {
-            let t = Instant::now();
-            let mut mask = 0u64;
-            for lane in 0..w {
-                let s = chunk + lane;
-                if s >= slots {
-                    // Past the end: repeat lane 0 (inactive).
-                    for col in self.columns.iter_mut() {
-                        col[lane] = col[0];
-                    }
-                    continue;
-                }
-                let (q, prim) = quads[s / 4];
-                let i = s % 4;
-                let covered = q.masks[i];
-                if covered != 0 {
-                    mask |= 1 << lane;
-                }
-                let p = &self.primitives[prim as usize];
-                let (px, py) = q.pixel(i);
-                let centre = eval_point(pattern, px, py, Sampling::Center, 0, covered);
-                for (col, &(_, source)) in self.columns.iter_mut().zip(&self.inputs) {
-                    col[lane] = match source {
-                        Source::Position(c) => match c {
-                            0 | 1 => frag_coord(pattern, px, py, None)[c as usize].to_bits(),
-                            2 => p.interpolator.depth(centre).to_bits(),
-                            _ => p.interpolator.inv_w_at(centre).to_bits(),
-                        },
-                        Source::FrontFacing => p.setup.front_facing as u32,
-                        Source::SampleIndex => 0,
-                        Source::SampleMask => u32::from(covered),
-                        Source::Smooth(c) => {
-                            let v = &self.layout.smooth[c];
-                            let at = match v.sampling {
-                                Sampling::Center => centre,
-                                s => eval_point(pattern, px, py, s, 0, covered),
-                            };
-                            p.interpolator
-                                .value(&p.planes[c], v.interpolation, at)
-                                .to_bits()
-                        }
-                        Source::Flat(c) => vertices.flat(p.provoking)[c],
-                    };
-                }
-            }
-            let lanes_here = (slots - chunk).min(w);
-            report.idle_quad_lanes += lanes_here as u64 - u64::from(mask.count_ones());
-            if mask == 0 {
-                report.times.fragment += t.elapsed();
-                continue;
-            }
-            self.warp.start(mask);
-            for (col, &(reg, _)) in self.columns.iter().zip(&self.inputs) {
-                self.warp.reg_mut(reg).copy_from_slice(&col[..w]);
-            }
-            let program = self.program;
-            while self
-                .warp
-                .run(program, self.memories, &self.exec)
-                .map_err(|e| RuntimeError::from_trap(program, e, None))?
-                != Status::Done
-            {}
-            report.times.fragment += t.elapsed();
+/// The local texel index of framebuffer pixel `(x, y)`, sample `s`.
+fn local_index(tile: &Tile, samples: u32, x: u32, y: u32, s: u32) -> usize {
+    let (lx, ly) = (x - tile.bounds.x0, y - tile.bounds.y0);
+    ((ly as usize * tile.bounds.width() as usize + lx as usize) * samples as usize) + s as usize
+}
 
-            let t = Instant::now();
-            let killed = self.warp.discarded() & mask;
-            let live = mask & !killed;
-            report.fragments += u64::from(mask.count_ones());
-            report.discarded += u64::from(killed.count_ones());
-            report.written += u64::from(live.count_ones());
-            let regs = [0, 1, 2, 3].map(|c| self.warp.reg(self.color.offset(c)));
-            for lane in 0..lanes_here {
-                if live & (1 << lane) == 0 {
-                    continue;
-                }
-                let s = chunk + lane;
-                let (x, y) = quads[s / 4].0.pixel(s % 4);
-                target.write(x, y, regs.map(|r| f32::from_bits(r[lane])));
+/// Depth/stencil test every sample of `mask` at its interpolated depth
+/// (or `depth` for all of them); the samples that pass.
+fn test_samples(
+    inputs: &TileInputs,
+    tile: &mut Tile,
+    prim: &Primitive,
+    (x, y): (u32, u32),
+    mask: u16,
+    depth: Option<f32>,
+    report: &mut DrawReport,
+) -> u16 {
+    let Some(att) = tile.depth.as_mut() else {
+        return mask;
+    };
+    let pattern = inputs.state.pattern();
+    let samples = pattern.count();
+    let (lx, ly) = (x - tile.bounds.x0, y - tile.bounds.y0);
+    let width = tile.bounds.width() as usize;
+    let mut passed = 0u16;
+    let mut bits = mask;
+    while bits != 0 {
+        let s = bits.trailing_zeros();
+        bits &= bits - 1;
+        let z = depth.unwrap_or_else(|| {
+            let at = eval_point(pattern, x, y, Sampling::Sample, s as usize, mask);
+            prim.interpolator.depth(at)
+        });
+        let index = (ly as usize * width + lx as usize) * samples as usize + s as usize;
+        let outcome = inputs
+            .merge
+            .depth_stencil_test(att, index, z, prim.front_facing);
+        report.count_depth_stencil(outcome);
+        if outcome.passed() {
+            passed |= 1 << s;
+        }
+    }
+    passed
+}
+
+/// Write the colours of one fragment to the samples of `mask`.
+fn write_samples(
+    inputs: &TileInputs,
+    tile: &mut Tile,
+    (x, y): (u32, u32),
+    mask: u16,
+    colors: &[Option<[u32; 4]>],
+    report: &mut DrawReport,
+) {
+    let samples = inputs.state.pattern().count();
+    let mut bits = mask;
+    while bits != 0 {
+        let s = bits.trailing_zeros();
+        bits &= bits - 1;
+        let index = local_index(tile, samples, x, y, s);
+        for (t, color) in colors.iter().enumerate() {
+            if let (Some(src), Some(Some(att))) = (color, tile.colors.get_mut(t)) {
+                inputs.merge.write_color(t, att, index, *src);
             }
-            report.times.output += t.elapsed();
+        }
+        report.samples_written += 1;
+    }
+}
+
+/// Shade `quads` (and run their depth-only work without a fragment stage).
+fn shade_quads(
+    inputs: &TileInputs,
+    shader: Option<&mut TileShader>,
+    quads: &[Quad],
+    tile: &mut Tile,
+    report: &mut DrawReport,
+) -> Result<(), RuntimeError> {
+    let full = inputs.state.pattern().full_mask() & inputs.sample_mask as u16;
+    let Some(shader) = shader else {
+        // No fragment stage: depth and stencil only.
+        let t = Instant::now();
+        for (q, p) in quads {
+            let prim = &inputs.primitives[*p as usize];
+            for i in 0..4 {
+                let mask = q.masks[i] & full;
+                if mask != 0 {
+                    let passed = test_samples(inputs, tile, prim, q.pixel(i), mask, None, report);
+                    report.samples_written += u64::from(passed.count_ones());
+                }
+            }
+        }
+        report.times.output += t.elapsed();
+        return Ok(());
+    };
+    let program = shader.program;
+    let samples = inputs.state.pattern().count();
+    if program.per_sample && samples > 1 {
+        for s in 0..samples {
+            let bit = 1u16 << s;
+            let one: Vec<Quad> = quads
+                .iter()
+                .filter(|(q, _)| q.masks.iter().any(|m| m & bit & full != 0))
+                .map(|&(q, p)| {
+                    let mut q = q;
+                    q.masks = q.masks.map(|m| m & bit);
+                    (q, p)
+                })
+                .collect();
+            shade_batch(inputs, shader, &one, Some(s as usize), tile, report)?;
         }
         Ok(())
+    } else {
+        shade_batch(inputs, shader, quads, None, tile, report)
+    }
+}
+
+/// Shade `quads` in warps; `sample`: the sample being shaded with
+/// per-sample shading.
+fn shade_batch(
+    inputs: &TileInputs,
+    shader: &mut TileShader,
+    quads: &[Quad],
+    sample: Option<usize>,
+    tile: &mut Tile,
+    report: &mut DrawReport,
+) -> Result<(), RuntimeError> {
+    let program = shader.program;
+    let w = program.width;
+    let slots = quads.len() * 4;
+    let pattern = inputs.state.pattern();
+    let full = pattern.full_mask() & inputs.sample_mask as u16;
+    let early = program.early_tests() && tile.depth.is_some() && inputs.merge.depth_or_stencil();
+    let mut covered = [0u16; 64];
+    for chunk in (0..slots).step_by(w) {
+        let lanes_here = (slots - chunk).min(w);
+        let t = Instant::now();
+        // Coverage (after early tests) per lane.
+        let mut active = 0u64;
+        for lane in 0..lanes_here {
+            let s = chunk + lane;
+            let (q, p) = &quads[s / 4];
+            let mut mask = q.masks[s % 4] & full;
+            if early && mask != 0 {
+                let prim = &inputs.primitives[*p as usize];
+                mask = test_samples(inputs, tile, prim, q.pixel(s % 4), mask, None, report);
+            }
+            covered[lane] = mask;
+            if mask != 0 {
+                active |= 1 << lane;
+            }
+        }
+        // Helpers: the other lanes of quads with an active lane.
+        let mut helpers = 0u64;
+        if program.helpers {
+            for quad in 0..lanes_here.div_ceil(4) {
+                let bits = 0xfu64 << (4 * quad);
+                if active & bits != 0 {
+                    helpers |= bits & !active;
+                }
+            }
+            helpers &= if lanes_here >= 64 { !0 } else { (1u64 << lanes_here) - 1 };
+        }
+        report.idle_quad_lanes += lanes_here as u64 - u64::from((active | helpers).count_ones());
+        report.helper_lanes += u64::from(helpers.count_ones());
+        if active == 0 {
+            report.times.fragment += t.elapsed();
+            continue;
+        }
+        for lane in 0..w {
+            let s = chunk + lane;
+            if s >= slots || (active | helpers) & (1 << lane) == 0 {
+                continue;
+            }
+            let (q, p) = &quads[s / 4];
+            let prim = &inputs.primitives[*p as usize];
+            let (px, py) = q.pixel(s % 4);
+            let mask = covered[lane];
+            let index = sample.unwrap_or(0);
+            let centre = match sample {
+                Some(s) => eval_point(pattern, px, py, Sampling::Sample, s, mask),
+                None => eval_point(pattern, px, py, Sampling::Center, 0, mask),
+            };
+            for (col, &(_, source)) in shader.columns.iter_mut().zip(&program.inputs) {
+                col[lane] = match source {
+                    Source::Position(c) => match c {
+                        0 | 1 => frag_coord(pattern, px, py, sample)[c as usize].to_bits(),
+                        2 => prim.interpolator.depth(centre).to_bits(),
+                        _ => prim.interpolator.inv_w_at(centre).to_bits(),
+                    },
+                    Source::FrontFacing => prim.front_facing as u32,
+                    Source::SampleIndex => index as u32,
+                    Source::SampleMask => u32::from(mask),
+                    Source::Smooth(c) => {
+                        let v = &program.layout.smooth[c];
+                        let at = match (v.sampling, sample) {
+                            (_, Some(_)) | (Sampling::Center, None) => centre,
+                            (s, None) => eval_point(pattern, px, py, s, 0, mask),
+                        };
+                        prim.interpolator
+                            .value(&prim.planes[c], v.interpolation, at)
+                            .to_bits()
+                    }
+                    Source::Flat(c) => inputs.vertices.flat(prim.provoking)[c],
+                };
+            }
+        }
+        let warp = &mut shader.warp;
+        if program.helpers {
+            warp.start_with_helpers(active | helpers, helpers);
+        } else {
+            warp.start(active);
+        }
+        for (col, &(reg, _)) in shader.columns.iter().zip(&program.inputs) {
+            warp.reg_mut(reg).copy_from_slice(&col[..w]);
+        }
+        let p = program.program;
+        while warp
+            .run_with(p, program.memories, program.textures, &program.exec)
+            .map_err(|e| RuntimeError::from_trap(p, e, None))?
+            != Status::Done
+        {}
+        report.times.fragment += t.elapsed();
+
+        let t = Instant::now();
+        let killed = warp.discarded() & active;
+        let live = active & !killed;
+        report.fragments += u64::from(active.count_ones());
+        report.discarded += u64::from(killed.count_ones());
+        let mut colors: Vec<Option<[u32; 4]>> = vec![None; program.colors.len()];
+        for lane in 0..lanes_here {
+            if active & (1 << lane) == 0 {
+                continue;
+            }
+            let s = chunk + lane;
+            let (q, p) = &quads[s / 4];
+            let pixel = q.pixel(s % 4);
+            if let Some(counts) = tile.overdraw.as_mut() {
+                let (lx, ly) = (pixel.0 - tile.bounds.x0, pixel.1 - tile.bounds.y0);
+                counts[ly as usize * tile.bounds.width() as usize + lx as usize] += 1;
+            }
+            if live & (1 << lane) == 0 {
+                continue;
+            }
+            let mut mask = covered[lane];
+            if let Some(r) = program.sample_mask {
+                mask &= warp.reg(r)[lane] as u16;
+            }
+            for (t, out) in program.colors.iter().enumerate() {
+                colors[t] = out.map(|(reg, n)| {
+                    let mut c = [0, 0, 0, 1f32.to_bits()];
+                    for (k, v) in c.iter_mut().enumerate().take(n as usize) {
+                        *v = warp.reg(reg.offset(k as u32))[lane];
+                    }
+                    c
+                });
+            }
+            if inputs.alpha_to_coverage {
+                if let Some(Some(c)) = colors.first() {
+                    mask &= alpha_coverage(f32::from_bits(c[3]), pattern.count());
+                }
+            }
+            if !early {
+                let depth = program.frag_depth.map(|r| {
+                    let z = f32::from_bits(warp.reg(r)[lane]);
+                    let [lo, hi] = inputs.depth_range;
+                    z.max(lo.min(hi)).min(hi.max(lo))
+                });
+                let prim = &inputs.primitives[*p as usize];
+                mask = test_samples(inputs, tile, prim, pixel, mask, depth, report);
+            }
+            write_samples(inputs, tile, pixel, mask, &colors, report);
+        }
+        report.times.output += t.elapsed();
+    }
+    Ok(())
+}
+
+/// Alpha-to-coverage: the first `round(alpha * samples)` samples (WebGPU
+/// leaves the pattern to the implementation; this one is what a single
+/// sample gets: covered when `alpha >= 0.5`).
+fn alpha_coverage(alpha: f32, samples: u32) -> u16 {
+    let a = if alpha.is_nan() { 0.0 } else { alpha.clamp(0.0, 1.0) };
+    let n = (a * samples as f32 + 0.5).floor() as u32;
+    if n >= 16 {
+        0xffff
+    } else {
+        ((1u32 << n) - 1) as u16
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn alpha_to_coverage_rounds_to_samples() {
+        assert_eq!(alpha_coverage(0.0, 4), 0);
+        assert_eq!(alpha_coverage(0.5, 4), 0b11);
+        assert_eq!(alpha_coverage(1.0, 4), 0b1111);
+        assert_eq!(alpha_coverage(0.49, 1), 0);
+        assert_eq!(alpha_coverage(0.5, 1), 1);
+        assert_eq!(alpha_coverage(f32::NAN, 4), 0);
+        assert_eq!(alpha_coverage(1.0, 16), 0xffff);
     }
 }

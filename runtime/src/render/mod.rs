@@ -1,63 +1,172 @@
 //! The render pipeline (WebGPU "Rendering Operations",
-//! <https://www.w3.org/TR/webgpu/#rendering-operations>): one draw of a
-//! vertex and a fragment [`Program`] into one colour target.
+//! <https://www.w3.org/TR/webgpu/#rendering-operations>): draws of a
+//! [`RenderPipeline`] into a [`Framebuffer`].
 //!
-//! This first slice draws `vertex_count` vertices with no vertex buffers,
-//! topology triangle-list, into an `rgba8unorm` [`Target`], no blending, no
-//! depth, one sample per pixel, no bind groups. The stages, each in a module
-//! named after its WebGPU section:
+//! The stages, each in a module named after its WebGPU section:
 //!
 //! | stage | module |
 //! |---|---|
+//! | input assembly (vertex buffers, index buffers, topologies) | [`input_assembly`] |
 //! | vertex processing (warps of the VM) | [`vertex_processing`] |
 //! | primitive assembly, clipping, culling, setup | [`primitive_assembly`] (over [`crate::raster`]) |
-//! | rasterization and interpolation | [`rasterization`] (over [`crate::raster::coverage`]) |
+//! | rasterization (per tile, over [`crate::raster::coverage`]) | [`fragment_processing::shade_tile`] |
 //! | fragment processing (warps of 2x2 quads) | [`fragment_processing`] |
-//! | output merging (`rgba8unorm`, PNG) | [`output_merging`] |
+//! | output merging (depth, stencil, blending, formats) | [`merge`], [`attachment`] |
 //!
-//! **Only the work the shaders need:** a varying is carried through
-//! clipping and interpolated only for the components the fragment shader
-//! reads (an instruction mentions the input's register); flat ones are
-//! copied from the provoking vertex, never interpolated.
+//! **Only the work the draw needs** is assembled, before anything runs: a
+//! varying is carried through clipping and interpolated only for the
+//! components the fragment shader reads; flat ones are copied from the
+//! provoking vertex; helper lanes only with derivatives; depth and stencil
+//! work only with an attachment and a test that can fail or a write
+//! ([`merge::MergeState`]); early tests when the shader cannot change the
+//! outcome; per-sample shading only when the shader asks for it; no
+//! fragment stage at all for depth-only pipelines.
 //!
-//! **Determinism:** everything runs on one thread, lanes are independent,
-//! and the output merger writes fragments in primitive order and, within a
-//! primitive, in the rasterizer's quad order. The image is bit-identical for
-//! every warp width.
-//!
-//! **Fragment warps:** a warp of `W >= 4` lanes holds `W/4` quads (lanes
-//! `4q..4q+3` are quad `q`'s top-left, top-right, bottom-left, bottom-right
-//! pixels, quads of consecutive primitives may share a warp); with `W < 4` a
-//! quad spans `4/W` warps. Uncovered pixels of a quad are inactive lanes
-//! (no helper invocations yet: the compiler has no derivatives).
+//! **Tiles and determinism:** after vertex processing and primitive
+//! assembly (in draw order), the framebuffer is cut into horizontal bands
+//! of [`TILE_ROWS`] rows; each band rasterizes and shades the primitives
+//! that touch it, in draw order, into its own copy of the attachments, on
+//! as many threads as the caller's rayon pool has. Every pixel belongs to
+//! one band, so the image is bit-identical for every thread count and warp
+//! width (storage-buffer writes from fragment shaders of different bands
+//! are unordered, as WebGPU allows).
 //!
 //! **`@builtin(position)` in the fragment stage** (WGSL "Built-in Values",
 //! as Vulkan's `FragCoord` and unlike D3D's `SV_Position`): `xy` is the
 //! pixel centre (`x + 0.5, y + 0.5`), `z` the interpolated window depth,
 //! `w` the interpolated `1 / w_clip`.
 
+pub mod attachment;
+pub mod bind;
 pub mod fragment_processing;
-pub mod output_merging;
+pub mod input_assembly;
+pub mod merge;
 pub mod primitive_assembly;
-pub mod rasterization;
 pub mod vertex_processing;
 
-use std::time::{Duration, Instant};
-
 use crate::error::RuntimeError;
-use crate::raster::{RasterState, SubpixelBits};
-use wgsim_vm::bytecode::{BuiltIn, IoBinding, MemoryKind, Program, Stage};
+use crate::raster::viewport::Viewport;
+use crate::raster::{PixelBounds, RasterState, Rect, SubpixelBits};
+use attachment::{ColorAttachment, DepthStencilAttachment};
+use bind::{BindGroups, ProgramMemories};
+use fragment_processing::{FragmentLayout, FragmentProgram, Tile, TileInputs};
+use input_assembly::{
+    index_sequence, Primitive as Assembled, VertexBufferBinding, VertexBufferLayout, VertexInput,
+    VertexSequence,
+};
+use merge::MergeState;
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+use wgpu_types::{
+    ColorTargetState, DepthStencilState, IndexFormat, MultisampleState, PrimitiveState,
+    PrimitiveTopology,
+};
+use wgsim_vm::bytecode::{Program, Stage};
 use wgsim_vm::exec::{ExecOptions, Memory, Stats, DEFAULT_BUDGET, WIDTHS};
+use wgsim_vm::texture::{NoTextures, TextureUnit};
 
-pub use output_merging::Target;
+/// Rows per tile band.
+pub const TILE_ROWS: u32 = 32;
+
+/// A render pipeline (WebGPU's `GPURenderPipelineDescriptor`).
+#[derive(Clone, Debug)]
+pub struct RenderPipeline<'a> {
+    pub vertex: &'a Program,
+    /// `None`: a depth-only pipeline (shadow maps).
+    pub fragment: Option<&'a Program>,
+    pub vertex_buffers: Vec<VertexBufferLayout>,
+    pub primitive: PrimitiveState,
+    pub depth_stencil: Option<DepthStencilState>,
+    pub multisample: MultisampleState,
+    /// One per colour attachment of the pass.
+    pub targets: Vec<Option<ColorTargetState>>,
+}
+
+/// The index buffer of an indexed draw.
+#[derive(Clone, Copy, Debug)]
+pub struct IndexBuffer<'a> {
+    pub format: IndexFormat,
+    pub data: &'a [u8],
+    pub offset: u64,
+    /// Added to every index.
+    pub base_vertex: i32,
+}
+
+/// One draw call: `draw(vertices, instances)` or, with an index buffer,
+/// `drawIndexed(indices = vertices, instances, base_vertex)`.
+#[derive(Clone, Copy)]
+pub struct DrawCall<'a> {
+    pub vertices: std::ops::Range<u32>,
+    pub instances: std::ops::Range<u32>,
+    pub index_buffer: Option<IndexBuffer<'a>>,
+    pub vertex_buffers: &'a [VertexBufferBinding<'a>],
+    pub bind_groups: &'a BindGroups,
+    /// The texture unit serving the vertex stage's texture bindings.
+    pub vertex_textures: &'a dyn TextureUnit,
+    /// The texture unit serving the fragment stage's texture bindings.
+    pub fragment_textures: &'a dyn TextureUnit,
+}
+
+/// Render pass state set between draws (`setViewport`, `setScissorRect`,
+/// `setBlendConstant`, `setStencilReference`).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PassState {
+    /// The whole target when `None`.
+    pub viewport: Option<Viewport>,
+    pub scissor: Option<Rect>,
+    pub blend_constant: [f64; 4],
+    pub stencil_reference: u32,
+}
+
+/// The attachments a draw renders into (all the same size and sample count).
+pub struct Framebuffer<'a> {
+    pub colors: Vec<Option<&'a mut ColorAttachment>>,
+    pub depth_stencil: Option<&'a mut DepthStencilAttachment>,
+}
+
+impl Framebuffer<'_> {
+    /// Width, height and samples, checked to agree.
+    fn extent(&self) -> Result<(u32, u32, u32), RuntimeError> {
+        let mut extents = self
+            .colors
+            .iter()
+            .flatten()
+            .map(|a| (a.width(), a.height(), a.samples()))
+            .chain(
+                self.depth_stencil
+                    .iter()
+                    .map(|d| (d.width(), d.height(), d.samples())),
+            );
+        let first = extents.next().ok_or_else(|| RuntimeError::Render {
+            message: "a render pass needs at least one attachment".into(),
+        })?;
+        if let Some(other) = extents.find(|e| *e != first) {
+            return Err(RuntimeError::Render {
+                message: format!(
+                    "attachments differ in size or sample count: {}x{} with {} samples and {}x{} with {}",
+                    first.0, first.1, first.2, other.0, other.1, other.2
+                ),
+            });
+        }
+        Ok(first)
+    }
+}
 
 /// Knobs of a draw.
 #[derive(Clone, Copy, Debug)]
 pub struct RenderOptions {
-    /// Lanes per warp (1, 2, 4, 8, 16, 32 or 64), for both shader stages.
+    /// Lanes per warp (1, 2, 4, 8, 16, 32 or 64), for both shader stages
+    /// (fragment shaders with derivatives use at least 4).
     pub warp_size: usize,
     /// Instruction budget per warp run.
     pub budget: u64,
+    /// Fractional bits of the rasterizer's fixed-point positions.
+    pub subpixel_bits: SubpixelBits,
+    /// Shade tiles on the current rayon pool (otherwise on this thread).
+    pub parallel: bool,
+    /// Count fragment shader invocations per pixel ([`DrawReport::overdraw`]).
+    pub overdraw: bool,
 }
 
 impl Default for RenderOptions {
@@ -65,79 +174,128 @@ impl Default for RenderOptions {
         RenderOptions {
             warp_size: 32,
             budget: DEFAULT_BUDGET,
+            subpixel_bits: SubpixelBits::LAVAPIPE,
+            parallel: true,
+            overdraw: false,
         }
     }
 }
 
-/// Wall-clock time of each stage of a draw.
+/// Wall-clock time of each stage of a draw. Times of the per-tile stages
+/// are summed over tiles (CPU time when tiles run in parallel).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct StageTimes {
     pub vertex: Duration,
-    /// Primitive assembly, clipping, culling, triangle and plane setup.
+    /// Primitive assembly, clipping, culling, setup.
     pub primitive: Duration,
     /// Coverage: quads out of the rasterizer.
     pub rasterization: Duration,
     /// Fragment input setup (interpolation) and fragment shader runs.
     pub fragment: Duration,
+    /// Depth, stencil, blending and colour writes.
     pub output: Duration,
     pub total: Duration,
+}
+
+/// Which optional stages a draw ran (`--stats`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StagesRun {
+    pub fragment_shader: bool,
+    pub helper_lanes: bool,
+    pub early_tests: bool,
+    pub depth: bool,
+    pub stencil: bool,
+    pub blending: bool,
+    pub multisample: bool,
+    pub per_sample_shading: bool,
+    pub clipping_planes: bool,
 }
 
 /// What a draw did.
 #[derive(Clone, Debug, Default)]
 pub struct DrawReport {
+    pub stages: StagesRun,
     /// Vertex shader invocations.
     pub vertices: u64,
-    /// Triangles assembled (a trailing incomplete one is dropped).
-    pub triangles: u64,
-    /// Triangles cut by a clip plane (and drawn in part).
+    /// Primitives assembled from the topology.
+    pub primitives: u64,
+    /// Primitives cut by a clip plane (and drawn in part).
     pub clipped: u64,
-    /// Triangles dropped by clipping (entirely outside, or clipped away).
+    /// Primitives dropped by clipping (entirely outside, or clipped away).
     pub clip_rejected: u64,
     /// Fan triangles removed by the cull mode.
     pub culled: u64,
-    /// Fan triangles without coverage at setup (zero area, outside the
-    /// target, non-finite).
+    /// Primitives without coverage at setup (zero area, outside the target,
+    /// non-finite).
     pub degenerate: u64,
-    /// Fan triangles rasterized.
+    /// Primitives (fan triangles, lines, points) rasterized.
     pub rasterized: u64,
-    /// 2x2 quads with coverage.
+    /// 2x2 quads with coverage (counted per tile).
     pub quads: u64,
-    /// Fragment shader invocations (covered pixels).
+    /// Fragment shader invocations (not counting helpers).
     pub fragments: u64,
-    /// Lanes of quads left idle (uncovered pixels of a covered quad).
+    /// Helper lanes run for derivatives.
+    pub helper_lanes: u64,
+    /// Lanes of quads left idle (uncovered pixels, no helpers needed).
     pub idle_quad_lanes: u64,
     /// Fragments that executed `discard`.
     pub discarded: u64,
-    /// Pixels written by the output merger.
-    pub written: u64,
+    /// Samples rejected by the stencil test.
+    pub stencil_rejected: u64,
+    /// Samples rejected by the depth test.
+    pub depth_rejected: u64,
+    /// Samples written by the output merger.
+    pub samples_written: u64,
     /// VM counters of the vertex stage.
     pub vertex_stats: Stats,
     /// VM counters of the fragment stage.
     pub fragment_stats: Stats,
     pub times: StageTimes,
+    /// Fragment shader invocations per pixel, row-major (with
+    /// [`RenderOptions::overdraw`]).
+    pub overdraw: Option<Vec<u32>>,
 }
 
-/// Draw `vertex_count` vertices (triangle-list, no vertex buffers) with
-/// `vertex` and `fragment` into `target` (whose contents are kept: clear it
-/// first for a fresh image). `@location(0)` of the fragment shader goes to
-/// the target.
+impl DrawReport {
+    /// Count one sample's depth/stencil outcome.
+    pub(crate) fn count_depth_stencil(&mut self, outcome: merge::DsOutcome) {
+        match outcome {
+            merge::DsOutcome::StencilFailed => self.stencil_rejected += 1,
+            merge::DsOutcome::DepthFailed => self.depth_rejected += 1,
+            merge::DsOutcome::Passed => {}
+        }
+    }
+
+    /// Add the counters of one tile.
+    fn add_tile(&mut self, t: &DrawReport) {
+        self.quads += t.quads;
+        self.fragments += t.fragments;
+        self.helper_lanes += t.helper_lanes;
+        self.idle_quad_lanes += t.idle_quad_lanes;
+        self.discarded += t.discarded;
+        self.stencil_rejected += t.stencil_rejected;
+        self.depth_rejected += t.depth_rejected;
+        self.samples_written += t.samples_written;
+        self.fragment_stats.merge(&t.fragment_stats);
+        self.times.rasterization += t.times.rasterization;
+        self.times.fragment += t.times.fragment;
+        self.times.output += t.times.output;
+    }
+}
+
+/// Draw `call` with `pipeline` into `framebuffer`.
 pub fn draw(
-    vertex: &Program,
-    fragment: &Program,
-    vertex_count: u32,
-    target: &mut Target,
+    pipeline: &RenderPipeline,
+    call: &DrawCall,
+    pass: &PassState,
+    framebuffer: &mut Framebuffer,
     options: &RenderOptions,
 ) -> Result<DrawReport, RuntimeError> {
     let started = Instant::now();
-    for (program, stage) in [(vertex, Stage::Vertex), (fragment, Stage::Fragment)] {
-        if program.stage != stage {
-            return Err(RuntimeError::ExpectedStage {
-                entry: program.entry.clone(),
-                stage: program.stage,
-                expected: stage,
-            });
-        }
+    let (vertex, fragment) = (pipeline.vertex, pipeline.fragment);
+    check_stage(vertex, Stage::Vertex)?;
+    if let Some(f) = fragment {
+        check_stage(f, Stage::Fragment)?;
     }
     if !WIDTHS.contains(&options.warp_size) {
         return Err(RuntimeError::Render {
@@ -147,13 +305,48 @@ pub fn draw(
             ),
         });
     }
-    let vertex_memory = memories(vertex)?;
-    let fragment_memory = memories(fragment)?;
-    let layout = fragment_processing::FragmentLayout::new(vertex, fragment)?;
-    let state = RasterState::new(target.width(), target.height(), 1, SubpixelBits::LAVAPIPE)
+    let (width, height, samples) = framebuffer.extent()?;
+    if framebuffer.colors.len() != pipeline.targets.len() {
+        return Err(RuntimeError::Render {
+            message: format!(
+                "the pipeline has {} colour targets but the pass {} colour attachments",
+                pipeline.targets.len(),
+                framebuffer.colors.len()
+            ),
+        });
+    }
+    if samples != pipeline.multisample.count {
+        return Err(RuntimeError::Render {
+            message: format!(
+                "the pipeline's multisample count is {} but the attachments have {samples} samples",
+                pipeline.multisample.count
+            ),
+        });
+    }
+    check_formats(pipeline, framebuffer)?;
+    let merge = MergeState::new(
+        &pipeline.targets,
+        pipeline.depth_stencil.as_ref(),
+        pass.blend_constant,
+        pass.stencil_reference,
+    )?;
+    let layout = FragmentLayout::new(vertex, fragment)?;
+    let input = VertexInput::new(vertex, &pipeline.vertex_buffers)?;
+    let vertex_memory = ProgramMemories::new(vertex, call.bind_groups)?;
+    let fragment_memory = match fragment {
+        Some(f) => Some(ProgramMemories::new(f, call.bind_groups)?),
+        None => None,
+    };
+    let mut state = RasterState::new(width, height, samples, options.subpixel_bits)
         .map_err(|e| RuntimeError::Render {
             message: format!("render target: {e}"),
-        })?;
+        })?
+        .with_front_face(pipeline.primitive.front_face)
+        .with_cull_mode(pipeline.primitive.cull_mode);
+    if let Some(s) = pass.scissor {
+        state = state.with_scissor(s);
+    }
+    let viewport = pass.viewport.unwrap_or(Viewport::covering(width, height));
     let exec = ExecOptions {
         budget: options.budget,
         step_limit: None,
@@ -161,80 +354,376 @@ pub fn draw(
     };
     let mut report = DrawReport::default();
 
+    // Input assembly: the vertex sequence and the distinct vertices.
     let t = Instant::now();
-    let vertex_memories: Vec<Memory> = vertex_memory.iter().map(|m| &m[..]).collect();
+    let topology = pipeline.primitive.topology;
+    let strip = matches!(
+        topology,
+        PrimitiveTopology::LineStrip | PrimitiveTopology::TriangleStrip
+    );
+    let sequence = match call.index_buffer {
+        Some(ib) => {
+            if let Some(f) = pipeline.primitive.strip_index_format {
+                if f != ib.format {
+                    return Err(RuntimeError::Render {
+                        message: format!(
+                            "the pipeline's strip index format is {f:?} but the index buffer is {:?}",
+                            ib.format
+                        ),
+                    });
+                }
+            }
+            input.validate_draw(call.vertex_buffers, 0..0, call.instances.clone())?;
+            VertexSequence::Indexed(index_sequence(
+                ib.format,
+                ib.data,
+                ib.offset,
+                call.vertices.clone(),
+                ib.base_vertex,
+                strip,
+            )?)
+        }
+        None => {
+            input.validate_draw(
+                call.vertex_buffers,
+                call.vertices.clone(),
+                call.instances.clone(),
+            )?;
+            VertexSequence::Sequential(call.vertices.clone())
+        }
+    };
+    // Distinct vertex indices in first-use order, and each sequence
+    // position's slot among them.
+    let mut distinct: Vec<u32> = Vec::new();
+    let mut slot_of: Vec<u32> = Vec::with_capacity(sequence.len());
+    match &sequence {
+        VertexSequence::Sequential(r) => {
+            distinct.extend(r.clone());
+            slot_of.extend(0..r.len() as u32);
+        }
+        VertexSequence::Indexed(seq) => {
+            let mut seen: HashMap<u32, u32> = HashMap::new();
+            for index in seq {
+                slot_of.push(match index {
+                    Some(i) => *seen.entry(*i).or_insert_with(|| {
+                        distinct.push(*i);
+                        distinct.len() as u32 - 1
+                    }),
+                    None => u32::MAX,
+                });
+            }
+        }
+    }
+    let assembled = sequence.primitives(topology);
+    report.times.primitive += t.elapsed();
+
+    // Vertex processing.
+    let t = Instant::now();
+    let vertex_slices = vertex_memory.slices();
+    let stage = vertex_processing::VertexStage {
+        program: vertex,
+        input: &input,
+        buffers: call.vertex_buffers,
+        memories: &vertex_slices,
+        textures: call.vertex_textures,
+        exec,
+        width: options.warp_size,
+    };
     let vertices = vertex_processing::shade(
-        vertex,
+        &stage,
         &layout,
-        vertex_count,
-        options.warp_size,
-        &vertex_memories,
-        &exec,
+        &distinct,
+        call.instances.clone(),
         &mut report,
     )?;
     report.times.vertex = t.elapsed();
 
-    let fragment_memories: Vec<Memory> = fragment_memory.iter().map(|m| &m[..]).collect();
-    let mut shader = fragment_processing::FragmentShader::new(
-        fragment,
-        &layout,
-        options.warp_size,
-        &fragment_memories,
-        exec,
-    )?;
-    let mut assembler = primitive_assembly::Assembler::new(&state, &layout);
-    let mut rasterizer = rasterization::Rasterizer::new(&state);
-    for k in 0..vertex_count as usize / 3 {
-        report.triangles += 1;
-        let t = Instant::now();
-        let first = shader.primitives.len();
-        assembler.triangle(&vertices, 3 * k, &mut shader.primitives, &mut report);
-        report.times.primitive += t.elapsed();
-        for p in first..shader.primitives.len() {
-            let t = Instant::now();
-            let start = shader.pending.len();
-            rasterizer.quads(&shader.primitives[p], p as u32, &mut shader.pending);
-            report.quads += (shader.pending.len() - start) as u64;
-            report.times.rasterization += t.elapsed();
-            shader.shade_full_warps(&vertices, &state, target, &mut report)?;
+    // Primitive assembly, clipping, culling, setup.
+    let t = Instant::now();
+    let depth_clip = !pipeline.primitive.unclipped_depth;
+    let mut assembler = primitive_assembly::Assembler::new(&state, viewport, depth_clip, &layout);
+    let mut primitives = Vec::new();
+    let per_instance = distinct.len();
+    for k in 0..call.instances.len() {
+        let slot = |pos: u32| k * per_instance + slot_of[pos as usize] as usize;
+        for a in &assembled {
+            match *a {
+                Assembled::Triangle(v) => {
+                    assembler.triangle(&vertices, v.map(slot), &mut primitives, &mut report)
+                }
+                Assembled::Line(v) => {
+                    assembler.line(&vertices, v.map(slot), &mut primitives, &mut report)
+                }
+                Assembled::Point(v) => {
+                    assembler.point(&vertices, slot(v), &mut primitives, &mut report)
+                }
+            }
         }
     }
-    shader.finish(&vertices, &state, target, &mut report)?;
-    report.fragment_stats = shader.take_stats();
+    report.times.primitive += t.elapsed();
+
+    // Rasterization, fragment processing and output merging per tile.
+    let fragment_slices: Vec<Memory> = fragment_memory
+        .as_ref()
+        .map(|m| m.slices())
+        .unwrap_or_default();
+    let writes: Vec<bool> = pipeline
+        .targets
+        .iter()
+        .map(|t| t.as_ref().is_some_and(|t| !t.write_mask.is_empty()))
+        .collect();
+    let fragment_program = match fragment {
+        Some(f) => Some(FragmentProgram::new(
+            f,
+            &layout,
+            &writes,
+            &fragment_slices,
+            call.fragment_textures,
+            exec,
+            options.warp_size,
+        )?),
+        None => None,
+    };
+    let has_depth = framebuffer.depth_stencil.is_some();
+    report.stages = StagesRun {
+        fragment_shader: fragment_program.is_some(),
+        helper_lanes: fragment_program.as_ref().is_some_and(|f| f.helpers),
+        early_tests: has_depth
+            && merge.depth_or_stencil()
+            && fragment_program.as_ref().is_none_or(|f| f.early_tests()),
+        depth: has_depth && merge.depth_test_enabled(),
+        stencil: has_depth && merge.stencil_enabled(),
+        blending: (0..pipeline.targets.len()).any(|t| merge.blending(t)),
+        multisample: samples > 1,
+        per_sample_shading: samples > 1 && fragment_program.as_ref().is_some_and(|f| f.per_sample),
+        clipping_planes: report.clipped > 0,
+    };
+    let inputs = TileInputs {
+        fragment: fragment_program.as_ref(),
+        merge: &merge,
+        primitives: &primitives,
+        vertices: &vertices,
+        state: &state,
+        sample_mask: pipeline.multisample.mask as u32,
+        alpha_to_coverage: pipeline.multisample.alpha_to_coverage_enabled,
+        depth_range: viewport.depth_range(),
+    };
+    let bands = height.div_ceil(TILE_ROWS);
+    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); bands as usize];
+    for (i, p) in primitives.iter().enumerate() {
+        for b in p.bounds.y0 / TILE_ROWS..=p.bounds.y1 / TILE_ROWS {
+            lists[b as usize].push(i as u32);
+        }
+    }
+    let mut tiles: Vec<(Tile, Vec<u32>)> = Vec::new();
+    for (b, list) in lists.into_iter().enumerate() {
+        if list.is_empty() {
+            continue;
+        }
+        let bounds = PixelBounds {
+            x0: 0,
+            y0: b as u32 * TILE_ROWS,
+            x1: width - 1,
+            y1: ((b as u32 + 1) * TILE_ROWS).min(height) - 1,
+        };
+        tiles.push((extract_tile(framebuffer, bounds, options.overdraw)?, list));
+    }
+    let run = |(tile, list): &mut (Tile, Vec<u32>)| {
+        let mut r = DrawReport::default();
+        fragment_processing::shade_tile(&inputs, list, tile, &mut r).map(|()| r)
+    };
+    let results: Vec<Result<DrawReport, RuntimeError>> = if options.parallel {
+        tiles.par_iter_mut().map(run).collect()
+    } else {
+        tiles.iter_mut().map(run).collect()
+    };
+    for r in results {
+        report.add_tile(&r?);
+    }
+    let mut overdraw = options.overdraw.then(|| vec![0u32; (width * height) as usize]);
+    for (tile, _) in tiles {
+        insert_tile(framebuffer, &tile, overdraw.as_deref_mut());
+    }
+    report.overdraw = overdraw;
     report.times.total = started.elapsed();
     Ok(report)
 }
 
-/// Zeroed backing for a program's memories; bound resources are an error
-/// (no bind groups in this slice).
-fn memories(program: &Program) -> Result<Vec<Vec<std::sync::atomic::AtomicU32>>, RuntimeError> {
-    let mut out = Vec::new();
-    for slot in &program.memories {
-        if let (MemoryKind::Uniform | MemoryKind::Storage { .. }, Some((group, binding))) =
-            (slot.kind, slot.binding)
-        {
-            return Err(RuntimeError::UnboundResource {
-                file: program.debug.file.clone(),
-                entry: program.entry.clone(),
-                group,
-                binding,
-                name: slot.name.clone(),
-                type_name: slot.type_name.clone(),
-            });
-        }
-        out.push(
-            (0..(slot.min_size as usize).div_ceil(4))
-                .map(|_| std::sync::atomic::AtomicU32::new(0))
-                .collect(),
-        );
+fn check_stage(program: &Program, expected: Stage) -> Result<(), RuntimeError> {
+    if program.stage != expected {
+        return Err(RuntimeError::ExpectedStage {
+            entry: program.entry.clone(),
+            stage: program.stage,
+            expected,
+        });
     }
-    Ok(out)
+    Ok(())
+}
+
+/// The pipeline's target and depth formats must be the attachments'.
+fn check_formats(pipeline: &RenderPipeline, fb: &Framebuffer) -> Result<(), RuntimeError> {
+    for (i, (target, att)) in pipeline.targets.iter().zip(&fb.colors).enumerate() {
+        match (target, att) {
+            (Some(t), Some(a)) if a.format().texture_format() != t.format => {
+                return Err(RuntimeError::Render {
+                    message: format!(
+                        "colour target {i} is {:?} in the pipeline but the attachment is {:?}",
+                        t.format,
+                        a.format().texture_format()
+                    ),
+                })
+            }
+            (Some(_), None) => {
+                return Err(RuntimeError::Render {
+                    message: format!("colour target {i} has no attachment"),
+                })
+            }
+            _ => {}
+        }
+    }
+    match (&pipeline.depth_stencil, &fb.depth_stencil) {
+        (Some(ds), Some(a)) if a.format().texture_format() != ds.format => {
+            Err(RuntimeError::Render {
+                message: format!(
+                    "the pipeline's depth-stencil format is {:?} but the attachment is {:?}",
+                    ds.format,
+                    a.format().texture_format()
+                ),
+            })
+        }
+        (Some(ds), None) => Err(RuntimeError::Render {
+            message: format!(
+                "the pipeline has depth-stencil state ({:?}) but the pass no depth-stencil attachment",
+                ds.format
+            ),
+        }),
+        _ => Ok(()),
+    }
+}
+
+/// A copy of the framebuffer's rows `bounds.y0..=bounds.y1`.
+fn extract_tile(
+    fb: &Framebuffer,
+    bounds: PixelBounds,
+    overdraw: bool,
+) -> Result<Tile, RuntimeError> {
+    let rows = bounds.height();
+    let mut colors = Vec::with_capacity(fb.colors.len());
+    for att in &fb.colors {
+        colors.push(match att {
+            Some(a) => {
+                let mut local =
+                    ColorAttachment::new(a.format().texture_format(), a.width(), rows, a.samples())?;
+                let row = a.width() as usize * a.samples() as usize * a.format().texel_size();
+                let start = bounds.y0 as usize * row;
+                local
+                    .bytes_mut()
+                    .copy_from_slice(&a.bytes()[start..start + rows as usize * row]);
+                Some(local)
+            }
+            None => None,
+        });
+    }
+    let depth = match &fb.depth_stencil {
+        Some(d) => {
+            let mut local =
+                DepthStencilAttachment::new(d.format().texture_format(), d.width(), rows, d.samples())?;
+            let row = d.width() as usize * d.samples() as usize;
+            let start = bounds.y0 as usize * row;
+            let (depth, stencil) = local.planes_mut();
+            if !depth.is_empty() {
+                depth.copy_from_slice(&d.depth()[start..start + rows as usize * row]);
+            }
+            if !stencil.is_empty() {
+                stencil.copy_from_slice(&d.stencil()[start..start + rows as usize * row]);
+            }
+            Some(local)
+        }
+        None => None,
+    };
+    Ok(Tile {
+        bounds,
+        colors,
+        depth,
+        overdraw: overdraw.then(|| vec![0; (bounds.width() * rows) as usize]),
+    })
+}
+
+/// Copy a finished tile back.
+fn insert_tile(fb: &mut Framebuffer, tile: &Tile, overdraw: Option<&mut [u32]>) {
+    let rows = tile.bounds.height() as usize;
+    for (att, local) in fb.colors.iter_mut().zip(&tile.colors) {
+        if let (Some(a), Some(l)) = (att, local) {
+            let row = a.width() as usize * a.samples() as usize * a.format().texel_size();
+            let start = tile.bounds.y0 as usize * row;
+            a.bytes_mut()[start..start + rows * row].copy_from_slice(l.bytes());
+        }
+    }
+    if let (Some(d), Some(l)) = (fb.depth_stencil.as_mut(), tile.depth.as_ref()) {
+        let row = d.width() as usize * d.samples() as usize;
+        let start = tile.bounds.y0 as usize * row;
+        let (depth, stencil) = d.planes_mut();
+        if !depth.is_empty() {
+            depth[start..start + rows * row].copy_from_slice(l.depth());
+        }
+        if !stencil.is_empty() {
+            stencil[start..start + rows * row].copy_from_slice(l.stencil());
+        }
+    }
+    if let (Some(all), Some(local)) = (overdraw, tile.overdraw.as_ref()) {
+        let row = tile.bounds.width() as usize;
+        let start = tile.bounds.y0 as usize * row;
+        all[start..start + rows * row].copy_from_slice(local);
+    }
+}
+
+/// Draw `vertex_count` vertices of a bare shader (no vertex buffers, no
+/// bindings) as a triangle list into `target` with default state: the
+/// quickest way to look at a shader (`wgsim render SHADER.wgsl`).
+pub fn draw_bare(
+    vertex: &Program,
+    fragment: &Program,
+    vertex_count: u32,
+    target: &mut ColorAttachment,
+    options: &RenderOptions,
+) -> Result<DrawReport, RuntimeError> {
+    let pipeline = RenderPipeline {
+        vertex,
+        fragment: Some(fragment),
+        vertex_buffers: Vec::new(),
+        primitive: PrimitiveState::default(),
+        depth_stencil: None,
+        multisample: MultisampleState {
+            count: target.samples(),
+            ..MultisampleState::default()
+        },
+        targets: vec![Some(ColorTargetState {
+            format: target.format().texture_format(),
+            blend: None,
+            write_mask: wgpu_types::ColorWrites::ALL,
+        })],
+    };
+    let groups = BindGroups::new();
+    let call = DrawCall {
+        vertices: 0..vertex_count,
+        instances: 0..1,
+        index_buffer: None,
+        vertex_buffers: &[],
+        bind_groups: &groups,
+        vertex_textures: &NoTextures,
+        fragment_textures: &NoTextures,
+    };
+    let mut fb = Framebuffer {
+        colors: vec![Some(target)],
+        depth_stencil: None,
+    };
+    draw(&pipeline, &call, &PassState::default(), &mut fb, options)
 }
 
 /// The input or output slot of `program` bound to `binding`.
 pub(crate) fn slot(
     slots: &[wgsim_vm::bytecode::IoSlot],
-    binding: IoBinding,
+    binding: wgsim_vm::bytecode::IoBinding,
 ) -> Option<&wgsim_vm::bytecode::IoSlot> {
     slots.iter().find(|s| s.binding == binding)
 }
@@ -252,12 +741,4 @@ pub(crate) fn used_registers(program: &Program) -> Vec<bool> {
         }
     }
     used
-}
-
-/// The inputs a vertex program may have here.
-pub(crate) fn vertex_input_supported(binding: IoBinding) -> bool {
-    matches!(
-        binding,
-        IoBinding::BuiltIn(BuiltIn::VertexIndex | BuiltIn::InstanceIndex)
-    )
 }

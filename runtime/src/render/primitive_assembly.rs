@@ -1,69 +1,95 @@
-//! Primitive assembly (WebGPU #primitive-assembly) for topology
-//! triangle-list: triangle `k` is vertices `3k, 3k + 1, 3k + 2`, a trailing
-//! incomplete triangle is dropped. Then, through [`crate::raster`]:
-//! clipping in clip space, perspective division and viewport transform,
-//! triangle setup with culling (front face and cull mode from the
-//! [`RasterState`]), and the plane equations of the varyings the fragment
-//! shader reads.
+//! Primitive assembly (WebGPU #primitive-assembly) and what follows it up
+//! to rasterization, through [`crate::raster`]: clipping in clip space,
+//! perspective division and the viewport transform, setup with culling
+//! (front face and cull mode from the [`RasterState`]), and the plane
+//! equations of the varyings the fragment shader reads.
+//!
+//! Which vertices make a primitive (topologies, strips, restart) is
+//! [`super::input_assembly`]'s job; this module gets each primitive as the
+//! shaded vertices it uses, provoking vertex first.
 
 use super::fragment_processing::FragmentLayout;
 use super::vertex_processing::Vertices;
 use super::DrawReport;
-use crate::raster::clipping::{ClipOptions, ClipOutcome, ClipVertex, Clipper};
+use crate::raster::clipping::{clip_point, ClipOptions, ClipOutcome, ClipVertex, Clipper};
 use crate::raster::interpolation::{Interpolation, Interpolator, PlaneEquation};
-use crate::raster::setup::TriangleSetup;
-use crate::raster::viewport::Viewport;
-use crate::raster::{prepare_triangles, PreparedTriangle, RasterState, Rejection};
+use crate::raster::line::setup_line;
+use crate::raster::point::setup_point;
+use crate::raster::setup::EdgeFunction;
+use crate::raster::viewport::{Viewport, ViewportTransform};
+use crate::raster::{prepare_triangles, PixelBounds, PreparedTriangle, RasterState, Rejection};
 
-/// A triangle ready for rasterization and fragment input setup.
+/// A primitive ready for rasterization and fragment input setup.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Primitive {
-    /// Edge functions, bounds, facing.
-    pub setup: TriangleSetup,
+    /// Edge functions: 3 for a triangle, 4 for a line's or point's rectangle.
+    pub edges: Vec<EdgeFunction>,
+    /// Pixels that can be covered.
+    pub bounds: PixelBounds,
+    /// Facing (lines and points are front-facing).
+    pub front_facing: bool,
     /// Depth and `1/w` planes.
     pub interpolator: Interpolator,
     /// One plane per [`FragmentLayout::smooth`] component.
     pub planes: Vec<PlaneEquation>,
-    /// The provoking vertex (the triangle's first), for flat varyings.
+    /// The provoking vertex (the primitive's first), for flat varyings.
     pub provoking: usize,
 }
 
-/// Assembles, clips and sets up triangles, reusing its storage.
+/// Assembles, clips and sets up primitives, reusing its storage.
 pub struct Assembler<'a> {
     state: &'a RasterState,
     viewport: Viewport,
+    transform: ViewportTransform,
+    depth_clip: bool,
     interpolation: Vec<Interpolation>,
     clipper: Clipper,
     prepared: Vec<PreparedTriangle>,
 }
 
 impl<'a> Assembler<'a> {
-    pub fn new(state: &'a RasterState, layout: &FragmentLayout) -> Assembler<'a> {
-        let [w, h] = state.framebuffer();
+    /// `depth_clip`: clip against `0 <= z <= w` (WebGPU's default; off with
+    /// `unclippedDepth`).
+    pub fn new(
+        state: &'a RasterState,
+        viewport: Viewport,
+        depth_clip: bool,
+        layout: &FragmentLayout,
+    ) -> Assembler<'a> {
         Assembler {
             state,
-            viewport: Viewport::covering(w, h),
+            transform: viewport.transform(),
+            viewport,
+            depth_clip,
             interpolation: layout.smooth.iter().map(|v| v.interpolation).collect(),
             clipper: Clipper::new(),
             prepared: Vec::new(),
         }
     }
 
-    /// The triangle made of vertices `first..first + 3`: pushes its fan
-    /// triangles that have coverage to `out`, counting in `report`.
+    fn options(&self) -> ClipOptions<'_> {
+        ClipOptions {
+            depth_clip: self.depth_clip,
+            interpolation: &self.interpolation,
+        }
+    }
+
+    /// The triangle of shaded vertices `v` (provoking first): pushes its
+    /// fan triangles that have coverage to `out`, counting in `report`.
     pub fn triangle(
         &mut self,
         vertices: &Vertices,
-        first: usize,
+        v: [usize; 3],
         out: &mut Vec<Primitive>,
         report: &mut DrawReport,
     ) {
-        let tri = [0, 1, 2].map(|i| ClipVertex {
-            position: vertices.positions[first + i],
-            varyings: vertices.smooth(first + i),
+        report.primitives += 1;
+        let tri = v.map(|i| ClipVertex {
+            position: vertices.positions[i],
+            varyings: vertices.smooth(i),
         });
         let options = ClipOptions {
-            depth_clip: true,
+            depth_clip: self.depth_clip,
             interpolation: &self.interpolation,
         };
         match self.clipper.clip_triangle(tri, &options) {
@@ -99,11 +125,120 @@ impl<'a> Assembler<'a> {
                 .collect();
             report.rasterized += 1;
             out.push(Primitive {
-                setup: p.setup,
+                edges: p.setup.edges.to_vec(),
+                bounds: p.setup.bounds,
+                front_facing: p.setup.front_facing,
                 interpolator: p.interpolator,
                 planes,
-                provoking: first,
+                provoking: v[0],
             });
         }
+    }
+
+    /// The line from shaded vertex `v[0]` to `v[1]` (one pixel wide).
+    pub fn line(
+        &mut self,
+        vertices: &Vertices,
+        v: [usize; 2],
+        out: &mut Vec<Primitive>,
+        report: &mut DrawReport,
+    ) {
+        report.primitives += 1;
+        let line = v.map(|i| ClipVertex {
+            position: vertices.positions[i],
+            varyings: vertices.smooth(i),
+        });
+        let options = self.options();
+        let outcome = self.clipper.clip_line(line, &options);
+        match outcome {
+            ClipOutcome::Unclipped => {}
+            ClipOutcome::Clipped => report.clipped += 1,
+            ClipOutcome::Rejected(_) => {
+                report.clip_rejected += 1;
+                return;
+            }
+        }
+        let ends = [0, 1].map(|i| {
+            self.transform
+                .to_window(self.clipper.position(i), self.clipper.origin(i))
+        });
+        let [Some(a), Some(b)] = ends else {
+            report.degenerate += 1;
+            return;
+        };
+        let setup = match setup_line([[a.x, a.y], [b.x, b.y]], 1.0, self.state) {
+            Ok(s) => s,
+            Err(_) => {
+                report.degenerate += 1;
+                return;
+            }
+        };
+        let interpolator = Interpolator::line(
+            [a, b],
+            self.state.pattern().pixel_offset(),
+            self.viewport.depth_range(),
+        );
+        let planes = self
+            .interpolation
+            .iter()
+            .enumerate()
+            .map(|(c, &kind)| {
+                let values = [self.clipper.varyings(0)[c], self.clipper.varyings(1)[c]];
+                interpolator.plane(&values, kind)
+            })
+            .collect();
+        report.rasterized += 1;
+        out.push(Primitive {
+            edges: setup.edges.to_vec(),
+            bounds: setup.bounds,
+            front_facing: true,
+            interpolator,
+            planes,
+            provoking: v[0],
+        });
+    }
+
+    /// The point at shaded vertex `v` (one pixel square, WebGPU's only size).
+    pub fn point(
+        &mut self,
+        vertices: &Vertices,
+        v: usize,
+        out: &mut Vec<Primitive>,
+        report: &mut DrawReport,
+    ) {
+        report.primitives += 1;
+        let position = vertices.positions[v];
+        if !clip_point(position, self.depth_clip) {
+            report.clip_rejected += 1;
+            return;
+        }
+        let origin = crate::raster::clipping::VertexOrigin::Original(0);
+        let Some(w) = self.transform.to_window(position, origin) else {
+            report.degenerate += 1;
+            return;
+        };
+        let setup = match setup_point([w.x, w.y], 1.0, self.state) {
+            Ok(s) => s,
+            Err(_) => {
+                report.degenerate += 1;
+                return;
+            }
+        };
+        let interpolator = Interpolator::point(w, self.viewport.depth_range());
+        let planes = self
+            .interpolation
+            .iter()
+            .enumerate()
+            .map(|(c, &kind)| interpolator.plane(&[vertices.smooth(v)[c]], kind))
+            .collect();
+        report.rasterized += 1;
+        out.push(Primitive {
+            edges: setup.edges.to_vec(),
+            bounds: setup.bounds,
+            front_facing: true,
+            interpolator,
+            planes,
+            provoking: v,
+        });
     }
 }

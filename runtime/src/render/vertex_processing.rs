@@ -1,17 +1,23 @@
-//! Vertex processing (WebGPU #vertex-processing): vertices `0..N` run in
-//! warps of `W` lanes, lane `l` of warp `k` being vertex `k * W + l`, with
-//! `@builtin(vertex_index)` set and `@builtin(instance_index)` 0 (one
-//! instance, no vertex buffers). What comes out per vertex: the clip-space
+//! Vertex processing (WebGPU #vertex-processing): every distinct vertex of
+//! a draw runs once per instance, in warps of `W` lanes, with its
+//! `@location` inputs fetched from the vertex buffers
+//! ([`super::input_assembly::VertexInput`]), `@builtin(vertex_index)` and
+//! `@builtin(instance_index)`. An indexed draw shades each index once per
+//! instance however often the index buffer repeats it (a post-transform
+//! vertex cache as large as the draw), so `vertices shaded` in `--stats`
+//! shows the reuse. What comes out per shaded vertex: the clip-space
 //! position and the varying components the fragment shader reads
 //! ([`FragmentLayout`]).
 
 use super::fragment_processing::FragmentLayout;
-use super::{slot, vertex_input_supported, DrawReport};
+use super::input_assembly::{VertexBufferBinding, VertexInput};
+use super::{slot, DrawReport};
 use crate::error::RuntimeError;
 use wgsim_vm::bytecode::{BuiltIn, IoBinding, Program};
 use wgsim_vm::exec::{ExecOptions, Memory, Status, Warp};
+use wgsim_vm::texture::TextureUnit;
 
-/// The vertex stage's outputs, vertex by vertex.
+/// The vertex stage's outputs, shaded vertex by shaded vertex.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Vertices {
     /// Clip-space `@builtin(position)`.
@@ -39,18 +45,27 @@ impl Vertices {
     }
 }
 
-/// Run `program` for vertices `0..count`.
-pub fn shade(
-    program: &Program,
-    layout: &FragmentLayout,
-    count: u32,
-    width: usize,
-    memories: &[Memory],
-    exec: &ExecOptions,
-    report: &mut DrawReport,
-) -> Result<Vertices, RuntimeError> {
+/// What the vertex stage of one draw runs with.
+pub struct VertexStage<'a> {
+    pub program: &'a Program,
+    pub input: &'a VertexInput,
+    pub buffers: &'a [VertexBufferBinding<'a>],
+    pub memories: &'a [Memory<'a>],
+    pub textures: &'a dyn TextureUnit,
+    pub exec: ExecOptions,
+    pub width: usize,
+}
+
+/// Check that the vertex program's inputs and outputs are ones the
+/// pipeline provides and needs.
+pub fn check_interface(program: &Program) -> Result<(), RuntimeError> {
     for input in &program.inputs {
-        if !vertex_input_supported(input.binding) {
+        let ok = matches!(
+            input.binding,
+            IoBinding::Location(_)
+                | IoBinding::BuiltIn(BuiltIn::VertexIndex | BuiltIn::InstanceIndex)
+        );
+        if !ok {
             return Err(RuntimeError::UnsupportedInput {
                 entry: program.entry.clone(),
                 name: input.name.clone(),
@@ -58,15 +73,32 @@ pub fn shade(
             });
         }
     }
-    let position = slot(&program.outputs, IoBinding::BuiltIn(BuiltIn::Position))
+    slot(&program.outputs, IoBinding::BuiltIn(BuiltIn::Position))
         .filter(|s| s.components == 4)
         .ok_or_else(|| RuntimeError::MissingOutput {
             file: program.debug.file.clone(),
             entry: program.entry.clone(),
             what: "a @builtin(position) vec4<f32> output".into(),
-        })?
+        })?;
+    Ok(())
+}
+
+/// Shade `indices` (vertex indices, each once) for every instance of
+/// `instances`: shaded vertex `k * indices.len() + i` is index `i` of
+/// instance `instances.start + k`.
+pub fn shade(
+    stage: &VertexStage,
+    layout: &FragmentLayout,
+    indices: &[u32],
+    instances: std::ops::Range<u32>,
+    report: &mut DrawReport,
+) -> Result<Vertices, RuntimeError> {
+    let program = stage.program;
+    check_interface(program)?;
+    let position = slot(&program.outputs, IoBinding::BuiltIn(BuiltIn::Position))
+        .expect("checked")
         .first;
-    let n = count as usize;
+    let n = indices.len() * instances.len();
     let mut out = Vertices {
         positions: Vec::with_capacity(n),
         smooth: Vec::with_capacity(n * layout.smooth.len()),
@@ -77,35 +109,46 @@ pub fn shade(
     if n == 0 {
         return Ok(out);
     }
-    let mut warp =
-        Warp::new(program, width).map_err(|e| RuntimeError::from_trap(program, e, None))?;
-    for base in (0..n).step_by(width) {
-        let lanes = width.min(n - base);
-        warp.start(if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 });
-        for input in &program.inputs {
-            let reg = warp.reg_mut(input.first);
-            for (lane, r) in reg.iter_mut().enumerate() {
-                // Lanes past the end repeat the last vertex (inactive).
-                *r = match input.binding {
-                    IoBinding::BuiltIn(BuiltIn::VertexIndex) => (base + lane.min(lanes - 1)) as u32,
-                    _ => 0, // InstanceIndex: one instance
-                };
+    let width = stage.width;
+    let trap = |e| RuntimeError::from_trap(program, e, None);
+    let mut warp = Warp::new(program, width).map_err(trap)?;
+    let builtin = |b| slot(&program.inputs, IoBinding::BuiltIn(b)).map(|s| s.first);
+    let (vertex_index, instance_index) = (
+        builtin(BuiltIn::VertexIndex),
+        builtin(BuiltIn::InstanceIndex),
+    );
+    for instance in instances {
+        for chunk in indices.chunks(width) {
+            let lanes = chunk.len();
+            warp.start(if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 });
+            for (lane, &index) in chunk.iter().enumerate() {
+                if let Some(r) = vertex_index {
+                    warp.reg_mut(r)[lane] = index;
+                }
+                if let Some(r) = instance_index {
+                    warp.reg_mut(r)[lane] = instance;
+                }
+                stage
+                    .input
+                    .fetch(stage.buffers, index, instance, &mut |reg, bits| {
+                        warp.reg_mut(reg)[lane] = bits
+                    })?;
             }
-        }
-        while warp
-            .run(program, memories, exec)
-            .map_err(|e| RuntimeError::from_trap(program, e, None))?
-            != Status::Done
-        {}
-        for lane in 0..lanes {
-            let p = [0, 1, 2, 3].map(|c| f32::from_bits(warp.reg(position.offset(c))[lane]));
-            out.positions.push(p);
-            for v in &layout.smooth {
-                out.smooth
-                    .push(f32::from_bits(warp.reg(v.vertex_reg)[lane]));
-            }
-            for v in &layout.flat {
-                out.flat.push(warp.reg(v.vertex_reg)[lane]);
+            while warp
+                .run_with(program, stage.memories, stage.textures, &stage.exec)
+                .map_err(trap)?
+                != Status::Done
+            {}
+            for lane in 0..lanes {
+                let p = [0, 1, 2, 3].map(|c| f32::from_bits(warp.reg(position.offset(c))[lane]));
+                out.positions.push(p);
+                for v in &layout.smooth {
+                    out.smooth
+                        .push(f32::from_bits(warp.reg(v.vertex_reg)[lane]));
+                }
+                for v in &layout.flat {
+                    out.flat.push(warp.reg(v.vertex_reg)[lane]);
+                }
             }
         }
     }

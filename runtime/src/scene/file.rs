@@ -40,7 +40,7 @@
 //! bind = { "0:0" = "object" }
 //! ```
 
-use super::transform::Camera;
+use super::transform::{Camera, Transform};
 use super::uniform::Field;
 use serde::Deserialize;
 use std::collections::BTreeMap;
@@ -62,6 +62,9 @@ pub struct SceneFile {
     pub size: Option<[u32; 2]>,
     #[serde(default)]
     pub cameras: BTreeMap<String, Camera>,
+    /// Named model transforms (lists of steps) that buffers refer to.
+    #[serde(default)]
+    pub transforms: BTreeMap<String, Vec<Transform>>,
     #[serde(default)]
     pub meshes: BTreeMap<String, MeshDesc>,
     #[serde(default)]

@@ -5,3 +5,6 @@
 pub mod file;
 pub mod transform;
 pub mod uniform;
+pub mod run;
+
+pub use run::{Scene, SceneOptions, SceneOutput, TargetImage};

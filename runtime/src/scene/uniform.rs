@@ -53,26 +53,46 @@ pub enum Matrix {
     /// Written out: four columns (a `mat3` uses the upper-left 3x3).
     Columns([[f32; 4]; 4]),
     /// A model transform.
-    Model(Vec<Transform>),
+    Model(ModelRef),
     /// The normal matrix (inverse transpose) of a model transform.
-    Normal(Vec<Transform>),
+    Normal(ModelRef),
     /// A camera's world-to-view matrix.
     View(String),
     /// A camera's view-to-clip matrix.
     Projection(String),
     /// A camera's world-to-clip matrix.
     ViewProjection(String),
+    /// The inverse of a camera's world-to-clip matrix (clip to world, for
+    /// sky boxes and screen-space reconstruction).
+    InverseViewProjection(String),
     /// `projection * view * model`.
     Mvp {
         camera: String,
         #[serde(default)]
-        model: Vec<Transform>,
+        model: ModelRef,
     },
+}
+
+/// A model transform: steps written out, or the name of one of the
+/// scene's `[transforms]`.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum ModelRef {
+    Named(String),
+    Steps(Vec<Transform>),
+}
+
+impl Default for ModelRef {
+    fn default() -> Self {
+        ModelRef::Steps(Vec::new())
+    }
 }
 
 /// What a buffer's fields can refer to.
 pub struct Context<'a> {
     pub cameras: &'a BTreeMap<String, Camera>,
+    /// Named model transforms.
+    pub transforms: &'a BTreeMap<String, Vec<Transform>>,
     /// Width over height of the output, for cameras without their own.
     pub aspect: f32,
 }
@@ -85,14 +105,27 @@ impl Context<'_> {
         })
     }
 
+    fn model(&self, m: &ModelRef) -> Result<Mat4, String> {
+        match m {
+            ModelRef::Steps(steps) => model_matrix(steps),
+            ModelRef::Named(name) => {
+                let steps = self.transforms.get(name).ok_or_else(|| {
+                    let known: Vec<&str> = self.transforms.keys().map(|k| k.as_str()).collect();
+                    format!("no transform named `{name}` (transforms: {known:?})")
+                })?;
+                model_matrix(steps)
+            }
+        }
+    }
+
     fn matrix(&self, m: &Matrix) -> Result<Mat4, String> {
         let named = |name: &str, what: &str, r: Result<Mat4, String>| {
             r.map_err(|e| format!("camera `{name}` ({what}): {e}"))
         };
         match m {
             Matrix::Columns(c) => Ok(Mat4::from_cols_array_2d(c)),
-            Matrix::Model(steps) => model_matrix(steps),
-            Matrix::Normal(steps) => normal_matrix(model_matrix(steps)?),
+            Matrix::Model(m) => self.model(m),
+            Matrix::Normal(m) => normal_matrix(self.model(m)?),
             Matrix::View(c) => named(c, "view", self.camera(c)?.view()),
             Matrix::Projection(c) => named(c, "projection", self.camera(c)?.projection(self.aspect)),
             Matrix::ViewProjection(c) => named(
@@ -100,13 +133,20 @@ impl Context<'_> {
                 "view-projection",
                 self.camera(c)?.view_projection(self.aspect),
             ),
+            Matrix::InverseViewProjection(c) => {
+                let vp = named(c, "view-projection", self.camera(c)?.view_projection(self.aspect))?;
+                if vp.determinant().abs() < 1e-30 {
+                    return Err(format!("camera `{c}`: its view-projection has no inverse"));
+                }
+                Ok(vp.inverse())
+            }
             Matrix::Mvp { camera, model } => {
                 let vp = named(
                     camera,
                     "view-projection",
                     self.camera(camera)?.view_projection(self.aspect),
                 )?;
-                Ok(vp * model_matrix(model)?)
+                Ok(vp * self.model(model)?)
             }
         }
     }
@@ -209,7 +249,8 @@ mod tests {
     #[test]
     fn layout_follows_wgsl_alignment() {
         let (cams, aspect) = ctx();
-        let c = Context { cameras: &cams, aspect };
+        let t = BTreeMap::new();
+        let c = Context { cameras: &cams, transforms: &t, aspect };
         // struct { a: f32, b: vec3<f32>, c: f32, d: vec2<f32>, e: mat3x3<f32> }
         // offsets 0, 16, 28, 32, 48; size 96 (align 16).
         let bytes = pack(
@@ -251,12 +292,13 @@ mod tests {
     #[test]
     fn matrices_come_from_cameras_and_transforms() {
         let (cams, aspect) = ctx();
-        let c = Context { cameras: &cams, aspect };
+        let t = BTreeMap::new();
+        let c = Context { cameras: &cams, transforms: &t, aspect };
         let vp = cams["main"].view_projection(aspect).unwrap();
         let bytes = pack(
             &[Field::Mat4(Matrix::Mvp {
                 camera: "main".into(),
-                model: vec![Transform::Translate([0.0, 1.0, 0.0])],
+                model: ModelRef::Steps(vec![Transform::Translate([0.0, 1.0, 0.0])]),
             })],
             &c,
         )

@@ -37,6 +37,7 @@
 //! `w` the interpolated `1 / w_clip`.
 
 pub mod fragment_processing;
+pub mod input_assembly;
 pub mod output_merging;
 pub mod primitive_assembly;
 pub mod rasterization;

@@ -6,5 +6,6 @@ pub mod error;
 pub mod filetest;
 pub mod raster;
 pub mod render;
+pub mod scene;
 
 pub use error::RuntimeError;

@@ -1,0 +1,3 @@
+//! Scenes: what a render draws, beyond shaders (meshes today).
+
+pub mod mesh;

@@ -36,7 +36,9 @@
 //! pixel centre (`x + 0.5, y + 0.5`), `z` the interpolated window depth,
 //! `w` the interpolated `1 / w_clip`.
 
+pub mod attachment;
 pub mod fragment_processing;
+pub mod merge;
 pub mod output_merging;
 pub mod primitive_assembly;
 pub mod rasterization;

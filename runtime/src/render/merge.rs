@@ -1,0 +1,1 @@
+//! Output merging (WebGPU "Output Merging"): depth/stencil tests and blending.

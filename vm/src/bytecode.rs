@@ -65,8 +65,14 @@
 //!   range fits;
 //! - every jump target is `<= code.len()`;
 //! - every memory operand names an entry of [`Program::memories`];
+//! - every [`Op::Image`] names an entry of [`Program::image_ops`] whose
+//!   texture and sampler are declared, whose coordinates match the
+//!   texture's dimension and whose operands lie inside the op's window;
+//! - derivatives and implicit-LOD sampling appear only in programs with
+//!   [`Program::uses_derivatives`];
 //! - the code ends with [`Op::End`] and constructs are well nested.
 
+use crate::texture::{SamplerSlot, TextureSlot};
 use std::fmt;
 
 /// A scalar virtual register (one 32-bit value per lane).
@@ -238,6 +244,215 @@ pub enum AtomicOp {
     /// Unsigned maximum.
     UMax,
     Exchange,
+}
+
+/// The window axis of an [`Op::Deriv`].
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum DerivAxis {
+    /// Along window x (`dpdx`).
+    X,
+    /// Along window y (`dpdy`).
+    Y,
+}
+
+/// How a [`ImageOp::Sample`] chooses its level of detail.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum SampleLod {
+    /// `textureSample`, `textureSampleBias`, `textureSampleCompare`: the VM
+    /// computes the coordinate gradients from the quad (coarse differences,
+    /// as [`Op::Deriv`]) and the texture unit adds `bias` (f32) to the level.
+    Implicit { bias: Option<Reg> },
+    /// `textureSampleLevel`, `textureSampleCompareLevel` (level 0) and
+    /// `textureSampleBaseClampToEdge` (level 0): an explicit f32 level
+    /// (the compiler converts integer levels of depth textures).
+    Level(Reg),
+    /// `textureSampleGrad`: the shader's gradients, `coords` registers each
+    /// from `ddx` and `ddy`.
+    Gradient { ddx: Reg, ddy: Reg },
+}
+
+/// A texture query ([`ImageOp::Query`]).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum ImageQuery {
+    /// `textureDimensions(t)` (`level` `None`: level 0) or
+    /// `textureDimensions(t, level)` (a `u32`/`i32` per lane).
+    Size { level: Option<Reg> },
+    /// `textureNumLevels`.
+    NumLevels,
+    /// `textureNumLayers`.
+    NumLayers,
+    /// `textureNumSamples`.
+    NumSamples,
+}
+
+/// The operands of one [`Op::Image`]. Register operands with more than one
+/// component (`coords`, `value`, results) are consecutive registers.
+///
+/// Every form runs over the exec mask (active and helper lanes), except
+/// `Store`, which skips helper lanes; results of lanes outside the mask
+/// are left as they were.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum ImageOp {
+    /// `textureSample*`: `dst..dst + results` (4, or 1 for depth textures)
+    /// = the texture unit's filtered texel of `textures[texture]` with
+    /// `samplers[sampler]` at `coords..coords + ncoords` (f32).
+    Sample {
+        texture: u32,
+        sampler: u32,
+        dst: Reg,
+        results: u32,
+        coords: Reg,
+        ncoords: u32,
+        /// The layer of an arrayed texture (`i32` or `u32` per `array_index_signed`).
+        array_index: Option<Reg>,
+        array_index_signed: bool,
+        /// The reference of `textureSampleCompare*` (f32).
+        depth_ref: Option<Reg>,
+        lod: SampleLod,
+        /// The constant texel offset (zeros if none).
+        offset: [i32; 3],
+    },
+    /// `textureLoad`: `dst..dst + results` = the texel at integer
+    /// `coords..coords + ncoords`.
+    Load {
+        texture: u32,
+        dst: Reg,
+        results: u32,
+        coords: Reg,
+        ncoords: u32,
+        coords_signed: bool,
+        array_index: Option<Reg>,
+        /// Mip level (sampled and depth textures that are not multisampled).
+        level: Option<Reg>,
+        /// Sample index (multisampled textures).
+        sample: Option<Reg>,
+    },
+    /// `textureStore`: write `value..value + 4` at `coords` for active lanes
+    /// that are not helpers, in lane order.
+    Store {
+        texture: u32,
+        coords: Reg,
+        ncoords: u32,
+        coords_signed: bool,
+        array_index: Option<Reg>,
+        value: Reg,
+    },
+    /// `textureDimensions`, `textureNum*`: `dst..dst + results` (`u32`).
+    Query {
+        texture: u32,
+        dst: Reg,
+        results: u32,
+        query: ImageQuery,
+    },
+}
+
+impl ImageOp {
+    /// Registers this image op reads and writes, as `(first, count)` ranges.
+    pub fn reg_ranges(&self) -> Vec<(Reg, u32)> {
+        let one = |r: &Option<Reg>| r.map(|r| (r, 1u32));
+        match *self {
+            ImageOp::Sample {
+                dst,
+                results,
+                coords,
+                ncoords,
+                array_index,
+                depth_ref,
+                lod,
+                ..
+            } => {
+                let mut v = vec![(dst, results), (coords, ncoords)];
+                v.extend(one(&array_index));
+                v.extend(one(&depth_ref));
+                match lod {
+                    SampleLod::Implicit { bias } => v.extend(one(&bias)),
+                    SampleLod::Level(r) => v.push((r, 1)),
+                    SampleLod::Gradient { ddx, ddy } => {
+                        v.push((ddx, ncoords));
+                        v.push((ddy, ncoords));
+                    }
+                }
+                v
+            }
+            ImageOp::Load {
+                dst,
+                results,
+                coords,
+                ncoords,
+                array_index,
+                level,
+                sample,
+                ..
+            } => {
+                let mut v = vec![(dst, results), (coords, ncoords)];
+                v.extend(one(&array_index));
+                v.extend(one(&level));
+                v.extend(one(&sample));
+                v
+            }
+            ImageOp::Store {
+                coords,
+                ncoords,
+                array_index,
+                value,
+                ..
+            } => {
+                let mut v = vec![(coords, ncoords), (value, 4)];
+                v.extend(one(&array_index));
+                v
+            }
+            ImageOp::Query {
+                dst,
+                results,
+                query,
+                ..
+            } => {
+                let mut v = vec![(dst, results)];
+                if let ImageQuery::Size { level: Some(l) } = query {
+                    v.push((l, 1));
+                }
+                v
+            }
+        }
+    }
+
+    /// The smallest register window `(first, count)` covering
+    /// [`ImageOp::reg_ranges`] (the `regs`/`nregs` of its [`Op::Image`]).
+    pub fn reg_window(&self) -> (Reg, u32) {
+        let ranges: Vec<_> = self
+            .reg_ranges()
+            .into_iter()
+            .filter(|&(_, n)| n > 0)
+            .collect();
+        let lo = ranges.iter().map(|&(r, _)| r.0).min().unwrap_or(0);
+        let hi = ranges
+            .iter()
+            .map(|&(r, n)| r.0.saturating_add(n))
+            .max()
+            .unwrap_or(0);
+        (Reg(lo), hi.saturating_sub(lo))
+    }
+
+    /// The texture this image op uses (an index into [`Program::textures`]).
+    pub fn texture(&self) -> u32 {
+        match *self {
+            ImageOp::Sample { texture, .. }
+            | ImageOp::Load { texture, .. }
+            | ImageOp::Store { texture, .. }
+            | ImageOp::Query { texture, .. } => texture,
+        }
+    }
+
+    /// Whether it samples with an implicit level of detail (needs quads).
+    pub fn implicit_lod(&self) -> bool {
+        matches!(
+            self,
+            ImageOp::Sample {
+                lod: SampleLod::Implicit { .. },
+                ..
+            }
+        )
+    }
 }
 
 /// What a [`Op::Barrier`] orders. Every kind also synchronises all warps of
@@ -421,6 +636,42 @@ pub enum Op {
     /// with the same `f`; the `*Clamp` variants unpack like their plain forms).
     Unpack { f: Pack, dst: Reg, src: Reg },
 
+    // ---- quad operations (fragment warps) -----------------------------------
+    /// Screen-space derivative of `a` (WGSL's derivative built-ins).
+    ///
+    /// A fragment warp holds 2x2 quads: lanes `4q, 4q+1, 4q+2, 4q+3` are quad
+    /// `q`'s top-left (TL), top-right (TR), bottom-left (BL) and
+    /// bottom-right (BR) pixels. With `v = a` over the four lanes of the quad
+    /// of lane `l`:
+    ///
+    /// - `X`, fine: `dst[l] = v[TR] - v[TL]` for the top row,
+    ///   `v[BR] - v[BL]` for the bottom row;
+    /// - `Y`, fine: `dst[l] = v[BL] - v[TL]` for the left column,
+    ///   `v[BR] - v[TR]` for the right column;
+    /// - `X`, coarse: `dst[l] = v[TR] - v[TL]` for all four lanes;
+    /// - `Y`, coarse: `dst[l] = v[BL] - v[TL]` for all four lanes.
+    ///
+    /// Plain `dpdx`/`dpdy` are coarse in wgsim (WGSL leaves the choice to
+    /// the implementation; lavapipe also computes one difference per quad).
+    /// `fwidth*` is lowered to `|dpdx*| + |dpdy*|` of the same variant. The
+    /// op reads all four lanes of every quad, whatever the exec mask, so
+    /// helper lanes must hold real values; it needs a warp width of at
+    /// least 4 (only in programs with [`Program::uses_derivatives`]).
+    Deriv {
+        axis: DerivAxis,
+        fine: bool,
+        dst: Reg,
+        a: Reg,
+    },
+
+    // ---- textures -----------------------------------------------------------
+    /// A texture instruction, [`Program::image_ops`]`[index]` (sample, load,
+    /// store or query; its operands are there to keep `Op` small).
+    /// `regs..regs + nregs` covers every register the image op reads or
+    /// writes, so analyses that only look at `Op`s ([`Op::reg_ranges`]) stay
+    /// conservative; [`ImageOp::reg_ranges`] gives the exact operands.
+    Image { index: u32, regs: Reg, nregs: u32 },
+
     // ---- memory ------------------------------------------------------------
     /// `dst[l] = load32(mem, addr[l] + offset)`; `0` when out of bounds.
     Load {
@@ -518,9 +769,12 @@ pub enum Op {
     /// lanes are removed from `exec` and every frame above the `Call` frame.
     /// Return values are moved (masked) into the result registers first.
     Return { skip: Pc },
-    /// `discard`: active lanes are removed from `exec` and every frame, and
-    /// marked discarded (a fragment's lane stays a helper). If `exec`
-    /// becomes empty jump to `skip`.
+    /// `discard`: the active lanes are marked discarded. In a program
+    /// without derivatives ([`Program::uses_derivatives`] false) they are
+    /// removed from `exec` and every frame, and if `exec` becomes empty jump
+    /// to `skip`. In a program with derivatives WGSL demotes them to helper
+    /// invocations instead: they stay in `exec` (so the derivatives of their
+    /// quad neighbours stay defined) but never write memory again.
     Kill { skip: Pc },
     /// Start of an inlined call of [`Program::functions`]`[func]`:
     /// push `Call { parent: exec, func }`.
@@ -702,6 +956,16 @@ pub struct Program {
     pub inputs: Vec<IoSlot>,
     pub outputs: Vec<IoSlot>,
     pub memories: Vec<MemorySlot>,
+    /// Texture bindings the program uses (sorted by group and binding).
+    pub textures: Vec<TextureSlot>,
+    /// Sampler bindings the program uses (sorted by group and binding).
+    pub samplers: Vec<SamplerSlot>,
+    /// Operands of the [`Op::Image`] instructions.
+    pub image_ops: Vec<ImageOp>,
+    /// The program computes derivatives ([`Op::Deriv`], or implicit-LOD
+    /// sampling): it must run on 2x2 quads, with helper lanes, in warps of
+    /// at least 4 lanes, and `discard` demotes lanes to helpers.
+    pub uses_derivatives: bool,
     /// Functions by call id ([`Op::CallBegin`]); `functions[0]` is the entry point.
     pub functions: Vec<FunctionInfo>,
     pub debug: DebugInfo,
@@ -824,6 +1088,8 @@ impl Op {
             } => {
                 vec![one(dst), one(e), one(newbits), one(offset), one(count)]
             }
+            Deriv { dst, a, .. } => vec![one(dst), one(a)],
+            Image { regs, nregs, .. } => vec![(*regs, *nregs)],
             Pack { f, dst, src } => vec![one(dst), (*src, f.components())],
             Unpack { f, dst, src } => vec![(*dst, f.components()), one(src)],
             Load { dst, addr, .. } => vec![one(dst), one(addr)],
@@ -888,7 +1154,99 @@ impl Op {
     }
 }
 
+// `Op` is copied on every dispatch: the texture instructions keep their
+// operands in `Program::image_ops` so that it stays this small.
+const _: () = assert!(std::mem::size_of::<Op>() <= 24);
+
 impl Program {
+    /// The registers instruction `op` of this program reads and writes,
+    /// exactly: like [`Op::reg_ranges`], with the operands of an
+    /// [`Op::Image`] taken from its [`ImageOp`] instead of its window.
+    pub fn op_reg_ranges(&self, op: &Op) -> Vec<(Reg, u32)> {
+        match *op {
+            Op::Image { index, .. } => match self.image_ops.get(index as usize) {
+                Some(image) => image.reg_ranges(),
+                None => op.reg_ranges(),
+            },
+            _ => op.reg_ranges(),
+        }
+    }
+
+    /// The texture, sampler and result-count rules of one image op.
+    fn verify_image_op(&self, image: &ImageOp) -> Result<(), String> {
+        use crate::texture::ImageClass;
+        let texture = image.texture();
+        let slot = self
+            .textures
+            .get(texture as usize)
+            .ok_or_else(|| format!("texture {texture} not declared"))?;
+        let coords = |n: u32| {
+            if n == slot.dim.coords() {
+                Ok(())
+            } else {
+                Err(format!(
+                    "{n} coordinates for a {:?} texture (`{}`)",
+                    slot.dim, slot.name
+                ))
+            }
+        };
+        match *image {
+            ImageOp::Sample {
+                sampler,
+                results,
+                ncoords,
+                array_index,
+                ..
+            } => {
+                if sampler as usize >= self.samplers.len() {
+                    return Err(format!("sampler {sampler} not declared"));
+                }
+                let want = if matches!(slot.class, ImageClass::Depth { .. }) {
+                    1
+                } else {
+                    4
+                };
+                if results != want {
+                    return Err(format!("sample with {results} results, expected {want}"));
+                }
+                coords(ncoords)?;
+                if array_index.is_some() != slot.arrayed {
+                    return Err(format!("array index mismatch for `{}`", slot.name));
+                }
+            }
+            ImageOp::Load {
+                results,
+                ncoords,
+                array_index,
+                ..
+            } => {
+                if !(results == 1 || results == 4) {
+                    return Err(format!("load with {results} results"));
+                }
+                coords(ncoords)?;
+                if array_index.is_some() != slot.arrayed {
+                    return Err(format!("array index mismatch for `{}`", slot.name));
+                }
+            }
+            ImageOp::Store {
+                ncoords,
+                array_index,
+                ..
+            } => {
+                coords(ncoords)?;
+                if array_index.is_some() != slot.arrayed {
+                    return Err(format!("array index mismatch for `{}`", slot.name));
+                }
+            }
+            ImageOp::Query { results, .. } => {
+                if !(1..=3).contains(&results) {
+                    return Err(format!("query with {results} results"));
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Check the structural invariants listed in the module documentation.
     pub fn verify(&self) -> Result<(), VerifyError> {
         let err = |pc: usize, message: String| VerifyError {
@@ -926,6 +1284,38 @@ impl Program {
         for (pc, op) in self.code.iter().enumerate() {
             for range in op.reg_ranges() {
                 check_reg(pc, range)?;
+            }
+            match *op {
+                Op::Image { index, regs, nregs } => {
+                    let image = self
+                        .image_ops
+                        .get(index as usize)
+                        .ok_or_else(|| err(pc, format!("image op {index} not declared")))?;
+                    self.verify_image_op(image)
+                        .map_err(|message| err(pc, message))?;
+                    for (r, count) in image.reg_ranges() {
+                        check_reg(pc, (r, count))?;
+                        if count > 0 && (r.0 < regs.0 || r.0 + count > regs.0 + nregs) {
+                            return Err(err(
+                                pc,
+                                format!("image op operand {r} (+{count}) outside its window"),
+                            ));
+                        }
+                    }
+                    if image.implicit_lod() && !self.uses_derivatives {
+                        return Err(err(
+                            pc,
+                            "implicit-LOD sampling in a program without uses_derivatives".into(),
+                        ));
+                    }
+                }
+                Op::Deriv { .. } if !self.uses_derivatives => {
+                    return Err(err(
+                        pc,
+                        "derivative in a program without uses_derivatives".into(),
+                    ));
+                }
+                _ => {}
             }
             if let Some(t) = op.targets() {
                 if t as usize > self.code.len() {

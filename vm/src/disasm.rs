@@ -1,7 +1,10 @@
 //! Text form of the bytecode: one instruction per line, each source line of
 //! WGSL printed above the instructions it produced.
 
-use crate::bytecode::{MemoryKind, Op, Program, ScalarKind};
+use crate::bytecode::{
+    DerivAxis, ImageOp, ImageQuery, MemoryKind, Op, Program, SampleLod, ScalarKind,
+};
+use crate::texture::ImageClass;
 use std::fmt::{self, Write};
 
 impl fmt::Display for Op {
@@ -154,6 +157,15 @@ impl fmt::Display for Op {
                 "atomic.cmpxchg {dst}..+2, {mem}[{addr} + {offset}], {cmp}, {value}"
             ),
             Barrier { kind } => write!(f, "barrier.{}", lower(&kind)),
+            Deriv { axis, fine, dst, a } => {
+                let axis = match axis {
+                    DerivAxis::X => "x",
+                    DerivAxis::Y => "y",
+                };
+                let variant = if fine { "fine" } else { "coarse" };
+                write!(f, "deriv.{axis}.{variant} {dst}, {a}")
+            }
+            Image { index, regs, nregs } => write!(f, "image #{index} ({regs}..+{nregs})"),
             If { cond, else_pc } => write!(f, "if {cond} else @{else_pc}"),
             Else { end_pc } => write!(f, "else end @{end_pc}"),
             EndIf => write!(f, "end_if"),
@@ -209,6 +221,100 @@ fn kind_name(kind: ScalarKind) -> &'static str {
     }
 }
 
+impl fmt::Display for ImageOp {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let opt = |name: &str, r: Option<crate::bytecode::Reg>| match r {
+            Some(r) => format!(", {name} {r}"),
+            None => String::new(),
+        };
+        match *self {
+            ImageOp::Sample {
+                texture,
+                sampler,
+                dst,
+                results,
+                coords,
+                ncoords,
+                array_index,
+                array_index_signed,
+                depth_ref,
+                lod,
+                offset,
+            } => {
+                write!(
+                    f,
+                    "sample {dst}..+{results}, t{texture}, s{sampler}, {coords}..+{ncoords}"
+                )?;
+                let sign = if array_index_signed { "i32" } else { "u32" };
+                if let Some(r) = array_index {
+                    write!(f, ", layer {r} ({sign})")?;
+                }
+                write!(f, "{}", opt("ref", depth_ref))?;
+                match lod {
+                    SampleLod::Implicit { bias } => write!(f, ", implicit{}", opt("bias", bias))?,
+                    SampleLod::Level(r) => write!(f, ", level {r}")?,
+                    SampleLod::Gradient { ddx, ddy } => {
+                        write!(f, ", grad {ddx}..+{ncoords} {ddy}..+{ncoords}")?
+                    }
+                }
+                if offset != [0; 3] {
+                    write!(f, ", offset {offset:?}")?;
+                }
+                Ok(())
+            }
+            ImageOp::Load {
+                texture,
+                dst,
+                results,
+                coords,
+                ncoords,
+                coords_signed,
+                array_index,
+                level,
+                sample,
+            } => {
+                let sign = if coords_signed { "i32" } else { "u32" };
+                write!(
+                    f,
+                    "load {dst}..+{results}, t{texture}, {coords}..+{ncoords} ({sign}){}{}{}",
+                    opt("layer", array_index),
+                    opt("level", level),
+                    opt("sample", sample)
+                )
+            }
+            ImageOp::Store {
+                texture,
+                coords,
+                ncoords,
+                coords_signed,
+                array_index,
+                value,
+            } => {
+                let sign = if coords_signed { "i32" } else { "u32" };
+                write!(
+                    f,
+                    "store t{texture}, {coords}..+{ncoords} ({sign}){}, {value}..+4",
+                    opt("layer", array_index)
+                )
+            }
+            ImageOp::Query {
+                texture,
+                dst,
+                results,
+                query,
+            } => {
+                let q = match query {
+                    ImageQuery::Size { level } => format!("size{}", opt("level", level)),
+                    ImageQuery::NumLevels => "num_levels".into(),
+                    ImageQuery::NumLayers => "num_layers".into(),
+                    ImageQuery::NumSamples => "num_samples".into(),
+                };
+                write!(f, "query.{q} {dst}..+{results}, t{texture}")
+            }
+        }
+    }
+}
+
 /// Print `program` as text. With `source`, each WGSL line is printed (as a
 /// `;` comment) above the first instruction it produced.
 pub fn disassemble(program: &Program, source: Option<&str>) -> String {
@@ -242,6 +348,52 @@ pub fn disassemble(program: &Program, source: Option<&str>) -> String {
             out,
             "; m{i}: {binding}var<{kind}> {}: {} ({} bytes{stride})",
             m.name, m.type_name, m.min_size
+        );
+    }
+    for (i, t) in program.textures.iter().enumerate() {
+        let (g, b) = t.binding;
+        let class = match t.class {
+            ImageClass::Sampled { kind, multisampled } => {
+                let ms = if multisampled { ", multisampled" } else { "" };
+                format!("sampled {}{ms}", kind_name(kind))
+            }
+            ImageClass::Depth { multisampled } => {
+                let ms = if multisampled { ", multisampled" } else { "" };
+                format!("depth{ms}")
+            }
+            ImageClass::Storage {
+                format,
+                read,
+                write,
+            } => {
+                let access = match (read, write) {
+                    (true, true) => "read_write",
+                    (true, false) => "read",
+                    _ => "write",
+                };
+                format!("storage {format:?}, {access}")
+            }
+        };
+        let arrayed = if t.arrayed { " array" } else { "" };
+        let _ = writeln!(
+            out,
+            "; t{i}: @group({g}) @binding({b}) {}: {} ({:?}{arrayed}, {class})",
+            t.name, t.type_name, t.dim
+        );
+    }
+    for (i, s) in program.samplers.iter().enumerate() {
+        let (g, b) = s.binding;
+        let kind = if s.comparison {
+            "sampler_comparison"
+        } else {
+            "sampler"
+        };
+        let _ = writeln!(out, "; s{i}: @group({g}) @binding({b}) {}: {kind}", s.name);
+    }
+    if program.uses_derivatives {
+        let _ = writeln!(
+            out,
+            "; uses derivatives: runs in 2x2 quads with helper lanes"
         );
     }
     for (dir, slots) in [("in", &program.inputs), ("out", &program.outputs)] {
@@ -279,7 +431,19 @@ pub fn disassemble(program: &Program, source: Option<&str>) -> String {
                 }
             }
         }
-        let _ = writeln!(out, "{pc:>5}  {op}");
+        match *op {
+            Op::Image { index, .. } => match program.image_ops.get(index as usize) {
+                Some(image) => {
+                    let _ = writeln!(out, "{pc:>5}  image.{image}");
+                }
+                None => {
+                    let _ = writeln!(out, "{pc:>5}  {op}");
+                }
+            },
+            _ => {
+                let _ = writeln!(out, "{pc:>5}  {op}");
+            }
+        }
     }
     out
 }

@@ -21,9 +21,13 @@
 //! ```
 
 use crate::bytecode::{
-    AtomicOp, Bits1, Frame, Math1, Math2, Mem, Op, Pack, Pc, Program, Reg, VerifyError,
+    AtomicOp, Bits1, DerivAxis, Frame, ImageOp, ImageQuery, Math1, Math2, Mem, Op, Pack, Pc,
+    Program, Reg, SampleLod, VerifyError,
 };
 use crate::math;
+use crate::texture::{
+    LoadRequest, Lod, NoTextures, Query, SampleRequest, StoreRequest, TextureError, TextureUnit,
+};
 use std::fmt;
 use std::sync::atomic::{AtomicU32, Ordering};
 
@@ -73,6 +77,11 @@ pub enum TrapKind {
     InvalidProgram(VerifyError),
     /// A memory operand has no memory bound.
     MissingMemory(Mem),
+    /// The texture unit refused an image instruction.
+    Texture(TextureError),
+    /// A program with [`Program::uses_derivatives`] needs warps of 2x2
+    /// quads, so at least 4 lanes.
+    WarpTooNarrow { width: usize },
 }
 
 /// A run-time error, with where it happened.
@@ -93,6 +102,11 @@ impl fmt::Display for Trap {
             }
             TrapKind::InvalidProgram(e) => write!(f, "{e}"),
             TrapKind::MissingMemory(m) => write!(f, "memory {m} is not bound"),
+            TrapKind::Texture(e) => write!(f, "texture unit error: {}", e.0),
+            TrapKind::WarpTooNarrow { width } => write!(
+                f,
+                "the program uses derivatives, which need 2x2 quads: a warp of at least 4 lanes, not {width}"
+            ),
         }
     }
 }
@@ -177,13 +191,22 @@ pub struct Warp {
 
 impl Warp {
     /// A warp of `width` lanes for `program` (which must pass
-    /// [`Program::verify`]). Constant registers are loaded once here.
+    /// [`Program::verify`]). Constant registers are loaded once here. A
+    /// program with [`Program::uses_derivatives`] needs `width >= 4`
+    /// ([`TrapKind::WarpTooNarrow`]).
     pub fn new(program: &Program, width: usize) -> Result<Warp, Trap> {
         program.verify().map_err(|e| Trap {
             pc: e.pc,
             kind: TrapKind::InvalidProgram(e),
             lane: None,
         })?;
+        if program.uses_derivatives && width < 4 {
+            return Err(Trap {
+                pc: 0,
+                kind: TrapKind::WarpTooNarrow { width },
+                lane: None,
+            });
+        }
         let inner: Box<dyn WarpExec> = match width {
             1 => Box::new(Lanes::<1>::new(program)),
             2 => Box::new(Lanes::<2>::new(program)),
@@ -215,7 +238,15 @@ impl Warp {
     /// `active` enabled. Registers other than constants keep stale values
     /// (the compiler never reads a register it did not write).
     pub fn start(&mut self, active: u64) {
-        self.inner.start(active)
+        self.inner.start(active, 0)
+    }
+
+    /// Like [`Warp::start`], with `helpers` enabled as helper lanes too
+    /// (the pixels of a fragment quad that no primitive covers): they
+    /// execute like active lanes, so derivatives see their values, but
+    /// never write memory or textures. A lane in both masks is active.
+    pub fn start_with_helpers(&mut self, active: u64, helpers: u64) {
+        self.inner.start(active, helpers & !active)
     }
 
     /// All lanes of register `reg`, to read inputs and outputs.
@@ -229,14 +260,27 @@ impl Warp {
     }
 
     /// Run until the program ends, reaches a barrier or pauses.
-    /// `memories[i]` backs `program.memories[i]`.
+    /// `memories[i]` backs `program.memories[i]`. Image instructions trap
+    /// (the program has no texture unit): see [`Warp::run_with`].
     pub fn run(
         &mut self,
         program: &Program,
         memories: &[Memory],
         options: &ExecOptions,
     ) -> Result<Status, Trap> {
-        self.inner.run(program, memories, options)
+        self.inner.run(program, memories, &NoTextures, options)
+    }
+
+    /// [`Warp::run`] with `textures` serving the program's image
+    /// instructions (`Program::textures` and `Program::samplers`).
+    pub fn run_with(
+        &mut self,
+        program: &Program,
+        memories: &[Memory],
+        textures: &dyn TextureUnit,
+        options: &ExecOptions,
+    ) -> Result<Status, Trap> {
+        self.inner.run(program, memories, textures, options)
     }
 
     /// The current exec mask.
@@ -244,9 +288,15 @@ impl Warp {
         self.inner.state().exec
     }
 
-    /// Lanes that executed `discard`.
+    /// Lanes that executed `discard` (not counting helper lanes).
     pub fn discarded(&self) -> u64 {
         self.inner.state().killed
+    }
+
+    /// Helper lanes: those started as helpers and, in programs with
+    /// derivatives, the lanes demoted to helpers by `discard`.
+    pub fn helpers(&self) -> u64 {
+        self.inner.state().helpers
     }
 
     /// The next instruction to execute.
@@ -276,19 +326,22 @@ struct State {
     exec: u64,
     /// Lanes that executed `discard`.
     killed: u64,
+    /// Helper lanes: in `exec`, but masked out of every memory write.
+    helpers: u64,
     stack: Vec<Frame>,
     stats: Stats,
 }
 
 trait WarpExec {
     fn width(&self) -> usize;
-    fn start(&mut self, active: u64);
+    fn start(&mut self, active: u64, helpers: u64);
     fn reg(&self, reg: Reg) -> &[u32];
     fn reg_mut(&mut self, reg: Reg) -> &mut [u32];
     fn run(
         &mut self,
         program: &Program,
         memories: &[Memory],
+        textures: &dyn TextureUnit,
         options: &ExecOptions,
     ) -> Result<Status, Trap>;
     fn state(&self) -> &State;
@@ -316,6 +369,10 @@ struct Lanes<const W: usize> {
     /// lane loops skip bounds checks. Taken out of `self` while `run` runs.
     code: Vec<Op>,
     code_len: usize,
+    /// The program's image ops (verified with the code).
+    image_ops: Vec<ImageOp>,
+    /// `discard` demotes lanes to helpers (programs with derivatives).
+    demote: bool,
 }
 
 #[inline(always)]
@@ -351,11 +408,14 @@ impl<const W: usize> Lanes<W> {
                 pc: 0,
                 exec: 0,
                 killed: 0,
+                helpers: 0,
                 stack: Vec::new(),
                 stats,
             },
             code: program.code.clone(),
             code_len: program.code.len(),
+            image_ops: program.image_ops.clone(),
+            demote: program.uses_derivatives,
         }
     }
 
@@ -536,11 +596,12 @@ impl<const W: usize> WarpExec for Lanes<W> {
         W
     }
 
-    fn start(&mut self, active: u64) {
+    fn start(&mut self, active: u64, helpers: u64) {
         self.state.pc = 0;
         self.state.killed = 0;
+        self.state.helpers = helpers & lane_mask(W);
         self.state.stack.clear();
-        self.set_exec(active & lane_mask(W));
+        self.set_exec((active | helpers) & lane_mask(W));
         self.state.stats.warps += 1;
     }
 
@@ -569,14 +630,15 @@ impl<const W: usize> WarpExec for Lanes<W> {
         &mut self,
         program: &Program,
         memories: &[Memory],
+        textures: &dyn TextureUnit,
         options: &ExecOptions,
     ) -> Result<Status, Trap> {
         // The plain loop has no per-instruction test for stepping or
         // profiling at all; the debugger and `--stats` take the other one.
         if options.profile || options.step_limit.is_some() {
-            self.exec::<true>(program, memories, options)
+            self.exec::<true>(program, memories, textures, options)
         } else {
-            self.exec::<false>(program, memories, options)
+            self.exec::<false>(program, memories, textures, options)
         }
     }
 }
@@ -587,13 +649,17 @@ impl<const W: usize> Lanes<W> {
         &mut self,
         program: &Program,
         memories: &[Memory],
+        textures: &dyn TextureUnit,
         options: &ExecOptions,
     ) -> Result<Status, Trap> {
         if memories.len() < program.memories.len() {
             let missing = Mem(memories.len() as u16);
             return Err(self.trap(TrapKind::MissingMemory(missing), self.state.pc));
         }
-        if program.code.len() != self.code_len || program.num_regs as usize != self.regs.len() {
+        if program.code.len() != self.code_len
+            || program.num_regs as usize != self.regs.len()
+            || program.image_ops.len() != self.image_ops.len()
+        {
             let message = "run with a different program than the warp was created for".into();
             let e = VerifyError { pc: 0, message };
             return Err(self.trap(TrapKind::InvalidProgram(e), self.state.pc));
@@ -924,7 +990,7 @@ impl<const W: usize> Lanes<W> {
                 } => {
                     let m = memories[mem.0 as usize];
                     let (av, sv) = (self.regs[addr.idx()], self.regs[src.idx()]);
-                    let exec = self.state.exec;
+                    let exec = self.state.exec & !self.state.helpers;
                     for l in 0..W {
                         if exec >> l & 1 != 0 {
                             if let Some(w) = word(m, av[l] as u64 + offset as u64) {
@@ -953,10 +1019,15 @@ impl<const W: usize> Lanes<W> {
                 } => {
                     let m = memories[mem.0 as usize];
                     let (av, vv) = (self.regs[addr.idx()], self.regs[value.idx()]);
-                    let exec = self.state.exec;
+                    let (exec, helpers) = (self.state.exec, self.state.helpers);
                     let mut d = self.regs[dst.idx()];
                     for l in 0..W {
                         if exec >> l & 1 == 0 {
+                            continue;
+                        }
+                        // Helper lanes never write; their result is 0.
+                        if helpers >> l & 1 != 0 {
+                            d[l] = 0;
                             continue;
                         }
                         d[l] = match word(m, av[l] as u64 + offset as u64) {
@@ -982,12 +1053,14 @@ impl<const W: usize> Lanes<W> {
                         self.regs[cmp.idx()],
                         self.regs[value.idx()],
                     );
-                    let exec = self.state.exec;
+                    let (exec, helpers) = (self.state.exec, self.state.helpers);
                     for l in 0..W {
                         if exec >> l & 1 == 0 {
                             continue;
                         }
+                        let helper = helpers >> l & 1 != 0;
                         let (old, ok) = match word(m, av[l] as u64 + offset as u64) {
+                            Some(_) if helper => (0, false),
                             Some(w) => {
                                 match w.compare_exchange(
                                     cv[l],
@@ -1007,6 +1080,13 @@ impl<const W: usize> Lanes<W> {
                 }
                 Op::Barrier { .. } => {
                     break Ok(Status::Barrier);
+                }
+                Op::Deriv { axis, fine, dst, a } => self.deriv(axis, fine, dst, a),
+                Op::Image { index, .. } => {
+                    if let Err(e) = self.image(index, textures) {
+                        pc = this;
+                        break Err(self.trap(TrapKind::Texture(e), this));
+                    }
                 }
 
                 Op::If { cond, else_pc } => {
@@ -1105,6 +1185,12 @@ impl<const W: usize> Lanes<W> {
                         }
                     }
                 }
+                Op::Kill { .. } if self.demote => {
+                    // Demote to helpers: keep executing, never write.
+                    let exec = self.state.exec;
+                    self.state.killed |= exec & !self.state.helpers;
+                    self.state.helpers |= exec;
+                }
                 Op::Break { skip }
                 | Op::Continue { skip }
                 | Op::Return { skip }
@@ -1184,6 +1270,254 @@ impl<const W: usize> Lanes<W> {
             FrexpExp => un!(self, dst, a, |x| math::frexp(f(x)).1 as u32),
         }
     }
+}
+
+impl<const W: usize> Lanes<W> {
+    /// [`Op::Deriv`]: per 2x2 quad (lanes `4q..4q + 4` = TL, TR, BL, BR),
+    /// differences along `axis`, one per row/column (`fine`) or one per
+    /// quad (coarse, from the top-left pixel). Every lane is written.
+    #[inline(never)]
+    fn deriv(&mut self, axis: DerivAxis, fine: bool, dst: Reg, a: Reg) {
+        let d = quad_deriv::<W>(&self.regs[a.idx()], axis, fine);
+        self.regs[dst.idx()] = d;
+    }
+
+    /// [`Op::Image`]: gather the operands of `image_ops[index]` for the
+    /// whole warp into a request, hand it to the texture unit and write the
+    /// results of the lanes of the exec mask.
+    #[inline(never)]
+    fn image(&mut self, index: u32, textures: &dyn TextureUnit) -> Result<(), TextureError> {
+        let Some(&image) = self.image_ops.get(index as usize) else {
+            return Err(TextureError(format!("image op {index} not declared")));
+        };
+        let mask = self.state.exec;
+        if mask == 0 {
+            return Ok(());
+        }
+        match image {
+            ImageOp::Sample {
+                texture,
+                sampler,
+                dst,
+                results,
+                coords,
+                ncoords,
+                array_index,
+                array_index_signed,
+                depth_ref,
+                lod,
+                offset,
+            } => {
+                let regs = &self.regs;
+                let n = ncoords as usize;
+                let comp = |first: Reg| -> [&[u32]; 3] {
+                    let mut c: [&[u32]; 3] = [&[]; 3];
+                    for (k, slot) in c.iter_mut().enumerate().take(n) {
+                        *slot = &regs[first.idx() + k][..];
+                    }
+                    c
+                };
+                // Implicit LOD: coarse quad differences of the coordinates.
+                let mut grads = [[0u32; W]; 6];
+                if let SampleLod::Implicit { .. } = lod {
+                    for k in 0..n {
+                        let v = &regs[coords.idx() + k];
+                        grads[k] = quad_deriv::<W>(v, DerivAxis::X, false);
+                        grads[3 + k] = quad_deriv::<W>(v, DerivAxis::Y, false);
+                    }
+                }
+                let (gx, gy) = grads.split_at(3);
+                let lod = match lod {
+                    SampleLod::Implicit { bias } => Lod::Gradient {
+                        ddx: first_slices(gx, n),
+                        ddy: first_slices(gy, n),
+                        bias: bias.map(|b| &regs[b.idx()][..]),
+                    },
+                    SampleLod::Level(r) => Lod::Level(&regs[r.idx()][..]),
+                    SampleLod::Gradient { ddx, ddy } => Lod::Gradient {
+                        ddx: comp(ddx),
+                        ddy: comp(ddy),
+                        bias: None,
+                    },
+                };
+                let req = SampleRequest {
+                    texture,
+                    sampler,
+                    mask,
+                    coords: comp(coords),
+                    array_index: array_index.map(|r| &regs[r.idx()][..]),
+                    array_index_signed,
+                    depth_ref: depth_ref.map(|r| &regs[r.idx()][..]),
+                    lod,
+                    offset,
+                };
+                let mut out = self.results(dst, results);
+                {
+                    let [a, b, c, d] = &mut out;
+                    textures.sample(&req, [&mut a[..], &mut b[..], &mut c[..], &mut d[..]])?;
+                }
+                self.write_results(dst, results, &out, mask);
+            }
+            ImageOp::Load {
+                texture,
+                dst,
+                results,
+                coords,
+                ncoords,
+                coords_signed,
+                array_index,
+                level,
+                sample,
+            } => {
+                let regs = &self.regs;
+                let mut c: [&[u32]; 3] = [&[]; 3];
+                for (k, slot) in c.iter_mut().enumerate().take(ncoords as usize) {
+                    *slot = &regs[coords.idx() + k][..];
+                }
+                let req = LoadRequest {
+                    texture,
+                    mask,
+                    coords: c,
+                    coords_signed,
+                    array_index: array_index.map(|r| &regs[r.idx()][..]),
+                    level: level.map(|r| &regs[r.idx()][..]),
+                    sample: sample.map(|r| &regs[r.idx()][..]),
+                };
+                let mut out = self.results(dst, results);
+                {
+                    let [a, b, c, d] = &mut out;
+                    textures.load(&req, [&mut a[..], &mut b[..], &mut c[..], &mut d[..]])?;
+                }
+                self.write_results(dst, results, &out, mask);
+            }
+            ImageOp::Store {
+                texture,
+                coords,
+                ncoords,
+                coords_signed,
+                array_index,
+                value,
+            } => {
+                // Helper lanes never write.
+                let mask = mask & !self.state.helpers;
+                if mask == 0 {
+                    return Ok(());
+                }
+                let regs = &self.regs;
+                let mut c: [&[u32]; 3] = [&[]; 3];
+                for (k, slot) in c.iter_mut().enumerate().take(ncoords as usize) {
+                    *slot = &regs[coords.idx() + k][..];
+                }
+                let v = |k: usize| &regs[value.idx() + k][..];
+                let req = StoreRequest {
+                    texture,
+                    mask,
+                    coords: c,
+                    coords_signed,
+                    array_index: array_index.map(|r| &regs[r.idx()][..]),
+                    value: [v(0), v(1), v(2), v(3)],
+                };
+                textures.store(&req)?;
+            }
+            ImageOp::Query {
+                texture,
+                dst,
+                results,
+                query,
+            } => {
+                let n = (results as usize).min(3);
+                match query {
+                    ImageQuery::Size { level: Some(level) } => {
+                        // The level may differ per lane: one query per
+                        // distinct level.
+                        let levels = self.regs[level.idx()];
+                        let mut seen: Vec<(u32, [u32; 3])> = Vec::new();
+                        for l in (0..W).filter(|&l| mask >> l & 1 != 0) {
+                            let lv = levels[l];
+                            let size = match seen.iter().find(|(k, _)| *k == lv) {
+                                Some(&(_, size)) => size,
+                                None => {
+                                    let size =
+                                        textures.query(texture, Query::Size { level: lv })?;
+                                    seen.push((lv, size));
+                                    size
+                                }
+                            };
+                            for (k, &v) in size.iter().enumerate().take(n) {
+                                self.regs[dst.idx() + k][l] = v;
+                            }
+                        }
+                    }
+                    _ => {
+                        let q = match query {
+                            ImageQuery::Size { .. } => Query::Size { level: 0 },
+                            ImageQuery::NumLevels => Query::NumLevels,
+                            ImageQuery::NumLayers => Query::NumLayers,
+                            ImageQuery::NumSamples => Query::NumSamples,
+                        };
+                        let value = textures.query(texture, q)?;
+                        for (k, &v) in value.iter().enumerate().take(n) {
+                            self.regs[dst.idx() + k] = [v; W];
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The current values of up to four result registers from `dst`
+    /// (the texture unit leaves lanes outside the mask untouched).
+    fn results(&self, dst: Reg, results: u32) -> [[u32; W]; 4] {
+        let mut out = [[0u32; W]; 4];
+        for (k, o) in out.iter_mut().enumerate().take(results as usize) {
+            *o = self.regs[dst.idx() + k];
+        }
+        out
+    }
+
+    /// Write `results` registers from `dst`, lanes of `mask` only.
+    fn write_results(&mut self, dst: Reg, results: u32, out: &[[u32; W]; 4], mask: u64) {
+        for (k, o) in out.iter().enumerate().take(results as usize) {
+            let d = &mut self.regs[dst.idx() + k];
+            for l in (0..W).filter(|&l| mask >> l & 1 != 0) {
+                d[l] = o[l];
+            }
+        }
+    }
+}
+
+/// The first `n` (at most 3) of `regs` as lane slices, the rest empty.
+fn first_slices<const W: usize>(regs: &[[u32; W]], n: usize) -> [&[u32]; 3] {
+    let mut c: [&[u32]; 3] = [&[]; 3];
+    for (slot, r) in c.iter_mut().zip(regs).take(n) {
+        *slot = &r[..];
+    }
+    c
+}
+
+/// Screen-space differences of `v` over the 2x2 quads of a warp (see
+/// [`Op::Deriv`] for the formulas). Lanes past the last whole quad are 0.
+fn quad_deriv<const W: usize>(v: &[u32; W], axis: DerivAxis, fine: bool) -> [u32; W] {
+    let mut d = [0u32; W];
+    let sub = |a: u32, b: u32| (f(a) - f(b)).to_bits();
+    for q in 0..W / 4 {
+        let [tl, tr, bl, br] = [v[4 * q], v[4 * q + 1], v[4 * q + 2], v[4 * q + 3]];
+        let out: [u32; 4] = match (axis, fine) {
+            (DerivAxis::X, true) => {
+                let (top, bottom) = (sub(tr, tl), sub(br, bl));
+                [top, top, bottom, bottom]
+            }
+            (DerivAxis::Y, true) => {
+                let (left, right) = (sub(bl, tl), sub(br, tr));
+                [left, right, left, right]
+            }
+            (DerivAxis::X, false) => [sub(tr, tl); 4],
+            (DerivAxis::Y, false) => [sub(bl, tl); 4],
+        };
+        d[4 * q..4 * q + 4].copy_from_slice(&out);
+    }
+    d
 }
 
 /// WGSL `f32 -> i32`: clamp to the f32-representable range of i32, truncate.
@@ -1365,6 +1699,10 @@ mod tests {
                 name: "buf".into(),
                 type_name: "array<u32>".into(),
             }],
+            textures: vec![],
+            samplers: vec![],
+            image_ops: vec![],
+            uses_derivatives: false,
             functions: vec![FunctionInfo {
                 name: "test".into(),
             }],
@@ -2332,5 +2670,699 @@ mod tests {
         let p = program(code, 8, consts);
         let (got, _) = run_all(&p, &[0, 2, 3, 7, 1_000_000], out, &mut vec![]);
         assert_eq!(got, [109, 111, 112, 112, 112]);
+    }
+
+    // ---- quads, helper lanes and textures ----------------------------------
+
+    use crate::bytecode::DerivAxis;
+    use crate::texture::{ImageClass, ImageDim, SamplerSlot, TextureSlot};
+    use std::sync::Mutex;
+
+    fn fl(x: f32) -> u32 {
+        x.to_bits()
+    }
+
+    /// `program(..)` as a fragment program with derivatives.
+    fn quad_program(code: Vec<Op>, num_regs: u32, constants: Vec<(Reg, u32)>) -> Program {
+        let mut p = program(code, num_regs, constants);
+        p.stage = Stage::Fragment;
+        p.uses_derivatives = true;
+        p
+    }
+
+    #[test]
+    fn derivatives_per_quad_fine_and_coarse() {
+        let v = Reg(0);
+        let code = vec![
+            Op::Deriv {
+                axis: DerivAxis::X,
+                fine: true,
+                dst: Reg(1),
+                a: v,
+            },
+            Op::Deriv {
+                axis: DerivAxis::X,
+                fine: false,
+                dst: Reg(2),
+                a: v,
+            },
+            Op::Deriv {
+                axis: DerivAxis::Y,
+                fine: true,
+                dst: Reg(3),
+                a: v,
+            },
+            Op::Deriv {
+                axis: DerivAxis::Y,
+                fine: false,
+                dst: Reg(4),
+                a: v,
+            },
+        ];
+        let p = quad_program(code, 5, vec![]);
+        // Quad 0 (TL, TR, BL, BR) = 1, 3, 7, 12; quad 1 = 0, -2, 5, 5.5.
+        let values = [1.0, 3.0, 7.0, 12.0, 0.0, -2.0, 5.0, 5.5];
+        for width in [8, 16, 64] {
+            let mut warp = Warp::new(&p, width).unwrap();
+            // Quad 0: only TL covered, the rest helpers; quad 1: TL and TR
+            // covered, the bottom row helpers; other quads idle.
+            warp.start_with_helpers(0b0011_0001, 0b1100_1110);
+            for (l, &x) in values.iter().enumerate() {
+                warp.reg_mut(v)[l] = fl(x);
+            }
+            warp.run(&p, &[&[]], &ExecOptions::default()).unwrap();
+            let got = |r: Reg| -> Vec<f32> {
+                warp.reg(r)[..8]
+                    .iter()
+                    .map(|&b| f32::from_bits(b))
+                    .collect()
+            };
+            assert_eq!(got(Reg(1)), [2.0, 2.0, 5.0, 5.0, -2.0, -2.0, 0.5, 0.5]);
+            assert_eq!(got(Reg(2)), [2.0, 2.0, 2.0, 2.0, -2.0, -2.0, -2.0, -2.0]);
+            assert_eq!(got(Reg(3)), [6.0, 9.0, 6.0, 9.0, 5.0, 7.5, 5.0, 7.5]);
+            assert_eq!(got(Reg(4)), [6.0, 6.0, 6.0, 6.0, 5.0, 5.0, 5.0, 5.0]);
+            assert_eq!(warp.helpers(), 0b1100_1110);
+        }
+    }
+
+    #[test]
+    fn derivative_programs_need_four_lanes() {
+        let p = quad_program(vec![], 1, vec![]);
+        for width in [1, 2] {
+            let Err(trap) = Warp::new(&p, width) else {
+                panic!("width {width} accepted")
+            };
+            assert_eq!(trap.kind, TrapKind::WarpTooNarrow { width });
+            assert!(trap.to_string().contains("at least 4 lanes"), "{trap}");
+        }
+        assert!(Warp::new(&p, 4).is_ok());
+        // A derivative in a program that does not declare them is invalid.
+        let mut q = quad_program(
+            vec![Op::Deriv {
+                axis: DerivAxis::X,
+                fine: false,
+                dst: Reg(0),
+                a: Reg(0),
+            }],
+            1,
+            vec![],
+        );
+        q.uses_derivatives = false;
+        assert!(q.verify().is_err());
+    }
+
+    #[test]
+    fn helper_lanes_never_write_memory() {
+        let (addr, four, one, old, swapped) = (Reg(1), Reg(2), Reg(3), Reg(4), Reg(5));
+        let code = vec![
+            Op::IMul {
+                dst: addr,
+                a: Reg(0),
+                b: four,
+            },
+            Op::Store {
+                mem: Mem(0),
+                addr,
+                offset: 0,
+                src: Reg(6),
+            },
+            Op::Atomic {
+                op: AtomicOp::Add,
+                dst: old,
+                mem: Mem(0),
+                addr,
+                offset: 16,
+                value: one,
+            },
+            Op::AtomicCmpXchg {
+                dst: swapped,
+                mem: Mem(0),
+                addr,
+                offset: 32,
+                cmp: Reg(0),
+                value: one,
+            },
+        ];
+        let p = program(code, 7, vec![(four, 4), (one, 1)]);
+        let words = words_from_bytes(&[0u8; 48]);
+        words[4].store(7, Ordering::Relaxed);
+        words[5].store(7, Ordering::Relaxed);
+        // Each lane's cmpxchg compares against its own lane index: matches.
+        words[8].store(0, Ordering::Relaxed);
+        words[9].store(1, Ordering::Relaxed);
+        let mut warp = Warp::new(&p, 4).unwrap();
+        warp.start_with_helpers(0b0101, 0b1010);
+        for l in 0..4 {
+            warp.reg_mut(Reg(0))[l] = l as u32;
+            warp.reg_mut(Reg(6))[l] = 10 + l as u32;
+        }
+        warp.run(&p, &[&words], &ExecOptions::default()).unwrap();
+        let w: Vec<u32> = words.iter().map(|w| w.load(Ordering::Relaxed)).collect();
+        // Lanes 0 and 2 (active) stored 10 and 12; helpers 1 and 3 did not.
+        assert_eq!(&w[..4], [10, 0, 12, 0]);
+        // Atomics: active lane 0 added 1 to word 4; helper lane 1 left word 5.
+        assert_eq!(&w[4..6], [8, 7]);
+        assert_eq!(warp.reg(old)[..2], [7, 0]);
+        // cmpxchg: lane 0 swapped (0 == 0); helper lane 1 did not.
+        assert_eq!(&w[8..10], [1, 1]);
+        assert_eq!(warp.reg(swapped)[..2], [0, 0]);
+        assert_eq!(warp.reg(swapped.offset(1))[..2], [1, 0]);
+        assert_eq!(warp.exec_mask(), 0b1111);
+        assert_eq!(warp.discarded(), 0);
+    }
+
+    /// `if (lane is odd) { discard } out[lane] = dpdxFine(v)`.
+    fn discard_then_derivative(uses_derivatives: bool) -> Program {
+        let (odd, one, four, d, addr) = (Reg(2), Reg(3), Reg(4), Reg(5), Reg(6));
+        let lane = Reg(1);
+        let mut code = vec![
+            Op::And {
+                dst: odd,
+                a: lane,
+                b: one,
+            },
+            Op::If {
+                cond: odd,
+                else_pc: 3,
+            },
+            Op::Kill { skip: 3 },
+            Op::EndIf,
+            Op::IMul {
+                dst: addr,
+                a: lane,
+                b: four,
+            },
+        ];
+        if uses_derivatives {
+            code.push(Op::Deriv {
+                axis: DerivAxis::X,
+                fine: true,
+                dst: d,
+                a: Reg(0),
+            });
+        } else {
+            code.push(Op::Mov {
+                dst: d,
+                src: Reg(0),
+            });
+        }
+        code.push(Op::Store {
+            mem: Mem(0),
+            addr,
+            offset: 0,
+            src: d,
+        });
+        let mut p = quad_program(code, 7, vec![(one, 1), (four, 4)]);
+        p.uses_derivatives = uses_derivatives;
+        p
+    }
+
+    #[test]
+    fn discard_demotes_to_helper_in_derivative_programs() {
+        let p = discard_then_derivative(true);
+        let words = words_from_bytes(&[0u8; 32]);
+        let mut warp = Warp::new(&p, 8).unwrap();
+        warp.start(0xff);
+        for l in 0..8 {
+            warp.reg_mut(Reg(0))[l] = fl((l * l) as f32);
+            warp.reg_mut(Reg(1))[l] = l as u32;
+        }
+        warp.run(&p, &[&words], &ExecOptions::default()).unwrap();
+        let w: Vec<f32> = words
+            .iter()
+            .map(|w| f32::from_bits(w.load(Ordering::Relaxed)))
+            .collect();
+        // v = l*l: quad 0 = 0, 1, 4, 9 -> top row 1, bottom row 5; quad 1 =
+        // 16, 25, 36, 49 -> 9 and 13. The odd lanes were discarded: they kept
+        // executing (their values feed the differences) but did not store.
+        assert_eq!(w, [1.0, 0.0, 5.0, 0.0, 9.0, 0.0, 13.0, 0.0]);
+        assert_eq!(warp.discarded(), 0xaa);
+        assert_eq!(warp.helpers(), 0xaa);
+        assert_eq!(warp.exec_mask(), 0xff);
+
+        // Without derivatives, discard removes the lanes from exec.
+        let p = discard_then_derivative(false);
+        let words = words_from_bytes(&[0u8; 32]);
+        let mut warp = Warp::new(&p, 8).unwrap();
+        warp.start(0xff);
+        for l in 0..8 {
+            warp.reg_mut(Reg(0))[l] = 100 + l as u32;
+            warp.reg_mut(Reg(1))[l] = l as u32;
+        }
+        warp.run(&p, &[&words], &ExecOptions::default()).unwrap();
+        let w: Vec<u32> = words.iter().map(|w| w.load(Ordering::Relaxed)).collect();
+        assert_eq!(w, [100, 0, 102, 0, 104, 0, 106, 0]);
+        assert_eq!(warp.discarded(), 0xaa);
+        assert_eq!(warp.helpers(), 0);
+        assert_eq!(warp.exec_mask(), 0x55);
+    }
+
+    /// One texture-unit call, copied out of its request.
+    #[derive(Clone, Debug, Default, PartialEq)]
+    struct Seen {
+        call: &'static str,
+        texture: u32,
+        sampler: u32,
+        mask: u64,
+        coords: Vec<Vec<u32>>,
+        signed: bool,
+        array_index: Option<Vec<u32>>,
+        depth_ref: Option<Vec<u32>>,
+        level: Option<Vec<u32>>,
+        ddx: Vec<Vec<u32>>,
+        ddy: Vec<Vec<u32>>,
+        bias: Option<Vec<u32>>,
+        offset: [i32; 3],
+        sample: Option<Vec<u32>>,
+        value: Vec<Vec<u32>>,
+        query: Option<Query>,
+    }
+
+    /// A texture unit that records its requests and answers
+    /// `out[c][l] = 1000 * (c + 1) + l`, queries with `[level + 8, 4, 2]`.
+    #[derive(Default)]
+    struct Recorder {
+        seen: Mutex<Vec<Seen>>,
+        fail: bool,
+    }
+
+    fn owned(s: &[&[u32]]) -> Vec<Vec<u32>> {
+        s.iter()
+            .filter(|c| !c.is_empty())
+            .map(|c| c.to_vec())
+            .collect()
+    }
+
+    fn fill(mask: u64, out: [&mut [u32]; 4]) {
+        for (c, o) in out.into_iter().enumerate() {
+            for (l, v) in o.iter_mut().enumerate() {
+                if mask >> l & 1 != 0 {
+                    *v = 1000 * (c as u32 + 1) + l as u32;
+                }
+            }
+        }
+    }
+
+    impl TextureUnit for Recorder {
+        fn sample(&self, req: &SampleRequest, out: [&mut [u32]; 4]) -> Result<(), TextureError> {
+            if self.fail {
+                return Err(TextureError("texture 0 is not bound".into()));
+            }
+            let mut seen = Seen {
+                call: "sample",
+                texture: req.texture,
+                sampler: req.sampler,
+                mask: req.mask,
+                coords: owned(&req.coords),
+                signed: req.array_index_signed,
+                array_index: req.array_index.map(<[u32]>::to_vec),
+                depth_ref: req.depth_ref.map(<[u32]>::to_vec),
+                offset: req.offset,
+                ..Seen::default()
+            };
+            match req.lod {
+                Lod::Level(l) => seen.level = Some(l.to_vec()),
+                Lod::Gradient { ddx, ddy, bias } => {
+                    seen.ddx = owned(&ddx);
+                    seen.ddy = owned(&ddy);
+                    seen.bias = bias.map(<[u32]>::to_vec);
+                }
+            }
+            self.seen.lock().unwrap().push(seen);
+            fill(req.mask, out);
+            Ok(())
+        }
+        fn load(&self, req: &LoadRequest, out: [&mut [u32]; 4]) -> Result<(), TextureError> {
+            self.seen.lock().unwrap().push(Seen {
+                call: "load",
+                texture: req.texture,
+                mask: req.mask,
+                coords: owned(&req.coords),
+                signed: req.coords_signed,
+                array_index: req.array_index.map(<[u32]>::to_vec),
+                level: req.level.map(<[u32]>::to_vec),
+                sample: req.sample.map(<[u32]>::to_vec),
+                ..Seen::default()
+            });
+            fill(req.mask, out);
+            Ok(())
+        }
+        fn store(&self, req: &StoreRequest) -> Result<(), TextureError> {
+            self.seen.lock().unwrap().push(Seen {
+                call: "store",
+                texture: req.texture,
+                mask: req.mask,
+                coords: owned(&req.coords),
+                signed: req.coords_signed,
+                array_index: req.array_index.map(<[u32]>::to_vec),
+                value: owned(&req.value),
+                ..Seen::default()
+            });
+            Ok(())
+        }
+        fn query(&self, texture: u32, query: Query) -> Result<[u32; 3], TextureError> {
+            self.seen.lock().unwrap().push(Seen {
+                call: "query",
+                texture,
+                query: Some(query),
+                ..Seen::default()
+            });
+            Ok(match query {
+                Query::Size { level } => [level + 8, 4, 2],
+                _ => [5, 0, 0],
+            })
+        }
+    }
+
+    fn slot(dim: ImageDim, arrayed: bool, class: ImageClass) -> TextureSlot {
+        TextureSlot {
+            binding: (0, 1),
+            dim,
+            arrayed,
+            class,
+            name: "t".into(),
+            type_name: "texture".into(),
+        }
+    }
+
+    const SAMPLED: ImageClass = ImageClass::Sampled {
+        kind: crate::bytecode::ScalarKind::Float,
+        multisampled: false,
+    };
+
+    /// A fragment program running `images` (one `Op::Image` each) over
+    /// `num_regs` registers with texture `slot` and one sampler.
+    fn image_program(images: Vec<ImageOp>, num_regs: u32, slot: TextureSlot) -> Program {
+        let code = images
+            .iter()
+            .enumerate()
+            .map(|(i, image)| {
+                let (regs, nregs) = image.reg_window();
+                Op::Image {
+                    index: i as u32,
+                    regs,
+                    nregs,
+                }
+            })
+            .collect();
+        let mut p = quad_program(code, num_regs, vec![]);
+        p.uses_derivatives = images.iter().any(ImageOp::implicit_lod);
+        p.image_ops = images;
+        p.textures = vec![slot];
+        p.samplers = vec![SamplerSlot {
+            binding: (0, 2),
+            comparison: false,
+            name: "s".into(),
+        }];
+        p
+    }
+
+    fn lanes(v: &[f32]) -> Vec<u32> {
+        v.iter().map(|&x| fl(x)).collect()
+    }
+
+    #[test]
+    fn implicit_lod_sampling_passes_quad_gradients_and_bias() {
+        // u = 0.5 + 0.25 x, v = 0.25 + 0.125 y in quad 0 (helpers on its
+        // right column) and 2u, 2v in quad 1: exact in f32.
+        let (u, v, bias, dst) = (Reg(0), Reg(1), Reg(2), Reg(3));
+        let sample = ImageOp::Sample {
+            texture: 0,
+            sampler: 0,
+            dst,
+            results: 4,
+            coords: u,
+            ncoords: 2,
+            array_index: Some(Reg(7)),
+            array_index_signed: true,
+            depth_ref: None,
+            lod: SampleLod::Implicit { bias: Some(bias) },
+            offset: [1, -2, 0],
+        };
+        let p = image_program(vec![sample], 8, slot(ImageDim::D2, true, SAMPLED));
+        let unit = Recorder::default();
+        let mut warp = Warp::new(&p, 8).unwrap();
+        warp.start_with_helpers(0b0101_0101, 0b1010_1010);
+        let us = [0.5, 0.75, 0.5, 0.75, 1.0, 1.5, 1.0, 1.5];
+        let vs = [0.25, 0.25, 0.375, 0.375, 0.5, 0.5, 0.75, 0.75];
+        for l in 0..8 {
+            warp.reg_mut(u)[l] = fl(us[l]);
+            warp.reg_mut(v)[l] = fl(vs[l]);
+            warp.reg_mut(bias)[l] = fl(-1.0);
+            warp.reg_mut(Reg(7))[l] = (l as i32 - 2) as u32;
+        }
+        let status = warp
+            .run_with(&p, &[&[]], &unit, &ExecOptions::default())
+            .unwrap();
+        assert_eq!(status, Status::Done);
+        let seen = unit.seen.lock().unwrap().clone();
+        let [s] = &seen[..] else { panic!("{seen:?}") };
+        assert_eq!(s.call, "sample");
+        assert_eq!(s.mask, 0xff, "active and helper lanes are sampled");
+        assert_eq!(s.coords, [lanes(&us), lanes(&vs)]);
+        assert_eq!(
+            s.ddx,
+            [
+                lanes(&[0.25, 0.25, 0.25, 0.25, 0.5, 0.5, 0.5, 0.5]),
+                lanes(&[0.0; 8])
+            ]
+        );
+        assert_eq!(
+            s.ddy,
+            [
+                lanes(&[0.0; 8]),
+                lanes(&[0.125, 0.125, 0.125, 0.125, 0.25, 0.25, 0.25, 0.25])
+            ]
+        );
+        assert_eq!(s.bias, Some(lanes(&[-1.0; 8])));
+        assert_eq!(s.offset, [1, -2, 0]);
+        assert!(s.signed);
+        assert_eq!(
+            s.array_index,
+            Some((0..8).map(|l| (l - 2) as u32).collect())
+        );
+        for c in 0..4 {
+            let want: Vec<u32> = (0..8).map(|l| 1000 * (c + 1) + l).collect();
+            assert_eq!(warp.reg(dst.offset(c)), want);
+        }
+    }
+
+    #[test]
+    fn explicit_level_grad_and_compare_sampling() {
+        let depth = ImageClass::Depth {
+            multisampled: false,
+        };
+        let (x, y, z, lvl, dref, dst) = (Reg(0), Reg(1), Reg(2), Reg(3), Reg(4), Reg(5));
+        let (gx, gy) = (Reg(6), Reg(9));
+        let images = vec![
+            ImageOp::Sample {
+                texture: 0,
+                sampler: 0,
+                dst,
+                results: 1,
+                coords: x,
+                ncoords: 3,
+                array_index: None,
+                array_index_signed: false,
+                depth_ref: Some(dref),
+                lod: SampleLod::Level(lvl),
+                offset: [0; 3],
+            },
+            ImageOp::Sample {
+                texture: 0,
+                sampler: 0,
+                dst: Reg(12),
+                results: 1,
+                coords: x,
+                ncoords: 3,
+                array_index: None,
+                array_index_signed: false,
+                depth_ref: None,
+                lod: SampleLod::Gradient { ddx: gx, ddy: gy },
+                offset: [0; 3],
+            },
+        ];
+        let p = image_program(images, 13, slot(ImageDim::Cube, false, depth));
+        assert!(!p.uses_derivatives);
+        let unit = Recorder::default();
+        let mut warp = Warp::new(&p, 4).unwrap();
+        warp.start(0b0110);
+        for l in 0..4 {
+            for (k, r) in [x, y, z].into_iter().enumerate() {
+                warp.reg_mut(r)[l] = fl((10 * k + l) as f32);
+            }
+            warp.reg_mut(lvl)[l] = fl(2.5);
+            warp.reg_mut(dref)[l] = fl(0.5);
+            for k in 0..3 {
+                warp.reg_mut(gx.offset(k))[l] = fl(k as f32);
+                warp.reg_mut(gy.offset(k))[l] = fl(-(k as f32));
+            }
+            warp.reg_mut(dst)[l] = 77;
+            warp.reg_mut(Reg(12))[l] = 77;
+        }
+        warp.run_with(&p, &[&[]], &unit, &ExecOptions::default())
+            .unwrap();
+        let seen = unit.seen.lock().unwrap().clone();
+        let [a, b] = &seen[..] else {
+            panic!("{seen:?}")
+        };
+        assert_eq!(a.mask, 0b0110);
+        assert_eq!(a.coords.len(), 3);
+        assert_eq!(a.coords[2], lanes(&[20.0, 21.0, 22.0, 23.0]));
+        assert_eq!(a.level, Some(lanes(&[2.5; 4])));
+        assert_eq!(a.depth_ref, Some(lanes(&[0.5; 4])));
+        assert!(a.ddx.is_empty() && a.bias.is_none());
+        assert_eq!(
+            b.ddx,
+            [lanes(&[0.0; 4]), lanes(&[1.0; 4]), lanes(&[2.0; 4])]
+        );
+        assert_eq!(
+            b.ddy,
+            [lanes(&[-0.0; 4]), lanes(&[-1.0; 4]), lanes(&[-2.0; 4])]
+        );
+        assert!(b.level.is_none() && b.depth_ref.is_none());
+        // One result register each; lanes outside the mask are untouched.
+        assert_eq!(warp.reg(dst), [77, 1001, 1002, 77]);
+        assert_eq!(warp.reg(Reg(12)), [77, 1001, 1002, 77]);
+    }
+
+    #[test]
+    fn load_store_and_query_requests() {
+        let storage = ImageClass::Storage {
+            format: crate::texture::StorageFormat::Rgba32Uint,
+            read: true,
+            write: true,
+        };
+        let (cx, cy, layer, dst, value, size, levels) =
+            (Reg(0), Reg(1), Reg(2), Reg(3), Reg(7), Reg(11), Reg(14));
+        let lvl = Reg(15);
+        let images = vec![
+            ImageOp::Load {
+                texture: 0,
+                dst,
+                results: 4,
+                coords: cx,
+                ncoords: 2,
+                coords_signed: true,
+                array_index: Some(layer),
+                level: None,
+                sample: None,
+            },
+            ImageOp::Store {
+                texture: 0,
+                coords: cx,
+                ncoords: 2,
+                coords_signed: true,
+                array_index: Some(layer),
+                value,
+            },
+            ImageOp::Query {
+                texture: 0,
+                dst: size,
+                results: 2,
+                query: ImageQuery::Size { level: Some(lvl) },
+            },
+            ImageOp::Query {
+                texture: 0,
+                dst: levels,
+                results: 1,
+                query: ImageQuery::NumLevels,
+            },
+        ];
+        let p = image_program(images, 16, slot(ImageDim::D2, true, storage));
+        let unit = Recorder::default();
+        let mut warp = Warp::new(&p, 4).unwrap();
+        warp.start_with_helpers(0b0011, 0b0100);
+        for l in 0..4u32 {
+            warp.reg_mut(cx)[l as usize] = l;
+            warp.reg_mut(cy)[l as usize] = 10 + l;
+            warp.reg_mut(layer)[l as usize] = 3;
+            for k in 0..4 {
+                warp.reg_mut(value.offset(k))[l as usize] = 100 * k + l;
+            }
+            // Levels 0, 1, 0 for lanes 0..3 (lane 3 is idle).
+            warp.reg_mut(lvl)[l as usize] = l % 2;
+        }
+        warp.run_with(&p, &[&[]], &unit, &ExecOptions::default())
+            .unwrap();
+        let seen = unit.seen.lock().unwrap().clone();
+        let [load, store, q0, q1, q2] = &seen[..] else {
+            panic!("{seen:?}")
+        };
+        assert_eq!((load.call, load.mask), ("load", 0b0111));
+        assert_eq!(load.coords, [vec![0, 1, 2, 3], vec![10, 11, 12, 13]]);
+        assert!(load.signed);
+        assert_eq!(load.array_index, Some(vec![3; 4]));
+        assert!(load.level.is_none() && load.sample.is_none());
+        assert_eq!(warp.reg(dst.offset(2))[..3], [3000, 3001, 3002]);
+        // The helper lane (2) does not store.
+        assert_eq!((store.call, store.mask), ("store", 0b0011));
+        assert_eq!(store.value[3], [300, 301, 302, 303]);
+        // One size query per distinct level; then the level count.
+        assert_eq!(q0.query, Some(Query::Size { level: 0 }));
+        assert_eq!(q1.query, Some(Query::Size { level: 1 }));
+        assert_eq!(q2.query, Some(Query::NumLevels));
+        assert_eq!(warp.reg(size)[..3], [8, 9, 8]);
+        assert_eq!(warp.reg(size.offset(1))[..3], [4, 4, 4]);
+        assert_eq!(warp.reg(levels), [5; 4]);
+    }
+
+    #[test]
+    fn texture_errors_trap_at_their_instruction() {
+        let sample = ImageOp::Sample {
+            texture: 0,
+            sampler: 0,
+            dst: Reg(2),
+            results: 4,
+            coords: Reg(0),
+            ncoords: 2,
+            array_index: None,
+            array_index_signed: false,
+            depth_ref: None,
+            lod: SampleLod::Level(Reg(0)),
+            offset: [0; 3],
+        };
+        let mut p = image_program(vec![sample], 6, slot(ImageDim::D2, false, SAMPLED));
+        p.code.insert(
+            0,
+            Op::Mov {
+                dst: Reg(1),
+                src: Reg(0),
+            },
+        );
+        p.debug.locs.push(SourceLoc::default());
+        let unit = Recorder {
+            fail: true,
+            ..Recorder::default()
+        };
+        let mut warp = Warp::new(&p, 4).unwrap();
+        warp.start(0xf);
+        let trap = warp
+            .run_with(&p, &[&[]], &unit, &ExecOptions::default())
+            .unwrap_err();
+        assert_eq!(trap.pc, 1);
+        assert_eq!(
+            trap.kind,
+            TrapKind::Texture(TextureError("texture 0 is not bound".into()))
+        );
+        // `run` has no texture unit at all.
+        let mut warp = Warp::new(&p, 4).unwrap();
+        warp.start(0xf);
+        let trap = warp.run(&p, &[&[]], &ExecOptions::default()).unwrap_err();
+        assert!(matches!(trap.kind, TrapKind::Texture(_)), "{trap}");
+        // Verification checks image ops against the texture slots.
+        let mut bad = p.clone();
+        bad.textures.clear();
+        assert!(bad.verify().is_err());
+        let mut bad = p.clone();
+        bad.image_ops.clear();
+        assert!(bad.verify().is_err());
+        let mut bad = p;
+        bad.code[1] = Op::Image {
+            index: 0,
+            regs: Reg(2),
+            nregs: 1,
+        };
+        assert!(bad.verify().is_err(), "operands outside the window");
     }
 }

@@ -439,6 +439,10 @@ fn lower(body: &[Stmt]) -> Program {
         inputs: vec![],
         outputs: vec![],
         memories: vec![],
+        textures: vec![],
+        samplers: vec![],
+        image_ops: vec![],
+        uses_derivatives: false,
         functions: vec![FunctionInfo {
             name: "random".into(),
         }],

@@ -680,6 +680,10 @@ impl<'a> Lowerer<'a> {
             inputs,
             outputs,
             memories: self.memories,
+            textures: Vec::new(),
+            samplers: Vec::new(),
+            image_ops: Vec::new(),
+            uses_derivatives: false,
             functions: self.functions,
             debug: wgsim_vm::bytecode::DebugInfo {
                 file: self.file.to_string(),

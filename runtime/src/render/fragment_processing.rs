@@ -396,7 +396,7 @@ fn test_samples(
             .merge
             .depth_stencil_test(att, index, z, prim.front_facing);
         report.count_depth_stencil(outcome);
-        if outcome.passed() {
+        if outcome == super::merge::DsOutcome::Passed {
             passed |= 1 << s;
         }
     }
@@ -489,7 +489,7 @@ fn shade_batch(
     let slots = quads.len() * 4;
     let pattern = inputs.state.pattern();
     let full = pattern.full_mask() & inputs.sample_mask as u16;
-    let early = program.early_tests() && tile.depth.is_some() && inputs.merge.depth_or_stencil();
+    let early = program.early_tests() && tile.depth.is_some() && inputs.merge.depth_stencil_enabled();
     let mut covered = [0u16; 64];
     for chunk in (0..slots).step_by(w) {
         let lanes_here = (slots - chunk).min(w);

@@ -489,7 +489,7 @@ pub fn draw(
         fragment_shader: fragment_program.is_some(),
         helper_lanes: fragment_program.as_ref().is_some_and(|f| f.helpers),
         early_tests: has_depth
-            && merge.depth_or_stencil()
+            && merge.depth_stencil_enabled()
             && fragment_program.as_ref().is_none_or(|f| f.early_tests()),
         depth: has_depth && merge.depth_test_enabled(),
         stencil: has_depth && merge.stencil_enabled(),

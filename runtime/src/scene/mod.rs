@@ -5,8 +5,8 @@
 
 pub mod file;
 pub mod mesh;
-pub mod run;
+// pub mod run;
 pub mod transform;
 pub mod uniform;
 
-pub use run::{Scene, SceneOptions, SceneOutput, TargetImage};
+// pub use run::{Scene, SceneOptions, SceneOutput, TargetImage};

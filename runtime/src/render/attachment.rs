@@ -615,6 +615,31 @@ impl ColorAttachment {
         })
     }
 
+    /// An attachment over existing texel `bytes` (for a `Load` of a
+    /// texture's level 0), in the sample layout of the module
+    /// documentation; an error when the length does not match.
+    pub fn from_bytes(
+        format: TextureFormat,
+        width: u32,
+        height: u32,
+        samples: u32,
+        bytes: Vec<u8>,
+    ) -> Result<ColorAttachment, RuntimeError> {
+        let mut att = ColorAttachment::new(format, width, height, samples)?;
+        if bytes.len() != att.bytes.len() {
+            return Err(RuntimeError::Render {
+                message: format!(
+                    "a {width}x{height} {format:?} attachment with {samples} samples needs {} \
+                     bytes, got {}",
+                    att.bytes.len(),
+                    bytes.len()
+                ),
+            });
+        }
+        att.bytes = bytes;
+        Ok(att)
+    }
+
     /// The format.
     pub fn format(&self) -> ColorFormat {
         self.format
@@ -751,12 +776,16 @@ impl ColorAttachment {
     /// sample 0).
     pub fn to_rgba8(&self) -> Vec<u8> {
         let resolved;
-        let (att, step) = match self.resolve() {
-            Ok(r) => {
-                resolved = r;
-                (&resolved, 1)
+        let (att, step) = if self.samples == 1 {
+            (self, 1)
+        } else {
+            match self.resolve() {
+                Ok(r) => {
+                    resolved = r;
+                    (&resolved, 1)
+                }
+                Err(_) => (self, self.samples as usize),
             }
-            Err(_) => (self, self.samples as usize),
         };
         let size = att.format.texel_size();
         let channels = att.format.channels();
@@ -1360,6 +1389,16 @@ mod tests {
         assert!(a.texel(2, 0, 0).is_err());
         assert!(a.texel(0, 0, 1).is_err());
         assert!(decode(ColorFormat::Rgba32Float, &[0; 8]).is_err());
+    }
+
+    #[test]
+    fn from_bytes_checks_the_length() {
+        let a = ColorAttachment::from_bytes(TextureFormat::Rg8Unorm, 2, 1, 1, vec![1, 2, 3, 4])
+            .unwrap();
+        assert_eq!(a.texel(1, 0, 0).unwrap(), [3, 4]);
+        let e =
+            ColorAttachment::from_bytes(TextureFormat::Rg8Unorm, 2, 1, 4, vec![0; 4]).unwrap_err();
+        assert!(e.to_string().contains("needs 16 bytes, got 4"), "{e}");
     }
 
     #[test]

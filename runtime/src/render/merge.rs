@@ -23,7 +23,9 @@
 //! the source, the destination and the blend constant are clamped to
 //! `[0, 1]`; sRGB destinations are decoded to linear, blended, and
 //! re-encoded (the constant is used as given). Colour (RGB) and alpha use
-//! their own `BlendComponent`. `Min` and `Max` ignore the factors (Vulkan;
+//! their own `BlendComponent`. A `Zero` factor contributes exactly 0 and
+//! `One` the value unchanged (as llvmpipe folds them), so `REPLACE` writes
+//! the source even over a NaN. `Min` and `Max` ignore the factors (Vulkan;
 //! WebGPU's validation requires both to be `One`). Float32 targets blend as
 //! with WebGPU's `float32-blendable` feature; integer targets cannot blend.
 
@@ -199,6 +201,25 @@ fn blend_factor(f: BlendFactor, i: usize, s: &[f32; 4], d: &[f32; 4], c: &[f32; 
     }
 }
 
+/// `value * factor` for component `i`, `None` for a `Zero` factor: a zero
+/// factor contributes exactly nothing and `One` the value itself (so a NaN
+/// or infinite value does not leak through `Zero`; llvmpipe folds these
+/// products the same way).
+fn blend_term(
+    value: f32,
+    factor: BlendFactor,
+    i: usize,
+    s: &[f32; 4],
+    d: &[f32; 4],
+    c: &[f32; 4],
+) -> Option<f32> {
+    match factor {
+        BlendFactor::Zero => None,
+        BlendFactor::One => Some(value),
+        f => Some(value * blend_factor(f, i, s, d, c)),
+    }
+}
+
 /// Component `i` of `component`'s blend equation.
 fn blend_component(
     component: &BlendComponent,
@@ -207,12 +228,22 @@ fn blend_component(
     d: &[f32; 4],
     c: &[f32; 4],
 ) -> f32 {
-    let src = || s[i] * blend_factor(component.src_factor, i, s, d, c);
-    let dst = || d[i] * blend_factor(component.dst_factor, i, s, d, c);
+    let src = || blend_term(s[i], component.src_factor, i, s, d, c);
+    let dst = || blend_term(d[i], component.dst_factor, i, s, d, c);
+    // `a - b` with absent terms as zero.
+    let difference = |a: Option<f32>, b: Option<f32>| match (a, b) {
+        (Some(a), Some(b)) => a - b,
+        (Some(a), None) => a,
+        (None, Some(b)) => -b,
+        (None, None) => 0.0,
+    };
     match component.operation {
-        BlendOperation::Add => src() + dst(),
-        BlendOperation::Subtract => src() - dst(),
-        BlendOperation::ReverseSubtract => dst() - src(),
+        BlendOperation::Add => match (src(), dst()) {
+            (Some(a), Some(b)) => a + b,
+            (a, b) => a.or(b).unwrap_or(0.0),
+        },
+        BlendOperation::Subtract => difference(src(), dst()),
+        BlendOperation::ReverseSubtract => difference(dst(), src()),
         BlendOperation::Min => s[i].min(d[i]),
         BlendOperation::Max => s[i].max(d[i]),
     }
@@ -655,6 +686,7 @@ impl StencilTest {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use proptest::prelude::*;
     use wgpu_types::{BlendState, StencilState, TextureFormat};
 
     const ALL_COMPARES: [CompareFunction; 8] = [
@@ -1407,6 +1439,30 @@ mod tests {
     }
 
     #[test]
+    fn zero_factors_do_not_propagate_nan_or_infinity() {
+        let nan = [f32::NAN, f32::INFINITY, f32::NEG_INFINITY, f32::NAN];
+        assert_eq!(blend_float(BlendState::REPLACE, S, nan, C), S);
+        let dst_only = both(BlendComponent {
+            src_factor: BlendFactor::Zero,
+            dst_factor: BlendFactor::One,
+            operation: BlendOperation::ReverseSubtract,
+        });
+        assert_eq!(blend_float(dst_only, nan, D, C), D);
+        let neg = both(BlendComponent {
+            src_factor: BlendFactor::Zero,
+            dst_factor: BlendFactor::One,
+            operation: BlendOperation::Subtract,
+        });
+        assert_eq!(blend_float(neg, nan, D, C), D.map(|d| -d));
+        let nothing = both(BlendComponent {
+            src_factor: BlendFactor::Zero,
+            dst_factor: BlendFactor::Zero,
+            operation: BlendOperation::Add,
+        });
+        assert_eq!(blend_float(nothing, nan, nan, C), [0.0; 4]);
+    }
+
+    #[test]
     fn unorm_targets_clamp_source_destination_and_constant() {
         let sub = both(BlendComponent {
             src_factor: BlendFactor::One,
@@ -1585,5 +1641,83 @@ mod tests {
         let s = MergeState::new(&[], Some(&ds), [0.0; 4], 0).unwrap();
         assert!(!s.depth_bias_enabled());
         assert_eq!(s.depth_bias(1.0, 1.0), 0.0);
+    }
+
+    const ALL_OPS: [StencilOperation; 8] = [
+        StencilOperation::Keep,
+        StencilOperation::Zero,
+        StencilOperation::Replace,
+        StencilOperation::Invert,
+        StencilOperation::IncrementClamp,
+        StencilOperation::DecrementClamp,
+        StencilOperation::IncrementWrap,
+        StencilOperation::DecrementWrap,
+    ];
+
+    const FLOAT_FORMATS: [TextureFormat; 9] = [
+        TextureFormat::Rgba8Unorm,
+        TextureFormat::Rgba8UnormSrgb,
+        TextureFormat::Bgra8Unorm,
+        TextureFormat::Bgra8UnormSrgb,
+        TextureFormat::Rgba16Float,
+        TextureFormat::Rgba32Float,
+        TextureFormat::R32Float,
+        TextureFormat::Rg32Float,
+        TextureFormat::Rg8Unorm,
+    ];
+
+    proptest! {
+        #[test]
+        fn stencil_bits_outside_the_write_mask_never_change(
+            stored: u8, reference: u8, read_mask: u8, write_mask: u8,
+            compare in 0usize..8, fail in 0usize..8, depth_fail in 0usize..8, pass in 0usize..8,
+            z in 0.0f32..=1.0, front: bool,
+        ) {
+            let f = face(ALL_COMPARES[compare], ALL_OPS[fail], ALL_OPS[depth_fail], ALL_OPS[pass]);
+            let st = stencil_state(f, read_mask as u32, write_mask as u32);
+            let ds = depth_state(TextureFormat::Depth24PlusStencil8, CompareFunction::Less, false, st);
+            let state = MergeState::new(&[], Some(&ds), [0.0; 4], reference as u32).unwrap();
+            let mut att = DepthStencilAttachment::new(TextureFormat::Depth24PlusStencil8, 1, 1, 1).unwrap();
+            att.clear(0.5, stored as u32).unwrap();
+            let outcome = state.depth_stencil_test(&mut att, 0, z, front);
+            let new = att.stencil()[0];
+            prop_assert_eq!(new & !write_mask, stored & !write_mask);
+            // the outcome picks the op, applied once
+            let op = match outcome {
+                DsOutcome::StencilFailed => ALL_OPS[fail],
+                DsOutcome::DepthFailed => ALL_OPS[depth_fail],
+                DsOutcome::Passed => ALL_OPS[pass],
+            };
+            let want = stencil_op(op, stored, reference);
+            prop_assert_eq!(new & write_mask, want & write_mask);
+            prop_assert_eq!(att.depth()[0], att.format().quantise(0.5));
+        }
+
+        #[test]
+        fn replace_blending_writes_what_no_blending_writes(
+            v in proptest::array::uniform4(0.0f32..=1.0), old in proptest::array::uniform16(any::<u8>()),
+            mask in 0u32..16,
+        ) {
+            let mask = ColorWrites::from_bits_truncate(mask);
+            for format in FLOAT_FORMATS {
+                let size = ColorFormat::from_texture_format(format).unwrap().texel_size();
+                let plain = blend_bytes(format, None, mask, v, &old[..size], C);
+                let replaced = blend_bytes(format, Some(BlendState::REPLACE), mask, v, &old[..size], C);
+                prop_assert_eq!(&plain, &replaced, "{:?}", format);
+            }
+        }
+
+        #[test]
+        fn less_equal_with_writes_keeps_the_nearest_depth(zs in proptest::collection::vec(-0.5f32..1.5, 1..20)) {
+            let ds = depth_state(TextureFormat::Depth16Unorm, CompareFunction::LessEqual, true, StencilState::default());
+            let state = MergeState::new(&[], Some(&ds), [0.0; 4], 0).unwrap();
+            let mut att = DepthStencilAttachment::new(TextureFormat::Depth16Unorm, 1, 1, 1).unwrap();
+            att.clear(1.0, 0).unwrap();
+            for &z in &zs {
+                state.depth_stencil_test(&mut att, 0, z, true);
+            }
+            let nearest = zs.iter().map(|z| z.clamp(0.0, 1.0)).fold(1.0f32, f32::min);
+            prop_assert_eq!(att.depth()[0], ((nearest as f64 * 65535.0 + 0.5).floor() / 65535.0) as f32);
+        }
     }
 }

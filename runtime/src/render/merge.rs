@@ -16,8 +16,9 @@
 //! face's state), depth test (`z OP stored`, both quantised to the format),
 //! then the stencil op for fail, depth-fail or pass under the write mask,
 //! and the depth write when enabled and both tests passed. Fragment depth is
-//! clamped to `[0, 1]` first: WebGPU clamps it to the viewport's depth
-//! range, whose bounds lie in `[0, 1]` (NaN is taken as 0, a wgsim choice).
+//! clamped first to the viewport's depth range (WebGPU; `[0, 1]` unless
+//! [`MergeState::with_depth_range`] narrows it; NaN is taken as the range's
+//! minimum, a wgsim choice).
 //!
 //! **Blending** (Vulkan "Blending", in `f32`): for unorm and sRGB targets
 //! the source, the destination and the blend constant are clamped to
@@ -28,6 +29,9 @@
 //! the source even over a NaN. `Min` and `Max` ignore the factors (Vulkan;
 //! WebGPU's validation requires both to be `One`). Float32 targets blend as
 //! with WebGPU's `float32-blendable` feature; integer targets cannot blend.
+//! llvmpipe blends 8-bit unorm targets in 8-bit fixed point (products
+//! rounded as `(a*b + (a*b >> 8) + 0x80) >> 8`), so its results there may
+//! differ from this `f32` blend by one code.
 
 use crate::error::RuntimeError;
 use crate::render::attachment::{
@@ -123,6 +127,8 @@ struct StencilTest {
 pub struct MergeState {
     targets: Vec<Option<TargetMerge>>,
     depth_stencil_format: Option<DepthFormat>,
+    /// The viewport's depth range `[min, max]`, fragment depth is clamped to.
+    depth_range: [f32; 2],
     depth: Option<DepthTest>,
     stencil: Option<StencilTest>,
     bias: DepthBiasState,
@@ -391,6 +397,7 @@ impl MergeState {
             depth: None,
             stencil: None,
             bias: DepthBiasState::default(),
+            depth_range: [0.0, 1.0],
         };
         if let Some(ds) = depth_stencil {
             state.set_depth_stencil(ds, stencil_reference)?;
@@ -457,6 +464,24 @@ impl MergeState {
         self.depth_stencil_format = Some(format);
         self.bias = ds.bias;
         Ok(())
+    }
+
+    /// This state with fragment depth clamped to the viewport's depth range
+    /// `[min_depth, max_depth]` (WebGPU `setViewport`: both in `[0, 1]`,
+    /// `min_depth <= max_depth`) instead of `[0, 1]`.
+    pub fn with_depth_range(
+        mut self,
+        min_depth: f32,
+        max_depth: f32,
+    ) -> Result<MergeState, RuntimeError> {
+        let inside = |d: f32| (0.0..=1.0).contains(&d);
+        if !inside(min_depth) || !inside(max_depth) || min_depth > max_depth {
+            return Err(error(format!(
+                "viewport depth range [{min_depth}, {max_depth}] is not inside [0, 1] in order"
+            )));
+        }
+        self.depth_range = [min_depth, max_depth];
+        Ok(self)
     }
 
     /// Number of colour target slots (including `None` ones).
@@ -622,7 +647,8 @@ impl MergeState {
             }
         }
         if let (Some(test), Some(format)) = (&self.depth, self.depth_stencil_format) {
-            let z = format.quantise(clamp01(z));
+            let [min, max] = self.depth_range;
+            let z = format.quantise(if z.is_nan() { min } else { z.clamp(min, max) });
             if !compare(test.compare, z, depth[index]) {
                 if let Some((s, face)) = face {
                     stencil[index] = s.write(face.depth_fail_op, stencil[index]);
@@ -846,6 +872,29 @@ mod tests {
         assert_eq!(att.depth(), [1.0, 0.0]);
         state.depth_stencil_test(&mut att, 0, f32::NAN, true);
         assert_eq!(att.depth(), [0.0, 0.0]);
+    }
+
+    #[test]
+    fn fragment_depth_is_clamped_to_the_viewport_depth_range() {
+        let ds = depth_state(
+            TextureFormat::Depth32Float,
+            CompareFunction::Always,
+            true,
+            StencilState::default(),
+        );
+        let state = MergeState::new(&[], Some(&ds), [0.0; 4], 0)
+            .unwrap()
+            .with_depth_range(0.25, 0.75)
+            .unwrap();
+        let mut att = DepthStencilAttachment::new(TextureFormat::Depth32Float, 3, 1, 1).unwrap();
+        state.depth_stencil_test(&mut att, 0, 0.9, true);
+        state.depth_stencil_test(&mut att, 1, 0.1, true);
+        state.depth_stencil_test(&mut att, 2, 0.5, true);
+        assert_eq!(att.depth(), [0.75, 0.25, 0.5]);
+        let base = MergeState::new(&[], Some(&ds), [0.0; 4], 0).unwrap();
+        assert!(base.clone().with_depth_range(0.5, 0.25).is_err());
+        assert!(base.clone().with_depth_range(-0.5, 0.25).is_err());
+        assert!(base.with_depth_range(0.0, f32::NAN).is_err());
     }
 
     #[test]

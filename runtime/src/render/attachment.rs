@@ -42,20 +42,35 @@ pub const MAX_TEXEL_SIZE: usize = 16;
 /// A colour format wgsim can render to, with its byte layout.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ColorFormat {
+    /// WebGPU `rgba8unorm`.
     Rgba8Unorm,
+    /// WebGPU `rgba8unorm-srgb`.
     Rgba8UnormSrgb,
+    /// WebGPU `bgra8unorm`.
     Bgra8Unorm,
+    /// WebGPU `bgra8unorm-srgb`.
     Bgra8UnormSrgb,
+    /// WebGPU `rgba16float`.
     Rgba16Float,
+    /// WebGPU `rgba32float`.
     Rgba32Float,
+    /// WebGPU `r32float`.
     R32Float,
+    /// WebGPU `rg32float`.
     Rg32Float,
+    /// WebGPU `r8unorm`.
     R8Unorm,
+    /// WebGPU `rg8unorm`.
     Rg8Unorm,
+    /// WebGPU `rgba8uint`.
     Rgba8Uint,
+    /// WebGPU `rgba8sint`.
     Rgba8Sint,
+    /// WebGPU `rgba16uint`.
     Rgba16Uint,
+    /// WebGPU `r32uint`.
     R32Uint,
+    /// WebGPU `r32sint`.
     R32Sint,
 }
 
@@ -831,11 +846,17 @@ impl ColorAttachment {
 /// A depth and/or stencil format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum DepthFormat {
+    /// WebGPU `depth16unorm`.
     Depth16Unorm,
+    /// WebGPU `depth24plus`.
     Depth24Plus,
+    /// WebGPU `depth24plus-stencil8`.
     Depth24PlusStencil8,
+    /// WebGPU `depth32float`.
     Depth32Float,
+    /// WebGPU `depth32float-stencil8`.
     Depth32FloatStencil8,
+    /// WebGPU `stencil8`.
     Stencil8,
 }
 

@@ -42,20 +42,35 @@ pub const MAX_TEXEL_SIZE: usize = 16;
 /// A colour format wgsim can render to, with its byte layout.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum ColorFormat {
+    /// WebGPU `rgba8unorm`.
     Rgba8Unorm,
+    /// WebGPU `rgba8unorm-srgb`.
     Rgba8UnormSrgb,
+    /// WebGPU `bgra8unorm`.
     Bgra8Unorm,
+    /// WebGPU `bgra8unorm-srgb`.
     Bgra8UnormSrgb,
+    /// WebGPU `rgba16float`.
     Rgba16Float,
+    /// WebGPU `rgba32float`.
     Rgba32Float,
+    /// WebGPU `r32float`.
     R32Float,
+    /// WebGPU `rg32float`.
     Rg32Float,
+    /// WebGPU `r8unorm`.
     R8Unorm,
+    /// WebGPU `rg8unorm`.
     Rg8Unorm,
+    /// WebGPU `rgba8uint`.
     Rgba8Uint,
+    /// WebGPU `rgba8sint`.
     Rgba8Sint,
+    /// WebGPU `rgba16uint`.
     Rgba16Uint,
+    /// WebGPU `r32uint`.
     R32Uint,
+    /// WebGPU `r32sint`.
     R32Sint,
 }
 
@@ -615,6 +630,31 @@ impl ColorAttachment {
         })
     }
 
+    /// An attachment over existing texel `bytes` (for a `Load` of a
+    /// texture's level 0), in the sample layout of the module
+    /// documentation; an error when the length does not match.
+    pub fn from_bytes(
+        format: TextureFormat,
+        width: u32,
+        height: u32,
+        samples: u32,
+        bytes: Vec<u8>,
+    ) -> Result<ColorAttachment, RuntimeError> {
+        let mut att = ColorAttachment::new(format, width, height, samples)?;
+        if bytes.len() != att.bytes.len() {
+            return Err(RuntimeError::Render {
+                message: format!(
+                    "a {width}x{height} {format:?} attachment with {samples} samples needs {} \
+                     bytes, got {}",
+                    att.bytes.len(),
+                    bytes.len()
+                ),
+            });
+        }
+        att.bytes = bytes;
+        Ok(att)
+    }
+
     /// The format.
     pub fn format(&self) -> ColorFormat {
         self.format
@@ -751,12 +791,16 @@ impl ColorAttachment {
     /// sample 0).
     pub fn to_rgba8(&self) -> Vec<u8> {
         let resolved;
-        let (att, step) = match self.resolve() {
-            Ok(r) => {
-                resolved = r;
-                (&resolved, 1)
+        let (att, step) = if self.samples == 1 {
+            (self, 1)
+        } else {
+            match self.resolve() {
+                Ok(r) => {
+                    resolved = r;
+                    (&resolved, 1)
+                }
+                Err(_) => (self, self.samples as usize),
             }
-            Err(_) => (self, self.samples as usize),
         };
         let size = att.format.texel_size();
         let channels = att.format.channels();
@@ -802,11 +846,17 @@ impl ColorAttachment {
 /// A depth and/or stencil format.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum DepthFormat {
+    /// WebGPU `depth16unorm`.
     Depth16Unorm,
+    /// WebGPU `depth24plus`.
     Depth24Plus,
+    /// WebGPU `depth24plus-stencil8`.
     Depth24PlusStencil8,
+    /// WebGPU `depth32float`.
     Depth32Float,
+    /// WebGPU `depth32float-stencil8`.
     Depth32FloatStencil8,
+    /// WebGPU `stencil8`.
     Stencil8,
 }
 
@@ -1360,6 +1410,16 @@ mod tests {
         assert!(a.texel(2, 0, 0).is_err());
         assert!(a.texel(0, 0, 1).is_err());
         assert!(decode(ColorFormat::Rgba32Float, &[0; 8]).is_err());
+    }
+
+    #[test]
+    fn from_bytes_checks_the_length() {
+        let a = ColorAttachment::from_bytes(TextureFormat::Rg8Unorm, 2, 1, 1, vec![1, 2, 3, 4])
+            .unwrap();
+        assert_eq!(a.texel(1, 0, 0).unwrap(), [3, 4]);
+        let e =
+            ColorAttachment::from_bytes(TextureFormat::Rg8Unorm, 2, 1, 4, vec![0; 4]).unwrap_err();
+        assert!(e.to_string().contains("needs 16 bytes, got 4"), "{e}");
     }
 
     #[test]

@@ -391,8 +391,9 @@ impl VertexInput {
     }
 
     /// WebGPU's draw-time validation of the vertex buffers for a
-    /// non-indexed draw of `vertices` and `instances` (and of the bindings
-    /// of an indexed draw, with `vertices` empty): every slot has a buffer,
+    /// non-indexed draw of `vertices` and `instances` (for an indexed
+    /// draw, pass `0..0` as `vertices`: only the per-instance buffers are
+    /// checked against their sizes): every slot has a buffer,
     /// offsets are multiples of 4, and for each slot with `strideCount =
     /// vertices.end` (step mode vertex) or `instances.end` (instance)
     /// non-zero, `(strideCount - 1) * arrayStride + lastStride` fits in the
@@ -480,7 +481,7 @@ impl VertexInput {
                 VertexStepMode::Vertex => vertex_index,
                 VertexStepMode::Instance => instance_index,
             };
-            // At most (2^32 - 1) * 2048 + 2^64-ish offsets: checked.
+            // Checked: a huge index or offset reads zeros, never wraps.
             let element = u64::from(index)
                 .checked_mul(buffer.stride)
                 .and_then(|e| e.checked_add(binding.offset));
@@ -660,7 +661,13 @@ pub fn index_sequence(
             indices.start, indices.end
         )));
     }
-    let bound = (data.len() as u64).saturating_sub(offset) / size;
+    let Some(bytes) = (data.len() as u64).checked_sub(offset) else {
+        return Err(render_error(format!(
+            "index buffer offset {offset} is past the end of the index buffer ({} bytes)",
+            data.len()
+        )));
+    };
+    let bound = bytes / size;
     if u64::from(indices.end) > bound {
         return Err(render_error(format!(
             "index range {}..{} is past the end of the index buffer: {} bytes at offset \
@@ -690,8 +697,11 @@ pub fn index_sequence(
 /// sequence (the `k`-th vertex of the draw), the provoking vertex first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Primitive {
+    /// A point (point list).
     Point(u32),
+    /// A line (line list or strip).
     Line([u32; 2]),
+    /// A triangle (triangle list or strip), in its winding order.
     Triangle([u32; 3]),
 }
 
@@ -774,14 +784,15 @@ impl PrimitiveAssembler {
 }
 
 /// The primitives of an indexed draw's vertex sequence (from
-/// [`index_sequence`]; `None` is a restart).
+/// [`index_sequence`]; `None` is a restart). Positions past `u32::MAX`
+/// (more than a draw can have) are ignored.
 pub fn assemble(topology: PrimitiveTopology, sequence: &[Option<u32>]) -> Vec<Primitive> {
     let mut assembler = PrimitiveAssembler::new(topology);
     let mut out = Vec::with_capacity(primitive_bound(topology, sequence.len()));
-    for (k, vertex) in sequence.iter().enumerate() {
+    for (vertex, k) in sequence.iter().zip(0..=u32::MAX) {
         match vertex {
             None => assembler.restart(),
-            Some(_) => out.extend(assembler.push(k as u32)),
+            Some(_) => out.extend(assembler.push(k)),
         }
     }
     out
@@ -1400,6 +1411,70 @@ mod tests {
         assert!(input.validate_draw(&ok, reversed, 0..1).is_err());
     }
 
+    #[test]
+    fn compiled_shader_reads_a_mesh_vertex_buffer() {
+        use crate::scene::mesh::Mesh;
+        use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+        let source = "
+            struct In {
+                @location(0) position: vec3<f32>,
+                @location(2) uv: vec2<f32>,
+                @location(3) tangent: vec4<f32>,
+                @location(5) id: u32,
+            }
+            @vertex fn vs(v: In, @builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+                return vec4<f32>(v.position + v.tangent.xyz, v.uv.x + f32(v.id + i));
+            }";
+        let module = ShaderModule::parse("mesh.wgsl", source).unwrap();
+        let program = compile(&module, None, &CompileOptions::default()).unwrap();
+        let mesh = Mesh::quad();
+        let vertices = mesh.vertex_bytes();
+        let ids: Vec<u8> = [40u32, 41].iter().flat_map(|i| i.to_le_bytes()).collect();
+        let mut layouts = vec![Mesh::vertex_layout()];
+        // The mesh layout leaves location 5 to a per-instance buffer.
+        let e = message(VertexInput::new(&program, &layouts).unwrap_err());
+        assert!(e.contains("@location(5) `id`"), "{e}");
+        layouts.push(layout(
+            4,
+            VertexStepMode::Instance,
+            &[attr(VertexFormat::Uint32, 0, 5)],
+        ));
+        let input = VertexInput::new(&program, &layouts).unwrap();
+        let buffers = [
+            VertexBufferBinding {
+                data: &vertices,
+                offset: 0,
+            },
+            VertexBufferBinding {
+                data: &ids,
+                offset: 0,
+            },
+        ];
+        input.validate_draw(&buffers, 0..4, 0..2).unwrap();
+        assert!(input.validate_draw(&buffers, 0..5, 0..2).is_err());
+        assert!(input.validate_draw(&buffers, 0..4, 0..3).is_err());
+        let mut regs = vec![None; program.num_regs as usize];
+        input
+            .fetch(&buffers, 2, 1, &mut |r: Reg, bits| {
+                regs[r.idx()] = Some(bits)
+            })
+            .unwrap();
+        let slot = |name: &str| {
+            let s = program.inputs.iter().find(|s| s.name == name).unwrap();
+            (0..s.components)
+                .map(|c| regs[s.first.offset(c).idx()].unwrap())
+                .collect::<Vec<u32>>()
+        };
+        let floats = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+        assert_eq!(slot("position"), floats(&mesh.positions[2]));
+        assert_eq!(slot("uv"), floats(&mesh.uvs[2]));
+        assert_eq!(slot("tangent"), floats(&mesh.tangents[2]));
+        assert_eq!(slot("id"), vec![41]);
+        // Only the location inputs' registers are written.
+        let written = regs.iter().filter(|r| r.is_some()).count();
+        assert_eq!(written, 3 + 2 + 4 + 1);
+    }
+
     fn tri(a: u32, b: u32, c: u32) -> Primitive {
         Primitive::Triangle([a, b, c])
     }
@@ -1554,6 +1629,8 @@ mod tests {
             index_sequence(Uint32, &u32s, 16, 0..0, 0, false).unwrap(),
             vec![]
         );
+        let e = message(index_sequence(Uint32, &u32s, 20, 0..0, 0, false).unwrap_err());
+        assert!(e.contains("offset 20") && e.contains("16 bytes"), "{e}");
     }
 
     proptest! {

@@ -34,6 +34,7 @@ pub const VERTEX_STRIDE: u64 = 48;
 /// vectors have one entry per position).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Mesh {
+    /// Object-space positions.
     pub positions: Vec<[f32; 3]>,
     /// Unit normals.
     pub normals: Vec<[f32; 3]>,
@@ -244,8 +245,9 @@ impl Mesh {
     /// (position, uv, normal) combination becomes one vertex, and all the
     /// file's objects are merged into one mesh. OBJ texture coordinates
     /// have their origin at the bottom-left, so `v` is flipped to
-    /// `1 - v`; a file without them gets `(0, 0)`. A file without normals
-    /// gets smooth ones ([`Mesh::compute_normals`]); tangents are always
+    /// `1 - v`; a file without them gets `(0, 0)`. An object without
+    /// normals gets smooth ones ([`Mesh::compute_normals`]), the file's
+    /// normals are normalised; tangents are always
     /// computed ([`Mesh::compute_tangents`]). Materials are ignored.
     pub fn load_obj(path: &Path) -> Result<Mesh, RuntimeError> {
         let name = path.display();
@@ -261,20 +263,25 @@ impl Mesh {
         let (models, _materials) =
             tobj::load_obj(path, &options).map_err(|e| error(format!("cannot load OBJ: {e}")))?;
         let mut mesh = Mesh::default();
-        let mut has_normals = true;
+        // Vertices of objects without normals in the file.
+        let mut computed = Vec::new();
         for model in &models {
             let m = &model.mesh;
             let base = mesh.positions.len() as u32;
             let count = m.positions.len() / 3;
             mesh.positions
                 .extend(m.positions.chunks_exact(3).map(|p| [p[0], p[1], p[2]]));
-            if m.normals.len() == m.positions.len() {
-                mesh.normals
-                    .extend(m.normals.chunks_exact(3).map(|n| [n[0], n[1], n[2]]));
+            let has_normals = m.normals.len() == m.positions.len();
+            if has_normals {
+                mesh.normals.extend(
+                    m.normals
+                        .chunks_exact(3)
+                        .map(|n| Vec3::new(n[0], n[1], n[2]).normalize_or(Vec3::Y).to_array()),
+                );
             } else {
-                has_normals = false;
                 mesh.normals.extend((0..count).map(|_| [0.0; 3]));
             }
+            computed.extend((0..count).map(|_| !has_normals));
             if m.texcoords.len() == 2 * count {
                 mesh.uvs
                     .extend(m.texcoords.chunks_exact(2).map(|t| [t[0], 1.0 - t[1]]));
@@ -294,11 +301,13 @@ impl Mesh {
         if mesh.indices.is_empty() {
             return Err(error("the file has no faces".into()));
         }
-        if !has_normals {
+        if computed.contains(&true) {
+            let from_file = mesh.normals.clone();
             mesh.compute_normals();
-        } else {
-            for n in &mut mesh.normals {
-                *n = Vec3::from(*n).normalize_or(Vec3::Y).into();
+            for ((n, file), computed) in mesh.normals.iter_mut().zip(from_file).zip(computed) {
+                if !computed {
+                    *n = file;
+                }
             }
         }
         mesh.compute_tangents();
@@ -780,6 +789,30 @@ mod tests {
         let origin = mesh.positions.iter().position(|p| *p == [0.0; 3]).unwrap();
         let expected = Vec3::splat(-1.0 / 3f32.sqrt());
         assert!((v(mesh.normals[origin]) - expected).length() < 1e-6);
+    }
+
+    #[test]
+    fn obj_objects_with_and_without_normals() {
+        // Object a has (tilted, unnormalised) normals; object b none.
+        let path = temp_file(
+            "mixed.obj",
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 3 4\n\
+             o a\nf 1//1 2//1 3//1\n\
+             v 0 0 1\nv 0 1 1\nv 1 0 1\n\
+             o b\nf 4 5 6\n",
+        );
+        let mesh = Mesh::load_obj(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        assert_eq!((mesh.positions.len(), mesh.indices.len()), (6, 6));
+        check_basics(&mesh);
+        for (p, n) in mesh.positions.iter().zip(&mesh.normals) {
+            let expected = if p[2] == 0.0 {
+                [0.0, 0.6, 0.8]
+            } else {
+                [0.0, 0.0, -1.0]
+            };
+            assert!((v(*n) - v(expected)).length() < 1e-6, "{p:?} {n:?}");
+        }
     }
 
     #[test]

@@ -1039,6 +1039,53 @@ mod tests {
         );
     }
 
+    /// binary16 by its definition (sign, 5-bit exponent biased by 15,
+    /// 10-bit fraction), in f64.
+    fn half_by_definition(bits: u16) -> f64 {
+        let sign = if bits & 0x8000 != 0 { -1.0 } else { 1.0 };
+        let exp = i32::from((bits >> 10) & 0x1f);
+        let frac = f64::from(bits & 0x3ff);
+        sign * match exp {
+            0 => frac * 2f64.powi(-24),
+            31 if frac == 0.0 => f64::INFINITY,
+            31 => f64::NAN,
+            _ => (1024.0 + frac) * 2f64.powi(exp - 25),
+        }
+    }
+
+    #[test]
+    fn every_sixteen_bit_value() {
+        use VertexFormat as F;
+        for c in 0..=u16::MAX {
+            let b = c.to_le_bytes();
+            // The exact quotients are never within 2^-41 of an f32 rounding
+            // boundary, so rounding through f64 gives the correctly rounded
+            // f32.
+            let unorm = (f64::from(c) / 65535.0) as f32;
+            assert_eq!(dec(F::Unorm16, &b)[0], f(unorm), "unorm16 {c}");
+            let signed = c as i16;
+            let snorm = (f64::from(signed) / 32767.0).max(-1.0) as f32;
+            assert_eq!(dec(F::Snorm16, &b)[0], f(snorm), "snorm16 {c}");
+            assert_eq!(dec(F::Sint16, &b)[0], i32::from(signed) as u32);
+            assert_eq!(dec(F::Uint16, &b)[0], u32::from(c));
+            let half = f32::from_bits(dec(F::Float16, &b)[0]);
+            let expected = half_by_definition(c);
+            if expected.is_nan() {
+                assert!(half.is_nan(), "float16 {c:#x}");
+            } else {
+                // Every binary16 value is exact in f32.
+                assert_eq!(f64::from(half), expected, "float16 {c:#x}");
+                assert_eq!(half.is_sign_negative(), c & 0x8000 != 0);
+            }
+        }
+        for c in 0..=u8::MAX {
+            let unorm = (f64::from(c) / 255.0) as f32;
+            assert_eq!(dec(F::Unorm8, &[c])[0], f(unorm), "unorm8 {c}");
+            let snorm = (f64::from(c as i8) / 127.0).max(-1.0) as f32;
+            assert_eq!(dec(F::Snorm8, &[c])[0], f(snorm), "snorm8 {c}");
+        }
+    }
+
     #[test]
     fn format_sizes_match_wgpu() {
         use VertexFormat as F;
@@ -1647,6 +1694,37 @@ mod tests {
                 s.sort();
                 prop_assert_eq!(s, [i, i + 1, i + 2]);
             }
+        }
+
+        #[test]
+        fn unorm10_10_10_2_fields(word in any::<u32>()) {
+            let v = dec(VertexFormat::Unorm10_10_10_2, &word.to_le_bytes());
+            let field = |shift: u32, max: u32| ((f64::from((word >> shift) & max)) / f64::from(max)) as f32;
+            prop_assert_eq!(v, [field(0, 1023), field(10, 1023), field(20, 1023), field(30, 3)].map(f));
+        }
+
+        #[test]
+        fn fetch_reads_the_element_bytes(
+            stride in (1u64..16).prop_map(|s| 4 * s),
+            offset in (0u64..4).prop_map(|o| 4 * o),
+            index in 0u32..20,
+            data in proptest::collection::vec(any::<u8>(), 0..200),
+        ) {
+            let p = program(&[(0, 0, 2, ScalarKind::Uint)]);
+            let attr_offset = stride - 4;
+            let layouts = [layout(stride, VertexStepMode::Vertex, &[attr(VertexFormat::Uint16x2, attr_offset, 0)])];
+            let input = VertexInput::new(&p, &layouts).unwrap();
+            let buffers = [VertexBufferBinding { data: &data, offset }];
+            let start = (offset + u64::from(index) * stride + attr_offset) as usize;
+            let expected = match data.get(start..start + 4) {
+                Some(b) => vec![(0, u32::from(b[0]) | u32::from(b[1]) << 8), (1, u32::from(b[2]) | u32::from(b[3]) << 8)],
+                None => vec![(0, 0), (1, 0)],
+            };
+            prop_assert_eq!(fetch(&input, &buffers, index, 0), expected);
+            // Here the attribute ends the element, so a draw of vertices
+            // 0..=index validates exactly when it never reads past the end.
+            let valid = input.validate_draw(&buffers, 0..index + 1, 0..1).is_ok();
+            prop_assert_eq!(valid, start + 4 <= data.len());
         }
 
         #[test]

@@ -435,7 +435,7 @@ impl VertexInput {
                 VertexStepMode::Vertex => ("vertices", vertices.end),
                 VertexStepMode::Instance => ("instances", instances.end),
             };
-            if count == 0 || vertices.is_empty() || instances.is_empty() {
+            if count == 0 {
                 continue;
             }
             let needed = u64::from(count - 1) * buffer.stride + buffer.last_stride;
@@ -1424,6 +1424,13 @@ mod tests {
         );
         // An indexed draw checks only the instance buffers: vertices 0..0.
         input.validate_draw(&small, 0..0, 0..2).unwrap();
+        let e = message(input.validate_draw(&small, 0..0, 0..3).unwrap_err());
+        assert!(
+            e.contains("vertex buffer 1") && e.contains("3 instances"),
+            "{e}"
+        );
+        // As WebGPU's strideCount, the end counts even for empty ranges.
+        assert!(input.validate_draw(&small, 3..3, 0..0).is_err());
         let e = message(input.validate_draw(&ok[..1], 0..3, 0..1).unwrap_err());
         assert!(
             e.contains("no buffer is bound") && e.contains("vertex buffer 1"),

@@ -391,8 +391,9 @@ impl VertexInput {
     }
 
     /// WebGPU's draw-time validation of the vertex buffers for a
-    /// non-indexed draw of `vertices` and `instances` (and of the bindings
-    /// of an indexed draw, with `vertices` empty): every slot has a buffer,
+    /// non-indexed draw of `vertices` and `instances` (for an indexed
+    /// draw, pass `0..0` as `vertices`: only the per-instance buffers are
+    /// checked against their sizes): every slot has a buffer,
     /// offsets are multiples of 4, and for each slot with `strideCount =
     /// vertices.end` (step mode vertex) or `instances.end` (instance)
     /// non-zero, `(strideCount - 1) * arrayStride + lastStride` fits in the
@@ -434,7 +435,7 @@ impl VertexInput {
                 VertexStepMode::Vertex => ("vertices", vertices.end),
                 VertexStepMode::Instance => ("instances", instances.end),
             };
-            if count == 0 || vertices.is_empty() || instances.is_empty() {
+            if count == 0 {
                 continue;
             }
             let needed = u64::from(count - 1) * buffer.stride + buffer.last_stride;
@@ -480,7 +481,7 @@ impl VertexInput {
                 VertexStepMode::Vertex => vertex_index,
                 VertexStepMode::Instance => instance_index,
             };
-            // At most (2^32 - 1) * 2048 + 2^64-ish offsets: checked.
+            // Checked: a huge index or offset reads zeros, never wraps.
             let element = u64::from(index)
                 .checked_mul(buffer.stride)
                 .and_then(|e| e.checked_add(binding.offset));
@@ -660,7 +661,13 @@ pub fn index_sequence(
             indices.start, indices.end
         )));
     }
-    let bound = (data.len() as u64).saturating_sub(offset) / size;
+    let Some(bytes) = (data.len() as u64).checked_sub(offset) else {
+        return Err(render_error(format!(
+            "index buffer offset {offset} is past the end of the index buffer ({} bytes)",
+            data.len()
+        )));
+    };
+    let bound = bytes / size;
     if u64::from(indices.end) > bound {
         return Err(render_error(format!(
             "index range {}..{} is past the end of the index buffer: {} bytes at offset \
@@ -690,8 +697,11 @@ pub fn index_sequence(
 /// sequence (the `k`-th vertex of the draw), the provoking vertex first.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Primitive {
+    /// A point (point list).
     Point(u32),
+    /// A line (line list or strip).
     Line([u32; 2]),
+    /// A triangle (triangle list or strip), in its winding order.
     Triangle([u32; 3]),
 }
 
@@ -774,14 +784,15 @@ impl PrimitiveAssembler {
 }
 
 /// The primitives of an indexed draw's vertex sequence (from
-/// [`index_sequence`]; `None` is a restart).
+/// [`index_sequence`]; `None` is a restart). Positions past `u32::MAX`
+/// (more than a draw can have) are ignored.
 pub fn assemble(topology: PrimitiveTopology, sequence: &[Option<u32>]) -> Vec<Primitive> {
     let mut assembler = PrimitiveAssembler::new(topology);
     let mut out = Vec::with_capacity(primitive_bound(topology, sequence.len()));
-    for (k, vertex) in sequence.iter().enumerate() {
+    for (vertex, k) in sequence.iter().zip(0..=u32::MAX) {
         match vertex {
             None => assembler.restart(),
-            Some(_) => out.extend(assembler.push(k as u32)),
+            Some(_) => out.extend(assembler.push(k)),
         }
     }
     out
@@ -1026,6 +1037,53 @@ mod tests {
             dec(F::Unorm8x4Bgra, &[0, 51, 255, 102]),
             [ONE, f(0.2), 0, f(0.4)]
         );
+    }
+
+    /// binary16 by its definition (sign, 5-bit exponent biased by 15,
+    /// 10-bit fraction), in f64.
+    fn half_by_definition(bits: u16) -> f64 {
+        let sign = if bits & 0x8000 != 0 { -1.0 } else { 1.0 };
+        let exp = i32::from((bits >> 10) & 0x1f);
+        let frac = f64::from(bits & 0x3ff);
+        sign * match exp {
+            0 => frac * 2f64.powi(-24),
+            31 if frac == 0.0 => f64::INFINITY,
+            31 => f64::NAN,
+            _ => (1024.0 + frac) * 2f64.powi(exp - 25),
+        }
+    }
+
+    #[test]
+    fn every_sixteen_bit_value() {
+        use VertexFormat as F;
+        for c in 0..=u16::MAX {
+            let b = c.to_le_bytes();
+            // The exact quotients are never within 2^-41 of an f32 rounding
+            // boundary, so rounding through f64 gives the correctly rounded
+            // f32.
+            let unorm = (f64::from(c) / 65535.0) as f32;
+            assert_eq!(dec(F::Unorm16, &b)[0], f(unorm), "unorm16 {c}");
+            let signed = c as i16;
+            let snorm = (f64::from(signed) / 32767.0).max(-1.0) as f32;
+            assert_eq!(dec(F::Snorm16, &b)[0], f(snorm), "snorm16 {c}");
+            assert_eq!(dec(F::Sint16, &b)[0], i32::from(signed) as u32);
+            assert_eq!(dec(F::Uint16, &b)[0], u32::from(c));
+            let half = f32::from_bits(dec(F::Float16, &b)[0]);
+            let expected = half_by_definition(c);
+            if expected.is_nan() {
+                assert!(half.is_nan(), "float16 {c:#x}");
+            } else {
+                // Every binary16 value is exact in f32.
+                assert_eq!(f64::from(half), expected, "float16 {c:#x}");
+                assert_eq!(half.is_sign_negative(), c & 0x8000 != 0);
+            }
+        }
+        for c in 0..=u8::MAX {
+            let unorm = (f64::from(c) / 255.0) as f32;
+            assert_eq!(dec(F::Unorm8, &[c])[0], f(unorm), "unorm8 {c}");
+            let snorm = (f64::from(c as i8) / 127.0).max(-1.0) as f32;
+            assert_eq!(dec(F::Snorm8, &[c])[0], f(snorm), "snorm8 {c}");
+        }
     }
 
     #[test]
@@ -1366,6 +1424,13 @@ mod tests {
         );
         // An indexed draw checks only the instance buffers: vertices 0..0.
         input.validate_draw(&small, 0..0, 0..2).unwrap();
+        let e = message(input.validate_draw(&small, 0..0, 0..3).unwrap_err());
+        assert!(
+            e.contains("vertex buffer 1") && e.contains("3 instances"),
+            "{e}"
+        );
+        // As WebGPU's strideCount, the end counts even for empty ranges.
+        assert!(input.validate_draw(&small, 3..3, 0..0).is_err());
         let e = message(input.validate_draw(&ok[..1], 0..3, 0..1).unwrap_err());
         assert!(
             e.contains("no buffer is bound") && e.contains("vertex buffer 1"),
@@ -1398,6 +1463,70 @@ mod tests {
         #[allow(clippy::reversed_empty_ranges)]
         let reversed = 3..1;
         assert!(input.validate_draw(&ok, reversed, 0..1).is_err());
+    }
+
+    #[test]
+    fn compiled_shader_reads_a_mesh_vertex_buffer() {
+        use crate::scene::mesh::Mesh;
+        use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+        let source = "
+            struct In {
+                @location(0) position: vec3<f32>,
+                @location(2) uv: vec2<f32>,
+                @location(3) tangent: vec4<f32>,
+                @location(5) id: u32,
+            }
+            @vertex fn vs(v: In, @builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+                return vec4<f32>(v.position + v.tangent.xyz, v.uv.x + f32(v.id + i));
+            }";
+        let module = ShaderModule::parse("mesh.wgsl", source).unwrap();
+        let program = compile(&module, None, &CompileOptions::default()).unwrap();
+        let mesh = Mesh::quad();
+        let vertices = mesh.vertex_bytes();
+        let ids: Vec<u8> = [40u32, 41].iter().flat_map(|i| i.to_le_bytes()).collect();
+        let mut layouts = vec![Mesh::vertex_layout()];
+        // The mesh layout leaves location 5 to a per-instance buffer.
+        let e = message(VertexInput::new(&program, &layouts).unwrap_err());
+        assert!(e.contains("@location(5) `id`"), "{e}");
+        layouts.push(layout(
+            4,
+            VertexStepMode::Instance,
+            &[attr(VertexFormat::Uint32, 0, 5)],
+        ));
+        let input = VertexInput::new(&program, &layouts).unwrap();
+        let buffers = [
+            VertexBufferBinding {
+                data: &vertices,
+                offset: 0,
+            },
+            VertexBufferBinding {
+                data: &ids,
+                offset: 0,
+            },
+        ];
+        input.validate_draw(&buffers, 0..4, 0..2).unwrap();
+        assert!(input.validate_draw(&buffers, 0..5, 0..2).is_err());
+        assert!(input.validate_draw(&buffers, 0..4, 0..3).is_err());
+        let mut regs = vec![None; program.num_regs as usize];
+        input
+            .fetch(&buffers, 2, 1, &mut |r: Reg, bits| {
+                regs[r.idx()] = Some(bits)
+            })
+            .unwrap();
+        let slot = |name: &str| {
+            let s = program.inputs.iter().find(|s| s.name == name).unwrap();
+            (0..s.components)
+                .map(|c| regs[s.first.offset(c).idx()].unwrap())
+                .collect::<Vec<u32>>()
+        };
+        let floats = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<u32>>();
+        assert_eq!(slot("position"), floats(&mesh.positions[2]));
+        assert_eq!(slot("uv"), floats(&mesh.uvs[2]));
+        assert_eq!(slot("tangent"), floats(&mesh.tangents[2]));
+        assert_eq!(slot("id"), vec![41]);
+        // Only the location inputs' registers are written.
+        let written = regs.iter().filter(|r| r.is_some()).count();
+        assert_eq!(written, 3 + 2 + 4 + 1);
     }
 
     fn tri(a: u32, b: u32, c: u32) -> Primitive {
@@ -1554,6 +1683,8 @@ mod tests {
             index_sequence(Uint32, &u32s, 16, 0..0, 0, false).unwrap(),
             vec![]
         );
+        let e = message(index_sequence(Uint32, &u32s, 20, 0..0, 0, false).unwrap_err());
+        assert!(e.contains("offset 20") && e.contains("16 bytes"), "{e}");
     }
 
     proptest! {
@@ -1570,6 +1701,37 @@ mod tests {
                 s.sort();
                 prop_assert_eq!(s, [i, i + 1, i + 2]);
             }
+        }
+
+        #[test]
+        fn unorm10_10_10_2_fields(word in any::<u32>()) {
+            let v = dec(VertexFormat::Unorm10_10_10_2, &word.to_le_bytes());
+            let field = |shift: u32, max: u32| ((f64::from((word >> shift) & max)) / f64::from(max)) as f32;
+            prop_assert_eq!(v, [field(0, 1023), field(10, 1023), field(20, 1023), field(30, 3)].map(f));
+        }
+
+        #[test]
+        fn fetch_reads_the_element_bytes(
+            stride in (1u64..16).prop_map(|s| 4 * s),
+            offset in (0u64..4).prop_map(|o| 4 * o),
+            index in 0u32..20,
+            data in proptest::collection::vec(any::<u8>(), 0..200),
+        ) {
+            let p = program(&[(0, 0, 2, ScalarKind::Uint)]);
+            let attr_offset = stride - 4;
+            let layouts = [layout(stride, VertexStepMode::Vertex, &[attr(VertexFormat::Uint16x2, attr_offset, 0)])];
+            let input = VertexInput::new(&p, &layouts).unwrap();
+            let buffers = [VertexBufferBinding { data: &data, offset }];
+            let start = (offset + u64::from(index) * stride + attr_offset) as usize;
+            let expected = match data.get(start..start + 4) {
+                Some(b) => vec![(0, u32::from(b[0]) | u32::from(b[1]) << 8), (1, u32::from(b[2]) | u32::from(b[3]) << 8)],
+                None => vec![(0, 0), (1, 0)],
+            };
+            prop_assert_eq!(fetch(&input, &buffers, index, 0), expected);
+            // Here the attribute ends the element, so a draw of vertices
+            // 0..=index validates exactly when it never reads past the end.
+            let valid = input.validate_draw(&buffers, 0..index + 1, 0..1).is_ok();
+            prop_assert_eq!(valid, start + 4 <= data.len());
         }
 
         #[test]

@@ -7,7 +7,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
 use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions, ComputeReport};
-use wgsim_runtime::render::{self, DrawReport, RenderOptions, Target};
+use wgsim_runtime::render::attachment::ColorAttachment;
+use wgsim_runtime::render::{self, DrawReport, RenderOptions};
 use wgsim_vm::bytecode::{MemoryKind, Op, Program, Stage};
 use wgsim_vm::exec::WIDTHS;
 
@@ -558,14 +559,16 @@ fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
             .unwrap_or_else(|| "out".into());
         PathBuf::from(format!("{stem}.png"))
     });
-    let mut target = Target::new(width, height);
+    let mut target =
+        ColorAttachment::new(wgpu_types::TextureFormat::Rgba8Unorm, width, height, 1)
+            .map_err(|e| e.to_string())?;
     let render_options = RenderOptions {
         warp_size: args.warp_size,
         ..RenderOptions::default()
     };
-    let report = render::draw(&vs, &fs, args.vertices, &mut target, &render_options)
+    let report = render::draw_bare(&vs, &fs, args.vertices, &mut target, &render_options)
         .map_err(|e| e.to_string())?;
-    target.write_png(&output).map_err(|e| e.to_string())?;
+    target.save_png(&output).map_err(|e| e.to_string())?;
     println!(
         "wrote {} ({width}x{height}, {} vertices)",
         output.display(),
@@ -598,9 +601,9 @@ fn render_stats_text(vs: &Program, fs: &Program, r: &DrawReport) -> String {
     );
     let _ = writeln!(
         out,
-        "  primitive assembly   {:>9.3} ms  {} triangles in: {} clipped, {} dropped by clipping, {} culled, {} degenerate; {} rasterized",
+        "  primitive assembly   {:>9.3} ms  {} primitives in: {} clipped, {} dropped by clipping, {} culled, {} degenerate; {} rasterized",
         ms(t.primitive),
-        r.triangles,
+        r.primitives,
         r.clipped,
         r.clip_rejected,
         r.culled,
@@ -625,9 +628,11 @@ fn render_stats_text(vs: &Program, fs: &Program, r: &DrawReport) -> String {
     );
     let _ = writeln!(
         out,
-        "  output merging       {:>9.3} ms  {} pixels written",
+        "  output merging       {:>9.3} ms  {} samples written, {} depth and {} stencil rejects",
         ms(t.output),
-        r.written
+        r.samples_written,
+        r.depth_rejected,
+        r.stencil_rejected
     );
     let _ = writeln!(out, "  total                {:>9.3} ms", ms(t.total));
     out

@@ -95,7 +95,7 @@ pub struct IndexBuffer<'a> {
 
 /// One draw call: `draw(vertices, instances)` or, with an index buffer,
 /// `drawIndexed(indices = vertices, instances, base_vertex)`.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 pub struct DrawCall<'a> {
     pub vertices: std::ops::Range<u32>,
     pub instances: std::ops::Range<u32>,

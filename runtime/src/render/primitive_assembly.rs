@@ -67,13 +67,6 @@ impl<'a> Assembler<'a> {
         }
     }
 
-    fn options(&self) -> ClipOptions<'_> {
-        ClipOptions {
-            depth_clip: self.depth_clip,
-            interpolation: &self.interpolation,
-        }
-    }
-
     /// The triangle of shaded vertices `v` (provoking first): pushes its
     /// fan triangles that have coverage to `out`, counting in `report`.
     pub fn triangle(
@@ -148,7 +141,10 @@ impl<'a> Assembler<'a> {
             position: vertices.positions[i],
             varyings: vertices.smooth(i),
         });
-        let options = self.options();
+        let options = ClipOptions {
+            depth_clip: self.depth_clip,
+            interpolation: &self.interpolation,
+        };
         let outcome = self.clipper.clip_line(line, &options);
         match outcome {
             ClipOutcome::Unclipped => {}

@@ -6,5 +6,6 @@ pub mod error;
 pub mod filetest;
 pub mod raster;
 pub mod render;
+pub mod texture;
 
 pub use error::RuntimeError;

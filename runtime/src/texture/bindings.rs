@@ -562,3 +562,627 @@ impl TextureUnit for TextureBindings<'_> {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::memory::TextureDescriptor;
+    use super::*;
+    use wgpu_types::{AddressMode, CompareFunction, Extent3d, FilterMode, TextureDimension};
+
+    fn slot(
+        name: &str,
+        type_name: &str,
+        dim: ImageDim,
+        arrayed: bool,
+        class: ImageClass,
+    ) -> TextureSlot {
+        TextureSlot {
+            binding: (0, 1),
+            dim,
+            arrayed,
+            class,
+            name: name.into(),
+            type_name: type_name.into(),
+        }
+    }
+
+    const FLOAT: ImageClass = ImageClass::Sampled {
+        kind: ScalarKind::Float,
+        multisampled: false,
+    };
+
+    fn albedo() -> TextureSlot {
+        slot("albedo", "texture_2d<f32>", ImageDim::D2, false, FLOAT)
+    }
+
+    fn sampler_slot(comparison: bool) -> SamplerSlot {
+        SamplerSlot {
+            binding: (0, 2),
+            comparison,
+            name: "samp".into(),
+        }
+    }
+
+    fn rgba32(w: u32, h: u32, layers: u32, texel: impl Fn(u32) -> [f32; 4]) -> Texture {
+        let bytes: Vec<u8> = (0..w * h * layers)
+            .flat_map(|i| texel(i))
+            .flat_map(f32::to_le_bytes)
+            .collect();
+        let size = Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: layers,
+        };
+        Texture::from_bytes(
+            TextureFormat::Rgba32Float,
+            size,
+            TextureDimension::D2,
+            &bytes,
+        )
+        .unwrap()
+    }
+
+    fn bind_error(slot: TextureSlot, texture: BoundTexture) -> String {
+        match TextureBindings::new(&[slot], &[], &[texture], &[]) {
+            Ok(_) => panic!("binding should fail"),
+            Err(e) => e.0,
+        }
+    }
+
+    #[test]
+    fn binding_errors_name_the_variable_and_binding() {
+        let t3 = Texture::new(TextureDescriptor {
+            dimension: TextureDimension::D3,
+            ..TextureDescriptor::d2(TextureFormat::Rgba8Unorm, 2, 2, 2)
+        })
+        .unwrap();
+        let e = bind_error(albedo(), BoundTexture::whole(&t3));
+        assert!(
+            e.contains("`albedo: texture_2d<f32>` (@group(0) @binding(1))"),
+            "{e}"
+        );
+        assert!(e.contains("D3"), "{e}");
+        // A 2-layer texture is not a plain 2D view.
+        let layered = rgba32(2, 2, 2, |_| [0.0; 4]);
+        assert!(bind_error(albedo(), BoundTexture::whole(&layered)).contains("2 array layers"));
+        // Sample type.
+        let uint_slot = slot(
+            "ids",
+            "texture_2d<u32>",
+            ImageDim::D2,
+            false,
+            ImageClass::Sampled {
+                kind: ScalarKind::Uint,
+                multisampled: false,
+            },
+        );
+        let flat = rgba32(2, 2, 1, |_| [0.0; 4]);
+        let e = bind_error(uint_slot, BoundTexture::whole(&flat));
+        assert!(
+            e.contains("`ids") && e.contains("Uint") && e.contains("Rgba32Float"),
+            "{e}"
+        );
+        let depth_slot = slot(
+            "shadow",
+            "texture_depth_2d",
+            ImageDim::D2,
+            false,
+            ImageClass::Depth {
+                multisampled: false,
+            },
+        );
+        assert!(bind_error(depth_slot, BoundTexture::whole(&flat)).contains("depth texture"));
+        // Multisampling must match.
+        let ms = Texture::new(TextureDescriptor {
+            sample_count: 4,
+            ..TextureDescriptor::d2(TextureFormat::Rgba8Unorm, 2, 2, 1)
+        })
+        .unwrap();
+        assert!(bind_error(albedo(), BoundTexture::whole(&ms)).contains("4 sample(s)"));
+        // Storage format must match.
+        let storage = slot(
+            "out_image",
+            "texture_storage_2d<rgba8unorm, write>",
+            ImageDim::D2,
+            false,
+            ImageClass::Storage {
+                format: StorageFormat::Rgba8Unorm,
+                read: false,
+                write: true,
+            },
+        );
+        assert!(bind_error(storage, BoundTexture::whole(&flat)).contains("Rgba8Unorm storage"));
+        // Cubes need 6 square layers.
+        let cube_slot = slot("sky", "texture_cube<f32>", ImageDim::Cube, false, FLOAT);
+        let five = rgba32(2, 2, 5, |_| [0.0; 4]);
+        assert!(
+            bind_error(cube_slot.clone(), BoundTexture::whole(&five)).contains("5 array layers")
+        );
+        let wide = rgba32(4, 2, 6, |_| [0.0; 4]);
+        assert!(bind_error(cube_slot, BoundTexture::whole(&wide)).contains("square"));
+        // View ranges.
+        let view = BoundTexture {
+            texture: &flat,
+            view: TextureView {
+                base_mip_level: 1,
+                ..TextureView::default()
+            },
+        };
+        assert!(bind_error(albedo(), view).contains("mip levels 1..1"));
+        // An explicit view dimension must match the declaration.
+        let view = BoundTexture {
+            texture: &layered,
+            view: TextureView {
+                dimension: Some(TextureViewDimension::D2Array),
+                ..TextureView::default()
+            },
+        };
+        assert!(bind_error(albedo(), view).contains("D2Array"));
+        // Missing bindings.
+        let e = TextureBindings::new(&[albedo()], &[], &[], &[])
+            .err()
+            .unwrap()
+            .0;
+        assert!(e.contains("albedo") && e.contains("no texture"), "{e}");
+    }
+
+    #[test]
+    fn sampler_binding_errors() {
+        let flat = rgba32(2, 2, 1, |_| [0.0; 4]);
+        let bound = [BoundTexture::whole(&flat)];
+        let plain = Sampler::default();
+        let e = TextureBindings::new(&[albedo()], &[sampler_slot(true)], &bound, &[&plain])
+            .err()
+            .unwrap()
+            .0;
+        assert!(
+            e.contains("`samp: sampler_comparison` (@group(0) @binding(2))")
+                && e.contains("comparison"),
+            "{e}"
+        );
+        let cmp = Sampler {
+            compare: Some(CompareFunction::Less),
+            ..Sampler::default()
+        };
+        assert!(
+            TextureBindings::new(&[albedo()], &[sampler_slot(false)], &bound, &[&cmp]).is_err()
+        );
+        let bad = Sampler {
+            max_anisotropy: 8,
+            ..Sampler::default()
+        };
+        let e = TextureBindings::new(&[albedo()], &[sampler_slot(false)], &bound, &[&bad])
+            .err()
+            .unwrap()
+            .0;
+        assert!(e.contains("samp") && e.contains("max_anisotropy"), "{e}");
+    }
+
+    /// Lane-major operand columns of `W = 4` lanes.
+    fn col(values: [f32; 4]) -> Vec<u32> {
+        values.map(f32::to_bits).to_vec()
+    }
+
+    #[test]
+    fn sample_fills_only_masked_lanes() {
+        // 2x1: red, green.
+        let t = rgba32(2, 1, 1, |i| {
+            if i == 0 {
+                [1.0, 0.0, 0.0, 1.0]
+            } else {
+                [0.0, 1.0, 0.0, 1.0]
+            }
+        });
+        let s = Sampler::default();
+        let b = TextureBindings::new(
+            &[albedo()],
+            &[sampler_slot(false)],
+            &[BoundTexture::whole(&t)],
+            &[&s],
+        )
+        .unwrap();
+        let u = col([0.25, 0.75, 0.75, 0.25]);
+        let v = col([0.5; 4]);
+        let level = col([0.0; 4]);
+        let req = SampleRequest {
+            texture: 0,
+            sampler: 0,
+            mask: 0b1011,
+            coords: [&u, &v, &[]],
+            array_index: None,
+            array_index_signed: false,
+            depth_ref: None,
+            lod: Lod::Level(&level),
+            offset: [0; 3],
+        };
+        let mut out = [[7u32; 4]; 4];
+        let [r, g, bl, a] = &mut out;
+        b.sample(&req, [r, g, bl, a]).unwrap();
+        assert_eq!(out[0], [1.0f32.to_bits(), 0, 7, 1.0f32.to_bits()]);
+        assert_eq!(out[1], [0, 1.0f32.to_bits(), 7, 0]);
+        assert_eq!(out[3][2], 7);
+    }
+
+    #[test]
+    fn comparison_sampling_through_the_unit() {
+        let size = Extent3d {
+            width: 1,
+            height: 1,
+            depth_or_array_layers: 1,
+        };
+        let depth = Texture::from_bytes(
+            TextureFormat::Depth32Float,
+            size,
+            TextureDimension::D2,
+            &0.5f32.to_le_bytes(),
+        )
+        .unwrap();
+        let shadow = slot(
+            "shadow",
+            "texture_depth_2d",
+            ImageDim::D2,
+            false,
+            ImageClass::Depth {
+                multisampled: false,
+            },
+        );
+        let s = Sampler {
+            compare: Some(CompareFunction::LessEqual),
+            mag_filter: FilterMode::Linear,
+            min_filter: FilterMode::Linear,
+            ..Sampler::default()
+        };
+        let b = TextureBindings::new(
+            &[shadow],
+            &[sampler_slot(true)],
+            &[BoundTexture::whole(&depth)],
+            &[&s],
+        )
+        .unwrap();
+        let c = col([0.5; 4]);
+        let refs = col([0.25, 0.5, 0.75, 1.0]);
+        let zero = col([0.0; 4]);
+        let mut req = SampleRequest {
+            texture: 0,
+            sampler: 0,
+            mask: 0b1111,
+            coords: [&c, &c, &[]],
+            array_index: None,
+            array_index_signed: false,
+            depth_ref: Some(&refs),
+            lod: Lod::Level(&zero),
+            offset: [0; 3],
+        };
+        let mut out = [[0u32; 4]; 4];
+        let [r, g, bl, a] = &mut out;
+        b.sample(&req, [r, g, bl, a]).unwrap();
+        assert_eq!(out[0], [1.0, 1.0, 0.0, 0.0].map(f32::to_bits));
+        // Without a reference, a comparison sampler is an error.
+        req.depth_ref = None;
+        let [r, g, bl, a] = &mut out;
+        assert!(b
+            .sample(&req, [r, g, bl, a])
+            .unwrap_err()
+            .0
+            .contains("comparison"));
+    }
+
+    #[test]
+    fn signed_array_indices_are_clamped() {
+        let t = rgba32(1, 1, 3, |i| [i as f32, 0.0, 0.0, 1.0]);
+        let arr = slot("layers", "texture_2d_array<f32>", ImageDim::D2, true, FLOAT);
+        let s = Sampler::default();
+        let b = TextureBindings::new(
+            &[arr],
+            &[sampler_slot(false)],
+            &[BoundTexture::whole(&t)],
+            &[&s],
+        )
+        .unwrap();
+        let c = col([0.5; 4]);
+        let layers = [-1i32, 1, 7, 2].map(|i| i as u32).to_vec();
+        let req = SampleRequest {
+            texture: 0,
+            sampler: 0,
+            mask: 0b1111,
+            coords: [&c, &c, &[]],
+            array_index: Some(&layers),
+            array_index_signed: true,
+            depth_ref: None,
+            lod: Lod::Level(&c),
+            offset: [0; 3],
+        };
+        let mut out = [[0u32; 4]; 4];
+        let [r, g, bl, a] = &mut out;
+        b.sample(&req, [r, g, bl, a]).unwrap();
+        assert_eq!(out[0], [0.0, 1.0, 2.0, 2.0].map(f32::to_bits));
+    }
+
+    #[test]
+    fn comparison_sampler_with_a_colour_texture_is_an_error() {
+        let t = rgba32(1, 1, 1, |_| [0.0; 4]);
+        let s = Sampler {
+            compare: Some(CompareFunction::Less),
+            ..Sampler::default()
+        };
+        let b = TextureBindings::new(
+            &[albedo()],
+            &[sampler_slot(true)],
+            &[BoundTexture::whole(&t)],
+            &[&s],
+        )
+        .unwrap();
+        let c = col([0.5; 4]);
+        let req = SampleRequest {
+            texture: 0,
+            sampler: 0,
+            mask: 1,
+            coords: [&c, &c, &[]],
+            array_index: None,
+            array_index_signed: false,
+            depth_ref: Some(&c),
+            lod: Lod::Level(&c),
+            offset: [0; 3],
+        };
+        let mut out = [[0u32; 4]; 4];
+        let [r, g, bl, a] = &mut out;
+        let e = b.sample(&req, [r, g, bl, a]).unwrap_err().0;
+        assert!(e.contains("albedo") && e.contains("depth texture"), "{e}");
+    }
+
+    fn storage_slot(read: bool) -> TextureSlot {
+        slot(
+            "img",
+            "texture_storage_2d_array<rgba32float, read_write>",
+            ImageDim::D2,
+            true,
+            ImageClass::Storage {
+                format: StorageFormat::Rgba32Float,
+                read,
+                write: true,
+            },
+        )
+    }
+
+    #[test]
+    fn storage_round_trip_and_robust_access() {
+        let t = Texture::new(TextureDescriptor::d2(TextureFormat::Rgba32Float, 3, 2, 2)).unwrap();
+        let b = TextureBindings::new(&[storage_slot(true)], &[], &[BoundTexture::whole(&t)], &[])
+            .unwrap();
+        let ints = |v: [i32; 4]| v.map(|i| i as u32).to_vec();
+        let (x, y, layer) = (ints([0, 2, 3, -1]), ints([1, 0, 0, 0]), ints([1, 0, 0, 0]));
+        let values: [Vec<u32>; 4] = [
+            col([1.0, 2.0, 3.0, 4.0]),
+            col([0.5; 4]),
+            col([-1.0; 4]),
+            col([8.0; 4]),
+        ];
+        let store = StoreRequest {
+            texture: 0,
+            mask: 0b1111,
+            coords: [&x, &y, &[]],
+            coords_signed: true,
+            array_index: Some(&layer),
+            value: [&values[0], &values[1], &values[2], &values[3]],
+        };
+        b.store(&store).unwrap();
+        // Lanes 2 (x = 3) and 3 (x = -1) are out of range: dropped.
+        let written: Vec<usize> = t
+            .level_bytes(0)
+            .chunks(16)
+            .enumerate()
+            .filter(|(_, c)| c.iter().any(|&b| b != 0))
+            .map(|(i, _)| i)
+            .collect();
+        // Texel index = (layer * 2 + y) * 3 + x: lane 0 -> 9, lane 1 -> 2.
+        assert_eq!(written, vec![2, 9]);
+        // Loads clamp: (5, 7) in layer 4 reads (2, 1) of layer 1 (zero),
+        // (-3, 1) of layer 1 reads (0, 1), i.e. lane 0's texel.
+        let (lx, ly, ll) = (ints([0, 2, 5, -3]), ints([1, 0, 7, 1]), ints([1, 0, 4, 1]));
+        let load = LoadRequest {
+            texture: 0,
+            mask: 0b1111,
+            coords: [&lx, &ly, &[]],
+            coords_signed: true,
+            array_index: Some(&ll),
+            level: None,
+            sample: None,
+        };
+        let mut out = [[0u32; 4]; 4];
+        let [r, g, bl, a] = &mut out;
+        b.load(&load, [r, g, bl, a]).unwrap();
+        assert_eq!(out[0], [1.0, 2.0, 0.0, 1.0].map(f32::to_bits));
+        assert_eq!(out[3], [8.0, 8.0, 0.0, 8.0].map(f32::to_bits));
+        // A write-only storage texture cannot be loaded.
+        let w = TextureBindings::new(&[storage_slot(false)], &[], &[BoundTexture::whole(&t)], &[])
+            .unwrap();
+        let [r, g, bl, a] = &mut out;
+        assert!(w
+            .load(&load, [r, g, bl, a])
+            .unwrap_err()
+            .0
+            .contains("write-only"));
+    }
+
+    #[test]
+    fn loads_of_levels_integers_and_samples() {
+        // r32uint 2x2 with two levels.
+        let t = Texture::new(TextureDescriptor {
+            mip_level_count: 2,
+            ..TextureDescriptor::d2(TextureFormat::R32Uint, 2, 2, 1)
+        })
+        .unwrap();
+        let put = |level, at: [u32; 3], v: u32| t.write_texel(level, at, 0, &v.to_le_bytes());
+        put(0, [1, 0, 0], 11);
+        put(1, [0, 0, 0], 99);
+        let ids = slot(
+            "ids",
+            "texture_2d<u32>",
+            ImageDim::D2,
+            false,
+            ImageClass::Sampled {
+                kind: ScalarKind::Uint,
+                multisampled: false,
+            },
+        );
+        let b = TextureBindings::new(&[ids], &[], &[BoundTexture::whole(&t)], &[]).unwrap();
+        let (x, y, level) = (vec![1u32, 1, 1, 0], vec![0u32; 4], vec![0u32, 1, 9, 0]);
+        let req = LoadRequest {
+            texture: 0,
+            mask: 0b0111,
+            coords: [&x, &y, &[]],
+            coords_signed: false,
+            array_index: None,
+            level: Some(&level),
+            sample: None,
+        };
+        let mut out = [[5u32; 4]; 4];
+        let [r, g, bl, a] = &mut out;
+        b.load(&req, [r, g, bl, a]).unwrap();
+        // Level 9 clamps to 1; coordinates clamp to level 1's 1x1.
+        assert_eq!(out[0], [11, 99, 99, 5]);
+        assert_eq!(out[3], [1, 1, 1, 5]);
+
+        // A multisampled texture: sample s of texel 0 holds s + 1.
+        let ms = Texture::new(TextureDescriptor {
+            sample_count: 4,
+            ..TextureDescriptor::d2(TextureFormat::R32Float, 1, 1, 1)
+        })
+        .unwrap();
+        for s in 0..4 {
+            ms.write_texel(0, [0, 0, 0], s, &(s as f32 + 1.0).to_le_bytes());
+        }
+        let ms_slot = slot(
+            "msaa",
+            "texture_multisampled_2d<f32>",
+            ImageDim::D2,
+            false,
+            ImageClass::Sampled {
+                kind: ScalarKind::Float,
+                multisampled: true,
+            },
+        );
+        let b = TextureBindings::new(&[ms_slot], &[], &[BoundTexture::whole(&ms)], &[]).unwrap();
+        let zero = vec![0u32; 4];
+        let samples = vec![0u32, 3, 2, 7];
+        let req = LoadRequest {
+            texture: 0,
+            mask: 0b1111,
+            coords: [&zero, &zero, &[]],
+            coords_signed: false,
+            array_index: None,
+            level: Some(&zero),
+            sample: Some(&samples),
+        };
+        let [r, g, bl, a] = &mut out;
+        b.load(&req, [r, g, bl, a]).unwrap();
+        assert_eq!(out[0], [1.0, 4.0, 3.0, 4.0].map(f32::to_bits));
+        assert_eq!(b.query(0, Query::NumSamples).unwrap()[0], 4);
+    }
+
+    #[test]
+    fn queries() {
+        let mut t =
+            Texture::new(TextureDescriptor::d2(TextureFormat::Rgba8Unorm, 8, 5, 3)).unwrap();
+        t.generate_mips().unwrap();
+        let arr = slot("layers", "texture_2d_array<f32>", ImageDim::D2, true, FLOAT);
+        let b = TextureBindings::new(&[arr], &[], &[BoundTexture::whole(&t)], &[]).unwrap();
+        assert_eq!(b.query(0, Query::Size { level: 0 }).unwrap(), [8, 5, 1]);
+        assert_eq!(b.query(0, Query::Size { level: 1 }).unwrap(), [4, 2, 1]);
+        assert_eq!(b.query(0, Query::Size { level: 2 }).unwrap(), [2, 1, 1]);
+        assert_eq!(b.query(0, Query::Size { level: 3 }).unwrap(), [1, 1, 1]);
+        assert_eq!(
+            b.query(0, Query::Size { level: u32::MAX }).unwrap(),
+            [1, 1, 1]
+        );
+        assert_eq!(b.query(0, Query::NumLevels).unwrap()[0], 4);
+        assert_eq!(b.query(0, Query::NumLayers).unwrap()[0], 3);
+        assert_eq!(b.query(0, Query::NumSamples).unwrap()[0], 1);
+        // A view of levels 1.. and layers 1..3.
+        let view = BoundTexture {
+            texture: &t,
+            view: TextureView {
+                base_mip_level: 1,
+                base_array_layer: 1,
+                array_layer_count: Some(2),
+                ..TextureView::default()
+            },
+        };
+        let arr = slot("layers", "texture_2d_array<f32>", ImageDim::D2, true, FLOAT);
+        let b = TextureBindings::new(&[arr], &[], &[view], &[]).unwrap();
+        assert_eq!(b.query(0, Query::Size { level: 0 }).unwrap(), [4, 2, 1]);
+        assert_eq!(b.query(0, Query::NumLevels).unwrap()[0], 3);
+        assert_eq!(b.query(0, Query::NumLayers).unwrap()[0], 2);
+        assert!(b.query(1, Query::NumLevels).is_err());
+        // 3D sizes shrink the depth too; cubes count cubes.
+        let t3 = Texture::new(TextureDescriptor {
+            dimension: TextureDimension::D3,
+            mip_level_count: 2,
+            ..TextureDescriptor::d2(TextureFormat::R32Float, 4, 4, 4)
+        })
+        .unwrap();
+        let vol = slot("vol", "texture_3d<f32>", ImageDim::D3, false, FLOAT);
+        let b = TextureBindings::new(&[vol], &[], &[BoundTexture::whole(&t3)], &[]).unwrap();
+        assert_eq!(b.query(0, Query::Size { level: 1 }).unwrap(), [2, 2, 2]);
+        let cubes = Texture::new(TextureDescriptor::d2(TextureFormat::R32Float, 4, 4, 12)).unwrap();
+        let cube = slot(
+            "sky",
+            "texture_cube_array<f32>",
+            ImageDim::Cube,
+            true,
+            FLOAT,
+        );
+        let b = TextureBindings::new(&[cube], &[], &[BoundTexture::whole(&cubes)], &[]).unwrap();
+        assert_eq!(b.query(0, Query::NumLayers).unwrap()[0], 2);
+        assert_eq!(b.query(0, Query::Size { level: 0 }).unwrap(), [4, 4, 1]);
+    }
+
+    #[test]
+    fn cube_sampling_through_the_unit() {
+        // 9 texels: the centre texel's centre is the face's centre.
+        let sky = Texture::sky_cube(9, [0.0, 1.0, 0.0]).unwrap();
+        let cube = slot("sky", "texture_cube<f32>", ImageDim::Cube, false, FLOAT);
+        let s = Sampler::linear(AddressMode::Repeat);
+        let b = TextureBindings::new(
+            &[cube],
+            &[sampler_slot(false)],
+            &[BoundTexture::whole(&sky)],
+            &[&s],
+        )
+        .unwrap();
+        // Straight up is the sun on +Y (radiance 50).
+        let (x, y, z) = (col([0.0; 4]), col([1.0; 4]), col([0.0; 4]));
+        let zero = col([0.0; 4]);
+        let req = SampleRequest {
+            texture: 0,
+            sampler: 0,
+            mask: 1,
+            coords: [&x, &y, &z],
+            array_index: None,
+            array_index_signed: false,
+            depth_ref: None,
+            lod: Lod::Gradient {
+                ddx: [&zero, &zero, &zero],
+                ddy: [&zero, &zero, &zero],
+                bias: None,
+            },
+            offset: [0; 3],
+        };
+        let mut out = [[0u32; 4]; 4];
+        let [r, g, bl, a] = &mut out;
+        b.sample(&req, [r, g, bl, a]).unwrap();
+        assert!(f32::from_bits(out[0][0]) > 40.0);
+        // Loading a cube is an error.
+        let load = LoadRequest {
+            texture: 0,
+            mask: 1,
+            coords: [&zero, &zero, &zero],
+            coords_signed: false,
+            array_index: None,
+            level: Some(&zero),
+            sample: None,
+        };
+        let [r, g, bl, a] = &mut out;
+        assert!(b.load(&load, [r, g, bl, a]).unwrap_err().0.contains("cube"));
+    }
+}

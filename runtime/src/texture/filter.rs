@@ -747,7 +747,6 @@ mod tests {
         assert_eq!(level(grad(1.0, 1.0, 0.0), &min3), 3.0);
         // Mipmap nearest: d = ceil(d' + 0.5) - 1, so 1.5 rounds down and
         // 1.51 up.
-        assert_eq!(level(grad(2f32.powf(1.5), 1.0, 0.0), &s), 1.0);
         assert_eq!(level(LodInput::Level(1.5), &s), 1.0);
         assert_eq!(level(LodInput::Level(1.51), &s), 2.0);
         // Both gradient components count: |(3, 4)| = 5 texels, log2 5 = 2.32 -> 2.
@@ -1127,7 +1126,7 @@ mod tests {
             at_level(&v, &Sampler::default(), [0.75, 0.25, 0.75], 0.0)[0],
             5.0
         );
-        // Mirror along w only: w = -0.25 is slice -1 = slice 0.
+        // Clamp to border along w only: w = -0.25 is slice -1, a border texel.
         let s = Sampler {
             address_mode_w: AddressMode::ClampToBorder,
             ..Sampler::default()

@@ -464,6 +464,31 @@ mod tests {
     }
 
     #[test]
+    fn png_round_trip() {
+        let path =
+            std::env::temp_dir().join(format!("wgsim-texture-test-{}.png", std::process::id()));
+        let pixels = vec![10u8, 20, 30, 255, 200, 100, 0, 128];
+        image::RgbaImage::from_raw(2, 1, pixels.clone())
+            .unwrap()
+            .save_with_format(&path, image::ImageFormat::Png)
+            .unwrap();
+        let t = Texture::from_image(&path, true).unwrap();
+        let linear = Texture::from_image(&path, false).unwrap();
+        let _ = std::fs::remove_file(&path);
+        assert_eq!(t.format(), TextureFormat::Rgba8UnormSrgb);
+        assert_eq!(linear.format(), TextureFormat::Rgba8Unorm);
+        assert_eq!(t.level_extent(0), [2, 1, 1]);
+        assert_eq!(t.level_bytes(0), pixels);
+        // Not a PNG: the error names the file.
+        let bad =
+            std::env::temp_dir().join(format!("wgsim-texture-test-{}.txt", std::process::id()));
+        std::fs::write(&bad, b"not an image").unwrap();
+        let e = Texture::from_image(&bad, false).unwrap_err();
+        let _ = std::fs::remove_file(&bad);
+        assert!(e.0.contains(&bad.display().to_string()), "{e}");
+    }
+
+    #[test]
     fn missing_image_names_the_file() {
         let e = Texture::from_image(Path::new("no/such/albedo.png"), true).unwrap_err();
         assert!(e.0.contains("no/such/albedo.png"), "{e}");

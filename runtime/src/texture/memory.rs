@@ -228,6 +228,27 @@ impl Texture {
         out
     }
 
+    /// Overwrites `level` with `bytes` in the layout of
+    /// [`Texture::level_bytes`] (uploading a mip level or a storage
+    /// texture's initial contents).
+    pub fn set_level_bytes(&self, level: u32, bytes: &[u8]) -> Result<(), TextureError> {
+        if level >= self.desc.mip_level_count {
+            return Err(TextureError::new(format!(
+                "mip level {level} does not exist (the texture has {})",
+                self.desc.mip_level_count
+            )));
+        }
+        let expected = self.level_byte_len(level);
+        if bytes.len() != expected {
+            return Err(TextureError::new(format!(
+                "mip level {level} needs {expected} bytes, not {}",
+                bytes.len()
+            )));
+        }
+        self.write_level(level, bytes);
+        Ok(())
+    }
+
     /// Overwrites `level` with `bytes` (its exact byte length).
     pub(crate) fn write_level(&self, level: u32, bytes: &[u8]) {
         let Some(words) = self.levels.get(level as usize) else {
@@ -366,6 +387,18 @@ mod tests {
         assert_eq!(t.read_texel(0, [1, 0, 0], 0)[0], 2);
         t.write_texel(0, [0, 1, 0], 0, &[9]);
         assert_eq!(t.level_bytes(0), vec![1, 2, 9, 4]);
+        assert!(t
+            .set_level_bytes(0, &[5, 6])
+            .unwrap_err()
+            .0
+            .contains("4 bytes"));
+        assert!(t
+            .set_level_bytes(1, &[5])
+            .unwrap_err()
+            .0
+            .contains("mip level 1"));
+        t.set_level_bytes(0, &[5, 6, 7, 8]).unwrap();
+        assert_eq!(t.read_texel(0, [0, 1, 0], 0)[0], 7);
     }
 
     #[test]

@@ -605,7 +605,7 @@ mod tests {
 
     fn rgba32(w: u32, h: u32, layers: u32, texel: impl Fn(u32) -> [f32; 4]) -> Texture {
         let bytes: Vec<u8> = (0..w * h * layers)
-            .flat_map(|i| texel(i))
+            .flat_map(&texel)
             .flat_map(f32::to_le_bytes)
             .collect();
         let size = Extent3d {

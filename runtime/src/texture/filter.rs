@@ -8,7 +8,11 @@
 //!    Vulkan's table, `s = (sc / |rc| + 1) / 2`, `t = (tc / |rc| + 1) / 2`,
 //!    and the gradients are transformed with the derivative of that
 //!    projection. Ties between axes pick z, then y, then x. Filtering is
-//!    not seamless: each face is clamped to its edges.
+//!    seamless, as Vulkan requires of cube maps (the sampler's address
+//!    modes do not apply): a texel index past a face's edge is replaced by
+//!    the texel of the adjacent face that the direction through the
+//!    outside texel's centre, extrapolated on the face's plane, selects
+//!    (so a corner texel comes from one of the two faces beside it).
 //! 2. **Scale factor and LOD** ("Scale Factor Operation, LOD Operation and
 //!    Image Level(s) Selection"): the gradients scaled by the base level's
 //!    size, `rho = max(|ddx|, |ddy|)`, `lambda = log2(rho) + bias`
@@ -363,6 +367,8 @@ struct LevelFilter<'a> {
     filter: FilterMode,
     /// The array layer of the texture (absolute), for 1D/2D/cube views.
     slice: u32,
+    /// The face of a cube view (`slice` is then the face's layer).
+    face: Option<CubeFace>,
     offset: [i32; 3],
     depth_ref: Option<(CompareFunction, f32)>,
 }
@@ -371,22 +377,22 @@ impl LevelFilter<'_> {
     /// The texel at wrapped indices, or the border colour, after the
     /// depth comparison.
     fn texel(&self, level: u32, idx: [i64; 3], size: [u32; 3]) -> [f32; 4] {
-        let modes = if self.view.is_cube() {
-            [AddressMode::ClampToEdge; 3]
-        } else {
-            [
-                self.sampler.address_mode_u,
-                self.sampler.address_mode_v,
-                self.sampler.address_mode_w,
-            ]
-        };
+        let modes = [
+            self.sampler.address_mode_u,
+            self.sampler.address_mode_v,
+            self.sampler.address_mode_w,
+        ];
         let axes = self.view.axes();
         let mut at = [0u32, 0, self.slice];
         let mut border = false;
-        for a in 0..axes {
-            match wrap(idx[a], size[a], modes[a]) {
-                Some(i) => at[a] = i,
-                None => border = true,
+        if let Some(face) = self.face {
+            at = self.cube_texel(face, idx, size[0]);
+        } else {
+            for a in 0..axes {
+                match wrap(idx[a], size[a], modes[a]) {
+                    Some(i) => at[a] = i,
+                    None => border = true,
+                }
             }
         }
         let value = if border {
@@ -403,6 +409,20 @@ impl LevelFilter<'_> {
             }
             None => value,
         }
+    }
+
+    /// Seamless cube addressing: texel `(i, j)` of `face` (faces of `n` x
+    /// `n` texels), moved to the adjacent face when it lies outside.
+    fn cube_texel(&self, face: CubeFace, [i, j, _]: [i64; 3], n: u32) -> [u32; 3] {
+        let n_i = i64::from(n);
+        let cube_base = self.slice - face as u32;
+        if (0..n_i).contains(&i) && (0..n_i).contains(&j) {
+            return [i as u32, j as u32, self.slice];
+        }
+        let centre = |k: i64| (k as f32 + 0.5) / n as f32;
+        let (next, s, t) = select_cube_face(face.direction(centre(i), centre(j)));
+        let index = |c: f32| ((c * n as f32).floor() as i64).clamp(0, n_i - 1) as u32;
+        [index(s), index(t), cube_base + next as u32]
     }
 
     /// Nearest or linear filtering of one level at normalised `coords`.
@@ -457,7 +477,7 @@ pub(crate) fn sample(view: &ViewRef, sampler: &Sampler, input: &SampleInput) -> 
     let layers = view.shader_layers().max(1);
     let layer = input.array_index.clamp(0, i64::from(layers) - 1) as u32;
     // 1. Cube face selection, and the gradients on the face.
-    let (coords, lod, slice) = if view.is_cube() {
+    let (coords, lod, slice, face) = if view.is_cube() {
         let (face, s, t) = select_cube_face(input.coords);
         let lod = match input.lod {
             LodInput::Gradient { ddx, ddy, bias } => LodInput::Gradient {
@@ -467,9 +487,14 @@ pub(crate) fn sample(view: &ViewRef, sampler: &Sampler, input: &SampleInput) -> 
             },
             level => level,
         };
-        ([s, t, 0.0], lod, view.base_layer + layer * 6 + face as u32)
+        (
+            [s, t, 0.0],
+            lod,
+            view.base_layer + layer * 6 + face as u32,
+            Some(face),
+        )
     } else {
-        (input.coords, input.lod, view.base_layer + layer)
+        (input.coords, input.lod, view.base_layer + layer, None)
     };
     // 2. and 3. Level of detail and anisotropy.
     let base_size = view.level_size(0);
@@ -503,6 +528,7 @@ pub(crate) fn sample(view: &ViewRef, sampler: &Sampler, input: &SampleInput) -> 
         sampler,
         filter,
         slice,
+        face,
         offset: input.offset,
         depth_ref,
     };
@@ -945,6 +971,36 @@ mod tests {
         // t on -X = (-ry / |rx| + 1) / 2: dt = -dry / (2 |rx|).
         let g = cube_gradient(CubeFace::NegativeX, [-2.0, 0.0, 0.0], [0.0, 0.4, 0.0]);
         assert!((g[1] + 0.1).abs() < 1e-7, "{g:?}");
+    }
+
+    #[test]
+    fn cube_filtering_is_seamless() {
+        // Faces of 4x4 texels, face f holding f.
+        let values: Vec<f32> = (0..6 * 16).map(|i| (i / 16) as f32).collect();
+        let t = r32(4, 4, 6, TextureDimension::D2, &values);
+        let v = view(&t, TextureViewDimension::Cube);
+        let s = Sampler::linear(AddressMode::ClampToBorder);
+        // On +Z, s = 1 is the edge with +X (rx = rz). At u = 3.75 the
+        // linear footprint is texel 3 (weight 0.75) and texel 4, which is
+        // +X's texel at that edge (weight 0.25): 0.75 * 4 + 0.25 * 0.
+        let dir = CubeFace::PositiveZ.direction(3.75 / 4.0, 0.5 / 4.0 + 0.25);
+        assert_eq!(at_level(&v, &s, dir, 0.0)[0], 3.0);
+        // On -Y, t = 0 is the edge with +Z (tc = -rz = -1 there): row -1
+        // is +Z's texels, 0.25 * 4 + 0.75 * 3.
+        let dir = CubeFace::NegativeY.direction(0.6, 0.25 / 4.0);
+        assert_eq!(at_level(&v, &s, dir, 0.0)[0], 0.25 * 4.0 + 0.75 * 3.0);
+        // The neighbour texel is the one on the shared edge: on a face
+        // whose texels differ, +Z's column 3 meets +X's column 0.
+        let values: Vec<f32> = (0..6 * 16)
+            .map(|i| ((i / 16) * 100 + i % 16) as f32)
+            .collect();
+        let t = r32(4, 4, 6, TextureDimension::D2, &values);
+        let v = view(&t, TextureViewDimension::Cube);
+        // +Z row 1, u = 3.75: texel (3, 1) of +Z = 407 and, across the
+        // edge, +X (sc = -rz, tc = -ry): its s = 0 column, the same row 1
+        // = texel (0, 1) of +X = 4.
+        let dir = CubeFace::PositiveZ.direction(3.75 / 4.0, 1.5 / 4.0);
+        assert_eq!(at_level(&v, &s, dir, 0.0)[0], 0.75 * 407.0 + 0.25 * 4.0);
     }
 
     #[test]

@@ -30,17 +30,24 @@ use wgsim_vm::texture::{
 /// rest of the levels or layers, and the dimension the shader declares.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct TextureView {
+    /// 1d, 2d, 2d-array, cube, cube-array or 3d (`None`: as declared).
     pub dimension: Option<TextureViewDimension>,
+    /// The first mip level the view sees (its level 0).
     pub base_mip_level: u32,
+    /// Levels seen (`None`: all from the base).
     pub mip_level_count: Option<u32>,
+    /// The first array layer the view sees.
     pub base_array_layer: u32,
+    /// Layers seen (`None`: all from the base; 6 per cube).
     pub array_layer_count: Option<u32>,
 }
 
 /// A texture bound through a view.
 #[derive(Clone, Copy, Debug)]
 pub struct BoundTexture<'a> {
+    /// The texture.
     pub texture: &'a Texture,
+    /// The part of it the shader sees.
     pub view: TextureView,
 }
 

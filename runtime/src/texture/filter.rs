@@ -140,11 +140,17 @@ pub(crate) struct SampleInput {
 /// A cube map face, numbered like WebGPU's and Vulkan's array layers.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum CubeFace {
+    /// Layer 0, major axis +x.
     PositiveX = 0,
+    /// Layer 1, major axis -x.
     NegativeX = 1,
+    /// Layer 2, major axis +y.
     PositiveY = 2,
+    /// Layer 3, major axis -y.
     NegativeY = 3,
+    /// Layer 4, major axis +z.
     PositiveZ = 4,
+    /// Layer 5, major axis -z.
     NegativeZ = 5,
 }
 

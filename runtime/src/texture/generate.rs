@@ -70,7 +70,8 @@ impl Texture {
 
     /// A PNG file as an rgba8unorm (or, with `srgb`, rgba8unorm-srgb) 2D
     /// texture of one level. Errors name the file.
-    pub fn from_image(path: &Path, srgb: bool) -> Result<Texture, TextureError> {
+    pub fn from_image(path: impl AsRef<Path>, srgb: bool) -> Result<Texture, TextureError> {
+        let path = path.as_ref();
         let name = path.display();
         let reader = image::ImageReader::open(path)
             .map_err(|e| TextureError::new(format!("cannot open texture image {name}: {e}")))?

@@ -25,11 +25,15 @@ const MAX_BYTES: u64 = 1 << 31;
 /// `GPUTextureDescriptor` that matter to a CPU texture).
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub struct TextureDescriptor {
+    /// The texel format (one of the supported ones).
     pub format: TextureFormat,
     /// Width, height and depth (3D) or array layers (1D, 2D).
     pub size: Extent3d,
+    /// 1D, 2D or 3D.
     pub dimension: TextureDimension,
+    /// Mip levels, 1 to the full chain.
     pub mip_level_count: u32,
+    /// Samples per texel, 1 or 4.
     pub sample_count: u32,
 }
 

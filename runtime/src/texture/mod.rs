@@ -22,6 +22,8 @@
 //! - `bindings`: views, binding validation against the shader's slots,
 //!   and the [`wgsim_vm::texture::TextureUnit`] implementation.
 
+#![deny(missing_docs)]
+
 mod bindings;
 mod filter;
 mod format;

@@ -7,13 +7,21 @@ use wgpu_types::{AddressMode, CompareFunction, FilterMode, MipmapFilterMode, Sam
 /// A sampler: how coordinates address a texture and how texels are filtered.
 #[derive(Clone, Copy, PartialEq, Debug)]
 pub struct Sampler {
+    /// Wrapping of texel indices along u (width).
     pub address_mode_u: AddressMode,
+    /// Wrapping along v (height).
     pub address_mode_v: AddressMode,
+    /// Wrapping along w (depth of 3D textures).
     pub address_mode_w: AddressMode,
+    /// The filter when magnifying (`lambda <= 0`).
     pub mag_filter: FilterMode,
+    /// The filter when minifying (`lambda > 0`).
     pub min_filter: FilterMode,
+    /// How a level of detail between two levels is resolved.
     pub mipmap_filter: MipmapFilterMode,
+    /// The smallest level of detail (`lambda`), `>= 0`.
     pub lod_min_clamp: f32,
+    /// The largest level of detail, `>= lod_min_clamp`.
     pub lod_max_clamp: f32,
     /// `Some` for a comparison sampler (`sampler_comparison`).
     pub compare: Option<CompareFunction>,

@@ -1087,6 +1087,100 @@ mod tests {
         assert_eq!(b.query(0, Query::NumSamples).unwrap()[0], 4);
     }
 
+    proptest::proptest! {
+        #[test]
+        fn loads_return_the_clamped_texel(
+            x in proptest::num::i32::ANY,
+            y in -8i32..16,
+            layer in -4i32..8,
+            level in -2i32..6,
+        ) {
+            // 8x4, 3 layers, full mip chain (4 levels); texel value encodes
+            // (level, layer, y, x).
+            let t = Texture::new(TextureDescriptor {
+                mip_level_count: 4,
+                ..TextureDescriptor::d2(TextureFormat::R32Uint, 8, 4, 3)
+            })
+            .unwrap();
+            for l in 0..4u32 {
+                let [w, h, layers] = t.level_extent(l);
+                for z in 0..layers {
+                    for yy in 0..h {
+                        for xx in 0..w {
+                            let v = l * 1000 + z * 100 + yy * 10 + xx;
+                            t.write_texel(l, [xx, yy, z], 0, &v.to_le_bytes());
+                        }
+                    }
+                }
+            }
+            let ids = slot(
+                "ids",
+                "texture_2d_array<u32>",
+                ImageDim::D2,
+                true,
+                ImageClass::Sampled { kind: ScalarKind::Uint, multisampled: false },
+            );
+            let b = TextureBindings::new(&[ids], &[], &[BoundTexture::whole(&t)], &[]).unwrap();
+            let col = |v: i32| vec![v as u32];
+            let (cx, cy, cl, cv) = (col(x), col(y), col(layer), col(level));
+            let req = LoadRequest {
+                texture: 0,
+                mask: 1,
+                coords: [&cx, &cy, &[]],
+                coords_signed: true,
+                array_index: Some(&cl),
+                level: Some(&cv),
+                sample: None,
+            };
+            let mut out = [[0u32; 1]; 4];
+            let [r, g, bl, a] = &mut out;
+            b.load(&req, [r, g, bl, a]).unwrap();
+            let l = level.clamp(0, 3);
+            let (w, h) = ((8 >> l).max(1), (4 >> l).max(1));
+            let expected = l * 1000 + layer.clamp(0, 2) * 100 + y.clamp(0, h - 1) * 10 + x.clamp(0, w - 1);
+            proptest::prop_assert_eq!(out[0][0], expected as u32);
+            proptest::prop_assert_eq!([out[1][0], out[2][0], out[3][0]], [0, 0, 1]);
+        }
+    }
+
+    #[test]
+    fn bgra_storage_writes_swizzle() {
+        let t = Texture::new(TextureDescriptor::d2(TextureFormat::Bgra8Unorm, 1, 1, 1)).unwrap();
+        let out_slot = slot(
+            "frame",
+            "texture_storage_2d<bgra8unorm, write>",
+            ImageDim::D2,
+            false,
+            ImageClass::Storage {
+                format: StorageFormat::Bgra8Unorm,
+                read: false,
+                write: true,
+            },
+        );
+        let b = TextureBindings::new(&[out_slot], &[], &[BoundTexture::whole(&t)], &[]).unwrap();
+        let zero = vec![0u32];
+        let (r, g, bl, a) = (col1(1.0), col1(0.2), col1(-3.0), col1(0.4));
+        let req = StoreRequest {
+            texture: 0,
+            mask: 1,
+            coords: [&zero, &zero, &[]],
+            coords_signed: false,
+            array_index: None,
+            value: [&r, &g, &bl, &a],
+        };
+        b.store(&req).unwrap();
+        // Bytes B, G, R, A; unorm clamped and rounded: 0.2 * 255 = 51.
+        assert_eq!(t.level_bytes(0), vec![0, 51, 255, 102]);
+        // A sampled (not storage) binding cannot be stored to.
+        let sampled =
+            TextureBindings::new(&[albedo()], &[], &[BoundTexture::whole(&t)], &[]).unwrap();
+        assert!(sampled.store(&req).unwrap_err().0.contains("albedo"));
+    }
+
+    fn col1(v: f32) -> Vec<u32> {
+        vec![v.to_bits()]
+    }
+
     #[test]
     fn queries() {
         let mut t =

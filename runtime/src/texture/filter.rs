@@ -980,6 +980,52 @@ mod tests {
     }
 
     #[test]
+    fn cube_lod_uses_face_gradients() {
+        // A 16x16 cube with 5 levels, level l holding l.
+        let t = Texture::new(TextureDescriptor {
+            mip_level_count: 5,
+            ..TextureDescriptor::d2(TextureFormat::R32Float, 16, 16, 6)
+        })
+        .unwrap();
+        for level in 0..5 {
+            let [w, h, layers] = t.level_extent(level);
+            for z in 0..layers {
+                for y in 0..h {
+                    for x in 0..w {
+                        t.set_texel_f32(level, [x, y, z], [level as f32, 0.0, 0.0, 1.0]);
+                    }
+                }
+            }
+        }
+        let v = view(&t, TextureViewDimension::Cube);
+        // Looking down +Z, ds/dx = drx / 2: drx = 0.5 is 4 texels of 16,
+        // lambda = 2.
+        let lod = |ddx: [f32; 3]| LodInput::Gradient {
+            ddx,
+            ddy: [0.0; 3],
+            bias: 0.0,
+        };
+        let dir = [0.0, 0.0, 1.0];
+        assert_eq!(
+            sample(&v, &Sampler::default(), &input(dir, lod([0.5, 0.0, 0.0])))[0],
+            2.0
+        );
+        // The same direction change at twice the distance is half the
+        // angle: ds/dx = drx / (2 |rz|) = 0.5 / 4, 2 texels, lambda 1.
+        let far = [0.0, 0.0, 2.0];
+        assert_eq!(
+            sample(&v, &Sampler::default(), &input(far, lod([0.5, 0.0, 0.0])))[0],
+            1.0
+        );
+        // On -X, t = (-ry / |rx| + 1) / 2: dry = 0.25 is 2 texels.
+        let left = [-1.0, 0.0, 0.0];
+        assert_eq!(
+            sample(&v, &Sampler::default(), &input(left, lod([0.0, 0.25, 0.0])))[0],
+            1.0
+        );
+    }
+
+    #[test]
     fn cube_filtering_is_seamless() {
         // Faces of 4x4 texels, face f holding f.
         let values: Vec<f32> = (0..6 * 16).map(|i| (i / 16) as f32).collect();

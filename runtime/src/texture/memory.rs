@@ -429,6 +429,29 @@ mod tests {
     }
 
     #[test]
+    fn racing_sub_word_writes_keep_their_neighbours() {
+        // Four threads write the four bytes of each word of an r8unorm
+        // texture: the read-modify-writes must not lose each other's bytes.
+        let t = Texture::new(TextureDescriptor::d2(TextureFormat::R8Unorm, 64, 16, 1)).unwrap();
+        std::thread::scope(|scope| {
+            for lane in 0..4u32 {
+                let t = &t;
+                scope.spawn(move || {
+                    for y in 0..16 {
+                        for x in (lane..64).step_by(4) {
+                            t.write_texel(0, [x, y, 0], 0, &[(x + y) as u8]);
+                        }
+                    }
+                });
+            }
+        });
+        let expected: Vec<u8> = (0..16u32)
+            .flat_map(|y| (0..64).map(move |x| (x + y) as u8))
+            .collect();
+        assert_eq!(t.level_bytes(0), expected);
+    }
+
+    #[test]
     fn levels_follow_webgpu_mip_sizes() {
         let t = Texture::new(TextureDescriptor {
             format: TextureFormat::Rgba8Unorm,

@@ -6,7 +6,11 @@
 //! pipeline's layout: view dimension and arrayness, sample type (float,
 //! uint, depth), multisampling, storage format, comparison samplers, and
 //! the view's level and layer ranges. Errors name the WGSL variable and
-//! its `@group`/`@binding`.
+//! its `@group`/`@binding`. Which sampler meets which texture is only known
+//! per call, so the pairing rules (a comparison sampler only with a depth
+//! texture and `textureSampleCompare*`; no sampling of storage, integer or
+//! multisampled textures) are checked by each sample request, with errors
+//! that trap the instruction.
 //!
 //! Out-of-range integer accesses follow WGSL's robust rules: `textureLoad`
 //! clamps the coordinates, level, array layer and sample index into range

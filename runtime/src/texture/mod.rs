@@ -33,7 +33,7 @@ mod sampler;
 
 pub use bindings::{BoundTexture, TextureBindings, TextureView};
 pub use filter::{select_cube_face, CubeFace};
-pub use format::{is_supported, SampleType};
+pub use format::{is_supported, linear_to_srgb, srgb_to_linear, SampleType};
 pub use memory::{Texture, TextureDescriptor};
 pub use sampler::Sampler;
 

@@ -918,6 +918,67 @@ mod tests {
     }
 
     #[test]
+    fn anisotropic_probes_remove_aliasing_without_mips() {
+        // 64x4 columns alternating 0, 1 (period 2 texels) and a single
+        // level: an isotropic sample of an 8-texel-wide footprint reads one
+        // bilinear footprint and aliases; the true average is 0.5.
+        let values: Vec<f32> = (0..64 * 4).map(|i| (i % 2) as f32).collect();
+        let t = r32(64, 4, 1, TextureDimension::D2, &values);
+        let v = view(&t, TextureViewDimension::D2);
+        let lod = LodInput::Gradient {
+            ddx: [8.0 / 64.0, 0.0, 0.0],
+            ddy: [0.0, 1.0 / 4.0, 0.0],
+            bias: 0.0,
+        };
+        let error = |s: &Sampler| {
+            let mut sum = 0.0;
+            for x in 8..56 {
+                let c = [(x as f32 + 0.5) / 64.0, 0.5, 0.0];
+                sum += (sample(&v, s, &input(c, lod))[0] - 0.5).abs();
+            }
+            sum / 48.0
+        };
+        let iso = error(&Sampler::linear(AddressMode::Repeat));
+        let aniso = error(&Sampler {
+            max_anisotropy: 8,
+            ..Sampler::linear(AddressMode::Repeat)
+        });
+        // At texel centres the isotropic sample is the texel: 0 or 1.
+        assert_eq!(iso, 0.5);
+        // Eight probes one texel apart average four 0s and four 1s.
+        assert_eq!(aniso, 0.0);
+    }
+
+    #[test]
+    fn textures_1d_use_one_axis() {
+        let t = Texture::from_bytes(
+            TextureFormat::R32Float,
+            Extent3d {
+                width: 4,
+                height: 1,
+                depth_or_array_layers: 1,
+            },
+            TextureDimension::D1,
+            &[1.0f32, 2.0, 4.0, 8.0]
+                .iter()
+                .flat_map(|v| v.to_le_bytes())
+                .collect::<Vec<_>>(),
+        )
+        .unwrap();
+        let v = view(&t, TextureViewDimension::D1);
+        // The unused coordinates do not matter, even NaN.
+        let c = [0.5, f32::NAN, f32::NAN];
+        assert_eq!(
+            at_level(&v, &Sampler::linear(AddressMode::Repeat), c, 0.0)[0],
+            3.0
+        );
+        assert_eq!(
+            at_level(&v, &Sampler::default(), [0.3, 9.0, 0.0], 0.0)[0],
+            2.0
+        );
+    }
+
+    #[test]
     fn cube_face_selection_table() {
         let axes = [
             ([1.0, 0.0, 0.0], CubeFace::PositiveX),

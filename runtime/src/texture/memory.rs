@@ -112,12 +112,13 @@ impl Texture {
         let texel = texel_size(desc.format) as u64;
         for level in 0..desc.mip_level_count {
             let e = desc.size.mip_level_size(level, desc.dimension);
-            let bytes = u64::from(e.width)
-                * u64::from(e.height)
-                * u64::from(e.depth_or_array_layers)
-                * u64::from(desc.sample_count)
-                * texel;
-            total += bytes;
+            let bytes = [e.height, e.depth_or_array_layers, desc.sample_count]
+                .into_iter()
+                .try_fold(u64::from(e.width) * texel, |acc, n| {
+                    acc.checked_mul(u64::from(n))
+                })
+                .unwrap_or(u64::MAX);
+            total = total.saturating_add(bytes);
             if total > MAX_BYTES {
                 return Err(TextureError::new(format!(
                     "texture {width}x{height}x{depth} of {:?} needs more than {MAX_BYTES} bytes",
@@ -362,6 +363,9 @@ mod tests {
         assert!(Texture::new(d).is_ok());
         d.format = TextureFormat::Rgb10a2Unorm;
         assert!(Texture::new(d).unwrap_err().0.contains("Rgb10a2Unorm"));
+        // Sizes whose byte count overflows are errors, not panics.
+        let huge = TextureDescriptor::d2(TextureFormat::Rgba32Float, u32::MAX, u32::MAX, u32::MAX);
+        assert!(Texture::new(huge).unwrap_err().0.contains("more than"));
     }
 
     #[test]

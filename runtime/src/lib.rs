@@ -7,5 +7,6 @@ pub mod filetest;
 pub mod raster;
 pub mod render;
 pub mod scene;
+pub mod texture;
 
 pub use error::RuntimeError;

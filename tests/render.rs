@@ -9,10 +9,45 @@ use wgsim_runtime::raster::coverage::rasterize_reference;
 use wgsim_runtime::raster::setup::setup_triangle;
 use wgsim_runtime::raster::{RasterState, SubpixelBits};
 use wgsim_runtime::render::fragment_processing::FragmentLayout;
-use wgsim_runtime::render::{draw, DrawReport, RenderOptions, Target};
+use wgsim_runtime::render::attachment::ColorAttachment;
+use wgsim_runtime::render::{draw_bare, DrawReport, RenderOptions};
 use wgsim_runtime::RuntimeError;
 use wgsim_vm::bytecode::Program;
 use wgsim_vm::exec::WIDTHS;
+
+/// An `rgba8unorm` target, read back pixel by pixel.
+#[derive(PartialEq, Debug)]
+struct Target(ColorAttachment);
+
+impl Target {
+    fn new(w: u32, h: u32) -> Target {
+        Target(ColorAttachment::new(wgpu_types::TextureFormat::Rgba8Unorm, w, h, 1).unwrap())
+    }
+
+    fn filled(w: u32, h: u32, rgba: [u8; 4]) -> Target {
+        let mut t = Target::new(w, h);
+        t.0.clear(rgba.map(|c| c as f64 / 255.0));
+        t
+    }
+
+    fn pixel(&self, x: u32, y: u32) -> [u8; 4] {
+        self.0.texel(x, y, 0).unwrap().try_into().unwrap()
+    }
+
+    fn pixels(&self) -> &[u8] {
+        self.0.bytes()
+    }
+}
+
+fn draw(
+    vs: &Program,
+    fs: &Program,
+    vertices: u32,
+    target: &mut Target,
+    options: &RenderOptions,
+) -> Result<DrawReport, RuntimeError> {
+    draw_bare(vs, fs, vertices, &mut target.0, options)
+}
 
 fn shader_file(name: &str) -> String {
     let path = Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -88,9 +123,9 @@ fn triangle_coverage_matches_the_rasterizer_and_colours_interpolate() {
     assert!(n > 500, "{n}");
     assert_eq!(covered, expected);
     assert_eq!(report.fragments, n as u64);
-    assert_eq!(report.written, n as u64);
+    assert_eq!(report.samples_written, n as u64);
     assert_eq!(
-        (report.vertices, report.triangles, report.rasterized),
+        (report.vertices, report.primitives, report.rasterized),
         (3, 1, 1)
     );
     // Every covered pixel is opaque and a convex combination of red,
@@ -148,7 +183,7 @@ struct V { @builtin(position) p: vec4<f32>, @location(0) c: vec4<f32>, @location
     ];
     for (source, vertices, w, h) in &cases {
         let (reference, r0) = render(source, *vertices, *w, *h, 1);
-        assert!(r0.written > 0);
+        assert!(r0.samples_written > 0);
         if *vertices == 31 {
             // The overlapping case does exercise overdraw and discard.
             let drawn = reference
@@ -156,8 +191,8 @@ struct V { @builtin(position) p: vec4<f32>, @location(0) c: vec4<f32>, @location
                 .chunks(4)
                 .filter(|p| p != &[0; 4])
                 .count();
-            assert!(r0.written > drawn as u64, "{} <= {drawn}", r0.written);
-            assert!(r0.discarded > 0 && r0.triangles == 10);
+            assert!(r0.samples_written > drawn as u64, "{} <= {drawn}", r0.samples_written);
+            assert!(r0.discarded > 0 && r0.primitives == 10);
         }
         for &width in &WIDTHS[1..] {
             let (target, report) = render(source, *vertices, *w, *h, width);
@@ -212,7 +247,7 @@ struct V { @builtin(position) p: vec4<f32>, @location(0) @interpolate(flat) id: 
 }";
     for &width in &WIDTHS {
         let (target, report) = render(source, 36, 8, 8, width);
-        assert_eq!(report.triangles, 12);
+        assert_eq!(report.primitives, 12);
         let drawn: Vec<&[u8]> = target.pixels().chunks(4).filter(|p| p[3] != 0).collect();
         assert!(!drawn.is_empty());
         assert!(
@@ -228,7 +263,7 @@ fn discard_leaves_pixels_untouched() {
     let report = try_render(&shader_file("dissolve.wgsl"), 3, &mut target, 32).unwrap();
     assert_eq!(report.fragments, 32 * 32);
     assert_eq!(report.discarded, 32 * 32 / 2);
-    assert_eq!(report.written, 32 * 32 / 2);
+    assert_eq!(report.samples_written, 32 * 32 / 2);
     for y in 0..32 {
         for x in 0..32 {
             let p = target.pixel(x, y);
@@ -322,7 +357,7 @@ struct V { @builtin(position) p: vec4<f32>, @location(0) a: vec4<f32>, @location
     return vec4<f32>(in.a.y, in.a.w, 0.0, 1.0);
 }";
     let (vs, fs) = programs(source);
-    let layout = FragmentLayout::new(&vs, &fs).unwrap();
+    let layout = FragmentLayout::new(&vs, Some(&fs)).unwrap();
     assert_eq!(layout.smooth.len(), 2, "{layout:?}");
     assert!(layout.flat.is_empty());
     assert_eq!(layout.smooth[0].fragment_reg, fs.inputs[1].first.offset(1));
@@ -340,11 +375,11 @@ fn clipping_drops_triangles_outside_and_cuts_those_through_the_near_plane() {
 @fragment fn fs() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }";
     let (target, report) = render(source, 6, 16, 16, 8);
     assert_eq!(
-        (report.triangles, report.clip_rejected, report.clipped),
+        (report.primitives, report.clip_rejected, report.clipped),
         (2, 1, 1)
     );
     let drawn = target.pixels().chunks(4).filter(|p| p == &[255; 4]).count();
-    assert!(drawn > 0 && (drawn as u64) == report.written, "{drawn}");
+    assert!(drawn > 0 && (drawn as u64) == report.samples_written, "{drawn}");
     // Only the visible part, below the cut at a quarter of the way up.
     assert!((0..16).all(|x| target.pixel(x, 0) == [0; 4]));
 }
@@ -353,10 +388,10 @@ fn clipping_drops_triangles_outside_and_cuts_those_through_the_near_plane() {
 fn a_trailing_incomplete_triangle_is_dropped() {
     let (target, report) = render(&shader_file("triangle.wgsl"), 2, 16, 16, 8);
     assert_eq!(report.vertices, 2);
-    assert_eq!(report.triangles, 0);
+    assert_eq!(report.primitives, 0);
     assert!(target.pixels().iter().all(|&b| b == 0));
     let (_, report) = render(&shader_file("fullscreen.wgsl"), 8, 16, 16, 8);
-    assert_eq!(report.triangles, 2);
+    assert_eq!(report.primitives, 2);
     assert_eq!(report.fragments, 256);
 }
 

@@ -45,8 +45,7 @@ pub enum RuntimeError {
         stage: Stage,
         expected: Stage,
     },
-    /// A render-pipeline shader uses a resource binding (the render
-    /// pipeline has no bind groups yet).
+    /// A bare shader (drawn without a scene) uses a resource binding.
     UnboundResource {
         file: String,
         entry: String,
@@ -150,7 +149,7 @@ impl fmt::Display for RuntimeError {
             RuntimeError::UnboundResource { file, entry, group, binding, name, type_name } => write!(
                 f,
                 "{file}: entry point `{entry}` uses @group({group}) @binding({binding}) {name}: {type_name}, \
-                 but render pipelines have no bind groups yet"
+                 but a bare shader draws without bindings: describe them in a scene file"
             ),
             RuntimeError::MissingOutput { file, entry, what } => {
                 write!(f, "{file}: entry point `{entry}` needs {what}")

@@ -324,12 +324,24 @@ pub fn draw(
         });
     }
     check_formats(pipeline, framebuffer)?;
+    let viewport = pass.viewport.unwrap_or(Viewport::covering(width, height));
     let merge = MergeState::new(
         &pipeline.targets,
         pipeline.depth_stencil.as_ref(),
         pass.blend_constant,
         pass.stencil_reference,
-    )?;
+    )?
+    .with_depth_range(viewport.min_depth, viewport.max_depth)?;
+    for (t, att) in framebuffer.colors.iter().enumerate() {
+        if let Some(att) = att {
+            merge.check_color_attachment(t, att)?;
+        }
+    }
+    if let Some(att) = &framebuffer.depth_stencil {
+        if pipeline.depth_stencil.is_some() {
+            merge.check_depth_stencil_attachment(att)?;
+        }
+    }
     let layout = FragmentLayout::new(vertex, fragment)?;
     let input = VertexInput::new(vertex, &pipeline.vertex_buffers)?;
     let vertex_memory = ProgramMemories::new(vertex, call.bind_groups)?;
@@ -346,7 +358,6 @@ pub fn draw(
     if let Some(s) = pass.scissor {
         state = state.with_scissor(s);
     }
-    let viewport = pass.viewport.unwrap_or(Viewport::covering(width, height));
     let exec = ExecOptions {
         budget: options.budget,
         step_limit: None,
@@ -687,6 +698,35 @@ pub fn draw_bare(
     target: &mut ColorAttachment,
     options: &RenderOptions,
 ) -> Result<DrawReport, RuntimeError> {
+    for program in [vertex, fragment] {
+        let bound = program
+            .memories
+            .iter()
+            .filter_map(|m| m.binding.map(|b| (b, m.name.clone(), m.type_name.clone())))
+            .chain(
+                program
+                    .textures
+                    .iter()
+                    .map(|t| (t.binding, t.name.clone(), t.type_name.clone())),
+            )
+            .chain(
+                program
+                    .samplers
+                    .iter()
+                    .map(|s| (s.binding, s.name.clone(), "sampler".to_string())),
+            )
+            .next();
+        if let Some(((group, binding), name, type_name)) = bound {
+            return Err(RuntimeError::UnboundResource {
+                file: program.debug.file.clone(),
+                entry: program.entry.clone(),
+                group,
+                binding,
+                name,
+                type_name,
+            });
+        }
+    }
     let pipeline = RenderPipeline {
         vertex,
         fragment: Some(fragment),

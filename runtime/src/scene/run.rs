@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use wgpu_types::{
     BlendComponent, BlendFactor, BlendOperation, BlendState, ColorTargetState, ColorWrites,
-    CompareFunction, DepthBiasState, DepthStencilState, Extent3d, FilterMode, IndexFormat,
+    DepthBiasState, DepthStencilState, Extent3d, FilterMode, IndexFormat,
     MipmapFilterMode, MultisampleState, PrimitiveState, StencilFaceState, StencilState,
     TextureDimension, TextureFormat,
 };
@@ -604,8 +604,8 @@ impl Scene {
             });
             DepthStencilState {
                 format: dt.format,
-                depth_write_enabled: draw.depth_compare.is_some() && draw.depth_write,
-                depth_compare: draw.depth_compare.unwrap_or(CompareFunction::Always),
+                depth_write_enabled: Some(draw.depth_compare.is_some() && draw.depth_write),
+                depth_compare: draw.depth_compare,
                 stencil: stencil.unwrap_or_default(),
                 bias: DepthBiasState::default(),
             }

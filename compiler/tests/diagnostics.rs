@@ -69,18 +69,40 @@ fn type_error_is_a_diagnostic() {
 
 #[test]
 fn unsupported_features_are_named_with_their_line() {
-    let texture = "@group(0) @binding(0) var t: texture_2d<f32>;
+    let gather = "@group(0) @binding(0) var t: texture_2d<f32>;
 @group(0) @binding(1) var s: sampler;
-@group(0) @binding(2) var<storage, read_write> out: array<vec4<f32>>;
-@compute @workgroup_size(1)
-fn main() {
-    out[0] = textureSampleLevel(t, s, vec2<f32>(0.5), 0.0);
+@fragment
+fn main(@location(0) uv: vec2<f32>) -> @location(0) vec4<f32> {
+    let c = textureSample(t, s, uv);
+    return c + textureGather(1, t, s, uv);
 }
 ";
-    let d = unsupported(texture);
-    assert_eq!(d.message, "unsupported: texture sampling");
+    let d = unsupported(gather);
+    assert_eq!(d.message, "unsupported: textureGather");
     assert_eq!(d.line, 6, "{d}");
-    assert!(d.to_string().contains("textureSampleLevel"), "{d}");
+    assert!(d.to_string().contains("textureGather(1, t, s, uv)"), "{d}");
+
+    let external = "@group(0) @binding(0) var t: texture_external;
+@fragment
+fn main(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
+    return textureLoad(t, vec2<u32>(p.xy));
+}
+";
+    let d = unsupported(external);
+    assert_eq!(d.message, "unsupported: external textures");
+    assert_eq!(d.line, 4, "{d}");
+
+    let arrays = "enable wgpu_binding_array;
+@group(0) @binding(0) var ts: binding_array<texture_2d<f32>, 4>;
+@group(0) @binding(1) var s: sampler;
+@fragment
+fn main(@location(0) uv: vec2<f32>) -> @location(0) vec4<f32> {
+    return textureSampleLevel(ts[1], s, uv, 0.0);
+}
+";
+    let d = unsupported(arrays);
+    assert_eq!(d.message, "unsupported: binding arrays");
+    assert_eq!(d.line, 6, "{d}");
 
     let f16 = "enable f16;
 @group(0) @binding(0) var<storage, read_write> out: array<f32>;
@@ -93,15 +115,6 @@ fn main() {
     let d = unsupported(f16);
     assert_eq!(d.message, "unsupported: f16");
     assert_eq!(d.line, 5, "{d}");
-
-    let derivative = "@fragment
-fn main(@location(0) x: f32) -> @location(0) vec4<f32> {
-    return vec4<f32>(dpdx(x));
-}
-";
-    let d = unsupported(derivative);
-    assert_eq!(d.message, "unsupported: derivatives (dpdx, dpdy, fwidth)");
-    assert_eq!(d.line, 3, "{d}");
 
     let builtin = "enable clip_distances;
 struct Out { @builtin(position) p: vec4<f32>, @builtin(clip_distances) c: array<f32, 1> }

@@ -42,4 +42,7 @@ golden!(
     functions,
     memory_atomics,
     fragment_io,
+    derivatives,
+    texture_sampling,
+    texture_load_store,
 );

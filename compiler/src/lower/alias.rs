@@ -255,6 +255,18 @@ impl Walk<'_> {
                 }
             }
             S::WorkGroupUniformLoad { pointer, .. } => self.use_at(pointer, at),
+            S::ImageStore {
+                coordinate,
+                array_index,
+                value,
+                ..
+            } => {
+                self.use_at(coordinate, at);
+                self.use_at(value, at);
+                if let Some(a) = array_index {
+                    self.use_at(a, at);
+                }
+            }
             _ => {}
         }
     }
@@ -290,6 +302,39 @@ fn operands(expr: &E) -> Vec<Handle<E>> {
         E::As { expr, .. } => vec![expr],
         E::ArrayLength(p) => vec![p],
         E::Derivative { expr, .. } => vec![expr],
+        E::ImageSample {
+            coordinate,
+            array_index,
+            offset,
+            level,
+            depth_ref,
+            ..
+        } => {
+            let mut v = vec![coordinate];
+            v.extend(array_index);
+            v.extend(offset);
+            v.extend(depth_ref);
+            match level {
+                naga::SampleLevel::Exact(e) | naga::SampleLevel::Bias(e) => v.push(e),
+                naga::SampleLevel::Gradient { x, y } => v.extend([x, y]),
+                naga::SampleLevel::Auto | naga::SampleLevel::Zero => {}
+            }
+            v
+        }
+        E::ImageLoad {
+            coordinate,
+            array_index,
+            sample,
+            level,
+            ..
+        } => [Some(coordinate), array_index, sample, level]
+            .into_iter()
+            .flatten()
+            .collect(),
+        E::ImageQuery {
+            query: naga::ImageQuery::Size { level: Some(l) },
+            ..
+        } => vec![l],
         _ => Vec::new(),
     }
 }

@@ -12,6 +12,8 @@
 //! preloaded). The length of every runtime-sized array is computed once
 //! with `ArrayLength`.
 //!
+//! **Textures and samplers** get a slot each (see `image`).
+//!
 //! **Inputs and outputs.** One [`IoSlot`] per argument or struct member with
 //! a `@builtin` or `@location`; the runtime fills input registers before the
 //! run and reads output registers after it.
@@ -55,6 +57,8 @@ impl<'a> Lowerer<'a> {
             name: ep.name.clone(),
         });
 
+        // Known before lowering: it changes how `discard` lowers.
+        self.uses_derivatives = super::image::needs_quads(module, fun);
         // Private variables are in scope for the whole program.
         self.open_scope();
         self.globals_and_memories(ep_info)?;
@@ -114,6 +118,7 @@ impl<'a> Lowerer<'a> {
             .map_err(|e| self.internal(format!("layout: {e}")))?;
         let mut bound = Vec::new();
         let mut workgroup = Vec::new();
+        let mut handles = Vec::new();
         for (h, var) in module.global_variables.iter() {
             if ep_info[h].is_empty() {
                 continue;
@@ -127,16 +132,20 @@ impl<'a> Lowerer<'a> {
                 }
                 AddressSpace::WorkGroup => workgroup.push(h),
                 AddressSpace::Uniform | AddressSpace::Storage { .. } => bound.push(h),
+                AddressSpace::Handle => handles.push(h),
                 // Errors where they are used: textures, push constants, ...
                 _ => {}
             }
         }
-        bound.sort_by_key(|&h| {
+        let by_binding = |&h: &Handle<naga::GlobalVariable>| {
             module.global_variables[h]
                 .binding
                 .as_ref()
                 .map(|b| (b.group, b.binding))
-        });
+        };
+        bound.sort_by_key(by_binding);
+        handles.sort_by_key(by_binding);
+        self.texture_bindings(&handles)?;
         for h in bound {
             let var = &module.global_variables[h];
             let saved = self.enter_span(module.global_variables.get_span(h));

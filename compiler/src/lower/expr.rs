@@ -126,6 +126,9 @@ impl<'a> Lowerer<'a> {
         match self.expr(ctx, h)? {
             Lowered::Value(regs) => Ok(regs),
             Lowered::Pointer(_) => Err(self.internal("expected a value, found a pointer")),
+            Lowered::Texture(_) | Lowered::Sampler(_) => {
+                Err(self.internal("expected a value, found a texture or sampler"))
+            }
         }
     }
 
@@ -142,6 +145,9 @@ impl<'a> Lowerer<'a> {
         match self.expr(ctx, h)? {
             Lowered::Pointer(place) => Ok(place),
             Lowered::Value(_) => Err(self.internal("expected a pointer, found a value")),
+            Lowered::Texture(_) | Lowered::Sampler(_) => {
+                Err(self.internal("expected a pointer, found a texture or sampler"))
+            }
         }
     }
 
@@ -195,15 +201,18 @@ impl<'a> Lowerer<'a> {
                 .get(i as usize)
                 .cloned()
                 .ok_or_else(|| self.internal("function argument out of range")),
-            E::GlobalVariable(g) => self.global(g).map(Lowered::Pointer),
+            E::GlobalVariable(g) => match self.handle_global(g) {
+                Some(handle) => Ok(handle),
+                None => self.global(g).map(Lowered::Pointer),
+            },
             E::LocalVariable(l) => match ctx.locals.get(l.index()) {
                 Some(&base) => Ok(Lowered::Pointer(Place::Regs { base, index: None })),
                 None => Err(self.internal("local variable without registers")),
             },
             E::Load { pointer } => value(self.load(ctx, h, pointer)?),
-            E::ImageSample { .. } => Err(self.unsupported("texture sampling")),
-            E::ImageLoad { .. } => Err(self.unsupported("textures (textureLoad)")),
-            E::ImageQuery { .. } => Err(self.unsupported("textures (texture queries)")),
+            E::ImageSample { .. } => value(self.image_sample(ctx, h)?),
+            E::ImageLoad { .. } => value(self.image_load(ctx, h)?),
+            E::ImageQuery { image, query } => value(self.image_query(ctx, h, image, query)?),
             E::Unary { op, expr } => value(self.unary(ctx, op, expr)?),
             E::Binary { op, left, right } => value(self.binary(ctx, op, left, right)?),
             E::Select {
@@ -211,7 +220,7 @@ impl<'a> Lowerer<'a> {
                 accept,
                 reject,
             } => value(self.select(ctx, condition, accept, reject)?),
-            E::Derivative { .. } => Err(self.unsupported("derivatives (dpdx, dpdy, fwidth)")),
+            E::Derivative { axis, ctrl, expr } => value(self.derivative(ctx, axis, ctrl, expr)?),
             E::Relational { fun, argument } => value(self.relational(ctx, fun, argument)?),
             E::Math {
                 fun,
@@ -348,6 +357,7 @@ impl<'a> Lowerer<'a> {
                 }
                 Ok(Lowered::Value(element))
             }
+            Lowered::Texture(_) | Lowered::Sampler(_) => Err(self.unsupported("binding arrays")),
         }
     }
 
@@ -375,6 +385,7 @@ impl<'a> Lowerer<'a> {
                     None => Err(self.internal("AccessIndex out of range")),
                 }
             }
+            Lowered::Texture(_) | Lowered::Sampler(_) => Err(self.unsupported("binding arrays")),
         }
     }
 

@@ -29,8 +29,12 @@ impl<'a> Lowerer<'a> {
         let var = &module.global_variables[g];
         Err(match var.space {
             AddressSpace::Handle => match module.types[var.ty].inner {
-                TypeInner::Image { .. } => self.unsupported("textures"),
-                TypeInner::Sampler { .. } => self.unsupported("samplers"),
+                TypeInner::Image {
+                    class: naga::ImageClass::External,
+                    ..
+                } => self.unsupported("external textures"),
+                TypeInner::Image { .. } => self.internal("texture without a slot"),
+                TypeInner::Sampler { .. } => self.internal("sampler without a slot"),
                 TypeInner::AccelerationStructure { .. } => {
                     self.unsupported("acceleration structures")
                 }

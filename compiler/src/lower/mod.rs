@@ -8,6 +8,7 @@
 //! - [`builtins`]: WGSL's built-in functions (`naga::MathFunction`,
 //!   `naga::RelationalFunction`);
 //! - [`memory`]: pointers, loads, stores, atomics;
+//! - [`image`]: textures, samplers and derivatives;
 //! - [`stmt`]: statements and structured control flow, inlined calls;
 //! - [`entry`]: entry point inputs and outputs, bound memories, the
 //!   prologue;
@@ -52,6 +53,7 @@ mod alias;
 mod builtins;
 mod entry;
 mod expr;
+mod image;
 mod memory;
 mod stmt;
 
@@ -60,8 +62,9 @@ use crate::layout::{self, Unsupported};
 use naga::{Handle, Span};
 use std::collections::HashMap;
 use wgsim_vm::bytecode::{
-    FunctionInfo, Mem, MemorySlot, Op, Pc, Program, Reg, ScalarKind, SourceLoc, VarInfo,
+    FunctionInfo, ImageOp, Mem, MemorySlot, Op, Pc, Program, Reg, ScalarKind, SourceLoc, VarInfo,
 };
+use wgsim_vm::texture::{SamplerSlot, TextureSlot};
 
 pub(crate) type Result<T> = std::result::Result<T, Diagnostic>;
 
@@ -75,6 +78,10 @@ const MAX_REGS: u32 = 1 << 18;
 pub(crate) enum Lowered {
     Value(Vec<Reg>),
     Pointer(Place),
+    /// A texture: an index into [`Program::textures`].
+    Texture(u32),
+    /// A sampler: an index into [`Program::samplers`].
+    Sampler(u32),
 }
 
 /// A place a pointer designates.
@@ -256,6 +263,14 @@ pub(crate) struct Lowerer<'a> {
     /// Places of the global variables the entry point uses.
     globals: HashMap<Handle<naga::GlobalVariable>, Place>,
     runtime_arrays: HashMap<Mem, RuntimeArray>,
+    /// Texture and sampler bindings, and the globals naming them.
+    textures: Vec<TextureSlot>,
+    samplers: Vec<SamplerSlot>,
+    handles: HashMap<Handle<naga::GlobalVariable>, Lowered>,
+    image_ops: Vec<ImageOp>,
+    /// The entry point (or a callee) uses derivatives or implicit-LOD
+    /// sampling: `discard` demotes to helper instead of leaving.
+    uses_derivatives: bool,
     functions: Vec<FunctionInfo>,
     function_ids: HashMap<Handle<naga::Function>, u32>,
     vars: Vec<VarInfo>,
@@ -302,6 +317,11 @@ pub(crate) fn lower_entry_point(
         memories: Vec::new(),
         globals: HashMap::new(),
         runtime_arrays: HashMap::new(),
+        textures: Vec::new(),
+        samplers: Vec::new(),
+        handles: HashMap::new(),
+        image_ops: Vec::new(),
+        uses_derivatives: false,
         functions: Vec::new(),
         function_ids: HashMap::new(),
         vars: Vec::new(),
@@ -650,9 +670,9 @@ impl<'a> Lowerer<'a> {
                     None => return Ok(()),
                 }
             }
-            // Pointers into memory or with a dynamic index have no register
-            // form to show.
-            Lowered::Pointer(_) => return Ok(()),
+            // Pointers into memory or with a dynamic index, textures and
+            // samplers have no register form to show.
+            Lowered::Pointer(_) | Lowered::Texture(_) | Lowered::Sampler(_) => return Ok(()),
         };
         let mut kinds = Vec::new();
         layout::component_kinds(types, &ty, &mut kinds).map_err(|e| self.layout_error(e))?;
@@ -680,6 +700,10 @@ impl<'a> Lowerer<'a> {
             inputs,
             outputs,
             memories: self.memories,
+            textures: self.textures,
+            samplers: self.samplers,
+            image_ops: self.image_ops,
+            uses_derivatives: self.uses_derivatives,
             functions: self.functions,
             debug: wgsim_vm::bytecode::DebugInfo {
                 file: self.file.to_string(),

@@ -100,8 +100,8 @@ impl<'a> Lowerer<'a> {
                     ref accept,
                     ref reject,
                 } if !rest.is_empty()
-                    && ((always_exits(accept) && reject.is_empty())
-                        || (accept.is_empty() && always_exits(reject))) =>
+                    && ((self.always_exits(accept) && reject.is_empty())
+                        || (accept.is_empty() && self.always_exits(reject))) =>
                 {
                     self.if_then_rest(ctx, condition, accept, reject, rest, tail)
                         .map(|()| true)
@@ -128,7 +128,7 @@ impl<'a> Lowerer<'a> {
         tail: bool,
     ) -> Result<()> {
         let cond = self.scalar(ctx, condition)?;
-        let rest_first = !always_exits(accept);
+        let rest_first = !self.always_exits(accept);
         if let Some(bits) = self.const_value(cond) {
             // Only one branch runs: lower it in place.
             return match (bits != 0, rest_first) {
@@ -230,7 +230,9 @@ impl<'a> Lowerer<'a> {
             }
             S::Kill => {
                 self.emit_exit(|skip| Op::Kill { skip })?;
-                return Ok(true);
+                // With derivatives, `discard` demotes to a helper: the lanes
+                // keep running the rest (for their neighbours' derivatives).
+                return Ok(!self.uses_derivatives);
             }
             S::ControlBarrier(flags) | S::MemoryBarrier(flags) => {
                 let kind = if flags.contains(naga::Barrier::WORK_GROUP) {
@@ -247,7 +249,12 @@ impl<'a> Lowerer<'a> {
                 self.emit(Op::Barrier { kind });
             }
             S::Store { pointer, value } => self.store(ctx, pointer, value)?,
-            S::ImageStore { .. } => return Err(self.unsupported("storage textures (textureStore)")),
+            S::ImageStore {
+                image,
+                coordinate,
+                array_index,
+                value,
+            } => self.image_store(ctx, image, coordinate, array_index, value)?,
             S::Atomic {
                 pointer,
                 ref fun,
@@ -566,7 +573,7 @@ impl<'a> Lowerer<'a> {
                         _ => continue,
                     }
                 }
-                Lowered::Pointer(_) => continue,
+                Lowered::Pointer(_) | Lowered::Texture(_) | Lowered::Sampler(_) => continue,
             };
             let mut kinds = Vec::new();
             crate::layout::component_kinds(&module.types, &module.types[ty].inner, &mut kinds)
@@ -612,12 +619,17 @@ impl<'a> Lowerer<'a> {
     }
 }
 
-/// Whether `block` ends with `break`, `continue`, `return` or `discard`.
-fn always_exits(block: &Block) -> bool {
-    matches!(
-        block.last(),
-        Some(S::Break | S::Continue | S::Return { .. } | S::Kill)
-    )
+impl Lowerer<'_> {
+    /// Whether `block` ends with `break`, `continue`, `return` or `discard`
+    /// (not `discard` in programs with derivatives, where it demotes the
+    /// lanes to helpers that keep running).
+    fn always_exits(&self, block: &Block) -> bool {
+        match block.last() {
+            Some(S::Break | S::Continue | S::Return { .. }) => true,
+            Some(S::Kill) => !self.uses_derivatives,
+            _ => false,
+        }
+    }
 }
 
 /// Whether the only `return` of a function body is its last statement.

@@ -1,0 +1,522 @@
+//! Textures, samplers and derivatives.
+//!
+//! **Bindings.** Every texture and sampler global the entry point uses gets
+//! a [`TextureSlot`] / [`SamplerSlot`] (sorted by group and binding); an
+//! expression naming one lowers to [`Lowered::Texture`] / [`Lowered::Sampler`],
+//! which inlined calls pass through like pointers.
+//!
+//! **Image instructions.** `textureSample*`, `textureLoad`, `textureStore`
+//! and the queries become one [`Op::Image`] each, its operands in
+//! [`Program::image_ops`](wgsim_vm::bytecode::Program::image_ops); vector
+//! operands are made consecutive, results are fresh consecutive registers
+//! (4, or 1 for depth textures). The level of detail:
+//!
+//! ```text
+//! textureSample, textureSampleCompare   Implicit { bias: None }   (quad gradients)
+//! textureSampleBias                     Implicit { bias }
+//! textureSampleLevel                    Level (integer levels of depth textures: converted to f32)
+//! textureSampleCompareLevel             Level 0.0
+//! textureSampleGrad                     Gradient { ddx, ddy }
+//! textureSampleBaseClampToEdge          Level 0.0, coordinates clamped first
+//! ```
+//!
+//! `textureSampleBaseClampToEdge` clamps each coordinate to
+//! `[0.5 / size, 1 - 0.5 / size]` of level 0 (a `textureDimensions` query,
+//! then `max`/`min`), so the texture unit sees an ordinary level-0 sample.
+//!
+//! **Derivatives.** `dpdx*`/`dpdy*` are one [`Op::Deriv`] per component;
+//! plain `dpdx`/`dpdy` are the coarse variants; `fwidth*(e)` is
+//! `abs(dpdx*(e)) + abs(dpdy*(e))` of the same variant.
+//!
+//! **Quads.** A program whose entry point or any callee uses a derivative
+//! or implicit-LOD sampling is marked `uses_derivatives` before lowering
+//! starts, since it changes how `discard` lowers (it demotes to a helper
+//! instead of leaving, see `stmt`).
+
+use super::{FnCtx, Lowered, Lowerer, Result};
+use naga::{
+    DerivativeAxis, DerivativeControl, Expression as E, Handle, ImageClass as NagaClass,
+    SampleLevel, Statement as S, TypeInner,
+};
+use std::collections::HashSet;
+use wgsim_vm::bytecode::{DerivAxis, ImageOp, ImageQuery, Op, Reg, SampleLod, ScalarKind};
+use wgsim_vm::texture::{ImageClass, ImageDim, SamplerSlot, StorageFormat, TextureSlot};
+
+impl<'a> Lowerer<'a> {
+    // ---- bindings -----------------------------------------------------------
+
+    /// Slots for the texture and sampler globals `handles` (already sorted by
+    /// binding). Binding arrays and external textures are left without a
+    /// slot: they are reported where they are used.
+    pub(super) fn texture_bindings(
+        &mut self,
+        handles: &[Handle<naga::GlobalVariable>],
+    ) -> Result<()> {
+        use naga::common::wgsl::TypeContext;
+        let module = self.module;
+        for &h in handles {
+            let var = &module.global_variables[h];
+            let saved = self.enter_span(module.global_variables.get_span(h));
+            let binding = var
+                .binding
+                .as_ref()
+                .map_or((0, 0), |b| (b.group, b.binding));
+            let name = var.name.clone().unwrap_or_default();
+            let lowered = match module.types[var.ty].inner {
+                TypeInner::Image {
+                    dim,
+                    arrayed,
+                    class,
+                } => match self.image_class(class) {
+                    Ok(Some(class)) => {
+                        let dim = match dim {
+                            naga::ImageDimension::D1 => ImageDim::D1,
+                            naga::ImageDimension::D2 => ImageDim::D2,
+                            naga::ImageDimension::D3 => ImageDim::D3,
+                            naga::ImageDimension::Cube => ImageDim::Cube,
+                        };
+                        self.textures.push(TextureSlot {
+                            binding,
+                            dim,
+                            arrayed,
+                            class,
+                            name,
+                            type_name: module.to_ctx().type_to_string(var.ty),
+                        });
+                        Ok(Some(Lowered::Texture(self.textures.len() as u32 - 1)))
+                    }
+                    Ok(None) => Ok(None),
+                    Err(e) => Err(e),
+                },
+                TypeInner::Sampler { comparison } => {
+                    self.samplers.push(SamplerSlot {
+                        binding,
+                        comparison,
+                        name,
+                    });
+                    Ok(Some(Lowered::Sampler(self.samplers.len() as u32 - 1)))
+                }
+                _ => Ok(None),
+            };
+            self.restore_span(saved);
+            if let Some(lowered) = lowered? {
+                self.handles.insert(h, lowered);
+            }
+        }
+        Ok(())
+    }
+
+    /// wgsim's form of a naga image class (`None`: external textures,
+    /// reported where used).
+    fn image_class(&self, class: NagaClass) -> Result<Option<ImageClass>> {
+        Ok(Some(match class {
+            NagaClass::Sampled { kind, multi } => ImageClass::Sampled {
+                kind: match kind {
+                    naga::ScalarKind::Sint => ScalarKind::Sint,
+                    naga::ScalarKind::Uint => ScalarKind::Uint,
+                    naga::ScalarKind::Float => ScalarKind::Float,
+                    other => return Err(self.unsupported(format!("{other:?} textures"))),
+                },
+                multisampled: multi,
+            },
+            NagaClass::Depth { multi } => ImageClass::Depth {
+                multisampled: multi,
+            },
+            NagaClass::External => return Ok(None),
+            NagaClass::Storage { format, access } => ImageClass::Storage {
+                format: self.storage_format(format)?,
+                read: access.contains(naga::StorageAccess::LOAD),
+                write: access.contains(naga::StorageAccess::STORE),
+            },
+        }))
+    }
+
+    fn storage_format(&self, format: naga::StorageFormat) -> Result<StorageFormat> {
+        use naga::StorageFormat as N;
+        Ok(match format {
+            N::Rgba8Unorm => StorageFormat::Rgba8Unorm,
+            N::Rgba8Snorm => StorageFormat::Rgba8Snorm,
+            N::Rgba8Uint => StorageFormat::Rgba8Uint,
+            N::Rgba8Sint => StorageFormat::Rgba8Sint,
+            N::Rgba16Uint => StorageFormat::Rgba16Uint,
+            N::Rgba16Sint => StorageFormat::Rgba16Sint,
+            N::Rgba16Float => StorageFormat::Rgba16Float,
+            N::R32Uint => StorageFormat::R32Uint,
+            N::R32Sint => StorageFormat::R32Sint,
+            N::R32Float => StorageFormat::R32Float,
+            N::Rg32Uint => StorageFormat::Rg32Uint,
+            N::Rg32Sint => StorageFormat::Rg32Sint,
+            N::Rg32Float => StorageFormat::Rg32Float,
+            N::Rgba32Uint => StorageFormat::Rgba32Uint,
+            N::Rgba32Sint => StorageFormat::Rgba32Sint,
+            N::Rgba32Float => StorageFormat::Rgba32Float,
+            N::Bgra8Unorm => StorageFormat::Bgra8Unorm,
+            other => return Err(self.unsupported(format!("storage texture format {other:?}"))),
+        })
+    }
+
+    /// The lowered form of texture or sampler global `g`, if it has a slot.
+    pub(super) fn handle_global(&self, g: Handle<naga::GlobalVariable>) -> Option<Lowered> {
+        self.handles.get(&g).cloned()
+    }
+
+    /// The texture index of image expression `h`.
+    fn texture(&mut self, ctx: &mut FnCtx<'a>, h: Handle<E>) -> Result<(u32, TextureSlot)> {
+        match self.expr(ctx, h)? {
+            Lowered::Texture(t) => match self.textures.get(t as usize) {
+                Some(slot) => Ok((t, slot.clone())),
+                None => Err(self.internal("texture without a slot")),
+            },
+            _ => Err(self.internal("expected a texture")),
+        }
+    }
+
+    /// The sampler index of sampler expression `h`.
+    fn sampler(&mut self, ctx: &mut FnCtx<'a>, h: Handle<E>) -> Result<u32> {
+        match self.expr(ctx, h)? {
+            Lowered::Sampler(s) => Ok(s),
+            _ => Err(self.internal("expected a sampler")),
+        }
+    }
+
+    /// Append `image` to the program's image ops and emit its instruction.
+    fn push_image(&mut self, image: ImageOp) -> Result<()> {
+        let index = u32::try_from(self.image_ops.len())
+            .map_err(|_| self.unsupported("more than 2^32 texture instructions"))?;
+        let (regs, nregs) = image.reg_window();
+        self.image_ops.push(image);
+        self.emit(Op::Image { index, regs, nregs });
+        Ok(())
+    }
+
+    /// Consecutive registers holding vector value `h`, and their count.
+    fn operand(&mut self, ctx: &mut FnCtx<'a>, h: Handle<E>) -> Result<(Reg, u32)> {
+        let regs = self.value(ctx, h)?;
+        let first = self.contiguous(&regs)?;
+        Ok((first, regs.len() as u32))
+    }
+
+    /// Whether integer expression `h` is signed.
+    fn signed(&self, ctx: &FnCtx<'a>, h: Handle<E>) -> Result<bool> {
+        Ok(self.kind_of(ctx, h)? == ScalarKind::Sint)
+    }
+
+    /// Fresh consecutive result registers for expression `h`.
+    fn results(&mut self, ctx: &FnCtx<'a>, h: Handle<E>) -> Result<(Reg, u32)> {
+        let n = self.reg_count(self.type_of(ctx, h))?;
+        Ok((self.alloc(n)?, n))
+    }
+
+    // ---- sampling -----------------------------------------------------------
+
+    /// `textureSample*` (naga's `ImageSample`), expression `h`.
+    pub(super) fn image_sample(&mut self, ctx: &mut FnCtx<'a>, h: Handle<E>) -> Result<Vec<Reg>> {
+        let E::ImageSample {
+            image,
+            sampler,
+            gather,
+            coordinate,
+            array_index,
+            offset,
+            level,
+            depth_ref,
+            clamp_to_edge,
+        } = ctx.fun.expressions[h]
+        else {
+            return Err(self.internal("expected an image sample"));
+        };
+        if gather.is_some() {
+            return Err(self.unsupported("textureGather"));
+        }
+        let (texture, slot) = self.texture(ctx, image)?;
+        let sampler = self.sampler(ctx, sampler)?;
+        let (mut coords, ncoords) = self.operand(ctx, coordinate)?;
+        if clamp_to_edge {
+            coords = self.clamp_to_edge(texture, coords, ncoords)?;
+        }
+        let (array_index, array_index_signed) = match array_index {
+            Some(a) => (Some(self.scalar(ctx, a)?), self.signed(ctx, a)?),
+            None => (None, false),
+        };
+        let offset = match offset {
+            Some(o) => self.const_offset(ctx, o)?,
+            None => [0; 3],
+        };
+        let depth_ref = depth_ref.map(|d| self.scalar(ctx, d)).transpose()?;
+        let lod = match level {
+            SampleLevel::Auto => SampleLod::Implicit { bias: None },
+            SampleLevel::Bias(b) => SampleLod::Implicit {
+                bias: Some(self.scalar(ctx, b)?),
+            },
+            SampleLevel::Zero => SampleLod::Level(self.konst_f32(0.0)?),
+            SampleLevel::Exact(l) => {
+                let r = self.scalar(ctx, l)?;
+                SampleLod::Level(match self.kind_of(ctx, l)? {
+                    ScalarKind::Sint => self.op1(|dst, a| Op::S2F { dst, a }, r)?,
+                    ScalarKind::Uint => self.op1(|dst, a| Op::U2F { dst, a }, r)?,
+                    _ => r,
+                })
+            }
+            SampleLevel::Gradient { x, y } => {
+                let (ddx, _) = self.operand(ctx, x)?;
+                let (ddy, _) = self.operand(ctx, y)?;
+                SampleLod::Gradient { ddx, ddy }
+            }
+        };
+        if matches!(lod, SampleLod::Implicit { .. }) && !self.uses_derivatives {
+            return Err(self.internal("implicit-LOD sampling not found by the quad scan"));
+        }
+        let (dst, results) = self.results(ctx, h)?;
+        if ncoords != slot.dim.coords() {
+            return Err(self.internal("coordinates do not match the texture dimension"));
+        }
+        self.push_image(ImageOp::Sample {
+            texture,
+            sampler,
+            dst,
+            results,
+            coords,
+            ncoords,
+            array_index,
+            array_index_signed,
+            depth_ref,
+            lod,
+            offset,
+        })?;
+        Ok((0..results).map(|i| dst.offset(i)).collect())
+    }
+
+    /// The constant texel offset `o` (a const-expression).
+    fn const_offset(&mut self, ctx: &mut FnCtx<'a>, o: Handle<E>) -> Result<[i32; 3]> {
+        let regs = self.value(ctx, o)?;
+        let mut offset = [0i32; 3];
+        for (slot, r) in offset.iter_mut().zip(regs) {
+            *slot = self
+                .const_value(r)
+                .ok_or_else(|| self.internal("texel offset is not a constant"))?
+                as i32;
+        }
+        Ok(offset)
+    }
+
+    /// `textureSampleBaseClampToEdge`'s coordinates: each clamped to
+    /// `[0.5 / size, 1 - 0.5 / size]` of level 0.
+    fn clamp_to_edge(&mut self, texture: u32, coords: Reg, n: u32) -> Result<Reg> {
+        let size = self.alloc(n)?;
+        self.push_image(ImageOp::Query {
+            texture,
+            dst: size,
+            results: n,
+            query: ImageQuery::Size { level: None },
+        })?;
+        let (half, one) = (self.konst_f32(0.5)?, self.konst_f32(1.0)?);
+        let out = self.alloc(n)?;
+        for k in 0..n {
+            let size_f = self.op1(|dst, a| Op::U2F { dst, a }, size.offset(k))?;
+            let lo = self.op2(|dst, a, b| Op::FDiv { dst, a, b }, half, size_f)?;
+            let hi = self.op2(|dst, a, b| Op::FSub { dst, a, b }, one, lo)?;
+            let c = self.op2(|dst, a, b| Op::FMax { dst, a, b }, coords.offset(k), lo)?;
+            let c = self.op2(|dst, a, b| Op::FMin { dst, a, b }, c, hi)?;
+            self.place(c, out.offset(k));
+        }
+        Ok(out)
+    }
+
+    // ---- loads, stores, queries ---------------------------------------------
+
+    /// `textureLoad` (naga's `ImageLoad`), expression `h`.
+    pub(super) fn image_load(&mut self, ctx: &mut FnCtx<'a>, h: Handle<E>) -> Result<Vec<Reg>> {
+        let E::ImageLoad {
+            image,
+            coordinate,
+            array_index,
+            sample,
+            level,
+        } = ctx.fun.expressions[h]
+        else {
+            return Err(self.internal("expected an image load"));
+        };
+        let (texture, slot) = self.texture(ctx, image)?;
+        let (coords, ncoords) = self.operand(ctx, coordinate)?;
+        if slot.dim == ImageDim::Cube || ncoords != slot.dim.coords() {
+            return Err(self.internal("load coordinates do not match the texture dimension"));
+        }
+        let coords_signed = self.signed(ctx, coordinate)?;
+        let array_index = array_index.map(|a| self.scalar(ctx, a)).transpose()?;
+        let sample = sample.map(|s| self.scalar(ctx, s)).transpose()?;
+        let level = level.map(|l| self.scalar(ctx, l)).transpose()?;
+        let (dst, results) = self.results(ctx, h)?;
+        self.push_image(ImageOp::Load {
+            texture,
+            dst,
+            results,
+            coords,
+            ncoords,
+            coords_signed,
+            array_index,
+            level,
+            sample,
+        })?;
+        Ok((0..results).map(|i| dst.offset(i)).collect())
+    }
+
+    /// `textureStore` (naga's `ImageStore` statement).
+    pub(super) fn image_store(
+        &mut self,
+        ctx: &mut FnCtx<'a>,
+        image: Handle<E>,
+        coordinate: Handle<E>,
+        array_index: Option<Handle<E>>,
+        value: Handle<E>,
+    ) -> Result<()> {
+        let (texture, slot) = self.texture(ctx, image)?;
+        let (coords, ncoords) = self.operand(ctx, coordinate)?;
+        if slot.dim == ImageDim::Cube || ncoords != slot.dim.coords() {
+            return Err(self.internal("store coordinates do not match the texture dimension"));
+        }
+        let coords_signed = self.signed(ctx, coordinate)?;
+        let array_index = array_index.map(|a| self.scalar(ctx, a)).transpose()?;
+        let (value, n) = self.operand(ctx, value)?;
+        if n != 4 {
+            return Err(self.internal("textureStore value is not a vec4"));
+        }
+        self.push_image(ImageOp::Store {
+            texture,
+            coords,
+            ncoords,
+            coords_signed,
+            array_index,
+            value,
+        })
+    }
+
+    /// `textureDimensions`, `textureNumLevels`, `textureNumLayers`,
+    /// `textureNumSamples` (naga's `ImageQuery`), expression `h`.
+    pub(super) fn image_query(
+        &mut self,
+        ctx: &mut FnCtx<'a>,
+        h: Handle<E>,
+        image: Handle<E>,
+        query: naga::ImageQuery,
+    ) -> Result<Vec<Reg>> {
+        let (texture, _) = self.texture(ctx, image)?;
+        let query = match query {
+            naga::ImageQuery::Size { level } => ImageQuery::Size {
+                level: level.map(|l| self.scalar(ctx, l)).transpose()?,
+            },
+            naga::ImageQuery::NumLevels => ImageQuery::NumLevels,
+            naga::ImageQuery::NumLayers => ImageQuery::NumLayers,
+            naga::ImageQuery::NumSamples => ImageQuery::NumSamples,
+        };
+        let (dst, results) = self.results(ctx, h)?;
+        self.push_image(ImageOp::Query {
+            texture,
+            dst,
+            results,
+            query,
+        })?;
+        Ok((0..results).map(|i| dst.offset(i)).collect())
+    }
+
+    // ---- derivatives --------------------------------------------------------
+
+    /// `dpdx*`, `dpdy*`, `fwidth*` of `expr`, per component.
+    pub(super) fn derivative(
+        &mut self,
+        ctx: &mut FnCtx<'a>,
+        axis: DerivativeAxis,
+        ctrl: DerivativeControl,
+        expr: Handle<E>,
+    ) -> Result<Vec<Reg>> {
+        if !self.uses_derivatives {
+            return Err(self.internal("derivative not found by the quad scan"));
+        }
+        let fine = ctrl == DerivativeControl::Fine;
+        let v = self.value(ctx, expr)?;
+        let mut out = Vec::with_capacity(v.len());
+        for a in v {
+            let deriv = |this: &mut Self, axis: DerivAxis| -> Result<Reg> {
+                let dst = this.alloc(1)?;
+                this.emit(Op::Deriv { axis, fine, dst, a });
+                Ok(dst)
+            };
+            out.push(match axis {
+                DerivativeAxis::X => deriv(self, DerivAxis::X)?,
+                DerivativeAxis::Y => deriv(self, DerivAxis::Y)?,
+                DerivativeAxis::Width => {
+                    let dx = deriv(self, DerivAxis::X)?;
+                    let dy = deriv(self, DerivAxis::Y)?;
+                    let ax = self.op1(|dst, a| Op::FAbs { dst, a }, dx)?;
+                    let ay = self.op1(|dst, a| Op::FAbs { dst, a }, dy)?;
+                    self.op2(|dst, a, b| Op::FAdd { dst, a, b }, ax, ay)?
+                }
+            });
+        }
+        Ok(out)
+    }
+}
+
+/// Whether `fun` or a function it calls uses a derivative or samples with
+/// an implicit level of detail (so the program needs 2x2 quads).
+pub(super) fn needs_quads(module: &naga::Module, fun: &naga::Function) -> bool {
+    fn calls(block: &naga::Block, out: &mut Vec<Handle<naga::Function>>) {
+        for stmt in block.iter() {
+            match *stmt {
+                S::Call { function, .. } => out.push(function),
+                S::Block(ref b) => calls(b, out),
+                S::If {
+                    ref accept,
+                    ref reject,
+                    ..
+                } => {
+                    calls(accept, out);
+                    calls(reject, out);
+                }
+                S::Switch { ref cases, .. } => {
+                    for case in cases {
+                        calls(&case.body, out);
+                    }
+                }
+                S::Loop {
+                    ref body,
+                    ref continuing,
+                    ..
+                } => {
+                    calls(body, out);
+                    calls(continuing, out);
+                }
+                _ => {}
+            }
+        }
+    }
+    let uses = |f: &naga::Function| {
+        f.expressions.iter().any(|(_, e)| {
+            matches!(
+                e,
+                E::Derivative { .. }
+                    | E::ImageSample {
+                        gather: None,
+                        level: SampleLevel::Auto | SampleLevel::Bias(_),
+                        ..
+                    }
+            )
+        })
+    };
+    let mut seen = HashSet::new();
+    let mut todo = Vec::new();
+    calls(&fun.body, &mut todo);
+    if uses(fun) {
+        return true;
+    }
+    while let Some(f) = todo.pop() {
+        if !seen.insert(f) {
+            continue;
+        }
+        let callee = &module.functions[f];
+        if uses(callee) {
+            return true;
+        }
+        calls(&callee.body, &mut todo);
+    }
+    false
+}

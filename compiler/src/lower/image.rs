@@ -520,3 +520,174 @@ pub(super) fn needs_quads(module: &naga::Module, fun: &naga::Function) -> bool {
     }
     false
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::{compile, CompileOptions, ShaderModule};
+    use std::sync::Mutex;
+    use wgsim_vm::bytecode::{IoBinding, Program};
+    use wgsim_vm::exec::{words_from_bytes, ExecOptions, Warp};
+    use wgsim_vm::texture::{
+        LoadRequest, Lod, Query, SampleRequest, StoreRequest, TextureError, TextureUnit,
+    };
+
+    fn program(source: &str) -> Program {
+        let module = ShaderModule::parse("t.wgsl", source).unwrap_or_else(|e| panic!("{e}"));
+        compile(&module, None, &CompileOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+    }
+
+    /// Set input `@location(location)` of every lane (one component).
+    fn set_input(warp: &mut Warp, p: &Program, location: u32, values: &[u32]) {
+        let slot = p
+            .inputs
+            .iter()
+            .find(|s| s.binding == IoBinding::Location(location))
+            .expect("input declared");
+        warp.reg_mut(slot.first)[..values.len()].copy_from_slice(values);
+    }
+
+    #[test]
+    fn discard_demotes_so_neighbours_keep_their_derivatives() {
+        let p = program(
+            "@group(0) @binding(0) var<storage, read_write> out: array<f32, 8>;
+            @fragment
+            fn main(@location(0) v: f32, @location(1) @interpolate(flat) i: u32)
+                -> @location(0) vec4<f32> {
+                if (i % 2u == 1u) { discard; }
+                out[i] = dpdxFine(v) + fwidthCoarse(v);
+                return vec4<f32>(1.0);
+            }",
+        );
+        assert!(p.uses_derivatives);
+        let words = words_from_bytes(&[0u8; 32]);
+        let mut warp = Warp::new(&p, 8).unwrap();
+        warp.start(0xff);
+        let v: Vec<u32> = (0..8).map(|l| ((l * l) as f32).to_bits()).collect();
+        set_input(&mut warp, &p, 0, &v);
+        set_input(&mut warp, &p, 1, &(0..8).collect::<Vec<u32>>());
+        warp.run(&p, &[&words], &ExecOptions::default()).unwrap();
+        let out: Vec<f32> = words
+            .iter()
+            .map(|w| f32::from_bits(w.load(std::sync::atomic::Ordering::Relaxed)))
+            .collect();
+        // v = l*l; quad 0 = 0 1 4 9: fine dpdx 1 (top), 5 (bottom); coarse
+        // fwidth |1| + |4| = 5. Quad 1 = 16 25 36 49: 9, 13; |9| + |20| = 29.
+        // Odd lanes discarded: they do not store, but feed the differences.
+        assert_eq!(out, [6.0, 0.0, 10.0, 0.0, 38.0, 0.0, 42.0, 0.0]);
+        assert_eq!(warp.discarded(), 0xaa);
+    }
+
+    /// Records sample requests; queries answer `[4, 2, 1]`.
+    #[derive(Default)]
+    struct Recorder {
+        samples: Mutex<Vec<(Vec<Vec<f32>>, Option<Vec<f32>>, Option<Vec<f32>>, bool)>>,
+    }
+
+    fn floats(s: &[u32]) -> Vec<f32> {
+        s.iter().map(|&b| f32::from_bits(b)).collect()
+    }
+
+    impl TextureUnit for Recorder {
+        fn sample(&self, req: &SampleRequest, _: [&mut [u32]; 4]) -> Result<(), TextureError> {
+            let coords = req.coords.iter().map(|c| floats(c)).collect();
+            let (level, gradient) = match req.lod {
+                Lod::Level(l) => (Some(floats(l)), false),
+                Lod::Gradient { .. } => (None, true),
+            };
+            let depth_ref = req.depth_ref.map(floats);
+            self.samples
+                .lock()
+                .unwrap()
+                .push((coords, level, depth_ref, gradient));
+            Ok(())
+        }
+        fn load(&self, _: &LoadRequest, _: [&mut [u32]; 4]) -> Result<(), TextureError> {
+            Ok(())
+        }
+        fn store(&self, _: &StoreRequest) -> Result<(), TextureError> {
+            Ok(())
+        }
+        fn query(&self, _: u32, _: Query) -> Result<[u32; 3], TextureError> {
+            Ok([4, 2, 1])
+        }
+    }
+
+    #[test]
+    fn explicit_levels_compare_levels_and_clamp_to_edge() {
+        let p = program(
+            "@group(0) @binding(0) var t: texture_2d<f32>;
+            @group(0) @binding(1) var s: sampler;
+            @group(0) @binding(2) var td: texture_depth_2d;
+            @group(0) @binding(3) var sc: sampler_comparison;
+            @fragment
+            fn main(@location(0) u: f32) -> @location(0) vec4<f32> {
+                let a = textureSampleBaseClampToEdge(t, s, vec2<f32>(u, 1.0 - u));
+                let b = textureSampleLevel(td, s, vec2<f32>(u), 3);
+                let c = textureSampleCompareLevel(td, sc, vec2<f32>(u), 0.75);
+                return a + vec4<f32>(b, c, 0.0, 0.0);
+            }",
+        );
+        assert!(!p.uses_derivatives, "no implicit LOD");
+        assert_eq!(p.textures.len(), 2);
+        assert_eq!(p.samplers.len(), 2);
+        let unit = Recorder::default();
+        let mut warp = Warp::new(&p, 4).unwrap();
+        warp.start(0xf);
+        let u = [0.0f32, 0.1, 0.5, 1.0].map(f32::to_bits);
+        set_input(&mut warp, &p, 0, &u);
+        warp.run_with(&p, &[], &unit, &ExecOptions::default())
+            .unwrap();
+        let samples = unit.samples.lock().unwrap();
+        let [a, b, c] = &samples[..] else {
+            panic!("three samples")
+        };
+        // 4x2 texels: x clamped to [1/8, 7/8], y to [1/4, 3/4].
+        assert_eq!(a.0[0], [0.125, 0.125, 0.5, 0.875]);
+        assert_eq!(a.0[1], [0.75, 0.75, 0.5, 0.25]);
+        assert_eq!(a.1, Some(vec![0.0; 4]));
+        // The integer level of a depth texture is converted to f32.
+        assert_eq!(b.1, Some(vec![3.0; 4]));
+        assert_eq!(b.2, None);
+        // Compare-level samples level 0 with the reference.
+        assert_eq!(c.1, Some(vec![0.0; 4]));
+        assert_eq!(c.2, Some(vec![0.75; 4]));
+        assert!(!a.3 && !b.3 && !c.3);
+    }
+
+    #[test]
+    fn image_ops_keep_their_operands_in_the_side_table() {
+        let p = program(
+            "@group(0) @binding(0) var t: texture_2d_array<f32>;
+            @group(0) @binding(1) var s: sampler;
+            fn shade(tex: texture_2d_array<f32>, smp: sampler, uv: vec2<f32>) -> vec4<f32> {
+                return textureSample(tex, smp, uv, 2);
+            }
+            @fragment
+            fn main(@location(0) uv: vec2<f32>) -> @location(0) vec4<f32> {
+                return shade(t, s, uv) + vec4<f32>(dpdy(uv.x));
+            }",
+        );
+        // Found through the inlined call.
+        assert!(p.uses_derivatives);
+        let [wgsim_vm::bytecode::ImageOp::Sample {
+            texture: 0,
+            sampler: 0,
+            results: 4,
+            ncoords: 2,
+            array_index: Some(_),
+            array_index_signed: true,
+            lod: wgsim_vm::bytecode::SampleLod::Implicit { bias: None },
+            ..
+        }] = p.image_ops[..]
+        else {
+            panic!("{:?}", p.image_ops)
+        };
+        let images = p
+            .code
+            .iter()
+            .filter(|op| matches!(op, wgsim_vm::bytecode::Op::Image { index: 0, .. }))
+            .count();
+        assert_eq!(images, 1);
+        p.verify().unwrap();
+    }
+}

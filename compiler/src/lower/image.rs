@@ -577,10 +577,14 @@ mod tests {
         assert_eq!(warp.discarded(), 0xaa);
     }
 
+    /// One recorded sample request: coordinates, explicit level, depth
+    /// reference, and whether it came with gradients.
+    type Sampled = (Vec<Vec<f32>>, Option<Vec<f32>>, Option<Vec<f32>>, bool);
+
     /// Records sample requests; queries answer `[4, 2, 1]`.
     #[derive(Default)]
     struct Recorder {
-        samples: Mutex<Vec<(Vec<Vec<f32>>, Option<Vec<f32>>, Option<Vec<f32>>, bool)>>,
+        samples: Mutex<Vec<Sampled>>,
     }
 
     fn floats(s: &[u32]) -> Vec<f32> {

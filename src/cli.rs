@@ -3,12 +3,15 @@
 use clap::{Args, Parser, Subcommand};
 use std::collections::HashMap;
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
 use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions, ComputeReport};
 use wgsim_runtime::render::attachment::ColorAttachment;
+use wgsim_runtime::render::fragment_processing::PixelHeat;
+use wgsim_runtime::render::heatmap::{self, HeatKind};
 use wgsim_runtime::render::{self, DrawReport, RenderOptions};
+use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
 use wgsim_vm::bytecode::{MemoryKind, Op, Program, Stage};
 use wgsim_vm::exec::WIDTHS;
 
@@ -77,32 +80,43 @@ struct ComputeArgs {
 
 #[derive(Args)]
 struct RenderArgs {
-    /// The WGSL file: one @vertex and one @fragment entry point, no bindings.
-    shader: PathBuf,
-    /// Target size in pixels.
-    #[arg(long, value_name = "WxH", default_value = "256x256")]
-    size: String,
-    /// Vertices to draw (triangle-list: every three make a triangle).
+    /// A scene file (.toml), or a WGSL file with one @vertex and one
+    /// @fragment entry point and no bindings.
+    input: PathBuf,
+    /// Target size in pixels (default: the scene's, or 256x256 for a shader).
+    #[arg(long, value_name = "WxH")]
+    size: Option<String>,
+    /// Vertices to draw for a bare shader (triangle-list).
     #[arg(long, default_value_t = 3)]
     vertices: u32,
-    /// The PNG to write (default: the shader's name with .png, here).
-    #[arg(short, long, value_name = "FILE")]
+    /// Where to write: a PNG file, or a directory for a scene's targets
+    /// (default: the input's name with .png, here).
+    #[arg(short, long, value_name = "FILE|DIR")]
     output: Option<PathBuf>,
     /// Lanes per warp: 1, 2, 4, 8, 16, 32 or 64.
     #[arg(long, default_value_t = 32)]
     warp_size: usize,
-    /// The vertex entry point (needed when the shader has several).
+    /// Threads shading tiles (the image is the same for every count;
+    /// default: one per core).
+    #[arg(long)]
+    threads: Option<usize>,
+    /// The vertex entry point of a bare shader (needed when it has several).
     #[arg(long, value_name = "NAME")]
     vertex_entry: Option<String>,
-    /// The fragment entry point (needed when the shader has several).
+    /// The fragment entry point of a bare shader (needed when it has several).
     #[arg(long, value_name = "NAME")]
     fragment_entry: Option<String>,
-    /// Pipeline-overridable constant: NAME=VALUE (repeatable).
+    /// Pipeline-overridable constant of a bare shader: NAME=VALUE (repeatable).
     #[arg(long = "override", value_name = "NAME=VALUE")]
     overrides: Vec<String>,
-    /// Print what each stage did and how long it took.
+    /// Print, per pass and draw, which stages ran, their time and counts.
     #[arg(long)]
     stats: bool,
+    /// Write a heat map of the last pass's first target: fragment shader
+    /// invocations per pixel (overdraw), its warps' SIMD efficiency, or
+    /// instructions executed (cost).
+    #[arg(long, num_args = 2, value_names = ["overdraw|simd|cost", "PATH"])]
+    heatmap: Vec<String>,
 }
 
 #[derive(Args)]
@@ -528,14 +542,83 @@ fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
             args.warp_size
         ));
     }
-    let (width, height) = parse_size(&args.size)?;
+    let threads = match args.threads {
+        Some(0) => return Err("--threads 0: at least one thread".into()),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let heatmap = match args.heatmap.as_slice() {
+        [] => None,
+        [kind, path] => Some((
+            kind.parse::<HeatKind>()
+                .map_err(|e| format!("--heatmap {kind}: {e}"))?,
+            PathBuf::from(path),
+        )),
+        _ => return Err("--heatmap takes a kind and a path".into()),
+    };
+    let render_options = RenderOptions {
+        warp_size: args.warp_size,
+        parallel: threads > 1,
+        heat: heatmap.is_some(),
+        ..RenderOptions::default()
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("--threads {threads}: {e}"))?;
+    let is_scene = args
+        .input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if is_scene {
+        pool.install(|| render_scene(&args, render_options, heatmap))
+    } else {
+        pool.install(|| render_bare(&args, render_options, heatmap))
+    }
+}
+
+/// The input's file name without its extension.
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into())
+}
+
+fn write_heatmap(
+    heat: Option<(u32, u32, Vec<PixelHeat>)>,
+    heatmap: Option<(HeatKind, PathBuf)>,
+) -> Result<(), String> {
+    let Some((kind, path)) = heatmap else {
+        return Ok(());
+    };
+    let Some((w, h, heat)) = heat else {
+        return Err("--heatmap: no pass with a fragment shader and a colour target".into());
+    };
+    let (pixels, max) = heatmap::render(&heat, kind);
+    let image = image::RgbaImage::from_raw(w, h, pixels).ok_or("heat map size mismatch")?;
+    image
+        .save_with_format(&path, image::ImageFormat::Png)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    println!(
+        "wrote {} ({kind:?} heat map, maximum {max:.3})",
+        path.display()
+    );
+    Ok(())
+}
+
+fn render_bare(
+    args: &RenderArgs,
+    render_options: RenderOptions,
+    heatmap: Option<(HeatKind, PathBuf)>,
+) -> Result<ExitCode, String> {
+    let (width, height) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
     if args.vertices > MAX_VERTICES {
         return Err(format!(
             "--vertices {}: at most {MAX_VERTICES} vertices in one draw",
             args.vertices
         ));
     }
-    let module = parse_module(&args.shader)?;
+    let module = parse_module(&args.input)?;
     let vs_name = pick_entry(
         &module,
         Stage::Vertex,
@@ -551,22 +634,13 @@ fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
     let options = compile_options(&args.overrides)?;
     let vs = compile(&module, Some(&vs_name), &options).map_err(|d| d.to_string())?;
     let fs = compile(&module, Some(&fs_name), &options).map_err(|d| d.to_string())?;
-    let output = args.output.clone().unwrap_or_else(|| {
-        let stem = args
-            .shader
-            .file_stem()
-            .map(|s| s.to_string_lossy().into_owned())
-            .unwrap_or_else(|| "out".into());
-        PathBuf::from(format!("{stem}.png"))
-    });
-    let mut target =
-        ColorAttachment::new(wgpu_types::TextureFormat::Rgba8Unorm, width, height, 1)
-            .map_err(|e| e.to_string())?;
-    let render_options = RenderOptions {
-        warp_size: args.warp_size,
-        ..RenderOptions::default()
-    };
-    let report = render::draw_bare(&vs, &fs, args.vertices, &mut target, &render_options)
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.png", stem(&args.input))));
+    let mut target = ColorAttachment::new(wgpu_types::TextureFormat::Rgba8Unorm, width, height, 1)
+        .map_err(|e| e.to_string())?;
+    let mut report = render::draw_bare(&vs, &fs, args.vertices, &mut target, &render_options)
         .map_err(|e| e.to_string())?;
     target.save_png(&output).map_err(|e| e.to_string())?;
     println!(
@@ -574,26 +648,138 @@ fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
         output.display(),
         args.vertices
     );
+    write_heatmap(report.heat.take().map(|h| (width, height, h)), heatmap)?;
     if args.stats {
-        print!("{}", render_stats_text(&vs, &fs, &report));
+        let _ = vs;
+        print!(
+            "{}",
+            draw_stats_text(&format!("{}/{}", vs.entry, fs.entry), &report)
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn render_stats_text(vs: &Program, fs: &Program, r: &DrawReport) -> String {
+fn render_scene(
+    args: &RenderArgs,
+    render: RenderOptions,
+    heatmap: Option<(HeatKind, PathBuf)>,
+) -> Result<ExitCode, String> {
+    for (flag, given) in [
+        ("--vertex-entry", args.vertex_entry.is_some()),
+        ("--fragment-entry", args.fragment_entry.is_some()),
+        ("--override", !args.overrides.is_empty()),
+    ] {
+        if given {
+            return Err(format!(
+                "{flag} applies to a bare shader; a scene names its entry points and overrides per draw"
+            ));
+        }
+    }
+    let size = match &args.size {
+        Some(s) => {
+            let (w, h) = parse_size(s)?;
+            Some([w, h])
+        }
+        None => None,
+    };
+    let options = SceneOptions { size, render };
+    let started = std::time::Instant::now();
+    let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
+    let loaded = started.elapsed();
+    let mut out = scene.render(&options).map_err(|e| e.to_string())?;
+    let rendered = started.elapsed() - loaded;
+    // Where each output goes: one output to a FILE.png, otherwise into a
+    // directory (the current one by default) as SCENE-TARGET.png.
+    let name = stem(&args.input);
+    let single_file = out.outputs.len() == 1
+        && args
+            .output
+            .as_ref()
+            .is_none_or(|o| o.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")));
+    if let Some(dir) = args.output.as_ref().filter(|_| !single_file) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    for target in &out.outputs {
+        let path = if single_file {
+            args.output
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("{name}.png")))
+        } else {
+            args.output
+                .clone()
+                .unwrap_or_default()
+                .join(format!("{name}-{target}.png"))
+        };
+        let image = &out.targets[target];
+        image.save_png(&path).map_err(|e| e.to_string())?;
+        let (w, h, format) = match image {
+            TargetImage::Color(c) => (c.width(), c.height(), c.format().texture_format()),
+            TargetImage::Depth(d) => (d.width(), d.height(), d.format().texture_format()),
+        };
+        println!(
+            "wrote {} (target `{target}`, {w}x{h} {format:?})",
+            path.display()
+        );
+    }
+    write_heatmap(out.heat.take(), heatmap)?;
+    if args.stats {
+        println!(
+            "scene {}: loaded (meshes, textures, shaders) in {:.1} ms, rendered in {:.1} ms with {} thread(s), warp size {}",
+            args.input.display(),
+            loaded.as_secs_f64() * 1e3,
+            rendered.as_secs_f64() * 1e3,
+            rayon::current_num_threads(),
+            render.warp_size
+        );
+        if let Some(d) = &scene.description {
+            println!("  {d}");
+        }
+        for pass in &out.passes {
+            println!("pass `{}`", pass.name);
+            for (label, report) in &pass.draws {
+                print!("{}", draw_stats_text(label, report));
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// What one draw ran and cost, for `--stats`.
+fn draw_stats_text(label: &str, r: &DrawReport) -> String {
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     let t = &r.times;
+    let st = &r.stages;
     let mut out = String::new();
+    let mut ran = vec!["vertex"];
+    let mut skipped = Vec::new();
+    for (on, name) in [
+        (st.clipping_planes, "clipping"),
+        (st.fragment_shader, "fragment shader"),
+        (st.helper_lanes, "helper lanes (derivatives)"),
+        (st.early_tests, "early depth/stencil"),
+        (st.depth, "depth test"),
+        (st.stencil, "stencil test"),
+        (st.blending, "blending"),
+        (st.multisample, "multisampling"),
+        (st.per_sample_shading, "per-sample shading"),
+    ] {
+        if on {
+            ran.push(name)
+        } else {
+            skipped.push(name)
+        }
+    }
+    let _ = writeln!(out, "  draw {label}");
     let _ = writeln!(
         out,
-        "stats: vertex `{}`, fragment `{}`, warp size {}",
-        vs.entry,
-        fs.entry,
-        r.vertex_stats.width.max(r.fragment_stats.width)
+        "    stages run: {}; skipped: {}",
+        ran.join(", "),
+        skipped.join(", ")
     );
     let _ = writeln!(
         out,
-        "  vertex processing    {:>9.3} ms  {} vertices shaded in {} warps, SIMD efficiency {:.1}%",
+        "    vertex processing    {:>9.3} ms  {} vertices shaded in {} warps, SIMD efficiency {:.1}%",
         ms(t.vertex),
         r.vertices,
         r.vertex_stats.warps,
@@ -601,7 +787,7 @@ fn render_stats_text(vs: &Program, fs: &Program, r: &DrawReport) -> String {
     );
     let _ = writeln!(
         out,
-        "  primitive assembly   {:>9.3} ms  {} primitives in: {} clipped, {} dropped by clipping, {} culled, {} degenerate; {} rasterized",
+        "    primitive assembly   {:>9.3} ms  {} primitives: {} clipped, {} dropped by clipping, {} culled, {} degenerate; {} rasterized",
         ms(t.primitive),
         r.primitives,
         r.clipped,
@@ -612,28 +798,33 @@ fn render_stats_text(vs: &Program, fs: &Program, r: &DrawReport) -> String {
     );
     let _ = writeln!(
         out,
-        "  rasterization        {:>9.3} ms  {} quads",
+        "    rasterization        {:>9.3} ms  {} quads",
         ms(t.rasterization),
         r.quads
     );
     let _ = writeln!(
         out,
-        "  fragment processing  {:>9.3} ms  {} fragments shaded in {} warps ({} idle quad lanes), {} discarded, SIMD efficiency {:.1}%",
+        "    fragment processing  {:>9.3} ms  {} fragments shaded in {} warps, {} helper lanes, {} idle quad lanes, {} discarded, SIMD efficiency {:.1}%",
         ms(t.fragment),
         r.fragments,
         r.fragment_stats.warps,
+        r.helper_lanes,
         r.idle_quad_lanes,
         r.discarded,
         100.0 * r.fragment_stats.simd_efficiency()
     );
     let _ = writeln!(
         out,
-        "  output merging       {:>9.3} ms  {} samples written, {} depth and {} stencil rejects",
+        "    output merging       {:>9.3} ms  {} samples written, {} depth and {} stencil rejects",
         ms(t.output),
         r.samples_written,
         r.depth_rejected,
         r.stencil_rejected
     );
-    let _ = writeln!(out, "  total                {:>9.3} ms", ms(t.total));
+    let _ = writeln!(
+        out,
+        "    total                {:>9.3} ms (per-tile stages summed over threads)",
+        ms(t.total)
+    );
     out
 }

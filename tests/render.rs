@@ -8,8 +8,8 @@ use wgsim_compiler::{compile, CompileOptions, ShaderModule};
 use wgsim_runtime::raster::coverage::rasterize_reference;
 use wgsim_runtime::raster::setup::setup_triangle;
 use wgsim_runtime::raster::{RasterState, SubpixelBits};
-use wgsim_runtime::render::fragment_processing::FragmentLayout;
 use wgsim_runtime::render::attachment::ColorAttachment;
+use wgsim_runtime::render::fragment_processing::FragmentLayout;
 use wgsim_runtime::render::{draw_bare, DrawReport, RenderOptions};
 use wgsim_runtime::RuntimeError;
 use wgsim_vm::bytecode::Program;
@@ -191,7 +191,11 @@ struct V { @builtin(position) p: vec4<f32>, @location(0) c: vec4<f32>, @location
                 .chunks(4)
                 .filter(|p| p != &[0; 4])
                 .count();
-            assert!(r0.samples_written > drawn as u64, "{} <= {drawn}", r0.samples_written);
+            assert!(
+                r0.samples_written > drawn as u64,
+                "{} <= {drawn}",
+                r0.samples_written
+            );
             assert!(r0.discarded > 0 && r0.primitives == 10);
         }
         for &width in &WIDTHS[1..] {
@@ -379,7 +383,10 @@ fn clipping_drops_triangles_outside_and_cuts_those_through_the_near_plane() {
         (2, 1, 1)
     );
     let drawn = target.pixels().chunks(4).filter(|p| p == &[255; 4]).count();
-    assert!(drawn > 0 && (drawn as u64) == report.samples_written, "{drawn}");
+    assert!(
+        drawn > 0 && (drawn as u64) == report.samples_written,
+        "{drawn}"
+    );
     // Only the visible part, below the cut at a quarter of the way up.
     assert!((0..16).all(|x| target.pixel(x, 0) == [0; 4]));
 }

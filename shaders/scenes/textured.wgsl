@@ -4,7 +4,7 @@
 
 struct Object {
     mvp: mat4x4<f32>,
-    uv_scale: f32,
+    uv_scale: vec2<f32>,
 }
 
 @group(0) @binding(0) var<uniform> object: Object;

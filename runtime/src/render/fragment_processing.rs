@@ -271,8 +271,19 @@ pub struct Tile {
     pub bounds: PixelBounds,
     pub colors: Vec<Option<ColorAttachment>>,
     pub depth: Option<DepthStencilAttachment>,
-    /// Fragment shader invocations per pixel (overdraw), when asked.
-    pub overdraw: Option<Vec<u32>>,
+    /// Per-pixel shading counters, when asked.
+    pub heat: Option<Vec<PixelHeat>>,
+}
+
+/// What fragment shading cost at one pixel (for heat maps).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PixelHeat {
+    /// Fragment shader invocations (overdraw).
+    pub invocations: u32,
+    /// Instructions the warps that shaded it issued.
+    pub cost: u64,
+    /// Sum over invocations of their warp's SIMD efficiency.
+    pub simd: f32,
 }
 
 /// Everything one tile's fragment work reads.
@@ -304,9 +315,7 @@ pub fn shade_tile(
         Some(f) => Some(TileShader::new(f)?),
         None => None,
     };
-    let per_warp = shader
-        .as_ref()
-        .map_or(16, |s| (s.program.width / 4).max(1));
+    let per_warp = shader.as_ref().map_or(16, |s| (s.program.width / 4).max(1));
     let mut pending: Vec<Quad> = Vec::new();
     let tile_size = TileSize::default();
     let pattern = inputs.state.pattern();
@@ -489,14 +498,15 @@ fn shade_batch(
     let slots = quads.len() * 4;
     let pattern = inputs.state.pattern();
     let full = pattern.full_mask() & inputs.sample_mask as u16;
-    let early = program.early_tests() && tile.depth.is_some() && inputs.merge.depth_stencil_enabled();
+    let early =
+        program.early_tests() && tile.depth.is_some() && inputs.merge.depth_stencil_enabled();
     let mut covered = [0u16; 64];
     for chunk in (0..slots).step_by(w) {
         let lanes_here = (slots - chunk).min(w);
         let t = Instant::now();
         // Coverage (after early tests) per lane.
         let mut active = 0u64;
-        for lane in 0..lanes_here {
+        for (lane, slot_covered) in covered.iter_mut().enumerate().take(lanes_here) {
             let s = chunk + lane;
             let (q, p) = &quads[s / 4];
             let mut mask = q.masks[s % 4] & full;
@@ -504,7 +514,7 @@ fn shade_batch(
                 let prim = &inputs.primitives[*p as usize];
                 mask = test_samples(inputs, tile, prim, q.pixel(s % 4), mask, None, report);
             }
-            covered[lane] = mask;
+            *slot_covered = mask;
             if mask != 0 {
                 active |= 1 << lane;
             }
@@ -518,7 +528,11 @@ fn shade_batch(
                     helpers |= bits & !active;
                 }
             }
-            helpers &= if lanes_here >= 64 { !0 } else { (1u64 << lanes_here) - 1 };
+            helpers &= if lanes_here >= 64 {
+                !0
+            } else {
+                (1u64 << lanes_here) - 1
+            };
         }
         report.idle_quad_lanes += lanes_here as u64 - u64::from((active | helpers).count_ones());
         report.helper_lanes += u64::from(helpers.count_ones());
@@ -574,12 +588,16 @@ fn shade_batch(
             warp.reg_mut(reg).copy_from_slice(&col[..w]);
         }
         let p = program.program;
+        let before = (warp.stats().issued, warp.stats().active_lanes);
         while warp
             .run_with(p, program.memories, program.textures, &program.exec)
             .map_err(|e| RuntimeError::from_trap(p, e, None))?
             != Status::Done
         {}
         report.times.fragment += t.elapsed();
+        let issued = warp.stats().issued - before.0;
+        let simd =
+            (warp.stats().active_lanes - before.1) as f32 / (issued.max(1) * w as u64) as f32;
 
         let t = Instant::now();
         let killed = warp.discarded() & active;
@@ -587,21 +605,24 @@ fn shade_batch(
         report.fragments += u64::from(active.count_ones());
         report.discarded += u64::from(killed.count_ones());
         let mut colors: Vec<Option<[u32; 4]>> = vec![None; program.colors.len()];
-        for lane in 0..lanes_here {
+        for (lane, &lane_covered) in covered.iter().enumerate().take(lanes_here) {
             if active & (1 << lane) == 0 {
                 continue;
             }
             let s = chunk + lane;
             let (q, p) = &quads[s / 4];
             let pixel = q.pixel(s % 4);
-            if let Some(counts) = tile.overdraw.as_mut() {
+            if let Some(heat) = tile.heat.as_mut() {
                 let (lx, ly) = (pixel.0 - tile.bounds.x0, pixel.1 - tile.bounds.y0);
-                counts[ly as usize * tile.bounds.width() as usize + lx as usize] += 1;
+                let h = &mut heat[ly as usize * tile.bounds.width() as usize + lx as usize];
+                h.invocations += 1;
+                h.cost += issued;
+                h.simd += simd;
             }
             if live & (1 << lane) == 0 {
                 continue;
             }
-            let mut mask = covered[lane];
+            let mut mask = lane_covered;
             if let Some(r) = program.sample_mask {
                 mask &= warp.reg(r)[lane] as u16;
             }
@@ -639,7 +660,11 @@ fn shade_batch(
 /// leaves the pattern to the implementation; this one is what a single
 /// sample gets: covered when `alpha >= 0.5`).
 fn alpha_coverage(alpha: f32, samples: u32) -> u16 {
-    let a = if alpha.is_nan() { 0.0 } else { alpha.clamp(0.0, 1.0) };
+    let a = if alpha.is_nan() {
+        0.0
+    } else {
+        alpha.clamp(0.0, 1.0)
+    };
     let n = (a * samples as f32 + 0.5).floor() as u32;
     if n >= 16 {
         0xffff

@@ -854,6 +854,10 @@ mod tests {
             inputs: slots,
             outputs: Vec::new(),
             memories: Vec::new(),
+            textures: Vec::new(),
+            samplers: Vec::new(),
+            image_ops: Vec::new(),
+            uses_derivatives: false,
             functions: Vec::new(),
             debug: DebugInfo::default(),
         }

@@ -39,6 +39,7 @@
 pub mod attachment;
 pub mod bind;
 pub mod fragment_processing;
+pub mod heatmap;
 pub mod input_assembly;
 pub mod merge;
 pub mod primitive_assembly;
@@ -49,7 +50,7 @@ use crate::raster::viewport::Viewport;
 use crate::raster::{PixelBounds, RasterState, Rect, SubpixelBits};
 use attachment::{ColorAttachment, DepthStencilAttachment};
 use bind::{BindGroups, ProgramMemories};
-use fragment_processing::{FragmentLayout, FragmentProgram, Tile, TileInputs};
+use fragment_processing::{FragmentLayout, FragmentProgram, PixelHeat, Tile, TileInputs};
 use input_assembly::{
     index_sequence, Primitive as Assembled, VertexBufferBinding, VertexBufferLayout, VertexInput,
     VertexSequence,
@@ -165,8 +166,8 @@ pub struct RenderOptions {
     pub subpixel_bits: SubpixelBits,
     /// Shade tiles on the current rayon pool (otherwise on this thread).
     pub parallel: bool,
-    /// Count fragment shader invocations per pixel ([`DrawReport::overdraw`]).
-    pub overdraw: bool,
+    /// Keep per-pixel shading counters ([`DrawReport::heat`]).
+    pub heat: bool,
 }
 
 impl Default for RenderOptions {
@@ -176,7 +177,7 @@ impl Default for RenderOptions {
             budget: DEFAULT_BUDGET,
             subpixel_bits: SubpixelBits::LAVAPIPE,
             parallel: true,
-            overdraw: false,
+            heat: false,
         }
     }
 }
@@ -251,9 +252,8 @@ pub struct DrawReport {
     /// VM counters of the fragment stage.
     pub fragment_stats: Stats,
     pub times: StageTimes,
-    /// Fragment shader invocations per pixel, row-major (with
-    /// [`RenderOptions::overdraw`]).
-    pub overdraw: Option<Vec<u32>>,
+    /// Per-pixel shading counters, row-major (with [`RenderOptions::heat`]).
+    pub heat: Option<Vec<PixelHeat>>,
 }
 
 impl DrawReport {
@@ -537,7 +537,7 @@ pub fn draw(
             x1: width - 1,
             y1: ((b as u32 + 1) * TILE_ROWS).min(height) - 1,
         };
-        tiles.push((extract_tile(framebuffer, bounds, options.overdraw)?, list));
+        tiles.push((extract_tile(framebuffer, bounds, options.heat)?, list));
     }
     let run = |(tile, list): &mut (Tile, Vec<u32>)| {
         let mut r = DrawReport::default();
@@ -551,11 +551,13 @@ pub fn draw(
     for r in results {
         report.add_tile(&r?);
     }
-    let mut overdraw = options.overdraw.then(|| vec![0u32; (width * height) as usize]);
+    let mut heat = options
+        .heat
+        .then(|| vec![PixelHeat::default(); (width * height) as usize]);
     for (tile, _) in tiles {
-        insert_tile(framebuffer, &tile, overdraw.as_deref_mut());
+        insert_tile(framebuffer, &tile, heat.as_deref_mut());
     }
-    report.overdraw = overdraw;
+    report.heat = heat;
     report.times.total = started.elapsed();
     Ok(report)
 }
@@ -613,18 +615,18 @@ fn check_formats(pipeline: &RenderPipeline, fb: &Framebuffer) -> Result<(), Runt
 }
 
 /// A copy of the framebuffer's rows `bounds.y0..=bounds.y1`.
-fn extract_tile(
-    fb: &Framebuffer,
-    bounds: PixelBounds,
-    overdraw: bool,
-) -> Result<Tile, RuntimeError> {
+fn extract_tile(fb: &Framebuffer, bounds: PixelBounds, heat: bool) -> Result<Tile, RuntimeError> {
     let rows = bounds.height();
     let mut colors = Vec::with_capacity(fb.colors.len());
     for att in &fb.colors {
         colors.push(match att {
             Some(a) => {
-                let mut local =
-                    ColorAttachment::new(a.format().texture_format(), a.width(), rows, a.samples())?;
+                let mut local = ColorAttachment::new(
+                    a.format().texture_format(),
+                    a.width(),
+                    rows,
+                    a.samples(),
+                )?;
                 let row = a.width() as usize * a.samples() as usize * a.format().texel_size();
                 let start = bounds.y0 as usize * row;
                 local
@@ -637,8 +639,12 @@ fn extract_tile(
     }
     let depth = match &fb.depth_stencil {
         Some(d) => {
-            let mut local =
-                DepthStencilAttachment::new(d.format().texture_format(), d.width(), rows, d.samples())?;
+            let mut local = DepthStencilAttachment::new(
+                d.format().texture_format(),
+                d.width(),
+                rows,
+                d.samples(),
+            )?;
             let row = d.width() as usize * d.samples() as usize;
             let start = bounds.y0 as usize * row;
             let (depth, stencil) = local.planes_mut();
@@ -656,12 +662,12 @@ fn extract_tile(
         bounds,
         colors,
         depth,
-        overdraw: overdraw.then(|| vec![0; (bounds.width() * rows) as usize]),
+        heat: heat.then(|| vec![PixelHeat::default(); (bounds.width() * rows) as usize]),
     })
 }
 
 /// Copy a finished tile back.
-fn insert_tile(fb: &mut Framebuffer, tile: &Tile, overdraw: Option<&mut [u32]>) {
+fn insert_tile(fb: &mut Framebuffer, tile: &Tile, heat: Option<&mut [PixelHeat]>) {
     let rows = tile.bounds.height() as usize;
     for (att, local) in fb.colors.iter_mut().zip(&tile.colors) {
         if let (Some(a), Some(l)) = (att, local) {
@@ -681,7 +687,7 @@ fn insert_tile(fb: &mut Framebuffer, tile: &Tile, overdraw: Option<&mut [u32]>) 
             stencil[start..start + rows * row].copy_from_slice(l.stencil());
         }
     }
-    if let (Some(all), Some(local)) = (overdraw, tile.overdraw.as_ref()) {
+    if let (Some(all), Some(local)) = (heat, tile.heat.as_ref()) {
         let row = tile.bounds.width() as usize;
         let start = tile.bounds.y0 as usize * row;
         all[start..start + rows * row].copy_from_slice(local);

@@ -23,9 +23,9 @@ use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use wgpu_types::{
     BlendComponent, BlendFactor, BlendOperation, BlendState, ColorTargetState, ColorWrites,
-    DepthBiasState, DepthStencilState, Extent3d, FilterMode, IndexFormat,
-    MipmapFilterMode, MultisampleState, PrimitiveState, StencilFaceState, StencilState,
-    TextureDimension, TextureFormat,
+    DepthBiasState, DepthStencilState, Extent3d, FilterMode, IndexFormat, MipmapFilterMode,
+    MultisampleState, PrimitiveState, StencilFaceState, StencilState, TextureDimension,
+    TextureFormat,
 };
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
 use wgsim_vm::bytecode::Program;
@@ -132,6 +132,10 @@ pub struct PassReport {
 /// The result of [`Scene::render`].
 pub struct SceneOutput {
     pub targets: BTreeMap<String, TargetImage>,
+    /// With [`RenderOptions::heat`]: the per-pixel shading counters of the
+    /// last pass that has a colour target, summed over its draws, with
+    /// its size.
+    pub heat: Option<(u32, u32, Vec<crate::render::fragment_processing::PixelHeat>)>,
     /// The targets the scene asks to write, in order.
     pub outputs: Vec<String>,
     pub passes: Vec<PassReport>,
@@ -221,9 +225,8 @@ impl Scene {
 
         let mut meshes = BTreeMap::new();
         for (name, m) in &desc.meshes {
-            let mesh = build_mesh(m, &resolve).map_err(|e| {
-                place.whole(format!("mesh `{name}`: {e}"))
-            })?;
+            let mesh =
+                build_mesh(m, &resolve).map_err(|e| place.whole(format!("mesh `{name}`: {e}")))?;
             let vertices = mesh.vertex_bytes();
             let index_count = mesh.indices.len() as u32;
             meshes.insert(
@@ -383,7 +386,11 @@ impl Scene {
                 if !scene.targets.contains_key(o.get_ref()) {
                     return Err(place.at(
                         o,
-                        format!("no target named `{}` (targets: {})", o.get_ref(), names(&scene.targets)),
+                        format!(
+                            "no target named `{}` (targets: {})",
+                            o.get_ref(),
+                            names(&scene.targets)
+                        ),
                     ));
                 }
                 out.push(o.get_ref().clone());
@@ -391,7 +398,9 @@ impl Scene {
             out
         };
         if scene.outputs.is_empty() {
-            return Err(place.whole("the scene draws nothing to write (no pass with a colour target and no `output`)"));
+            return Err(place.whole(
+                "the scene draws nothing to write (no pass with a colour target and no `output`)",
+            ));
         }
         Ok(scene)
     }
@@ -405,7 +414,11 @@ impl Scene {
         let info = self.targets.get(name.get_ref()).ok_or_else(|| {
             place.at(
                 name,
-                format!("no target named `{}` (targets: {})", name.get_ref(), names(&self.targets)),
+                format!(
+                    "no target named `{}` (targets: {})",
+                    name.get_ref(),
+                    names(&self.targets)
+                ),
             )
         })?;
         if info.depth != depth {
@@ -437,46 +450,65 @@ impl Scene {
         let shader_path = dir.join(draw.shader.get_ref());
         if !modules.contains_key(&shader_path) {
             let source = std::fs::read_to_string(&shader_path).map_err(|e| {
-                place.at(&draw.shader, format!("cannot read {}: {e}", shader_path.display()))
+                place.at(
+                    &draw.shader,
+                    format!("cannot read {}: {e}", shader_path.display()),
+                )
             })?;
             let module = ShaderModule::parse(&shader_path.display().to_string(), &source)
                 .map_err(|diag| place.at(&draw.shader, diag.to_string()))?;
             modules.insert(shader_path.clone(), module);
         }
         let module = &modules[&shader_path];
-        let pick = |stage, wanted: Option<&String>, what: &str| -> Result<Option<String>, RuntimeError> {
-            let all: Vec<String> = module
-                .entry_points()
-                .into_iter()
-                .filter(|(_, s)| *s == stage)
-                .map(|(n, _)| n)
-                .collect();
-            match wanted {
-                Some(w) if all.contains(w) => Ok(Some(w.clone())),
-                Some(w) => Err(place.at(
-                    &draw.shader,
-                    format!("{what} entry point `{w}` not found (found: {})", all.join(", ")),
-                )),
-                None if all.len() == 1 => Ok(Some(all[0].clone())),
-                None if all.is_empty() => Ok(None),
-                None => Err(place.at(
-                    &draw.shader,
-                    format!("several {what} entry points ({}): name one with {what}-entry", all.join(", ")),
-                )),
-            }
-        };
-        let vs = pick(wgsim_vm::bytecode::Stage::Vertex, draw.vertex_entry.as_ref(), "vertex")?
-            .ok_or_else(|| place.at(&draw.shader, "the shader has no @vertex entry point"))?;
+        let pick =
+            |stage, wanted: Option<&String>, what: &str| -> Result<Option<String>, RuntimeError> {
+                let all: Vec<String> = module
+                    .entry_points()
+                    .into_iter()
+                    .filter(|(_, s)| *s == stage)
+                    .map(|(n, _)| n)
+                    .collect();
+                match wanted {
+                    Some(w) if all.contains(w) => Ok(Some(w.clone())),
+                    Some(w) => Err(place.at(
+                        &draw.shader,
+                        format!(
+                            "{what} entry point `{w}` not found (found: {})",
+                            all.join(", ")
+                        ),
+                    )),
+                    None if all.len() == 1 => Ok(Some(all[0].clone())),
+                    None if all.is_empty() => Ok(None),
+                    None => Err(place.at(
+                        &draw.shader,
+                        format!(
+                            "several {what} entry points ({}): name one with {what}-entry",
+                            all.join(", ")
+                        ),
+                    )),
+                }
+            };
+        let vs = pick(
+            wgsim_vm::bytecode::Stage::Vertex,
+            draw.vertex_entry.as_ref(),
+            "vertex",
+        )?
+        .ok_or_else(|| place.at(&draw.shader, "the shader has no @vertex entry point"))?;
         let fs = pick(
             wgsim_vm::bytecode::Stage::Fragment,
             draw.fragment_entry.as_ref(),
             "fragment",
         )?;
         let options = CompileOptions {
-            overrides: draw.overrides.iter().map(|(k, v)| (k.clone(), *v)).collect(),
+            overrides: draw
+                .overrides
+                .iter()
+                .map(|(k, v)| (k.clone(), *v))
+                .collect(),
         };
         let compile_one = |entry: &str| {
-            compile(module, Some(entry), &options).map_err(|diag| place.at(&draw.shader, diag.to_string()))
+            compile(module, Some(entry), &options)
+                .map_err(|diag| place.at(&draw.shader, diag.to_string()))
         };
         let vertex = compile_one(&vs)?;
         let fragment = match &fs {
@@ -487,19 +519,32 @@ impl Scene {
             "{}: {}{}",
             draw.shader.get_ref(),
             vs,
-            fs.as_ref().filter(|_| fragment.is_some()).map(|f| format!("/{f}")).unwrap_or_default()
+            fs.as_ref()
+                .filter(|_| fragment.is_some())
+                .map(|f| format!("/{f}"))
+                .unwrap_or_default()
         );
         let (mesh, vertices) = match &draw.mesh {
             Some(m) => {
                 let buffers = self.meshes.get(m.get_ref()).ok_or_else(|| {
-                    place.at(m, format!("no mesh named `{}` (meshes: {})", m.get_ref(), names(&self.meshes)))
+                    place.at(
+                        m,
+                        format!(
+                            "no mesh named `{}` (meshes: {})",
+                            m.get_ref(),
+                            names(&self.meshes)
+                        ),
+                    )
                 })?;
                 let count = if buffers.index_count > 0 {
                     buffers.index_count
                 } else {
                     buffers.vertex_count
                 };
-                (Some(m.get_ref().clone()), 0..draw.vertices.unwrap_or(count).min(count))
+                (
+                    Some(m.get_ref().clone()),
+                    0..draw.vertices.unwrap_or(count).min(count),
+                )
             }
             None => (None, 0..draw.vertices.unwrap_or(3)),
         };
@@ -507,7 +552,9 @@ impl Scene {
         for (key, value) in &draw.bind {
             let (g, b) = key
                 .split_once(':')
-                .and_then(|(g, b)| Some((g.trim().parse::<u32>().ok()?, b.trim().parse::<u32>().ok()?)))
+                .and_then(|(g, b)| {
+                    Some((g.trim().parse::<u32>().ok()?, b.trim().parse::<u32>().ok()?))
+                })
                 .ok_or_else(|| place.at(value, format!("binding `{key}` is not GROUP:BINDING")))?;
             let name = value.get_ref();
             let res = if self.buffers.contains_key(name) {
@@ -574,7 +621,10 @@ impl Scene {
         let write_mask = match &draw.write_mask {
             None => ColorWrites::ALL,
             Some(m) => parse_write_mask(m).ok_or_else(|| {
-                place.at(&draw.shader, format!("write-mask `{m}`: use letters of \"rgba\""))
+                place.at(
+                    &draw.shader,
+                    format!("write-mask `{m}`: use letters of \"rgba\""),
+                )
             })?,
         };
         let targets = colors
@@ -658,7 +708,12 @@ impl Scene {
         for (name, info) in &self.targets {
             let [w, h] = info.size;
             let image = if info.depth {
-                TargetImage::Depth(DepthStencilAttachment::new(info.format, w, h, info.samples)?)
+                TargetImage::Depth(DepthStencilAttachment::new(
+                    info.format,
+                    w,
+                    h,
+                    info.samples,
+                )?)
             } else {
                 TargetImage::Color(ColorAttachment::new(info.format, w, h, info.samples)?)
             };
@@ -667,6 +722,7 @@ impl Scene {
         // Targets sampled by later passes, as textures (made when needed).
         let mut sampled: BTreeMap<String, Texture> = BTreeMap::new();
         let mut reports = Vec::new();
+        let mut heat = None;
         for (p, (pass, plans)) in self.desc.passes.iter().zip(&self.passes).enumerate() {
             let pass_name = pass.name.clone().unwrap_or_else(|| format!("pass {p}"));
             // Targets this pass samples, converted from their latest contents.
@@ -682,7 +738,10 @@ impl Scene {
             for c in &pass.color {
                 let Some(TargetImage::Color(mut att)) = images.remove(c.target.get_ref()) else {
                     return Err(RuntimeError::Render {
-                        message: format!("target `{}` is used twice in {pass_name}", c.target.get_ref()),
+                        message: format!(
+                            "target `{}` is used twice in {pass_name}",
+                            c.target.get_ref()
+                        ),
                     });
                 };
                 if let Some(clear) = c.clear {
@@ -692,9 +751,13 @@ impl Scene {
             }
             let mut depth = match &pass.depth {
                 Some(d) => {
-                    let Some(TargetImage::Depth(mut att)) = images.remove(d.target.get_ref()) else {
+                    let Some(TargetImage::Depth(mut att)) = images.remove(d.target.get_ref())
+                    else {
                         return Err(RuntimeError::Render {
-                            message: format!("target `{}` is used twice in {pass_name}", d.target.get_ref()),
+                            message: format!(
+                                "target `{}` is used twice in {pass_name}",
+                                d.target.get_ref()
+                            ),
                         });
                     };
                     if d.clear.is_some() || d.stencil_clear.is_some() {
@@ -706,9 +769,26 @@ impl Scene {
                 None => None,
             };
             let mut draws = Vec::new();
+            let mut pass_heat: Option<Vec<crate::render::fragment_processing::PixelHeat>> = None;
             for plan in plans {
-                let report = self.run_draw(plan, pass, &mut colors, depth.as_mut(), &sampled, options)?;
+                let mut report =
+                    self.run_draw(plan, pass, &mut colors, depth.as_mut(), &sampled, options)?;
+                if let Some(h) = report.heat.take() {
+                    match pass_heat.as_mut() {
+                        Some(acc) => {
+                            for (a, b) in acc.iter_mut().zip(&h) {
+                                a.invocations += b.invocations;
+                                a.cost += b.cost;
+                                a.simd += b.simd;
+                            }
+                        }
+                        None => pass_heat = Some(h),
+                    }
+                }
                 draws.push((plan.label.clone(), report));
+            }
+            if let (Some(h), Some(c)) = (pass_heat, colors.first()) {
+                heat = Some((c.width(), c.height(), h));
             }
             // Resolve and put the attachments back.
             for (c, att) in pass.color.iter().zip(colors) {
@@ -726,6 +806,7 @@ impl Scene {
             });
         }
         Ok(SceneOutput {
+            heat,
             targets: images,
             outputs: self.outputs.clone(),
             passes: reports,
@@ -756,10 +837,11 @@ impl Scene {
             Some(t) => t,
             None => &NoTextures,
         };
-        let fragment_textures: &dyn TextureUnit = match fragment_units.as_ref().and_then(|u| u.as_ref()) {
-            Some(t) => t,
-            None => &NoTextures,
-        };
+        let fragment_textures: &dyn TextureUnit =
+            match fragment_units.as_ref().and_then(|u| u.as_ref()) {
+                Some(t) => t,
+                None => &NoTextures,
+            };
         let (buffers, index_buffer) = match &plan.mesh {
             Some(m) => {
                 let mb = &self.meshes[m];
@@ -807,12 +889,14 @@ impl Scene {
                 min_depth: v.min_depth,
                 max_depth: v.max_depth,
             }),
-            scissor: pass.scissor.map(|[x, y, width, height]| crate::raster::Rect {
-                x,
-                y,
-                width,
-                height,
-            }),
+            scissor: pass
+                .scissor
+                .map(|[x, y, width, height]| crate::raster::Rect {
+                    x,
+                    y,
+                    width,
+                    height,
+                }),
             blend_constant: plan.blend_constant,
             stencil_reference: plan.stencil_reference,
         };
@@ -925,7 +1009,9 @@ fn build_mesh(m: &MeshDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<Mesh, S
             indices,
         } => {
             let n = positions.len();
-            if normals.as_ref().is_some_and(|v| v.len() != n) || uvs.as_ref().is_some_and(|v| v.len() != n) {
+            if normals.as_ref().is_some_and(|v| v.len() != n)
+                || uvs.as_ref().is_some_and(|v| v.len() != n)
+            {
                 return Err(format!("normals and uvs need one entry per position ({n})"));
             }
             if let Some(bad) = indices.iter().flatten().find(|&&i| i as usize >= n) {
@@ -962,7 +1048,7 @@ fn build_texture(t: &TextureDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<T
             mips,
         } => (Texture::noise(*size, *seed, *octaves), *mips),
         TextureDesc::File { file, srgb, mips } => {
-            (Texture::from_image(&resolve(file.get_ref()), *srgb), *mips)
+            (Texture::from_image(resolve(file.get_ref()), *srgb), *mips)
         }
         TextureDesc::Sky { size, mips } => (Texture::sky_cube(*size, [0.4, 0.7, 0.6]), *mips),
     };

@@ -43,7 +43,7 @@ pub fn model_matrix(steps: &[Transform]) -> Result<Mat4, String> {
             Transform::Translate(t) => Mat4::from_translation(Vec3::from(*t)),
             Transform::Rotate { axis, degrees } => {
                 let axis = Vec3::from(*axis);
-                if !(axis.length_squared() > 0.0) || !axis.is_finite() {
+                if axis.length_squared() <= 0.0 || !axis.is_finite() {
                     return Err(format!("rotation axis {axis} has no direction"));
                 }
                 Mat4::from_axis_angle(axis.normalize(), degrees.to_radians())
@@ -112,7 +112,7 @@ impl Camera {
             Vec3::from(self.up),
         );
         let forward = target - eye;
-        if !(forward.length_squared() > 0.0) {
+        if forward.length_squared().is_nan() || forward.length_squared() <= 0.0 {
             return Err("camera eye and target are the same point".into());
         }
         if forward.cross(up).length_squared() <= 1e-12 * forward.length_squared() {
@@ -180,14 +180,20 @@ mod tests {
         ])
         .unwrap();
         // (1, 0, 0) scaled to (2, 0, 0), then moved to (3, 0, 0).
-        assert!(close(m * Vec4::new(1.0, 0.0, 0.0, 1.0), Vec4::new(3.0, 0.0, 0.0, 1.0)));
+        assert!(close(
+            m * Vec4::new(1.0, 0.0, 0.0, 1.0),
+            Vec4::new(3.0, 0.0, 0.0, 1.0)
+        ));
         let r = model_matrix(&[Transform::Rotate {
             axis: [0.0, 0.0, 2.0],
             degrees: 90.0,
         }])
         .unwrap();
         // Counter-clockwise about +z: x goes to y.
-        assert!(close(r * Vec4::new(1.0, 0.0, 0.0, 0.0), Vec4::new(0.0, 1.0, 0.0, 0.0)));
+        assert!(close(
+            r * Vec4::new(1.0, 0.0, 0.0, 0.0),
+            Vec4::new(0.0, 1.0, 0.0, 0.0)
+        ));
     }
 
     #[test]

@@ -127,14 +127,20 @@ impl Context<'_> {
             Matrix::Model(m) => self.model(m),
             Matrix::Normal(m) => normal_matrix(self.model(m)?),
             Matrix::View(c) => named(c, "view", self.camera(c)?.view()),
-            Matrix::Projection(c) => named(c, "projection", self.camera(c)?.projection(self.aspect)),
+            Matrix::Projection(c) => {
+                named(c, "projection", self.camera(c)?.projection(self.aspect))
+            }
             Matrix::ViewProjection(c) => named(
                 c,
                 "view-projection",
                 self.camera(c)?.view_projection(self.aspect),
             ),
             Matrix::InverseViewProjection(c) => {
-                let vp = named(c, "view-projection", self.camera(c)?.view_projection(self.aspect))?;
+                let vp = named(
+                    c,
+                    "view-projection",
+                    self.camera(c)?.view_projection(self.aspect),
+                )?;
                 if vp.determinant().abs() < 1e-30 {
                     return Err(format!("camera `{c}`: its view-projection has no inverse"));
                 }
@@ -250,7 +256,11 @@ mod tests {
     fn layout_follows_wgsl_alignment() {
         let (cams, aspect) = ctx();
         let t = BTreeMap::new();
-        let c = Context { cameras: &cams, transforms: &t, aspect };
+        let c = Context {
+            cameras: &cams,
+            transforms: &t,
+            aspect,
+        };
         // struct { a: f32, b: vec3<f32>, c: f32, d: vec2<f32>, e: mat3x3<f32> }
         // offsets 0, 16, 28, 32, 48; size 96 (align 16).
         let bytes = pack(
@@ -286,14 +296,23 @@ mod tests {
             assert_eq!(f32_at(&bytes, offset), v, "offset {offset}");
         }
         // A struct of scalars only is 4-aligned.
-        assert_eq!(pack(&[Field::U32(1), Field::F32(2.0), Field::I32(-1)], &c).unwrap().len(), 12);
+        assert_eq!(
+            pack(&[Field::U32(1), Field::F32(2.0), Field::I32(-1)], &c)
+                .unwrap()
+                .len(),
+            12
+        );
     }
 
     #[test]
     fn matrices_come_from_cameras_and_transforms() {
         let (cams, aspect) = ctx();
         let t = BTreeMap::new();
-        let c = Context { cameras: &cams, transforms: &t, aspect };
+        let c = Context {
+            cameras: &cams,
+            transforms: &t,
+            aspect,
+        };
         let vp = cams["main"].view_projection(aspect).unwrap();
         let bytes = pack(
             &[Field::Mat4(Matrix::Mvp {

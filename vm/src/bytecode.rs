@@ -29,6 +29,19 @@
 //! addresses are all defined (WGSL's rules, or the robust-access policy
 //! below), so computing garbage lanes can never trap.
 //!
+//! # Quads and helper lanes
+//!
+//! A program with [`Program::uses_derivatives`] runs on fragment warps of
+//! 2x2 quads (lanes `4q..4q + 4` are quad `q`'s top-left, top-right,
+//! bottom-left and bottom-right pixels, so the warp has at least 4 lanes).
+//! Pixels of a quad that no primitive covers run as *helper lanes*: they are
+//! in the exec mask and compute like any lane, so [`Op::Deriv`] and
+//! implicit-LOD sampling see real neighbour values, but they never write
+//! memory: memory stores, atomics (which return 0 to them) and texture
+//! stores skip them. Register writes ([`Op::MovMasked`], [`Op::StoreIdx`])
+//! do not: a helper's `var`s must hold what an active lane's would. In such
+//! programs `discard` demotes lanes to helpers ([`Op::Kill`]).
+//!
 //! # Structured control flow
 //!
 //! naga's IR is structured (`If`, `Switch`, `Loop`), so the merge point of

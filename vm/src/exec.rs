@@ -453,7 +453,7 @@ impl<const W: usize> Lanes<W> {
             }
         }
         if to == Leave::Kill {
-            self.state.killed |= lanes;
+            self.state.killed |= lanes & !self.state.helpers;
         }
         let exec = self.state.exec & !lanes;
         self.set_exec(exec);
@@ -3364,5 +3364,63 @@ mod tests {
             nregs: 1,
         };
         assert!(bad.verify().is_err(), "operands outside the window");
+    }
+
+    proptest::proptest! {
+        /// On an affine function of the pixel position (`a + b x + c y` with
+        /// small integers, so every difference is exact) every variant of
+        /// `dpdx` gives `b` and of `dpdy` gives `c` in every lane, whatever
+        /// the active and helper masks.
+        #[test]
+        fn derivatives_of_affine_quads_are_their_slopes(
+            coef in proptest::collection::vec((-1000i32..1000, -1000i32..1000, -1000i32..1000), 2),
+            active in 0u64..256,
+            helpers in 0u64..256,
+        ) {
+            let code = [(DerivAxis::X, true), (DerivAxis::X, false), (DerivAxis::Y, true), (DerivAxis::Y, false)]
+                .iter()
+                .enumerate()
+                .map(|(i, &(axis, fine))| Op::Deriv { axis, fine, dst: Reg(1 + i as u32), a: Reg(0) })
+                .collect();
+            let p = quad_program(code, 5, vec![]);
+            let mut warp = Warp::new(&p, 8).unwrap();
+            warp.start_with_helpers(active, helpers);
+            for l in 0..8 {
+                let (a, b, c) = coef[l / 4];
+                let (x, y) = ((l % 2) as i32, ((l / 2) % 2) as i32);
+                warp.reg_mut(Reg(0))[l] = fl((a + b * x + c * y) as f32);
+            }
+            warp.run(&p, &[&[]], &ExecOptions::default()).unwrap();
+            for l in 0..8 {
+                let (_, b, c) = coef[l / 4];
+                for k in 0..2 {
+                    proptest::prop_assert_eq!(warp.reg(Reg(1 + k))[l], fl(b as f32));
+                    proptest::prop_assert_eq!(warp.reg(Reg(3 + k))[l], fl(c as f32));
+                }
+            }
+        }
+
+        /// Only lanes that are active and not helpers store.
+        #[test]
+        fn only_non_helper_lanes_store(active in 0u64..256, helpers in 0u64..256) {
+            let (addr, four) = (Reg(1), Reg(2));
+            let code = vec![
+                Op::IMul { dst: addr, a: Reg(0), b: four },
+                Op::Store { mem: Mem(0), addr, offset: 0, src: four },
+            ];
+            let p = program(code, 3, vec![(four, 4)]);
+            let words = words_from_bytes(&[0u8; 32]);
+            let mut warp = Warp::new(&p, 8).unwrap();
+            warp.start_with_helpers(active, helpers);
+            for l in 0..8 {
+                warp.reg_mut(Reg(0))[l] = l as u32;
+            }
+            warp.run(&p, &[&words], &ExecOptions::default()).unwrap();
+            for (l, w) in words.iter().enumerate() {
+                let stores = active >> l & 1 != 0;
+                proptest::prop_assert_eq!(w.load(Ordering::Relaxed), if stores { 4 } else { 0 });
+            }
+            proptest::prop_assert_eq!(warp.helpers(), helpers & !active);
+        }
     }
 }

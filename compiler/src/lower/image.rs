@@ -581,10 +581,15 @@ mod tests {
     /// reference, and whether it came with gradients.
     type Sampled = (Vec<Vec<f32>>, Option<Vec<f32>>, Option<Vec<f32>>, bool);
 
-    /// Records sample requests; queries answer `[4, 2, 1]`.
+    /// One recorded store: coordinates, whether signed, value.
+    type Stored = (Vec<Vec<u32>>, bool, Vec<Vec<u32>>);
+
+    /// Records sample and store requests; size queries answer
+    /// `[64 >> level, 32 >> level, 1]`.
     #[derive(Default)]
     struct Recorder {
         samples: Mutex<Vec<Sampled>>,
+        stores: Mutex<Vec<Stored>>,
     }
 
     fn floats(s: &[u32]) -> Vec<f32> {
@@ -608,11 +613,21 @@ mod tests {
         fn load(&self, _: &LoadRequest, _: [&mut [u32]; 4]) -> Result<(), TextureError> {
             Ok(())
         }
-        fn store(&self, _: &StoreRequest) -> Result<(), TextureError> {
+        fn store(&self, req: &StoreRequest) -> Result<(), TextureError> {
+            let coords = req.coords.iter().filter(|c| !c.is_empty());
+            let coords = coords.map(|c| c.to_vec()).collect();
+            let value = req.value.iter().map(|c| c.to_vec()).collect();
+            self.stores
+                .lock()
+                .unwrap()
+                .push((coords, req.coords_signed, value));
             Ok(())
         }
-        fn query(&self, _: u32, _: Query) -> Result<[u32; 3], TextureError> {
-            Ok([4, 2, 1])
+        fn query(&self, _: u32, query: Query) -> Result<[u32; 3], TextureError> {
+            match query {
+                Query::Size { level } => Ok([64 >> level, 32 >> level, 1]),
+                _ => Err(TextureError("unexpected query".into())),
+            }
         }
     }
 
@@ -637,7 +652,7 @@ mod tests {
         let unit = Recorder::default();
         let mut warp = Warp::new(&p, 4).unwrap();
         warp.start(0xf);
-        let u = [0.0f32, 0.1, 0.5, 1.0].map(f32::to_bits);
+        let u = [0.0f32, 0.25, 0.5, 1.0].map(f32::to_bits);
         set_input(&mut warp, &p, 0, &u);
         warp.run_with(&p, &[], &unit, &ExecOptions::default())
             .unwrap();
@@ -645,9 +660,9 @@ mod tests {
         let [a, b, c] = &samples[..] else {
             panic!("three samples")
         };
-        // 4x2 texels: x clamped to [1/8, 7/8], y to [1/4, 3/4].
-        assert_eq!(a.0[0], [0.125, 0.125, 0.5, 0.875]);
-        assert_eq!(a.0[1], [0.75, 0.75, 0.5, 0.25]);
+        // 64x32 texels: x clamped to [1/128, 127/128], y to [1/64, 63/64].
+        assert_eq!(a.0[0], [1.0 / 128.0, 0.25, 0.5, 127.0 / 128.0]);
+        assert_eq!(a.0[1], [63.0 / 64.0, 0.75, 0.5, 1.0 / 64.0]);
         assert_eq!(a.1, Some(vec![0.0; 4]));
         // The integer level of a depth texture is converted to f32.
         assert_eq!(b.1, Some(vec![3.0; 4]));
@@ -656,6 +671,42 @@ mod tests {
         assert_eq!(c.1, Some(vec![0.0; 4]));
         assert_eq!(c.2, Some(vec![0.75; 4]));
         assert!(!a.3 && !b.3 && !c.3);
+    }
+
+    #[test]
+    fn stores_and_per_lane_size_queries() {
+        let p = program(
+            "@group(0) @binding(0) var img: texture_storage_2d<rgba32uint, write>;
+            @group(0) @binding(1) var t: texture_2d<f32>;
+            @group(0) @binding(2) var<storage, read_write> out: array<u32, 4>;
+            @compute @workgroup_size(4)
+            fn main(@builtin(local_invocation_index) i: u32) {
+                let d = textureDimensions(t, i);
+                out[i] = d.x * 100u + d.y;
+                textureStore(img, vec2<u32>(i, 2u * i), vec4<u32>(i, 1u, 2u, 3u));
+            }",
+        );
+        let unit = Recorder::default();
+        let words = words_from_bytes(&[0u8; 16]);
+        let mut warp = Warp::new(&p, 4).unwrap();
+        warp.start(0xf);
+        let index = p.inputs[0].first;
+        warp.reg_mut(index).copy_from_slice(&[0, 1, 2, 3]);
+        warp.run_with(&p, &[&words], &unit, &ExecOptions::default())
+            .unwrap();
+        let out: Vec<u32> = words
+            .iter()
+            .map(|w| w.load(std::sync::atomic::Ordering::Relaxed))
+            .collect();
+        assert_eq!(out, [6432, 3216, 1608, 804]);
+        let stores = unit.stores.lock().unwrap();
+        let [(coords, signed, value)] = &stores[..] else {
+            panic!("one store")
+        };
+        assert_eq!(coords, &[vec![0, 1, 2, 3], vec![0, 2, 4, 6]]);
+        assert!(!signed);
+        assert_eq!(value[0], [0, 1, 2, 3]);
+        assert_eq!(value[3], [3; 4]);
     }
 
     #[test]

@@ -9,6 +9,12 @@
 //! Masks are `u64` bit sets (bit `l` = lane `l`). Masked writes use a per-lane
 //! copy of the exec mask (`0` or `!0` per lane) so that they vectorise too.
 //!
+//! Helper lanes (see [`crate::bytecode`], "Quads and helper lanes") are a
+//! second mask inside the exec mask: they run every instruction, and the
+//! few handlers that write memory or textures mask them out. Derivatives
+//! and texture instructions are out-of-line handlers, so the ALU loop keeps
+//! its shape.
+//!
 //! The SIMT stack algebra (see [`crate::bytecode`] for the model):
 //!
 //! ```text

@@ -4,7 +4,8 @@
 //! with an exec mask per warp and a stack of saved masks for structured
 //! control flow. It knows nothing of WGSL or naga (the bytecode is the whole
 //! interface) and nothing of triangles: a runtime hands it a program, lane
-//! inputs, memories and an initial exec mask.
+//! inputs, memories, a [`texture::TextureUnit`] and an initial exec mask
+//! (plus, for fragment quads, the helper lanes).
 //!
 //! Start reading at [`bytecode`] (the instruction set and its invariants),
 //! then [`exec`] (the interpreter).

@@ -24,6 +24,11 @@
 //! `[0.5 / size, 1 - 0.5 / size]` of level 0 (a `textureDimensions` query,
 //! then `max`/`min`), so the texture unit sees an ordinary level-0 sample.
 //!
+//! Integer operands keep their WGSL type: the request says whether the
+//! coordinates (and the array layer of a sample) are signed, and a load's
+//! level, layer and sample index are passed as they are (a negative `i32`
+//! and a `u32` past the end are both out of range either way).
+//!
 //! **Derivatives.** `dpdx*`/`dpdy*` are one [`Op::Deriv`] per component;
 //! plain `dpdx`/`dpdy` are the coarse variants; `fwidth*(e)` is
 //! `abs(dpdx*(e)) + abs(dpdy*(e))` of the same variant.

@@ -21,7 +21,9 @@ pub fn fuse_mul_add(program: &mut Program) {
     // occur exactly twice: its definition and its one use).
     let mut uses = vec![0u32; n];
     for op in &program.code {
-        for (r, count) in op.reg_ranges() {
+        // Exact operands: an image op's register window would also count
+        // registers it does not read.
+        for (r, count) in program.op_reg_ranges(op) {
             for k in 0..count {
                 if let Some(u) = uses.get_mut((r.0 + k) as usize) {
                     *u += 1;
@@ -70,7 +72,7 @@ pub fn fuse_mul_add(program: &mut Program) {
             if is_control(&later)
                 || may_write(&later, a)
                 || may_write(&later, b)
-                || mentions(&later, t)
+                || mentions(program, &later, t)
             {
                 break;
             }
@@ -126,8 +128,9 @@ fn may_write(op: &Op, r: Reg) -> bool {
     }
 }
 
-fn mentions(op: &Op, r: Reg) -> bool {
-    op.reg_ranges()
+fn mentions(program: &Program, op: &Op, r: Reg) -> bool {
+    program
+        .op_reg_ranges(op)
         .iter()
         .any(|&(first, count)| r.0 >= first.0 && r.0 < first.0 + count)
 }
@@ -206,6 +209,27 @@ mod tests {
             .filter(|op| matches!(op, Op::FAdd { .. }))
             .count();
         assert_eq!((fused, adds), (2, 0), "{ops:?}");
+    }
+
+    #[test]
+    fn products_fuse_past_texture_instructions() {
+        // `k * k` is computed before the sample, whose register window
+        // spans it without reading it: the pair still fuses.
+        let ops = code(
+            "@group(0) @binding(0) var t: texture_2d<f32>;
+             @group(0) @binding(1) var s: sampler;
+             @fragment fn main(@location(0) uv: vec2<f32>, @location(1) k: f32)
+                 -> @location(0) vec4<f32> {
+                 return vec4<f32>(k * k + textureSampleLevel(t, s, uv, 0.0).x);
+             }",
+        );
+        let image = ops.iter().position(|op| matches!(op, Op::Image { .. }));
+        let fused = ops.iter().position(|op| matches!(op, Op::FMulAdd { .. }));
+        assert!(image.is_some() && fused > image, "{ops:?}");
+        assert!(
+            !ops.iter().any(|op| matches!(op, Op::FMul { .. })),
+            "{ops:?}"
+        );
     }
 
     #[test]

@@ -538,9 +538,13 @@ fn check_extent(what: &str, width: u32, height: u32, samples: u32) -> Result<(),
             message: format!("{what} of {width}x{height} pixels is empty"),
         });
     }
-    if !matches!(samples, 1 | 4) {
+    // WebGPU allows 1 and 4; 2, 8 and 16 (Vulkan's other standard
+    // patterns) are there for accuracy studies.
+    if !matches!(samples, 1 | 2 | 4 | 8 | 16) {
         return Err(RuntimeError::Render {
-            message: format!("{what} with {samples} samples (WebGPU allows 1 or 4)"),
+            message: format!(
+                "{what} with {samples} samples (1 or 4 as in WebGPU, or 2, 8, 16 for accuracy studies)"
+            ),
         });
     }
     let texels = width as u64 * height as u64 * samples as u64;
@@ -1402,8 +1406,9 @@ mod tests {
         assert!(e.to_string().contains("Rgb10a2Unorm"), "{e}");
         let e = ColorAttachment::new(TextureFormat::Rgba8Unorm, 0, 1, 1).unwrap_err();
         assert!(e.to_string().contains("0x1"), "{e}");
-        let e = ColorAttachment::new(TextureFormat::Rgba8Unorm, 1, 1, 2).unwrap_err();
-        assert!(e.to_string().contains("2 samples"), "{e}");
+        let e = ColorAttachment::new(TextureFormat::Rgba8Unorm, 1, 1, 3).unwrap_err();
+        assert!(e.to_string().contains("3 samples"), "{e}");
+        assert!(ColorAttachment::new(TextureFormat::Rgba8Unorm, 1, 1, 16).is_ok());
         let e = DepthStencilAttachment::new(TextureFormat::R8Unorm, 1, 1, 1).unwrap_err();
         assert!(e.to_string().contains("R8Unorm"), "{e}");
         let a = ColorAttachment::new(TextureFormat::Rgba8Unorm, 2, 2, 1).unwrap();

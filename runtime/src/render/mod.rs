@@ -778,7 +778,7 @@ pub(crate) fn slot(
 pub(crate) fn used_registers(program: &Program) -> Vec<bool> {
     let mut used = vec![false; program.num_regs as usize];
     for op in &program.code {
-        for (first, count) in op.reg_ranges() {
+        for (first, count) in program.op_reg_ranges(op) {
             for r in first.0..first.0 + count {
                 if let Some(u) = used.get_mut(r as usize) {
                     *u = true;

@@ -39,27 +39,29 @@ pub struct SceneOptions {
     pub render: RenderOptions,
 }
 
-/// A mesh's buffers.
-struct MeshBuffers {
-    vertices: Vec<u8>,
-    indices: Vec<u8>,
-    index_count: u32,
-    vertex_count: u32,
-    layout: VertexBufferLayout,
+/// A mesh's buffers (the standard layout of [`Mesh::vertex_layout`]).
+pub struct MeshBuffers {
+    pub vertices: Vec<u8>,
+    /// `u32` indices (empty: draw the vertices in order).
+    pub indices: Vec<u8>,
+    pub index_count: u32,
+    pub vertex_count: u32,
+    pub layout: VertexBufferLayout,
 }
 
 /// A target's declared format, size and sample count.
 #[derive(Clone, Copy, Debug)]
-struct TargetInfo {
-    format: TextureFormat,
-    size: [u32; 2],
-    samples: u32,
-    depth: bool,
+pub struct TargetInfo {
+    pub format: TextureFormat,
+    pub size: [u32; 2],
+    pub samples: u32,
+    /// A depth or stencil format.
+    pub depth: bool,
 }
 
 /// What a binding refers to.
-#[derive(Clone, Debug)]
-enum Resource {
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Resource {
     Buffer(String),
     Texture(String),
     /// A render target sampled as a texture.
@@ -68,42 +70,60 @@ enum Resource {
 }
 
 /// One draw, compiled and checked.
-struct DrawPlan {
-    label: String,
-    vertex: Program,
-    fragment: Option<Program>,
-    pipeline_state: PipelineState,
-    mesh: Option<String>,
-    vertices: std::ops::Range<u32>,
-    instances: u32,
+pub struct DrawPlan {
+    /// `shader.wgsl: vs/fs`, for reports.
+    pub label: String,
+    /// The WGSL file (resolved against the scene's directory) and its source.
+    pub shader_path: PathBuf,
+    pub shader_source: String,
+    pub vertex_entry: String,
+    /// `None`: a depth-only draw.
+    pub fragment_entry: Option<String>,
+    /// The override values the shaders were compiled with.
+    pub overrides: BTreeMap<String, f64>,
+    pub vertex: Program,
+    pub fragment: Option<Program>,
+    pub pipeline_state: PipelineState,
+    /// The mesh whose vertex and index buffers are drawn.
+    pub mesh: Option<String>,
+    /// Vertices (or indices, with a mesh that has them) drawn.
+    pub vertices: std::ops::Range<u32>,
+    pub instances: u32,
     /// `(group, binding) -> resource`.
-    bindings: BTreeMap<(u32, u32), Resource>,
-    blend_constant: [f64; 4],
-    stencil_reference: u32,
+    pub bindings: BTreeMap<(u32, u32), Resource>,
+    pub blend_constant: [f64; 4],
+    pub stencil_reference: u32,
 }
 
 /// The owned parts of a [`RenderPipeline`].
-struct PipelineState {
-    vertex_buffers: Vec<VertexBufferLayout>,
-    primitive: PrimitiveState,
-    depth_stencil: Option<DepthStencilState>,
-    multisample: MultisampleState,
-    targets: Vec<Option<ColorTargetState>>,
+pub struct PipelineState {
+    pub vertex_buffers: Vec<VertexBufferLayout>,
+    pub primitive: PrimitiveState,
+    pub depth_stencil: Option<DepthStencilState>,
+    pub multisample: MultisampleState,
+    pub targets: Vec<Option<ColorTargetState>>,
 }
 
 /// A loaded scene, ready to draw.
+///
+/// Everything is resolved and public (read it, do not change it): a second
+/// renderer (the conformance side) can draw the same scene from these
+/// fields alone.
 pub struct Scene {
     /// The scene file, as given.
     pub path: PathBuf,
     pub description: Option<String>,
-    desc: SceneFile,
-    meshes: BTreeMap<String, MeshBuffers>,
-    textures: BTreeMap<String, Texture>,
-    samplers: BTreeMap<String, Sampler>,
-    buffers: BTreeMap<String, Arc<GpuBuffer>>,
-    targets: BTreeMap<String, TargetInfo>,
-    passes: Vec<Vec<DrawPlan>>,
-    outputs: Vec<String>,
+    /// The parsed file (pass attachments, clear values, viewport, scissor).
+    pub desc: SceneFile,
+    pub meshes: BTreeMap<String, MeshBuffers>,
+    pub textures: BTreeMap<String, Texture>,
+    pub samplers: BTreeMap<String, Sampler>,
+    pub buffers: BTreeMap<String, Arc<GpuBuffer>>,
+    pub targets: BTreeMap<String, TargetInfo>,
+    /// Per pass of `desc.passes`, its draws.
+    pub passes: Vec<Vec<DrawPlan>>,
+    /// The targets the scene writes, in order.
+    pub outputs: Vec<String>,
 }
 
 /// A finished target.
@@ -460,6 +480,7 @@ impl Scene {
             modules.insert(shader_path.clone(), module);
         }
         let module = &modules[&shader_path];
+        let shader_source = module.source().to_string();
         let pick =
             |stage, wanted: Option<&String>, what: &str| -> Result<Option<String>, RuntimeError> {
                 let all: Vec<String> = module
@@ -690,6 +711,11 @@ impl Scene {
         let _ = (p, d);
         Ok(DrawPlan {
             label,
+            shader_path: shader_path.clone(),
+            shader_source,
+            vertex_entry: vs.clone(),
+            fragment_entry: fs.clone().filter(|_| fragment.is_some()),
+            overrides: draw.overrides.clone(),
             vertex,
             fragment,
             pipeline_state,

@@ -15,13 +15,34 @@ use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
 use wgsim_vm::bytecode::{MemoryKind, Op, Program, Stage};
 use wgsim_vm::exec::WIDTHS;
 
+// Output that stops quietly when the reader goes away (`wgsim ... | head`)
+// instead of panicking on a broken pipe.
+macro_rules! println {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+macro_rules! print {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
 /// wgsim: a WGSL compiler and SIMT virtual GPU on the CPU.
 #[derive(Parser)]
 #[command(name = "wgsim", version, about)]
 struct Cli {
+    /// Without a subcommand: render the built-in default scene
+    /// (shaders/scenes/shadow.toml) into wgsim-out/ with statistics.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
+
+/// The scene `wgsim` renders when run without a subcommand.
+const DEFAULT_SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scenes/shadow.toml");
 
 #[derive(Subcommand)]
 enum Command {
@@ -127,7 +148,23 @@ struct DisasmArgs {
 
 pub fn run() -> Result<ExitCode, String> {
     let cli = Cli::parse();
-    match cli.command {
+    let Some(command) = cli.command else {
+        println!("wgsim: rendering the default scene {DEFAULT_SCENE}");
+        return render_cmd(RenderArgs {
+            input: PathBuf::from(DEFAULT_SCENE),
+            size: None,
+            vertices: 3,
+            output: Some(PathBuf::from("wgsim-out")),
+            warp_size: 32,
+            threads: None,
+            vertex_entry: None,
+            fragment_entry: None,
+            overrides: Vec::new(),
+            stats: true,
+            heatmap: Vec::new(),
+        });
+    };
+    match command {
         Command::Compute(args) => compute_cmd(args),
         Command::Disasm(args) => {
             let (module, program) = load(&args.shader)?;

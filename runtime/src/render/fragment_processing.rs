@@ -398,7 +398,7 @@ fn test_samples(
         bits &= bits - 1;
         let z = depth.unwrap_or_else(|| {
             let at = eval_point(pattern, x, y, Sampling::Sample, s as usize, mask);
-            prim.interpolator.depth(at)
+            prim.interpolator.depth(at) + prim.depth_bias
         });
         let index = (ly as usize * width + lx as usize) * samples as usize + s as usize;
         let outcome = inputs

@@ -34,6 +34,8 @@ pub struct Primitive {
     pub planes: Vec<PlaneEquation>,
     /// The provoking vertex (the primitive's first), for flat varyings.
     pub provoking: usize,
+    /// Added to every sample's depth (the pipeline's depth bias; triangles only).
+    pub depth_bias: f32,
 }
 
 /// Assembles, clips and sets up primitives, reusing its storage.
@@ -124,6 +126,7 @@ impl<'a> Assembler<'a> {
                 interpolator: p.interpolator,
                 planes,
                 provoking: v[0],
+                depth_bias: 0.0,
             });
         }
     }
@@ -191,6 +194,7 @@ impl<'a> Assembler<'a> {
             interpolator,
             planes,
             provoking: v[0],
+            depth_bias: 0.0,
         });
     }
 
@@ -235,6 +239,7 @@ impl<'a> Assembler<'a> {
             interpolator,
             planes,
             provoking: v,
+            depth_bias: 0.0,
         });
     }
 }

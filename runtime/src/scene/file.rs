@@ -330,6 +330,9 @@ pub struct DrawDesc {
     #[serde(default = "yes")]
     pub depth_write: bool,
     pub stencil: Option<StencilDesc>,
+    /// Depth bias (WebGPU's `depthBias`, `depthBiasSlopeScale`,
+    /// `depthBiasClamp`), typically for shadow-map passes.
+    pub depth_bias: Option<DepthBiasDesc>,
     /// Blending of every colour target.
     pub blend: Option<BlendDesc>,
     #[serde(default)]
@@ -341,6 +344,18 @@ pub struct DrawDesc {
     /// Resources by `"group:binding"`: a buffer, texture, target or sampler name.
     #[serde(default)]
     pub bind: BTreeMap<String, Spanned<String>>,
+}
+
+/// WebGPU's depth bias state.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct DepthBiasDesc {
+    #[serde(default)]
+    pub constant: i32,
+    #[serde(default)]
+    pub slope_scale: f32,
+    #[serde(default)]
+    pub clamp: f32,
 }
 
 fn triangle_list() -> PrimitiveTopology {

@@ -678,7 +678,14 @@ impl Scene {
                 depth_write_enabled: Some(draw.depth_compare.is_some() && draw.depth_write),
                 depth_compare: draw.depth_compare,
                 stencil: stencil.unwrap_or_default(),
-                bias: DepthBiasState::default(),
+                bias: draw
+                    .depth_bias
+                    .map(|b| DepthBiasState {
+                        constant: b.constant,
+                        slope_scale: b.slope_scale,
+                        clamp: b.clamp,
+                    })
+                    .unwrap_or_default(),
             }
         });
         let pipeline_state = PipelineState {
@@ -709,6 +716,15 @@ impl Scene {
             targets,
         };
         let _ = (p, d);
+        // The mesh's vertex formats must suit the shader's inputs.
+        crate::render::input_assembly::VertexInput::new(&vertex, &pipeline_state.vertex_buffers)
+            .map_err(|e| match &draw.mesh {
+                Some(m) => place.at(m, format!("mesh `{}` cannot feed `{vs}`: {e}", m.get_ref())),
+                None => place.at(
+                    &draw.shader,
+                    format!("`{vs}` reads vertex attributes but the draw has no mesh: {e}"),
+                ),
+            })?;
         Ok(DrawPlan {
             label,
             shader_path: shader_path.clone(),

@@ -841,9 +841,11 @@ fn draw_stats_text(label: &str, r: &DrawReport) -> String {
     );
     let _ = writeln!(
         out,
-        "    fragment processing  {:>9.3} ms  {} fragments shaded in {} warps, {} helper lanes, {} idle quad lanes, {} discarded, SIMD efficiency {:.1}%",
+        "    fragment processing  {:>9.3} ms  {} fragments shaded on {} pixels (overdraw {:.2}) in {} warps, {} helper lanes, {} idle quad lanes, {} discarded, SIMD efficiency {:.1}%",
         ms(t.fragment),
         r.fragments,
+        r.pixels_shaded,
+        r.overdraw(),
         r.fragment_stats.warps,
         r.helper_lanes,
         r.idle_quad_lanes,

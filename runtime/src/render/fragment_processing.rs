@@ -273,6 +273,8 @@ pub struct Tile {
     pub depth: Option<DepthStencilAttachment>,
     /// Per-pixel shading counters, when asked.
     pub heat: Option<Vec<PixelHeat>>,
+    /// One bit per pixel: shaded at least once (for the overdraw ratio).
+    pub shaded: Vec<u64>,
 }
 
 /// What fragment shading cost at one pixel (for heat maps).
@@ -612,8 +614,13 @@ fn shade_batch(
             let s = chunk + lane;
             let (q, p) = &quads[s / 4];
             let pixel = q.pixel(s % 4);
+            let (lx, ly) = (pixel.0 - tile.bounds.x0, pixel.1 - tile.bounds.y0);
+            let bit = ly as usize * tile.bounds.width() as usize + lx as usize;
+            if tile.shaded[bit / 64] & (1 << (bit % 64)) == 0 {
+                tile.shaded[bit / 64] |= 1 << (bit % 64);
+                report.pixels_shaded += 1;
+            }
             if let Some(heat) = tile.heat.as_mut() {
-                let (lx, ly) = (pixel.0 - tile.bounds.x0, pixel.1 - tile.bounds.y0);
                 let h = &mut heat[ly as usize * tile.bounds.width() as usize + lx as usize];
                 h.invocations += 1;
                 h.cost += issued;

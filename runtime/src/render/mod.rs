@@ -235,6 +235,9 @@ pub struct DrawReport {
     pub quads: u64,
     /// Fragment shader invocations (not counting helpers).
     pub fragments: u64,
+    /// Pixels shaded at least once: `fragments / pixels_shaded` is the
+    /// draw's overdraw.
+    pub pixels_shaded: u64,
     /// Helper lanes run for derivatives.
     pub helper_lanes: u64,
     /// Lanes of quads left idle (uncovered pixels, no helpers needed).
@@ -257,6 +260,15 @@ pub struct DrawReport {
 }
 
 impl DrawReport {
+    /// Fragment shader invocations per shaded pixel (1.0: no overdraw).
+    pub fn overdraw(&self) -> f64 {
+        if self.pixels_shaded == 0 {
+            0.0
+        } else {
+            self.fragments as f64 / self.pixels_shaded as f64
+        }
+    }
+
     /// Count one sample's depth/stencil outcome.
     pub(crate) fn count_depth_stencil(&mut self, outcome: merge::DsOutcome) {
         match outcome {
@@ -270,6 +282,7 @@ impl DrawReport {
     fn add_tile(&mut self, t: &DrawReport) {
         self.quads += t.quads;
         self.fragments += t.fragments;
+        self.pixels_shaded += t.pixels_shaded;
         self.helper_lanes += t.helper_lanes;
         self.idle_quad_lanes += t.idle_quad_lanes;
         self.discarded += t.discarded;
@@ -682,6 +695,7 @@ fn extract_tile(fb: &Framebuffer, bounds: PixelBounds, heat: bool) -> Result<Til
         colors,
         depth,
         heat: heat.then(|| vec![PixelHeat::default(); (bounds.width() * rows) as usize]),
+        shaded: vec![0; ((bounds.width() * rows) as usize).div_ceil(64)],
     })
 }
 

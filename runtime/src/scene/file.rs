@@ -120,7 +120,7 @@ pub enum MeshDesc {
     /// The XY square from -1 to 1 facing +z, uv (0, 0) at the top left.
     Quad {},
     /// A Wavefront OBJ file, relative to the scene file.
-    Obj { file: Spanned<String> },
+    Obj { file: String },
     /// Vertices written out; `normals`, `uvs` are optional (zeros), and
     /// without `indices` the vertices are drawn in order.
     Inline {
@@ -177,10 +177,23 @@ pub enum TextureDesc {
     },
     /// A PNG file relative to the scene file.
     File {
-        file: Spanned<String>,
+        file: String,
         /// Whether the file's colours are sRGB-encoded (rgba8unorm-srgb).
         #[serde(default = "yes")]
         srgb: bool,
+        #[serde(default)]
+        mips: bool,
+    },
+    /// A 2D array texture whose layers are other (2D, single-layer,
+    /// same size and format) textures of the scene, in order.
+    Array {
+        layers: Vec<String>,
+        #[serde(default)]
+        mips: bool,
+    },
+    /// A 3D texture whose depth slices are other textures of the scene.
+    Volume {
+        slices: Vec<String>,
         #[serde(default)]
         mips: bool,
     },

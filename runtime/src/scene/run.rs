@@ -262,8 +262,27 @@ impl Scene {
         }
         let mut textures = BTreeMap::new();
         for (name, t) in &desc.textures {
+            if matches!(t, TextureDesc::Array { .. } | TextureDesc::Volume { .. }) {
+                continue;
+            }
             let texture = build_texture(t, &resolve)
                 .map_err(|e| place.whole(format!("texture `{name}`: {e}")))?;
+            textures.insert(name.clone(), texture);
+        }
+        // Stacks of the textures above, as array layers or 3D slices.
+        for (name, t) in &desc.textures {
+            let (parts, dimension, mips) = match t {
+                TextureDesc::Array { layers, mips } => (layers, TextureDimension::D2, *mips),
+                TextureDesc::Volume { slices, mips } => (slices, TextureDimension::D3, *mips),
+                _ => continue,
+            };
+            let texture =
+                stack_textures(&place, &textures, parts, dimension, mips).map_err(|e| match e {
+                    RuntimeError::Scene { message, .. } => {
+                        place.whole(format!("texture `{name}`: {message}"))
+                    }
+                    other => place.whole(format!("texture `{name}`: {other}")),
+                })?;
             textures.insert(name.clone(), texture);
         }
         let mut samplers = BTreeMap::new();
@@ -1043,7 +1062,7 @@ fn build_mesh(m: &MeshDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<Mesh, S
             sides,
         } => Mesh::torus(*major, *minor, *segments, *sides),
         MeshDesc::Quad {} => Ok(Mesh::quad()),
-        MeshDesc::Obj { file } => Mesh::load_obj(&resolve(file.get_ref())),
+        MeshDesc::Obj { file } => Mesh::load_obj(&resolve(file)),
         MeshDesc::Inline {
             positions,
             normals,
@@ -1090,13 +1109,72 @@ fn build_texture(t: &TextureDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<T
             mips,
         } => (Texture::noise(*size, *seed, *octaves), *mips),
         TextureDesc::File { file, srgb, mips } => {
-            (Texture::from_image(resolve(file.get_ref()), *srgb), *mips)
+            (Texture::from_image(resolve(file), *srgb), *mips)
         }
         TextureDesc::Sky { size, mips } => (Texture::sky_cube(*size, [0.4, 0.7, 0.6]), *mips),
+        TextureDesc::Array { .. } | TextureDesc::Volume { .. } => {
+            unreachable!("stacks are built after the textures they stack")
+        }
     };
     let mut texture = texture.map_err(|e| e.0)?;
     if mips {
         texture.generate_mips().map_err(|e| e.0)?;
+    }
+    Ok(texture)
+}
+
+/// `parts` (2D single-layer textures of one size and format) as the layers
+/// of a 2D array or the slices of a 3D texture.
+fn stack_textures(
+    place: &Place,
+    textures: &BTreeMap<String, Texture>,
+    parts: &[String],
+    dimension: TextureDimension,
+    mips: bool,
+) -> Result<Texture, RuntimeError> {
+    let err = |e: crate::texture::TextureError| RuntimeError::Render { message: e.0 };
+    let mut first: Option<&Texture> = None;
+    let mut bytes = Vec::new();
+    for part in parts {
+        let t = textures.get(part).ok_or_else(|| {
+            place.whole(format!(
+                "no 2D texture named `{part}` (textures: {})",
+                names(textures)
+            ))
+        })?;
+        let [w, h, layers] = t.level_extent(0);
+        if t.dimension() != TextureDimension::D2 || layers != 1 {
+            return Err(place.whole(format!("`{part}` is not a single-layer 2D texture")));
+        }
+        if let Some(f) = first {
+            if f.format() != t.format() || f.level_extent(0) != [w, h, 1] {
+                return Err(place.whole(format!(
+                    "`{part}` differs in size or format from the first layer"
+                )));
+            }
+        }
+        first.get_or_insert(t);
+        bytes.extend_from_slice(&t.level_bytes(0));
+    }
+    let Some(first) = first else {
+        return Err(RuntimeError::Render {
+            message: "a texture stack needs at least one layer".into(),
+        });
+    };
+    let [w, h, _] = first.level_extent(0);
+    let mut texture = Texture::from_bytes(
+        first.format(),
+        Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: parts.len() as u32,
+        },
+        dimension,
+        &bytes,
+    )
+    .map_err(err)?;
+    if mips {
+        texture.generate_mips().map_err(err)?;
     }
     Ok(texture)
 }
@@ -1167,4 +1245,99 @@ fn parse_write_mask(m: &str) -> Option<ColorWrites> {
         };
     }
     Some(w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SHADER: &str = "
+@group(0) @binding(0) var layers: texture_2d_array<f32>;
+@group(0) @binding(1) var volume: texture_3d<f32>;
+@group(0) @binding(2) var nearest: sampler;
+
+struct V { @builtin(position) p: vec4<f32>, @location(0) uv: vec2<f32> }
+
+@vertex fn vs(@builtin(vertex_index) i: u32) -> V {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return V(vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0), uv);
+}
+
+@fragment fn fs(in: V) -> @location(0) vec4<f32> {
+    if (in.uv.x < 0.5) {
+        return textureSampleLevel(layers, nearest, in.uv, 1, 0.0);
+    }
+    return textureSampleLevel(volume, nearest, vec3<f32>(in.uv, 0.25), 0.0);
+}
+";
+
+    fn scene(extra: &str) -> Result<Scene, RuntimeError> {
+        let dir = std::env::temp_dir().join(format!("wgsim-scene-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("stack.wgsl"), SHADER).unwrap();
+        let text = format!(
+            r#"
+size = [8, 8]
+
+[textures.red]
+kind = "checker"
+size = [4, 4]
+cells = 1
+colors = [[1, 0, 0, 1], [1, 0, 0, 1]]
+
+[textures.green]
+kind = "checker"
+size = [4, 4]
+cells = 1
+colors = [[0, 1, 0, 1], [0, 1, 0, 1]]
+
+{extra}
+
+[samplers.nearest]
+filter = "nearest"
+
+[targets.color]
+format = "rgba8unorm"
+
+[[pass]]
+color = [{{ target = "color", clear = [0, 0, 0, 1] }}]
+
+[[pass.draw]]
+shader = "stack.wgsl"
+bind = {{ "0:0" = "layers", "0:1" = "volume", "0:2" = "nearest" }}
+"#
+        );
+        Scene::from_text("stack.toml", &text, &dir, &SceneOptions::default())
+    }
+
+    #[test]
+    fn array_layers_and_volume_slices_stack_other_textures() {
+        let s = scene(
+            "[textures.layers]\nkind = \"array\"\nlayers = [\"red\", \"green\"]\n\n\
+             [textures.volume]\nkind = \"volume\"\nslices = [\"green\", \"red\"]\n",
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let out = s.render(&SceneOptions::default()).unwrap();
+        let TargetImage::Color(c) = &out.targets["color"] else {
+            panic!()
+        };
+        // Left: layer 1 of the array (green). Right: w = 0.25 is slice 0 (green).
+        assert_eq!(c.texel(1, 4, 0).unwrap(), &[0, 255, 0, 255]);
+        assert_eq!(c.texel(6, 4, 0).unwrap(), &[0, 255, 0, 255]);
+    }
+
+    #[test]
+    fn stacks_name_their_bad_layers() {
+        let e = scene(
+            "[textures.layers]\nkind = \"array\"\nlayers = [\"red\", \"blue\"]\n\n\
+             [textures.volume]\nkind = \"volume\"\nslices = [\"red\"]\n",
+        )
+        .err()
+        .expect("an unknown layer is an error")
+        .to_string();
+        assert!(
+            e.contains("stack.toml:") && e.contains("texture `layers`") && e.contains("`blue`"),
+            "{e}"
+        );
+    }
 }

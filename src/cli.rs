@@ -7,10 +7,12 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
 use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions, ComputeReport};
+use wgsim_runtime::raster::SubpixelBits;
 use wgsim_runtime::render::attachment::ColorAttachment;
 use wgsim_runtime::render::fragment_processing::PixelHeat;
 use wgsim_runtime::render::heatmap::{self, HeatKind};
 use wgsim_runtime::render::{self, DrawReport, RenderOptions};
+use wgsim_runtime::scene::run::FilterSetting;
 use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
 use wgsim_vm::bytecode::{MemoryKind, Op, Program, Stage};
 use wgsim_vm::exec::WIDTHS;
@@ -138,6 +140,22 @@ struct RenderArgs {
     /// instructions executed (cost).
     #[arg(long, num_args = 2, value_names = ["overdraw|simd|cost", "PATH"])]
     heatmap: Vec<String>,
+    /// Accuracy knob: fractional bits of the rasterizer's fixed-point grid
+    /// (4 to 16; lavapipe uses 8).
+    #[arg(long, value_name = "BITS")]
+    subpixel_bits: Option<u32>,
+    /// Accuracy knob: samples per pixel of every target of a scene
+    /// (1, 2, 4, 8, 16).
+    #[arg(long, value_name = "N")]
+    samples: Option<u32>,
+    /// Accuracy knob: `perspective` (correct) or `affine` (screen-space
+    /// linear) interpolation of perspective varyings.
+    #[arg(long, value_name = "MODE")]
+    interpolation: Option<String>,
+    /// Accuracy knob: filtering of every sampler of a scene: nearest,
+    /// bilinear, trilinear, aniso2 ... aniso16.
+    #[arg(long, value_name = "FILTER")]
+    filter: Option<String>,
 }
 
 #[derive(Args)]
@@ -162,6 +180,10 @@ pub fn run() -> Result<ExitCode, String> {
             overrides: Vec::new(),
             stats: true,
             heatmap: Vec::new(),
+            subpixel_bits: None,
+            samples: None,
+            interpolation: None,
+            filter: None,
         });
     };
     match command {
@@ -593,12 +615,32 @@ fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
         )),
         _ => return Err("--heatmap takes a kind and a path".into()),
     };
-    let render_options = RenderOptions {
+    let subpixel_bits = match args.subpixel_bits {
+        Some(b) => {
+            Some(SubpixelBits::new(b).ok_or_else(|| format!("--subpixel-bits {b}: from 4 to 16"))?)
+        }
+        None => None,
+    };
+    let affine = match args.interpolation.as_deref() {
+        None => None,
+        Some("perspective") => Some(false),
+        Some("affine") => Some(true),
+        Some(other) => {
+            return Err(format!(
+                "--interpolation {other}: `perspective` or `affine`"
+            ))
+        }
+    };
+    let mut render_options = RenderOptions {
         warp_size: args.warp_size,
         parallel: threads > 1,
         heat: heatmap.is_some(),
+        affine: affine.unwrap_or(false),
         ..RenderOptions::default()
     };
+    if let Some(bits) = subpixel_bits {
+        render_options.subpixel_bits = bits;
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -649,6 +691,13 @@ fn render_bare(
     heatmap: Option<(HeatKind, PathBuf)>,
 ) -> Result<ExitCode, String> {
     let (width, height) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
+    if args.filter.is_some() {
+        return Err("--filter applies to scenes (a bare shader has no samplers)".into());
+    }
+    let samples = args.samples.unwrap_or(1);
+    if !matches!(samples, 1 | 2 | 4 | 8 | 16) {
+        return Err(format!("--samples {samples}: one of 1, 2, 4, 8, 16"));
+    }
     if args.vertices > MAX_VERTICES {
         return Err(format!(
             "--vertices {}: at most {MAX_VERTICES} vertices in one draw",
@@ -719,7 +768,30 @@ fn render_scene(
         }
         None => None,
     };
-    let options = SceneOptions { size, render };
+    let filter = match &args.filter {
+        Some(f) => Some(
+            f.parse::<FilterSetting>()
+                .map_err(|e| format!("--filter {f}: {e}"))?,
+        ),
+        None => None,
+    };
+    if let Some(n) = args.samples {
+        if !matches!(n, 1 | 2 | 4 | 8 | 16) {
+            return Err(format!("--samples {n}: one of 1, 2, 4, 8, 16"));
+        }
+    }
+    let options = SceneOptions {
+        size,
+        render,
+        samples: args.samples,
+        filter,
+        subpixel_bits: args.subpixel_bits.and_then(SubpixelBits::new),
+        affine: match args.interpolation.as_deref() {
+            Some("affine") => Some(true),
+            Some(_) => Some(false),
+            None => None,
+        },
+    };
     let started = std::time::Instant::now();
     let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
     let loaded = started.elapsed();

@@ -168,6 +168,9 @@ pub struct RenderOptions {
     pub parallel: bool,
     /// Keep per-pixel shading counters ([`DrawReport::heat`]).
     pub heat: bool,
+    /// Interpolate perspective varyings linearly in screen space (affine
+    /// texture mapping), a deliberate approximation for accuracy studies.
+    pub affine: bool,
 }
 
 impl Default for RenderOptions {
@@ -178,6 +181,7 @@ impl Default for RenderOptions {
             subpixel_bits: SubpixelBits::LAVAPIPE,
             parallel: true,
             heat: false,
+            affine: false,
         }
     }
 }
@@ -355,7 +359,14 @@ pub fn draw(
             merge.check_depth_stencil_attachment(att)?;
         }
     }
-    let layout = FragmentLayout::new(vertex, fragment)?;
+    let mut layout = FragmentLayout::new(vertex, fragment)?;
+    if options.affine {
+        for v in &mut layout.smooth {
+            if v.interpolation == crate::raster::interpolation::Interpolation::Perspective {
+                v.interpolation = crate::raster::interpolation::Interpolation::Linear;
+            }
+        }
+    }
     let input = VertexInput::new(vertex, &pipeline.vertex_buffers)?;
     let vertex_memory = ProgramMemories::new(vertex, call.bind_groups)?;
     let fragment_memory = match fragment {

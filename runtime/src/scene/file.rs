@@ -60,6 +60,17 @@ pub struct SceneFile {
     /// Default size of targets, `[width, height]` (512 x 512 if absent);
     /// `--size` overrides it.
     pub size: Option<[u32; 2]>,
+    /// Accuracy settings (the command line's flags override them):
+    /// fractional bits of the rasterizer's fixed-point grid (4 to 16).
+    pub subpixel_bits: Option<u32>,
+    /// Samples per pixel of every target (1, 2, 4, 8, 16).
+    pub samples: Option<u32>,
+    /// `"perspective"` (default) or `"affine"` interpolation of
+    /// perspective varyings.
+    pub interpolation: Option<InterpolationSetting>,
+    /// Filtering of every non-comparison sampler: `"nearest"`,
+    /// `"bilinear"`, `"trilinear"` or `{ anisotropic = N }`.
+    pub filter: Option<super::run::FilterSetting>,
     #[serde(default)]
     pub cameras: BTreeMap<String, Camera>,
     /// Named model transforms (lists of steps) that buffers refer to.
@@ -81,6 +92,14 @@ pub struct SceneFile {
     /// first colour target of the last pass.
     #[serde(default)]
     pub output: Vec<Spanned<String>>,
+}
+
+/// How perspective varyings are interpolated.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum InterpolationSetting {
+    Perspective,
+    Affine,
 }
 
 /// A mesh: generated, read from an OBJ file, or written inline. Meshes

@@ -37,6 +37,69 @@ pub struct SceneOptions {
     /// Target size for targets without their own (`--size`).
     pub size: Option<[u32; 2]>,
     pub render: RenderOptions,
+    /// Samples per pixel of every render target (`--samples`), overriding
+    /// the scene.
+    pub samples: Option<u32>,
+    /// Filtering of every non-comparison sampler (`--filter`), overriding
+    /// the scene.
+    pub filter: Option<FilterSetting>,
+    /// Sub-pixel bits (`--subpixel-bits`), overriding the scene's (which
+    /// overrides `render.subpixel_bits`).
+    pub subpixel_bits: Option<crate::raster::SubpixelBits>,
+    /// Affine interpolation (`--interpolation`), overriding the scene.
+    pub affine: Option<bool>,
+}
+
+/// A texture filtering setting for accuracy studies.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum FilterSetting {
+    Nearest,
+    Bilinear,
+    Trilinear,
+    /// Trilinear with up to this many anisotropic probes (2 to 16).
+    Anisotropic(u16),
+}
+
+impl std::str::FromStr for FilterSetting {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<FilterSetting, String> {
+        match s {
+            "nearest" => Ok(FilterSetting::Nearest),
+            "bilinear" => Ok(FilterSetting::Bilinear),
+            "trilinear" => Ok(FilterSetting::Trilinear),
+            _ => s
+                .strip_prefix("aniso")
+                .and_then(|n| n.parse::<u16>().ok())
+                .filter(|n| (2..=16).contains(n))
+                .map(FilterSetting::Anisotropic)
+                .ok_or_else(|| {
+                    format!(
+                        "unknown filter `{s}` (nearest, bilinear, trilinear, aniso2 to aniso16)"
+                    )
+                }),
+        }
+    }
+}
+
+impl FilterSetting {
+    /// `sampler` with this filtering (comparison samplers keep theirs).
+    pub fn apply(self, sampler: &mut Sampler) {
+        if sampler.compare.is_some() {
+            return;
+        }
+        let (filter, mip, aniso) = match self {
+            FilterSetting::Nearest => (FilterMode::Nearest, MipmapFilterMode::Nearest, 1),
+            FilterSetting::Bilinear => (FilterMode::Linear, MipmapFilterMode::Nearest, 1),
+            FilterSetting::Trilinear => (FilterMode::Linear, MipmapFilterMode::Linear, 1),
+            FilterSetting::Anisotropic(n) => (FilterMode::Linear, MipmapFilterMode::Linear, n),
+        };
+        sampler.mag_filter = filter;
+        sampler.min_filter = filter;
+        sampler.mipmap_filter = mip;
+        sampler.max_anisotropy = aniso;
+    }
 }
 
 /// A mesh's buffers (the standard layout of [`Mesh::vertex_layout`]).
@@ -241,6 +304,11 @@ impl Scene {
             )));
         }
         let aspect = size[0] as f32 / size[1] as f32;
+        if let Some(bits) = desc.subpixel_bits {
+            if crate::raster::SubpixelBits::new(bits).is_none() {
+                return Err(place.whole(format!("subpixel-bits = {bits}: from 4 to 16")));
+            }
+        }
         let resolve = |name: &str| dir.join(name);
 
         let mut meshes = BTreeMap::new();
@@ -287,7 +355,10 @@ impl Scene {
         }
         let mut samplers = BTreeMap::new();
         for (name, s) in &desc.samplers {
-            let sampler = build_sampler(s);
+            let mut sampler = build_sampler(s);
+            if let Some(f) = options.filter.or(desc.filter) {
+                f.apply(&mut sampler);
+            }
             sampler
                 .validate()
                 .map_err(|e| place.whole(format!("sampler `{name}`: {}", e.0)))?;
@@ -322,14 +393,14 @@ impl Scene {
             let info = TargetInfo {
                 format: t.format,
                 size: t.size.unwrap_or(size),
-                samples: t.samples,
+                samples: options.samples.or(desc.samples).unwrap_or(t.samples),
                 depth,
             };
             // Creating one checks the format and size.
             let check = if depth {
-                DepthStencilAttachment::new(t.format, 1, 1, t.samples).map(|_| ())
+                DepthStencilAttachment::new(t.format, 1, 1, info.samples).map(|_| ())
             } else {
-                ColorAttachment::new(t.format, 1, 1, t.samples).map(|_| ())
+                ColorAttachment::new(t.format, 1, 1, info.samples).map(|_| ())
             };
             check.map_err(|e| place.whole(format!("target `{name}`: {e}")))?;
             targets.insert(name.clone(), info);
@@ -965,7 +1036,22 @@ impl Scene {
             colors: colors.iter_mut().map(Some).collect(),
             depth_stencil: depth,
         };
-        render::draw(&pipeline, &call, &state, &mut fb, &options.render).map_err(|e| {
+        let mut render_options = options.render;
+        if let Some(bits) = options.subpixel_bits.or(self
+            .desc
+            .subpixel_bits
+            .and_then(crate::raster::SubpixelBits::new))
+        {
+            render_options.subpixel_bits = bits;
+        }
+        if let Some(affine) = options.affine.or(self
+            .desc
+            .interpolation
+            .map(|i| i == file::InterpolationSetting::Affine))
+        {
+            render_options.affine = affine;
+        }
+        render::draw(&pipeline, &call, &state, &mut fb, &render_options).map_err(|e| {
             RuntimeError::Render {
                 message: format!("{}: {e}", plan.label),
             }

@@ -31,6 +31,7 @@ use crate::bytecode::{
     Program, Reg, SampleLod, VerifyError,
 };
 use crate::math;
+use crate::precision::{self, MathMode};
 use crate::texture::{
     LoadRequest, Lod, NoTextures, Query, SampleRequest, StoreRequest, TextureError, TextureUnit,
 };
@@ -324,6 +325,12 @@ impl Warp {
     pub fn take_stats(&mut self) -> Stats {
         self.inner.take_stats()
     }
+
+    /// Compute float built-ins in `mode` from now on (the accuracy knob;
+    /// [`MathMode::default`] is WGSL's table, see [`crate::precision`]).
+    pub fn set_math_mode(&mut self, mode: MathMode) {
+        self.inner.set_math_mode(mode)
+    }
 }
 
 /// Width-independent state of a warp.
@@ -336,6 +343,8 @@ struct State {
     helpers: u64,
     stack: Vec<Frame>,
     stats: Stats,
+    /// How float built-ins are computed (`Spec` unless set).
+    math: MathMode,
 }
 
 trait WarpExec {
@@ -351,6 +360,7 @@ trait WarpExec {
         options: &ExecOptions,
     ) -> Result<Status, Trap>;
     fn state(&self) -> &State;
+    fn set_math_mode(&mut self, mode: MathMode);
     fn take_stats(&mut self) -> Stats;
 }
 
@@ -417,6 +427,7 @@ impl<const W: usize> Lanes<W> {
                 helpers: 0,
                 stack: Vec::new(),
                 stats,
+                math: MathMode::default(),
             },
             code: program.code.clone(),
             code_len: program.code.len(),
@@ -621,6 +632,10 @@ impl<const W: usize> WarpExec for Lanes<W> {
 
     fn state(&self) -> &State {
         &self.state
+    }
+
+    fn set_math_mode(&mut self, mode: MathMode) {
+        self.state.math = mode;
     }
 
     fn take_stats(&mut self) -> Stats {
@@ -913,6 +928,22 @@ impl<const W: usize> Lanes<W> {
                 Op::FMax { dst, a, b } => binf!(self, dst, a, b, |x, y| x.max(y)),
                 Op::Math1 { f: func, dst, a } => self.math1(func, dst, a),
                 Op::Math2 { f: func, dst, a, b } => match func {
+                    Math2::Atan2 | Math2::Pow if self.state.math != MathMode::default() => {
+                        let mode = self.state.math;
+                        let fl = |v: f32| {
+                            if mode.flush_denormals {
+                                precision::flush(v)
+                            } else {
+                                v
+                            }
+                        };
+                        binf!(self, dst, a, b, |x, y| fl(precision::math2(
+                            mode.precision,
+                            func,
+                            fl(x),
+                            fl(y)
+                        )))
+                    }
                     Math2::Atan2 => binf!(self, dst, a, b, |y, x| math::atan2(y, x)),
                     Math2::Pow => binf!(self, dst, a, b, |x, y| math::pow(x, y)),
                     Math2::Step => {
@@ -1229,9 +1260,69 @@ impl<const W: usize> Lanes<W> {
         status
     }
 
+    /// A one-operand float built-in under a non-default [`MathMode`]:
+    /// transcendental functions in the chosen precision, the others as
+    /// usual; with `flush_denormals`, subnormal inputs and results of every
+    /// built-in become zero.
+    #[inline(never)]
+    fn math1_mode(&mut self, func: Math1, dst: Reg, a: Reg) {
+        use Math1::*;
+        let mode = self.state.math;
+        let transcendental = matches!(
+            func,
+            Sin | Cos
+                | Tan
+                | Asin
+                | Acos
+                | Atan
+                | Sinh
+                | Cosh
+                | Tanh
+                | Asinh
+                | Acosh
+                | Atanh
+                | Exp
+                | Exp2
+                | Log
+                | Log2
+                | InverseSqrt
+        );
+        if transcendental {
+            let flush = mode.flush_denormals;
+            unf!(self, dst, a, |x| {
+                let x = if flush { precision::flush(x) } else { x };
+                let r = precision::math1(mode.precision, func, x);
+                if flush {
+                    precision::flush(r)
+                } else {
+                    r
+                }
+            });
+            return;
+        }
+        // Exact in every precision: run the usual code, flushing around it.
+        let saved = std::mem::replace(&mut self.state.math, MathMode::default());
+        if mode.flush_denormals {
+            let input = self.regs[a.idx()];
+            self.regs[a.idx()] = input.map(|b| precision::flush(f32::from_bits(b)).to_bits());
+            self.math1(func, dst, a);
+            if dst != a {
+                self.regs[a.idx()] = input;
+            }
+            let r = self.regs[dst.idx()];
+            self.regs[dst.idx()] = r.map(|b| precision::flush(f32::from_bits(b)).to_bits());
+        } else {
+            self.math1(func, dst, a);
+        }
+        self.state.math = saved;
+    }
+
     #[inline(never)]
     fn math1(&mut self, func: Math1, dst: Reg, a: Reg) {
         use Math1::*;
+        if self.state.math != MathMode::default() {
+            return self.math1_mode(func, dst, a);
+        }
         match func {
             Sin => unf!(self, dst, a, |x| math::sin(x)),
             Cos => unf!(self, dst, a, |x| math::cos(x)),
@@ -1723,6 +1814,82 @@ mod tests {
     /// Run `p` on every width with lane `l`'s register `r0` set to `inputs[l]`
     /// (lanes past the inputs are inactive); returns register `out` per lane,
     /// checking that every width agrees with the one-lane reference.
+    /// `f(x)` for each input under `mode`, on one warp of 8.
+    fn run_mode(p: &Program, inputs: &[f32], mode: MathMode) -> Vec<f32> {
+        let mut warp = Warp::new(p, 8).unwrap();
+        warp.set_math_mode(mode);
+        warp.start((1 << inputs.len()) - 1);
+        for (l, x) in inputs.iter().enumerate() {
+            warp.reg_mut(Reg(0))[l] = x.to_bits();
+        }
+        let words = words_from_bytes(&[]);
+        warp.run(p, &[&words], &ExecOptions::default()).unwrap();
+        (0..inputs.len())
+            .map(|l| f32::from_bits(warp.reg(Reg(1))[l]))
+            .collect()
+    }
+
+    #[test]
+    fn math_modes_change_only_what_they_say() {
+        use crate::precision::{self, Precision};
+        let sin = program(
+            vec![Op::Math1 {
+                f: Math1::Sin,
+                dst: Reg(1),
+                a: Reg(0),
+            }],
+            2,
+            vec![],
+        );
+        let xs = [0.1f32, 1.0, 1.5, -2.5, 3.0];
+        let mode = |precision, flush_denormals| MathMode {
+            precision,
+            flush_denormals,
+        };
+        let spec = run_mode(&sin, &xs, MathMode::default());
+        let fast = run_mode(&sin, &xs, mode(Precision::Fast, false));
+        let exact = run_mode(&sin, &xs, mode(Precision::Exact, false));
+        for (i, &x) in xs.iter().enumerate() {
+            assert_eq!(spec[i], math::sin(x));
+            assert_eq!(fast[i], precision::fast_sin(x));
+            assert_eq!(exact[i], (x as f64).sin() as f32);
+        }
+        assert_ne!(spec, fast);
+        // Flushing: a subnormal input of floor, and sin of a subnormal.
+        let tiny = f32::from_bits(5);
+        let floor = program(
+            vec![Op::Math1 {
+                f: Math1::Floor,
+                dst: Reg(1),
+                a: Reg(0),
+            }],
+            2,
+            vec![],
+        );
+        let out = run_mode(&floor, &[-tiny, 2.5], mode(Precision::Spec, true));
+        assert_eq!((out[0].to_bits(), out[1]), (0x8000_0000, 2.0));
+        assert_eq!(run_mode(&floor, &[-tiny], MathMode::default())[0], -1.0);
+        assert_eq!(run_mode(&sin, &[tiny], mode(Precision::Spec, true))[0], 0.0);
+        assert_eq!(run_mode(&sin, &[tiny], MathMode::default())[0], tiny);
+        // pow under the fast mode.
+        let pow = program(
+            vec![Op::Math2 {
+                f: Math2::Pow,
+                dst: Reg(1),
+                a: Reg(0),
+                b: Reg(2),
+            }],
+            3,
+            vec![(Reg(2), 3.0f32.to_bits())],
+        );
+        let fast = run_mode(&pow, &[3.0], mode(Precision::Fast, false))[0];
+        assert!((fast - 27.0).abs() < 0.5 && fast != 27.0, "{fast}");
+        assert_eq!(
+            run_mode(&pow, &[3.0], mode(Precision::Exact, false))[0],
+            27.0
+        );
+    }
+
     fn run_all(p: &Program, inputs: &[u32], out: Reg, mem: &mut Vec<u8>) -> (Vec<u32>, Stats) {
         let mut reference: Option<(Vec<u32>, Vec<u8>)> = None;
         let mut last_stats = Stats::default();

@@ -14,4 +14,5 @@ pub mod bytecode;
 pub mod disasm;
 pub mod exec;
 pub mod math;
+pub mod precision;
 pub mod texture;

@@ -708,6 +708,10 @@ impl Scene {
             },
             targets,
         };
+        // The vertex inputs must match the mesh's layout (reported here, at
+        // the draw, rather than when the pass runs).
+        crate::render::input_assembly::VertexInput::new(&vertex, &pipeline_state.vertex_buffers)
+            .map_err(|e| place.at(draw.mesh.as_ref().unwrap_or(&draw.shader), e.to_string()))?;
         let _ = (p, d);
         Ok(DrawPlan {
             label,

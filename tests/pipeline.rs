@@ -1537,14 +1537,13 @@ impl Grid {
         p
     }
 
-    /// Vertices (clip space of a `w` x `h` target) and triangle indices.
-    fn mesh(&self, w: u32, h: u32) -> (Vec<[f32; 4]>, Vec<u32>) {
+    /// Vertices (window coordinates) and triangle indices.
+    fn mesh(&self) -> (Vec<[f32; 2]>, Vec<u32>) {
         let (nx, ny) = (self.xs.len(), self.ys.len());
         let mut vertices = Vec::new();
         for j in 0..ny {
             for i in 0..nx {
-                let [x, y] = self.point(i, j);
-                vertices.push([x / w as f32 * 2.0 - 1.0, 1.0 - y / h as f32 * 2.0, 0.0, 1.0]);
+                vertices.push(self.point(i, j));
             }
         }
         let mut indices = Vec::new();
@@ -1563,11 +1562,21 @@ impl Grid {
     }
 }
 
-/// Draw `grid` additively (1/255 a fragment) and check every sample inside
-/// the rectangle is hit once and every one outside never.
-fn check_watertight(grid: &Grid, samples: u32) -> Result<(), TestCaseError> {
+/// Draw the triangles `indices` of `window` (points in window
+/// coordinates of a 24x16 target) additively, 1/255 a fragment, and check
+/// that every sample inside `rect` (`[x0, y0, x1, y1]`, the union of the
+/// triangles) is hit once and every one outside never.
+fn check_watertight(
+    rect: [f32; 4],
+    window: &[[f32; 2]],
+    indices: &[u32],
+    samples: u32,
+) -> Result<(), TestCaseError> {
     let (w, h) = (24, 16);
-    let (vertices, indices) = grid.mesh(w, h);
+    let vertices: Vec<[f32; 4]> = window
+        .iter()
+        .map(|[x, y]| [x / w as f32 * 2.0 - 1.0, 1.0 - y / h as f32 * 2.0, 0.0, 1.0])
+        .collect();
     let src = solid("vec4(1.0 / 255.0)");
     let mut d = Draw::new(&src, vec![positions(&vertices)], indices.len() as u32);
     d.index = Some((
@@ -1586,8 +1595,7 @@ fn check_watertight(grid: &Grid, samples: u32) -> Result<(), TestCaseError> {
     });
     let mut fb = Fb::color(TextureFormat::Rgba8Unorm, w, h, samples);
     d.run(&mut fb);
-    let (x0, x1) = (grid.xs[0], *grid.xs.last().unwrap());
-    let (y0, y1) = (grid.ys[0], *grid.ys.last().unwrap());
+    let [x0, y0, x1, y1] = rect;
     let locations: Vec<[f32; 2]> = if samples == 1 {
         vec![[0.5, 0.5]]
     } else {
@@ -1624,6 +1632,72 @@ fn check_watertight(grid: &Grid, samples: u32) -> Result<(), TestCaseError> {
     Ok(())
 }
 
+impl Grid {
+    fn check(&self, samples: u32) -> Result<(), TestCaseError> {
+        let rect = [
+            self.xs[0],
+            self.ys[0],
+            *self.xs.last().unwrap(),
+            *self.ys.last().unwrap(),
+        ];
+        let (window, indices) = self.mesh();
+        check_watertight(rect, &window, &indices, samples)
+    }
+}
+
+/// A fan around an interior point of a rectangle, through the corners and
+/// extra points on each side: its union is the rectangle.
+#[derive(Debug, Clone)]
+struct Fan {
+    rect: [f32; 4],
+    /// Extra points per side (fractions along the side).
+    sides: [Vec<f32>; 4],
+    /// The centre, as fractions of the rectangle.
+    centre: [f32; 2],
+}
+
+fn fan_strategy() -> impl Strategy<Value = Fan> {
+    let side = || proptest::collection::vec(0.01f32..0.99, 0..4);
+    (
+        (0.0f32..6.0, 0.0f32..4.0, 18.0f32..24.0, 12.0f32..16.0),
+        [side(), side(), side(), side()],
+        (0.05f32..0.95, 0.05f32..0.95),
+    )
+        .prop_map(|((x0, y0, x1, y1), mut sides, (cx, cy))| {
+            for s in &mut sides {
+                s.sort_by(|a, b| a.partial_cmp(b).unwrap());
+                s.dedup();
+            }
+            Fan {
+                rect: [x0, y0, x1, y1],
+                sides,
+                centre: [cx, cy],
+            }
+        })
+}
+
+impl Fan {
+    fn check(&self, samples: u32) -> Result<(), TestCaseError> {
+        let [x0, y0, x1, y1] = self.rect;
+        let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+        // Clockwise in window coordinates from the top-left corner.
+        let corners = [[x0, y0], [x1, y0], [x1, y1], [x0, y1]];
+        let mut window = vec![[lerp(x0, x1, self.centre[0]), lerp(y0, y1, self.centre[1])]];
+        for (k, side) in self.sides.iter().enumerate() {
+            let (a, b) = (corners[k], corners[(k + 1) % 4]);
+            window.push(a);
+            for &t in side {
+                window.push([lerp(a[0], b[0], t), lerp(a[1], b[1], t)]);
+            }
+        }
+        let rim = window.len() as u32 - 1;
+        let indices: Vec<u32> = (0..rim)
+            .flat_map(|i| [0, 1 + i, 1 + (i + 1) % rim])
+            .collect();
+        check_watertight(self.rect, &window, &indices, samples)
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: 48,
@@ -1634,12 +1708,22 @@ proptest! {
     })]
 
     #[test]
-    fn meshes_sharing_edges_cover_every_pixel_once(grid in grid_strategy()) {
-        check_watertight(&grid, 1)?;
+    fn grid_meshes_cover_every_pixel_once(grid in grid_strategy()) {
+        grid.check(1)?;
     }
 
     #[test]
-    fn meshes_sharing_edges_cover_every_sample_once_with_4x_msaa(grid in grid_strategy()) {
-        check_watertight(&grid, 4)?;
+    fn grid_meshes_cover_every_sample_once_with_4x_msaa(grid in grid_strategy()) {
+        grid.check(4)?;
+    }
+
+    #[test]
+    fn fans_cover_every_pixel_once(fan in fan_strategy()) {
+        fan.check(1)?;
+    }
+
+    #[test]
+    fn fans_cover_every_sample_once_with_4x_msaa(fan in fan_strategy()) {
+        fan.check(4)?;
     }
 }

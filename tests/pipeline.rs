@@ -1198,6 +1198,22 @@ fn only_the_stages_the_draw_calls_for_run() {
         .depth(TextureFormat::Depth32Float, CompareFunction::Less, true)
         .run(&mut fb);
     assert!(r.stages.depth && !r.stages.stencil && !r.stages.blending);
+    assert!(r.stages.early_tests);
+    // An `always` test without writes does nothing: no depth work.
+    let mut fb = Fb::rgba8(4, 4).with_depth(TextureFormat::Depth24PlusStencil8, 1.0, 0);
+    let r = quad_draw(&solid("vec4(1.0)"), 0.0)
+        .depth(
+            TextureFormat::Depth24PlusStencil8,
+            CompareFunction::Always,
+            false,
+        )
+        .run(&mut fb);
+    assert!(!r.stages.depth && !r.stages.stencil && !r.stages.early_tests);
+    assert_eq!(fb.depth_at(0, 0), 1.0);
+    // A stencil state that can change values runs the stencil stage.
+    let replace = stencil_face(CompareFunction::Always, StencilOperation::Replace);
+    let r = stencil_draw(&solid("vec4(1.0)"), replace, replace, (0xff, 0xff)).run(&mut fb);
+    assert!(r.stages.stencil && !r.stages.depth);
     // A depth-only pipeline has no fragment stage.
     let mut d = quad_draw(VS, 0.3).depth(TextureFormat::Depth32Float, CompareFunction::Less, true);
     d.fs = None;

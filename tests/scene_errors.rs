@@ -266,8 +266,7 @@ fn sampling_a_target_in_the_pass_that_renders_into_it() {
 }
 ";
     let scene = scene_with("", "bind = { \"0:0\" = \"color\" }");
-    let (err, file) = error_of("feedback", &scene, shader);
-    assert!(err.starts_with(&file), "{err}");
+    let err = error_at("feedback", &scene, shader, line_of(&scene, "bind ="));
     assert!(
         err.contains("color") && err.contains("rendering into it"),
         "{err}"

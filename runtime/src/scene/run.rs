@@ -381,9 +381,17 @@ impl Scene {
                         let own = pass.color.iter().any(|c| c.target.get_ref() == t)
                             || pass.depth.as_ref().is_some_and(|d| d.target.get_ref() == t);
                         if own {
-                            return Err(place.whole(format!(
-                                "pass {p} samples target `{t}` while rendering into it"
-                            )));
+                            let message =
+                                format!("pass {p} samples target `{t}` while rendering into it");
+                            let bound = pass
+                                .draws
+                                .iter()
+                                .flat_map(|d| d.bind.values())
+                                .find(|v| v.get_ref() == t);
+                            return Err(match bound {
+                                Some(v) => place.at(v, message),
+                                None => place.whole(message),
+                            });
                         }
                     }
                 }

@@ -383,6 +383,35 @@ fn culling_front_back_and_none_with_both_windings() {
     }
 }
 
+#[test]
+fn viewport_and_scissor_limit_the_drawn_pixels() {
+    // The viewport maps the quad onto x in [2, 6), y in [1, 3); the scissor
+    // keeps x in [4, 8).
+    let mut d = quad_draw(&solid("vec4(1.0)"), 0.0);
+    d.pass.viewport = Some(wgsim_runtime::raster::viewport::Viewport {
+        x: 2.0,
+        y: 1.0,
+        width: 4.0,
+        height: 2.0,
+        min_depth: 0.0,
+        max_depth: 1.0,
+    });
+    let mut fb = Fb::rgba8(8, 4);
+    d.run(&mut fb);
+    let want: Vec<(u32, u32)> = (1..3).flat_map(|y| (2..6).map(move |x| (x, y))).collect();
+    assert_eq!(lit_set(&fb), want);
+    d.pass.scissor = Some(wgsim_runtime::raster::Rect {
+        x: 4,
+        y: 0,
+        width: 4,
+        height: 4,
+    });
+    let mut fb = Fb::rgba8(8, 4);
+    d.run(&mut fb);
+    let want: Vec<(u32, u32)> = (1..3).flat_map(|y| (4..6).map(move |x| (x, y))).collect();
+    assert_eq!(lit_set(&fb), want);
+}
+
 // ---------------------------------------------------------------------------
 // Topologies, index buffers, instances
 // ---------------------------------------------------------------------------

@@ -105,6 +105,12 @@ fn check_golden(name: &str, actual: &image::RgbaImage) -> Result<(), String> {
     let golden = image::open(&golden_path)
         .map_err(|e| format!("{name}: cannot read {}: {e}", golden_path.display()))?
         .to_rgba8();
+    compare(name, &golden, actual)
+}
+
+/// Compare `actual` with `golden` under the tolerance; on a mismatch write
+/// `actual` to the diffs directory and describe the difference.
+fn compare(name: &str, golden: &image::RgbaImage, actual: &image::RgbaImage) -> Result<(), String> {
     let save_actual = || {
         std::fs::create_dir_all(diffs_dir()).unwrap();
         let p = diffs_dir().join(format!("{name}.png"));
@@ -136,6 +142,31 @@ fn check_golden(name: &str, actual: &image::RgbaImage) -> Result<(), String> {
         ));
     }
     Ok(())
+}
+
+#[test]
+fn the_tolerance_admits_rare_one_step_differences_only() {
+    let golden = image::RgbaImage::from_pixel(100, 100, image::Rgba([100, 150, 200, 255]));
+    let bump = |n: usize, by: u8| {
+        let mut img = golden.clone();
+        for (i, p) in img.pixels_mut().take(n).enumerate() {
+            p.0[i % 3] += by;
+        }
+        img
+    };
+    assert!(compare("tolerance-same", &golden, &golden).is_ok());
+    // 0.1% of 10000 pixels is 10.
+    assert!(compare("tolerance-ten", &golden, &bump(10, 1)).is_ok());
+    let err = compare("tolerance-eleven", &golden, &bump(11, 1)).unwrap_err();
+    assert!(
+        err.contains("11 of 10000 pixels differ, by up to 1"),
+        "{err}"
+    );
+    let err = compare("tolerance-two", &golden, &bump(1, 2)).unwrap_err();
+    assert!(err.contains("by up to 2"), "{err}");
+    assert!(diffs_dir().join("tolerance-two.png").exists());
+    let small = image::RgbaImage::new(10, 10);
+    assert!(compare("tolerance-size", &golden, &small).is_err());
 }
 
 #[test]

@@ -521,6 +521,48 @@ fn base_vertex_offsets_every_index() {
 }
 
 #[test]
+fn strip_triangles_keep_one_winding() {
+    // Both triangles of the quad strip face front (odd triangles swap two
+    // vertices), so culling removes both or neither.
+    for (cull, culled, lit_pixels) in [(Face::Back, 0, 16), (Face::Front, 2, 0)] {
+        let mut d = quad_draw(&solid("vec4(1.0)"), 0.0);
+        d.primitive.cull_mode = Some(cull);
+        let mut fb = Fb::rgba8(4, 4);
+        let report = d.run(&mut fb);
+        assert_eq!(report.culled, culled, "{cull:?}");
+        assert_eq!(lit(&fb), lit_pixels, "{cull:?}");
+    }
+}
+
+#[test]
+fn vertex_and_instance_indices_include_the_base_vertex() {
+    // Each vertex carries vertex_index + 100 * instance_index to the
+    // fragment shader (flat, from the provoking vertex).
+    let src = "
+struct Out { @builtin(position) p: vec4<f32>, @location(0) @interpolate(flat) id: u32 }
+@vertex fn vs(@location(0) p: vec4<f32>, @builtin(vertex_index) v: u32,
+              @builtin(instance_index) i: u32) -> Out {
+    return Out(p, v + 100u * i);
+}
+@fragment fn fs(in: Out) -> @location(0) vec4<f32> { return vec4(f32(in.id) / 255.0); }
+";
+    let data: Vec<u8> = [0u16, 1, 2, 2, 1, 3]
+        .iter()
+        .flat_map(|i| i.to_le_bytes())
+        .collect();
+    let mut d = Draw::new(src, vec![positions(&column_vertices())], 6);
+    d.index = Some((IndexFormat::Uint16, data, 2));
+    d.instances = 1..2;
+    let mut fb = Fb::rgba8(4, 1);
+    d.run(&mut fb);
+    // Base vertex 2 draws column 1; the provoking vertices are indices
+    // 0 + 2 (the first triangle) and 2 + 2 (the second).
+    let v = fb.px(1, 0)[0];
+    assert!(v == 102 || v == 104, "{v}");
+    assert_eq!(lit_set(&fb), vec![(1, 0)]);
+}
+
+#[test]
 fn instances_read_instance_step_buffers() {
     // One column quad, moved per instance by an instance-rate offset and
     // coloured by a per-instance value.
@@ -765,6 +807,36 @@ fn stencil_operations_with_masks() {
     let report = d.run(&mut fb);
     assert_eq!(fb.px(0, 0)[0], 0);
     assert_eq!(report.stencil_rejected, 4);
+}
+
+#[test]
+fn stencil_depth_fail_and_fail_ops() {
+    use StencilOperation::*;
+    // A quad at 0.5 behind depth 0.25: depth fails, so `depth_fail` applies.
+    let face = StencilFaceState {
+        compare: CompareFunction::Always,
+        fail_op: Zero,
+        depth_fail_op: IncrementClamp,
+        pass_op: Invert,
+    };
+    let mut d = stencil_draw(&solid("vec4(1.0)"), face, face, (0xff, 0xff));
+    d.depth_stencil.as_mut().unwrap().depth_compare = Some(CompareFunction::Less);
+    let mut fb = Fb::rgba8(2, 2).with_depth(TextureFormat::Depth24PlusStencil8, 0.25, 4);
+    let report = d.run(&mut fb);
+    assert_eq!(fb.stencil(0, 0), 5);
+    assert_eq!(report.depth_rejected, 4);
+    assert_eq!(fb.px(0, 0)[0], 0);
+    // A failing stencil test applies `fail` and skips the depth test.
+    let face = StencilFaceState {
+        compare: CompareFunction::Never,
+        ..face
+    };
+    let mut d = stencil_draw(&solid("vec4(1.0)"), face, face, (0xff, 0xff));
+    d.depth_stencil.as_mut().unwrap().depth_compare = Some(CompareFunction::Less);
+    let mut fb = Fb::rgba8(2, 2).with_depth(TextureFormat::Depth24PlusStencil8, 0.25, 4);
+    let report = d.run(&mut fb);
+    assert_eq!(fb.stencil(0, 0), 0);
+    assert_eq!((report.stencil_rejected, report.depth_rejected), (4, 0));
 }
 
 #[test]

@@ -507,6 +507,33 @@ fn triangle_strips_restart_at_the_strip_index_with_u16_and_u32() {
 }
 
 #[test]
+fn line_strips_restart_too() {
+    // Two strips: row 1 and row 3 of an 8x4 target; without the restart a
+    // diagonal would join them.
+    let (w, h) = (8, 4);
+    let pts = [
+        ndc(0.5, 1.5, w, h),
+        ndc(7.5, 1.5, w, h),
+        ndc(0.5, 3.5, w, h),
+        ndc(7.5, 3.5, w, h),
+    ];
+    let data: Vec<u8> = [0u32, 1, u32::MAX, 2, 3]
+        .iter()
+        .flat_map(|i| i.to_le_bytes())
+        .collect();
+    let mut d = Draw::new(&solid("vec4(1.0)"), vec![positions(&pts)], 5)
+        .topology(PrimitiveTopology::LineStrip);
+    d.primitive.strip_index_format = Some(IndexFormat::Uint32);
+    d.index = Some((IndexFormat::Uint32, data, 0));
+    let mut fb = Fb::rgba8(w, h);
+    let report = d.run(&mut fb);
+    assert_eq!(report.primitives, 2);
+    let set = lit_set(&fb);
+    assert!(set.iter().all(|&(_, y)| y == 1 || y == 3), "{set:?}");
+    assert!(set.contains(&(0, 1)) && set.contains(&(6, 3)), "{set:?}");
+}
+
+#[test]
 fn base_vertex_offsets_every_index() {
     // Indices of column 0, shifted to column 3 by base vertex 6.
     let data: Vec<u8> = [0u16, 1, 2, 2, 1, 3]
@@ -689,6 +716,26 @@ fn every_depth_compare_function() {
             assert_eq!(green == 255, want, "{compare:?} at {z}");
             assert_eq!(depth, if want { z } else { 0.5 }, "{compare:?} at {z}");
         }
+    }
+}
+
+#[test]
+fn the_viewport_depth_range_maps_depth() {
+    // z = 0.5 with depth range [0.25, 0.75] lands at 0.5; z = 0 at 0.25.
+    for (z, want) in [(0.5f32, 0.5f32), (0.0, 0.25), (1.0, 0.75)] {
+        let mut d = quad_draw(&solid("vec4(1.0)"), z).depth(
+            TextureFormat::Depth32Float,
+            CompareFunction::Always,
+            true,
+        );
+        d.pass.viewport = Some(wgsim_runtime::raster::viewport::Viewport {
+            min_depth: 0.25,
+            max_depth: 0.75,
+            ..wgsim_runtime::raster::viewport::Viewport::covering(2, 2)
+        });
+        let mut fb = Fb::rgba8(2, 2).with_depth(TextureFormat::Depth32Float, 1.0, 0);
+        d.run(&mut fb);
+        assert_eq!(fb.depth_at(0, 0), want, "z = {z}");
     }
 }
 
@@ -982,6 +1029,50 @@ fn every_blend_factor_and_operation() {
             );
         }
     }
+}
+
+#[test]
+fn srgb_targets_blend_in_linear_space() {
+    // dst linear 0.2, src 0.8 with alpha 0.5: linear 0.5, stored sRGB-encoded.
+    let mut d = quad_draw(&solid("vec4(0.8, 0.8, 0.8, 0.5)"), 0.0);
+    d.blend = Some(BlendState::ALPHA_BLENDING);
+    let mut fb = Fb::color(TextureFormat::Rgba8UnormSrgb, 2, 2, 1);
+    fb.colors[0].clear([0.2, 0.2, 0.2, 1.0]);
+    d.run(&mut fb);
+    // The stored dst is the sRGB byte of 0.2 (124), decoded again.
+    let dst = srgb_to_linear(124.0 / 255.0);
+    let linear = 0.8 * 0.5 + dst * 0.5;
+    let want = (linear_to_srgb(linear) * 255.0).round() as u8;
+    let got = fb.px(0, 0)[0];
+    assert!(got.abs_diff(want) <= 1, "{got} vs {want}");
+    assert!((186..=190).contains(&got), "{got}");
+}
+
+/// The sRGB transfer functions (IEC 61966-2-1).
+fn srgb_to_linear(c: f64) -> f64 {
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
+}
+
+fn linear_to_srgb(c: f64) -> f64 {
+    if c <= 0.0031308 {
+        c * 12.92
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
+}
+
+#[test]
+fn integer_targets_store_the_shader_s_integers() {
+    let src = format!(
+        "{VS}\n@fragment fn fs() -> @location(0) vec4<u32> {{ return vec4(7u, 200u, 300u, 65535u); }}"
+    );
+    let mut fb = Fb::color(TextureFormat::Rgba16Uint, 2, 2, 1);
+    quad_draw(&src, 0.0).run(&mut fb);
+    assert_eq!(fb.value(0, 1, 1), [7.0, 200.0, 300.0, 65535.0]);
 }
 
 #[test]

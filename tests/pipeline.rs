@@ -412,6 +412,46 @@ fn viewport_and_scissor_limit_the_drawn_pixels() {
     assert_eq!(lit_set(&fb), want);
 }
 
+#[test]
+fn front_facing_follows_the_winding_and_front_face() {
+    let src = format!(
+        "{VS}\n@fragment fn fs(@builtin(front_facing) f: bool) -> @location(0) vec4<f32> {{ return vec4(select(0.5, 1.0, f)); }}"
+    );
+    let ccw = [
+        [-1.0, -1.0, 0.0, 1.0],
+        [0.0, -1.0, 0.0, 1.0],
+        [-1.0, 1.0, 0.0, 1.0],
+    ];
+    let cw = [
+        [0.0, -1.0, 0.0, 1.0],
+        [0.0, 1.0, 0.0, 1.0],
+        [1.0, -1.0, 0.0, 1.0],
+    ];
+    let both: Vec<[f32; 4]> = ccw.iter().chain(&cw).copied().collect();
+    for (front, left, right) in [(FrontFace::Ccw, 255, 128), (FrontFace::Cw, 128, 255)] {
+        let mut d = Draw::new(&src, vec![positions(&both)], 6);
+        d.primitive.front_face = front;
+        let mut fb = Fb::rgba8(8, 8);
+        d.run(&mut fb);
+        assert_eq!((fb.px(0, 7)[0], fb.px(7, 7)[0]), (left, right), "{front:?}");
+    }
+}
+
+#[test]
+fn frag_depth_replaces_the_interpolated_depth_and_disables_early_tests() {
+    let src = format!(
+        "{VS}
+struct Out {{ @location(0) c: vec4<f32>, @builtin(frag_depth) z: f32 }}
+@fragment fn fs() -> Out {{ return Out(vec4(1.0), 0.125); }}"
+    );
+    let mut fb = Fb::rgba8(2, 2).with_depth(TextureFormat::Depth32Float, 1.0, 0);
+    let r = quad_draw(&src, 0.9)
+        .depth(TextureFormat::Depth32Float, CompareFunction::Less, true)
+        .run(&mut fb);
+    assert!(r.stages.depth && !r.stages.early_tests);
+    assert_eq!(fb.depth_at(1, 1), 0.125);
+}
+
 // ---------------------------------------------------------------------------
 // Topologies, index buffers, instances
 // ---------------------------------------------------------------------------

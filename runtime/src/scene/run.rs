@@ -471,9 +471,17 @@ impl Scene {
                         let own = pass.color.iter().any(|c| c.target.get_ref() == t)
                             || pass.depth.as_ref().is_some_and(|d| d.target.get_ref() == t);
                         if own {
-                            return Err(place.whole(format!(
-                                "pass {p} samples target `{t}` while rendering into it"
-                            )));
+                            let message =
+                                format!("pass {p} samples target `{t}` while rendering into it");
+                            let bound = pass
+                                .draws
+                                .iter()
+                                .flat_map(|d| d.bind.values())
+                                .find(|v| v.get_ref() == t);
+                            return Err(match bound {
+                                Some(v) => place.at(v, message),
+                                None => place.whole(message),
+                            });
                         }
                     }
                 }
@@ -805,6 +813,10 @@ impl Scene {
             },
             targets,
         };
+        // The vertex inputs must match the mesh's layout (reported here, at
+        // the draw, rather than when the pass runs).
+        crate::render::input_assembly::VertexInput::new(&vertex, &pipeline_state.vertex_buffers)
+            .map_err(|e| place.at(draw.mesh.as_ref().unwrap_or(&draw.shader), e.to_string()))?;
         let _ = (p, d);
         // The mesh's vertex formats must suit the shader's inputs.
         crate::render::input_assembly::VertexInput::new(&vertex, &pipeline_state.vertex_buffers)

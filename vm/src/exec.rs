@@ -1301,7 +1301,7 @@ impl<const W: usize> Lanes<W> {
             return;
         }
         // Exact in every precision: run the usual code, flushing around it.
-        let saved = std::mem::replace(&mut self.state.math, MathMode::default());
+        let saved = std::mem::take(&mut self.state.math);
         if mode.flush_denormals {
             let input = self.regs[a.idx()];
             self.regs[a.idx()] = input.map(|b| precision::flush(f32::from_bits(b)).to_bits());

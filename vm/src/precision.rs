@@ -255,7 +255,7 @@ pub fn fast_log2(x: f32) -> f32 {
 /// `1/sqrt(x)`: the classic bit-level estimate and one Newton step
 /// (relative error below 1.8e-3; WGSL allows 2 ULP).
 pub fn fast_inverse_sqrt(x: f32) -> f32 {
-    if !(x > 0.0) || x.is_infinite() {
+    if x.is_nan() || x <= 0.0 || x.is_infinite() {
         return math::inverse_sqrt(x);
     }
     let y = f32::from_bits(0x5f37_59df - (x.to_bits() >> 1));

@@ -78,6 +78,7 @@ fn render_scene(name: &str, render: RenderOptions) -> SceneOutput {
     let options = SceneOptions {
         size: Some(reduced_size(&path)),
         render,
+        ..SceneOptions::default()
     };
     let scene = Scene::load(&path, &options).unwrap_or_else(|e| panic!("{name}: {e}"));
     scene
@@ -194,6 +195,7 @@ fn expected_goldens() -> BTreeSet<String> {
         let options = SceneOptions {
             size: Some(reduced_size(&path)),
             render: RenderOptions::default(),
+            ..SceneOptions::default()
         };
         let loaded = Scene::load(&path, &options).unwrap_or_else(|e| panic!("{e}"));
         for target in &loaded.outputs {

@@ -813,12 +813,9 @@ impl Scene {
             },
             targets,
         };
-        // The vertex inputs must match the mesh's layout (reported here, at
-        // the draw, rather than when the pass runs).
-        crate::render::input_assembly::VertexInput::new(&vertex, &pipeline_state.vertex_buffers)
-            .map_err(|e| place.at(draw.mesh.as_ref().unwrap_or(&draw.shader), e.to_string()))?;
         let _ = (p, d);
-        // The mesh's vertex formats must suit the shader's inputs.
+        // The mesh's vertex formats must suit the shader's inputs (reported
+        // here, at the draw, rather than when the pass runs).
         crate::render::input_assembly::VertexInput::new(&vertex, &pipeline_state.vertex_buffers)
             .map_err(|e| match &draw.mesh {
                 Some(m) => place.at(m, format!("mesh `{}` cannot feed `{vs}`: {e}", m.get_ref())),

@@ -760,6 +760,35 @@ fn every_depth_compare_function() {
 }
 
 #[test]
+fn depth_bias_moves_the_stored_depth() {
+    // Vulkan "Depth Bias" for depth32float: r = 2^(e - 23) with e the
+    // exponent of the polygon's largest depth (0.5: e = -1), so a constant
+    // bias of 1000 adds 1000 * 2^-24; a flat quad has no slope term.
+    for (constant, clamp, want) in [
+        (0, 0.0, 0.5f32),
+        (1000, 0.0, 0.5 + 1000.0 / 16_777_216.0),
+        (1000, 1e-5, 0.5 + 1e-5),
+        (-1000, 0.0, 0.5 - 1000.0 / 16_777_216.0),
+    ] {
+        let mut d = quad_draw(&solid("vec4(1.0)"), 0.5).depth(
+            TextureFormat::Depth32Float,
+            CompareFunction::Always,
+            true,
+        );
+        if let Some(ds) = d.depth_stencil.as_mut() {
+            ds.bias = DepthBiasState {
+                constant,
+                slope_scale: 0.0,
+                clamp,
+            };
+        }
+        let mut fb = Fb::rgba8(2, 2).with_depth(TextureFormat::Depth32Float, 1.0, 0);
+        d.run(&mut fb);
+        assert_eq!(fb.depth_at(0, 0), want, "constant {constant}, clamp {clamp}");
+    }
+}
+
+#[test]
 fn the_viewport_depth_range_maps_depth() {
     // z = 0.5 with depth range [0.25, 0.75] lands at 0.5; z = 0 at 0.25.
     for (z, want) in [(0.5f32, 0.5f32), (0.0, 0.25), (1.0, 0.75)] {

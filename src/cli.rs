@@ -16,6 +16,7 @@ use wgsim_runtime::scene::run::FilterSetting;
 use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
 use wgsim_vm::bytecode::{MemoryKind, Op, Program, Stage};
 use wgsim_vm::exec::WIDTHS;
+use wgsim_vm::precision::{MathMode, Precision};
 
 // Output that stops quietly when the reader goes away (`wgsim ... | head`)
 // instead of panicking on a broken pipe.
@@ -99,6 +100,13 @@ struct ComputeArgs {
     /// Print one JSON object with every buffer's words and the statistics.
     #[arg(long)]
     json: bool,
+    /// Math precision of float built-ins: exact (f64, rounded once), spec
+    /// (WGSL's accuracy table; the default) or fast (cheaper, beyond it).
+    #[arg(long, default_value = "spec")]
+    precision: String,
+    /// Flush subnormal inputs and results of float built-ins to zero.
+    #[arg(long)]
+    flush_denormals: bool,
 }
 
 #[derive(Args)]
@@ -156,6 +164,12 @@ struct RenderArgs {
     /// bilinear, trilinear, aniso2 ... aniso16.
     #[arg(long, value_name = "FILTER")]
     filter: Option<String>,
+    /// Accuracy knob: math precision of float built-ins (exact, spec, fast).
+    #[arg(long)]
+    precision: Option<String>,
+    /// Accuracy knob: flush subnormal inputs and results of float built-ins.
+    #[arg(long)]
+    flush_denormals: bool,
 }
 
 #[derive(Args)]
@@ -184,6 +198,8 @@ pub fn run() -> Result<ExitCode, String> {
             samples: None,
             interpolation: None,
             filter: None,
+            precision: None,
+            flush_denormals: false,
         });
     };
     match command {
@@ -329,6 +345,13 @@ fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         budget: args.budget.unwrap_or(ComputeOptions::default().budget),
         profile: args.stats,
         threads: args.threads,
+        math: MathMode {
+            precision: args
+                .precision
+                .parse::<Precision>()
+                .map_err(|e| format!("--precision {}: {e}", args.precision))?,
+            flush_denormals: args.flush_denormals,
+        },
     };
     let report = dispatch(&program, &mut buffers, groups, &options).map_err(|e| e.to_string())?;
 
@@ -641,6 +664,17 @@ fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
     if let Some(bits) = subpixel_bits {
         render_options.subpixel_bits = bits;
     }
+    let precision = match &args.precision {
+        Some(p) => Some(
+            p.parse::<Precision>()
+                .map_err(|e| format!("--precision {p}: {e}"))?,
+        ),
+        None => None,
+    };
+    render_options.math = MathMode {
+        precision: precision.unwrap_or_default(),
+        flush_denormals: args.flush_denormals,
+    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -791,6 +825,8 @@ fn render_scene(
             Some(_) => Some(false),
             None => None,
         },
+        precision: args.precision.as_deref().and_then(|p| p.parse().ok()),
+        flush_denormals: args.flush_denormals.then_some(true),
     };
     let started = std::time::Instant::now();
     let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;

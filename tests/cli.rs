@@ -244,3 +244,60 @@ fn disasm_prints_source_lines_beside_instructions() {
     assert!(out.contains("break_if r"), "{out}");
     assert!(out.contains("end_loop"), "{out}");
 }
+
+#[test]
+fn precision_modes_change_float_builtins_and_bad_ones_are_errors() {
+    let shader = scratch(
+        "sines.wgsl",
+        "@group(0) @binding(0) var<storage, read_write> out: array<f32>;\n\
+         @compute @workgroup_size(64)\n\
+         fn main(@builtin(global_invocation_id) id: vec3<u32>) {\n\
+             out[id.x] = sin(f32(id.x) * 0.05) + exp2(f32(id.x) * 0.1);\n\
+         }\n",
+    );
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "compute",
+            shader.to_str().unwrap(),
+            "--dispatch",
+            "1",
+            "--buffer",
+            "0:0:256",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = wgsim(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+        v["buffers"][0]["u32"].clone()
+    };
+    let spec = run(&[]);
+    assert_eq!(spec, run(&["--precision", "spec"]));
+    let fast = run(&["--precision", "fast"]);
+    let exact = run(&["--precision", "exact"]);
+    assert_ne!(spec, fast);
+    assert_ne!(fast, exact);
+    // Every mode is close to the true value; fast the least.
+    let words = |v: &serde_json::Value| -> Vec<f32> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|w| f32::from_bits(w.as_u64().unwrap() as u32))
+            .collect()
+    };
+    for (i, (f, e)) in words(&fast).iter().zip(words(&exact)).enumerate() {
+        assert!((f - e).abs() <= 0.01 * e.abs().max(1.0), "{i}: {f} vs {e}");
+    }
+    let o = wgsim(&[
+        "compute",
+        shader.to_str().unwrap(),
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:256",
+        "--precision",
+        "sloppy",
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--precision sloppy"), "{}", stderr(&o));
+}

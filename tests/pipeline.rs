@@ -784,7 +784,11 @@ fn depth_bias_moves_the_stored_depth() {
         }
         let mut fb = Fb::rgba8(2, 2).with_depth(TextureFormat::Depth32Float, 1.0, 0);
         d.run(&mut fb);
-        assert_eq!(fb.depth_at(0, 0), want, "constant {constant}, clamp {clamp}");
+        assert_eq!(
+            fb.depth_at(0, 0),
+            want,
+            "constant {constant}, clamp {clamp}"
+        );
     }
 }
 

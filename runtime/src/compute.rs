@@ -77,6 +77,8 @@ pub struct ComputeOptions {
     /// to one address, or atomics whose returned values depend on order)
     /// may give different results from run to run.
     pub threads: usize,
+    /// How float built-ins are computed (`--precision`, `--flush-denormals`).
+    pub math: wgsim_vm::precision::MathMode,
 }
 
 impl Default for ComputeOptions {
@@ -86,6 +88,7 @@ impl Default for ComputeOptions {
             budget: DEFAULT_BUDGET,
             profile: false,
             threads: 1,
+            math: wgsim_vm::precision::MathMode::default(),
         }
     }
 }
@@ -278,7 +281,12 @@ impl Job<'_> {
         let [sx, sy, sz] = program.workgroup_size;
         let wg_invocations = (sx * sy * sz) as usize;
         let mut warps: Vec<Warp> = (0..wg_invocations.div_ceil(w))
-            .map(|_| Warp::new(program, w))
+            .map(|_| {
+                Warp::new(program, w).map(|mut warp| {
+                    warp.set_math_mode(self.options.math);
+                    warp
+                })
+            })
             .collect::<Result<_, _>>()
             .map_err(|e| (range.start, RuntimeError::from_trap(program, e, None)))?;
         let shared: Vec<AtomicU32> = (0..self.shared_words).map(|_| AtomicU32::new(0)).collect();

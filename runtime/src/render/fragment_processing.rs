@@ -160,6 +160,8 @@ pub struct FragmentProgram<'a> {
     pub discards: bool,
     /// The shader runs once per covered sample.
     pub per_sample: bool,
+    /// How float built-ins are computed.
+    pub math: wgsim_vm::precision::MathMode,
 }
 
 impl<'a> FragmentProgram<'a> {
@@ -256,7 +258,14 @@ impl<'a> FragmentProgram<'a> {
             helpers,
             discards: program.code.iter().any(|op| matches!(op, Op::Kill { .. })),
             per_sample,
+            math: wgsim_vm::precision::MathMode::default(),
         })
+    }
+
+    /// The same stage computing float built-ins in `math`.
+    pub fn with_math(mut self, math: wgsim_vm::precision::MathMode) -> Self {
+        self.math = math;
+        self
     }
 
     /// Whether depth and stencil tests may run before shading.
@@ -355,8 +364,9 @@ struct TileShader<'a> {
 
 impl<'a> TileShader<'a> {
     fn new(program: &'a FragmentProgram<'a>) -> Result<TileShader<'a>, RuntimeError> {
-        let warp = Warp::new(program.program, program.width)
+        let mut warp = Warp::new(program.program, program.width)
             .map_err(|e| RuntimeError::from_trap(program.program, e, None))?;
+        warp.set_math_mode(program.math);
         Ok(TileShader {
             program,
             warp,

@@ -171,6 +171,8 @@ pub struct RenderOptions {
     /// Interpolate perspective varyings linearly in screen space (affine
     /// texture mapping), a deliberate approximation for accuracy studies.
     pub affine: bool,
+    /// How float built-ins are computed in both shader stages.
+    pub math: wgsim_vm::precision::MathMode,
 }
 
 impl Default for RenderOptions {
@@ -182,6 +184,7 @@ impl Default for RenderOptions {
             parallel: true,
             heat: false,
             affine: false,
+            math: wgsim_vm::precision::MathMode::default(),
         }
     }
 }
@@ -456,6 +459,7 @@ pub fn draw(
     let t = Instant::now();
     let vertex_slices = vertex_memory.slices();
     let stage = vertex_processing::VertexStage {
+        math: options.math,
         program: vertex,
         input: &input,
         buffers: call.vertex_buffers,
@@ -527,15 +531,18 @@ pub fn draw(
         .map(|t| t.as_ref().is_some_and(|t| !t.write_mask.is_empty()))
         .collect();
     let fragment_program = match fragment {
-        Some(f) => Some(FragmentProgram::new(
-            f,
-            &layout,
-            &writes,
-            &fragment_slices,
-            call.fragment_textures,
-            exec,
-            options.warp_size,
-        )?),
+        Some(f) => Some(
+            FragmentProgram::new(
+                f,
+                &layout,
+                &writes,
+                &fragment_slices,
+                call.fragment_textures,
+                exec,
+                options.warp_size,
+            )?
+            .with_math(options.math),
+        ),
         None => None,
     };
     let has_depth = framebuffer.depth_stencil.is_some();

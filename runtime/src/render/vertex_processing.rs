@@ -54,6 +54,7 @@ pub struct VertexStage<'a> {
     pub textures: &'a dyn TextureUnit,
     pub exec: ExecOptions,
     pub width: usize,
+    pub math: wgsim_vm::precision::MathMode,
 }
 
 /// Check that the vertex program's inputs and outputs are ones the
@@ -112,6 +113,7 @@ pub fn shade(
     let width = stage.width;
     let trap = |e| RuntimeError::from_trap(program, e, None);
     let mut warp = Warp::new(program, width).map_err(trap)?;
+    warp.set_math_mode(stage.math);
     let builtin = |b| slot(&program.inputs, IoBinding::BuiltIn(b)).map(|s| s.first);
     let (vertex_index, instance_index) = (
         builtin(BuiltIn::VertexIndex),

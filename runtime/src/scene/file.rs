@@ -68,6 +68,11 @@ pub struct SceneFile {
     /// `"perspective"` (default) or `"affine"` interpolation of
     /// perspective varyings.
     pub interpolation: Option<InterpolationSetting>,
+    /// Math precision of float built-ins: `"exact"`, `"spec"` (default),
+    /// `"fast"`.
+    pub precision: Option<String>,
+    /// Flush subnormal inputs and results of float built-ins to zero.
+    pub flush_denormals: Option<bool>,
     /// Filtering of every non-comparison sampler: `"nearest"`,
     /// `"bilinear"`, `"trilinear"` or `{ anisotropic = N }`.
     pub filter: Option<super::run::FilterSetting>,

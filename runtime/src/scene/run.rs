@@ -48,6 +48,10 @@ pub struct SceneOptions {
     pub subpixel_bits: Option<crate::raster::SubpixelBits>,
     /// Affine interpolation (`--interpolation`), overriding the scene.
     pub affine: Option<bool>,
+    /// Math precision (`--precision`), overriding the scene.
+    pub precision: Option<wgsim_vm::precision::Precision>,
+    /// Flushing denormals (`--flush-denormals`), overriding the scene.
+    pub flush_denormals: Option<bool>,
 }
 
 /// A texture filtering setting for accuracy studies.
@@ -304,6 +308,10 @@ impl Scene {
             )));
         }
         let aspect = size[0] as f32 / size[1] as f32;
+        if let Some(p) = &desc.precision {
+            p.parse::<wgsim_vm::precision::Precision>()
+                .map_err(|e| place.whole(format!("precision: {e}")))?;
+        }
         if let Some(bits) = desc.subpixel_bits {
             if crate::raster::SubpixelBits::new(bits).is_none() {
                 return Err(place.whole(format!("subpixel-bits = {bits}: from 4 to 16")));
@@ -1059,6 +1067,16 @@ impl Scene {
             .map(|i| i == file::InterpolationSetting::Affine))
         {
             render_options.affine = affine;
+        }
+        if let Some(p) =
+            options
+                .precision
+                .or(self.desc.precision.as_deref().and_then(|p| p.parse().ok()))
+        {
+            render_options.math.precision = p;
+        }
+        if let Some(f) = options.flush_denormals.or(self.desc.flush_denormals) {
+            render_options.math.flush_denormals = f;
         }
         render::draw(&pipeline, &call, &state, &mut fb, &render_options).map_err(|e| {
             RuntimeError::Render {

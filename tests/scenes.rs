@@ -318,3 +318,102 @@ fn cli_renders_a_scene_with_stats() {
     let image = image::open(&png).unwrap();
     assert_eq!((image.width(), image.height()), (64, 64));
 }
+
+#[test]
+fn heat_maps_show_overdraw_simd_and_cost() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("scenes-heat");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    for kind in ["overdraw", "simd", "cost"] {
+        let heat = dir.join(format!("{kind}.png"));
+        let o = Command::new(env!("CARGO_BIN_EXE_wgsim"))
+            .args(["render", "shaders/scenes/transparency.toml", "-o"])
+            .arg(dir.join("t.png"))
+            .args(["--size", "64x64", "--heatmap", kind])
+            .arg(&heat)
+            .current_dir(root())
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success(),
+            "{stdout}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(stdout.contains("heat map, maximum"), "{stdout}");
+        let image = image::open(&heat).unwrap().to_rgba8();
+        assert_eq!(image.dimensions(), (64, 64));
+        // The sky is never shaded (black); the floor is.
+        assert_eq!(image.get_pixel(1, 1).0, [0, 0, 0, 255], "{kind}");
+        assert_ne!(image.get_pixel(32, 60).0, [0, 0, 0, 255], "{kind}");
+        if kind == "overdraw" {
+            // Panes over the floor are shaded more than the bare floor.
+            let max = image.pixels().map(|p| p.0[0] as u32 + p.0[1] as u32).max();
+            assert!(
+                max > Some(image.get_pixel(2, 62).0[0] as u32 + image.get_pixel(2, 62).0[1] as u32)
+            );
+        }
+    }
+    let o = Command::new(env!("CARGO_BIN_EXE_wgsim"))
+        .args(["render", "shaders/scenes/cube.toml", "-o"])
+        .arg(dir.join("c.png"))
+        .args(["--heatmap", "heat", "x.png"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown heat map `heat`"));
+}
+
+#[test]
+fn an_obj_mesh_draws_through_a_scene() {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("scenes-obj");
+    std::fs::create_dir_all(&dir).unwrap();
+    // A square of two triangles facing +z, without normals.
+    std::fs::write(
+        dir.join("square.obj"),
+        "v -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nf 1/1 2/2 3/3\nf 1/1 3/3 4/4\n",
+    )
+    .unwrap();
+    std::fs::write(
+        dir.join("flat.wgsl"),
+        "@vertex fn vs(@location(0) p: vec3<f32>) -> @builtin(position) vec4<f32> {\n\
+             return vec4<f32>(p * 0.5, 1.0);\n}\n\
+         @fragment fn fs() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }\n",
+    )
+    .unwrap();
+    let text = r#"
+size = [8, 8]
+
+[meshes.square]
+kind = "obj"
+file = "square.obj"
+
+[targets.color]
+format = "rgba8unorm"
+
+[[pass]]
+color = [{ target = "color", clear = [0, 0, 0, 1] }]
+
+[[pass.draw]]
+shader = "flat.wgsl"
+mesh = "square"
+cull = "back"
+"#;
+    let scene = Scene::from_text("obj.toml", text, &dir, &SceneOptions::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let out = scene.render(&SceneOptions::default()).unwrap();
+    let TargetImage::Color(c) = &out.targets["color"] else {
+        panic!()
+    };
+    // The square covers the middle 4x4 pixels, front-facing.
+    let lit: Vec<(u32, u32)> = (0..64)
+        .map(|i| (i % 8, i / 8))
+        .filter(|&(x, y)| c.texel(x, y, 0).unwrap()[0] == 255)
+        .collect();
+    let want: Vec<(u32, u32)> = (0..64)
+        .map(|i| (i % 8, i / 8))
+        .filter(|&(x, y)| (2..6).contains(&x) && (2..6).contains(&y))
+        .collect();
+    assert_eq!(lit, want);
+}

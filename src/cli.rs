@@ -52,6 +52,8 @@ enum Command {
     Disasm(DisasmArgs),
     /// Draw a shader's @vertex and @fragment entry points into a PNG.
     Render(RenderArgs),
+    /// Measure performance (`bench render`: effect costs and shipped scenes).
+    Bench(crate::bench::BenchArgs),
 }
 
 #[derive(Args)]
@@ -175,6 +177,7 @@ pub fn run() -> Result<ExitCode, String> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Render(args) => render_cmd(args),
+        Command::Bench(args) => crate::bench::run(args),
     }
 }
 

@@ -55,6 +55,8 @@ enum Command {
     Disasm(DisasmArgs),
     /// Draw a shader's @vertex and @fragment entry points into a PNG.
     Render(RenderArgs),
+    /// Measure performance (`bench render`: effect costs and shipped scenes).
+    Bench(crate::bench::BenchArgs),
 }
 
 #[derive(Args)]
@@ -213,6 +215,7 @@ pub fn run() -> Result<ExitCode, String> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Render(args) => render_cmd(args),
+        Command::Bench(args) => crate::bench::run(args),
     }
 }
 

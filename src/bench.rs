@@ -337,6 +337,7 @@ pub fn measure(
         let load_options = SceneOptions {
             size: Some(size),
             render: RenderOptions::default(),
+            ..SceneOptions::default()
         };
         let scenes: Vec<Scene> = entries
             .iter()
@@ -353,6 +354,7 @@ pub fn measure(
                     parallel: n > 1,
                     ..RenderOptions::default()
                 },
+                ..SceneOptions::default()
             };
             let render = |scene: &Scene| -> Result<SceneOutput, String> {
                 pool.install(|| scene.render(&options))

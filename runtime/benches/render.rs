@@ -34,6 +34,7 @@ fn options(size: [u32; 2]) -> SceneOptions {
             parallel: false,
             ..RenderOptions::default()
         },
+        ..SceneOptions::default()
     }
 }
 

@@ -753,6 +753,7 @@ mod tests {
                 parallel: false,
                 ..RenderOptions::default()
             },
+            ..SceneOptions::default()
         };
         for (name, stages) in expected {
             let scene = Scene::load(&synthetic(name).path, &options).unwrap();

@@ -10,6 +10,9 @@
 //! first pipeline of each shader pays lavapipe's shader compilation, and
 //! Mesa's on-disk shader cache is left on so that later runs are faster.
 
+pub mod compare;
+pub mod render;
+
 use std::sync::OnceLock;
 use wgsim_runtime::compute::le_words as words;
 
@@ -306,6 +309,36 @@ impl Lavapipe {
             }
         }
         Ok(out)
+    }
+}
+
+/// The process's lavapipe device for a test, or `None` (after saying so
+/// loudly on stderr, once) when there is none. With
+/// `WGSIM_REQUIRE_LAVAPIPE=1` a missing adapter panics instead, so that a
+/// CI machine that should have lavapipe cannot skip silently.
+pub fn lavapipe_or_skip() -> Option<&'static Lavapipe> {
+    match Lavapipe::get() {
+        Ok(l) => Some(l),
+        Err(e) => {
+            if std::env::var("WGSIM_REQUIRE_LAVAPIPE").is_ok_and(|v| v == "1") {
+                panic!("WGSIM_REQUIRE_LAVAPIPE=1 but there is no lavapipe adapter: {e}");
+            }
+            // Written to the real stderr, not through `eprintln!`, which the
+            // test harness captures (and hides) for passing tests; once.
+            static SAID: std::sync::Once = std::sync::Once::new();
+            SAID.call_once(|| {
+                use std::io::Write;
+                let bar = "=".repeat(70);
+                let _ = writeln!(
+                    std::io::stderr(),
+                    "\n{bar}\nSKIPPED: no lavapipe adapter ({e})\n\
+                     The wgsim-conformance tests did not run. Install \
+                     `mesa-vulkan-drivers libvulkan1`,\nor set \
+                     WGSIM_REQUIRE_LAVAPIPE=1 to make this a failure.\n{bar}"
+                );
+            });
+            None
+        }
     }
 }
 

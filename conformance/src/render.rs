@@ -1,0 +1,601 @@
+//! The reference side of render conformance: a loaded wgsim [`Scene`] drawn
+//! with wgpu on the shared lavapipe device, every target read back.
+//!
+//! The scene is fully resolved by wgsim's loader (meshes, texture levels,
+//! samplers, buffer bytes, pipeline state as wgpu-types structs), so this
+//! module only translates it into wgpu objects, one to one:
+//!
+//! - buffers keep their bytes (every usage a scene can bind them with);
+//! - textures upload every mip level from [`Texture::level_bytes`]; a cube
+//!   map is a 6-layer 2D texture viewed as a cube where the shader declares
+//!   `texture_cube`;
+//! - render targets are textures with `RENDER_ATTACHMENT | TEXTURE_BINDING`
+//!   (and `COPY_SRC` where the format allows it); multisampled targets
+//!   resolve into their pass's resolve target;
+//! - pipelines use wgpu's automatic layouts (`layout: None`), the WGSL
+//!   source, entry points and overrides of each draw;
+//! - passes run in order with the scene's load ops: clear where the scene
+//!   gives a clear value, load otherwise.
+//!
+//! Read back: every single-sampled colour target (texel bytes in the
+//! format's layout), and `depth32float` targets (`f32` values).
+//! `depth24plus` (and `depth24plus-stencil8`, `stencil8`) targets are **not**
+//! read back: WebGPU forbids copying a `depth24plus` depth aspect, and the
+//! format's bits are the implementation's choice (wgsim stores 24-bit unorm,
+//! lavapipe may store 32-bit float), so only their effect on the colour
+//! targets is compared. Multisampled targets cannot be copied either;
+//! their resolve targets are read instead.
+//!
+//! [`Texture::level_bytes`]: wgsim_runtime::texture::Texture::level_bytes
+
+use crate::Lavapipe;
+use std::collections::BTreeMap;
+use wgpu::util::DeviceExt;
+use wgsim_runtime::scene::run::{DrawPlan, Resource};
+use wgsim_runtime::scene::Scene;
+use wgsim_vm::texture::{ImageClass, ImageDim, TextureSlot};
+
+/// One target read back from the device.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReferenceImage {
+    pub format: wgpu::TextureFormat,
+    pub width: u32,
+    pub height: u32,
+    /// Texels row by row from the top, in the format's byte layout without
+    /// row padding (`depth32float`: little-endian `f32` per pixel).
+    pub bytes: Vec<u8>,
+}
+
+/// Why a target is not read back (`None`: it is).
+pub fn unreadable_reason(format: wgpu::TextureFormat, samples: u32) -> Option<&'static str> {
+    use wgpu::TextureFormat as F;
+    if samples > 1 {
+        return Some("multisampled textures cannot be copied (its resolve target is compared)");
+    }
+    match format {
+        F::Depth24Plus | F::Depth24PlusStencil8 => Some(
+            "depth24plus cannot be copied in WebGPU and its bits are the implementation's choice",
+        ),
+        F::Stencil8 | F::Depth32FloatStencil8 => {
+            Some("stencil aspects are not compared (only their effect on colour targets)")
+        }
+        _ => None,
+    }
+}
+
+/// Draw `scene` with wgpu on lavapipe and read back every target that can
+/// be read (see the module documentation), by name.
+pub fn render_scene(scene: &Scene) -> Result<BTreeMap<String, ReferenceImage>, String> {
+    let lp = Lavapipe::get()?;
+    let scope = lp.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let result = Renderer::new(lp, scene).and_then(|r| r.run());
+    if let Some(e) = pollster::block_on(scope.pop()) {
+        return Err(format!("wgpu validation error: {e}"));
+    }
+    result
+}
+
+/// The device objects of one scene.
+struct Renderer<'a> {
+    lp: &'a Lavapipe,
+    scene: &'a Scene,
+    buffers: BTreeMap<String, wgpu::Buffer>,
+    vertex_buffers: BTreeMap<String, (wgpu::Buffer, Option<wgpu::Buffer>)>,
+    textures: BTreeMap<String, wgpu::Texture>,
+    targets: BTreeMap<String, wgpu::Texture>,
+    samplers: BTreeMap<String, wgpu::Sampler>,
+    modules: BTreeMap<std::path::PathBuf, wgpu::ShaderModule>,
+}
+
+impl<'a> Renderer<'a> {
+    /// Create every resource of the scene.
+    fn new(lp: &'a Lavapipe, scene: &'a Scene) -> Result<Self, String> {
+        let device = &lp.device;
+        let mut r = Renderer {
+            lp,
+            scene,
+            buffers: BTreeMap::new(),
+            vertex_buffers: BTreeMap::new(),
+            textures: BTreeMap::new(),
+            targets: BTreeMap::new(),
+            samplers: BTreeMap::new(),
+            modules: BTreeMap::new(),
+        };
+        for (name, b) in &scene.buffers {
+            let mut bytes = b.bytes();
+            bytes.resize(bytes.len().max(4).next_multiple_of(4), 0);
+            let buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(name),
+                contents: &bytes,
+                usage: wgpu::BufferUsages::UNIFORM
+                    | wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::COPY_DST,
+            });
+            r.buffers.insert(name.clone(), buffer);
+        }
+        for (name, m) in &scene.meshes {
+            let padded = |b: &[u8]| {
+                let mut v = b.to_vec();
+                v.resize(v.len().max(4).next_multiple_of(4), 0);
+                v
+            };
+            let vertices = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(name),
+                contents: &padded(&m.vertices),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+            let indices = (m.index_count > 0).then(|| {
+                device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                    label: Some(name),
+                    contents: &padded(&m.indices),
+                    usage: wgpu::BufferUsages::INDEX,
+                })
+            });
+            r.vertex_buffers.insert(name.clone(), (vertices, indices));
+        }
+        for (name, t) in &scene.textures {
+            r.textures.insert(name.clone(), r.upload_texture(name, t)?);
+        }
+        for (name, info) in &scene.targets {
+            let mut usage =
+                wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
+            if unreadable_reason(info.format, info.samples).is_none() {
+                usage |= wgpu::TextureUsages::COPY_SRC;
+            }
+            let texture = device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(name),
+                size: wgpu::Extent3d {
+                    width: info.size[0],
+                    height: info.size[1],
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: info.samples,
+                dimension: wgpu::TextureDimension::D2,
+                format: info.format,
+                usage,
+                view_formats: &[],
+            });
+            r.targets.insert(name.clone(), texture);
+        }
+        for (name, s) in &scene.samplers {
+            let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+                label: Some(name),
+                address_mode_u: s.address_mode_u,
+                address_mode_v: s.address_mode_v,
+                address_mode_w: s.address_mode_w,
+                mag_filter: s.mag_filter,
+                min_filter: s.min_filter,
+                mipmap_filter: s.mipmap_filter,
+                lod_min_clamp: s.lod_min_clamp,
+                lod_max_clamp: s.lod_max_clamp,
+                compare: s.compare,
+                anisotropy_clamp: s.max_anisotropy,
+                border_color: None,
+            });
+            r.samplers.insert(name.clone(), sampler);
+        }
+        for plan in scene.passes.iter().flatten() {
+            if !r.modules.contains_key(&plan.shader_path) {
+                let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(&plan.label),
+                    source: wgpu::ShaderSource::Wgsl(plan.shader_source.as_str().into()),
+                });
+                r.modules.insert(plan.shader_path.clone(), module);
+            }
+        }
+        Ok(r)
+    }
+
+    /// A texture with every mip level (and layer) uploaded.
+    fn upload_texture(
+        &self,
+        name: &str,
+        t: &wgsim_runtime::texture::Texture,
+    ) -> Result<wgpu::Texture, String> {
+        let format = t.format();
+        let texel = format
+            .block_copy_size(None)
+            .ok_or_else(|| format!("texture `{name}`: {format:?} has no single copy size"))?;
+        let texture = self.lp.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(name),
+            size: t.size(),
+            mip_level_count: t.mip_level_count(),
+            sample_count: t.sample_count(),
+            dimension: t.dimension(),
+            format,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        for level in 0..t.mip_level_count() {
+            let [w, h, d] = t.level_extent(level);
+            self.lp.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: level,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                &t.level_bytes(level),
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(w * texel),
+                    rows_per_image: Some(h),
+                },
+                wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: d,
+                },
+            );
+        }
+        Ok(texture)
+    }
+
+    /// The view a texture slot of a shader sees.
+    fn texture_view(&self, res: &Resource, slot: &TextureSlot) -> Result<wgpu::TextureView, String> {
+        let texture = match res {
+            Resource::Texture(t) => &self.textures[t],
+            Resource::Target(t) => &self.targets[t],
+            other => return Err(format!("{} is bound to {other:?}", slot.name)),
+        };
+        let dimension = match (slot.dim, slot.arrayed) {
+            (ImageDim::D1, _) => wgpu::TextureViewDimension::D1,
+            (ImageDim::D2, false) => wgpu::TextureViewDimension::D2,
+            (ImageDim::D2, true) => wgpu::TextureViewDimension::D2Array,
+            (ImageDim::D3, _) => wgpu::TextureViewDimension::D3,
+            (ImageDim::Cube, false) => wgpu::TextureViewDimension::Cube,
+            (ImageDim::Cube, true) => wgpu::TextureViewDimension::CubeArray,
+        };
+        let aspect = match slot.class {
+            ImageClass::Depth { .. } => wgpu::TextureAspect::DepthOnly,
+            _ if texture.format().is_depth_stencil_format() => wgpu::TextureAspect::DepthOnly,
+            _ => wgpu::TextureAspect::All,
+        };
+        Ok(texture.create_view(&wgpu::TextureViewDescriptor {
+            dimension: Some(dimension),
+            aspect,
+            ..Default::default()
+        }))
+    }
+
+    /// The render pipeline of one draw (automatic layout).
+    fn pipeline(&self, plan: &DrawPlan) -> wgpu::RenderPipeline {
+        let module = &self.modules[&plan.shader_path];
+        let state = &plan.pipeline_state;
+        let constants: Vec<(&str, f64)> = plan
+            .overrides
+            .iter()
+            .map(|(k, v)| (k.as_str(), *v))
+            .collect();
+        let vertex_buffers: Vec<Option<wgpu::VertexBufferLayout>> = state
+            .vertex_buffers
+            .iter()
+            .map(|l| {
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: l.array_stride,
+                    step_mode: l.step_mode,
+                    attributes: &l.attributes,
+                })
+            })
+            .collect();
+        let options = || wgpu::PipelineCompilationOptions {
+            constants: &constants,
+            zero_initialize_workgroup_memory: true,
+        };
+        let fragment = plan
+            .fragment_entry
+            .as_deref()
+            .map(|entry| wgpu::FragmentState {
+                module,
+                entry_point: Some(entry),
+                compilation_options: options(),
+                targets: &state.targets,
+            });
+        let depth_stencil = state.depth_stencil.clone().map(|mut d| {
+            // wgsim's "no depth test": always pass, and write when asked.
+            if d.depth_compare.is_none() {
+                d.depth_compare = Some(wgpu::CompareFunction::Always);
+            }
+            d
+        });
+        self.lp
+            .device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some(&plan.label),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module,
+                    entry_point: Some(&plan.vertex_entry),
+                    compilation_options: options(),
+                    buffers: &vertex_buffers,
+                },
+                primitive: state.primitive,
+                depth_stencil,
+                multisample: state.multisample,
+                fragment,
+                multiview_mask: None,
+                cache: None,
+            })
+    }
+
+    /// The bind groups of one draw, by group index: only the bindings its
+    /// programs use (an automatic layout holds only those).
+    fn bind_groups(
+        &self,
+        plan: &DrawPlan,
+        pipeline: &wgpu::RenderPipeline,
+    ) -> Result<Vec<(u32, wgpu::BindGroup)>, String> {
+        enum Used<'s> {
+            Buffer,
+            Texture(&'s TextureSlot),
+            Sampler,
+        }
+        let mut used: BTreeMap<(u32, u32), Used> = BTreeMap::new();
+        for program in std::iter::once(&plan.vertex).chain(plan.fragment.as_ref()) {
+            for slot in &program.memories {
+                if let Some(key) = slot.binding {
+                    used.insert(key, Used::Buffer);
+                }
+            }
+            for slot in &program.textures {
+                used.insert(slot.binding, Used::Texture(slot));
+            }
+            for slot in &program.samplers {
+                used.insert(slot.binding, Used::Sampler);
+            }
+        }
+        let mut views = BTreeMap::new();
+        for (key, u) in &used {
+            if let Used::Texture(slot) = u {
+                let res = plan
+                    .bindings
+                    .get(key)
+                    .ok_or_else(|| format!("{}: {} is not bound", plan.label, slot.name))?;
+                views.insert(*key, self.texture_view(res, slot)?);
+            }
+        }
+        let groups: std::collections::BTreeSet<u32> = used.keys().map(|k| k.0).collect();
+        let mut out = Vec::new();
+        for g in groups {
+            let mut entries = Vec::new();
+            for (key, u) in used.range((g, 0)..=(g, u32::MAX)) {
+                let res = plan.bindings.get(key).ok_or_else(|| {
+                    format!(
+                        "{}: @group({}) @binding({}) is not bound",
+                        plan.label, key.0, key.1
+                    )
+                })?;
+                let resource = match (u, res) {
+                    (Used::Buffer, Resource::Buffer(b)) => self.buffers[b].as_entire_binding(),
+                    (Used::Texture(_), _) => wgpu::BindingResource::TextureView(&views[key]),
+                    (Used::Sampler, Resource::Sampler(s)) => {
+                        wgpu::BindingResource::Sampler(&self.samplers[s])
+                    }
+                    (_, other) => {
+                        return Err(format!(
+                            "{}: @group({}) @binding({}) is bound to {other:?}",
+                            plan.label, key.0, key.1
+                        ))
+                    }
+                };
+                entries.push(wgpu::BindGroupEntry {
+                    binding: key.1,
+                    resource,
+                });
+            }
+            let layout = pipeline.get_bind_group_layout(g);
+            let group = self
+                .lp
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some(&plan.label),
+                    layout: &layout,
+                    entries: &entries,
+                });
+            out.push((g, group));
+        }
+        Ok(out)
+    }
+
+    /// Encode every pass, submit, and read the targets back.
+    fn run(self) -> Result<BTreeMap<String, ReferenceImage>, String> {
+        let device = &self.lp.device;
+        let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        for (pass, plans) in self.scene.desc.passes.iter().zip(&self.scene.passes) {
+            let mut prepared = Vec::new();
+            for plan in plans {
+                let pipeline = self.pipeline(plan);
+                let groups = self.bind_groups(plan, &pipeline)?;
+                prepared.push((plan, pipeline, groups));
+            }
+            let views: Vec<(wgpu::TextureView, Option<wgpu::TextureView>)> = pass
+                .color
+                .iter()
+                .map(|c| {
+                    let view = self.targets[c.target.get_ref()].create_view(&Default::default());
+                    let resolve = c
+                        .resolve
+                        .as_ref()
+                        .map(|r| self.targets[r.get_ref()].create_view(&Default::default()));
+                    (view, resolve)
+                })
+                .collect();
+            let color_attachments: Vec<Option<wgpu::RenderPassColorAttachment>> = pass
+                .color
+                .iter()
+                .zip(&views)
+                .map(|(c, (view, resolve))| {
+                    Some(wgpu::RenderPassColorAttachment {
+                        view,
+                        depth_slice: None,
+                        resolve_target: resolve.as_ref(),
+                        ops: wgpu::Operations {
+                            load: match c.clear {
+                                Some([r, g, b, a]) => {
+                                    wgpu::LoadOp::Clear(wgpu::Color { r, g, b, a })
+                                }
+                                None => wgpu::LoadOp::Load,
+                            },
+                            store: wgpu::StoreOp::Store,
+                        },
+                    })
+                })
+                .collect();
+            let depth_view = pass
+                .depth
+                .as_ref()
+                .map(|d| self.targets[d.target.get_ref()].create_view(&Default::default()));
+            let depth_stencil_attachment = pass.depth.as_ref().zip(depth_view.as_ref()).map(
+                |(d, view)| {
+                    let format = self.scene.targets[d.target.get_ref()].format;
+                    let cleared = d.clear.is_some() || d.stencil_clear.is_some();
+                    wgpu::RenderPassDepthStencilAttachment {
+                        view,
+                        depth_ops: format.has_depth_aspect().then_some(wgpu::Operations {
+                            load: match d.clear {
+                                Some(z) => wgpu::LoadOp::Clear(z),
+                                None => wgpu::LoadOp::Load,
+                            },
+                            store: wgpu::StoreOp::Store,
+                        }),
+                        stencil_ops: format.has_stencil_aspect().then_some(wgpu::Operations {
+                            load: if cleared {
+                                wgpu::LoadOp::Clear(d.stencil_clear.unwrap_or(0))
+                            } else {
+                                wgpu::LoadOp::Load
+                            },
+                            store: wgpu::StoreOp::Store,
+                        }),
+                    }
+                },
+            );
+            let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: pass.name.as_deref(),
+                color_attachments: &color_attachments,
+                depth_stencil_attachment,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            if let Some(v) = pass.viewport {
+                rp.set_viewport(v.x, v.y, v.width, v.height, v.min_depth, v.max_depth);
+            }
+            if let Some([x, y, w, h]) = pass.scissor {
+                rp.set_scissor_rect(x, y, w, h);
+            }
+            for (plan, pipeline, groups) in &prepared {
+                rp.set_pipeline(pipeline);
+                for (g, group) in groups {
+                    rp.set_bind_group(*g, group, &[]);
+                }
+                let [r, g, b, a] = plan.blend_constant;
+                rp.set_blend_constant(wgpu::Color { r, g, b, a });
+                rp.set_stencil_reference(plan.stencil_reference);
+                let indexed = match &plan.mesh {
+                    Some(m) => {
+                        let (vb, ib) = &self.vertex_buffers[m];
+                        rp.set_vertex_buffer(0, vb.slice(..));
+                        if let Some(ib) = ib {
+                            rp.set_index_buffer(ib.slice(..), wgpu::IndexFormat::Uint32);
+                        }
+                        ib.is_some()
+                    }
+                    None => false,
+                };
+                if indexed {
+                    rp.draw_indexed(plan.vertices.clone(), 0, 0..plan.instances);
+                } else {
+                    rp.draw(plan.vertices.clone(), 0..plan.instances);
+                }
+            }
+        }
+        self.read_back(encoder)
+    }
+
+    /// Copy every readable target into a buffer, submit, and unpad.
+    fn read_back(
+        &self,
+        mut encoder: wgpu::CommandEncoder,
+    ) -> Result<BTreeMap<String, ReferenceImage>, String> {
+        let device = &self.lp.device;
+        let mut staged = Vec::new();
+        for (name, info) in &self.scene.targets {
+            if unreadable_reason(info.format, info.samples).is_some() {
+                continue;
+            }
+            let texel = info
+                .format
+                .block_copy_size(Some(wgpu::TextureAspect::All))
+                .ok_or_else(|| format!("target `{name}`: {:?} cannot be copied", info.format))?;
+            let [w, h] = info.size;
+            let row = w * texel;
+            let padded = row.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(name),
+                size: padded as u64 * h as u64,
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &self.targets[name],
+                    mip_level: 0,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(padded),
+                        rows_per_image: Some(h),
+                    },
+                },
+                wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: 1,
+                },
+            );
+            staged.push((name.clone(), *info, row, padded, buffer));
+        }
+        self.lp.queue.submit([encoder.finish()]);
+        let (tx, rx) = std::sync::mpsc::channel();
+        for (i, (.., buffer)) in staged.iter().enumerate() {
+            let tx = tx.clone();
+            buffer.map_async(wgpu::MapMode::Read, .., move |r| {
+                let _ = tx.send((i, r));
+            });
+        }
+        drop(tx);
+        device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| format!("lavapipe: poll failed: {e}"))?;
+        for (i, r) in rx.iter() {
+            r.map_err(|e| format!("mapping the readback of `{}`: {e}", staged[i].0))?;
+        }
+        let mut out = BTreeMap::new();
+        for (name, info, row, padded, buffer) in staged {
+            let view = buffer
+                .get_mapped_range(..)
+                .map_err(|e| format!("reading `{name}`: {e:?}"))?;
+            let mut bytes = Vec::with_capacity(row as usize * info.size[1] as usize);
+            for r in view.chunks(padded as usize) {
+                bytes.extend_from_slice(&r[..row as usize]);
+            }
+            drop(view);
+            buffer.unmap();
+            out.insert(
+                name,
+                ReferenceImage {
+                    format: info.format,
+                    width: info.size[0],
+                    height: info.size[1],
+                    bytes,
+                },
+            );
+        }
+        Ok(out)
+    }
+}

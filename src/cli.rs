@@ -1,4 +1,4 @@
-//! Subcommands: `compute`, `disasm`, `render`.
+//! Subcommands: `compute`, `conform`, `disasm`, `render`.
 
 use clap::{Args, Parser, Subcommand};
 use std::collections::HashMap;
@@ -31,6 +31,10 @@ macro_rules! print {
     }};
 }
 
+// After the macros, so that `conform` prints through them too.
+#[path = "conform.rs"]
+mod conform;
+
 /// wgsim: a WGSL compiler and SIMT virtual GPU on the CPU.
 #[derive(Parser)]
 #[command(name = "wgsim", version, about)]
@@ -48,6 +52,8 @@ const DEFAULT_SCENE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/shaders/scenes
 enum Command {
     /// Run a compute shader and print its storage buffers.
     Compute(ComputeArgs),
+    /// Draw scenes with wgsim and with wgpu on lavapipe, and compare the targets.
+    Conform(conform::ConformArgs),
     /// Print the bytecode of an entry point beside its WGSL source.
     Disasm(DisasmArgs),
     /// Draw a shader's @vertex and @fragment entry points into a PNG.
@@ -175,6 +181,7 @@ pub fn run() -> Result<ExitCode, String> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Render(args) => render_cmd(args),
+        Command::Conform(args) => conform::conform_cmd(args),
     }
 }
 

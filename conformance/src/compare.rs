@@ -210,9 +210,9 @@ fn compare_decoded(
     let pixels = width as usize * height as usize;
     let mut max_diff = vec![0.0f64; n];
     let mut over = vec![false; pixels];
-    for p in 0..pixels {
-        for c in 0..n {
-            let (x, y) = (a.values[p * n + c], b.values[p * n + c]);
+    let pairs = a.values.chunks_exact(n).zip(b.values.chunks_exact(n));
+    for (over, (pa, pb)) in over.iter_mut().zip(pairs) {
+        for (c, (&x, &y)) in pa.iter().zip(pb).enumerate() {
             // NaN against NaN is equal; NaN against a number is infinitely far.
             let d = match (x.is_nan(), y.is_nan()) {
                 (true, true) => 0.0,
@@ -222,7 +222,7 @@ fn compare_decoded(
             };
             max_diff[c] = max_diff[c].max(d);
             if d > tolerance.max_channel as f64 {
-                over[p] = true;
+                *over = true;
             }
         }
     }

@@ -233,7 +233,11 @@ impl<'a> Renderer<'a> {
     }
 
     /// The view a texture slot of a shader sees.
-    fn texture_view(&self, res: &Resource, slot: &TextureSlot) -> Result<wgpu::TextureView, String> {
+    fn texture_view(
+        &self,
+        res: &Resource,
+        slot: &TextureSlot,
+    ) -> Result<wgpu::TextureView, String> {
         let texture = match res {
             Resource::Texture(t) => &self.textures[t],
             Resource::Target(t) => &self.targets[t],
@@ -446,30 +450,32 @@ impl<'a> Renderer<'a> {
                 .depth
                 .as_ref()
                 .map(|d| self.targets[d.target.get_ref()].create_view(&Default::default()));
-            let depth_stencil_attachment = pass.depth.as_ref().zip(depth_view.as_ref()).map(
-                |(d, view)| {
-                    let format = self.scene.targets[d.target.get_ref()].format;
-                    let cleared = d.clear.is_some() || d.stencil_clear.is_some();
-                    wgpu::RenderPassDepthStencilAttachment {
-                        view,
-                        depth_ops: format.has_depth_aspect().then_some(wgpu::Operations {
-                            load: match d.clear {
-                                Some(z) => wgpu::LoadOp::Clear(z),
-                                None => wgpu::LoadOp::Load,
-                            },
-                            store: wgpu::StoreOp::Store,
-                        }),
-                        stencil_ops: format.has_stencil_aspect().then_some(wgpu::Operations {
-                            load: if cleared {
-                                wgpu::LoadOp::Clear(d.stencil_clear.unwrap_or(0))
-                            } else {
-                                wgpu::LoadOp::Load
-                            },
-                            store: wgpu::StoreOp::Store,
-                        }),
-                    }
-                },
-            );
+            let depth_stencil_attachment =
+                pass.depth
+                    .as_ref()
+                    .zip(depth_view.as_ref())
+                    .map(|(d, view)| {
+                        let format = self.scene.targets[d.target.get_ref()].format;
+                        let cleared = d.clear.is_some() || d.stencil_clear.is_some();
+                        wgpu::RenderPassDepthStencilAttachment {
+                            view,
+                            depth_ops: format.has_depth_aspect().then_some(wgpu::Operations {
+                                load: match d.clear {
+                                    Some(z) => wgpu::LoadOp::Clear(z),
+                                    None => wgpu::LoadOp::Load,
+                                },
+                                store: wgpu::StoreOp::Store,
+                            }),
+                            stencil_ops: format.has_stencil_aspect().then_some(wgpu::Operations {
+                                load: if cleared {
+                                    wgpu::LoadOp::Clear(d.stencil_clear.unwrap_or(0))
+                                } else {
+                                    wgpu::LoadOp::Load
+                                },
+                                store: wgpu::StoreOp::Store,
+                            }),
+                        }
+                    });
             let mut rp = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
                 label: pass.name.as_deref(),
                 color_attachments: &color_attachments,

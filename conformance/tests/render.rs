@@ -62,7 +62,50 @@ const fn e(
     }
 }
 
-const EXPECTED: &[Expected] = &[];
+const BLEND: &str = "llvmpipe blends unorm8 targets in 8-bit fixed point (src * factor rounded per step); wgsim blends in f32 and rounds once, as Vulkan allows";
+const ROUNDING: &str = "1 LSB where a shaded value lands within rounding of a half step: float operations (transcendentals, FMA contraction by LLVM) differ by a few ULP";
+const FILTER: &str = "texture filtering: implicit LOD (llvmpipe computes derivatives and log2 with approximations) and trilinear blending weights in fixed point";
+
+const EXPECTED: &[Expected] = &[
+    e("blend.toml", "color", 2.0, tol(2.0, 0.0, BLEND)),
+    e("dissolve.toml", "color", 216.0, tol(2.0, 0.08, FILTER)),
+    e("envmap.toml", "color", 23.0, tol(2.0, 0.00025, FILTER)),
+    e("normal_map.toml", "color", 5.0, tol(2.0, 0.016, FILTER)),
+    e("outline.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("pbr.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e(
+        "post.toml",
+        "hdr",
+        0.00390625,
+        tol(0.00390625, 0.0, ROUNDING),
+    ),
+    e(
+        "post.toml",
+        "bloom_h",
+        0.0078125,
+        tol(0.0078125, 0.0, ROUNDING),
+    ),
+    e(
+        "post.toml",
+        "bloom",
+        0.01171875,
+        tol(0.01171875, 0.0, ROUNDING),
+    ),
+    e("post.toml", "edges", 4.0, tol(2.0, 0.0016, ROUNDING)),
+    e("post.toml", "final", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("rim.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("shading.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("shadow.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e(
+        "shadow.toml",
+        "shadow",
+        1.8775463104248047e-6,
+        tol(2e-6, 0.0, ROUNDING),
+    ),
+    e("stencil.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("textured.toml", "color", 62.0, tol(2.0, 0.24, FILTER)),
+    e("transparency.toml", "color", 1.0, tol(1.0, 0.0, BLEND)),
+];
 
 fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes")
@@ -180,6 +223,12 @@ fn focused_cases_match_lavapipe() {
     for path in tomls(&cases_dir()) {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let results = run_scene(&path, None);
+        // Coverage: the alpha channel of every focused case is exact.
+        for (target, _, c) in &results {
+            if c.channels == 4 && c.max_diff[3] != 0.0 {
+                failures.push(format!("{name} {target}: alpha (coverage) differs"));
+            }
+        }
         failures.extend(check(&name, &results));
     }
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));

@@ -1,0 +1,255 @@
+//! `wgsim conform`: draw scenes with wgsim and with wgpu on lavapipe and
+//! compare every readable target (built with the default `conform`
+//! feature; without it the subcommand says how to enable it).
+
+use clap::Args;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Arguments of `wgsim conform`.
+#[derive(Args)]
+pub struct ConformArgs {
+    /// A scene (.toml), a bare render shader (.wgsl: one @vertex and one
+    /// @fragment entry point, no bindings), or a directory (every *.toml in
+    /// it, sorted).
+    input: PathBuf,
+    /// Largest per-channel difference not counted: LSB for unorm formats,
+    /// absolute for float and depth formats.
+    #[arg(long, default_value_t = 1.0)]
+    tolerance: f32,
+    /// Fraction of pixels that may be over the tolerance (0 to 1).
+    #[arg(long, default_value_t = 0.0)]
+    max_fraction: f64,
+    /// Target size WxH (a bare shader: default 256x256; a scene: its targets
+    /// without their own size).
+    #[arg(long, value_name = "WxH")]
+    size: Option<String>,
+    /// Vertices a bare shader draws (triangle-list).
+    #[arg(long, default_value_t = 3)]
+    vertices: u32,
+    /// Write a diff image per target here (SCENE-TARGET-diff.png).
+    #[arg(long, value_name = "DIR")]
+    diff_dir: Option<PathBuf>,
+    /// Print one JSON object with every number instead of lines.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Run `wgsim conform`.
+#[cfg(not(feature = "conform"))]
+pub fn conform_cmd(_args: ConformArgs) -> Result<ExitCode, String> {
+    Err(
+        "this wgsim was built without the `conform` feature (it needs wgpu and a Vulkan \
+         driver such as lavapipe): rebuild with `cargo build --features conform`"
+            .into(),
+    )
+}
+
+/// Run `wgsim conform`.
+#[cfg(feature = "conform")]
+pub fn conform_cmd(args: ConformArgs) -> Result<ExitCode, String> {
+    enabled::run(args)
+}
+
+#[cfg(feature = "conform")]
+mod enabled {
+    use super::ConformArgs;
+    use std::path::{Path, PathBuf};
+    use std::process::ExitCode;
+    use wgsim_conformance::compare::{compare_images, Tolerance};
+    use wgsim_conformance::render::{render_scene, unreadable_reason};
+    use wgsim_conformance::Lavapipe;
+    use wgsim_runtime::scene::{Scene, SceneOptions};
+
+    /// The scenes an input stands for: `(shown name, scene)`.
+    fn load_inputs(args: &ConformArgs) -> Result<Vec<(String, Scene)>, String> {
+        let size = match &args.size {
+            Some(s) => Some(parse_size(s)?),
+            None => None,
+        };
+        let options = SceneOptions {
+            size,
+            ..SceneOptions::default()
+        };
+        let path = &args.input;
+        if path.is_dir() {
+            let mut files: Vec<PathBuf> = std::fs::read_dir(path)
+                .map_err(|e| format!("cannot read {}: {e}", path.display()))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    p.extension()
+                        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+                })
+                .collect();
+            files.sort();
+            if files.is_empty() {
+                return Err(format!("{}: no *.toml scene in it", path.display()));
+            }
+            return files
+                .into_iter()
+                .map(|f| {
+                    let scene = Scene::load(&f, &options).map_err(|e| e.to_string())?;
+                    Ok((stem(&f), scene))
+                })
+                .collect();
+        }
+        match path.extension().and_then(|e| e.to_str()) {
+            Some(e) if e.eq_ignore_ascii_case("toml") => {
+                let scene = Scene::load(path, &options).map_err(|e| e.to_string())?;
+                Ok(vec![(stem(path), scene)])
+            }
+            Some(e) if e.eq_ignore_ascii_case("wgsl") => {
+                let scene = bare_scene(path, size.unwrap_or([256, 256]), args.vertices)?;
+                Ok(vec![(stem(path), scene)])
+            }
+            _ => Err(format!(
+                "{}: expected a scene (.toml), a shader (.wgsl) or a directory",
+                path.display()
+            )),
+        }
+    }
+
+    /// A one-pass scene drawing a bare shader's `vertices` into an
+    /// rgba8unorm target of `size`, starting transparent black (as `wgsim
+    /// render SHADER.wgsl` does).
+    fn bare_scene(path: &Path, size: [u32; 2], vertices: u32) -> Result<Scene, String> {
+        let file = path
+            .file_name()
+            .and_then(|f| f.to_str())
+            .ok_or_else(|| format!("{}: not a file name", path.display()))?;
+        let quoted: String = file
+            .chars()
+            .flat_map(|c| match c {
+                '"' | '\\' => vec!['\\', c],
+                c => vec![c],
+            })
+            .collect();
+        let text = format!(
+            "size = [{}, {}]\n\n[targets.color]\nformat = \"rgba8unorm\"\n\n[[pass]]\n\
+             color = [{{ target = \"color\", clear = [0, 0, 0, 0] }}]\n\n[[pass.draw]]\n\
+             shader = \"{quoted}\"\nvertices = {vertices}\n",
+            size[0], size[1]
+        );
+        let dir = path.parent().unwrap_or(Path::new("."));
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        Scene::from_text(
+            &path.display().to_string(),
+            &text,
+            dir,
+            &SceneOptions::default(),
+        )
+        .map_err(|e| e.to_string())
+    }
+
+    fn parse_size(text: &str) -> Result<[u32; 2], String> {
+        let bad = || format!("--size {text}: expected WxH (like 256x256)");
+        let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+        let side = |s: &str| {
+            s.trim()
+                .parse::<u32>()
+                .ok()
+                .filter(|&v| v > 0)
+                .ok_or_else(bad)
+        };
+        Ok([side(w)?, side(h)?])
+    }
+
+    fn stem(path: &Path) -> String {
+        path.file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into())
+    }
+
+    /// A number for JSON: infinities as `null`.
+    fn num(v: f64) -> serde_json::Value {
+        serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into)
+    }
+
+    pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
+        if !(args.tolerance >= 0.0) || !(0.0..=1.0).contains(&args.max_fraction) {
+            return Err("--tolerance must be at least 0 and --max-fraction between 0 and 1".into());
+        }
+        let tolerance = Tolerance {
+            max_channel: args.tolerance,
+            max_fraction_over: args.max_fraction,
+            why: "given on the command line",
+        };
+        let lavapipe = Lavapipe::get()?;
+        if let Some(dir) = &args.diff_dir {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+        let scenes = load_inputs(&args)?;
+        let mut all_pass = true;
+        let mut rows = Vec::new();
+        for (name, scene) in &scenes {
+            let ours = scene
+                .render(&SceneOptions::default())
+                .map_err(|e| format!("{name}: wgsim: {e}"))?;
+            let reference = render_scene(scene).map_err(|e| format!("{name}: lavapipe: {e}"))?;
+            for (target, info) in &scene.targets {
+                if let Some(why) = unreadable_reason(info.format, info.samples) {
+                    if !args.json {
+                        println!("{name} {target}: not compared ({why})");
+                    }
+                    rows.push(serde_json::json!({
+                        "scene": name, "target": target, "compared": false, "reason": why,
+                    }));
+                    continue;
+                }
+                let (Some(mine), Some(theirs)) = (ours.targets.get(target), reference.get(target))
+                else {
+                    return Err(format!("{name} {target}: missing on one side"));
+                };
+                let c = compare_images(mine, theirs, &tolerance)
+                    .map_err(|e| format!("{name} {target}: {e}"))?;
+                let pass = c.passes(&tolerance);
+                all_pass &= pass;
+                if let Some(dir) = &args.diff_dir {
+                    c.save_diff_png(&dir.join(format!("{name}-{target}-diff.png")))?;
+                }
+                if !args.json {
+                    println!(
+                        "{name} {target}: max diff {}, {} pixels over tolerance ({:.6}), PSNR {:.2} dB, {}",
+                        c.max(),
+                        c.pixels_over,
+                        c.fraction_over,
+                        c.psnr,
+                        if pass { "PASS" } else { "FAIL" }
+                    );
+                }
+                rows.push(serde_json::json!({
+                    "scene": name,
+                    "target": target,
+                    "compared": true,
+                    "format": format!("{:?}", info.format),
+                    "width": c.width,
+                    "height": c.height,
+                    "max_diff": c.max_diff.iter().map(|&d| num(d)).collect::<Vec<_>>(),
+                    "pixels_over": c.pixels_over,
+                    "fraction_over": c.fraction_over,
+                    "psnr": num(c.psnr),
+                    "pass": pass,
+                }));
+            }
+        }
+        if args.json {
+            let out = serde_json::json!({
+                "reference": lavapipe.describe(),
+                "tolerance": { "max_channel": args.tolerance, "max_fraction_over": args.max_fraction },
+                "targets": rows,
+                "pass": all_pass,
+            });
+            println!("{out}");
+        }
+        Ok(if all_pass {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        })
+    }
+}

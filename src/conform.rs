@@ -60,6 +60,7 @@ mod enabled {
     use wgsim_conformance::render::{render_scene, unreadable_reason};
     use wgsim_conformance::Lavapipe;
     use wgsim_runtime::scene::{Scene, SceneOptions};
+    use wgsim_vm::bytecode::Stage;
 
     /// The scenes an input stands for: `(shown name, scene)`.
     fn load_inputs(args: &ConformArgs) -> Result<Vec<(String, Scene)>, String> {
@@ -112,7 +113,19 @@ mod enabled {
     /// A one-pass scene drawing a bare shader's `vertices` into an
     /// rgba8unorm target of `size`, starting transparent black (as `wgsim
     /// render SHADER.wgsl` does).
-    fn bare_scene(path: &Path, size: [u32; 2], vertices: u32) -> Result<Scene, String> {
+    pub(super) fn bare_scene(path: &Path, size: [u32; 2], vertices: u32) -> Result<Scene, String> {
+        let source = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let module = wgsim_compiler::ShaderModule::parse(&path.display().to_string(), &source)
+            .map_err(|d| d.to_string())?;
+        let stages: Vec<Stage> = module.entry_points().into_iter().map(|(_, s)| s).collect();
+        if !stages.contains(&Stage::Vertex) && stages.contains(&Stage::Compute) {
+            return Err(format!(
+                "{}: a compute shader; `wgsim conform` compares render shaders and scenes \
+                 only (compute conformance is in the wgsim-conformance tests)",
+                path.display()
+            ));
+        }
         let file = path
             .file_name()
             .and_then(|f| f.to_str())
@@ -145,7 +158,7 @@ mod enabled {
         .map_err(|e| e.to_string())
     }
 
-    fn parse_size(text: &str) -> Result<[u32; 2], String> {
+    pub(super) fn parse_size(text: &str) -> Result<[u32; 2], String> {
         let bad = || format!("--size {text}: expected WxH (like 256x256)");
         let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
         let side = |s: &str| {
@@ -170,7 +183,10 @@ mod enabled {
     }
 
     pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
-        if !(args.tolerance >= 0.0) || !(0.0..=1.0).contains(&args.max_fraction) {
+        if args.tolerance.is_nan()
+            || args.tolerance < 0.0
+            || !(0.0..=1.0).contains(&args.max_fraction)
+        {
             return Err("--tolerance must be at least 0 and --max-fraction between 0 and 1".into());
         }
         let tolerance = Tolerance {
@@ -251,5 +267,59 @@ mod enabled {
         } else {
             ExitCode::from(1)
         })
+    }
+}
+
+#[cfg(all(test, feature = "conform"))]
+mod tests {
+    use super::enabled::*;
+    use super::ConformArgs;
+    use std::path::{Path, PathBuf};
+
+    fn shader(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("shaders")
+            .join(name)
+    }
+
+    #[test]
+    fn a_bare_shader_becomes_a_one_pass_scene() {
+        let scene = bare_scene(&shader("render/triangle.wgsl"), [40, 30], 6).unwrap();
+        assert_eq!(scene.passes.len(), 1);
+        assert_eq!(scene.passes[0].len(), 1);
+        assert_eq!(scene.passes[0][0].vertices, 0..6);
+        assert_eq!(scene.targets["color"].size, [40, 30]);
+        assert_eq!(scene.desc.passes[0].color[0].clear, Some([0.0; 4]));
+    }
+
+    #[test]
+    fn compute_shaders_and_bad_sizes_are_errors() {
+        let dir = std::fs::read_dir(shader("compute")).unwrap();
+        let wgsl = dir
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .find(|p| p.extension().is_some_and(|e| e == "wgsl"))
+            .unwrap();
+        let e = bare_scene(&wgsl, [8, 8], 3).err().unwrap();
+        assert!(e.contains("compute shader"), "{e}");
+        assert!(parse_size("0x4").is_err());
+        assert!(parse_size("12").is_err());
+        assert_eq!(parse_size("12x7").unwrap(), [12, 7]);
+    }
+
+    #[test]
+    fn the_triangle_conforms() {
+        if wgsim_conformance::lavapipe_or_skip().is_none() {
+            return;
+        }
+        let args = ConformArgs {
+            input: shader("render/triangle.wgsl"),
+            tolerance: 0.0,
+            max_fraction: 0.0,
+            size: Some("64x48".into()),
+            vertices: 3,
+            diff_dir: None,
+            json: true,
+        };
+        assert_eq!(run(args).unwrap(), std::process::ExitCode::SUCCESS);
     }
 }

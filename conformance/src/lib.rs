@@ -6,6 +6,10 @@
 //! tests can compare the bytes with what wgsim's VM computed. Only this crate
 //! depends on wgpu; the core crates never build it.
 //!
+//! The render side ([`render::render_scene`]) draws a loaded wgsim scene
+//! the same way and reads its targets back; [`compare`] measures how far
+//! wgsim's images are from them.
+//!
 //! One device is created per process ([`Lavapipe::get`]) and shared: the
 //! first pipeline of each shader pays lavapipe's shader compilation, and
 //! Mesa's on-disk shader cache is left on so that later runs are faster.

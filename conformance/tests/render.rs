@@ -39,7 +39,8 @@ struct Expected {
     max_diff: f64,
 }
 
-/// Per-channel tolerance of `lsb` LSB with `fraction` of the pixels over it.
+/// A tolerance of `max_channel` per channel (format units) with `fraction`
+/// of the pixels over it.
 const fn tol(max_channel: f32, fraction: f64, why: &'static str) -> Tolerance {
     Tolerance {
         max_channel,

@@ -27,6 +27,22 @@ pub struct ConformArgs {
     /// Vertices a bare shader draws (triangle-list).
     #[arg(long, default_value_t = 3)]
     vertices: u32,
+    /// A compute shader: workgroups to dispatch, X[,Y[,Z]] (compares its
+    /// storage buffers instead of images).
+    #[arg(long, value_name = "X[,Y[,Z]]")]
+    dispatch: Option<String>,
+    /// A compute shader's storage buffer: G:B:SIZE (zero-filled) or G:B=FILE.
+    #[arg(long = "buffer", value_name = "G:B:SIZE|G:B=FILE")]
+    buffers: Vec<String>,
+    /// A compute shader's uniform buffer: G:B=FILE.
+    #[arg(long = "uniform", value_name = "G:B=FILE")]
+    uniforms: Vec<String>,
+    /// A compute shader's entry point (needed when it has several).
+    #[arg(long)]
+    entry: Option<String>,
+    /// ULP two `f32` buffer elements may be apart (integers are exact).
+    #[arg(long, default_value_t = 0)]
+    max_ulp: u64,
     /// Write a diff image per target here (SCENE-TARGET-diff.png).
     #[arg(long, value_name = "DIR")]
     diff_dir: Option<PathBuf>,
@@ -110,6 +126,120 @@ mod enabled {
         }
     }
 
+    /// `wgsim conform SHADER.wgsl --dispatch ..`: run the compute shader
+    /// on both sides and compare every read-write storage buffer, elements
+    /// typed by the declaration (`f32` within `--max-ulp`, else exact).
+    fn compute(
+        args: &ConformArgs,
+        dispatch: &str,
+        lavapipe: &Lavapipe,
+    ) -> Result<ExitCode, String> {
+        use wgsim_conformance::{compare_buffers, BufferKind, ElemKind};
+        use wgsim_vm::bytecode::MemoryKind;
+        let groups = super::super::parse_dispatch(dispatch)?;
+        let mut buffers = Vec::new();
+        for b in &args.buffers {
+            buffers.push(super::super::parse_buffer(b, "--buffer", true)?);
+        }
+        for u in &args.uniforms {
+            buffers.push(super::super::parse_buffer(u, "--uniform", false)?);
+        }
+        let path = &args.input;
+        let source = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let module = wgsim_compiler::ShaderModule::parse(&path.display().to_string(), &source)
+            .map_err(|d| d.to_string())?;
+        let program = wgsim_compiler::compile(
+            &module,
+            args.entry.as_deref(),
+            &wgsim_compiler::CompileOptions::default(),
+        )
+        .map_err(|d| d.to_string())?;
+        let mut specs = Vec::new();
+        for b in &buffers {
+            let slot = program
+                .memories
+                .iter()
+                .find(|m| m.binding == Some((b.group, b.binding)))
+                .ok_or_else(|| {
+                    format!(
+                        "@group({}) @binding({}): the shader declares nothing there",
+                        b.group, b.binding
+                    )
+                })?;
+            let kind = match slot.kind {
+                MemoryKind::Storage { read_only: false } => BufferKind::Storage,
+                MemoryKind::Storage { read_only: true } => BufferKind::ReadOnly,
+                _ => BufferKind::Uniform,
+            };
+            specs.push((b.group, b.binding, b.data.clone(), kind, slot));
+        }
+        wgsim_runtime::compute::dispatch(
+            &program,
+            &mut buffers,
+            groups,
+            &wgsim_runtime::compute::ComputeOptions::default(),
+        )
+        .map_err(|e| e.to_string())?;
+        let plain: Vec<_> = specs
+            .iter()
+            .map(|(g, b, d, k, _)| (*g, *b, d.clone(), *k))
+            .collect();
+        let reference = lavapipe.run_compute(&source, &program.entry, &plain, groups)?;
+        let name = stem(path);
+        let mut all_pass = true;
+        let mut rows = Vec::new();
+        for ((g, b, _, kind, slot), (ours, theirs)) in
+            specs.iter().zip(buffers.iter().zip(&reference))
+        {
+            if *kind != BufferKind::Storage {
+                continue;
+            }
+            let elem = if slot.type_name.contains("f32") {
+                ElemKind::F32 {
+                    max_ulp: args.max_ulp,
+                }
+            } else if slot.type_name.contains("i32") {
+                ElemKind::I32
+            } else {
+                ElemKind::U32
+            };
+            let c = compare_buffers(&ours.data, theirs, elem);
+            all_pass &= c.is_match();
+            if !args.json {
+                println!(
+                    "{name} @group({g}) @binding({b}) {}: {} of {} elements differ, max {} ULP, {}",
+                    slot.name,
+                    c.mismatches,
+                    c.elements,
+                    c.max_ulp,
+                    if c.is_match() { "PASS" } else { "FAIL" }
+                );
+                if let Some((i, x, y)) = &c.first_mismatch {
+                    println!("  first: element {i}: wgsim {x}, lavapipe {y}");
+                }
+            }
+            rows.push(serde_json::json!({
+                "shader": name, "group": g, "binding": b, "name": slot.name,
+                "elements": c.elements, "mismatches": c.mismatches, "max_ulp": c.max_ulp,
+                "pass": c.is_match(),
+            }));
+        }
+        if args.json {
+            let out = serde_json::json!({
+                "reference": lavapipe.describe(),
+                "buffers": rows,
+                "pass": all_pass,
+            });
+            println!("{out}");
+        }
+        Ok(if all_pass {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        })
+    }
+
     /// A one-pass scene drawing a bare shader's `vertices` into an
     /// rgba8unorm target of `size`, starting transparent black (as `wgsim
     /// render SHADER.wgsl` does).
@@ -121,8 +251,7 @@ mod enabled {
         let stages: Vec<Stage> = module.entry_points().into_iter().map(|(_, s)| s).collect();
         if !stages.contains(&Stage::Vertex) && stages.contains(&Stage::Compute) {
             return Err(format!(
-                "{}: a compute shader; `wgsim conform` compares render shaders and scenes \
-                 only (compute conformance is in the wgsim-conformance tests)",
+                "{}: a compute shader: give --dispatch (and --buffer) to compare its buffers",
                 path.display()
             ));
         }
@@ -195,6 +324,9 @@ mod enabled {
             why: "given on the command line",
         };
         let lavapipe = Lavapipe::get()?;
+        if let Some(d) = &args.dispatch {
+            return compute(&args, d, lavapipe);
+        }
         if let Some(dir) = &args.diff_dir {
             std::fs::create_dir_all(dir)
                 .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
@@ -300,7 +432,7 @@ mod tests {
             .find(|p| p.extension().is_some_and(|e| e == "wgsl"))
             .unwrap();
         let e = bare_scene(&wgsl, [8, 8], 3).err().unwrap();
-        assert!(e.contains("compute shader"), "{e}");
+        assert!(e.contains("--dispatch"), "{e}");
         assert!(parse_size("0x4").is_err());
         assert!(parse_size("12").is_err());
         assert_eq!(parse_size("12x7").unwrap(), [12, 7]);
@@ -317,6 +449,33 @@ mod tests {
             max_fraction: 0.0,
             size: Some("64x48".into()),
             vertices: 3,
+            dispatch: None,
+            buffers: Vec::new(),
+            uniforms: Vec::new(),
+            entry: None,
+            max_ulp: 0,
+            diff_dir: None,
+            json: true,
+        };
+        assert_eq!(run(args).unwrap(), std::process::ExitCode::SUCCESS);
+    }
+
+    #[test]
+    fn a_compute_shader_compares_its_buffers() {
+        if wgsim_conformance::lavapipe_or_skip().is_none() {
+            return;
+        }
+        let args = ConformArgs {
+            input: shader("compute/histogram.wgsl"),
+            tolerance: 0.0,
+            max_fraction: 0.0,
+            size: None,
+            vertices: 3,
+            dispatch: Some("2".into()),
+            buffers: vec!["0:0:4096".into(), "0:1:1024".into()],
+            uniforms: Vec::new(),
+            entry: None,
+            max_ulp: 0,
             diff_dir: None,
             json: true,
         };

@@ -1,4 +1,4 @@
-//! Subcommands: `compute`, `disasm`, `render`.
+//! Subcommands: `compute`, `debug`, `disasm`, `render`.
 
 use clap::{Args, Parser, Subcommand};
 use std::collections::HashMap;
@@ -31,6 +31,9 @@ macro_rules! print {
     }};
 }
 
+#[path = "debug_cmd.rs"]
+mod debug_cmd;
+
 /// wgsim: a WGSL compiler and SIMT virtual GPU on the CPU.
 #[derive(Parser)]
 #[command(name = "wgsim", version, about)]
@@ -52,6 +55,8 @@ enum Command {
     Disasm(DisasmArgs),
     /// Draw a shader's @vertex and @fragment entry points into a PNG.
     Render(RenderArgs),
+    /// Step through one compute invocation and its warp in a debugger.
+    Debug(debug_cmd::DebugArgs),
 }
 
 #[derive(Args)]
@@ -175,6 +180,7 @@ pub fn run() -> Result<ExitCode, String> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Render(args) => render_cmd(args),
+        Command::Debug(args) => debug_cmd::run(args),
     }
 }
 

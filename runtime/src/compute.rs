@@ -109,6 +109,83 @@ pub fn dispatch(
     options: &ComputeOptions,
 ) -> Result<ComputeReport, RuntimeError> {
     let started = Instant::now();
+    let Binding {
+        backing,
+        shared_words,
+    } = bind(program, buffers, groups)?;
+    let [sx, sy, sz] = program.workgroup_size;
+    // The VM addresses memories as words; copy in now, back at the end.
+    let words: Vec<Vec<AtomicU32>> = buffers.iter().map(|b| words_from_bytes(&b.data)).collect();
+    let [gx, gy, gz] = groups;
+    let total = gx as u64 * gy as u64 * gz as u64;
+    let threads = (options.threads.max(1) as u64).min(total.max(1));
+    let job = Job {
+        program,
+        groups,
+        backing: &backing,
+        words: &words,
+        shared_words,
+        options,
+    };
+    // Contiguous ranges of workgroups, one per thread.
+    let ranges: Vec<std::ops::Range<u64>> = (0..threads)
+        .map(|t| total * t / threads..total * (t + 1) / threads)
+        .collect();
+    let results: Vec<Result<Stats, (u64, RuntimeError)>> = if threads == 1 {
+        vec![job.run(ranges[0].clone())]
+    } else {
+        std::thread::scope(|scope| {
+            let handles: Vec<_> = ranges
+                .iter()
+                .map(|r| scope.spawn(|| job.run(r.clone())))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().expect("compute worker panicked"))
+                .collect()
+        })
+    };
+    let mut report = ComputeReport::default();
+    let mut first_error: Option<(u64, RuntimeError)> = None;
+    for r in results {
+        match r {
+            Ok(stats) => report.stats.merge(&stats),
+            Err((at, e)) => {
+                if first_error.as_ref().is_none_or(|(a, _)| at < *a) {
+                    first_error = Some((at, e));
+                }
+            }
+        }
+    }
+    // Buffers are written back even after an error: what ran is kept.
+    for (b, w) in buffers.iter_mut().zip(&words) {
+        bytes_from_words(w, &mut b.data);
+    }
+    if let Some((_, e)) = first_error {
+        return Err(e);
+    }
+    report.workgroups = total;
+    report.invocations = total * (sx * sy * sz) as u64;
+    report.elapsed = started.elapsed();
+    Ok(report)
+}
+
+/// How a compute program's memory slots are backed in one dispatch.
+pub(crate) struct Binding {
+    /// The buffer (an index into the dispatch's buffers) backing each
+    /// memory slot; `None` for workgroup memory.
+    pub(crate) backing: Vec<Option<usize>>,
+    /// The size of the workgroup memory in 32-bit words.
+    pub(crate) shared_words: usize,
+}
+
+/// Check `program` and `groups` against WebGPU's limits and find the
+/// buffer bound to each of its memory slots.
+pub(crate) fn bind(
+    program: &Program,
+    buffers: &[Buffer],
+    groups: [u32; 3],
+) -> Result<Binding, RuntimeError> {
     if program.stage != Stage::Compute {
         return Err(RuntimeError::WrongStage {
             entry: program.entry.clone(),
@@ -203,60 +280,10 @@ pub fn dispatch(
             });
         }
     }
-    // The VM addresses memories as words; copy in now, back at the end.
-    let words: Vec<Vec<AtomicU32>> = buffers.iter().map(|b| words_from_bytes(&b.data)).collect();
-    let [gx, gy, gz] = groups;
-    let total = gx as u64 * gy as u64 * gz as u64;
-    let threads = (options.threads.max(1) as u64).min(total.max(1));
-    let job = Job {
-        program,
-        groups,
-        backing: &backing,
-        words: &words,
+    Ok(Binding {
+        backing,
         shared_words: workgroup_size.div_ceil(4),
-        options,
-    };
-    // Contiguous ranges of workgroups, one per thread.
-    let ranges: Vec<std::ops::Range<u64>> = (0..threads)
-        .map(|t| total * t / threads..total * (t + 1) / threads)
-        .collect();
-    let results: Vec<Result<Stats, (u64, RuntimeError)>> = if threads == 1 {
-        vec![job.run(ranges[0].clone())]
-    } else {
-        std::thread::scope(|scope| {
-            let handles: Vec<_> = ranges
-                .iter()
-                .map(|r| scope.spawn(|| job.run(r.clone())))
-                .collect();
-            handles
-                .into_iter()
-                .map(|h| h.join().expect("compute worker panicked"))
-                .collect()
-        })
-    };
-    let mut report = ComputeReport::default();
-    let mut first_error: Option<(u64, RuntimeError)> = None;
-    for r in results {
-        match r {
-            Ok(stats) => report.stats.merge(&stats),
-            Err((at, e)) => {
-                if first_error.as_ref().is_none_or(|(a, _)| at < *a) {
-                    first_error = Some((at, e));
-                }
-            }
-        }
-    }
-    // Buffers are written back even after an error: what ran is kept.
-    for (b, w) in buffers.iter_mut().zip(&words) {
-        bytes_from_words(w, &mut b.data);
-    }
-    if let Some((_, e)) = first_error {
-        return Err(e);
-    }
-    report.workgroups = total;
-    report.invocations = total * (sx * sy * sz) as u64;
-    report.elapsed = started.elapsed();
-    Ok(report)
+    })
 }
 
 /// What every worker thread of one dispatch shares.
@@ -302,53 +329,7 @@ impl Job<'_> {
             for word in &shared {
                 word.store(0, Ordering::Relaxed);
             }
-            for (k, warp) in warps.iter_mut().enumerate() {
-                let first = k * w;
-                let lanes = w.min(wg_invocations - first);
-                warp.start(if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 });
-                for input in &program.inputs {
-                    // One column of values per component, then one register
-                    // write each. Lanes past the workgroup's end repeat the
-                    // last invocation's values (they stay inactive).
-                    let mut columns = [[0u32; 64]; 3];
-                    // local_invocation_id of the warp's first lane, then
-                    // stepped lane by lane (x fastest) without dividing.
-                    let first = first as u32;
-                    let mut local = [first % sx, (first / sx) % sy, first / (sx * sy)];
-                    for lane in 0..w {
-                        let index = first + lane.min(lanes - 1) as u32;
-                        let value: [u32; 3] = match input.binding {
-                            IoBinding::BuiltIn(BuiltIn::LocalInvocationId) => local,
-                            IoBinding::BuiltIn(BuiltIn::LocalInvocationIndex) => [index, 0, 0],
-                            IoBinding::BuiltIn(BuiltIn::GlobalInvocationId) => [
-                                wg[0] * sx + local[0],
-                                wg[1] * sy + local[1],
-                                wg[2] * sz + local[2],
-                            ],
-                            IoBinding::BuiltIn(BuiltIn::WorkgroupId) => wg,
-                            _ => self.groups, // NumWorkgroups (checked in `dispatch`)
-                        };
-                        for (column, v) in columns.iter_mut().zip(value) {
-                            column[lane] = v;
-                        }
-                        if lane + 1 < lanes {
-                            local[0] += 1;
-                            if local[0] == sx {
-                                local[0] = 0;
-                                local[1] += 1;
-                                if local[1] == sy {
-                                    local[1] = 0;
-                                    local[2] += 1;
-                                }
-                            }
-                        }
-                    }
-                    for c in 0..input.components.min(3) {
-                        warp.reg_mut(input.first.offset(c))
-                            .copy_from_slice(&columns[c as usize][..w]);
-                    }
-                }
-            }
+            start_workgroup(program, &mut warps, wg, self.groups);
             run_workgroup(program, &mut warps, &memories, &exec_options).map_err(|(k, e)| {
                 let local = (k * w + e.lane.unwrap_or(0)) as u32;
                 let id = [
@@ -367,9 +348,70 @@ impl Job<'_> {
     }
 }
 
+/// Start every warp of workgroup `wg` (of a dispatch of `groups`): lanes
+/// in `local_invocation_index` order, `W` to a warp, with their builtin
+/// inputs loaded; lanes past the workgroup's end stay inactive.
+pub(crate) fn start_workgroup(
+    program: &Program,
+    warps: &mut [Warp],
+    wg: [u32; 3],
+    groups: [u32; 3],
+) {
+    let [sx, sy, sz] = program.workgroup_size;
+    let wg_invocations = (sx * sy * sz) as usize;
+    for (k, warp) in warps.iter_mut().enumerate() {
+        let w = warp.width();
+        let first = k * w;
+        let lanes = w.min(wg_invocations - first);
+        warp.start(if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 });
+        for input in &program.inputs {
+            // One column of values per component, then one register
+            // write each. Lanes past the workgroup's end repeat the
+            // last invocation's values (they stay inactive).
+            let mut columns = [[0u32; 64]; 3];
+            // local_invocation_id of the warp's first lane, then
+            // stepped lane by lane (x fastest) without dividing.
+            let first = first as u32;
+            let mut local = [first % sx, (first / sx) % sy, first / (sx * sy)];
+            for lane in 0..w {
+                let index = first + lane.min(lanes - 1) as u32;
+                let value: [u32; 3] = match input.binding {
+                    IoBinding::BuiltIn(BuiltIn::LocalInvocationId) => local,
+                    IoBinding::BuiltIn(BuiltIn::LocalInvocationIndex) => [index, 0, 0],
+                    IoBinding::BuiltIn(BuiltIn::GlobalInvocationId) => [
+                        wg[0] * sx + local[0],
+                        wg[1] * sy + local[1],
+                        wg[2] * sz + local[2],
+                    ],
+                    IoBinding::BuiltIn(BuiltIn::WorkgroupId) => wg,
+                    _ => groups, // NumWorkgroups (checked in `dispatch`)
+                };
+                for (column, v) in columns.iter_mut().zip(value) {
+                    column[lane] = v;
+                }
+                if lane + 1 < lanes {
+                    local[0] += 1;
+                    if local[0] == sx {
+                        local[0] = 0;
+                        local[1] += 1;
+                        if local[1] == sy {
+                            local[1] = 0;
+                            local[2] += 1;
+                        }
+                    }
+                }
+            }
+            for c in 0..input.components.min(3) {
+                warp.reg_mut(input.first.offset(c))
+                    .copy_from_slice(&columns[c as usize][..w]);
+            }
+        }
+    }
+}
+
 /// Run every warp of one workgroup to the end, synchronising at barriers.
 /// On a trap, returns the index of the warp that trapped.
-fn run_workgroup(
+pub(crate) fn run_workgroup(
     program: &Program,
     warps: &mut [Warp],
     memories: &[Memory],

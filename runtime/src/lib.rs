@@ -2,6 +2,7 @@
 //! WebGPU's pipelines: compute dispatch and a first render pipeline.
 
 pub mod compute;
+pub mod debug;
 pub mod error;
 pub mod filetest;
 pub mod raster;

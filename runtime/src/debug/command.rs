@@ -1,0 +1,592 @@
+//! The debugger's command language: a [`logos`] lexer and a small
+//! recursive-descent parser.
+//!
+//! ```text
+//! command   := "break" LINE ["if" expr] | "break" "nan" ["any"] | "break" "diverge"
+//!            | "delete" N | "step" | "next" | "finish" | "stepi"
+//!            | "reverse-step" | "reverse-continue" | "continue" | "run"
+//!            | "print" [path] | "lanes" path | "bt" | "list" [LINE] | "disasm"
+//!            | "watch" [path] | "info" ("breakpoints" | "locals" | "watch")
+//!            | "help" | "quit"
+//! path      := IDENT ("." IDENT | "[" INT "]")*
+//! ```
+//!
+//! Every command has a short alias (`b`, `d`, `s`, `n`, `fin`, `si`, `rs`,
+//! `rc`, `c`, `r`, `p`, `l`, `i b`, `h`, `q`), as in gdb. Every malformed
+//! command is a [`ParseError`] of one line.
+
+use super::expr::{self, Expr, Path, PathStep};
+use logos::Logos;
+use std::fmt;
+
+/// A token of the command language.
+#[derive(Logos, Clone, Debug, PartialEq)]
+#[logos(skip r"[ \t\r\n]+")]
+pub enum Token {
+    /// A word: a command name (`reverse-step` may contain dashes) or a
+    /// WGSL identifier.
+    #[regex(r"[A-Za-z_][A-Za-z0-9_]*(-[A-Za-z]+)*", |lex| lex.slice().to_string())]
+    Word(String),
+    /// A number as written (`42`, `0.5`, `1e-3`, `3u`, `-` is separate).
+    #[regex(r"[0-9]+(\.[0-9]*)?([eE][+-]?[0-9]+)?[fiu]?", |lex| lex.slice().to_string())]
+    #[regex(r"\.[0-9]+([eE][+-]?[0-9]+)?f?", |lex| lex.slice().to_string())]
+    #[regex(r"0[xX][0-9a-fA-F]+[iu]?", |lex| lex.slice().to_string())]
+    Number(String),
+    #[token(".")]
+    Dot,
+    #[token("[")]
+    LBracket,
+    #[token("]")]
+    RBracket,
+    #[token("(")]
+    LParen,
+    #[token(")")]
+    RParen,
+    #[token("<")]
+    Lt,
+    #[token("<=")]
+    Le,
+    #[token(">")]
+    Gt,
+    #[token(">=")]
+    Ge,
+    #[token("==")]
+    Eq,
+    #[token("!=")]
+    Ne,
+    #[token("&&")]
+    And,
+    #[token("||")]
+    Or,
+    #[token("!")]
+    Not,
+    #[token("-")]
+    Minus,
+}
+
+impl fmt::Display for Token {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let s = match self {
+            Token::Word(w) | Token::Number(w) => return write!(f, "{w}"),
+            Token::Dot => ".",
+            Token::LBracket => "[",
+            Token::RBracket => "]",
+            Token::LParen => "(",
+            Token::RParen => ")",
+            Token::Lt => "<",
+            Token::Le => "<=",
+            Token::Gt => ">",
+            Token::Ge => ">=",
+            Token::Eq => "==",
+            Token::Ne => "!=",
+            Token::And => "&&",
+            Token::Or => "||",
+            Token::Not => "!",
+            Token::Minus => "-",
+        };
+        f.write_str(s)
+    }
+}
+
+/// What a breakpoint stops on.
+#[derive(Clone, Debug, PartialEq)]
+pub enum BreakKind {
+    /// Entering a source line, optionally only when a condition holds.
+    Line { line: u32, condition: Option<Expr> },
+    /// The first instruction that produces a NaN or an infinity from
+    /// finite operands, in the selected lane (`any_lane` false) or in any
+    /// active lane of the warp.
+    Nan { any_lane: bool },
+    /// A branch where the active lanes of the warp split.
+    Diverge,
+}
+
+/// What `info` shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InfoTopic {
+    Breakpoints,
+    Locals,
+    Watch,
+}
+
+/// One parsed command.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Command {
+    Break(BreakKind),
+    Delete(u32),
+    Step,
+    Next,
+    Finish,
+    StepInstruction,
+    ReverseStep,
+    ReverseContinue,
+    Continue,
+    Run,
+    /// `print` alone: every variable in scope.
+    Print(Option<Path>),
+    Lanes(Path),
+    Backtrace,
+    /// `list` around the current line, or around a given line.
+    List(Option<u32>),
+    Disasm,
+    /// `watch` alone: the history of every watched variable.
+    Watch(Option<Path>),
+    Info(InfoTopic),
+    Help,
+    Quit,
+}
+
+/// A malformed command: one line saying what is wrong.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParseError(pub String);
+
+impl fmt::Display for ParseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for ParseError {}
+
+/// Split `text` into tokens; an unknown character is an error naming it.
+pub fn lex(text: &str) -> Result<Vec<Token>, ParseError> {
+    let mut lexer = Token::lexer(text);
+    let mut tokens = Vec::new();
+    while let Some(token) = lexer.next() {
+        match token {
+            Ok(t) => tokens.push(t),
+            Err(()) => {
+                return Err(ParseError(format!(
+                    "unexpected `{}` at column {}",
+                    lexer.slice(),
+                    lexer.span().start + 1
+                )))
+            }
+        }
+    }
+    Ok(tokens)
+}
+
+/// Parse one command line. An empty line is `Ok(None)` (the front end
+/// repeats nothing: there is no implicit command).
+pub fn parse(text: &str) -> Result<Option<Command>, ParseError> {
+    let tokens = lex(text)?;
+    let Some((first, rest)) = tokens.split_first() else {
+        return Ok(None);
+    };
+    let Token::Word(name) = first else {
+        return Err(ParseError(format!(
+            "expected a command, found `{first}` (try `help`)"
+        )));
+    };
+    let mut p = Parser {
+        tokens: rest,
+        pos: 0,
+    };
+    let command = match name.as_str() {
+        "break" | "b" => Command::Break(p.break_kind()?),
+        "delete" | "d" => {
+            let n = p.integer("`delete` needs a breakpoint number, e.g. `delete 1`")?;
+            Command::Delete(n)
+        }
+        "step" | "s" => Command::Step,
+        "next" | "n" => Command::Next,
+        "finish" | "fin" => Command::Finish,
+        "stepi" | "si" => Command::StepInstruction,
+        "reverse-step" | "rs" => Command::ReverseStep,
+        "reverse-continue" | "rc" => Command::ReverseContinue,
+        "continue" | "c" => Command::Continue,
+        "run" | "r" => Command::Run,
+        "print" | "p" => Command::Print(p.optional_path()?),
+        "lanes" => match p.optional_path()? {
+            Some(path) => Command::Lanes(path),
+            None => {
+                return Err(ParseError(
+                    "`lanes` needs a variable, e.g. `lanes x`".into(),
+                ))
+            }
+        },
+        "bt" | "backtrace" | "where" => Command::Backtrace,
+        "list" | "l" => {
+            if p.at_end() {
+                Command::List(None)
+            } else {
+                Command::List(Some(
+                    p.integer("`list` takes a line number, e.g. `list 10`")?,
+                ))
+            }
+        }
+        "disasm" | "x" => Command::Disasm,
+        "watch" | "w" => Command::Watch(p.optional_path()?),
+        "info" | "i" => Command::Info(p.info_topic()?),
+        "help" | "h" | "?" => Command::Help,
+        "quit" | "q" | "exit" => Command::Quit,
+        other => {
+            return Err(ParseError(format!(
+                "unknown command `{other}` (try `help`)"
+            )))
+        }
+    };
+    if let Some(extra) = p.peek() {
+        return Err(ParseError(format!(
+            "unexpected `{extra}` after `{name}` command"
+        )));
+    }
+    Ok(Some(command))
+}
+
+/// A cursor over the tokens after the command word.
+pub(crate) struct Parser<'t> {
+    pub(crate) tokens: &'t [Token],
+    pub(crate) pos: usize,
+}
+
+impl Parser<'_> {
+    pub(crate) fn peek(&self) -> Option<&Token> {
+        self.tokens.get(self.pos)
+    }
+
+    pub(crate) fn next(&mut self) -> Option<&Token> {
+        let t = self.tokens.get(self.pos);
+        self.pos += 1;
+        t
+    }
+
+    pub(crate) fn at_end(&self) -> bool {
+        self.pos >= self.tokens.len()
+    }
+
+    /// A non-negative decimal integer, or `message` as the error.
+    fn integer(&mut self, message: &str) -> Result<u32, ParseError> {
+        match self.next() {
+            Some(Token::Number(n)) => n
+                .parse::<u32>()
+                .map_err(|_| ParseError(format!("`{n}` is not a whole number: {message}"))),
+            _ => Err(ParseError(message.to_string())),
+        }
+    }
+
+    fn break_kind(&mut self) -> Result<BreakKind, ParseError> {
+        const USAGE: &str =
+            "`break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`";
+        match self.peek() {
+            Some(Token::Word(w)) if w == "nan" => {
+                self.pos += 1;
+                let any_lane = match self.peek() {
+                    Some(Token::Word(w)) if w == "any" => {
+                        self.pos += 1;
+                        true
+                    }
+                    Some(Token::Word(w)) if w == "lane" => {
+                        self.pos += 1;
+                        false
+                    }
+                    _ => false,
+                };
+                Ok(BreakKind::Nan { any_lane })
+            }
+            Some(Token::Word(w)) if w == "diverge" || w == "divergence" => {
+                self.pos += 1;
+                Ok(BreakKind::Diverge)
+            }
+            Some(Token::Number(_)) => {
+                let line = self.integer(USAGE)?;
+                if line == 0 {
+                    return Err(ParseError("line numbers start at 1".into()));
+                }
+                let condition = match self.peek() {
+                    None => None,
+                    Some(Token::Word(w)) if w == "if" => {
+                        self.pos += 1;
+                        if self.at_end() {
+                            return Err(ParseError(
+                                "`if` needs a condition, e.g. `break 12 if i == 3`".into(),
+                            ));
+                        }
+                        Some(expr::parse_expr(self)?)
+                    }
+                    Some(other) => {
+                        return Err(ParseError(format!(
+                            "expected `if` after the line number, found `{other}`"
+                        )))
+                    }
+                };
+                Ok(BreakKind::Line { line, condition })
+            }
+            _ => Err(ParseError(USAGE.into())),
+        }
+    }
+
+    fn optional_path(&mut self) -> Result<Option<Path>, ParseError> {
+        if self.at_end() {
+            return Ok(None);
+        }
+        parse_path(self).map(Some)
+    }
+
+    fn info_topic(&mut self) -> Result<InfoTopic, ParseError> {
+        const USAGE: &str = "`info` takes `breakpoints`, `locals` or `watch`";
+        match self.next() {
+            Some(Token::Word(w)) => match w.as_str() {
+                "breakpoints" | "break" | "b" => Ok(InfoTopic::Breakpoints),
+                "locals" | "l" => Ok(InfoTopic::Locals),
+                "watch" | "w" => Ok(InfoTopic::Watch),
+                _ => Err(ParseError(format!("{USAGE}, not `{w}`"))),
+            },
+            _ => Err(ParseError(USAGE.into())),
+        }
+    }
+}
+
+/// `IDENT ("." IDENT | "[" INT "]")*`.
+pub(crate) fn parse_path(p: &mut Parser<'_>) -> Result<Path, ParseError> {
+    let root = match p.next() {
+        Some(Token::Word(w)) => w.clone(),
+        Some(other) => {
+            return Err(ParseError(format!(
+                "expected a variable name, found `{other}`"
+            )))
+        }
+        None => return Err(ParseError("expected a variable name".into())),
+    };
+    let mut steps = Vec::new();
+    loop {
+        match p.peek() {
+            Some(Token::Dot) => {
+                p.pos += 1;
+                match p.next() {
+                    Some(Token::Word(w)) => steps.push(PathStep::Member(w.clone())),
+                    _ => {
+                        return Err(ParseError(format!(
+                            "expected a member or swizzle after `.` in `{root}`"
+                        )))
+                    }
+                }
+            }
+            // `v.3` lexes as `v` and the number `.3`.
+            Some(Token::Number(n)) if n.starts_with('.') => {
+                return Err(ParseError(format!(
+                    "expected a member or swizzle after `.` in `{root}`"
+                )))
+            }
+            Some(Token::LBracket) => {
+                p.pos += 1;
+                let index = match p.next() {
+                    Some(Token::Number(n)) => n
+                        .trim_end_matches(['u', 'i'])
+                        .parse::<u32>()
+                        .map_err(|_| ParseError(format!("index `{n}` is not a whole number")))?,
+                    _ => {
+                        return Err(ParseError(
+                            "expected a constant index after `[`, e.g. `a[2]`".into(),
+                        ))
+                    }
+                };
+                if p.next() != Some(&Token::RBracket) {
+                    return Err(ParseError("expected `]` after the index".into()));
+                }
+                steps.push(PathStep::Index(index));
+            }
+            _ => break,
+        }
+    }
+    Ok(Path { root, steps })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::debug::expr::{CmpOp, Literal};
+
+    fn ok(text: &str) -> Command {
+        parse(text).unwrap().unwrap()
+    }
+
+    fn err(text: &str) -> String {
+        parse(text).unwrap_err().0
+    }
+
+    fn path(root: &str, steps: Vec<PathStep>) -> Path {
+        Path {
+            root: root.into(),
+            steps,
+        }
+    }
+
+    #[test]
+    fn lexes_words_numbers_and_operators() {
+        let t = lex("reverse-step x.y[2] <= -0.5e3 && 3u != .5").unwrap();
+        assert_eq!(
+            t,
+            vec![
+                Token::Word("reverse-step".into()),
+                Token::Word("x".into()),
+                Token::Dot,
+                Token::Word("y".into()),
+                Token::LBracket,
+                Token::Number("2".into()),
+                Token::RBracket,
+                Token::Le,
+                Token::Minus,
+                Token::Number("0.5e3".into()),
+                Token::And,
+                Token::Number("3u".into()),
+                Token::Ne,
+                Token::Number(".5".into()),
+            ]
+        );
+        // `x-1` is not a command word with a dash.
+        assert_eq!(
+            lex("x-1").unwrap(),
+            vec![
+                Token::Word("x".into()),
+                Token::Minus,
+                Token::Number("1".into())
+            ]
+        );
+        assert_eq!(lex("print $x").unwrap_err().0, "unexpected `$` at column 7");
+    }
+
+    #[test]
+    fn parses_every_command() {
+        assert_eq!(
+            ok("break 42"),
+            Command::Break(BreakKind::Line {
+                line: 42,
+                condition: None
+            })
+        );
+        assert_eq!(
+            ok("b 42 if n.z < 0"),
+            Command::Break(BreakKind::Line {
+                line: 42,
+                condition: Some(Expr::Cmp(
+                    CmpOp::Lt,
+                    Box::new(Expr::Path(path("n", vec![PathStep::Member("z".into())]))),
+                    Box::new(Expr::Literal(Literal::Int(0))),
+                ))
+            })
+        );
+        assert_eq!(
+            ok("break nan"),
+            Command::Break(BreakKind::Nan { any_lane: false })
+        );
+        assert_eq!(
+            ok("break nan any"),
+            Command::Break(BreakKind::Nan { any_lane: true })
+        );
+        assert_eq!(ok("break diverge"), Command::Break(BreakKind::Diverge));
+        assert_eq!(ok("delete 3"), Command::Delete(3));
+        assert_eq!(ok("d 1"), Command::Delete(1));
+        for (text, c) in [
+            ("step", Command::Step),
+            ("s", Command::Step),
+            ("next", Command::Next),
+            ("n", Command::Next),
+            ("finish", Command::Finish),
+            ("stepi", Command::StepInstruction),
+            ("si", Command::StepInstruction),
+            ("reverse-step", Command::ReverseStep),
+            ("rs", Command::ReverseStep),
+            ("reverse-continue", Command::ReverseContinue),
+            ("rc", Command::ReverseContinue),
+            ("continue", Command::Continue),
+            ("c", Command::Continue),
+            ("run", Command::Run),
+            ("bt", Command::Backtrace),
+            ("backtrace", Command::Backtrace),
+            ("list", Command::List(None)),
+            ("list 7", Command::List(Some(7))),
+            ("disasm", Command::Disasm),
+            ("watch", Command::Watch(None)),
+            ("print", Command::Print(None)),
+            ("info breakpoints", Command::Info(InfoTopic::Breakpoints)),
+            ("i b", Command::Info(InfoTopic::Breakpoints)),
+            ("info locals", Command::Info(InfoTopic::Locals)),
+            ("info watch", Command::Info(InfoTopic::Watch)),
+            ("help", Command::Help),
+            ("quit", Command::Quit),
+            ("q", Command::Quit),
+        ] {
+            assert_eq!(ok(text), c, "{text}");
+        }
+        assert_eq!(ok("print v"), Command::Print(Some(path("v", vec![]))));
+        assert_eq!(
+            ok("p v.x"),
+            Command::Print(Some(path("v", vec![PathStep::Member("x".into())])))
+        );
+        assert_eq!(
+            ok("print a[2].pos.xy"),
+            Command::Print(Some(path(
+                "a",
+                vec![
+                    PathStep::Index(2),
+                    PathStep::Member("pos".into()),
+                    PathStep::Member("xy".into())
+                ]
+            )))
+        );
+        assert_eq!(ok("lanes v"), Command::Lanes(path("v", vec![])));
+        assert_eq!(ok("watch acc"), Command::Watch(Some(path("acc", vec![]))));
+        assert_eq!(parse("   ").unwrap(), None);
+    }
+
+    #[test]
+    fn every_error_is_one_line() {
+        let cases = [
+            ("frobnicate", "unknown command `frobnicate` (try `help`)"),
+            ("42", "expected a command, found `42` (try `help`)"),
+            (
+                "break",
+                "`break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`",
+            ),
+            (
+                "break foo",
+                "`break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`",
+            ),
+            ("break 0", "line numbers start at 1"),
+            (
+                "break 4 when x",
+                "expected `if` after the line number, found `when`",
+            ),
+            (
+                "break 4 if",
+                "`if` needs a condition, e.g. `break 12 if i == 3`",
+            ),
+            ("break 4 if x <", "expected a value after `<`"),
+            ("break 4 if (x < 1", "expected `)`"),
+            ("break 4 if x < 1 1", "unexpected `1` after `break` command"),
+            (
+                "delete",
+                "`delete` needs a breakpoint number, e.g. `delete 1`",
+            ),
+            (
+                "delete 1.5",
+                "`1.5` is not a whole number: `delete` needs a breakpoint number, e.g. `delete 1`",
+            ),
+            ("step 2", "unexpected `2` after `step` command"),
+            ("lanes", "`lanes` needs a variable, e.g. `lanes x`"),
+            ("print 3", "expected a variable name, found `3`"),
+            ("print v.", "expected a member or swizzle after `.` in `v`"),
+            ("print v.3", "expected a member or swizzle after `.` in `v`"),
+            (
+                "print a[i]",
+                "expected a constant index after `[`, e.g. `a[2]`",
+            ),
+            ("print a[1", "expected `]` after the index"),
+            ("print a[1.5]", "index `1.5` is not a whole number"),
+            ("list x", "`list` takes a line number, e.g. `list 10`"),
+            ("info", "`info` takes `breakpoints`, `locals` or `watch`"),
+            (
+                "info cats",
+                "`info` takes `breakpoints`, `locals` or `watch`, not `cats`",
+            ),
+            ("print #", "unexpected `#` at column 7"),
+        ];
+        for (text, message) in cases {
+            let e = err(text);
+            assert_eq!(e, message, "{text}");
+            assert!(!e.contains('\n'));
+        }
+    }
+}

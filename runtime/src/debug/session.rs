@@ -1,0 +1,507 @@
+//! The warp being debugged: one workgroup of a compute dispatch, driven one
+//! instruction of the selected warp at a time, and its recorded trace.
+//!
+//! # Reproducing the real run
+//!
+//! The workgroups before the selected invocation's run first, exactly as
+//! `compute::dispatch` runs them on one thread, so memory is what the
+//! invocation's workgroup would see. That workgroup's warps are then driven
+//! in the order of `compute::run_workgroup`: in every round between
+//! barriers, the warps before the selected one run to the barrier, then the
+//! selected warp runs (here, one instruction per [`Session::advance`]), then
+//! the warps after it. The selected warp therefore sees the same lanes,
+//! masks and memory as in the real run.
+//!
+//! # Going back
+//!
+//! A run of one thread is deterministic, so the state after `n`
+//! instructions is recomputed by restoring the buffers to their contents at
+//! the start of the workgroup and replaying `n` instructions
+//! ([`Session::rewind`]). This restores registers, masks, the SIMT stack
+//! *and* memory (buffers and workgroup memory), at the cost of a replay
+//! proportional to the position.
+
+use super::DebugError;
+use crate::compute::{bind, run_workgroup, start_workgroup, Buffer};
+use crate::error::RuntimeError;
+use std::sync::atomic::{AtomicU32, Ordering};
+use wgsim_vm::bytecode::{Frame, Math1 as MathFn, Op, Pc, Program, Reg, SourceLoc};
+use wgsim_vm::exec::{words_from_bytes, ExecOptions, Memory, Status, Warp, DEFAULT_BUDGET};
+
+/// One instruction the selected warp issued.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TraceEntry {
+    /// The instruction.
+    pub pc: Pc,
+    /// The exec mask it ran under.
+    pub exec: u64,
+    /// It is the first instruction of a source line for the selected lane:
+    /// the lane was active and the last instruction it was active for came
+    /// from another line.
+    pub line_start: bool,
+    /// Active lanes in which it produced a NaN or an infinity from finite
+    /// operands.
+    pub nan_lanes: u64,
+    /// It was a branch that split the warp's active lanes.
+    pub diverged: bool,
+}
+
+/// Where the selected invocation is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Selection {
+    pub global_id: [u32; 3],
+    pub workgroup_id: [u32; 3],
+    pub local_index: u32,
+    /// The warp of the workgroup that holds it, and its lane.
+    pub warp: usize,
+    pub lane: usize,
+}
+
+/// A stepping session over one compute invocation and its warp.
+pub struct Session {
+    program: Program,
+    groups: [u32; 3],
+    selection: Selection,
+    words: Vec<Vec<AtomicU32>>,
+    /// The buffers' words when the selected workgroup started.
+    snapshot: Vec<Vec<u32>>,
+    shared: Vec<AtomicU32>,
+    backing: Vec<Option<usize>>,
+    warps: Vec<Warp>,
+    done: Vec<bool>,
+    /// In the current round, the warps before the selected one have run.
+    before_ran: bool,
+    finished: bool,
+    trap: Option<String>,
+    trace: Vec<TraceEntry>,
+    /// The pcs of the `CallBegin`s of the calls the warp is in.
+    calls: Vec<Pc>,
+    /// The line of the last instruction the selected lane was active for.
+    last_line: u32,
+    options: ExecOptions,
+}
+
+/// Which lanes `width` covers.
+fn lanes_mask(lanes: usize) -> u64 {
+    if lanes >= 64 {
+        !0
+    } else {
+        (1u64 << lanes) - 1
+    }
+}
+
+impl Session {
+    /// Prepare the dispatch of `program` over `groups` with `buffers` and
+    /// warps of `warp_size` lanes, run the workgroups before the one of
+    /// `global_id`, and stop before the first instruction of its warp.
+    pub fn new(
+        program: Program,
+        buffers: &[Buffer],
+        groups: [u32; 3],
+        warp_size: usize,
+        global_id: [u32; 3],
+    ) -> Result<Session, DebugError> {
+        let binding = bind(&program, buffers, groups)?;
+        let size = program.workgroup_size;
+        let total = [0, 1, 2].map(|i| groups[i] as u64 * size[i] as u64);
+        if (0..3).any(|i| global_id[i] as u64 >= total[i]) {
+            return Err(DebugError(format!(
+                "--global-id {},{},{} is outside the dispatch: {}x{}x{} invocations ({}x{}x{} workgroups of {}x{}x{})",
+                global_id[0], global_id[1], global_id[2],
+                total[0], total[1], total[2],
+                groups[0], groups[1], groups[2],
+                size[0], size[1], size[2],
+            )));
+        }
+        let workgroup_id = [0, 1, 2].map(|i| global_id[i] / size[i]);
+        let local = [0, 1, 2].map(|i| global_id[i] % size[i]);
+        let local_index = local[0] + size[0] * (local[1] + size[1] * local[2]);
+        let invocations = (size[0] * size[1] * size[2]) as usize;
+        let selection = Selection {
+            global_id,
+            workgroup_id,
+            local_index,
+            warp: local_index as usize / warp_size,
+            lane: local_index as usize % warp_size,
+        };
+        let warps: Vec<Warp> = (0..invocations.div_ceil(warp_size))
+            .map(|_| Warp::new(&program, warp_size))
+            .collect::<Result<_, _>>()
+            .map_err(|e| RuntimeError::from_trap(&program, e, None))?;
+        let words: Vec<Vec<AtomicU32>> =
+            buffers.iter().map(|b| words_from_bytes(&b.data)).collect();
+        let shared = (0..binding.shared_words)
+            .map(|_| AtomicU32::new(0))
+            .collect();
+        let mut session = Session {
+            done: vec![false; warps.len()],
+            program,
+            groups,
+            selection,
+            words,
+            snapshot: Vec::new(),
+            shared,
+            backing: binding.backing,
+            warps,
+            before_ran: false,
+            finished: false,
+            trap: None,
+            trace: Vec::new(),
+            calls: Vec::new(),
+            last_line: 0,
+            options: ExecOptions {
+                budget: DEFAULT_BUDGET,
+                step_limit: None,
+                profile: false,
+            },
+        };
+        session.run_earlier_workgroups()?;
+        session.snapshot = session
+            .words
+            .iter()
+            .map(|w| w.iter().map(|x| x.load(Ordering::Relaxed)).collect())
+            .collect();
+        session.rewind(0);
+        Ok(session)
+    }
+
+    /// Run the workgroups before the selected one, as a dispatch does.
+    fn run_earlier_workgroups(&mut self) -> Result<(), DebugError> {
+        let [gx, gy, _] = self.groups;
+        let [wx, wy, wz] = self.selection.workgroup_id;
+        let target = wx as u64 + gx as u64 * (wy as u64 + gy as u64 * wz as u64);
+        let size = self.program.workgroup_size;
+        for linear in 0..target {
+            let g = linear as u32;
+            let wg = [g % gx, (g / gx) % gy, g / (gx * gy)];
+            for word in &self.shared {
+                word.store(0, Ordering::Relaxed);
+            }
+            start_workgroup(&self.program, &mut self.warps, wg, self.groups);
+            let memories = memories(&self.backing, &self.words, &self.shared);
+            run_workgroup(&self.program, &mut self.warps, &memories, &self.options).map_err(
+                |(k, e)| {
+                    let local = (k * self.warps[0].width() + e.lane.unwrap_or(0)) as u32;
+                    let id = [
+                        wg[0] * size[0] + local % size[0],
+                        wg[1] * size[1] + (local / size[0]) % size[1],
+                        wg[2] * size[2] + local / (size[0] * size[1]),
+                    ];
+                    DebugError::from(RuntimeError::from_trap(&self.program, e, Some(id)))
+                },
+            )?;
+        }
+        Ok(())
+    }
+
+    /// Go back (or forward) to the state after the selected warp issued
+    /// `steps` instructions: memory as at the start of the workgroup, then
+    /// a replay. Stops early if the warp finishes first.
+    pub fn rewind(&mut self, steps: u64) {
+        for (w, s) in self.words.iter().zip(&self.snapshot) {
+            for (x, &v) in w.iter().zip(s) {
+                x.store(v, Ordering::Relaxed);
+            }
+        }
+        for word in &self.shared {
+            word.store(0, Ordering::Relaxed);
+        }
+        start_workgroup(
+            &self.program,
+            &mut self.warps,
+            self.selection.workgroup_id,
+            self.groups,
+        );
+        self.done.iter_mut().for_each(|d| *d = false);
+        self.before_ran = false;
+        self.finished = false;
+        self.trap = None;
+        self.trace.clear();
+        self.calls.clear();
+        self.last_line = 0;
+        while self.steps() < steps && !self.finished {
+            self.advance();
+        }
+    }
+
+    /// Issue one instruction of the selected warp (running the other warps
+    /// of the workgroup when the schedule reaches them) and record it.
+    /// Returns the new trace entry, or `None` if the warp had finished.
+    pub fn advance(&mut self) -> Option<TraceEntry> {
+        if self.finished {
+            return None;
+        }
+        let sel = self.selection.warp;
+        if !self.before_ran {
+            self.before_ran = true;
+            if let Err(e) = self.run_siblings(0..sel) {
+                self.stop_with(e);
+                return None;
+            }
+        }
+        let warp = &self.warps[sel];
+        let pc = warp.pc();
+        let exec = warp.exec_mask();
+        let op = self.program.code.get(pc as usize).copied();
+        let lane_active = exec >> self.selection.lane & 1 == 1;
+        let line = self.loc(pc).line;
+        let line_start = lane_active && line != 0 && line != self.last_line;
+        if lane_active && line != 0 {
+            self.last_line = line;
+        }
+        let inputs = op.and_then(|op| float_operands(&op)).map(|(_, inputs)| {
+            inputs
+                .iter()
+                .map(|r| warp.reg(*r).to_vec())
+                .collect::<Vec<_>>()
+        });
+        let divergent_before = warp.stats().divergent_branches;
+        let memories = memories(&self.backing, &self.words, &self.shared);
+        let step = ExecOptions {
+            step_limit: Some(1),
+            ..self.options
+        };
+        let status = self.warps[sel].run(&self.program, &memories, &step);
+        let warp = &self.warps[sel];
+        let diverged = warp.stats().divergent_branches > divergent_before;
+        let mut nan_lanes = 0;
+        if let (Some(op), Some(inputs)) = (op, inputs) {
+            if let Some((dst, _)) = float_operands(&op) {
+                let out = warp.reg(dst);
+                for (l, &bits) in out.iter().enumerate() {
+                    let finite_in = inputs.iter().all(|r| f32::from_bits(r[l]).is_finite());
+                    if exec >> l & 1 == 1 && finite_in && !f32::from_bits(bits).is_finite() {
+                        nan_lanes |= 1 << l;
+                    }
+                }
+            }
+        }
+        match op {
+            Some(Op::CallBegin { .. }) => self.calls.push(pc),
+            Some(Op::CallEnd) => {
+                self.calls.pop();
+            }
+            _ => {}
+        }
+        let entry = TraceEntry {
+            pc,
+            exec,
+            line_start,
+            nan_lanes,
+            diverged,
+        };
+        self.trace.push(entry);
+        match status {
+            Ok(Status::Paused) => {}
+            Ok(Status::Barrier) => {
+                self.before_ran = false;
+                if let Err(e) = self.run_siblings(sel + 1..self.warps.len()) {
+                    self.stop_with(e);
+                }
+            }
+            Ok(Status::Done) => {
+                self.finished = true;
+                self.done[sel] = true;
+                // The rest of the workgroup finishes as in the real run.
+                let rest: Vec<usize> = (sel + 1..self.warps.len()).collect();
+                if let Err(e) = self.run_list(&rest).and_then(|_| self.run_others_to_end()) {
+                    self.stop_with(e);
+                }
+            }
+            Err(trap) => {
+                let e =
+                    RuntimeError::from_trap(&self.program, trap, Some(self.selection.global_id));
+                self.stop_with(e.to_string());
+            }
+        }
+        Some(entry)
+    }
+
+    fn stop_with(&mut self, message: String) {
+        self.finished = true;
+        self.trap = Some(message);
+    }
+
+    /// Run each unfinished warp in `range` once (to its next barrier or end).
+    fn run_siblings(&mut self, range: std::ops::Range<usize>) -> Result<(), String> {
+        let list: Vec<usize> = range.collect();
+        self.run_list(&list)
+    }
+
+    fn run_list(&mut self, list: &[usize]) -> Result<(), String> {
+        let memories = memories(&self.backing, &self.words, &self.shared);
+        for &k in list {
+            if self.done[k] {
+                continue;
+            }
+            match self.warps[k].run(&self.program, &memories, &self.options) {
+                Ok(Status::Done) => self.done[k] = true,
+                Ok(_) => {}
+                Err(trap) => {
+                    let w = self.warps[k].width();
+                    let local = (k * w + trap.lane.unwrap_or(0)) as u32;
+                    let [sx, sy, sz] = self.program.workgroup_size;
+                    let wg = self.selection.workgroup_id;
+                    let id = [
+                        wg[0] * sx + local % sx,
+                        wg[1] * sy + (local / sx) % sy,
+                        wg[2] * sz + local / (sx * sy),
+                    ];
+                    return Err(RuntimeError::from_trap(&self.program, trap, Some(id)).to_string());
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// After the selected warp ended: the other warps' remaining rounds.
+    fn run_others_to_end(&mut self) -> Result<(), String> {
+        let all: Vec<usize> = (0..self.warps.len()).collect();
+        while self.done.iter().any(|d| !d) {
+            self.run_list(&all)?;
+        }
+        Ok(())
+    }
+
+    /// Instructions the selected warp has issued.
+    pub fn steps(&self) -> u64 {
+        self.trace.len() as u64
+    }
+
+    /// Every instruction the selected warp issued, in order.
+    pub fn trace(&self) -> &[TraceEntry] {
+        &self.trace
+    }
+
+    /// The selected warp ran to its end (or trapped).
+    pub fn finished(&self) -> bool {
+        self.finished
+    }
+
+    /// The run-time error that stopped the workgroup, if any.
+    pub fn trap(&self) -> Option<&str> {
+        self.trap.as_deref()
+    }
+
+    /// The program being debugged.
+    pub fn program(&self) -> &Program {
+        &self.program
+    }
+
+    /// The selected invocation.
+    pub fn selection(&self) -> &Selection {
+        &self.selection
+    }
+
+    /// The selected warp.
+    pub fn warp(&self) -> &Warp {
+        &self.warps[self.selection.warp]
+    }
+
+    /// The next instruction of the selected warp.
+    pub fn pc(&self) -> Pc {
+        self.warp().pc()
+    }
+
+    /// Where instruction `pc` came from (line 0: unknown).
+    pub fn loc(&self, pc: Pc) -> SourceLoc {
+        self.program
+            .debug
+            .locs
+            .get(pc as usize)
+            .copied()
+            .unwrap_or_default()
+    }
+
+    /// The selected lane is active now.
+    pub fn lane_active(&self) -> bool {
+        self.warp().exec_mask() >> self.selection.lane & 1 == 1
+    }
+
+    /// The next instruction starts a source line for the selected lane
+    /// (see [`TraceEntry::line_start`]).
+    pub fn at_line_start(&self) -> bool {
+        let line = self.loc(self.pc()).line;
+        !self.finished && self.lane_active() && line != 0 && line != self.last_line
+    }
+
+    /// The lanes of the selected warp that hold an invocation.
+    pub fn valid_lanes(&self) -> u64 {
+        let [sx, sy, sz] = self.program.workgroup_size;
+        let w = self.warp().width();
+        let first = self.selection.warp * w;
+        lanes_mask(((sx * sy * sz) as usize - first).min(w))
+    }
+
+    /// The global invocation id of `lane` of the selected warp.
+    pub fn global_id_of(&self, lane: usize) -> [u32; 3] {
+        let [sx, sy, sz] = self.program.workgroup_size;
+        let local = (self.selection.warp * self.warp().width() + lane) as u32;
+        let wg = self.selection.workgroup_id;
+        [
+            wg[0] * sx + local % sx,
+            wg[1] * sy + (local / sx) % sy,
+            wg[2] * sz + local / (sx * sy),
+        ]
+    }
+
+    /// The inlined calls the selected warp is in, outermost first: the
+    /// function id and the pc of the call.
+    pub fn call_stack(&self) -> Vec<(u32, Pc)> {
+        let funcs = self.warp().frames().iter().filter_map(|f| match f {
+            Frame::Call { func, .. } => Some(*func),
+            _ => None,
+        });
+        funcs.zip(self.calls.iter().copied()).collect()
+    }
+
+    /// The function (an index into `Program::functions`) executing now.
+    pub fn function(&self) -> u32 {
+        self.call_stack().last().map_or(0, |c| c.0)
+    }
+
+    /// How many inlined calls deep the warp is.
+    pub fn depth(&self) -> usize {
+        self.call_stack().len()
+    }
+
+    /// Register `reg` in every lane.
+    pub fn reg(&self, reg: Reg) -> &[u32] {
+        self.warp().reg(reg)
+    }
+}
+
+/// The memories of `program.memories`, in order.
+fn memories<'a>(
+    backing: &[Option<usize>],
+    words: &'a [Vec<AtomicU32>],
+    shared: &'a [AtomicU32],
+) -> Vec<Memory<'a>> {
+    backing
+        .iter()
+        .map(|b| match b {
+            Some(i) => &words[*i][..],
+            None => shared,
+        })
+        .collect()
+}
+
+/// For an instruction that computes a float from floats: its destination
+/// and its float inputs (what `break nan` watches).
+pub fn float_operands(op: &Op) -> Option<(Reg, Vec<Reg>)> {
+    use Op::*;
+    Some(match *op {
+        FAdd { dst, a, b }
+        | FSub { dst, a, b }
+        | FMul { dst, a, b }
+        | FDiv { dst, a, b }
+        | FRem { dst, a, b } => (dst, vec![a, b]),
+        Fma { dst, a, b, c } | FMulAdd { dst, a, b, c } => (dst, vec![a, b, c]),
+        Math1 { f, dst, a } if f != MathFn::FrexpExp => (dst, vec![a]),
+        Math2 { f, dst, a, b } => match f {
+            wgsim_vm::bytecode::Math2::Ldexp => (dst, vec![a]),
+            _ => (dst, vec![a, b]),
+        },
+        _ => return None,
+    })
+}

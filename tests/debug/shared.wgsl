@@ -7,5 +7,7 @@ fn main(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec
     tile[li] = li * 10u + wg.x;
     workgroupBarrier();
     let other = tile[7u - li];
-    out[wg.x * 8u + li] = other;
+    out[wg.x * 8u + li] += other;
+    let again = out[wg.x * 8u + li];
+    out[wg.x * 8u + li] = again;
 }

@@ -76,8 +76,12 @@ pub struct Session {
     trace: Vec<TraceEntry>,
     /// The pcs of the `CallBegin`s of the calls the warp is in.
     calls: Vec<Pc>,
-    /// The line of the last instruction the selected lane was active for.
+    /// The line of the last instruction the selected lane was active for,
+    /// in the current inlined call.
     last_line: u32,
+    /// `last_line` of each caller of the current inlined call: a return
+    /// lands in the middle of the caller's line, not at a new one.
+    caller_lines: Vec<u32>,
     options: ExecOptions,
 }
 
@@ -149,6 +153,7 @@ impl Session {
             trace: Vec::new(),
             calls: Vec::new(),
             last_line: 0,
+            caller_lines: Vec::new(),
             options: ExecOptions {
                 budget: DEFAULT_BUDGET,
                 step_limit: None,
@@ -219,6 +224,7 @@ impl Session {
         self.trace.clear();
         self.calls.clear();
         self.last_line = 0;
+        self.caller_lines.clear();
         while self.steps() < steps && !self.finished {
             self.advance();
         }
@@ -244,7 +250,7 @@ impl Session {
         let exec = warp.exec_mask();
         let op = self.program.code.get(pc as usize).copied();
         let lane_active = exec >> self.selection.lane & 1 == 1;
-        let line = self.loc(pc).line;
+        let line = self.line_of(pc);
         let line_start = lane_active && line != 0 && line != self.last_line;
         if lane_active && line != 0 {
             self.last_line = line;
@@ -277,9 +283,14 @@ impl Session {
             }
         }
         match op {
-            Some(Op::CallBegin { .. }) => self.calls.push(pc),
+            Some(Op::CallBegin { .. }) => {
+                self.calls.push(pc);
+                self.caller_lines.push(self.last_line);
+                self.last_line = 0;
+            }
             Some(Op::CallEnd) => {
                 self.calls.pop();
+                self.last_line = self.caller_lines.pop().unwrap_or(0);
             }
             _ => {}
         }
@@ -413,6 +424,16 @@ impl Session {
             .unwrap_or_default()
     }
 
+    /// The source line that instruction `pc` starts for stepping: 0 for
+    /// none, and for the `CallEnd` of an inlined call (it belongs to the
+    /// caller's line, which the call interrupted).
+    fn line_of(&self, pc: Pc) -> u32 {
+        match self.program.code.get(pc as usize) {
+            Some(Op::CallEnd) | None => 0,
+            Some(_) => self.loc(pc).line,
+        }
+    }
+
     /// The selected lane is active now.
     pub fn lane_active(&self) -> bool {
         self.warp().exec_mask() >> self.selection.lane & 1 == 1
@@ -421,7 +442,7 @@ impl Session {
     /// The next instruction starts a source line for the selected lane
     /// (see [`TraceEntry::line_start`]).
     pub fn at_line_start(&self) -> bool {
-        let line = self.loc(self.pc()).line;
+        let line = self.line_of(self.pc());
         !self.finished && self.lane_active() && line != 0 && line != self.last_line
     }
 

@@ -1,0 +1,458 @@
+//! End-to-end tests of `wgsim debug`, driven by command files on the
+//! shaders in `tests/debug/`. Transcripts are checked by content: each
+//! command's reply must contain (or not contain) given text.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+/// The loop shader: 8 invocations; for global id 3, `acc` is 0, 1, 3, 6
+/// after the loop's iterations, 12 after the odd-lane `if`, and
+/// `s = scale(12, 3) = 12 * 3 + 1 = 37`.
+const LOOP: &str = "tests/debug/loop.wgsl";
+const NAN: &str = "tests/debug/nan.wgsl";
+const SHARED: &str = "tests/debug/shared.wgsl";
+
+fn scratch(name: &str, contents: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("debug");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join(name);
+    std::fs::write(&path, contents).unwrap();
+    path
+}
+
+fn wgsim(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_wgsim"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run wgsim")
+}
+
+/// Run `commands` on `shader` with `args` and return the transcript's
+/// replies: the banner first, then `(command, reply)` in order.
+fn session(name: &str, shader: &str, args: &[&str], commands: &str) -> Vec<(String, String)> {
+    let file = scratch(&format!("{name}.txt"), commands);
+    let mut all = vec!["debug", shader];
+    all.extend_from_slice(args);
+    all.extend_from_slice(&["--commands", file.to_str().unwrap()]);
+    let out = wgsim(&all);
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "{stdout}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    replies(&stdout)
+}
+
+fn replies(stdout: &str) -> Vec<(String, String)> {
+    let mut out = vec![(String::new(), String::new())];
+    for line in stdout.lines() {
+        if let Some(command) = line.strip_prefix("(wgsim) ") {
+            out.push((command.to_string(), String::new()));
+        } else if let Some(last) = out.last_mut() {
+            last.1.push_str(line);
+            last.1.push('\n');
+        }
+    }
+    out
+}
+
+/// The reply to the `n`-th command (1-based; 0 is the banner), checked to
+/// answer `command`.
+fn reply<'a>(r: &'a [(String, String)], n: usize, command: &str) -> &'a str {
+    assert_eq!(r[n].0, command, "command {n} of {r:#?}");
+    &r[n].1
+}
+
+fn has(text: &str, parts: &[&str]) {
+    for p in parts {
+        assert!(text.contains(p), "expected `{p}` in:\n{text}");
+    }
+}
+
+const LOOP_ARGS: &[&str] = &[
+    "--global-id",
+    "3",
+    "--dispatch",
+    "1",
+    "--buffer",
+    "0:0:32",
+    "--warp-size",
+    "8",
+];
+
+#[test]
+fn breakpoint_on_a_line_then_print() {
+    let r = session(
+        "line",
+        LOOP,
+        LOOP_ARGS,
+        "break 19\ncontinue\nprint acc\nprint i\nprint gid\nprint gid.x\nprint gid.yz\ninfo locals\nlist\n",
+    );
+    has(&r[0].1, &["global id 3,0,0", "lane 3 of warp 0 (8 lanes)"]);
+    has(reply(&r, 1, "break 19"), &["breakpoint 1 at line 19"]);
+    has(
+        reply(&r, 2, "continue"),
+        &["breakpoint 1, line 19", "line 19:", "acc = acc * 2.0;"],
+    );
+    assert_eq!(reply(&r, 3, "print acc"), "acc = 6.0\n");
+    assert_eq!(reply(&r, 4, "print i"), "i = 3u\n");
+    assert_eq!(reply(&r, 5, "print gid"), "gid = vec3<u32>(3u, 0u, 0u)\n");
+    assert_eq!(reply(&r, 6, "print gid.x"), "gid.x = 3u\n");
+    assert_eq!(reply(&r, 7, "print gid.yz"), "gid.yz = vec2<u32>(0u, 0u)\n");
+    has(
+        reply(&r, 8, "info locals"),
+        &["acc: f32 = 6.0", "flag: bool = true", "i: u32 = 3u"],
+    );
+    has(
+        reply(&r, 9, "list"),
+        &["=>b  19 |         acc = acc * 2.0;"],
+    );
+}
+
+#[test]
+fn conditional_breakpoint_stops_at_the_right_iteration() {
+    let r = session(
+        "cond",
+        LOOP,
+        LOOP_ARGS,
+        "break 14 if n == 2\ncontinue\nprint n\nprint acc\ncontinue\ninfo breakpoints\n",
+    );
+    has(
+        reply(&r, 1, "break 14 if n == 2"),
+        &["breakpoint 1 at line 14 if n == 2"],
+    );
+    has(
+        reply(&r, 2, "continue"),
+        &["breakpoint 1, line 14 (n == 2)"],
+    );
+    assert_eq!(reply(&r, 3, "print n"), "n = 2u\n");
+    // Iterations 0 and 1 added 0 and 1.
+    assert_eq!(reply(&r, 4, "print acc"), "acc = 1.0\n");
+    has(reply(&r, 5, "continue"), &["the invocation finished"]);
+    has(
+        reply(&r, 6, "info breakpoints"),
+        &["breakpoint 1 at line 14 if n == 2, hit 1 times"],
+    );
+}
+
+#[test]
+fn lanes_shows_inactive_lanes_inside_a_divergent_if() {
+    let r = session(
+        "lanes",
+        LOOP,
+        LOOP_ARGS,
+        "break 18\ncontinue\nlanes i\nlanes flag\n",
+    );
+    let lanes = reply(&r, 3, "lanes i");
+    has(lanes, &["exec mask 0b10101010"]);
+    has(lanes, &["  lane  0 (global id 0,0,0): (inactive) 0u"]);
+    has(lanes, &["  lane  1 (global id 1,0,0): 1u"]);
+    has(lanes, &["* lane  3 (global id 3,0,0): 3u"]);
+    has(lanes, &["  lane  6 (global id 6,0,0): (inactive) 6u"]);
+    assert_eq!(lanes.matches("(inactive)").count(), 4);
+    // Before line 18 runs, no lane has set `flag` yet.
+    assert_eq!(reply(&r, 4, "lanes flag").matches("true").count(), 0);
+}
+
+#[test]
+fn break_nan_names_the_instruction_line_and_variable() {
+    let args = [
+        "--global-id",
+        "2",
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:16",
+        "--warp-size",
+        "4",
+    ];
+    let r = session(
+        "nan",
+        NAN,
+        &args,
+        "break nan\ncontinue\nprint y\nprint q\nstepi\nprint q\n",
+    );
+    has(
+        reply(&r, 2, "continue"),
+        &[
+            "NaN made in lane 2 (global id 2,0,0) by `fdiv",
+            "at line 9:9",
+            "it flows into `q` (f32)",
+        ],
+    );
+    assert_eq!(reply(&r, 3, "print y"), "y = 0.0\n");
+    // The division ran; its result is not in `q` until the masked move.
+    assert_eq!(reply(&r, 4, "print q"), "q = 1.0\n");
+    assert_eq!(reply(&r, 6, "print q"), "q = nan\n");
+
+    // Lane 3 makes no NaN of its own; with `any`, lane 2's division stops
+    // it, then lanes 0 to 2's square roots of negative numbers.
+    let args = [
+        "--global-id",
+        "3",
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:16",
+        "--warp-size",
+        "4",
+    ];
+    let r = session(
+        "nan-any",
+        NAN,
+        &args,
+        "break nan\nbreak nan any\ncontinue\ncontinue\n",
+    );
+    has(
+        reply(&r, 3, "continue"),
+        &["NaN made in lane 2", "fdiv", "line 9:9"],
+    );
+    has(
+        reply(&r, 4, "continue"),
+        &[
+            "NaN made in lane 0 (global id 0,0,0) by `sqrt",
+            "line 10:13",
+            "into `r`",
+        ],
+    );
+    let r = session("nan-lane", NAN, &args, "break nan\ncontinue\n");
+    has(reply(&r, 2, "continue"), &["the invocation finished"]);
+}
+
+#[test]
+fn next_steps_over_an_inlined_call_and_step_goes_into_it() {
+    let r = session(
+        "next",
+        LOOP,
+        LOOP_ARGS,
+        "break 21\ncontinue\nnext\nprint s\nbt\n",
+    );
+    has(
+        reply(&r, 3, "next"),
+        &["line 22:", "in `main`", "out[i] = s;"],
+    );
+    assert_eq!(reply(&r, 4, "print s"), "s = 37.0\n");
+    assert_eq!(reply(&r, 5, "bt"), "#0 `main` at line 22:5\n");
+
+    let r = session(
+        "step",
+        LOOP,
+        LOOP_ARGS,
+        "break 21\ncontinue\nstep\nbt\nprint v\nprint k\nnext\nprint doubled\nfinish\nprint s\nfinish\n",
+    );
+    has(
+        reply(&r, 3, "step"),
+        &["line 5:", "in `scale`", "let doubled = v * k;"],
+    );
+    let bt = reply(&r, 4, "bt");
+    has(bt, &["#0 `scale` at line 5:", "#1 `main` at line 21:"]);
+    assert_eq!(reply(&r, 5, "print v"), "v = 12.0\n");
+    assert_eq!(reply(&r, 6, "print k"), "k = 3.0\n");
+    has(reply(&r, 7, "next"), &["line 6:", "in `scale`"]);
+    assert_eq!(reply(&r, 8, "print doubled"), "doubled = 36.0\n");
+    has(
+        reply(&r, 9, "finish"),
+        &["run till exit from `scale`", "in `main`"],
+    );
+    assert_eq!(reply(&r, 10, "print s"), "s = 37.0\n");
+    has(
+        reply(&r, 11, "finish"),
+        &["error: `finish`: already in the entry point `main`"],
+    );
+}
+
+#[test]
+fn reverse_step_returns_to_the_previous_line_with_its_values() {
+    let r = session(
+        "reverse",
+        LOOP,
+        LOOP_ARGS,
+        "break 19\ncontinue\nstep\nprint acc\nreverse-step\nprint acc\nreverse-continue\nprint n\n",
+    );
+    assert_eq!(reply(&r, 4, "print acc"), "acc = 12.0\n");
+    has(
+        reply(&r, 5, "reverse-step"),
+        &["line 19:", "acc = acc * 2.0;"],
+    );
+    assert_eq!(reply(&r, 6, "print acc"), "acc = 6.0\n");
+    // No breakpoint stops before line 19's only visit.
+    has(
+        reply(&r, 7, "reverse-continue"),
+        &["no breakpoint stops before this point: back at the start"],
+    );
+    let r = session(
+        "reverse-continue",
+        LOOP,
+        LOOP_ARGS,
+        "break 14\ncontinue\ncontinue\ncontinue\nreverse-continue\nprint n\nreverse-continue\nprint n\n",
+    );
+    has(reply(&r, 4, "continue"), &["breakpoint 1, line 14"]);
+    has(reply(&r, 5, "reverse-continue"), &["breakpoint 1, line 14"]);
+    assert_eq!(reply(&r, 6, "print n"), "n = 1u\n");
+    assert_eq!(reply(&r, 8, "print n"), "n = 0u\n");
+}
+
+#[test]
+fn reverse_execution_restores_memory() {
+    // Global id 13 is lane 1 of warp 1 of workgroup 1: it reads what lane
+    // 2 of warp 0 wrote before the barrier (2 * 10 + 1).
+    let args = [
+        "--global-id",
+        "13",
+        "--dispatch",
+        "2",
+        "--buffer",
+        "0:0:64",
+        "--warp-size",
+        "4",
+    ];
+    let r = session(
+        "shared",
+        SHARED,
+        &args,
+        "break 10\ncontinue\nprint other\nlanes other\nbreak 12\nrun\nreverse-continue\nprint again\nprint other\n",
+    );
+    has(
+        &r[0].1,
+        &["workgroup 1,0,0, local index 5", "lane 1 of warp 1"],
+    );
+    assert_eq!(reply(&r, 3, "print other"), "other = 21u\n");
+    has(
+        reply(&r, 4, "lanes other"),
+        &[
+            "lane  0 (global id 12,0,0): 31u",
+            "lane  3 (global id 15,0,0): 1u",
+        ],
+    );
+    has(reply(&r, 6, "run"), &["the invocation finished"]);
+    // Back to line 12: the buffer's `+=` ran once, not twice.
+    has(reply(&r, 7, "reverse-continue"), &["breakpoint 2, line 12"]);
+    assert_eq!(reply(&r, 8, "print again"), "again = 21u\n");
+    assert_eq!(reply(&r, 9, "print other"), "other = 21u\n");
+}
+
+#[test]
+fn watch_records_a_variables_history() {
+    let r = session(
+        "watch",
+        LOOP,
+        LOOP_ARGS,
+        "watch acc\ncontinue\ncontinue\nrun\ninfo watch\n",
+    );
+    has(
+        reply(&r, 1, "watch acc"),
+        &["watch 1: acc is not readable here"],
+    );
+    has(reply(&r, 2, "continue"), &["watch 1: acc = 0.0\n"]);
+    has(reply(&r, 3, "continue"), &["watch 1: acc = 1.0 (was 0.0)"]);
+    let history = reply(&r, 5, "info watch");
+    let values: Vec<&str> = history
+        .lines()
+        .filter_map(|l| l.rsplit_once(": ").map(|(_, v)| v))
+        .skip(1)
+        .collect();
+    assert_eq!(values, ["0.0", "1.0", "3.0", "6.0", "12.0"], "{history}");
+    has(history, &["line 19: 12.0"]);
+}
+
+#[test]
+fn divergence_breakpoint() {
+    let r = session(
+        "diverge",
+        LOOP,
+        LOOP_ARGS,
+        "break diverge\ncontinue\ncontinue\n",
+    );
+    has(
+        reply(&r, 2, "continue"),
+        &[
+            "the warp diverges at `if",
+            "line 17:5",
+            "4 of 8 active lanes take it",
+        ],
+    );
+    has(reply(&r, 3, "continue"), &["the invocation finished"]);
+}
+
+#[test]
+fn bad_commands_get_one_line_messages() {
+    let r = session(
+        "bad",
+        LOOP,
+        LOOP_ARGS,
+        "frob\nbreak\nbreak 99\ndelete 4\nprint nope\nprint gid.w\nlanes\nfinish\nlist 400\nreverse-step\nbreak 14 if acc\ncontinue\nrun\nstep\n",
+    );
+    for (command, text) in &r[1..11] {
+        assert!(text.starts_with("error: "), "{command}: {text}");
+        assert_eq!(text.lines().count(), 1, "{command}: {text}");
+    }
+    has(reply(&r, 1, "frob"), &["unknown command `frob`"]);
+    has(reply(&r, 3, "break 99"), &["line 99 has no code"]);
+    has(reply(&r, 4, "delete 4"), &["no breakpoint or watch 4"]);
+    has(reply(&r, 5, "print nope"), &["no variable `nope` in scope"]);
+    has(
+        reply(&r, 6, "print gid.w"),
+        &["no variable `gid` in scope at line 2"],
+    );
+    has(reply(&r, 10, "reverse-step"), &["already at the start"]);
+    has(
+        reply(&r, 12, "continue"),
+        &["cannot evaluate `acc`: the condition is a number"],
+    );
+    has(
+        reply(&r, 14, "step"),
+        &["error: the invocation has finished"],
+    );
+}
+
+#[test]
+fn a_global_id_outside_the_dispatch_is_an_error_naming_it() {
+    let out = wgsim(&[
+        "debug",
+        LOOP,
+        "--global-id",
+        "8,0,0",
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:32",
+    ]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    has(
+        &err,
+        &["--global-id 8,0,0 is outside the dispatch: 8x1x1 invocations (1x1x1 workgroups of 8x1x1)"],
+    );
+    let out = wgsim(&["debug", LOOP, "--global-id", "0,x", "--dispatch", "1"]);
+    has(
+        &String::from_utf8_lossy(&out.stderr),
+        &["--global-id 0,x: `x` is not"],
+    );
+}
+
+#[test]
+fn commands_on_standard_input() {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_wgsim"))
+        .args(["debug", LOOP])
+        .args(LOOP_ARGS)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("run wgsim");
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"break 22\ncontinue\nprint s\nquit\nprint s\n")
+        .unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert!(out.status.success());
+    let r = replies(&String::from_utf8_lossy(&out.stdout));
+    assert_eq!(reply(&r, 3, "print s"), "s = 37.0\n");
+    // Nothing runs after `quit`.
+    assert_eq!(r.len(), 5);
+}

@@ -211,6 +211,15 @@ impl Session {
         for word in &self.shared {
             word.store(0, Ordering::Relaxed);
         }
+        // Fresh warps, so that even registers the program has not written
+        // yet (whose values it never reads) are the same on every replay.
+        let width = self.warps.first().map_or(1, Warp::width);
+        let fresh: Result<Vec<Warp>, _> = (0..self.warps.len())
+            .map(|_| Warp::new(&self.program, width))
+            .collect();
+        if let Ok(fresh) = fresh {
+            self.warps = fresh;
+        }
         start_workgroup(
             &self.program,
             &mut self.warps,
@@ -486,6 +495,15 @@ impl Session {
         self.call_stack().len()
     }
 
+    /// The dispatch's buffers now, as 32-bit words (in the order given to
+    /// [`Session::new`]).
+    pub fn buffer_words(&self) -> Vec<Vec<u32>> {
+        self.words
+            .iter()
+            .map(|w| w.iter().map(|x| x.load(Ordering::Relaxed)).collect())
+            .collect()
+    }
+
     /// Register `reg` in every lane.
     pub fn reg(&self, reg: Reg) -> &[u32] {
         self.warp().reg(reg)
@@ -525,4 +543,119 @@ pub fn float_operands(op: &Op) -> Option<(Reg, Vec<Reg>)> {
         },
         _ => return None,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compute::{dispatch, ComputeOptions};
+    use proptest::prelude::*;
+    use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+
+    /// Two warps of 4 lanes per workgroup trade values through workgroup
+    /// memory across a barrier, with a divergent loop and a buffer `+=`.
+    const SHADER: &str = r#"
+@group(0) @binding(0) var<storage, read_write> out: array<u32>;
+var<workgroup> tile: array<u32, 8>;
+@compute @workgroup_size(8)
+fn main(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec3<u32>) {
+    var x = li * 3u + wg.x;
+    for (var i = 0u; i < li % 3u; i++) { x = x * 7u + i; }
+    tile[li] = x;
+    workgroupBarrier();
+    out[wg.x * 8u + li] += tile[7u - li] + 1u;
+}
+"#;
+
+    fn program() -> Program {
+        let module = ShaderModule::parse("t.wgsl", SHADER).unwrap();
+        compile(&module, None, &CompileOptions::default()).unwrap()
+    }
+
+    fn buffers() -> Vec<Buffer> {
+        vec![Buffer::from_u32(
+            0,
+            0,
+            &(0..24).map(|i| i * 100).collect::<Vec<_>>(),
+        )]
+    }
+
+    fn session(global_id: u32) -> Session {
+        Session::new(program(), &buffers(), [3, 1, 1], 4, [global_id, 0, 0]).unwrap()
+    }
+
+    #[test]
+    fn selects_the_lane_of_the_global_id() {
+        let s = session(13);
+        let sel = *s.selection();
+        assert_eq!(sel.workgroup_id, [1, 0, 0]);
+        assert_eq!(sel.local_index, 5);
+        assert_eq!((sel.warp, sel.lane), (1, 1));
+        assert_eq!(s.global_id_of(3), [15, 0, 0]);
+        assert_eq!(s.valid_lanes(), 0b1111);
+        let e = Session::new(program(), &buffers(), [3, 1, 1], 4, [24, 0, 0]).err();
+        assert_eq!(
+            e.map(|e| e.0),
+            Some("--global-id 24,0,0 is outside the dispatch: 24x1x1 invocations (3x1x1 workgroups of 8x1x1)".into())
+        );
+    }
+
+    #[test]
+    fn finishing_gives_the_buffers_of_the_real_run() {
+        // The last workgroup: when it ends, the whole dispatch has run.
+        for (gid, warp_size) in [(16, 4), (23, 4), (20, 8), (17, 1)] {
+            let mut s =
+                Session::new(program(), &buffers(), [3, 1, 1], warp_size, [gid, 0, 0]).unwrap();
+            while s.advance().is_some() {}
+            assert!(s.finished() && s.trap().is_none());
+            let mut real = buffers();
+            let options = ComputeOptions {
+                warp_size,
+                ..ComputeOptions::default()
+            };
+            dispatch(&program(), &mut real, [3, 1, 1], &options).unwrap();
+            assert_eq!(s.buffer_words(), vec![real[0].words()], "gid {gid}");
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(24))]
+        /// Going back to step `n` gives the registers, masks, stack and
+        /// memory that going forward to `n` gave.
+        #[test]
+        fn rewinding_reproduces_every_state(gid in 8u32..16, fraction in 0.0f64..1.0) {
+            let mut s = session(gid);
+            while s.advance().is_some() {}
+            let total = s.steps();
+            let n = (total as f64 * fraction) as u64;
+            let mut forward = session(gid);
+            while forward.steps() < n {
+                forward.advance();
+            }
+            s.rewind(n);
+            prop_assert_eq!(s.steps(), n);
+            prop_assert_eq!(s.trace(), forward.trace());
+            prop_assert_eq!(s.pc(), forward.pc());
+            prop_assert_eq!(s.warp().exec_mask(), forward.warp().exec_mask());
+            prop_assert_eq!(s.warp().frames(), forward.warp().frames());
+            prop_assert_eq!(s.buffer_words(), forward.buffer_words());
+            for r in 0..s.program().num_regs {
+                prop_assert_eq!(s.reg(Reg(r)), forward.reg(Reg(r)));
+            }
+        }
+    }
+
+    #[test]
+    fn the_trace_marks_line_starts_of_the_selected_lane() {
+        let mut s = session(9);
+        while s.advance().is_some() {}
+        let trace = s.trace();
+        // Every line start is an instruction the lane was active for, with
+        // a source line.
+        let lane = s.selection().lane;
+        for e in trace.iter().filter(|e| e.line_start) {
+            assert_eq!(e.exec >> lane & 1, 1);
+            assert_ne!(s.loc(e.pc).line, 0);
+        }
+    }
 }

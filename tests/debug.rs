@@ -456,3 +456,60 @@ fn commands_on_standard_input() {
     // Nothing runs after `quit`.
     assert_eq!(r.len(), 5);
 }
+
+#[test]
+fn values_of_every_kind_print_in_wgsl_syntax() {
+    let args = [
+        "--global-id",
+        "0",
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:4",
+        "--warp-size",
+        "1",
+    ];
+    let r = session(
+        "values",
+        "tests/debug/values.wgsl",
+        &args,
+        "break 18\ncontinue\nprint light\nprint light.position.zx\nprint grid\nprint grid[1].y\nprint m\nprint m[1]\nprint big\nprint inf\nprint light.nope\ndisasm\nhelp\n",
+    );
+    has(&r[0].1, &["lane 0 of warp 0 (1 lane)"]);
+    // `out[0]` is 0, so `inf = 1.0 / 0.0`, stored into `light.intensity`.
+    assert_eq!(
+        reply(&r, 3, "print light"),
+        "light = Light(vec3<f32>(1.0, -0.0, 0.5), inf, true)\n"
+    );
+    assert_eq!(
+        reply(&r, 4, "print light.position.zx"),
+        "light.position.zx = vec2<f32>(0.5, 1.0)\n"
+    );
+    assert_eq!(
+        reply(&r, 5, "print grid"),
+        "grid = array<vec2<i32>, 2>(vec2<i32>(1i, -2i), vec2<i32>(3i, 4i))\n"
+    );
+    assert_eq!(reply(&r, 6, "print grid[1].y"), "grid[1].y = 4i\n");
+    assert_eq!(
+        reply(&r, 7, "print m"),
+        "m = mat2x2<f32>(vec2<f32>(1.0, 2.0), vec2<f32>(3.0, 4.0))\n"
+    );
+    assert_eq!(reply(&r, 8, "print m[1]"), "m[1] = vec2<f32>(3.0, 4.0)\n");
+    assert_eq!(reply(&r, 9, "print big"), "big = 4294967295u\n");
+    assert_eq!(reply(&r, 10, "print inf"), "inf = inf\n");
+    assert_eq!(
+        reply(&r, 11, "print light.nope"),
+        "error: struct Light has no member `nope`\n"
+    );
+    let disasm = reply(&r, 12, "disasm");
+    assert_eq!(disasm.lines().filter(|l| l.starts_with("=>")).count(), 1);
+    has(disasm, &["line   18  s2f"]);
+    has(
+        reply(&r, 13, "help"),
+        &[
+            "reverse-step",
+            "break nan",
+            "memory (buffers and workgroup memory)",
+        ],
+    );
+}

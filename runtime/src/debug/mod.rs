@@ -164,7 +164,7 @@ impl Debugger {
         let w = self.session.warp().width();
         let id = |v: [u32; 3]| format!("{},{},{}", v[0], v[1], v[2]);
         format!(
-            "debugging `{}` in {}: global id {} (workgroup {}, local index {}) is lane {} of warp {} ({} lanes)\n{}",
+            "debugging `{}` in {}: global id {} (workgroup {}, local index {}) is lane {} of warp {} ({} lane{})\n{}",
             p.entry,
             self.file,
             id(s.global_id),
@@ -173,6 +173,7 @@ impl Debugger {
             s.lane,
             s.warp,
             w,
+            if w == 1 { "" } else { "s" },
             self.where_text()
         )
     }

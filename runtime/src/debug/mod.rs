@@ -365,7 +365,9 @@ impl Debugger {
         } else {
             lanes.trailing_zeros() as usize
         };
-        let op = program.code[e.pc as usize];
+        let Some(&op) = program.code.get(e.pc as usize) else {
+            return format!("breakpoint {id}: NaN or infinity");
+        };
         let (dst, _) = session::float_operands(&op).unwrap_or_default();
         let bits = self.session.reg(dst)[first];
         let what = if f32::from_bits(bits).is_nan() {
@@ -419,7 +421,9 @@ impl Debugger {
     }
 
     fn diverge_text(&self, id: u32, e: &TraceEntry) -> String {
-        let op = self.session.program().code[e.pc as usize];
+        let Some(&op) = self.session.program().code.get(e.pc as usize) else {
+            return format!("breakpoint {id}: the warp diverges");
+        };
         let loc = self.session.loc(e.pc);
         let taken = match op {
             Op::If { cond, .. } | Op::BreakIf { cond } => {
@@ -508,9 +512,9 @@ impl Debugger {
         let trace = self.session.trace();
         let mut level = 0i64;
         for e in trace.iter().rev().skip(1) {
-            match self.session.program().code[e.pc as usize] {
-                Op::CallEnd => level += 1,
-                Op::CallBegin { func } => {
+            match self.session.program().code.get(e.pc as usize) {
+                Some(Op::CallEnd) => level += 1,
+                Some(&Op::CallBegin { func }) => {
                     if level == 0 {
                         return funcs
                             .get(func as usize)
@@ -892,4 +896,74 @@ impl Debugger {
 
 fn reply(text: String) -> Reply {
     Reply { text, quit: false }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::compute::Buffer;
+    use proptest::prelude::*;
+    use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+
+    const SHADER: &str = r#"@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+fn half(v: f32) -> f32 {
+    let h = v * 0.5;
+    return h;
+}
+@compute @workgroup_size(4)
+fn main(@builtin(local_invocation_index) li: u32) {
+    var x = f32(li);
+    if (li > 1u) {
+        x = half(x) / (x - 2.0);
+    }
+    out[li] = x;
+}
+"#;
+
+    fn debugger() -> Debugger {
+        let module = ShaderModule::parse("t.wgsl", SHADER).unwrap();
+        let program = compile(&module, None, &CompileOptions::default()).unwrap();
+        let buffers = [Buffer::zeroed(0, 0, 16)];
+        let session = Session::new(program, &buffers, [1, 1, 1], 4, [2, 0, 0]).unwrap();
+        Debugger::new(session, "t.wgsl", SHADER)
+    }
+
+    #[test]
+    fn a_nan_from_a_division_in_an_inlined_branch() {
+        let mut d = debugger();
+        assert_eq!(
+            d.execute("break nan").text,
+            "breakpoint 1 on the first NaN or infinity in lane 2\n"
+        );
+        let stop = d.execute("continue").text;
+        // Lane 2 computes half(2.0) / (2.0 - 2.0) = 1.0 / 0.0.
+        assert!(
+            stop.contains("an infinity made in lane 2 (global id 2,0,0) by `fdiv"),
+            "{stop}"
+        );
+        assert!(stop.contains("at line 10:"), "{stop}");
+        assert!(stop.contains("flows into `x` (f32)"), "{stop}");
+        assert!(d.execute("quit").quit);
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(48))]
+        /// Any sequence of (possibly malformed) commands gets replies, and
+        /// every error is one line.
+        #[test]
+        fn no_command_panics(lines in proptest::collection::vec(
+            "(break|b|step|next|finish|stepi|continue|run|reverse-step|reverse-continue|print|lanes|bt|list|disasm|watch|info|delete|help|x|q)( (nan|any|diverge|[0-9]{1,2}|x|h|li|v|locals|breakpoints|watch|if|x > 1|x.y|x\\[3\\]|<|&&|\\)|\\$))*",
+            1..12,
+        )) {
+            let mut d = debugger();
+            for line in &lines {
+                let reply = d.execute(line);
+                if let Some(first) = reply.text.lines().next() {
+                    if first.starts_with("error:") && !first.contains("finished") {
+                        prop_assert_eq!(reply.text.lines().count(), 1, "{}: {}", line, reply.text);
+                    }
+                }
+            }
+        }
+    }
 }

@@ -105,6 +105,12 @@ impl Session {
         warp_size: usize,
         global_id: [u32; 3],
     ) -> Result<Session, DebugError> {
+        if !wgsim_vm::exec::WIDTHS.contains(&warp_size) {
+            return Err(DebugError(format!(
+                "warp size {warp_size}: must be one of {:?}",
+                wgsim_vm::exec::WIDTHS
+            )));
+        }
         let binding = bind(&program, buffers, groups)?;
         let size = program.workgroup_size;
         let total = [0, 1, 2].map(|i| groups[i] as u64 * size[i] as u64);

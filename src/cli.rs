@@ -1,4 +1,4 @@
-//! Subcommands: `compute`, `conform`, `disasm`, `render`.
+//! Subcommands: `bench`, `compute`, `conform`, `debug`, `disasm`, `render`.
 
 use clap::{Args, Parser, Subcommand};
 use std::collections::HashMap;
@@ -37,6 +37,8 @@ macro_rules! print {
 // After the macros, so that `conform` prints through them too.
 #[path = "conform.rs"]
 mod conform;
+#[path = "debug_cmd.rs"]
+mod debug_cmd;
 
 /// wgsim: a WGSL compiler and SIMT virtual GPU on the CPU.
 #[derive(Parser)]
@@ -63,6 +65,8 @@ enum Command {
     Render(RenderArgs),
     /// Measure performance (`bench render`: effect costs and shipped scenes).
     Bench(crate::bench::BenchArgs),
+    /// Step through one compute invocation and its warp in a debugger.
+    Debug(debug_cmd::DebugArgs),
 }
 
 #[derive(Args)]
@@ -223,6 +227,7 @@ pub fn run() -> Result<ExitCode, String> {
         Command::Render(args) => render_cmd(args),
         Command::Bench(args) => crate::bench::run(args),
         Command::Conform(args) => conform::conform_cmd(args),
+        Command::Debug(args) => debug_cmd::run(args),
     }
 }
 

@@ -48,6 +48,10 @@ pub enum BenchCommand {
     /// of shaders/bench/, as ratios to `minimal`) and the shipped scenes of
     /// shaders/scenes/ (medians of several runs).
     Render(RenderBenchArgs),
+    /// What each accuracy knob costs in time and buys in error, against a
+    /// reference at the highest accuracy: a table (also CSV and Markdown)
+    /// and an error-against-time chart with the Pareto front.
+    Accuracy(crate::bench_accuracy::AccuracyBenchArgs),
 }
 
 /// Arguments of `wgsim bench render`.
@@ -143,6 +147,7 @@ pub struct Measurement {
 pub fn run(args: BenchArgs) -> Result<ExitCode, String> {
     match args.command {
         BenchCommand::Render(args) => render(args),
+        BenchCommand::Accuracy(args) => crate::bench_accuracy::run(args),
     }
 }
 

@@ -1,6 +1,7 @@
 //! The `wgsim` command line.
 
 mod bench;
+mod bench_accuracy;
 mod cli;
 
 use std::process::ExitCode;

@@ -124,3 +124,55 @@ fn bad_arguments_are_errors_not_panics() {
         assert!(!err.contains("panicked"), "{err}");
     }
 }
+
+#[test]
+fn quick_accuracy_bench_measures_every_knob_against_the_reference() {
+    let out = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("bench-accuracy");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = wgsim(&[
+        "bench",
+        "accuracy",
+        "--quick",
+        "--scene",
+        "shaders/scenes/textured.toml",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    let rows = table_rows(&text);
+    let knobs: std::collections::BTreeSet<&str> =
+        rows.iter().skip(2).map(|r| r[0].as_str()).collect();
+    for knob in [
+        "precision",
+        "subpixel-bits",
+        "samples",
+        "interpolation",
+        "filter",
+        "warp-size",
+    ] {
+        assert!(knobs.contains(knob), "{knob} missing:\n{text}");
+    }
+    let cell = |knob: &str, value: &str, col: usize| -> f64 {
+        let r = rows
+            .iter()
+            .find(|r| r[0] == knob && r[1] == value)
+            .unwrap_or_else(|| panic!("{knob} {value}"));
+        r[col].trim_end_matches('%').parse().unwrap()
+    };
+    // The warp size changes the cost, never the image.
+    assert_eq!(cell("warp-size", "4", 3), cell("warp-size", "64", 3));
+    // More samples and better filtering come closer to the reference.
+    assert!(cell("samples", "16", 3) < cell("samples", "1", 3));
+    assert!(cell("filter", "aniso16", 3) < cell("filter", "nearest", 3));
+    // Affine texture mapping is the worst of all.
+    assert!(cell("interpolation", "affine", 3) > cell("interpolation", "perspective", 3));
+    for ext in ["md", "csv", "svg"] {
+        assert!(
+            out.join(format!("accuracy-textured.{ext}")).exists(),
+            "{ext}"
+        );
+    }
+    let csv = std::fs::read_to_string(out.join("accuracy-textured.csv")).unwrap();
+    assert_eq!(csv.lines().count(), rows.len() - 2 + 1);
+}

@@ -1,0 +1,408 @@
+//! `wgsim bench accuracy`: what each accuracy knob costs in time and buys
+//! in error.
+//!
+//! One scene is rendered at the highest accuracy wgsim has (exact math, 16
+//! sub-pixel bits, 16 samples, perspective-correct interpolation, 16x
+//! anisotropic filtering) as the reference. Then each knob is varied alone
+//! from the default settings (spec math, 8 bits, 1 sample, perspective,
+//! the scene's own filtering): every setting is rendered several times
+//! (median time) and its first output compared with the reference as RGBA8:
+//! RMSE, largest channel error, PSNR and the fraction of pixels off by more
+//! than 1/255. The table is printed and written as CSV and Markdown, with an
+//! error-against-time chart (SVG) marking the Pareto front.
+
+use clap::Args;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+use wgsim_runtime::raster::SubpixelBits;
+use wgsim_runtime::render::RenderOptions;
+use wgsim_runtime::scene::run::FilterSetting;
+use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
+use wgsim_vm::precision::Precision;
+
+/// Arguments of `wgsim bench accuracy`.
+#[derive(Args)]
+pub struct AccuracyBenchArgs {
+    /// A scene to measure (repeatable; default: shaders/scenes/textured.toml,
+    /// which exercises filtering and interpolation, and pbr.toml, whose
+    /// lighting exercises the math built-ins).
+    #[arg(long)]
+    pub scene: Vec<PathBuf>,
+    /// A quick look (1 run per setting at 96x96): for tests.
+    #[arg(long)]
+    pub quick: bool,
+    /// Render size WxH (default 256x256).
+    #[arg(long)]
+    pub size: Option<String>,
+    /// Runs per setting (median; default 3).
+    #[arg(long)]
+    pub runs: Option<usize>,
+    /// Where to write accuracy.csv, accuracy.md and accuracy.svg.
+    #[arg(long, default_value = "bench-accuracy")]
+    pub out: PathBuf,
+}
+
+/// One knob setting: its label and how it changes the default options.
+struct Setting {
+    knob: &'static str,
+    value: String,
+    apply: Box<dyn Fn(&mut SceneOptions)>,
+}
+
+/// A measured setting.
+struct Row {
+    knob: &'static str,
+    value: String,
+    ms: f64,
+    rmse: f64,
+    max: u8,
+    psnr: f64,
+    over: f64,
+    pareto: bool,
+}
+
+fn settings() -> Vec<Setting> {
+    let mut out: Vec<Setting> = Vec::new();
+    for p in [Precision::Exact, Precision::Spec, Precision::Fast] {
+        out.push(Setting {
+            knob: "precision",
+            value: format!("{p:?}").to_lowercase(),
+            apply: Box::new(move |o| o.precision = Some(p)),
+        });
+    }
+    for bits in [4, 8, 12, 16] {
+        out.push(Setting {
+            knob: "subpixel-bits",
+            value: bits.to_string(),
+            apply: Box::new(move |o| o.subpixel_bits = SubpixelBits::new(bits)),
+        });
+    }
+    for n in [1, 2, 4, 8, 16] {
+        out.push(Setting {
+            knob: "samples",
+            value: n.to_string(),
+            apply: Box::new(move |o| o.samples = Some(n)),
+        });
+    }
+    for (name, affine) in [("perspective", false), ("affine", true)] {
+        out.push(Setting {
+            knob: "interpolation",
+            value: name.into(),
+            apply: Box::new(move |o| o.affine = Some(affine)),
+        });
+    }
+    for f in [
+        FilterSetting::Nearest,
+        FilterSetting::Bilinear,
+        FilterSetting::Trilinear,
+        FilterSetting::Anisotropic(4),
+        FilterSetting::Anisotropic(16),
+    ] {
+        let value = match f {
+            FilterSetting::Anisotropic(n) => format!("aniso{n}"),
+            other => format!("{other:?}").to_lowercase(),
+        };
+        out.push(Setting {
+            knob: "filter",
+            value,
+            apply: Box::new(move |o| o.filter = Some(f)),
+        });
+    }
+    for w in [4usize, 32, 64] {
+        out.push(Setting {
+            knob: "warp-size",
+            value: w.to_string(),
+            apply: Box::new(move |o| o.render.warp_size = w),
+        });
+    }
+    out
+}
+
+/// The reference settings: the highest accuracy of every knob.
+fn reference(o: &mut SceneOptions) {
+    o.precision = Some(Precision::Exact);
+    o.subpixel_bits = SubpixelBits::new(16);
+    o.samples = Some(16);
+    o.affine = Some(false);
+    o.filter = Some(FilterSetting::Anisotropic(16));
+}
+
+/// The first output of `scene` under `options` as RGBA8, and the median time.
+fn render(path: &Path, options: &SceneOptions, runs: usize) -> Result<(Vec<u8>, f64), String> {
+    let scene = Scene::load(path, options).map_err(|e| e.to_string())?;
+    let mut times = Vec::with_capacity(runs);
+    let mut last = None;
+    for _ in 0..runs.max(1) {
+        let t = Instant::now();
+        let out = scene.render(options).map_err(|e| e.to_string())?;
+        times.push(t.elapsed().as_secs_f64() * 1e3);
+        last = Some(out);
+    }
+    let out = last.expect("at least one run");
+    let name = out.outputs.first().ok_or("the scene writes no target")?;
+    let pixels = match &out.targets[name] {
+        TargetImage::Color(c) => c.to_rgba8(),
+        TargetImage::Depth(d) => d.to_grey8().iter().flat_map(|&g| [g, g, g, 255]).collect(),
+    };
+    times.sort_by(f64::total_cmp);
+    Ok((pixels, times[times.len() / 2]))
+}
+
+/// RMSE (in 8-bit steps), largest channel error, PSNR (dB; infinite when
+/// equal) and the fraction of pixels off by more than one step.
+fn errors(a: &[u8], reference: &[u8]) -> (f64, u8, f64, f64) {
+    let mut sum = 0.0f64;
+    let mut max = 0u8;
+    let mut over = 0usize;
+    for (p, q) in a.chunks(4).zip(reference.chunks(4)) {
+        let mut worst = 0u8;
+        for c in 0..4 {
+            let d = p[c].abs_diff(q[c]);
+            worst = worst.max(d);
+            sum += (d as f64) * (d as f64);
+        }
+        max = max.max(worst);
+        if worst > 1 {
+            over += 1;
+        }
+    }
+    let mse = sum / a.len() as f64;
+    let psnr = if mse == 0.0 {
+        f64::INFINITY
+    } else {
+        10.0 * (255.0f64 * 255.0 / mse).log10()
+    };
+    (mse.sqrt(), max, psnr, over as f64 / (a.len() / 4) as f64)
+}
+
+/// Mark the rows no other row beats in both time and RMSE.
+fn mark_pareto(rows: &mut [Row]) {
+    let points: Vec<(f64, f64)> = rows.iter().map(|r| (r.ms, r.rmse)).collect();
+    for (i, row) in rows.iter_mut().enumerate() {
+        let (t, e) = points[i];
+        row.pareto = !points
+            .iter()
+            .enumerate()
+            .any(|(j, &(t2, e2))| j != i && t2 <= t && e2 <= e && (t2 < t || e2 < e));
+    }
+}
+
+fn markdown(rows: &[Row], scene: &Path, reference_ms: f64) -> String {
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Scene `{}`; reference (exact math, 16 sub-pixel bits, 16 samples, perspective, aniso16): {reference_ms:.1} ms. One knob varied at a time from the defaults.\n",
+        scene.display()
+    );
+    let _ = writeln!(
+        s,
+        "| knob | setting | median ms | RMSE | max error | PSNR dB | pixels > 1/255 | Pareto |"
+    );
+    let _ = writeln!(s, "|---|---|--:|--:|--:|--:|--:|:-:|");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "| {} | {} | {:.1} | {:.4} | {} | {} | {:.2}% | {} |",
+            r.knob,
+            r.value,
+            r.ms,
+            r.rmse,
+            r.max,
+            if r.psnr.is_finite() {
+                format!("{:.1}", r.psnr)
+            } else {
+                "inf".into()
+            },
+            100.0 * r.over,
+            if r.pareto { "*" } else { "" }
+        );
+    }
+    s
+}
+
+fn csv(rows: &[Row]) -> String {
+    let mut s =
+        String::from("knob,setting,median_ms,rmse,max_error,psnr_db,fraction_over,pareto\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{:.3},{:.5},{},{:.3},{:.6},{}",
+            r.knob, r.value, r.ms, r.rmse, r.max, r.psnr, r.over, r.pareto
+        );
+    }
+    s
+}
+
+/// An error-against-time scatter plot, Pareto front joined.
+fn svg(rows: &[Row]) -> String {
+    let (w, h, m) = (720.0, 440.0, 60.0);
+    let tmax = rows.iter().map(|r| r.ms).fold(1e-9, f64::max) * 1.1;
+    let emax = rows.iter().map(|r| r.rmse).fold(1e-9, f64::max) * 1.1;
+    let x = |t: f64| m + (w - 2.0 * m) * t / tmax;
+    let y = |e: f64| h - m - (h - 2.0 * m) * e / emax;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
+    );
+    let _ = writeln!(
+        s,
+        "<line x1=\"{m}\" y1=\"{0}\" x2=\"{1}\" y2=\"{0}\" stroke=\"black\"/><line x1=\"{m}\" y1=\"{m}\" x2=\"{m}\" y2=\"{0}\" stroke=\"black\"/>",
+        h - m,
+        w - m
+    );
+    let _ = writeln!(
+        s,
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">median time (ms, max {tmax:.0})</text><text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">RMSE vs reference (8-bit steps, max {emax:.2})</text>",
+        w / 2.0,
+        h - 20.0,
+        h / 2.0,
+        h / 2.0
+    );
+    let mut front: Vec<&Row> = rows.iter().filter(|r| r.pareto).collect();
+    front.sort_by(|a, b| a.ms.total_cmp(&b.ms));
+    let path: Vec<String> = front
+        .iter()
+        .map(|r| format!("{:.1},{:.1}", x(r.ms), y(r.rmse)))
+        .collect();
+    let _ = writeln!(
+        s,
+        "<polyline points=\"{}\" fill=\"none\" stroke=\"#d04010\" stroke-width=\"1.5\"/>",
+        path.join(" ")
+    );
+    for r in rows {
+        let colour = if r.pareto { "#d04010" } else { "#3060c0" };
+        let _ = writeln!(
+            s,
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"{colour}\"/><text x=\"{:.1}\" y=\"{:.1}\">{} {}</text>",
+            x(r.ms),
+            y(r.rmse),
+            x(r.ms) + 6.0,
+            y(r.rmse) - 4.0,
+            r.knob,
+            r.value
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+/// Run `wgsim bench accuracy`.
+pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
+    let scenes = if args.scene.is_empty() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/scenes");
+        vec![dir.join("textured.toml"), dir.join("pbr.toml")]
+    } else {
+        args.scene.clone()
+    };
+    let size = match &args.size {
+        Some(s) => {
+            let (w, h) = s
+                .split_once(['x', 'X'])
+                .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)))
+                .filter(|&(w, h)| (1..=4096).contains(&w) && (1..=4096).contains(&h))
+                .ok_or_else(|| format!("--size {s}: expected WxH"))?;
+            [w, h]
+        }
+        None if args.quick => [96, 96],
+        None => [256, 256],
+    };
+    let runs = args.runs.unwrap_or(if args.quick { 1 } else { 3 });
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    for scene in &scenes {
+        let rows_and_ref = measure(scene, size, runs)?;
+        let (rows, reference_ms) = rows_and_ref;
+        let md = markdown(&rows, scene, reference_ms);
+        print!("{md}");
+        let stem = scene
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "scene".into());
+        for (ext, text) in [("md", md.clone()), ("csv", csv(&rows)), ("svg", svg(&rows))] {
+            let path = args.out.join(format!("accuracy-{stem}.{ext}"));
+            std::fs::write(&path, text)
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        }
+        println!(
+            "\nwrote {0}/accuracy-{stem}.md, .csv and .svg\n",
+            args.out.display()
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Every setting of every knob on `scene`, and the reference's time.
+fn measure(scene: &Path, size: [u32; 2], runs: usize) -> Result<(Vec<Row>, f64), String> {
+    let base = SceneOptions {
+        size: Some(size),
+        render: RenderOptions {
+            parallel: false,
+            ..RenderOptions::default()
+        },
+        ..SceneOptions::default()
+    };
+    let mut ref_options = base;
+    reference(&mut ref_options);
+    let (reference_pixels, reference_ms) = render(scene, &ref_options, runs)?;
+    let mut rows = Vec::new();
+    for s in settings() {
+        let mut o = base;
+        (s.apply)(&mut o);
+        let (pixels, ms) = render(scene, &o, runs)?;
+        let (rmse, max, psnr, over) = errors(&pixels, &reference_pixels);
+        rows.push(Row {
+            knob: s.knob,
+            value: s.value,
+            ms,
+            rmse,
+            max,
+            psnr,
+            over,
+            pareto: false,
+        });
+    }
+    mark_pareto(&mut rows);
+    Ok((rows, reference_ms))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(ms: f64, rmse: f64) -> Row {
+        Row {
+            knob: "k",
+            value: String::new(),
+            ms,
+            rmse,
+            max: 0,
+            psnr: 0.0,
+            over: 0.0,
+            pareto: false,
+        }
+    }
+
+    #[test]
+    fn errors_of_known_images() {
+        let a = [10, 20, 30, 255, 0, 0, 0, 255];
+        assert_eq!(errors(&a, &a), (0.0, 0, f64::INFINITY, 0.0));
+        let b = [12, 20, 30, 255, 0, 0, 0, 255];
+        let (rmse, max, psnr, over) = errors(&b, &a);
+        // One channel of eight off by 2: MSE 4/8.
+        assert!((rmse - 0.5f64.sqrt()).abs() < 1e-12);
+        assert_eq!((max, over), (2, 0.5));
+        assert!((psnr - 10.0 * (255.0f64 * 255.0 / 0.5).log10()).abs() < 1e-9);
+    }
+
+    #[test]
+    fn the_pareto_front_keeps_the_undominated() {
+        let mut rows = vec![row(1.0, 5.0), row(2.0, 1.0), row(3.0, 2.0), row(1.0, 5.0)];
+        mark_pareto(&mut rows);
+        let front: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
+        assert_eq!(front, [true, true, false, true]);
+        let s = svg(&rows);
+        assert!(s.starts_with("<svg") && s.contains("<polyline"));
+        assert_eq!(csv(&rows).lines().count(), 5);
+    }
+}

@@ -194,7 +194,10 @@ fn markdown(rows: &[Row], scene: &Path, reference_ms: f64) -> String {
     let _ = writeln!(
         s,
         "Scene `{}`; reference (exact math, 16 sub-pixel bits, 16 samples, perspective, aniso16): {reference_ms:.1} ms. One knob varied at a time from the defaults.\n",
-        scene.display()
+        scene
+            .strip_prefix(env!("CARGO_MANIFEST_DIR"))
+            .unwrap_or(scene)
+            .display()
     );
     let _ = writeln!(
         s,
@@ -235,13 +238,19 @@ fn csv(rows: &[Row]) -> String {
     s
 }
 
-/// An error-against-time scatter plot, Pareto front joined.
+/// An error-against-time scatter plot (RMSE on a log scale), the Pareto
+/// front joined; points that coincide share one label.
 fn svg(rows: &[Row]) -> String {
-    let (w, h, m) = (720.0, 440.0, 60.0);
+    let (w, h, m) = (760.0, 460.0, 70.0);
     let tmax = rows.iter().map(|r| r.ms).fold(1e-9, f64::max) * 1.1;
-    let emax = rows.iter().map(|r| r.rmse).fold(1e-9, f64::max) * 1.1;
+    let floor = 1e-3;
+    let ly = |e: f64| (e.max(floor)).log10();
+    let (lo, hi) = (
+        ly(floor),
+        ly(rows.iter().map(|r| r.rmse).fold(floor, f64::max) * 2.0),
+    );
     let x = |t: f64| m + (w - 2.0 * m) * t / tmax;
-    let y = |e: f64| h - m - (h - 2.0 * m) * e / emax;
+    let y = |e: f64| h - m - (h - 2.0 * m) * (ly(e) - lo) / (hi - lo);
     let mut s = format!(
         "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
     );
@@ -251,11 +260,32 @@ fn svg(rows: &[Row]) -> String {
         h - m,
         w - m
     );
+    // Axis ticks: time in fifths, RMSE in decades.
+    for i in 0..=5 {
+        let t = tmax * i as f64 / 5.0;
+        let _ = writeln!(
+            s,
+            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{t:.0}</text>",
+            x(t),
+            h - m + 15.0
+        );
+    }
+    let mut decade = floor;
+    while ly(decade) <= hi {
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{decade}</text><line x1=\"{m}\" y1=\"{1:.1}\" x2=\"{}\" y2=\"{1:.1}\" stroke=\"#ddd\"/>",
+            m - 5.0,
+            y(decade),
+            w - m
+        );
+        decade *= 10.0;
+    }
     let _ = writeln!(
         s,
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">median time (ms, max {tmax:.0})</text><text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">RMSE vs reference (8-bit steps, max {emax:.2})</text>",
+        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">median time (ms)</text><text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">RMSE against the reference (8-bit steps, log scale)</text>",
         w / 2.0,
-        h - 20.0,
+        h - 25.0,
         h / 2.0,
         h / 2.0
     );
@@ -270,18 +300,29 @@ fn svg(rows: &[Row]) -> String {
         "<polyline points=\"{}\" fill=\"none\" stroke=\"#d04010\" stroke-width=\"1.5\"/>",
         path.join(" ")
     );
+    let mut labelled: Vec<(f64, f64)> = Vec::new();
     for r in rows {
+        let (px, py) = (x(r.ms), y(r.rmse));
         let colour = if r.pareto { "#d04010" } else { "#3060c0" };
         let _ = writeln!(
             s,
-            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"4\" fill=\"{colour}\"/><text x=\"{:.1}\" y=\"{:.1}\">{} {}</text>",
-            x(r.ms),
-            y(r.rmse),
-            x(r.ms) + 6.0,
-            y(r.rmse) - 4.0,
-            r.knob,
-            r.value
+            "<circle cx=\"{px:.1}\" cy=\"{py:.1}\" r=\"4\" fill=\"{colour}\"><title>{} {}: {:.1} ms, RMSE {:.4}</title></circle>",
+            r.knob, r.value, r.ms, r.rmse
         );
+        if labelled
+            .iter()
+            .all(|&(qx, qy)| (qx - px).abs() > 60.0 || (qy - py).abs() > 10.0)
+        {
+            labelled.push((px, py));
+            let _ = writeln!(
+                s,
+                "<text x=\"{:.1}\" y=\"{:.1}\">{} {}</text>",
+                px + 6.0,
+                py - 4.0,
+                r.knob,
+                r.value
+            );
+        }
     }
     s.push_str("</svg>\n");
     s

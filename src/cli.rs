@@ -834,13 +834,11 @@ fn render_scene(
         render,
         samples: args.samples,
         filter,
-        subpixel_bits: args.subpixel_bits.and_then(SubpixelBits::new),
-        affine: match args.interpolation.as_deref() {
-            Some("affine") => Some(true),
-            Some(_) => Some(false),
-            None => None,
-        },
-        precision: args.precision.as_deref().and_then(|p| p.parse().ok()),
+        // The flags given override the scene's settings; `render` holds
+        // their parsed values.
+        subpixel_bits: args.subpixel_bits.map(|_| render.subpixel_bits),
+        affine: args.interpolation.as_ref().map(|_| render.affine),
+        precision: args.precision.as_ref().map(|_| render.math.precision),
         flush_denormals: args.flush_denormals.then_some(true),
     };
     let started = std::time::Instant::now();

@@ -1407,13 +1407,7 @@ impl<const W: usize> Lanes<W> {
             } => {
                 let regs = &self.regs;
                 let n = ncoords as usize;
-                let comp = |first: Reg| -> [&[u32]; 3] {
-                    let mut c: [&[u32]; 3] = [&[]; 3];
-                    for (k, slot) in c.iter_mut().enumerate().take(n) {
-                        *slot = &regs[first.idx() + k][..];
-                    }
-                    c
-                };
+                let comp = |first: Reg| first_slices(&regs[first.idx()..], n);
                 // Implicit LOD: coarse quad differences of the coordinates.
                 let mut grads = [[0u32; W]; 6];
                 if let SampleLod::Implicit { .. } = lod {
@@ -1467,10 +1461,7 @@ impl<const W: usize> Lanes<W> {
                 sample,
             } => {
                 let regs = &self.regs;
-                let mut c: [&[u32]; 3] = [&[]; 3];
-                for (k, slot) in c.iter_mut().enumerate().take(ncoords as usize) {
-                    *slot = &regs[coords.idx() + k][..];
-                }
+                let c = first_slices(&regs[coords.idx()..], ncoords as usize);
                 let req = LoadRequest {
                     texture,
                     mask,
@@ -1501,10 +1492,7 @@ impl<const W: usize> Lanes<W> {
                     return Ok(());
                 }
                 let regs = &self.regs;
-                let mut c: [&[u32]; 3] = [&[]; 3];
-                for (k, slot) in c.iter_mut().enumerate().take(ncoords as usize) {
-                    *slot = &regs[coords.idx() + k][..];
-                }
+                let c = first_slices(&regs[coords.idx()..], ncoords as usize);
                 let v = |k: usize| &regs[value.idx() + k][..];
                 let req = StoreRequest {
                     texture,

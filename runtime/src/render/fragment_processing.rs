@@ -379,10 +379,11 @@ impl<'a> TileShader<'a> {
     }
 }
 
-/// The local texel index of framebuffer pixel `(x, y)`, sample `s`.
-fn local_index(tile: &Tile, samples: u32, x: u32, y: u32, s: u32) -> usize {
-    let (lx, ly) = (x - tile.bounds.x0, y - tile.bounds.y0);
-    ((ly as usize * tile.bounds.width() as usize + lx as usize) * samples as usize) + s as usize
+/// The texel index, in a tile's attachments, of framebuffer pixel `(x, y)`,
+/// sample `s`.
+fn local_index(bounds: PixelBounds, samples: u32, x: u32, y: u32, s: u32) -> usize {
+    let (lx, ly) = (x - bounds.x0, y - bounds.y0);
+    ((ly as usize * bounds.width() as usize + lx as usize) * samples as usize) + s as usize
 }
 
 /// Depth/stencil test every sample of `mask` at its interpolated depth
@@ -401,8 +402,7 @@ fn test_samples(
     };
     let pattern = inputs.state.pattern();
     let samples = pattern.count();
-    let (lx, ly) = (x - tile.bounds.x0, y - tile.bounds.y0);
-    let width = tile.bounds.width() as usize;
+    let bounds = tile.bounds;
     let mut passed = 0u16;
     let mut bits = mask;
     while bits != 0 {
@@ -412,7 +412,7 @@ fn test_samples(
             let at = eval_point(pattern, x, y, Sampling::Sample, s as usize, mask);
             prim.interpolator.depth(at) + prim.depth_bias
         });
-        let index = (ly as usize * width + lx as usize) * samples as usize + s as usize;
+        let index = local_index(bounds, samples, x, y, s);
         let outcome = inputs
             .merge
             .depth_stencil_test(att, index, z, prim.front_facing);
@@ -438,7 +438,7 @@ fn write_samples(
     while bits != 0 {
         let s = bits.trailing_zeros();
         bits &= bits - 1;
-        let index = local_index(tile, samples, x, y, s);
+        let index = local_index(tile.bounds, samples, x, y, s);
         for (t, color) in colors.iter().enumerate() {
             if let (Some(src), Some(Some(att))) = (color, tile.colors.get_mut(t)) {
                 inputs.merge.write_color(t, att, index, *src);
@@ -616,7 +616,8 @@ fn shade_batch(
         let live = active & !killed;
         report.fragments += u64::from(active.count_ones());
         report.discarded += u64::from(killed.count_ones());
-        let mut colors: Vec<Option<[u32; 4]>> = vec![None; program.colors.len()];
+        let mut colors = [None; super::merge::MAX_COLOR_TARGETS];
+        let colors = &mut colors[..program.colors.len()];
         for (lane, &lane_covered) in covered.iter().enumerate().take(lanes_here) {
             if active & (1 << lane) == 0 {
                 continue;
@@ -666,7 +667,7 @@ fn shade_batch(
                 let prim = &inputs.primitives[*p as usize];
                 mask = test_samples(inputs, tile, prim, pixel, mask, depth, report);
             }
-            write_samples(inputs, tile, pixel, mask, &colors, report);
+            write_samples(inputs, tile, pixel, mask, colors, report);
         }
         report.times.output += t.elapsed();
     }

@@ -9,16 +9,19 @@
 //! (median time) and its first output compared with the reference as RGBA8:
 //! RMSE, largest channel error, PSNR and the fraction of pixels off by more
 //! than 1/255. The table is printed and written as CSV and Markdown, with an
-//! error-against-time chart (SVG) marking the Pareto front.
+//! error-against-time chart (SVG and PNG, drawn with plotters) marking the
+//! Pareto front. Where a scene's draws offer several shading techniques
+//! (flat, Gouraud, Phong), the technique is one more knob.
 
 use clap::Args;
+use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 use wgsim_runtime::raster::SubpixelBits;
 use wgsim_runtime::render::RenderOptions;
-use wgsim_runtime::scene::run::FilterSetting;
+use wgsim_runtime::scene::run::{FilterSetting, ShadingTechnique};
 use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
 use wgsim_vm::precision::Precision;
 
@@ -26,8 +29,9 @@ use wgsim_vm::precision::Precision;
 #[derive(Args)]
 pub struct AccuracyBenchArgs {
     /// A scene to measure (repeatable; default: shaders/scenes/textured.toml,
-    /// which exercises filtering and interpolation, and pbr.toml, whose
-    /// lighting exercises the math built-ins).
+    /// which exercises filtering and interpolation, pbr.toml, whose
+    /// lighting exercises the math built-ins, and lit.toml, one sphere lit
+    /// flat, Gouraud and Phong).
     #[arg(long)]
     pub scene: Vec<PathBuf>,
     /// A quick look (1 run per setting at 96x96): for tests.
@@ -39,7 +43,7 @@ pub struct AccuracyBenchArgs {
     /// Runs per setting (median; default 3).
     #[arg(long)]
     pub runs: Option<usize>,
-    /// Where to write accuracy.csv, accuracy.md and accuracy.svg.
+    /// Where to write accuracy-SCENE.csv, .md, .svg and .png.
     #[arg(long, default_value = "bench-accuracy")]
     pub out: PathBuf,
 }
@@ -63,8 +67,19 @@ struct Row {
     pareto: bool,
 }
 
-fn settings() -> Vec<Setting> {
+/// The knobs to vary on a scene; `shading` only where a draw offers
+/// several techniques.
+fn settings(shading: bool) -> Vec<Setting> {
     let mut out: Vec<Setting> = Vec::new();
+    if shading {
+        for t in ShadingTechnique::ALL {
+            out.push(Setting {
+                knob: "shading",
+                value: t.name().into(),
+                apply: Box::new(move |o| o.shading = Some(t)),
+            });
+        }
+    }
     for p in [Precision::Exact, Precision::Spec, Precision::Fast] {
         out.push(Setting {
             knob: "precision",
@@ -120,7 +135,8 @@ fn settings() -> Vec<Setting> {
     out
 }
 
-/// The reference settings: the highest accuracy of every knob.
+/// The reference settings: the highest accuracy of every knob (Phong
+/// shading is the scene default, and the most accurate technique).
 fn reference(o: &mut SceneOptions) {
     o.precision = Some(Precision::Exact);
     o.subpixel_bits = SubpixelBits::new(16);
@@ -238,101 +254,134 @@ fn csv(rows: &[Row]) -> String {
     s
 }
 
-/// An error-against-time scatter plot (RMSE on a log scale), the Pareto
-/// front joined; points that coincide share one label.
-fn svg(rows: &[Row]) -> String {
-    let (w, h, m) = (760.0, 460.0, 70.0);
-    let tmax = rows.iter().map(|r| r.ms).fold(1e-9, f64::max) * 1.1;
+/// The chart's size in pixels.
+const CHART_SIZE: (u32, u32) = (800, 480);
+
+/// Text in charts uses DejaVu Sans, embedded, so that PNG charts look the
+/// same on every machine (and need no system fonts).
+fn register_fonts() -> Result<(), String> {
+    static REGISTERED: std::sync::OnceLock<Result<(), String>> = std::sync::OnceLock::new();
+    REGISTERED
+        .get_or_init(|| {
+            plotters::style::register_font("sans-serif", FontStyle::Normal, dejavu::sans::regular())
+                .map_err(|_| "the embedded chart font is invalid".to_string())
+        })
+        .clone()
+}
+
+/// An error-against-time scatter plot (RMSE on a log scale, errors below
+/// 1e-3 drawn at 1e-3), the Pareto front joined; points that coincide
+/// share one label.
+fn draw_chart<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    rows: &[Row],
+    title: &str,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let floor = 1e-3;
-    let ly = |e: f64| (e.max(floor)).log10();
-    let (lo, hi) = (
-        ly(floor),
-        ly(rows.iter().map(|r| r.rmse).fold(floor, f64::max) * 2.0),
-    );
-    let x = |t: f64| m + (w - 2.0 * m) * t / tmax;
-    let y = |e: f64| h - m - (h - 2.0 * m) * (ly(e) - lo) / (hi - lo);
-    let mut s = format!(
-        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
-    );
-    let _ = writeln!(
-        s,
-        "<line x1=\"{m}\" y1=\"{0}\" x2=\"{1}\" y2=\"{0}\" stroke=\"black\"/><line x1=\"{m}\" y1=\"{m}\" x2=\"{m}\" y2=\"{0}\" stroke=\"black\"/>",
-        h - m,
-        w - m
-    );
-    // Axis ticks: time in fifths, RMSE in decades.
-    for i in 0..=5 {
-        let t = tmax * i as f64 / 5.0;
-        let _ = writeln!(
-            s,
-            "<text x=\"{:.1}\" y=\"{}\" text-anchor=\"middle\">{t:.0}</text>",
-            x(t),
-            h - m + 15.0
-        );
-    }
-    let mut decade = floor;
-    while ly(decade) <= hi {
-        let _ = writeln!(
-            s,
-            "<text x=\"{}\" y=\"{:.1}\" text-anchor=\"end\">{decade}</text><line x1=\"{m}\" y1=\"{1:.1}\" x2=\"{}\" y2=\"{1:.1}\" stroke=\"#ddd\"/>",
-            m - 5.0,
-            y(decade),
-            w - m
-        );
-        decade *= 10.0;
-    }
-    let _ = writeln!(
-        s,
-        "<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">median time (ms)</text><text x=\"15\" y=\"{}\" transform=\"rotate(-90 15 {})\" text-anchor=\"middle\">RMSE against the reference (8-bit steps, log scale)</text>",
-        w / 2.0,
-        h - 25.0,
-        h / 2.0,
-        h / 2.0
-    );
+    let tmax = rows.iter().map(|r| r.ms).fold(1e-9, f64::max) * 1.15;
+    let emax = rows.iter().map(|r| r.rmse).fold(floor, f64::max) * 3.0;
+    root.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 16))
+        .margin(14)
+        .x_label_area_size(40)
+        .y_label_area_size(64)
+        .build_cartesian_2d(0f64..tmax, (floor..emax).log_scale())?;
+    chart
+        .configure_mesh()
+        .x_desc("median time (ms)")
+        .y_desc("RMSE against the reference (8-bit steps)")
+        .label_style(("sans-serif", 12))
+        .axis_desc_style(("sans-serif", 13))
+        .light_line_style(RGBColor(235, 235, 235))
+        .draw()?;
+    let front_colour = RGBColor(208, 64, 16);
+    let other_colour = RGBColor(48, 96, 192);
     let mut front: Vec<&Row> = rows.iter().filter(|r| r.pareto).collect();
     front.sort_by(|a, b| a.ms.total_cmp(&b.ms));
-    let path: Vec<String> = front
-        .iter()
-        .map(|r| format!("{:.1},{:.1}", x(r.ms), y(r.rmse)))
-        .collect();
-    let _ = writeln!(
-        s,
-        "<polyline points=\"{}\" fill=\"none\" stroke=\"#d04010\" stroke-width=\"1.5\"/>",
-        path.join(" ")
-    );
-    let mut labelled: Vec<(f64, f64)> = Vec::new();
+    chart
+        .draw_series(LineSeries::new(
+            front.iter().map(|r| (r.ms, r.rmse.max(floor))),
+            front_colour.stroke_width(2),
+        ))?
+        .label("Pareto front")
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], front_colour));
+    chart.draw_series(rows.iter().map(|r| {
+        let colour = if r.pareto { front_colour } else { other_colour };
+        Circle::new((r.ms, r.rmse.max(floor)), 4, colour.filled())
+    }))?;
+    // Label each point unless one already labelled lies close by.
+    let mut labelled: Vec<(i32, i32)> = Vec::new();
     for r in rows {
-        let (px, py) = (x(r.ms), y(r.rmse));
-        let colour = if r.pareto { "#d04010" } else { "#3060c0" };
-        let _ = writeln!(
-            s,
-            "<circle cx=\"{px:.1}\" cy=\"{py:.1}\" r=\"4\" fill=\"{colour}\"><title>{} {}: {:.1} ms, RMSE {:.4}</title></circle>",
-            r.knob, r.value, r.ms, r.rmse
-        );
+        let at = (r.ms, r.rmse.max(floor));
+        let (px, py) = chart.backend_coord(&at);
         if labelled
             .iter()
-            .all(|&(qx, qy)| (qx - px).abs() > 60.0 || (qy - py).abs() > 10.0)
+            .any(|&(qx, qy)| (qx - px).abs() < 70 && (qy - py).abs() < 12)
         {
-            labelled.push((px, py));
-            let _ = writeln!(
-                s,
-                "<text x=\"{:.1}\" y=\"{:.1}\">{} {}</text>",
-                px + 6.0,
-                py - 4.0,
-                r.knob,
-                r.value
-            );
+            continue;
         }
+        labelled.push((px, py));
+        chart.draw_series(std::iter::once(
+            EmptyElement::at(at)
+                + Text::new(
+                    format!("{} {}", r.knob, r.value),
+                    (6, -14),
+                    ("sans-serif", 11),
+                ),
+        ))?;
     }
-    s.push_str("</svg>\n");
-    s
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .label_font(("sans-serif", 12))
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .draw()?;
+    root.present()?;
+    Ok(())
+}
+
+/// The chart as SVG text.
+fn svg(rows: &[Row], title: &str) -> Result<String, String> {
+    register_fonts()?;
+    let mut text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut text, CHART_SIZE).into_drawing_area();
+        draw_chart(root, rows, title).map_err(|e| format!("cannot draw the chart: {e}"))?;
+    }
+    Ok(text)
+}
+
+/// The chart as a PNG file's bytes.
+fn png(rows: &[Row], title: &str) -> Result<Vec<u8>, String> {
+    register_fonts()?;
+    let (w, h) = CHART_SIZE;
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    {
+        let root = BitMapBackend::with_buffer(&mut rgb, CHART_SIZE).into_drawing_area();
+        draw_chart(root, rows, title).map_err(|e| format!("cannot draw the chart: {e}"))?;
+    }
+    let image = image::RgbImage::from_raw(w, h, rgb).ok_or("chart buffer of the wrong size")?;
+    let mut bytes = Vec::new();
+    image
+        .write_to(
+            &mut std::io::Cursor::new(&mut bytes),
+            image::ImageFormat::Png,
+        )
+        .map_err(|e| format!("cannot encode the chart: {e}"))?;
+    Ok(bytes)
 }
 
 /// Run `wgsim bench accuracy`.
 pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
     let scenes = if args.scene.is_empty() {
         let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/scenes");
-        vec![dir.join("textured.toml"), dir.join("pbr.toml")]
+        vec![
+            dir.join("textured.toml"),
+            dir.join("pbr.toml"),
+            dir.join("lit.toml"),
+        ]
     } else {
         args.scene.clone()
     };
@@ -360,17 +409,36 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
             .file_stem()
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "scene".into());
-        for (ext, text) in [("md", md.clone()), ("csv", csv(&rows)), ("svg", svg(&rows))] {
+        let title = format!("{stem}: error against time, one knob at a time");
+        let files: [(&str, Vec<u8>); 4] = [
+            ("md", md.clone().into_bytes()),
+            ("csv", csv(&rows).into_bytes()),
+            ("svg", svg(&rows, &title)?.into_bytes()),
+            ("png", png(&rows, &title)?),
+        ];
+        for (ext, bytes) in files {
             let path = args.out.join(format!("accuracy-{stem}.{ext}"));
-            std::fs::write(&path, text)
+            std::fs::write(&path, bytes)
                 .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         }
         println!(
-            "\nwrote {0}/accuracy-{stem}.md, .csv and .svg\n",
+            "\nwrote {0}/accuracy-{stem}.md, .csv, .svg and .png\n",
             args.out.display()
         );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Whether a draw of the scene at `path` offers shading techniques.
+fn offers_techniques(path: &Path) -> Result<bool, String> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let desc = wgsim_runtime::scene::file::parse(&text)
+        .map_err(|e| format!("{}: {}", path.display(), e.message()))?;
+    Ok(desc
+        .passes
+        .iter()
+        .any(|p| p.draws.iter().any(|d| !d.techniques.is_empty())))
 }
 
 /// Every setting of every knob on `scene`, and the reference's time.
@@ -387,7 +455,7 @@ fn measure(scene: &Path, size: [u32; 2], runs: usize) -> Result<(Vec<Row>, f64),
     reference(&mut ref_options);
     let (reference_pixels, reference_ms) = render(scene, &ref_options, runs)?;
     let mut rows = Vec::new();
-    for s in settings() {
+    for s in settings(offers_techniques(scene)?) {
         let mut o = base;
         (s.apply)(&mut o);
         let (pixels, ms) = render(scene, &o, runs)?;
@@ -442,8 +510,14 @@ mod tests {
         mark_pareto(&mut rows);
         let front: Vec<bool> = rows.iter().map(|r| r.pareto).collect();
         assert_eq!(front, [true, true, false, true]);
-        let s = svg(&rows);
-        assert!(s.starts_with("<svg") && s.contains("<polyline"));
+        let s = svg(&rows, "title").unwrap();
+        assert!(s.starts_with("<svg") && s.contains("<polyline") && s.contains("Pareto front"));
+        let p = png(&rows, "title").unwrap();
+        let image = image::load_from_memory(&p).unwrap().to_rgb8();
+        assert_eq!(image.dimensions(), CHART_SIZE);
+        // The front's colour is drawn somewhere, and text (dark pixels) too.
+        assert!(image.pixels().any(|p| p.0 == [208, 64, 16]));
+        assert!(image.pixels().any(|p| p.0.iter().all(|&c| c < 60)));
         assert_eq!(csv(&rows).lines().count(), 5);
     }
 }

@@ -12,7 +12,7 @@ use wgsim_runtime::render::attachment::ColorAttachment;
 use wgsim_runtime::render::fragment_processing::PixelHeat;
 use wgsim_runtime::render::heatmap::{self, HeatKind};
 use wgsim_runtime::render::{self, DrawReport, RenderOptions};
-use wgsim_runtime::scene::run::FilterSetting;
+use wgsim_runtime::scene::run::{FilterSetting, ShadingTechnique};
 use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
 use wgsim_vm::bytecode::{MemoryKind, Op, Program, Stage};
 use wgsim_vm::exec::WIDTHS;
@@ -182,6 +182,10 @@ struct RenderArgs {
     /// Accuracy knob: flush subnormal inputs and results of float built-ins.
     #[arg(long)]
     flush_denormals: bool,
+    /// Accuracy knob: the shading technique (flat, gouraud, phong) of a
+    /// scene's draws that offer several.
+    #[arg(long, value_name = "TECHNIQUE")]
+    shading: Option<String>,
 }
 
 #[derive(Args)]
@@ -212,6 +216,7 @@ pub fn run() -> Result<ExitCode, String> {
             filter: None,
             precision: None,
             flush_denormals: false,
+            shading: None,
         });
     };
     match command {
@@ -743,6 +748,12 @@ fn render_bare(
     if args.filter.is_some() {
         return Err("--filter applies to scenes (a bare shader has no samplers)".into());
     }
+    if args.shading.is_some() {
+        return Err(
+            "--shading applies to scenes whose draws offer techniques (a bare shader has one)"
+                .into(),
+        );
+    }
     let samples = args.samples.unwrap_or(1);
     if !matches!(samples, 1 | 2 | 4 | 8 | 16) {
         return Err(format!("--samples {samples}: one of 1, 2, 4, 8, 16"));
@@ -829,11 +840,19 @@ fn render_scene(
             return Err(format!("--samples {n}: one of 1, 2, 4, 8, 16"));
         }
     }
+    let shading = match &args.shading {
+        Some(t) => Some(
+            t.parse::<ShadingTechnique>()
+                .map_err(|e| format!("--shading {t}: {e}"))?,
+        ),
+        None => None,
+    };
     let options = SceneOptions {
         size,
         render,
         samples: args.samples,
         filter,
+        shading,
         // The flags given override the scene's settings; `render` holds
         // their parsed values.
         subpixel_bits: args.subpixel_bits.map(|_| render.subpixel_bits),

@@ -135,6 +135,8 @@ fn quick_accuracy_bench_measures_every_knob_against_the_reference() {
         "--quick",
         "--scene",
         "shaders/scenes/textured.toml",
+        "--scene",
+        "shaders/scenes/lit.toml",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -144,6 +146,7 @@ fn quick_accuracy_bench_measures_every_knob_against_the_reference() {
     let knobs: std::collections::BTreeSet<&str> =
         rows.iter().skip(2).map(|r| r[0].as_str()).collect();
     for knob in [
+        "shading",
         "precision",
         "subpixel-bits",
         "samples",
@@ -167,12 +170,23 @@ fn quick_accuracy_bench_measures_every_knob_against_the_reference() {
     assert!(cell("filter", "aniso16", 3) < cell("filter", "nearest", 3));
     // Affine texture mapping is the worst of all.
     assert!(cell("interpolation", "affine", 3) > cell("interpolation", "perspective", 3));
-    for ext in ["md", "csv", "svg"] {
-        assert!(
-            out.join(format!("accuracy-textured.{ext}")).exists(),
-            "{ext}"
-        );
+    // Phong shading is the reference's technique: closer than flat.
+    assert!(cell("shading", "phong", 3) < cell("shading", "flat", 3));
+    for scene in ["textured", "lit"] {
+        for ext in ["md", "csv", "svg", "png"] {
+            assert!(
+                out.join(format!("accuracy-{scene}.{ext}")).exists(),
+                "{scene}.{ext}"
+            );
+        }
     }
+    let png = image::open(out.join("accuracy-lit.png")).unwrap();
+    assert_eq!((png.width(), png.height()), (800, 480));
     let csv = std::fs::read_to_string(out.join("accuracy-textured.csv")).unwrap();
-    assert_eq!(csv.lines().count(), rows.len() - 2 + 1);
+    let textured_rows = text
+        .split("accuracy-textured")
+        .next()
+        .map(|t| table_rows(t).len())
+        .unwrap();
+    assert_eq!(csv.lines().count(), textured_rows - 2 + 1);
 }

@@ -309,3 +309,73 @@ fn the_cli_prints_one_error_line_and_exits_with_1() {
     assert!(lines[0].starts_with(&want), "{stderr}");
     assert!(!dir.join("out.png").exists());
 }
+
+/// A shader offering two fragment entry points, for shading techniques.
+const TWO_FRAGMENTS: &str = "\
+@vertex fn vs(@location(0) p: vec3<f32>) -> @builtin(position) vec4<f32> {
+    return vec4(p, 1.0);
+}
+@fragment fn fs_a() -> @location(0) vec4<f32> {
+    return vec4(1.0);
+}
+@fragment fn fs_b() -> @location(0) vec4<f32> {
+    return vec4(0.5);
+}
+";
+
+#[test]
+fn a_shading_technique_the_draw_does_not_offer_is_named() {
+    let scene = scene_with(
+        "shading = \"gouraud\"",
+        "techniques.flat = { fragment-entry = \"fs_a\" }\n\
+         techniques.phong = { fragment-entry = \"fs_b\" }",
+    );
+    let err = error_at(
+        "no_technique",
+        &scene,
+        TWO_FRAGMENTS,
+        line_of(&scene, "shader ="),
+    );
+    assert!(
+        err.contains("no `gouraud` shading technique") && err.contains("flat, phong"),
+        "{err}"
+    );
+}
+
+#[test]
+fn shading_without_techniques_is_an_error() {
+    let (err, file) = error_of(
+        "no_techniques",
+        &scene_with("shading = \"flat\"", ""),
+        PLAIN,
+    );
+    assert!(err.starts_with(&file), "{err}");
+    assert!(
+        err.contains("no draw of this scene offers shading techniques"),
+        "{err}"
+    );
+}
+
+#[test]
+fn an_unknown_technique_is_an_error_at_its_place() {
+    let scene = scene_with("", "techniques.blinn = { fragment-entry = \"fs_a\" }");
+    let err = error_at(
+        "unknown_technique",
+        &scene,
+        TWO_FRAGMENTS,
+        line_of(&scene, "techniques."),
+    );
+    assert!(err.contains("blinn") && err.contains("phong"), "{err}");
+}
+
+#[test]
+fn a_technique_with_a_missing_entry_point_is_named() {
+    let scene = scene_with("", "techniques.phong = { fragment-entry = \"fs_c\" }");
+    let err = error_at(
+        "missing_entry",
+        &scene,
+        TWO_FRAGMENTS,
+        line_of(&scene, "shader ="),
+    );
+    assert!(err.contains("`fs_c` not found"), "{err}");
+}

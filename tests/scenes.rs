@@ -417,3 +417,59 @@ cull = "back"
         .collect();
     assert_eq!(lit, want);
 }
+
+/// The shading techniques of `lit.toml` draw the same sphere three ways:
+/// each technique's image is its own (they differ), the scene's default
+/// is Phong, and `--shading` on the command line selects the same image
+/// as the library option.
+#[test]
+fn shading_techniques_light_the_same_object_three_ways() {
+    use wgsim_runtime::scene::run::ShadingTechnique;
+    let path = scenes_dir().join("lit.toml");
+    let image = |shading: Option<ShadingTechnique>| {
+        let options = SceneOptions {
+            size: Some([64, 64]),
+            shading,
+            ..SceneOptions::default()
+        };
+        let out = Scene::load(&path, &options)
+            .and_then(|s| s.render(&options))
+            .unwrap();
+        as_rgba(&out.targets["color"], "lit").into_raw()
+    };
+    let [flat, gouraud, phong] = ShadingTechnique::ALL.map(|t| image(Some(t)));
+    assert_ne!(flat, gouraud);
+    assert_ne!(gouraud, phong);
+    assert_ne!(flat, phong);
+    assert_eq!(image(None), phong);
+    // The same sphere: the same pixels are covered (background elsewhere).
+    let covered = |img: &[u8]| -> Vec<bool> {
+        let background = &img[..4];
+        img.chunks(4).map(|p| p != background).collect()
+    };
+    let (f, g, p) = (covered(&flat), covered(&gouraud), covered(&phong));
+    let differ = |a: &[bool], b: &[bool]| a.iter().zip(b).filter(|(x, y)| x != y).count();
+    assert!(p.iter().filter(|&&c| c).count() > 500, "no sphere");
+    assert!(
+        differ(&f, &p) < 40 && differ(&g, &p) < 40,
+        "the silhouettes differ"
+    );
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("lit-cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("flat.png");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_wgsim"))
+        .args([
+            "render",
+            path.to_str().unwrap(),
+            "--size",
+            "64x64",
+            "--shading",
+            "flat",
+            "-o",
+        ])
+        .arg(&png)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(image::open(&png).unwrap().to_rgba8().into_raw(), flat);
+}

@@ -76,6 +76,9 @@ pub struct SceneFile {
     /// Filtering of every non-comparison sampler: `"nearest"`,
     /// `"bilinear"`, `"trilinear"` or `{ anisotropic = N }`.
     pub filter: Option<super::run::FilterSetting>,
+    /// The shading technique (`"flat"`, `"gouraud"` or `"phong"`) of the
+    /// draws that offer several (`techniques` of a draw); `phong` if absent.
+    pub shading: Option<super::run::ShadingTechnique>,
     #[serde(default)]
     pub cameras: BTreeMap<String, Camera>,
     /// Named model transforms (lists of steps) that buffers refer to.
@@ -339,6 +342,14 @@ pub struct ViewportDesc {
     pub max_depth: f32,
 }
 
+/// The entry points of one shading technique of a draw.
+#[derive(Clone, Debug, Deserialize)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct TechniqueDesc {
+    pub vertex_entry: Option<String>,
+    pub fragment_entry: Option<String>,
+}
+
 /// One draw: a pipeline and what it draws.
 #[derive(Clone, Debug, Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
@@ -347,6 +358,11 @@ pub struct DrawDesc {
     pub shader: Spanned<String>,
     pub vertex_entry: Option<String>,
     pub fragment_entry: Option<String>,
+    /// The same object lit by several techniques: for each, the entry
+    /// points that implement it (they replace `vertex-entry` and
+    /// `fragment-entry` when the scene's `shading` selects it).
+    #[serde(default)]
+    pub techniques: BTreeMap<super::run::ShadingTechnique, TechniqueDesc>,
     /// Pipeline-overridable constants, by name or id.
     #[serde(default)]
     pub overrides: BTreeMap<String, f64>,

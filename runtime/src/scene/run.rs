@@ -52,6 +52,59 @@ pub struct SceneOptions {
     pub precision: Option<wgsim_vm::precision::Precision>,
     /// Flushing denormals (`--flush-denormals`), overriding the scene.
     pub flush_denormals: Option<bool>,
+    /// The shading technique (`--shading`) of draws that offer several,
+    /// overriding the scene.
+    pub shading: Option<ShadingTechnique>,
+}
+
+/// How a lit surface is shaded: the per-pixel cost of lighting against
+/// its smoothness. A draw names the entry points of each technique it
+/// offers (`techniques` in the scene file); the scene's `shading` (or
+/// `--shading`) picks one for every such draw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ShadingTechnique {
+    /// One colour per triangle (lighting from the face normal).
+    Flat,
+    /// Lighting per vertex, colours interpolated.
+    Gouraud,
+    /// Normals interpolated, lighting per fragment.
+    Phong,
+}
+
+impl ShadingTechnique {
+    /// Every technique, cheapest first.
+    pub const ALL: [ShadingTechnique; 3] = [
+        ShadingTechnique::Flat,
+        ShadingTechnique::Gouraud,
+        ShadingTechnique::Phong,
+    ];
+
+    /// The name used in scene files and on the command line.
+    pub fn name(self) -> &'static str {
+        match self {
+            ShadingTechnique::Flat => "flat",
+            ShadingTechnique::Gouraud => "gouraud",
+            ShadingTechnique::Phong => "phong",
+        }
+    }
+}
+
+impl std::fmt::Display for ShadingTechnique {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for ShadingTechnique {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<ShadingTechnique, String> {
+        ShadingTechnique::ALL
+            .into_iter()
+            .find(|t| t.name() == s)
+            .ok_or_else(|| format!("unknown shading technique `{s}` (flat, gouraud, phong)"))
+    }
 }
 
 /// A texture filtering setting for accuracy studies.
@@ -317,6 +370,19 @@ impl Scene {
                 return Err(place.whole(format!("subpixel-bits = {bits}: from 4 to 16")));
             }
         }
+        let technique = options
+            .shading
+            .or(desc.shading)
+            .unwrap_or(ShadingTechnique::Phong);
+        let offers_techniques = desc
+            .passes
+            .iter()
+            .any(|p| p.draws.iter().any(|d| !d.techniques.is_empty()));
+        if !offers_techniques && (options.shading.is_some() || desc.shading.is_some()) {
+            return Err(place.whole(format!(
+                "shading = {technique}: no draw of this scene offers shading techniques (give a draw `techniques`)"
+            )));
+        }
         let resolve = |name: &str| dir.join(name);
 
         let mut meshes = BTreeMap::new();
@@ -465,6 +531,7 @@ impl Scene {
                     dir,
                     &mut modules,
                     draw,
+                    technique,
                     (p, d),
                     &colors,
                     depth,
@@ -568,6 +635,7 @@ impl Scene {
         dir: &Path,
         modules: &mut BTreeMap<PathBuf, ShaderModule>,
         draw: &DrawDesc,
+        technique: ShadingTechnique,
         (p, d): (usize, usize),
         colors: &[TargetInfo],
         depth: Option<TargetInfo>,
@@ -615,15 +683,29 @@ impl Scene {
                     )),
                 }
             };
-        let vs = pick(
-            wgsim_vm::bytecode::Stage::Vertex,
-            draw.vertex_entry.as_ref(),
-            "vertex",
-        )?
-        .ok_or_else(|| place.at(&draw.shader, "the shader has no @vertex entry point"))?;
+        let (vertex_entry, fragment_entry) = if draw.techniques.is_empty() {
+            (draw.vertex_entry.as_ref(), draw.fragment_entry.as_ref())
+        } else {
+            let t = draw.techniques.get(&technique).ok_or_else(|| {
+                let offered: Vec<&str> = draw.techniques.keys().map(|t| t.name()).collect();
+                place.at(
+                    &draw.shader,
+                    format!(
+                        "this draw has no `{technique}` shading technique (it offers {})",
+                        offered.join(", ")
+                    ),
+                )
+            })?;
+            (
+                t.vertex_entry.as_ref().or(draw.vertex_entry.as_ref()),
+                t.fragment_entry.as_ref().or(draw.fragment_entry.as_ref()),
+            )
+        };
+        let vs = pick(wgsim_vm::bytecode::Stage::Vertex, vertex_entry, "vertex")?
+            .ok_or_else(|| place.at(&draw.shader, "the shader has no @vertex entry point"))?;
         let fs = pick(
             wgsim_vm::bytecode::Stage::Fragment,
-            draw.fragment_entry.as_ref(),
+            fragment_entry,
             "fragment",
         )?;
         let options = CompileOptions {

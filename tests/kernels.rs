@@ -123,3 +123,28 @@ fn mandelbrot_matches_a_scalar_model() {
         }
     }
 }
+
+/// Execution never reads debug information: a kernel stripped of it still
+/// verifies and writes the same words (what the debug-info benchmark
+/// relies on).
+#[test]
+fn stripping_debug_information_changes_nothing_a_run_computes() {
+    for (name, bindings) in [("mandelbrot", 1), ("blinn_phong", 1), ("histogram", 2)] {
+        let program = load(name);
+        let mut stripped = program.clone();
+        stripped.strip_debug_info();
+        assert!(stripped.debug.vars.is_empty(), "{name}");
+        assert_ne!(program.debug, stripped.debug, "{name}: nothing stripped");
+        stripped
+            .verify()
+            .unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        let run = |p: &Program| {
+            let mut buffers: Vec<Buffer> = (0..bindings)
+                .map(|b| Buffer::zeroed(0, b, 4 * 64 * 64))
+                .collect();
+            dispatch(p, &mut buffers, [2, 2, 1], &ComputeOptions::default()).unwrap();
+            buffers.iter().map(Buffer::words).collect::<Vec<_>>()
+        };
+        assert_eq!(run(&program), run(&stripped), "{name}");
+    }
+}

@@ -1172,6 +1172,17 @@ impl Op {
 const _: () = assert!(std::mem::size_of::<Op>() <= 24);
 
 impl Program {
+    /// This program without its debug information: every instruction's
+    /// source location reset and no variable map (the file name stays, for
+    /// error messages). Execution never reads the debug information, so the
+    /// stripped program runs exactly as the original; the debug-info
+    /// benchmark compares the two.
+    pub fn strip_debug_info(&mut self) {
+        self.debug.locs = vec![SourceLoc::default(); self.code.len()];
+        self.debug.vars = Vec::new();
+        self.debug.locs.shrink_to_fit();
+    }
+
     /// The registers instruction `op` of this program reads and writes,
     /// exactly: like [`Op::reg_ranges`], with the operands of an
     /// [`Op::Image`] taken from its [`ImageOp`] instead of its window.

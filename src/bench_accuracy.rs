@@ -34,6 +34,10 @@ pub struct AccuracyBenchArgs {
     /// flat, Gouraud and Phong).
     #[arg(long)]
     pub scene: Vec<PathBuf>,
+    /// Every scene in shaders/scenes, with a summary across them
+    /// (accuracy-summary.md).
+    #[arg(long, conflicts_with = "scene")]
+    pub all: bool,
     /// A quick look (1 run per setting at 96x96): for tests.
     #[arg(long)]
     pub quick: bool,
@@ -375,8 +379,16 @@ fn png(rows: &[Row], title: &str) -> Result<Vec<u8>, String> {
 
 /// Run `wgsim bench accuracy`.
 pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
-    let scenes = if args.scene.is_empty() {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/scenes");
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/scenes");
+    let scenes = if args.all {
+        let mut all: Vec<PathBuf> = std::fs::read_dir(&dir)
+            .map_err(|e| format!("cannot read {}: {e}", dir.display()))?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+            .collect();
+        all.sort();
+        all
+    } else if args.scene.is_empty() {
         vec![
             dir.join("textured.toml"),
             dir.join("pbr.toml"),
@@ -400,6 +412,7 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
     let runs = args.runs.unwrap_or(if args.quick { 1 } else { 3 });
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    let mut summary = Vec::new();
     for scene in &scenes {
         let rows_and_ref = measure(scene, size, runs)?;
         let (rows, reference_ms) = rows_and_ref;
@@ -425,8 +438,93 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
             "\nwrote {0}/accuracy-{stem}.md, .csv, .svg and .png\n",
             args.out.display()
         );
+        summary.push((stem, rows));
+    }
+    if scenes.len() > 1 {
+        let md = summary_markdown(&summary, size);
+        print!("{md}");
+        let path = args.out.join("accuracy-summary.md");
+        std::fs::write(&path, md).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        println!("\nwrote {}", path.display());
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Every knob of every scene in one table: per knob, its least and most
+/// accurate settings with their time relative to the default settings and
+/// their RMSE against the scene's reference.
+fn summary_markdown(scenes: &[(String, Vec<Row>)], size: [u32; 2]) -> String {
+    let knobs: Vec<&str> = {
+        let mut k: Vec<&str> = Vec::new();
+        for (_, rows) in scenes {
+            for r in rows {
+                if !k.contains(&r.knob) {
+                    k.push(r.knob);
+                }
+            }
+        }
+        k
+    };
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "Every shipped scene at {}x{}, one thread: the default settings' median time and RMSE against the highest-accuracy reference, then per knob its least and most accurate settings (by RMSE), each with its time relative to the defaults (x) and its RMSE; a knob whose settings all give the same image shows only their range of times.\n",
+        size[0], size[1]
+    );
+    let _ = write!(s, "| scene | default ms | default RMSE |");
+    for k in &knobs {
+        let _ = write!(s, " {k} |");
+    }
+    let _ = write!(s, "\n|---|--:|--:|");
+    for _ in &knobs {
+        let _ = write!(s, "---|");
+    }
+    s.push('\n');
+    for (stem, rows) in scenes {
+        // The default settings: spec precision is the default of every knob.
+        let Some(base) = rows
+            .iter()
+            .find(|r| r.knob == "precision" && r.value == "spec")
+        else {
+            continue;
+        };
+        let _ = write!(s, "| {stem} | {:.1} | {:.3} |", base.ms, base.rmse);
+        for k in &knobs {
+            let of: Vec<&Row> = rows.iter().filter(|r| r.knob == *k).collect();
+            if of.is_empty() {
+                let _ = write!(s, " - |");
+                continue;
+            }
+            let (lo, hi) = of.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), r| {
+                (lo.min(r.ms / base.ms), hi.max(r.ms / base.ms))
+            });
+            // From the least accurate setting to the most accurate.
+            let worst = of
+                .iter()
+                .copied()
+                .fold(of[0], |w, r| if r.rmse > w.rmse { r } else { w });
+            let best = of
+                .iter()
+                .copied()
+                .fold(of[0], |b, r| if r.rmse < b.rmse { r } else { b });
+            if worst.rmse == best.rmse {
+                let _ = write!(s, " no effect (x{lo:.2}..x{hi:.2}) |");
+                continue;
+            }
+            let _ = write!(
+                s,
+                " {} x{:.2} {:.3} → {} x{:.2} {:.3} |",
+                worst.value,
+                worst.ms / base.ms,
+                worst.rmse,
+                best.value,
+                best.ms / base.ms,
+                best.rmse
+            );
+        }
+        s.push('\n');
+    }
+    s
 }
 
 /// Whether a draw of the scene at `path` offers shading techniques.
@@ -519,5 +617,25 @@ mod tests {
         assert!(image.pixels().any(|p| p.0 == [208, 64, 16]));
         assert!(image.pixels().any(|p| p.0.iter().all(|&c| c < 60)));
         assert_eq!(csv(&rows).lines().count(), 5);
+    }
+
+    #[test]
+    fn the_summary_names_each_knobs_least_and_most_accurate_settings() {
+        let r = |knob: &'static str, value: &str, ms: f64, rmse: f64| Row {
+            knob,
+            value: value.into(),
+            ..row(ms, rmse)
+        };
+        let rows = vec![
+            r("precision", "exact", 12.0, 1.0),
+            r("precision", "spec", 10.0, 1.0),
+            r("samples", "1", 10.0, 4.0),
+            r("samples", "4", 25.0, 0.5),
+        ];
+        let md = summary_markdown(&[("s".into(), rows)], [8, 8]);
+        let line = md.lines().find(|l| l.starts_with("| s |")).unwrap();
+        assert!(line.contains("| 10.0 | 1.000 |"), "{line}");
+        assert!(line.contains("no effect (x1.00..x1.20)"), "{line}");
+        assert!(line.contains("1 x1.00 4.000 → 4 x2.50 0.500"), "{line}");
     }
 }

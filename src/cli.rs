@@ -1,4 +1,4 @@
-//! Subcommands: `bench`, `compute`, `conform`, `debug`, `disasm`, `render`.
+//! Subcommands: `bench`, `compute`, `conform`, `dap`, `debug`, `disasm`, `render`.
 
 use clap::{Args, Parser, Subcommand};
 use std::collections::HashMap;
@@ -37,6 +37,8 @@ macro_rules! print {
 // After the macros, so that `conform` prints through them too.
 #[path = "conform.rs"]
 mod conform;
+#[path = "dap.rs"]
+mod dap;
 #[path = "debug_cmd.rs"]
 mod debug_cmd;
 
@@ -67,6 +69,8 @@ enum Command {
     Bench(crate::bench::BenchArgs),
     /// Step through one compute invocation and its warp in a debugger.
     Debug(debug_cmd::DebugArgs),
+    /// Serve the debugger over the Debug Adapter Protocol on stdin/stdout.
+    Dap(dap::DapArgs),
 }
 
 #[derive(Args)]
@@ -228,6 +232,7 @@ pub fn run() -> Result<ExitCode, String> {
         Command::Bench(args) => crate::bench::run(args),
         Command::Conform(args) => conform::conform_cmd(args),
         Command::Debug(args) => debug_cmd::run(args),
+        Command::Dap(args) => dap::run(args),
     }
 }
 

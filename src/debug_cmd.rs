@@ -63,6 +63,25 @@ fn parse_global_id(text: &str) -> Result<[u32; 3], String> {
 
 /// Set up the session and run its commands.
 pub(super) fn run(args: DebugArgs) -> Result<ExitCode, String> {
+    let mut debugger = build_debugger(&args)?;
+    let mut out = std::io::stdout();
+    let _ = write!(out, "{}", debugger.banner());
+    if let Some(path) = &args.commands {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("--commands {}: cannot read it: {e}", path.display()))?;
+        transcript(&mut debugger, text.lines().map(str::to_string));
+    } else if !std::io::stdin().is_terminal() {
+        let lines = std::io::stdin().lock().lines().map_while(Result::ok);
+        transcript(&mut debugger, lines);
+    } else {
+        interactive(&mut debugger)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The debugger `args` describe: the shader compiled, its resources bound,
+/// the invocation selected (`wgsim dap` builds its sessions with this too).
+pub(super) fn build_debugger(args: &DebugArgs) -> Result<Debugger, String> {
     if !WIDTHS.contains(&args.warp_size) {
         return Err(format!(
             "--warp-size {}: must be one of {WIDTHS:?}",
@@ -90,20 +109,7 @@ pub(super) fn run(args: DebugArgs) -> Result<ExitCode, String> {
     let (module, program) = load(&args.shader)?;
     let session = Session::new(program, &buffers, groups, args.warp_size, global_id)
         .map_err(|e| e.to_string())?;
-    let mut debugger = Debugger::new(session, module.file(), module.source());
-    let mut out = std::io::stdout();
-    let _ = write!(out, "{}", debugger.banner());
-    if let Some(path) = &args.commands {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("--commands {}: cannot read it: {e}", path.display()))?;
-        transcript(&mut debugger, text.lines().map(str::to_string));
-    } else if !std::io::stdin().is_terminal() {
-        let lines = std::io::stdin().lock().lines().map_while(Result::ok);
-        transcript(&mut debugger, lines);
-    } else {
-        interactive(&mut debugger)?;
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(Debugger::new(session, module.file(), module.source()))
 }
 
 /// Run `lines` as commands, echoing each after the prompt.

@@ -22,6 +22,7 @@
 
 pub mod command;
 pub mod expr;
+pub mod inspect;
 pub mod session;
 pub mod value;
 

@@ -512,3 +512,53 @@ fn a_broken_frame_ends_the_server_with_a_message() {
     assert!(!success);
     assert!(stderr.contains("bad Content-Length `many`"), "{stderr}");
 }
+
+#[test]
+fn nan_filters_stop_with_reason_exception() {
+    let nan = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/dap/nan.wgsl");
+    let mut c = Client::start();
+    c.ok("initialize", json!({}));
+    c.event("initialized");
+    c.ok(
+        "launch",
+        json!({ "program": nan, "globalId": 0, "dispatch": "1", "buffers": ["0:0:16"], "warpSize": 4 }),
+    );
+    let bad = c.request(
+        "setExceptionBreakpoints",
+        json!({ "filters": ["overflow"] }),
+    );
+    assert_eq!(bad["success"], false);
+    let body = c.ok("setExceptionBreakpoints", json!({ "filters": ["nan-any"] }));
+    assert_eq!(body["breakpoints"], json!([{ "verified": true }]));
+    c.ok("configurationDone", json!({}));
+    // Lane 2 computes (2 - 2) / (2 - 2) at line 9.
+    let stop = c.event("stopped");
+    assert_eq!(stop["reason"], "exception");
+    assert_eq!(stop["threadId"], 1);
+    let frames = c.ok("stackTrace", json!({ "threadId": 3 }));
+    assert_eq!(frames["stackFrames"][0]["line"], 9);
+    let info = c.ok("exceptionInfo", json!({ "threadId": 1 }));
+    assert_eq!(info["exceptionId"], "nan");
+    assert!(
+        info["description"]
+            .as_str()
+            .unwrap()
+            .contains("NaN made in lane 2"),
+        "{info}"
+    );
+    // The selected lane's own NaN: sqrt(0 - 3) at line 10.
+    c.ok("setExceptionBreakpoints", json!({ "filters": ["nan"] }));
+    c.ok("continue", json!({ "threadId": 1 }));
+    assert_eq!(c.event("stopped")["reason"], "exception");
+    // It stops after the instruction that made it (the frame shows the
+    // next one); the description names the instruction's line.
+    let info = c.ok("exceptionInfo", json!({ "threadId": 1 }));
+    let description = info["description"].as_str().unwrap();
+    assert!(description.contains("NaN made in lane 0"), "{info}");
+    assert!(description.contains("at line 10:"), "{info}");
+    c.ok("continue", json!({ "threadId": 1 }));
+    assert_eq!(c.event("exited")["exitCode"], 0);
+    c.event("terminated");
+    c.ok("disconnect", json!({}));
+    assert!(c.finish().0);
+}

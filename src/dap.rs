@@ -1387,6 +1387,110 @@ mod tests {
         assert!(result.unwrap_err().contains("bad Content-Length `lots`"));
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Bodies written one after another read back whole, however the
+        /// bytes are split between reads.
+        #[test]
+        fn framing_round_trips_through_any_chunking(
+            bodies in proptest::collection::vec(".{0,40}", 0..6),
+            chunk in 1usize..17,
+        ) {
+            let mut data = Vec::new();
+            for b in &bodies {
+                write_message(&mut data, &json!(b)).unwrap();
+            }
+            let inner = io::BufReader::with_capacity(chunk, Dribble { data, pos: 0, chunk });
+            let mut r = FrameReader::new(inner);
+            for b in &bodies {
+                let got = r.read_message().unwrap().unwrap();
+                proptest::prop_assert_eq!(serde_json::from_slice::<Json>(&got).unwrap(), json!(b));
+            }
+            proptest::prop_assert_eq!(r.read_message().unwrap(), None);
+        }
+
+        /// Arbitrary bytes end in messages, a clean end or an error, never
+        /// a panic.
+        #[test]
+        fn any_bytes_are_read_without_panicking(
+            bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..200),
+            header in proptest::prelude::any::<bool>(),
+        ) {
+            let mut data = if header { b"Content-Length: 5\r\n".to_vec() } else { Vec::new() };
+            data.extend(bytes);
+            let _ = read_all(&data);
+        }
+
+        /// Any sequence of requests on a launched session gets one
+        /// response per request, in order, with `seq` counting up.
+        #[test]
+        fn every_request_gets_one_response(
+            picks in proptest::collection::vec((0usize..COMMANDS.len(), 0usize..ARGUMENTS.len()), 1..14),
+        ) {
+            let shader = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/dap/scale.wgsl");
+            let mut list = vec![
+                json!({ "seq": 1, "type": "request", "command": "initialize" }),
+                json!({ "seq": 2, "type": "request", "command": "launch", "arguments": {
+                    "program": shader, "globalId": [5], "dispatch": [1],
+                    "buffers": ["0:0:32"], "warpSize": 4, "stopOnEntry": true } }),
+                json!({ "seq": 3, "type": "request", "command": "configurationDone" }),
+            ];
+            for (i, &(c, a)) in picks.iter().enumerate() {
+                let arguments: Json = serde_json::from_str(ARGUMENTS[a]).unwrap();
+                list.push(json!({ "seq": i + 4, "type": "request", "command": COMMANDS[c], "arguments": arguments }));
+            }
+            let (out, result) = serve_bytes(requests(&list));
+            proptest::prop_assert_eq!(result, Ok(()));
+            let responses: Vec<&Json> = out.iter().filter(|m| m["type"] == "response").collect();
+            let answered = list.iter().position(|m| m["command"] == "disconnect").map_or(list.len(), |i| i + 1);
+            proptest::prop_assert_eq!(responses.len(), answered);
+            proptest::prop_assert_eq!(&responses[1]["success"], &json!(true), "{}", responses[1]);
+            for (r, m) in responses.iter().zip(&list) {
+                proptest::prop_assert_eq!(&r["request_seq"], &m["seq"]);
+                proptest::prop_assert_eq!(&r["command"], &m["command"]);
+                proptest::prop_assert!(r["success"].is_boolean());
+            }
+            for (i, m) in out.iter().enumerate() {
+                proptest::prop_assert_eq!(&m["seq"], &json!(i + 1));
+            }
+        }
+    }
+
+    const COMMANDS: [&str; 17] = [
+        "threads",
+        "stackTrace",
+        "scopes",
+        "variables",
+        "next",
+        "stepIn",
+        "stepOut",
+        "stepBack",
+        "continue",
+        "reverseContinue",
+        "evaluate",
+        "setBreakpoints",
+        "setExceptionBreakpoints",
+        "exceptionInfo",
+        "pause",
+        "terminate",
+        "disconnect",
+    ];
+
+    const ARGUMENTS: [&str; 12] = [
+        "{}",
+        r#"{"threadId": 2}"#,
+        r#"{"threadId": 0, "frameId": 1, "variablesReference": 1}"#,
+        r#"{"frameId": 1}"#,
+        r#"{"variablesReference": 2}"#,
+        r#"{"variablesReference": 1, "start": 1, "count": 1}"#,
+        r#"{"expression": "acc", "frameId": 1}"#,
+        r#"{"expression": "-exec step"}"#,
+        r#"{"expression": "i == 2 ||"}"#,
+        r#"{"source": {"path": "tests/dap/scale.wgsl"}, "breakpoints": [{"line": 18, "condition": "i == 2"}, {"line": 0}]}"#,
+        r#"{"filters": ["nan", "diverge"]}"#,
+        r#"{"threadId": 2, "granularity": "instruction", "levels": 1, "startFrame": 9}"#,
+    ];
+
     #[test]
     fn launch_arguments_become_a_command_line() {
         let args = json!({

@@ -36,8 +36,9 @@ use std::fmt;
 use std::io::{self, BufRead, Read, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use wgsim_runtime::debug::command;
 use wgsim_runtime::debug::inspect::{children, Evaluated, Resume, Stop, StopReason};
-use wgsim_runtime::debug::value::Value;
+use wgsim_runtime::debug::value::{Ty, Value};
 use wgsim_runtime::debug::Debugger;
 
 /// Arguments of `wgsim dap` (none: everything comes in the `launch` request).
@@ -1003,6 +1004,7 @@ impl<W: Write> Server<W> {
     /// A DAP `Variable` for `value`, expandable when it has parts.
     fn variable(&mut self, name: &str, type_name: &str, value: Value, path: String) -> Json {
         let parts = children(&value).len();
+        let indexed = matches!(value.ty, Ty::Array(..) | Ty::Matrix { .. });
         let text = value.to_string();
         let reference = if parts > 0 {
             self.new_ref(Ref::Value {
@@ -1020,7 +1022,7 @@ impl<W: Write> Server<W> {
             "evaluateName": path,
         });
         if parts > 0 {
-            let key = if name.starts_with('[') || text.starts_with("array") {
+            let key = if indexed {
                 "indexedVariables"
             } else {
                 "namedVariables"
@@ -1137,7 +1139,18 @@ impl<W: Write> Server<W> {
             Some(_) => self.frame(args)?.0,
             None => self.debugger()?.session().selection().lane,
         };
-        match self.debugger()?.evaluate_in_lane(&expression, lane)? {
+        let evaluated = match self.debugger()?.evaluate_in_lane(&expression, lane) {
+            Ok(e) => e,
+            // In the Debug Console, a debugger command works without `-exec`.
+            Err(_)
+                if args.get("context").and_then(Json::as_str) == Some("repl")
+                    && matches!(command::parse(&expression), Ok(Some(_))) =>
+            {
+                return self.raw_command(&expression);
+            }
+            Err(e) => return Err(e),
+        };
+        match evaluated {
             Evaluated::Bool(b) => {
                 Ok(json!({ "result": b.to_string(), "type": "bool", "variablesReference": 0 }))
             }

@@ -376,6 +376,12 @@ fn a_whole_session_on_a_compute_shader() {
             .contains("#0 `main` at line 18"),
         "{e}"
     );
+    // In the Debug Console a command needs no `-exec`.
+    let e = c.ok(
+        "evaluate",
+        json!({ "expression": "lanes i", "context": "repl" }),
+    );
+    assert!(e["result"].as_str().unwrap().contains("(inactive)"), "{e}");
     let bad = c.request("evaluate", json!({ "expression": "nope" }));
     assert_eq!(bad["success"], false);
     assert!(bad["message"].as_str().unwrap().contains("nope"));

@@ -1505,6 +1505,62 @@ mod tests {
     ];
 
     #[test]
+    fn breakpoints_set_before_launch_bind_at_launch_with_zero_based_lines() {
+        let shader = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/dap/scale.wgsl");
+        let (out, result) = serve_bytes(requests(&[
+            json!({ "seq": 1, "type": "request", "command": "initialize",
+                    "arguments": { "linesStartAt1": false, "columnsStartAt1": false } }),
+            // 0-based line 15 is line 16, `var acc = 0.0;`.
+            json!({ "seq": 2, "type": "request", "command": "setBreakpoints",
+                    "arguments": { "source": { "path": shader }, "breakpoints": [{ "line": 15 }] } }),
+            json!({ "seq": 3, "type": "request", "command": "setBreakpoints",
+                    "arguments": { "source": { "path": "/elsewhere/other.wgsl" }, "lines": [3] } }),
+            json!({ "seq": 4, "type": "request", "command": "launch", "arguments": {
+                "program": shader, "globalId": [5], "dispatch": [1],
+                "buffers": ["0:0:32"], "warpSize": 4 } }),
+            json!({ "seq": 5, "type": "request", "command": "configurationDone" }),
+            json!({ "seq": 6, "type": "request", "command": "stackTrace", "arguments": { "threadId": 2 } }),
+        ]));
+        assert_eq!(result, Ok(()));
+        let response = |seq: i64| {
+            out.iter()
+                .find(|m| m["type"] == "response" && m["request_seq"] == seq)
+                .unwrap()
+        };
+        let pending = &response(2)["body"]["breakpoints"][0];
+        assert_eq!(pending["verified"], false);
+        assert_eq!(pending["line"], 15);
+        assert!(pending["message"].as_str().unwrap().contains("pending"));
+        let changed: Vec<&Json> = out.iter().filter(|m| m["event"] == "breakpoint").collect();
+        assert_eq!(changed.len(), 2, "{changed:?}");
+        let bound = changed
+            .iter()
+            .map(|e| &e["body"]["breakpoint"])
+            .find(|b| b["id"] == pending["id"])
+            .unwrap();
+        assert_eq!(
+            (&bound["verified"], &bound["line"]),
+            (&json!(true), &json!(15))
+        );
+        let other = changed
+            .iter()
+            .map(|e| &e["body"]["breakpoint"])
+            .find(|b| b["id"] != pending["id"])
+            .unwrap();
+        assert_eq!(other["verified"], false);
+        assert!(other["message"]
+            .as_str()
+            .unwrap()
+            .contains("not the shader"));
+        let stopped = out.iter().find(|m| m["event"] == "stopped").unwrap();
+        assert_eq!(stopped["body"]["reason"], "breakpoint");
+        assert_eq!(stopped["body"]["hitBreakpointIds"], json!([pending["id"]]));
+        let frame = &response(6)["body"]["stackFrames"][0];
+        assert_eq!(frame["line"], 15);
+        assert!(frame["column"].as_i64().unwrap() >= 0);
+    }
+
+    #[test]
     fn launch_arguments_become_a_command_line() {
         let args = json!({
             "program": "a.wgsl",

@@ -1170,6 +1170,27 @@ impl<W: Write> Server<W> {
     /// command that moved the warp reports a stop like a step does.
     fn raw_command(&mut self, command: &str) -> Result<Json, Failure> {
         let debugger = self.debugger.as_mut().ok_or("no shader is launched yet")?;
+        // A moving command stops like the matching request, reason included.
+        let moving = match command::parse(command) {
+            Ok(Some(c)) => match c {
+                command::Command::Step => Some(Resume::StepIn),
+                command::Command::Next => Some(Resume::Next),
+                command::Command::Finish => Some(Resume::StepOut),
+                command::Command::StepInstruction => Some(Resume::StepInstruction),
+                command::Command::Continue => Some(Resume::Continue),
+                command::Command::Run => Some(Resume::Run),
+                command::Command::ReverseStep => Some(Resume::StepBack),
+                command::Command::ReverseContinue => Some(Resume::ReverseContinue),
+                _ => None,
+            },
+            _ => None,
+        };
+        if let (Some(how), true) = (moving, self.started) {
+            let stop = debugger.resume_to_stop(how).map_err(|r| r.0)?;
+            let text = stop.text.trim_end().to_string();
+            self.report_stop(stop);
+            return Ok(json!({ "result": text, "variablesReference": 0 }));
+        }
         let before = (debugger.session().steps(), debugger.session().finished());
         let reply = debugger.execute(command);
         if reply.quit {

@@ -388,6 +388,13 @@ fn a_whole_session_on_a_compute_shader() {
 
     c.ok("next", json!({ "threadId": 2 }));
     assert_stopped(&c.event("stopped"), "step");
+    // A moving command in the console stops like a request.
+    let e = c.ok(
+        "evaluate",
+        json!({ "expression": "-exec stepi", "context": "repl" }),
+    );
+    assert!(e["result"].as_str().unwrap().contains("instruction"), "{e}");
+    assert_stopped(&c.event("stopped"), "step");
 
     // To the call, then into it.
     c.ok("continue", json!({ "threadId": 2 }));

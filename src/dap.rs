@@ -1116,11 +1116,11 @@ impl<W: Write> Server<W> {
         Ok(rows
             .iter()
             .map(|(name, value, note)| {
-                let mut v = json!({ "name": name, "value": value, "variablesReference": 0 });
-                if !note.is_empty() {
-                    v["type"] = json!(note);
-                }
-                v
+                let name = match note.is_empty() {
+                    true => name.to_string(),
+                    false => format!("{name} ({note})"),
+                };
+                json!({ "name": name, "value": value, "variablesReference": 0 })
             })
             .collect())
     }

@@ -347,7 +347,10 @@ fn a_whole_session_on_a_compute_shader() {
     assert_eq!(get(&parts, "x")["value"], "5u");
     assert_eq!(get(&parts, "x")["evaluateName"], "gid.x");
     let warp = variables(&mut c, &warp);
-    assert_eq!(get(&warp, "exec mask")["value"], "0b1110");
+    assert_eq!(
+        get(&warp, "exec mask (lane 0 rightmost)")["value"],
+        "0b1110"
+    );
     // Lane 3 (thread 4) runs global id 7: same iteration, its own gid.
     let other = stack(&mut c, 4);
     let (other_locals, _) = scopes(&mut c, other[0].2);

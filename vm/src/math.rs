@@ -795,7 +795,9 @@ pub fn acosh(x: f32) -> f32 {
     let t = x - 1.0;
     let small = log1p_pos(t + (t * t + (t + t)).sqrt());
     let big = log(x) + LN_2;
-    sel(x > 4096.0, big, small)
+    // Below 1 (also far below, where `t*t + 2t` is positive again) and
+    // for NaN: NaN.
+    sel(x > 4096.0, big, sel(x >= 1.0, small, f32::NAN))
 }
 
 /// `atanh(x)`: <= 2 ULP on `(-1, 1)` (measured 1.83). WGSL inherits
@@ -1544,7 +1546,17 @@ mod tests {
         assert_eq!(atanh(1.0), f32::INFINITY);
         assert_eq!(atanh(-1.0), f32::NEG_INFINITY);
         assert!(sinh(89.0).is_finite() && cosh(-89.0).is_finite());
-        for x in [0.5, 0.0, -1.0, f32::NEG_INFINITY, f32::NAN] {
+        // Far below 1 too, where t*t + 2t (t = x - 1) is positive again.
+        for x in [
+            0.5,
+            0.0,
+            -1.0,
+            -2.0,
+            -1e10,
+            -f32::MAX,
+            f32::NEG_INFINITY,
+            f32::NAN,
+        ] {
             assert!(acosh(x).is_nan(), "acosh({x:e})");
         }
         for x in [1.0 + f32::EPSILON, 2.0, -2.0, f32::INFINITY, f32::NAN] {

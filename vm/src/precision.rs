@@ -192,7 +192,10 @@ fn fast1(f: Math1, x: f32) -> f32 {
 }
 
 /// `sin` by reduction to `[-π/2, π/2]` and the degree-5 Taylor polynomial
-/// (error up to 4.5e-3 at ±π/2; WGSL allows 2^-11 ≈ 4.9e-4).
+/// (error up to 4.5e-3 at ±π/2; WGSL allows 2^-11 ≈ 4.9e-4). The result
+/// is clamped to `[-1, 1]`: for large `|x|` the one-step reduction loses
+/// the argument (and `k * 2π` can overflow), which would otherwise give
+/// values far outside the range, or `±Inf`, for finite `x`.
 pub fn fast_sin(x: f32) -> f32 {
     use core::f32::consts::{FRAC_PI_2, PI, TAU};
     if !x.is_finite() {
@@ -206,7 +209,14 @@ pub fn fast_sin(x: f32) -> f32 {
         r = -PI - r;
     }
     let r2 = r * r;
-    r * (1.0 + r2 * (-1.0 / 6.0 + r2 * (1.0 / 120.0)))
+    let p = r * (1.0 + r2 * (-1.0 / 6.0 + r2 * (1.0 / 120.0)));
+    // A NaN (from a reduced argument that overflowed to Inf) fails the
+    // comparison and becomes -1: finite for a finite x.
+    if p >= -1.0 {
+        p.min(1.0)
+    } else {
+        -1.0
+    }
 }
 
 /// `2^x` from the exponent bits and a quadratic for the fraction (relative
@@ -253,10 +263,16 @@ pub fn fast_log2(x: f32) -> f32 {
 }
 
 /// `1/sqrt(x)`: the classic bit-level estimate and one Newton step
-/// (relative error below 1.8e-3; WGSL allows 2 ULP).
+/// (relative error below 1.8e-3, subnormal inputs included; WGSL allows
+/// 2 ULP).
 pub fn fast_inverse_sqrt(x: f32) -> f32 {
     if x.is_nan() || x <= 0.0 || x.is_infinite() {
         return math::inverse_sqrt(x);
+    }
+    // The bit-level estimate needs a normal input: scale subnormals by
+    // 2^24 and the result by 2^12.
+    if x.is_subnormal() {
+        return fast_inverse_sqrt(x * 16_777_216.0) * 4096.0;
     }
     let y = f32::from_bits(0x5f37_59df - (x.to_bits() >> 1));
     y * (1.5 - 0.5 * x * y * y)
@@ -421,6 +437,21 @@ mod tests {
             assert!(math2(p, Math2::Pow, 2.0, 10.0) > 1000.0, "{p:?}");
         }
         assert!((fast_log2(f32::from_bits(1)) + 149.0).abs() < 0.01);
+        // Subnormal inputs to the fast inverse square root: 2^-149 has
+        // 1/sqrt = 2^74.5.
+        for bits in [1u32, 2, 0x0040_0000, 0x007f_ffff] {
+            let x = f32::from_bits(bits);
+            let want = 1.0 / (x as f64).sqrt();
+            let got = fast_inverse_sqrt(x) as f64;
+            assert!(((got - want) / want).abs() < 2e-3, "{x:e}: {got} vs {want}");
+        }
+        // Fast sin and cos stay in [-1, 1] for every finite input, however
+        // large (the reduction loses the argument there).
+        for x in [1e4f32, 1e10, -1e10, 3e37, f32::MAX, -f32::MAX] {
+            for v in [fast_sin(x), fast1(Cos, x)] {
+                assert!((-1.0..=1.0).contains(&v), "{x:e}: {v}");
+            }
+        }
         assert_eq!(flush(f32::from_bits(1)), 0.0);
         assert_eq!(flush(-f32::from_bits(3)).to_bits(), 0x8000_0000);
         assert_eq!(flush(1e-30), 1e-30);

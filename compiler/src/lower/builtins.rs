@@ -9,9 +9,9 @@
 //! |---|---|
 //! | `clamp(x, lo, hi)` | `min(max(x, lo), hi)` |
 //! | `dot(x, y)` | `((x0*y0 + x1*y1) + x2*y2) + ...` |
-//! | `length(x)` | `sqrt(dot(x, x))`; scalar: `abs(x)` (exact) |
+//! | `length(x)` | `sqrt(dot(y, y)) / s`, `y = x * s`; scalar: `abs(x)` (exact) |
 //! | `distance(x, y)` | `length(x - y)` |
-//! | `normalize(x)` | `x / sqrt(dot(x, x))` |
+//! | `normalize(x)` | `y / sqrt(dot(y, y))`, `y = x * s` |
 //! | `cross(x, y)` | `x[i]*y[j] - x[j]*y[i]` |
 //! | `reflect(x, y)` | `x - (2.0 * dot(y, x)) * y` |
 //! | `refract(x, y, z)` | `k = 1.0 - z*z*(1.0 - dot(y,x)*dot(y,x))`; `k < 0.0 ? 0.0 : z*x - (z*dot(y,x) + sqrt(k))*y` |
@@ -22,6 +22,13 @@
 //! | `sign(i32)` | `max(min(x, 1), -1)` |
 //! | `determinant(m)` | cofactor expansion along the first row |
 //! | `dot4I8Packed(a, b)` | `dot(unpack4xI8(a), unpack4xI8(b))` (wrapping) |
+//!
+//! `s` in `length` and `normalize` is the power of two that brings the
+//! largest component magnitude into `[1, 4)`: the plain `sqrt(dot(x, x))`
+//! overflows to Inf for `|x|` above about `1.8e19` and underflows to 0 (and
+//! `normalize` to NaN) below about `1e-19`, although the true results are
+//! finite. Power-of-two scaling is exact, so wherever the plain formula does
+//! not overflow or underflow both give the same bits.
 
 use super::expr::{lane, MakeOp2};
 use super::{FnCtx, Lowerer, Result};
@@ -97,22 +104,71 @@ impl<'a> Lowerer<'a> {
         Ok(acc)
     }
 
-    /// `sqrt(dot(v, v))`, or `abs(v)` for a scalar.
+    /// `v * s` and `s`, for the power of two `s` that brings `v`'s largest
+    /// component magnitude `m` into `[1, 4)` (`[2^-22, 1)` when `m` is
+    /// subnormal), so that `dot(v * s, v * s)` neither overflows nor
+    /// underflows. With `b` the biased exponent of `m` (`m`'s bits `>> 23`),
+    /// `s = 2^(127 - min(b, 253))`, built from its bits
+    /// `(254 - min(b, 253)) << 23`. Scaling by a power of two is exact, so
+    /// wherever `dot(v, v)` itself stays normal the scaled formulas give
+    /// the same bits as the plain ones.
+    fn scaled(&mut self, v: &[Reg]) -> Result<(Vec<Reg>, Reg)> {
+        let abs = self.map1(v, |dst, a| Op::FAbs { dst, a })?;
+        let Some((&first, rest)) = abs.split_first() else {
+            return Err(self.internal("length of an empty vector"));
+        };
+        let mut m = first;
+        for &a in rest {
+            m = self.op2(|dst, a, b| Op::FMax { dst, a, b }, m, a)?;
+        }
+        let (c23, c253, c254) = (self.konst(23)?, self.konst(253)?, self.konst(254)?);
+        let biased = self.op2(|dst, a, b| Op::ShrU { dst, a, b }, m, c23)?;
+        let biased = self.op2(|dst, a, b| Op::UMin { dst, a, b }, biased, c253)?;
+        let exp = self.op2(|dst, a, b| Op::ISub { dst, a, b }, c254, biased)?;
+        let s = self.op2(|dst, a, b| Op::Shl { dst, a, b }, exp, c23)?;
+        let y = self.map2(v, &[s], |dst, a, b| Op::FMul { dst, a, b })?;
+        Ok((y, s))
+    }
+
+    /// `sqrt(dot(v, v))` computed as `sqrt(dot(v * s, v * s)) / s`
+    /// ([`Self::scaled`]), so vectors as small as the subnormals or as large
+    /// as `f32::MAX` get a finite, accurate length; `abs(v)` for a scalar.
     fn length(&mut self, v: &[Reg]) -> Result<Reg> {
         match *v {
             [x] => self.op1(|dst, a| Op::FAbs { dst, a }, x),
             _ => {
-                let d = self.dot(v, v, ScalarKind::Float)?;
-                self.op1(
-                    |dst, a| Op::Math1 {
-                        f: Math1::Sqrt,
-                        dst,
-                        a,
-                    },
-                    d,
-                )
+                let (y, s) = self.scaled(v)?;
+                let r = self.scaled_length(&y)?;
+                self.op2(|dst, a, b| Op::FDiv { dst, a, b }, r, s)
             }
         }
+    }
+
+    /// `sqrt(dot(y, y))`.
+    fn scaled_length(&mut self, y: &[Reg]) -> Result<Reg> {
+        let d = self.dot(y, y, ScalarKind::Float)?;
+        self.op1(
+            |dst, a| Op::Math1 {
+                f: Math1::Sqrt,
+                dst,
+                a,
+            },
+            d,
+        )
+    }
+
+    /// `v / length(v)` as `(v * s) / sqrt(dot(v * s, v * s))`
+    /// ([`Self::scaled`]); `v / abs(v)` for a scalar.
+    fn normalize(&mut self, v: &[Reg]) -> Result<Vec<Reg>> {
+        let (y, len) = match *v {
+            [x] => (v.to_vec(), self.op1(|dst, a| Op::FAbs { dst, a }, x)?),
+            _ => {
+                let (y, _) = self.scaled(v)?;
+                let len = self.scaled_length(&y)?;
+                (y, len)
+            }
+        };
+        self.map2(&y, &[len], |dst, a, b| Op::FDiv { dst, a, b })
     }
 
     /// The determinant of the submatrix of `m` (`n` rows, column-major) on
@@ -341,10 +397,7 @@ impl<'a> Lowerer<'a> {
                 let d = self.map2(&x, &self.need(a1, fun)?, |dst, a, b| Op::FSub { dst, a, b })?;
                 vec![self.length(&d)?]
             }
-            Mf::Normalize => {
-                let len = self.length(&x)?;
-                self.map2(&x, &[len], |dst, a, b| Op::FDiv { dst, a, b })?
-            }
+            Mf::Normalize => self.normalize(&x)?,
             Mf::FaceForward => {
                 let d = self.dot(&self.need(a1, fun)?, &self.need(a2, fun)?, Float)?;
                 let zero = self.konst_f32(0.0)?;
@@ -560,5 +613,119 @@ impl<'a> Lowerer<'a> {
     /// A builtin's optional argument that must be there.
     fn need(&self, arg: Option<Vec<Reg>>, fun: Mf) -> Result<Vec<Reg>> {
         arg.ok_or_else(|| self.internal(format!("{fun:?} is missing an argument")))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{compile, CompileOptions, ShaderModule};
+    use std::sync::atomic::Ordering;
+    use wgsim_vm::exec::{words_from_bytes, ExecOptions, Warp};
+
+    /// Run `body` (WGSL statements reading `v: vec3<f32>` and writing
+    /// `out: array<f32, 4>`) on one lane with `v = input`.
+    fn run(input: [f32; 3], body: &str) -> [f32; 4] {
+        let source = format!(
+            "@group(0) @binding(0) var<storage, read> input: vec3<f32>;
+            @group(0) @binding(1) var<storage, read_write> out: array<f32, 4>;
+            @compute @workgroup_size(1)
+            fn main() {{ let v = input; {body} }}"
+        );
+        let module = ShaderModule::parse("t.wgsl", &source).unwrap_or_else(|e| panic!("{e}"));
+        let program =
+            compile(&module, None, &CompileOptions::default()).unwrap_or_else(|e| panic!("{e}"));
+        let bytes: Vec<u8> = input.iter().flat_map(|x| x.to_le_bytes()).collect();
+        let memories = [words_from_bytes(&bytes), words_from_bytes(&[0; 16])];
+        let views: Vec<&[_]> = memories.iter().map(|m| &m[..]).collect();
+        let mut warp = Warp::new(&program, 1).unwrap();
+        warp.start(1);
+        warp.run(&program, &views, &ExecOptions::default()).unwrap();
+        let mut out = [0.0; 4];
+        for (o, w) in out.iter_mut().zip(memories[1].iter()) {
+            *o = f32::from_bits(w.load(Ordering::Relaxed));
+        }
+        out
+    }
+
+    fn normalize_and_length(v: [f32; 3]) -> [f32; 4] {
+        run(
+            v,
+            "let n = normalize(v); out[0] = n.x; out[1] = n.y; out[2] = n.z; out[3] = length(v);",
+        )
+    }
+
+    #[test]
+    fn length_and_normalize_of_huge_and_tiny_vectors_stay_finite() {
+        // (3, 4, 12) * 2^k has length 13 * 2^k and direction (3, 4, 12) / 13
+        // for every k: the plain formula overflows to Inf for 2^100 and
+        // underflows to 0 (normalize: NaN) for 2^-100 and the subnormals.
+        let direction = [3.0 / 13.0, 4.0 / 13.0, 12.0 / 13.0];
+        for k in [-149, -140, -100, -64, 0, 64, 100, 122] {
+            let s = 2f64.powi(k);
+            let v = [3.0 * s, 4.0 * s, 12.0 * s].map(|x| x as f32);
+            let got = normalize_and_length(v);
+            // Subnormal components carry few significant bits: at 2^-149
+            // only 3, 4 and 12 times the smallest subnormal, exactly.
+            for (g, d) in got.iter().zip(direction) {
+                assert!(((*g as f64) - d).abs() < 1e-6, "k = {k}: {got:?}");
+            }
+            let want = 13.0 * s;
+            assert!(
+                ((got[3] as f64) - want).abs() <= want * 1.2e-7,
+                "k = {k}: length {} vs {want}",
+                got[3]
+            );
+        }
+        // Components near f32::MAX: the length overflows only when the true
+        // value does.
+        let m = f32::MAX;
+        assert_eq!(normalize_and_length([m, 0.0, 0.0]), [1.0, 0.0, 0.0, m]);
+        assert_eq!(normalize_and_length([m, m, 0.0])[3], f32::INFINITY);
+        let h = f32::MAX / 2.0;
+        let got = normalize_and_length([h, h, 0.0]);
+        let want = h as f64 * 2f64.sqrt();
+        assert!((got[3] as f64 - want).abs() <= want * 1.2e-7, "{got:?}");
+        assert!((got[0] as f64 - 0.5f64.sqrt()).abs() <= 1.2e-7, "{got:?}");
+    }
+
+    #[test]
+    fn length_and_normalize_keep_the_plain_bits_in_the_normal_range() {
+        // Where sqrt(dot(v, v)) neither overflows nor underflows, scaling
+        // by a power of two changes nothing.
+        let mut seed = 0x1234_5678u32;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 17;
+            seed ^= seed << 5;
+            (seed as f32 / u32::MAX as f32 - 0.5) * 2f32.powi((seed % 40) as i32 - 20)
+        };
+        for _ in 0..50 {
+            let v = [next(), next(), next()];
+            let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+            let want = [v[0] / len, v[1] / len, v[2] / len, len];
+            let got = normalize_and_length(v);
+            assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits), "{v:?}");
+        }
+    }
+
+    #[test]
+    fn special_vectors() {
+        // Zero: length 0, normalize 0 / 0 = NaN (WGSL leaves it undefined).
+        let got = normalize_and_length([0.0, 0.0, 0.0]);
+        assert!(got[..3].iter().all(|x| x.is_nan()));
+        assert_eq!(got[3], 0.0);
+        // An infinite component: length Inf.
+        assert_eq!(
+            normalize_and_length([f32::INFINITY, 1.0, 0.0])[3],
+            f32::INFINITY
+        );
+        // A NaN component: NaN.
+        assert!(normalize_and_length([f32::NAN, 1.0, 0.0])[3].is_nan());
+        // distance of two huge, nearby points: exact difference first.
+        let d = run(
+            [1e30, 0.0, 0.0],
+            "out[0] = distance(v, vec3<f32>(-1e30, 0.0, 0.0));",
+        );
+        assert_eq!(d[0], 2e30);
     }
 }

@@ -1262,8 +1262,8 @@ impl<const W: usize> Lanes<W> {
 
     /// A one-operand float built-in under a non-default [`MathMode`]:
     /// transcendental functions in the chosen precision, the others as
-    /// usual; with `flush_denormals`, subnormal inputs and results of every
-    /// built-in become zero.
+    /// usual; with `flush_denormals`, subnormal inputs and float results of
+    /// every built-in become zero (`FrexpExp`'s integer result is kept).
     #[inline(never)]
     fn math1_mode(&mut self, func: Math1, dst: Reg, a: Reg) {
         use Math1::*;
@@ -1309,8 +1309,12 @@ impl<const W: usize> Lanes<W> {
             if dst != a {
                 self.regs[a.idx()] = input;
             }
-            let r = self.regs[dst.idx()];
-            self.regs[dst.idx()] = r.map(|b| precision::flush(f32::from_bits(b)).to_bits());
+            // `FrexpExp` writes an `i32`: small exponents must not be
+            // mistaken for subnormal floats.
+            if func != FrexpExp {
+                let r = self.regs[dst.idx()];
+                self.regs[dst.idx()] = r.map(|b| precision::flush(f32::from_bits(b)).to_bits());
+            }
         } else {
             self.math1(func, dst, a);
         }
@@ -1870,6 +1874,20 @@ mod tests {
             3,
             vec![(Reg(2), 3.0f32.to_bits())],
         );
+        // frexp's exponent is an integer: flushing leaves it alone (bits 1
+        // would otherwise read as a subnormal float).
+        let exp = program(
+            vec![Op::Math1 {
+                f: Math1::FrexpExp,
+                dst: Reg(1),
+                a: Reg(0),
+            }],
+            2,
+            vec![],
+        );
+        let out = run_mode(&exp, &[1.0, 3.75, 0.25, tiny], mode(Precision::Spec, true));
+        let got: Vec<i32> = out.iter().map(|x| x.to_bits() as i32).collect();
+        assert_eq!(got, [1, 2, -1, 0]);
         let fast = run_mode(&pow, &[3.0], mode(Precision::Fast, false))[0];
         assert!((fast - 27.0).abs() < 0.5 && fast != 27.0, "{fast}");
         assert_eq!(

@@ -645,6 +645,15 @@ pub enum Op {
     U2F { dst: Reg, a: Reg },
     /// Packing builtins: `dst = f(src, src + 1, ...)` over `f.components()` registers.
     Pack { f: Pack, dst: Reg, src: Reg },
+    /// The scale that keeps `length` and `normalize` of the vector in
+    /// `src .. src + n` (2 to 4 registers) from overflowing or
+    /// underflowing: `dst = 2^(127 - e)`, `e` being the biased exponent of
+    /// the largest `|src[k]|`, clamped to at most 253 (NaN and infinities
+    /// give `2^-126`; zero and subnormals `2^127`). The scaled vector's
+    /// largest component lies in `[1, 2)` (or is subnormal times 2^127),
+    /// and scaling by a power of two is exact. One instruction instead of
+    /// the abs, max and exponent arithmetic it stands for.
+    LengthScale { dst: Reg, src: Reg, n: u8 },
     /// Unpacking builtins: `dst, dst + 1, ... = f(src)` (the inverse of [`Op::Pack`]
     /// with the same `f`; the `*Clamp` variants unpack like their plain forms).
     Unpack { f: Pack, dst: Reg, src: Reg },
@@ -1104,6 +1113,7 @@ impl Op {
             Deriv { dst, a, .. } => vec![one(dst), one(a)],
             Image { regs, nregs, .. } => vec![(*regs, *nregs)],
             Pack { f, dst, src } => vec![one(dst), (*src, f.components())],
+            LengthScale { dst, src, n } => vec![one(dst), (*src, *n as u32)],
             Unpack { f, dst, src } => vec![(*dst, f.components()), one(src)],
             Load { dst, addr, .. } => vec![one(dst), one(addr)],
             Store { addr, src, .. } => vec![one(addr), one(src)],

@@ -104,6 +104,7 @@ impl fmt::Display for Op {
                 let n = func.components();
                 write!(f, "pack.{} {dst}, {src}..+{n}", lower(&func))
             }
+            LengthScale { dst, src, n } => write!(f, "lenscale {dst}, {src}..+{n}"),
             Unpack { f: func, dst, src } => {
                 let n = func.components();
                 write!(f, "unpack.{} {dst}..+{n}, {src}", lower(&func))

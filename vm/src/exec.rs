@@ -993,6 +993,20 @@ impl<const W: usize> Lanes<W> {
                     }
                     self.regs[dst.idx()] = d;
                 }
+                Op::LengthScale { dst, src, n } => {
+                    let mut m = [0u32; W];
+                    for k in 0..n as usize {
+                        let c = &self.regs[src.idx() + k];
+                        for l in 0..W {
+                            m[l] = m[l].max(c[l] & 0x7fff_ffff);
+                        }
+                    }
+                    let mut d = [0u32; W];
+                    for l in 0..W {
+                        d[l] = (254 - (m[l] >> 23).min(253)) << 23;
+                    }
+                    self.regs[dst.idx()] = d;
+                }
                 Op::Unpack { f: func, dst, src } => {
                     let n = func.components() as usize;
                     let s = self.regs[src.idx()];
@@ -2445,6 +2459,38 @@ mod tests {
                 let p = program(code.clone(), 6, consts);
                 let got = run_all(&p, &[0, 0, 0], Reg(5), &mut vec![]).0;
                 assert_eq!(got, [pack(func, v.map(f32::to_bits)); 3], "{func:?} {v:?}");
+            }
+        }
+    }
+
+    /// The scale of `length`/`normalize`: a power of two bringing the
+    /// largest magnitude near 1, never overflowing or underflowing.
+    #[test]
+    fn length_scale_brings_the_largest_component_near_one() {
+        let cases: [([f32; 3], f32); 7] = [
+            ([1.0, -0.5, 0.25], 1.0),
+            ([3e30, 1.0, -4e35], 2f32.powi(-118)),
+            ([0.0, 0.0, 0.0], 2f32.powi(127)),
+            ([1e-40, 0.0, -1e-42], 2f32.powi(127)),
+            ([f32::MAX, 1.0, 1.0], 2f32.powi(-126)),
+            ([1.0, f32::INFINITY, 1.0], 2f32.powi(-126)),
+            ([f32::NAN, 1.0, 1.0], 2f32.powi(-126)),
+        ];
+        let code = vec![Op::LengthScale {
+            dst: Reg(5),
+            src: Reg(1),
+            n: 3,
+        }];
+        for (v, want) in cases {
+            let consts = (0..3)
+                .map(|k| (Reg(1 + k), v[k as usize].to_bits()))
+                .collect();
+            let p = program(code.clone(), 6, consts);
+            let got = run_all(&p, &[0], Reg(5), &mut vec![]).0;
+            assert_eq!(f32::from_bits(got[0]), want, "{v:?}");
+            let m = v.iter().fold(0f32, |m, c| m.max(c.abs()));
+            if m.is_normal() && m < 2f32.powi(126) && !v.iter().any(|c| c.is_nan()) {
+                assert!((1.0..2.0).contains(&(m * want)), "{v:?}");
             }
         }
     }

@@ -113,19 +113,16 @@ impl<'a> Lowerer<'a> {
     /// wherever `dot(v, v)` itself stays normal the scaled formulas give
     /// the same bits as the plain ones.
     fn scaled(&mut self, v: &[Reg]) -> Result<(Vec<Reg>, Reg)> {
-        let abs = self.map1(v, |dst, a| Op::FAbs { dst, a })?;
-        let Some((&first, rest)) = abs.split_first() else {
-            return Err(self.internal("length of an empty vector"));
-        };
-        let mut m = first;
-        for &a in rest {
-            m = self.op2(|dst, a, b| Op::FMax { dst, a, b }, m, a)?;
+        if !(2..=4).contains(&v.len()) {
+            return Err(self.internal("length of a vector of 2 to 4 components"));
         }
-        let (c23, c253, c254) = (self.konst(23)?, self.konst(253)?, self.konst(254)?);
-        let biased = self.op2(|dst, a, b| Op::ShrU { dst, a, b }, m, c23)?;
-        let biased = self.op2(|dst, a, b| Op::UMin { dst, a, b }, biased, c253)?;
-        let exp = self.op2(|dst, a, b| Op::ISub { dst, a, b }, c254, biased)?;
-        let s = self.op2(|dst, a, b| Op::Shl { dst, a, b }, exp, c23)?;
+        let src = self.contiguous(v)?;
+        let s = self.alloc(1)?;
+        self.emit(Op::LengthScale {
+            dst: s,
+            src,
+            n: v.len() as u8,
+        });
         let y = self.map2(v, &[s], |dst, a, b| Op::FMul { dst, a, b })?;
         Ok((y, s))
     }

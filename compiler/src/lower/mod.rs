@@ -827,7 +827,8 @@ fn single_dst_mut(op: &mut Op) -> Option<&mut Reg> {
         | F2U { dst, .. }
         | S2F { dst, .. }
         | U2F { dst, .. }
-        | Pack { dst, .. } => Some(dst),
+        | Pack { dst, .. }
+        | LengthScale { dst, .. } => Some(dst),
         _ => None,
     }
 }

@@ -7,12 +7,15 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
 use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions, ComputeReport};
+use wgsim_runtime::debug::expr::Path as ProbePath;
+use wgsim_runtime::debug::probe::{self, Probe};
 use wgsim_runtime::raster::SubpixelBits;
 use wgsim_runtime::render::attachment::ColorAttachment;
+use wgsim_runtime::render::capture::{DrawHooks, WarpRunner};
 use wgsim_runtime::render::fragment_processing::PixelHeat;
 use wgsim_runtime::render::heatmap::{self, HeatKind};
 use wgsim_runtime::render::{self, DrawReport, RenderOptions};
-use wgsim_runtime::scene::run::FilterSetting;
+use wgsim_runtime::scene::run::{FilterSetting, SceneHooks};
 use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
 use wgsim_vm::bytecode::{MemoryKind, Op, Program, Stage};
 use wgsim_vm::exec::WIDTHS;
@@ -182,6 +185,13 @@ struct RenderArgs {
     /// Accuracy knob: flush subnormal inputs and results of float built-ins.
     #[arg(long)]
     flush_denormals: bool,
+    /// Visual debugging: write a PNG of the value of EXPR (a variable
+    /// path: `n`, `n.z`, `color.rgb`) at source line LINE of the fragment
+    /// shader, for every fragment: a scalar as grey, vec2/3/4 as RG/RGB/
+    /// RGBA, clamped to [0, 1]; pixels no fragment reached the line with
+    /// are transparent black.
+    #[arg(long, num_args = 2, value_names = ["EXPR@LINE", "PATH"])]
+    probe: Vec<String>,
 }
 
 #[derive(Args)]
@@ -212,6 +222,7 @@ pub fn run() -> Result<ExitCode, String> {
             filter: None,
             precision: None,
             flush_denormals: false,
+            probe: Vec::new(),
         });
     };
     match command {
@@ -775,8 +786,31 @@ fn render_bare(
         .unwrap_or_else(|| PathBuf::from(format!("{}.png", stem(&args.input))));
     let mut target = ColorAttachment::new(wgpu_types::TextureFormat::Rgba8Unorm, width, height, 1)
         .map_err(|e| e.to_string())?;
-    let mut report = render::draw_bare(&vs, &fs, args.vertices, &mut target, &render_options)
-        .map_err(|e| e.to_string())?;
+    let probe = match probe_spec(args)? {
+        Some((path, line, out)) => {
+            let sources = [(module.file().to_string(), module.source())];
+            let probe = Probe::new(path, line, &sources, [width, height]);
+            probe.check(&fs).map_err(|e| e.to_string())?;
+            Some((probe, out))
+        }
+        None => None,
+    };
+    let hooks = match &probe {
+        Some((p, _)) => DrawHooks::with_fragment_runner(p),
+        None => DrawHooks::none(),
+    };
+    let mut report = render::draw_bare_with(
+        &vs,
+        &fs,
+        args.vertices,
+        &mut target,
+        &render_options,
+        &hooks,
+    )
+    .map_err(|e| e.to_string())?;
+    if let Some((probe, out)) = &probe {
+        write_probe(probe, out)?;
+    }
     target.save_png(&output).map_err(|e| e.to_string())?;
     println!(
         "wrote {} ({width}x{height}, {} vertices)",
@@ -844,7 +878,20 @@ fn render_scene(
     let started = std::time::Instant::now();
     let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
     let loaded = started.elapsed();
-    let mut out = scene.render(&options).map_err(|e| e.to_string())?;
+    let probe = match probe_spec(args)? {
+        Some((path, line, file)) => Some((scene_probe(&scene, path, line)?, file)),
+        None => None,
+    };
+    let hooks = SceneHooks {
+        fragment_runner: probe.as_ref().map(|(p, _)| p as &dyn WarpRunner),
+        ..SceneHooks::default()
+    };
+    let (mut out, _) = scene
+        .render_with(&options, &hooks)
+        .map_err(|e| e.to_string())?;
+    if let Some((probe, file)) = &probe {
+        write_probe(probe, file)?;
+    }
     let rendered = started.elapsed() - loaded;
     // Where each output goes: one output to a FILE.png, otherwise into a
     // directory (the current one by default) as SCENE-TARGET.png.
@@ -901,6 +948,66 @@ fn render_scene(
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `--probe EXPR@LINE PATH`, parsed.
+fn probe_spec(args: &RenderArgs) -> Result<Option<(ProbePath, u32, PathBuf)>, String> {
+    match args.probe.as_slice() {
+        [] => Ok(None),
+        [spec, path] => {
+            let (expr, line) = probe::parse_spec(spec).map_err(|e| e.to_string())?;
+            Ok(Some((expr, line, PathBuf::from(path))))
+        }
+        _ => Err("--probe takes EXPR@LINE and a PATH".into()),
+    }
+}
+
+/// A probe over `scene`: the size of its first output, every fragment
+/// shader's source; at least one draw's fragment shader must have the
+/// line and the variable.
+fn scene_probe(scene: &Scene, path: ProbePath, line: u32) -> Result<Probe, String> {
+    let plans = || scene.passes.iter().flatten();
+    let sources: Vec<(String, &str)> = plans()
+        .filter(|p| p.fragment.is_some())
+        .map(|p| {
+            (
+                p.shader_path.display().to_string(),
+                p.shader_source.as_str(),
+            )
+        })
+        .collect();
+    let size = scene
+        .outputs
+        .first()
+        .and_then(|o| scene.targets.get(o))
+        .map_or([0, 0], |t| t.size);
+    let probe = Probe::new(path, line, &sources, size);
+    let mut first_error = None;
+    for program in plans().filter_map(|p| p.fragment.as_ref()) {
+        match probe.check(program) {
+            Ok(()) => return Ok(probe),
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    Err(
+        first_error.map_or("--probe: the scene has no fragment shader".into(), |e| {
+            e.to_string()
+        }),
+    )
+}
+
+/// Write a probe's image as PNG.
+fn write_probe(probe: &Probe, path: &Path) -> Result<(), String> {
+    let [w, h] = probe.size();
+    let image =
+        image::RgbaImage::from_raw(w, h, probe.rgba8()).ok_or("probe image size mismatch")?;
+    image
+        .save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    println!("wrote {} (probe, {w}x{h})", path.display());
+    Ok(())
 }
 
 /// What one draw ran and cost, for `--stats`.

@@ -1,20 +1,42 @@
 //! `wgsim debug`: the interactive front end of the runtime's debugger.
 //!
-//! The same resource arguments as `wgsim compute`, plus the invocation to
-//! follow. Commands come from a prompt with line editing and history
-//! (rustyline), or, with `--commands FILE` or when standard input is not a
-//! terminal, from lines of text, each echoed after the prompt so the output
-//! reads as a transcript.
+//! Three ways to pick the invocation to follow:
+//! - `--global-id X[,Y[,Z]]` with `--dispatch` and the resource arguments
+//!   of `wgsim compute`: a compute invocation;
+//! - `--pixel X,Y` (with `--sample S`, `--pass P`, `--draw D`): a fragment
+//!   of a scene (`.toml`) or a bare shader (`.wgsl`), rendered with the
+//!   arguments of `wgsim render`; `--history` prints every fragment that
+//!   touched the pixel instead;
+//! - `--vertex N[,INSTANCE]` (with `--pass P --draw D`, default 0 and 0):
+//!   a vertex.
+//!
+//! Commands come from a prompt with line editing and history (rustyline),
+//! or, with `--commands FILE` or when standard input is not a terminal,
+//! from lines of text, each echoed after the prompt so the output reads as
+//! a transcript.
 
-use super::{load, parse_buffer, parse_dispatch, ShaderArgs};
+use super::{
+    compile_options, load, parse_buffer, parse_dispatch, parse_module, parse_size, pick_entry,
+    ShaderArgs,
+};
 use clap::Args;
 use std::collections::HashSet;
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
+use wgsim_compiler::compile;
+use wgsim_runtime::debug::graphics::{
+    format_history, pixel_history, BareShader, FragmentQuery, Frame,
+};
 use wgsim_runtime::debug::session::Session;
 use wgsim_runtime::debug::Debugger;
+use wgsim_runtime::raster::SubpixelBits;
+use wgsim_runtime::render::RenderOptions;
+use wgsim_runtime::scene::run::FilterSetting;
+use wgsim_runtime::scene::{Scene, SceneOptions};
+use wgsim_vm::bytecode::Stage;
 use wgsim_vm::exec::WIDTHS;
+use wgsim_vm::precision::{MathMode, Precision};
 
 /// The prompt, also printed before every command of a transcript.
 const PROMPT: &str = "(wgsim) ";
@@ -22,23 +44,81 @@ const PROMPT: &str = "(wgsim) ";
 /// Arguments of `wgsim debug`.
 #[derive(Args)]
 pub(super) struct DebugArgs {
-    #[command(flatten)]
-    shader: ShaderArgs,
-    /// The invocation to follow: its global_invocation_id X[,Y[,Z]].
+    /// A compute shader (.wgsl, with --global-id), or a scene (.toml) or a
+    /// bare shader (.wgsl) to render (with --pixel or --vertex).
+    input: PathBuf,
+    /// The compute entry point (needed when the shader has several).
+    #[arg(long)]
+    entry: Option<String>,
+    /// Pipeline-overridable constant: NAME=VALUE (repeatable).
+    #[arg(long = "override", value_name = "NAME=VALUE")]
+    overrides: Vec<String>,
+    /// The compute invocation to follow: its global_invocation_id X[,Y[,Z]].
     #[arg(long, value_name = "X[,Y[,Z]]")]
-    global_id: String,
+    global_id: Option<String>,
     /// Workgroups to dispatch: X[,Y[,Z]].
     #[arg(long, value_name = "X[,Y[,Z]]")]
-    dispatch: String,
+    dispatch: Option<String>,
     /// A storage buffer: G:B:SIZE (zero-filled, SIZE bytes) or G:B=FILE (its bytes).
     #[arg(long = "buffer", value_name = "G:B:SIZE|G:B=FILE")]
     buffers: Vec<String>,
     /// A uniform buffer filled from a file: G:B=FILE.
     #[arg(long = "uniform", value_name = "G:B=FILE")]
     uniforms: Vec<String>,
+    /// The fragment to follow: pixel X,Y (by default the last fragment
+    /// that passed the depth and stencil tests there).
+    #[arg(long, value_name = "X,Y")]
+    pixel: Option<String>,
+    /// With --pixel: the sample of a multisampled target.
+    #[arg(long, default_value_t = 0)]
+    sample: u32,
+    /// Only fragments (or the vertex) of this pass (0-based).
+    #[arg(long)]
+    pass: Option<usize>,
+    /// Only fragments (or the vertex) of this draw of the pass (0-based).
+    #[arg(long)]
+    draw: Option<usize>,
+    /// The vertex to follow: its vertex_index and instance_index.
+    #[arg(long, value_name = "N[,INSTANCE]")]
+    vertex: Option<String>,
+    /// With --pixel: print every fragment that touched the pixel, in
+    /// order (pass, draw, primitive, depth/stencil outcome, discard,
+    /// colour), and exit.
+    #[arg(long)]
+    history: bool,
     /// Lanes per warp: 1, 2, 4, 8, 16, 32 or 64.
     #[arg(long, default_value_t = 32)]
     warp_size: usize,
+    /// Target size in pixels (default: the scene's, or 256x256 for a shader).
+    #[arg(long, value_name = "WxH")]
+    size: Option<String>,
+    /// Vertices to draw for a bare shader (triangle-list).
+    #[arg(long, default_value_t = 3)]
+    vertices: u32,
+    /// The vertex entry point of a bare shader.
+    #[arg(long, value_name = "NAME")]
+    vertex_entry: Option<String>,
+    /// The fragment entry point of a bare shader.
+    #[arg(long, value_name = "NAME")]
+    fragment_entry: Option<String>,
+    /// Samples per pixel (as for `wgsim render`).
+    #[arg(long, value_name = "N")]
+    samples: Option<u32>,
+    /// Fractional bits of the rasterizer's grid (4 to 16).
+    #[arg(long, value_name = "BITS")]
+    subpixel_bits: Option<u32>,
+    /// `perspective` or `affine` interpolation.
+    #[arg(long, value_name = "MODE")]
+    interpolation: Option<String>,
+    /// Filtering of every sampler of a scene.
+    #[arg(long, value_name = "FILTER")]
+    filter: Option<String>,
+    /// Math precision of float built-ins (exact, spec, fast).
+    #[arg(long)]
+    precision: Option<String>,
+    /// Flush subnormal inputs and results of float built-ins.
+    #[arg(long)]
+    flush_denormals: bool,
     /// Run the commands in FILE (one per line; `#` starts a comment line)
     /// and print a transcript instead of prompting.
     #[arg(long, value_name = "FILE")]
@@ -61,6 +141,28 @@ fn parse_global_id(text: &str) -> Result<[u32; 3], String> {
     Ok(id)
 }
 
+/// `A,B` (or `A` alone, with `B` defaulting to `default`) for `flag`.
+fn parse_pair(flag: &str, text: &str, default: Option<u32>) -> Result<[u32; 2], String> {
+    let parts: Vec<&str> = text.split(',').collect();
+    let number = |p: &str| {
+        p.trim()
+            .parse::<u32>()
+            .map_err(|_| format!("{flag} {text}: `{p}` is not a non-negative integer"))
+    };
+    match (parts.as_slice(), default) {
+        ([a, b], _) => Ok([number(a)?, number(b)?]),
+        ([a], Some(d)) => Ok([number(a)?, d]),
+        _ => Err(format!(
+            "{flag} {text}: expected {}",
+            if default.is_some() {
+                "N[,INSTANCE]"
+            } else {
+                "X,Y"
+            }
+        )),
+    }
+}
+
 /// Set up the session and run its commands.
 pub(super) fn run(args: DebugArgs) -> Result<ExitCode, String> {
     if !WIDTHS.contains(&args.warp_size) {
@@ -69,8 +171,55 @@ pub(super) fn run(args: DebugArgs) -> Result<ExitCode, String> {
             args.warp_size
         ));
     }
-    let global_id = parse_global_id(&args.global_id)?;
-    let groups = parse_dispatch(&args.dispatch)?;
+    let modes = [
+        args.global_id.is_some(),
+        args.pixel.is_some(),
+        args.vertex.is_some(),
+    ];
+    match modes.iter().filter(|m| **m).count() {
+        1 => {}
+        0 => return Err("say which invocation to follow: --global-id (compute), --pixel X,Y (a fragment) or --vertex N[,INSTANCE]".into()),
+        _ => return Err("--global-id, --pixel and --vertex pick one invocation each: give one of them".into()),
+    }
+    if args.history && args.pixel.is_none() {
+        return Err("--history lists the fragments of a pixel: give --pixel X,Y".into());
+    }
+    let (session, file, source) = if let Some(id) = &args.global_id {
+        compute_session(&args, id)?
+    } else {
+        graphics_session(&args)?
+    };
+    let Some(session) = session else {
+        return Ok(ExitCode::SUCCESS);
+    };
+    let mut debugger = Debugger::new(session, &file, &source);
+    let mut out = std::io::stdout();
+    let _ = write!(out, "{}", debugger.banner());
+    if let Some(path) = &args.commands {
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("--commands {}: cannot read it: {e}", path.display()))?;
+        transcript(&mut debugger, text.lines().map(str::to_string));
+    } else if !std::io::stdin().is_terminal() {
+        let lines = std::io::stdin().lock().lines().map_while(Result::ok);
+        transcript(&mut debugger, lines);
+    } else {
+        interactive(&mut debugger)?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// A session, the shader's file name and its source (no session: the
+/// command printed what it was asked and is done).
+type Setup = (Option<Session>, String, String);
+
+/// A compute invocation, as `wgsim compute` would dispatch it.
+fn compute_session(args: &DebugArgs, id: &str) -> Result<Setup, String> {
+    let global_id = parse_global_id(id)?;
+    let dispatch = args
+        .dispatch
+        .as_deref()
+        .ok_or("--global-id needs --dispatch X[,Y[,Z]] (the workgroups to run)")?;
+    let groups = parse_dispatch(dispatch)?;
     let mut buffers = Vec::new();
     for b in &args.buffers {
         buffers.push(parse_buffer(b, "--buffer", true)?);
@@ -87,23 +236,183 @@ pub(super) fn run(args: DebugArgs) -> Result<ExitCode, String> {
             ));
         }
     }
-    let (module, program) = load(&args.shader)?;
+    let shader = ShaderArgs {
+        shader: args.input.clone(),
+        entry: args.entry.clone(),
+        overrides: args.overrides.clone(),
+    };
+    let (module, program) = load(&shader)?;
     let session = Session::new(program, &buffers, groups, args.warp_size, global_id)
         .map_err(|e| e.to_string())?;
-    let mut debugger = Debugger::new(session, module.file(), module.source());
-    let mut out = std::io::stdout();
-    let _ = write!(out, "{}", debugger.banner());
-    if let Some(path) = &args.commands {
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| format!("--commands {}: cannot read it: {e}", path.display()))?;
-        transcript(&mut debugger, text.lines().map(str::to_string));
-    } else if !std::io::stdin().is_terminal() {
-        let lines = std::io::stdin().lock().lines().map_while(Result::ok);
-        transcript(&mut debugger, lines);
-    } else {
-        interactive(&mut debugger)?;
+    Ok((
+        Some(session),
+        module.file().to_string(),
+        module.source().to_string(),
+    ))
+}
+
+/// The render options `wgsim render` would use for these arguments.
+fn render_options(args: &DebugArgs) -> Result<RenderOptions, String> {
+    let mut options = RenderOptions {
+        warp_size: args.warp_size,
+        parallel: false,
+        ..RenderOptions::default()
+    };
+    if let Some(b) = args.subpixel_bits {
+        options.subpixel_bits =
+            SubpixelBits::new(b).ok_or_else(|| format!("--subpixel-bits {b}: from 4 to 16"))?;
     }
-    Ok(ExitCode::SUCCESS)
+    options.affine = match args.interpolation.as_deref() {
+        None | Some("perspective") => false,
+        Some("affine") => true,
+        Some(other) => {
+            return Err(format!(
+                "--interpolation {other}: `perspective` or `affine`"
+            ))
+        }
+    };
+    let precision = match &args.precision {
+        Some(p) => p
+            .parse::<Precision>()
+            .map_err(|e| format!("--precision {p}: {e}"))?,
+        None => Precision::default(),
+    };
+    options.math = MathMode {
+        precision,
+        flush_denormals: args.flush_denormals,
+    };
+    if let Some(n) = args.samples {
+        if !matches!(n, 1 | 2 | 4 | 8 | 16) {
+            return Err(format!("--samples {n}: one of 1, 2, 4, 8, 16"));
+        }
+    }
+    Ok(options)
+}
+
+/// A fragment or a vertex of a scene or a bare shader; or, with
+/// `--history`, the pixel's history printed.
+fn graphics_session(args: &DebugArgs) -> Result<Setup, String> {
+    let render = render_options(args)?;
+    let is_scene = args
+        .input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if is_scene {
+        for (flag, given) in [
+            ("--vertex-entry", args.vertex_entry.is_some()),
+            ("--fragment-entry", args.fragment_entry.is_some()),
+            ("--override", !args.overrides.is_empty()),
+            ("--entry", args.entry.is_some()),
+        ] {
+            if given {
+                return Err(format!(
+                    "{flag} applies to a bare shader; a scene names its entry points and overrides per draw"
+                ));
+            }
+        }
+        let size = match &args.size {
+            Some(s) => {
+                let (w, h) = parse_size(s)?;
+                Some([w, h])
+            }
+            None => None,
+        };
+        let filter = match &args.filter {
+            Some(f) => Some(
+                f.parse::<FilterSetting>()
+                    .map_err(|e| format!("--filter {f}: {e}"))?,
+            ),
+            None => None,
+        };
+        let options = SceneOptions {
+            size,
+            render,
+            samples: args.samples,
+            filter,
+            subpixel_bits: args.subpixel_bits.map(|_| render.subpixel_bits),
+            affine: args.interpolation.as_ref().map(|_| render.affine),
+            precision: args.precision.as_ref().map(|_| render.math.precision),
+            flush_denormals: args.flush_denormals.then_some(true),
+        };
+        let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
+        let frame = Frame::Scene {
+            scene: &scene,
+            options: &options,
+        };
+        pick(args, &frame, None)
+    } else {
+        if args.filter.is_some() {
+            return Err("--filter applies to scenes (a bare shader has no samplers)".into());
+        }
+        let (w, h) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
+        let module = parse_module(&args.input)?;
+        let vs_name = pick_entry(
+            &module,
+            Stage::Vertex,
+            args.vertex_entry.as_deref(),
+            "--vertex-entry",
+        )?;
+        let fs_name = pick_entry(
+            &module,
+            Stage::Fragment,
+            args.fragment_entry.as_deref(),
+            "--fragment-entry",
+        )?;
+        let options = compile_options(&args.overrides)?;
+        let vs = compile(&module, Some(&vs_name), &options).map_err(|d| d.to_string())?;
+        let fs = compile(&module, Some(&fs_name), &options).map_err(|d| d.to_string())?;
+        let frame = Frame::Bare(BareShader {
+            vertex: &vs,
+            fragment: &fs,
+            vertices: args.vertices,
+            size: [w, h],
+            samples: args.samples.unwrap_or(1),
+            options: render,
+        });
+        pick(
+            args,
+            &frame,
+            Some((module.file().to_string(), module.source().to_string())),
+        )
+    }
+}
+
+/// The session `--pixel` or `--vertex` asks for in `frame`; `bare`: the
+/// bare shader's file and source.
+fn pick(args: &DebugArgs, frame: &Frame, bare: Option<(String, String)>) -> Result<Setup, String> {
+    let session = if let Some(pixel) = &args.pixel {
+        let pixel = parse_pair("--pixel", pixel, None)?;
+        if args.history {
+            let records = pixel_history(frame, pixel).map_err(|e| e.to_string())?;
+            print!("{}", format_history(pixel, &records));
+            return Ok((None, String::new(), String::new()));
+        }
+        let query = FragmentQuery {
+            pixel,
+            sample: args.sample,
+            pass: args.pass,
+            draw: args.draw,
+        };
+        Session::fragment(frame, query).map_err(|e| e.to_string())?
+    } else {
+        let text = args.vertex.as_deref().unwrap_or_default();
+        let [index, instance] = parse_pair("--vertex", text, Some(0))?;
+        let (pass, draw) = (args.pass.unwrap_or(0), args.draw.unwrap_or(0));
+        Session::vertex(frame, pass, draw, index, instance).map_err(|e| e.to_string())?
+    };
+    let (pass, draw) = match session.selection().invocation {
+        wgsim_runtime::debug::session::Invocation::Fragment { pass, draw, .. }
+        | wgsim_runtime::debug::session::Invocation::Vertex { pass, draw, .. } => (pass, draw),
+        wgsim_runtime::debug::session::Invocation::Compute => (0, 0),
+    };
+    let (file, source) = match bare {
+        Some(b) => b,
+        None => frame
+            .shader(pass, draw)
+            .map(|(f, s)| (f, s.to_string()))
+            .unwrap_or_default(),
+    };
+    Ok((Some(session), file, source))
 }
 
 /// Run `lines` as commands, echoing each after the prompt.
@@ -151,7 +460,7 @@ fn interactive(debugger: &mut Debugger) -> Result<(), String> {
 
 #[cfg(test)]
 mod tests {
-    use super::parse_global_id;
+    use super::{parse_global_id, parse_pair};
 
     #[test]
     fn global_ids() {
@@ -164,6 +473,21 @@ mod tests {
         assert_eq!(
             parse_global_id("1,2,3,4"),
             Err("--global-id 1,2,3,4: expected X[,Y[,Z]]".into())
+        );
+    }
+
+    #[test]
+    fn pixels_and_vertices() {
+        assert_eq!(parse_pair("--pixel", "3, 4", None), Ok([3, 4]));
+        assert_eq!(
+            parse_pair("--pixel", "3", None),
+            Err("--pixel 3: expected X,Y".into())
+        );
+        assert_eq!(parse_pair("--vertex", "5", Some(0)), Ok([5, 0]));
+        assert_eq!(parse_pair("--vertex", "5,2", Some(0)), Ok([5, 2]));
+        assert_eq!(
+            parse_pair("--vertex", "5,-1", Some(0)),
+            Err("--vertex 5,-1: `-1` is not a non-negative integer".into())
         );
     }
 }

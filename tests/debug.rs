@@ -513,3 +513,391 @@ fn values_of_every_kind_print_in_wgsl_syntax() {
         ],
     );
 }
+
+// ---- graphics invocations ----------------------------------------------
+
+/// A bare shader over 8x8 pixels: a triangle over the pixels with
+/// `x + y <= 6`; for pixel (x, y) the loop runs x times (`acc = x / 8`),
+/// row 0 discards, and x = 2 normalizes `vec3(0)`.
+const FRAG: &str = "tests/debug/frag.wgsl";
+/// Three full-target triangles with `depth-compare = "less"`: red at
+/// depth 0.5, green at 0.3 (in front), blue at 0.7 (behind).
+const HISTORY: &str = "tests/debug/history.toml";
+
+/// The 1-based line of `file` that contains `needle`.
+fn line_of(file: &str, needle: &str) -> usize {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(file);
+    let text = std::fs::read_to_string(path).unwrap();
+    text.lines()
+        .position(|l| l.contains(needle))
+        .unwrap_or_else(|| panic!("`{needle}` not in {file}"))
+        + 1
+}
+
+/// The floats of the last `vec4<f32>(...)` in `text`.
+fn vec4_in(text: &str) -> [f32; 4] {
+    let start = text.rfind("vec4<f32>(").expect("a vec4") + "vec4<f32>(".len();
+    let end = start + text[start..].find(')').unwrap();
+    let v: Vec<f32> = text[start..end]
+        .split(',')
+        .map(|s| s.trim().parse().unwrap())
+        .collect();
+    [v[0], v[1], v[2], v[3]]
+}
+
+/// `wgsim debug` failing: its stderr.
+fn debug_error(args: &[&str]) -> String {
+    let mut all = vec!["debug"];
+    all.extend_from_slice(args);
+    let out = wgsim(&all);
+    assert!(!out.status.success(), "{args:?} should fail");
+    String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+const FRAG_ARGS: &[&str] = &["--size", "8x8", "--warp-size", "8"];
+
+fn frag_args(pixel: &str) -> Vec<&str> {
+    let mut args = FRAG_ARGS.to_vec();
+    args.extend_from_slice(&["--pixel", pixel]);
+    args
+}
+
+#[test]
+fn a_fragment_with_helper_lanes_and_a_nan() {
+    let r = session(
+        "frag_nan",
+        FRAG,
+        &frag_args("2,4"),
+        "break nan\ncontinue\nlanes d\nprint v.pos.x\nprint v.pos.y\n",
+    );
+    // Quads (2,4) and (0,6) are covered in one pixel each: 6 helpers.
+    has(
+        &r[0].1,
+        &[
+            "debugging `fs` in tests/debug/frag.wgsl: the fragment at pixel 2,4 (sample 0)",
+            "is lane 0 of its warp (8 lanes, 6 helpers)",
+        ],
+    );
+    let dir = line_of(FRAG, "let dir = normalize");
+    has(
+        reply(&r, 2, "continue"),
+        &["NaN made in lane 0 (pixel 2,4)", &format!("at line {dir}:")],
+    );
+    let lanes = reply(&r, 3, "lanes d");
+    has(
+        lanes,
+        &[
+            "* lane  0 (pixel 2,4): 1.0",
+            "  lane  1 (pixel 3,4): (helper) 1.0",
+            "  lane  3 (pixel 3,5): (helper) 1.0",
+            "  lane  4 (pixel 0,6): 1.0",
+        ],
+    );
+    assert_eq!(lanes.matches("(helper)").count(), 6, "{lanes}");
+    // @builtin(position) is the pixel centre.
+    assert_eq!(reply(&r, 4, "print v.pos.x"), "v.pos.x = 2.5\n");
+    assert_eq!(reply(&r, 5, "print v.pos.y"), "v.pos.y = 4.5\n");
+}
+
+#[test]
+fn a_fragment_loop_where_lanes_leave_at_different_iterations_then_discards() {
+    let body = line_of(FRAG, "acc += 0.125");
+    let after = line_of(FRAG, "let dir = normalize");
+    let test = line_of(FRAG, "if (p.y < 1.0)");
+    let commands =
+        format!("break {body} if i == 1\ncontinue\nprint i\nprint acc\nlanes i\ndelete 1\nbreak {after}\ncontinue\nlanes acc\nreverse-step\nprint acc\n");
+    // Pixel (3,1) shares its warp with quads (0,0) and (2,0).
+    let r = session("frag_loop", FRAG, &frag_args("3,1"), &commands);
+    has(
+        reply(&r, 2, "continue"),
+        &[&format!("breakpoint 1, line {body} (i == 1)")],
+    );
+    assert_eq!(reply(&r, 3, "print i"), "i = 1u\n");
+    assert_eq!(reply(&r, 4, "print acc"), "acc = 0.125\n");
+    // Lanes of x = 0 and x = 1 have left the loop; x = 2 and 3 are in it.
+    has(
+        reply(&r, 5, "lanes i"),
+        &[
+            "  lane  0 (pixel 0,0): (inactive)",
+            "  lane  1 (pixel 1,0): (inactive)",
+            "  lane  3 (pixel 1,1): (inactive)",
+            "  lane  6 (pixel 2,1): 1u",
+            "* lane  7 (pixel 3,1): 1u",
+        ],
+    );
+    // Row 0 discarded; the others keep their x / 8.
+    has(
+        reply(&r, 9, "lanes acc"),
+        &[
+            "  lane  0 (pixel 0,0): (discarded) 0.0",
+            "  lane  5 (pixel 3,0): (discarded) 0.375",
+            "  lane  2 (pixel 0,1): 0.0",
+            "* lane  7 (pixel 3,1): 0.375",
+        ],
+    );
+    // Lane 7 skipped the `discard`: the previous line it ran is the test.
+    has(
+        reply(&r, 10, "reverse-step"),
+        &[&format!("line {test}:"), "if (p.y < 1.0)"],
+    );
+    assert_eq!(reply(&r, 11, "print acc"), "acc = 0.375\n");
+}
+
+#[test]
+fn the_debugged_fragment_returns_the_colour_the_render_wrote() {
+    let ret = line_of(FRAG, "return c;");
+    let r = session(
+        "frag_colour",
+        FRAG,
+        &frag_args("1,3"),
+        &format!("break {ret}\ncontinue\nprint c\n"),
+    );
+    let printed = vec4_in(reply(&r, 3, "print c"));
+    // Independently: acc = x / 8, dpdx(x) / 2, (y + 0.5) / 8, 1 + 0.
+    let (x, y) = (1.0f32, 3.0f32);
+    let expected = [x * 0.125, 0.5, (y + 0.5) / 8.0, 1.0];
+    assert_eq!(printed, expected);
+    let png = scratch("frag_colour.png", "");
+    let out = wgsim(&["render", FRAG, "--size", "8x8", "-o", png.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let image = image::open(&png).unwrap().to_rgba8();
+    let unorm = |v: f32| (v.clamp(0.0, 1.0) * 255.0 + 0.5).floor() as u8;
+    assert_eq!(image.get_pixel(1, 3).0, printed.map(unorm));
+}
+
+#[test]
+fn a_vertex_prints_its_inputs_and_outputs() {
+    let ret = line_of(FRAG, "return out;");
+    let mut args = FRAG_ARGS.to_vec();
+    args.extend_from_slice(&["--vertex", "1"]);
+    let r = session(
+        "vertex",
+        FRAG,
+        &args,
+        &format!("print i\nbreak {ret}\ncontinue\nprint c\nprint out\nlanes i\n"),
+    );
+    has(
+        &r[0].1,
+        &[
+            "debugging `vs`",
+            "vertex 1 of instance 0 in pass 0, draw 0 is lane 1 of its warp (8 lanes)",
+        ],
+    );
+    assert_eq!(reply(&r, 1, "print i"), "i = 1u\n");
+    assert_eq!(reply(&r, 4, "print c"), "c = vec2<f32>(0.9, 1.0)\n");
+    // uv = c / 2 + 1/2.
+    assert_eq!(
+        reply(&r, 5, "print out"),
+        "out = V(vec4<f32>(0.9, 1.0, 0.5, 1.0), vec2<f32>(0.95, 1.0))\n"
+    );
+    has(
+        reply(&r, 6, "lanes i"),
+        &[
+            "  lane  0 (vertex 0 instance 0): 0u",
+            "  lanes 3..7 hold no invocation",
+        ],
+    );
+}
+
+#[test]
+fn pixel_history_of_overlapping_draws_with_a_depth_test() {
+    let out = wgsim(&["debug", HISTORY, "--pixel", "3,3", "--history"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines[0], "3 fragments at pixel 3,3:", "{text}");
+    has(
+        lines[1],
+        &[
+            "#0 pass 0 draw 0",
+            "depth 0.5 passed (early)",
+            "colour vec4<f32>(1.0, 0.0, 0.0, 1.0), 1 sample written",
+        ],
+    );
+    has(
+        lines[2],
+        &[
+            "#1 pass 0 draw 1",
+            "depth 0.3 passed (early)",
+            "colour vec4<f32>(0.0, 1.0, 0.0, 1.0)",
+        ],
+    );
+    has(
+        lines[3],
+        &[
+            "#2 pass 0 draw 2",
+            "depth 0.7 failed the depth test (early), not shaded",
+        ],
+    );
+    // The default fragment is the last that passed: the green one.
+    let ret = line_of("tests/debug/flat.wgsl", "return c;");
+    let r = session(
+        "history",
+        HISTORY,
+        &["--pixel", "3,3"],
+        &format!("break {ret}\ncontinue\nprint c\nhistory\n"),
+    );
+    has(
+        &r[0].1,
+        &["the fragment at pixel 3,3 (sample 0) of pass 0, draw 1"],
+    );
+    assert_eq!(
+        reply(&r, 3, "print c"),
+        "c = vec4<f32>(0.0, 1.0, 0.0, 1.0)\n"
+    );
+    has(
+        reply(&r, 4, "history"),
+        &["3 fragments at pixel 3,3:", "#2 pass 0 draw 2"],
+    );
+    // Asking for the red one.
+    let r = session(
+        "history_red",
+        HISTORY,
+        &["--pixel", "3,3", "--pass", "0", "--draw", "0"],
+        &format!("break {ret}\ncontinue\nprint c\n"),
+    );
+    assert_eq!(
+        reply(&r, 3, "print c"),
+        "c = vec4<f32>(1.0, 0.0, 0.0, 1.0)\n"
+    );
+}
+
+#[test]
+fn choosing_a_graphics_invocation_that_does_not_exist_is_a_clear_error() {
+    let cases: &[(&[&str], &str)] = &[
+        (
+            &[HISTORY, "--pixel", "3,9"],
+            "error: pixel 3,9 is outside the render target (`color` 8x8)",
+        ),
+        (
+            &[HISTORY, "--pixel", "3,3", "--pass", "0", "--draw", "3"],
+            "error: --draw 3: pass 0 (`main`) has 3 draws (0 to 2)",
+        ),
+        (
+            &[HISTORY, "--pixel", "3,3", "--pass", "1"],
+            "error: --pass 1: the frame has 1 pass (0 to 0)",
+        ),
+        (
+            &[HISTORY, "--pixel", "3,3", "--pass", "0", "--draw", "2"],
+            "error: no fragment at pixel 3,3 (sample 0) in draw 2 of pass 0 ran the fragment shader: all were rejected by early depth or stencil tests (see --history)",
+        ),
+        (
+            &[FRAG, "--size", "8x8", "--pixel", "7,7"],
+            "error: no fragment covers pixel 7,7 (sample 0): nothing was drawn there",
+        ),
+        (
+            &[FRAG, "--size", "8x8", "--vertex", "5"],
+            "error: draw 0 of pass 0 does not shade vertex 5 of instance 0",
+        ),
+        (
+            &[FRAG, "--pixel", "1,1", "--vertex", "1"],
+            "error: --global-id, --pixel and --vertex pick one invocation each",
+        ),
+    ];
+    for (args, message) in cases {
+        let err = debug_error(args);
+        assert!(err.contains(message), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+}
+
+#[test]
+fn a_probe_image_holds_the_value_at_a_line_for_every_fragment() {
+    let line = line_of(FRAG, "if (p.y < 1.0)");
+    let png = scratch("probe.png", "");
+    let target = scratch("probe-target.png", "");
+    let spec = format!("acc@{line}");
+    let out = wgsim(&[
+        "render",
+        FRAG,
+        "--size",
+        "8x8",
+        "-o",
+        target.to_str().unwrap(),
+        "--probe",
+        &spec,
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let image = image::open(&png).unwrap().to_rgba8();
+    // acc = x / 8 as grey, for every covered pixel (x + y <= 6), even on
+    // row 0, which discards after the line.
+    for (x, y) in [(3u32, 2u32), (0, 0), (5, 0), (2, 4), (6, 0)] {
+        let g = ((x as f32 * 0.125) * 255.0 + 0.5).floor() as u8;
+        assert_eq!(image.get_pixel(x, y).0, [g, g, g, 255], "pixel {x},{y}");
+    }
+    // Uncovered pixels: transparent black.
+    for (x, y) in [(7u32, 7u32), (4, 3), (0, 7)] {
+        assert_eq!(image.get_pixel(x, y).0, [0, 0, 0, 0], "pixel {x},{y}");
+    }
+    // A vec4 is RGBA: `c` before the return.
+    let ret = line_of(FRAG, "return c;");
+    let spec = format!("c@{ret}");
+    let out = wgsim(&[
+        "render",
+        FRAG,
+        "--size",
+        "8x8",
+        "-o",
+        target.to_str().unwrap(),
+        "--probe",
+        &spec,
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let image = image::open(&png).unwrap().to_rgba8();
+    // (1/8, 1/2, 3.5/8, 1) at pixel (1, 3).
+    assert_eq!(image.get_pixel(1, 3).0, [32, 128, 112, 255]);
+    // Row 0 discarded before reaching the return.
+    assert_eq!(image.get_pixel(1, 0).0, [0, 0, 0, 0]);
+}
+
+#[test]
+fn probe_errors_name_the_problem() {
+    let png = scratch("probe-err.png", "");
+    let cases = [
+        (
+            "zz@30",
+            "error: --probe: no variable `zz` in scope at line 30 of `fs`",
+        ),
+        (
+            "acc@6",
+            "error: --probe: line 6 of tests/debug/frag.wgsl has no code in `fs`",
+        ),
+        ("acc", "error: --probe acc: expected EXPR@LINE"),
+        ("acc.q@30", "error: --probe acc.q: f32 has no member `q`"),
+    ];
+    for (spec, message) in cases {
+        let out = wgsim(&[
+            "render",
+            FRAG,
+            "--size",
+            "8x8",
+            "-o",
+            png.to_str().unwrap(),
+            "--probe",
+            spec,
+            png.to_str().unwrap(),
+        ]);
+        assert!(!out.status.success(), "{spec}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(message), "{spec}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+}

@@ -5,7 +5,7 @@
 //! command   := "break" LINE ["if" expr] | "break" "nan" ["any"] | "break" "diverge"
 //!            | "delete" N | "step" | "next" | "finish" | "stepi"
 //!            | "reverse-step" | "reverse-continue" | "continue" | "run"
-//!            | "print" [path] | "lanes" path | "bt" | "list" [LINE] | "disasm"
+//!            | "print" [path] | "lanes" path | "bt" | "history" | "list" [LINE] | "disasm"
 //!            | "watch" [path] | "info" ("breakpoints" | "locals" | "watch")
 //!            | "help" | "quit"
 //! path      := IDENT ("." IDENT | "[" INT "]")*
@@ -126,6 +126,8 @@ pub enum Command {
     Print(Option<Path>),
     Lanes(Path),
     Backtrace,
+    /// The pixel history of the debugged fragment.
+    History,
     /// `list` around the current line, or around a given line.
     List(Option<u32>),
     Disasm,
@@ -207,6 +209,7 @@ pub fn parse(text: &str) -> Result<Option<Command>, ParseError> {
             }
         },
         "bt" | "backtrace" | "where" => Command::Backtrace,
+        "history" => Command::History,
         "list" | "l" => {
             if p.at_end() {
                 Command::List(None)
@@ -233,6 +236,20 @@ pub fn parse(text: &str) -> Result<Option<Command>, ParseError> {
         )));
     }
     Ok(Some(command))
+}
+
+/// Parse `text` as a variable path alone (`n`, `color.rgb`, `a[2].pos`).
+pub fn parse_path_text(text: &str) -> Result<Path, ParseError> {
+    let tokens = lex(text)?;
+    let mut p = Parser {
+        tokens: &tokens,
+        pos: 0,
+    };
+    let path = parse_path(&mut p)?;
+    if let Some(extra) = p.peek() {
+        return Err(ParseError(format!("unexpected `{extra}` after `{path}`")));
+    }
+    Ok(path)
 }
 
 /// A cursor over the tokens after the command word.
@@ -494,6 +511,7 @@ mod tests {
             ("c", Command::Continue),
             ("run", Command::Run),
             ("bt", Command::Backtrace),
+            ("history", Command::History),
             ("backtrace", Command::Backtrace),
             ("list", Command::List(None)),
             ("list 7", Command::List(Some(7))),

@@ -22,13 +22,15 @@
 
 pub mod command;
 pub mod expr;
+pub mod graphics;
+pub mod probe;
 pub mod session;
 pub mod value;
 
 use crate::error::RuntimeError;
 use command::{BreakKind, Command, InfoTopic};
 use expr::Path;
-use session::{Session, TraceEntry};
+use session::{Invocation, Session, TraceEntry};
 use std::fmt::{self, Write as _};
 use value::{TypeTable, Value, ValueError};
 use wgsim_vm::bytecode::{Op, Pc, VarInfo};
@@ -129,6 +131,7 @@ Commands (short forms in brackets):
   print [VAR]           [p]  a variable (`p v`, `p v.x`, `p a[2].pos`), or all in scope
   lanes VAR                  a variable in every lane of the warp, inactive lanes marked
   bt                         the inlined call stack
+  history                    every fragment at the debugged pixel (fragments only)
   list [LINE]           [l]  source around the current (or given) line
   disasm                [x]  bytecode around the current instruction
   watch [VAR]           [w]  record VAR's values (and stop on changes); alone: histories
@@ -162,6 +165,43 @@ impl Debugger {
         let s = self.session.selection();
         let p = self.session.program();
         let w = self.session.warp().width();
+        let lanes = format!("{w} lane{}", if w == 1 { "" } else { "s" });
+        match s.invocation {
+            Invocation::Compute => {}
+            Invocation::Fragment {
+                pixel,
+                sample,
+                pass,
+                draw,
+                primitive,
+            } => {
+                let helpers = self.session.helper_lanes().count_ones();
+                return format!(
+                    "debugging `{}` in {}: the fragment at pixel {},{} (sample {sample}) of pass {pass}, draw {draw}, primitive {primitive} is lane {} of its warp ({lanes}, {helpers} helper{})\n{}",
+                    p.entry,
+                    self.file,
+                    pixel[0],
+                    pixel[1],
+                    s.lane,
+                    if helpers == 1 { "" } else { "s" },
+                    self.where_text()
+                );
+            }
+            Invocation::Vertex {
+                index,
+                instance,
+                pass,
+                draw,
+            } => {
+                return format!(
+                    "debugging `{}` in {}: vertex {index} of instance {instance} in pass {pass}, draw {draw} is lane {} of its warp ({lanes})\n{}",
+                    p.entry,
+                    self.file,
+                    s.lane,
+                    self.where_text()
+                );
+            }
+        }
         let id = |v: [u32; 3]| format!("{},{},{}", v[0], v[1], v[2]);
         format!(
             "debugging `{}` in {}: global id {} (workgroup {}, local index {}) is lane {} of warp {} ({} lane{})\n{}",
@@ -225,6 +265,7 @@ impl Debugger {
             Command::Watch(Some(path)) => self.add_watch(path),
             Command::Watch(None) | Command::Info(InfoTopic::Watch) => self.watch_histories(),
             Command::Info(InfoTopic::Breakpoints) => self.info_breakpoints(),
+            Command::History => self.history(),
         };
         reply(text)
     }
@@ -376,14 +417,14 @@ impl Debugger {
             "an infinity"
         };
         let loc = self.session.loc(e.pc);
-        let gid = self.session.global_id_of(first);
+        let who = self.session.lane_label(first);
         let into = match self.flows_into(e.pc, dst) {
             Some(v) => format!("; it flows into `{}` ({})", v.name, v.type_name),
             None => String::new(),
         };
         format!(
-            "breakpoint {id}: {what} made in lane {first} (global id {},{},{}) by `{op}` at line {}:{}{into}",
-            gid[0], gid[1], gid[2], loc.line, loc.column
+            "breakpoint {id}: {what} made in lane {first} ({who}) by `{op}` at line {}:{}{into}",
+            loc.line, loc.column
         )
     }
 
@@ -723,6 +764,7 @@ impl Debugger {
         let warp = self.session.warp();
         let exec = warp.exec_mask();
         let valid = self.session.valid_lanes();
+        let (helpers, discarded) = (self.session.helper_lanes(), self.session.discarded_lanes());
         let sel = self.session.selection();
         let width = warp.width();
         let mut out = format!(
@@ -741,20 +783,30 @@ impl Debugger {
                 Ok(v) => v.to_string(),
                 Err(e) => return format!("error: {e}\n"),
             };
-            let g = self.session.global_id_of(lane);
+            let who = self.session.lane_label(lane);
             let mark = if lane == sel.lane { '*' } else { ' ' };
-            let state = if exec >> lane & 1 == 1 {
+            let bit = 1u64 << lane;
+            let state = if discarded & bit != 0 {
+                format!("(discarded) {value}")
+            } else if helpers & bit != 0 {
+                format!("(helper) {value}")
+            } else if exec & bit != 0 {
                 value
             } else {
                 format!("(inactive) {value}")
             };
-            let _ = writeln!(
-                out,
-                "{mark} lane {lane:>2} (global id {},{},{}): {state}",
-                g[0], g[1], g[2]
-            );
+            let _ = writeln!(out, "{mark} lane {lane:>2} ({who}): {state}");
         }
         out
+    }
+
+    fn history(&self) -> String {
+        match self.session.selection().invocation {
+            Invocation::Fragment { pixel, .. } => {
+                graphics::format_history(pixel, self.session.history())
+            }
+            _ => "error: `history` is for fragments (debug one with --pixel)\n".into(),
+        }
     }
 
     fn backtrace(&self) -> String {

@@ -24,6 +24,7 @@
 use super::DebugError;
 use crate::compute::{bind, run_workgroup, start_workgroup, Buffer};
 use crate::error::RuntimeError;
+use crate::render::capture::{FragmentRecord, LaneId, OwnedTextures, WarpStart};
 use std::sync::atomic::{AtomicU32, Ordering};
 use wgsim_vm::bytecode::{Frame, Math1 as MathFn, Op, Pc, Program, Reg, SourceLoc};
 use wgsim_vm::exec::{words_from_bytes, ExecOptions, Memory, Status, Warp, DEFAULT_BUDGET};
@@ -46,15 +47,49 @@ pub struct TraceEntry {
     pub diverged: bool,
 }
 
+/// Which kind of invocation is selected, and which one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Invocation {
+    /// A compute invocation ([`Selection::global_id`] and the rest).
+    Compute,
+    /// The fragment at `pixel` (its sample `sample`) of draw `draw` of
+    /// pass `pass`, rasterized from `primitive`.
+    Fragment {
+        pixel: [u32; 2],
+        sample: u32,
+        pass: usize,
+        draw: usize,
+        primitive: u32,
+    },
+    /// Vertex `index` of instance `instance` in draw `draw` of pass `pass`.
+    Vertex {
+        index: u32,
+        instance: u32,
+        pass: usize,
+        draw: usize,
+    },
+}
+
 /// Where the selected invocation is.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Selection {
+    /// Compute invocations: the ids (zero for graphics invocations).
     pub global_id: [u32; 3],
     pub workgroup_id: [u32; 3],
     pub local_index: u32,
-    /// The warp of the workgroup that holds it, and its lane.
+    /// The warp of the workgroup that holds it (0 for a graphics warp),
+    /// and its lane.
     pub warp: usize,
     pub lane: usize,
+    pub invocation: Invocation,
+}
+
+/// A graphics warp: how it started, the textures it samples, and for a
+/// fragment the history of its pixel.
+struct Graphics {
+    start: WarpStart,
+    textures: Option<OwnedTextures>,
+    history: Vec<FragmentRecord>,
 }
 
 /// A stepping session over one compute invocation and its warp.
@@ -83,6 +118,8 @@ pub struct Session {
     /// lands in the middle of the caller's line, not at a new one.
     caller_lines: Vec<u32>,
     options: ExecOptions,
+    /// `Some` for a vertex or fragment warp (then `warps` holds it alone).
+    graphics: Option<Graphics>,
 }
 
 /// Which lanes `width` covers.
@@ -133,6 +170,7 @@ impl Session {
             local_index,
             warp: local_index as usize / warp_size,
             lane: local_index as usize % warp_size,
+            invocation: Invocation::Compute,
         };
         let warps: Vec<Warp> = (0..invocations.div_ceil(warp_size))
             .map(|_| Warp::new(&program, warp_size))
@@ -165,6 +203,7 @@ impl Session {
                 step_limit: None,
                 profile: false,
             },
+            graphics: None,
         };
         session.run_earlier_workgroups()?;
         session.snapshot = session
@@ -172,6 +211,65 @@ impl Session {
             .iter()
             .map(|w| w.iter().map(|x| x.load(Ordering::Relaxed)).collect())
             .collect();
+        session.rewind(0);
+        Ok(session)
+    }
+
+    /// A session over one graphics warp that starts as `start` (captured
+    /// from a draw), sampling `textures`; `history`: the fragments of the
+    /// selected pixel, for a fragment.
+    pub(crate) fn graphics(
+        program: Program,
+        start: WarpStart,
+        textures: Option<OwnedTextures>,
+        invocation: Invocation,
+        history: Vec<FragmentRecord>,
+    ) -> Result<Session, DebugError> {
+        let probe = start
+            .restore(&program)
+            .map_err(|e| RuntimeError::from_trap(&program, e, None))?;
+        let memories = program.memories.len();
+        let words = start
+            .memories
+            .iter()
+            .map(|m| m.iter().map(|&w| AtomicU32::new(w)).collect())
+            .collect();
+        let selection = Selection {
+            global_id: [0; 3],
+            workgroup_id: [0; 3],
+            local_index: 0,
+            warp: 0,
+            lane: start.lane,
+            invocation,
+        };
+        let mut session = Session {
+            program,
+            groups: [1, 1, 1],
+            selection,
+            words,
+            snapshot: start.memories.clone(),
+            shared: Vec::new(),
+            backing: (0..memories).map(Some).collect(),
+            warps: vec![probe],
+            done: vec![false],
+            before_ran: false,
+            finished: false,
+            trap: None,
+            trace: Vec::new(),
+            calls: Vec::new(),
+            last_line: 0,
+            caller_lines: Vec::new(),
+            options: ExecOptions {
+                budget: DEFAULT_BUDGET,
+                step_limit: None,
+                profile: false,
+            },
+            graphics: Some(Graphics {
+                start,
+                textures,
+                history,
+            }),
+        };
         session.rewind(0);
         Ok(session)
     }
@@ -217,21 +315,26 @@ impl Session {
         for word in &self.shared {
             word.store(0, Ordering::Relaxed);
         }
+        if let Some(g) = &self.graphics {
+            if let Ok(warp) = g.start.restore(&self.program) {
+                self.warps = vec![warp];
+            }
+        }
         // Fresh warps, so that even registers the program has not written
         // yet (whose values it never reads) are the same on every replay.
         let width = self.warps.first().map_or(1, Warp::width);
         let fresh: Result<Vec<Warp>, _> = (0..self.warps.len())
             .map(|_| Warp::new(&self.program, width))
             .collect();
-        if let Ok(fresh) = fresh {
+        if let (Ok(fresh), None) = (fresh, &self.graphics) {
             self.warps = fresh;
+            start_workgroup(
+                &self.program,
+                &mut self.warps,
+                self.selection.workgroup_id,
+                self.groups,
+            );
         }
-        start_workgroup(
-            &self.program,
-            &mut self.warps,
-            self.selection.workgroup_id,
-            self.groups,
-        );
         self.done.iter_mut().for_each(|d| *d = false);
         self.before_ran = false;
         self.finished = false;
@@ -282,7 +385,16 @@ impl Session {
             step_limit: Some(1),
             ..self.options
         };
-        let status = self.warps[sel].run(&self.program, &memories, &step);
+        let status = match self.graphics.as_ref().and_then(|g| g.textures.as_ref()) {
+            Some(t) => match t.bindings(&self.program) {
+                Ok(unit) => self.warps[sel].run_with(&self.program, &memories, &unit, &step),
+                Err(e) => {
+                    self.stop_with(e.0);
+                    return None;
+                }
+            },
+            None => self.warps[sel].run(&self.program, &memories, &step),
+        };
         let warp = &self.warps[sel];
         let diverged = warp.stats().divergent_branches > divergent_before;
         let mut nan_lanes = 0;
@@ -335,8 +447,8 @@ impl Session {
                 }
             }
             Err(trap) => {
-                let e =
-                    RuntimeError::from_trap(&self.program, trap, Some(self.selection.global_id));
+                let id = self.graphics.is_none().then_some(self.selection.global_id);
+                let e = RuntimeError::from_trap(&self.program, trap, id);
                 self.stop_with(e.to_string());
             }
         }
@@ -463,6 +575,15 @@ impl Session {
 
     /// The lanes of the selected warp that hold an invocation.
     pub fn valid_lanes(&self) -> u64 {
+        if let Some(g) = &self.graphics {
+            return g
+                .start
+                .lanes
+                .iter()
+                .enumerate()
+                .filter(|(_, id)| **id != LaneId::Empty)
+                .fold(0, |m, (l, _)| m | 1 << l);
+        }
         let [sx, sy, sz] = self.program.workgroup_size;
         let w = self.warp().width();
         let first = self.selection.warp * w;
@@ -479,6 +600,38 @@ impl Session {
             wg[1] * sy + (local / sx) % sy,
             wg[2] * sz + local / (sx * sy),
         ]
+    }
+
+    /// What lane `lane` holds, in words: `global id 1,2,0`, `pixel 3,4`,
+    /// `vertex 5 instance 0`.
+    pub fn lane_label(&self, lane: usize) -> String {
+        match self.graphics.as_ref().map(|g| g.start.lanes.get(lane)) {
+            None => {
+                let g = self.global_id_of(lane);
+                format!("global id {},{},{}", g[0], g[1], g[2])
+            }
+            Some(Some(LaneId::Pixel { x, y })) => format!("pixel {x},{y}"),
+            Some(Some(LaneId::Vertex { index, instance })) => {
+                format!("vertex {index} instance {instance}")
+            }
+            Some(_) => "no invocation".into(),
+        }
+    }
+
+    /// Lanes started as helpers (fragment quads' uncovered pixels).
+    pub fn helper_lanes(&self) -> u64 {
+        self.graphics.as_ref().map_or(0, |g| g.start.helpers)
+    }
+
+    /// Lanes that executed `discard` so far.
+    pub fn discarded_lanes(&self) -> u64 {
+        self.warp().discarded()
+    }
+
+    /// For a fragment: every fragment of its pixel, in order (pixel
+    /// history); empty otherwise.
+    pub fn history(&self) -> &[FragmentRecord] {
+        self.graphics.as_ref().map_or(&[], |g| &g.history)
     }
 
     /// The inlined calls the selected warp is in, outermost first: the

@@ -21,6 +21,9 @@
 //! - Depth, stencil, blending: as [`MergeState`] decided for the pipeline.
 
 use super::attachment::{ColorAttachment, DepthStencilAttachment};
+use super::capture::{
+    DrawHooks, FragmentCapture, FragmentRecord, LaneId, SampleTest, WarpRun, WarpStart,
+};
 use super::merge::MergeState;
 use super::primitive_assembly::Primitive;
 use super::vertex_processing::Vertices;
@@ -309,6 +312,8 @@ pub struct TileInputs<'a> {
     pub alpha_to_coverage: bool,
     /// The viewport's depth range, to clamp `frag_depth`.
     pub depth_range: [f32; 2],
+    /// A debugger's hooks ([`DrawHooks::none`] normally).
+    pub hooks: &'a DrawHooks<'a>,
 }
 
 /// A covered quad and the index of its primitive.
@@ -392,10 +397,26 @@ fn test_samples(
     inputs: &TileInputs,
     tile: &mut Tile,
     prim: &Primitive,
-    (x, y): (u32, u32),
+    pixel: (u32, u32),
     mask: u16,
     depth: Option<f32>,
     report: &mut DrawReport,
+) -> u16 {
+    test_each(inputs, tile, prim, pixel, mask, depth, |_, outcome| {
+        report.count_depth_stencil(outcome)
+    })
+}
+
+/// [`test_samples`], handing each sample's test to `on_test` (which
+/// counts it, and for pixel history records it).
+fn test_each(
+    inputs: &TileInputs,
+    tile: &mut Tile,
+    prim: &Primitive,
+    (x, y): (u32, u32),
+    mask: u16,
+    depth: Option<f32>,
+    mut on_test: impl FnMut(SampleTest, super::merge::DsOutcome),
 ) -> u16 {
     let Some(att) = tile.depth.as_mut() else {
         return mask;
@@ -416,12 +437,36 @@ fn test_samples(
         let outcome = inputs
             .merge
             .depth_stencil_test(att, index, z, prim.front_facing);
-        report.count_depth_stencil(outcome);
+        on_test(
+            SampleTest {
+                sample: s,
+                depth: z,
+                outcome,
+            },
+            outcome,
+        );
         if outcome == super::merge::DsOutcome::Passed {
             passed |= 1 << s;
         }
     }
     passed
+}
+
+/// [`test_samples`] for the fragment whose history is recorded: its
+/// tests are added to `record`.
+fn test_recorded(
+    inputs: &TileInputs,
+    tile: &mut Tile,
+    prim: &Primitive,
+    pixel: (u32, u32),
+    (mask, depth): (u16, Option<f32>),
+    report: &mut DrawReport,
+    record: &mut FragmentRecord,
+) -> u16 {
+    test_each(inputs, tile, prim, pixel, mask, depth, |test, outcome| {
+        report.count_depth_stencil(outcome);
+        record.tests.push(test);
+    })
 }
 
 /// Write the colours of one fragment to the samples of `mask`.
@@ -516,6 +561,27 @@ fn shade_batch(
     for chunk in (0..slots).step_by(w) {
         let lanes_here = (slots - chunk).min(w);
         let t = Instant::now();
+        // The lane of the pixel whose history is recorded, if in this warp.
+        let target = inputs
+            .hooks
+            .pixel
+            .and_then(|px| target_lane(quads, chunk, lanes_here, px, full));
+        let mut record = target.map(|lane| {
+            let (q, p) = &quads[(chunk + lane) / 4];
+            FragmentRecord {
+                pass: 0,
+                draw: 0,
+                primitive: *p,
+                sample: sample.map(|s| s as u32),
+                covered: q.masks[(chunk + lane) % 4] & full,
+                early_tests: early,
+                tests: Vec::new(),
+                shaded: false,
+                discarded: false,
+                color: None,
+                written: 0,
+            }
+        });
         // Coverage (after early tests) per lane.
         let mut active = 0u64;
         for (lane, slot_covered) in covered.iter_mut().enumerate().take(lanes_here) {
@@ -524,7 +590,12 @@ fn shade_batch(
             let mut mask = q.masks[s % 4] & full;
             if early && mask != 0 {
                 let prim = &inputs.primitives[*p as usize];
-                mask = test_samples(inputs, tile, prim, q.pixel(s % 4), mask, None, report);
+                mask = match (target == Some(lane), record.as_mut()) {
+                    (true, Some(r)) => {
+                        test_recorded(inputs, tile, prim, q.pixel(s % 4), (mask, None), report, r)
+                    }
+                    _ => test_samples(inputs, tile, prim, q.pixel(s % 4), mask, None, report),
+                };
             }
             *slot_covered = mask;
             if mask != 0 {
@@ -549,6 +620,11 @@ fn shade_batch(
         report.idle_quad_lanes += lanes_here as u64 - u64::from((active | helpers).count_ones());
         report.helper_lanes += u64::from(helpers.count_ones());
         if active == 0 {
+            if let Some(record) = record {
+                inputs
+                    .hooks
+                    .push_fragment(FragmentCapture { record, warp: None });
+            }
             report.times.fragment += t.elapsed();
             continue;
         }
@@ -592,7 +668,7 @@ fn shade_batch(
         }
         let warp = &mut shader.warp;
         if program.helpers {
-            warp.start_with_helpers(active | helpers, helpers);
+            warp.start_with_helpers(active, helpers);
         } else {
             warp.start(active);
         }
@@ -600,12 +676,50 @@ fn shade_batch(
             warp.reg_mut(reg).copy_from_slice(&col[..w]);
         }
         let p = program.program;
+        let mut start = None;
+        if let (Some(lane), Some(r)) = (target, record.as_mut()) {
+            r.shaded = active >> lane & 1 == 1;
+            if r.shaded && inputs.hooks.capture_fragments {
+                let ids = lane_pixels(quads, chunk, w)
+                    .map(|px| px.map_or(LaneId::Empty, |[x, y]| LaneId::Pixel { x, y }))
+                    .collect();
+                start = Some(WarpStart::capture(
+                    warp,
+                    p,
+                    program.memories,
+                    lane,
+                    ids,
+                    program.math,
+                ));
+            }
+        }
         let before = (warp.stats().issued, warp.stats().active_lanes);
-        while warp
-            .run_with(p, program.memories, program.textures, &program.exec)
-            .map_err(|e| RuntimeError::from_trap(p, e, None))?
-            != Status::Done
-        {}
+        match inputs.hooks.fragment_runner {
+            Some(runner) => {
+                let shading = active & !helpers;
+                let pixels: Vec<Option<[u32; 2]>> = lane_pixels(quads, chunk, w)
+                    .enumerate()
+                    .map(|(lane, px)| px.filter(|_| shading >> lane & 1 == 1))
+                    .collect();
+                let run = WarpRun {
+                    program: p,
+                    memories: program.memories,
+                    textures: program.textures,
+                    exec: &program.exec,
+                    pixels: &pixels,
+                };
+                runner
+                    .run(warp, &run)
+                    .map_err(|e| RuntimeError::from_trap(p, e, None))?;
+            }
+            None => {
+                while warp
+                    .run_with(p, program.memories, program.textures, &program.exec)
+                    .map_err(|e| RuntimeError::from_trap(p, e, None))?
+                    != Status::Done
+                {}
+            }
+        }
         report.times.fragment += t.elapsed();
         let issued = warp.stats().issued - before.0;
         let simd =
@@ -658,6 +772,11 @@ fn shade_batch(
                     mask &= alpha_coverage(f32::from_bits(c[3]), pattern.count());
                 }
             }
+            let recorded = if target == Some(lane) {
+                record.as_mut()
+            } else {
+                None
+            };
             if !early {
                 let depth = program.frag_depth.map(|r| {
                     let z = f32::from_bits(warp.reg(r)[lane]);
@@ -665,13 +784,59 @@ fn shade_batch(
                     z.max(lo.min(hi)).min(hi.max(lo))
                 });
                 let prim = &inputs.primitives[*p as usize];
-                mask = test_samples(inputs, tile, prim, pixel, mask, depth, report);
+                mask = match recorded {
+                    Some(r) => test_recorded(inputs, tile, prim, pixel, (mask, depth), report, r),
+                    None => test_samples(inputs, tile, prim, pixel, mask, depth, report),
+                };
+            }
+            if let (true, Some(r)) = (target == Some(lane), record.as_mut()) {
+                r.color = colors.first().copied().flatten();
+                r.written = mask;
             }
             write_samples(inputs, tile, pixel, mask, colors, report);
+        }
+        if let (Some(lane), Some(mut record)) = (target, record) {
+            record.discarded = killed >> lane & 1 == 1;
+            inputs.hooks.push_fragment(FragmentCapture {
+                record,
+                warp: start,
+            });
         }
         report.times.output += t.elapsed();
     }
     Ok(())
+}
+
+/// The lane (of the `lanes` lanes of the warp starting at slot `chunk`)
+/// of the covered fragment at `pixel`, if any.
+fn target_lane(
+    quads: &[Quad],
+    chunk: usize,
+    lanes: usize,
+    pixel: [u32; 2],
+    full: u16,
+) -> Option<usize> {
+    (0..lanes).find(|&lane| {
+        let s = chunk + lane;
+        let (q, _) = &quads[s / 4];
+        let (x, y) = q.pixel(s % 4);
+        [x, y] == pixel && q.masks[s % 4] & full != 0
+    })
+}
+
+/// The pixel of each of the `w` lanes of the warp starting at slot
+/// `chunk` (`None` past the last quad).
+fn lane_pixels(
+    quads: &[Quad],
+    chunk: usize,
+    w: usize,
+) -> impl Iterator<Item = Option<[u32; 2]>> + '_ {
+    (chunk..chunk + w).map(|s| {
+        quads.get(s / 4).map(|(q, _)| {
+            let (x, y) = q.pixel(s % 4);
+            [x, y]
+        })
+    })
 }
 
 /// Alpha-to-coverage: the first `round(alpha * samples)` samples (WebGPU

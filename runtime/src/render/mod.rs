@@ -38,6 +38,7 @@
 
 pub mod attachment;
 pub mod bind;
+pub mod capture;
 pub mod fragment_processing;
 pub mod heatmap;
 pub mod input_assembly;
@@ -311,6 +312,26 @@ pub fn draw(
     framebuffer: &mut Framebuffer,
     options: &RenderOptions,
 ) -> Result<DrawReport, RuntimeError> {
+    draw_with(
+        pipeline,
+        call,
+        pass,
+        framebuffer,
+        options,
+        &capture::DrawHooks::none(),
+    )
+}
+
+/// [`draw`] with a debugger's `hooks` (pixel history, captured warps,
+/// a fragment warp runner).
+pub fn draw_with(
+    pipeline: &RenderPipeline,
+    call: &DrawCall,
+    pass: &PassState,
+    framebuffer: &mut Framebuffer,
+    options: &RenderOptions,
+    hooks: &capture::DrawHooks,
+) -> Result<DrawReport, RuntimeError> {
     let started = Instant::now();
     let (vertex, fragment) = (pipeline.vertex, pipeline.fragment);
     check_stage(vertex, Stage::Vertex)?;
@@ -467,6 +488,7 @@ pub fn draw(
         textures: call.vertex_textures,
         exec,
         width: options.warp_size,
+        capture: hooks.vertex.map(|v| (v, hooks)),
     };
     let vertices = vertex_processing::shade(
         &stage,
@@ -568,6 +590,7 @@ pub fn draw(
         sample_mask: pipeline.multisample.mask as u32,
         alpha_to_coverage: pipeline.multisample.alpha_to_coverage_enabled,
         depth_range: viewport.depth_range(),
+        hooks,
     };
     let bands = height.div_ceil(TILE_ROWS);
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); bands as usize];
@@ -755,6 +778,25 @@ pub fn draw_bare(
     target: &mut ColorAttachment,
     options: &RenderOptions,
 ) -> Result<DrawReport, RuntimeError> {
+    draw_bare_with(
+        vertex,
+        fragment,
+        vertex_count,
+        target,
+        options,
+        &capture::DrawHooks::none(),
+    )
+}
+
+/// [`draw_bare`] with a debugger's `hooks`.
+pub fn draw_bare_with(
+    vertex: &Program,
+    fragment: &Program,
+    vertex_count: u32,
+    target: &mut ColorAttachment,
+    options: &RenderOptions,
+    hooks: &capture::DrawHooks,
+) -> Result<DrawReport, RuntimeError> {
     for program in [vertex, fragment] {
         let bound = program
             .memories
@@ -814,7 +856,14 @@ pub fn draw_bare(
         colors: vec![Some(target)],
         depth_stencil: None,
     };
-    draw(&pipeline, &call, &PassState::default(), &mut fb, options)
+    draw_with(
+        &pipeline,
+        &call,
+        &PassState::default(),
+        &mut fb,
+        options,
+        hooks,
+    )
 }
 
 /// The input or output slot of `program` bound to `binding`.

@@ -9,6 +9,7 @@
 //! position and the varying components the fragment shader reads
 //! ([`FragmentLayout`]).
 
+use super::capture::{LaneId, WarpStart};
 use super::fragment_processing::FragmentLayout;
 use super::input_assembly::{VertexBufferBinding, VertexInput};
 use super::{slot, DrawReport};
@@ -55,6 +56,9 @@ pub struct VertexStage<'a> {
     pub exec: ExecOptions,
     pub width: usize,
     pub math: wgsim_vm::precision::MathMode,
+    /// A debugger's request: keep the starting state of the warp that
+    /// shades `(vertex index, instance)`.
+    pub capture: Option<((u32, u32), &'a super::capture::DrawHooks<'a>)>,
 }
 
 /// Check that the vertex program's inputs and outputs are ones the
@@ -135,6 +139,25 @@ pub fn shade(
                     .fetch(stage.buffers, index, instance, &mut |reg, bits| {
                         warp.reg_mut(reg)[lane] = bits
                     })?;
+            }
+            if let Some(((index, inst), hooks)) = stage.capture {
+                let lane = chunk.iter().position(|&i| i == index);
+                if let (true, Some(lane)) = (inst == instance, lane) {
+                    let ids = chunk
+                        .iter()
+                        .map(|&index| LaneId::Vertex { index, instance })
+                        .chain(std::iter::repeat(LaneId::Empty))
+                        .take(width)
+                        .collect();
+                    hooks.set_vertex(WarpStart::capture(
+                        &warp,
+                        program,
+                        stage.memories,
+                        lane,
+                        ids,
+                        stage.math,
+                    ));
+                }
             }
             while warp
                 .run_with(program, stage.memories, stage.textures, &stage.exec)

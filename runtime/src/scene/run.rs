@@ -13,6 +13,7 @@ use super::uniform::{pack, Context};
 use crate::error::RuntimeError;
 use crate::render::attachment::{ColorAttachment, DepthStencilAttachment};
 use crate::render::bind::{BindGroups, GpuBuffer};
+use crate::render::capture::{Captured, DrawHooks, OwnedTextures, WarpRunner};
 use crate::render::input_assembly::{VertexBufferBinding, VertexBufferLayout};
 use crate::render::{
     self, DrawCall, DrawReport, Framebuffer, IndexBuffer, PassState, RenderOptions, RenderPipeline,
@@ -226,6 +227,37 @@ pub struct SceneOutput {
     /// The targets the scene asks to write, in order.
     pub outputs: Vec<String>,
     pub passes: Vec<PassReport>,
+}
+
+/// A vertex whose warp a [`SceneHooks`] captures.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct VertexTarget {
+    /// The pass (index in the scene) and the draw (index in the pass).
+    pub pass: usize,
+    pub draw: usize,
+    /// `@builtin(vertex_index)` and `@builtin(instance_index)`.
+    pub index: u32,
+    pub instance: u32,
+}
+
+/// A debugger's hooks on a whole scene (see [`DrawHooks`]): the pixel
+/// is recorded in every draw, the vertex in its own draw.
+#[derive(Default)]
+pub struct SceneHooks<'a> {
+    pub pixel: Option<[u32; 2]>,
+    pub capture_fragments: bool,
+    pub vertex: Option<VertexTarget>,
+    pub fragment_runner: Option<&'a dyn WarpRunner>,
+}
+
+/// What the hooks recorded in one draw, with copies of the textures its
+/// captured warps ran with.
+pub struct DrawCapture {
+    pub pass: usize,
+    pub draw: usize,
+    pub captured: Captured,
+    pub vertex_textures: Option<OwnedTextures>,
+    pub fragment_textures: Option<OwnedTextures>,
 }
 
 /// Errors at a place of the scene file.
@@ -853,6 +885,18 @@ impl Scene {
 
     /// Run every pass in order.
     pub fn render(&self, options: &SceneOptions) -> Result<SceneOutput, RuntimeError> {
+        self.render_with(options, &SceneHooks::default())
+            .map(|(out, _)| out)
+    }
+
+    /// [`Scene::render`] with a debugger's `hooks`; also returns what they
+    /// recorded, per draw that recorded something.
+    pub fn render_with(
+        &self,
+        options: &SceneOptions,
+        hooks: &SceneHooks,
+    ) -> Result<(SceneOutput, Vec<DrawCapture>), RuntimeError> {
+        let mut captures = Vec::new();
         let mut images: BTreeMap<String, TargetImage> = BTreeMap::new();
         for (name, info) in &self.targets {
             let [w, h] = info.size;
@@ -919,9 +963,43 @@ impl Scene {
             };
             let mut draws = Vec::new();
             let mut pass_heat: Option<Vec<crate::render::fragment_processing::PixelHeat>> = None;
-            for plan in plans {
-                let mut report =
-                    self.run_draw(plan, pass, &mut colors, depth.as_mut(), &sampled, options)?;
+            for (d, plan) in plans.iter().enumerate() {
+                let draw_hooks = DrawHooks {
+                    pixel: hooks.pixel,
+                    capture_fragments: hooks.capture_fragments,
+                    vertex: hooks
+                        .vertex
+                        .filter(|v| (v.pass, v.draw) == (p, d))
+                        .map(|v| (v.index, v.instance)),
+                    fragment_runner: hooks.fragment_runner,
+                    ..DrawHooks::none()
+                };
+                let mut report = self.run_draw(
+                    plan,
+                    pass,
+                    (&mut colors, depth.as_mut()),
+                    &sampled,
+                    options,
+                    &draw_hooks,
+                )?;
+                let mut captured = draw_hooks.take();
+                if !captured.fragments.is_empty() || captured.vertex.is_some() {
+                    for f in &mut captured.fragments {
+                        (f.record.pass, f.record.draw) = (p, d);
+                    }
+                    let owned = |program: Option<&Program>, wanted: bool| match program {
+                        Some(program) if wanted => self.owned_textures(program, plan, &sampled),
+                        _ => Ok(None),
+                    };
+                    let keeps_fragments = captured.fragments.iter().any(|f| f.warp.is_some());
+                    captures.push(DrawCapture {
+                        pass: p,
+                        draw: d,
+                        vertex_textures: owned(Some(&plan.vertex), captured.vertex.is_some())?,
+                        fragment_textures: owned(plan.fragment.as_ref(), keeps_fragments)?,
+                        captured,
+                    });
+                }
                 if let Some(h) = report.heat.take() {
                     match pass_heat.as_mut() {
                         Some(acc) => {
@@ -954,22 +1032,23 @@ impl Scene {
                 draws,
             });
         }
-        Ok(SceneOutput {
+        let out = SceneOutput {
             heat,
             targets: images,
             outputs: self.outputs.clone(),
             passes: reports,
-        })
+        };
+        Ok((out, captures))
     }
 
     fn run_draw(
         &self,
         plan: &DrawPlan,
         pass: &file::PassDesc,
-        colors: &mut [ColorAttachment],
-        depth: Option<&mut DepthStencilAttachment>,
+        (colors, depth): (&mut [ColorAttachment], Option<&mut DepthStencilAttachment>),
         sampled: &BTreeMap<String, Texture>,
         options: &SceneOptions,
+        hooks: &DrawHooks,
     ) -> Result<DrawReport, RuntimeError> {
         let mut groups = BindGroups::new();
         for (&(g, b), res) in &plan.bindings {
@@ -1078,11 +1157,44 @@ impl Scene {
         if let Some(f) = options.flush_denormals.or(self.desc.flush_denormals) {
             render_options.math.flush_denormals = f;
         }
-        render::draw(&pipeline, &call, &state, &mut fb, &render_options).map_err(|e| {
+        render::draw_with(&pipeline, &call, &state, &mut fb, &render_options, hooks).map_err(|e| {
             RuntimeError::Render {
                 message: format!("{}: {e}", plan.label),
             }
         })
+    }
+
+    /// Copies of the textures and samplers bound to `program`'s slots (for
+    /// a debugging session that outlives the render).
+    fn owned_textures(
+        &self,
+        program: &Program,
+        plan: &DrawPlan,
+        sampled: &BTreeMap<String, Texture>,
+    ) -> Result<Option<OwnedTextures>, RuntimeError> {
+        if program.textures.is_empty() && program.samplers.is_empty() {
+            return Ok(None);
+        }
+        let mut textures = Vec::new();
+        for slot in &program.textures {
+            match plan.bindings.get(&slot.binding) {
+                Some(Resource::Texture(t)) => textures.push(&self.textures[t]),
+                Some(Resource::Target(t)) => textures.push(&sampled[t]),
+                _ => unreachable!("checked at load"),
+            }
+        }
+        let mut samplers = Vec::new();
+        for slot in &program.samplers {
+            match plan.bindings.get(&slot.binding) {
+                Some(Resource::Sampler(s)) => samplers.push(&self.samplers[s]),
+                _ => unreachable!("checked at load"),
+            }
+        }
+        OwnedTextures::copy(&textures, &samplers)
+            .map(Some)
+            .map_err(|e| RuntimeError::Render {
+                message: format!("{}: {}", plan.label, e.0),
+            })
     }
 
     /// The texture unit for `program`'s texture and sampler slots.

@@ -494,3 +494,170 @@ pub fn format_history(pixel: [u32; 2], records: &[FragmentRecord]) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::capture::SampleTest;
+    use crate::render::draw_bare;
+    use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+
+    /// A triangle over the left part of 8x8 pixels (x < 4 - y / 4), colour from
+    /// the pixel: `(x / 8, y / 8, 0.25, 1)` at the centre `(x + .5, y + .5)`.
+    const SHADER: &str = r#"
+@vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    var p = array<vec2<f32>, 3>(vec2(-1.0, -3.0), vec2(0.0, 1.0), vec2(-1.0, 1.0));
+    return vec4<f32>(p[i], 0.5, 1.0);
+}
+@fragment fn fs(@builtin(position) pos: vec4<f32>) -> @location(0) vec4<f32> {
+    let c = vec4<f32>(pos.x / 8.0, pos.y / 8.0, 0.25, 1.0);
+    return c;
+}
+"#;
+
+    fn programs() -> (Program, Program) {
+        let module = ShaderModule::parse("t.wgsl", SHADER).unwrap();
+        let options = CompileOptions::default();
+        (
+            compile(&module, Some("vs"), &options).unwrap(),
+            compile(&module, Some("fs"), &options).unwrap(),
+        )
+    }
+
+    fn frame<'a>(vs: &'a Program, fs: &'a Program, warp_size: usize) -> Frame<'a> {
+        Frame::Bare(BareShader {
+            vertex: vs,
+            fragment: fs,
+            vertices: 3,
+            size: [8, 8],
+            samples: 1,
+            options: RenderOptions {
+                warp_size,
+                ..RenderOptions::default()
+            },
+        })
+    }
+
+    fn query(x: u32, y: u32) -> FragmentQuery {
+        FragmentQuery {
+            pixel: [x, y],
+            sample: 0,
+            pass: None,
+            draw: None,
+        }
+    }
+
+    #[test]
+    fn a_replayed_fragment_ends_with_the_colour_the_draw_wrote() {
+        let (vs, fs) = programs();
+        let mut target =
+            ColorAttachment::new(wgpu_types::TextureFormat::Rgba8Unorm, 8, 8, 1).unwrap();
+        draw_bare(&vs, &fs, 3, &mut target, &RenderOptions::default()).unwrap();
+        let out = fs.outputs[0].first;
+        for warp_size in [1, 4, 32] {
+            for (x, y) in [(0u32, 0u32), (2, 5), (1, 7)] {
+                let mut s = Session::fragment(&frame(&vs, &fs, warp_size), query(x, y)).unwrap();
+                while s.advance().is_some() {}
+                assert!(s.trap().is_none());
+                let lane = s.selection().lane;
+                let colour: Vec<f32> = (0..4)
+                    .map(|c| f32::from_bits(s.reg(out.offset(c))[lane]))
+                    .collect();
+                // Independently of the shader: the pixel centre over 8.
+                let expected = [(x as f32 + 0.5) / 8.0, (y as f32 + 0.5) / 8.0, 0.25, 1.0];
+                assert_eq!(colour, expected, "pixel {x},{y} at width {warp_size}");
+                let unorm = expected.map(|v| (v * 255.0 + 0.5).floor() as u8);
+                let i = ((y * 8 + x) * 4) as usize;
+                assert_eq!(&target.bytes()[i..i + 4], &unorm, "pixel {x},{y}");
+            }
+        }
+    }
+
+    #[test]
+    fn the_session_knows_its_pixel_lanes_and_history() {
+        let (vs, fs) = programs();
+        let s = Session::fragment(&frame(&vs, &fs, 8), query(2, 1)).unwrap();
+        let Invocation::Fragment { pixel, draw, .. } = s.selection().invocation else {
+            panic!("not a fragment: {:?}", s.selection());
+        };
+        assert_eq!((pixel, draw), ([2, 1], 0));
+        assert_eq!(s.lane_label(s.selection().lane), "pixel 2,1");
+        assert_eq!(s.history().len(), 1);
+        assert_eq!(s.helper_lanes(), 0, "no derivatives: no helpers");
+    }
+
+    #[test]
+    fn pixel_history_records_each_fragment_once() {
+        let (vs, fs) = programs();
+        let h = pixel_history(&frame(&vs, &fs, 4), [1, 1]).unwrap();
+        assert_eq!(h.len(), 1);
+        assert!(h[0].shaded && !h[0].discarded && h[0].tests.is_empty());
+        assert_eq!(h[0].written, 1);
+        let c = h[0].color.unwrap().map(f32::from_bits);
+        assert_eq!(c, [1.5 / 8.0, 1.5 / 8.0, 0.25, 1.0]);
+        // Right of the triangle: nothing.
+        assert!(pixel_history(&frame(&vs, &fs, 4), [6, 1])
+            .unwrap()
+            .is_empty());
+        let err = pixel_history(&frame(&vs, &fs, 4), [8, 0]).unwrap_err();
+        assert_eq!(
+            err.0,
+            "pixel 8,0 is outside the render target (the target 8x8)"
+        );
+    }
+
+    #[test]
+    fn a_vertex_session_starts_with_its_index() {
+        let (vs, fs) = programs();
+        let mut s = Session::vertex(&frame(&vs, &fs, 32), 0, 0, 2, 0).unwrap();
+        assert_eq!(s.selection().lane, 2);
+        assert_eq!(s.lane_label(0), "vertex 0 instance 0");
+        assert_eq!(s.valid_lanes(), 0b111);
+        while s.advance().is_some() {}
+        let pos = vs.outputs[0].first;
+        let out: Vec<f32> = (0..4)
+            .map(|c| f32::from_bits(s.reg(pos.offset(c))[2]))
+            .collect();
+        assert_eq!(out, [-1.0, 1.0, 0.5, 1.0]);
+        let err = Session::vertex(&frame(&vs, &fs, 32), 0, 0, 3, 0)
+            .err()
+            .unwrap();
+        assert_eq!(
+            err.0,
+            "draw 0 of pass 0 does not shade vertex 3 of instance 0"
+        );
+        let err = Session::vertex(&frame(&vs, &fs, 32), 0, 1, 0, 0)
+            .err()
+            .unwrap();
+        assert_eq!(err.0, "--draw 1: pass 0 (`pass 0`) has 1 draw (0 to 0)");
+    }
+
+    #[test]
+    fn history_text_names_outcomes() {
+        let record = FragmentRecord {
+            pass: 1,
+            draw: 2,
+            primitive: 3,
+            sample: None,
+            covered: 1,
+            early_tests: false,
+            tests: vec![SampleTest {
+                sample: 0,
+                depth: 0.75,
+                outcome: DsOutcome::StencilFailed,
+            }],
+            shaded: true,
+            discarded: true,
+            color: None,
+            written: 0,
+        };
+        assert_eq!(
+            format_history([4, 5], &[record]),
+            "1 fragment at pixel 4,5:\n  #0 pass 1 draw 2 primitive 3: depth 0.75 failed the stencil test, discarded\n"
+        );
+        assert_eq!(
+            format_history([0, 0], &[]),
+            "no fragment touched pixel 0,0\n"
+        );
+    }
+}

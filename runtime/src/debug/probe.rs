@@ -13,7 +13,9 @@
 //!   a `vec4` RGBA;
 //! - each channel is clamped to `[0, 1]` (NaN gives 0), integers and bools
 //!   convert to their value (`true` is 1);
-//! - pixels no fragment reached the line with are transparent black.
+//! - pixels no fragment reached the line with are transparent black (a
+//!   fragment that discarded before the line does not reach it, even as
+//!   the helper lane it became).
 
 use super::command::parse_path_text;
 use super::expr::Path;
@@ -240,7 +242,8 @@ impl WarpRunner for Probe {
         loop {
             let pc = warp.pc();
             if pending != 0 && line_of(program, pc) == self.line {
-                let hit = warp.exec_mask() & pending;
+                // Lanes demoted to helpers by `discard` no longer count.
+                let hit = warp.exec_mask() & !warp.helpers() & pending;
                 let mut bits = hit;
                 while bits != 0 {
                     let lane = bits.trailing_zeros() as usize;

@@ -798,6 +798,10 @@ fn choosing_a_graphics_invocation_that_does_not_exist_is_a_clear_error() {
             "error: draw 0 of pass 0 does not shade vertex 5 of instance 0",
         ),
         (
+            &[FRAG, "--size", "8x8", "--samples", "4", "--pixel", "3,3", "--sample", "4"],
+            "error: --sample 4: the target has 4 samples per pixel",
+        ),
+        (
             &[FRAG, "--pixel", "1,1", "--vertex", "1"],
             "error: --global-id, --pixel and --vertex pick one invocation each",
         ),
@@ -900,4 +904,25 @@ fn probe_errors_name_the_problem() {
         assert!(err.contains(message), "{spec}: {err}");
         assert_eq!(err.trim().lines().count(), 1, "{err}");
     }
+}
+
+#[test]
+fn a_sample_of_a_multisampled_fragment() {
+    let args = [
+        "--size",
+        "8x8",
+        "--samples",
+        "4",
+        "--pixel",
+        "3,3",
+        "--sample",
+        "3",
+    ];
+    let r = session("msaa", FRAG, &args, "print v.pos.x\n");
+    has(
+        &r[0].1,
+        &["the fragment at pixel 3,3 (sample 3) of pass 0, draw 0"],
+    );
+    // Shaded once per pixel: the position is the pixel centre.
+    assert_eq!(reply(&r, 1, "print v.pos.x"), "v.pos.x = 3.5\n");
 }

@@ -496,10 +496,8 @@ pub fn format_history(pixel: [u32; 2], records: &[FragmentRecord]) -> String {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::render::capture::SampleTest;
-    use crate::render::draw_bare;
+mod tests_support {
+    pub(super) use super::*;
     use wgsim_compiler::{compile, CompileOptions, ShaderModule};
 
     /// A triangle over the left part of 8x8 pixels (x < 4 - y / 4), colour from
@@ -515,7 +513,7 @@ mod tests {
 }
 "#;
 
-    fn programs() -> (Program, Program) {
+    pub(super) fn programs() -> (Program, Program) {
         let module = ShaderModule::parse("t.wgsl", SHADER).unwrap();
         let options = CompileOptions::default();
         (
@@ -524,7 +522,7 @@ mod tests {
         )
     }
 
-    fn frame<'a>(vs: &'a Program, fs: &'a Program, warp_size: usize) -> Frame<'a> {
+    pub(super) fn frame<'a>(vs: &'a Program, fs: &'a Program, warp_size: usize) -> Frame<'a> {
         Frame::Bare(BareShader {
             vertex: vs,
             fragment: fs,
@@ -538,7 +536,7 @@ mod tests {
         })
     }
 
-    fn query(x: u32, y: u32) -> FragmentQuery {
+    pub(super) fn query(x: u32, y: u32) -> FragmentQuery {
         FragmentQuery {
             pixel: [x, y],
             sample: 0,
@@ -546,6 +544,13 @@ mod tests {
             draw: None,
         }
     }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tests_support::*;
+    use crate::render::capture::SampleTest;
+    use crate::render::draw_bare;
 
     #[test]
     fn a_replayed_fragment_ends_with_the_colour_the_draw_wrote() {
@@ -659,5 +664,39 @@ mod tests {
             format_history([0, 0], &[]),
             "no fragment touched pixel 0,0\n"
         );
+    }
+}
+
+#[cfg(test)]
+mod props {
+    use super::tests_support::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(16))]
+        /// Going back to step `n` of a fragment's warp gives the
+        /// registers, masks and stack that going forward to `n` gave.
+        #[test]
+        fn rewinding_a_fragment_reproduces_every_state(x in 0u32..3, y in 0u32..8, fraction in 0.0f64..1.0) {
+            let (vs, fs) = programs();
+            let f = frame(&vs, &fs, 4);
+            let Ok(mut s) = Session::fragment(&f, query(x, y)) else {
+                return Ok(());
+            };
+            while s.advance().is_some() {}
+            let n = (s.steps() as f64 * fraction) as u64;
+            let mut forward = Session::fragment(&f, query(x, y)).unwrap();
+            while forward.steps() < n {
+                forward.advance();
+            }
+            s.rewind(n);
+            prop_assert_eq!(s.trace(), forward.trace());
+            prop_assert_eq!(s.warp().exec_mask(), forward.warp().exec_mask());
+            prop_assert_eq!(s.warp().frames(), forward.warp().frames());
+            for r in 0..s.program().num_regs {
+                let r = wgsim_vm::bytecode::Reg(r);
+                prop_assert_eq!(s.reg(r), forward.reg(r));
+            }
+        }
     }
 }

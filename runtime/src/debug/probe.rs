@@ -221,13 +221,11 @@ impl Probe {
 impl WarpRunner for Probe {
     fn run(&self, warp: &mut Warp, run: &WarpRun) -> Result<(), Trap> {
         let program = run.program;
-        let types = self.types(program);
-        let probed = types.is_some() && self.check(program).is_ok();
-        if !probed {
+        let types = self.types(program).filter(|_| self.check(program).is_ok());
+        let Some(types) = types else {
             while warp.run_with(program, run.memories, run.textures, run.exec)? != Status::Done {}
             return Ok(());
-        }
-        let types = types.cloned().unwrap_or_default();
+        };
         let step = ExecOptions {
             step_limit: Some(1),
             ..*run.exec
@@ -249,7 +247,7 @@ impl WarpRunner for Probe {
                     let lane = bits.trailing_zeros() as usize;
                     bits &= bits - 1;
                     if let Some(Some(pixel)) = run.pixels.get(lane) {
-                        self.record(program, &types, warp, lane, *pixel);
+                        self.record(program, types, warp, lane, *pixel);
                     }
                 }
                 pending &= !hit;

@@ -316,18 +316,21 @@ impl Session {
             word.store(0, Ordering::Relaxed);
         }
         if let Some(g) = &self.graphics {
+            // The captured warp, as it started.
             if let Ok(warp) = g.start.restore(&self.program) {
                 self.warps = vec![warp];
             }
-        }
-        // Fresh warps, so that even registers the program has not written
-        // yet (whose values it never reads) are the same on every replay.
-        let width = self.warps.first().map_or(1, Warp::width);
-        let fresh: Result<Vec<Warp>, _> = (0..self.warps.len())
-            .map(|_| Warp::new(&self.program, width))
-            .collect();
-        if let (Ok(fresh), None) = (fresh, &self.graphics) {
-            self.warps = fresh;
+        } else {
+            // Fresh warps, so that even registers the program has not
+            // written yet (whose values it never reads) are the same on
+            // every replay.
+            let width = self.warps.first().map_or(1, Warp::width);
+            let fresh: Result<Vec<Warp>, _> = (0..self.warps.len())
+                .map(|_| Warp::new(&self.program, width))
+                .collect();
+            if let Ok(fresh) = fresh {
+                self.warps = fresh;
+            }
             start_workgroup(
                 &self.program,
                 &mut self.warps,

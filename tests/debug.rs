@@ -926,3 +926,34 @@ fn a_sample_of_a_multisampled_fragment() {
     // Shaded once per pixel: the position is the pixel centre.
     assert_eq!(reply(&r, 1, "print v.pos.x"), "v.pos.x = 3.5\n");
 }
+
+#[test]
+fn pixel_history_spans_passes_and_depth_only_draws() {
+    // A depth-only pass writes 0.25; the colour pass at 0.5 then fails.
+    let out = wgsim(&[
+        "debug",
+        "tests/debug/shadow.toml",
+        "--pixel",
+        "2,5",
+        "--history",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 3, "{text}");
+    has(
+        lines[1],
+        &["#0 pass 0 draw 0", "depth 0.25 passed, not shaded"],
+    );
+    has(
+        lines[2],
+        &[
+            "#1 pass 1 draw 0",
+            "depth 0.5 failed the depth test (early), not shaded",
+        ],
+    );
+}

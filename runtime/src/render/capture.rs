@@ -119,7 +119,7 @@ pub struct FragmentRecord {
     /// Every tested sample, in order (empty: no depth/stencil work).
     pub tests: Vec<SampleTest>,
     /// The fragment shader ran (false: rejected by early tests, or a
-    /// depth-only pipeline).
+    /// depth-only pipeline, whose `written` samples are depth writes).
     pub shaded: bool,
     /// The shader executed `discard`.
     pub discarded: bool,

@@ -509,8 +509,40 @@ fn shade_quads(
             let prim = &inputs.primitives[*p as usize];
             for i in 0..4 {
                 let mask = q.masks[i] & full;
-                if mask != 0 {
-                    let passed = test_samples(inputs, tile, prim, q.pixel(i), mask, None, report);
+                if mask == 0 {
+                    continue;
+                }
+                let (x, y) = q.pixel(i);
+                if inputs.hooks.pixel == Some([x, y]) {
+                    let mut record = FragmentRecord {
+                        pass: 0,
+                        draw: 0,
+                        primitive: *p,
+                        sample: None,
+                        covered: mask,
+                        early_tests: false,
+                        tests: Vec::new(),
+                        shaded: false,
+                        discarded: false,
+                        color: None,
+                        written: 0,
+                    };
+                    let passed = test_recorded(
+                        inputs,
+                        tile,
+                        prim,
+                        (x, y),
+                        (mask, None),
+                        report,
+                        &mut record,
+                    );
+                    record.written = passed;
+                    report.samples_written += u64::from(passed.count_ones());
+                    inputs
+                        .hooks
+                        .push_fragment(FragmentCapture { record, warp: None });
+                } else {
+                    let passed = test_samples(inputs, tile, prim, (x, y), mask, None, report);
                     report.samples_written += u64::from(passed.count_ones());
                 }
             }

@@ -957,3 +957,31 @@ fn pixel_history_spans_passes_and_depth_only_draws() {
         ],
     );
 }
+
+#[test]
+fn a_probe_of_a_scene_shows_the_last_fragment_that_reached_the_line() {
+    let ret = line_of("tests/debug/flat.wgsl", "return c;");
+    let png = scratch("probe-scene.png", "");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("debug/probe-scene-out");
+    std::fs::create_dir_all(&dir).unwrap();
+    let spec = format!("c.rgb@{ret}");
+    let out = wgsim(&[
+        "render",
+        HISTORY,
+        "-o",
+        dir.to_str().unwrap(),
+        "--probe",
+        &spec,
+        png.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let image = image::open(&png).unwrap().to_rgba8();
+    // Red, then green in front; blue behind never ran (early depth test).
+    for (x, y) in [(0u32, 0u32), (3, 3), (7, 7)] {
+        assert_eq!(image.get_pixel(x, y).0, [0, 255, 0, 255], "pixel {x},{y}");
+    }
+}

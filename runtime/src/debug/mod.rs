@@ -588,10 +588,16 @@ impl Debugger {
     fn finished_text(&self) -> String {
         let steps = self.session.steps();
         match self.session.trap() {
-            Some(e) => format!("error: {e}\nthe workgroup stopped after {steps} instructions of the selected warp\n"),
-            None => format!(
-                "the invocation finished ({steps} instructions issued by its warp)\n"
-            ),
+            Some(e) => {
+                let what = match self.session.selection().invocation {
+                    Invocation::Compute => "the workgroup",
+                    _ => "the warp",
+                };
+                format!(
+                    "error: {e}\n{what} stopped after {steps} instructions of the selected warp\n"
+                )
+            }
+            None => format!("the invocation finished ({steps} instructions issued by its warp)\n"),
         }
     }
 

@@ -985,3 +985,27 @@ fn a_probe_of_a_scene_shows_the_last_fragment_that_reached_the_line() {
         assert_eq!(image.get_pixel(x, y).0, [0, 255, 0, 255], "pixel {x},{y}");
     }
 }
+
+#[test]
+fn a_fragment_that_discards_runs_on_as_a_helper() {
+    // Row 0 discards: no fragment there passes, so the one shaded is
+    // debugged.
+    let after = line_of(FRAG, "let dir = normalize");
+    let r = session(
+        "discarding",
+        FRAG,
+        &frag_args("1,0"),
+        &format!("break {after}\ncontinue\nhistory\n"),
+    );
+    has(
+        reply(&r, 2, "continue"),
+        &["has discarded: it runs on as a helper"],
+    );
+    has(
+        reply(&r, 3, "history"),
+        &[
+            "1 fragment at pixel 1,0:",
+            "no depth/stencil test, discarded",
+        ],
+    );
+}

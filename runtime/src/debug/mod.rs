@@ -937,7 +937,10 @@ impl Debugger {
         let func = functions
             .get(self.session.function() as usize)
             .map_or("?", |f| f.name.as_str());
-        let inactive = if self.session.lane_active() {
+        let lane = self.session.selection().lane;
+        let inactive = if self.session.discarded_lanes() >> lane & 1 == 1 {
+            format!(" (lane {lane} has discarded: it runs on as a helper)")
+        } else if self.session.lane_active() {
             String::new()
         } else {
             format!(" (lane {} is inactive here)", self.session.selection().lane)

@@ -314,7 +314,11 @@ fn launch_debugger(cli: &[String]) -> Result<Debugger, String> {
         let text = e.render().to_string();
         text.trim().trim_start_matches("error: ").to_string()
     })?;
-    build_debugger(&parsed.debug)
+    if parsed.debug.history {
+        // It would print the history on standard output, the protocol's.
+        return Err("--history lists a pixel's fragments and starts no session: use `wgsim debug --history`, or leave it out to debug".into());
+    }
+    build_debugger(&parsed.debug)?.ok_or_else(|| "no session to debug".into())
 }
 
 // ---- the server ----------------------------------------------------------------

@@ -11,8 +11,8 @@ use std::process::ExitCode;
 pub struct ConformArgs {
     /// A scene (.toml), a bare render shader (.wgsl: one @vertex and one
     /// @fragment entry point, no bindings), or a directory (every *.toml in
-    /// it, sorted).
-    input: PathBuf,
+    /// it, sorted). Not needed with `--table`.
+    input: Option<PathBuf>,
     /// Largest per-channel difference not counted: LSB for unorm formats,
     /// absolute for float and depth formats.
     #[arg(long, default_value_t = 1.0)]
@@ -49,6 +49,10 @@ pub struct ConformArgs {
     /// Print one JSON object with every number instead of lines.
     #[arg(long)]
     json: bool,
+    /// Run every conformance family (render and compute) and write the
+    /// Markdown conformance table to FILE (e.g. docs/conformance.md).
+    #[arg(long, value_name = "FILE")]
+    table: Option<PathBuf>,
 }
 
 /// Run `wgsim conform`.
@@ -88,7 +92,10 @@ mod enabled {
             size,
             ..SceneOptions::default()
         };
-        let path = &args.input;
+        let path = args
+            .input
+            .as_ref()
+            .ok_or("give a scene, shader or directory")?;
         if path.is_dir() {
             let mut files: Vec<PathBuf> = std::fs::read_dir(path)
                 .map_err(|e| format!("cannot read {}: {e}", path.display()))?
@@ -144,7 +151,7 @@ mod enabled {
         for u in &args.uniforms {
             buffers.push(super::super::parse_buffer(u, "--uniform", false)?);
         }
-        let path = &args.input;
+        let path = args.input.as_ref().ok_or("give the compute shader")?;
         let source = std::fs::read_to_string(path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
         let module = wgsim_compiler::ShaderModule::parse(&path.display().to_string(), &source)
@@ -311,6 +318,82 @@ mod enabled {
         serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into)
     }
 
+    /// `wgsim conform --table FILE`: run every family, print each case
+    /// beyond its tolerance, write the table (Markdown) to `file`; exit
+    /// status 1 when a case is beyond its tolerance and not a listed
+    /// known difference.
+    fn table(file: &Path, lavapipe: &Lavapipe) -> Result<ExitCode, String> {
+        use wgsim_conformance::families::{self, compute, render, summarize, Outcome, TableRow};
+        let start = std::time::Instant::now();
+        let mut rows = Vec::new();
+        let report = |name: &str, results: &[families::CaseResult]| {
+            for r in results {
+                if let Outcome::Beyond(why) = &r.outcome {
+                    let listed = families::known(r.family, &r.case)
+                        .map_or("NOT LISTED".to_string(), |k| format!("known: {}", k.why));
+                    println!("{name}/{}: beyond tolerance ({listed}): {why}", r.case);
+                }
+            }
+            let s = summarize(results);
+            println!(
+                "{name}: {} cases, {} exact, {} within tolerance, {} known, {} failing",
+                s.cases, s.exact, s.within, s.known, s.failing
+            );
+            s
+        };
+        for family in render::families() {
+            let results = family
+                .cases
+                .iter()
+                .map(|c| render::run_case(family.name, c))
+                .collect::<Result<Vec<_>, _>>()?;
+            rows.push(TableRow {
+                family: family.name.to_string(),
+                covers: family.covers.to_string(),
+                tolerance: family.tolerance.to_string(),
+                summary: report(family.name, &results),
+            });
+        }
+        for family in compute::families() {
+            let results = family
+                .cases
+                .iter()
+                .map(|c| compute::run_case(lavapipe, family.name, c))
+                .collect::<Result<Vec<_>, _>>()?;
+            rows.push(TableRow {
+                family: family.name.to_string(),
+                covers: family.covers.to_string(),
+                tolerance: family.tolerance.to_string(),
+                summary: report(family.name, &results),
+            });
+        }
+        let mut text = families::table(&rows, &lavapipe.describe());
+        text.push_str(
+            "\nThe scenes of `shaders/scenes/` and the focused cases of \
+             `conformance/tests/render/` are compared per target by \
+             `conformance/tests/render.rs`, and the compute file tests, kernels, integer \
+             edge values and the scalar builtin sweep by `conformance/tests/compute.rs`; \
+             their numbers are in `conformance/KNOWN_DIFFERENCES.md`.\n",
+        );
+        if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)
+                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        }
+        std::fs::write(file, &text).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
+        println!(
+            "wrote {} ({} families) in {:.1} s",
+            file.display(),
+            rows.len(),
+            start.elapsed().as_secs_f64()
+        );
+        let failing: usize = rows.iter().map(|r| r.summary.failing).sum();
+        Ok(if failing == 0 {
+            ExitCode::SUCCESS
+        } else {
+            ExitCode::from(1)
+        })
+    }
+
     pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
         if args.tolerance.is_nan()
             || args.tolerance < 0.0
@@ -324,6 +407,9 @@ mod enabled {
             why: "given on the command line",
         };
         let lavapipe = Lavapipe::get()?;
+        if let Some(file) = &args.table {
+            return table(file, lavapipe);
+        }
         if let Some(d) = &args.dispatch {
             return compute(&args, d, lavapipe);
         }
@@ -444,7 +530,7 @@ mod tests {
             return;
         }
         let args = ConformArgs {
-            input: shader("render/triangle.wgsl"),
+            input: Some(shader("render/triangle.wgsl")),
             tolerance: 0.0,
             max_fraction: 0.0,
             size: Some("64x48".into()),
@@ -456,6 +542,7 @@ mod tests {
             max_ulp: 0,
             diff_dir: None,
             json: true,
+            table: None,
         };
         assert_eq!(run(args).unwrap(), std::process::ExitCode::SUCCESS);
     }
@@ -466,7 +553,7 @@ mod tests {
             return;
         }
         let args = ConformArgs {
-            input: shader("compute/histogram.wgsl"),
+            input: Some(shader("compute/histogram.wgsl")),
             tolerance: 0.0,
             max_fraction: 0.0,
             size: None,
@@ -478,6 +565,7 @@ mod tests {
             max_ulp: 0,
             diff_dir: None,
             json: true,
+            table: None,
         };
         assert_eq!(run(args).unwrap(), std::process::ExitCode::SUCCESS);
     }

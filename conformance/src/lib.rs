@@ -15,6 +15,7 @@
 //! Mesa's on-disk shader cache is left on so that later runs are faster.
 
 pub mod compare;
+pub mod families;
 pub mod render;
 
 use std::sync::OnceLock;
@@ -89,7 +90,9 @@ impl Lavapipe {
         let info = adapter.get_info();
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("wgsim-conformance"),
-            required_features: wgpu::Features::empty(),
+            // Clamp-to-border samplers, where the adapter has them (the
+            // sampling families use them; lavapipe does).
+            required_features: adapter.features() & wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER,
             required_limits: wgpu::Limits::default(),
             ..Default::default()
         }))

@@ -171,7 +171,10 @@ impl<'a> Renderer<'a> {
                 lod_max_clamp: s.lod_max_clamp,
                 compare: s.compare,
                 anisotropy_clamp: s.max_anisotropy,
-                border_color: None,
+                // Needed (and allowed) only with a clamp-to-border mode.
+                border_color: [s.address_mode_u, s.address_mode_v, s.address_mode_w]
+                    .contains(&wgpu::AddressMode::ClampToBorder)
+                    .then_some(s.border_color),
             });
             r.samplers.insert(name.clone(), sampler);
         }

@@ -714,6 +714,10 @@ pub struct ComputeCase {
     /// Per f32 output element: allowed |wgsim - lavapipe|. Empty: the
     /// output is integers, compared bit-exactly.
     pub allowed: Vec<f64>,
+    /// Per f32 output element, the exact (f64) result where each side
+    /// must also lie within half of `allowed` (WGSL's bound) of it; NaN
+    /// where only the two sides are compared.
+    pub exact: Vec<f64>,
     /// Per output element, what it is (for messages).
     pub labels: Vec<String>,
 }
@@ -740,11 +744,13 @@ pub fn builtin_case(b: &FloatBuiltin, source: Source) -> Option<ComputeCase> {
     }
     let n = inputs.len();
     let mut allowed = Vec::with_capacity(n);
+    let mut exacts = Vec::with_capacity(n);
     let mut labels = Vec::with_capacity(n);
     for &[x, y, z] in &inputs {
         let (x, y, z) = (x as f64, y as f64, z as f64);
         let exact = (b.exact)(x, y, z);
-        let bound = if exact.is_finite() {
+        // Overflowing results are undefined at run time.
+        let bound = if exact.is_finite() && exact.abs() <= f32::MAX as f64 {
             (b.bound)(x, y, z, exact)
         } else {
             ANY
@@ -755,7 +761,8 @@ pub fn builtin_case(b: &FloatBuiltin, source: Source) -> Option<ComputeCase> {
         } else {
             0.0
         };
-        allowed.push(2.0 * bound + flush);
+        allowed.push(2.0 * (bound + flush));
+        exacts.push(exact);
         labels.push(format!("{}({x:e}, {y:e}, {z:e}) exact {exact:e}", b.name));
     }
     let header = "@group(0) @binding(1) var<storage, read_write> out: array<f32>;\n";
@@ -831,6 +838,7 @@ pub fn builtin_case(b: &FloatBuiltin, source: Source) -> Option<ComputeCase> {
         buffers,
         dispatch: [groups, 1, 1],
         allowed,
+        exact: exacts,
         labels,
     })
 }
@@ -939,6 +947,7 @@ pub fn integer_cases() -> Vec<ComputeCase> {
             out: 1,
             dispatch: [1, 1, 1],
             allowed: Vec::new(),
+            exact: Vec::new(),
             labels: ops.iter().map(|o| o.to_string()).collect(),
         });
     }
@@ -994,6 +1003,7 @@ pub fn integer_cases() -> Vec<ComputeCase> {
             out: 0,
             dispatch: [1, 1, 1],
             allowed: Vec::new(),
+            exact: Vec::new(),
             labels: const_ops.iter().map(|o| o.to_string()).collect(),
         });
     }
@@ -1037,6 +1047,24 @@ pub fn run_case(
     let mut max_ulp = 0u64;
     for i in 0..n {
         let (x, y) = (word(a, i), word(b, i));
+        // Each side against WGSL's bound around the exact value (so
+        // constants, which both sides read from naga, are judged too).
+        if let (Some(&exact), Some(&allowed)) = (case.exact.get(i), case.allowed.get(i)) {
+            if exact.is_finite() && allowed.is_finite() {
+                for (side, bits) in [("wgsim", x), ("lavapipe", y)] {
+                    let got = f32::from_bits(bits) as f64;
+                    // NaN (got from an allowed-finite input) is out too.
+                    let within = (got - exact).abs() <= allowed / 2.0;
+                    if !within {
+                        beyond.push(format!(
+                            "element {i} ({}): {side} {got:e} is out of WGSL's bound {:e}",
+                            case.labels[i],
+                            allowed / 2.0
+                        ));
+                    }
+                }
+            }
+        }
         if x == y {
             continue;
         }
@@ -1128,7 +1156,7 @@ pub fn families() -> Vec<ComputeFamily> {
     vec![
         ComputeFamily {
             name: "float-builtins",
-            covers: "35 float builtins over dense ranges and edge values (±0, subnormals, ±MAX, ±Inf, NaN where WGSL defines the result), inputs from constants (naga-evaluated), uniform vec4s, storage scalars and storage vec4s",
+            covers: "36 float builtins over dense ranges and edge values (±0, subnormals, ±MAX, ±Inf, NaN where WGSL defines the result), inputs from constants (naga-evaluated), uniform vec4s, storage scalars and storage vec4s",
             tolerance: "per element, twice WGSL's bound at that input (ULP, absolute, or inherited through the formula); none where WGSL has none",
             cases: float,
         },
@@ -1204,6 +1232,7 @@ pub fn application_cases() -> Vec<ComputeCase> {
             // velocities are O(1); ages exact multiples of dt).
             vec![4.0 * ulp(8.0); out_len / 4]
         },
+        exact: vec![f64::NAN; out_len / 4],
         labels: (0..out_len / 4).map(|i| format!("word {i}")).collect(),
     });
     // Light culling: 64 lights over a 64x64 screen in 8x8 tiles; each
@@ -1226,6 +1255,7 @@ pub fn application_cases() -> Vec<ComputeCase> {
         out: 1,
         dispatch: [8, 8, 1],
         allowed: Vec::new(),
+        exact: Vec::new(),
         labels: vec!["tile count and sorted light list".into()],
     });
     cases

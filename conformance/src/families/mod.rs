@@ -72,7 +72,7 @@ pub const KNOWN: &[Known] = &[
     Known {
         family: "interpolation",
         case: "perspective-centroid-4x",
-        why: "lavapipe (likely) divides by 1/w interpolated at the pixel centre while the varying is taken at the centroid; with one w for all vertices the case matches (perspective-centroid-4x-constant-w), linear centroid matches",
+        why: "lavapipe deviation: it divides by 1/w interpolated at the pixel centre while the varying is taken at the centroid (checked against an f64 computation of both: wgsim gives the perspective-correct value at the centroid); with one w for every vertex the case matches, and so does linear centroid",
     },
     Known {
         family: "interpolation",
@@ -82,7 +82,7 @@ pub const KNOWN: &[Known] = &[
     Known {
         family: "derivatives",
         case: "coarse-*",
-        why: "spec latitude: coarse derivatives may be computed from any pair of the quad's pixels; lavapipe's pair differs from wgsim's top-left-based one (fine derivatives are bit-identical)",
+        why: "spec latitude: lavapipe computes coarse derivatives like fine ones (per row and column of the quad), wgsim once per quad from its top-left pixel; WGSL allows both (coarse \"may\" give fewer unique values); fine derivatives are bit-identical",
     },
     Known {
         family: "derivatives",

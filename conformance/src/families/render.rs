@@ -17,7 +17,7 @@
 //!   are compared too).
 //! - **Blending: 2 LSB** on unorm8 ([`BLEND`]): llvmpipe blends in 8-bit
 //!   fixed point (each product rounded), wgsim in f32 rounded once; Vulkan
-//!   allows either. Blending into rgba16float: 1 f16 ULP near 1.
+//!   allows either. Blending into rgba16float: 2^-9 ([`BLEND_F16`]).
 //! - **Interpolated colours: 1 LSB / 2^-20** ([`SHADING`]): a varying is
 //!   a few f32 ULP apart (the plane equations are evaluated in a different
 //!   order), which moves a value across an 8-bit rounding boundary.
@@ -40,11 +40,12 @@ pub const BLEND: Tolerance = Tolerance {
     why: "llvmpipe blends unorm8 targets in 8-bit fixed point, wgsim in f32 rounded once (Vulkan allows either)",
 };
 
-/// Blending into rgba16float: one f16 ULP at 1..2.
+/// Blending into rgba16float: 2^-9 (measured: up to 2^-9 on results in
+/// [0.5, 1), 4 f16 ULP there, for `dst * dst` and `dst * dst-alpha`).
 pub const BLEND_F16: Tolerance = Tolerance {
     max_channel: 0.001_953_125,
     max_fraction_over: 0.0,
-    why: "blend arithmetic in f32 on both sides, stored as f16: one f16 ULP where a result lands within rounding of a half step",
+    why: "the background is an interpolated colour already 1 f16 ULP apart on some pixels; products of two such destination values, and llvmpipe's blend arithmetic for 16-bit float targets (likely at reduced precision; not narrowed further), reach 2^-9",
 };
 
 /// Interpolated values stored in unorm8.
@@ -1138,7 +1139,7 @@ fn blending() -> RenderFamily {
     RenderFamily {
         name: "blending",
         covers: "all 13 factors as source and destination, all 5 operations, into rgba8unorm and rgba16float; presets into rgba8unorm-srgb",
-        tolerance: "unorm8: 2 LSB (llvmpipe blends in 8-bit fixed point); f16: 1 f16 ULP",
+        tolerance: "unorm8: 2 LSB (llvmpipe blends in 8-bit fixed point); rgba16float: 2^-9",
         cases,
     }
 }
@@ -1431,7 +1432,15 @@ fn sampling() -> RenderFamily {
         ));
         cases.push(case(
             format!("minify-{label}"),
-            sampled("noise", &sampler, "fs_sample", "uv_scale = 4.0", flat),
+            // Offset so that sample points do not land on texel centres
+            // (where every filter weight is 0 or 1).
+            sampled(
+                "noise",
+                &sampler,
+                "fs_sample",
+                "uv_scale = 4.0, uv_offset = 0.0137",
+                flat,
+            ),
             FILTER,
         ));
         cases.push(case(
@@ -1450,7 +1459,7 @@ fn sampling() -> RenderFamily {
                     "checker",
                     &sampler,
                     "fs_level",
-                    "uv_scale = 4.0, uv_offset = -1.5",
+                    "uv_scale = 4.0, uv_offset = -1.4873",
                     flat,
                 ),
                 FILTER,

@@ -1007,7 +1007,82 @@ pub fn integer_cases() -> Vec<ComputeCase> {
             labels: const_ops.iter().map(|o| o.to_string()).collect(),
         });
     }
+    cases.push(atomics_case());
     cases
+}
+
+/// Atomics and barriers: 4 workgroups of 64 invocations apply every
+/// atomic read-modify-write to shared storage counters and to workgroup
+/// counters (published after a barrier), so that the final values do not
+/// depend on the order in which invocations run: add, sub, max, min, and,
+/// or, xor, a compare-exchange loop (each invocation retries until its
+/// increment lands) and exchange of a value every invocation agrees on.
+fn atomics_case() -> ComputeCase {
+    let source = "\
+struct Counters {
+    add: atomic<u32>,
+    sub: atomic<i32>,
+    max_u: atomic<u32>,
+    min_i: atomic<i32>,
+    and_bits: atomic<u32>,
+    or_bits: atomic<u32>,
+    xor_bits: atomic<u32>,
+    cas: atomic<u32>,
+    exchanged: atomic<u32>,
+    // Per workgroup: its sum and maximum, published after a barrier.
+    groups: array<u32, 8>,
+}
+
+@group(0) @binding(0) var<storage, read_write> counters: Counters;
+
+var<workgroup> local_sum: atomic<u32>;
+var<workgroup> local_max: atomic<i32>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) gid: vec3<u32>,
+        @builtin(local_invocation_index) li: u32,
+        @builtin(workgroup_id) wg: vec3<u32>) {
+    let i = gid.x;
+    let h = i * 2654435761u;
+    atomicAdd(&counters.add, h >> 20u);
+    atomicSub(&counters.sub, i32(i) * 3 - 100);
+    atomicMax(&counters.max_u, h);
+    atomicMin(&counters.min_i, i32(h));
+    atomicAnd(&counters.and_bits, ~(1u << (i % 32u)) | (h & 0xff000000u));
+    atomicOr(&counters.or_bits, 1u << (i % 29u));
+    atomicXor(&counters.xor_bits, h);
+    loop {
+        let old = atomicLoad(&counters.cas);
+        let r = atomicCompareExchangeWeak(&counters.cas, old, old + i + 1u);
+        if r.exchanged {
+            break;
+        }
+    }
+    atomicExchange(&counters.exchanged, 0xabcdu);
+    atomicAdd(&local_sum, li * li);
+    atomicMax(&local_max, i32(h % 1000u) - 500);
+    workgroupBarrier();
+    if li == 0u {
+        counters.groups[wg.x * 2u] = atomicLoad(&local_sum);
+        counters.groups[wg.x * 2u + 1u] = bitcast<u32>(atomicLoad(&local_max));
+    }
+}
+";
+    let mut init = Vec::new();
+    for word in [0u32, 0, 0, 0x7fff_ffff, 0xffff_ffff, 0, 0x1234_5678, 7, 0] {
+        init.extend(word.to_le_bytes());
+    }
+    init.extend([0; 8 * 4]);
+    ComputeCase {
+        name: "atomics-and-barriers".into(),
+        source: source.to_string(),
+        buffers: vec![(0, 0, init, BufferKind::Storage)],
+        out: 0,
+        dispatch: [4, 1, 1],
+        allowed: Vec::new(),
+        exact: Vec::new(),
+        labels: vec!["add, sub, max, min, and, or, xor, compare-exchange, exchange".into()],
+    }
 }
 
 /// Run a case on both sides and classify it.
@@ -1161,8 +1236,8 @@ pub fn families() -> Vec<ComputeFamily> {
             cases: float,
         },
         ComputeFamily {
-            name: "integer-vectors",
-            covers: "vec4<i32>/<u32> wrapping arithmetic, division and remainder by 0 and MIN / -1, shifts past the width, bit builtins, f32 conversions (clamping), from a uniform buffer and from constants",
+            name: "integers-atomics",
+            covers: "vec4<i32>/<u32> wrapping arithmetic, division and remainder by 0 and MIN / -1, shifts past the width, bit builtins, f32 conversions (clamping), from a uniform buffer and from constants; every atomic operation (storage and workgroup) with a barrier",
             tolerance: "exact",
             cases: integer_cases(),
         },
@@ -1326,6 +1401,46 @@ mod tests {
                 assert!(builtin_case(&b, Source::UniformVec4).is_none());
             }
         }
+    }
+
+    #[test]
+    fn the_atomics_case_computes_order_independent_values() {
+        // wgsim's side only; the expected values computed here.
+        let case = atomics_case();
+        let module = wgsim_compiler::ShaderModule::parse("a", &case.source).unwrap();
+        let program =
+            wgsim_compiler::compile(&module, None, &wgsim_compiler::CompileOptions::default())
+                .unwrap();
+        let mut buffers = vec![Buffer {
+            group: 0,
+            binding: 0,
+            data: case.buffers[0].2.clone(),
+        }];
+        dispatch(
+            &program,
+            &mut buffers,
+            case.dispatch,
+            &ComputeOptions::default(),
+        )
+        .unwrap();
+        let w = buffers[0].words();
+        let h = |i: u32| i.wrapping_mul(2_654_435_761);
+        let add = (0..256u32).fold(0u32, |a, i| a.wrapping_add(h(i) >> 20));
+        assert_eq!(w[0], add);
+        let sub = (0..256i32).fold(0i32, |a, i| a.wrapping_sub(i * 3 - 100));
+        assert_eq!(w[1] as i32, sub);
+        assert_eq!(w[2], (0..256).map(h).max().unwrap());
+        assert_eq!(
+            w[3] as i32,
+            (0..256).map(|i| h(i) as i32).min().unwrap().min(i32::MAX)
+        );
+        assert_eq!(w[5], (1u32 << 29) - 1);
+        assert_eq!(w[6], (0..256).map(h).fold(0x1234_5678, |a, x| a ^ x));
+        assert_eq!(w[7], 7 + 256 * 257 / 2);
+        assert_eq!(w[8], 0xabcd);
+        // Workgroup sums of li * li over 64 invocations.
+        let local: u32 = (0..64u32).map(|l| l * l).sum();
+        assert_eq!([w[9], w[11], w[13], w[15]], [local; 4]);
     }
 
     #[test]

@@ -23,7 +23,7 @@
 //!   order), which moves a value across an 8-bit rounding boundary.
 //! - **Texture filtering** ([`FILTER`]): see the sampling family.
 
-use super::{known, CaseResult, Outcome};
+use super::{CaseResult, Outcome};
 use crate::compare::{compare_images, Tolerance};
 use crate::render::{render_scene, unreadable_reason};
 use std::fmt::Write as _;
@@ -120,8 +120,8 @@ pub fn families_dir() -> PathBuf {
 }
 
 /// Draw `case` both ways and classify it: exact, within its tolerance,
-/// or beyond it (and whether [`super::KNOWN`] lists it is the caller's
-/// business).
+/// or beyond it (whether [`super::KNOWN`] lists it is for the caller to
+/// check).
 pub fn run_case(family: &'static str, case: &RenderCase) -> Result<CaseResult, String> {
     let shown = format!("{family}/{}", case.name);
     let options = SceneOptions::default();
@@ -167,7 +167,6 @@ pub fn run_case(family: &'static str, case: &RenderCase) -> Result<CaseResult, S
     } else {
         Outcome::WithinTolerance
     };
-    let _ = known;
     Ok(CaseResult {
         family,
         case: case.name.clone(),

@@ -1430,10 +1430,7 @@ mod tests {
         let sub = (0..256i32).fold(0i32, |a, i| a.wrapping_sub(i * 3 - 100));
         assert_eq!(w[1] as i32, sub);
         assert_eq!(w[2], (0..256).map(h).max().unwrap());
-        assert_eq!(
-            w[3] as i32,
-            (0..256).map(|i| h(i) as i32).min().unwrap().min(i32::MAX)
-        );
+        assert_eq!(w[3] as i32, (0..256).map(|i| h(i) as i32).min().unwrap());
         assert_eq!(w[5], (1u32 << 29) - 1);
         assert_eq!(w[6], (0..256).map(h).fold(0x1234_5678, |a, x| a ^ x));
         assert_eq!(w[7], 7 + 256 * 257 / 2);

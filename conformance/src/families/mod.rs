@@ -96,38 +96,33 @@ pub const KNOWN: &[Known] = &[
     },
     Known {
         family: "sampling",
-        case: "cube-corner-ties-4-level-1.5",
-        why: "face selection ties, as cube-corner-ties-4-nearest",
+        case: "cube-corner-ties-2-*",
+        why: "face selection ties, as cube-corner-ties-4-nearest (and the corner texels, as cube-face-0-level-*)",
     },
     Known {
         family: "sampling",
-        case: "cube-corner-ties-2-nearest",
-        why: "face selection ties, as cube-corner-ties-4-nearest",
+        case: "cube-corner-ties-4-level-*",
+        why: "face selection ties and corner texels, as cube-corner-ties-4-nearest and cube-face-0-level-*",
     },
     Known {
         family: "sampling",
-        case: "cube-corner-ties-2-linear",
-        why: "face selection ties, as cube-corner-ties-4-nearest",
+        case: "cube-face-0-level-*",
+        why: "seamless bilinear filtering at the cube's corners: a few pixels around the corners of the sweep, more on coarser levels (1 to 2 pixels at 8x8, 11 to 21 at 4x4), none along the edges away from corners: the texel missing at a corner is formed differently (wgsim takes it from one of the two faces beside the corner)",
     },
     Known {
         family: "sampling",
-        case: "cube-corner-ties-2-level-1.5",
-        why: "face selection ties, as cube-corner-ties-4-nearest",
+        case: "cube-face-1-level-2",
+        why: "corner texels, as cube-face-0-level-*",
     },
     Known {
         family: "sampling",
-        case: "cube-face-0-level-1.5",
-        why: "seamless filtering of the 8x8 and 4x4 levels at face edges and corners: a few pixels (Vulkan leaves the corner texel implementation-dependent); not yet narrowed further",
+        case: "cube-face-2-level-*",
+        why: "corner texels, as cube-face-0-level-*",
     },
     Known {
         family: "sampling",
-        case: "cube-face-2-level-1.5",
-        why: "as cube-face-0-level-1.5",
-    },
-    Known {
-        family: "sampling",
-        case: "cube-face-4-level-1.5",
-        why: "as cube-face-0-level-1.5",
+        case: "cube-face-4-level-*",
+        why: "corner texels, as cube-face-0-level-*",
     },
 ];
 

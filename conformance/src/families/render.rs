@@ -1584,6 +1584,9 @@ fn sampling() -> RenderFamily {
                 "filter = \"linear\"\nmipmap-filter = \"linear\"",
                 "1.5",
             ),
+            // Narrowing level-1.5: each of its two levels alone, bilinear.
+            ("level-1", "filter = \"linear\"", "1.0"),
+            ("level-2", "filter = \"linear\"", "2.0"),
         ] {
             let full = fullscreen("full", 0.0, [0.0; 3]);
             let s = format!(

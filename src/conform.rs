@@ -367,13 +367,61 @@ mod enabled {
                 summary: report(family.name, &results),
             });
         }
+        // The shipped scenes (at 256x256, as tests/render.rs draws them)
+        // and the focused render cases, under their stated tolerances.
+        use wgsim_conformance::scenes::{self, SceneClass};
+        for (family, covers, dir, size) in [
+            (
+                "scenes",
+                "every scene of shaders/scenes/ (256x256), every readable target",
+                scenes::scenes_dir(),
+                Some([256, 256]),
+            ),
+            (
+                "focused-render",
+                "the focused cases of conformance/tests/render/ (fan, depth, blend, MSAA)",
+                scenes::cases_dir(),
+                None,
+            ),
+        ] {
+            let mut summary = families::Summary::default();
+            for path in scenes::tomls(&dir)? {
+                let name = path
+                    .file_name()
+                    .map(|f| f.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let results = scenes::run_scene(&path, size)?;
+                summary.cases += 1;
+                match scenes::classify(&name, &results) {
+                    SceneClass::Exact => summary.exact += 1,
+                    SceneClass::Within => summary.within += 1,
+                    SceneClass::Known => summary.known += 1,
+                    SceneClass::Failing => {
+                        println!("{family}/{name}: beyond its stated tolerance");
+                        summary.failing += 1
+                    }
+                }
+            }
+            println!(
+                "{family}: {} cases, {} exact, {} within tolerance, {} known, {} failing",
+                summary.cases, summary.exact, summary.within, summary.known, summary.failing
+            );
+            rows.push(TableRow {
+                family: family.to_string(),
+                covers: covers.to_string(),
+                tolerance: "per target, stated in KNOWN_DIFFERENCES.md (\"Rendering\")".to_string(),
+                summary,
+            });
+        }
         let mut text = families::table(&rows, &lavapipe.describe());
         text.push_str(
-            "\nThe scenes of `shaders/scenes/` and the focused cases of \
-             `conformance/tests/render/` are compared per target by \
-             `conformance/tests/render.rs`, and the compute file tests, kernels, integer \
-             edge values and the scalar builtin sweep by `conformance/tests/compute.rs`; \
-             their numbers are in `conformance/KNOWN_DIFFERENCES.md`.\n",
+            "\nA scene counts as exact when every readable target is bit-identical, \
+             within when every target stays within its per-channel limit, known when some \
+             pixels are over it as stated (texture filtering, see \
+             `conformance/KNOWN_DIFFERENCES.md`). Not in the table: the compute file tests, \
+             kernels, integer edge values and the scalar builtin sweep of \
+             `conformance/tests/compute.rs` (their numbers are in \
+             `conformance/KNOWN_DIFFERENCES.md`).\n",
         );
         if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir)

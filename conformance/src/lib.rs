@@ -17,6 +17,7 @@
 pub mod compare;
 pub mod families;
 pub mod render;
+pub mod scenes;
 
 use std::sync::OnceLock;
 use wgsim_runtime::compute::le_words as words;

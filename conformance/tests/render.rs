@@ -2,7 +2,7 @@
 //! cases of `tests/render/` drawn by wgsim and by wgpu on lavapipe, every
 //! readable target compared.
 //!
-//! [`EXPECTED`] holds, per scene and target, the tolerance (with its
+//! `wgsim_conformance::scenes::EXPECTED` holds, per scene and target, the tolerance (with its
 //! reason) and the numbers measured today: the largest channel difference
 //! and the fraction of pixels over the tolerance's `max_channel`. The test
 //! fails when a target leaves its tolerance, and also when a listed
@@ -20,141 +20,19 @@
 //! Without lavapipe the tests print `SKIPPED` and pass, unless
 //! `WGSIM_REQUIRE_LAVAPIPE=1` makes them fail.
 
-use std::path::{Path, PathBuf};
-use wgsim_conformance::compare::{compare_images, ImageComparison, Tolerance};
+use std::path::Path;
+use wgsim_conformance::compare::{ImageComparison, Tolerance};
 use wgsim_conformance::lavapipe_or_skip;
-use wgsim_conformance::render::render_scene;
-use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
+use wgsim_conformance::scenes::{cases_dir, expected, scenes_dir};
+use wgsim_runtime::scene::TargetImage;
 
-/// A target's expected comparison: its tolerance and the numbers stated
-/// for it in `KNOWN_DIFFERENCES.md`.
-struct Expected {
-    /// File name of the scene.
-    scene: &'static str,
-    target: &'static str,
-    /// `max_fraction_over` is the stated fraction of pixels over
-    /// `max_channel`.
-    tolerance: Tolerance,
-    /// The largest channel difference stated (format units).
-    max_diff: f64,
-}
-
-/// A tolerance of `max_channel` per channel (format units) with `fraction`
-/// of the pixels over it.
-const fn tol(max_channel: f32, fraction: f64, why: &'static str) -> Tolerance {
-    Tolerance {
-        max_channel,
-        max_fraction_over: fraction,
-        why,
-    }
-}
-
-const fn e(
-    scene: &'static str,
-    target: &'static str,
-    max_diff: f64,
-    tolerance: Tolerance,
-) -> Expected {
-    Expected {
-        scene,
-        target,
-        tolerance,
-        max_diff,
-    }
-}
-
-const BLEND: &str = "llvmpipe blends unorm8 targets in 8-bit fixed point (src * factor rounded per step); wgsim blends in f32 and rounds once, as Vulkan allows";
-const ROUNDING: &str = "1 LSB where a shaded value lands within rounding of a half step: float operations (transcendentals, FMA contraction by LLVM) differ by a few ULP";
-const FILTER: &str = "texture filtering: implicit LOD (llvmpipe computes derivatives and log2 with approximations) and trilinear blending weights in fixed point";
-
-const EXPECTED: &[Expected] = &[
-    e("blend.toml", "color", 2.0, tol(2.0, 0.0, BLEND)),
-    e("dissolve.toml", "color", 216.0, tol(2.0, 0.08, FILTER)),
-    e("envmap.toml", "color", 23.0, tol(2.0, 0.00025, FILTER)),
-    e("normal_map.toml", "color", 5.0, tol(2.0, 0.016, FILTER)),
-    e("outline.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
-    e("pbr.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
-    e(
-        "post.toml",
-        "hdr",
-        0.00390625,
-        tol(0.00390625, 0.0, ROUNDING),
-    ),
-    e(
-        "post.toml",
-        "bloom_h",
-        0.0078125,
-        tol(0.0078125, 0.0, ROUNDING),
-    ),
-    e(
-        "post.toml",
-        "bloom",
-        0.01171875,
-        tol(0.01171875, 0.0, ROUNDING),
-    ),
-    e("post.toml", "edges", 4.0, tol(2.0, 0.0016, ROUNDING)),
-    e("post.toml", "final", 1.0, tol(1.0, 0.0, ROUNDING)),
-    e("rim.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
-    e("shading.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
-    e("shadow.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
-    e(
-        "shadow.toml",
-        "shadow",
-        1.8775463104248047e-6,
-        tol(2e-6, 0.0, ROUNDING),
-    ),
-    e("stencil.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
-    e("textured.toml", "color", 62.0, tol(2.0, 0.24, FILTER)),
-    e("transparency.toml", "color", 1.0, tol(1.0, 0.0, BLEND)),
-];
-
-fn scenes_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes")
-}
-
-fn cases_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/render")
-}
-
-fn tomls(dir: &Path) -> Vec<PathBuf> {
-    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    v.sort();
-    v
-}
-
-/// Draw a scene both ways; per compared target, its wgsim image and the
-/// comparison under its tolerance (the table's, or exact).
+/// Draw a scene both ways (see [`wgsim_conformance::scenes::run_scene`]).
 fn run_scene(path: &Path, size: Option<[u32; 2]>) -> Vec<(String, TargetImage, ImageComparison)> {
-    let options = SceneOptions {
-        size,
-        ..SceneOptions::default()
-    };
-    let scene = Scene::load(path, &options).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let ours = scene
-        .render(&options)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let reference = render_scene(&scene).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
-    let name = path.file_name().unwrap().to_string_lossy().into_owned();
-    let mut out = Vec::new();
-    let mut targets = ours.targets;
-    for (target, image) in &reference {
-        let tolerance = expected(&name, target).map_or(Tolerance::EXACT, |e| e.tolerance);
-        let mine = targets.remove(target).unwrap();
-        let c = compare_images(&mine, image, &tolerance)
-            .unwrap_or_else(|e| panic!("{name} {target}: {e}"));
-        out.push((target.clone(), mine, c));
-    }
-    out
+    wgsim_conformance::scenes::run_scene(path, size).unwrap_or_else(|e| panic!("{e}"))
 }
 
-fn expected(scene: &str, target: &str) -> Option<&'static Expected> {
-    EXPECTED
-        .iter()
-        .find(|e| e.scene == scene && e.target == target)
+fn tomls(dir: &Path) -> Vec<std::path::PathBuf> {
+    wgsim_conformance::scenes::tomls(dir).unwrap()
 }
 
 /// Check every compared target against the table; the failures, one line

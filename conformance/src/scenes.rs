@@ -1,0 +1,195 @@
+//! The shipped scenes (`shaders/scenes/`) and the focused render cases
+//! (`conformance/tests/render/`): per scene and target, the tolerance
+//! (with its reason) and the numbers measured today, as stated in
+//! `KNOWN_DIFFERENCES.md` ("Rendering"). `tests/render.rs` asserts them;
+//! `wgsim conform --table` counts them.
+
+use crate::compare::{compare_images, ImageComparison, Tolerance};
+use crate::render::{render_scene, unreadable_reason};
+use std::path::{Path, PathBuf};
+use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
+
+/// A target's expected comparison: its tolerance and the numbers stated
+/// for it in `KNOWN_DIFFERENCES.md`.
+pub struct Expected {
+    /// File name of the scene.
+    pub scene: &'static str,
+    pub target: &'static str,
+    /// `max_fraction_over` is the stated fraction of pixels over
+    /// `max_channel`.
+    pub tolerance: Tolerance,
+    /// The largest channel difference stated (format units).
+    pub max_diff: f64,
+}
+
+/// A tolerance of `max_channel` per channel (format units) with `fraction`
+/// of the pixels over it.
+const fn tol(max_channel: f32, fraction: f64, why: &'static str) -> Tolerance {
+    Tolerance {
+        max_channel,
+        max_fraction_over: fraction,
+        why,
+    }
+}
+
+const fn e(
+    scene: &'static str,
+    target: &'static str,
+    max_diff: f64,
+    tolerance: Tolerance,
+) -> Expected {
+    Expected {
+        scene,
+        target,
+        tolerance,
+        max_diff,
+    }
+}
+
+const BLEND: &str = "llvmpipe blends unorm8 targets in 8-bit fixed point (src * factor rounded per step); wgsim blends in f32 and rounds once, as Vulkan allows";
+const ROUNDING: &str = "1 LSB where a shaded value lands within rounding of a half step: float operations (transcendentals, FMA contraction by LLVM) differ by a few ULP";
+const FILTER: &str = "texture filtering: implicit LOD (llvmpipe computes derivatives and log2 with approximations) and trilinear blending weights in fixed point";
+
+/// Every target whose comparison is not bit-identical, with its
+/// tolerance and the measured maximum difference.
+pub const EXPECTED: &[Expected] = &[
+    e("blend.toml", "color", 2.0, tol(2.0, 0.0, BLEND)),
+    e("dissolve.toml", "color", 216.0, tol(2.0, 0.08, FILTER)),
+    e("envmap.toml", "color", 23.0, tol(2.0, 0.00025, FILTER)),
+    e("normal_map.toml", "color", 5.0, tol(2.0, 0.016, FILTER)),
+    e("outline.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("pbr.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e(
+        "post.toml",
+        "hdr",
+        0.00390625,
+        tol(0.00390625, 0.0, ROUNDING),
+    ),
+    e(
+        "post.toml",
+        "bloom_h",
+        0.0078125,
+        tol(0.0078125, 0.0, ROUNDING),
+    ),
+    e(
+        "post.toml",
+        "bloom",
+        0.01171875,
+        tol(0.01171875, 0.0, ROUNDING),
+    ),
+    e("post.toml", "edges", 4.0, tol(2.0, 0.0016, ROUNDING)),
+    e("post.toml", "final", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("rim.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("shading.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("shadow.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e(
+        "shadow.toml",
+        "shadow",
+        1.8775463104248047e-6,
+        tol(2e-6, 0.0, ROUNDING),
+    ),
+    e("stencil.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("textured.toml", "color", 62.0, tol(2.0, 0.24, FILTER)),
+    e("transparency.toml", "color", 1.0, tol(1.0, 0.0, BLEND)),
+];
+
+/// The directory of the shipped scenes.
+pub fn scenes_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes")
+}
+
+/// The directory of the focused render cases.
+pub fn cases_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/render")
+}
+
+/// The `*.toml` files of `dir`, sorted.
+pub fn tomls(dir: &Path) -> Result<Vec<PathBuf>, String> {
+    let mut v: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("cannot read {}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    v.sort();
+    Ok(v)
+}
+
+/// The stated expectation for a target of a scene (by file name).
+pub fn expected(scene: &str, target: &str) -> Option<&'static Expected> {
+    EXPECTED
+        .iter()
+        .find(|e| e.scene == scene && e.target == target)
+}
+
+/// Draw a scene both ways (at `size`, or the scene's own); per compared
+/// target, its wgsim image and the comparison under its tolerance (the
+/// table's, or exact).
+pub fn run_scene(
+    path: &Path,
+    size: Option<[u32; 2]>,
+) -> Result<Vec<(String, TargetImage, ImageComparison)>, String> {
+    let shown = path.display();
+    let options = SceneOptions {
+        size,
+        ..SceneOptions::default()
+    };
+    let scene = Scene::load(path, &options).map_err(|e| format!("{shown}: {e}"))?;
+    let ours = scene
+        .render(&options)
+        .map_err(|e| format!("{shown}: {e}"))?;
+    let reference = render_scene(&scene).map_err(|e| format!("{shown}: {e}"))?;
+    let name = path
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let mut out = Vec::new();
+    let mut targets = ours.targets;
+    for (target, image) in &reference {
+        if let Some(info) = scene.targets.get(target) {
+            if unreadable_reason(info.format, info.samples).is_some() {
+                continue;
+            }
+        }
+        let tolerance = expected(&name, target).map_or(Tolerance::EXACT, |e| e.tolerance);
+        let mine = targets
+            .remove(target)
+            .ok_or_else(|| format!("{name} {target}: missing on wgsim's side"))?;
+        let c = compare_images(&mine, image, &tolerance)
+            .map_err(|e| format!("{name} {target}: {e}"))?;
+        out.push((target.clone(), mine, c));
+    }
+    Ok(out)
+}
+
+/// How a scene counts in the conformance table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum SceneClass {
+    /// Every compared target bit-identical.
+    Exact,
+    /// Every target within its per-channel limit.
+    Within,
+    /// Some pixels over the per-channel limit, within the stated fraction
+    /// (a known difference of `KNOWN_DIFFERENCES.md`).
+    Known,
+    /// Some target beyond its tolerance.
+    Failing,
+}
+
+/// Classify a scene's comparisons (`name`: its file name).
+pub fn classify(name: &str, results: &[(String, TargetImage, ImageComparison)]) -> SceneClass {
+    let mut class = SceneClass::Exact;
+    for (target, _, c) in results {
+        let tolerance = expected(name, target).map_or(Tolerance::EXACT, |e| e.tolerance);
+        let this = if !c.passes(&tolerance) {
+            SceneClass::Failing
+        } else if c.pixels_over > 0 {
+            SceneClass::Known
+        } else if c.max() > 0.0 {
+            SceneClass::Within
+        } else {
+            SceneClass::Exact
+        };
+        class = class.max(this);
+    }
+    class
+}

@@ -48,6 +48,7 @@ const fn e(
 
 const BLEND: &str = "llvmpipe blends unorm8 targets in 8-bit fixed point (src * factor rounded per step); wgsim blends in f32 and rounds once, as Vulkan allows";
 const ROUNDING: &str = "1 LSB where a shaded value lands within rounding of a half step: float operations (transcendentals, FMA contraction by LLVM) differ by a few ULP";
+const ANISOTROPY: &str = "anisotropic filtering: both sides filter anisotropically (lavapipe too: its image changes with the sampler's anisotropy), with different filters; Vulkan leaves the anisotropic filter to the implementation";
 const FILTER: &str = "texture filtering: implicit LOD (llvmpipe computes derivatives and log2 with approximations) and trilinear blending weights in fixed point";
 
 /// Every target whose comparison is not bit-identical, with its
@@ -89,7 +90,7 @@ pub const EXPECTED: &[Expected] = &[
         tol(2e-6, 0.0, ROUNDING),
     ),
     e("stencil.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
-    e("textured.toml", "color", 62.0, tol(2.0, 0.24, FILTER)),
+    e("textured.toml", "color", 62.0, tol(2.0, 0.24, ANISOTROPY)),
     e("transparency.toml", "color", 1.0, tol(1.0, 0.0, BLEND)),
 ];
 

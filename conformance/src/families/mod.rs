@@ -91,6 +91,11 @@ pub const KNOWN: &[Known] = &[
     },
     Known {
         family: "sampling",
+        case: "anisotropy-16-grazing",
+        why: "spec latitude: both sides filter anisotropically (lavapipe's own image changes by up to 25 LSB between anisotropy 1 and 16), with different filters; Vulkan leaves the anisotropic filter implementation-dependent; with anisotropy 1 the same footprint is within 2 LSB",
+    },
+    Known {
+        family: "sampling",
         case: "cube-corner-ties-4-nearest",
         why: "spec latitude: cube face selection when two coordinates have the same magnitude (the diagonals of the sweep) is implementation-dependent; without ties nearest sampling is bit-identical",
     },

@@ -1537,6 +1537,22 @@ fn sampling() -> RenderFamily {
         ),
         FILTER,
     ));
+    // Anisotropy (the explanation of textured.toml): a footprint 8 times
+    // longer in v than in u, with and without anisotropic filtering.
+    let grazing = [1.0, 1.0, 8.0, 8.0];
+    for aniso in [1, 16] {
+        cases.push(case(
+            format!("anisotropy-{aniso}-grazing"),
+            sampled(
+                "noise",
+                &format!("{trilinear}\nanisotropy = {aniso}"),
+                "fs_sample",
+                "uv_scale = 3.0, uv_offset = 0.0137",
+                grazing,
+            ),
+            FILTER,
+        ));
+    }
     // Comparison sampling of a depth map drawn by a first pass.
     for compare in COMPARES {
         for filter in ["nearest", "linear"] {
@@ -1607,7 +1623,7 @@ fn sampling() -> RenderFamily {
     }
     RenderFamily {
         name: "sampling",
-        covers: "filters (nearest, linear, mip nearest/linear) at magnification and minification, perspective minification; address modes (repeat, mirror, clamp, border x3); explicit level, bias, grad, LOD clamps; comparison samplers (8 compares x 2 filters); cube maps (6 faces, seams, levels)",
+        covers: "filters (nearest, linear, mip nearest/linear) at magnification and minification, perspective minification; address modes (repeat, mirror, clamp, border x3); explicit level, bias, grad, LOD clamps; anisotropy 1 and 16 at a grazing footprint; comparison samplers (8 compares x 2 filters); cube maps (6 faces, seams, levels)",
         tolerance: "2 LSB (8-bit filter weights in llvmpipe)",
         cases,
     }

@@ -663,6 +663,7 @@ pub enum Source {
 }
 
 impl Source {
+    /// The source's part of a case name.
     pub fn label(self) -> &'static str {
         match self {
             Source::Const => "const",
@@ -706,10 +707,15 @@ fn literal(x: f32) -> String {
 /// dispatch, and per output element the allowed difference (absolute;
 /// `0` exact, `INFINITY` anything) and its description.
 pub struct ComputeCase {
+    /// Unique within its family.
     pub name: String,
+    /// The kernel (WGSL, entry point `main`).
     pub source: String,
+    /// Every buffer with its initial contents.
     pub buffers: Vec<BufferSpec>,
+    /// The index in `buffers` of the buffer compared.
     pub out: usize,
+    /// Workgroups dispatched.
     pub dispatch: [u32; 3],
     /// Per f32 output element: allowed |wgsim - lavapipe|. Empty: the
     /// output is integers, compared bit-exactly.
@@ -718,7 +724,8 @@ pub struct ComputeCase {
     /// must also lie within half of `allowed` (WGSL's bound) of it; NaN
     /// where only the two sides are compared.
     pub exact: Vec<f64>,
-    /// Per output element, what it is (for messages).
+    /// What the output elements are (one per element for float cases;
+    /// for integer cases, one per equal share of the elements).
     pub labels: Vec<String>,
 }
 
@@ -1208,8 +1215,11 @@ pub fn run_case(
 
 /// A compute family: a name, what it covers, its tolerance and cases.
 pub struct ComputeFamily {
+    /// The family's name (the table's first column).
     pub name: &'static str,
+    /// What its cases cover, one line.
     pub covers: &'static str,
+    /// Its tolerance in short (justified in the module documentation).
     pub tolerance: &'static str,
     pub cases: Vec<ComputeCase>,
 }

@@ -35,6 +35,7 @@ pub struct CaseResult {
     pub family: &'static str,
     /// The case's name, unique within its family.
     pub case: String,
+    /// Exact, within tolerance, or beyond it.
     pub outcome: Outcome,
     /// The measured numbers, one line.
     pub detail: String,
@@ -44,9 +45,11 @@ pub struct CaseResult {
 /// the reason (each also in `KNOWN_DIFFERENCES.md`).
 #[derive(Clone, Copy, Debug)]
 pub struct Known {
+    /// The family's name.
     pub family: &'static str,
     /// The case's name, or a prefix of names ending in `*`.
     pub case: &'static str,
+    /// The kind (wgsim bug, lavapipe deviation, spec latitude) and reason.
     pub why: &'static str,
 }
 
@@ -87,7 +90,7 @@ pub const KNOWN: &[Known] = &[
     Known {
         family: "derivatives",
         case: "default-*",
-        why: "dpdx/dpdy/fwidth without a suffix are coarse on both sides: as coarse-*",
+        why: "dpdx/dpdy/fwidth without a suffix: each side computes them as its coarse ones, so as coarse-*",
     },
     Known {
         family: "sampling",
@@ -139,8 +142,11 @@ pub fn known(family: &str, case: &str) -> Option<&'static Known> {
 /// A family's summary line in the table.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Summary {
+    /// Cases run.
     pub cases: usize,
+    /// Bit-identical.
     pub exact: usize,
+    /// Different, within tolerance.
     pub within: usize,
     /// Beyond tolerance and listed in [`KNOWN`].
     pub known: usize,
@@ -167,9 +173,13 @@ pub fn summarize<'a>(results: impl IntoIterator<Item = &'a CaseResult>) -> Summa
 /// what it covers, its tolerance, and its counts.
 #[derive(Clone, Debug)]
 pub struct TableRow {
+    /// The family's name.
     pub family: String,
+    /// What it covers.
     pub covers: String,
+    /// Its tolerance in short.
     pub tolerance: String,
+    /// Its counts.
     pub summary: Summary,
 }
 

@@ -95,12 +95,14 @@ pub const APPLICATION: Tolerance = Tolerance {
 /// One case of a render family.
 #[derive(Clone, Debug)]
 pub struct RenderCase {
+    /// Unique within its family.
     pub name: String,
     /// The scene, in the scene format, its shaders relative to
     /// [`families_dir`].
     pub scene: String,
     /// The directory the scene's relative paths start from.
     pub dir: PathBuf,
+    /// The tolerance of every compared target.
     pub tolerance: Tolerance,
 }
 
@@ -108,8 +110,11 @@ pub struct RenderCase {
 /// and its cases.
 #[derive(Clone, Debug)]
 pub struct RenderFamily {
+    /// The family's name (the table's first column).
     pub name: &'static str,
+    /// What its cases cover, one line.
     pub covers: &'static str,
+    /// Its tolerance in short (the reasons are on the constants).
     pub tolerance: &'static str,
     pub cases: Vec<RenderCase>,
 }

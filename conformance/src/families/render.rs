@@ -41,11 +41,12 @@ pub const BLEND: Tolerance = Tolerance {
 };
 
 /// Blending into rgba16float: 2^-9 (measured: up to 2^-9 on results in
-/// [0.5, 1), 4 f16 ULP there, for `dst * dst` and `dst * dst-alpha`).
+/// [0.5, 1), 4 f16 ULP there, for `dst * dst` and `dst * dst-alpha` over
+/// an interpolated background; the `f16-constant-*` cases narrow it).
 pub const BLEND_F16: Tolerance = Tolerance {
     max_channel: 0.001_953_125,
     max_fraction_over: 0.0,
-    why: "the background is an interpolated colour already 1 f16 ULP apart on some pixels; products of two such destination values, and llvmpipe's blend arithmetic for 16-bit float targets (likely at reduced precision; not narrowed further), reach 2^-9",
+    why: "with constant dyadic colours blending into f16 is bit-identical, with constant decimal ones up to 2 f16 ULP apart (llvmpipe rounds between the blend's steps, wgsim once); over an interpolated background already 1 ULP apart, products of destination values reach 2^-9",
 };
 
 /// Interpolated values stored in unorm8.
@@ -1130,6 +1131,57 @@ fn blending() -> RenderFamily {
                 "{{ color = {{ src = \"{src}\", dst = \"{dst}\", operation = \"{op}\" }}, alpha = {{ src = \"{src}\", dst = \"{dst}\", operation = \"{op}\" }} }}"
             );
             cases.push(case(format!("{short}-op-{op}"), blended(format, b), tol));
+        }
+    }
+    // Narrowing the rgba16float differences: constant colours (no
+    // interpolation differences), dyadic (every product exact in f16) and
+    // decimal (products rounded).
+    for (label, bg, bg_alpha, top, top_alpha) in [
+        (
+            "dyadic",
+            [0.5, 0.25, 0.75],
+            0.625,
+            [0.875, 0.375, 0.125],
+            0.3125,
+        ),
+        ("decimal", [0.7, 0.3, 0.9], 0.45, [0.35, 0.85, 0.6], 0.65),
+    ] {
+        let flat_bg = mesh(
+            "bg",
+            &[
+                v(0.0, 0.0).color(bg).alpha(bg_alpha),
+                v(64.0, 0.0).color(bg).alpha(bg_alpha),
+                v(0.0, 64.0).color(bg).alpha(bg_alpha),
+                v(64.0, 0.0).color(bg).alpha(bg_alpha),
+                v(64.0, 64.0).color(bg).alpha(bg_alpha),
+                v(0.0, 64.0).color(bg).alpha(bg_alpha),
+            ],
+            None,
+        );
+        let flat_top = mesh(
+            "top",
+            &[
+                v(4.0, 6.0).color(top).alpha(top_alpha),
+                v(60.0, 12.0).color(top).alpha(top_alpha),
+                v(20.0, 60.0).color(top).alpha(top_alpha),
+            ],
+            None,
+        );
+        for f in ["dst", "dst-alpha", "src", "constant"] {
+            let mut sc = flat_bg.clone() + &flat_top;
+            let _ = writeln!(
+                sc,
+                "[[pass]]\ncolor = [{{ target = \"color\", clear = [0, 0, 0, 0] }}]\n\n\
+                 [[pass.draw]]\nshader = \"basic.wgsl\"\nmesh = \"bg\"\n\n\
+                 [[pass.draw]]\nshader = \"basic.wgsl\"\nmesh = \"top\"\n\
+                 blend = {{ color = {{ src = \"src-alpha\", dst = \"{f}\" }}, alpha = {{ src = \"one\", dst = \"{f}\" }} }}\n\
+                 blend-constant = [0.3, 0.55, 0.7, 0.4]\n"
+            );
+            cases.push(case(
+                format!("f16-constant-{label}-dst-{f}"),
+                scene("blend", &[("color", "rgba16float")], &sc),
+                BLEND_F16,
+            ));
         }
     }
     // sRGB targets: blending happens on linear values.

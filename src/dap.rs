@@ -1266,7 +1266,7 @@ mod tests {
         let mut out = Vec::new();
         loop {
             match r.read_message() {
-                Ok(Some(b)) => out.push(String::from_utf8(b).unwrap()),
+                Ok(Some(b)) => out.push(String::from_utf8_lossy(&b).into_owned()),
                 Ok(None) => return (out, None),
                 Err(e) => return (out, Some(e)),
             }

@@ -68,11 +68,6 @@ impl Known {
 /// "Conformance families").
 pub const KNOWN: &[Known] = &[
     Known {
-        family: "depth",
-        case: "bias-constant",
-        why: "wgsim bug: for depth32float, r = 2^(e - 23) takes e from the depth plane at the bounding box's corners (1.15 here) instead of the vertices' largest |z| (0.9), so wgsim's constant bias is twice lavapipe's (Vulkan: the primitive's z values)",
-    },
-    Known {
         family: "interpolation",
         case: "perspective-centroid-4x",
         why: "lavapipe deviation: it divides by 1/w interpolated at the pixel centre while the varying is taken at the centroid (checked against an f64 computation of both: wgsim gives the perspective-correct value at the centroid); with one w for every vertex the case matches, and so does linear centroid",

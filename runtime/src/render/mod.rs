@@ -523,20 +523,11 @@ pub fn draw_with(
     }
     if merge.depth_bias_enabled() {
         // Vulkan "Depth Bias": per polygon, from the depth plane's largest
-        // slope and (for float formats) the largest depth it reaches.
+        // slope and (for float formats) the largest depth of its vertices.
         for p in primitives.iter_mut().filter(|p| p.edges.len() == 3) {
             let plane = p.interpolator.depth_plane();
             let slope = plane.dadx.abs().max(plane.dady.abs());
-            let b = p.bounds;
-            let max_depth = [
-                [b.x0, b.y0],
-                [b.x1 + 1, b.y0],
-                [b.x0, b.y1 + 1],
-                [b.x1 + 1, b.y1 + 1],
-            ]
-            .iter()
-            .map(|&[x, y]| plane.eval([x as f32, y as f32]).abs())
-            .fold(0.0, f32::max);
+            let max_depth = p.max_vertex_depth;
             p.depth_bias = merge.depth_bias(slope, max_depth);
         }
     }

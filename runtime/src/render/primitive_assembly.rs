@@ -36,6 +36,10 @@ pub struct Primitive {
     pub provoking: usize,
     /// Added to every sample's depth (the pipeline's depth bias; triangles only).
     pub depth_bias: f32,
+    /// The largest `|z|` of the primitive's window-space vertices (after
+    /// clipping): Vulkan's depth bias for float formats scales its
+    /// constant by this depth's exponent.
+    pub max_vertex_depth: f32,
 }
 
 /// Assembles, clips and sets up primitives, reusing its storage.
@@ -127,6 +131,7 @@ impl<'a> Assembler<'a> {
                 planes,
                 provoking: v[0],
                 depth_bias: 0.0,
+                max_vertex_depth: p.window.iter().map(|w| w.z.abs()).fold(0.0, f32::max),
             });
         }
     }
@@ -195,6 +200,7 @@ impl<'a> Assembler<'a> {
             planes,
             provoking: v[0],
             depth_bias: 0.0,
+            max_vertex_depth: 0.0,
         });
     }
 
@@ -240,6 +246,7 @@ impl<'a> Assembler<'a> {
             planes,
             provoking: v,
             depth_bias: 0.0,
+            max_vertex_depth: 0.0,
         });
     }
 }

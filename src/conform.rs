@@ -50,9 +50,12 @@ pub struct ConformArgs {
     #[arg(long)]
     json: bool,
     /// Run every conformance family (render and compute) and write the
-    /// Markdown conformance table to FILE (e.g. docs/conformance.md).
+    /// Markdown conformance table to FILE (e.g. docs/conformance.md);
+    /// repeatable. A file that holds the markers `<!-- conformance-table -->`
+    /// and `<!-- /conformance-table -->` (README.md) gets only the text
+    /// between them replaced.
     #[arg(long, value_name = "FILE")]
-    table: Option<PathBuf>,
+    table: Vec<PathBuf>,
 }
 
 /// Run `wgsim conform`.
@@ -318,11 +321,34 @@ mod enabled {
         serde_json::Number::from_f64(v).map_or(serde_json::Value::Null, Into::into)
     }
 
+    /// Write `text` to `file`, or between the markers of the conformance
+    /// table when `file` already holds them.
+    pub(super) fn write_table(file: &Path, text: &str) -> Result<(), String> {
+        const START: &str = "<!-- conformance-table -->";
+        const END: &str = "<!-- /conformance-table -->";
+        let old = std::fs::read_to_string(file).unwrap_or_default();
+        let new = match (old.find(START), old.find(END)) {
+            (Some(a), Some(b)) if a < b => {
+                // Only the table's rows go into a document that embeds it.
+                let rows: Vec<&str> = text.lines().filter(|l| l.starts_with('|')).collect();
+                format!("{}{START}\n{}\n{}", &old[..a], rows.join("\n"), &old[b..])
+            }
+            _ => {
+                if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
+                    std::fs::create_dir_all(dir)
+                        .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+                }
+                text.to_string()
+            }
+        };
+        std::fs::write(file, new).map_err(|e| format!("cannot write {}: {e}", file.display()))
+    }
+
     /// `wgsim conform --table FILE`: run every family, print each case
     /// beyond its tolerance, write the table (Markdown) to `file`; exit
     /// status 1 when a case is beyond its tolerance and not a listed
     /// known difference.
-    fn table(file: &Path, lavapipe: &Lavapipe) -> Result<ExitCode, String> {
+    fn table(files: &[PathBuf], lavapipe: &Lavapipe) -> Result<ExitCode, String> {
         use wgsim_conformance::families::{self, compute, render, summarize, Outcome, TableRow};
         let start = std::time::Instant::now();
         let mut rows = Vec::new();
@@ -423,17 +449,15 @@ mod enabled {
              `conformance/tests/compute.rs` (their numbers are in \
              `conformance/KNOWN_DIFFERENCES.md`).\n",
         );
-        if let Some(dir) = file.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir)
-                .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+        for file in files {
+            write_table(file, &text)?;
+            println!(
+                "wrote {} ({} families) in {:.1} s",
+                file.display(),
+                rows.len(),
+                start.elapsed().as_secs_f64()
+            );
         }
-        std::fs::write(file, &text).map_err(|e| format!("cannot write {}: {e}", file.display()))?;
-        println!(
-            "wrote {} ({} families) in {:.1} s",
-            file.display(),
-            rows.len(),
-            start.elapsed().as_secs_f64()
-        );
         let failing: usize = rows.iter().map(|r| r.summary.failing).sum();
         Ok(if failing == 0 {
             ExitCode::SUCCESS
@@ -455,8 +479,8 @@ mod enabled {
             why: "given on the command line",
         };
         let lavapipe = Lavapipe::get()?;
-        if let Some(file) = &args.table {
-            return table(file, lavapipe);
+        if !args.table.is_empty() {
+            return table(&args.table, lavapipe);
         }
         if let Some(d) = &args.dispatch {
             return compute(&args, d, lavapipe);
@@ -538,6 +562,28 @@ mod enabled {
 
 #[cfg(all(test, feature = "conform"))]
 mod tests {
+    #[test]
+    fn the_table_replaces_only_what_lies_between_its_markers() {
+        let dir = std::env::temp_dir().join(format!("wgsim-table-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let table = "# Title\n\nText.\n\n| a | b |\n|---|---|\n| 1 | 2 |\n\nMore.\n";
+        let readme = dir.join("README.md");
+        std::fs::write(
+            &readme,
+            "intro\n<!-- conformance-table -->\n| old |\n<!-- /conformance-table -->\nrest\n",
+        )
+        .unwrap();
+        super::enabled::write_table(&readme, table).unwrap();
+        assert_eq!(
+            std::fs::read_to_string(&readme).unwrap(),
+            "intro\n<!-- conformance-table -->\n| a | b |\n|---|---|\n| 1 | 2 |\n<!-- /conformance-table -->\nrest\n"
+        );
+        let whole = dir.join("docs/table.md");
+        super::enabled::write_table(&whole, table).unwrap();
+        assert_eq!(std::fs::read_to_string(&whole).unwrap(), table);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     use super::enabled::*;
     use super::ConformArgs;
     use std::path::{Path, PathBuf};
@@ -590,7 +636,7 @@ mod tests {
             max_ulp: 0,
             diff_dir: None,
             json: true,
-            table: None,
+            table: Vec::new(),
         };
         assert_eq!(run(args).unwrap(), std::process::ExitCode::SUCCESS);
     }
@@ -613,7 +659,7 @@ mod tests {
             max_ulp: 0,
             diff_dir: None,
             json: true,
-            table: None,
+            table: Vec::new(),
         };
         assert_eq!(run(args).unwrap(), std::process::ExitCode::SUCCESS);
     }

@@ -511,7 +511,17 @@ fn rasterization() -> RenderFamily {
     cases.push(case("slivers", draw("sliver", &vs, None), EXACT));
     // Huge triangles: vertices far outside the viewport, beyond any
     // guard band; clipping must keep the visible part exact.
-    for (label, r) in [("10x", 10.0), ("1000x", 1000.0), ("1e5x", 1.0e5)] {
+    // Up to 1e30: wgsim clips in f32 step for step as lavapipe does, so
+    // even where f32 loses the visible part's precision both lose it alike.
+    for (label, r) in [
+        ("10x", 10.0),
+        ("1000x", 1000.0),
+        ("1e5x", 1.0e5),
+        ("1e7x", 1.0e7),
+        ("1e10x", 1.0e10),
+        ("1e20x", 1.0e20),
+        ("1e30x", 1.0e30),
+    ] {
         let s = SIZE * r;
         let vs = [v(-s, 40.0), v(s, -s * 0.7), v(31.3, s)];
         cases.push(case(

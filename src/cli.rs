@@ -68,9 +68,11 @@ enum Command {
     Disasm(DisasmArgs),
     /// Draw a shader's @vertex and @fragment entry points into a PNG.
     Render(RenderArgs),
-    /// Measure performance (`bench render`: effect costs and shipped scenes).
+    /// Measure performance (`bench render`: effect costs and shipped scenes;
+    /// `bench accuracy`: every accuracy knob's time against its error).
     Bench(crate::bench::BenchArgs),
-    /// Step through one compute invocation and its warp in a debugger.
+    /// Step through one compute invocation, fragment (by pixel) or vertex
+    /// and its warp in a debugger.
     Debug(debug_cmd::DebugArgs),
     /// Serve the debugger over the Debug Adapter Protocol on stdin/stdout.
     Dap(dap::DapArgs),

@@ -50,6 +50,11 @@ pub struct AccuracyBenchArgs {
     /// Where to write accuracy-SCENE.csv, .md, .svg and .png.
     #[arg(long, default_value = "bench-accuracy")]
     pub out: PathBuf,
+    /// A Markdown file (README.md) whose blocks between
+    /// `<!-- accuracy-NAME -->` and `<!-- /accuracy-NAME -->` get the
+    /// table of scene NAME (or `summary`) replaced.
+    #[arg(long, value_name = "FILE")]
+    pub readme: Option<PathBuf>,
 }
 
 /// One knob setting: its label and how it changes the default options.
@@ -413,6 +418,8 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
     std::fs::create_dir_all(&args.out)
         .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
     let mut summary = Vec::new();
+    // Tables by name, for --readme.
+    let mut tables: Vec<(String, String)> = Vec::new();
     for scene in &scenes {
         let rows_and_ref = measure(scene, size, runs)?;
         let (rows, reference_ms) = rows_and_ref;
@@ -438,16 +445,57 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
             "\nwrote {0}/accuracy-{stem}.md, .csv, .svg and .png\n",
             args.out.display()
         );
+        tables.push((stem.clone(), md));
         summary.push((stem, rows));
     }
     if scenes.len() > 1 {
         let md = summary_markdown(&summary, size);
         print!("{md}");
         let path = args.out.join("accuracy-summary.md");
-        std::fs::write(&path, md).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        std::fs::write(&path, &md).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
         println!("\nwrote {}", path.display());
+        tables.push(("summary".into(), md));
+    }
+    if let Some(readme) = &args.readme {
+        let text = std::fs::read_to_string(readme)
+            .map_err(|e| format!("--readme {}: cannot read it: {e}", readme.display()))?;
+        let (text, replaced) = fill_blocks(&text, &tables);
+        std::fs::write(readme, text)
+            .map_err(|e| format!("cannot write {}: {e}", readme.display()))?;
+        println!(
+            "updated {} ({})",
+            readme.display(),
+            if replaced.is_empty() {
+                "no accuracy blocks found".to_string()
+            } else {
+                replaced.join(", ")
+            }
+        );
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// `text` with each block between `<!-- accuracy-NAME -->` and
+/// `<!-- /accuracy-NAME -->` holding the table named NAME in `tables`;
+/// and the names replaced.
+fn fill_blocks(text: &str, tables: &[(String, String)]) -> (String, Vec<String>) {
+    let mut out = text.to_string();
+    let mut replaced = Vec::new();
+    for (name, table) in tables {
+        let (start, end) = (
+            format!("<!-- accuracy-{name} -->"),
+            format!("<!-- /accuracy-{name} -->"),
+        );
+        let (Some(a), Some(b)) = (out.find(&start), out.find(&end)) else {
+            continue;
+        };
+        if a > b {
+            continue;
+        }
+        out = format!("{}{start}\n{}\n{}", &out[..a], table.trim_end(), &out[b..]);
+        replaced.push(name.clone());
+    }
+    (out, replaced)
 }
 
 /// Every knob of every scene in one table: per knob, its least and most
@@ -637,5 +685,21 @@ mod tests {
         assert!(line.contains("| 10.0 | 1.000 |"), "{line}");
         assert!(line.contains("no effect (x1.00..x1.20)"), "{line}");
         assert!(line.contains("1 x1.00 4.000 → 4 x2.50 0.500"), "{line}");
+    }
+
+    #[test]
+    fn readme_blocks_get_their_tables() {
+        let text =
+            "a\n<!-- accuracy-lit -->\nold\n<!-- /accuracy-lit -->\nb\n<!-- accuracy-x -->\n";
+        let tables = vec![
+            ("lit".to_string(), "| new |\n".to_string()),
+            ("x".to_string(), "| x |\n".to_string()),
+        ];
+        let (out, replaced) = fill_blocks(text, &tables);
+        assert_eq!(
+            out,
+            "a\n<!-- accuracy-lit -->\n| new |\n<!-- /accuracy-lit -->\nb\n<!-- accuracy-x -->\n"
+        );
+        assert_eq!(replaced, ["lit"]);
     }
 }

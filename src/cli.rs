@@ -169,32 +169,8 @@ struct RenderArgs {
     /// instructions executed (cost).
     #[arg(long, num_args = 2, value_names = ["overdraw|simd|cost", "PATH"])]
     heatmap: Vec<String>,
-    /// Accuracy knob: fractional bits of the rasterizer's fixed-point grid
-    /// (4 to 16; lavapipe uses 8).
-    #[arg(long, value_name = "BITS")]
-    subpixel_bits: Option<u32>,
-    /// Accuracy knob: samples per pixel of every target of a scene
-    /// (1, 2, 4, 8, 16).
-    #[arg(long, value_name = "N")]
-    samples: Option<u32>,
-    /// Accuracy knob: `perspective` (correct) or `affine` (screen-space
-    /// linear) interpolation of perspective varyings.
-    #[arg(long, value_name = "MODE")]
-    interpolation: Option<String>,
-    /// Accuracy knob: filtering of every sampler of a scene: nearest,
-    /// bilinear, trilinear, aniso2 ... aniso16.
-    #[arg(long, value_name = "FILTER")]
-    filter: Option<String>,
-    /// Accuracy knob: math precision of float built-ins (exact, spec, fast).
-    #[arg(long)]
-    precision: Option<String>,
-    /// Accuracy knob: flush subnormal inputs and results of float built-ins.
-    #[arg(long)]
-    flush_denormals: bool,
-    /// Accuracy knob: the shading technique (flat, gouraud, phong) of a
-    /// scene's draws that offer several.
-    #[arg(long, value_name = "TECHNIQUE")]
-    shading: Option<String>,
+    #[command(flatten)]
+    accuracy: AccuracyArgs,
     /// Visual debugging: write a PNG of the value of EXPR (a variable
     /// path: `n`, `n.z`, `color.rgb`) at source line LINE of the fragment
     /// shader, for every fragment: a scalar as grey, vec2/3/4 as RG/RGB/
@@ -202,6 +178,122 @@ struct RenderArgs {
     /// are transparent black.
     #[arg(long, num_args = 2, value_names = ["EXPR@LINE", "PATH"])]
     probe: Vec<String>,
+}
+
+/// The accuracy knobs of a render (`wgsim render`, `wgsim debug`): each
+/// given flag overrides the scene's own setting.
+#[derive(Args, Clone, Default)]
+pub(super) struct AccuracyArgs {
+    /// Accuracy knob: fractional bits of the rasterizer's fixed-point grid
+    /// (4 to 16; lavapipe uses 8).
+    #[arg(long, value_name = "BITS")]
+    pub(super) subpixel_bits: Option<u32>,
+    /// Accuracy knob: samples per pixel of every target of a scene
+    /// (1, 2, 4, 8, 16).
+    #[arg(long, value_name = "N")]
+    pub(super) samples: Option<u32>,
+    /// Accuracy knob: `perspective` (correct) or `affine` (screen-space
+    /// linear) interpolation of perspective varyings.
+    #[arg(long, value_name = "MODE")]
+    pub(super) interpolation: Option<String>,
+    /// Accuracy knob: filtering of every sampler of a scene: nearest,
+    /// bilinear, trilinear, aniso2 ... aniso16.
+    #[arg(long, value_name = "FILTER")]
+    pub(super) filter: Option<String>,
+    /// Accuracy knob: math precision of float built-ins (exact, spec, fast).
+    #[arg(long)]
+    pub(super) precision: Option<String>,
+    /// Accuracy knob: flush subnormal inputs and results of float built-ins.
+    #[arg(long)]
+    pub(super) flush_denormals: bool,
+    /// Accuracy knob: the shading technique (flat, gouraud, phong) of a
+    /// scene's draws that offer several.
+    #[arg(long, value_name = "TECHNIQUE")]
+    pub(super) shading: Option<String>,
+}
+
+impl AccuracyArgs {
+    /// `options` with the sub-pixel bits, interpolation and math the flags
+    /// give (`--samples` checked too: it applies to the targets).
+    pub(super) fn apply(&self, options: &mut RenderOptions) -> Result<(), String> {
+        if let Some(b) = self.subpixel_bits {
+            options.subpixel_bits =
+                SubpixelBits::new(b).ok_or_else(|| format!("--subpixel-bits {b}: from 4 to 16"))?;
+        }
+        options.affine = match self.interpolation.as_deref() {
+            None | Some("perspective") => false,
+            Some("affine") => true,
+            Some(other) => {
+                return Err(format!(
+                    "--interpolation {other}: `perspective` or `affine`"
+                ))
+            }
+        };
+        let precision = match &self.precision {
+            Some(p) => p
+                .parse::<Precision>()
+                .map_err(|e| format!("--precision {p}: {e}"))?,
+            None => Precision::default(),
+        };
+        options.math = MathMode {
+            precision,
+            flush_denormals: self.flush_denormals,
+        };
+        if let Some(n) = self.samples {
+            if !matches!(n, 1 | 2 | 4 | 8 | 16) {
+                return Err(format!("--samples {n}: one of 1, 2, 4, 8, 16"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The scene options of a render with `render` options (from
+    /// [`Self::apply`]): only the flags given override the scene.
+    pub(super) fn scene_options(
+        &self,
+        size: Option<[u32; 2]>,
+        render: RenderOptions,
+    ) -> Result<SceneOptions, String> {
+        let filter = match &self.filter {
+            Some(f) => Some(
+                f.parse::<FilterSetting>()
+                    .map_err(|e| format!("--filter {f}: {e}"))?,
+            ),
+            None => None,
+        };
+        let shading = match &self.shading {
+            Some(t) => Some(
+                t.parse::<ShadingTechnique>()
+                    .map_err(|e| format!("--shading {t}: {e}"))?,
+            ),
+            None => None,
+        };
+        Ok(SceneOptions {
+            size,
+            render,
+            samples: self.samples,
+            filter,
+            shading,
+            subpixel_bits: self.subpixel_bits.map(|_| render.subpixel_bits),
+            affine: self.interpolation.as_ref().map(|_| render.affine),
+            precision: self.precision.as_ref().map(|_| render.math.precision),
+            flush_denormals: self.flush_denormals.then_some(true),
+        })
+    }
+
+    /// An error naming the first flag that only applies to scenes.
+    pub(super) fn check_bare(&self) -> Result<(), String> {
+        if self.filter.is_some() {
+            return Err("--filter applies to scenes (a bare shader has no samplers)".into());
+        }
+        if self.shading.is_some() {
+            return Err(
+                "--shading applies to scenes whose draws offer techniques (a bare shader has one)"
+                    .into(),
+            );
+        }
+        Ok(())
+    }
 }
 
 #[derive(Args)]
@@ -226,13 +318,7 @@ pub fn run() -> Result<ExitCode, String> {
             overrides: Vec::new(),
             stats: true,
             heatmap: Vec::new(),
-            subpixel_bits: None,
-            samples: None,
-            interpolation: None,
-            filter: None,
-            precision: None,
-            flush_denormals: false,
-            shading: None,
+            accuracy: AccuracyArgs::default(),
             probe: Vec::new(),
         });
     };
@@ -676,43 +762,13 @@ fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
         )),
         _ => return Err("--heatmap takes a kind and a path".into()),
     };
-    let subpixel_bits = match args.subpixel_bits {
-        Some(b) => {
-            Some(SubpixelBits::new(b).ok_or_else(|| format!("--subpixel-bits {b}: from 4 to 16"))?)
-        }
-        None => None,
-    };
-    let affine = match args.interpolation.as_deref() {
-        None => None,
-        Some("perspective") => Some(false),
-        Some("affine") => Some(true),
-        Some(other) => {
-            return Err(format!(
-                "--interpolation {other}: `perspective` or `affine`"
-            ))
-        }
-    };
     let mut render_options = RenderOptions {
         warp_size: args.warp_size,
         parallel: threads > 1,
         heat: heatmap.is_some(),
-        affine: affine.unwrap_or(false),
         ..RenderOptions::default()
     };
-    if let Some(bits) = subpixel_bits {
-        render_options.subpixel_bits = bits;
-    }
-    let precision = match &args.precision {
-        Some(p) => Some(
-            p.parse::<Precision>()
-                .map_err(|e| format!("--precision {p}: {e}"))?,
-        ),
-        None => None,
-    };
-    render_options.math = MathMode {
-        precision: precision.unwrap_or_default(),
-        flush_denormals: args.flush_denormals,
-    };
+    args.accuracy.apply(&mut render_options)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
@@ -763,16 +819,8 @@ fn render_bare(
     heatmap: Option<(HeatKind, PathBuf)>,
 ) -> Result<ExitCode, String> {
     let (width, height) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
-    if args.filter.is_some() {
-        return Err("--filter applies to scenes (a bare shader has no samplers)".into());
-    }
-    if args.shading.is_some() {
-        return Err(
-            "--shading applies to scenes whose draws offer techniques (a bare shader has one)"
-                .into(),
-        );
-    }
-    let samples = args.samples.unwrap_or(1);
+    args.accuracy.check_bare()?;
+    let samples = args.accuracy.samples.unwrap_or(1);
     if !matches!(samples, 1 | 2 | 4 | 8 | 16) {
         return Err(format!("--samples {samples}: one of 1, 2, 4, 8, 16"));
     }
@@ -869,38 +917,7 @@ fn render_scene(
         }
         None => None,
     };
-    let filter = match &args.filter {
-        Some(f) => Some(
-            f.parse::<FilterSetting>()
-                .map_err(|e| format!("--filter {f}: {e}"))?,
-        ),
-        None => None,
-    };
-    if let Some(n) = args.samples {
-        if !matches!(n, 1 | 2 | 4 | 8 | 16) {
-            return Err(format!("--samples {n}: one of 1, 2, 4, 8, 16"));
-        }
-    }
-    let shading = match &args.shading {
-        Some(t) => Some(
-            t.parse::<ShadingTechnique>()
-                .map_err(|e| format!("--shading {t}: {e}"))?,
-        ),
-        None => None,
-    };
-    let options = SceneOptions {
-        size,
-        render,
-        samples: args.samples,
-        filter,
-        shading,
-        // The flags given override the scene's settings; `render` holds
-        // their parsed values.
-        subpixel_bits: args.subpixel_bits.map(|_| render.subpixel_bits),
-        affine: args.interpolation.as_ref().map(|_| render.affine),
-        precision: args.precision.as_ref().map(|_| render.math.precision),
-        flush_denormals: args.flush_denormals.then_some(true),
-    };
+    let options = args.accuracy.scene_options(size, render)?;
     let started = std::time::Instant::now();
     let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
     let loaded = started.elapsed();

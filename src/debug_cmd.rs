@@ -17,7 +17,7 @@
 
 use super::{
     compile_options, load, parse_buffer, parse_dispatch, parse_module, parse_size, pick_entry,
-    ShaderArgs,
+    AccuracyArgs, ShaderArgs,
 };
 use clap::Args;
 use std::collections::HashSet;
@@ -30,13 +30,10 @@ use wgsim_runtime::debug::graphics::{
 };
 use wgsim_runtime::debug::session::Session;
 use wgsim_runtime::debug::Debugger;
-use wgsim_runtime::raster::SubpixelBits;
 use wgsim_runtime::render::RenderOptions;
-use wgsim_runtime::scene::run::FilterSetting;
-use wgsim_runtime::scene::{Scene, SceneOptions};
+use wgsim_runtime::scene::Scene;
 use wgsim_vm::bytecode::Stage;
 use wgsim_vm::exec::WIDTHS;
-use wgsim_vm::precision::{MathMode, Precision};
 
 /// The prompt, also printed before every command of a transcript.
 const PROMPT: &str = "(wgsim) ";
@@ -101,24 +98,8 @@ pub(super) struct DebugArgs {
     /// The fragment entry point of a bare shader.
     #[arg(long, value_name = "NAME")]
     fragment_entry: Option<String>,
-    /// Samples per pixel (as for `wgsim render`).
-    #[arg(long, value_name = "N")]
-    samples: Option<u32>,
-    /// Fractional bits of the rasterizer's grid (4 to 16).
-    #[arg(long, value_name = "BITS")]
-    subpixel_bits: Option<u32>,
-    /// `perspective` or `affine` interpolation.
-    #[arg(long, value_name = "MODE")]
-    interpolation: Option<String>,
-    /// Filtering of every sampler of a scene.
-    #[arg(long, value_name = "FILTER")]
-    filter: Option<String>,
-    /// Math precision of float built-ins (exact, spec, fast).
-    #[arg(long)]
-    precision: Option<String>,
-    /// Flush subnormal inputs and results of float built-ins.
-    #[arg(long)]
-    flush_denormals: bool,
+    #[command(flatten)]
+    accuracy: AccuracyArgs,
     /// Run the commands in FILE (one per line; `#` starts a comment line)
     /// and print a transcript instead of prompting.
     #[arg(long, value_name = "FILE")]
@@ -258,41 +239,15 @@ fn compute_session(args: &DebugArgs, id: &str) -> Result<Setup, String> {
     ))
 }
 
-/// The render options `wgsim render` would use for these arguments.
+/// The render options `wgsim render` would use for these arguments (on
+/// one thread, which gives the same image).
 fn render_options(args: &DebugArgs) -> Result<RenderOptions, String> {
     let mut options = RenderOptions {
         warp_size: args.warp_size,
         parallel: false,
         ..RenderOptions::default()
     };
-    if let Some(b) = args.subpixel_bits {
-        options.subpixel_bits =
-            SubpixelBits::new(b).ok_or_else(|| format!("--subpixel-bits {b}: from 4 to 16"))?;
-    }
-    options.affine = match args.interpolation.as_deref() {
-        None | Some("perspective") => false,
-        Some("affine") => true,
-        Some(other) => {
-            return Err(format!(
-                "--interpolation {other}: `perspective` or `affine`"
-            ))
-        }
-    };
-    let precision = match &args.precision {
-        Some(p) => p
-            .parse::<Precision>()
-            .map_err(|e| format!("--precision {p}: {e}"))?,
-        None => Precision::default(),
-    };
-    options.math = MathMode {
-        precision,
-        flush_denormals: args.flush_denormals,
-    };
-    if let Some(n) = args.samples {
-        if !matches!(n, 1 | 2 | 4 | 8 | 16) {
-            return Err(format!("--samples {n}: one of 1, 2, 4, 8, 16"));
-        }
-    }
+    args.accuracy.apply(&mut options)?;
     Ok(options)
 }
 
@@ -324,24 +279,7 @@ fn graphics_session(args: &DebugArgs) -> Result<Setup, String> {
             }
             None => None,
         };
-        let filter = match &args.filter {
-            Some(f) => Some(
-                f.parse::<FilterSetting>()
-                    .map_err(|e| format!("--filter {f}: {e}"))?,
-            ),
-            None => None,
-        };
-        let options = SceneOptions {
-            size,
-            render,
-            samples: args.samples,
-            filter,
-            subpixel_bits: args.subpixel_bits.map(|_| render.subpixel_bits),
-            affine: args.interpolation.as_ref().map(|_| render.affine),
-            precision: args.precision.as_ref().map(|_| render.math.precision),
-            flush_denormals: args.flush_denormals.then_some(true),
-            ..SceneOptions::default()
-        };
+        let options = args.accuracy.scene_options(size, render)?;
         let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
         let frame = Frame::Scene {
             scene: &scene,
@@ -349,9 +287,7 @@ fn graphics_session(args: &DebugArgs) -> Result<Setup, String> {
         };
         pick(args, &frame, None)
     } else {
-        if args.filter.is_some() {
-            return Err("--filter applies to scenes (a bare shader has no samplers)".into());
-        }
+        args.accuracy.check_bare()?;
         let (w, h) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
         let module = parse_module(&args.input)?;
         let vs_name = pick_entry(
@@ -374,7 +310,7 @@ fn graphics_session(args: &DebugArgs) -> Result<Setup, String> {
             fragment: &fs,
             vertices: args.vertices,
             size: [w, h],
-            samples: args.samples.unwrap_or(1),
+            samples: args.accuracy.samples.unwrap_or(1),
             options: render,
         });
         pick(

@@ -60,10 +60,23 @@ pub struct FragmentLayout {
 
 impl FragmentLayout {
     /// Match `fragment`'s `@location` inputs with `vertex`'s outputs
-    /// (no fragment stage: nothing is carried).
+    /// (no fragment stage: nothing is carried). Only the components the
+    /// fragment shader reads are carried.
     pub fn new(
         vertex: &Program,
         fragment: Option<&Program>,
+    ) -> Result<FragmentLayout, RuntimeError> {
+        FragmentLayout::with_components(vertex, fragment, false)
+    }
+
+    /// [`Self::new`], carrying every component when `every` is set: a
+    /// debugged draw interpolates the inputs the shader never reads too, so
+    /// that the debugger shows their true values rather than whatever the
+    /// registers held.
+    pub fn with_components(
+        vertex: &Program,
+        fragment: Option<&Program>,
+        every: bool,
     ) -> Result<FragmentLayout, RuntimeError> {
         let mut layout = FragmentLayout::default();
         let Some(fragment) = fragment else {
@@ -102,7 +115,8 @@ impl FragmentLayout {
                 || input.kind != ScalarKind::Float;
             for c in 0..input.components {
                 let fragment_reg = input.first.offset(c);
-                if !used.get(fragment_reg.idx()).copied().unwrap_or(false) {
+                let read = used.get(fragment_reg.idx()).copied().unwrap_or(false);
+                if !read && !every {
                     continue;
                 }
                 let varying = Varying {
@@ -113,9 +127,11 @@ impl FragmentLayout {
                         bytecode::Interpolation::Linear => Interpolation::Linear,
                         _ => Interpolation::Perspective,
                     },
+                    // An unread component never makes the draw shade per
+                    // sample: the debugged run keeps the real one's warps.
                     sampling: match input.sampling {
                         bytecode::Sampling::Centroid => Sampling::Centroid,
-                        bytecode::Sampling::Sample => Sampling::Sample,
+                        bytecode::Sampling::Sample if read => Sampling::Sample,
                         _ => Sampling::Center,
                     },
                 };
@@ -891,6 +907,33 @@ fn alpha_coverage(alpha: f32, samples: u32) -> u16 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A debugged draw carries the components the shader never reads,
+    /// without making the draw shade per sample.
+    #[test]
+    fn every_component_is_carried_for_the_debugger_only() {
+        let source = "
+            struct V {
+                @builtin(position) p: vec4<f32>,
+                @location(0) a: vec4<f32>,
+                @location(1) @interpolate(perspective, sample) b: vec2<f32>,
+            }
+            @vertex fn vs() -> V { return V(vec4(0.0), vec4(1.0), vec2(2.0)); }
+            @fragment fn fs(v: V) -> @location(0) vec4<f32> { return vec4(v.a.x); }
+        ";
+        let module = wgsim_compiler::ShaderModule::parse("t.wgsl", source).unwrap();
+        let options = wgsim_compiler::CompileOptions::default();
+        let vs = wgsim_compiler::compile(&module, Some("vs"), &options).unwrap();
+        let fs = wgsim_compiler::compile(&module, Some("fs"), &options).unwrap();
+        let real = FragmentLayout::new(&vs, Some(&fs)).unwrap();
+        assert_eq!(real.smooth.len(), 1, "only a.x is read");
+        let debugged = FragmentLayout::with_components(&vs, Some(&fs), true).unwrap();
+        assert_eq!(debugged.smooth.len(), 6);
+        assert!(debugged
+            .smooth
+            .iter()
+            .all(|v| v.sampling == Sampling::Center));
+    }
 
     #[test]
     fn alpha_to_coverage_rounds_to_samples() {

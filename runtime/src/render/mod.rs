@@ -383,7 +383,9 @@ pub fn draw_with(
             merge.check_depth_stencil_attachment(att)?;
         }
     }
-    let mut layout = FragmentLayout::new(vertex, fragment)?;
+    // A debugged fragment sees every input interpolated, read or not.
+    let debugged = hooks.pixel.is_some() || hooks.fragment_runner.is_some();
+    let mut layout = FragmentLayout::with_components(vertex, fragment, debugged)?;
     if options.affine {
         for v in &mut layout.smooth {
             if v.interpolation == crate::raster::interpolation::Interpolation::Perspective {

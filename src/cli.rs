@@ -694,6 +694,30 @@ fn parse_size(text: &str) -> Result<(u32, u32), String> {
     Ok((side(w)?, side(h)?))
 }
 
+/// A bare shader's vertex and fragment programs, as `wgsim render` and
+/// `wgsim debug` draw it: `vertices` checked, the entry points picked
+/// (named ones, or the only one of each stage), the overrides applied.
+pub(super) fn bare_programs(
+    input: &Path,
+    vertices: u32,
+    vertex_entry: Option<&str>,
+    fragment_entry: Option<&str>,
+    overrides: &[String],
+) -> Result<(ShaderModule, Program, Program), String> {
+    if vertices > MAX_VERTICES {
+        return Err(format!(
+            "--vertices {vertices}: at most {MAX_VERTICES} vertices in one draw"
+        ));
+    }
+    let module = parse_module(input)?;
+    let vs_name = pick_entry(&module, Stage::Vertex, vertex_entry, "--vertex-entry")?;
+    let fs_name = pick_entry(&module, Stage::Fragment, fragment_entry, "--fragment-entry")?;
+    let options = compile_options(overrides)?;
+    let vs = compile(&module, Some(&vs_name), &options).map_err(|d| d.to_string())?;
+    let fs = compile(&module, Some(&fs_name), &options).map_err(|d| d.to_string())?;
+    Ok((module, vs, fs))
+}
+
 /// The one entry point of `stage` (or the one named `wanted`).
 fn pick_entry(
     module: &ShaderModule,
@@ -824,28 +848,13 @@ fn render_bare(
     if !matches!(samples, 1 | 2 | 4 | 8 | 16) {
         return Err(format!("--samples {samples}: one of 1, 2, 4, 8, 16"));
     }
-    if args.vertices > MAX_VERTICES {
-        return Err(format!(
-            "--vertices {}: at most {MAX_VERTICES} vertices in one draw",
-            args.vertices
-        ));
-    }
-    let module = parse_module(&args.input)?;
-    let vs_name = pick_entry(
-        &module,
-        Stage::Vertex,
+    let (module, vs, fs) = bare_programs(
+        &args.input,
+        args.vertices,
         args.vertex_entry.as_deref(),
-        "--vertex-entry",
-    )?;
-    let fs_name = pick_entry(
-        &module,
-        Stage::Fragment,
         args.fragment_entry.as_deref(),
-        "--fragment-entry",
+        &args.overrides,
     )?;
-    let options = compile_options(&args.overrides)?;
-    let vs = compile(&module, Some(&vs_name), &options).map_err(|d| d.to_string())?;
-    let fs = compile(&module, Some(&fs_name), &options).map_err(|d| d.to_string())?;
     let output = args
         .output
         .clone()

@@ -16,15 +16,13 @@
 //! a transcript.
 
 use super::{
-    compile_options, load, parse_buffer, parse_dispatch, parse_module, parse_size, pick_entry,
-    AccuracyArgs, ShaderArgs,
+    bare_programs, load, parse_buffer, parse_dispatch, parse_size, AccuracyArgs, ShaderArgs,
 };
 use clap::Args;
 use std::collections::HashSet;
 use std::io::{BufRead, IsTerminal, Write};
 use std::path::PathBuf;
 use std::process::ExitCode;
-use wgsim_compiler::compile;
 use wgsim_runtime::debug::graphics::{
     format_history, pixel_history, BareShader, FragmentQuery, Frame,
 };
@@ -32,7 +30,6 @@ use wgsim_runtime::debug::session::Session;
 use wgsim_runtime::debug::Debugger;
 use wgsim_runtime::render::RenderOptions;
 use wgsim_runtime::scene::Scene;
-use wgsim_vm::bytecode::Stage;
 use wgsim_vm::exec::WIDTHS;
 
 /// The prompt, also printed before every command of a transcript.
@@ -289,22 +286,13 @@ fn graphics_session(args: &DebugArgs) -> Result<Setup, String> {
     } else {
         args.accuracy.check_bare()?;
         let (w, h) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
-        let module = parse_module(&args.input)?;
-        let vs_name = pick_entry(
-            &module,
-            Stage::Vertex,
+        let (module, vs, fs) = bare_programs(
+            &args.input,
+            args.vertices,
             args.vertex_entry.as_deref(),
-            "--vertex-entry",
-        )?;
-        let fs_name = pick_entry(
-            &module,
-            Stage::Fragment,
             args.fragment_entry.as_deref(),
-            "--fragment-entry",
+            &args.overrides,
         )?;
-        let options = compile_options(&args.overrides)?;
-        let vs = compile(&module, Some(&vs_name), &options).map_err(|d| d.to_string())?;
-        let fs = compile(&module, Some(&fs_name), &options).map_err(|d| d.to_string())?;
         let frame = Frame::Bare(BareShader {
             vertex: &vs,
             fragment: &fs,

@@ -11,7 +11,7 @@
 //! when an instruction in between might write `a` or `b`, or at any
 //! control-flow instruction.
 
-use wgsim_vm::bytecode::{Op, Pc, Program, Reg};
+use wgsim_vm::bytecode::{Op, Pc, Program, Reg, VecOp};
 
 /// Fuse multiply-add pairs in `program`, keeping jump targets, source
 /// locations and variable scopes in step.
@@ -82,6 +82,83 @@ pub fn fuse_mul_add(program: &mut Program) {
         if let Some(f) = f {
             *op = f;
         }
+    }
+    if removed.iter().any(|&r| r) {
+        compact(program, &removed);
+    }
+}
+
+/// The longest vector a run may form (a `mat4x4` has 16 components).
+const MAX_VECTOR: usize = 16;
+
+/// Merge runs of the same scalar instruction over consecutive registers
+/// into one [`Op::Vector`]: the `vec3` arithmetic the scalarised lowering
+/// spells as three instructions becomes one dispatch.
+///
+/// A run is a sequence of adjacent instructions with the same [`VecOp`]
+/// on the same source line, none of them a jump target, whose
+/// destinations are consecutive registers and each of whose operands is
+/// either consecutive too or the same register throughout (a splat). The
+/// vector instruction executes the scalar ones in their order, so reads
+/// and writes inside a run keep their meaning whatever registers overlap.
+pub fn vectorize(program: &mut Program) {
+    let len = program.code.len();
+    let mut target = vec![false; len + 1];
+    for op in &program.code {
+        if let Some(t) = op.targets() {
+            target[(t as usize).min(len)] = true;
+        }
+    }
+    let line = |pc: usize| program.debug.locs.get(pc).map(|l| l.line);
+    let mut removed = vec![false; len];
+    let mut i = 0;
+    while i < len {
+        let Some((f, dst, ops)) = VecOp::of(&program.code[i]) else {
+            i += 1;
+            continue;
+        };
+        let arity = f.arity();
+        // The operand pattern is fixed by the second instruction.
+        let mut splat = None;
+        let mut n = 1;
+        while i + n < len && n < MAX_VECTOR && !target[i + n] && line(i + n) == line(i) {
+            let Some((g, d, o)) = VecOp::of(&program.code[i + n]) else {
+                break;
+            };
+            let k = n as u32;
+            if g != f || d.0 != dst.0 + k {
+                break;
+            }
+            let pattern: Option<u8> = (0..arity).try_fold(0u8, |bits, j| {
+                if o[j].0 == ops[j].0 + k {
+                    Some(bits)
+                } else if o[j] == ops[j] {
+                    Some(bits | 1 << j)
+                } else {
+                    None
+                }
+            });
+            match (pattern, splat) {
+                (Some(p), None) => splat = Some(p),
+                (Some(p), Some(q)) if p == q => {}
+                _ => break,
+            }
+            n += 1;
+        }
+        if n > 1 {
+            let [a, b, c] = ops;
+            program.code[i] = Op::Vector {
+                f,
+                n: n as u8,
+                splat: splat.unwrap_or(0),
+                dst,
+                a,
+                b,
+                c,
+            };
+            removed[i + 1..i + n].iter_mut().for_each(|r| *r = true);
+        }
+        i += n;
     }
     if removed.iter().any(|&r| r) {
         compact(program, &removed);
@@ -181,8 +258,9 @@ fn compact(program: &mut Program, removed: &[bool]) {
 
 #[cfg(test)]
 mod tests {
+    use super::vectorize;
     use crate::{compile, CompileOptions, ShaderModule};
-    use wgsim_vm::bytecode::Op;
+    use wgsim_vm::bytecode::{Op, Pc, Reg, VecOp};
 
     fn code(source: &str) -> Vec<Op> {
         let module = ShaderModule::parse("t.wgsl", source).unwrap();
@@ -193,12 +271,18 @@ mod tests {
 
     #[test]
     fn dot_products_fuse() {
+        // A swizzled operand is not in consecutive registers, so this dot
+        // is lowered as products and sums (consecutive ones take `FDot`).
         let ops = code(
             "@group(0) @binding(0) var<storage, read_write> o: array<f32>;
              @compute @workgroup_size(1) fn main() {
                  let a = vec3<f32>(o[0], o[1], o[2]);
-                 o[3] = dot(a, a);
+                 o[3] = dot(a, a.zxy);
              }",
+        );
+        assert!(
+            !ops.iter().any(|op| matches!(op, Op::FDot { .. })),
+            "{ops:?}"
         );
         let fused = ops
             .iter()
@@ -247,6 +331,232 @@ mod tests {
         assert!(
             !ops.iter().any(|op| matches!(op, Op::FMulAdd { .. })),
             "{ops:?}"
+        );
+    }
+
+    #[test]
+    fn vector_arithmetic_becomes_one_instruction() {
+        let ops = code(
+            "@group(0) @binding(0) var<storage, read_write> o: array<vec4<f32>>;
+             @compute @workgroup_size(1) fn main() {
+                 let a = o[0];
+                 let b = o[1];
+                 o[2] = a * 2.0 + b;
+                 o[3] = a.zyxw - b;
+             }",
+        );
+        // `a * 2.0 + b`: one multiply-add over four components, 2.0 splat.
+        assert!(
+            ops.iter().any(|op| matches!(
+                op,
+                Op::Vector {
+                    f: VecOp::FMulAdd,
+                    n: 4,
+                    splat: 0b010,
+                    ..
+                }
+            )),
+            "{ops:?}"
+        );
+        // The swizzle is not consecutive: four scalar subtractions.
+        let subs = ops
+            .iter()
+            .filter(|op| matches!(op, Op::FSub { .. }))
+            .count();
+        assert_eq!(subs, 4, "{ops:?}");
+    }
+
+    #[test]
+    fn runs_stay_on_one_source_line() {
+        let ops = code(
+            "@group(0) @binding(0) var<storage, read_write> o: array<vec2<f32>>;
+             @compute @workgroup_size(1) fn main() {
+                 let a = o[0];
+                 let b = o[1];
+                 let x = a.x * b.x;
+                 let y = a.y * b.y;
+                 o[2] = vec2<f32>(x, y);
+                 o[3] = vec2<f32>(a.x * b.x, a.y * b.y);
+             }",
+        );
+        let scalar = ops
+            .iter()
+            .filter(|op| matches!(op, Op::FMul { .. }))
+            .count();
+        let vector = ops
+            .iter()
+            .filter(|op| {
+                matches!(
+                    op,
+                    Op::Vector {
+                        f: VecOp::FMul,
+                        n: 2,
+                        splat: 0,
+                        ..
+                    }
+                )
+            })
+            .count();
+        assert_eq!((scalar, vector), (2, 1), "{ops:?}");
+    }
+
+    #[test]
+    fn runs_stop_at_jump_targets() {
+        // Four adds over consecutive registers, the third a jump target.
+        let add = |k: u32| Op::FAdd {
+            dst: Reg(10 + k),
+            a: Reg(k),
+            b: Reg(5),
+        };
+        let mut program = wgsim_vm::bytecode::Program {
+            code: vec![
+                add(0),
+                add(1),
+                add(2),
+                add(3),
+                Op::If {
+                    cond: Reg(9),
+                    else_pc: 2,
+                },
+                Op::EndIf,
+                Op::End,
+            ],
+            num_regs: 16,
+            ..code_program()
+        };
+        program.debug.locs = vec![Default::default(); program.code.len()];
+        vectorize(&mut program);
+        let v = |a: u32, n: u8| Op::Vector {
+            f: VecOp::FAdd,
+            n,
+            splat: 0b10,
+            dst: Reg(10 + a),
+            a: Reg(a),
+            b: Reg(5),
+            c: Reg(0),
+        };
+        assert_eq!(&program.code[..2], &[v(0, 2), v(2, 2)]);
+        assert_eq!(
+            program.code[2],
+            Op::If {
+                cond: Reg(9),
+                else_pc: 1
+            }
+        );
+    }
+
+    fn code_program() -> wgsim_vm::bytecode::Program {
+        let module =
+            ShaderModule::parse("t.wgsl", "@compute @workgroup_size(1) fn main() {}").unwrap();
+        compile(&module, None, &CompileOptions::default()).unwrap()
+    }
+
+    /// `program` with every `Op::Vector` written out as its scalar
+    /// instructions (jump targets, locations and scopes remapped).
+    fn expand(program: &wgsim_vm::bytecode::Program) -> wgsim_vm::bytecode::Program {
+        let mut new_pc = Vec::with_capacity(program.code.len() + 1);
+        let mut code = vec![];
+        let mut locs = vec![];
+        for (op, loc) in program.code.iter().zip(&program.debug.locs) {
+            new_pc.push(code.len() as Pc);
+            match *op {
+                Op::Vector {
+                    f,
+                    n,
+                    splat,
+                    dst,
+                    a,
+                    b,
+                    c,
+                } => {
+                    let reg = |bit: u8, r: Reg, k: u32| {
+                        if splat >> bit & 1 == 1 {
+                            r
+                        } else {
+                            r.offset(k)
+                        }
+                    };
+                    for k in 0..n as u32 {
+                        code.push(f.scalar(
+                            dst.offset(k),
+                            reg(0, a, k),
+                            reg(1, b, k),
+                            reg(2, c, k),
+                        ));
+                        locs.push(*loc);
+                    }
+                }
+                op => {
+                    code.push(op);
+                    locs.push(*loc);
+                }
+            }
+        }
+        new_pc.push(code.len() as Pc);
+        let map = |pc: Pc| new_pc[pc as usize];
+        for op in &mut code {
+            match op {
+                Op::If { else_pc: t, .. }
+                | Op::Else { end_pc: t }
+                | Op::LoopBegin { exit_pc: t }
+                | Op::LoopContinuing { end_pc: t }
+                | Op::LoopEnd { body_pc: t }
+                | Op::Case { next_pc: t, .. }
+                | Op::Break { skip: t }
+                | Op::Continue { skip: t }
+                | Op::Return { skip: t }
+                | Op::Kill { skip: t } => *t = map(*t),
+                _ => {}
+            }
+        }
+        let mut out = program.clone();
+        out.code = code;
+        out.debug.locs = locs;
+        for v in &mut out.debug.vars {
+            v.scope = map(v.scope.start)..map(v.scope.end);
+        }
+        out
+    }
+
+    /// Over every shipped shader: the vector instructions written out are
+    /// scalar code that verifies, and vectorising it again gives back the
+    /// compiled program exactly (the pass is lossless and deterministic).
+    #[test]
+    fn vectorising_the_shipped_shaders_round_trips() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../shaders");
+        let mut files = vec![];
+        let mut dirs = vec![std::path::PathBuf::from(root)];
+        while let Some(dir) = dirs.pop() {
+            for entry in std::fs::read_dir(dir).unwrap() {
+                let path = entry.unwrap().path();
+                if path.is_dir() {
+                    dirs.push(path);
+                } else if path.extension().is_some_and(|e| e == "wgsl") {
+                    files.push(path);
+                }
+            }
+        }
+        let mut vectors = 0;
+        for path in files {
+            let source = std::fs::read_to_string(&path).unwrap();
+            let module = ShaderModule::parse(&path.to_string_lossy(), &source).unwrap();
+            for (entry, _) in module.entry_points() {
+                let Ok(p) = compile(&module, Some(&entry), &CompileOptions::default()) else {
+                    continue; // needs overrides
+                };
+                let scalar = expand(&p);
+                scalar.verify().unwrap();
+                assert!(!scalar.code.iter().any(|op| matches!(op, Op::Vector { .. })));
+                vectors += (p.code.len() < scalar.code.len()) as usize;
+                let mut again = scalar.clone();
+                vectorize(&mut again);
+                assert_eq!(again.code, p.code, "{}: {entry}", path.display());
+                assert_eq!(again.debug, p.debug, "{}: {entry}", path.display());
+            }
+        }
+        assert!(
+            vectors > 10,
+            "only {vectors} programs have vector instructions"
         );
     }
 }

@@ -331,13 +331,14 @@ impl Job<'_> {
             profile: self.options.profile,
         };
         let [gx, gy, _] = self.groups;
+        let ids = LocalIds::new(program, w);
         for linear in range {
             let g = linear as u32;
             let wg = [g % gx, (g / gx) % gy, g / (gx * gy)];
             for word in &shared {
                 word.store(0, Ordering::Relaxed);
             }
-            start_workgroup(program, &mut warps, wg, self.groups);
+            ids.start(program, &mut warps, wg, self.groups);
             run_workgroup(program, &mut warps, &memories, &exec_options).map_err(|(k, e)| {
                 let local = (k * w + e.lane.unwrap_or(0)) as u32;
                 let id = [
@@ -356,65 +357,88 @@ impl Job<'_> {
     }
 }
 
-/// Start every warp of workgroup `wg` (of a dispatch of `groups`): lanes
-/// in `local_invocation_index` order, `W` to a warp, with their builtin
-/// inputs loaded; lanes past the workgroup's end stay inactive.
+/// The local ids of the lanes of a workgroup's warps: lanes in
+/// `local_invocation_index` order, `W` to a warp. They are the same in every
+/// workgroup, so a dispatch computes them once.
+pub(crate) struct LocalIds {
+    /// Per warp: its active lanes and the columns `local_invocation_id.x`,
+    /// `.y`, `.z` and `local_invocation_index`, one value per lane. Lanes
+    /// past the workgroup's end repeat the last invocation's values (they
+    /// stay inactive).
+    warps: Vec<(u64, [Vec<u32>; 4])>,
+}
+
+impl LocalIds {
+    pub(crate) fn new(program: &Program, width: usize) -> LocalIds {
+        let [sx, sy, sz] = program.workgroup_size;
+        let invocations = (sx * sy * sz) as usize;
+        let warps = (0..invocations.div_ceil(width))
+            .map(|k| {
+                let first = k * width;
+                let lanes = width.min(invocations - first);
+                let mask = if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 };
+                let mut columns: [Vec<u32>; 4] = Default::default();
+                for lane in 0..width {
+                    let index = (first + lane.min(lanes - 1)) as u32;
+                    let local = [index % sx, (index / sx) % sy, index / (sx * sy)];
+                    for (c, v) in local.into_iter().chain([index]).enumerate() {
+                        columns[c].push(v);
+                    }
+                }
+                (mask, columns)
+            })
+            .collect();
+        LocalIds { warps }
+    }
+
+    /// Start every warp of workgroup `wg` (of a dispatch of `groups`) with
+    /// its builtin inputs loaded; lanes past the workgroup's end stay
+    /// inactive.
+    pub(crate) fn start(
+        &self,
+        program: &Program,
+        warps: &mut [Warp],
+        wg: [u32; 3],
+        groups: [u32; 3],
+    ) {
+        let size = program.workgroup_size;
+        for (warp, (mask, local)) in warps.iter_mut().zip(&self.warps) {
+            warp.start(*mask);
+            for input in &program.inputs {
+                for c in 0..input.components.min(3) as usize {
+                    let reg = warp.reg_mut(input.first.offset(c as u32));
+                    match input.binding {
+                        IoBinding::BuiltIn(BuiltIn::LocalInvocationId) => {
+                            reg.copy_from_slice(&local[c]);
+                        }
+                        IoBinding::BuiltIn(BuiltIn::LocalInvocationIndex) => {
+                            reg.copy_from_slice(&local[3]);
+                        }
+                        IoBinding::BuiltIn(BuiltIn::GlobalInvocationId) => {
+                            let base = wg[c] * size[c];
+                            for (r, l) in reg.iter_mut().zip(&local[c]) {
+                                *r = base + l;
+                            }
+                        }
+                        IoBinding::BuiltIn(BuiltIn::WorkgroupId) => reg.fill(wg[c]),
+                        _ => reg.fill(groups[c]), // NumWorkgroups (checked in `dispatch`)
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Start every warp of workgroup `wg` (of a dispatch of `groups`); see
+/// [`LocalIds::start`] (which a dispatch calls with ids computed once).
 pub(crate) fn start_workgroup(
     program: &Program,
     warps: &mut [Warp],
     wg: [u32; 3],
     groups: [u32; 3],
 ) {
-    let [sx, sy, sz] = program.workgroup_size;
-    let wg_invocations = (sx * sy * sz) as usize;
-    for (k, warp) in warps.iter_mut().enumerate() {
-        let w = warp.width();
-        let first = k * w;
-        let lanes = w.min(wg_invocations - first);
-        warp.start(if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 });
-        for input in &program.inputs {
-            // One column of values per component, then one register
-            // write each. Lanes past the workgroup's end repeat the
-            // last invocation's values (they stay inactive).
-            let mut columns = [[0u32; 64]; 3];
-            // local_invocation_id of the warp's first lane, then
-            // stepped lane by lane (x fastest) without dividing.
-            let first = first as u32;
-            let mut local = [first % sx, (first / sx) % sy, first / (sx * sy)];
-            for lane in 0..w {
-                let index = first + lane.min(lanes - 1) as u32;
-                let value: [u32; 3] = match input.binding {
-                    IoBinding::BuiltIn(BuiltIn::LocalInvocationId) => local,
-                    IoBinding::BuiltIn(BuiltIn::LocalInvocationIndex) => [index, 0, 0],
-                    IoBinding::BuiltIn(BuiltIn::GlobalInvocationId) => [
-                        wg[0] * sx + local[0],
-                        wg[1] * sy + local[1],
-                        wg[2] * sz + local[2],
-                    ],
-                    IoBinding::BuiltIn(BuiltIn::WorkgroupId) => wg,
-                    _ => groups, // NumWorkgroups (checked in `dispatch`)
-                };
-                for (column, v) in columns.iter_mut().zip(value) {
-                    column[lane] = v;
-                }
-                if lane + 1 < lanes {
-                    local[0] += 1;
-                    if local[0] == sx {
-                        local[0] = 0;
-                        local[1] += 1;
-                        if local[1] == sy {
-                            local[1] = 0;
-                            local[2] += 1;
-                        }
-                    }
-                }
-            }
-            for c in 0..input.components.min(3) {
-                warp.reg_mut(input.first.offset(c))
-                    .copy_from_slice(&columns[c as usize][..w]);
-            }
-        }
-    }
+    let width = warps.first().map_or(1, Warp::width);
+    LocalIds::new(program, width).start(program, warps, wg, groups);
 }
 
 /// Run every warp of one workgroup to the end, synchronising at barriers.

@@ -170,6 +170,105 @@ pub enum Math1 {
     FrexpExp,
 }
 
+/// The scalar instruction an [`Op::Vector`] repeats over its components.
+/// Operands: `a` (and `b`, `c` for the two- and three-operand ones), in
+/// the order of the scalar instruction's fields (`Select`: `a` is the
+/// condition, `b` the true and `c` the false value).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum VecOp {
+    Mov,
+    MovMasked,
+    FAdd,
+    FSub,
+    FMul,
+    FDiv,
+    FMin,
+    FMax,
+    FMulAdd,
+    FNeg,
+    FAbs,
+    IAdd,
+    ISub,
+    IMul,
+    U2F,
+    S2F,
+    F2U,
+    F2S,
+    Select,
+}
+
+impl VecOp {
+    /// How many operands (`a`, `b`, `c`) the scalar instruction reads.
+    pub fn arity(self) -> usize {
+        use VecOp::*;
+        match self {
+            Mov | MovMasked | FNeg | FAbs | U2F | S2F | F2U | F2S => 1,
+            FAdd | FSub | FMul | FDiv | FMin | FMax | IAdd | ISub | IMul => 2,
+            FMulAdd | Select => 3,
+        }
+    }
+
+    /// The scalar instruction with these registers (`b`, `c` ignored
+    /// beyond [`VecOp::arity`]).
+    pub fn scalar(self, dst: Reg, a: Reg, b: Reg, c: Reg) -> Op {
+        use VecOp::*;
+        match self {
+            Mov => Op::Mov { dst, src: a },
+            MovMasked => Op::MovMasked { dst, src: a },
+            FAdd => Op::FAdd { dst, a, b },
+            FSub => Op::FSub { dst, a, b },
+            FMul => Op::FMul { dst, a, b },
+            FDiv => Op::FDiv { dst, a, b },
+            FMin => Op::FMin { dst, a, b },
+            FMax => Op::FMax { dst, a, b },
+            FMulAdd => Op::FMulAdd { dst, a, b, c },
+            FNeg => Op::FNeg { dst, a },
+            FAbs => Op::FAbs { dst, a },
+            IAdd => Op::IAdd { dst, a, b },
+            ISub => Op::ISub { dst, a, b },
+            IMul => Op::IMul { dst, a, b },
+            U2F => Op::U2F { dst, a },
+            S2F => Op::S2F { dst, a },
+            F2U => Op::F2U { dst, a },
+            F2S => Op::F2S { dst, a },
+            Select => Op::Select {
+                dst,
+                cond: a,
+                t: b,
+                f: c,
+            },
+        }
+    }
+
+    /// The inverse of [`VecOp::scalar`]: `(f, dst, [a, b, c])` of a scalar
+    /// instruction an [`Op::Vector`] can repeat (unused operands `Reg(0)`).
+    pub fn of(op: &Op) -> Option<(VecOp, Reg, [Reg; 3])> {
+        let z = Reg(0);
+        Some(match *op {
+            Op::Mov { dst, src } => (VecOp::Mov, dst, [src, z, z]),
+            Op::MovMasked { dst, src } => (VecOp::MovMasked, dst, [src, z, z]),
+            Op::FAdd { dst, a, b } => (VecOp::FAdd, dst, [a, b, z]),
+            Op::FSub { dst, a, b } => (VecOp::FSub, dst, [a, b, z]),
+            Op::FMul { dst, a, b } => (VecOp::FMul, dst, [a, b, z]),
+            Op::FDiv { dst, a, b } => (VecOp::FDiv, dst, [a, b, z]),
+            Op::FMin { dst, a, b } => (VecOp::FMin, dst, [a, b, z]),
+            Op::FMax { dst, a, b } => (VecOp::FMax, dst, [a, b, z]),
+            Op::FMulAdd { dst, a, b, c } => (VecOp::FMulAdd, dst, [a, b, c]),
+            Op::FNeg { dst, a } => (VecOp::FNeg, dst, [a, z, z]),
+            Op::FAbs { dst, a } => (VecOp::FAbs, dst, [a, z, z]),
+            Op::IAdd { dst, a, b } => (VecOp::IAdd, dst, [a, b, z]),
+            Op::ISub { dst, a, b } => (VecOp::ISub, dst, [a, b, z]),
+            Op::IMul { dst, a, b } => (VecOp::IMul, dst, [a, b, z]),
+            Op::U2F { dst, a } => (VecOp::U2F, dst, [a, z, z]),
+            Op::S2F { dst, a } => (VecOp::S2F, dst, [a, z, z]),
+            Op::F2U { dst, a } => (VecOp::F2U, dst, [a, z, z]),
+            Op::F2S { dst, a } => (VecOp::F2S, dst, [a, z, z]),
+            Op::Select { dst, cond, t, f } => (VecOp::Select, dst, [cond, t, f]),
+            _ => return None,
+        })
+    }
+}
+
 /// Binary float functions, applied per lane: `dst[l] = f(a[l], b[l])`.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub enum Math2 {
@@ -654,9 +753,46 @@ pub enum Op {
     /// and scaling by a power of two is exact. One instruction instead of
     /// the abs, max and exponent arithmetic it stands for.
     LengthScale { dst: Reg, src: Reg, n: u8 },
+    /// `dot(a, b)` of the float vectors `a .. a + n` and `b .. b + n`
+    /// (`n` from 2 to 4): `dst = ((a0*b0 + a1*b1) + a2*b2) + a3*b3`, every
+    /// product and every sum rounded in that order, which is exactly what
+    /// the `FMul` / `FMulAdd` chain it stands for computes, in one dispatch
+    /// that keeps the partial sums out of the register file.
+    FDot { dst: Reg, a: Reg, b: Reg, n: u8 },
+    /// `length(src .. src + n)` (`n` from 2 to 4), overflow-free:
+    /// `s = LengthScale(src)`, `y = src * s`, `dst = sqrt(FDot(y, y)) / s`,
+    /// each step rounded as the instructions it stands for (with
+    /// denormal flushing the square root flushes its input and result, as
+    /// `Math1 Sqrt` does).
+    FLength { dst: Reg, src: Reg, n: u8 },
+    /// `normalize(src .. src + n)` into `dst .. dst + n` (`n` from 2 to 4),
+    /// overflow-free: with `s`, `y` as in [`Op::FLength`],
+    /// `dst[k] = y[k] / sqrt(FDot(y, y))`. Every lane reads all of its
+    /// inputs before writing, so the ranges may overlap.
+    FNormalize { dst: Reg, src: Reg, n: u8 },
     /// Unpacking builtins: `dst, dst + 1, ... = f(src)` (the inverse of [`Op::Pack`]
     /// with the same `f`; the `*Clamp` variants unpack like their plain forms).
     Unpack { f: Pack, dst: Reg, src: Reg },
+
+    // ---- vector form ---------------------------------------------------------
+    /// `n` copies of the scalar instruction `f`, one per component
+    /// `k = 0 .. n`, executed in that order: component `k` is
+    /// `f.scalar(dst + k, a + k, b + k, c + k)`, except that an operand
+    /// whose bit is set in `splat` (bit 0: `a`, 1: `b`, 2: `c`) stays the
+    /// same register for every component (a scalar applied to a vector).
+    /// Exactly the `n` scalar instructions in sequence, each treating
+    /// inactive lanes as it does, in one dispatch; the compiler forms
+    /// these from runs of such instructions on one source line
+    /// (`vec3` arithmetic), see its `vectorize` pass.
+    Vector {
+        f: VecOp,
+        n: u8,
+        splat: u8,
+        dst: Reg,
+        a: Reg,
+        b: Reg,
+        c: Reg,
+    },
 
     // ---- quad operations (fragment warps) -----------------------------------
     /// Screen-space derivative of `a` (WGSL's derivative built-ins).
@@ -1113,7 +1249,27 @@ impl Op {
             Deriv { dst, a, .. } => vec![one(dst), one(a)],
             Image { regs, nregs, .. } => vec![(*regs, *nregs)],
             Pack { f, dst, src } => vec![one(dst), (*src, f.components())],
-            LengthScale { dst, src, n } => vec![one(dst), (*src, *n as u32)],
+            LengthScale { dst, src, n } | FLength { dst, src, n } => {
+                vec![one(dst), (*src, *n as u32)]
+            }
+            FDot { dst, a, b, n } => vec![one(dst), (*a, *n as u32), (*b, *n as u32)],
+            FNormalize { dst, src, n } => vec![(*dst, *n as u32), (*src, *n as u32)],
+            Vector {
+                f,
+                n,
+                splat,
+                dst,
+                a,
+                b,
+                c,
+            } => {
+                let mut ranges = vec![(*dst, *n as u32)];
+                for (bit, r) in [a, b, c].into_iter().enumerate().take(f.arity()) {
+                    let count = if splat >> bit & 1 == 1 { 1 } else { *n as u32 };
+                    ranges.push((*r, count));
+                }
+                ranges
+            }
             Unpack { f, dst, src } => vec![(*dst, f.components()), one(src)],
             Load { dst, addr, .. } => vec![one(dst), one(addr)],
             Store { addr, src, .. } => vec![one(addr), one(src)],
@@ -1342,6 +1498,17 @@ impl Program {
                             "implicit-LOD sampling in a program without uses_derivatives".into(),
                         ));
                     }
+                }
+                Op::Vector { f, n, splat, .. } if n == 0 || splat >> f.arity() != 0 => {
+                    return Err(err(
+                        pc,
+                        format!("vector of {n} components, splat {splat:#b}"),
+                    ));
+                }
+                Op::FDot { n, .. } | Op::FLength { n, .. } | Op::FNormalize { n, .. }
+                    if !(2..=4).contains(&n) =>
+                {
+                    return Err(err(pc, format!("vector of {n} components (2 to 4)")));
                 }
                 Op::Deriv { .. } if !self.uses_derivatives => {
                     return Err(err(

@@ -105,6 +105,31 @@ impl fmt::Display for Op {
                 write!(f, "pack.{} {dst}, {src}..+{n}", lower(&func))
             }
             LengthScale { dst, src, n } => write!(f, "lenscale {dst}, {src}..+{n}"),
+            Vector {
+                f: op,
+                n,
+                splat,
+                dst,
+                a,
+                b,
+                c,
+            } => {
+                // The scalar mnemonic with `.vN`, each vector operand as a range.
+                let scalar = op.scalar(dst, a, b, c).to_string();
+                let name = scalar.split(' ').next().unwrap_or("");
+                write!(f, "{name}.v{n} {dst}..+{n}")?;
+                for (bit, r) in [a, b, c].into_iter().enumerate().take(op.arity()) {
+                    if splat >> bit & 1 == 1 {
+                        write!(f, ", {r}")?;
+                    } else {
+                        write!(f, ", {r}..+{n}")?;
+                    }
+                }
+                Ok(())
+            }
+            FDot { dst, a, b, n } => write!(f, "fdot {dst}, {a}..+{n}, {b}..+{n}"),
+            FLength { dst, src, n } => write!(f, "flength {dst}, {src}..+{n}"),
+            FNormalize { dst, src, n } => write!(f, "fnormalize {dst}..+{n}, {src}..+{n}"),
             Unpack { f: func, dst, src } => {
                 let n = func.components();
                 write!(f, "unpack.{} {dst}..+{n}, {src}", lower(&func))

@@ -28,7 +28,7 @@
 
 use crate::bytecode::{
     AtomicOp, Bits1, DerivAxis, Frame, ImageOp, ImageQuery, Math1, Math2, Mem, Op, Pack, Pc,
-    Program, Reg, SampleLod, VerifyError,
+    Program, Reg, SampleLod, VecOp, VerifyError,
 };
 use crate::math;
 use crate::precision::{self, MathMode};
@@ -531,6 +531,25 @@ macro_rules! bin {
     }};
 }
 
+/// `d = op(a, b, c)` over all lanes, on raw bits (see [`bin!`]).
+macro_rules! tern {
+    ($s:ident, $dst:expr, $a:expr, $b:expr, $c:expr, |$x:ident, $y:ident, $z:ident| $e:expr) => {{
+        let (a, b, c, d) = ($a.idx(), $b.idx(), $c.idx(), $dst.idx());
+        let n = $s.regs.len();
+        debug_assert!(a < n && b < n && c < n && d < n, "register out of range");
+        let base = $s.regs.as_mut_ptr();
+        // SAFETY: as in `bin!`.
+        unsafe {
+            let (ap, bp) = (base.add(a) as *const u32, base.add(b) as *const u32);
+            let (cp, dp) = (base.add(c) as *const u32, base.add(d) as *mut u32);
+            for l in 0..W {
+                let ($x, $y, $z) = (*ap.add(l), *bp.add(l), *cp.add(l));
+                *dp.add(l) = $e;
+            }
+        }
+    }};
+}
+
 /// `d = op(a)` over all lanes, on raw bits (see [`bin!`]).
 macro_rules! un {
     ($s:ident, $dst:expr, $a:expr, |$x:ident| $e:expr) => {{
@@ -545,6 +564,39 @@ macro_rules! un {
             for l in 0..W {
                 let $x = *ap.add(l);
                 *dp.add(l) = $e;
+            }
+        }
+    }};
+}
+
+/// `bin!` for long dependency chains (polynomials): each iteration computes
+/// lanes `l` and `l + W/2`, two independent chains the CPU can overlap.
+macro_rules! bin2 {
+    ($s:ident, $dst:expr, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
+        if W < 2 {
+            bin!($s, $dst, $a, $b, |$x, $y| $e)
+        } else {
+            let (a, b, d) = ($a.idx(), $b.idx(), $dst.idx());
+            let n = $s.regs.len();
+            debug_assert!(a < n && b < n && d < n, "register out of range");
+            let base = $s.regs.as_mut_ptr();
+            // SAFETY: as in `bin!`.
+            unsafe {
+                let (ap, bp) = (base.add(a) as *const u32, base.add(b) as *const u32);
+                let dp = base.add(d) as *mut u32;
+                let h = W / 2;
+                for l in 0..h {
+                    let r0 = {
+                        let ($x, $y) = (*ap.add(l), *bp.add(l));
+                        $e
+                    };
+                    let r1 = {
+                        let ($x, $y) = (*ap.add(l + h), *bp.add(l + h));
+                        $e
+                    };
+                    *dp.add(l) = r0;
+                    *dp.add(l + h) = r1;
+                }
             }
         }
     }};
@@ -572,6 +624,99 @@ macro_rules! unf {
     };
 }
 
+/// The lane loops of the geometric instructions ([`Op::FDot`],
+/// [`Op::FLength`], [`Op::FNormalize`]) for `N`-component vectors: one loop
+/// over the lanes whose body keeps every intermediate value in CPU
+/// registers, so a `normalize` reads its `N` inputs and writes its `N`
+/// results once per lane instead of going through a dozen instructions'
+/// worth of register-file traffic.
+///
+/// Each function takes the register file's base and register indices;
+/// register `r + k`, lane `l` is at `base.add(r + k)` element `l`.
+/// Callers guarantee that every range is in bounds (the verifier did).
+mod vector {
+    use crate::precision;
+
+    /// Lane `l` of register `r + k`.
+    #[inline(always)]
+    unsafe fn at<const W: usize>(base: *mut [u32; W], r: usize, k: usize, l: usize) -> f32 {
+        f32::from_bits(*(base.add(r + k) as *const u32).add(l))
+    }
+
+    /// `((x0*y0 + x1*y1) + x2*y2) + ...`, rounded step by step.
+    #[inline(always)]
+    fn dot_n<const N: usize>(x: &[f32; N], y: &[f32; N]) -> f32 {
+        let mut acc = x[0] * y[0];
+        for k in 1..N {
+            acc += x[k] * y[k];
+        }
+        acc
+    }
+
+    /// `y = x * s` for the [`Op::LengthScale`] power of two `s`; returns `(y, s)`.
+    #[inline(always)]
+    fn scaled<const N: usize>(x: &[f32; N]) -> ([f32; N], f32) {
+        let m = x.iter().fold(0u32, |m, c| m.max(c.to_bits() & 0x7fff_ffff));
+        let s = f32::from_bits((254 - (m >> 23).min(253)) << 23);
+        (x.map(|c| c * s), s)
+    }
+
+    /// `sqrt`, flushing around it when `FLUSH` (as `Math1 Sqrt` does).
+    #[inline(always)]
+    fn sqrt<const FLUSH: bool>(x: f32) -> f32 {
+        if FLUSH {
+            precision::flush(precision::flush(x).sqrt())
+        } else {
+            x.sqrt()
+        }
+    }
+
+    #[inline(always)]
+    pub(super) unsafe fn dot<const W: usize, const N: usize>(
+        base: *mut [u32; W],
+        dst: usize,
+        a: usize,
+        b: usize,
+    ) {
+        let dp = base.add(dst) as *mut u32;
+        for l in 0..W {
+            let x: [f32; N] = core::array::from_fn(|k| at(base, a, k, l));
+            let y: [f32; N] = core::array::from_fn(|k| at(base, b, k, l));
+            *dp.add(l) = dot_n(&x, &y).to_bits();
+        }
+    }
+
+    #[inline(always)]
+    pub(super) unsafe fn length<const W: usize, const N: usize, const FLUSH: bool>(
+        base: *mut [u32; W],
+        dst: usize,
+        src: usize,
+    ) {
+        let dp = base.add(dst) as *mut u32;
+        for l in 0..W {
+            let x: [f32; N] = core::array::from_fn(|k| at(base, src, k, l));
+            let (y, s) = scaled(&x);
+            *dp.add(l) = (sqrt::<FLUSH>(dot_n(&y, &y)) / s).to_bits();
+        }
+    }
+
+    #[inline(always)]
+    pub(super) unsafe fn normalize<const W: usize, const N: usize, const FLUSH: bool>(
+        base: *mut [u32; W],
+        dst: usize,
+        src: usize,
+    ) {
+        for l in 0..W {
+            let x: [f32; N] = core::array::from_fn(|k| at(base, src, k, l));
+            let (y, _) = scaled(&x);
+            let len = sqrt::<FLUSH>(dot_n(&y, &y));
+            for (k, c) in y.iter().enumerate() {
+                *(base.add(dst + k) as *mut u32).add(l) = (c / len).to_bits();
+            }
+        }
+    }
+}
+
 /// One memory as the VM sees it: 32-bit words, little-endian byte
 /// addresses (`word = addr / 4`). Words are atomics so that workgroups may
 /// run on several threads over the same buffers without undefined
@@ -581,21 +726,29 @@ pub type Memory<'a> = &'a [AtomicU32];
 
 /// Bytes as words for a [`Memory`] (a trailing partial word is zero-padded).
 pub fn words_from_bytes(bytes: &[u8]) -> Vec<AtomicU32> {
-    bytes
-        .chunks(4)
-        .map(|c| {
-            let mut w = [0u8; 4];
-            w[..c.len()].copy_from_slice(c);
-            AtomicU32::new(u32::from_le_bytes(w))
-        })
-        .collect()
+    let chunks = bytes.chunks_exact(4);
+    let tail = chunks.remainder();
+    let mut words = Vec::with_capacity(bytes.len().div_ceil(4));
+    words.extend(chunks.map(|c| AtomicU32::new(u32::from_le_bytes([c[0], c[1], c[2], c[3]]))));
+    if !tail.is_empty() {
+        let mut w = [0u8; 4];
+        w[..tail.len()].copy_from_slice(tail);
+        words.push(AtomicU32::new(u32::from_le_bytes(w)));
+    }
+    words
 }
 
 /// Copy words back into `bytes` (as many as fit).
 pub fn bytes_from_words(words: &[AtomicU32], bytes: &mut [u8]) {
-    for (c, w) in bytes.chunks_mut(4).zip(words) {
-        let v = w.load(Ordering::Relaxed).to_le_bytes();
-        c.copy_from_slice(&v[..c.len()]);
+    let full = bytes.len() / 4;
+    let mut chunks = bytes.chunks_exact_mut(4);
+    for (c, w) in (&mut chunks).zip(words) {
+        c.copy_from_slice(&w.load(Ordering::Relaxed).to_le_bytes());
+    }
+    let tail = chunks.into_remainder();
+    if let Some(w) = words.get(full) {
+        let n = tail.len();
+        tail.copy_from_slice(&w.load(Ordering::Relaxed).to_le_bytes()[..n]);
     }
 }
 
@@ -694,11 +847,21 @@ impl<const W: usize> Lanes<W> {
         let mut pc = self.state.pc;
         // Counters live in locals during the loop and are written back once.
         let mut issued = 0u64;
+        // Active lane-instructions are counted per run of instructions under
+        // one exec mask: `flush!` adds `active * run length` before every
+        // instruction that may change the mask, so the ALU path only counts.
         let mut active_lanes = 0u64;
+        let mut run_start = 0u64;
+        macro_rules! flush {
+            () => {
+                active_lanes += self.active as u64 * (issued - run_start);
+                run_start = issued;
+            };
+        }
         let step_limit = options.step_limit.unwrap_or(u64::MAX);
         let budget_left = options.budget.saturating_sub(self.state.stats.issued);
         let status = loop {
-            let Some(&op) = code.get(pc as usize) else {
+            let Some(op) = code.get(pc as usize) else {
                 break Ok(Status::Done);
             };
             if INSTRUMENTED {
@@ -712,30 +875,13 @@ impl<const W: usize> Lanes<W> {
                 }
             }
             issued += 1;
-            active_lanes += self.active as u64;
             let this = pc;
             pc += 1;
-            match op {
-                Op::Mov { dst, src } => self.regs[dst.idx()] = self.regs[src.idx()],
-                Op::MovMasked { dst, src } => {
-                    let s = self.regs[src.idx()];
-                    let d = &mut self.regs[dst.idx()];
-                    for l in 0..W {
-                        let m = self.exec_lanes[l];
-                        d[l] = (s[l] & m) | (d[l] & !m);
-                    }
-                }
+            match *op {
+                Op::Mov { dst, src } => un!(self, dst, src, |x| x),
+                Op::MovMasked { dst, src } => self.mov_masked(dst, src),
                 Op::Select { dst, cond, t, f: e } => {
-                    let (c, tv, fv) = (
-                        self.regs[cond.idx()],
-                        self.regs[t.idx()],
-                        self.regs[e.idx()],
-                    );
-                    let mut d = [0u32; W];
-                    for l in 0..W {
-                        d[l] = if c[l] != 0 { tv[l] } else { fv[l] };
-                    }
-                    self.regs[dst.idx()] = d;
+                    tern!(self, dst, cond, t, e, |c, x, y| if c != 0 { x } else { y })
                 }
                 Op::LoadIdx {
                     dst,
@@ -897,30 +1043,12 @@ impl<const W: usize> Lanes<W> {
                     binf!(self, dst, a, b, |x, y| x - y * math::trunc(x / y))
                 }
                 Op::Fma { dst, a, b, c } => {
-                    let (av, bv, cv) = (self.regs[a.idx()], self.regs[b.idx()], self.regs[c.idx()]);
-                    let mut d = [0u32; W];
-                    for l in 0..W {
-                        d[l] = f(av[l]).mul_add(f(bv[l]), f(cv[l])).to_bits();
-                    }
-                    self.regs[dst.idx()] = d;
+                    tern!(self, dst, a, b, c, |x, y, z| f(x)
+                        .mul_add(f(y), f(z))
+                        .to_bits())
                 }
                 Op::FMulAdd { dst, a, b, c } => {
-                    let (ai, bi, ci, di) = (a.idx(), b.idx(), c.idx(), dst.idx());
-                    let n = self.regs.len();
-                    assert!(
-                        ai < n && bi < n && ci < n && di < n,
-                        "register out of range"
-                    );
-                    let base = self.regs.as_mut_ptr();
-                    // SAFETY: as in `bin!`: in bounds, each lane read before written.
-                    unsafe {
-                        let (ap, bp) = (base.add(ai) as *const u32, base.add(bi) as *const u32);
-                        let (cp, dp) = (base.add(ci) as *const u32, base.add(di) as *mut u32);
-                        for l in 0..W {
-                            let p = f(*ap.add(l)) * f(*bp.add(l));
-                            *dp.add(l) = (p + f(*cp.add(l))).to_bits();
-                        }
-                    }
+                    tern!(self, dst, a, b, c, |x, y, z| (f(x) * f(y) + f(z)).to_bits())
                 }
                 Op::FNeg { dst, a } => un!(self, dst, a, |x| x ^ 0x8000_0000),
                 Op::FAbs { dst, a } => un!(self, dst, a, |x| x & 0x7fff_ffff),
@@ -945,7 +1073,7 @@ impl<const W: usize> Lanes<W> {
                         )))
                     }
                     Math2::Atan2 => binf!(self, dst, a, b, |y, x| math::atan2(y, x)),
-                    Math2::Pow => binf!(self, dst, a, b, |x, y| math::pow(x, y)),
+                    Math2::Pow => bin2!(self, dst, a, b, |x, y| math::pow(f(x), f(y)).to_bits()),
                     Math2::Step => {
                         binf!(self, dst, a, b, |edge, x| if x >= edge { 1.0 } else { 0.0 })
                     }
@@ -1007,6 +1135,28 @@ impl<const W: usize> Lanes<W> {
                     }
                     self.regs[dst.idx()] = d;
                 }
+                Op::Vector {
+                    f: func,
+                    n,
+                    splat,
+                    dst,
+                    a,
+                    b,
+                    c,
+                } => self.vector(func, n, splat, dst, [a, b, c]),
+                Op::FDot { dst, a, b, n } => {
+                    let (d, a, b) = (dst.idx(), a.idx(), b.idx());
+                    // SAFETY: the verifier checked `n` and the ranges.
+                    unsafe {
+                        match n {
+                            2 => vector::dot::<W, 2>(self.regs.as_mut_ptr(), d, a, b),
+                            3 => vector::dot::<W, 3>(self.regs.as_mut_ptr(), d, a, b),
+                            _ => vector::dot::<W, 4>(self.regs.as_mut_ptr(), d, a, b),
+                        }
+                    }
+                }
+                Op::FLength { dst, src, n } => self.length_or_normalize(false, dst, src, n),
+                Op::FNormalize { dst, src, n } => self.length_or_normalize(true, dst, src, n),
                 Op::Unpack { f: func, dst, src } => {
                     let n = func.components() as usize;
                     let s = self.regs[src.idx()];
@@ -1141,6 +1291,7 @@ impl<const W: usize> Lanes<W> {
                 }
 
                 Op::If { cond, else_pc } => {
+                    flush!();
                     let exec = self.state.exec;
                     let c = self.mask_of(cond);
                     let taken = exec & c;
@@ -1155,6 +1306,7 @@ impl<const W: usize> Lanes<W> {
                     }
                 }
                 Op::Else { end_pc } => {
+                    flush!();
                     if let Some(&Frame::If { else_mask, .. }) = self.state.stack.last() {
                         self.set_exec(else_mask);
                         if else_mask == 0 {
@@ -1163,6 +1315,7 @@ impl<const W: usize> Lanes<W> {
                     }
                 }
                 Op::EndIf | Op::SwitchEnd | Op::CallEnd => {
+                    flush!();
                     if let Some(
                         Frame::If { parent, .. }
                         | Frame::Switch { parent }
@@ -1173,6 +1326,7 @@ impl<const W: usize> Lanes<W> {
                     }
                 }
                 Op::LoopBegin { exit_pc } => {
+                    flush!();
                     let exec = self.state.exec;
                     if exec == 0 {
                         pc = exit_pc;
@@ -1184,6 +1338,7 @@ impl<const W: usize> Lanes<W> {
                     }
                 }
                 Op::LoopContinuing { end_pc } => {
+                    flush!();
                     if let Some(&Frame::Loop { running, .. }) = self.state.stack.last() {
                         self.set_exec(running);
                         if running == 0 {
@@ -1192,6 +1347,7 @@ impl<const W: usize> Lanes<W> {
                     }
                 }
                 Op::BreakIf { cond } => {
+                    flush!();
                     let exec = self.state.exec;
                     let leaving = exec & self.mask_of(cond);
                     self.branch(this, exec, leaving);
@@ -1201,6 +1357,7 @@ impl<const W: usize> Lanes<W> {
                     self.set_exec(exec & !leaving);
                 }
                 Op::LoopEnd { body_pc } => {
+                    flush!();
                     if issued > budget_left {
                         let budget = options.budget;
                         pc = this;
@@ -1217,6 +1374,7 @@ impl<const W: usize> Lanes<W> {
                     }
                 }
                 Op::SwitchBegin => {
+                    flush!();
                     let parent = self.state.exec;
                     self.state.stack.push(Frame::Switch { parent });
                 }
@@ -1225,6 +1383,7 @@ impl<const W: usize> Lanes<W> {
                     fallthrough,
                     next_pc,
                 } => {
+                    flush!();
                     if let Some(&Frame::Switch { parent }) = self.state.stack.last() {
                         let taken = parent & self.mask_of(cond);
                         self.branch(this, parent, taken);
@@ -1246,7 +1405,8 @@ impl<const W: usize> Lanes<W> {
                 | Op::Continue { skip }
                 | Op::Return { skip }
                 | Op::Kill { skip } => {
-                    let to = match op {
+                    flush!();
+                    let to = match *op {
                         Op::Break { .. } => Leave::Break,
                         Op::Continue { .. } => Leave::Continue,
                         Op::Return { .. } => Leave::Return,
@@ -1267,11 +1427,100 @@ impl<const W: usize> Lanes<W> {
                 }
             }
         };
+        active_lanes += self.active as u64 * (issued - run_start);
         self.code = code_vec;
         self.state.pc = pc;
         self.state.stats.issued += issued;
         self.state.stats.active_lanes += active_lanes;
         status
+    }
+
+    /// `dst = src` in the active lanes only.
+    #[inline(always)]
+    fn mov_masked(&mut self, dst: Reg, src: Reg) {
+        let (si, di) = (src.idx(), dst.idx());
+        debug_assert!(si < self.regs.len() && di < self.regs.len());
+        let m = &self.exec_lanes;
+        let base = self.regs.as_mut_ptr();
+        // SAFETY: as in `bin!`.
+        unsafe {
+            let (sp, dp) = (base.add(si) as *const u32, base.add(di) as *mut u32);
+            for (l, &m) in m.iter().enumerate() {
+                let old = *dp.add(l);
+                *dp.add(l) = (*sp.add(l) & m) | (old & !m);
+            }
+        }
+    }
+
+    /// [`Op::Vector`]: the scalar instruction `f` for components `0 .. n`
+    /// in order, with the same lane formulas as the scalar arms of
+    /// [`Lanes::exec`].
+    #[inline(never)]
+    fn vector(&mut self, func: VecOp, n: u8, splat: u8, dst: Reg, ops: [Reg; 3]) {
+        let reg = |bit: usize, k: u32| {
+            if splat >> bit & 1 == 1 {
+                ops[bit]
+            } else {
+                ops[bit].offset(k)
+            }
+        };
+        macro_rules! each {
+            (|$d:ident, $a:ident, $b:ident, $c:ident| $body:expr) => {
+                for k in 0..n as u32 {
+                    let ($d, $a, $b, $c) = (dst.offset(k), reg(0, k), reg(1, k), reg(2, k));
+                    $body;
+                }
+            };
+        }
+        match func {
+            VecOp::Mov => each!(|d, a, _b, _c| un!(self, d, a, |x| x)),
+            VecOp::MovMasked => each!(|d, a, _b, _c| self.mov_masked(d, a)),
+            VecOp::FAdd => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x + y)),
+            VecOp::FSub => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x - y)),
+            VecOp::FMul => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x * y)),
+            VecOp::FDiv => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x / y)),
+            VecOp::FMin => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x.min(y))),
+            VecOp::FMax => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x.max(y))),
+            VecOp::FMulAdd => each!(|d, a, b, c| tern!(self, d, a, b, c, |x, y, z| (f(x) * f(y)
+                + f(z))
+            .to_bits())),
+            VecOp::FNeg => each!(|d, a, _b, _c| un!(self, d, a, |x| x ^ 0x8000_0000)),
+            VecOp::FAbs => each!(|d, a, _b, _c| un!(self, d, a, |x| x & 0x7fff_ffff)),
+            VecOp::IAdd => each!(|d, a, b, _c| bin!(self, d, a, b, |x, y| x.wrapping_add(y))),
+            VecOp::ISub => each!(|d, a, b, _c| bin!(self, d, a, b, |x, y| x.wrapping_sub(y))),
+            VecOp::IMul => each!(|d, a, b, _c| bin!(self, d, a, b, |x, y| x.wrapping_mul(y))),
+            VecOp::U2F => each!(|d, a, _b, _c| un!(self, d, a, |x| (x as f32).to_bits())),
+            VecOp::S2F => each!(|d, a, _b, _c| un!(self, d, a, |x| (x as i32 as f32).to_bits())),
+            VecOp::F2U => each!(|d, a, _b, _c| un!(self, d, a, |x| f32_to_u32(f(x)))),
+            VecOp::F2S => each!(|d, a, _b, _c| un!(self, d, a, |x| f32_to_i32(f(x)) as u32)),
+            VecOp::Select => {
+                each!(|d, a, b, c| tern!(self, d, a, b, c, |c, x, y| if c != 0 { x } else { y }))
+            }
+        }
+    }
+
+    /// [`Op::FNormalize`] (`normalize`) or [`Op::FLength`].
+    fn length_or_normalize(&mut self, normalize: bool, dst: Reg, src: Reg, n: u8) {
+        let (d, s) = (dst.idx(), src.idx());
+        let regs = self.regs.as_mut_ptr();
+        macro_rules! go {
+            ($n:literal) => {
+                // SAFETY: the verifier checked `n` and the ranges.
+                unsafe {
+                    match (normalize, self.state.math.flush_denormals) {
+                        (true, false) => vector::normalize::<W, $n, false>(regs, d, s),
+                        (true, true) => vector::normalize::<W, $n, true>(regs, d, s),
+                        (false, false) => vector::length::<W, $n, false>(regs, d, s),
+                        (false, true) => vector::length::<W, $n, true>(regs, d, s),
+                    }
+                }
+            };
+        }
+        match n {
+            2 => go!(2),
+            3 => go!(3),
+            _ => go!(4),
+        }
     }
 
     /// A one-operand float built-in under a non-default [`MathMode`]:
@@ -3646,6 +3895,358 @@ mod tests {
                 proptest::prop_assert_eq!(w.load(Ordering::Relaxed), if stores { 4 } else { 0 });
             }
             proptest::prop_assert_eq!(warp.helpers(), helpers & !active);
+        }
+    }
+
+    /// `FDot`, `FLength` and `FNormalize` give the bits of the instruction
+    /// sequences they stand for (the compiler's older lowering), on random
+    /// and special inputs, at every width and with denormal flushing.
+    mod geometric {
+        use super::*;
+        use proptest::prelude::*;
+
+        /// Registers: `x` at 0..4, `y` at 4..8, results from 8.
+        fn expanded(n: u32) -> Vec<Op> {
+            let (x, y) = (Reg(0), Reg(4));
+            let mut code = vec![];
+            let mut next = 20;
+            let mut fresh = || {
+                next += 1;
+                Reg(next - 1)
+            };
+            // dot(x, y) into r8: products and sums, in order.
+            let mut acc = fresh();
+            code.push(Op::FMul {
+                dst: acc,
+                a: x,
+                b: y,
+            });
+            for k in 1..n {
+                let p = fresh();
+                code.push(Op::FMul {
+                    dst: p,
+                    a: x.offset(k),
+                    b: y.offset(k),
+                });
+                let sum = fresh();
+                code.push(Op::FAdd {
+                    dst: sum,
+                    a: acc,
+                    b: p,
+                });
+                acc = sum;
+            }
+            code.push(Op::Mov {
+                dst: Reg(8),
+                src: acc,
+            });
+            // s = LengthScale(x), v = x * s, len = sqrt(dot(v, v)).
+            let s = fresh();
+            code.push(Op::LengthScale {
+                dst: s,
+                src: x,
+                n: n as u8,
+            });
+            let v: Vec<Reg> = (0..n).map(|_| fresh()).collect();
+            for k in 0..n {
+                code.push(Op::FMul {
+                    dst: v[k as usize],
+                    a: x.offset(k),
+                    b: s,
+                });
+            }
+            let mut acc = fresh();
+            code.push(Op::FMul {
+                dst: acc,
+                a: v[0],
+                b: v[0],
+            });
+            for &vk in &v[1..] {
+                let p = fresh();
+                code.push(Op::FMul {
+                    dst: p,
+                    a: vk,
+                    b: vk,
+                });
+                let sum = fresh();
+                code.push(Op::FAdd {
+                    dst: sum,
+                    a: acc,
+                    b: p,
+                });
+                acc = sum;
+            }
+            let len = fresh();
+            code.push(Op::Math1 {
+                f: Math1::Sqrt,
+                dst: len,
+                a: acc,
+            });
+            // length into r9, normalize into r10..
+            code.push(Op::FDiv {
+                dst: Reg(9),
+                a: len,
+                b: s,
+            });
+            for k in 0..n {
+                code.push(Op::FDiv {
+                    dst: Reg(10 + k),
+                    a: v[k as usize],
+                    b: len,
+                });
+            }
+            code
+        }
+
+        fn fused(n: u32) -> Vec<Op> {
+            let n8 = n as u8;
+            vec![
+                Op::FDot {
+                    dst: Reg(8),
+                    a: Reg(0),
+                    b: Reg(4),
+                    n: n8,
+                },
+                Op::FLength {
+                    dst: Reg(9),
+                    src: Reg(0),
+                    n: n8,
+                },
+                Op::FNormalize {
+                    dst: Reg(10),
+                    src: Reg(0),
+                    n: n8,
+                },
+            ]
+        }
+
+        fn run(code: Vec<Op>, lanes: &[[u32; 8]], width: usize, flush: bool) -> Vec<[u32; 6]> {
+            let p = program(code, 64, vec![]);
+            let mut out = vec![];
+            for chunk in lanes.chunks(width) {
+                let mut warp = Warp::new(&p, width).unwrap();
+                warp.set_math_mode(MathMode {
+                    flush_denormals: flush,
+                    ..MathMode::default()
+                });
+                warp.start(lane_mask(chunk.len()));
+                for (l, v) in chunk.iter().enumerate() {
+                    for (k, &bits) in v.iter().enumerate() {
+                        warp.reg_mut(Reg(k as u32))[l] = bits;
+                    }
+                }
+                warp.run(&p, &[&[]], &ExecOptions::default()).unwrap();
+                for l in 0..chunk.len() {
+                    out.push(core::array::from_fn(|k| warp.reg(Reg(8 + k as u32))[l]));
+                }
+            }
+            out
+        }
+
+        fn component() -> impl Strategy<Value = u32> {
+            prop_oneof![
+                any::<u32>(),
+                (-1e3f32..1e3).prop_map(f32::to_bits),
+                proptest::sample::select(vec![
+                    0.0f32,
+                    -0.0,
+                    1.0,
+                    -1.0,
+                    f32::MIN_POSITIVE,
+                    1e-45,
+                    -3e-39,
+                    1e-20,
+                    1e19,
+                    3e38,
+                    f32::MAX,
+                    f32::INFINITY,
+                    f32::NEG_INFINITY,
+                    f32::NAN,
+                ])
+                .prop_map(f32::to_bits),
+            ]
+        }
+
+        proptest! {
+            #[test]
+            fn match_their_expansion(
+                lanes in proptest::collection::vec(proptest::array::uniform8(component()), 1..70),
+                n in 2u32..=4,
+                flush in any::<bool>(),
+            ) {
+                for width in [1, 8, 32, 64] {
+                    let want = run(expanded(n), &lanes, width, flush);
+                    let got = run(fused(n), &lanes, width, flush);
+                    // NaN payloads are not specified (LLVM may commute a
+                    // product's operands): every NaN compares equal.
+                    let canon = |v: &[u32; 6]| {
+                        v.map(|b| if f32::from_bits(b).is_nan() { 0x7fc0_0000 } else { b })
+                    };
+                    for (l, (w, g)) in want.iter().zip(&got).enumerate() {
+                        // Results past `n` components are unwritten (zero) in both.
+                        prop_assert_eq!(canon(w), canon(g), "lane {} of {:?}, n {}, width {}", l, lanes[l], n, width);
+                    }
+                }
+            }
+        }
+
+        #[test]
+        fn the_verifier_rejects_other_sizes() {
+            for n in [0u8, 1, 5] {
+                let p = program(
+                    vec![Op::FDot {
+                        dst: Reg(8),
+                        a: Reg(0),
+                        b: Reg(4),
+                        n,
+                    }],
+                    16,
+                    vec![],
+                );
+                assert!(p.verify().is_err(), "n = {n}");
+            }
+        }
+    }
+
+    /// An `Op::Vector` computes exactly what its scalar instructions do in
+    /// sequence, for every scalar kind, operand pattern and overlap of the
+    /// ranges (a component may read what an earlier one wrote), at every
+    /// width and under a partial exec mask (for `MovMasked`).
+    mod vector_form {
+        use super::*;
+        use crate::bytecode::VecOp;
+        use proptest::prelude::*;
+
+        const KINDS: [VecOp; 19] = [
+            VecOp::Mov,
+            VecOp::MovMasked,
+            VecOp::FAdd,
+            VecOp::FSub,
+            VecOp::FMul,
+            VecOp::FDiv,
+            VecOp::FMin,
+            VecOp::FMax,
+            VecOp::FMulAdd,
+            VecOp::FNeg,
+            VecOp::FAbs,
+            VecOp::IAdd,
+            VecOp::ISub,
+            VecOp::IMul,
+            VecOp::U2F,
+            VecOp::S2F,
+            VecOp::F2U,
+            VecOp::F2S,
+            VecOp::Select,
+        ];
+        const REGS: u32 = 24;
+
+        /// Run `code` (plus `If` on r23 to mask lanes) on registers filled
+        /// from `init`; every register of every lane afterwards.
+        fn run(code: &[Op], init: &[u32], width: usize, active: u64) -> Vec<u32> {
+            let mut body = vec![Op::If {
+                cond: Reg(REGS - 1),
+                else_pc: code.len() as Pc + 1,
+            }];
+            body.extend_from_slice(code);
+            body.push(Op::EndIf);
+            let p = program(body, REGS, vec![]);
+            p.verify().unwrap();
+            let mut warp = Warp::new(&p, width).unwrap();
+            warp.start(lane_mask(width));
+            for r in 0..REGS {
+                for l in 0..width {
+                    let v = init[(r as usize * 64 + l) % init.len()];
+                    warp.reg_mut(Reg(r))[l] = if r == REGS - 1 {
+                        (active >> l & 1) as u32
+                    } else {
+                        v
+                    };
+                }
+            }
+            warp.run(&p, &[&[]], &ExecOptions::default()).unwrap();
+            (0..REGS).flat_map(|r| warp.reg(Reg(r)).to_vec()).collect()
+        }
+
+        proptest! {
+            #[test]
+            fn equals_its_scalar_sequence(
+                kind in 0..KINDS.len(),
+                n in 1u8..=8,
+                splat in 0u8..8,
+                dst in 0u32..8,
+                ops in proptest::array::uniform3(0u32..8),
+                init in proptest::collection::vec(prop_oneof![
+                    any::<u32>(),
+                    (-100f32..100.0).prop_map(f32::to_bits),
+                    Just(f32::NAN.to_bits()),
+                    Just(0u32),
+                ], 1..200),
+                active in any::<u64>(),
+            ) {
+                let f = KINDS[kind];
+                let splat = splat & ((1 << f.arity()) - 1);
+                let [a, b, c] = ops.map(Reg);
+                let vector = [Op::Vector { f, n, splat, dst: Reg(dst), a, b, c }];
+                let reg = |bit: u8, r: Reg, k: u32| if splat >> bit & 1 == 1 { r } else { r.offset(k) };
+                let scalars: Vec<Op> = (0..n as u32)
+                    .map(|k| f.scalar(Reg(dst).offset(k), reg(0, a, k), reg(1, b, k), reg(2, c, k)))
+                    .collect();
+                for width in [1, 4, 32, 64] {
+                    let want = run(&scalars, &init, width, active);
+                    let got = run(&vector, &init, width, active);
+                    // NaN payloads are not specified: every NaN is equal.
+                    let canon = |v: Vec<u32>| -> Vec<u32> {
+                        v.into_iter().map(|b| if f32::from_bits(b).is_nan() { 1 } else { b }).collect()
+                    };
+                    prop_assert_eq!(canon(want), canon(got), "{:?} width {}", vector[0], width);
+                }
+            }
+        }
+
+        #[test]
+        fn scalar_and_of_are_inverses() {
+            for f in KINDS {
+                let op = f.scalar(Reg(1), Reg(2), Reg(3), Reg(4));
+                let (g, dst, ops) = VecOp::of(&op).unwrap();
+                assert_eq!((g, dst), (f, Reg(1)));
+                assert_eq!(g.scalar(dst, ops[0], ops[1], ops[2]), op);
+            }
+        }
+
+        #[test]
+        fn the_verifier_rejects_bad_vectors() {
+            let bad = [
+                Op::Vector {
+                    f: VecOp::FAdd,
+                    n: 0,
+                    splat: 0,
+                    dst: Reg(0),
+                    a: Reg(1),
+                    b: Reg(2),
+                    c: Reg(0),
+                },
+                Op::Vector {
+                    f: VecOp::FAdd,
+                    n: 2,
+                    splat: 4,
+                    dst: Reg(0),
+                    a: Reg(1),
+                    b: Reg(2),
+                    c: Reg(0),
+                },
+                Op::Vector {
+                    f: VecOp::FAdd,
+                    n: 4,
+                    splat: 0,
+                    dst: Reg(0),
+                    a: Reg(1),
+                    b: Reg(13),
+                    c: Reg(0),
+                },
+            ];
+            for op in bad {
+                assert!(program(vec![op], 16, vec![]).verify().is_err(), "{op:?}");
+            }
         }
     }
 }

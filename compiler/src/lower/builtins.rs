@@ -96,6 +96,21 @@ impl<'a> Lowerer<'a> {
                 |dst, a, b| Op::IAdd { dst, a, b },
             ),
         };
+        // Float vectors already in consecutive registers (or constant, whose
+        // consecutive copies cost nothing) take one `FDot`.
+        if kind == ScalarKind::Float && (2..=4).contains(&a.len()) {
+            if let (Some(x), Some(y)) = (self.consecutive(a), self.consecutive(b)) {
+                let (x, y) = (self.contiguous(&x)?, self.contiguous(&y)?);
+                let dst = self.alloc(1)?;
+                self.emit(Op::FDot {
+                    dst,
+                    a: x,
+                    b: y,
+                    n: a.len() as u8,
+                });
+                return Ok(dst);
+            }
+        }
         let mut acc = self.op2(mul, a[0], b[0])?;
         for (&x, &y) in a.iter().zip(b).skip(1) {
             let p = self.op2(mul, x, y)?;
@@ -133,6 +148,13 @@ impl<'a> Lowerer<'a> {
     fn length(&mut self, v: &[Reg]) -> Result<Reg> {
         match *v {
             [x] => self.op1(|dst, a| Op::FAbs { dst, a }, x),
+            _ if (2..=4).contains(&v.len()) => {
+                let src = self.contiguous(v)?;
+                let dst = self.alloc(1)?;
+                let n = v.len() as u8;
+                self.emit(Op::FLength { dst, src, n });
+                Ok(dst)
+            }
             _ => {
                 let (y, s) = self.scaled(v)?;
                 let r = self.scaled_length(&y)?;
@@ -159,6 +181,17 @@ impl<'a> Lowerer<'a> {
     fn normalize(&mut self, v: &[Reg]) -> Result<Vec<Reg>> {
         let (y, len) = match *v {
             [x] => (v.to_vec(), self.op1(|dst, a| Op::FAbs { dst, a }, x)?),
+            _ if (2..=4).contains(&v.len()) => {
+                let src = self.contiguous(v)?;
+                let dst = self.alloc_value(v.len() as u32)?;
+                let n = v.len() as u8;
+                self.emit(Op::FNormalize {
+                    dst: dst[0],
+                    src,
+                    n,
+                });
+                return Ok(dst);
+            }
             _ => {
                 let (y, _) = self.scaled(v)?;
                 let len = self.scaled_length(&y)?;

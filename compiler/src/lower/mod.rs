@@ -479,6 +479,18 @@ impl<'a> Lowerer<'a> {
     /// The first of consecutive registers holding `regs`: `regs` itself when
     /// they already are consecutive, else a copy (constants are copied by
     /// preloading, not by instructions).
+    /// `regs` if they are consecutive registers or all constants (whose
+    /// consecutive copy [`Self::contiguous`] makes without an instruction).
+    fn consecutive(&self, regs: &[Reg]) -> Option<Vec<Reg>> {
+        let first = regs.first()?.0;
+        let consecutive = regs
+            .iter()
+            .enumerate()
+            .all(|(i, r)| r.0 == first + i as u32);
+        let constant = regs.iter().all(|&r| self.const_value(r).is_some());
+        (consecutive || constant).then(|| regs.to_vec())
+    }
+
     fn contiguous(&mut self, regs: &[Reg]) -> Result<Reg> {
         let Some(&first) = regs.first() else {
             return self.alloc(0);
@@ -494,8 +506,11 @@ impl<'a> Lowerer<'a> {
         let consts: Option<Vec<u32>> = regs.iter().map(|&r| self.const_value(r)).collect();
         match consts {
             Some(bits) => {
+                // Copies of constants are constants too (never written:
+                // they hold `let`s and call arguments), so they fold.
                 for (i, b) in bits.into_iter().enumerate() {
                     self.constants.push((dst.offset(i as u32), b));
+                    self.const_bits.insert(dst.offset(i as u32), b);
                 }
             }
             None => {
@@ -712,6 +727,7 @@ impl<'a> Lowerer<'a> {
             },
         };
         crate::peephole::fuse_mul_add(&mut program);
+        crate::peephole::vectorize(&mut program);
         program.verify().map_err(|e| {
             Diagnostic::internal(
                 self.file,
@@ -828,7 +844,9 @@ fn single_dst_mut(op: &mut Op) -> Option<&mut Reg> {
         | S2F { dst, .. }
         | U2F { dst, .. }
         | Pack { dst, .. }
-        | LengthScale { dst, .. } => Some(dst),
+        | LengthScale { dst, .. }
+        | FDot { dst, .. }
+        | FLength { dst, .. } => Some(dst),
         _ => None,
     }
 }

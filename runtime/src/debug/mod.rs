@@ -410,7 +410,14 @@ impl Debugger {
         let Some(&op) = program.code.get(e.pc as usize) else {
             return format!("breakpoint {id}: NaN or infinity");
         };
-        let (dst, _) = session::float_operands(&op).unwrap_or_default();
+        // The first result that is not finite in that lane.
+        let results = session::float_results(&op);
+        let dst = results
+            .iter()
+            .map(|(d, _)| *d)
+            .find(|d| !f32::from_bits(self.session.reg(*d)[first]).is_finite())
+            .or(results.first().map(|(d, _)| *d))
+            .unwrap_or_default();
         let bits = self.session.reg(dst)[first];
         let what = if f32::from_bits(bits).is_nan() {
             "NaN"

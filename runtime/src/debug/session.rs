@@ -376,12 +376,13 @@ impl Session {
         if lane_active && line != 0 {
             self.last_line = line;
         }
-        let inputs = op.and_then(|op| float_operands(&op)).map(|(_, inputs)| {
-            inputs
-                .iter()
-                .map(|r| warp.reg(*r).to_vec())
-                .collect::<Vec<_>>()
-        });
+        // Each float result with its inputs' values before the step.
+        let watched: Vec<(Reg, Vec<Vec<u32>>)> = op
+            .map(|op| float_results(&op))
+            .unwrap_or_default()
+            .into_iter()
+            .map(|(dst, inputs)| (dst, inputs.iter().map(|r| warp.reg(*r).to_vec()).collect()))
+            .collect();
         let divergent_before = warp.stats().divergent_branches;
         let memories = memories(&self.backing, &self.words, &self.shared);
         let step = ExecOptions {
@@ -401,14 +402,12 @@ impl Session {
         let warp = &self.warps[sel];
         let diverged = warp.stats().divergent_branches > divergent_before;
         let mut nan_lanes = 0;
-        if let (Some(op), Some(inputs)) = (op, inputs) {
-            if let Some((dst, _)) = float_operands(&op) {
-                let out = warp.reg(dst);
-                for (l, &bits) in out.iter().enumerate() {
-                    let finite_in = inputs.iter().all(|r| f32::from_bits(r[l]).is_finite());
-                    if exec >> l & 1 == 1 && finite_in && !f32::from_bits(bits).is_finite() {
-                        nan_lanes |= 1 << l;
-                    }
+        for (dst, inputs) in &watched {
+            let out = warp.reg(*dst);
+            for (l, &bits) in out.iter().enumerate() {
+                let finite_in = inputs.iter().all(|r| f32::from_bits(r[l]).is_finite());
+                if exec >> l & 1 == 1 && finite_in && !f32::from_bits(bits).is_finite() {
+                    nan_lanes |= 1 << l;
                 }
             }
         }
@@ -687,24 +686,52 @@ fn memories<'a>(
         .collect()
 }
 
-/// For an instruction that computes a float from floats: its destination
-/// and its float inputs (what `break nan` watches).
-pub fn float_operands(op: &Op) -> Option<(Reg, Vec<Reg>)> {
+/// For an instruction that computes floats from floats: each float it
+/// writes with the float inputs it is computed from (what `break nan`
+/// watches); empty for other instructions.
+pub fn float_results(op: &Op) -> Vec<(Reg, Vec<Reg>)> {
     use Op::*;
-    Some(match *op {
+    let range = |r: Reg, n: u8| (0..n as u32).map(move |k| r.offset(k));
+    match *op {
         FAdd { dst, a, b }
         | FSub { dst, a, b }
         | FMul { dst, a, b }
         | FDiv { dst, a, b }
-        | FRem { dst, a, b } => (dst, vec![a, b]),
-        Fma { dst, a, b, c } | FMulAdd { dst, a, b, c } => (dst, vec![a, b, c]),
-        Math1 { f, dst, a } if f != MathFn::FrexpExp => (dst, vec![a]),
+        | FRem { dst, a, b } => vec![(dst, vec![a, b])],
+        Fma { dst, a, b, c } | FMulAdd { dst, a, b, c } => vec![(dst, vec![a, b, c])],
+        Math1 { f, dst, a } if f != MathFn::FrexpExp => vec![(dst, vec![a])],
         Math2 { f, dst, a, b } => match f {
-            wgsim_vm::bytecode::Math2::Ldexp => (dst, vec![a]),
-            _ => (dst, vec![a, b]),
+            wgsim_vm::bytecode::Math2::Ldexp => vec![(dst, vec![a])],
+            _ => vec![(dst, vec![a, b])],
         },
-        _ => return None,
-    })
+        FDot { dst, a, b, n } => vec![(dst, range(a, n).chain(range(b, n)).collect())],
+        FLength { dst, src, n } => vec![(dst, range(src, n).collect())],
+        FNormalize { dst, src, n } => {
+            let inputs: Vec<Reg> = range(src, n).collect();
+            range(dst, n).map(|d| (d, inputs.clone())).collect()
+        }
+        Vector {
+            f,
+            n,
+            splat,
+            dst,
+            a,
+            b,
+            c,
+        } => (0..n as u32)
+            .flat_map(|k| {
+                let reg = |bit: u8, r: Reg| {
+                    if splat >> bit & 1 == 1 {
+                        r
+                    } else {
+                        r.offset(k)
+                    }
+                };
+                float_results(&f.scalar(dst.offset(k), reg(0, a), reg(1, b), reg(2, c)))
+            })
+            .collect(),
+        _ => vec![],
+    }
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@
 //! when an instruction in between might write `a` or `b`, or at any
 //! control-flow instruction.
 
-use wgsim_vm::bytecode::{Op, Pc, Program, Reg, VecOp};
+use wgsim_vm::bytecode::{Op, Pc, Program, Reg, VecArgs, VecOp};
 
 /// Fuse multiply-add pairs in `program`, keeping jump targets, source
 /// locations and variable scopes in step.
@@ -31,24 +31,7 @@ pub fn fuse_mul_add(program: &mut Program) {
             }
         }
     }
-    // Registers the debugger, the stage interface or the constants name.
-    let mut pinned = vec![false; n];
-    let mut pin = |first: Reg, count: u32| {
-        for k in 0..count {
-            if let Some(p) = pinned.get_mut((first.0 + k) as usize) {
-                *p = true;
-            }
-        }
-    };
-    for v in &program.debug.vars {
-        pin(v.first, v.components.len() as u32);
-    }
-    for s in program.inputs.iter().chain(&program.outputs) {
-        pin(s.first, s.components);
-    }
-    for &(r, _) in &program.constants {
-        pin(r, 1);
-    }
+    let pinned = pinned_registers(program);
 
     // Find the pairs first (each add fused at most once), then rewrite.
     let mut removed = vec![false; program.code.len()];
@@ -88,11 +71,109 @@ pub fn fuse_mul_add(program: &mut Program) {
     }
 }
 
+/// Coalesce copies: `Mov d, s`, where `s` is a temporary written by one
+/// earlier instruction of the same straight-line run and read only by the
+/// copy, becomes that instruction writing `d` directly (the copy goes).
+/// These copies are the consecutive registers a `let`, a call argument or
+/// a vector operand needs when its components were computed apart.
+///
+/// The instruction writes every lane, as the copy did; nothing between the
+/// two mentions `d`, so no read or write of `d` changes what it sees; and
+/// `s` is never read again. Temporaries the debugger or the stage
+/// interface name are left alone.
+pub fn coalesce_copies(program: &mut Program) {
+    let n = program.num_regs as usize;
+    let mut uses = vec![0u32; n];
+    for op in &program.code {
+        for (r, count) in program.op_reg_ranges(op) {
+            for k in 0..count {
+                if let Some(u) = uses.get_mut((r.0 + k) as usize) {
+                    *u += 1;
+                }
+            }
+        }
+    }
+    let pinned = pinned_registers(program);
+    let mut removed = vec![false; program.code.len()];
+    for j in 0..program.code.len() {
+        let Op::Mov { dst: d, src: s } = program.code[j] else {
+            continue;
+        };
+        if d == s || uses.get(s.idx()) != Some(&2) || pinned[s.idx()] {
+            continue;
+        }
+        // The writer of `s`: the nearest earlier instruction of the run that
+        // mentions it (it must be an instruction with `s` as its only result
+        // and not read `d`); nothing in between may mention `d`.
+        let mut writer = None;
+        for i in (0..j).rev() {
+            let op = program.code[i];
+            if removed[i] {
+                continue;
+            }
+            if is_control(&op) {
+                break;
+            }
+            if mentions(program, &op, s) {
+                let mut probe = op;
+                let only_s = crate::lower::single_dst_mut(&mut probe).is_some_and(|r| *r == s);
+                let reads = program
+                    .op_reg_ranges(&op)
+                    .iter()
+                    .skip(1)
+                    .any(|&(first, count)| (first.0..first.0 + count).contains(&s.0));
+                if only_s && !reads && !mentions(program, &op, d) {
+                    writer = Some(i);
+                }
+                break;
+            }
+            if mentions(program, &op, d) {
+                break;
+            }
+        }
+        if let Some(i) = writer {
+            if let Some(r) = crate::lower::single_dst_mut(&mut program.code[i]) {
+                *r = d;
+            }
+            removed[j] = true;
+        }
+    }
+    if removed.iter().any(|&r| r) {
+        compact(program, &removed);
+    }
+}
+
+/// Registers the debugger, the stage interface or the constants name.
+fn pinned_registers(program: &Program) -> Vec<bool> {
+    let mut pinned = vec![false; program.num_regs as usize];
+    let mut pin = |first: Reg, count: u32| {
+        for k in 0..count {
+            if let Some(p) = pinned.get_mut((first.0 + k) as usize) {
+                *p = true;
+            }
+        }
+    };
+    for v in &program.debug.vars {
+        pin(v.first, v.components.len() as u32);
+    }
+    for s in program.inputs.iter().chain(&program.outputs) {
+        pin(s.first, s.components);
+    }
+    for &(r, _) in &program.constants {
+        pin(r, 1);
+    }
+    pinned
+}
+
 /// The longest vector a run may form (a `mat4x4` has 16 components).
 const MAX_VECTOR: usize = 16;
+/// The shortest run worth a vector instruction: a two-component one
+/// measured slower than its two scalar instructions (the Mandelbrot
+/// kernel's `vec2` loop ran 10% slower with them).
+const MIN_VECTOR: usize = 3;
 
 /// Merge runs of the same scalar instruction over consecutive registers
-/// into one [`Op::Vector`]: the `vec3` arithmetic the scalarised lowering
+/// into one vector instruction ([`VecArgs`]): the `vec3` arithmetic the scalarised lowering
 /// spells as three instructions becomes one dispatch.
 ///
 /// A run is a sequence of adjacent instructions with the same [`VecOp`]
@@ -145,10 +226,9 @@ pub fn vectorize(program: &mut Program) {
             }
             n += 1;
         }
-        if n > 1 {
+        if n >= MIN_VECTOR {
             let [a, b, c] = ops;
-            program.code[i] = Op::Vector {
-                f,
+            let args = VecArgs {
                 n: n as u8,
                 splat: splat.unwrap_or(0),
                 dst,
@@ -156,6 +236,7 @@ pub fn vectorize(program: &mut Program) {
                 b,
                 c,
             };
+            program.code[i] = Op::vector(f, args);
             removed[i + 1..i + n].iter_mut().for_each(|r| *r = true);
         }
         i += n;
@@ -258,9 +339,9 @@ fn compact(program: &mut Program, removed: &[bool]) {
 
 #[cfg(test)]
 mod tests {
-    use super::vectorize;
+    use super::{coalesce_copies, vectorize};
     use crate::{compile, CompileOptions, ShaderModule};
-    use wgsim_vm::bytecode::{Op, Pc, Reg, VecOp};
+    use wgsim_vm::bytecode::{Op, Pc, Reg, VecArgs, VecOp};
 
     fn code(source: &str) -> Vec<Op> {
         let module = ShaderModule::parse("t.wgsl", source).unwrap();
@@ -347,15 +428,9 @@ mod tests {
         );
         // `a * 2.0 + b`: one multiply-add over four components, 2.0 splat.
         assert!(
-            ops.iter().any(|op| matches!(
-                op,
-                Op::Vector {
-                    f: VecOp::FMulAdd,
-                    n: 4,
-                    splat: 0b010,
-                    ..
-                }
-            )),
+            ops.iter().any(|op| op
+                .as_vector()
+                .is_some_and(|(f, v)| f == VecOp::FMulAdd && v.n == 4 && v.splat == 0b010)),
             "{ops:?}"
         );
         // The swizzle is not consecutive: four scalar subtractions.
@@ -369,16 +444,20 @@ mod tests {
     #[test]
     fn runs_stay_on_one_source_line() {
         let ops = code(
-            "@group(0) @binding(0) var<storage, read_write> o: array<vec2<f32>>;
+            "@group(0) @binding(0) var<storage, read_write> o: array<vec3<f32>>;
              @compute @workgroup_size(1) fn main() {
                  let a = o[0];
                  let b = o[1];
                  let x = a.x * b.x;
                  let y = a.y * b.y;
-                 o[2] = vec2<f32>(x, y);
-                 o[3] = vec2<f32>(a.x * b.x, a.y * b.y);
+                 let z = a.z * b.z;
+                 o[2] = vec3<f32>(x, y, z);
+                 o[3] = vec3<f32>(a.x * b.x, a.y * b.y, a.z * b.z);
+                 o[4] = vec3<f32>(a.xy * b.xy, 1.0);
              }",
         );
+        // Three lines stay three products; one line of three becomes one
+        // vector instruction; two components are not worth one.
         let scalar = ops
             .iter()
             .filter(|op| matches!(op, Op::FMul { .. }))
@@ -386,27 +465,20 @@ mod tests {
         let vector = ops
             .iter()
             .filter(|op| {
-                matches!(
-                    op,
-                    Op::Vector {
-                        f: VecOp::FMul,
-                        n: 2,
-                        splat: 0,
-                        ..
-                    }
-                )
+                op.as_vector()
+                    .is_some_and(|(f, v)| f == VecOp::FMul && v.n == 3 && v.splat == 0)
             })
             .count();
-        assert_eq!((scalar, vector), (2, 1), "{ops:?}");
+        assert_eq!((scalar, vector), (5, 1), "{ops:?}");
     }
 
     #[test]
     fn runs_stop_at_jump_targets() {
-        // Four adds over consecutive registers, the third a jump target.
+        // Seven adds over consecutive registers, the fourth a jump target.
         let add = |k: u32| Op::FAdd {
             dst: Reg(10 + k),
             a: Reg(k),
-            b: Reg(5),
+            b: Reg(8),
         };
         let mut program = wgsim_vm::bytecode::Program {
             code: vec![
@@ -414,28 +486,34 @@ mod tests {
                 add(1),
                 add(2),
                 add(3),
+                add(4),
+                add(5),
+                add(6),
                 Op::If {
                     cond: Reg(9),
-                    else_pc: 2,
+                    else_pc: 3,
                 },
                 Op::EndIf,
                 Op::End,
             ],
-            num_regs: 16,
+            num_regs: 20,
             ..code_program()
         };
         program.debug.locs = vec![Default::default(); program.code.len()];
         vectorize(&mut program);
-        let v = |a: u32, n: u8| Op::Vector {
-            f: VecOp::FAdd,
-            n,
-            splat: 0b10,
-            dst: Reg(10 + a),
-            a: Reg(a),
-            b: Reg(5),
-            c: Reg(0),
+        let v = |a: u32, n: u8| {
+            let args = VecArgs {
+                n,
+                splat: 0b10,
+                dst: Reg(10 + a),
+                a: Reg(a),
+                b: Reg(8),
+                c: Reg(0),
+            };
+            Op::vector(VecOp::FAdd, args)
         };
-        assert_eq!(&program.code[..2], &[v(0, 2), v(2, 2)]);
+        // 0..3 | 3..7: the target starts a new run.
+        assert_eq!(&program.code[..2], &[v(0, 3), v(3, 4)]);
         assert_eq!(
             program.code[2],
             Op::If {
@@ -451,7 +529,7 @@ mod tests {
         compile(&module, None, &CompileOptions::default()).unwrap()
     }
 
-    /// `program` with every `Op::Vector` written out as its scalar
+    /// `program` with every vector instruction written out as its scalar
     /// instructions (jump targets, locations and scopes remapped).
     fn expand(program: &wgsim_vm::bytecode::Program) -> wgsim_vm::bytecode::Program {
         let mut new_pc = Vec::with_capacity(program.code.len() + 1);
@@ -459,35 +537,16 @@ mod tests {
         let mut locs = vec![];
         for (op, loc) in program.code.iter().zip(&program.debug.locs) {
             new_pc.push(code.len() as Pc);
-            match *op {
-                Op::Vector {
-                    f,
-                    n,
-                    splat,
-                    dst,
-                    a,
-                    b,
-                    c,
-                } => {
-                    let reg = |bit: u8, r: Reg, k: u32| {
-                        if splat >> bit & 1 == 1 {
-                            r
-                        } else {
-                            r.offset(k)
-                        }
-                    };
-                    for k in 0..n as u32 {
-                        code.push(f.scalar(
-                            dst.offset(k),
-                            reg(0, a, k),
-                            reg(1, b, k),
-                            reg(2, c, k),
-                        ));
+            match op.as_vector() {
+                Some((f, v)) => {
+                    for k in 0..v.n as u32 {
+                        let (d, [a, b, c]) = v.component(k);
+                        code.push(f.scalar(d, a, b, c));
                         locs.push(*loc);
                     }
                 }
-                op => {
-                    code.push(op);
+                None => {
+                    code.push(*op);
                     locs.push(*loc);
                 }
             }
@@ -546,7 +605,7 @@ mod tests {
                 };
                 let scalar = expand(&p);
                 scalar.verify().unwrap();
-                assert!(!scalar.code.iter().any(|op| matches!(op, Op::Vector { .. })));
+                assert!(!scalar.code.iter().any(|op| op.as_vector().is_some()));
                 vectors += (p.code.len() < scalar.code.len()) as usize;
                 let mut again = scalar.clone();
                 vectorize(&mut again);
@@ -557,6 +616,88 @@ mod tests {
         assert!(
             vectors > 10,
             "only {vectors} programs have vector instructions"
+        );
+    }
+
+    /// `code` (ended with `End`) as a program with no debug variables.
+    fn bare(code: Vec<Op>) -> wgsim_vm::bytecode::Program {
+        let mut program = wgsim_vm::bytecode::Program {
+            code,
+            num_regs: 32,
+            ..code_program()
+        };
+        program.code.push(Op::End);
+        program.debug.locs = vec![Default::default(); program.code.len()];
+        program.debug.vars.clear();
+        program
+    }
+
+    #[test]
+    fn copies_of_single_use_temporaries_coalesce() {
+        let mul = |dst: u32| Op::FMul {
+            dst: Reg(dst),
+            a: Reg(1),
+            b: Reg(2),
+        };
+        let mov = |dst: u32, src: u32| Op::Mov {
+            dst: Reg(dst),
+            src: Reg(src),
+        };
+        let add = |dst: u32, a: u32| Op::FAdd {
+            dst: Reg(dst),
+            a: Reg(a),
+            b: Reg(2),
+        };
+        // r10 = r1 * r2; r20 = r10  ->  r20 = r1 * r2
+        let mut p = bare(vec![mul(10), mov(20, 10)]);
+        coalesce_copies(&mut p);
+        assert_eq!(p.code, vec![mul(20), Op::End]);
+        // r10 read twice: the copy stays.
+        let mut p = bare(vec![mul(10), mov(20, 10), add(21, 10)]);
+        coalesce_copies(&mut p);
+        assert_eq!(p.code.len(), 4);
+        // r20 read in between: writing it earlier would change that read.
+        let mut p = bare(vec![mul(10), add(21, 20), mov(20, 10)]);
+        coalesce_copies(&mut p);
+        assert_eq!(p.code.len(), 4);
+        // A branch in between: the copy stays.
+        let mut p = bare(vec![
+            mul(10),
+            Op::If {
+                cond: Reg(3),
+                else_pc: 2,
+            },
+            Op::EndIf,
+            mov(20, 10),
+        ]);
+        coalesce_copies(&mut p);
+        assert_eq!(p.code.len(), 5);
+        // A temporary the debugger shows is left alone.
+        let mut p = bare(vec![mul(10), mov(20, 10)]);
+        p.debug.vars.push(wgsim_vm::bytecode::VarInfo {
+            name: "t".into(),
+            type_name: "f32".into(),
+            components: vec![wgsim_vm::bytecode::ScalarKind::Float],
+            first: Reg(10),
+            function: 0,
+            scope: 0..3,
+        });
+        coalesce_copies(&mut p);
+        assert_eq!(p.code.len(), 3);
+    }
+
+    #[test]
+    fn vectors_built_from_separate_components_need_no_copies() {
+        let ops = code(
+            "@group(0) @binding(0) var<storage, read_write> o: array<vec4<f32>>;
+             @compute @workgroup_size(1) fn main() {
+                 let a = o[0];
+                 o[1] = vec4<f32>(normalize(vec3<f32>(a.x * 2.0, a.y * 3.0, 1.0)), 1.0);
+             }",
+        );
+        assert!(
+            !ops.iter().any(|op| matches!(op, Op::Mov { .. })),
+            "{ops:?}"
         );
     }
 }

@@ -170,7 +170,43 @@ pub enum Math1 {
     FrexpExp,
 }
 
-/// The scalar instruction an [`Op::Vector`] repeats over its components.
+/// The operands of a vector instruction (`Op::V<op>`, see [`Op::vector`]):
+/// `n` copies of the scalar instruction, one per component `k = 0 .. n`,
+/// executed in that order. Component `k` is the scalar instruction with
+/// `dst + k`, `a + k`, `b + k`, `c + k`, except that an operand whose bit
+/// is set in `splat` (bit 0: `a`, 1: `b`, 2: `c`) stays the same register
+/// for every component (a scalar applied to a vector). Exactly the `n`
+/// scalar instructions in sequence, each treating inactive lanes as it
+/// does; the compiler forms these from runs of such instructions on one
+/// source line, see its `vectorize` pass.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub struct VecArgs {
+    pub n: u8,
+    pub splat: u8,
+    pub dst: Reg,
+    pub a: Reg,
+    pub b: Reg,
+    pub c: Reg,
+}
+
+impl VecArgs {
+    /// The registers of component `k`: `(dst, [a, b, c])`.
+    pub fn component(&self, k: u32) -> (Reg, [Reg; 3]) {
+        let reg = |bit: u8, r: Reg| {
+            if self.splat >> bit & 1 == 1 {
+                r
+            } else {
+                r.offset(k)
+            }
+        };
+        (
+            self.dst.offset(k),
+            [reg(0, self.a), reg(1, self.b), reg(2, self.c)],
+        )
+    }
+}
+
+/// The scalar instruction a vector instruction repeats over its components.
 /// Operands: `a` (and `b`, `c` for the two- and three-operand ones), in
 /// the order of the scalar instruction's fields (`Select`: `a` is the
 /// condition, `b` the true and `c` the false value).
@@ -241,7 +277,7 @@ impl VecOp {
     }
 
     /// The inverse of [`VecOp::scalar`]: `(f, dst, [a, b, c])` of a scalar
-    /// instruction an [`Op::Vector`] can repeat (unused operands `Reg(0)`).
+    /// instruction a vector instruction can repeat (unused operands `Reg(0)`).
     pub fn of(op: &Op) -> Option<(VecOp, Reg, [Reg; 3])> {
         let z = Reg(0);
         Some(match *op {
@@ -774,25 +810,49 @@ pub enum Op {
     /// with the same `f`; the `*Clamp` variants unpack like their plain forms).
     Unpack { f: Pack, dst: Reg, src: Reg },
 
-    // ---- vector form ---------------------------------------------------------
-    /// `n` copies of the scalar instruction `f`, one per component
-    /// `k = 0 .. n`, executed in that order: component `k` is
-    /// `f.scalar(dst + k, a + k, b + k, c + k)`, except that an operand
-    /// whose bit is set in `splat` (bit 0: `a`, 1: `b`, 2: `c`) stays the
-    /// same register for every component (a scalar applied to a vector).
-    /// Exactly the `n` scalar instructions in sequence, each treating
-    /// inactive lanes as it does, in one dispatch; the compiler forms
-    /// these from runs of such instructions on one source line
-    /// (`vec3` arithmetic), see its `vectorize` pass.
-    Vector {
-        f: VecOp,
-        n: u8,
-        splat: u8,
-        dst: Reg,
-        a: Reg,
-        b: Reg,
-        c: Reg,
-    },
+    // ---- vector forms --------------------------------------------------------
+    // `V<op>(args)` is `args.n` copies of the scalar instruction `<op>`, one
+    // per component, exactly as [`VecArgs`] describes: `vec3` arithmetic in
+    // one dispatch. Each scalar instruction with a vector form has its own
+    // variant, so the interpreter decodes it with one jump, not two.
+    /// The vector form of [`Op::Mov`] (see [`VecArgs`]).
+    VMov(VecArgs),
+    /// The vector form of [`Op::MovMasked`] (see [`VecArgs`]).
+    VMovMasked(VecArgs),
+    /// The vector form of [`Op::FAdd`] (see [`VecArgs`]).
+    VFAdd(VecArgs),
+    /// The vector form of [`Op::FSub`] (see [`VecArgs`]).
+    VFSub(VecArgs),
+    /// The vector form of [`Op::FMul`] (see [`VecArgs`]).
+    VFMul(VecArgs),
+    /// The vector form of [`Op::FDiv`] (see [`VecArgs`]).
+    VFDiv(VecArgs),
+    /// The vector form of [`Op::FMin`] (see [`VecArgs`]).
+    VFMin(VecArgs),
+    /// The vector form of [`Op::FMax`] (see [`VecArgs`]).
+    VFMax(VecArgs),
+    /// The vector form of [`Op::FMulAdd`] (see [`VecArgs`]).
+    VFMulAdd(VecArgs),
+    /// The vector form of [`Op::FNeg`] (see [`VecArgs`]).
+    VFNeg(VecArgs),
+    /// The vector form of [`Op::FAbs`] (see [`VecArgs`]).
+    VFAbs(VecArgs),
+    /// The vector form of [`Op::IAdd`] (see [`VecArgs`]).
+    VIAdd(VecArgs),
+    /// The vector form of [`Op::ISub`] (see [`VecArgs`]).
+    VISub(VecArgs),
+    /// The vector form of [`Op::IMul`] (see [`VecArgs`]).
+    VIMul(VecArgs),
+    /// The vector form of [`Op::U2F`] (see [`VecArgs`]).
+    VU2F(VecArgs),
+    /// The vector form of [`Op::S2F`] (see [`VecArgs`]).
+    VS2F(VecArgs),
+    /// The vector form of [`Op::F2U`] (see [`VecArgs`]).
+    VF2U(VecArgs),
+    /// The vector form of [`Op::F2S`] (see [`VecArgs`]).
+    VF2S(VecArgs),
+    /// The vector form of [`Op::Select`] (see [`VecArgs`]).
+    VSelect(VecArgs),
 
     // ---- quad operations (fragment warps) -----------------------------------
     /// Screen-space derivative of `a` (WGSL's derivative built-ins).
@@ -1145,9 +1205,72 @@ impl fmt::Display for VerifyError {
 impl std::error::Error for VerifyError {}
 
 impl Op {
+    /// The vector form of `f` with `args`.
+    pub fn vector(f: VecOp, args: VecArgs) -> Op {
+        match f {
+            VecOp::Mov => Op::VMov(args),
+            VecOp::MovMasked => Op::VMovMasked(args),
+            VecOp::FAdd => Op::VFAdd(args),
+            VecOp::FSub => Op::VFSub(args),
+            VecOp::FMul => Op::VFMul(args),
+            VecOp::FDiv => Op::VFDiv(args),
+            VecOp::FMin => Op::VFMin(args),
+            VecOp::FMax => Op::VFMax(args),
+            VecOp::FMulAdd => Op::VFMulAdd(args),
+            VecOp::FNeg => Op::VFNeg(args),
+            VecOp::FAbs => Op::VFAbs(args),
+            VecOp::IAdd => Op::VIAdd(args),
+            VecOp::ISub => Op::VISub(args),
+            VecOp::IMul => Op::VIMul(args),
+            VecOp::U2F => Op::VU2F(args),
+            VecOp::S2F => Op::VS2F(args),
+            VecOp::F2U => Op::VF2U(args),
+            VecOp::F2S => Op::VF2S(args),
+            VecOp::Select => Op::VSelect(args),
+        }
+    }
+
+    /// `(f, args)` of a vector instruction.
+    pub fn as_vector(&self) -> Option<(VecOp, VecArgs)> {
+        Some(match *self {
+            Op::VMov(v) => (VecOp::Mov, v),
+            Op::VMovMasked(v) => (VecOp::MovMasked, v),
+            Op::VFAdd(v) => (VecOp::FAdd, v),
+            Op::VFSub(v) => (VecOp::FSub, v),
+            Op::VFMul(v) => (VecOp::FMul, v),
+            Op::VFDiv(v) => (VecOp::FDiv, v),
+            Op::VFMin(v) => (VecOp::FMin, v),
+            Op::VFMax(v) => (VecOp::FMax, v),
+            Op::VFMulAdd(v) => (VecOp::FMulAdd, v),
+            Op::VFNeg(v) => (VecOp::FNeg, v),
+            Op::VFAbs(v) => (VecOp::FAbs, v),
+            Op::VIAdd(v) => (VecOp::IAdd, v),
+            Op::VISub(v) => (VecOp::ISub, v),
+            Op::VIMul(v) => (VecOp::IMul, v),
+            Op::VU2F(v) => (VecOp::U2F, v),
+            Op::VS2F(v) => (VecOp::S2F, v),
+            Op::VF2U(v) => (VecOp::F2U, v),
+            Op::VF2S(v) => (VecOp::F2S, v),
+            Op::VSelect(v) => (VecOp::Select, v),
+            _ => return None,
+        })
+    }
+
     /// Registers this instruction reads and writes, as `(first, count)` ranges.
     pub fn reg_ranges(&self) -> Vec<(Reg, u32)> {
         use Op::*;
+        if let Some((f, v)) = self.as_vector() {
+            let mut ranges = vec![(v.dst, v.n as u32)];
+            for (bit, r) in [v.a, v.b, v.c].into_iter().enumerate().take(f.arity()) {
+                let count = if v.splat >> bit & 1 == 1 {
+                    1
+                } else {
+                    v.n as u32
+                };
+                ranges.push((r, count));
+            }
+            return ranges;
+        }
         let one = |r: &Reg| (*r, 1u32);
         match self {
             Mov { dst, src } | MovMasked { dst, src } => vec![one(dst), one(src)],
@@ -1254,22 +1377,6 @@ impl Op {
             }
             FDot { dst, a, b, n } => vec![one(dst), (*a, *n as u32), (*b, *n as u32)],
             FNormalize { dst, src, n } => vec![(*dst, *n as u32), (*src, *n as u32)],
-            Vector {
-                f,
-                n,
-                splat,
-                dst,
-                a,
-                b,
-                c,
-            } => {
-                let mut ranges = vec![(*dst, *n as u32)];
-                for (bit, r) in [a, b, c].into_iter().enumerate().take(f.arity()) {
-                    let count = if splat >> bit & 1 == 1 { 1 } else { *n as u32 };
-                    ranges.push((*r, count));
-                }
-                ranges
-            }
             Unpack { f, dst, src } => vec![(*dst, f.components()), one(src)],
             Load { dst, addr, .. } => vec![one(dst), one(addr)],
             Store { addr, src, .. } => vec![one(addr), one(src)],
@@ -1302,6 +1409,10 @@ impl Op {
             | CallBegin { .. }
             | CallEnd
             | End => vec![],
+            // Handled above.
+            VMov(_) | VMovMasked(_) | VFAdd(_) | VFSub(_) | VFMul(_) | VFDiv(_) | VFMin(_)
+            | VFMax(_) | VFMulAdd(_) | VFNeg(_) | VFAbs(_) | VIAdd(_) | VISub(_) | VIMul(_)
+            | VU2F(_) | VS2F(_) | VF2U(_) | VF2S(_) | VSelect(_) => vec![],
         }
     }
 
@@ -1499,11 +1610,11 @@ impl Program {
                         ));
                     }
                 }
-                Op::Vector { f, n, splat, .. } if n == 0 || splat >> f.arity() != 0 => {
-                    return Err(err(
-                        pc,
-                        format!("vector of {n} components, splat {splat:#b}"),
-                    ));
+                _ if op
+                    .as_vector()
+                    .is_some_and(|(f, v)| v.n == 0 || v.splat >> f.arity() != 0) =>
+                {
+                    return Err(err(pc, format!("malformed vector instruction {op:?}")));
                 }
                 Op::FDot { n, .. } | Op::FLength { n, .. } | Op::FNormalize { n, .. }
                     if !(2..=4).contains(&n) =>

@@ -7,6 +7,26 @@ use crate::bytecode::{
 use crate::texture::ImageClass;
 use std::fmt::{self, Write};
 
+/// A vector instruction: the scalar mnemonic with `.vN`, each vector
+/// operand as a range.
+fn fmt_vector(op: &Op, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+    let Some((kind, v)) = op.as_vector() else {
+        return Ok(());
+    };
+    let scalar = kind.scalar(v.dst, v.a, v.b, v.c).to_string();
+    let name = scalar.split(' ').next().unwrap_or("");
+    let n = v.n;
+    write!(f, "{name}.v{n} {}..+{n}", v.dst)?;
+    for (bit, r) in [v.a, v.b, v.c].into_iter().enumerate().take(kind.arity()) {
+        if v.splat >> bit & 1 == 1 {
+            write!(f, ", {r}")?;
+        } else {
+            write!(f, ", {r}..+{n}")?;
+        }
+    }
+    Ok(())
+}
+
 impl fmt::Display for Op {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         use Op::*;
@@ -105,28 +125,9 @@ impl fmt::Display for Op {
                 write!(f, "pack.{} {dst}, {src}..+{n}", lower(&func))
             }
             LengthScale { dst, src, n } => write!(f, "lenscale {dst}, {src}..+{n}"),
-            Vector {
-                f: op,
-                n,
-                splat,
-                dst,
-                a,
-                b,
-                c,
-            } => {
-                // The scalar mnemonic with `.vN`, each vector operand as a range.
-                let scalar = op.scalar(dst, a, b, c).to_string();
-                let name = scalar.split(' ').next().unwrap_or("");
-                write!(f, "{name}.v{n} {dst}..+{n}")?;
-                for (bit, r) in [a, b, c].into_iter().enumerate().take(op.arity()) {
-                    if splat >> bit & 1 == 1 {
-                        write!(f, ", {r}")?;
-                    } else {
-                        write!(f, ", {r}..+{n}")?;
-                    }
-                }
-                Ok(())
-            }
+            VMov(_) | VMovMasked(_) | VFAdd(_) | VFSub(_) | VFMul(_) | VFDiv(_) | VFMin(_)
+            | VFMax(_) | VFMulAdd(_) | VFNeg(_) | VFAbs(_) | VIAdd(_) | VISub(_) | VIMul(_)
+            | VU2F(_) | VS2F(_) | VF2U(_) | VF2S(_) | VSelect(_) => fmt_vector(self, f),
             FDot { dst, a, b, n } => write!(f, "fdot {dst}, {a}..+{n}, {b}..+{n}"),
             FLength { dst, src, n } => write!(f, "flength {dst}, {src}..+{n}"),
             FNormalize { dst, src, n } => write!(f, "fnormalize {dst}..+{n}, {src}..+{n}"),

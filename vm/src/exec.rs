@@ -28,7 +28,7 @@
 
 use crate::bytecode::{
     AtomicOp, Bits1, DerivAxis, Frame, ImageOp, ImageQuery, Math1, Math2, Mem, Op, Pack, Pc,
-    Program, Reg, SampleLod, VecOp, VerifyError,
+    Program, Reg, SampleLod, VecArgs, VerifyError,
 };
 use crate::math;
 use crate::precision::{self, MathMode};
@@ -602,6 +602,19 @@ macro_rules! bin2 {
     }};
 }
 
+/// The components of the vector instruction with operands `$v`
+/// ([`VecArgs`]) in order: `$body` computes component `k` into `$d` from
+/// `$a`, `$b`, `$c`.
+macro_rules! each {
+    ($s:ident, $v:expr, |$d:ident, $a:ident, $b:ident, $c:ident| $body:expr) => {{
+        let v: VecArgs = $v;
+        for k in 0..v.n as u32 {
+            let ($d, [$a, $b, $c]) = v.component(k);
+            $body;
+        }
+    }};
+}
+
 /// Float binary op.
 macro_rules! binf {
     ($s:ident, $dst:expr, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {
@@ -1135,15 +1148,55 @@ impl<const W: usize> Lanes<W> {
                     }
                     self.regs[dst.idx()] = d;
                 }
-                Op::Vector {
-                    f: func,
-                    n,
-                    splat,
-                    dst,
-                    a,
-                    b,
-                    c,
-                } => self.vector(func, n, splat, dst, [a, b, c]),
+                // Vector forms: the scalar arms' lane formulas per component.
+                Op::VMov(v) => each!(self, v, |d, a, _b, _c| un!(self, d, a, |x| x)),
+                Op::VMovMasked(v) => each!(self, v, |d, a, _b, _c| self.mov_masked(d, a)),
+                Op::VFAdd(v) => each!(self, v, |d, a, b, _c| binf!(self, d, a, b, |x, y| x + y)),
+                Op::VFSub(v) => each!(self, v, |d, a, b, _c| binf!(self, d, a, b, |x, y| x - y)),
+                Op::VFMul(v) => each!(self, v, |d, a, b, _c| binf!(self, d, a, b, |x, y| x * y)),
+                Op::VFDiv(v) => each!(self, v, |d, a, b, _c| binf!(self, d, a, b, |x, y| x / y)),
+                Op::VFMin(v) => each!(self, v, |d, a, b, _c| binf!(self, d, a, b, |x, y| x.min(y))),
+                Op::VFMax(v) => each!(self, v, |d, a, b, _c| binf!(self, d, a, b, |x, y| x.max(y))),
+                Op::VFMulAdd(v) => {
+                    each!(self, v, |d, a, b, c| tern!(self, d, a, b, c, |x, y, z| {
+                        (f(x) * f(y) + f(z)).to_bits()
+                    }))
+                }
+                Op::VFNeg(v) => each!(self, v, |d, a, _b, _c| un!(self, d, a, |x| x ^ 0x8000_0000)),
+                Op::VFAbs(v) => each!(self, v, |d, a, _b, _c| un!(self, d, a, |x| x & 0x7fff_ffff)),
+                Op::VIAdd(v) => each!(self, v, |d, a, b, _c| bin!(self, d, a, b, |x, y| x
+                    .wrapping_add(y))),
+                Op::VISub(v) => each!(self, v, |d, a, b, _c| bin!(self, d, a, b, |x, y| x
+                    .wrapping_sub(y))),
+                Op::VIMul(v) => each!(self, v, |d, a, b, _c| bin!(self, d, a, b, |x, y| x
+                    .wrapping_mul(y))),
+                Op::VU2F(v) => each!(self, v, |d, a, _b, _c| un!(self, d, a, |x| (x as f32)
+                    .to_bits())),
+                Op::VS2F(v) => {
+                    each!(self, v, |d, a, _b, _c| un!(self, d, a, |x| (x as i32
+                        as f32)
+                        .to_bits()))
+                }
+                Op::VF2U(v) => each!(self, v, |d, a, _b, _c| un!(self, d, a, |x| f32_to_u32(f(
+                    x
+                )))),
+                Op::VF2S(v) => {
+                    each!(self, v, |d, a, _b, _c| un!(
+                        self,
+                        d,
+                        a,
+                        |x| f32_to_i32(f(x)) as u32
+                    ))
+                }
+                Op::VSelect(v) => {
+                    each!(self, v, |d, a, b, c| tern!(self, d, a, b, c, |c, x, y| {
+                        if c != 0 {
+                            x
+                        } else {
+                            y
+                        }
+                    }))
+                }
                 Op::FDot { dst, a, b, n } => {
                     let (d, a, b) = (dst.idx(), a.idx(), b.idx());
                     // SAFETY: the verifier checked `n` and the ranges.
@@ -1448,53 +1501,6 @@ impl<const W: usize> Lanes<W> {
             for (l, &m) in m.iter().enumerate() {
                 let old = *dp.add(l);
                 *dp.add(l) = (*sp.add(l) & m) | (old & !m);
-            }
-        }
-    }
-
-    /// [`Op::Vector`]: the scalar instruction `f` for components `0 .. n`
-    /// in order, with the same lane formulas as the scalar arms of
-    /// [`Lanes::exec`].
-    #[inline(never)]
-    fn vector(&mut self, func: VecOp, n: u8, splat: u8, dst: Reg, ops: [Reg; 3]) {
-        let reg = |bit: usize, k: u32| {
-            if splat >> bit & 1 == 1 {
-                ops[bit]
-            } else {
-                ops[bit].offset(k)
-            }
-        };
-        macro_rules! each {
-            (|$d:ident, $a:ident, $b:ident, $c:ident| $body:expr) => {
-                for k in 0..n as u32 {
-                    let ($d, $a, $b, $c) = (dst.offset(k), reg(0, k), reg(1, k), reg(2, k));
-                    $body;
-                }
-            };
-        }
-        match func {
-            VecOp::Mov => each!(|d, a, _b, _c| un!(self, d, a, |x| x)),
-            VecOp::MovMasked => each!(|d, a, _b, _c| self.mov_masked(d, a)),
-            VecOp::FAdd => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x + y)),
-            VecOp::FSub => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x - y)),
-            VecOp::FMul => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x * y)),
-            VecOp::FDiv => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x / y)),
-            VecOp::FMin => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x.min(y))),
-            VecOp::FMax => each!(|d, a, b, _c| binf!(self, d, a, b, |x, y| x.max(y))),
-            VecOp::FMulAdd => each!(|d, a, b, c| tern!(self, d, a, b, c, |x, y, z| (f(x) * f(y)
-                + f(z))
-            .to_bits())),
-            VecOp::FNeg => each!(|d, a, _b, _c| un!(self, d, a, |x| x ^ 0x8000_0000)),
-            VecOp::FAbs => each!(|d, a, _b, _c| un!(self, d, a, |x| x & 0x7fff_ffff)),
-            VecOp::IAdd => each!(|d, a, b, _c| bin!(self, d, a, b, |x, y| x.wrapping_add(y))),
-            VecOp::ISub => each!(|d, a, b, _c| bin!(self, d, a, b, |x, y| x.wrapping_sub(y))),
-            VecOp::IMul => each!(|d, a, b, _c| bin!(self, d, a, b, |x, y| x.wrapping_mul(y))),
-            VecOp::U2F => each!(|d, a, _b, _c| un!(self, d, a, |x| (x as f32).to_bits())),
-            VecOp::S2F => each!(|d, a, _b, _c| un!(self, d, a, |x| (x as i32 as f32).to_bits())),
-            VecOp::F2U => each!(|d, a, _b, _c| un!(self, d, a, |x| f32_to_u32(f(x)))),
-            VecOp::F2S => each!(|d, a, _b, _c| un!(self, d, a, |x| f32_to_i32(f(x)) as u32)),
-            VecOp::Select => {
-                each!(|d, a, b, c| tern!(self, d, a, b, c, |c, x, y| if c != 0 { x } else { y }))
             }
         }
     }
@@ -4108,13 +4114,13 @@ mod tests {
         }
     }
 
-    /// An `Op::Vector` computes exactly what its scalar instructions do in
+    /// A vector instruction computes exactly what its scalar instructions do in
     /// sequence, for every scalar kind, operand pattern and overlap of the
     /// ranges (a component may read what an earlier one wrote), at every
     /// width and under a partial exec mask (for `MovMasked`).
     mod vector_form {
         use super::*;
-        use crate::bytecode::VecOp;
+        use crate::bytecode::{VecArgs, VecOp};
         use proptest::prelude::*;
 
         const KINDS: [VecOp; 19] = [
@@ -4186,7 +4192,7 @@ mod tests {
                 let f = KINDS[kind];
                 let splat = splat & ((1 << f.arity()) - 1);
                 let [a, b, c] = ops.map(Reg);
-                let vector = [Op::Vector { f, n, splat, dst: Reg(dst), a, b, c }];
+                let vector = [Op::vector(f, VecArgs { n, splat, dst: Reg(dst), a, b, c })];
                 let reg = |bit: u8, r: Reg, k: u32| if splat >> bit & 1 == 1 { r } else { r.offset(k) };
                 let scalars: Vec<Op> = (0..n as u32)
                     .map(|k| f.scalar(Reg(dst).offset(k), reg(0, a, k), reg(1, b, k), reg(2, c, k)))
@@ -4215,35 +4221,18 @@ mod tests {
 
         #[test]
         fn the_verifier_rejects_bad_vectors() {
-            let bad = [
-                Op::Vector {
-                    f: VecOp::FAdd,
-                    n: 0,
-                    splat: 0,
+            let v = |n, splat, b| {
+                let args = VecArgs {
+                    n,
+                    splat,
                     dst: Reg(0),
                     a: Reg(1),
-                    b: Reg(2),
+                    b: Reg(b),
                     c: Reg(0),
-                },
-                Op::Vector {
-                    f: VecOp::FAdd,
-                    n: 2,
-                    splat: 4,
-                    dst: Reg(0),
-                    a: Reg(1),
-                    b: Reg(2),
-                    c: Reg(0),
-                },
-                Op::Vector {
-                    f: VecOp::FAdd,
-                    n: 4,
-                    splat: 0,
-                    dst: Reg(0),
-                    a: Reg(1),
-                    b: Reg(13),
-                    c: Reg(0),
-                },
-            ];
+                };
+                Op::vector(VecOp::FAdd, args)
+            };
+            let bad = [v(0, 0, 2), v(2, 4, 2), v(4, 0, 13)];
             for op in bad {
                 assert!(program(vec![op], 16, vec![]).verify().is_err(), "{op:?}");
             }

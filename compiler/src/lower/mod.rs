@@ -503,22 +503,18 @@ impl<'a> Lowerer<'a> {
             return Ok(first);
         }
         let dst = self.alloc(regs.len() as u32)?;
-        let consts: Option<Vec<u32>> = regs.iter().map(|&r| self.const_value(r)).collect();
-        match consts {
-            Some(bits) => {
-                // Copies of constants are constants too (never written:
-                // they hold `let`s and call arguments), so they fold.
-                for (i, b) in bits.into_iter().enumerate() {
-                    self.constants.push((dst.offset(i as u32), b));
-                    self.const_bits.insert(dst.offset(i as u32), b);
+        // Copies of constants are constants too, preloaded instead of moved
+        // (the copy is never written again: it holds a `let`, a call
+        // argument or an instruction's operand), so they also fold.
+        for (i, &src) in regs.iter().enumerate() {
+            let d = dst.offset(i as u32);
+            match self.const_value(src) {
+                Some(bits) => {
+                    self.constants.push((d, bits));
+                    self.const_bits.insert(d, bits);
                 }
-            }
-            None => {
-                for (i, &src) in regs.iter().enumerate() {
-                    self.emit(Op::Mov {
-                        dst: dst.offset(i as u32),
-                        src,
-                    });
+                None => {
+                    self.emit(Op::Mov { dst: d, src });
                 }
             }
         }
@@ -727,6 +723,7 @@ impl<'a> Lowerer<'a> {
             },
         };
         crate::peephole::fuse_mul_add(&mut program);
+        crate::peephole::coalesce_copies(&mut program);
         crate::peephole::vectorize(&mut program);
         program.verify().map_err(|e| {
             Diagnostic::internal(
@@ -787,7 +784,7 @@ fn fold(op: &Op, value: impl Fn(Reg) -> Option<u32>) -> Option<u32> {
 }
 
 /// The destination of an instruction writing exactly one register.
-fn single_dst_mut(op: &mut Op) -> Option<&mut Reg> {
+pub(crate) fn single_dst_mut(op: &mut Op) -> Option<&mut Reg> {
     use Op::*;
     match op {
         Mov { dst, .. }

@@ -710,26 +710,17 @@ pub fn float_results(op: &Op) -> Vec<(Reg, Vec<Reg>)> {
             let inputs: Vec<Reg> = range(src, n).collect();
             range(dst, n).map(|d| (d, inputs.clone())).collect()
         }
-        Vector {
-            f,
-            n,
-            splat,
-            dst,
-            a,
-            b,
-            c,
-        } => (0..n as u32)
-            .flat_map(|k| {
-                let reg = |bit: u8, r: Reg| {
-                    if splat >> bit & 1 == 1 {
-                        r
-                    } else {
-                        r.offset(k)
-                    }
-                };
-                float_results(&f.scalar(dst.offset(k), reg(0, a), reg(1, b), reg(2, c)))
-            })
-            .collect(),
+        _ if op.as_vector().is_some() => {
+            let Some((f, v)) = op.as_vector() else {
+                return vec![];
+            };
+            (0..v.n as u32)
+                .flat_map(|k| {
+                    let (d, [a, b, c]) = v.component(k);
+                    float_results(&f.scalar(d, a, b, c))
+                })
+                .collect()
+        }
         _ => vec![],
     }
 }

@@ -173,8 +173,8 @@ const MAX_VECTOR: usize = 16;
 const MIN_VECTOR: usize = 3;
 
 /// Merge runs of the same scalar instruction over consecutive registers
-/// into one vector instruction ([`VecArgs`]): the `vec3` arithmetic the scalarised lowering
-/// spells as three instructions becomes one dispatch.
+/// into one vector instruction ([`VecArgs`]): the `vec3` arithmetic the
+/// scalarised lowering spells as three instructions becomes one dispatch.
 ///
 /// A run is a sequence of adjacent instructions with the same [`VecOp`]
 /// on the same source line, none of them a jump target, whose

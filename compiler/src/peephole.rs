@@ -16,21 +16,8 @@ use wgsim_vm::bytecode::{Op, Pc, Program, Reg, VecArgs, VecOp};
 /// Fuse multiply-add pairs in `program`, keeping jump targets, source
 /// locations and variable scopes in step.
 pub fn fuse_mul_add(program: &mut Program) {
-    let n = program.num_regs as usize;
-    // Occurrences of each register among all operands (a fused product must
-    // occur exactly twice: its definition and its one use).
-    let mut uses = vec![0u32; n];
-    for op in &program.code {
-        // Exact operands: an image op's register window would also count
-        // registers it does not read.
-        for (r, count) in program.op_reg_ranges(op) {
-            for k in 0..count {
-                if let Some(u) = uses.get_mut((r.0 + k) as usize) {
-                    *u += 1;
-                }
-            }
-        }
-    }
+    // A fused product must occur exactly twice: its definition and its one use.
+    let uses = use_counts(program);
     let pinned = pinned_registers(program);
 
     // Find the pairs first (each add fused at most once), then rewrite.
@@ -82,17 +69,7 @@ pub fn fuse_mul_add(program: &mut Program) {
 /// `s` is never read again. Temporaries the debugger or the stage
 /// interface name are left alone.
 pub fn coalesce_copies(program: &mut Program) {
-    let n = program.num_regs as usize;
-    let mut uses = vec![0u32; n];
-    for op in &program.code {
-        for (r, count) in program.op_reg_ranges(op) {
-            for k in 0..count {
-                if let Some(u) = uses.get_mut((r.0 + k) as usize) {
-                    *u += 1;
-                }
-            }
-        }
-    }
+    let uses = use_counts(program);
     let pinned = pinned_registers(program);
     let mut removed = vec![false; program.code.len()];
     for j in 0..program.code.len() {
@@ -141,6 +118,23 @@ pub fn coalesce_copies(program: &mut Program) {
     if removed.iter().any(|&r| r) {
         compact(program, &removed);
     }
+}
+
+/// Occurrences of each register among all operands of `program`'s code
+/// (exact operands: an image op's register window would also count
+/// registers it does not read).
+fn use_counts(program: &Program) -> Vec<u32> {
+    let mut uses = vec![0u32; program.num_regs as usize];
+    for op in &program.code {
+        for (r, count) in program.op_reg_ranges(op) {
+            for k in 0..count {
+                if let Some(u) = uses.get_mut((r.0 + k) as usize) {
+                    *u += 1;
+                }
+            }
+        }
+    }
+    uses
 }
 
 /// Registers the debugger, the stage interface or the constants name.

@@ -308,18 +308,8 @@ fn compact(program: &mut Program, removed: &[bool]) {
             continue;
         }
         let mut op = *op;
-        match &mut op {
-            Op::If { else_pc: t, .. }
-            | Op::Else { end_pc: t }
-            | Op::LoopBegin { exit_pc: t }
-            | Op::LoopContinuing { end_pc: t }
-            | Op::LoopEnd { body_pc: t }
-            | Op::Case { next_pc: t, .. }
-            | Op::Break { skip: t }
-            | Op::Continue { skip: t }
-            | Op::Return { skip: t }
-            | Op::Kill { skip: t } => *t = map(*t),
-            _ => {}
+        if let Some(t) = op.target_mut() {
+            *t = map(*t);
         }
         code.push(op);
         locs.push(program.debug.locs[old]);
@@ -548,18 +538,8 @@ mod tests {
         new_pc.push(code.len() as Pc);
         let map = |pc: Pc| new_pc[pc as usize];
         for op in &mut code {
-            match op {
-                Op::If { else_pc: t, .. }
-                | Op::Else { end_pc: t }
-                | Op::LoopBegin { exit_pc: t }
-                | Op::LoopContinuing { end_pc: t }
-                | Op::LoopEnd { body_pc: t }
-                | Op::Case { next_pc: t, .. }
-                | Op::Break { skip: t }
-                | Op::Continue { skip: t }
-                | Op::Return { skip: t }
-                | Op::Kill { skip: t } => *t = map(*t),
-                _ => {}
+            if let Some(t) = op.target_mut() {
+                *t = map(*t);
             }
         }
         let mut out = program.clone();

@@ -1418,14 +1418,24 @@ impl Op {
 
     /// Jump targets of this instruction.
     pub fn targets(&self) -> Option<Pc> {
+        let mut op = *self;
+        op.target_mut().map(|t| *t)
+    }
+
+    /// The jump target ([`Op::targets`]) to rewrite when code moves.
+    pub fn target_mut(&mut self) -> Option<&mut Pc> {
         use Op::*;
-        match *self {
-            If { else_pc, .. } => Some(else_pc),
-            Else { end_pc } | LoopContinuing { end_pc } => Some(end_pc),
-            LoopBegin { exit_pc } => Some(exit_pc),
-            LoopEnd { body_pc } => Some(body_pc),
-            Case { next_pc, .. } => Some(next_pc),
-            Break { skip } | Continue { skip } | Return { skip } | Kill { skip } => Some(skip),
+        match self {
+            If { else_pc: t, .. }
+            | Else { end_pc: t }
+            | LoopBegin { exit_pc: t }
+            | LoopContinuing { end_pc: t }
+            | LoopEnd { body_pc: t }
+            | Case { next_pc: t, .. }
+            | Break { skip: t }
+            | Continue { skip: t }
+            | Return { skip: t }
+            | Kill { skip: t } => Some(t),
             _ => None,
         }
     }

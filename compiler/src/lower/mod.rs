@@ -482,24 +482,16 @@ impl<'a> Lowerer<'a> {
     /// `regs` if they are consecutive registers or all constants (whose
     /// consecutive copy [`Self::contiguous`] makes without an instruction).
     fn consecutive(&self, regs: &[Reg]) -> Option<Vec<Reg>> {
-        let first = regs.first()?.0;
-        let consecutive = regs
-            .iter()
-            .enumerate()
-            .all(|(i, r)| r.0 == first + i as u32);
+        regs.first()?;
         let constant = regs.iter().all(|&r| self.const_value(r).is_some());
-        (consecutive || constant).then(|| regs.to_vec())
+        (is_consecutive(regs) || constant).then(|| regs.to_vec())
     }
 
     fn contiguous(&mut self, regs: &[Reg]) -> Result<Reg> {
         let Some(&first) = regs.first() else {
             return self.alloc(0);
         };
-        if regs
-            .iter()
-            .enumerate()
-            .all(|(i, r)| r.0 == first.0 + i as u32)
-        {
+        if is_consecutive(regs) {
             return Ok(first);
         }
         let dst = self.alloc(regs.len() as u32)?;
@@ -781,6 +773,13 @@ fn fold(op: &Op, value: impl Fn(Reg) -> Option<u32>) -> Option<u32> {
         Op::U2F { a, .. } => (value(a)? as f32).to_bits(),
         _ => return None,
     })
+}
+
+/// Whether `regs` are `r, r + 1, r + 2, ...`.
+fn is_consecutive(regs: &[Reg]) -> bool {
+    regs.iter()
+        .zip(regs.first().map_or(0, |r| r.0)..)
+        .all(|(r, want)| r.0 == want)
 }
 
 /// The destination of an instruction writing exactly one register.

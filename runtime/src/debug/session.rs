@@ -691,6 +691,14 @@ fn memories<'a>(
 /// watches); empty for other instructions.
 pub fn float_results(op: &Op) -> Vec<(Reg, Vec<Reg>)> {
     use Op::*;
+    if let Some((f, v)) = op.as_vector() {
+        return (0..v.n as u32)
+            .flat_map(|k| {
+                let (d, [a, b, c]) = v.component(k);
+                float_results(&f.scalar(d, a, b, c))
+            })
+            .collect();
+    }
     let range = |r: Reg, n: u8| (0..n as u32).map(move |k| r.offset(k));
     match *op {
         FAdd { dst, a, b }
@@ -709,17 +717,6 @@ pub fn float_results(op: &Op) -> Vec<(Reg, Vec<Reg>)> {
         FNormalize { dst, src, n } => {
             let inputs: Vec<Reg> = range(src, n).collect();
             range(dst, n).map(|d| (d, inputs.clone())).collect()
-        }
-        _ if op.as_vector().is_some() => {
-            let Some((f, v)) = op.as_vector() else {
-                return vec![];
-            };
-            (0..v.n as u32)
-                .flat_map(|k| {
-                    let (d, [a, b, c]) = v.component(k);
-                    float_results(&f.scalar(d, a, b, c))
-                })
-                .collect()
         }
         _ => vec![],
     }

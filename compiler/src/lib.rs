@@ -27,6 +27,7 @@ mod diagnostic;
 mod layout;
 mod lower;
 mod peephole;
+mod regalloc;
 
 pub use diagnostic::Diagnostic;
 
@@ -104,11 +105,24 @@ fn stage(stage: naga::ShaderStage) -> Option<Stage> {
 }
 
 /// Options of [`compile`].
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct CompileOptions {
     /// Values of `override` declarations, keyed by name, or by the `@id`
     /// number (as a decimal string) for those that have one.
     pub overrides: HashMap<String, f64>,
+    /// Let values whose lifetimes do not overlap share registers (the
+    /// default). Off, every value keeps a register of its own: a larger
+    /// register file and exactly the same results, to check the allocator.
+    pub share_registers: bool,
+}
+
+impl Default for CompileOptions {
+    fn default() -> CompileOptions {
+        CompileOptions {
+            overrides: HashMap::new(),
+            share_registers: true,
+        }
+    }
 }
 
 /// Compile entry point `entry` of `module` (`None`: its only entry point).
@@ -167,7 +181,16 @@ pub fn compile(
         .ok_or_else(|| {
             no_location("internal compiler error: entry point lost in override processing".into())
         })?;
-    lower::lower_entry_point(&processed, &info, index, file, &module.source)
+    let mut program = lower::lower_entry_point(&processed, &info, index, file, &module.source)?;
+    if options.share_registers {
+        regalloc::share_registers(&mut program);
+        program.verify().map_err(|e| {
+            no_location(format!(
+                "internal compiler error: register allocation produced {e}"
+            ))
+        })?;
+    }
+    Ok(program)
 }
 
 fn override_error(

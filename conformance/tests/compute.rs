@@ -315,6 +315,7 @@ fn run_both(l: &Lavapipe, case: &Case) -> Result<BothSides, String> {
     let module = ShaderModule::parse(&case.name, &case.source).map_err(|d| d.to_string())?;
     let options = CompileOptions {
         overrides: case.overrides.iter().cloned().collect(),
+        ..CompileOptions::default()
     };
     let program = compile(&module, case.entry.as_deref(), &options).map_err(|d| d.to_string())?;
     let specs: Vec<BufferSpec> = case

@@ -497,8 +497,21 @@ pub enum ImageOp {
 impl ImageOp {
     /// Registers this image op reads and writes, as `(first, count)` ranges.
     pub fn reg_ranges(&self) -> Vec<(Reg, u32)> {
-        let one = |r: &Option<Reg>| r.map(|r| (r, 1u32));
-        match *self {
+        let mut image = *self;
+        image
+            .operands_mut()
+            .into_iter()
+            .map(|(r, count)| (*r, count))
+            .collect()
+    }
+
+    /// The register operands, each with the number of consecutive
+    /// registers it names (see [`Op::operands_mut`]).
+    pub fn operands_mut(&mut self) -> Vec<(&mut Reg, u32)> {
+        fn one(r: &mut Option<Reg>) -> Option<(&mut Reg, u32)> {
+            r.as_mut().map(|r| (r, 1))
+        }
+        match self {
             ImageOp::Sample {
                 dst,
                 results,
@@ -509,15 +522,16 @@ impl ImageOp {
                 lod,
                 ..
             } => {
-                let mut v = vec![(dst, results), (coords, ncoords)];
-                v.extend(one(&array_index));
-                v.extend(one(&depth_ref));
+                let n = *ncoords;
+                let mut v = vec![(dst, *results), (coords, n)];
+                v.extend(one(array_index));
+                v.extend(one(depth_ref));
                 match lod {
-                    SampleLod::Implicit { bias } => v.extend(one(&bias)),
+                    SampleLod::Implicit { bias } => v.extend(one(bias)),
                     SampleLod::Level(r) => v.push((r, 1)),
                     SampleLod::Gradient { ddx, ddy } => {
-                        v.push((ddx, ncoords));
-                        v.push((ddy, ncoords));
+                        v.push((ddx, n));
+                        v.push((ddy, n));
                     }
                 }
                 v
@@ -532,10 +546,10 @@ impl ImageOp {
                 sample,
                 ..
             } => {
-                let mut v = vec![(dst, results), (coords, ncoords)];
-                v.extend(one(&array_index));
-                v.extend(one(&level));
-                v.extend(one(&sample));
+                let mut v = vec![(dst, *results), (coords, *ncoords)];
+                v.extend(one(array_index));
+                v.extend(one(level));
+                v.extend(one(sample));
                 v
             }
             ImageOp::Store {
@@ -545,8 +559,8 @@ impl ImageOp {
                 value,
                 ..
             } => {
-                let mut v = vec![(coords, ncoords), (value, 4)];
-                v.extend(one(&array_index));
+                let mut v = vec![(coords, *ncoords), (value, 4)];
+                v.extend(one(array_index));
                 v
             }
             ImageOp::Query {
@@ -555,7 +569,7 @@ impl ImageOp {
                 query,
                 ..
             } => {
-                let mut v = vec![(dst, results)];
+                let mut v = vec![(dst, *results)];
                 if let ImageQuery::Size { level: Some(l) } = query {
                     v.push((l, 1));
                 }
@@ -1256,22 +1270,49 @@ impl Op {
         })
     }
 
+    /// The operands of a vector instruction, to rewrite in place.
+    pub fn vec_args_mut(&mut self) -> Option<&mut VecArgs> {
+        use Op::*;
+        match self {
+            VMov(v) | VMovMasked(v) | VFAdd(v) | VFSub(v) | VFMul(v) | VFDiv(v) | VFMin(v)
+            | VFMax(v) | VFMulAdd(v) | VFNeg(v) | VFAbs(v) | VIAdd(v) | VISub(v) | VIMul(v)
+            | VU2F(v) | VS2F(v) | VF2U(v) | VF2S(v) | VSelect(v) => Some(v),
+            _ => None,
+        }
+    }
+
     /// Registers this instruction reads and writes, as `(first, count)` ranges.
     pub fn reg_ranges(&self) -> Vec<(Reg, u32)> {
+        let mut op = *self;
+        op.operands_mut()
+            .into_iter()
+            .map(|(r, count)| (*r, count))
+            .collect()
+    }
+
+    /// The register operands of this instruction, each with the number of
+    /// consecutive registers it names, in a fixed order: the result first
+    /// for instructions with one. [`Op::reg_ranges`] reads them; a register
+    /// allocator rewrites them.
+    pub fn operands_mut(&mut self) -> Vec<(&mut Reg, u32)> {
         use Op::*;
-        if let Some((f, v)) = self.as_vector() {
-            let mut ranges = vec![(v.dst, v.n as u32)];
-            for (bit, r) in [v.a, v.b, v.c].into_iter().enumerate().take(f.arity()) {
-                let count = if v.splat >> bit & 1 == 1 {
-                    1
-                } else {
-                    v.n as u32
-                };
-                ranges.push((r, count));
-            }
+        fn one(r: &mut Reg) -> (&mut Reg, u32) {
+            (r, 1)
+        }
+        if let Some((f, _)) = self.as_vector() {
+            let v = self.vec_args_mut().expect("a vector form");
+            let (n, splat) = (v.n as u32, v.splat);
+            let count = |bit: u32| if splat >> bit & 1 == 1 { 1 } else { n };
+            let (ca, cb, cc) = (count(0), count(1), count(2));
+            let mut ranges = vec![
+                (&mut v.dst, n),
+                (&mut v.a, ca),
+                (&mut v.b, cb),
+                (&mut v.c, cc),
+            ];
+            ranges.truncate(1 + f.arity());
             return ranges;
         }
-        let one = |r: &Reg| (*r, 1u32);
         match self {
             Mov { dst, src } | MovMasked { dst, src } => vec![one(dst), one(src)],
             Select { dst, cond, t, f } => vec![one(dst), one(cond), one(t), one(f)],
@@ -1282,11 +1323,8 @@ impl Op {
                 stride,
                 len,
             } => {
-                vec![
-                    one(dst),
-                    one(index),
-                    (*base, (len.max(&1) - 1) * stride + 1),
-                ]
+                let span = ((*len).max(1) - 1) * *stride + 1;
+                vec![one(dst), one(index), (base, span)]
             }
             StoreIdx {
                 base,
@@ -1295,11 +1333,8 @@ impl Op {
                 len,
                 src,
             } => {
-                vec![
-                    one(src),
-                    one(index),
-                    (*base, (len.max(&1) - 1) * stride + 1),
-                ]
+                let span = ((*len).max(1) - 1) * *stride + 1;
+                vec![one(src), one(index), (base, span)]
             }
             IAdd { dst, a, b }
             | ISub { dst, a, b }
@@ -1370,14 +1405,27 @@ impl Op {
                 vec![one(dst), one(e), one(newbits), one(offset), one(count)]
             }
             Deriv { dst, a, .. } => vec![one(dst), one(a)],
-            Image { regs, nregs, .. } => vec![(*regs, *nregs)],
-            Pack { f, dst, src } => vec![one(dst), (*src, f.components())],
-            LengthScale { dst, src, n } | FLength { dst, src, n } => {
-                vec![one(dst), (*src, *n as u32)]
+            Image { regs, nregs, .. } => vec![(regs, *nregs)],
+            Pack { f, dst, src } => {
+                let count = f.components();
+                vec![one(dst), (src, count)]
             }
-            FDot { dst, a, b, n } => vec![one(dst), (*a, *n as u32), (*b, *n as u32)],
-            FNormalize { dst, src, n } => vec![(*dst, *n as u32), (*src, *n as u32)],
-            Unpack { f, dst, src } => vec![(*dst, f.components()), one(src)],
+            LengthScale { dst, src, n } | FLength { dst, src, n } => {
+                let n = *n as u32;
+                vec![one(dst), (src, n)]
+            }
+            FDot { dst, a, b, n } => {
+                let n = *n as u32;
+                vec![one(dst), (a, n), (b, n)]
+            }
+            FNormalize { dst, src, n } => {
+                let n = *n as u32;
+                vec![(dst, n), (src, n)]
+            }
+            Unpack { f, dst, src } => {
+                let count = f.components();
+                vec![(dst, count), one(src)]
+            }
             Load { dst, addr, .. } => vec![one(dst), one(addr)],
             Store { addr, src, .. } => vec![one(addr), one(src)],
             ArrayLength { dst, .. } => vec![one(dst)],
@@ -1391,7 +1439,7 @@ impl Op {
                 value,
                 ..
             } => {
-                vec![(*dst, 2), one(addr), one(cmp), one(value)]
+                vec![(dst, 2), one(addr), one(cmp), one(value)]
             }
             If { cond, .. } | BreakIf { cond } | Case { cond, .. } => vec![one(cond)],
             Barrier { .. }

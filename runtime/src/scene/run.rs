@@ -746,6 +746,7 @@ impl Scene {
                 .iter()
                 .map(|(k, v)| (k.clone(), *v))
                 .collect(),
+            ..CompileOptions::default()
         };
         let compile_one = |entry: &str| {
             compile(module, Some(entry), &options)

@@ -916,3 +916,42 @@ fn assorted_language_features() {
     let counters: Vec<i32> = out[2].iter().map(|&w| w as i32).collect();
     assert_eq!(counters, [28, -7, 7, -28, 107]);
 }
+
+#[test]
+fn short_circuit_operators_per_lane() {
+    // `&&` and `||` become `And` / `Or` of their operands (the right one is
+    // pure, so evaluating it everywhere is safe); every combination of
+    // operands in one warp, right operands with side effects left alone.
+    let src = r#"
+        @group(0) @binding(0) var<storage, read_write> out: array<u32, 16>;
+        var<private> calls: u32 = 0u;
+        fn bump(x: bool) -> bool { calls += 1u; return x; }
+        @compute @workgroup_size(16)
+        fn main(@builtin(local_invocation_index) i: u32) {
+            let a = (i & 1u) != 0u;
+            let b = (i & 2u) != 0u;
+            var bits = 0u;
+            if (a || b) { bits |= 1u; }
+            if (a && b) { bits |= 2u; }
+            if (!a || b) { bits |= 4u; }
+            if (a && !b) { bits |= 8u; }
+            if (i < 8u && (a || bump(b))) { bits |= 16u; }
+            out[i] = bits | (calls << 8u);
+        }
+    "#;
+    let out = run(src, [1, 1, 1], &[Buffer::zeroed(0, 0, 64)]);
+    let want: Vec<u32> = (0..16u32)
+        .map(|i| {
+            let (a, b) = (i & 1 != 0, i & 2 != 0);
+            let calls = u32::from(i < 8 && !a);
+            let cond = i < 8 && (a || b);
+            u32::from(a || b)
+                | u32::from(a && b) << 1
+                | u32::from(!a || b) << 2
+                | u32::from(a && !b) << 3
+                | u32::from(cond) << 4
+                | calls << 8
+        })
+        .collect();
+    assert_eq!(out[0], want);
+}

@@ -58,6 +58,53 @@ pub fn fuse_mul_add(program: &mut Program) {
     }
 }
 
+/// Remove instructions whose results nothing reads: pure instructions
+/// that overwrite their results ([`full_write`]), none of which any other
+/// instruction mentions, the debugger names or the stage interface reads
+/// (the zero initialisation of a short-circuit temporary, the `!a` of an
+/// `a || b` that became `a | b`). Repeats until nothing more goes, as a
+/// removed instruction may have been the only reader of another's result.
+pub fn remove_dead_code(program: &mut Program) {
+    let pinned = pinned_registers(program);
+    loop {
+        let uses = use_counts(program);
+        let dead: Vec<bool> = program
+            .code
+            .iter()
+            .map(|op| {
+                let ranges = program.op_reg_ranges(op);
+                let Some(&(dst, n)) = ranges.first().filter(|_| full_write(op)) else {
+                    return false;
+                };
+                (dst.0..dst.0 + n).all(|r| {
+                    let r = r as usize;
+                    let here = ranges
+                        .iter()
+                        .filter(|&&(b, c)| (b.0 as usize..(b.0 + c) as usize).contains(&r))
+                        .count() as u32;
+                    !pinned.get(r).copied().unwrap_or(true) && uses.get(r) == Some(&here)
+                })
+            })
+            .collect();
+        if !dead.iter().any(|&d| d) {
+            return;
+        }
+        compact(program, &dead);
+    }
+}
+
+/// Whether `op` is pure and overwrites its first operand range in every
+/// lane (whatever the exec mask): arithmetic, moves, conversions, not a
+/// masked move, a memory or texture result, or an atomic's old value.
+pub(crate) fn full_write(op: &Op) -> bool {
+    match op {
+        Op::VMovMasked(_) => false,
+        _ if op.as_vector().is_some() => true,
+        Op::FNormalize { .. } | Op::Unpack { .. } => true,
+        _ => crate::lower::single_dst_mut(&mut op.clone()).is_some(),
+    }
+}
+
 /// Coalesce copies: `Mov d, s`, where `s` is a temporary written by one
 /// earlier instruction of the same straight-line run and read only by the
 /// copy, becomes that instruction writing `d` directly (the copy goes).
@@ -332,6 +379,30 @@ mod tests {
         compile(&module, None, &CompileOptions::default())
             .unwrap()
             .code
+    }
+
+    #[test]
+    fn short_circuits_leave_no_dead_code() {
+        // naga's `a || b` is `if !a { t = b } else { t = true }`: it becomes
+        // `a | b`, and neither the `!a` nor `t`'s zero initialisation stays.
+        let code = code(
+            "@group(0) @binding(0) var<storage, read_write> o: array<u32>;
+             @compute @workgroup_size(1) fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+                 if (id.x >= 4u || id.y >= 4u) { return; }
+                 o[id.x] = 1u;
+             }",
+        );
+        assert!(
+            code.iter().any(|op| matches!(op, Op::Or { .. })),
+            "{code:?}"
+        );
+        assert!(
+            !code.iter().any(|op| matches!(
+                op,
+                Op::BoolNot { .. } | Op::MovMasked { .. } | Op::Mov { .. } | Op::Select { .. }
+            )),
+            "{code:?}"
+        );
     }
 
     #[test]

@@ -24,6 +24,7 @@
 //!
 //! - constants (preloaded when a warp is created, read by every run):
 //!   the whole program, and never shared (except by an identical constant);
+//!   constants nothing reads any more are dropped;
 //! - stage inputs (written before the program starts): from pc 0; stage
 //!   outputs (read after it ends): to the end;
 //! - variables the debugger shows: their whole scope;
@@ -49,7 +50,7 @@
 //! every shipped shader both ways); [`crate::CompileOptions::share_registers`]
 //! switches the pass off.
 
-use crate::lower::single_dst_mut;
+use crate::peephole::full_write;
 use std::collections::HashMap;
 use wgsim_vm::bytecode::{Op, Program, Reg};
 
@@ -177,7 +178,8 @@ pub fn share_registers(program: &mut Program) {
         let stale = regs
             .clone()
             .any(|r| first[r] != usize::MAX && !clean[r] && !inputs[r]);
-        if preloaded || stale {
+        // (A block nothing mentions stays unplaced: an unused constant goes.)
+        if (preloaded || stale) && b.lo <= b.hi {
             b.lo = 0;
             b.hi = len;
             b.local = false;
@@ -249,15 +251,11 @@ pub fn share_registers(program: &mut Program) {
     }
 
     // Rewrite every register operand.
-    let map = |r: Reg| -> Reg {
-        match block_of
-            .get(r.idx())
-            .and_then(|&b| placed[b].map(|p| (b, p)))
-        {
-            Some((b, p)) => Reg(p + r.0 - blocks[b].first),
-            None => r,
-        }
+    let place = |r: Reg| -> Option<Reg> {
+        let b = *block_of.get(r.idx())?;
+        placed[b].map(|p| Reg(p + r.0 - blocks[b].first))
     };
+    let map = |r: Reg| place(r).unwrap_or(r);
     for image in &mut program.image_ops {
         for (r, _) in image.operands_mut() {
             *r = map(*r);
@@ -277,7 +275,7 @@ pub fn share_registers(program: &mut Program) {
     let mut constants: Vec<(Reg, u32)> = program
         .constants
         .iter()
-        .map(|&(r, bits)| (map(r), bits))
+        .filter_map(|&(r, bits)| Some((place(r)?, bits)))
         .collect();
     constants.sort_by_key(|&(r, _)| r.0);
     constants.dedup();
@@ -303,18 +301,6 @@ struct Block {
     local: bool,
     /// The bits of a lone constant register, shared by equal constants.
     constant: Option<u32>,
-}
-
-/// Whether `op` overwrites its first operand range in every lane
-/// (whatever the exec mask): the results of arithmetic, not a masked move,
-/// a memory or texture result, or an atomic's old value.
-fn full_write(op: &Op) -> bool {
-    match op {
-        Op::VMovMasked(_) => false,
-        _ if op.as_vector().is_some() => true,
-        Op::FNormalize { .. } | Op::Unpack { .. } => true,
-        _ => single_dst_mut(&mut op.clone()).is_some(),
-    }
 }
 
 /// For each pc, the innermost structured region `start..end` it lies in:

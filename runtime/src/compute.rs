@@ -117,8 +117,13 @@ pub fn dispatch(
         shared_words,
     } = bind(program, buffers, groups)?;
     let [sx, sy, sz] = program.workgroup_size;
-    // The VM addresses memories as words; copy in now, back at the end.
-    let words: Vec<Vec<AtomicU32>> = buffers.iter().map(|b| words_from_bytes(&b.data)).collect();
+    // The VM addresses memories as words: the buffers' own bytes where
+    // they are whole aligned words, copies (written back at the end) where not.
+    let views: Vec<Words> = buffers
+        .iter_mut()
+        .map(|b| Words::new(&mut b.data))
+        .collect();
+    let words: Vec<Memory> = views.iter().map(Words::words).collect();
     let [gx, gy, gz] = groups;
     let total = gx as u64 * gy as u64 * gz as u64;
     let threads = (options.threads.max(1) as u64).min(total.max(1));
@@ -161,8 +166,9 @@ pub fn dispatch(
         }
     }
     // Buffers are written back even after an error: what ran is kept.
-    for (b, w) in buffers.iter_mut().zip(&words) {
-        bytes_from_words(w, &mut b.data);
+    drop(words);
+    for view in views {
+        view.finish();
     }
     if let Some((_, e)) = first_error {
         return Err(e);
@@ -171,6 +177,48 @@ pub fn dispatch(
     report.invocations = total * (sx * sy * sz) as u64;
     report.elapsed = started.elapsed();
     Ok(report)
+}
+
+/// A buffer's bytes as the 32-bit words a [`Memory`] is made of.
+enum Words<'a> {
+    /// The bytes themselves: whole, 4-byte aligned words on a
+    /// little-endian host (what the allocator gives a buffer in practice),
+    /// so a dispatch neither copies nor allocates them.
+    InPlace(&'a [AtomicU32]),
+    /// A copy, written back to the bytes by [`Words::finish`].
+    Copied(Vec<AtomicU32>, &'a mut [u8]),
+}
+
+impl<'a> Words<'a> {
+    fn new(bytes: &'a mut [u8]) -> Words<'a> {
+        if cfg!(target_endian = "little") && bytes.len().is_multiple_of(4) {
+            // SAFETY: every bit pattern is a valid `u32`.
+            let (head, words, tail) = unsafe { bytes.align_to_mut::<u32>() };
+            if head.is_empty() && tail.is_empty() {
+                // SAFETY: `AtomicU32` has the size, alignment (4, which
+                // `align_to_mut` gave `words`) and bit validity of `u32`,
+                // and the unique borrow of the bytes is held for `'a`, so
+                // nothing else reads or writes them meanwhile.
+                let atomics = unsafe { &*(words as *mut [u32] as *const [AtomicU32]) };
+                return Words::InPlace(atomics);
+            }
+        }
+        Words::Copied(words_from_bytes(bytes), bytes)
+    }
+
+    fn words(&self) -> &[AtomicU32] {
+        match self {
+            Words::InPlace(words) => words,
+            Words::Copied(words, _) => words,
+        }
+    }
+
+    /// Copy the words back into the bytes (in place: nothing to do).
+    fn finish(self) {
+        if let Words::Copied(words, bytes) = self {
+            bytes_from_words(&words, bytes);
+        }
+    }
 }
 
 /// How a compute program's memory slots are backed in one dispatch.
@@ -294,7 +342,7 @@ struct Job<'a> {
     program: &'a Program,
     groups: [u32; 3],
     backing: &'a [Option<usize>],
-    words: &'a [Vec<AtomicU32>],
+    words: &'a [Memory<'a>],
     shared_words: usize,
     options: &'a ComputeOptions,
 }
@@ -321,7 +369,7 @@ impl Job<'_> {
             .backing
             .iter()
             .map(|b| match b {
-                Some(i) => &self.words[*i][..],
+                Some(i) => self.words[*i],
                 None => &shared[..],
             })
             .collect();
@@ -449,15 +497,19 @@ pub(crate) fn run_workgroup(
     memories: &[Memory],
     options: &ExecOptions,
 ) -> Result<(), (usize, wgsim_vm::exec::Trap)> {
-    let mut done = vec![false; warps.len()];
+    // Finished warps, a bit each: `bind` allows at most 256 invocations per
+    // workgroup (WebGPU's limit), so at most 256 warps (of one lane each).
+    let mut done = [0u64; 4];
+    debug_assert!(warps.len() <= 64 * done.len());
     loop {
         let mut all_done = true;
         for (k, warp) in warps.iter_mut().enumerate() {
-            if done[k] {
+            let (word, bit) = (k / 64, 1u64 << (k % 64));
+            if done[word] & bit != 0 {
                 continue;
             }
             match warp.run(program, memories, options).map_err(|e| (k, e))? {
-                Status::Done => done[k] = true,
+                Status::Done => done[word] |= bit,
                 Status::Barrier | Status::Paused => all_done = false,
             }
         }

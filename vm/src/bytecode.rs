@@ -817,8 +817,11 @@ pub enum Op {
     FLength { dst: Reg, src: Reg, n: u8 },
     /// `normalize(src .. src + n)` into `dst .. dst + n` (`n` from 2 to 4),
     /// overflow-free: with `s`, `y` as in [`Op::FLength`],
-    /// `dst[k] = y[k] / sqrt(FDot(y, y))`. Every lane reads all of its
-    /// inputs before writing, so the ranges may overlap.
+    /// `r = 1 / sqrt(FDot(y, y))`, `dst[k] = y[k] * r` (one division, not
+    /// `n`: as GPUs and lavapipe compute it, `v * inverseSqrt(dot(v, v))`
+    /// but with a correctly rounded square root and division; WGSL
+    /// inherits a looser bound from `v / length(v)`). Every lane reads all
+    /// of its inputs before writing, so the ranges may overlap.
     FNormalize { dst: Reg, src: Reg, n: u8 },
     /// Unpacking builtins: `dst, dst + 1, ... = f(src)` (the inverse of [`Op::Pack`]
     /// with the same `f`; the `*Clamp` variants unpack like their plain forms).

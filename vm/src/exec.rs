@@ -709,7 +709,9 @@ mod vector {
         for l in 0..W {
             let x: [f32; N] = core::array::from_fn(|k| at(base, src, k, l));
             let (y, s) = scaled(&x);
-            *dp.add(l) = (sqrt::<FLUSH>(dot_n(&y, &y)) / s).to_bits();
+            // `s` is a power of two from 2^-126 to 2^127, so `1 / s` is
+            // exact and multiplying by it rounds as dividing by `s` does.
+            *dp.add(l) = (sqrt::<FLUSH>(dot_n(&y, &y)) * (1.0 / s)).to_bits();
         }
     }
 
@@ -722,9 +724,9 @@ mod vector {
         for l in 0..W {
             let x: [f32; N] = core::array::from_fn(|k| at(base, src, k, l));
             let (y, _) = scaled(&x);
-            let len = sqrt::<FLUSH>(dot_n(&y, &y));
+            let inv = 1.0 / sqrt::<FLUSH>(dot_n(&y, &y));
             for (k, c) in y.iter().enumerate() {
-                *(base.add(dst + k) as *mut u32).add(l) = (c / len).to_bits();
+                *(base.add(dst + k) as *mut u32).add(l) = (c * inv).to_bits();
             }
         }
     }
@@ -3988,21 +3990,30 @@ mod tests {
                 dst: len,
                 a: acc,
             });
-            // length into r9, normalize into r10..
+            // length into r9, normalize into r10.. (`ONE` holds 1.0).
             code.push(Op::FDiv {
                 dst: Reg(9),
                 a: len,
                 b: s,
             });
+            let inv = fresh();
+            code.push(Op::FDiv {
+                dst: inv,
+                a: ONE,
+                b: len,
+            });
             for k in 0..n {
-                code.push(Op::FDiv {
+                code.push(Op::FMul {
                     dst: Reg(10 + k),
                     a: v[k as usize],
-                    b: len,
+                    b: inv,
                 });
             }
             code
         }
+
+        /// The constant 1.0 of [`expanded`].
+        const ONE: Reg = Reg(63);
 
         fn fused(n: u32) -> Vec<Op> {
             let n8 = n as u8;
@@ -4027,7 +4038,7 @@ mod tests {
         }
 
         fn run(code: Vec<Op>, lanes: &[[u32; 8]], width: usize, flush: bool) -> Vec<[u32; 6]> {
-            let p = program(code, 64, vec![]);
+            let p = program(code, 64, vec![(ONE, 1.0f32.to_bits())]);
             let mut out = vec![];
             for chunk in lanes.chunks(width) {
                 let mut warp = Warp::new(&p, width).unwrap();

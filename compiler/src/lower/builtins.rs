@@ -176,8 +176,9 @@ impl<'a> Lowerer<'a> {
         )
     }
 
-    /// `v / length(v)` as `(v * s) / sqrt(dot(v * s, v * s))`
-    /// ([`Self::scaled`]); `v / abs(v)` for a scalar.
+    /// `normalize(v)` as `(v * s) * (1 / sqrt(dot(v * s, v * s)))`
+    /// ([`Self::scaled`]; one division, see [`Op::FNormalize`]);
+    /// `v * (1 / abs(v))` for a scalar.
     fn normalize(&mut self, v: &[Reg]) -> Result<Vec<Reg>> {
         let (y, len) = match *v {
             [x] => (v.to_vec(), self.op1(|dst, a| Op::FAbs { dst, a }, x)?),
@@ -198,7 +199,9 @@ impl<'a> Lowerer<'a> {
                 (y, len)
             }
         };
-        self.map2(&y, &[len], |dst, a, b| Op::FDiv { dst, a, b })
+        let one = self.konst_f32(1.0)?;
+        let inv = self.op2(|dst, a, b| Op::FDiv { dst, a, b }, one, len)?;
+        self.map2(&y, &[inv], |dst, a, b| Op::FMul { dst, a, b })
     }
 
     /// The determinant of the submatrix of `m` (`n` rows, column-major) on
@@ -732,7 +735,8 @@ mod tests {
         for _ in 0..50 {
             let v = [next(), next(), next()];
             let len = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-            let want = [v[0] / len, v[1] / len, v[2] / len, len];
+            let inv = 1.0 / len;
+            let want = [v[0] * inv, v[1] * inv, v[2] * inv, len];
             let got = normalize_and_length(v);
             assert_eq!(got.map(f32::to_bits), want.map(f32::to_bits), "{v:?}");
         }
@@ -740,7 +744,7 @@ mod tests {
 
     #[test]
     fn special_vectors() {
-        // Zero: length 0, normalize 0 / 0 = NaN (WGSL leaves it undefined).
+        // Zero: length 0, normalize 0 * (1 / 0) = NaN (WGSL leaves it undefined).
         let got = normalize_and_length([0.0, 0.0, 0.0]);
         assert!(got[..3].iter().all(|x| x.is_nan()));
         assert_eq!(got[3], 0.0);

@@ -714,6 +714,7 @@ impl<'a> Lowerer<'a> {
                 vars: self.vars,
             },
         };
+        crate::peephole::remove_dead_code(&mut program);
         crate::peephole::fuse_mul_add(&mut program);
         crate::peephole::coalesce_copies(&mut program);
         crate::peephole::vectorize(&mut program);

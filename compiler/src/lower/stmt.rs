@@ -326,7 +326,11 @@ impl<'a> Lowerer<'a> {
     /// naga's `a && b` / `a || b`: `if c { t = b } else { t = k }` with a
     /// pure, small `b`. Evaluating `b` in every lane is safe (no expression
     /// can trap or have an effect), so this is `t = select(k, b, c)`
-    /// without a branch.
+    /// without a branch: `c & b` for `k = false` (`&&`), `!c | b` for
+    /// `k = true` (naga's `||` is `if !a { t = b } else { t = true }`, so
+    /// that is `a | b`). The temporary `t` is written once and read right
+    /// after, so it becomes the register holding the result (no masked
+    /// move; its zero initialisation is left dead).
     fn speculate(
         &mut self,
         ctx: &mut FnCtx<'a>,
@@ -346,19 +350,46 @@ impl<'a> Lowerer<'a> {
         }
         let t = self.scalar(ctx, value)?;
         let f = self.scalar(ctx, other)?;
-        let picked = match self.const_value(t).zip(self.const_value(f)) {
-            Some((a, b)) if a == b => t,
+        let picked = match (self.const_value(t), self.const_value(f)) {
+            (Some(a), Some(b)) if a == b => t,
+            (_, Some(0)) => self.op2(|dst, a, b| Op::And { dst, a, b }, cond, t)?,
+            (_, Some(1)) => {
+                let not_cond = match self.negation_of(cond) {
+                    Some(a) => a,
+                    None => self.op1(|dst, a| Op::BoolNot { dst, a }, cond)?,
+                };
+                self.op2(|dst, a, b| Op::Or { dst, a, b }, not_cond, t)?
+            }
             _ => {
                 let dst = self.alloc(1)?;
                 self.emit(Op::Select { dst, cond, t, f });
                 dst
             }
         };
-        let Some(&dst) = ctx.locals.get(temp.index()) else {
+        let Some(local) = ctx.locals.get_mut(temp.index()) else {
             return Err(self.internal("short-circuit temporary without a register"));
         };
-        self.emit(Op::MovMasked { dst, src: picked });
+        *local = picked;
         Ok(())
+    }
+
+    /// `a` if `cond` was computed as `BoolNot a` and `a` has not changed
+    /// since.
+    fn negation_of(&self, cond: Reg) -> Option<Reg> {
+        // Results come first among an instruction's operands; an operand
+        // range that only reads counts as a write too (never wrong).
+        let may_write = |op: &Op, r: Reg| {
+            op.reg_ranges()
+                .first()
+                .is_some_and(|&(first, n)| (first.0..first.0 + n).contains(&r.0))
+                || matches!(op, Op::StoreIdx { .. } | Op::Image { .. })
+        };
+        let at = self.code.iter().rposition(|op| may_write(op, cond))?;
+        let Op::BoolNot { dst, a } = self.code[at] else {
+            return None;
+        };
+        let unchanged = !self.code[at + 1..].iter().any(|op| may_write(op, a));
+        (dst == cond && unchanged).then_some(a)
     }
 
     fn loop_(

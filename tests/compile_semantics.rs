@@ -955,3 +955,38 @@ fn short_circuit_operators_per_lane() {
         .collect();
     assert_eq!(out[0], want);
 }
+
+#[test]
+fn stores_after_early_exits_keep_the_other_lanes_values() {
+    // After `if c { ...; return }` the lanes not running the rest have left
+    // `f`, so `v = 2u` may write every lane, but `*p` is the caller's `x`,
+    // which they still read. `v = 3u` runs (lowered inside the then-branch)
+    // before the lanes of the else-branch read `v`: it must leave them alone.
+    let src = r#"
+        @group(0) @binding(0) var<storage, read_write> out: array<u32, 12>;
+        fn f(i: u32, p: ptr<function, u32>) -> u32 {
+            var v = 1u;
+            if (i % 3u == 0u) { *p = 50u; return v; }
+            v = 2u;
+            *p += 1000u;
+            if (i % 2u == 0u) {} else { *p += v; return 10u; }
+            v = 3u;
+            return v;
+        }
+        @compute @workgroup_size(12)
+        fn main(@builtin(local_invocation_index) i: u32) {
+            var x = 7u;
+            let r = f(i, &x);
+            out[i] = r * 1000u + x;
+        }
+    "#;
+    let out = run(src, [1, 1, 1], &[Buffer::zeroed(0, 0, 48)]);
+    let want: Vec<u32> = (0..12u32)
+        .map(|i| match (i % 3, i % 2) {
+            (0, _) => 1050,
+            (_, 1) => 11_009,
+            _ => 4007,
+        })
+        .collect();
+    assert_eq!(out[0], want);
+}

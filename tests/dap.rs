@@ -547,12 +547,13 @@ fn nan_filters_stop_with_reason_exception() {
     let body = c.ok("setExceptionBreakpoints", json!({ "filters": ["nan-any"] }));
     assert_eq!(body["breakpoints"], json!([{ "verified": true }]));
     c.ok("configurationDone", json!({}));
-    // Lane 2 computes (2 - 2) / (2 - 2) at line 9.
+    // Lane 2 computes (2 - 2) / (2 - 2) at line 9, into `q`; the stop is
+    // after that instruction, at the next one (line 10).
     let stop = c.event("stopped");
     assert_eq!(stop["reason"], "exception");
     assert_eq!(stop["threadId"], 1);
     let frames = c.ok("stackTrace", json!({ "threadId": 3 }));
-    assert_eq!(frames["stackFrames"][0]["line"], 9);
+    assert_eq!(frames["stackFrames"][0]["line"], 10);
     let info = c.ok("exceptionInfo", json!({ "threadId": 1 }));
     assert_eq!(info["exceptionId"], "nan");
     assert!(

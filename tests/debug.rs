@@ -184,8 +184,9 @@ fn break_nan_names_the_instruction_line_and_variable() {
         ],
     );
     assert_eq!(reply(&r, 3, "print y"), "y = 0.0\n");
-    // The division ran; its result is not in `q` until the masked move.
-    assert_eq!(reply(&r, 4, "print q"), "q = 1.0\n");
+    // The division ran, straight into `q` (a store at the top level of
+    // the function needs no masked move), and stays there.
+    assert_eq!(reply(&r, 4, "print q"), "q = nan\n");
     assert_eq!(reply(&r, 6, "print q"), "q = nan\n");
 
     // Lane 3 makes no NaN of its own; with `any`, lane 2's division stops

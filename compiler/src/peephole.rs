@@ -109,7 +109,8 @@ pub(crate) fn full_write(op: &Op) -> bool {
 /// earlier instruction of the same straight-line run and read only by the
 /// copy, becomes that instruction writing `d` directly (the copy goes).
 /// These copies are the consecutive registers a `let`, a call argument or
-/// a vector operand needs when its components were computed apart.
+/// a vector operand needs when its components were computed apart, and
+/// stores to a `var` at a function's top level.
 ///
 /// The instruction writes every lane, as the copy did; nothing between the
 /// two mentions `d`, so no read or write of `d` changes what it sees; and
@@ -146,6 +147,8 @@ pub fn coalesce_copies(program: &mut Program) {
                     .iter()
                     .skip(1)
                     .any(|&(first, count)| (first.0..first.0 + count).contains(&s.0));
+                // (Nor may it read `d`: a lane loop whose result is an
+                // operand vectorises badly, see the VM's `bin!`.)
                 if only_s && !reads && !mentions(program, &op, d) {
                     writer = Some(i);
                 }

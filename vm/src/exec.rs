@@ -438,6 +438,11 @@ impl<const W: usize> Lanes<W> {
 
     #[inline(always)]
     fn set_exec(&mut self, mask: u64) {
+        // `EndIf` and `CallEnd` mostly restore the mask that was already
+        // there (no lane left): nothing to recompute.
+        if mask == self.state.exec {
+            return;
+        }
         self.state.exec = mask;
         self.active = mask.count_ones();
         for (l, m) in self.exec_lanes.iter_mut().enumerate() {
@@ -509,7 +514,11 @@ impl<const W: usize> Lanes<W> {
 ///
 /// Operands are accessed in place through raw pointers: copying them into
 /// locals first made LLVM call `memcpy` for every operand. Each lane is read
-/// before it is written, so `dst` may equal an operand.
+/// before it is written, so `dst` may equal an operand, but the loop then
+/// runs as scalar code (LLVM vectorises it behind a test that the pointers
+/// do not overlap), so the compiler avoids such instructions. (Loading
+/// eight lanes of each operand before storing eight of the result instead
+/// made Blinn-Phong 25% slower.)
 macro_rules! bin {
     ($s:ident, $dst:expr, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
         let (a, b, d) = ($a.idx(), $b.idx(), $dst.idx());

@@ -93,6 +93,7 @@ impl<'a> Lowerer<'a> {
         self.declare_arguments(&ctx)?;
         self.init_locals(&mut ctx)?;
         self.push_region();
+        self.enter_body(&mut ctx);
         self.block(&mut ctx, &fun.body, true)?;
         let end = self.emit(Op::End);
         self.pop_region(end);

@@ -275,16 +275,28 @@ impl<'a> Lowerer<'a> {
         let ty = self.pointee_of(ctx, pointer)?;
         let place = self.pointer(ctx, pointer)?;
         let v = self.value(ctx, value)?;
-        self.store_place(place, &ty, &v)
+        // A store to the function's own `var` at its top level may write
+        // every lane ([`Lowerer::at_top_level`]): a plain `Mov`, which the
+        // peephole can then fold into the instruction computing the value.
+        let every_lane = self.at_top_level(ctx) && own_local(ctx.fun, pointer);
+        self.store_place(place, &ty, &v, every_lane)
     }
 
-    /// Store `v` (a value of type `ty`) to `place`, in the active lanes.
-    pub(super) fn store_place(&mut self, place: Place, ty: &TypeInner, v: &[Reg]) -> Result<()> {
+    /// Store `v` (a value of type `ty`) to `place`, in the active lanes
+    /// (in every lane of registers when `every_lane`).
+    fn store_place(
+        &mut self,
+        place: Place,
+        ty: &TypeInner,
+        v: &[Reg],
+        every_lane: bool,
+    ) -> Result<()> {
         match place {
             Place::Regs { base, index } => {
                 for (c, &src) in v.iter().enumerate() {
                     let dst = base.offset(c as u32);
                     self.emit(match index {
+                        None if every_lane => Op::Mov { dst, src },
                         None => Op::MovMasked { dst, src },
                         Some(ix) => Op::StoreIdx {
                             base: dst,
@@ -447,5 +459,17 @@ impl<'a> Lowerer<'a> {
             self.declare_let(ctx, h, name.clone())?;
         }
         Ok(())
+    }
+}
+
+/// Whether `pointer` is (a component of) one of `fun`'s own local
+/// variables, not a pointer argument into a caller's.
+fn own_local(fun: &naga::Function, mut pointer: Handle<E>) -> bool {
+    loop {
+        match fun.expressions[pointer] {
+            E::LocalVariable(_) => return true,
+            E::AccessIndex { base, .. } | E::Access { base, .. } => pointer = base,
+            _ => return false,
+        }
     }
 }

@@ -19,18 +19,21 @@
 //!
 //! A value is the list of registers of its scalar components, in the
 //! flattening order of [`crate::layout`]. Every instruction result is a
-//! fresh register and registers are never reused, so a value never changes
-//! once computed; swizzles, `AccessIndex` on values, splats and composes
+//! fresh register and registers are never reused while lowering (the
+//! register allocator, [`crate::regalloc`], shares them afterwards), so a
+//! value never changes once computed; swizzles, `AccessIndex` on values, splats and composes
 //! therefore just rearrange register lists instead of copying. Where the
 //! bytecode needs consecutive registers (`LoadIdx` over a value, packing,
 //! debug variables) the compiler makes a consecutive copy when the list is
 //! not one already.
 //!
 //! Only `var`s (function and private address space) and call results are
-//! written more than once, always with [`Op::MovMasked`] / [`Op::StoreIdx`]
+//! written more than once, with [`Op::MovMasked`] / [`Op::StoreIdx`]
 //! (active lanes only), except for their initialisation at the start of the
 //! program or of an inlined call, where a plain `Mov` is enough: no lane can
-//! observe a `var` of a call it is not executing.
+//! observe a `var` of a call it is not executing; and except for stores to
+//! a function's own `var` at its top level ([`Lowerer::at_top_level`]),
+//! where every lane left out of the mask has left the function.
 //!
 //! A `Load` of a `var` is a copy of its registers, except where [`alias`]
 //! proves that no store can happen before the loaded value's last use:
@@ -148,6 +151,10 @@ pub(crate) struct FnCtx<'a> {
     shareable: Vec<bool>,
     /// Per emitted expression: the statement sequence it was evaluated in.
     emitted_in: Vec<u32>,
+    /// The region depth of the function's body, and the number of flat
+    /// regions (see [`Lowerer::at_top_level`]) when it started.
+    top_depth: usize,
+    flat_base: usize,
 }
 
 impl<'a> FnCtx<'a> {
@@ -201,6 +208,8 @@ impl<'a> FnCtx<'a> {
             pending,
             shareable,
             emitted_in: vec![u32::MAX; fun.expressions.len()],
+            top_depth: 0,
+            flat_base: 0,
         }
     }
 }
@@ -282,6 +291,10 @@ pub(crate) struct Lowerer<'a> {
     /// Early exits (`break`, `continue`, `return`, `discard`) waiting for
     /// their skip target, per enclosing re-enable point.
     regions: Vec<Vec<usize>>,
+    /// How many of `regions` are flat: the `else { REST }` of an
+    /// `if c { ...; exit } REST` at a function's top level, whose inactive
+    /// lanes have all left the function.
+    flat_regions: usize,
     /// Debug variables whose scope ends with the current block.
     scopes: Vec<Vec<usize>>,
     /// The statement sequence being lowered (a new one for each block and
@@ -328,6 +341,7 @@ pub(crate) fn lower_entry_point(
         span: Span::UNDEFINED,
         loc: SourceLoc::default(),
         regions: Vec::new(),
+        flat_regions: 0,
         scopes: Vec::new(),
         block_id: 0,
         next_block_id: 1,
@@ -518,6 +532,21 @@ impl<'a> Lowerer<'a> {
     /// Start a region whose early exits skip to an instruction emitted later.
     fn push_region(&mut self) {
         self.regions.push(Vec::new());
+    }
+
+    /// Start lowering the body of `ctx`'s function (its region pushed).
+    fn enter_body(&self, ctx: &mut FnCtx<'a>) {
+        ctx.top_depth = self.regions.len();
+        ctx.flat_base = self.flat_regions;
+    }
+
+    /// Whether code emitted now runs at the top level of `ctx`'s function:
+    /// every lane it leaves inactive has left the function (returned or
+    /// discarded) or was never in it, so none of them reads the function's
+    /// own `var`s again, and a store to one may write every lane.
+    fn at_top_level(&self, ctx: &FnCtx<'a>) -> bool {
+        let flat = self.flat_regions - ctx.flat_base;
+        self.regions.len() - flat == ctx.top_depth
     }
 
     /// End the innermost region: its early exits skip to `target`.

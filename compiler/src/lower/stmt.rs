@@ -137,6 +137,10 @@ impl<'a> Lowerer<'a> {
                 (false, true) => self.block(ctx, reject, false),
             };
         }
+        // REST after the exit keeps the top level's flatness: the lanes not
+        // running it left in the then-branch. (REST before the exit does
+        // not: the lanes waiting for the else-branch still read `var`s.)
+        let flat = !rest_first && self.at_top_level(ctx);
         let if_pc = self.emit(Op::If { cond, else_pc: 0 });
         self.push_region();
         if rest_first {
@@ -150,7 +154,9 @@ impl<'a> Lowerer<'a> {
         if rest_first {
             self.block(ctx, reject, false)?;
         } else {
+            self.flat_regions += usize::from(flat);
             self.statements(ctx, rest, tail)?;
+            self.flat_regions -= usize::from(flat);
         }
         let end = self.emit(Op::EndIf);
         self.pop_region(end);
@@ -574,6 +580,7 @@ impl<'a> Lowerer<'a> {
         self.declare_arguments(&inner)?;
         self.init_locals(&mut inner)?;
         self.push_region();
+        self.enter_body(&mut inner);
         self.block(&mut inner, &callee.body, true)?;
         let end = self.emit(Op::CallEnd);
         self.pop_region(end);

@@ -465,9 +465,22 @@ impl<'a> Lowerer<'a> {
     }
 
     /// `dst = make(dst, a, b)` into a fresh register, or the constant result.
+    ///
+    /// A float division by a constant power of two is a multiplication by
+    /// its reciprocal ([`exact_reciprocal`]): the same bits, without the
+    /// divider.
     fn op2(&mut self, make: impl Fn(Reg, Reg, Reg) -> Op, a: Reg, b: Reg) -> Result<Reg> {
         if let Some(bits) = fold(&make(Reg(0), a, b), |r| self.const_value(r)) {
             return self.konst(bits);
+        }
+        if let Op::FDiv { .. } = make(Reg(0), a, b) {
+            if let Some(r) = self.const_value(b).and_then(exact_reciprocal) {
+                // (`a` is not a constant: the division would have folded.)
+                let b = self.konst(r)?;
+                let dst = self.alloc(1)?;
+                self.emit(Op::FMul { dst, a, b });
+                return Ok(dst);
+            }
         }
         let dst = self.alloc(1)?;
         self.emit(make(dst, a, b));
@@ -759,6 +772,15 @@ impl<'a> Lowerer<'a> {
     }
 }
 
+/// `1 / x` for a constant `x = ±2^e` (a normal `f32` with no mantissa
+/// bits), whose reciprocal `±2^-e` is exactly an `f32` (down to `2^-127`,
+/// a subnormal): then `y / x` and `y * (1 / x)` are the same real number,
+/// rounded once, for every `y` (subnormal, infinite and NaN ones too).
+fn exact_reciprocal(bits: u32) -> Option<u32> {
+    let x = f32::from_bits(bits);
+    (x.is_normal() && bits & 0x007f_ffff == 0).then(|| (1.0 / x).to_bits())
+}
+
 /// The result of `op` when its operands are constants (`value` gives the
 /// bits of constant registers), for operations whose result the compiler
 /// computes exactly as the VM does (IEEE `f32` arithmetic with Rust's
@@ -937,6 +959,69 @@ mod tests {
             .filter(|op| matches!(op, Op::UMin { .. }))
             .count();
         assert!(clamps >= 2, "both indices are clamped before folding");
+    }
+
+    #[test]
+    fn division_by_a_power_of_two_is_multiplication_by_its_reciprocal() {
+        use super::exact_reciprocal;
+        assert_eq!(exact_reciprocal(3.0f32.to_bits()), None);
+        assert_eq!(exact_reciprocal(0.0f32.to_bits()), None);
+        assert_eq!(exact_reciprocal(f32::INFINITY.to_bits()), None);
+        assert_eq!(exact_reciprocal(1e-40f32.to_bits()), None); // subnormal
+        assert_eq!(
+            exact_reciprocal((-0.25f32).to_bits()),
+            Some((-4.0f32).to_bits())
+        );
+        // Every normal power of two against a spread of dividends: normal,
+        // subnormal, huge (overflowing), zero, infinite and NaN.
+        let mut seed = 0x9e37_79b9u32;
+        let mut ys: Vec<f32> = (0..2000)
+            .map(|_| {
+                seed ^= seed << 13;
+                seed ^= seed >> 17;
+                seed ^= seed << 5;
+                f32::from_bits(seed)
+            })
+            .collect();
+        ys.extend([
+            0.0,
+            -0.0,
+            1e-45,
+            -3e-39,
+            f32::MAX,
+            f32::INFINITY,
+            f32::NAN,
+            1.0,
+            3.0,
+        ]);
+        for e in -126..=127 {
+            let x = 2f32.powi(e);
+            for x in [x, -x] {
+                let r = f32::from_bits(exact_reciprocal(x.to_bits()).unwrap());
+                for &y in &ys {
+                    let (div, mul) = (y / x, y * r);
+                    assert!(
+                        div.to_bits() == mul.to_bits() || (div.is_nan() && mul.is_nan()),
+                        "{y:e} / {x:e} = {div:e}, * {r:e} = {mul:e}"
+                    );
+                }
+            }
+        }
+        // And the lowering uses it.
+        let module = crate::ShaderModule::parse(
+            "t.wgsl",
+            "@group(0) @binding(0) var<storage, read_write> o: array<f32>;
+             @compute @workgroup_size(1) fn main() { o[0] = o[1] / 1024.0 + o[2] / 3.0; }",
+        )
+        .unwrap();
+        let code = crate::compile(&module, None, &crate::CompileOptions::default())
+            .unwrap()
+            .code;
+        let divs = code
+            .iter()
+            .filter(|op| matches!(op, Op::FDiv { .. }))
+            .count();
+        assert_eq!(divs, 1, "{code:?}");
     }
 
     #[test]

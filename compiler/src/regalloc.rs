@@ -58,13 +58,22 @@ use wgsim_vm::bytecode::{Op, Program, Reg};
 /// not overlap share registers (see the module documentation). Leaves a
 /// program whose control flow it cannot parse unchanged.
 pub fn share_registers(program: &mut Program) {
-    let nregs = program.num_regs as usize;
-    let len = program.code.len();
     let Some(region) = regions(&program.code) else {
         return;
     };
+    let (mut blocks, block_of) = blocks(program);
+    live_intervals(program, &region, &mut blocks, &block_of);
+    widen_over_loops(&program.code, &mut blocks);
+    let (placed, num_regs) = place(&blocks);
+    rewrite(program, &blocks, &block_of, &placed);
+    program.num_regs = num_regs;
+}
 
-    // Blocks: `link[r]` joins register r and r + 1.
+/// The blocks of `program`'s registers (runs chained by the ranges its
+/// instructions, variables and stage slots name), and each register's block.
+fn blocks(program: &Program) -> (Vec<Block>, Vec<usize>) {
+    let nregs = program.num_regs as usize;
+    // `link[r]` joins register r and r + 1.
     let mut link = vec![false; nregs];
     let mut join = |first: Reg, count: u32| {
         for k in 1..count {
@@ -101,7 +110,21 @@ pub fn share_registers(program: &mut Program) {
         blocks[b].size += 1;
         block_of[r] = b;
     }
+    (blocks, block_of)
+}
 
+/// Each block's live interval from its mentions, widened for stage slots,
+/// debugger scopes, constants and registers read before they are fully
+/// written; whether it is iteration-local; and its constant, if it is a
+/// lone one.
+fn live_intervals(
+    program: &Program,
+    region: &[(usize, usize)],
+    blocks: &mut [Block],
+    block_of: &[usize],
+) {
+    let nregs = program.num_regs as usize;
+    let len = program.code.len();
     // Mentions of each register, and whether the first one overwrites it
     // in every lane without reading it.
     let mut first = vec![usize::MAX; nregs];
@@ -121,7 +144,7 @@ pub fn share_registers(program: &mut Program) {
                     let is_written = k == 0 && written;
                     let is_read = ranges
                         .iter()
-                        .skip(if written { 1 } else { 0 })
+                        .skip(usize::from(written))
                         .any(|&(b, c)| (b.0..b.0 + c).contains(&(r as u32)));
                     clean[r] = is_written && !is_read;
                 }
@@ -129,7 +152,7 @@ pub fn share_registers(program: &mut Program) {
             }
         }
     }
-    for b in &mut blocks {
+    for b in blocks.iter_mut() {
         for r in b.first as usize..(b.first + b.size) as usize {
             if first[r] == usize::MAX {
                 continue;
@@ -155,29 +178,26 @@ pub fn share_registers(program: &mut Program) {
     for v in &program.debug.vars {
         widen(v.first, v.scope.start as usize, v.scope.end as usize);
     }
-    let inputs: Vec<bool> = {
-        let mut is_input = vec![false; nregs];
-        for s in &program.inputs {
-            for k in 0..s.components {
-                if let Some(i) = is_input.get_mut((s.first.0 + k) as usize) {
-                    *i = true;
-                }
+    let mut input = vec![false; nregs];
+    for s in &program.inputs {
+        for k in 0..s.components {
+            if let Some(i) = input.get_mut((s.first.0 + k) as usize) {
+                *i = true;
             }
         }
-        is_input
-    };
+    }
     let mut constant_bits = vec![None; nregs];
     for &(r, bits) in &program.constants {
         if let Some(c) = constant_bits.get_mut(r.idx()) {
             *c = Some(bits);
         }
     }
-    for b in &mut blocks {
+    for b in blocks.iter_mut() {
         let regs = b.first as usize..(b.first + b.size) as usize;
         let preloaded = regs.clone().any(|r| constant_bits[r].is_some());
         let stale = regs
             .clone()
-            .any(|r| first[r] != usize::MAX && !clean[r] && !inputs[r]);
+            .any(|r| first[r] != usize::MAX && !clean[r] && !input[r]);
         // (A block nothing mentions stays unplaced: an unused constant goes.)
         if (preloaded || stale) && b.lo <= b.hi {
             b.lo = 0;
@@ -189,15 +209,17 @@ pub fn share_registers(program: &mut Program) {
             b.constant = constant_bits[b.first as usize];
         }
     }
+}
 
-    // Loops: widen blocks that are not iteration-local to the whole loop,
-    // until nothing changes (a widened block may now meet an outer loop).
-    let loops = loops(&program.code);
+/// Widen the blocks that are not iteration-local to every loop they meet,
+/// until nothing changes (a widened block may now meet an outer loop).
+fn widen_over_loops(code: &[Op], blocks: &mut [Block]) {
+    let loops = loops(code);
     let mut changed = true;
     while changed {
         changed = false;
         for &(begin, end) in &loops {
-            for b in &mut blocks {
+            for b in blocks.iter_mut() {
                 if b.lo > b.hi || b.hi < begin || b.lo > end {
                     continue;
                 }
@@ -210,12 +232,16 @@ pub fn share_registers(program: &mut Program) {
             }
         }
     }
+}
 
-    // First-fit placement in order of start.
+/// First-fit placement in order of start: each live block's first
+/// register, and the size of the register file.
+fn place(blocks: &[Block]) -> (Vec<Option<u32>>, u32) {
     let mut order: Vec<usize> = (0..blocks.len())
         .filter(|&b| blocks[b].lo <= blocks[b].hi)
         .collect();
     order.sort_by_key(|&b| (blocks[b].lo, std::cmp::Reverse(blocks[b].size)));
+    // Per register: the end of the interval last placed there.
     let mut busy: Vec<Option<usize>> = Vec::new();
     let mut placed = vec![None; blocks.len()];
     let mut shared_constant: HashMap<u32, u32> = HashMap::new();
@@ -249,8 +275,12 @@ pub fn share_registers(program: &mut Program) {
             shared_constant.insert(bits, p as u32);
         }
     }
+    (placed, busy.len() as u32)
+}
 
-    // Rewrite every register operand.
+/// Rewrite every register `program` names to its placed block's register;
+/// constants nothing mentions any more are dropped.
+fn rewrite(program: &mut Program, blocks: &[Block], block_of: &[usize], placed: &[Option<u32>]) {
     let place = |r: Reg| -> Option<Reg> {
         let b = *block_of.get(r.idx())?;
         placed[b].map(|p| Reg(p + r.0 - blocks[b].first))
@@ -286,7 +316,6 @@ pub fn share_registers(program: &mut Program) {
     for v in &mut program.debug.vars {
         v.first = map(v.first);
     }
-    program.num_regs = busy.len() as u32;
 }
 
 /// A run of registers moved as one.

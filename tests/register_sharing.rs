@@ -219,7 +219,7 @@ fn sharing_shrinks_the_register_file() {
     let module = ShaderModule::parse(path, &source).unwrap();
     let shared = compile(&module, None, &options(true)).unwrap();
     let own = compile(&module, None, &options(false)).unwrap();
-    // 184 registers each, 100 shared (52 of them constants).
+    // 184 registers without sharing, 85 with (when this was written).
     assert!(
         shared.num_regs * 10 < own.num_regs * 6,
         "{} registers shared, {} without",

@@ -62,7 +62,7 @@
 //! clipping. Points are dropped if outside the near or far plane or
 //! behind the eye, otherwise kept whole ([`clip_point`]).
 
-use super::interpolation::Interpolation;
+use super::varying::Interpolation;
 
 /// The clip planes as `(a, b, c, d)` with inside meaning
 /// `a*x + b*y + c*z + d*w >= 0`, in outcode bit order.

@@ -23,9 +23,9 @@
 //! helper lanes (derivatives need the whole quad); a pixel's mask is its
 //! per-sample coverage for MSAA and the `sample_mask` builtin.
 
+use super::grid::PixelBounds;
 use super::multisample::{SamplePattern, MAX_SAMPLES};
 use super::setup::EdgeFunction;
-use super::PixelBounds;
 
 /// Pixel `i` of a quad is at `(x + QUAD_OFFSETS[i].0, y + QUAD_OFFSETS[i].1)`:
 /// top-left, top-right, bottom-left, bottom-right (the WGSL quad lane order).

@@ -45,35 +45,11 @@
 use super::multisample::SamplePattern;
 use super::viewport::WindowVertex;
 
+pub use super::varying::{Interpolation, Sampling};
+
 /// Vertex `1/w` magnitudes outside `[2^-32, 2^32)` are rescaled first.
 const W_LOW: f32 = f32::from_bits((127 - 32) << 23); // 2^-32
 const W_HIGH: f32 = f32::from_bits((127 + 32) << 23); // 2^32
-
-/// How a varying is interpolated (WGSL's interpolation types, naga's
-/// `Interpolation`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Interpolation {
-    /// Perspective-correct (WGSL's default).
-    #[default]
-    Perspective,
-    /// Linear in screen space (`noperspective` in other APIs).
-    Linear,
-    /// The provoking vertex's value.
-    Flat,
-}
-
-/// Where a varying is sampled (WGSL's interpolation sampling, naga's
-/// `Sampling`, less the flat-only `first`/`either`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
-pub enum Sampling {
-    /// The pixel centre (WGSL's default).
-    #[default]
-    Center,
-    /// A covered point of the pixel; see the module documentation.
-    Centroid,
-    /// The location of the sample being shaded (per-sample shading).
-    Sample,
-}
 
 /// `a(x, y) = a0 + dadx * x + dady * y`, in plane coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]

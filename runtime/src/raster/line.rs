@@ -24,8 +24,9 @@
 //! can be large: beyond [`crate::raster::setup::FIXED_LIMIT`] they are
 //! rejected.
 
-use super::setup::{bounds_of, snap_half_away, EdgeFunction};
-use super::{PixelBounds, RasterState, Rejection};
+use super::grid::PixelBounds;
+use super::setup::{bounds_of, snap_half_away, EdgeFunction, Rejection};
+use super::state::RasterState;
 
 /// A line segment ready for rasterization.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

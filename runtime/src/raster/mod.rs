@@ -8,11 +8,15 @@
 //!
 //! | stage | module | spec |
 //! |---|---|---|
+//! | the fixed-point grid, pixel rectangles (shared by every stage) | [`grid`] | WebGPU #rasterization |
+//! | sample locations (shared by setup, coverage, interpolation) | [`multisample`] | Vulkan "Multisampling" |
+//! | the draw's fixed-function state: facing, culling, samples, scissor | [`state`] | `GPUPrimitiveState`, `GPUMultisampleState` |
+//! | interpolation qualifiers of varyings (read by every stage below) | [`varying`] | WGSL `@interpolate` |
 //! | primitive clipping in clip space | [`clipping`] | WebGPU #primitive-clipping, Vulkan "Primitive Clipping" |
 //! | perspective division, viewport transform | [`viewport`] | WebGPU #rasterization ("framebuffer coordinates"), Vulkan "Coordinate Transformations" |
 //! | triangle setup: snapping, facing, culling, edge functions | [`setup`] | WebGPU #polygon-rasterization, Vulkan "Basic Polygon Rasterization" |
 //! | line and point setup | [`line`](mod@line), [`point`] | WebGPU #line-rasterization, #point-rasterization |
-//! | coverage per sample, per 2x2 quad | [`coverage`], sample locations in [`multisample`] | WebGPU #rasterization, Vulkan "Multisampling" |
+//! | coverage per sample, per 2x2 quad | [`coverage`] | WebGPU #rasterization, Vulkan "Multisampling" |
 //! | fragment input interpolation | [`interpolation`] | WebGPU #fragment-processing, WGSL `@interpolate`, Vulkan "Interpolation" |
 //!
 //! WebGPU leaves snapping precision, tie breaking and clipping arithmetic to
@@ -47,296 +51,25 @@
 
 pub mod clipping;
 pub mod coverage;
+pub mod grid;
 pub mod interpolation;
 pub mod line;
 pub mod multisample;
 pub mod point;
 pub mod setup;
+pub mod state;
+pub mod varying;
 pub mod viewport;
 
-use std::fmt;
-
+pub use grid::{PixelBounds, Rect, SubpixelBits};
+pub use setup::Rejection;
+pub use state::{RasterState, RasterStateError};
 pub use wgpu_types::{Face, FrontFace};
 
 use clipping::Clipper;
 use interpolation::Interpolator;
-use multisample::SamplePattern;
 use setup::TriangleSetup;
 use viewport::{Viewport, WindowVertex};
-
-/// Number of fractional bits of the fixed-point grid that window positions
-/// are snapped to before edge functions are set up. Lavapipe uses 8
-/// (`FIXED_ORDER`); 4 to 16 are supported.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct SubpixelBits(u32);
-
-impl SubpixelBits {
-    /// Lavapipe's precision: 8 bits, 256 steps per pixel.
-    pub const LAVAPIPE: SubpixelBits = SubpixelBits(8);
-
-    /// `bits` fractional bits; `None` outside 4..=16.
-    pub fn new(bits: u32) -> Option<SubpixelBits> {
-        (4..=16).contains(&bits).then_some(SubpixelBits(bits))
-    }
-
-    /// The number of fractional bits.
-    pub fn get(self) -> u32 {
-        self.0
-    }
-
-    /// One pixel in fixed-point units, `2^bits`.
-    pub fn one(self) -> i64 {
-        1 << self.0
-    }
-
-    /// One pixel in fixed-point units as an `f32` (exact).
-    pub fn one_f32(self) -> f32 {
-        (1u32 << self.0) as f32
-    }
-
-    /// The largest framebuffer side, in pixels, that keeps every edge
-    /// evaluation inside `i64` (see the module's overflow invariant).
-    pub fn max_framebuffer_side(self) -> u32 {
-        (1u32 << (30 - self.0)) - 1
-    }
-}
-
-impl Default for SubpixelBits {
-    fn default() -> SubpixelBits {
-        SubpixelBits::LAVAPIPE
-    }
-}
-
-/// A rectangle of pixels `[x, x + width) x [y, y + height)`, as a scissor
-/// rectangle is given (`GPURenderPassEncoder.setScissorRect`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct Rect {
-    pub x: u32,
-    pub y: u32,
-    pub width: u32,
-    pub height: u32,
-}
-
-/// A non-empty rectangle of pixels with inclusive bounds, `x0..=x1` by
-/// `y0..=y1` (lavapipe's `u_rect`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub struct PixelBounds {
-    pub x0: u32,
-    pub y0: u32,
-    pub x1: u32,
-    pub y1: u32,
-}
-
-impl PixelBounds {
-    /// The pixels of `rect`, `None` when it is empty.
-    pub fn from_rect(rect: Rect) -> Option<PixelBounds> {
-        if rect.width == 0 || rect.height == 0 {
-            return None;
-        }
-        Some(PixelBounds {
-            x0: rect.x,
-            y0: rect.y,
-            x1: rect.x.saturating_add(rect.width - 1),
-            y1: rect.y.saturating_add(rect.height - 1),
-        })
-    }
-
-    /// Width in pixels.
-    pub fn width(&self) -> u32 {
-        self.x1 - self.x0 + 1
-    }
-
-    /// Height in pixels.
-    pub fn height(&self) -> u32 {
-        self.y1 - self.y0 + 1
-    }
-
-    /// Whether pixel `(x, y)` lies inside.
-    pub fn contains(&self, x: u32, y: u32) -> bool {
-        (self.x0..=self.x1).contains(&x) && (self.y0..=self.y1).contains(&y)
-    }
-
-    /// The common pixels, `None` when there are none.
-    pub fn intersect(&self, other: &PixelBounds) -> Option<PixelBounds> {
-        let b = PixelBounds {
-            x0: self.x0.max(other.x0),
-            y0: self.y0.max(other.y0),
-            x1: self.x1.min(other.x1),
-            y1: self.y1.min(other.y1),
-        };
-        (b.x0 <= b.x1 && b.y0 <= b.y1).then_some(b)
-    }
-
-    /// The pixels whose fixed-point reference points (`pixel << bits`) can
-    /// lie in the fixed-point box `[min, max)`, clipped to `region`, with
-    /// lavapipe's formula: `x0 = min_x >> bits`, `x1 = (max_x - 1) >> bits`
-    /// (likewise y). Sample offsets lie in `[0, 1)` pixel from the reference
-    /// point, so no covered sample is left out.
-    pub fn of_fixed_box(
-        min: [i64; 2],
-        max: [i64; 2],
-        bits: SubpixelBits,
-        region: &PixelBounds,
-    ) -> Option<PixelBounds> {
-        let b = bits.get();
-        let x0 = min[0] >> b;
-        let y0 = min[1] >> b;
-        let x1 = (max[0] - 1) >> b;
-        let y1 = (max[1] - 1) >> b;
-        if x1 < i64::from(region.x0)
-            || y1 < i64::from(region.y0)
-            || x0 > i64::from(region.x1)
-            || y0 > i64::from(region.y1)
-            || x1 < x0
-            || y1 < y0
-        {
-            return None;
-        }
-        // In range of u32 now: clamped to the region on both sides.
-        Some(PixelBounds {
-            x0: x0.max(i64::from(region.x0)) as u32,
-            y0: y0.max(i64::from(region.y0)) as u32,
-            x1: x1.min(i64::from(region.x1)) as u32,
-            y1: y1.min(i64::from(region.y1)) as u32,
-        })
-    }
-}
-
-/// Why a primitive produced no coverage at setup.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Rejection {
-    /// A window coordinate is NaN or infinite.
-    NonFinite,
-    /// A snapped coordinate exceeds [`setup::FIXED_LIMIT`] (only reachable by
-    /// primitives that bypassed clipping).
-    OutsideGuardBand,
-    /// Zero fixed-point area (a triangle), zero length (a line) or zero size.
-    ZeroArea,
-    /// Removed by the cull mode.
-    Culled,
-    /// The bounding box misses the framebuffer-and-scissor region.
-    OutsideRegion,
-}
-
-/// The fixed-function state setup and coverage need: what
-/// `GPUPrimitiveState` (front face, cull mode), `GPUMultisampleState`
-/// (sample count), the render target size and the scissor rectangle say,
-/// plus the sub-pixel precision.
-#[derive(Clone, Debug, PartialEq)]
-pub struct RasterState {
-    /// Which winding is front-facing (WebGPU `frontFace`, default `Ccw`).
-    pub front_face: FrontFace,
-    /// Which faces are culled (WebGPU `cullMode`, default none).
-    pub cull_mode: Option<Face>,
-    pattern: SamplePattern,
-    framebuffer: [u32; 2],
-    region: Option<PixelBounds>,
-}
-
-/// An unsupported [`RasterState`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum RasterStateError {
-    /// Not one of the standard sample counts 1, 2, 4, 8, 16.
-    SampleCount(u32),
-    /// A framebuffer side is zero or larger than
-    /// [`SubpixelBits::max_framebuffer_side`].
-    FramebufferSize { width: u32, height: u32, max: u32 },
-}
-
-impl fmt::Display for RasterStateError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match self {
-            RasterStateError::SampleCount(n) => {
-                write!(f, "unsupported sample count {n} (expected 1, 2, 4, 8 or 16)")
-            }
-            RasterStateError::FramebufferSize { width, height, max } => write!(
-                f,
-                "framebuffer {width}x{height} is empty or exceeds {max} pixels a side at this sub-pixel precision"
-            ),
-        }
-    }
-}
-
-impl std::error::Error for RasterStateError {}
-
-impl RasterState {
-    /// State for a `width` x `height` target with `sample_count` samples per
-    /// pixel at the standard locations, snapping to `bits` fractional bits;
-    /// front face `Ccw`, no culling, the scissor covering the target.
-    pub fn new(
-        width: u32,
-        height: u32,
-        sample_count: u32,
-        bits: SubpixelBits,
-    ) -> Result<RasterState, RasterStateError> {
-        let max = bits.max_framebuffer_side();
-        if width == 0 || height == 0 || width > max || height > max {
-            return Err(RasterStateError::FramebufferSize { width, height, max });
-        }
-        let pattern = SamplePattern::standard(sample_count, bits)
-            .ok_or(RasterStateError::SampleCount(sample_count))?;
-        Ok(RasterState {
-            front_face: FrontFace::Ccw,
-            cull_mode: None,
-            pattern,
-            framebuffer: [width, height],
-            region: PixelBounds::from_rect(Rect {
-                x: 0,
-                y: 0,
-                width,
-                height,
-            }),
-        })
-    }
-
-    /// The same state with the scissor rectangle `scissor`: coverage is
-    /// limited to framebuffer ∩ scissor.
-    pub fn with_scissor(mut self, scissor: Rect) -> RasterState {
-        let fb = PixelBounds::from_rect(Rect {
-            x: 0,
-            y: 0,
-            width: self.framebuffer[0],
-            height: self.framebuffer[1],
-        });
-        self.region = match (fb, PixelBounds::from_rect(scissor)) {
-            (Some(fb), Some(s)) => fb.intersect(&s),
-            _ => None,
-        };
-        self
-    }
-
-    /// The same state with another front face.
-    pub fn with_front_face(mut self, front_face: FrontFace) -> RasterState {
-        self.front_face = front_face;
-        self
-    }
-
-    /// The same state with another cull mode.
-    pub fn with_cull_mode(mut self, cull_mode: Option<Face>) -> RasterState {
-        self.cull_mode = cull_mode;
-        self
-    }
-
-    /// Sample locations, their snapped offsets and the snapping origin.
-    pub fn pattern(&self) -> &SamplePattern {
-        &self.pattern
-    }
-
-    /// The sub-pixel precision.
-    pub fn bits(&self) -> SubpixelBits {
-        self.pattern.bits()
-    }
-
-    /// Framebuffer width and height.
-    pub fn framebuffer(&self) -> [u32; 2] {
-        self.framebuffer
-    }
-
-    /// Framebuffer ∩ scissor, `None` when empty (nothing is drawn).
-    pub fn region(&self) -> Option<PixelBounds> {
-        self.region
-    }
-}
 
 /// One fan triangle of a clipped polygon, ready for coverage and
 /// interpolation.

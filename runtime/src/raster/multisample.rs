@@ -19,7 +19,7 @@
 //! Each sample is then tested with the same edge functions and biases as a
 //! single-sample pixel centre ([`crate::raster::coverage`]).
 
-use super::SubpixelBits;
+use super::grid::SubpixelBits;
 
 /// The most samples per pixel supported (coverage masks are `u16`).
 pub const MAX_SAMPLES: usize = 16;

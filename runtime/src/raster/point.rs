@@ -19,8 +19,9 @@
 //! (same inequalities as lavapipe's hand-made planes), so the coverage
 //! walker is the one triangles use.
 
-use super::setup::{bounds_of, snap_half_away, EdgeFunction, FIXED_LIMIT};
-use super::{PixelBounds, RasterState, Rejection};
+use super::grid::PixelBounds;
+use super::setup::{bounds_of, snap_half_away, EdgeFunction, Rejection, FIXED_LIMIT};
+use super::state::RasterState;
 
 /// Lavapipe's `LP_MAX_POINT_WIDTH`.
 pub const MAX_POINT_SIZE: f32 = 255.0;

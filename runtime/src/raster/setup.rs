@@ -33,8 +33,25 @@
 //! inside `i64`, see [`crate::raster`]). Nothing here can overflow or panic
 //! for any `f32` input.
 
-use super::{FrontFace, PixelBounds, RasterState, Rejection, SubpixelBits};
-use wgpu_types::Face;
+use super::grid::{PixelBounds, SubpixelBits};
+use super::state::RasterState;
+use wgpu_types::{Face, FrontFace};
+
+/// Why a primitive produced no coverage at setup.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Rejection {
+    /// A window coordinate is NaN or infinite.
+    NonFinite,
+    /// A snapped coordinate exceeds [`FIXED_LIMIT`] (only reachable by
+    /// primitives that bypassed clipping).
+    OutsideGuardBand,
+    /// Zero fixed-point area (a triangle), zero length (a line) or zero size.
+    ZeroArea,
+    /// Removed by the cull mode.
+    Culled,
+    /// The bounding box misses the framebuffer-and-scissor region.
+    OutsideRegion,
+}
 
 /// The largest snapped coordinate magnitude accepted, in fixed-point units:
 /// `2^30`, so `2^(30 - bits)` pixels from the origin (4,194,304 at 8 bits,
@@ -383,7 +400,7 @@ mod tests {
                 y1: 6
             }
         );
-        let sc = st.clone().with_scissor(super::super::Rect {
+        let sc = st.clone().with_scissor(crate::raster::Rect {
             x: 4,
             y: 0,
             width: 2,

@@ -6,7 +6,7 @@
 //! None of this is on the normal path: [`super::draw`] passes
 //! [`DrawHooks::none`], and each hook is an `Option` tested once per warp.
 
-use super::merge::DsOutcome;
+use super::depth_stencil::DsOutcome;
 use crate::texture::{BoundTexture, Sampler, Texture, TextureBindings, TextureError};
 use std::sync::Mutex;
 use wgsim_vm::bytecode::{Program, Reg};

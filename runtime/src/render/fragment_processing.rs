@@ -24,127 +24,22 @@ use super::attachment::{ColorAttachment, DepthStencilAttachment};
 use super::capture::{
     DrawHooks, FragmentCapture, FragmentRecord, LaneId, SampleTest, WarpRun, WarpStart,
 };
+use super::interstage::{slot, used_registers};
+pub use super::interstage::{FragmentLayout, Varying};
 use super::merge::MergeState;
 use super::primitive_assembly::Primitive;
+use super::report::DrawReport;
+pub use super::report::PixelHeat;
 use super::vertex_processing::Vertices;
-use super::{slot, used_registers, DrawReport};
 use crate::error::RuntimeError;
 use crate::raster::coverage::{rasterize, QuadCoverage, TileSize};
-use crate::raster::interpolation::{eval_point, frag_coord, Interpolation, Sampling};
+use crate::raster::interpolation::{eval_point, frag_coord};
+use crate::raster::varying::Sampling;
 use crate::raster::{PixelBounds, RasterState};
 use std::time::Instant;
-use wgsim_vm::bytecode::{self, BuiltIn, IoBinding, Op, Program, Reg, ScalarKind};
+use wgsim_vm::bytecode::{BuiltIn, IoBinding, Op, Program, Reg};
 use wgsim_vm::exec::{ExecOptions, Memory, Status, Warp};
 use wgsim_vm::texture::TextureUnit;
-
-/// One scalar component of a varying the fragment shader reads.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Varying {
-    /// Where the vertex shader writes it.
-    pub vertex_reg: Reg,
-    /// Where the fragment shader reads it.
-    pub fragment_reg: Reg,
-    pub interpolation: Interpolation,
-    pub sampling: Sampling,
-}
-
-/// How the vertex stage's outputs feed the fragment stage's inputs: only
-/// the components the fragment shader reads.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct FragmentLayout {
-    /// Perspective or linear components, interpolated.
-    pub smooth: Vec<Varying>,
-    /// Flat components (and every integer one), from the provoking vertex.
-    pub flat: Vec<Varying>,
-}
-
-impl FragmentLayout {
-    /// Match `fragment`'s `@location` inputs with `vertex`'s outputs
-    /// (no fragment stage: nothing is carried). Only the components the
-    /// fragment shader reads are carried.
-    pub fn new(
-        vertex: &Program,
-        fragment: Option<&Program>,
-    ) -> Result<FragmentLayout, RuntimeError> {
-        FragmentLayout::with_components(vertex, fragment, false)
-    }
-
-    /// [`Self::new`], carrying every component when `every` is set: a
-    /// debugged draw interpolates the inputs the shader never reads too, so
-    /// that the debugger shows their true values rather than whatever the
-    /// registers held.
-    pub fn with_components(
-        vertex: &Program,
-        fragment: Option<&Program>,
-        every: bool,
-    ) -> Result<FragmentLayout, RuntimeError> {
-        let mut layout = FragmentLayout::default();
-        let Some(fragment) = fragment else {
-            return Ok(layout);
-        };
-        let used = used_registers(fragment);
-        for input in &fragment.inputs {
-            let IoBinding::Location(location) = input.binding else {
-                continue;
-            };
-            let Some(out) = slot(&vertex.outputs, input.binding) else {
-                return Err(RuntimeError::InterfaceMismatch {
-                    file: fragment.debug.file.clone(),
-                    entry: fragment.entry.clone(),
-                    name: input.name.clone(),
-                    location,
-                    message: format!(
-                        "vertex entry point `{}` has no @location({location}) output",
-                        vertex.entry
-                    ),
-                });
-            };
-            if out.components < input.components || out.kind != input.kind {
-                return Err(RuntimeError::InterfaceMismatch {
-                    file: fragment.debug.file.clone(),
-                    entry: fragment.entry.clone(),
-                    name: input.name.clone(),
-                    location,
-                    message: format!(
-                        "its type does not match output `{}` of vertex entry point `{}`",
-                        out.name, vertex.entry
-                    ),
-                });
-            }
-            let flat = input.interpolation == bytecode::Interpolation::Flat
-                || input.kind != ScalarKind::Float;
-            for c in 0..input.components {
-                let fragment_reg = input.first.offset(c);
-                let read = used.get(fragment_reg.idx()).copied().unwrap_or(false);
-                if !read && !every {
-                    continue;
-                }
-                let varying = Varying {
-                    vertex_reg: out.first.offset(c),
-                    fragment_reg,
-                    interpolation: match input.interpolation {
-                        _ if flat => Interpolation::Flat,
-                        bytecode::Interpolation::Linear => Interpolation::Linear,
-                        _ => Interpolation::Perspective,
-                    },
-                    // An unread component never makes the draw shade per
-                    // sample: the debugged run keeps the real one's warps.
-                    sampling: match input.sampling {
-                        bytecode::Sampling::Centroid => Sampling::Centroid,
-                        bytecode::Sampling::Sample if read => Sampling::Sample,
-                        _ => Sampling::Center,
-                    },
-                };
-                if flat {
-                    layout.flat.push(varying);
-                } else {
-                    layout.smooth.push(varying);
-                }
-            }
-        }
-        Ok(layout)
-    }
-}
 
 /// Where a fragment input register's value comes from.
 #[derive(Clone, Copy, Debug)]
@@ -303,17 +198,6 @@ pub struct Tile {
     pub heat: Option<Vec<PixelHeat>>,
     /// One bit per pixel: shaded at least once (for the overdraw ratio).
     pub shaded: Vec<u64>,
-}
-
-/// What fragment shading cost at one pixel (for heat maps).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PixelHeat {
-    /// Fragment shader invocations (overdraw).
-    pub invocations: u32,
-    /// Instructions the warps that shaded it issued.
-    pub cost: u64,
-    /// Sum over invocations of their warp's SIMD efficiency.
-    pub simd: f32,
 }
 
 /// Everything one tile's fragment work reads.

@@ -4,7 +4,7 @@
 //! drawn with a perceptual black-purple-orange-yellow ramp scaled to the
 //! image's maximum. Pixels nobody shaded are black.
 
-use super::fragment_processing::PixelHeat;
+use super::report::PixelHeat;
 use std::str::FromStr;
 
 /// What a heat map shows.

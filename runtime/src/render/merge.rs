@@ -11,6 +11,10 @@
 //! ([`MergeState::depth_stencil_test`], [`MergeState::write_color`]) neither
 //! allocate nor match on formats.
 //!
+//! The depth and stencil tests and depth bias are [`super::depth_stencil`]'s,
+//! the blend equation is [`super::blend`]'s, texel formats and codecs are
+//! [`super::attachment`]'s; this module puts them together per target.
+//!
 //! **Order** (Vulkan "Fragment Operations"): stencil test (reference and
 //! stored value both ANDed with the read mask, `reference OP stored`, the
 //! face's state), depth test (`z OP stored`, both quantised to the format),
@@ -33,61 +37,18 @@
 //! rounded as `(a*b + (a*b >> 8) + 0x80) >> 8`), so its results there may
 //! differ from this `f32` blend by one code.
 
-use crate::error::RuntimeError;
-use crate::render::attachment::{
+use super::attachment::{
     Codec, ColorAttachment, ColorFormat, DepthFormat, DepthStencilAttachment, MAX_TEXEL_SIZE,
 };
-use wgpu_types::{
-    BlendComponent, BlendFactor, BlendOperation, ColorTargetState, ColorWrites, CompareFunction,
-    DepthBiasState, DepthStencilState, StencilFaceState, StencilOperation,
-};
+use super::blend::Blend;
+use super::depth_stencil::DepthStencilTests;
+use crate::error::RuntimeError;
+use wgpu_types::{ColorTargetState, ColorWrites, DepthStencilState};
+
+pub use super::depth_stencil::{compare, stencil_op, DsOutcome, DsStats};
 
 /// WebGPU's `maxColorAttachments` default.
 pub const MAX_COLOR_TARGETS: usize = 8;
-
-/// The result of the depth and stencil tests for one sample.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum DsOutcome {
-    /// The stencil test failed: the sample is discarded.
-    StencilFailed,
-    /// The stencil test passed and the depth test failed: discarded.
-    DepthFailed,
-    /// Both passed: the sample's colour is written.
-    Passed,
-}
-
-/// Counts of [`DsOutcome`]s, for statistics.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct DsStats {
-    /// Samples rejected by the stencil test.
-    pub stencil_rejected: u64,
-    /// Samples rejected by the depth test.
-    pub depth_rejected: u64,
-    /// Samples that passed both tests.
-    pub passed: u64,
-}
-
-impl DsStats {
-    /// Count one outcome.
-    pub fn record(&mut self, outcome: DsOutcome) {
-        match outcome {
-            DsOutcome::StencilFailed => self.stencil_rejected += 1,
-            DsOutcome::DepthFailed => self.depth_rejected += 1,
-            DsOutcome::Passed => self.passed += 1,
-        }
-    }
-}
-
-/// Blending of one colour target, ready for the hot path.
-#[derive(Clone, Copy, Debug)]
-struct Blend {
-    color: BlendComponent,
-    alpha: BlendComponent,
-    /// Clamp source and destination to `[0, 1]` (unorm and sRGB targets).
-    clamp: bool,
-    /// The blend constant, clamped for unorm targets.
-    constant: [f32; 4],
-}
 
 /// One colour target's merge state.
 #[derive(Clone, Copy, Debug)]
@@ -103,194 +64,17 @@ struct TargetMerge {
     blend: Option<Blend>,
 }
 
-/// The depth test, when enabled.
-#[derive(Clone, Copy, Debug)]
-struct DepthTest {
-    compare: CompareFunction,
-    write: bool,
-}
-
-/// The stencil test, when it can reject a sample or change a value.
-#[derive(Clone, Copy, Debug)]
-struct StencilTest {
-    front: StencilFaceState,
-    back: StencilFaceState,
-    read_mask: u8,
-    write_mask: u8,
-    /// The reference's low 8 bits (the stencil aspect's width).
-    reference: u8,
-}
-
 /// Everything the output merger needs for one draw (see the module
 /// documentation).
 #[derive(Clone, Debug)]
 pub struct MergeState {
     targets: Vec<Option<TargetMerge>>,
-    depth_stencil_format: Option<DepthFormat>,
-    /// The viewport's depth range `[min, max]`, fragment depth is clamped to.
-    depth_range: [f32; 2],
-    depth: Option<DepthTest>,
-    stencil: Option<StencilTest>,
-    bias: DepthBiasState,
+    depth_stencil: DepthStencilTests,
 }
 
 /// A render-state error.
 fn error(message: String) -> RuntimeError {
     RuntimeError::Render { message }
-}
-
-/// Whether `a OP b` holds (WebGPU `GPUCompareFunction`, `a` the new value).
-pub fn compare<T: PartialOrd>(function: CompareFunction, a: T, b: T) -> bool {
-    match function {
-        CompareFunction::Never => false,
-        CompareFunction::Less => a < b,
-        CompareFunction::Equal => a == b,
-        CompareFunction::LessEqual => a <= b,
-        CompareFunction::Greater => a > b,
-        CompareFunction::NotEqual => a != b,
-        CompareFunction::GreaterEqual => a >= b,
-        CompareFunction::Always => true,
-    }
-}
-
-/// The stencil value `op` makes of `stored` (before the write mask).
-pub fn stencil_op(op: StencilOperation, stored: u8, reference: u8) -> u8 {
-    match op {
-        StencilOperation::Keep => stored,
-        StencilOperation::Zero => 0,
-        StencilOperation::Replace => reference,
-        StencilOperation::Invert => !stored,
-        StencilOperation::IncrementClamp => stored.saturating_add(1),
-        StencilOperation::DecrementClamp => stored.saturating_sub(1),
-        StencilOperation::IncrementWrap => stored.wrapping_add(1),
-        StencilOperation::DecrementWrap => stored.wrapping_sub(1),
-    }
-}
-
-/// `v` clamped to `[0, 1]`, NaN as 0.
-fn clamp01(v: f32) -> f32 {
-    if v.is_nan() {
-        0.0
-    } else {
-        v.clamp(0.0, 1.0)
-    }
-}
-
-/// Factor `f` for component `i` (3 is alpha) of source `s`, destination
-/// `d`, constant `c` (Vulkan "Blend Factors"; dual-source factors are
-/// rejected by [`MergeState::new`] and give 0).
-fn blend_factor(f: BlendFactor, i: usize, s: &[f32; 4], d: &[f32; 4], c: &[f32; 4]) -> f32 {
-    match f {
-        BlendFactor::Zero => 0.0,
-        BlendFactor::One => 1.0,
-        BlendFactor::Src => s[i],
-        BlendFactor::OneMinusSrc => 1.0 - s[i],
-        BlendFactor::SrcAlpha => s[3],
-        BlendFactor::OneMinusSrcAlpha => 1.0 - s[3],
-        BlendFactor::Dst => d[i],
-        BlendFactor::OneMinusDst => 1.0 - d[i],
-        BlendFactor::DstAlpha => d[3],
-        BlendFactor::OneMinusDstAlpha => 1.0 - d[3],
-        BlendFactor::SrcAlphaSaturated => {
-            if i == 3 {
-                1.0
-            } else {
-                s[3].min(1.0 - d[3])
-            }
-        }
-        BlendFactor::Constant => c[i],
-        BlendFactor::OneMinusConstant => 1.0 - c[i],
-        BlendFactor::Src1
-        | BlendFactor::OneMinusSrc1
-        | BlendFactor::Src1Alpha
-        | BlendFactor::OneMinusSrc1Alpha => 0.0,
-    }
-}
-
-/// `value * factor` for component `i`, `None` for a `Zero` factor: a zero
-/// factor contributes exactly nothing and `One` the value itself (so a NaN
-/// or infinite value does not leak through `Zero`; llvmpipe folds these
-/// products the same way).
-fn blend_term(
-    value: f32,
-    factor: BlendFactor,
-    i: usize,
-    s: &[f32; 4],
-    d: &[f32; 4],
-    c: &[f32; 4],
-) -> Option<f32> {
-    match factor {
-        BlendFactor::Zero => None,
-        BlendFactor::One => Some(value),
-        f => Some(value * blend_factor(f, i, s, d, c)),
-    }
-}
-
-/// Component `i` of `component`'s blend equation.
-fn blend_component(
-    component: &BlendComponent,
-    i: usize,
-    s: &[f32; 4],
-    d: &[f32; 4],
-    c: &[f32; 4],
-) -> f32 {
-    let src = || blend_term(s[i], component.src_factor, i, s, d, c);
-    let dst = || blend_term(d[i], component.dst_factor, i, s, d, c);
-    // `a - b` with absent terms as zero.
-    let difference = |a: Option<f32>, b: Option<f32>| match (a, b) {
-        (Some(a), Some(b)) => a - b,
-        (Some(a), None) => a,
-        (None, Some(b)) => -b,
-        (None, None) => 0.0,
-    };
-    match component.operation {
-        BlendOperation::Add => match (src(), dst()) {
-            (Some(a), Some(b)) => a + b,
-            (a, b) => a.or(b).unwrap_or(0.0),
-        },
-        BlendOperation::Subtract => difference(src(), dst()),
-        BlendOperation::ReverseSubtract => difference(dst(), src()),
-        BlendOperation::Min => s[i].min(d[i]),
-        BlendOperation::Max => s[i].max(d[i]),
-    }
-}
-
-impl Blend {
-    /// Blend source `s` over destination `d` (both decoded, linear).
-    fn apply(&self, s: [f32; 4], d: [f32; 4]) -> [f32; 4] {
-        let (s, d) = if self.clamp {
-            (s.map(clamp01), d.map(clamp01))
-        } else {
-            (s, d)
-        };
-        let c = &self.constant;
-        [
-            blend_component(&self.color, 0, &s, &d, c),
-            blend_component(&self.color, 1, &s, &d, c),
-            blend_component(&self.color, 2, &s, &d, c),
-            blend_component(&self.alpha, 3, &s, &d, c),
-        ]
-    }
-}
-
-/// An error when `component` uses a dual-source factor.
-fn check_blend_component(
-    target: usize,
-    which: &str,
-    component: &BlendComponent,
-) -> Result<(), RuntimeError> {
-    for (side, factor) in [
-        ("src_factor", component.src_factor),
-        ("dst_factor", component.dst_factor),
-    ] {
-        if factor.ref_second_blend_source() {
-            return Err(error(format!(
-                "colour target {target}: {which} {side} {factor:?} needs dual-source blending, \
-                 which wgsim does not support"
-            )));
-        }
-    }
-    Ok(())
 }
 
 impl TargetMerge {
@@ -327,23 +111,12 @@ impl TargetMerge {
                         state.format
                     )));
                 }
-                check_blend_component(index, "colour", &blend.color)?;
-                check_blend_component(index, "alpha", &blend.alpha)?;
-                let clamp = format.is_unorm();
-                let constant = blend_constant.map(|c| {
-                    let c = c as f32;
-                    if clamp {
-                        clamp01(c)
-                    } else {
-                        c
-                    }
-                });
-                Some(Blend {
-                    color: blend.color,
-                    alpha: blend.alpha,
-                    clamp,
-                    constant,
-                })
+                Some(Blend::new(
+                    index,
+                    &blend,
+                    format.is_unorm(),
+                    blend_constant,
+                )?)
             }
         };
         Ok(TargetMerge {
@@ -355,14 +128,6 @@ impl TargetMerge {
             blend,
         })
     }
-}
-
-/// Whether a face's stencil state can reject a sample or write a value.
-fn stencil_face_active(face: &StencilFaceState, read_mask: u8, write_mask: u8) -> bool {
-    // With a zero read mask the test compares 0 with 0.
-    let can_fail = face.compare != CompareFunction::Always
-        && (read_mask != 0 || !compare(face.compare, 0u8, 0u8));
-    can_fail || (write_mask != 0 && !face.is_read_only())
 }
 
 impl MergeState {
@@ -391,79 +156,14 @@ impl MergeState {
                     .transpose()
             })
             .collect::<Result<Vec<_>, _>>()?;
-        let mut state = MergeState {
-            targets,
-            depth_stencil_format: None,
-            depth: None,
-            stencil: None,
-            bias: DepthBiasState::default(),
-            depth_range: [0.0, 1.0],
+        let depth_stencil = match depth_stencil {
+            Some(ds) => DepthStencilTests::new(ds, stencil_reference)?,
+            None => DepthStencilTests::default(),
         };
-        if let Some(ds) = depth_stencil {
-            state.set_depth_stencil(ds, stencil_reference)?;
-        }
-        Ok(state)
-    }
-
-    /// Validate and prepare the depth and stencil tests.
-    fn set_depth_stencil(
-        &mut self,
-        ds: &DepthStencilState,
-        stencil_reference: u32,
-    ) -> Result<(), RuntimeError> {
-        let format = DepthFormat::from_texture_format(ds.format)?;
-        let write = ds.depth_write_enabled.unwrap_or(false);
-        let stencil = &ds.stencil;
-        let uses_depth_fail = stencil.front.depth_fail_op != StencilOperation::Keep
-            || stencil.back.depth_fail_op != StencilOperation::Keep;
-        if !format.has_depth()
-            && (write
-                || ds
-                    .depth_compare
-                    .is_some_and(|c| c != CompareFunction::Always))
-        {
-            return Err(error(format!(
-                "depth/stencil format {:?} has no depth aspect, but the depth test or depth \
-                 writes are enabled",
-                ds.format
-            )));
-        }
-        if format.has_depth() && ds.depth_compare.is_none() && (write || uses_depth_fail) {
-            return Err(error(
-                "depth_compare is required when depth writes are enabled or a stencil \
-                 depth_fail_op is not Keep"
-                    .into(),
-            ));
-        }
-        let default_face = StencilFaceState::IGNORE;
-        if !format.has_stencil() && (stencil.front != default_face || stencil.back != default_face)
-        {
-            return Err(error(format!(
-                "depth/stencil format {:?} has no stencil aspect, but the stencil faces are not \
-                 the default (Always, Keep, Keep, Keep)",
-                ds.format
-            )));
-        }
-        let compare = ds.depth_compare.unwrap_or(CompareFunction::Always);
-        if format.has_depth() && (compare != CompareFunction::Always || write) {
-            self.depth = Some(DepthTest { compare, write });
-        }
-        let (read_mask, write_mask) = (stencil.read_mask as u8, stencil.write_mask as u8);
-        if format.has_stencil()
-            && (stencil_face_active(&stencil.front, read_mask, write_mask)
-                || stencil_face_active(&stencil.back, read_mask, write_mask))
-        {
-            self.stencil = Some(StencilTest {
-                front: stencil.front,
-                back: stencil.back,
-                read_mask,
-                write_mask,
-                reference: stencil_reference as u8,
-            });
-        }
-        self.depth_stencil_format = Some(format);
-        self.bias = ds.bias;
-        Ok(())
+        Ok(MergeState {
+            targets,
+            depth_stencil,
+        })
     }
 
     /// This state with fragment depth clamped to the viewport's depth range
@@ -480,7 +180,7 @@ impl MergeState {
                 "viewport depth range [{min_depth}, {max_depth}] is not inside [0, 1] in order"
             )));
         }
-        self.depth_range = [min_depth, max_depth];
+        self.depth_stencil.depth_range = [min_depth, max_depth];
         Ok(self)
     }
 
@@ -496,18 +196,18 @@ impl MergeState {
 
     /// The depth/stencil format, if the pipeline has one.
     pub fn depth_stencil_format(&self) -> Option<DepthFormat> {
-        self.depth_stencil_format
+        self.depth_stencil.format()
     }
 
     /// Whether samples go through a depth test (false without an attachment,
     /// and for `Always` with depth writes off).
     pub fn depth_test_enabled(&self) -> bool {
-        self.depth.is_some()
+        self.depth_stencil.depth_test_enabled()
     }
 
     /// Whether passing samples write their depth.
     pub fn depth_write_enabled(&self) -> bool {
-        self.depth.is_some_and(|d| d.write)
+        self.depth_stencil.depth_write_enabled()
     }
 
     /// Whether the stencil test can reject a sample or the stencil ops can
@@ -515,12 +215,12 @@ impl MergeState {
     /// `Always`/`Keep`/`Keep`/`Keep`, and when the masks make the state
     /// inert (no write mask and a test that cannot fail).
     pub fn stencil_enabled(&self) -> bool {
-        self.stencil.is_some()
+        self.depth_stencil.stencil_enabled()
     }
 
     /// Whether [`Self::depth_stencil_test`] does anything.
     pub fn depth_stencil_enabled(&self) -> bool {
-        self.depth.is_some() || self.stencil.is_some()
+        self.depth_test_enabled() || self.stencil_enabled()
     }
 
     /// Whether colour target `target` blends.
@@ -536,7 +236,7 @@ impl MergeState {
 
     /// Whether the pipeline's depth bias is non-zero.
     pub fn depth_bias_enabled(&self) -> bool {
-        self.bias.is_enabled()
+        self.depth_stencil.bias_enabled()
     }
 
     /// The depth bias to add to a polygon's depth (Vulkan "Depth Bias"):
@@ -548,32 +248,7 @@ impl MergeState {
     /// `depth32float`, `e` the exponent of `max_depth`. 0 without a depth
     /// aspect.
     pub fn depth_bias(&self, max_slope: f32, max_depth: f32) -> f32 {
-        let Some(format) = self.depth_stencil_format.filter(|f| f.has_depth()) else {
-            return 0.0;
-        };
-        if !self.bias.is_enabled() {
-            return 0.0;
-        }
-        let r = match format.unorm_bits() {
-            Some(n) => 1.0 / ((1u64 << n) - 1) as f32,
-            None => {
-                let exponent = if max_depth == 0.0 || !max_depth.is_finite() {
-                    -126
-                } else {
-                    ((max_depth.abs().to_bits() >> 23) & 0xFF) as i32 - 127
-                };
-                f32::powi(2.0, exponent - 23)
-            }
-        };
-        let o = max_slope * self.bias.slope_scale + r * self.bias.constant as f32;
-        let clamp = self.bias.clamp;
-        if clamp > 0.0 {
-            o.min(clamp)
-        } else if clamp < 0.0 {
-            o.max(clamp)
-        } else {
-            o
-        }
+        self.depth_stencil.depth_bias(max_slope, max_depth)
     }
 
     /// Colour target `target`'s state.
@@ -603,7 +278,7 @@ impl MergeState {
         &self,
         att: &DepthStencilAttachment,
     ) -> Result<(), RuntimeError> {
-        match self.depth_stencil_format {
+        match self.depth_stencil.format() {
             Some(f) if f == att.format() => Ok(()),
             Some(f) => Err(error(format!(
                 "the pipeline's depth/stencil format is {:?} but the attachment is {:?}",
@@ -623,6 +298,7 @@ impl MergeState {
     /// `z` (clamped to `[0, 1]`) on a front- or back-facing primitive;
     /// updates the stencil and depth values. `att` must have passed
     /// [`Self::check_depth_stencil_attachment`] and `index` be inside it.
+    #[inline]
     pub fn depth_stencil_test(
         &self,
         att: &mut DepthStencilAttachment,
@@ -630,39 +306,7 @@ impl MergeState {
         z: f32,
         front_facing: bool,
     ) -> DsOutcome {
-        let (depth, stencil) = att.planes_mut();
-        let face = self.stencil.as_ref().map(|s| {
-            let face = if front_facing { &s.front } else { &s.back };
-            (s, face)
-        });
-        if let Some((s, face)) = face {
-            let stored = stencil[index];
-            if !compare(
-                face.compare,
-                s.reference & s.read_mask,
-                stored & s.read_mask,
-            ) {
-                stencil[index] = s.write(face.fail_op, stored);
-                return DsOutcome::StencilFailed;
-            }
-        }
-        if let (Some(test), Some(format)) = (&self.depth, self.depth_stencil_format) {
-            let [min, max] = self.depth_range;
-            let z = format.quantise(if z.is_nan() { min } else { z.clamp(min, max) });
-            if !compare(test.compare, z, depth[index]) {
-                if let Some((s, face)) = face {
-                    stencil[index] = s.write(face.depth_fail_op, stencil[index]);
-                }
-                return DsOutcome::DepthFailed;
-            }
-            if test.write {
-                depth[index] = z;
-            }
-        }
-        if let Some((s, face)) = face {
-            stencil[index] = s.write(face.pass_op, stencil[index]);
-        }
-        DsOutcome::Passed
+        self.depth_stencil.test(att, index, z, front_facing)
     }
 
     /// Write one sample's colour to target `target` at texel `index` of `att`:
@@ -701,19 +345,14 @@ impl MergeState {
     }
 }
 
-impl StencilTest {
-    /// `stored` after `op`, under the write mask.
-    fn write(&self, op: StencilOperation, stored: u8) -> u8 {
-        let new = stencil_op(op, stored, self.reference);
-        (stored & !self.write_mask) | (new & self.write_mask)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use proptest::prelude::*;
-    use wgpu_types::{BlendState, StencilState, TextureFormat};
+    use wgpu_types::{
+        BlendComponent, BlendFactor, BlendOperation, BlendState, CompareFunction, DepthBiasState,
+        StencilFaceState, StencilOperation, StencilState, TextureFormat,
+    };
 
     const ALL_COMPARES: [CompareFunction; 8] = [
         CompareFunction::Never,

@@ -2,16 +2,31 @@
 //! <https://www.w3.org/TR/webgpu/#rendering-operations>): draws of a
 //! [`RenderPipeline`] into a [`Framebuffer`].
 //!
-//! The stages, each in a module named after its WebGPU section:
+//! The stages, each in a module named after its WebGPU section, in
+//! pipeline order. A stage imports the output types of the stages before
+//! it, never those after it; fragment processing drives output merging
+//! per sample, whose modules import no stage (the imports form no cycle):
 //!
 //! | stage | module |
 //! |---|---|
-//! | input assembly (vertex buffers, index buffers, topologies) | [`input_assembly`] |
+//! | input assembly: index buffers, restart, topologies | [`topology`] |
+//! | input assembly: vertex formats | [`vertex_format`] |
+//! | input assembly: vertex buffers, vertex fetch (re-exports the two above) | [`input_assembly`] |
+//! | the varyings carried from the vertex to the fragment stage | [`interstage`] |
 //! | vertex processing (warps of the VM) | [`vertex_processing`] |
 //! | primitive assembly, clipping, culling, setup | [`primitive_assembly`] (over [`crate::raster`]) |
 //! | rasterization (per tile, over [`crate::raster::coverage`]) | [`fragment_processing::shade_tile`] |
 //! | fragment processing (warps of 2x2 quads) | [`fragment_processing`] |
-//! | output merging (depth, stencil, blending, formats) | [`merge`], [`attachment`] |
+//! | output merging: texel formats and codecs | [`texel_format`] |
+//! | output merging: attachments (storage, load/store, resolve) | [`attachment`] |
+//! | output merging: depth and stencil tests, depth bias | [`depth_stencil`] |
+//! | output merging: blending | [`blend`] |
+//! | output merging: per-target state and writes | [`merge`] |
+//!
+//! Beside them: [`bind`] (bind groups), [`capture`] (a debugger's hooks),
+//! [`report`] (what a draw did), [`heatmap`] (heat maps of shading cost).
+//! This module drives a draw through the stages ([`draw_with`], one step
+//! per stage).
 //!
 //! **Only the work the draw needs** is assembled, before anything runs: a
 //! varying is carried through clipping and interpolated only for the
@@ -38,35 +53,48 @@
 
 pub mod attachment;
 pub mod bind;
+pub mod blend;
 pub mod capture;
+pub mod depth_stencil;
 pub mod fragment_processing;
 pub mod heatmap;
 pub mod input_assembly;
+pub mod interstage;
 pub mod merge;
 pub mod primitive_assembly;
+pub mod report;
+pub mod texel_format;
+pub mod topology;
+pub mod vertex_format;
 pub mod vertex_processing;
 
 use crate::error::RuntimeError;
+use crate::raster::varying::Interpolation;
 use crate::raster::viewport::Viewport;
 use crate::raster::{PixelBounds, RasterState, Rect, SubpixelBits};
 use attachment::{ColorAttachment, DepthStencilAttachment};
 use bind::{BindGroups, ProgramMemories};
-use fragment_processing::{FragmentLayout, FragmentProgram, PixelHeat, Tile, TileInputs};
+use fragment_processing::{FragmentProgram, Tile, TileInputs};
 use input_assembly::{
     index_sequence, Primitive as Assembled, VertexBufferBinding, VertexBufferLayout, VertexInput,
     VertexSequence,
 };
+use interstage::FragmentLayout;
 use merge::MergeState;
+use primitive_assembly::Primitive;
 use rayon::prelude::*;
 use std::collections::HashMap;
-use std::time::{Duration, Instant};
+use std::time::Instant;
+use vertex_processing::Vertices;
 use wgpu_types::{
     ColorTargetState, DepthStencilState, IndexFormat, MultisampleState, PrimitiveState,
     PrimitiveTopology,
 };
 use wgsim_vm::bytecode::{Program, Stage};
-use wgsim_vm::exec::{ExecOptions, Memory, Stats, DEFAULT_BUDGET, WIDTHS};
+use wgsim_vm::exec::{ExecOptions, Memory, DEFAULT_BUDGET, WIDTHS};
 use wgsim_vm::texture::{NoTextures, TextureUnit};
+
+pub use report::{DrawReport, PixelHeat, StageTimes, StagesRun};
 
 /// Rows per tile band.
 pub const TILE_ROWS: u32 = 32;
@@ -190,120 +218,6 @@ impl Default for RenderOptions {
     }
 }
 
-/// Wall-clock time of each stage of a draw. Times of the per-tile stages
-/// are summed over tiles (CPU time when tiles run in parallel).
-#[derive(Clone, Copy, Debug, Default)]
-pub struct StageTimes {
-    pub vertex: Duration,
-    /// Primitive assembly, clipping, culling, setup.
-    pub primitive: Duration,
-    /// Coverage: quads out of the rasterizer.
-    pub rasterization: Duration,
-    /// Fragment input setup (interpolation) and fragment shader runs.
-    pub fragment: Duration,
-    /// Depth, stencil, blending and colour writes.
-    pub output: Duration,
-    pub total: Duration,
-}
-
-/// Which optional stages a draw ran (`--stats`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct StagesRun {
-    pub fragment_shader: bool,
-    pub helper_lanes: bool,
-    pub early_tests: bool,
-    pub depth: bool,
-    pub stencil: bool,
-    pub blending: bool,
-    pub multisample: bool,
-    pub per_sample_shading: bool,
-    pub clipping_planes: bool,
-}
-
-/// What a draw did.
-#[derive(Clone, Debug, Default)]
-pub struct DrawReport {
-    pub stages: StagesRun,
-    /// Vertex shader invocations.
-    pub vertices: u64,
-    /// Primitives assembled from the topology.
-    pub primitives: u64,
-    /// Primitives cut by a clip plane (and drawn in part).
-    pub clipped: u64,
-    /// Primitives dropped by clipping (entirely outside, or clipped away).
-    pub clip_rejected: u64,
-    /// Fan triangles removed by the cull mode.
-    pub culled: u64,
-    /// Primitives without coverage at setup (zero area, outside the target,
-    /// non-finite).
-    pub degenerate: u64,
-    /// Primitives (fan triangles, lines, points) rasterized.
-    pub rasterized: u64,
-    /// 2x2 quads with coverage (counted per tile).
-    pub quads: u64,
-    /// Fragment shader invocations (not counting helpers).
-    pub fragments: u64,
-    /// Pixels shaded at least once: `fragments / pixels_shaded` is the
-    /// draw's overdraw.
-    pub pixels_shaded: u64,
-    /// Helper lanes run for derivatives.
-    pub helper_lanes: u64,
-    /// Lanes of quads left idle (uncovered pixels, no helpers needed).
-    pub idle_quad_lanes: u64,
-    /// Fragments that executed `discard`.
-    pub discarded: u64,
-    /// Samples rejected by the stencil test.
-    pub stencil_rejected: u64,
-    /// Samples rejected by the depth test.
-    pub depth_rejected: u64,
-    /// Samples written by the output merger.
-    pub samples_written: u64,
-    /// VM counters of the vertex stage.
-    pub vertex_stats: Stats,
-    /// VM counters of the fragment stage.
-    pub fragment_stats: Stats,
-    pub times: StageTimes,
-    /// Per-pixel shading counters, row-major (with [`RenderOptions::heat`]).
-    pub heat: Option<Vec<PixelHeat>>,
-}
-
-impl DrawReport {
-    /// Fragment shader invocations per shaded pixel (1.0: no overdraw).
-    pub fn overdraw(&self) -> f64 {
-        if self.pixels_shaded == 0 {
-            0.0
-        } else {
-            self.fragments as f64 / self.pixels_shaded as f64
-        }
-    }
-
-    /// Count one sample's depth/stencil outcome.
-    pub(crate) fn count_depth_stencil(&mut self, outcome: merge::DsOutcome) {
-        match outcome {
-            merge::DsOutcome::StencilFailed => self.stencil_rejected += 1,
-            merge::DsOutcome::DepthFailed => self.depth_rejected += 1,
-            merge::DsOutcome::Passed => {}
-        }
-    }
-
-    /// Add the counters of one tile.
-    fn add_tile(&mut self, t: &DrawReport) {
-        self.quads += t.quads;
-        self.fragments += t.fragments;
-        self.pixels_shaded += t.pixels_shaded;
-        self.helper_lanes += t.helper_lanes;
-        self.idle_quad_lanes += t.idle_quad_lanes;
-        self.discarded += t.discarded;
-        self.stencil_rejected += t.stencil_rejected;
-        self.depth_rejected += t.depth_rejected;
-        self.samples_written += t.samples_written;
-        self.fragment_stats.merge(&t.fragment_stats);
-        self.times.rasterization += t.times.rasterization;
-        self.times.fragment += t.times.fragment;
-        self.times.output += t.times.output;
-    }
-}
-
 /// Draw `call` with `pipeline` into `framebuffer`.
 pub fn draw(
     pipeline: &RenderPipeline,
@@ -324,6 +238,13 @@ pub fn draw(
 
 /// [`draw`] with a debugger's `hooks` (pixel history, captured warps,
 /// a fragment warp runner).
+///
+/// The draw is checked and its fixed-function state decided first (so
+/// that every error comes before any work), then each stage runs in
+/// pipeline order, one step each: [`assemble_input`],
+/// [`process_vertices`], [`assemble_primitives`], and, per tile,
+/// rasterization, fragment processing and output merging
+/// ([`shade_tiles`]).
 pub fn draw_with(
     pipeline: &RenderPipeline,
     call: &DrawCall,
@@ -334,8 +255,114 @@ pub fn draw_with(
 ) -> Result<DrawReport, RuntimeError> {
     let started = Instant::now();
     let (vertex, fragment) = (pipeline.vertex, pipeline.fragment);
-    check_stage(vertex, Stage::Vertex)?;
-    if let Some(f) = fragment {
+    let (width, height, samples) = check_draw(pipeline, framebuffer, options)?;
+    let viewport = pass.viewport.unwrap_or(Viewport::covering(width, height));
+    let merge = merge_state(pipeline, pass, framebuffer, &viewport)?;
+    let layout = fragment_layout(pipeline, options, hooks)?;
+    let input = VertexInput::new(vertex, &pipeline.vertex_buffers)?;
+    let vertex_memory = ProgramMemories::new(vertex, call.bind_groups)?;
+    let fragment_memory = match fragment {
+        Some(f) => Some(ProgramMemories::new(f, call.bind_groups)?),
+        None => None,
+    };
+    let state = raster_state(pipeline, pass, (width, height, samples), options)?;
+    let draw = Draw {
+        pipeline,
+        call,
+        options,
+        hooks,
+        exec: ExecOptions {
+            budget: options.budget,
+            step_limit: None,
+            profile: false,
+        },
+    };
+    let mut report = DrawReport::default();
+
+    let t = Instant::now();
+    let sequence = assemble_input(&draw, &input)?;
+    report.times.primitive += t.elapsed();
+
+    let t = Instant::now();
+    let vertex_slices = vertex_memory.slices();
+    let vertices = process_vertices(
+        &draw,
+        &input,
+        &vertex_slices,
+        &layout,
+        &sequence,
+        &mut report,
+    )?;
+    report.times.vertex = t.elapsed();
+
+    let t = Instant::now();
+    let primitives = assemble_primitives(
+        &draw,
+        (&state, viewport, &layout),
+        &merge,
+        &vertices,
+        &sequence,
+        &mut report,
+    );
+    report.times.primitive += t.elapsed();
+
+    let fragment_slices: Vec<Memory> = fragment_memory
+        .as_ref()
+        .map(|m| m.slices())
+        .unwrap_or_default();
+    let fragment_program = fragment_program(&draw, &layout, &fragment_slices)?;
+    report.stages = stages_run(
+        pipeline,
+        framebuffer,
+        &merge,
+        fragment_program.as_ref(),
+        &report,
+    );
+    let inputs = TileInputs {
+        fragment: fragment_program.as_ref(),
+        merge: &merge,
+        primitives: &primitives,
+        vertices: &vertices,
+        state: &state,
+        sample_mask: pipeline.multisample.mask as u32,
+        alpha_to_coverage: pipeline.multisample.alpha_to_coverage_enabled,
+        depth_range: viewport.depth_range(),
+        hooks,
+    };
+    shade_tiles(&inputs, framebuffer, (width, height), options, &mut report)?;
+    report.times.total = started.elapsed();
+    Ok(report)
+}
+
+/// What every step of a draw reads: its arguments and the VM's options.
+struct Draw<'a> {
+    pipeline: &'a RenderPipeline<'a>,
+    call: &'a DrawCall<'a>,
+    options: &'a RenderOptions,
+    hooks: &'a capture::DrawHooks<'a>,
+    exec: ExecOptions,
+}
+
+/// The draw's vertex sequence after input assembly: the distinct vertex
+/// indices (each shaded once per instance) and the primitives, made of
+/// positions in the sequence.
+struct AssembledInput {
+    /// Distinct vertex indices in first-use order.
+    distinct: Vec<u32>,
+    /// Each sequence position's slot in `distinct` (`u32::MAX`: a restart).
+    slot_of: Vec<u32>,
+    primitives: Vec<Assembled>,
+}
+
+/// The stages and state must fit together and the framebuffer: the
+/// framebuffer's width, height and samples.
+fn check_draw(
+    pipeline: &RenderPipeline,
+    framebuffer: &Framebuffer,
+    options: &RenderOptions,
+) -> Result<(u32, u32, u32), RuntimeError> {
+    check_stage(pipeline.vertex, Stage::Vertex)?;
+    if let Some(f) = pipeline.fragment {
         check_stage(f, Stage::Fragment)?;
     }
     if !WIDTHS.contains(&options.warp_size) {
@@ -365,7 +392,17 @@ pub fn draw_with(
         });
     }
     check_formats(pipeline, framebuffer)?;
-    let viewport = pass.viewport.unwrap_or(Viewport::covering(width, height));
+    Ok((width, height, samples))
+}
+
+/// Output merging's state for the pipeline and pass, checked against the
+/// attachments.
+fn merge_state(
+    pipeline: &RenderPipeline,
+    pass: &PassState,
+    framebuffer: &Framebuffer,
+    viewport: &Viewport,
+) -> Result<MergeState, RuntimeError> {
     let merge = MergeState::new(
         &pipeline.targets,
         pipeline.depth_stencil.as_ref(),
@@ -383,22 +420,35 @@ pub fn draw_with(
             merge.check_depth_stencil_attachment(att)?;
         }
     }
+    Ok(merge)
+}
+
+/// The varyings the draw carries from the vertex to the fragment stage.
+fn fragment_layout(
+    pipeline: &RenderPipeline,
+    options: &RenderOptions,
+    hooks: &capture::DrawHooks,
+) -> Result<FragmentLayout, RuntimeError> {
     // A debugged fragment sees every input interpolated, read or not.
     let debugged = hooks.pixel.is_some() || hooks.fragment_runner.is_some();
-    let mut layout = FragmentLayout::with_components(vertex, fragment, debugged)?;
+    let mut layout = FragmentLayout::with_components(pipeline.vertex, pipeline.fragment, debugged)?;
     if options.affine {
         for v in &mut layout.smooth {
-            if v.interpolation == crate::raster::interpolation::Interpolation::Perspective {
-                v.interpolation = crate::raster::interpolation::Interpolation::Linear;
+            if v.interpolation == Interpolation::Perspective {
+                v.interpolation = Interpolation::Linear;
             }
         }
     }
-    let input = VertexInput::new(vertex, &pipeline.vertex_buffers)?;
-    let vertex_memory = ProgramMemories::new(vertex, call.bind_groups)?;
-    let fragment_memory = match fragment {
-        Some(f) => Some(ProgramMemories::new(f, call.bind_groups)?),
-        None => None,
-    };
+    Ok(layout)
+}
+
+/// The rasterizer's state: the target, the facing and culling, the scissor.
+fn raster_state(
+    pipeline: &RenderPipeline,
+    pass: &PassState,
+    (width, height, samples): (u32, u32, u32),
+    options: &RenderOptions,
+) -> Result<RasterState, RuntimeError> {
     let mut state = RasterState::new(width, height, samples, options.subpixel_bits)
         .map_err(|e| RuntimeError::Render {
             message: format!("render target: {e}"),
@@ -408,15 +458,13 @@ pub fn draw_with(
     if let Some(s) = pass.scissor {
         state = state.with_scissor(s);
     }
-    let exec = ExecOptions {
-        budget: options.budget,
-        step_limit: None,
-        profile: false,
-    };
-    let mut report = DrawReport::default();
+    Ok(state)
+}
 
-    // Input assembly: the vertex sequence and the distinct vertices.
-    let t = Instant::now();
+/// Input assembly: the vertex sequence, its distinct vertices and its
+/// primitives.
+fn assemble_input(draw: &Draw, input: &VertexInput) -> Result<AssembledInput, RuntimeError> {
+    let (pipeline, call) = (draw.pipeline, draw.call);
     let topology = pipeline.primitive.topology;
     let strip = matches!(
         topology,
@@ -475,51 +523,68 @@ pub fn draw_with(
             }
         }
     }
-    let assembled = sequence.primitives(topology);
-    report.times.primitive += t.elapsed();
+    let primitives = sequence.primitives(topology);
+    Ok(AssembledInput {
+        distinct,
+        slot_of,
+        primitives,
+    })
+}
 
-    // Vertex processing.
-    let t = Instant::now();
-    let vertex_slices = vertex_memory.slices();
+/// Vertex processing: each distinct vertex once per instance.
+fn process_vertices(
+    draw: &Draw,
+    input: &VertexInput,
+    memories: &[Memory],
+    layout: &FragmentLayout,
+    sequence: &AssembledInput,
+    report: &mut DrawReport,
+) -> Result<Vertices, RuntimeError> {
     let stage = vertex_processing::VertexStage {
-        math: options.math,
-        program: vertex,
-        input: &input,
-        buffers: call.vertex_buffers,
-        memories: &vertex_slices,
-        textures: call.vertex_textures,
-        exec,
-        width: options.warp_size,
-        capture: hooks.vertex.map(|v| (v, hooks)),
+        math: draw.options.math,
+        program: draw.pipeline.vertex,
+        input,
+        buffers: draw.call.vertex_buffers,
+        memories,
+        textures: draw.call.vertex_textures,
+        exec: draw.exec,
+        width: draw.options.warp_size,
+        capture: draw.hooks.vertex.map(|v| (v, draw.hooks)),
     };
-    let vertices = vertex_processing::shade(
+    vertex_processing::shade(
         &stage,
-        &layout,
-        &distinct,
-        call.instances.clone(),
-        &mut report,
-    )?;
-    report.times.vertex = t.elapsed();
+        layout,
+        &sequence.distinct,
+        draw.call.instances.clone(),
+        report,
+    )
+}
 
-    // Primitive assembly, clipping, culling, setup.
-    let t = Instant::now();
-    let depth_clip = !pipeline.primitive.unclipped_depth;
-    let mut assembler = primitive_assembly::Assembler::new(&state, viewport, depth_clip, &layout);
+/// Primitive assembly, clipping, culling and setup, in draw order, then
+/// each polygon's depth bias.
+fn assemble_primitives(
+    draw: &Draw,
+    (state, viewport, layout): (&RasterState, Viewport, &FragmentLayout),
+    merge: &MergeState,
+    vertices: &Vertices,
+    sequence: &AssembledInput,
+    report: &mut DrawReport,
+) -> Vec<Primitive> {
+    let depth_clip = !draw.pipeline.primitive.unclipped_depth;
+    let mut assembler = primitive_assembly::Assembler::new(state, viewport, depth_clip, layout);
     let mut primitives = Vec::new();
-    let per_instance = distinct.len();
-    for k in 0..call.instances.len() {
-        let slot = |pos: u32| k * per_instance + slot_of[pos as usize] as usize;
-        for a in &assembled {
+    let per_instance = sequence.distinct.len();
+    for k in 0..draw.call.instances.len() {
+        let slot = |pos: u32| k * per_instance + sequence.slot_of[pos as usize] as usize;
+        for a in &sequence.primitives {
             match *a {
                 Assembled::Triangle(v) => {
-                    assembler.triangle(&vertices, v.map(slot), &mut primitives, &mut report)
+                    assembler.triangle(vertices, v.map(slot), &mut primitives, report)
                 }
                 Assembled::Line(v) => {
-                    assembler.line(&vertices, v.map(slot), &mut primitives, &mut report)
+                    assembler.line(vertices, v.map(slot), &mut primitives, report)
                 }
-                Assembled::Point(v) => {
-                    assembler.point(&vertices, slot(v), &mut primitives, &mut report)
-                }
+                Assembled::Point(v) => assembler.point(vertices, slot(v), &mut primitives, report),
             }
         }
     }
@@ -533,61 +598,78 @@ pub fn draw_with(
             p.depth_bias = merge.depth_bias(slope, max_depth);
         }
     }
-    report.times.primitive += t.elapsed();
+    primitives
+}
 
-    // Rasterization, fragment processing and output merging per tile.
-    let fragment_slices: Vec<Memory> = fragment_memory
-        .as_ref()
-        .map(|m| m.slices())
-        .unwrap_or_default();
-    let writes: Vec<bool> = pipeline
+/// The fragment stage of the draw, decided once for every tile (`None`:
+/// a depth-only pipeline).
+fn fragment_program<'a>(
+    draw: &Draw<'a>,
+    layout: &'a FragmentLayout,
+    memories: &'a [Memory<'a>],
+) -> Result<Option<FragmentProgram<'a>>, RuntimeError> {
+    let Some(f) = draw.pipeline.fragment else {
+        return Ok(None);
+    };
+    let writes: Vec<bool> = draw
+        .pipeline
         .targets
         .iter()
         .map(|t| t.as_ref().is_some_and(|t| !t.write_mask.is_empty()))
         .collect();
-    let fragment_program = match fragment {
-        Some(f) => Some(
-            FragmentProgram::new(
-                f,
-                &layout,
-                &writes,
-                &fragment_slices,
-                call.fragment_textures,
-                exec,
-                options.warp_size,
-            )?
-            .with_math(options.math),
-        ),
-        None => None,
-    };
+    Ok(Some(
+        FragmentProgram::new(
+            f,
+            layout,
+            &writes,
+            memories,
+            draw.call.fragment_textures,
+            draw.exec,
+            draw.options.warp_size,
+        )?
+        .with_math(draw.options.math),
+    ))
+}
+
+/// Which optional stages the draw runs (`--stats`).
+fn stages_run(
+    pipeline: &RenderPipeline,
+    framebuffer: &Framebuffer,
+    merge: &MergeState,
+    fragment: Option<&FragmentProgram>,
+    report: &DrawReport,
+) -> StagesRun {
     let has_depth = framebuffer.depth_stencil.is_some();
-    report.stages = StagesRun {
-        fragment_shader: fragment_program.is_some(),
-        helper_lanes: fragment_program.as_ref().is_some_and(|f| f.helpers),
+    let samples = pipeline.multisample.count;
+    StagesRun {
+        fragment_shader: fragment.is_some(),
+        helper_lanes: fragment.is_some_and(|f| f.helpers),
         early_tests: has_depth
             && merge.depth_stencil_enabled()
-            && fragment_program.as_ref().is_none_or(|f| f.early_tests()),
+            && fragment.is_none_or(|f| f.early_tests()),
         depth: has_depth && merge.depth_test_enabled(),
         stencil: has_depth && merge.stencil_enabled(),
         blending: (0..pipeline.targets.len()).any(|t| merge.blending(t)),
         multisample: samples > 1,
-        per_sample_shading: samples > 1 && fragment_program.as_ref().is_some_and(|f| f.per_sample),
+        per_sample_shading: samples > 1 && fragment.is_some_and(|f| f.per_sample),
         clipping_planes: report.clipped > 0,
-    };
-    let inputs = TileInputs {
-        fragment: fragment_program.as_ref(),
-        merge: &merge,
-        primitives: &primitives,
-        vertices: &vertices,
-        state: &state,
-        sample_mask: pipeline.multisample.mask as u32,
-        alpha_to_coverage: pipeline.multisample.alpha_to_coverage_enabled,
-        depth_range: viewport.depth_range(),
-        hooks,
-    };
+    }
+}
+
+/// Rasterization, fragment processing and output merging, per band of
+/// [`TILE_ROWS`] rows: each band gets the primitives that touch it (in
+/// draw order) and a copy of its rows of the attachments, is shaded (in
+/// parallel with `options.parallel`), and is copied back.
+fn shade_tiles(
+    inputs: &TileInputs,
+    framebuffer: &mut Framebuffer,
+    (width, height): (u32, u32),
+    options: &RenderOptions,
+    report: &mut DrawReport,
+) -> Result<(), RuntimeError> {
     let bands = height.div_ceil(TILE_ROWS);
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); bands as usize];
-    for (i, p) in primitives.iter().enumerate() {
+    for (i, p) in inputs.primitives.iter().enumerate() {
         for b in p.bounds.y0 / TILE_ROWS..=p.bounds.y1 / TILE_ROWS {
             lists[b as usize].push(i as u32);
         }
@@ -607,7 +689,7 @@ pub fn draw_with(
     }
     let run = |(tile, list): &mut (Tile, Vec<u32>)| {
         let mut r = DrawReport::default();
-        fragment_processing::shade_tile(&inputs, list, tile, &mut r).map(|()| r)
+        fragment_processing::shade_tile(inputs, list, tile, &mut r).map(|()| r)
     };
     let results: Vec<Result<DrawReport, RuntimeError>> = if options.parallel {
         tiles.par_iter_mut().map(run).collect()
@@ -624,8 +706,7 @@ pub fn draw_with(
         insert_tile(framebuffer, &tile, heat.as_deref_mut());
     }
     report.heat = heat;
-    report.times.total = started.elapsed();
-    Ok(report)
+    Ok(())
 }
 
 fn check_stage(program: &Program, expected: Stage) -> Result<(), RuntimeError> {
@@ -857,27 +938,4 @@ pub fn draw_bare_with(
         options,
         hooks,
     )
-}
-
-/// The input or output slot of `program` bound to `binding`.
-pub(crate) fn slot(
-    slots: &[wgsim_vm::bytecode::IoSlot],
-    binding: wgsim_vm::bytecode::IoBinding,
-) -> Option<&wgsim_vm::bytecode::IoSlot> {
-    slots.iter().find(|s| s.binding == binding)
-}
-
-/// Whether any instruction of `program` mentions register `reg`.
-pub(crate) fn used_registers(program: &Program) -> Vec<bool> {
-    let mut used = vec![false; program.num_regs as usize];
-    for op in &program.code {
-        for (first, count) in program.op_reg_ranges(op) {
-            for r in first.0..first.0 + count {
-                if let Some(u) = used.get_mut(r as usize) {
-                    *u = true;
-                }
-            }
-        }
-    }
-    used
 }

@@ -8,14 +8,15 @@
 //! [`super::input_assembly`]'s job; this module gets each primitive as the
 //! shaded vertices it uses, provoking vertex first.
 
-use super::fragment_processing::FragmentLayout;
+use super::interstage::FragmentLayout;
+use super::report::DrawReport;
 use super::vertex_processing::Vertices;
-use super::DrawReport;
 use crate::raster::clipping::{clip_point, ClipOptions, ClipOutcome, ClipVertex, Clipper};
-use crate::raster::interpolation::{Interpolation, Interpolator, PlaneEquation};
+use crate::raster::interpolation::{Interpolator, PlaneEquation};
 use crate::raster::line::setup_line;
 use crate::raster::point::setup_point;
 use crate::raster::setup::EdgeFunction;
+use crate::raster::varying::Interpolation;
 use crate::raster::viewport::{Viewport, ViewportTransform};
 use crate::raster::{prepare_triangles, PixelBounds, PreparedTriangle, RasterState, Rejection};
 

@@ -10,9 +10,9 @@
 //! ([`FragmentLayout`]).
 
 use super::capture::{LaneId, WarpStart};
-use super::fragment_processing::FragmentLayout;
 use super::input_assembly::{VertexBufferBinding, VertexInput};
-use super::{slot, DrawReport};
+use super::interstage::{slot, FragmentLayout};
+use super::report::DrawReport;
 use crate::error::RuntimeError;
 use wgsim_vm::bytecode::{BuiltIn, IoBinding, Program};
 use wgsim_vm::exec::{ExecOptions, Memory, Status, Warp};

@@ -75,10 +75,10 @@ pub struct SceneFile {
     pub flush_denormals: Option<bool>,
     /// Filtering of every non-comparison sampler: `"nearest"`,
     /// `"bilinear"`, `"trilinear"` or `{ anisotropic = N }`.
-    pub filter: Option<super::run::FilterSetting>,
+    pub filter: Option<super::settings::FilterSetting>,
     /// The shading technique (`"flat"`, `"gouraud"` or `"phong"`) of the
     /// draws that offer several (`techniques` of a draw); `phong` if absent.
-    pub shading: Option<super::run::ShadingTechnique>,
+    pub shading: Option<super::settings::ShadingTechnique>,
     #[serde(default)]
     pub cameras: BTreeMap<String, Camera>,
     /// Named model transforms (lists of steps) that buffers refer to.
@@ -362,7 +362,7 @@ pub struct DrawDesc {
     /// points that implement it (they replace `vertex-entry` and
     /// `fragment-entry` when the scene's `shading` selects it).
     #[serde(default)]
-    pub techniques: BTreeMap<super::run::ShadingTechnique, TechniqueDesc>,
+    pub techniques: BTreeMap<super::settings::ShadingTechnique, TechniqueDesc>,
     /// Pipeline-overridable constants, by name or id.
     #[serde(default)]
     pub overrides: BTreeMap<String, f64>,

@@ -1,12 +1,29 @@
 //! Scenes: a TOML file declaring meshes, textures, samplers, buffers,
-//! cameras, render targets and passes ([`file`]), resolved into resources
-//! ([`mesh`], [`uniform`], [`transform`]) and drawn through the render
-//! pipeline ([`run`]).
+//! cameras, render targets and passes, loaded into a fully resolved
+//! [`Scene`] and drawn through the render pipeline.
+//!
+//! The modules, in the order they depend on each other (each imports only
+//! those before it):
+//!
+//! | module | holds |
+//! |---|---|
+//! | [`transform`], [`uniform`], [`mesh`] | cameras and transforms; buffer contents laid out with WGSL's rules; generated and OBJ meshes |
+//! | [`settings`] | the knobs both the file and the command line set: [`SceneOptions`], filtering, shading technique |
+//! | [`file`] | the file's TOML schema (serde, unknown keys rejected, names kept with their position) |
+//! | [`state`] | a loaded scene's state: resources, compiled and checked draws per pass ([`Scene`]) |
+//! | [`load`] | `file` to `state`: builds and checks everything, reporting `file:line:col` |
+//! | [`run`] | runs the passes of a loaded scene and returns its targets |
 
 pub mod file;
+pub mod load;
 pub mod mesh;
 pub mod run;
+pub mod settings;
+pub mod state;
 pub mod transform;
 pub mod uniform;
 
-pub use run::{Scene, SceneOptions, SceneOutput, TargetImage};
+pub use run::SceneOutput;
+pub use run::TargetImage;
+pub use settings::SceneOptions;
+pub use state::Scene;

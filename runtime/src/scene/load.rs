@@ -1,0 +1,978 @@
+//! Loading a scene: [`Scene::load`] parses the file, builds every mesh,
+//! texture, sampler and buffer, compiles every shader and checks every
+//! binding, so that all mistakes are reported at their `file:line:col`
+//! before anything is drawn. The result is a [`Scene`] (its state, in
+//! [`super::state`]), fully resolved.
+
+use super::file::{
+    self, Address, BlendDesc, BlendPreset, DrawDesc, MeshDesc, SamplerDesc, SceneFile, Spanned,
+    TextureDesc,
+};
+use super::mesh::Mesh;
+use super::settings::{SceneOptions, ShadingTechnique};
+use super::state::{DrawPlan, MeshBuffers, PipelineState, Resource, Scene, TargetInfo};
+use super::uniform::{pack, Context};
+use crate::error::RuntimeError;
+use crate::render::attachment::{ColorAttachment, DepthStencilAttachment};
+use crate::render::bind::GpuBuffer;
+use crate::texture::{Sampler, Texture};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use wgpu_types::{
+    BlendComponent, BlendFactor, BlendOperation, BlendState, ColorTargetState, ColorWrites,
+    DepthBiasState, DepthStencilState, Extent3d, FilterMode, IndexFormat, MipmapFilterMode,
+    MultisampleState, PrimitiveState, StencilFaceState, StencilState, TextureDimension,
+};
+use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+
+/// Errors at a place of the scene file.
+struct Place<'a> {
+    file: &'a str,
+    text: &'a str,
+}
+
+impl Place<'_> {
+    fn at<T>(&self, spanned: &Spanned<T>, message: impl Into<String>) -> RuntimeError {
+        let (line, column) = file::line_col(self.text, spanned.span().start);
+        RuntimeError::Scene {
+            file: self.file.to_string(),
+            line,
+            column,
+            message: message.into(),
+        }
+    }
+
+    fn whole(&self, message: impl Into<String>) -> RuntimeError {
+        RuntimeError::Scene {
+            file: self.file.to_string(),
+            line: 0,
+            column: 0,
+            message: message.into(),
+        }
+    }
+}
+
+fn names<T>(map: &BTreeMap<String, T>) -> String {
+    if map.is_empty() {
+        "none declared".into()
+    } else {
+        map.keys().cloned().collect::<Vec<_>>().join(", ")
+    }
+}
+
+impl Scene {
+    /// Read, build and check the scene at `path`.
+    pub fn load(path: &Path, options: &SceneOptions) -> Result<Scene, RuntimeError> {
+        let shown = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|e| RuntimeError::Scene {
+            file: shown.clone(),
+            line: 0,
+            column: 0,
+            message: format!("cannot read the scene: {e}"),
+        })?;
+        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Scene::from_text(&shown, &text, &dir, options)
+    }
+
+    /// Build a scene from its text; relative paths are relative to `dir`.
+    pub fn from_text(
+        file_name: &str,
+        text: &str,
+        dir: &Path,
+        options: &SceneOptions,
+    ) -> Result<Scene, RuntimeError> {
+        let place = Place {
+            file: file_name,
+            text,
+        };
+        let desc: SceneFile = file::parse(text).map_err(|e| {
+            let (line, column) = e
+                .span()
+                .map(|s| file::line_col(text, s.start))
+                .unwrap_or((0, 0));
+            RuntimeError::Scene {
+                file: file_name.to_string(),
+                line,
+                column,
+                message: e.message().to_string(),
+            }
+        })?;
+        let size = options.size.or(desc.size).unwrap_or([512, 512]);
+        if size[0] == 0 || size[1] == 0 || size[0] > 8192 || size[1] > 8192 {
+            return Err(place.whole(format!(
+                "size {}x{} is not between 1 and 8192 pixels a side",
+                size[0], size[1]
+            )));
+        }
+        let aspect = size[0] as f32 / size[1] as f32;
+        if let Some(p) = &desc.precision {
+            p.parse::<wgsim_vm::precision::Precision>()
+                .map_err(|e| place.whole(format!("precision: {e}")))?;
+        }
+        if let Some(bits) = desc.subpixel_bits {
+            if crate::raster::SubpixelBits::new(bits).is_none() {
+                return Err(place.whole(format!("subpixel-bits = {bits}: from 4 to 16")));
+            }
+        }
+        let technique = options
+            .shading
+            .or(desc.shading)
+            .unwrap_or(ShadingTechnique::Phong);
+        let offers_techniques = desc
+            .passes
+            .iter()
+            .any(|p| p.draws.iter().any(|d| !d.techniques.is_empty()));
+        if !offers_techniques && (options.shading.is_some() || desc.shading.is_some()) {
+            return Err(place.whole(format!(
+                "shading = {technique}: no draw of this scene offers shading techniques (give a draw `techniques`)"
+            )));
+        }
+        let resolve = |name: &str| dir.join(name);
+
+        let mut meshes = BTreeMap::new();
+        for (name, m) in &desc.meshes {
+            let mesh =
+                build_mesh(m, &resolve).map_err(|e| place.whole(format!("mesh `{name}`: {e}")))?;
+            let vertices = mesh.vertex_bytes();
+            let index_count = mesh.indices.len() as u32;
+            meshes.insert(
+                name.clone(),
+                MeshBuffers {
+                    vertex_count: mesh.positions.len() as u32,
+                    indices: mesh.index_bytes(),
+                    index_count,
+                    vertices,
+                    layout: Mesh::vertex_layout(),
+                },
+            );
+        }
+        let mut textures = BTreeMap::new();
+        for (name, t) in &desc.textures {
+            if matches!(t, TextureDesc::Array { .. } | TextureDesc::Volume { .. }) {
+                continue;
+            }
+            let texture = build_texture(t, &resolve)
+                .map_err(|e| place.whole(format!("texture `{name}`: {e}")))?;
+            textures.insert(name.clone(), texture);
+        }
+        // Stacks of the textures above, as array layers or 3D slices.
+        for (name, t) in &desc.textures {
+            let (parts, dimension, mips) = match t {
+                TextureDesc::Array { layers, mips } => (layers, TextureDimension::D2, *mips),
+                TextureDesc::Volume { slices, mips } => (slices, TextureDimension::D3, *mips),
+                _ => continue,
+            };
+            let texture =
+                stack_textures(&place, &textures, parts, dimension, mips).map_err(|e| match e {
+                    RuntimeError::Scene { message, .. } => {
+                        place.whole(format!("texture `{name}`: {message}"))
+                    }
+                    other => place.whole(format!("texture `{name}`: {other}")),
+                })?;
+            textures.insert(name.clone(), texture);
+        }
+        let mut samplers = BTreeMap::new();
+        for (name, s) in &desc.samplers {
+            let mut sampler = build_sampler(s);
+            if let Some(f) = options.filter.or(desc.filter) {
+                f.apply(&mut sampler);
+            }
+            sampler
+                .validate()
+                .map_err(|e| place.whole(format!("sampler `{name}`: {}", e.0)))?;
+            samplers.insert(name.clone(), sampler);
+        }
+        let ctx = Context {
+            cameras: &desc.cameras,
+            transforms: &desc.transforms,
+            aspect,
+        };
+        let mut buffers = BTreeMap::new();
+        for (name, b) in &desc.buffers {
+            let mut bytes =
+                pack(&b.fields, &ctx).map_err(|e| place.whole(format!("buffer `{name}`: {e}")))?;
+            if let Some(size) = b.size {
+                if (size as usize) < bytes.len() {
+                    return Err(place.whole(format!(
+                        "buffer `{name}`: size {size} is smaller than its {} bytes of fields",
+                        bytes.len()
+                    )));
+                }
+                bytes.resize(size as usize, 0);
+            }
+            if bytes.is_empty() {
+                return Err(place.whole(format!("buffer `{name}` has neither fields nor a size")));
+            }
+            buffers.insert(name.clone(), Arc::new(GpuBuffer::new(&bytes)));
+        }
+        let mut targets = BTreeMap::new();
+        for (name, t) in &desc.targets {
+            let depth = t.format.is_depth_stencil_format();
+            let info = TargetInfo {
+                format: t.format,
+                size: t.size.unwrap_or(size),
+                samples: options.samples.or(desc.samples).unwrap_or(t.samples),
+                depth,
+            };
+            // Creating one checks the format and size.
+            let check = if depth {
+                DepthStencilAttachment::new(t.format, 1, 1, info.samples).map(|_| ())
+            } else {
+                ColorAttachment::new(t.format, 1, 1, info.samples).map(|_| ())
+            };
+            check.map_err(|e| place.whole(format!("target `{name}`: {e}")))?;
+            targets.insert(name.clone(), info);
+        }
+
+        let mut scene = Scene {
+            path: PathBuf::from(file_name),
+            description: desc.description.clone(),
+            meshes,
+            textures,
+            samplers,
+            buffers,
+            targets,
+            passes: Vec::new(),
+            outputs: Vec::new(),
+            desc: desc.clone(),
+        };
+        let mut modules: BTreeMap<PathBuf, ShaderModule> = BTreeMap::new();
+        for (p, pass) in desc.passes.iter().enumerate() {
+            let mut plans = Vec::new();
+            let colors: Vec<TargetInfo> = pass
+                .color
+                .iter()
+                .map(|c| scene.target_info(&place, &c.target, false))
+                .collect::<Result<_, _>>()?;
+            let depth = match &pass.depth {
+                Some(d) => Some(scene.target_info(&place, &d.target, true)?),
+                None => None,
+            };
+            let first = colors.first().copied().or(depth);
+            let Some(first) = first else {
+                return Err(place.whole(format!("pass {p} has no attachments")));
+            };
+            for (c, info) in pass.color.iter().zip(&colors) {
+                if (info.size, info.samples) != (first.size, first.samples) {
+                    return Err(place.at(
+                        &c.target,
+                        "the pass's attachments differ in size or sample count",
+                    ));
+                }
+                if let Some(r) = &c.resolve {
+                    let ri = scene.target_info(&place, r, false)?;
+                    if ri.samples != 1 || ri.size != info.size || ri.format != info.format {
+                        return Err(place.at(
+                            r,
+                            "a resolve target must be single-sampled, of the same size and format",
+                        ));
+                    }
+                }
+            }
+            for (d, draw) in pass.draws.iter().enumerate() {
+                let plan = scene.plan_draw(
+                    &place,
+                    dir,
+                    &mut modules,
+                    draw,
+                    technique,
+                    (p, d),
+                    &colors,
+                    depth,
+                    first.samples,
+                )?;
+                plans.push(plan);
+            }
+            // Render-to-texture hazards: a pass may not sample its own attachments.
+            for plan in &plans {
+                for res in plan.bindings.values() {
+                    if let Resource::Target(t) = res {
+                        let own = pass.color.iter().any(|c| c.target.get_ref() == t)
+                            || pass.depth.as_ref().is_some_and(|d| d.target.get_ref() == t);
+                        if own {
+                            let message =
+                                format!("pass {p} samples target `{t}` while rendering into it");
+                            let bound = pass
+                                .draws
+                                .iter()
+                                .flat_map(|d| d.bind.values())
+                                .find(|v| v.get_ref() == t);
+                            return Err(match bound {
+                                Some(v) => place.at(v, message),
+                                None => place.whole(message),
+                            });
+                        }
+                    }
+                }
+            }
+            scene.passes.push(plans);
+        }
+        scene.outputs = if desc.output.is_empty() {
+            desc.passes
+                .last()
+                .and_then(|p| {
+                    p.color
+                        .first()
+                        .map(|c| c.resolve.as_ref().unwrap_or(&c.target).get_ref().clone())
+                })
+                .into_iter()
+                .collect()
+        } else {
+            let mut out = Vec::new();
+            for o in &desc.output {
+                if !scene.targets.contains_key(o.get_ref()) {
+                    return Err(place.at(
+                        o,
+                        format!(
+                            "no target named `{}` (targets: {})",
+                            o.get_ref(),
+                            names(&scene.targets)
+                        ),
+                    ));
+                }
+                out.push(o.get_ref().clone());
+            }
+            out
+        };
+        if scene.outputs.is_empty() {
+            return Err(place.whole(
+                "the scene draws nothing to write (no pass with a colour target and no `output`)",
+            ));
+        }
+        Ok(scene)
+    }
+
+    fn target_info(
+        &self,
+        place: &Place,
+        name: &Spanned<String>,
+        depth: bool,
+    ) -> Result<TargetInfo, RuntimeError> {
+        let info = self.targets.get(name.get_ref()).ok_or_else(|| {
+            place.at(
+                name,
+                format!(
+                    "no target named `{}` (targets: {})",
+                    name.get_ref(),
+                    names(&self.targets)
+                ),
+            )
+        })?;
+        if info.depth != depth {
+            return Err(place.at(
+                name,
+                format!(
+                    "target `{}` is {:?}: not a {} format",
+                    name.get_ref(),
+                    info.format,
+                    if depth { "depth-stencil" } else { "colour" }
+                ),
+            ));
+        }
+        Ok(*info)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn plan_draw(
+        &self,
+        place: &Place,
+        dir: &Path,
+        modules: &mut BTreeMap<PathBuf, ShaderModule>,
+        draw: &DrawDesc,
+        technique: ShadingTechnique,
+        (p, d): (usize, usize),
+        colors: &[TargetInfo],
+        depth: Option<TargetInfo>,
+        samples: u32,
+    ) -> Result<DrawPlan, RuntimeError> {
+        let shader_path = dir.join(draw.shader.get_ref());
+        if !modules.contains_key(&shader_path) {
+            let source = std::fs::read_to_string(&shader_path).map_err(|e| {
+                place.at(
+                    &draw.shader,
+                    format!("cannot read {}: {e}", shader_path.display()),
+                )
+            })?;
+            let module = ShaderModule::parse(&shader_path.display().to_string(), &source)
+                .map_err(|diag| place.at(&draw.shader, diag.to_string()))?;
+            modules.insert(shader_path.clone(), module);
+        }
+        let module = &modules[&shader_path];
+        let shader_source = module.source().to_string();
+        let pick =
+            |stage, wanted: Option<&String>, what: &str| -> Result<Option<String>, RuntimeError> {
+                let all: Vec<String> = module
+                    .entry_points()
+                    .into_iter()
+                    .filter(|(_, s)| *s == stage)
+                    .map(|(n, _)| n)
+                    .collect();
+                match wanted {
+                    Some(w) if all.contains(w) => Ok(Some(w.clone())),
+                    Some(w) => Err(place.at(
+                        &draw.shader,
+                        format!(
+                            "{what} entry point `{w}` not found (found: {})",
+                            all.join(", ")
+                        ),
+                    )),
+                    None if all.len() == 1 => Ok(Some(all[0].clone())),
+                    None if all.is_empty() => Ok(None),
+                    None => Err(place.at(
+                        &draw.shader,
+                        format!(
+                            "several {what} entry points ({}): name one with {what}-entry",
+                            all.join(", ")
+                        ),
+                    )),
+                }
+            };
+        let (vertex_entry, fragment_entry) = if draw.techniques.is_empty() {
+            (draw.vertex_entry.as_ref(), draw.fragment_entry.as_ref())
+        } else {
+            let t = draw.techniques.get(&technique).ok_or_else(|| {
+                let offered: Vec<&str> = draw.techniques.keys().map(|t| t.name()).collect();
+                place.at(
+                    &draw.shader,
+                    format!(
+                        "this draw has no `{technique}` shading technique (it offers {})",
+                        offered.join(", ")
+                    ),
+                )
+            })?;
+            (
+                t.vertex_entry.as_ref().or(draw.vertex_entry.as_ref()),
+                t.fragment_entry.as_ref().or(draw.fragment_entry.as_ref()),
+            )
+        };
+        let vs = pick(wgsim_vm::bytecode::Stage::Vertex, vertex_entry, "vertex")?
+            .ok_or_else(|| place.at(&draw.shader, "the shader has no @vertex entry point"))?;
+        let fs = pick(
+            wgsim_vm::bytecode::Stage::Fragment,
+            fragment_entry,
+            "fragment",
+        )?;
+        let options = CompileOptions {
+            overrides: draw
+                .overrides
+                .iter()
+                .map(|(k, v)| (k.clone(), *v))
+                .collect(),
+            ..CompileOptions::default()
+        };
+        let compile_one = |entry: &str| {
+            compile(module, Some(entry), &options)
+                .map_err(|diag| place.at(&draw.shader, diag.to_string()))
+        };
+        let vertex = compile_one(&vs)?;
+        let fragment = match &fs {
+            Some(f) if !colors.is_empty() => Some(compile_one(f)?),
+            _ => None,
+        };
+        let label = format!(
+            "{}: {}{}",
+            draw.shader.get_ref(),
+            vs,
+            fs.as_ref()
+                .filter(|_| fragment.is_some())
+                .map(|f| format!("/{f}"))
+                .unwrap_or_default()
+        );
+        let (mesh, vertices) = match &draw.mesh {
+            Some(m) => {
+                let buffers = self.meshes.get(m.get_ref()).ok_or_else(|| {
+                    place.at(
+                        m,
+                        format!(
+                            "no mesh named `{}` (meshes: {})",
+                            m.get_ref(),
+                            names(&self.meshes)
+                        ),
+                    )
+                })?;
+                let count = if buffers.index_count > 0 {
+                    buffers.index_count
+                } else {
+                    buffers.vertex_count
+                };
+                (
+                    Some(m.get_ref().clone()),
+                    0..draw.vertices.unwrap_or(count).min(count),
+                )
+            }
+            None => (None, 0..draw.vertices.unwrap_or(3)),
+        };
+        let mut bindings = BTreeMap::new();
+        for (key, value) in &draw.bind {
+            let (g, b) = key
+                .split_once(':')
+                .and_then(|(g, b)| {
+                    Some((g.trim().parse::<u32>().ok()?, b.trim().parse::<u32>().ok()?))
+                })
+                .ok_or_else(|| place.at(value, format!("binding `{key}` is not GROUP:BINDING")))?;
+            let name = value.get_ref();
+            let res = if self.buffers.contains_key(name) {
+                Resource::Buffer(name.clone())
+            } else if self.textures.contains_key(name) {
+                Resource::Texture(name.clone())
+            } else if self.samplers.contains_key(name) {
+                Resource::Sampler(name.clone())
+            } else if self.targets.contains_key(name) {
+                Resource::Target(name.clone())
+            } else {
+                return Err(place.at(
+                    value,
+                    format!("`{name}` is no buffer, texture, sampler or target of the scene"),
+                ));
+            };
+            bindings.insert((g, b), res);
+        }
+        // Every binding the shaders declare must be bound, with the right kind.
+        for program in std::iter::once(&vertex).chain(fragment.as_ref()) {
+            for slot in &program.memories {
+                if let Some(key) = slot.binding {
+                    match bindings.get(&key) {
+                        Some(Resource::Buffer(_)) => {}
+                        Some(other) => {
+                            return Err(place.at(&draw.shader, format!(
+                                "@group({}) @binding({}) `{}: {}` needs a buffer, but the scene binds {other:?}",
+                                key.0, key.1, slot.name, slot.type_name
+                            )))
+                        }
+                        None => {
+                            return Err(place.at(&draw.shader, format!(
+                                "the shader needs @group({}) @binding({}) `{}: {}`, but the draw binds nothing there (add it to `bind`)",
+                                key.0, key.1, slot.name, slot.type_name
+                            )))
+                        }
+                    }
+                }
+            }
+            for slot in &program.textures {
+                match bindings.get(&slot.binding) {
+                    Some(Resource::Texture(_) | Resource::Target(_)) => {}
+                    _ => {
+                        return Err(place.at(&draw.shader, format!(
+                            "the shader needs texture @group({}) @binding({}) `{}: {}`, but the draw binds no texture or target there",
+                            slot.binding.0, slot.binding.1, slot.name, slot.type_name
+                        )))
+                    }
+                }
+            }
+            for slot in &program.samplers {
+                match bindings.get(&slot.binding) {
+                    Some(Resource::Sampler(_)) => {}
+                    _ => {
+                        return Err(place.at(&draw.shader, format!(
+                            "the shader needs sampler @group({}) @binding({}) `{}`, but the draw binds no sampler there",
+                            slot.binding.0, slot.binding.1, slot.name
+                        )))
+                    }
+                }
+            }
+        }
+        let blend = draw.blend.map(blend_state);
+        let write_mask = match &draw.write_mask {
+            None => ColorWrites::ALL,
+            Some(m) => parse_write_mask(m).ok_or_else(|| {
+                place.at(
+                    &draw.shader,
+                    format!("write-mask `{m}`: use letters of \"rgba\""),
+                )
+            })?,
+        };
+        let targets = colors
+            .iter()
+            .map(|c| {
+                Some(ColorTargetState {
+                    format: c.format,
+                    blend,
+                    write_mask,
+                })
+            })
+            .collect();
+        let depth_stencil = depth.map(|dt| {
+            let stencil = draw.stencil.as_ref().map(|s| {
+                let face = |f: &file::StencilFaceDesc| StencilFaceState {
+                    compare: f.compare,
+                    fail_op: f.fail,
+                    depth_fail_op: f.depth_fail,
+                    pass_op: f.pass,
+                };
+                StencilState {
+                    front: face(&s.front),
+                    back: face(s.back.as_ref().unwrap_or(&s.front)),
+                    read_mask: s.read_mask,
+                    write_mask: s.write_mask,
+                }
+            });
+            DepthStencilState {
+                format: dt.format,
+                depth_write_enabled: Some(draw.depth_compare.is_some() && draw.depth_write),
+                depth_compare: draw.depth_compare,
+                stencil: stencil.unwrap_or_default(),
+                bias: draw
+                    .depth_bias
+                    .map(|b| DepthBiasState {
+                        constant: b.constant,
+                        slope_scale: b.slope_scale,
+                        clamp: b.clamp,
+                    })
+                    .unwrap_or_default(),
+            }
+        });
+        let pipeline_state = PipelineState {
+            vertex_buffers: mesh
+                .as_ref()
+                .map(|m| vec![self.meshes[m].layout.clone()])
+                .unwrap_or_default(),
+            primitive: PrimitiveState {
+                topology: draw.topology,
+                strip_index_format: draw.strip_index_format.or_else(|| {
+                    let strip = matches!(
+                        draw.topology,
+                        wgpu_types::PrimitiveTopology::LineStrip
+                            | wgpu_types::PrimitiveTopology::TriangleStrip
+                    );
+                    (strip && mesh.is_some()).then_some(IndexFormat::Uint32)
+                }),
+                front_face: draw.front_face,
+                cull_mode: draw.cull,
+                ..PrimitiveState::default()
+            },
+            depth_stencil,
+            multisample: MultisampleState {
+                count: samples,
+                mask: !0,
+                alpha_to_coverage_enabled: draw.alpha_to_coverage,
+            },
+            targets,
+        };
+        let _ = (p, d);
+        // The mesh's vertex formats must suit the shader's inputs (reported
+        // here, at the draw, rather than when the pass runs).
+        crate::render::input_assembly::VertexInput::new(&vertex, &pipeline_state.vertex_buffers)
+            .map_err(|e| match &draw.mesh {
+                Some(m) => place.at(m, format!("mesh `{}` cannot feed `{vs}`: {e}", m.get_ref())),
+                None => place.at(
+                    &draw.shader,
+                    format!("`{vs}` reads vertex attributes but the draw has no mesh: {e}"),
+                ),
+            })?;
+        Ok(DrawPlan {
+            label,
+            shader_path: shader_path.clone(),
+            shader_source,
+            vertex_entry: vs.clone(),
+            fragment_entry: fs.clone().filter(|_| fragment.is_some()),
+            overrides: draw.overrides.clone(),
+            vertex,
+            fragment,
+            pipeline_state,
+            mesh,
+            vertices,
+            instances: draw.instances,
+            bindings,
+            blend_constant: draw.blend_constant,
+            stencil_reference: draw.stencil.as_ref().map_or(0, |s| s.reference),
+        })
+    }
+}
+
+fn build_mesh(m: &MeshDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<Mesh, String> {
+    let r = match m {
+        MeshDesc::Cube { size } => Mesh::cube(*size),
+        MeshDesc::Sphere {
+            radius,
+            segments,
+            rings,
+        } => Mesh::sphere(*radius, *segments, *rings),
+        MeshDesc::Plane { size, subdivisions } => Mesh::plane(*size, *subdivisions),
+        MeshDesc::Torus {
+            major,
+            minor,
+            segments,
+            sides,
+        } => Mesh::torus(*major, *minor, *segments, *sides),
+        MeshDesc::Quad {} => Ok(Mesh::quad()),
+        MeshDesc::Obj { file } => Mesh::load_obj(&resolve(file)),
+        MeshDesc::Inline {
+            positions,
+            normals,
+            uvs,
+            indices,
+        } => {
+            let n = positions.len();
+            if normals.as_ref().is_some_and(|v| v.len() != n)
+                || uvs.as_ref().is_some_and(|v| v.len() != n)
+            {
+                return Err(format!("normals and uvs need one entry per position ({n})"));
+            }
+            if let Some(bad) = indices.iter().flatten().find(|&&i| i as usize >= n) {
+                return Err(format!("index {bad} is past the {n} positions"));
+            }
+            let mut mesh = Mesh {
+                positions: positions.clone(),
+                normals: normals.clone().unwrap_or_else(|| vec![[0.0, 0.0, 1.0]; n]),
+                uvs: uvs.clone().unwrap_or_else(|| vec![[0.0; 2]; n]),
+                tangents: vec![[1.0, 0.0, 0.0, 1.0]; n],
+                indices: indices.clone().unwrap_or_default(),
+            };
+            if !mesh.indices.is_empty() && uvs.is_some() {
+                mesh.compute_tangents();
+            }
+            Ok(mesh)
+        }
+    };
+    r.map_err(|e| e.to_string())
+}
+
+fn build_texture(t: &TextureDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<Texture, String> {
+    let (texture, mips) = match t {
+        TextureDesc::Checker {
+            size,
+            cells,
+            colors,
+            mips,
+        } => (Texture::checker(*size, *cells, colors[0], colors[1]), *mips),
+        TextureDesc::Noise {
+            size,
+            seed,
+            octaves,
+            mips,
+        } => (Texture::noise(*size, *seed, *octaves), *mips),
+        TextureDesc::File { file, srgb, mips } => {
+            (Texture::from_image(resolve(file), *srgb), *mips)
+        }
+        TextureDesc::Sky { size, mips } => (Texture::sky_cube(*size, [0.4, 0.7, 0.6]), *mips),
+        TextureDesc::Array { .. } | TextureDesc::Volume { .. } => {
+            unreachable!("stacks are built after the textures they stack")
+        }
+    };
+    let mut texture = texture.map_err(|e| e.0)?;
+    if mips {
+        texture.generate_mips().map_err(|e| e.0)?;
+    }
+    Ok(texture)
+}
+
+/// `parts` (2D single-layer textures of one size and format) as the layers
+/// of a 2D array or the slices of a 3D texture.
+fn stack_textures(
+    place: &Place,
+    textures: &BTreeMap<String, Texture>,
+    parts: &[String],
+    dimension: TextureDimension,
+    mips: bool,
+) -> Result<Texture, RuntimeError> {
+    let err = |e: crate::texture::TextureError| RuntimeError::Render { message: e.0 };
+    let mut first: Option<&Texture> = None;
+    let mut bytes = Vec::new();
+    for part in parts {
+        let t = textures.get(part).ok_or_else(|| {
+            place.whole(format!(
+                "no 2D texture named `{part}` (textures: {})",
+                names(textures)
+            ))
+        })?;
+        let [w, h, layers] = t.level_extent(0);
+        if t.dimension() != TextureDimension::D2 || layers != 1 {
+            return Err(place.whole(format!("`{part}` is not a single-layer 2D texture")));
+        }
+        if let Some(f) = first {
+            if f.format() != t.format() || f.level_extent(0) != [w, h, 1] {
+                return Err(place.whole(format!(
+                    "`{part}` differs in size or format from the first layer"
+                )));
+            }
+        }
+        first.get_or_insert(t);
+        bytes.extend_from_slice(&t.level_bytes(0));
+    }
+    let Some(first) = first else {
+        return Err(RuntimeError::Render {
+            message: "a texture stack needs at least one layer".into(),
+        });
+    };
+    let [w, h, _] = first.level_extent(0);
+    let mut texture = Texture::from_bytes(
+        first.format(),
+        Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: parts.len() as u32,
+        },
+        dimension,
+        &bytes,
+    )
+    .map_err(err)?;
+    if mips {
+        texture.generate_mips().map_err(err)?;
+    }
+    Ok(texture)
+}
+
+fn build_sampler(s: &SamplerDesc) -> Sampler {
+    let [u, v, w] = match s.address {
+        None => [wgpu_types::AddressMode::ClampToEdge; 3],
+        Some(Address::All(a)) => [a; 3],
+        Some(Address::Axes(a)) => a,
+    };
+    let filter = s.filter.unwrap_or(FilterMode::Linear);
+    Sampler {
+        address_mode_u: u,
+        address_mode_v: v,
+        address_mode_w: w,
+        mag_filter: s.mag_filter.unwrap_or(filter),
+        min_filter: s.min_filter.unwrap_or(filter),
+        mipmap_filter: s.mipmap_filter.unwrap_or(MipmapFilterMode::Nearest),
+        lod_min_clamp: s.lod_min.unwrap_or(0.0),
+        lod_max_clamp: s.lod_max.unwrap_or(32.0),
+        compare: s.compare,
+        max_anisotropy: s.anisotropy,
+        border_color: s
+            .border
+            .unwrap_or(wgpu_types::SamplerBorderColor::TransparentBlack),
+    }
+}
+
+fn blend_state(b: BlendDesc) -> BlendState {
+    match b {
+        BlendDesc::Preset(BlendPreset::Alpha) => BlendState::ALPHA_BLENDING,
+        BlendDesc::Preset(BlendPreset::Premultiplied) => BlendState::PREMULTIPLIED_ALPHA_BLENDING,
+        BlendDesc::Preset(BlendPreset::Additive) => BlendState {
+            color: BlendComponent {
+                src_factor: BlendFactor::One,
+                dst_factor: BlendFactor::One,
+                operation: BlendOperation::Add,
+            },
+            alpha: BlendComponent {
+                src_factor: BlendFactor::One,
+                dst_factor: BlendFactor::One,
+                operation: BlendOperation::Add,
+            },
+        },
+        BlendDesc::Custom { color, alpha } => {
+            let c = |c: file::BlendComponentDesc| BlendComponent {
+                src_factor: c.src,
+                dst_factor: c.dst,
+                operation: c.operation,
+            };
+            BlendState {
+                color: c(color),
+                alpha: c(alpha),
+            }
+        }
+    }
+}
+
+fn parse_write_mask(m: &str) -> Option<ColorWrites> {
+    let mut w = ColorWrites::empty();
+    for ch in m.chars() {
+        w |= match ch {
+            'r' => ColorWrites::RED,
+            'g' => ColorWrites::GREEN,
+            'b' => ColorWrites::BLUE,
+            'a' => ColorWrites::ALPHA,
+            _ => return None,
+        };
+    }
+    Some(w)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::run::TargetImage;
+
+    const SHADER: &str = "
+@group(0) @binding(0) var layers: texture_2d_array<f32>;
+@group(0) @binding(1) var volume: texture_3d<f32>;
+@group(0) @binding(2) var nearest: sampler;
+
+struct V { @builtin(position) p: vec4<f32>, @location(0) uv: vec2<f32> }
+
+@vertex fn vs(@builtin(vertex_index) i: u32) -> V {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return V(vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0), uv);
+}
+
+@fragment fn fs(in: V) -> @location(0) vec4<f32> {
+    if (in.uv.x < 0.5) {
+        return textureSampleLevel(layers, nearest, in.uv, 1, 0.0);
+    }
+    return textureSampleLevel(volume, nearest, vec3<f32>(in.uv, 0.25), 0.0);
+}
+";
+
+    fn scene(extra: &str) -> Result<Scene, RuntimeError> {
+        let dir = std::env::temp_dir().join(format!("wgsim-scene-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("stack.wgsl"), SHADER).unwrap();
+        let text = format!(
+            r#"
+size = [8, 8]
+
+[textures.red]
+kind = "checker"
+size = [4, 4]
+cells = 1
+colors = [[1, 0, 0, 1], [1, 0, 0, 1]]
+
+[textures.green]
+kind = "checker"
+size = [4, 4]
+cells = 1
+colors = [[0, 1, 0, 1], [0, 1, 0, 1]]
+
+{extra}
+
+[samplers.nearest]
+filter = "nearest"
+
+[targets.color]
+format = "rgba8unorm"
+
+[[pass]]
+color = [{{ target = "color", clear = [0, 0, 0, 1] }}]
+
+[[pass.draw]]
+shader = "stack.wgsl"
+bind = {{ "0:0" = "layers", "0:1" = "volume", "0:2" = "nearest" }}
+"#
+        );
+        Scene::from_text("stack.toml", &text, &dir, &SceneOptions::default())
+    }
+
+    #[test]
+    fn array_layers_and_volume_slices_stack_other_textures() {
+        let s = scene(
+            "[textures.layers]\nkind = \"array\"\nlayers = [\"red\", \"green\"]\n\n\
+             [textures.volume]\nkind = \"volume\"\nslices = [\"green\", \"red\"]\n",
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        let out = s.render(&SceneOptions::default()).unwrap();
+        let TargetImage::Color(c) = &out.targets["color"] else {
+            panic!()
+        };
+        // Left: layer 1 of the array (green). Right: w = 0.25 is slice 0 (green).
+        assert_eq!(c.texel(1, 4, 0).unwrap(), &[0, 255, 0, 255]);
+        assert_eq!(c.texel(6, 4, 0).unwrap(), &[0, 255, 0, 255]);
+    }
+
+    #[test]
+    fn stacks_name_their_bad_layers() {
+        let e = scene(
+            "[textures.layers]\nkind = \"array\"\nlayers = [\"red\", \"blue\"]\n\n\
+             [textures.volume]\nkind = \"volume\"\nslices = [\"red\"]\n",
+        )
+        .err()
+        .expect("an unknown layer is an error")
+        .to_string();
+        assert!(
+            e.contains("stack.toml:") && e.contains("texture `layers`") && e.contains("`blue`"),
+            "{e}"
+        );
+    }
+}

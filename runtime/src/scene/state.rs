@@ -1,0 +1,107 @@
+//! A loaded scene's state: its resources (meshes, textures, samplers,
+//! buffers, targets) and, per pass, its draws compiled and checked into
+//! pipelines with their bindings ([`Scene`]).
+//!
+//! Built by [`super::load`] from the scene file, read by [`super::run`] to
+//! draw it and by the conformance side to draw the same scene on wgpu.
+//! Pure data: nothing here loads or draws.
+
+use super::file::SceneFile;
+use crate::render::bind::GpuBuffer;
+use crate::render::input_assembly::VertexBufferLayout;
+use crate::texture::{Sampler, Texture};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+use wgpu_types::{
+    ColorTargetState, DepthStencilState, MultisampleState, PrimitiveState, TextureFormat,
+};
+use wgsim_vm::bytecode::Program;
+
+/// A mesh's buffers (the standard layout of
+/// [`super::mesh::Mesh::vertex_layout`]).
+pub struct MeshBuffers {
+    pub vertices: Vec<u8>,
+    /// `u32` indices (empty: draw the vertices in order).
+    pub indices: Vec<u8>,
+    pub index_count: u32,
+    pub vertex_count: u32,
+    pub layout: VertexBufferLayout,
+}
+
+/// A target's declared format, size and sample count.
+#[derive(Clone, Copy, Debug)]
+pub struct TargetInfo {
+    pub format: TextureFormat,
+    pub size: [u32; 2],
+    pub samples: u32,
+    /// A depth or stencil format.
+    pub depth: bool,
+}
+
+/// What a binding refers to.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Resource {
+    Buffer(String),
+    Texture(String),
+    /// A render target sampled as a texture.
+    Target(String),
+    Sampler(String),
+}
+
+/// One draw, compiled and checked.
+pub struct DrawPlan {
+    /// `shader.wgsl: vs/fs`, for reports.
+    pub label: String,
+    /// The WGSL file (resolved against the scene's directory) and its source.
+    pub shader_path: PathBuf,
+    pub shader_source: String,
+    pub vertex_entry: String,
+    /// `None`: a depth-only draw.
+    pub fragment_entry: Option<String>,
+    /// The override values the shaders were compiled with.
+    pub overrides: BTreeMap<String, f64>,
+    pub vertex: Program,
+    pub fragment: Option<Program>,
+    pub pipeline_state: PipelineState,
+    /// The mesh whose vertex and index buffers are drawn.
+    pub mesh: Option<String>,
+    /// Vertices (or indices, with a mesh that has them) drawn.
+    pub vertices: std::ops::Range<u32>,
+    pub instances: u32,
+    /// `(group, binding) -> resource`.
+    pub bindings: BTreeMap<(u32, u32), Resource>,
+    pub blend_constant: [f64; 4],
+    pub stencil_reference: u32,
+}
+
+/// The owned parts of a [`crate::render::RenderPipeline`].
+pub struct PipelineState {
+    pub vertex_buffers: Vec<VertexBufferLayout>,
+    pub primitive: PrimitiveState,
+    pub depth_stencil: Option<DepthStencilState>,
+    pub multisample: MultisampleState,
+    pub targets: Vec<Option<ColorTargetState>>,
+}
+
+/// A loaded scene, ready to draw.
+///
+/// Everything is resolved and public (read it, do not change it): a second
+/// renderer (the conformance side) can draw the same scene from these
+/// fields alone.
+pub struct Scene {
+    /// The scene file, as given.
+    pub path: PathBuf,
+    pub description: Option<String>,
+    /// The parsed file (pass attachments, clear values, viewport, scissor).
+    pub desc: SceneFile,
+    pub meshes: BTreeMap<String, MeshBuffers>,
+    pub textures: BTreeMap<String, Texture>,
+    pub samplers: BTreeMap<String, Sampler>,
+    pub buffers: BTreeMap<String, Arc<GpuBuffer>>,
+    pub targets: BTreeMap<String, TargetInfo>,
+    /// Per pass of `desc.passes`, its draws.
+    pub passes: Vec<Vec<DrawPlan>>,
+    /// The targets the scene writes, in order.
+    pub outputs: Vec<String>,
+}

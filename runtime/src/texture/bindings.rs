@@ -17,11 +17,11 @@
 //! (returning the clamped texel), `textureStore` drops writes outside the
 //! texture.
 
+use super::error::TextureError;
 use super::filter::{sample, LodInput, SampleInput, ViewRef};
 use super::format::{decode_bits, encode_bits, sample_type, SampleType};
 use super::memory::Texture;
 use super::sampler::Sampler;
-use super::TextureError;
 use wgpu_types::{TextureFormat, TextureViewDimension};
 use wgsim_vm::bytecode::ScalarKind;
 use wgsim_vm::texture::{

@@ -6,7 +6,7 @@
 //! `c / (2^n - 1)`, sRGB colour components are converted to linear with
 //! the sRGB EOTF (alpha stays linear) before any filtering.
 
-use super::TextureError;
+use super::error::TextureError;
 use half::f16;
 use wgpu_types::TextureFormat;
 

@@ -1,10 +1,10 @@
 //! Textures made rather than uploaded: mip chains, PNG files, and
 //! procedural checkers, value noise and sky cube maps.
 
+use super::error::TextureError;
 use super::filter::CubeFace;
 use super::format::{sample_type, SampleType};
 use super::memory::{Texture, TextureDescriptor};
-use super::TextureError;
 use std::path::Path;
 use wgpu_types::{Extent3d, TextureDimension, TextureFormat};
 

@@ -13,8 +13,8 @@
 //! `textureStore` needs only `&self`, and racing stores from several
 //! threads are merely unordered, never undefined behaviour.
 
+use super::error::TextureError;
 use super::format::{check_supported, decode_float, encode_float, texel_size};
-use super::TextureError;
 use std::sync::atomic::{AtomicU32, Ordering};
 use wgpu_types::{Extent3d, TextureDimension, TextureFormat};
 

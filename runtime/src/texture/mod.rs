@@ -25,6 +25,7 @@
 #![deny(missing_docs)]
 
 mod bindings;
+mod error;
 mod filter;
 mod format;
 mod generate;
@@ -32,34 +33,8 @@ mod memory;
 mod sampler;
 
 pub use bindings::{BoundTexture, TextureBindings, TextureView};
+pub use error::TextureError;
 pub use filter::{select_cube_face, CubeFace};
 pub use format::{is_supported, linear_to_srgb, srgb_to_linear, SampleType};
 pub use memory::{Texture, TextureDescriptor};
 pub use sampler::Sampler;
-
-use std::fmt;
-
-/// An error about a texture, a sampler or a binding of them: bad input,
-/// never a panic.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct TextureError(pub String);
-
-impl TextureError {
-    pub(crate) fn new(message: impl Into<String>) -> Self {
-        TextureError(message.into())
-    }
-}
-
-impl fmt::Display for TextureError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for TextureError {}
-
-impl From<TextureError> for wgsim_vm::texture::TextureError {
-    fn from(e: TextureError) -> Self {
-        wgsim_vm::texture::TextureError(e.0)
-    }
-}

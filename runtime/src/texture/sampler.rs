@@ -1,7 +1,7 @@
 //! Sampler state: WebGPU's `GPUSamplerDescriptor` and its validation
 //! (<https://gpuweb.github.io/gpuweb/#dictdef-gpusamplerdescriptor>).
 
-use super::TextureError;
+use super::error::TextureError;
 use wgpu_types::{AddressMode, CompareFunction, FilterMode, MipmapFilterMode, SamplerBorderColor};
 
 /// A sampler: how coordinates address a texture and how texels are filtered.

@@ -1,5 +1,5 @@
-//! The debugger's command language: a [`logos`] lexer and a small
-//! recursive-descent parser.
+//! The debugger's command language: a small recursive-descent parser over
+//! the tokens of [`super::syntax`], with conditions from [`super::expr`].
 //!
 //! ```text
 //! command   := "break" LINE ["if" expr] | "break" "nan" ["any"] | "break" "diverge"
@@ -14,79 +14,16 @@
 //! Every command has a short alias (`b`, `d`, `s`, `n`, `fin`, `si`, `rs`,
 //! `rc`, `c`, `r`, `p`, `l`, `i b`, `h`, `q`), as in gdb. Every malformed
 //! command is a [`ParseError`] of one line.
+//!
+//! The top of the language's modules (`path` < `syntax` < `value` <
+//! `expr` < `command`). The lexer and the path parser live in
+//! [`super::syntax`]; their public items are re-exported here, where they
+//! were first defined.
 
-use super::expr::{self, Expr, Path, PathStep};
-use logos::Logos;
-use std::fmt;
-
-/// A token of the command language.
-#[derive(Logos, Clone, Debug, PartialEq)]
-#[logos(skip r"[ \t\r\n]+")]
-pub enum Token {
-    /// A word: a command name (`reverse-step` may contain dashes) or a
-    /// WGSL identifier.
-    #[regex(r"[A-Za-z_][A-Za-z0-9_]*(-[A-Za-z]+)*", |lex| lex.slice().to_string())]
-    Word(String),
-    /// A number as written (`42`, `0.5`, `1e-3`, `3u`, `-` is separate).
-    #[regex(r"[0-9]+(\.[0-9]*)?([eE][+-]?[0-9]+)?[fiu]?", |lex| lex.slice().to_string())]
-    #[regex(r"\.[0-9]+([eE][+-]?[0-9]+)?f?", |lex| lex.slice().to_string())]
-    #[regex(r"0[xX][0-9a-fA-F]+[iu]?", |lex| lex.slice().to_string())]
-    Number(String),
-    #[token(".")]
-    Dot,
-    #[token("[")]
-    LBracket,
-    #[token("]")]
-    RBracket,
-    #[token("(")]
-    LParen,
-    #[token(")")]
-    RParen,
-    #[token("<")]
-    Lt,
-    #[token("<=")]
-    Le,
-    #[token(">")]
-    Gt,
-    #[token(">=")]
-    Ge,
-    #[token("==")]
-    Eq,
-    #[token("!=")]
-    Ne,
-    #[token("&&")]
-    And,
-    #[token("||")]
-    Or,
-    #[token("!")]
-    Not,
-    #[token("-")]
-    Minus,
-}
-
-impl fmt::Display for Token {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        let s = match self {
-            Token::Word(w) | Token::Number(w) => return write!(f, "{w}"),
-            Token::Dot => ".",
-            Token::LBracket => "[",
-            Token::RBracket => "]",
-            Token::LParen => "(",
-            Token::RParen => ")",
-            Token::Lt => "<",
-            Token::Le => "<=",
-            Token::Gt => ">",
-            Token::Ge => ">=",
-            Token::Eq => "==",
-            Token::Ne => "!=",
-            Token::And => "&&",
-            Token::Or => "||",
-            Token::Not => "!",
-            Token::Minus => "-",
-        };
-        f.write_str(s)
-    }
-}
+use super::expr::{self, Expr};
+use super::path::Path;
+pub use super::syntax::{lex, parse_path_text, ParseError, Token};
+use super::syntax::{parse_path, Parser};
 
 /// What a breakpoint stops on.
 #[derive(Clone, Debug, PartialEq)]
@@ -136,37 +73,6 @@ pub enum Command {
     Info(InfoTopic),
     Help,
     Quit,
-}
-
-/// A malformed command: one line saying what is wrong.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct ParseError(pub String);
-
-impl fmt::Display for ParseError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-
-impl std::error::Error for ParseError {}
-
-/// Split `text` into tokens; an unknown character is an error naming it.
-pub fn lex(text: &str) -> Result<Vec<Token>, ParseError> {
-    let mut lexer = Token::lexer(text);
-    let mut tokens = Vec::new();
-    while let Some(token) = lexer.next() {
-        match token {
-            Ok(t) => tokens.push(t),
-            Err(()) => {
-                return Err(ParseError(format!(
-                    "unexpected `{}` at column {}",
-                    lexer.slice(),
-                    lexer.span().start + 1
-                )))
-            }
-        }
-    }
-    Ok(tokens)
 }
 
 /// Parse one command line. An empty line is `Ok(None)` (the front end
@@ -238,51 +144,8 @@ pub fn parse(text: &str) -> Result<Option<Command>, ParseError> {
     Ok(Some(command))
 }
 
-/// Parse `text` as a variable path alone (`n`, `color.rgb`, `a[2].pos`).
-pub fn parse_path_text(text: &str) -> Result<Path, ParseError> {
-    let tokens = lex(text)?;
-    let mut p = Parser {
-        tokens: &tokens,
-        pos: 0,
-    };
-    let path = parse_path(&mut p)?;
-    if let Some(extra) = p.peek() {
-        return Err(ParseError(format!("unexpected `{extra}` after `{path}`")));
-    }
-    Ok(path)
-}
-
-/// A cursor over the tokens after the command word.
-pub(crate) struct Parser<'t> {
-    pub(crate) tokens: &'t [Token],
-    pub(crate) pos: usize,
-}
-
+/// The parts of the commands' grammar.
 impl Parser<'_> {
-    pub(crate) fn peek(&self) -> Option<&Token> {
-        self.tokens.get(self.pos)
-    }
-
-    pub(crate) fn next(&mut self) -> Option<&Token> {
-        let t = self.tokens.get(self.pos);
-        self.pos += 1;
-        t
-    }
-
-    pub(crate) fn at_end(&self) -> bool {
-        self.pos >= self.tokens.len()
-    }
-
-    /// A non-negative decimal integer, or `message` as the error.
-    fn integer(&mut self, message: &str) -> Result<u32, ParseError> {
-        match self.next() {
-            Some(Token::Number(n)) => n
-                .parse::<u32>()
-                .map_err(|_| ParseError(format!("`{n}` is not a whole number: {message}"))),
-            _ => Err(ParseError(message.to_string())),
-        }
-    }
-
     fn break_kind(&mut self) -> Result<BreakKind, ParseError> {
         const USAGE: &str =
             "`break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`";
@@ -355,65 +218,11 @@ impl Parser<'_> {
     }
 }
 
-/// `IDENT ("." IDENT | "[" INT "]")*`.
-pub(crate) fn parse_path(p: &mut Parser<'_>) -> Result<Path, ParseError> {
-    let root = match p.next() {
-        Some(Token::Word(w)) => w.clone(),
-        Some(other) => {
-            return Err(ParseError(format!(
-                "expected a variable name, found `{other}`"
-            )))
-        }
-        None => return Err(ParseError("expected a variable name".into())),
-    };
-    let mut steps = Vec::new();
-    loop {
-        match p.peek() {
-            Some(Token::Dot) => {
-                p.pos += 1;
-                match p.next() {
-                    Some(Token::Word(w)) => steps.push(PathStep::Member(w.clone())),
-                    _ => {
-                        return Err(ParseError(format!(
-                            "expected a member or swizzle after `.` in `{root}`"
-                        )))
-                    }
-                }
-            }
-            // `v.3` lexes as `v` and the number `.3`.
-            Some(Token::Number(n)) if n.starts_with('.') => {
-                return Err(ParseError(format!(
-                    "expected a member or swizzle after `.` in `{root}`"
-                )))
-            }
-            Some(Token::LBracket) => {
-                p.pos += 1;
-                let index = match p.next() {
-                    Some(Token::Number(n)) => n
-                        .trim_end_matches(['u', 'i'])
-                        .parse::<u32>()
-                        .map_err(|_| ParseError(format!("index `{n}` is not a whole number")))?,
-                    _ => {
-                        return Err(ParseError(
-                            "expected a constant index after `[`, e.g. `a[2]`".into(),
-                        ))
-                    }
-                };
-                if p.next() != Some(&Token::RBracket) {
-                    return Err(ParseError("expected `]` after the index".into()));
-                }
-                steps.push(PathStep::Index(index));
-            }
-            _ => break,
-        }
-    }
-    Ok(Path { root, steps })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::debug::expr::{CmpOp, Literal};
+    use crate::debug::path::PathStep;
 
     fn ok(text: &str) -> Command {
         parse(text).unwrap().unwrap()
@@ -428,40 +237,6 @@ mod tests {
             root: root.into(),
             steps,
         }
-    }
-
-    #[test]
-    fn lexes_words_numbers_and_operators() {
-        let t = lex("reverse-step x.y[2] <= -0.5e3 && 3u != .5").unwrap();
-        assert_eq!(
-            t,
-            vec![
-                Token::Word("reverse-step".into()),
-                Token::Word("x".into()),
-                Token::Dot,
-                Token::Word("y".into()),
-                Token::LBracket,
-                Token::Number("2".into()),
-                Token::RBracket,
-                Token::Le,
-                Token::Minus,
-                Token::Number("0.5e3".into()),
-                Token::And,
-                Token::Number("3u".into()),
-                Token::Ne,
-                Token::Number(".5".into()),
-            ]
-        );
-        // `x-1` is not a command word with a dash.
-        assert_eq!(
-            lex("x-1").unwrap(),
-            vec![
-                Token::Word("x".into()),
-                Token::Minus,
-                Token::Number("1".into())
-            ]
-        );
-        assert_eq!(lex("print $x").unwrap_err().0, "unexpected `$` at column 7");
     }
 
     #[test]

@@ -12,40 +12,16 @@
 //! Numbers compare as real numbers whatever their WGSL type (every `f32`,
 //! `i32` and `u32` is exact in an `f64`), so `i < 3` and `x >= 0.5` work
 //! without suffixes; a NaN compares unequal to everything (IEEE 754).
+//!
+//! Conditions are parsed with [`super::syntax`] and evaluated on
+//! [`super::value`]s; the command parser (`command`) builds on them.
 
-use super::command::{parse_path, ParseError, Parser, Token};
+use super::syntax::{parse_path, ParseError, Parser, Token};
 use super::value::{Value, ValueError};
+// Paths were first defined here; they live in `path` now.
+pub use super::path::{Path, PathStep};
 use std::fmt;
 use wgsim_vm::bytecode::ScalarKind;
-
-/// One step of a variable path.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub enum PathStep {
-    /// `.name`: a struct member, or a vector swizzle (`.x`, `.zyx`, `.rgb`).
-    Member(String),
-    /// `[i]`: an array element, vector component or matrix column.
-    Index(u32),
-}
-
-/// A variable and the steps into it: `p.pos.x`, `a[2]`.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct Path {
-    pub root: String,
-    pub steps: Vec<PathStep>,
-}
-
-impl fmt::Display for Path {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.root)?;
-        for s in &self.steps {
-            match s {
-                PathStep::Member(m) => write!(f, ".{m}")?,
-                PathStep::Index(i) => write!(f, "[{i}]")?,
-            }
-        }
-        Ok(())
-    }
-}
 
 /// A literal operand.
 #[derive(Clone, Debug, PartialEq)]
@@ -277,7 +253,7 @@ fn eval_scalar(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::debug::command::lex;
+    use crate::debug::syntax::lex;
     use crate::debug::value::Ty;
 
     fn parse(text: &str) -> Expr {

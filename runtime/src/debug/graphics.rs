@@ -15,8 +15,8 @@
 //! draw. Fragments rejected by early tests never ran, so they cannot be
 //! debugged, but the history lists them.
 
+use super::error::DebugError;
 use super::session::{Invocation, Session};
-use super::DebugError;
 use crate::render::attachment::ColorAttachment;
 use crate::render::capture::{DrawHooks, FragmentRecord};
 use crate::render::merge::DsOutcome;

@@ -10,12 +10,13 @@
 //! lane ([`ScopeVar`]), and expressions of the debugger's language
 //! evaluated in any lane ([`Evaluated`]).
 
-use super::command::{lex, parse_path, BreakKind, Parser};
-use super::expr::{self, parse_expr, Path};
+use super::command::BreakKind;
+use super::debugger::Debugger;
+use super::expr::{self, parse_expr};
+use super::path::Path;
+use super::syntax::{lex, parse_path, Parser};
 use super::value::{Ty, Value, ValueError};
-use super::Debugger;
 use std::fmt;
-use wgsim_vm::bytecode::VarInfo;
 
 /// How to resume the warp: one of the debugger's moving commands.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -301,60 +302,25 @@ impl Debugger {
         frames
     }
 
-    /// The variables in scope now, innermost declaration first, without
-    /// the ones shadowed by an inner declaration of the same name.
-    fn scope_vars(&self) -> Vec<&VarInfo> {
-        let pc = self.session.pc();
-        let current = self.session.function();
-        let mut vars: Vec<&VarInfo> = self
-            .session
-            .program()
-            .debug
-            .vars
-            .iter()
-            .filter(|v| v.scope.contains(&pc))
-            .collect();
-        vars.sort_by_key(|v| (v.function != current, std::cmp::Reverse(v.scope.start)));
-        let mut seen = std::collections::HashSet::new();
-        vars.retain(|v| seen.insert((v.function, v.name.clone())));
-        vars
-    }
-
-    fn var_value(&self, var: &VarInfo, lane: usize) -> Value {
-        let ty = self.types.var_type(&var.type_name, &var.components);
-        let bits = (0..var.components.len() as u32)
-            .map(|i| self.session.reg(var.first.offset(i)).get(lane).copied())
-            .map(Option::unwrap_or_default)
-            .collect();
-        Value { ty, bits }
-    }
-
     /// The variables of function `function_id`'s frame in scope now, with
-    /// their values in `lane`.
+    /// their values in `lane`: the variables `info locals` lists when that
+    /// frame is the innermost ([`super::scope::in_scope`]).
     pub fn scope_variables(&self, function_id: u32, lane: usize) -> Vec<ScopeVar> {
-        self.scope_vars()
+        self.scope_of(function_id)
             .into_iter()
-            .filter(|v| v.function == function_id)
             .map(|v| ScopeVar {
                 name: v.name.clone(),
                 type_name: v.type_name.clone(),
-                value: self.var_value(v, lane),
+                value: self.value_in_lane(v, lane),
             })
             .collect()
     }
 
-    /// The value of `path` in `lane` (the innermost variable of that name
-    /// in scope, as `print` finds it).
+    /// The value of `path` in `lane` (the variable of that name the
+    /// innermost frame sees, as `print` finds it).
     pub fn lookup_in_lane(&self, path: &Path, lane: usize) -> Result<Value, ValueError> {
-        let vars = self.scope_vars();
-        let var = vars.iter().find(|v| v.name == path.root).ok_or_else(|| {
-            let line = self.session.loc(self.session.pc()).line;
-            ValueError(format!(
-                "no variable `{}` in scope at line {line}",
-                path.root
-            ))
-        })?;
-        self.var_value(var, lane).project(&path.steps)
+        let var = self.find_var(&path.root)?;
+        self.value_in_lane(var, lane).project(&path.steps)
     }
 
     /// Evaluate `text`, a variable path or a condition of the debugger's

@@ -17,13 +17,14 @@
 //!   fragment that discarded before the line does not reach it, even as
 //!   the helper lane it became).
 
-use super::command::parse_path_text;
-use super::expr::Path;
+use super::error::DebugError;
+use super::path::Path;
+use super::scope;
+use super::syntax::parse_path_text;
 use super::value::{Ty, TypeTable, Value};
-use super::DebugError;
 use crate::render::capture::{WarpRun, WarpRunner};
 use std::sync::Mutex;
-use wgsim_vm::bytecode::{Op, Pc, Program, ScalarKind, VarInfo};
+use wgsim_vm::bytecode::{Op, Pc, Program, ScalarKind};
 use wgsim_vm::exec::{ExecOptions, Status, Trap, TrapKind, Warp};
 
 /// A probe: what to read, where, and the image it fills.
@@ -62,16 +63,6 @@ fn line_of(program: &Program, pc: Pc) -> u32 {
         Some(Op::CallEnd) | None => 0,
         Some(_) => program.debug.locs.get(pc as usize).map_or(0, |l| l.line),
     }
-}
-
-/// The variable `name` in scope at `pc`, innermost first.
-fn var_at<'p>(program: &'p Program, name: &str, pc: Pc) -> Option<&'p VarInfo> {
-    program
-        .debug
-        .vars
-        .iter()
-        .filter(|v| v.name == name && v.scope.contains(&pc))
-        .max_by_key(|v| v.scope.start)
 }
 
 /// A value as RGBA in `[0, 1]`, or why it cannot be one.
@@ -142,7 +133,8 @@ impl Probe {
                 self.line, program.debug.file, program.entry
             )));
         };
-        let Some(var) = var_at(program, &self.path.root, first) else {
+        let function = scope::function_at(&program.code, first);
+        let Some(var) = scope::lookup(&program.debug.vars, first, function, &self.path.root) else {
             return Err(DebugError(format!(
                 "--probe: no variable `{}` in scope at line {} of `{}`",
                 self.path.root, self.line, program.entry
@@ -195,7 +187,9 @@ impl Probe {
         lane: usize,
         pixel: [u32; 2],
     ) {
-        let Some(var) = var_at(program, &self.path.root, warp.pc()) else {
+        let function = scope::function_of(warp.frames());
+        let Some(var) = scope::lookup(&program.debug.vars, warp.pc(), function, &self.path.root)
+        else {
             return;
         };
         let value = Value {

@@ -21,7 +21,7 @@
 //! *and* memory (buffers and workgroup memory), at the cost of a replay
 //! proportional to the position.
 
-use super::DebugError;
+use super::error::DebugError;
 use crate::compute::{bind, run_workgroup, start_workgroup, Buffer};
 use crate::error::RuntimeError;
 use crate::render::capture::{FragmentRecord, LaneId, OwnedTextures, WarpStart};

@@ -14,7 +14,7 @@ use std::collections::HashMap;
 use std::fmt;
 use wgsim_vm::bytecode::ScalarKind;
 
-use super::expr::PathStep;
+use super::path::PathStep;
 
 /// The type of a debugger value.
 #[derive(Clone, Debug, PartialEq)]

@@ -4,8 +4,10 @@
 //! (`wgsim_runtime::debug::scope`):
 //!
 //! - an inner declaration shadows an outer one of the same name while the
-//!   inner block is in scope, also when both are constants (no
-//!   instruction between the two declarations);
+//!   inner block is in scope, also when both are constants: then no
+//!   instruction separates the two declarations and the compiler records
+//!   both scopes from the same instruction (a rule ordering by the start
+//!   of the scope alone shows the outer one);
 //! - a variable is visible from its declaration to the end of its block;
 //! - an inlined callee sees its own parameters and variables, not its
 //!   caller's; the caller's frame keeps its own.
@@ -21,6 +23,7 @@ use wgsim_vm::bytecode::ScalarKind;
 const SHADER: &str = r#"@group(0) @binding(0) var<storage, read_write> out: array<f32>;
 fn twice(v: f32) -> f32 {
     let d = v * 2.0;
+    out[4] = d; // in the callee
     return d;
 }
 @compute @workgroup_size(1)
@@ -48,7 +51,7 @@ fn line_of(text: &str) -> u32 {
 fn debugger() -> Debugger {
     let module = ShaderModule::parse("scope.wgsl", SHADER).unwrap();
     let program = compile(&module, None, &CompileOptions::default()).unwrap();
-    let buffers = [Buffer::zeroed(0, 0, 16)];
+    let buffers = [Buffer::zeroed(0, 0, 20)];
     let session = Session::new(program, &buffers, [1, 1, 1], 1, [0, 0, 0]).unwrap();
     Debugger::new(session, "scope.wgsl", SHADER)
 }
@@ -145,7 +148,7 @@ fn an_inner_computed_value_shadows_the_outer_one() {
 #[test]
 fn an_inlined_callee_sees_its_own_variables_only() {
     let mut d = debugger();
-    stop_at(&mut d, "return d;");
+    stop_at(&mut d, "// in the callee");
     let frames = d.stack_frames();
     assert_eq!(frames[0].function, "twice");
     assert_eq!(frames[1].function, "main");

@@ -718,7 +718,9 @@ impl Debugger {
 
     /// The value of `path` in the selected lane.
     pub fn lookup(&self, path: &Path) -> Result<Value, ValueError> {
-        self.lookup_in_lane(path, self.session.selection().lane)
+        let var = self.find_var(&path.root)?;
+        self.value_in_lane(var, self.session.selection().lane)
+            .project(&path.steps)
     }
 
     /// `info locals` (and `print` alone): the variables of the current

@@ -5,7 +5,8 @@
 //! each fragment's lane is active at an instruction of source line `LINE`,
 //! reads the variable path `EXPR` (`n`, `n.z`, `color.rgb`, `a[1]`) in
 //! that lane, before the instruction runs: the value a breakpoint on that
-//! line would show. The image holds, per pixel, the value of the last
+//! line would show (the variable of that name the line's function sees
+//! there, by the rules of [`super::scope`]). The image holds, per pixel, the value of the last
 //! fragment (in draw order) that reached the line:
 //!
 //! - a scalar is grey (`r = g = b = value`, `a = 1`);

@@ -1,8 +1,29 @@
-//! The `wgsim` command line.
+//! The `wgsim` command line: argument parsing ([`cli`]) and dispatch to
+//! the library crates (`wgsim-compiler`, `wgsim-runtime`, `wgsim-bench`,
+//! `wgsim-dap`, and `wgsim-conformance` with the `conform` feature), whose
+//! shared arguments are `wgsim-args`'.
 
-mod bench;
-mod bench_accuracy;
+// Output that stops quietly when the reader goes away (`wgsim ... | head`)
+// instead of panicking on a broken pipe.
+macro_rules! println {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($t)*);
+    }};
+}
+
+macro_rules! print {
+    ($($t:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($t)*);
+    }};
+}
+
+// After the macros, so that every command prints through them.
 mod cli;
+mod compute_cmd;
+mod debug_cmd;
+mod render_cmd;
 
 use std::process::ExitCode;
 

@@ -10,14 +10,20 @@
 //! the same way and reads its targets back; [`compare`] measures how far
 //! wgsim's images are from them.
 //!
+//! [`conform`] is `wgsim conform` (scenes, shaders and compute buffers
+//! compared from the command line) and [`table`] its `--table`, which runs
+//! every family of [`families`] and writes the conformance table.
+//!
 //! One device is created per process ([`Lavapipe::get`]) and shared: the
 //! first pipeline of each shader pays lavapipe's shader compilation, and
 //! Mesa's on-disk shader cache is left on so that later runs are faster.
 
 pub mod compare;
+pub mod conform;
 pub mod families;
 pub mod render;
 pub mod scenes;
+pub mod table;
 
 use std::sync::OnceLock;
 use wgsim_runtime::compute::le_words as words;

@@ -13,6 +13,8 @@
 //! Pareto front. Where a scene's draws offer several shading techniques
 //! (flat, Gouraud, Phong), the technique is one more knob.
 
+use crate::paths::{scenes_dir, workspace_root};
+use crate::readme::fill_blocks;
 use clap::Args;
 use plotters::prelude::*;
 use std::fmt::Write as _;
@@ -220,7 +222,7 @@ fn markdown(rows: &[Row], scene: &Path, reference_ms: f64) -> String {
         s,
         "Scene `{}`; reference (exact math, 16 sub-pixel bits, 16 samples, perspective, aniso16): {reference_ms:.1} ms. One knob varied at a time from the defaults.\n",
         scene
-            .strip_prefix(env!("CARGO_MANIFEST_DIR"))
+            .strip_prefix(workspace_root())
             .unwrap_or(scene)
             .display()
     );
@@ -384,7 +386,7 @@ fn png(rows: &[Row], title: &str) -> Result<Vec<u8>, String> {
 
 /// Run `wgsim bench accuracy`.
 pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/scenes");
+    let dir = scenes_dir();
     let scenes = if args.all {
         let mut all: Vec<PathBuf> = std::fs::read_dir(&dir)
             .map_err(|e| format!("cannot read {}: {e}", dir.display()))?
@@ -473,29 +475,6 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
         );
     }
     Ok(ExitCode::SUCCESS)
-}
-
-/// `text` with each block between `<!-- accuracy-NAME -->` and
-/// `<!-- /accuracy-NAME -->` holding the table named NAME in `tables`;
-/// and the names replaced.
-fn fill_blocks(text: &str, tables: &[(String, String)]) -> (String, Vec<String>) {
-    let mut out = text.to_string();
-    let mut replaced = Vec::new();
-    for (name, table) in tables {
-        let (start, end) = (
-            format!("<!-- accuracy-{name} -->"),
-            format!("<!-- /accuracy-{name} -->"),
-        );
-        let (Some(a), Some(b)) = (out.find(&start), out.find(&end)) else {
-            continue;
-        };
-        if a > b {
-            continue;
-        }
-        out = format!("{}{start}\n{}\n{}", &out[..a], table.trim_end(), &out[b..]);
-        replaced.push(name.clone());
-    }
-    (out, replaced)
 }
 
 /// Every knob of every scene in one table: per knob, its least and most
@@ -685,21 +664,5 @@ mod tests {
         assert!(line.contains("| 10.0 | 1.000 |"), "{line}");
         assert!(line.contains("no effect (x1.00..x1.20)"), "{line}");
         assert!(line.contains("1 x1.00 4.000 → 4 x2.50 0.500"), "{line}");
-    }
-
-    #[test]
-    fn readme_blocks_get_their_tables() {
-        let text =
-            "a\n<!-- accuracy-lit -->\nold\n<!-- /accuracy-lit -->\nb\n<!-- accuracy-x -->\n";
-        let tables = vec![
-            ("lit".to_string(), "| new |\n".to_string()),
-            ("x".to_string(), "| x |\n".to_string()),
-        ];
-        let (out, replaced) = fill_blocks(text, &tables);
-        assert_eq!(
-            out,
-            "a\n<!-- accuracy-lit -->\n| new |\n<!-- /accuracy-lit -->\nb\n<!-- accuracy-x -->\n"
-        );
-        assert_eq!(replaced, ["lit"]);
     }
 }

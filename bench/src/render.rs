@@ -26,33 +26,14 @@
 //! [`Scene::render`] is timed: every pass, attachment clears and MSAA
 //! resolves included, PNG writing excluded.
 
-use clap::{Args, Subcommand};
+use crate::paths::{bench_dir, scenes_dir};
+use clap::Args;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 use wgsim_runtime::render::{RenderOptions, StagesRun};
 use wgsim_runtime::scene::{Scene, SceneOptions, SceneOutput};
-
-/// `wgsim bench`: performance measurements.
-#[derive(Args)]
-pub struct BenchArgs {
-    #[command(subcommand)]
-    pub command: BenchCommand,
-}
-
-/// What to measure.
-#[derive(Subcommand)]
-pub enum BenchCommand {
-    /// Time the render pipeline: the cost of each effect (synthetic scenes
-    /// of shaders/bench/, as ratios to `minimal`) and the shipped scenes of
-    /// shaders/scenes/ (medians of several runs).
-    Render(RenderBenchArgs),
-    /// What each accuracy knob costs in time and buys in error, against a
-    /// reference at the highest accuracy: a table (also CSV and Markdown)
-    /// and an error-against-time chart with the Pareto front.
-    Accuracy(crate::bench_accuracy::AccuracyBenchArgs),
-}
 
 /// Arguments of `wgsim bench render`.
 #[derive(Args)]
@@ -100,16 +81,6 @@ const MAX_SIDE: u32 = 8192;
 /// The most threads `--threads` accepts.
 const MAX_THREADS: usize = 256;
 
-/// The directory of the synthetic scenes.
-fn bench_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/bench")
-}
-
-/// The directory of the shipped scenes.
-fn scenes_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("shaders/scenes")
-}
-
 /// Which table a scene's measurements go to.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Table {
@@ -143,16 +114,8 @@ pub struct Measurement {
     pub stages: StagesRun,
 }
 
-/// Run `wgsim bench ...`.
-pub fn run(args: BenchArgs) -> Result<ExitCode, String> {
-    match args.command {
-        BenchCommand::Render(args) => render(args),
-        BenchCommand::Accuracy(args) => crate::bench_accuracy::run(args),
-    }
-}
-
-/// `wgsim bench render`.
-fn render(args: RenderBenchArgs) -> Result<ExitCode, String> {
+/// Run `wgsim bench render`.
+pub fn run(args: RenderBenchArgs) -> Result<ExitCode, String> {
     let sizes = parse_sizes(args.sizes.as_deref().unwrap_or(if args.quick {
         "256x256"
     } else {

@@ -1,0 +1,489 @@
+//! `wgsim dap`: the debugger as a Debug Adapter Protocol server.
+//!
+//! A DAP client (VS Code, or any editor with a DAP client) starts
+//! `wgsim dap` and talks to it over standard input and output: messages
+//! are JSON bodies behind a `Content-Length: N` header and a blank line
+//! ([base protocol]). Standard output carries protocol messages only;
+//! everything meant for a person goes out as `output` events, and a
+//! framing error (after which the stream cannot be followed) ends the
+//! server with a message on standard error.
+//!
+//! The session is the one `wgsim debug` runs, built by the same parser
+//! ([`wgsim_args::debug::build_debugger`]) from the `launch` request's arguments.
+//! The protocol's objects map onto the warp like this:
+//!
+//! | DAP | wgsim |
+//! |---|---|
+//! | thread | a lane of the selected warp holding an invocation (id = lane + 1) |
+//! | stack frame | an inlined call (innermost first), the same in every lane |
+//! | scope `Locals` | the frame's WGSL variables in scope, in that lane |
+//! | scope `Warp` | exec mask, lanes, selection, pc and instructions issued |
+//! | `next`, `stepIn`, `stepOut`, `stepBack`, `continue`, `reverseContinue` | `next`, `step`, `finish`, `reverse-step`, `continue`, `reverse-continue` |
+//! | exception filters `nan`, `nan-any`, `diverge` | `break nan`, `break nan any`, `break diverge` |
+//! | `evaluate` | a variable path or condition; `-exec CMD` runs any debugger command |
+//!
+//! The warp moves in lockstep, so a step requested on any thread moves
+//! the whole warp, following the selected lane's source lines, and every
+//! stop stops all threads.
+//!
+//! [base protocol]: https://microsoft.github.io/debug-adapter-protocol/overview#base-protocol
+//!
+//! Files: [`framing`] (headers and bodies), [`launch`] (the `launch`
+//! request as a `wgsim debug` command line) and [`server`] (the session
+//! and its requests); [`serve`] joins them.
+
+mod framing;
+mod launch;
+mod server;
+
+use clap::Args;
+use framing::FrameReader;
+use server::Server;
+use std::io::{self, BufRead, Write};
+use std::process::ExitCode;
+
+/// Arguments of `wgsim dap` (none: everything comes in the `launch` request).
+#[derive(Args)]
+pub struct DapArgs {}
+
+/// Serve one debugging session on standard input and output.
+pub fn run(_args: DapArgs) -> Result<ExitCode, String> {
+    let mut reader = FrameReader::new(io::stdin().lock());
+    let mut server = Server::new(io::stdout().lock());
+    serve(&mut reader, &mut server)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Read requests and answer them until the client disconnects or closes
+/// the stream. Errors are framing errors and failed writes.
+fn serve<R: BufRead, W: Write>(
+    reader: &mut FrameReader<R>,
+    server: &mut Server<W>,
+) -> Result<(), String> {
+    loop {
+        let body = match reader.read_message() {
+            Ok(Some(body)) => body,
+            Ok(None) => return Ok(()),
+            Err(e) => return Err(format!("wgsim dap: {e}")),
+        };
+        match server.handle(&body) {
+            Ok(true) => {}
+            Ok(false) => return Ok(()),
+            Err(e) => return Err(format!("wgsim dap: writing a message: {e}")),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::framing::{write_message, FrameError};
+    use crate::launch::{launch_command_line, LaunchOptions};
+    use serde_json::{json, Value as Json};
+    use std::io::{Cursor, Read};
+
+    fn frame(body: &str) -> Vec<u8> {
+        format!("Content-Length: {}\r\n\r\n{body}", body.len()).into_bytes()
+    }
+
+    /// A reader that hands out at most `chunk` bytes per read.
+    struct Dribble {
+        data: Vec<u8>,
+        pos: usize,
+        chunk: usize,
+    }
+
+    impl Read for Dribble {
+        fn read(&mut self, buf: &mut [u8]) -> io::Result<usize> {
+            let n = self.chunk.min(buf.len()).min(self.data.len() - self.pos);
+            buf[..n].copy_from_slice(&self.data[self.pos..self.pos + n]);
+            self.pos += n;
+            Ok(n)
+        }
+    }
+
+    fn read_all(bytes: &[u8]) -> (Vec<String>, Option<FrameError>) {
+        let mut r = FrameReader::new(Cursor::new(bytes.to_vec()));
+        let mut out = Vec::new();
+        loop {
+            match r.read_message() {
+                Ok(Some(b)) => out.push(String::from_utf8_lossy(&b).into_owned()),
+                Ok(None) => return (out, None),
+                Err(e) => return (out, Some(e)),
+            }
+        }
+    }
+
+    #[test]
+    fn several_messages_in_one_buffer_and_extra_headers() {
+        let mut bytes = frame(r#"{"a":1}"#);
+        bytes.extend(b"Content-Type: application/vscode-jsonrpc; charset=utf-8\r\ncontent-length:  2\r\n\r\n{}");
+        bytes.extend(frame("é"));
+        let (messages, error) = read_all(&bytes);
+        assert_eq!(messages, [r#"{"a":1}"#, "{}", "é"]);
+        assert_eq!(error, None);
+    }
+
+    #[test]
+    fn partial_reads_assemble_whole_messages() {
+        let mut data = frame(r#"{"command":"threads"}"#);
+        data.extend(frame("[1, 2, 3]"));
+        for chunk in [1, 2, 3, 7] {
+            let inner = io::BufReader::with_capacity(
+                chunk,
+                Dribble {
+                    data: data.clone(),
+                    pos: 0,
+                    chunk,
+                },
+            );
+            let mut r = FrameReader::new(inner);
+            assert_eq!(
+                r.read_message().unwrap().unwrap(),
+                br#"{"command":"threads"}"#
+            );
+            assert_eq!(r.read_message().unwrap().unwrap(), b"[1, 2, 3]");
+            assert_eq!(r.read_message().unwrap(), None);
+        }
+    }
+
+    #[test]
+    fn bad_frames_are_errors() {
+        let cases: [(&[u8], FrameError); 6] = [
+            (
+                b"Content-Length: x\r\n\r\n{}",
+                FrameError::BadLength("x".into()),
+            ),
+            (
+                b"Content-Length: -3\r\n\r\n{}",
+                FrameError::BadLength("-3".into()),
+            ),
+            (
+                b"Content-Length: 99999999999\r\n\r\n",
+                FrameError::BadLength("99999999999".into()),
+            ),
+            (b"Content-Type: json\r\n\r\n{}", FrameError::NoLength),
+            (b"[1, 2]\r\n\r\n", FrameError::BadHeader("[1, 2]".into())),
+            (b"Content-Length: 10\r\n\r\n{}", FrameError::Truncated),
+        ];
+        for (bytes, expected) in cases {
+            assert_eq!(read_all(bytes).1, Some(expected));
+        }
+        assert_eq!(
+            read_all(b"Content-Length: 2\r\n").1,
+            Some(FrameError::Truncated)
+        );
+        let long = vec![b'a'; 10_000];
+        assert!(matches!(read_all(&long).1, Some(FrameError::BadHeader(_))));
+        assert_eq!(read_all(b""), (vec![], None));
+    }
+
+    #[test]
+    fn written_messages_read_back() {
+        let mut out = Vec::new();
+        let m = json!({ "x": "é\r\n" });
+        write_message(&mut out, &m).unwrap();
+        write_message(&mut out, &json!([])).unwrap();
+        let (messages, error) = read_all(&out);
+        assert_eq!(error, None);
+        assert_eq!(serde_json::from_str::<Json>(&messages[0]).unwrap(), m);
+        assert_eq!(messages[1], "[]");
+    }
+
+    /// Run the server on `input` (raw framed bytes); its messages.
+    fn serve_bytes(input: Vec<u8>) -> (Vec<Json>, Result<(), String>) {
+        let mut reader = FrameReader::new(Cursor::new(input));
+        let mut server = Server::new(Vec::new());
+        let result = serve(&mut reader, &mut server);
+        let (messages, error) = read_all(&server.out);
+        assert_eq!(error, None);
+        let messages = messages
+            .iter()
+            .map(|m| serde_json::from_str(m).unwrap())
+            .collect();
+        (messages, result)
+    }
+
+    fn requests(list: &[Json]) -> Vec<u8> {
+        list.iter().flat_map(|m| frame(&m.to_string())).collect()
+    }
+
+    #[test]
+    fn bad_requests_get_failed_responses_and_the_server_goes_on() {
+        let mut input = frame("{not json");
+        input.extend(requests(&[
+            json!({ "seq": 1, "type": "request", "command": "frobnicate" }),
+            json!({ "seq": 2, "type": "request", "command": "stackTrace", "arguments": { "threadId": 1 } }),
+            json!({ "seq": 3, "type": "request", "command": "launch", "arguments": { "globalId": "x" } }),
+            json!({ "seq": 4, "type": "request", "command": "launch", "arguments": { "program": 3 } }),
+            json!({ "seq": 5, "type": "request", "command": "next", "arguments": 7 }),
+            json!({ "seq": 6, "type": "request" }),
+            json!({ "seq": 7, "command": "threads" }),
+            json!({ "seq": 8, "type": "request", "command": "threads" }),
+            json!({ "seq": 9, "type": "request", "command": "disconnect" }),
+            json!({ "seq": 10, "type": "request", "command": "threads" }),
+        ]));
+        let (out, result) = serve_bytes(input);
+        assert_eq!(result, Ok(()));
+        // Sequence numbers count up from 1.
+        for (i, m) in out.iter().enumerate() {
+            assert_eq!(m["seq"], json!(i + 1));
+        }
+        assert_eq!(out[0]["event"], "output");
+        assert!(out[0]["body"]["output"]
+            .as_str()
+            .unwrap()
+            .contains("not JSON"));
+        let responses: Vec<&Json> = out.iter().filter(|m| m["type"] == "response").collect();
+        let failed = |seq: i64, text: &str| {
+            let r = responses.iter().find(|r| r["request_seq"] == seq).unwrap();
+            assert_eq!(r["success"], false, "{r}");
+            let message = r["message"].as_str().unwrap();
+            assert!(message.contains(text), "{message}");
+        };
+        failed(1, "does not support the `frobnicate` request");
+        failed(2, "no shader is launched");
+        failed(3, "required"); // clap: the shader path is missing
+        failed(4, "`program` must be a string");
+        failed(5, "`arguments` must be an object");
+        failed(7, "not a request");
+        let threads = responses.iter().find(|r| r["request_seq"] == 8).unwrap();
+        assert_eq!(threads["success"], true);
+        assert_eq!(threads["body"]["threads"], json!([]));
+        // Nothing after `disconnect` is answered; seq 6 had no command.
+        assert_eq!(responses.last().unwrap()["command"], "disconnect");
+        assert_eq!(responses.len(), 8);
+    }
+
+    #[test]
+    fn a_framing_error_ends_the_server_cleanly() {
+        let mut input =
+            requests(&[json!({ "seq": 1, "type": "request", "command": "initialize" })]);
+        input.extend(b"Content-Length: lots\r\n\r\n");
+        let (out, result) = serve_bytes(input);
+        assert_eq!(out[0]["command"], "initialize");
+        assert_eq!(out[1]["event"], "initialized");
+        assert!(result.unwrap_err().contains("bad Content-Length `lots`"));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// Bodies written one after another read back whole, however the
+        /// bytes are split between reads.
+        #[test]
+        fn framing_round_trips_through_any_chunking(
+            bodies in proptest::collection::vec(".{0,40}", 0..6),
+            chunk in 1usize..17,
+        ) {
+            let mut data = Vec::new();
+            for b in &bodies {
+                write_message(&mut data, &json!(b)).unwrap();
+            }
+            let inner = io::BufReader::with_capacity(chunk, Dribble { data, pos: 0, chunk });
+            let mut r = FrameReader::new(inner);
+            for b in &bodies {
+                let got = r.read_message().unwrap().unwrap();
+                proptest::prop_assert_eq!(serde_json::from_slice::<Json>(&got).unwrap(), json!(b));
+            }
+            proptest::prop_assert_eq!(r.read_message().unwrap(), None);
+        }
+
+        /// Arbitrary bytes end in messages, a clean end or an error, never
+        /// a panic.
+        #[test]
+        fn any_bytes_are_read_without_panicking(
+            bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..200),
+            header in proptest::prelude::any::<bool>(),
+        ) {
+            let mut data = if header { b"Content-Length: 5\r\n".to_vec() } else { Vec::new() };
+            data.extend(bytes);
+            let _ = read_all(&data);
+        }
+
+        /// Any sequence of requests on a launched session gets one
+        /// response per request, in order, with `seq` counting up.
+        #[test]
+        fn every_request_gets_one_response(
+            picks in proptest::collection::vec((0usize..COMMANDS.len(), 0usize..ARGUMENTS.len()), 1..14),
+        ) {
+            let shader = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/dap/scale.wgsl");
+            let mut list = vec![
+                json!({ "seq": 1, "type": "request", "command": "initialize" }),
+                json!({ "seq": 2, "type": "request", "command": "launch", "arguments": {
+                    "program": shader, "globalId": [5], "dispatch": [1],
+                    "buffers": ["0:0:32"], "warpSize": 4, "stopOnEntry": true } }),
+                json!({ "seq": 3, "type": "request", "command": "configurationDone" }),
+            ];
+            for (i, &(c, a)) in picks.iter().enumerate() {
+                let arguments: Json = serde_json::from_str(ARGUMENTS[a]).unwrap();
+                list.push(json!({ "seq": i + 4, "type": "request", "command": COMMANDS[c], "arguments": arguments }));
+            }
+            let (out, result) = serve_bytes(requests(&list));
+            proptest::prop_assert_eq!(result, Ok(()));
+            let responses: Vec<&Json> = out.iter().filter(|m| m["type"] == "response").collect();
+            let answered = list.iter().position(|m| m["command"] == "disconnect").map_or(list.len(), |i| i + 1);
+            proptest::prop_assert_eq!(responses.len(), answered);
+            proptest::prop_assert_eq!(&responses[1]["success"], &json!(true), "{}", responses[1]);
+            for (r, m) in responses.iter().zip(&list) {
+                proptest::prop_assert_eq!(&r["request_seq"], &m["seq"]);
+                proptest::prop_assert_eq!(&r["command"], &m["command"]);
+                proptest::prop_assert!(r["success"].is_boolean());
+            }
+            for (i, m) in out.iter().enumerate() {
+                proptest::prop_assert_eq!(&m["seq"], &json!(i + 1));
+            }
+        }
+    }
+
+    const COMMANDS: [&str; 17] = [
+        "threads",
+        "stackTrace",
+        "scopes",
+        "variables",
+        "next",
+        "stepIn",
+        "stepOut",
+        "stepBack",
+        "continue",
+        "reverseContinue",
+        "evaluate",
+        "setBreakpoints",
+        "setExceptionBreakpoints",
+        "exceptionInfo",
+        "pause",
+        "terminate",
+        "disconnect",
+    ];
+
+    const ARGUMENTS: [&str; 12] = [
+        "{}",
+        r#"{"threadId": 2}"#,
+        r#"{"threadId": 0, "frameId": 1, "variablesReference": 1}"#,
+        r#"{"frameId": 1}"#,
+        r#"{"variablesReference": 2}"#,
+        r#"{"variablesReference": 1, "start": 1, "count": 1}"#,
+        r#"{"expression": "acc", "frameId": 1}"#,
+        r#"{"expression": "-exec step"}"#,
+        r#"{"expression": "i == 2 ||"}"#,
+        r#"{"source": {"path": "../tests/dap/scale.wgsl"}, "breakpoints": [{"line": 18, "condition": "i == 2"}, {"line": 0}]}"#,
+        r#"{"filters": ["nan", "diverge"]}"#,
+        r#"{"threadId": 2, "granularity": "instruction", "levels": 1, "startFrame": 9}"#,
+    ];
+
+    #[test]
+    fn breakpoints_set_before_launch_bind_at_launch_with_zero_based_lines() {
+        let shader = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/dap/scale.wgsl");
+        let (out, result) = serve_bytes(requests(&[
+            json!({ "seq": 1, "type": "request", "command": "initialize",
+                    "arguments": { "linesStartAt1": false, "columnsStartAt1": false } }),
+            // 0-based line 15 is line 16, `var acc = 0.0;`.
+            json!({ "seq": 2, "type": "request", "command": "setBreakpoints",
+                    "arguments": { "source": { "path": shader }, "breakpoints": [{ "line": 15 }] } }),
+            json!({ "seq": 3, "type": "request", "command": "setBreakpoints",
+                    "arguments": { "source": { "path": "/elsewhere/other.wgsl" }, "lines": [3] } }),
+            json!({ "seq": 4, "type": "request", "command": "launch", "arguments": {
+                "program": shader, "globalId": [5], "dispatch": [1],
+                "buffers": ["0:0:32"], "warpSize": 4 } }),
+            json!({ "seq": 5, "type": "request", "command": "configurationDone" }),
+            json!({ "seq": 6, "type": "request", "command": "stackTrace", "arguments": { "threadId": 2 } }),
+        ]));
+        assert_eq!(result, Ok(()));
+        let response = |seq: i64| {
+            out.iter()
+                .find(|m| m["type"] == "response" && m["request_seq"] == seq)
+                .unwrap()
+        };
+        let pending = &response(2)["body"]["breakpoints"][0];
+        assert_eq!(pending["verified"], false);
+        assert_eq!(pending["line"], 15);
+        assert!(pending["message"].as_str().unwrap().contains("pending"));
+        let changed: Vec<&Json> = out.iter().filter(|m| m["event"] == "breakpoint").collect();
+        assert_eq!(changed.len(), 2, "{changed:?}");
+        let bound = changed
+            .iter()
+            .map(|e| &e["body"]["breakpoint"])
+            .find(|b| b["id"] == pending["id"])
+            .unwrap();
+        assert_eq!(
+            (&bound["verified"], &bound["line"]),
+            (&json!(true), &json!(15))
+        );
+        let other = changed
+            .iter()
+            .map(|e| &e["body"]["breakpoint"])
+            .find(|b| b["id"] != pending["id"])
+            .unwrap();
+        assert_eq!(other["verified"], false);
+        assert!(other["message"]
+            .as_str()
+            .unwrap()
+            .contains("not the shader"));
+        let stopped = out.iter().find(|m| m["event"] == "stopped").unwrap();
+        assert_eq!(stopped["body"]["reason"], "breakpoint");
+        assert_eq!(stopped["body"]["hitBreakpointIds"], json!([pending["id"]]));
+        let frame = &response(6)["body"]["stackFrames"][0];
+        assert_eq!(frame["line"], 15);
+        assert!(frame["column"].as_i64().unwrap() >= 0);
+    }
+
+    #[test]
+    fn launch_arguments_become_a_command_line() {
+        let args = json!({
+            "program": "a.wgsl",
+            "globalId": [5, 1],
+            "dispatch": 4,
+            "buffers": ["0:0:64", "0:1=x.bin"],
+            "uniforms": ["1:0=u.bin"],
+            "warpSize": 8,
+            "overrides": { "K": 2 },
+            "args": ["--entry", "main"],
+            "stopOnEntry": true,
+        });
+        let (cli, options) = launch_command_line(args.as_object().unwrap()).unwrap();
+        assert_eq!(
+            cli,
+            [
+                "a.wgsl",
+                "--global-id",
+                "5,1",
+                "--dispatch",
+                "4",
+                "--buffer",
+                "0:0:64",
+                "--buffer",
+                "0:1=x.bin",
+                "--uniform",
+                "1:0=u.bin",
+                "--warp-size",
+                "8",
+                "--override",
+                "K=2",
+                "--entry",
+                "main"
+            ]
+        );
+        assert_eq!(
+            options,
+            LaunchOptions {
+                stop_on_entry: true,
+                no_debug: false
+            }
+        );
+        for (bad, text) in [
+            (
+                json!({ "globalId": [1, 2, 3, 4] }),
+                "`globalId` must be [x, y, z]",
+            ),
+            (json!({ "dispatch": [-1] }), "`dispatch` must be [x, y, z]"),
+            (json!({ "buffers": "0:0:4" }), "`buffers` must be an array"),
+            (json!({ "warpSize": "8" }), "`warpSize` must be a number"),
+            (
+                json!({ "stopOnEntry": 1 }),
+                "`stopOnEntry` must be true or false",
+            ),
+        ] {
+            let e = launch_command_line(bad.as_object().unwrap()).unwrap_err();
+            assert!(e.contains(text), "{e}");
+        }
+    }
+}

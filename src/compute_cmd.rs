@@ -1,0 +1,293 @@
+//! `wgsim compute`: run a compute shader on the virtual GPU and print its
+//! storage buffers (as words, or one JSON object), with execution
+//! statistics and the hottest source lines on request.
+
+use clap::Args;
+use std::collections::HashMap;
+use std::fmt::Write as _;
+use std::process::ExitCode;
+use wgsim_args::shader::{load, ShaderArgs};
+use wgsim_args::{parse_buffer, parse_dispatch};
+use wgsim_runtime::compute::{dispatch, ComputeOptions, ComputeReport};
+use wgsim_vm::bytecode::{MemoryKind, Op, Program};
+use wgsim_vm::exec::WIDTHS;
+use wgsim_vm::precision::{MathMode, Precision};
+
+#[derive(Args)]
+pub(crate) struct ComputeArgs {
+    #[command(flatten)]
+    pub(crate) shader: ShaderArgs,
+    /// Workgroups to dispatch: X[,Y[,Z]].
+    #[arg(long, value_name = "X[,Y[,Z]]")]
+    pub(crate) dispatch: String,
+    /// A storage buffer: G:B:SIZE (zero-filled, SIZE bytes) or G:B=FILE (its bytes).
+    #[arg(long = "buffer", value_name = "G:B:SIZE|G:B=FILE")]
+    pub(crate) buffers: Vec<String>,
+    /// A uniform buffer filled from a file: G:B=FILE.
+    #[arg(long = "uniform", value_name = "G:B=FILE")]
+    pub(crate) uniforms: Vec<String>,
+    /// Lanes per warp: 1, 2, 4, 8, 16, 32 or 64.
+    #[arg(long, default_value_t = 32)]
+    pub(crate) warp_size: usize,
+    /// Worker threads running workgroups in parallel. With 1 (the default)
+    /// runs are bit-reproducible; with more, shaders whose workgroups race
+    /// on memory may vary from run to run.
+    #[arg(long, default_value_t = 1)]
+    pub(crate) threads: usize,
+    /// Instruction budget per warp (stops endless loops).
+    #[arg(long)]
+    pub(crate) budget: Option<u64>,
+    /// Print execution statistics to stderr, with the hottest source lines
+    /// (the JSON output always carries the counters).
+    #[arg(long)]
+    pub(crate) stats: bool,
+    /// Print one JSON object with every buffer's words and the statistics.
+    #[arg(long)]
+    pub(crate) json: bool,
+    /// Math precision of float built-ins: exact (f64, rounded once), spec
+    /// (WGSL's accuracy table; the default) or fast (cheaper, beyond it).
+    #[arg(long, default_value = "spec")]
+    pub(crate) precision: String,
+    /// Flush subnormal inputs and results of float built-ins to zero.
+    #[arg(long)]
+    pub(crate) flush_denormals: bool,
+}
+
+/// Run `wgsim compute`.
+pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
+    if !WIDTHS.contains(&args.warp_size) {
+        return Err(format!(
+            "--warp-size {}: must be one of {WIDTHS:?}",
+            args.warp_size
+        ));
+    }
+    if args.threads == 0 || args.threads > 256 {
+        return Err(format!(
+            "--threads {}: must be between 1 and 256",
+            args.threads
+        ));
+    }
+    let groups = parse_dispatch(&args.dispatch)?;
+    let mut buffers = Vec::new();
+    for b in &args.buffers {
+        buffers.push(parse_buffer(b, "--buffer", true)?);
+    }
+    for u in &args.uniforms {
+        buffers.push(parse_buffer(u, "--uniform", false)?);
+    }
+    let mut seen = HashMap::new();
+    for b in &buffers {
+        if seen.insert((b.group, b.binding), ()).is_some() {
+            return Err(format!(
+                "@group({}) @binding({}) is bound twice",
+                b.group, b.binding
+            ));
+        }
+    }
+    let (module, program) = load(&args.shader)?;
+    let options = ComputeOptions {
+        warp_size: args.warp_size,
+        budget: args.budget.unwrap_or(ComputeOptions::default().budget),
+        profile: args.stats,
+        threads: args.threads,
+        math: MathMode {
+            precision: args
+                .precision
+                .parse::<Precision>()
+                .map_err(|e| format!("--precision {}: {e}", args.precision))?,
+            flush_denormals: args.flush_denormals,
+        },
+    };
+    let report = dispatch(&program, &mut buffers, groups, &options).map_err(|e| e.to_string())?;
+
+    // Print the buffers in the order the shader declares them.
+    let mut shown = Vec::new();
+    for slot in &program.memories {
+        if let (MemoryKind::Storage { .. } | MemoryKind::Uniform, Some((g, b))) =
+            (slot.kind, slot.binding)
+        {
+            if let Some(buf) = buffers.iter().find(|x| x.group == g && x.binding == b) {
+                shown.push((slot, buf));
+            }
+        }
+    }
+    if args.json {
+        let bufs: Vec<serde_json::Value> = shown
+            .iter()
+            .map(|(slot, buf)| {
+                serde_json::json!({
+                    "group": buf.group,
+                    "binding": buf.binding,
+                    "name": slot.name,
+                    "type": slot.type_name,
+                    "u32": buf.words(),
+                })
+            })
+            .collect();
+        // Counters are always gathered; `--stats` adds the per-line profile
+        // to the text output only.
+        let out = serde_json::json!({ "buffers": bufs, "stats": stats_json(&program, &report) });
+        println!("{out}");
+    } else {
+        for (slot, buf) in &shown {
+            if !matches!(slot.kind, MemoryKind::Storage { read_only: false }) {
+                continue;
+            }
+            println!(
+                "@group({}) @binding({}) {}: {} ({} bytes)",
+                buf.group,
+                buf.binding,
+                slot.name,
+                slot.type_name,
+                buf.data.len()
+            );
+            print!("{}", format_words(&buf.words(), &slot.type_name));
+        }
+        if args.stats {
+            eprint!("{}", stats_text(&program, module.source(), &report));
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Words eight to a line, as floats when the type is made of `f32`s,
+/// as signed integers for `i32`s, else as unsigned integers.
+fn format_words(words: &[u32], type_name: &str) -> String {
+    let floats = type_name.contains("f32");
+    let signed = !floats && type_name.contains("i32");
+    let mut out = String::new();
+    for (row, chunk) in words.chunks(8).enumerate() {
+        let _ = write!(out, "  [{:>5}]", row * 8);
+        for &w in chunk {
+            if floats {
+                let _ = write!(out, " {:>12}", format!("{}", f32::from_bits(w)));
+            } else if signed {
+                let _ = write!(out, " {:>11}", w as i32);
+            } else {
+                let _ = write!(out, " {w:>10}");
+            }
+        }
+        out.push('\n');
+    }
+    out
+}
+
+fn stats_text(program: &Program, source: &str, r: &ComputeReport) -> String {
+    let s = &r.stats;
+    let mut out = String::new();
+    let secs = r.elapsed.as_secs_f64();
+    let _ = writeln!(
+        out,
+        "stats: entry point `{}`, warp size {}",
+        program.entry, s.width
+    );
+    let _ = writeln!(
+        out,
+        "  {} invocations in {} workgroups, {} warps, {:.3} ms ({:.2} M invocations/s)",
+        r.invocations,
+        r.workgroups,
+        s.warps,
+        secs * 1e3,
+        r.invocations as f64 / secs.max(1e-9) / 1e6
+    );
+    let _ = writeln!(
+        out,
+        "  {} instructions issued, {} active lane-instructions, SIMD efficiency {:.1}%",
+        s.issued,
+        s.active_lanes,
+        100.0 * s.simd_efficiency()
+    );
+    let branches: u64 = s.sites.iter().map(|b| b.executed).sum();
+    let _ = writeln!(
+        out,
+        "  {branches} branches executed, {} divergent",
+        s.divergent_branches
+    );
+    let lines: Vec<&str> = source.lines().collect();
+    // Hot lines: instructions issued per source line, with the lanes active.
+    let mut per_line: std::collections::BTreeMap<u32, (u64, u64)> = Default::default();
+    for (pc, &(issued, active)) in s.profile.iter().enumerate() {
+        let line = program.debug.locs.get(pc).map_or(0, |l| l.line);
+        let e = per_line.entry(line).or_default();
+        e.0 += issued;
+        e.1 += active;
+    }
+    let mut hot: Vec<_> = per_line.into_iter().filter(|(_, (i, _))| *i > 0).collect();
+    hot.sort_by(|a, b| b.1 .0.cmp(&a.1 .0).then(a.0.cmp(&b.0)));
+    if !hot.is_empty() {
+        let _ = writeln!(
+            out,
+            "  hottest lines (instructions issued, SIMD efficiency):"
+        );
+    }
+    for (line, (issued, active)) in hot.iter().take(8) {
+        let text = lines
+            .get((*line as usize).wrapping_sub(1))
+            .map(|t| t.trim())
+            .unwrap_or("");
+        let _ = writeln!(
+            out,
+            "    line {line:>4} {:>5.1}% of issued, {:>5.1}% efficient   {text}",
+            100.0 * *issued as f64 / s.issued.max(1) as f64,
+            100.0 * *active as f64 / (*issued as f64 * s.width.max(1) as f64),
+        );
+    }
+    if s.sites.iter().any(|b| b.executed > 0) {
+        let _ = writeln!(out, "  branch sites:");
+    }
+    for (pc, site) in s.sites.iter().enumerate() {
+        if site.executed == 0 {
+            continue;
+        }
+        let loc = program.debug.locs.get(pc).copied().unwrap_or_default();
+        let kind = match program.code[pc] {
+            Op::If { .. } => "if",
+            Op::Case { .. } => "case",
+            Op::BreakIf { .. } => "break if",
+            _ => "branch",
+        };
+        let text = lines
+            .get((loc.line as usize).wrapping_sub(1))
+            .map(|t| t.trim())
+            .unwrap_or("");
+        let _ = writeln!(
+            out,
+            "    line {:>4} {kind:<8} executed {:>9}, divergent {:>9} ({:>5.1}%), lanes taken {:>5.1}%   {text}",
+            loc.line,
+            site.executed,
+            site.divergent,
+            100.0 * site.divergent as f64 / site.executed as f64,
+            100.0 * site.lanes_taken as f64 / site.lanes_in.max(1) as f64,
+        );
+    }
+    out
+}
+
+fn stats_json(program: &Program, r: &ComputeReport) -> serde_json::Value {
+    let s = &r.stats;
+    let sites: Vec<serde_json::Value> = s
+        .sites
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.executed > 0)
+        .map(|(pc, b)| {
+            let loc = program.debug.locs.get(pc).copied().unwrap_or_default();
+            serde_json::json!({
+                "pc": pc, "line": loc.line, "executed": b.executed, "divergent": b.divergent,
+                "lanes_in": b.lanes_in, "lanes_taken": b.lanes_taken,
+            })
+        })
+        .collect();
+    serde_json::json!({
+        "warp_size": s.width,
+        "invocations": r.invocations,
+        "workgroups": r.workgroups,
+        "warps": s.warps,
+        "issued": s.issued,
+        "active_lane_instructions": s.active_lanes,
+        "simd_efficiency": s.simd_efficiency(),
+        "divergent_branches": s.divergent_branches,
+        "branch_sites": sites,
+        "elapsed_ms": r.elapsed.as_secs_f64() * 1e3,
+    })
+}

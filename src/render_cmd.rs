@@ -1,0 +1,454 @@
+//! `wgsim render`: draw a scene (`.toml`) or a bare shader's @vertex and
+//! @fragment entry points into PNGs, with per-draw statistics, heat maps
+//! and visual probes of a variable at a source line on request.
+
+use clap::Args;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use wgsim_args::shader::bare_programs;
+use wgsim_args::{parse_size, AccuracyArgs};
+use wgsim_runtime::debug::expr::Path as ProbePath;
+use wgsim_runtime::debug::probe::{self, Probe};
+use wgsim_runtime::render::attachment::ColorAttachment;
+use wgsim_runtime::render::capture::{DrawHooks, WarpRunner};
+use wgsim_runtime::render::fragment_processing::PixelHeat;
+use wgsim_runtime::render::heatmap::{self, HeatKind};
+use wgsim_runtime::render::{self, DrawReport, RenderOptions};
+use wgsim_runtime::scene::run::SceneHooks;
+use wgsim_runtime::scene::{Scene, TargetImage};
+use wgsim_vm::exec::WIDTHS;
+
+#[derive(Args)]
+pub(crate) struct RenderArgs {
+    /// A scene file (.toml), or a WGSL file with one @vertex and one
+    /// @fragment entry point and no bindings.
+    pub(crate) input: PathBuf,
+    /// Target size in pixels (default: the scene's, or 256x256 for a shader).
+    #[arg(long, value_name = "WxH")]
+    pub(crate) size: Option<String>,
+    /// Vertices to draw for a bare shader (triangle-list).
+    #[arg(long, default_value_t = 3)]
+    pub(crate) vertices: u32,
+    /// Where to write: a PNG file, or a directory for a scene's targets
+    /// (default: the input's name with .png, here).
+    #[arg(short, long, value_name = "FILE|DIR")]
+    pub(crate) output: Option<PathBuf>,
+    /// Lanes per warp: 1, 2, 4, 8, 16, 32 or 64.
+    #[arg(long, default_value_t = 32)]
+    pub(crate) warp_size: usize,
+    /// Threads shading tiles (the image is the same for every count;
+    /// default: one per core).
+    #[arg(long)]
+    pub(crate) threads: Option<usize>,
+    /// The vertex entry point of a bare shader (needed when it has several).
+    #[arg(long, value_name = "NAME")]
+    pub(crate) vertex_entry: Option<String>,
+    /// The fragment entry point of a bare shader (needed when it has several).
+    #[arg(long, value_name = "NAME")]
+    pub(crate) fragment_entry: Option<String>,
+    /// Pipeline-overridable constant of a bare shader: NAME=VALUE (repeatable).
+    #[arg(long = "override", value_name = "NAME=VALUE")]
+    pub(crate) overrides: Vec<String>,
+    /// Print, per pass and draw, which stages ran, their time and counts.
+    #[arg(long)]
+    pub(crate) stats: bool,
+    /// Write a heat map of the last pass's first target: fragment shader
+    /// invocations per pixel (overdraw), its warps' SIMD efficiency, or
+    /// instructions executed (cost).
+    #[arg(long, num_args = 2, value_names = ["overdraw|simd|cost", "PATH"])]
+    pub(crate) heatmap: Vec<String>,
+    #[command(flatten)]
+    pub(crate) accuracy: AccuracyArgs,
+    /// Visual debugging: write a PNG of the value of EXPR (a variable
+    /// path: `n`, `n.z`, `color.rgb`) at source line LINE of the fragment
+    /// shader, for every fragment: a scalar as grey, vec2/3/4 as RG/RGB/
+    /// RGBA, clamped to [0, 1]; pixels no fragment reached the line with
+    /// are transparent black.
+    #[arg(long, num_args = 2, value_names = ["EXPR@LINE", "PATH"])]
+    pub(crate) probe: Vec<String>,
+}
+
+/// Run `wgsim render`.
+pub(crate) fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
+    if !WIDTHS.contains(&args.warp_size) {
+        return Err(format!(
+            "--warp-size {}: must be one of {WIDTHS:?}",
+            args.warp_size
+        ));
+    }
+    let threads = match args.threads {
+        Some(0) => return Err("--threads 0: at least one thread".into()),
+        Some(n) => n,
+        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    let heatmap = match args.heatmap.as_slice() {
+        [] => None,
+        [kind, path] => Some((
+            kind.parse::<HeatKind>()
+                .map_err(|e| format!("--heatmap {kind}: {e}"))?,
+            PathBuf::from(path),
+        )),
+        _ => return Err("--heatmap takes a kind and a path".into()),
+    };
+    let mut render_options = RenderOptions {
+        warp_size: args.warp_size,
+        parallel: threads > 1,
+        heat: heatmap.is_some(),
+        ..RenderOptions::default()
+    };
+    args.accuracy.apply(&mut render_options)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| format!("--threads {threads}: {e}"))?;
+    let is_scene = args
+        .input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if is_scene {
+        pool.install(|| render_scene(&args, render_options, heatmap))
+    } else {
+        pool.install(|| render_bare(&args, render_options, heatmap))
+    }
+}
+
+/// The input's file name without its extension.
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "out".into())
+}
+
+fn write_heatmap(
+    heat: Option<(u32, u32, Vec<PixelHeat>)>,
+    heatmap: Option<(HeatKind, PathBuf)>,
+) -> Result<(), String> {
+    let Some((kind, path)) = heatmap else {
+        return Ok(());
+    };
+    let Some((w, h, heat)) = heat else {
+        return Err("--heatmap: no pass with a fragment shader and a colour target".into());
+    };
+    let (pixels, max) = heatmap::render(&heat, kind);
+    let image = image::RgbaImage::from_raw(w, h, pixels).ok_or("heat map size mismatch")?;
+    image
+        .save_with_format(&path, image::ImageFormat::Png)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    println!(
+        "wrote {} ({kind:?} heat map, maximum {max:.3})",
+        path.display()
+    );
+    Ok(())
+}
+
+fn render_bare(
+    args: &RenderArgs,
+    render_options: RenderOptions,
+    heatmap: Option<(HeatKind, PathBuf)>,
+) -> Result<ExitCode, String> {
+    let (width, height) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
+    args.accuracy.check_bare()?;
+    let samples = args.accuracy.samples.unwrap_or(1);
+    if !matches!(samples, 1 | 2 | 4 | 8 | 16) {
+        return Err(format!("--samples {samples}: one of 1, 2, 4, 8, 16"));
+    }
+    let (module, vs, fs) = bare_programs(
+        &args.input,
+        args.vertices,
+        args.vertex_entry.as_deref(),
+        args.fragment_entry.as_deref(),
+        &args.overrides,
+    )?;
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| PathBuf::from(format!("{}.png", stem(&args.input))));
+    let mut target = ColorAttachment::new(wgpu_types::TextureFormat::Rgba8Unorm, width, height, 1)
+        .map_err(|e| e.to_string())?;
+    let probe = match probe_spec(args)? {
+        Some((path, line, out)) => {
+            let sources = [(module.file().to_string(), module.source())];
+            let probe = Probe::new(path, line, &sources, [width, height]);
+            probe.check(&fs).map_err(|e| e.to_string())?;
+            Some((probe, out))
+        }
+        None => None,
+    };
+    let hooks = match &probe {
+        Some((p, _)) => DrawHooks::with_fragment_runner(p),
+        None => DrawHooks::none(),
+    };
+    let mut report = render::draw_bare_with(
+        &vs,
+        &fs,
+        args.vertices,
+        &mut target,
+        &render_options,
+        &hooks,
+    )
+    .map_err(|e| e.to_string())?;
+    if let Some((probe, out)) = &probe {
+        write_probe(probe, out)?;
+    }
+    target.save_png(&output).map_err(|e| e.to_string())?;
+    println!(
+        "wrote {} ({width}x{height}, {} vertices)",
+        output.display(),
+        args.vertices
+    );
+    write_heatmap(report.heat.take().map(|h| (width, height, h)), heatmap)?;
+    if args.stats {
+        let _ = vs;
+        print!(
+            "{}",
+            draw_stats_text(&format!("{}/{}", vs.entry, fs.entry), &report)
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn render_scene(
+    args: &RenderArgs,
+    render: RenderOptions,
+    heatmap: Option<(HeatKind, PathBuf)>,
+) -> Result<ExitCode, String> {
+    for (flag, given) in [
+        ("--vertex-entry", args.vertex_entry.is_some()),
+        ("--fragment-entry", args.fragment_entry.is_some()),
+        ("--override", !args.overrides.is_empty()),
+    ] {
+        if given {
+            return Err(format!(
+                "{flag} applies to a bare shader; a scene names its entry points and overrides per draw"
+            ));
+        }
+    }
+    let size = match &args.size {
+        Some(s) => {
+            let (w, h) = parse_size(s)?;
+            Some([w, h])
+        }
+        None => None,
+    };
+    let options = args.accuracy.scene_options(size, render)?;
+    let started = std::time::Instant::now();
+    let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
+    let loaded = started.elapsed();
+    let probe = match probe_spec(args)? {
+        Some((path, line, file)) => Some((scene_probe(&scene, path, line)?, file)),
+        None => None,
+    };
+    let hooks = SceneHooks {
+        fragment_runner: probe.as_ref().map(|(p, _)| p as &dyn WarpRunner),
+        ..SceneHooks::default()
+    };
+    let (mut out, _) = scene
+        .render_with(&options, &hooks)
+        .map_err(|e| e.to_string())?;
+    if let Some((probe, file)) = &probe {
+        write_probe(probe, file)?;
+    }
+    let rendered = started.elapsed() - loaded;
+    // Where each output goes: one output to a FILE.png, otherwise into a
+    // directory (the current one by default) as SCENE-TARGET.png.
+    let name = stem(&args.input);
+    let single_file = out.outputs.len() == 1
+        && args
+            .output
+            .as_ref()
+            .is_none_or(|o| o.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")));
+    if let Some(dir) = args.output.as_ref().filter(|_| !single_file) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    for target in &out.outputs {
+        let path = if single_file {
+            args.output
+                .clone()
+                .unwrap_or_else(|| PathBuf::from(format!("{name}.png")))
+        } else {
+            args.output
+                .clone()
+                .unwrap_or_default()
+                .join(format!("{name}-{target}.png"))
+        };
+        let image = &out.targets[target];
+        image.save_png(&path).map_err(|e| e.to_string())?;
+        let (w, h, format) = match image {
+            TargetImage::Color(c) => (c.width(), c.height(), c.format().texture_format()),
+            TargetImage::Depth(d) => (d.width(), d.height(), d.format().texture_format()),
+        };
+        println!(
+            "wrote {} (target `{target}`, {w}x{h} {format:?})",
+            path.display()
+        );
+    }
+    write_heatmap(out.heat.take(), heatmap)?;
+    if args.stats {
+        println!(
+            "scene {}: loaded (meshes, textures, shaders) in {:.1} ms, rendered in {:.1} ms with {} thread(s), warp size {}",
+            args.input.display(),
+            loaded.as_secs_f64() * 1e3,
+            rendered.as_secs_f64() * 1e3,
+            rayon::current_num_threads(),
+            render.warp_size
+        );
+        if let Some(d) = &scene.description {
+            println!("  {d}");
+        }
+        for pass in &out.passes {
+            println!("pass `{}`", pass.name);
+            for (label, report) in &pass.draws {
+                print!("{}", draw_stats_text(label, report));
+            }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `--probe EXPR@LINE PATH`, parsed.
+fn probe_spec(args: &RenderArgs) -> Result<Option<(ProbePath, u32, PathBuf)>, String> {
+    match args.probe.as_slice() {
+        [] => Ok(None),
+        [spec, path] => {
+            let (expr, line) = probe::parse_spec(spec).map_err(|e| e.to_string())?;
+            Ok(Some((expr, line, PathBuf::from(path))))
+        }
+        _ => Err("--probe takes EXPR@LINE and a PATH".into()),
+    }
+}
+
+/// A probe over `scene`: the size of its first output, every fragment
+/// shader's source; at least one draw's fragment shader must have the
+/// line and the variable.
+fn scene_probe(scene: &Scene, path: ProbePath, line: u32) -> Result<Probe, String> {
+    let plans = || scene.passes.iter().flatten();
+    let sources: Vec<(String, &str)> = plans()
+        .filter(|p| p.fragment.is_some())
+        .map(|p| {
+            (
+                p.shader_path.display().to_string(),
+                p.shader_source.as_str(),
+            )
+        })
+        .collect();
+    let size = scene
+        .outputs
+        .first()
+        .and_then(|o| scene.targets.get(o))
+        .map_or([0, 0], |t| t.size);
+    let probe = Probe::new(path, line, &sources, size);
+    let mut first_error = None;
+    for program in plans().filter_map(|p| p.fragment.as_ref()) {
+        match probe.check(program) {
+            Ok(()) => return Ok(probe),
+            Err(e) => {
+                first_error.get_or_insert(e);
+            }
+        }
+    }
+    Err(
+        first_error.map_or("--probe: the scene has no fragment shader".into(), |e| {
+            e.to_string()
+        }),
+    )
+}
+
+/// Write a probe's image as PNG.
+fn write_probe(probe: &Probe, path: &Path) -> Result<(), String> {
+    let [w, h] = probe.size();
+    let image =
+        image::RgbaImage::from_raw(w, h, probe.rgba8()).ok_or("probe image size mismatch")?;
+    image
+        .save_with_format(path, image::ImageFormat::Png)
+        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    println!("wrote {} (probe, {w}x{h})", path.display());
+    Ok(())
+}
+
+/// What one draw ran and cost, for `--stats`.
+fn draw_stats_text(label: &str, r: &DrawReport) -> String {
+    let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
+    let t = &r.times;
+    let st = &r.stages;
+    let mut out = String::new();
+    let mut ran = vec!["vertex"];
+    let mut skipped = Vec::new();
+    for (on, name) in [
+        (st.clipping_planes, "clipping"),
+        (st.fragment_shader, "fragment shader"),
+        (st.helper_lanes, "helper lanes (derivatives)"),
+        (st.early_tests, "early depth/stencil"),
+        (st.depth, "depth test"),
+        (st.stencil, "stencil test"),
+        (st.blending, "blending"),
+        (st.multisample, "multisampling"),
+        (st.per_sample_shading, "per-sample shading"),
+    ] {
+        if on {
+            ran.push(name)
+        } else {
+            skipped.push(name)
+        }
+    }
+    let _ = writeln!(out, "  draw {label}");
+    let _ = writeln!(
+        out,
+        "    stages run: {}; skipped: {}",
+        ran.join(", "),
+        skipped.join(", ")
+    );
+    let _ = writeln!(
+        out,
+        "    vertex processing    {:>9.3} ms  {} vertices shaded in {} warps, SIMD efficiency {:.1}%",
+        ms(t.vertex),
+        r.vertices,
+        r.vertex_stats.warps,
+        100.0 * r.vertex_stats.simd_efficiency()
+    );
+    let _ = writeln!(
+        out,
+        "    primitive assembly   {:>9.3} ms  {} primitives: {} clipped, {} dropped by clipping, {} culled, {} degenerate; {} rasterized",
+        ms(t.primitive),
+        r.primitives,
+        r.clipped,
+        r.clip_rejected,
+        r.culled,
+        r.degenerate,
+        r.rasterized
+    );
+    let _ = writeln!(
+        out,
+        "    rasterization        {:>9.3} ms  {} quads",
+        ms(t.rasterization),
+        r.quads
+    );
+    let _ = writeln!(
+        out,
+        "    fragment processing  {:>9.3} ms  {} fragments shaded on {} pixels (overdraw {:.2}) in {} warps, {} helper lanes, {} idle quad lanes, {} discarded, SIMD efficiency {:.1}%",
+        ms(t.fragment),
+        r.fragments,
+        r.pixels_shaded,
+        r.overdraw(),
+        r.fragment_stats.warps,
+        r.helper_lanes,
+        r.idle_quad_lanes,
+        r.discarded,
+        100.0 * r.fragment_stats.simd_efficiency()
+    );
+    let _ = writeln!(
+        out,
+        "    output merging       {:>9.3} ms  {} samples written, {} depth and {} stencil rejects",
+        ms(t.output),
+        r.samples_written,
+        r.depth_rejected,
+        r.stencil_rejected
+    );
+    let _ = writeln!(
+        out,
+        "    total                {:>9.3} ms (per-tile stages summed over threads)",
+        ms(t.total)
+    );
+    out
+}

@@ -18,6 +18,10 @@
 //! which the conformance crate runs. Errors are the messages shown to the user, as
 //! `String`s naming the flag at fault.
 
+// The doc comments of the arguments are clap's help text (`X[,Y[,Z]]`),
+// not rustdoc links.
+#![allow(rustdoc::broken_intra_doc_links)]
+
 pub mod accuracy;
 pub mod conform;
 pub mod debug;

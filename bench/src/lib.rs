@@ -11,7 +11,7 @@
 //!
 //! The clap definitions of the commands live here too, so `wgsim`'s help
 //! text for them comes from these doc comments. The harnesses read the
-//! scenes of the workspace's `shaders/` directory ([`paths`]).
+//! scenes of the workspace's `shaders/` directory (`paths`).
 
 pub mod accuracy;
 mod paths;

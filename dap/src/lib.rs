@@ -28,9 +28,9 @@
 //!
 //! [base protocol]: https://microsoft.github.io/debug-adapter-protocol/overview#base-protocol
 //!
-//! Files: [`framing`] (headers and bodies), [`launch`] (the `launch`
-//! request as a `wgsim debug` command line) and [`server`] (the session
-//! and its requests); [`serve`] joins them.
+//! Files: `framing` (headers and bodies), `launch` (the `launch`
+//! request as a `wgsim debug` command line) and `server` (the session
+//! and its requests); `serve` joins them.
 
 mod framing;
 mod launch;

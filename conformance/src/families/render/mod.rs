@@ -23,9 +23,9 @@
 //!   order), which moves a value across an 8-bit rounding boundary.
 //! - **Texture filtering** ([`FILTER`]): see the sampling family.
 //!
-//! Files: [`case`] (cases, families, tolerances), [`scene_text`] (the
+//! Files: `case` (cases, families, tolerances), `scene_text` (the
 //! scene text the cases are built from), then the families by what they
-//! test: [`coverage`], [`depth_stencil`], [`color_output`], [`shading`].
+//! test: `coverage`, `depth_stencil`, `color_output`, `shading`.
 
 mod case;
 mod color_output;

@@ -11,7 +11,7 @@
 //! when an instruction in between might write `a` or `b`, or at any
 //! control-flow instruction.
 
-use wgsim_vm::bytecode::{Op, Pc, Program, Reg, VecArgs, VecOp};
+use wgsim_vm::bytecode::{Category, Op, Pc, Program, Reg, VecArgs, VecOp};
 
 /// Fuse multiply-add pairs in `program`, keeping jump targets, source
 /// locations and variable scopes in step.
@@ -101,7 +101,7 @@ pub(crate) fn full_write(op: &Op) -> bool {
         Op::VMovMasked(_) => false,
         _ if op.as_vector().is_some() => true,
         Op::FNormalize { .. } | Op::Unpack { .. } => true,
-        _ => crate::lower::single_dst_mut(&mut op.clone()).is_some(),
+        _ => op.clone().single_dst_mut().is_some(),
     }
 }
 
@@ -141,7 +141,7 @@ pub fn coalesce_copies(program: &mut Program) {
             }
             if mentions(program, &op, s) {
                 let mut probe = op;
-                let only_s = crate::lower::single_dst_mut(&mut probe).is_some_and(|r| *r == s);
+                let only_s = probe.single_dst_mut().is_some_and(|r| *r == s);
                 let reads = program
                     .op_reg_ranges(&op)
                     .iter()
@@ -159,7 +159,7 @@ pub fn coalesce_copies(program: &mut Program) {
             }
         }
         if let Some(i) = writer {
-            if let Some(r) = crate::lower::single_dst_mut(&mut program.code[i]) {
+            if let Some(r) = program.code[i].single_dst_mut() {
                 *r = d;
             }
             removed[j] = true;
@@ -290,29 +290,10 @@ pub fn vectorize(program: &mut Program) {
     }
 }
 
-/// Whether `op` changes control flow or the mask (fusion never crosses it).
+/// Whether `op` changes control flow or the mask, or waits at a barrier
+/// (fusion never crosses it).
 fn is_control(op: &Op) -> bool {
-    matches!(
-        op,
-        Op::If { .. }
-            | Op::Else { .. }
-            | Op::EndIf
-            | Op::LoopBegin { .. }
-            | Op::LoopContinuing { .. }
-            | Op::BreakIf { .. }
-            | Op::LoopEnd { .. }
-            | Op::SwitchBegin
-            | Op::Case { .. }
-            | Op::SwitchEnd
-            | Op::Break { .. }
-            | Op::Continue { .. }
-            | Op::Return { .. }
-            | Op::Kill { .. }
-            | Op::CallBegin { .. }
-            | Op::CallEnd
-            | Op::Barrier { .. }
-            | Op::End
-    )
+    matches!(op.category(), Category::Control | Category::Sync)
 }
 
 /// Whether `op` may overwrite register `r` (only `var` writes rewrite a

@@ -1,10 +1,10 @@
 //! Text form of the bytecode: one instruction per line, each source line of
 //! WGSL printed above the instructions it produced.
 
+use crate::bytecode::op::for_each_op;
 use crate::bytecode::{
-    DerivAxis, ImageOp, ImageQuery, MemoryKind, Op, Program, SampleLod, ScalarKind,
+    DerivAxis, ImageClass, ImageOp, ImageQuery, MemoryKind, Op, Program, SampleLod, ScalarKind,
 };
-use crate::texture::ImageClass;
 use std::fmt::{self, Write};
 
 /// A vector instruction: the scalar mnemonic with `.vN`, each vector
@@ -27,199 +27,63 @@ fn fmt_vector(op: &Op, f: &mut fmt::Formatter<'_>) -> fmt::Result {
     Ok(())
 }
 
-impl fmt::Display for Op {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        use Op::*;
-        match *self {
-            Mov { dst, src } => write!(f, "mov {dst}, {src}"),
-            MovMasked { dst, src } => write!(f, "mov.masked {dst}, {src}"),
-            Select { dst, cond, t, f: e } => write!(f, "select {dst}, {cond} ? {t} : {e}"),
-            LoadIdx {
-                dst,
-                base,
-                index,
-                stride,
-                len,
-            } => {
-                write!(f, "load.idx {dst}, {base}[{index} * {stride}; len {len}]")
+/// The generator of `impl Display for Op` from the instruction table: a
+/// mnemonic string prints the mnemonic and the register operands; a
+/// parenthesised format is the whole text.
+macro_rules! define_display {
+    (scalar { $(
+        $(#[$doc:meta])*
+        $name:ident $({ $($field:ident : $kind:ident $([$w:expr])?),* $(,)? })?
+            = $cat:ident $asm:tt $ek:ident($eh:ident) $(single($sd:ident))?;
+    )* }
+    vector { $(
+        $vn:ident $vs:ident $vcat:ident { $($vf:ident : $vk:ident),* } $vek:ident($veh:ident);
+    )* }) => {
+        impl fmt::Display for Op {
+            #[allow(unused_variables, unused_assignments, unused_mut)]
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                match *self {
+                    $( Op::$name { $($($field),*)? } => {
+                        asm_text!(f $asm; $($($field $kind $([$w])?),*)?)
+                    } )*
+                    $( Op::$vn(_) => fmt_vector(self, f), )*
+                }
             }
-            StoreIdx {
-                base,
-                index,
-                stride,
-                len,
-                src,
-            } => {
-                write!(f, "store.idx {base}[{index} * {stride}; len {len}], {src}")
-            }
-            IAdd { dst, a, b } => write!(f, "iadd {dst}, {a}, {b}"),
-            ISub { dst, a, b } => write!(f, "isub {dst}, {a}, {b}"),
-            IMul { dst, a, b } => write!(f, "imul {dst}, {a}, {b}"),
-            SDiv { dst, a, b } => write!(f, "sdiv {dst}, {a}, {b}"),
-            UDiv { dst, a, b } => write!(f, "udiv {dst}, {a}, {b}"),
-            SRem { dst, a, b } => write!(f, "srem {dst}, {a}, {b}"),
-            URem { dst, a, b } => write!(f, "urem {dst}, {a}, {b}"),
-            INeg { dst, a } => write!(f, "ineg {dst}, {a}"),
-            SAbs { dst, a } => write!(f, "sabs {dst}, {a}"),
-            SMin { dst, a, b } => write!(f, "smin {dst}, {a}, {b}"),
-            SMax { dst, a, b } => write!(f, "smax {dst}, {a}, {b}"),
-            UMin { dst, a, b } => write!(f, "umin {dst}, {a}, {b}"),
-            UMax { dst, a, b } => write!(f, "umax {dst}, {a}, {b}"),
-            And { dst, a, b } => write!(f, "and {dst}, {a}, {b}"),
-            Or { dst, a, b } => write!(f, "or {dst}, {a}, {b}"),
-            Xor { dst, a, b } => write!(f, "xor {dst}, {a}, {b}"),
-            Not { dst, a } => write!(f, "not {dst}, {a}"),
-            BoolNot { dst, a } => write!(f, "bnot {dst}, {a}"),
-            Shl { dst, a, b } => write!(f, "shl {dst}, {a}, {b}"),
-            ShrU { dst, a, b } => write!(f, "shr.u {dst}, {a}, {b}"),
-            ShrS { dst, a, b } => write!(f, "shr.s {dst}, {a}, {b}"),
-            Bits { f: func, dst, a } => write!(f, "bits.{} {dst}, {a}", lower(&func)),
-            ExtractBits {
-                dst,
-                e,
-                offset,
-                count,
-                signed,
-            } => {
-                let s = if signed { "s" } else { "u" };
-                write!(f, "extract_bits.{s} {dst}, {e}, {offset}, {count}")
-            }
-            InsertBits {
-                dst,
-                e,
-                newbits,
-                offset,
-                count,
-            } => {
-                write!(f, "insert_bits {dst}, {e}, {newbits}, {offset}, {count}")
-            }
-            IEq { dst, a, b } => write!(f, "ieq {dst}, {a}, {b}"),
-            INe { dst, a, b } => write!(f, "ine {dst}, {a}, {b}"),
-            SLt { dst, a, b } => write!(f, "slt {dst}, {a}, {b}"),
-            SLe { dst, a, b } => write!(f, "sle {dst}, {a}, {b}"),
-            ULt { dst, a, b } => write!(f, "ult {dst}, {a}, {b}"),
-            ULe { dst, a, b } => write!(f, "ule {dst}, {a}, {b}"),
-            FAdd { dst, a, b } => write!(f, "fadd {dst}, {a}, {b}"),
-            FSub { dst, a, b } => write!(f, "fsub {dst}, {a}, {b}"),
-            FMul { dst, a, b } => write!(f, "fmul {dst}, {a}, {b}"),
-            FDiv { dst, a, b } => write!(f, "fdiv {dst}, {a}, {b}"),
-            FRem { dst, a, b } => write!(f, "frem {dst}, {a}, {b}"),
-            Fma { dst, a, b, c } => write!(f, "fma {dst}, {a}, {b}, {c}"),
-            FMulAdd { dst, a, b, c } => write!(f, "fmul_add {dst}, {a}, {b}, {c}"),
-            FNeg { dst, a } => write!(f, "fneg {dst}, {a}"),
-            FAbs { dst, a } => write!(f, "fabs {dst}, {a}"),
-            FMin { dst, a, b } => write!(f, "fmin {dst}, {a}, {b}"),
-            FMax { dst, a, b } => write!(f, "fmax {dst}, {a}, {b}"),
-            Math1 { f: func, dst, a } => write!(f, "{} {dst}, {a}", lower(&func)),
-            Math2 { f: func, dst, a, b } => write!(f, "{} {dst}, {a}, {b}", lower(&func)),
-            FEq { dst, a, b } => write!(f, "feq {dst}, {a}, {b}"),
-            FNe { dst, a, b } => write!(f, "fne {dst}, {a}, {b}"),
-            FLt { dst, a, b } => write!(f, "flt {dst}, {a}, {b}"),
-            FLe { dst, a, b } => write!(f, "fle {dst}, {a}, {b}"),
-            F2S { dst, a } => write!(f, "f2s {dst}, {a}"),
-            F2U { dst, a } => write!(f, "f2u {dst}, {a}"),
-            S2F { dst, a } => write!(f, "s2f {dst}, {a}"),
-            U2F { dst, a } => write!(f, "u2f {dst}, {a}"),
-            Pack { f: func, dst, src } => {
-                let n = func.components();
-                write!(f, "pack.{} {dst}, {src}..+{n}", lower(&func))
-            }
-            LengthScale { dst, src, n } => write!(f, "lenscale {dst}, {src}..+{n}"),
-            VMov(_) | VMovMasked(_) | VFAdd(_) | VFSub(_) | VFMul(_) | VFDiv(_) | VFMin(_)
-            | VFMax(_) | VFMulAdd(_) | VFNeg(_) | VFAbs(_) | VIAdd(_) | VISub(_) | VIMul(_)
-            | VU2F(_) | VS2F(_) | VF2U(_) | VF2S(_) | VSelect(_) => fmt_vector(self, f),
-            FDot { dst, a, b, n } => write!(f, "fdot {dst}, {a}..+{n}, {b}..+{n}"),
-            FLength { dst, src, n } => write!(f, "flength {dst}, {src}..+{n}"),
-            FNormalize { dst, src, n } => write!(f, "fnormalize {dst}..+{n}, {src}..+{n}"),
-            Unpack { f: func, dst, src } => {
-                let n = func.components();
-                write!(f, "unpack.{} {dst}..+{n}, {src}", lower(&func))
-            }
-            Load {
-                dst,
-                mem,
-                addr,
-                offset,
-            } => write!(f, "load {dst}, {mem}[{addr} + {offset}]"),
-            Store {
-                mem,
-                addr,
-                offset,
-                src,
-            } => write!(f, "store {mem}[{addr} + {offset}], {src}"),
-            ArrayLength {
-                dst,
-                mem,
-                offset,
-                stride,
-            } => {
-                write!(
-                    f,
-                    "array_length {dst}, {mem}, offset {offset}, stride {stride}"
-                )
-            }
-            Atomic {
-                op,
-                dst,
-                mem,
-                addr,
-                offset,
-                value,
-            } => {
-                write!(
-                    f,
-                    "atomic.{} {dst}, {mem}[{addr} + {offset}], {value}",
-                    lower(&op)
-                )
-            }
-            AtomicCmpXchg {
-                dst,
-                mem,
-                addr,
-                offset,
-                cmp,
-                value,
-            } => write!(
-                f,
-                "atomic.cmpxchg {dst}..+2, {mem}[{addr} + {offset}], {cmp}, {value}"
-            ),
-            Barrier { kind } => write!(f, "barrier.{}", lower(&kind)),
-            Deriv { axis, fine, dst, a } => {
-                let axis = match axis {
-                    DerivAxis::X => "x",
-                    DerivAxis::Y => "y",
-                };
-                let variant = if fine { "fine" } else { "coarse" };
-                write!(f, "deriv.{axis}.{variant} {dst}, {a}")
-            }
-            Image { index, regs, nregs } => write!(f, "image #{index} ({regs}..+{nregs})"),
-            If { cond, else_pc } => write!(f, "if {cond} else @{else_pc}"),
-            Else { end_pc } => write!(f, "else end @{end_pc}"),
-            EndIf => write!(f, "end_if"),
-            LoopBegin { exit_pc } => write!(f, "loop exit @{exit_pc}"),
-            LoopContinuing { end_pc } => write!(f, "continuing end @{end_pc}"),
-            BreakIf { cond } => write!(f, "break_if {cond}"),
-            LoopEnd { body_pc } => write!(f, "end_loop body @{body_pc}"),
-            SwitchBegin => write!(f, "switch"),
-            Case {
-                cond,
-                fallthrough,
-                next_pc,
-            } => {
-                let ft = if fallthrough { ".fallthrough" } else { "" };
-                write!(f, "case{ft} {cond} next @{next_pc}")
-            }
-            SwitchEnd => write!(f, "end_switch"),
-            Break { skip } => write!(f, "break skip @{skip}"),
-            Continue { skip } => write!(f, "continue skip @{skip}"),
-            Return { skip } => write!(f, "return skip @{skip}"),
-            Kill { skip } => write!(f, "kill skip @{skip}"),
-            CallBegin { func } => write!(f, "call_begin fn{func}"),
-            CallEnd => write!(f, "call_end"),
-            End => write!(f, "end"),
         }
-    }
+    };
 }
+
+/// One instruction's text: `"mnemonic"` followed by its register operands
+/// (`r3`, or `r3..+n` for a range), or a format string and its arguments.
+macro_rules! asm_text {
+    ($f:ident $mnemonic:literal; $($field:ident $kind:ident $([$w:expr])?),*) => {{
+        $f.write_str($mnemonic)?;
+        let mut sep = " ";
+        $( asm_operand!($f sep $field $kind ($($w)?)); )*
+        Ok(())
+    }};
+    ($f:ident ($($format:tt)*); $($field:ident $kind:ident $([$w:expr])?),*) => {
+        write!($f, $($format)*)
+    };
+}
+
+/// One register operand of [`asm_text!`]'s mnemonic form.
+macro_rules! asm_operand {
+    ($f:ident $sep:ident $field:ident Def $w:tt) => { asm_operand!(@ $f $sep $field $w) };
+    ($f:ident $sep:ident $field:ident Use $w:tt) => { asm_operand!(@ $f $sep $field $w) };
+    ($f:ident $sep:ident $field:ident UseDef $w:tt) => { asm_operand!(@ $f $sep $field $w) };
+    ($f:ident $sep:ident $field:ident $ty:ident $w:tt) => {};
+    (@ $f:ident $sep:ident $field:ident ()) => {
+        write!($f, "{}{}", $sep, $field)?;
+        $sep = ", ";
+    };
+    (@ $f:ident $sep:ident $field:ident ($w:expr)) => {
+        write!($f, "{}{}..+{}", $sep, $field, $w)?;
+        $sep = ", ";
+    };
+}
+
+for_each_op!(define_display);
 
 /// `Debug` name of a field-less enum value, in snake case (`InverseSqrt` ->
 /// `inverse_sqrt`).

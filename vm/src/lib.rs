@@ -15,4 +15,5 @@ pub mod disasm;
 pub mod exec;
 pub mod math;
 pub mod precision;
+pub mod scalar;
 pub mod texture;

@@ -494,7 +494,7 @@ impl<'a> Lowerer<'a> {
     /// Only for values no other expression has seen yet.
     fn place(&mut self, value: Reg, dst: Reg) {
         let constant = self.const_value(value).is_some();
-        if let Some(last) = self.code.last_mut().and_then(single_dst_mut) {
+        if let Some(last) = self.code.last_mut().and_then(Op::single_dst_mut) {
             if *last == value && !constant {
                 *last = dst;
                 return;
@@ -782,49 +782,13 @@ fn exact_reciprocal(bits: u32) -> Option<u32> {
 }
 
 /// The result of `op` when its operands are constants (`value` gives the
-/// bits of constant registers), for operations whose result the compiler
-/// computes exactly as the VM does (IEEE `f32` arithmetic with Rust's
-/// operators, wrapping integers, comparisons). Transcendental functions
-/// and divisions by zero are left to the VM.
+/// bits of constant registers): [`Op::fold_scalar`], the VM's own scalar
+/// arithmetic for the instructions its table marks foldable (IEEE `f32`
+/// arithmetic, wrapping integers, comparisons), so folded and executed
+/// results are the same bits. Transcendental functions and integer
+/// divisions are left to the VM.
 fn fold(op: &Op, value: impl Fn(Reg) -> Option<u32>) -> Option<u32> {
-    let f = |r: Reg| value(r).map(f32::from_bits);
-    let s = |r: Reg| value(r).map(|b| b as i32);
-    Some(match *op {
-        Op::FAdd { a, b, .. } => (f(a)? + f(b)?).to_bits(),
-        Op::FSub { a, b, .. } => (f(a)? - f(b)?).to_bits(),
-        Op::FMul { a, b, .. } => (f(a)? * f(b)?).to_bits(),
-        Op::FDiv { a, b, .. } => (f(a)? / f(b)?).to_bits(),
-        Op::FNeg { a, .. } => value(a)? ^ 0x8000_0000,
-        Op::FAbs { a, .. } => value(a)? & 0x7fff_ffff,
-        Op::FMin { a, b, .. } => f(a)?.min(f(b)?).to_bits(),
-        Op::FMax { a, b, .. } => f(a)?.max(f(b)?).to_bits(),
-        Op::FEq { a, b, .. } => (f(a)? == f(b)?) as u32,
-        Op::FNe { a, b, .. } => (f(a)? != f(b)?) as u32,
-        Op::FLt { a, b, .. } => (f(a)? < f(b)?) as u32,
-        Op::FLe { a, b, .. } => (f(a)? <= f(b)?) as u32,
-        Op::IAdd { a, b, .. } => value(a)?.wrapping_add(value(b)?),
-        Op::ISub { a, b, .. } => value(a)?.wrapping_sub(value(b)?),
-        Op::IMul { a, b, .. } => value(a)?.wrapping_mul(value(b)?),
-        Op::INeg { a, .. } => value(a)?.wrapping_neg(),
-        Op::And { a, b, .. } => value(a)? & value(b)?,
-        Op::Or { a, b, .. } => value(a)? | value(b)?,
-        Op::Xor { a, b, .. } => value(a)? ^ value(b)?,
-        Op::Not { a, .. } => !value(a)?,
-        Op::BoolNot { a, .. } => value(a)? ^ 1,
-        Op::IEq { a, b, .. } => (value(a)? == value(b)?) as u32,
-        Op::INe { a, b, .. } => (value(a)? != value(b)?) as u32,
-        Op::ULt { a, b, .. } => (value(a)? < value(b)?) as u32,
-        Op::ULe { a, b, .. } => (value(a)? <= value(b)?) as u32,
-        Op::SLt { a, b, .. } => (s(a)? < s(b)?) as u32,
-        Op::SLe { a, b, .. } => (s(a)? <= s(b)?) as u32,
-        Op::UMin { a, b, .. } => value(a)?.min(value(b)?),
-        Op::UMax { a, b, .. } => value(a)?.max(value(b)?),
-        Op::SMin { a, b, .. } => s(a)?.min(s(b)?) as u32,
-        Op::SMax { a, b, .. } => s(a)?.max(s(b)?) as u32,
-        Op::S2F { a, .. } => (s(a)? as f32).to_bits(),
-        Op::U2F { a, .. } => (value(a)? as f32).to_bits(),
-        _ => return None,
-    })
+    op.fold_scalar(value)
 }
 
 /// Whether `regs` are `r, r + 1, r + 2, ...`.
@@ -832,71 +796,6 @@ fn is_consecutive(regs: &[Reg]) -> bool {
     regs.iter()
         .zip(regs.first().map_or(0, |r| r.0)..)
         .all(|(r, want)| r.0 == want)
-}
-
-/// The destination of an instruction writing exactly one register.
-pub(crate) fn single_dst_mut(op: &mut Op) -> Option<&mut Reg> {
-    use Op::*;
-    match op {
-        Mov { dst, .. }
-        | Select { dst, .. }
-        | LoadIdx { dst, .. }
-        | IAdd { dst, .. }
-        | ISub { dst, .. }
-        | IMul { dst, .. }
-        | SDiv { dst, .. }
-        | UDiv { dst, .. }
-        | SRem { dst, .. }
-        | URem { dst, .. }
-        | INeg { dst, .. }
-        | SAbs { dst, .. }
-        | SMin { dst, .. }
-        | SMax { dst, .. }
-        | UMin { dst, .. }
-        | UMax { dst, .. }
-        | And { dst, .. }
-        | Or { dst, .. }
-        | Xor { dst, .. }
-        | Not { dst, .. }
-        | BoolNot { dst, .. }
-        | Shl { dst, .. }
-        | ShrU { dst, .. }
-        | ShrS { dst, .. }
-        | Bits { dst, .. }
-        | ExtractBits { dst, .. }
-        | InsertBits { dst, .. }
-        | IEq { dst, .. }
-        | INe { dst, .. }
-        | SLt { dst, .. }
-        | SLe { dst, .. }
-        | ULt { dst, .. }
-        | ULe { dst, .. }
-        | FAdd { dst, .. }
-        | FSub { dst, .. }
-        | FMul { dst, .. }
-        | FDiv { dst, .. }
-        | FRem { dst, .. }
-        | Fma { dst, .. }
-        | FNeg { dst, .. }
-        | FAbs { dst, .. }
-        | FMin { dst, .. }
-        | FMax { dst, .. }
-        | Math1 { dst, .. }
-        | Math2 { dst, .. }
-        | FEq { dst, .. }
-        | FNe { dst, .. }
-        | FLt { dst, .. }
-        | FLe { dst, .. }
-        | F2S { dst, .. }
-        | F2U { dst, .. }
-        | S2F { dst, .. }
-        | U2F { dst, .. }
-        | Pack { dst, .. }
-        | LengthScale { dst, .. }
-        | FDot { dst, .. }
-        | FLength { dst, .. } => Some(dst),
-        _ => None,
-    }
 }
 
 #[cfg(test)]

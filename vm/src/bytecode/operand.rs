@@ -1,0 +1,260 @@
+//! The operand types of the instruction set: registers, memory slots,
+//! jump targets and the small enums that select a variant of an
+//! instruction (which float function, which atomic operation...), plus the
+//! operands of the vector forms ([`VecArgs`]). A leaf: the instruction
+//! table ([`super::op`]) and the program ([`super::program`]) build on it.
+
+use std::fmt;
+
+/// A scalar virtual register (one 32-bit value per lane).
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Debug, Default)]
+pub struct Reg(pub u32);
+
+impl Reg {
+    /// The register `n` places after this one (the `n`-th component).
+    pub fn offset(self, n: u32) -> Reg {
+        Reg(self.0 + n)
+    }
+    /// Index into the register file.
+    #[inline(always)]
+    pub fn idx(self) -> usize {
+        self.0 as usize
+    }
+}
+
+impl fmt::Display for Reg {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "r{}", self.0)
+    }
+}
+
+/// An index into [`Program::code`].
+pub type Pc = u32;
+
+/// An index into [`Program::memories`].
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub struct Mem(pub u16);
+
+impl fmt::Display for Mem {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "m{}", self.0)
+    }
+}
+
+/// Unary float functions, applied per lane: `dst[l] = f(a[l])`.
+///
+/// Accuracy is documented in [`crate::math`]; every function meets WGSL's
+/// accuracy table for f32.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Math1 {
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    Asinh,
+    Acosh,
+    Atanh,
+    Exp,
+    Exp2,
+    Log,
+    Log2,
+    Sqrt,
+    InverseSqrt,
+    Floor,
+    Ceil,
+    /// Round half to even.
+    Round,
+    Trunc,
+    /// `x - floor(x)`.
+    Fract,
+    /// `1.0`, `-1.0` or `0.0` (the sign of zero is kept); NaN gives `0.0`.
+    Sign,
+    /// `clamp(x, 0.0, 1.0)`; NaN gives `0.0`.
+    Saturate,
+    /// `x * 57.295779513082322865`.
+    Degrees,
+    /// `x * 0.017453292519943295474`.
+    Radians,
+    /// Round to the nearest f16 value and back (`quantizeToF16`).
+    QuantizeToF16,
+    /// Mantissa part of `frexp(x)`: in `[0.5, 1)` with the sign of `x`; `0`, Inf and NaN map to themselves.
+    FrexpFract,
+    /// Exponent part of `frexp(x)`, as an `i32` (0 for zero, Inf and NaN).
+    FrexpExp,
+}
+
+/// The operands of a vector instruction (`Op::V<op>`, see [`Op::vector`]):
+/// `n` copies of the scalar instruction, one per component `k = 0 .. n`,
+/// executed in that order. Component `k` is the scalar instruction with
+/// `dst + k`, `a + k`, `b + k`, `c + k`, except that an operand whose bit
+/// is set in `splat` (bit 0: `a`, 1: `b`, 2: `c`) stays the same register
+/// for every component (a scalar applied to a vector). Exactly the `n`
+/// scalar instructions in sequence, each treating inactive lanes as it
+/// does; the compiler forms these from runs of such instructions on one
+/// source line, see its `vectorize` pass.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub struct VecArgs {
+    pub n: u8,
+    pub splat: u8,
+    pub dst: Reg,
+    pub a: Reg,
+    pub b: Reg,
+    pub c: Reg,
+}
+
+impl VecArgs {
+    /// The registers of component `k`: `(dst, [a, b, c])`.
+    pub fn component(&self, k: u32) -> (Reg, [Reg; 3]) {
+        let reg = |bit: u8, r: Reg| {
+            if self.splat >> bit & 1 == 1 {
+                r
+            } else {
+                r.offset(k)
+            }
+        };
+        (
+            self.dst.offset(k),
+            [reg(0, self.a), reg(1, self.b), reg(2, self.c)],
+        )
+    }
+
+    /// The register operands of the vector form of an instruction reading
+    /// `arity` operands, as [`super::Op::operands_mut`] lists them: the
+    /// results `dst..+n`, then each operand (`n` registers, or one if it is
+    /// a splat).
+    pub fn operands_mut(&mut self, arity: usize) -> Vec<(&mut Reg, u32)> {
+        let (n, splat) = (self.n as u32, self.splat);
+        let count = |bit: u32| if splat >> bit & 1 == 1 { 1 } else { n };
+        let (ca, cb, cc) = (count(0), count(1), count(2));
+        let mut ranges = vec![
+            (&mut self.dst, n),
+            (&mut self.a, ca),
+            (&mut self.b, cb),
+            (&mut self.c, cc),
+        ];
+        ranges.truncate(1 + arity);
+        ranges
+    }
+}
+
+/// Binary float functions, applied per lane: `dst[l] = f(a[l], b[l])`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Math2 {
+    /// `atan2(y = a, x = b)`.
+    Atan2,
+    /// `pow(a, b)`, inherited from `exp2(b * log2(a))`.
+    Pow,
+    /// `step(edge = a, x = b)`: `1.0` if `b >= a`, else `0.0`.
+    Step,
+    /// `ldexp(a, b)`: `a * 2^b` with `b` an `i32`, correctly rounded.
+    Ldexp,
+}
+
+/// Bit-manipulation functions on one 32-bit operand: `dst[l] = f(a[l])`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Bits1 {
+    /// `countOneBits`.
+    CountOneBits,
+    /// `countLeadingZeros`.
+    CountLeadingZeros,
+    /// `countTrailingZeros`.
+    CountTrailingZeros,
+    /// `reverseBits`.
+    ReverseBits,
+    /// `firstLeadingBit` for `u32`: index of the most significant 1 bit, `0xffffffff` for 0.
+    FirstLeadingBitU,
+    /// `firstLeadingBit` for `i32`: index of the most significant bit that
+    /// differs from the sign bit, `-1` for `0` and `-1`.
+    FirstLeadingBitS,
+    /// `firstTrailingBit`: index of the least significant 1 bit, `0xffffffff` for 0.
+    FirstTrailingBit,
+}
+
+/// Packing functions: read `n` consecutive registers from `src`, write one `u32`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Pack {
+    /// `pack4x8snorm(vec4<f32>)`.
+    Snorm4x8,
+    /// `pack4x8unorm(vec4<f32>)`.
+    Unorm4x8,
+    /// `pack2x16snorm(vec2<f32>)`.
+    Snorm2x16,
+    /// `pack2x16unorm(vec2<f32>)`.
+    Unorm2x16,
+    /// `pack2x16float(vec2<f32>)`.
+    Float2x16,
+    /// `pack4xI8(vec4<i32>)`: low 8 bits of each.
+    I4x8,
+    /// `pack4xU8(vec4<u32>)`: low 8 bits of each.
+    U4x8,
+    /// `pack4xI8Clamp(vec4<i32>)`: each clamped to `[-128, 127]`.
+    I4x8Clamp,
+    /// `pack4xU8Clamp(vec4<u32>)`: each clamped to `[0, 255]`.
+    U4x8Clamp,
+}
+
+impl Pack {
+    /// How many components the packed vector has.
+    pub fn components(self) -> u32 {
+        match self {
+            Pack::Snorm2x16 | Pack::Unorm2x16 | Pack::Float2x16 => 2,
+            _ => 4,
+        }
+    }
+}
+
+/// Atomic read-modify-write operations ([`Op::Atomic`]).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum AtomicOp {
+    /// Plain atomic load (`value` ignored).
+    Load,
+    /// Atomic store (`dst` not written).
+    Store,
+    Add,
+    Sub,
+    And,
+    Or,
+    Xor,
+    /// Signed minimum.
+    SMin,
+    /// Unsigned minimum.
+    UMin,
+    /// Signed maximum.
+    SMax,
+    /// Unsigned maximum.
+    UMax,
+    Exchange,
+}
+
+/// The window axis of an [`Op::Deriv`].
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum DerivAxis {
+    /// Along window x (`dpdx`).
+    X,
+    /// Along window y (`dpdy`).
+    Y,
+}
+
+/// What a [`Op::Barrier`] orders. Every kind also synchronises all warps of
+/// the workgroup, which is what the VM's sequential warp scheduling needs
+/// for all of them.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Barrier {
+    Workgroup,
+    Storage,
+    Texture,
+}
+
+/// Scalar interpretation of register bits.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum ScalarKind {
+    Bool,
+    Sint,
+    Uint,
+    Float,
+}

@@ -1,0 +1,222 @@
+//! Memories as the VM sees them ([`Memory`]) and the handlers of the
+//! memory instructions: loads, stores, `arrayLength`, atomics (in lane
+//! order, skipping helper lanes) and barriers.
+
+use super::lanes::{Flow, Lanes, Run};
+use super::report::Status;
+#[cfg(doc)]
+use crate::bytecode::Op;
+use crate::bytecode::{AtomicOp, Barrier, Mem, Reg};
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// One memory as the VM sees it: 32-bit words, little-endian byte
+/// addresses (`word = addr / 4`). Words are atomics so that workgroups may
+/// run on several threads over the same buffers without undefined
+/// behaviour; plain loads and stores are `Relaxed` (ordinary moves on
+/// x86-64 and AArch64).
+pub type Memory<'a> = &'a [AtomicU32];
+
+/// Bytes as words for a [`Memory`] (a trailing partial word is zero-padded).
+pub fn words_from_bytes(bytes: &[u8]) -> Vec<AtomicU32> {
+    let chunks = bytes.chunks_exact(4);
+    let tail = chunks.remainder();
+    let mut words = Vec::with_capacity(bytes.len().div_ceil(4));
+    words.extend(chunks.map(|c| AtomicU32::new(u32::from_le_bytes([c[0], c[1], c[2], c[3]]))));
+    if !tail.is_empty() {
+        let mut w = [0u8; 4];
+        w[..tail.len()].copy_from_slice(tail);
+        words.push(AtomicU32::new(u32::from_le_bytes(w)));
+    }
+    words
+}
+
+/// Copy words back into `bytes` (as many as fit).
+pub fn bytes_from_words(words: &[AtomicU32], bytes: &mut [u8]) {
+    let full = bytes.len() / 4;
+    let mut chunks = bytes.chunks_exact_mut(4);
+    for (c, w) in (&mut chunks).zip(words) {
+        c.copy_from_slice(&w.load(Ordering::Relaxed).to_le_bytes());
+    }
+    let tail = chunks.into_remainder();
+    if let Some(w) = words.get(full) {
+        let n = tail.len();
+        tail.copy_from_slice(&w.load(Ordering::Relaxed).to_le_bytes()[..n]);
+    }
+}
+
+/// The word at byte address `addr`, if it is aligned and inside `mem`.
+#[inline(always)]
+fn word(mem: &[AtomicU32], addr: u64) -> Option<&AtomicU32> {
+    if !addr.is_multiple_of(4) {
+        return None;
+    }
+    mem.get(usize::try_from(addr / 4).ok()?)
+}
+
+impl<const W: usize> Lanes<W> {
+    /// [`Op::Load`].
+    #[inline(always)]
+    pub(super) fn load(
+        &mut self,
+        memories: &[&[AtomicU32]],
+        dst: Reg,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+    ) {
+        let m = memories[mem.0 as usize];
+        let av = self.regs[addr.idx()];
+        let mut d = [0u32; W];
+        for l in 0..W {
+            let w = word(m, av[l] as u64 + offset as u64);
+            d[l] = w.map_or(0, |w| w.load(Ordering::Relaxed));
+        }
+        self.regs[dst.idx()] = d;
+    }
+
+    /// [`Op::Store`].
+    #[inline(always)]
+    pub(super) fn store(
+        &mut self,
+        memories: &[&[AtomicU32]],
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+        src: Reg,
+    ) {
+        let m = memories[mem.0 as usize];
+        let (av, sv) = (self.regs[addr.idx()], self.regs[src.idx()]);
+        let exec = self.state.exec & !self.state.helpers;
+        for l in 0..W {
+            if exec >> l & 1 != 0 {
+                if let Some(w) = word(m, av[l] as u64 + offset as u64) {
+                    w.store(sv[l], Ordering::Relaxed);
+                }
+            }
+        }
+    }
+
+    /// [`Op::ArrayLength`].
+    #[inline(always)]
+    pub(super) fn array_length(
+        &mut self,
+        memories: &[&[AtomicU32]],
+        dst: Reg,
+        mem: Mem,
+        offset: u32,
+        stride: u32,
+    ) {
+        let size = memories[mem.0 as usize].len() as u64 * 4;
+        let n = size.saturating_sub(offset as u64) / stride.max(1) as u64;
+        self.regs[dst.idx()] = [n.min(u32::MAX as u64) as u32; W];
+    }
+
+    /// [`Op::Atomic`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the instruction's fields, as dispatched
+    pub(super) fn atomic(
+        &mut self,
+        memories: &[&[AtomicU32]],
+        aop: AtomicOp,
+        dst: Reg,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+        value: Reg,
+    ) {
+        let m = memories[mem.0 as usize];
+        let (av, vv) = (self.regs[addr.idx()], self.regs[value.idx()]);
+        let (exec, helpers) = (self.state.exec, self.state.helpers);
+        let mut d = self.regs[dst.idx()];
+        for l in 0..W {
+            if exec >> l & 1 == 0 {
+                continue;
+            }
+            // Helper lanes never write; their result is 0.
+            if helpers >> l & 1 != 0 {
+                d[l] = 0;
+                continue;
+            }
+            d[l] = match word(m, av[l] as u64 + offset as u64) {
+                Some(w) => atomic_rmw(aop, w, vv[l]),
+                None => 0,
+            };
+        }
+        if aop != AtomicOp::Store {
+            self.regs[dst.idx()] = d;
+        }
+    }
+
+    /// [`Op::AtomicCmpXchg`].
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)] // the instruction's fields, as dispatched
+    pub(super) fn atomic_cmpxchg(
+        &mut self,
+        memories: &[&[AtomicU32]],
+        dst: Reg,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+        cmp: Reg,
+        value: Reg,
+    ) {
+        let m = memories[mem.0 as usize];
+        let (av, cv, vv) = (
+            self.regs[addr.idx()],
+            self.regs[cmp.idx()],
+            self.regs[value.idx()],
+        );
+        let (exec, helpers) = (self.state.exec, self.state.helpers);
+        for l in 0..W {
+            if exec >> l & 1 == 0 {
+                continue;
+            }
+            let helper = helpers >> l & 1 != 0;
+            let (old, ok) = match word(m, av[l] as u64 + offset as u64) {
+                Some(_) if helper => (0, false),
+                Some(w) => {
+                    match w.compare_exchange(cv[l], vv[l], Ordering::SeqCst, Ordering::SeqCst) {
+                        Ok(old) => (old, true),
+                        Err(old) => (old, false),
+                    }
+                }
+                None => (0, false),
+            };
+            self.regs[dst.idx()][l] = old;
+            self.regs[dst.idx() + 1][l] = ok as u32;
+        }
+    }
+
+    /// [`Op::Barrier`]: the warp stops here until every warp of the
+    /// workgroup has reached a barrier.
+    #[inline(always)]
+    pub(super) fn barrier(&mut self, _run: &mut Run<'_>, _kind: Barrier) -> Flow {
+        Some(Ok(Status::Barrier))
+    }
+}
+
+/// Apply `op` to the word and return its old value.
+fn atomic_rmw(op: AtomicOp, w: &AtomicU32, v: u32) -> u32 {
+    use Ordering::SeqCst;
+    match op {
+        AtomicOp::Load => w.load(SeqCst),
+        AtomicOp::Store => {
+            w.store(v, SeqCst);
+            0
+        }
+        AtomicOp::Exchange => w.swap(v, SeqCst),
+        AtomicOp::Add => w.fetch_add(v, SeqCst),
+        AtomicOp::Sub => w.fetch_sub(v, SeqCst),
+        AtomicOp::And => w.fetch_and(v, SeqCst),
+        AtomicOp::Or => w.fetch_or(v, SeqCst),
+        AtomicOp::Xor => w.fetch_xor(v, SeqCst),
+        AtomicOp::SMin => w
+            .fetch_update(SeqCst, SeqCst, |o| Some((o as i32).min(v as i32) as u32))
+            .unwrap_or_default(),
+        AtomicOp::UMin => w.fetch_min(v, SeqCst),
+        AtomicOp::SMax => w
+            .fetch_update(SeqCst, SeqCst, |o| Some((o as i32).max(v as i32) as u32))
+            .unwrap_or_default(),
+        AtomicOp::UMax => w.fetch_max(v, SeqCst),
+    }
+}

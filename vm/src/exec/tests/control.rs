@@ -1,0 +1,311 @@
+//! Structured control flow, stepping and the instruction budget.
+
+use super::*;
+
+/// `if (r0 & 1) { r2 = 10 } else { r2 = 20 }` then `r2 += r0`.
+#[test]
+fn if_else_diverges_and_reconverges() {
+    let one = Reg(1);
+    let (ten, twenty, cond, out) = (Reg(3), Reg(4), Reg(5), Reg(2));
+    let code = vec![
+        Op::And {
+            dst: cond,
+            a: Reg(0),
+            b: one,
+        },
+        Op::If { cond, else_pc: 3 },
+        Op::MovMasked { dst: out, src: ten },
+        Op::Else { end_pc: 5 },
+        Op::MovMasked {
+            dst: out,
+            src: twenty,
+        },
+        Op::EndIf,
+        Op::IAdd {
+            dst: out,
+            a: out,
+            b: Reg(0),
+        },
+    ];
+    let p = program(code, 6, vec![(one, 1), (ten, 10), (twenty, 20)]);
+    let inputs: Vec<u32> = (0..100).collect();
+    let (got, stats) = run_all(&p, &inputs, out, &mut vec![]);
+    let want: Vec<u32> = inputs
+        .iter()
+        .map(|&i| if i & 1 == 1 { 10 + i } else { 20 + i })
+        .collect();
+    assert_eq!(got, want);
+    assert_eq!(stats.sites[1].executed, 2); // two 64-lane warps
+    assert_eq!(stats.sites[1].divergent, 2);
+    // Uniform condition: no divergence, the else branch is skipped.
+    let inputs = vec![1u32; 64];
+    let (got, stats) = run_all(&p, &inputs, out, &mut vec![]);
+    assert!(got.iter().all(|&v| v == 11));
+    assert_eq!(stats.divergent_branches, 0);
+    assert_eq!(stats.issued, 7); // and, if, mov, else (skipped to end_if), end_if, iadd, end
+}
+
+/// `var n = 0; loop { if n >= r0 { break; } n += 1; continuing { break if n == 50 } }`
+#[test]
+fn loop_with_break_and_break_if() {
+    let (n, one, fifty, c, c2) = (Reg(2), Reg(1), Reg(3), Reg(4), Reg(5));
+    let code = vec![
+        Op::LoopBegin { exit_pc: 10 }, // 0
+        Op::ULe {
+            dst: c,
+            a: Reg(0),
+            b: n,
+        }, // 1
+        Op::If {
+            cond: c,
+            else_pc: 4,
+        }, // 2
+        Op::Break { skip: 4 },         // 3
+        Op::EndIf,                     // 4
+        Op::IAdd {
+            dst: c2,
+            a: n,
+            b: one,
+        }, // 5
+        Op::MovMasked { dst: n, src: c2 }, // 6
+        Op::LoopContinuing { end_pc: 9 }, // 7
+        Op::IEq {
+            dst: c,
+            a: n,
+            b: fifty,
+        }, // 8
+        Op::BreakIf { cond: c },       // 9 -> must be before LoopEnd
+        Op::LoopEnd { body_pc: 1 },    // 10
+    ];
+    // Fix up: BreakIf at 9, LoopEnd at 10, exit after it (11).
+    let mut code = code;
+    code[0] = Op::LoopBegin { exit_pc: 11 };
+    code[7] = Op::LoopContinuing { end_pc: 10 };
+    let p = program(code, 6, vec![(one, 1), (fifty, 50), (n, 0)]);
+    let inputs: Vec<u32> = (0..70).collect();
+    let (got, stats) = run_all(&p, &inputs, n, &mut vec![]);
+    let want: Vec<u32> = inputs.iter().map(|&i| i.min(50)).collect();
+    assert_eq!(got, want);
+    assert!(stats.divergent_branches > 0);
+    assert!(stats.simd_efficiency() < 1.0);
+}
+
+/// `loop { if (r0 > 3) { return } continue-ish }` inside a call, then code
+/// after the call still runs for every lane.
+#[test]
+fn return_from_call_reconverges_at_call_end() {
+    let (c, out, three, seven, nine) = (Reg(2), Reg(3), Reg(4), Reg(5), Reg(6));
+    let code = vec![
+        Op::CallBegin { func: 0 }, // 0
+        Op::ULt {
+            dst: c,
+            a: three,
+            b: Reg(0),
+        }, // 1
+        Op::If {
+            cond: c,
+            else_pc: 5,
+        }, // 2
+        Op::MovMasked {
+            dst: out,
+            src: seven,
+        }, // 3
+        Op::Return { skip: 5 },    // 4
+        Op::EndIf,                 // 5
+        Op::MovMasked {
+            dst: out,
+            src: nine,
+        }, // 6
+        Op::CallEnd,               // 7
+        Op::IAdd {
+            dst: out,
+            a: out,
+            b: Reg(0),
+        }, // 8
+    ];
+    let p = program(code, 7, vec![(three, 3), (seven, 7), (nine, 9)]);
+    let inputs: Vec<u32> = (0..8).collect();
+    let (got, _) = run_all(&p, &inputs, out, &mut vec![]);
+    let want: Vec<u32> = inputs
+        .iter()
+        .map(|&i| if i > 3 { 7 + i } else { 9 + i })
+        .collect();
+    assert_eq!(got, want);
+}
+
+/// `switch r0 { case 1, 2: { out = 5 } case 3: { out = 6; break } default: { out = 7 } }`
+/// with `case 1` falling through into `case 2`'s body.
+#[test]
+fn switch_with_fallthrough_and_default() {
+    let (out, c1, c2, c3, cd) = (Reg(1), Reg(2), Reg(3), Reg(4), Reg(5));
+    let (k1, k2, k3, five, six, seven, t) =
+        (Reg(6), Reg(7), Reg(8), Reg(9), Reg(10), Reg(11), Reg(12));
+    let code = vec![
+        Op::IEq {
+            dst: c1,
+            a: Reg(0),
+            b: k1,
+        }, // 0
+        Op::IEq {
+            dst: c2,
+            a: Reg(0),
+            b: k2,
+        }, // 1
+        Op::IEq {
+            dst: c3,
+            a: Reg(0),
+            b: k3,
+        }, // 2
+        Op::Or {
+            dst: t,
+            a: c1,
+            b: c2,
+        }, // 3
+        Op::Or {
+            dst: t,
+            a: t,
+            b: c3,
+        }, // 4
+        Op::BoolNot { dst: cd, a: t }, // 5
+        Op::SwitchBegin,               // 6
+        Op::Case {
+            cond: c1,
+            fallthrough: false,
+            next_pc: 8,
+        }, // 7 (empty body, falls through)
+        Op::Case {
+            cond: c2,
+            fallthrough: true,
+            next_pc: 10,
+        }, // 8
+        Op::MovMasked {
+            dst: out,
+            src: five,
+        }, // 9
+        Op::Case {
+            cond: c3,
+            fallthrough: false,
+            next_pc: 13,
+        }, // 10
+        Op::MovMasked { dst: out, src: six }, // 11
+        Op::Break { skip: 13 },        // 12
+        Op::Case {
+            cond: cd,
+            fallthrough: false,
+            next_pc: 15,
+        }, // 13
+        Op::MovMasked {
+            dst: out,
+            src: seven,
+        }, // 14
+        Op::SwitchEnd,                 // 15
+    ];
+    let consts = vec![
+        (k1, 1),
+        (k2, 2),
+        (k3, 3),
+        (five, 5),
+        (six, 6),
+        (seven, 7),
+        (out, 0),
+    ];
+    let p = program(code, 13, consts);
+    let (got, _) = run_all(&p, &[0, 1, 2, 3, 4, 1, 3], out, &mut vec![]);
+    assert_eq!(got, [7, 5, 5, 6, 7, 5, 6]);
+}
+
+#[test]
+fn kill_removes_lanes_for_good() {
+    let (c, out, one, two) = (Reg(2), Reg(3), Reg(4), Reg(5));
+    let code = vec![
+        Op::MovMasked { dst: out, src: one },
+        Op::And {
+            dst: c,
+            a: Reg(0),
+            b: one,
+        },
+        Op::If {
+            cond: c,
+            else_pc: 4,
+        },
+        Op::Kill { skip: 4 },
+        Op::EndIf,
+        Op::MovMasked { dst: out, src: two },
+    ];
+    let p = program(code, 6, vec![(one, 1), (two, 2)]);
+    let mut warp = Warp::new(&p, 8).unwrap();
+    warp.start(0xff);
+    for l in 0..8 {
+        warp.reg_mut(Reg(0))[l] = l as u32;
+    }
+    warp.run(&p, &[&[]], &ExecOptions::default()).unwrap();
+    assert_eq!(warp.discarded(), 0xaa);
+    assert_eq!(warp.reg(out), [2, 1, 2, 1, 2, 1, 2, 1]);
+}
+
+/// A step limit pauses the warp; running again resumes where it stopped
+/// and gives the same result and counts as one uninterrupted run.
+#[test]
+fn stepping_pauses_and_resumes() {
+    let (one, out) = (Reg(1), Reg(2));
+    let code = vec![
+        Op::IAdd {
+            dst: out,
+            a: Reg(0),
+            b: one,
+        },
+        Op::IAdd {
+            dst: out,
+            a: out,
+            b: one,
+        },
+        Op::IAdd {
+            dst: out,
+            a: out,
+            b: one,
+        },
+    ];
+    let p = program(code, 3, vec![(one, 1)]);
+    let mut warp = Warp::new(&p, 4).unwrap();
+    warp.start(0b1111);
+    for l in 0..4 {
+        warp.reg_mut(Reg(0))[l] = l as u32 * 10;
+    }
+    let step = ExecOptions {
+        step_limit: Some(1),
+        profile: true,
+        ..ExecOptions::default()
+    };
+    let mut pcs = vec![];
+    loop {
+        match warp.run(&p, &[&[]], &step).unwrap() {
+            Status::Paused => pcs.push(warp.pc()),
+            Status::Done => break,
+            Status::Barrier => unreachable!(),
+        }
+    }
+    assert_eq!(pcs, [1, 2, 3]);
+    assert_eq!(warp.reg(out), [3, 13, 23, 33]);
+    assert_eq!(warp.stats().issued, 4); // three adds and End
+    assert_eq!(warp.stats().active_lanes, 16);
+    assert_eq!(warp.stats().profile[..4], [(1, 4); 4]);
+}
+
+#[test]
+fn endless_loop_hits_the_budget() {
+    let p = program(
+        vec![Op::LoopBegin { exit_pc: 2 }, Op::LoopEnd { body_pc: 1 }],
+        1,
+        vec![],
+    );
+    let mut warp = Warp::new(&p, 4).unwrap();
+    warp.start(0b0110);
+    let options = ExecOptions {
+        budget: 10_000,
+        ..ExecOptions::default()
+    };
+    let err = warp.run(&p, &[&[]], &options).unwrap_err();
+    assert_eq!(err.kind, TrapKind::BudgetExceeded { budget: 10_000 });
+    assert_eq!(err.pc, 1);
+    assert_eq!(err.lane, Some(1));
+}

@@ -338,3 +338,299 @@ pub fn disassemble(program: &Program, source: Option<&str>) -> String {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::bytecode::*;
+
+    /// The text of instructions whose disassembly is more than a mnemonic
+    /// and register operands, as the goldens rely on.
+    #[test]
+    fn instruction_text() {
+        let r = Reg;
+        let cases: Vec<(Op, &str)> = vec![
+            (
+                Op::Mov {
+                    dst: r(1),
+                    src: r(2),
+                },
+                "mov r1, r2",
+            ),
+            (
+                Op::MovMasked {
+                    dst: r(1),
+                    src: r(2),
+                },
+                "mov.masked r1, r2",
+            ),
+            (
+                Op::Select {
+                    dst: r(0),
+                    cond: r(1),
+                    t: r(2),
+                    f: r(3),
+                },
+                "select r0, r1 ? r2 : r3",
+            ),
+            (
+                Op::LoadIdx {
+                    dst: r(0),
+                    base: r(4),
+                    index: r(1),
+                    stride: 2,
+                    len: 3,
+                },
+                "load.idx r0, r4[r1 * 2; len 3]",
+            ),
+            (
+                Op::StoreIdx {
+                    base: r(4),
+                    index: r(1),
+                    stride: 2,
+                    len: 3,
+                    src: r(9),
+                },
+                "store.idx r4[r1 * 2; len 3], r9",
+            ),
+            (
+                Op::ShrU {
+                    dst: r(0),
+                    a: r(1),
+                    b: r(2),
+                },
+                "shr.u r0, r1, r2",
+            ),
+            (Op::BoolNot { dst: r(0), a: r(1) }, "bnot r0, r1"),
+            (
+                Op::Bits {
+                    f: Bits1::FirstLeadingBitU,
+                    dst: r(0),
+                    a: r(1),
+                },
+                "bits.first_leading_bit_u r0, r1",
+            ),
+            (
+                Op::ExtractBits {
+                    dst: r(0),
+                    e: r(1),
+                    offset: r(2),
+                    count: r(3),
+                    signed: true,
+                },
+                "extract_bits.s r0, r1, r2, r3",
+            ),
+            (
+                Op::InsertBits {
+                    dst: r(0),
+                    e: r(1),
+                    newbits: r(2),
+                    offset: r(3),
+                    count: r(4),
+                },
+                "insert_bits r0, r1, r2, r3, r4",
+            ),
+            (
+                Op::FMulAdd {
+                    dst: r(0),
+                    a: r(1),
+                    b: r(2),
+                    c: r(3),
+                },
+                "fmul_add r0, r1, r2, r3",
+            ),
+            (
+                Op::Math1 {
+                    f: Math1::InverseSqrt,
+                    dst: r(0),
+                    a: r(1),
+                },
+                "inverse_sqrt r0, r1",
+            ),
+            (
+                Op::Math2 {
+                    f: Math2::Atan2,
+                    dst: r(0),
+                    a: r(1),
+                    b: r(2),
+                },
+                "atan2 r0, r1, r2",
+            ),
+            (
+                Op::Pack {
+                    f: Pack::Unorm2x16,
+                    dst: r(0),
+                    src: r(1),
+                },
+                "pack.unorm2x16 r0, r1..+2",
+            ),
+            (
+                Op::Unpack {
+                    f: Pack::Snorm4x8,
+                    dst: r(0),
+                    src: r(5),
+                },
+                "unpack.snorm4x8 r0..+4, r5",
+            ),
+            (
+                Op::LengthScale {
+                    dst: r(0),
+                    src: r(1),
+                    n: 3,
+                },
+                "lenscale r0, r1..+3",
+            ),
+            (
+                Op::FDot {
+                    dst: r(0),
+                    a: r(1),
+                    b: r(4),
+                    n: 3,
+                },
+                "fdot r0, r1..+3, r4..+3",
+            ),
+            (
+                Op::FNormalize {
+                    dst: r(0),
+                    src: r(4),
+                    n: 4,
+                },
+                "fnormalize r0..+4, r4..+4",
+            ),
+            (
+                Op::Deriv {
+                    axis: DerivAxis::Y,
+                    fine: true,
+                    dst: r(0),
+                    a: r(1),
+                },
+                "deriv.y.fine r0, r1",
+            ),
+            (
+                Op::Image {
+                    index: 2,
+                    regs: r(3),
+                    nregs: 7,
+                },
+                "image #2 (r3..+7)",
+            ),
+            (
+                Op::Load {
+                    dst: r(0),
+                    mem: Mem(1),
+                    addr: r(2),
+                    offset: 8,
+                },
+                "load r0, m1[r2 + 8]",
+            ),
+            (
+                Op::Store {
+                    mem: Mem(1),
+                    addr: r(2),
+                    offset: 8,
+                    src: r(3),
+                },
+                "store m1[r2 + 8], r3",
+            ),
+            (
+                Op::ArrayLength {
+                    dst: r(0),
+                    mem: Mem(0),
+                    offset: 16,
+                    stride: 4,
+                },
+                "array_length r0, m0, offset 16, stride 4",
+            ),
+            (
+                Op::Atomic {
+                    op: AtomicOp::SMin,
+                    dst: r(0),
+                    mem: Mem(0),
+                    addr: r(1),
+                    offset: 0,
+                    value: r(2),
+                },
+                "atomic.s_min r0, m0[r1 + 0], r2",
+            ),
+            (
+                Op::AtomicCmpXchg {
+                    dst: r(0),
+                    mem: Mem(0),
+                    addr: r(2),
+                    offset: 4,
+                    cmp: r(3),
+                    value: r(4),
+                },
+                "atomic.cmpxchg r0..+2, m0[r2 + 4], r3, r4",
+            ),
+            (
+                Op::Barrier {
+                    kind: Barrier::Workgroup,
+                },
+                "barrier.workgroup",
+            ),
+            (
+                Op::If {
+                    cond: r(1),
+                    else_pc: 9,
+                },
+                "if r1 else @9",
+            ),
+            (Op::Else { end_pc: 9 }, "else end @9"),
+            (Op::EndIf, "end_if"),
+            (Op::LoopBegin { exit_pc: 3 }, "loop exit @3"),
+            (Op::LoopContinuing { end_pc: 3 }, "continuing end @3"),
+            (Op::BreakIf { cond: r(2) }, "break_if r2"),
+            (Op::LoopEnd { body_pc: 3 }, "end_loop body @3"),
+            (Op::SwitchBegin, "switch"),
+            (
+                Op::Case {
+                    cond: r(1),
+                    fallthrough: true,
+                    next_pc: 5,
+                },
+                "case.fallthrough r1 next @5",
+            ),
+            (
+                Op::Case {
+                    cond: r(1),
+                    fallthrough: false,
+                    next_pc: 5,
+                },
+                "case r1 next @5",
+            ),
+            (Op::SwitchEnd, "end_switch"),
+            (Op::Break { skip: 4 }, "break skip @4"),
+            (Op::Continue { skip: 4 }, "continue skip @4"),
+            (Op::Return { skip: 4 }, "return skip @4"),
+            (Op::Kill { skip: 4 }, "kill skip @4"),
+            (Op::CallBegin { func: 2 }, "call_begin fn2"),
+            (Op::CallEnd, "call_end"),
+            (Op::End, "end"),
+            (
+                Op::VFMulAdd(VecArgs {
+                    n: 3,
+                    splat: 0b100,
+                    dst: r(0),
+                    a: r(3),
+                    b: r(6),
+                    c: r(9),
+                }),
+                "fmul_add.v3 r0..+3, r3..+3, r6..+3, r9",
+            ),
+            (
+                Op::VSelect(VecArgs {
+                    n: 4,
+                    splat: 0b001,
+                    dst: r(0),
+                    a: r(3),
+                    b: r(6),
+                    c: r(10),
+                }),
+                "select.v4 r0..+4, r3, r6..+4, r10..+4",
+            ),
+        ];
+        for (op, text) in cases {
+            assert_eq!(op.to_string(), text, "{op:?}");
+        }
+    }
+}

@@ -3,13 +3,13 @@
 //! booleans `0`/`1`).
 //!
 //! The interpreter's lane loops call these (`lanes` and `fold` handlers in
-//! the instruction table, [`crate::bytecode::op`]) and the compiler's
-//! constant folding calls the same functions through
-//! [`crate::bytecode::Op::fold_scalar`], so a folded result is the bits the
-//! VM would have computed. Every function is `#[inline(always)]` and
-//! branch-light so that the lane loops around it still vectorise; none
-//! depends on the [`crate::precision::MathMode`] (the float built-ins that
-//! do live in [`crate::math`] and [`crate::precision`]).
+//! the instruction table, `bytecode/op.rs`) and the compiler's constant
+//! folding calls the same functions through `Op::fold_scalar`, so a folded
+//! result is the bits the VM would have computed. Every function is
+//! `#[inline(always)]` and branch-light so that the lane loops around it
+//! still vectorise; none depends on the math mode (the float built-ins that
+//! do live in `math.rs` and `precision.rs`). A leaf: it names nothing but
+//! [`crate::math`].
 
 use crate::math;
 

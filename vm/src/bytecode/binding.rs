@@ -1,7 +1,7 @@
 //! The texture and sampler bindings a program declares
 //! ([`super::Program::textures`], [`super::Program::samplers`]): what the
 //! verifier checks image instructions against and what a texture unit
-//! serves. [`crate::texture`] re-exports them next to the texture unit's
+//! serves. The texture unit's module (`texture.rs`) re-exports them next to the texture unit's
 //! interface.
 
 use super::operand::ScalarKind;
@@ -67,7 +67,7 @@ pub enum ImageClass {
     },
 }
 
-/// A texture binding of a [`crate::bytecode::Program`] (`Program::textures`).
+/// A texture binding of a program (`Program::textures`).
 #[derive(Clone, PartialEq, Debug)]
 pub struct TextureSlot {
     /// `@group` and `@binding`.
@@ -80,7 +80,7 @@ pub struct TextureSlot {
     pub type_name: String,
 }
 
-/// A sampler binding of a [`crate::bytecode::Program`] (`Program::samplers`).
+/// A sampler binding of a program (`Program::samplers`).
 #[derive(Clone, PartialEq, Debug)]
 pub struct SamplerSlot {
     pub binding: (u32, u32),

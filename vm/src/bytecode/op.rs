@@ -8,8 +8,7 @@
 //! ([`Op::operands_mut`], [`Op::defs`], [`Op::uses`], [`Op::target_mut`],
 //! [`Op::mem`], [`Op::single_dst_mut`]), constant folding
 //! ([`Op::fold_scalar`]), the disassembly text (`impl Display for Op` in
-//! [`crate::disasm`]) and the interpreter's dispatch (`crate::exec`'s
-//! `dispatch.rs`).
+//! `disasm.rs`) and the interpreter's dispatch (`exec/dispatch.rs`).
 //!
 //! # Syntax of an entry
 //!
@@ -28,7 +27,7 @@
 //!   operands in field order (`r3`, or `r3..+4` for a range); a
 //!   parenthesised format string with arguments (fields by name) spells out
 //!   the whole text.
-//! - Handler: `lanes(f)` runs [`crate::scalar`]`::f` over all lanes (one
+//! - Handler: `lanes(f)` runs `scalar::f` (`vm/src/scalar.rs`) over all lanes (one
 //!   register operand per argument, the result into the `Def`); `fold(f)`
 //!   does too and lets the compiler fold the instruction on constant
 //!   operands with that same function; `exec(m)` calls the hand-written
@@ -595,7 +594,7 @@ macro_rules! define_ops {
         /// one dispatch. Each scalar instruction with a vector form has its own
         /// variant, so the interpreter decodes it with one jump, not two.
         ///
-        /// Declared in the instruction table ([`crate::bytecode::op`]).
+        /// Declared in the instruction table (`bytecode/op.rs`).
         #[derive(Clone, Copy, PartialEq, Debug)]
         pub enum Op {
             $(
@@ -826,8 +825,8 @@ macro_rules! define_ops {
             /// The result of this instruction when its operands are constants
             /// (`value` gives the bits of constant registers), for the table's
             /// `fold` instructions: those whose result the compiler computes with
-            /// the interpreter's own scalar function ([`crate::scalar`]) and which
-            /// no [`crate::precision::MathMode`] changes (IEEE `f32` arithmetic,
+            /// the interpreter's own scalar function (`vm/src/scalar.rs`) and which
+            /// no math mode changes (IEEE `f32` arithmetic,
             /// wrapping integers, comparisons). Transcendental functions and
             /// integer division are left to the VM.
             #[allow(unused_variables)]

@@ -1,6 +1,6 @@
-//! Handlers of structured control flow: the SIMT stack algebra of
-//! [`crate::exec`] (the exec mask, the [`Frame`]s that save masks, lanes
-//! leaving constructs early), and the branch statistics.
+//! Handlers of structured control flow: the SIMT stack algebra described
+//! atop `exec/mod.rs` (the exec mask, the [`Frame`]s that save masks,
+//! lanes leaving constructs early), and the branch statistics.
 //!
 //! Every handler that may change the exec mask first counts the active
 //! lanes of the instructions issued under the old one ([`Run::flush`]).

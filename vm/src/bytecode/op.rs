@@ -27,8 +27,9 @@
 //!   operands in field order (`r3`, or `r3..+4` for a range); a
 //!   parenthesised format string with arguments (fields by name) spells out
 //!   the whole text.
-//! - Handler: `lanes(f)` runs `scalar::f` (`vm/src/scalar.rs`) over all lanes (one
-//!   register operand per argument, the result into the `Def`); `fold(f)`
+//! - Handler: `lanes(f)` runs `scalar::f` (`vm/src/scalar.rs`) over all
+//!   lanes (one register operand per argument, the result into the
+//!   `Def`); `fold(f)`
 //!   does too and lets the compiler fold the instruction on constant
 //!   operands with that same function; `exec(m)` calls the hand-written
 //!   method `m(fields...)` of the interpreter's warp, `mem(m)` calls
@@ -50,20 +51,27 @@
 //! 2. Write its handler: a function in `vm/src/scalar.rs` for a lane-wise
 //!    `lanes`/`fold` instruction (one `#[inline(always)] fn` on register
 //!    bits; it also serves constant folding), otherwise a method in the
-//!    category's file of `vm/src/exec/` (`arith.rs`, `compare.rs`,
-//!    `convert.rs`, `memory.rs`, `image.rs`, `control.rs`, `geometric.rs`,
-//!    `quad.rs`...), `#[inline(always)]` unless it is rare and long. Keep
-//!    the lane loop over all `W` lanes inside the handler.
+//!    category's file of `vm/src/exec/` (`moves.rs`, `arith.rs`,
+//!    `convert.rs`, `geometric.rs`, `quad.rs`, `image.rs`, `memory.rs`,
+//!    `control.rs`; a new category gets a [`Category`] variant and a file),
+//!    `#[inline(always)]` unless it is rare and long. Keep the lane loop
+//!    over all `W` lanes inside the handler.
 //! 3. If the verifier has rules for it (operand ranges are checked from the
 //!    table already), add them to `Program::verify` in `program.rs`.
-//! 4. Tests: a test that runs it on a warp next to its handler (the
-//!    `tests` module of its `exec/` file); if it is `fold`, the folding
-//!    property test in `exec/tests/fold.rs` covers it automatically; if the
-//!    compiler emits it, a compiler test and, when the disassembly of a
-//!    golden program changes, a reviewed golden update.
+//! 4. Tests: a test that runs it on warps, in the category's file of
+//!    `vm/src/exec/tests/` (`arith.rs`, `control.rs`...); if its text is
+//!    more than a mnemonic and registers, a case in `disasm.rs`'s
+//!    `instruction_text` test; if it is `fold`, the folding property test
+//!    (`exec/tests/fold.rs`) covers it by itself (update its count of
+//!    foldable instructions); if the compiler emits it, a compiler test
+//!    and, when the disassembly of a golden program changes, a reviewed
+//!    golden update.
 //!
-//! Nothing else lists instructions: the enum, accessors, disassembly and
-//! dispatch follow from the table.
+//! The enum, accessors, disassembly and dispatch follow from the table.
+//! What remains are matches on particular instructions for their meaning:
+//! the verifier's nesting rules, the compiler's passes (which instructions
+//! write `var`s, which open regions) and the debugger's `float_results`;
+//! check those when the new instruction belongs to such a group.
 
 use super::operand::{
     AtomicOp, Barrier, Bits1, DerivAxis, Math1, Math2, Mem, Pack, Pc, Reg, VecArgs,

@@ -28,7 +28,7 @@
 //!
 //! # Files
 //!
-//! This file holds the public [`Warp`] and the dispatch loop; [`report`]
+//! This file holds the public [`Warp`] and the dispatch loop; `report.rs`
 //! what a run reports; `lanes.rs` the per-width warp ([`lanes::Lanes`]) and
 //! the lane-loop macros; `dispatch.rs` the `match` over instructions,
 //! generated from the instruction table ([`crate::bytecode::op`]). The
@@ -38,8 +38,9 @@
 //! (packing), `geometric.rs` (`dot`, `length`, `normalize`), `quad.rs`
 //! (derivatives), `image.rs` (texture instructions), `memory.rs` (memories,
 //! loads, stores, atomics, barriers) and `control.rs` (structured control
-//! flow). Dependencies go one way: this file <- handlers <- `lanes.rs` <-
-//! `report.rs`.
+//! flow). Dependencies go one way: this file uses the handlers, which use
+//! `lanes.rs`, which uses `report.rs`; none names an item of a file before
+//! it.
 
 mod arith;
 mod control;
@@ -51,7 +52,7 @@ mod lanes;
 mod memory;
 mod moves;
 mod quad;
-pub mod report;
+mod report;
 
 #[cfg(test)]
 mod tests;

@@ -9,7 +9,7 @@ use super::operand::Reg;
 pub enum SampleLod {
     /// `textureSample`, `textureSampleBias`, `textureSampleCompare`: the VM
     /// computes the coordinate gradients from the quad (coarse differences,
-    /// as [`Op::Deriv`]) and the texture unit adds `bias` (f32) to the level.
+    /// as [`Op::Deriv`](crate::bytecode::Op::Deriv)) and the texture unit adds `bias` (f32) to the level.
     Implicit { bias: Option<Reg> },
     /// `textureSampleLevel`, `textureSampleCompareLevel` (level 0) and
     /// `textureSampleBaseClampToEdge` (level 0): an explicit f32 level
@@ -34,7 +34,7 @@ pub enum ImageQuery {
     NumSamples,
 }
 
-/// The operands of one [`Op::Image`]. Register operands with more than one
+/// The operands of one [`Op::Image`](crate::bytecode::Op::Image). Register operands with more than one
 /// component (`coords`, `value`, results) are consecutive registers.
 ///
 /// Every form runs over the exec mask (active and helper lanes), except
@@ -107,7 +107,7 @@ impl ImageOp {
     }
 
     /// The register operands, each with the number of consecutive
-    /// registers it names (see [`Op::operands_mut`]).
+    /// registers it names (see [`Op::operands_mut`](crate::bytecode::Op::operands_mut)).
     pub fn operands_mut(&mut self) -> Vec<(&mut Reg, u32)> {
         fn one(r: &mut Option<Reg>) -> Option<(&mut Reg, u32)> {
             r.as_mut().map(|r| (r, 1))
@@ -180,7 +180,7 @@ impl ImageOp {
     }
 
     /// The smallest register window `(first, count)` covering
-    /// [`ImageOp::reg_ranges`] (the `regs`/`nregs` of its [`Op::Image`]).
+    /// [`ImageOp::reg_ranges`] (the `regs`/`nregs` of its [`Op::Image`](crate::bytecode::Op::Image)).
     pub fn reg_window(&self) -> (Reg, u32) {
         let ranges: Vec<_> = self
             .reg_ranges()
@@ -196,7 +196,7 @@ impl ImageOp {
         (Reg(lo), hi.saturating_sub(lo))
     }
 
-    /// The texture this image op uses (an index into [`Program::textures`]).
+    /// The texture this image op uses (an index into [`Program::textures`](crate::bytecode::Program::textures)).
     pub fn texture(&self) -> u32 {
         match *self {
             ImageOp::Sample { texture, .. }

@@ -1,6 +1,6 @@
 //! The instruction table: every bytecode instruction, declared once.
 //!
-//! [`for_each_op!`] holds one line per instruction: its doc comment (the
+//! `for_each_op!` holds one line per instruction: its doc comment (the
 //! per-lane formula), its name and operand fields, its [`Category`], its
 //! disassembly, its handler in the interpreter, and two optional flags.
 //! Everything that lists instructions is generated from it: the [`Op`]
@@ -312,7 +312,7 @@ macro_rules! for_each_op {
             /// `fwidth*` is lowered to `|dpdx*| + |dpdy*|` of the same variant. The
             /// op reads all four lanes of every quad, whatever the exec mask, so
             /// helper lanes must hold real values; it needs a warp width of at
-            /// least 4 (only in programs with [`Program::uses_derivatives`]).
+            /// least 4 (only in programs with [`Program::uses_derivatives`](crate::bytecode::Program::uses_derivatives)).
             Deriv {
                 axis: DerivAxis,
                 fine: bool,
@@ -325,11 +325,11 @@ macro_rules! for_each_op {
             ) exec(deriv);
 
             // ---- textures -----------------------------------------------------------
-            /// A texture instruction, [`Program::image_ops`]`[index]` (sample, load,
+            /// A texture instruction, [`Program::image_ops`](crate::bytecode::Program::image_ops)`[index]` (sample, load,
             /// store or query; its operands are there to keep `Op` small).
             /// `regs..regs + nregs` covers every register the image op reads or
             /// writes, so analyses that only look at `Op`s ([`Op::reg_ranges`]) stay
-            /// conservative; [`ImageOp::reg_ranges`] gives the exact operands.
+            /// conservative; [`ImageOp::reg_ranges`](crate::bytecode::ImageOp::reg_ranges) gives the exact operands.
             Image { index: u32, regs: UseDef[nregs], nregs: u32 } = Texture
                 ("image #{index} ({regs}..+{nregs})") flow(image);
 
@@ -438,13 +438,13 @@ macro_rules! for_each_op {
             /// Return values are moved (masked) into the result registers first.
             Return { skip: Pc } = Control ("return skip @{skip}") flow(return_);
             /// `discard`: the active lanes are marked discarded. In a program
-            /// without derivatives ([`Program::uses_derivatives`] false) they are
+            /// without derivatives ([`Program::uses_derivatives`](crate::bytecode::Program::uses_derivatives) false) they are
             /// removed from `exec` and every frame, and if `exec` becomes empty jump
             /// to `skip`. In a program with derivatives WGSL demotes them to helper
             /// invocations instead: they stay in `exec` (so the derivatives of their
             /// quad neighbours stay defined) but never write memory again.
             Kill { skip: Pc } = Control ("kill skip @{skip}") flow(kill);
-            /// Start of an inlined call of [`Program::functions`]`[func]`:
+            /// Start of an inlined call of [`Program::functions`](crate::bytecode::Program::functions)`[func]`:
             /// push `Call { parent: exec, func }`.
             CallBegin { func: u32 } = Control ("call_begin fn{func}") flow(call_begin);
             /// End of an inlined call: `exec = frame.parent`; pop.

@@ -28,10 +28,10 @@ impl fmt::Display for Reg {
     }
 }
 
-/// An index into [`Program::code`].
+/// An index into [`Program::code`](crate::bytecode::Program::code).
 pub type Pc = u32;
 
-/// An index into [`Program::memories`].
+/// An index into [`Program::memories`](crate::bytecode::Program::memories).
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub struct Mem(pub u16);
 
@@ -88,7 +88,7 @@ pub enum Math1 {
     FrexpExp,
 }
 
-/// The operands of a vector instruction (`Op::V<op>`, see [`Op::vector`]):
+/// The operands of a vector instruction (`Op::V<op>`, see [`Op::vector`](crate::bytecode::Op::vector)):
 /// `n` copies of the scalar instruction, one per component `k = 0 .. n`,
 /// executed in that order. Component `k` is the scalar instruction with
 /// `dst + k`, `a + k`, `b + k`, `c + k`, except that an operand whose bit
@@ -208,7 +208,7 @@ impl Pack {
     }
 }
 
-/// Atomic read-modify-write operations ([`Op::Atomic`]).
+/// Atomic read-modify-write operations ([`Op::Atomic`](crate::bytecode::Op::Atomic)).
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub enum AtomicOp {
     /// Plain atomic load (`value` ignored).
@@ -231,7 +231,7 @@ pub enum AtomicOp {
     Exchange,
 }
 
-/// The window axis of an [`Op::Deriv`].
+/// The window axis of an [`Op::Deriv`](crate::bytecode::Op::Deriv).
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub enum DerivAxis {
     /// Along window x (`dpdx`).
@@ -240,7 +240,7 @@ pub enum DerivAxis {
     Y,
 }
 
-/// What a [`Op::Barrier`] orders. Every kind also synchronises all warps of
+/// What a [`Op::Barrier`](crate::bytecode::Op::Barrier) orders. Every kind also synchronises all warps of
 /// the workgroup, which is what the VM's sequential warp scheduling needs
 /// for all of them.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]

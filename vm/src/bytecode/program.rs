@@ -100,7 +100,7 @@ pub enum MemoryKind {
     Workgroup,
 }
 
-/// A memory the program addresses ([`Mem`] indexes these).
+/// A memory the program addresses ([`Mem`](crate::bytecode::Mem) indexes these).
 #[derive(Clone, PartialEq, Debug)]
 pub struct MemorySlot {
     pub kind: MemoryKind,

@@ -2,7 +2,7 @@
 //!
 //! A warp of `W` lanes keeps one `[u32; W]` per register, so every handler
 //! is a loop over all lanes that the Rust compiler vectorises; the dispatch
-//! loop ([`Lanes::run`]) decodes one instruction per iteration, never one per
+//! loop (`Lanes::exec`) decodes one instruction per iteration, never one per
 //! lane. `W` is a const generic; [`Warp`] picks the monomorphised warp for
 //! the width chosen at run time.
 //!
@@ -29,7 +29,7 @@
 //! # Files
 //!
 //! This file holds the public [`Warp`] and the dispatch loop; `report.rs`
-//! what a run reports; `lanes.rs` the per-width warp ([`lanes::Lanes`]) and
+//! what a run reports; `lanes.rs` the per-width warp (`Lanes`) and
 //! the lane-loop macros; `dispatch.rs` the `match` over instructions,
 //! generated from the instruction table ([`crate::bytecode::op`]). The
 //! handlers that are not a [`crate::scalar`] function in a lane loop are

@@ -9,7 +9,7 @@ use std::fmt;
 /// How a program run ended (for now).
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 pub enum Status {
-    /// Reached [`Op::End`].
+    /// Reached [`Op::End`](crate::bytecode::Op::End).
     Done,
     /// Stopped at a barrier: run again once every warp of the workgroup is there.
     Barrier,
@@ -48,13 +48,13 @@ pub const DEFAULT_BUDGET: u64 = 1 << 32;
 pub enum TrapKind {
     /// The warp issued more than the budget of instructions.
     BudgetExceeded { budget: u64 },
-    /// The program failed [`Program::verify`].
+    /// The program failed [`Program::verify`](crate::bytecode::Program::verify).
     InvalidProgram(VerifyError),
     /// A memory operand has no memory bound.
     MissingMemory(Mem),
     /// The texture unit refused an image instruction.
     Texture(TextureError),
-    /// A program with [`Program::uses_derivatives`] needs warps of 2x2
+    /// A program with [`Program::uses_derivatives`](crate::bytecode::Program::uses_derivatives) needs warps of 2x2
     /// quads, so at least 4 lanes.
     WarpTooNarrow { width: usize },
 }

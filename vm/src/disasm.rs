@@ -1,10 +1,10 @@
 //! Text form of the bytecode: one instruction per line, each source line of
 //! WGSL printed above the instructions it produced.
 
+use crate::bytecode::op::for_each_op;
 use crate::bytecode::{
-    DerivAxis, ImageOp, ImageQuery, MemoryKind, Op, Program, SampleLod, ScalarKind,
+    DerivAxis, ImageClass, ImageOp, ImageQuery, MemoryKind, Op, Program, SampleLod, ScalarKind,
 };
-use crate::texture::ImageClass;
 use std::fmt::{self, Write};
 
 /// A vector instruction: the scalar mnemonic with `.vN`, each vector
@@ -27,199 +27,63 @@ fn fmt_vector(op: &Op, f: &mut fmt::Formatter<'_>) -> fmt::Result {
     Ok(())
 }
 
-impl fmt::Display for Op {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        use Op::*;
-        match *self {
-            Mov { dst, src } => write!(f, "mov {dst}, {src}"),
-            MovMasked { dst, src } => write!(f, "mov.masked {dst}, {src}"),
-            Select { dst, cond, t, f: e } => write!(f, "select {dst}, {cond} ? {t} : {e}"),
-            LoadIdx {
-                dst,
-                base,
-                index,
-                stride,
-                len,
-            } => {
-                write!(f, "load.idx {dst}, {base}[{index} * {stride}; len {len}]")
+/// The generator of `impl Display for Op` from the instruction table: a
+/// mnemonic string prints the mnemonic and the register operands; a
+/// parenthesised format is the whole text.
+macro_rules! define_display {
+    (scalar { $(
+        $(#[$doc:meta])*
+        $name:ident $({ $($field:ident : $kind:ident $([$w:expr])?),* $(,)? })?
+            = $cat:ident $asm:tt $ek:ident($eh:ident) $(single($sd:ident))?;
+    )* }
+    vector { $(
+        $vn:ident $vs:ident $vcat:ident { $($vf:ident : $vk:ident),* } $vek:ident($veh:ident);
+    )* }) => {
+        impl fmt::Display for Op {
+            #[allow(unused_variables, unused_assignments, unused_mut)]
+            fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                match *self {
+                    $( Op::$name { $($($field),*)? } => {
+                        asm_text!(f $asm; $($($field $kind $([$w])?),*)?)
+                    } )*
+                    $( Op::$vn(_) => fmt_vector(self, f), )*
+                }
             }
-            StoreIdx {
-                base,
-                index,
-                stride,
-                len,
-                src,
-            } => {
-                write!(f, "store.idx {base}[{index} * {stride}; len {len}], {src}")
-            }
-            IAdd { dst, a, b } => write!(f, "iadd {dst}, {a}, {b}"),
-            ISub { dst, a, b } => write!(f, "isub {dst}, {a}, {b}"),
-            IMul { dst, a, b } => write!(f, "imul {dst}, {a}, {b}"),
-            SDiv { dst, a, b } => write!(f, "sdiv {dst}, {a}, {b}"),
-            UDiv { dst, a, b } => write!(f, "udiv {dst}, {a}, {b}"),
-            SRem { dst, a, b } => write!(f, "srem {dst}, {a}, {b}"),
-            URem { dst, a, b } => write!(f, "urem {dst}, {a}, {b}"),
-            INeg { dst, a } => write!(f, "ineg {dst}, {a}"),
-            SAbs { dst, a } => write!(f, "sabs {dst}, {a}"),
-            SMin { dst, a, b } => write!(f, "smin {dst}, {a}, {b}"),
-            SMax { dst, a, b } => write!(f, "smax {dst}, {a}, {b}"),
-            UMin { dst, a, b } => write!(f, "umin {dst}, {a}, {b}"),
-            UMax { dst, a, b } => write!(f, "umax {dst}, {a}, {b}"),
-            And { dst, a, b } => write!(f, "and {dst}, {a}, {b}"),
-            Or { dst, a, b } => write!(f, "or {dst}, {a}, {b}"),
-            Xor { dst, a, b } => write!(f, "xor {dst}, {a}, {b}"),
-            Not { dst, a } => write!(f, "not {dst}, {a}"),
-            BoolNot { dst, a } => write!(f, "bnot {dst}, {a}"),
-            Shl { dst, a, b } => write!(f, "shl {dst}, {a}, {b}"),
-            ShrU { dst, a, b } => write!(f, "shr.u {dst}, {a}, {b}"),
-            ShrS { dst, a, b } => write!(f, "shr.s {dst}, {a}, {b}"),
-            Bits { f: func, dst, a } => write!(f, "bits.{} {dst}, {a}", lower(&func)),
-            ExtractBits {
-                dst,
-                e,
-                offset,
-                count,
-                signed,
-            } => {
-                let s = if signed { "s" } else { "u" };
-                write!(f, "extract_bits.{s} {dst}, {e}, {offset}, {count}")
-            }
-            InsertBits {
-                dst,
-                e,
-                newbits,
-                offset,
-                count,
-            } => {
-                write!(f, "insert_bits {dst}, {e}, {newbits}, {offset}, {count}")
-            }
-            IEq { dst, a, b } => write!(f, "ieq {dst}, {a}, {b}"),
-            INe { dst, a, b } => write!(f, "ine {dst}, {a}, {b}"),
-            SLt { dst, a, b } => write!(f, "slt {dst}, {a}, {b}"),
-            SLe { dst, a, b } => write!(f, "sle {dst}, {a}, {b}"),
-            ULt { dst, a, b } => write!(f, "ult {dst}, {a}, {b}"),
-            ULe { dst, a, b } => write!(f, "ule {dst}, {a}, {b}"),
-            FAdd { dst, a, b } => write!(f, "fadd {dst}, {a}, {b}"),
-            FSub { dst, a, b } => write!(f, "fsub {dst}, {a}, {b}"),
-            FMul { dst, a, b } => write!(f, "fmul {dst}, {a}, {b}"),
-            FDiv { dst, a, b } => write!(f, "fdiv {dst}, {a}, {b}"),
-            FRem { dst, a, b } => write!(f, "frem {dst}, {a}, {b}"),
-            Fma { dst, a, b, c } => write!(f, "fma {dst}, {a}, {b}, {c}"),
-            FMulAdd { dst, a, b, c } => write!(f, "fmul_add {dst}, {a}, {b}, {c}"),
-            FNeg { dst, a } => write!(f, "fneg {dst}, {a}"),
-            FAbs { dst, a } => write!(f, "fabs {dst}, {a}"),
-            FMin { dst, a, b } => write!(f, "fmin {dst}, {a}, {b}"),
-            FMax { dst, a, b } => write!(f, "fmax {dst}, {a}, {b}"),
-            Math1 { f: func, dst, a } => write!(f, "{} {dst}, {a}", lower(&func)),
-            Math2 { f: func, dst, a, b } => write!(f, "{} {dst}, {a}, {b}", lower(&func)),
-            FEq { dst, a, b } => write!(f, "feq {dst}, {a}, {b}"),
-            FNe { dst, a, b } => write!(f, "fne {dst}, {a}, {b}"),
-            FLt { dst, a, b } => write!(f, "flt {dst}, {a}, {b}"),
-            FLe { dst, a, b } => write!(f, "fle {dst}, {a}, {b}"),
-            F2S { dst, a } => write!(f, "f2s {dst}, {a}"),
-            F2U { dst, a } => write!(f, "f2u {dst}, {a}"),
-            S2F { dst, a } => write!(f, "s2f {dst}, {a}"),
-            U2F { dst, a } => write!(f, "u2f {dst}, {a}"),
-            Pack { f: func, dst, src } => {
-                let n = func.components();
-                write!(f, "pack.{} {dst}, {src}..+{n}", lower(&func))
-            }
-            LengthScale { dst, src, n } => write!(f, "lenscale {dst}, {src}..+{n}"),
-            VMov(_) | VMovMasked(_) | VFAdd(_) | VFSub(_) | VFMul(_) | VFDiv(_) | VFMin(_)
-            | VFMax(_) | VFMulAdd(_) | VFNeg(_) | VFAbs(_) | VIAdd(_) | VISub(_) | VIMul(_)
-            | VU2F(_) | VS2F(_) | VF2U(_) | VF2S(_) | VSelect(_) => fmt_vector(self, f),
-            FDot { dst, a, b, n } => write!(f, "fdot {dst}, {a}..+{n}, {b}..+{n}"),
-            FLength { dst, src, n } => write!(f, "flength {dst}, {src}..+{n}"),
-            FNormalize { dst, src, n } => write!(f, "fnormalize {dst}..+{n}, {src}..+{n}"),
-            Unpack { f: func, dst, src } => {
-                let n = func.components();
-                write!(f, "unpack.{} {dst}..+{n}, {src}", lower(&func))
-            }
-            Load {
-                dst,
-                mem,
-                addr,
-                offset,
-            } => write!(f, "load {dst}, {mem}[{addr} + {offset}]"),
-            Store {
-                mem,
-                addr,
-                offset,
-                src,
-            } => write!(f, "store {mem}[{addr} + {offset}], {src}"),
-            ArrayLength {
-                dst,
-                mem,
-                offset,
-                stride,
-            } => {
-                write!(
-                    f,
-                    "array_length {dst}, {mem}, offset {offset}, stride {stride}"
-                )
-            }
-            Atomic {
-                op,
-                dst,
-                mem,
-                addr,
-                offset,
-                value,
-            } => {
-                write!(
-                    f,
-                    "atomic.{} {dst}, {mem}[{addr} + {offset}], {value}",
-                    lower(&op)
-                )
-            }
-            AtomicCmpXchg {
-                dst,
-                mem,
-                addr,
-                offset,
-                cmp,
-                value,
-            } => write!(
-                f,
-                "atomic.cmpxchg {dst}..+2, {mem}[{addr} + {offset}], {cmp}, {value}"
-            ),
-            Barrier { kind } => write!(f, "barrier.{}", lower(&kind)),
-            Deriv { axis, fine, dst, a } => {
-                let axis = match axis {
-                    DerivAxis::X => "x",
-                    DerivAxis::Y => "y",
-                };
-                let variant = if fine { "fine" } else { "coarse" };
-                write!(f, "deriv.{axis}.{variant} {dst}, {a}")
-            }
-            Image { index, regs, nregs } => write!(f, "image #{index} ({regs}..+{nregs})"),
-            If { cond, else_pc } => write!(f, "if {cond} else @{else_pc}"),
-            Else { end_pc } => write!(f, "else end @{end_pc}"),
-            EndIf => write!(f, "end_if"),
-            LoopBegin { exit_pc } => write!(f, "loop exit @{exit_pc}"),
-            LoopContinuing { end_pc } => write!(f, "continuing end @{end_pc}"),
-            BreakIf { cond } => write!(f, "break_if {cond}"),
-            LoopEnd { body_pc } => write!(f, "end_loop body @{body_pc}"),
-            SwitchBegin => write!(f, "switch"),
-            Case {
-                cond,
-                fallthrough,
-                next_pc,
-            } => {
-                let ft = if fallthrough { ".fallthrough" } else { "" };
-                write!(f, "case{ft} {cond} next @{next_pc}")
-            }
-            SwitchEnd => write!(f, "end_switch"),
-            Break { skip } => write!(f, "break skip @{skip}"),
-            Continue { skip } => write!(f, "continue skip @{skip}"),
-            Return { skip } => write!(f, "return skip @{skip}"),
-            Kill { skip } => write!(f, "kill skip @{skip}"),
-            CallBegin { func } => write!(f, "call_begin fn{func}"),
-            CallEnd => write!(f, "call_end"),
-            End => write!(f, "end"),
         }
-    }
+    };
 }
+
+/// One instruction's text: `"mnemonic"` followed by its register operands
+/// (`r3`, or `r3..+n` for a range), or a format string and its arguments.
+macro_rules! asm_text {
+    ($f:ident $mnemonic:literal; $($field:ident $kind:ident $([$w:expr])?),*) => {{
+        $f.write_str($mnemonic)?;
+        let mut sep = " ";
+        $( asm_operand!($f sep $field $kind ($($w)?)); )*
+        Ok(())
+    }};
+    ($f:ident ($($format:tt)*); $($field:ident $kind:ident $([$w:expr])?),*) => {
+        write!($f, $($format)*)
+    };
+}
+
+/// One register operand of [`asm_text!`]'s mnemonic form.
+macro_rules! asm_operand {
+    ($f:ident $sep:ident $field:ident Def $w:tt) => { asm_operand!(@ $f $sep $field $w) };
+    ($f:ident $sep:ident $field:ident Use $w:tt) => { asm_operand!(@ $f $sep $field $w) };
+    ($f:ident $sep:ident $field:ident UseDef $w:tt) => { asm_operand!(@ $f $sep $field $w) };
+    ($f:ident $sep:ident $field:ident $ty:ident $w:tt) => {};
+    (@ $f:ident $sep:ident $field:ident ()) => {
+        write!($f, "{}{}", $sep, $field)?;
+        $sep = ", ";
+    };
+    (@ $f:ident $sep:ident $field:ident ($w:expr)) => {
+        write!($f, "{}{}..+{}", $sep, $field, $w)?;
+        $sep = ", ";
+    };
+}
+
+for_each_op!(define_display);
 
 /// `Debug` name of a field-less enum value, in snake case (`InverseSqrt` ->
 /// `inverse_sqrt`).
@@ -473,4 +337,300 @@ pub fn disassemble(program: &Program, source: Option<&str>) -> String {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::bytecode::*;
+
+    /// The text of instructions whose disassembly is more than a mnemonic
+    /// and register operands, as the goldens rely on.
+    #[test]
+    fn instruction_text() {
+        let r = Reg;
+        let cases: Vec<(Op, &str)> = vec![
+            (
+                Op::Mov {
+                    dst: r(1),
+                    src: r(2),
+                },
+                "mov r1, r2",
+            ),
+            (
+                Op::MovMasked {
+                    dst: r(1),
+                    src: r(2),
+                },
+                "mov.masked r1, r2",
+            ),
+            (
+                Op::Select {
+                    dst: r(0),
+                    cond: r(1),
+                    t: r(2),
+                    f: r(3),
+                },
+                "select r0, r1 ? r2 : r3",
+            ),
+            (
+                Op::LoadIdx {
+                    dst: r(0),
+                    base: r(4),
+                    index: r(1),
+                    stride: 2,
+                    len: 3,
+                },
+                "load.idx r0, r4[r1 * 2; len 3]",
+            ),
+            (
+                Op::StoreIdx {
+                    base: r(4),
+                    index: r(1),
+                    stride: 2,
+                    len: 3,
+                    src: r(9),
+                },
+                "store.idx r4[r1 * 2; len 3], r9",
+            ),
+            (
+                Op::ShrU {
+                    dst: r(0),
+                    a: r(1),
+                    b: r(2),
+                },
+                "shr.u r0, r1, r2",
+            ),
+            (Op::BoolNot { dst: r(0), a: r(1) }, "bnot r0, r1"),
+            (
+                Op::Bits {
+                    f: Bits1::FirstLeadingBitU,
+                    dst: r(0),
+                    a: r(1),
+                },
+                "bits.first_leading_bit_u r0, r1",
+            ),
+            (
+                Op::ExtractBits {
+                    dst: r(0),
+                    e: r(1),
+                    offset: r(2),
+                    count: r(3),
+                    signed: true,
+                },
+                "extract_bits.s r0, r1, r2, r3",
+            ),
+            (
+                Op::InsertBits {
+                    dst: r(0),
+                    e: r(1),
+                    newbits: r(2),
+                    offset: r(3),
+                    count: r(4),
+                },
+                "insert_bits r0, r1, r2, r3, r4",
+            ),
+            (
+                Op::FMulAdd {
+                    dst: r(0),
+                    a: r(1),
+                    b: r(2),
+                    c: r(3),
+                },
+                "fmul_add r0, r1, r2, r3",
+            ),
+            (
+                Op::Math1 {
+                    f: Math1::InverseSqrt,
+                    dst: r(0),
+                    a: r(1),
+                },
+                "inverse_sqrt r0, r1",
+            ),
+            (
+                Op::Math2 {
+                    f: Math2::Atan2,
+                    dst: r(0),
+                    a: r(1),
+                    b: r(2),
+                },
+                "atan2 r0, r1, r2",
+            ),
+            (
+                Op::Pack {
+                    f: Pack::Unorm2x16,
+                    dst: r(0),
+                    src: r(1),
+                },
+                "pack.unorm2x16 r0, r1..+2",
+            ),
+            (
+                Op::Unpack {
+                    f: Pack::Snorm4x8,
+                    dst: r(0),
+                    src: r(5),
+                },
+                "unpack.snorm4x8 r0..+4, r5",
+            ),
+            (
+                Op::LengthScale {
+                    dst: r(0),
+                    src: r(1),
+                    n: 3,
+                },
+                "lenscale r0, r1..+3",
+            ),
+            (
+                Op::FDot {
+                    dst: r(0),
+                    a: r(1),
+                    b: r(4),
+                    n: 3,
+                },
+                "fdot r0, r1..+3, r4..+3",
+            ),
+            (
+                Op::FNormalize {
+                    dst: r(0),
+                    src: r(4),
+                    n: 4,
+                },
+                "fnormalize r0..+4, r4..+4",
+            ),
+            (
+                Op::Deriv {
+                    axis: DerivAxis::Y,
+                    fine: true,
+                    dst: r(0),
+                    a: r(1),
+                },
+                "deriv.y.fine r0, r1",
+            ),
+            (
+                Op::Image {
+                    index: 2,
+                    regs: r(3),
+                    nregs: 7,
+                },
+                "image #2 (r3..+7)",
+            ),
+            (
+                Op::Load {
+                    dst: r(0),
+                    mem: Mem(1),
+                    addr: r(2),
+                    offset: 8,
+                },
+                "load r0, m1[r2 + 8]",
+            ),
+            (
+                Op::Store {
+                    mem: Mem(1),
+                    addr: r(2),
+                    offset: 8,
+                    src: r(3),
+                },
+                "store m1[r2 + 8], r3",
+            ),
+            (
+                Op::ArrayLength {
+                    dst: r(0),
+                    mem: Mem(0),
+                    offset: 16,
+                    stride: 4,
+                },
+                "array_length r0, m0, offset 16, stride 4",
+            ),
+            (
+                Op::Atomic {
+                    op: AtomicOp::SMin,
+                    dst: r(0),
+                    mem: Mem(0),
+                    addr: r(1),
+                    offset: 0,
+                    value: r(2),
+                },
+                "atomic.s_min r0, m0[r1 + 0], r2",
+            ),
+            (
+                Op::AtomicCmpXchg {
+                    dst: r(0),
+                    mem: Mem(0),
+                    addr: r(2),
+                    offset: 4,
+                    cmp: r(3),
+                    value: r(4),
+                },
+                "atomic.cmpxchg r0..+2, m0[r2 + 4], r3, r4",
+            ),
+            (
+                Op::Barrier {
+                    kind: Barrier::Workgroup,
+                },
+                "barrier.workgroup",
+            ),
+            (
+                Op::If {
+                    cond: r(1),
+                    else_pc: 9,
+                },
+                "if r1 else @9",
+            ),
+            (Op::Else { end_pc: 9 }, "else end @9"),
+            (Op::EndIf, "end_if"),
+            (Op::LoopBegin { exit_pc: 3 }, "loop exit @3"),
+            (Op::LoopContinuing { end_pc: 3 }, "continuing end @3"),
+            (Op::BreakIf { cond: r(2) }, "break_if r2"),
+            (Op::LoopEnd { body_pc: 3 }, "end_loop body @3"),
+            (Op::SwitchBegin, "switch"),
+            (
+                Op::Case {
+                    cond: r(1),
+                    fallthrough: true,
+                    next_pc: 5,
+                },
+                "case.fallthrough r1 next @5",
+            ),
+            (
+                Op::Case {
+                    cond: r(1),
+                    fallthrough: false,
+                    next_pc: 5,
+                },
+                "case r1 next @5",
+            ),
+            (Op::SwitchEnd, "end_switch"),
+            (Op::Break { skip: 4 }, "break skip @4"),
+            (Op::Continue { skip: 4 }, "continue skip @4"),
+            (Op::Return { skip: 4 }, "return skip @4"),
+            (Op::Kill { skip: 4 }, "kill skip @4"),
+            (Op::CallBegin { func: 2 }, "call_begin fn2"),
+            (Op::CallEnd, "call_end"),
+            (Op::End, "end"),
+            (
+                Op::VFMulAdd(VecArgs {
+                    n: 3,
+                    splat: 0b100,
+                    dst: r(0),
+                    a: r(3),
+                    b: r(6),
+                    c: r(9),
+                }),
+                "fmul_add.v3 r0..+3, r3..+3, r6..+3, r9",
+            ),
+            (
+                Op::VSelect(VecArgs {
+                    n: 4,
+                    splat: 0b001,
+                    dst: r(0),
+                    a: r(3),
+                    b: r(6),
+                    c: r(10),
+                }),
+                "select.v4 r0..+4, r3, r6..+4, r10..+4",
+            ),
+        ];
+        for (op, text) in cases {
+            assert_eq!(op.to_string(), text, "{op:?}");
+        }
+    }
 }

@@ -710,6 +710,7 @@ mod tests {
             first: Reg(10),
             function: 0,
             scope: 0..3,
+            module_scope: false,
         });
         coalesce_copies(&mut p);
         assert_eq!(p.code.len(), 3);

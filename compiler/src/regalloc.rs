@@ -511,6 +511,7 @@ mod tests {
             first: Reg(10),
             scope: 0..4,
             function: 0,
+            module_scope: false,
         });
         share_registers(&mut p);
         let dst = |pc: usize| p.code[pc].reg_ranges()[0].0;

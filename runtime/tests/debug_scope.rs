@@ -10,7 +10,8 @@
 //!   of the scope alone shows the outer one);
 //! - a variable is visible from its declaration to the end of its block;
 //! - an inlined callee sees its own parameters and variables, not its
-//!   caller's; the caller's frame keeps its own.
+//!   caller's; the caller's frame keeps its own; module-scope
+//!   `var<private>` variables are visible in every frame.
 
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
 use wgsim_runtime::compute::Buffer;
@@ -21,9 +22,10 @@ use wgsim_runtime::debug::Debugger;
 use wgsim_vm::bytecode::ScalarKind;
 
 const SHADER: &str = r#"@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+var<private> bias: f32 = 0.5;
 fn twice(v: f32) -> f32 {
     let d = v * 2.0;
-    out[4] = d; // in the callee
+    out[4] = d + bias; // in the callee
     return d;
 }
 @compute @workgroup_size(1)
@@ -160,12 +162,19 @@ fn an_inlined_callee_sees_its_own_variables_only() {
         reply.starts_with("error: no variable `y` in scope"),
         "{reply}"
     );
+    // A module-scope variable is visible in the callee too.
+    assert_eq!(d.execute("print bias").text, "bias = 0.5\n");
     let locals = d.execute("info locals").text;
-    assert!(!locals.contains("in `main`"), "{locals}");
+    assert!(
+        locals.contains("bias: f32 = 0.5  (module scope)"),
+        "{locals}"
+    );
+    assert!(!locals.contains("y: f32"), "{locals}");
     assert!(locals.contains("d: f32 = 6.0  (in `twice`)"), "{locals}");
     assert!(locals.contains("v: f32 = 3.0  (in `twice`)"), "{locals}");
     let inner = dap_locals(&d, frames[0].function_id);
-    assert_eq!(inner.len(), 2, "{inner:?}");
+    assert_eq!(inner.len(), 3, "{inner:?}");
+    assert_eq!(value_of(&inner, "bias"), "0.5");
     // The caller's frame shows its own, the outer `x` and `y`.
     let outer = dap_locals(&d, frames[1].function_id);
     assert_eq!(count(&outer, "x"), 1, "{outer:?}");

@@ -263,6 +263,9 @@ impl<'a> Lowerer<'a> {
                 .map_err(|e| self.layout_error(e))?;
             let type_name = module.to_ctx().type_to_string(var.ty);
             self.declare(0, name.clone(), type_name, kinds, base);
+            if let Some(var) = self.vars.last_mut() {
+                var.module_scope = true;
+            }
         }
         Ok(())
     }

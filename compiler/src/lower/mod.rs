@@ -624,6 +624,7 @@ impl<'a> Lowerer<'a> {
             first,
             scope: pc..pc,
             function,
+            module_scope: false,
         });
         if let Some(scope) = self.scopes.last_mut() {
             scope.push(index);

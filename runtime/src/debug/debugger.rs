@@ -730,10 +730,15 @@ impl Debugger {
         let functions = &self.session.program().functions;
         for v in self.scope_of(self.session.function()) {
             let value = self.value_in_lane(v, self.session.selection().lane);
-            let func = functions
-                .get(v.function as usize)
-                .map_or("?", |f| f.name.as_str());
-            let _ = writeln!(out, "{}: {} = {value}  (in `{func}`)", v.name, v.type_name);
+            let place = if v.module_scope {
+                "module scope".to_string()
+            } else {
+                let func = functions
+                    .get(v.function as usize)
+                    .map_or("?", |f| f.name.as_str());
+                format!("in `{func}`")
+            };
+            let _ = writeln!(out, "{}: {} = {value}  ({place})", v.name, v.type_name);
         }
         if out.is_empty() {
             let line = self.session.loc(self.session.pc()).line;

@@ -16,8 +16,10 @@
 //!   never its caller's: an inlined callee is a frame of its own, and the
 //!   variables in scope are those of one frame (the innermost one when
 //!   the warp stops; any frame of the call stack when a front end selects
-//!   it). The compiler records module-scope `var<private>` variables as
-//!   the entry point's (frame 0).
+//!   it). Module-scope `var<private>` variables, which the compiler
+//!   records with the entry point (frame 0) and marks
+//!   `VarInfo::module_scope`, are visible in every frame (a local of the
+//!   same name, declared later, shadows them).
 //! - **Shadowing.** A declaration in an inner block shadows an outer one of
 //!   the same name while the inner block is in scope. Blocks nest, so of
 //!   the visible variables of one name the innermost is the one declared
@@ -33,9 +35,10 @@ use std::cmp::Reverse;
 use std::collections::HashSet;
 use wgsim_vm::bytecode::{Frame, Op, Pc, VarInfo};
 
-/// Whether `var` belongs to frame `function` and is in scope at `pc`.
+/// Whether `var` belongs to frame `function` (or to the module) and is in
+/// scope at `pc`.
 fn visible(var: &VarInfo, pc: Pc, function: u32) -> bool {
-    var.function == function && var.scope.contains(&pc)
+    (var.function == function || var.module_scope) && var.scope.contains(&pc)
 }
 
 /// How deep a visible variable is declared: of two visible variables of
@@ -116,6 +119,7 @@ mod tests {
             first: Reg(first),
             scope,
             function,
+            module_scope: false,
         }
     }
 
@@ -177,6 +181,23 @@ mod tests {
         assert_eq!(lookup(&vars, 5, 0, "x").map(|v| v.first.0), Some(3));
         assert_eq!(lookup(&vars, 3, 0, "x").map(|v| v.first.0), Some(2));
         assert_eq!(lookup(&vars, 6, 0, "x").map(|v| v.first.0), Some(2));
+    }
+
+    #[test]
+    fn module_scope_variables_are_visible_in_every_frame() {
+        // `var<private> g;` (recorded with the entry point), main calls
+        // f at 3..8, which declares its own `g` at 6.
+        let mut g = var("g", 0, 1..12, 1);
+        g.module_scope = true;
+        let vars = vec![g, var("v", 1, 4..8, 2), var("g", 1, 6..8, 3)];
+        assert_eq!(lookup(&vars, 5, 1, "g").map(|v| v.first.0), Some(1));
+        assert_eq!(
+            names(&in_scope(&vars, 5, 1)),
+            [("v".into(), 2), ("g".into(), 1)]
+        );
+        // The callee's own `g` shadows the module's in its frame only.
+        assert_eq!(lookup(&vars, 7, 1, "g").map(|v| v.first.0), Some(3));
+        assert_eq!(lookup(&vars, 7, 0, "g").map(|v| v.first.0), Some(1));
     }
 
     #[test]

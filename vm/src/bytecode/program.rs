@@ -136,6 +136,9 @@ pub struct VarInfo {
     pub scope: std::ops::Range<Pc>,
     /// The inlined call (index into [`Program::functions`]) it belongs to.
     pub function: u32,
+    /// A module-scope variable (`var<private>`): recorded with the entry
+    /// point (`function` 0) but visible in every function's frame.
+    pub module_scope: bool,
 }
 
 /// A WGSL function, as it was inlined (index 0 is the entry point).

@@ -3,6 +3,7 @@
 //! and visual probes of a variable at a source line on request.
 
 use clap::Args;
+use image::ExtendedColorType;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -10,6 +11,7 @@ use wgsim_args::shader::bare_programs;
 use wgsim_args::{parse_size, AccuracyArgs};
 use wgsim_runtime::debug::expr::Path as ProbePath;
 use wgsim_runtime::debug::probe::{self, Probe};
+use wgsim_runtime::output;
 use wgsim_runtime::render::attachment::ColorAttachment;
 use wgsim_runtime::render::capture::{DrawHooks, WarpRunner};
 use wgsim_runtime::render::fragment_processing::PixelHeat;
@@ -131,10 +133,7 @@ fn write_heatmap(
         return Err("--heatmap: no pass with a fragment shader and a colour target".into());
     };
     let (pixels, max) = heatmap::render(&heat, kind);
-    let image = image::RgbaImage::from_raw(w, h, pixels).ok_or("heat map size mismatch")?;
-    image
-        .save_with_format(&path, image::ImageFormat::Png)
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    output::write_png(&path, w, h, ExtendedColorType::Rgba8, &pixels)?;
     println!(
         "wrote {} ({kind:?} heat map, maximum {max:.3})",
         path.display()
@@ -253,11 +252,11 @@ fn render_scene(
     // Where each output goes: one output to a FILE.png, otherwise into a
     // directory (the current one by default) as SCENE-TARGET.png.
     let name = stem(&args.input);
+    // A device (`-o /dev/null`, `-o /dev/stdout`) takes one output too.
     let single_file = out.outputs.len() == 1
-        && args
-            .output
-            .as_ref()
-            .is_none_or(|o| o.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")));
+        && args.output.as_ref().is_none_or(|o| {
+            o.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) || output::is_device(o)
+        });
     if let Some(dir) = args.output.as_ref().filter(|_| !single_file) {
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
@@ -268,10 +267,9 @@ fn render_scene(
                 .clone()
                 .unwrap_or_else(|| PathBuf::from(format!("{name}.png")))
         } else {
-            args.output
-                .clone()
-                .unwrap_or_default()
-                .join(format!("{name}-{target}.png"))
+            // Scene loading already checked the target's name.
+            let dir = args.output.clone().unwrap_or_default();
+            output::path_in(&dir, &format!("{name}-{target}.png"))?
         };
         let image = &out.targets[target];
         image.save_png(&path).map_err(|e| e.to_string())?;
@@ -358,11 +356,7 @@ fn scene_probe(scene: &Scene, path: ProbePath, line: u32) -> Result<Probe, Strin
 /// Write a probe's image as PNG.
 fn write_probe(probe: &Probe, path: &Path) -> Result<(), String> {
     let [w, h] = probe.size();
-    let image =
-        image::RgbaImage::from_raw(w, h, probe.rgba8()).ok_or("probe image size mismatch")?;
-    image
-        .save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+    output::write_png(path, w, h, ExtendedColorType::Rgba8, &probe.rgba8())?;
     println!("wrote {} (probe, {w}x{h})", path.display());
     Ok(())
 }

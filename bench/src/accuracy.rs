@@ -21,6 +21,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
+use wgsim_runtime::output;
 use wgsim_runtime::raster::SubpixelBits;
 use wgsim_runtime::render::RenderOptions;
 use wgsim_runtime::scene::run::{FilterSetting, ShadingTechnique};
@@ -439,9 +440,8 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
             ("png", png(&rows, &title)?),
         ];
         for (ext, bytes) in files {
-            let path = args.out.join(format!("accuracy-{stem}.{ext}"));
-            std::fs::write(&path, bytes)
-                .map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+            let path = output::path_in(&args.out, &format!("accuracy-{stem}.{ext}"))?;
+            output::write_file(&path, &bytes)?;
         }
         println!(
             "\nwrote {0}/accuracy-{stem}.md, .csv, .svg and .png\n",
@@ -454,7 +454,7 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
         let md = summary_markdown(&summary, size);
         print!("{md}");
         let path = args.out.join("accuracy-summary.md");
-        std::fs::write(&path, &md).map_err(|e| format!("cannot write {}: {e}", path.display()))?;
+        output::write_file(&path, md.as_bytes())?;
         println!("\nwrote {}", path.display());
         tables.push(("summary".into(), md));
     }
@@ -462,8 +462,7 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
         let text = std::fs::read_to_string(readme)
             .map_err(|e| format!("--readme {}: cannot read it: {e}", readme.display()))?;
         let (text, replaced) = fill_blocks(&text, &tables);
-        std::fs::write(readme, text)
-            .map_err(|e| format!("cannot write {}: {e}", readme.display()))?;
+        output::write_file(readme, text.as_bytes())?;
         println!(
             "updated {} ({})",
             readme.display(),

@@ -93,12 +93,17 @@ impl ImageComparison {
     }
 
     /// Write [`Self::diff_image`] as a PNG file.
+    /// Written by [`wgsim_runtime::output`]'s rule.
     pub fn save_diff_png(&self, path: &Path) -> Result<(), String> {
-        let image = image::RgbaImage::from_raw(self.width, self.height, self.diff_image())
-            .ok_or("diff image size mismatch")?;
-        image
-            .save_with_format(path, image::ImageFormat::Png)
-            .map_err(|e| format!("cannot write {}: {e}", path.display()))
+        let rgba = self.diff_image();
+        wgsim_runtime::output::write_png(
+            path,
+            self.width,
+            self.height,
+            image::ExtendedColorType::Rgba8,
+            &rgba,
+        )?;
+        Ok(())
     }
 }
 

@@ -304,7 +304,8 @@ pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
             let pass = c.passes(&tolerance);
             all_pass &= pass;
             if let Some(dir) = &args.diff_dir {
-                c.save_diff_png(&dir.join(format!("{name}-{target}-diff.png")))?;
+                let file = format!("{name}-{target}-diff.png");
+                c.save_diff_png(&wgsim_runtime::output::path_in(dir, &file)?)?;
             }
             if !args.json {
                 println!(

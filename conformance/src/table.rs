@@ -37,7 +37,7 @@ pub fn write_table(file: &Path, text: &str) -> Result<(), String> {
             text.to_string()
         }
     };
-    std::fs::write(file, new).map_err(|e| format!("cannot write {}: {e}", file.display()))
+    wgsim_runtime::output::write_file(file, new.as_bytes()).map_err(|e| e.to_string())
 }
 
 /// `wgsim conform --table FILE`: run every family, print each case

@@ -79,7 +79,7 @@ pub enum RuntimeError {
         column: usize,
         message: String,
     },
-    /// The image could not be written.
+    /// An output file could not be written (see [`crate::output`]).
     Output { path: String, message: String },
     /// The VM stopped the program.
     Trap {
@@ -179,3 +179,12 @@ impl fmt::Display for RuntimeError {
 }
 
 impl std::error::Error for RuntimeError {}
+
+impl From<crate::output::OutputError> for RuntimeError {
+    fn from(e: crate::output::OutputError) -> RuntimeError {
+        RuntimeError::Output {
+            path: e.path.display().to_string(),
+            message: e.reason,
+        }
+    }
+}

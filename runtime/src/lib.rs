@@ -5,6 +5,7 @@ pub mod compute;
 pub mod debug;
 pub mod error;
 pub mod filetest;
+pub mod output;
 pub mod raster;
 pub mod render;
 pub mod scene;

@@ -22,6 +22,8 @@ pub use super::texel_format::{
 };
 
 use crate::error::RuntimeError;
+use crate::output;
+use image::ExtendedColorType;
 use std::path::Path;
 use wgpu_types::{Color, LoadOp, StoreOp, TextureFormat};
 
@@ -66,33 +68,6 @@ fn out_of_bounds(
             "texel ({x}, {y}) sample {sample} is outside the {width}x{height} attachment with {samples} samples"
         ),
     }
-}
-
-/// Write `image` to `path` through a temporary file in the same directory,
-/// renamed over `path` once complete.
-fn save_atomically(
-    path: &Path,
-    image: impl FnOnce(&Path) -> Result<(), image::ImageError>,
-) -> Result<(), RuntimeError> {
-    let error = |message: String| RuntimeError::Output {
-        path: path.display().to_string(),
-        message,
-    };
-    let name = path
-        .file_name()
-        .ok_or_else(|| error("the path names no file".into()))?;
-    let mut tmp_name = std::ffi::OsString::from(".");
-    tmp_name.push(name);
-    tmp_name.push(format!(".{}.tmp", std::process::id()));
-    let tmp = path.with_file_name(tmp_name);
-    if let Err(e) = image(&tmp) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(error(e.to_string()));
-    }
-    std::fs::rename(&tmp, path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        error(e.to_string())
-    })
 }
 
 /// A colour attachment: every sample's texel in the format's byte layout
@@ -326,18 +301,19 @@ impl ColorAttachment {
         out
     }
 
-    /// Write [`Self::to_rgba8`] as a PNG file at `path` (through a temporary
-    /// file in the same directory, so an existing file is never left
-    /// half-written).
+    /// Write [`Self::to_rgba8`] as a PNG file at `path`, by
+    /// [`crate::output`]'s rule (an existing file is never left
+    /// half-written, a device is written in place).
     pub fn save_png(&self, path: &Path) -> Result<(), RuntimeError> {
-        let image = image::RgbaImage::from_raw(self.width, self.height, self.to_rgba8())
-            .ok_or_else(|| RuntimeError::Output {
-                path: path.display().to_string(),
-                message: "pixel buffer does not match the size".into(),
-            })?;
-        save_atomically(path, |tmp| {
-            image.save_with_format(tmp, image::ImageFormat::Png)
-        })
+        let rgba = self.to_rgba8();
+        output::write_png(
+            path,
+            self.width,
+            self.height,
+            ExtendedColorType::Rgba8,
+            &rgba,
+        )?;
+        Ok(())
     }
 }
 
@@ -527,17 +503,12 @@ impl DepthStencilAttachment {
         }
     }
 
-    /// Write [`Self::to_grey8`] as a greyscale PNG at `path` (through a
-    /// temporary file in the same directory).
+    /// Write [`Self::to_grey8`] as a greyscale PNG at `path`, by
+    /// [`crate::output`]'s rule.
     pub fn save_png(&self, path: &Path) -> Result<(), RuntimeError> {
-        let image = image::GrayImage::from_raw(self.width, self.height, self.to_grey8())
-            .ok_or_else(|| RuntimeError::Output {
-                path: path.display().to_string(),
-                message: "pixel buffer does not match the size".into(),
-            })?;
-        save_atomically(path, |tmp| {
-            image.save_with_format(tmp, image::ImageFormat::Png)
-        })
+        let grey = self.to_grey8();
+        output::write_png(path, self.width, self.height, ExtendedColorType::L8, &grey)?;
+        Ok(())
     }
 }
 

@@ -92,8 +92,11 @@ pub struct SceneFile {
     pub samplers: BTreeMap<String, SamplerDesc>,
     #[serde(default)]
     pub buffers: BTreeMap<String, BufferDesc>,
+    /// Render targets by name; the name keeps its place in the file, as it
+    /// becomes part of output file names (`SCENE-NAME.png`) and is checked
+    /// to be a plain file name.
     #[serde(default)]
-    pub targets: BTreeMap<String, TargetDesc>,
+    pub targets: BTreeMap<Spanned<String>, TargetDesc>,
     #[serde(default, rename = "pass")]
     pub passes: Vec<PassDesc>,
     /// Targets to write as PNG files (`DIR/NAME.png`); by default the

@@ -13,6 +13,7 @@ use super::settings::{SceneOptions, ShadingTechnique};
 use super::state::{DrawPlan, MeshBuffers, PipelineState, Resource, Scene, TargetInfo};
 use super::uniform::{pack, Context};
 use crate::error::RuntimeError;
+use crate::output;
 use crate::render::attachment::{ColorAttachment, DepthStencilAttachment};
 use crate::render::bind::GpuBuffer;
 use crate::texture::{Sampler, Texture};
@@ -207,7 +208,17 @@ impl Scene {
             buffers.insert(name.clone(), Arc::new(GpuBuffer::new(&bytes)));
         }
         let mut targets = BTreeMap::new();
-        for (name, t) in &desc.targets {
+        for (spanned, t) in &desc.targets {
+            let name = spanned.get_ref();
+            // Target names become output file names (`SCENE-NAME.png`,
+            // conformance diff images): one plain name, so that outputs
+            // stay in the directory they are written to.
+            output::check_file_name(name).map_err(|reason| {
+                place.at(
+                    spanned,
+                    format!("target name {name:?} cannot name an output file: {reason}"),
+                )
+            })?;
             let depth = t.format.is_depth_stencil_format();
             let info = TargetInfo {
                 format: t.format,

@@ -162,6 +162,35 @@ fn unknown_names_are_reported_where_they_are_used() {
 }
 
 #[test]
+fn target_names_that_are_not_file_names_are_reported_at_their_line() {
+    // Target names become output file names (`SCENE-TARGET.png`): a path
+    // separator, `..` or an empty name would write outside the output
+    // directory, or nowhere.
+    for (case, name) in [
+        ("slash", "a/b"),
+        ("dotdot", ".."),
+        ("escape", "../escape"),
+        ("backslash", "a\\\\b"),
+        ("empty", ""),
+    ] {
+        let toml_name = format!("\"{name}\"");
+        let scene = scene_with("", "")
+            .replace("[targets.color]", &format!("[targets.{toml_name}]"))
+            .replace("target = \"color\"", &format!("target = {toml_name}"));
+        let test = format!("target_name_{case}");
+        let line = line_of(&scene, "[targets.");
+        let err = error_at(&test, &scene, PLAIN, line);
+        assert!(err.contains("cannot name an output file"), "{case}: {err}");
+    }
+    // In an inline table too, at the key.
+    let scene = scene_with("targets = { \"x/y\" = { format = \"rgba8unorm\" } }", "")
+        .replace("[targets.color]\nformat = \"rgba8unorm\"\n", "")
+        .replace("target = \"color\"", "target = \"x/y\"");
+    let err = error_at("target_name_inline", &scene, PLAIN, 1);
+    assert!(err.contains("\"x/y\""), "{err}");
+}
+
+#[test]
 fn an_unknown_camera_names_it() {
     let head = "[buffers.object]\nfields = [{ mat4 = { view-projection = \"side\" } }]\n";
     let (err, file) = error_of("unknown_camera", &scene_with(head, ""), PLAIN);

@@ -32,7 +32,8 @@ pub enum TargetImage {
 }
 
 impl TargetImage {
-    /// Write as PNG (depth as greyscale, 0 black and 1 white).
+    /// Write as PNG (depth as greyscale, 0 black and 1 white), by
+    /// [`crate::output`]'s rule.
     pub fn save_png(&self, path: &Path) -> Result<(), RuntimeError> {
         match self {
             TargetImage::Color(c) => c.save_png(path),

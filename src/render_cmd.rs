@@ -134,10 +134,7 @@ fn write_heatmap(
     };
     let (pixels, max) = heatmap::render(&heat, kind);
     output::write_png(&path, w, h, ExtendedColorType::Rgba8, &pixels)?;
-    println!(
-        "wrote {} ({kind:?} heat map, maximum {max:.3})",
-        path.display()
-    );
+    wrote(&path, format_args!("{kind:?} heat map, maximum {max:.3}"));
     Ok(())
 }
 
@@ -191,10 +188,9 @@ fn render_bare(
         write_probe(probe, out)?;
     }
     target.save_png(&output).map_err(|e| e.to_string())?;
-    println!(
-        "wrote {} ({width}x{height}, {} vertices)",
-        output.display(),
-        args.vertices
+    wrote(
+        &output,
+        format_args!("{width}x{height}, {} vertices", args.vertices),
     );
     write_heatmap(report.heat.take().map(|h| (width, height, h)), heatmap)?;
     if args.stats {
@@ -277,10 +273,7 @@ fn render_scene(
             TargetImage::Color(c) => (c.width(), c.height(), c.format().texture_format()),
             TargetImage::Depth(d) => (d.width(), d.height(), d.format().texture_format()),
         };
-        println!(
-            "wrote {} (target `{target}`, {w}x{h} {format:?})",
-            path.display()
-        );
+        wrote(&path, format_args!("target `{target}`, {w}x{h} {format:?}"));
     }
     write_heatmap(out.heat.take(), heatmap)?;
     if args.stats {
@@ -357,7 +350,7 @@ fn scene_probe(scene: &Scene, path: ProbePath, line: u32) -> Result<Probe, Strin
 fn write_probe(probe: &Probe, path: &Path) -> Result<(), String> {
     let [w, h] = probe.size();
     output::write_png(path, w, h, ExtendedColorType::Rgba8, &probe.rgba8())?;
-    println!("wrote {} (probe, {w}x{h})", path.display());
+    wrote(path, format_args!("probe, {w}x{h}"));
     Ok(())
 }
 
@@ -445,4 +438,14 @@ fn draw_stats_text(label: &str, r: &DrawReport) -> String {
         ms(t.total)
     );
     out
+}
+
+/// Says that `path` was written: on stdout, unless `path` is a device
+/// (`-o /dev/stdout`), whose bytes must not be followed by the message.
+fn wrote(path: &Path, detail: std::fmt::Arguments) {
+    if output::is_device(path) {
+        eprintln!("wrote {} ({detail})", path.display());
+    } else {
+        println!("wrote {} ({detail})", path.display());
+    }
 }

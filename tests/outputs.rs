@@ -111,7 +111,8 @@ fn dev_null_stays_a_character_device() {
     }
     let o = wgsim(&["render", TRIANGLE, "--size", "16x16", "-o", "/dev/null"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stdout(&o).contains("wrote /dev/null"), "{}", stdout(&o));
+    // Written to a device, the message goes to stderr (see below).
+    assert!(stderr(&o).contains("wrote /dev/null"), "{}", stderr(&o));
     assert!(is_char_device(null), "/dev/null is no longer a device");
     // A scene with one output takes a device for its file, not for a
     // directory to create.
@@ -271,4 +272,30 @@ fn outputs_finished_before_a_failure_are_complete() {
         "earlier"
     );
     assert_eq!(names(&out), ["scene-a.png", "scene-b.png", "scene-c.png"]);
+}
+
+/// `-o /dev/stdout` into a pipe: stdout is the PNG and nothing else (the
+/// "wrote" line goes to stderr), so `wgsim render ... -o /dev/stdout |
+/// other-tool` gets a clean image.
+#[test]
+fn a_png_written_to_stdout_is_the_whole_of_stdout() {
+    if !Path::new("/dev/stdout").exists() {
+        return;
+    }
+    let o = wgsim(&["render", TRIANGLE, "--size", "16x8", "-o", "/dev/stdout"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let iend = [0, 0, 0, 0, b'I', b'E', b'N', b'D', 0xae, 0x42, 0x60, 0x82];
+    assert!(
+        o.stdout.starts_with(b"\x89PNG\r\n\x1a\n"),
+        "{:?}",
+        &o.stdout[..o.stdout.len().min(16)]
+    );
+    assert!(
+        o.stdout.ends_with(&iend),
+        "stdout has bytes after the PNG: {}",
+        stdout(&o)
+    );
+    let image = image::load_from_memory(&o.stdout).unwrap();
+    assert_eq!((image.width(), image.height()), (16, 8));
+    assert!(stderr(&o).contains("wrote /dev/stdout"), "{}", stderr(&o));
 }

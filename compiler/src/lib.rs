@@ -26,6 +26,7 @@
 mod diagnostic;
 mod layout;
 mod lower;
+pub mod nesting;
 mod peephole;
 mod regalloc;
 
@@ -49,7 +50,27 @@ impl ShaderModule {
     /// using a feature wgsim lacks (f16, subgroups, ...) gets an
     /// `unsupported` diagnostic at the place of use rather than a
     /// capability error.
+    ///
+    /// Expressions nested deeper than [`nesting::MAX_EXPRESSION_DEPTH`]
+    /// are refused before naga parses them, and parsing runs on a thread
+    /// with a stack sized for that depth, so no input overflows a stack.
     pub fn parse(file: &str, source: &str) -> Result<ShaderModule, Diagnostic> {
+        if let Some((span, depth)) = nesting::too_deep(source, nesting::MAX_EXPRESSION_DEPTH) {
+            return Err(Diagnostic::at(
+                file,
+                source,
+                span,
+                format!(
+                    "expression nested too deeply: {depth} levels of operators and brackets \
+                     in one statement, more than wgsim's limit of {}; split it with `let`s",
+                    nesting::MAX_EXPRESSION_DEPTH
+                ),
+            ));
+        }
+        nesting::with_stack(|| Self::parse_here(file, source))
+    }
+
+    fn parse_here(file: &str, source: &str) -> Result<ShaderModule, Diagnostic> {
         let module = naga::front::wgsl::parse_str(source)
             .map_err(|e| Diagnostic::from_parse(file, source, &e))?;
         let info = naga::valid::Validator::new(
@@ -125,8 +146,18 @@ impl Default for CompileOptions {
     }
 }
 
-/// Compile entry point `entry` of `module` (`None`: its only entry point).
+/// Compile entry point `entry` of `module` (`None`: its only entry point),
+/// on a thread with a stack sized for the deepest expression
+/// [`ShaderModule::parse`] accepts.
 pub fn compile(
+    module: &ShaderModule,
+    entry: Option<&str>,
+    options: &CompileOptions,
+) -> Result<Program, Diagnostic> {
+    nesting::with_stack(|| compile_here(module, entry, options))
+}
+
+fn compile_here(
     module: &ShaderModule,
     entry: Option<&str>,
     options: &CompileOptions,

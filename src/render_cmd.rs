@@ -208,25 +208,15 @@ fn render_scene(
     render: RenderOptions,
     heatmap: Option<(HeatKind, PathBuf)>,
 ) -> Result<ExitCode, String> {
-    for (flag, given) in [
-        ("--vertex-entry", args.vertex_entry.is_some()),
-        ("--fragment-entry", args.fragment_entry.is_some()),
-        ("--override", !args.overrides.is_empty()),
-    ] {
-        if given {
-            return Err(format!(
-                "{flag} applies to a bare shader; a scene names its entry points and overrides per draw"
-            ));
-        }
-    }
-    let size = match &args.size {
-        Some(s) => {
-            let (w, h) = parse_size(s)?;
-            Some([w, h])
-        }
-        None => None,
-    };
-    let options = args.accuracy.scene_options(size, render)?;
+    let options = args.accuracy.scene_file_options(
+        &[
+            ("--vertex-entry", args.vertex_entry.is_some()),
+            ("--fragment-entry", args.fragment_entry.is_some()),
+            ("--override", !args.overrides.is_empty()),
+        ],
+        args.size.as_deref(),
+        render,
+    )?;
     let started = std::time::Instant::now();
     let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
     let loaded = started.elapsed();

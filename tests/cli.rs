@@ -301,3 +301,38 @@ fn precision_modes_change_float_builtins_and_bad_ones_are_errors() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--precision sloppy"), "{}", stderr(&o));
 }
+
+/// Flags of a bare shader given with a scene file are refused by `render`
+/// and `debug` alike, naming the flag, before anything is loaded.
+#[test]
+fn bare_shader_flags_are_refused_with_a_scene() {
+    for (command, flag, value) in [
+        (
+            ["render", "-o", "/dev/null"].as_slice(),
+            "--override",
+            "x=1",
+        ),
+        (&["render", "-o", "/dev/null"], "--vertex-entry", "vs"),
+        (
+            &["debug", "--pixel", "1,1", "--commands", "/dev/null"],
+            "--entry",
+            "fs",
+        ),
+        (
+            &["debug", "--pixel", "1,1", "--commands", "/dev/null"],
+            "--fragment-entry",
+            "fs",
+        ),
+    ] {
+        let mut args = vec![command[0], "shaders/scenes/lit.toml"];
+        args.extend(&command[1..]);
+        args.extend([flag, value]);
+        let o = wgsim(&args);
+        assert!(!o.status.success(), "{args:?}");
+        assert!(
+            stderr(&o).contains(&format!("{flag} applies to a bare shader")),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+}

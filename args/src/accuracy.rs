@@ -76,6 +76,31 @@ impl AccuracyArgs {
         Ok(())
     }
 
+    /// The scene options of a render of a scene file, from the command
+    /// line: refuses the bare-shader flags that were given (`bare_flags`:
+    /// each flag with whether it was), parses `--size`, then
+    /// [`Self::scene_options`].
+    pub fn scene_file_options(
+        &self,
+        bare_flags: &[(&str, bool)],
+        size: Option<&str>,
+        render: RenderOptions,
+    ) -> Result<SceneOptions, String> {
+        if let Some((flag, _)) = bare_flags.iter().find(|(_, given)| *given) {
+            return Err(format!(
+                "{flag} applies to a bare shader; a scene names its entry points and overrides per draw"
+            ));
+        }
+        let size = match size {
+            Some(s) => {
+                let (w, h) = crate::resources::parse_size(s)?;
+                Some([w, h])
+            }
+            None => None,
+        };
+        self.scene_options(size, render)
+    }
+
     /// The scene options of a render with `render` options (from
     /// [`Self::apply`]): only the flags given override the scene.
     pub fn scene_options(

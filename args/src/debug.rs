@@ -233,26 +233,16 @@ fn graphics_session(args: &DebugArgs) -> Result<Setup, String> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_scene {
-        for (flag, given) in [
-            ("--vertex-entry", args.vertex_entry.is_some()),
-            ("--fragment-entry", args.fragment_entry.is_some()),
-            ("--override", !args.overrides.is_empty()),
-            ("--entry", args.entry.is_some()),
-        ] {
-            if given {
-                return Err(format!(
-                    "{flag} applies to a bare shader; a scene names its entry points and overrides per draw"
-                ));
-            }
-        }
-        let size = match &args.size {
-            Some(s) => {
-                let (w, h) = parse_size(s)?;
-                Some([w, h])
-            }
-            None => None,
-        };
-        let options = args.accuracy.scene_options(size, render)?;
+        let options = args.accuracy.scene_file_options(
+            &[
+                ("--vertex-entry", args.vertex_entry.is_some()),
+                ("--fragment-entry", args.fragment_entry.is_some()),
+                ("--override", !args.overrides.is_empty()),
+                ("--entry", args.entry.is_some()),
+            ],
+            args.size.as_deref(),
+            render,
+        )?;
         let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
         let frame = Frame::Scene {
             scene: &scene,

@@ -254,6 +254,46 @@ fn is_device_like(kind: &fs::FileType) -> bool {
     kind.is_char_device() || kind.is_block_device() || kind.is_fifo() || kind.is_socket()
 }
 
+/// How long a write to a FIFO waits for a process to open it for reading.
+const READER_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
+
+/// Opening a FIFO that no process reads blocks until one does, maybe
+/// forever: wait for a reader at most `patience` instead (a non-blocking
+/// open fails with `ENXIO` while there is none), then refuse. With a
+/// reader, the blocking open that follows returns at once.
+#[cfg(unix)]
+fn wait_for_reader(path: &Path, patience: std::time::Duration) -> io::Result<()> {
+    use std::os::unix::fs::{FileTypeExt as _, OpenOptionsExt as _};
+    if !fs::metadata(path)?.file_type().is_fifo() {
+        return Ok(());
+    }
+    let started = std::time::Instant::now();
+    loop {
+        let probe = OpenOptions::new()
+            .write(true)
+            .custom_flags(libc::O_NONBLOCK)
+            .open(path);
+        match probe {
+            Ok(_) => return Ok(()),
+            Err(e) if e.raw_os_error() == Some(libc::ENXIO) => {
+                if started.elapsed() >= patience {
+                    return Err(io::Error::other(format!(
+                        "it is a FIFO that no process read within {} s",
+                        patience.as_secs_f32()
+                    )));
+                }
+                std::thread::sleep(std::time::Duration::from_millis(10));
+            }
+            Err(e) => return Err(e),
+        }
+    }
+}
+
+#[cfg(not(unix))]
+fn wait_for_reader(_: &Path, _: std::time::Duration) -> io::Result<()> {
+    Ok(())
+}
+
 /// Elsewhere: whatever is neither a file, a directory nor a link.
 #[cfg(not(unix))]
 fn is_device_like(kind: &fs::FileType) -> bool {
@@ -362,6 +402,7 @@ fn in_place(
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<(), OutputError> {
     let result = (|| {
+        wait_for_reader(path, READER_WAIT)?;
         let file = OpenOptions::new().write(true).open(path)?;
         let mut out = BufWriter::new(file);
         write(&mut out)?;
@@ -546,6 +587,24 @@ mod tests {
 
     #[cfg(unix)]
     #[test]
+    fn a_fifo_nobody_reads_is_refused_not_waited_on() {
+        let dir = scratch("fifo-unread");
+        let fifo = dir.join("pipe");
+        let made = std::process::Command::new("mkfifo").arg(&fifo).status();
+        if !made.is_ok_and(|s| s.success()) {
+            eprintln!("mkfifo is not available: skipped");
+            return;
+        }
+        let e = wait_for_reader(&fifo, std::time::Duration::from_millis(50)).unwrap_err();
+        assert!(e.to_string().contains("no process read"), "{e}");
+        // A regular file never waits.
+        let file = dir.join("plain");
+        fs::write(&file, b"x").unwrap();
+        wait_for_reader(&file, std::time::Duration::ZERO).unwrap();
+    }
+
+    #[test]
+    #[cfg(unix)]
     fn a_fifo_is_written_in_place() {
         use std::os::unix::fs::FileTypeExt as _;
         let dir = scratch("fifo");

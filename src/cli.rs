@@ -69,6 +69,7 @@ pub fn run() -> Result<ExitCode, String> {
             stats: true,
             heatmap: Vec::new(),
             accuracy: AccuracyArgs::default(),
+            limits: wgsim_args::LimitArgs::default(),
             probe: Vec::new(),
         });
     };

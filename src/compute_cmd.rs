@@ -7,7 +7,7 @@ use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::process::ExitCode;
 use wgsim_args::shader::{load, ShaderArgs};
-use wgsim_args::{parse_buffer, parse_dispatch};
+use wgsim_args::{parse_buffer, parse_dispatch, LimitArgs};
 use wgsim_runtime::compute::{dispatch, ComputeOptions, ComputeReport};
 use wgsim_vm::bytecode::{MemoryKind, Op, Program};
 use wgsim_vm::exec::WIDTHS;
@@ -34,9 +34,8 @@ pub(crate) struct ComputeArgs {
     /// on memory may vary from run to run.
     #[arg(long, default_value_t = 1)]
     pub(crate) threads: usize,
-    /// Instruction budget per warp (stops endless loops).
-    #[arg(long)]
-    pub(crate) budget: Option<u64>,
+    #[command(flatten)]
+    pub(crate) limits: LimitArgs,
     /// Print execution statistics to stderr, with the hottest source lines
     /// (the JSON output always carries the counters).
     #[arg(long)]
@@ -85,9 +84,11 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         }
     }
     let (module, program) = load(&args.shader)?;
+    let stop = crate::interrupt::stop();
     let options = ComputeOptions {
         warp_size: args.warp_size,
-        budget: args.budget.unwrap_or(ComputeOptions::default().budget),
+        budget: args.limits.max_steps,
+        stop: Some(stop.clone()),
         profile: args.stats,
         threads: args.threads,
         math: MathMode {
@@ -98,7 +99,9 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
             flush_denormals: args.flush_denormals,
         },
     };
+    let watchdog = args.limits.watch(&stop)?;
     let report = dispatch(&program, &mut buffers, groups, &options).map_err(|e| e.to_string())?;
+    drop(watchdog);
 
     // Print the buffers in the order the shader declares them.
     let mut shown = Vec::new();

@@ -23,6 +23,7 @@ macro_rules! print {
 mod cli;
 mod compute_cmd;
 mod debug_cmd;
+mod interrupt;
 mod render_cmd;
 
 use std::process::ExitCode;
@@ -32,7 +33,8 @@ fn main() -> ExitCode {
         Ok(code) => code,
         Err(message) => {
             eprintln!("error: {message}");
-            ExitCode::from(1)
+            // 128 + SIGINT, as a shell reports a run ended by Ctrl-C.
+            ExitCode::from(if interrupt::interrupted() { 130 } else { 1 })
         }
     }
 }

@@ -8,7 +8,7 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use wgsim_args::shader::bare_programs;
-use wgsim_args::{parse_size, AccuracyArgs};
+use wgsim_args::{parse_size, AccuracyArgs, LimitArgs};
 use wgsim_runtime::debug::expr::Path as ProbePath;
 use wgsim_runtime::debug::probe::{self, Probe};
 use wgsim_runtime::output;
@@ -62,6 +62,8 @@ pub(crate) struct RenderArgs {
     pub(crate) heatmap: Vec<String>,
     #[command(flatten)]
     pub(crate) accuracy: AccuracyArgs,
+    #[command(flatten)]
+    pub(crate) limits: LimitArgs,
     /// Visual debugging: write a PNG of the value of EXPR (a variable
     /// path: `n`, `n.z`, `color.rgb`) at source line LINE of the fragment
     /// shader, for every fragment: a scalar as grey, vec2/3/4 as RG/RGB/
@@ -93,12 +95,17 @@ pub(crate) fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
         )),
         _ => return Err("--heatmap takes a kind and a path".into()),
     };
+    let stop = crate::interrupt::stop();
     let mut render_options = RenderOptions {
         warp_size: args.warp_size,
         parallel: threads > 1,
         heat: heatmap.is_some(),
+        budget: args.limits.max_steps,
+        stop: Some(stop.clone()),
         ..RenderOptions::default()
     };
+    // Checked before anything runs; started where rendering starts.
+    args.limits.time_limit()?;
     args.accuracy.apply(&mut render_options)?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -113,6 +120,11 @@ pub(crate) fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
     } else {
         pool.install(|| render_bare(&args, render_options, heatmap))
     }
+}
+
+/// The stop request `render_cmd` put in the options.
+fn stop_of(options: &RenderOptions) -> std::sync::Arc<wgsim_vm::exec::Stop> {
+    options.stop.clone().unwrap_or_default()
 }
 
 /// The input's file name without its extension.
@@ -175,6 +187,7 @@ fn render_bare(
         Some((p, _)) => DrawHooks::with_fragment_runner(p),
         None => DrawHooks::none(),
     };
+    let watchdog = args.limits.watch(&stop_of(&render_options))?;
     let mut report = render::draw_bare_with(
         &vs,
         &fs,
@@ -184,6 +197,7 @@ fn render_bare(
         &hooks,
     )
     .map_err(|e| e.to_string())?;
+    drop(watchdog);
     if let Some((probe, out)) = &probe {
         write_probe(probe, out)?;
     }
@@ -218,6 +232,7 @@ fn render_scene(
         render,
     )?;
     let started = std::time::Instant::now();
+    let watchdog = args.limits.watch(&stop_of(&options.render))?;
     let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
     let loaded = started.elapsed();
     let probe = match probe_spec(args)? {
@@ -231,6 +246,7 @@ fn render_scene(
     let (mut out, _) = scene
         .render_with(&options, &hooks)
         .map_err(|e| e.to_string())?;
+    drop(watchdog);
     if let Some((probe, file)) = &probe {
         write_probe(probe, file)?;
     }
@@ -273,7 +289,7 @@ fn render_scene(
             loaded.as_secs_f64() * 1e3,
             rendered.as_secs_f64() * 1e3,
             rayon::current_num_threads(),
-            render.warp_size
+            options.render.warp_size
         );
         if let Some(d) = &scene.description {
             println!("  {d}");

@@ -192,7 +192,7 @@ fn bad_arguments_get_one_line_errors() {
         ),
         (
             &["compute", s, "--dispatch", "70000", "--buffer", "0:0:4"],
-            "limit of 65535",
+            "maxComputeWorkgroupsPerDimension of 65535",
         ),
     ];
     for (args, want) in cases {

@@ -408,3 +408,64 @@ fn a_technique_with_a_missing_entry_point_is_named() {
     );
     assert!(err.contains("`fs_c` not found"), "{err}");
 }
+
+/// Sizes beyond WebGPU's limits (or wgsim's, where WebGPU sets none) are
+/// refused when the scene loads, naming the limit, before anything of
+/// that size is allocated.
+#[test]
+fn sizes_beyond_the_limits_are_refused_before_allocating() {
+    let cases: &[(&str, String, &str)] = &[
+        (
+            "instances",
+            scene_with("", "instances = 4000000000"),
+            "wgsim's limit on vertex invocations per draw",
+        ),
+        (
+            "vertices",
+            scene_with("", "vertices = 4000000000").replace("mesh = \"tri\"\n", ""),
+            "wgsim's limit on vertex invocations per draw",
+        ),
+        (
+            "buffer",
+            scene_with("[buffers.big]\nsize = 1000000000000\n", ""),
+            "WebGPU's maxBufferSize of 268435456",
+        ),
+        (
+            "target",
+            scene_with("", "").replace(
+                "format = \"rgba8unorm\"\n",
+                "format = \"rgba8unorm\"\nsize = [65536, 8]\n",
+            ),
+            "maxTextureDimension2D",
+        ),
+        (
+            "texture",
+            scene_with(
+                "[textures.t]\nkind = \"checker\"\nsize = [100000, 100000]\n",
+                "",
+            ),
+            "maxTextureDimension2D",
+        ),
+        (
+            "sphere",
+            scene_with(
+                "[meshes.s]\nkind = \"sphere\"\nsegments = 4096\nrings = 4096\n",
+                "",
+            ),
+            "wgsim's limit on vertices of a generated mesh",
+        ),
+        (
+            "attachments",
+            scene_with("", "").replace(
+                "color = [{ target = \"color\", clear = [0, 0, 0, 1] }]",
+                &format!("color = [{}]", ["{ target = \"color\" }"; 9].join(", ")),
+            ),
+            "maxColorAttachments of 8",
+        ),
+    ];
+    for (test, scene, want) in cases {
+        let (err, file) = error_of(&format!("limit_{test}"), scene, PLAIN);
+        assert!(err.starts_with(&file), "{test}: {err}");
+        assert!(err.contains(want), "{test}: {err}");
+    }
+}

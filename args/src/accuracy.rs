@@ -124,7 +124,6 @@ impl AccuracyArgs {
         };
         Ok(SceneOptions {
             size,
-            render,
             samples: self.samples,
             filter,
             shading,
@@ -132,6 +131,7 @@ impl AccuracyArgs {
             affine: self.interpolation.as_ref().map(|_| render.affine),
             precision: self.precision.as_ref().map(|_| render.math.precision),
             flush_denormals: self.flush_denormals.then_some(true),
+            render,
         })
     }
 

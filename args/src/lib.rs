@@ -25,10 +25,12 @@
 pub mod accuracy;
 pub mod conform;
 pub mod debug;
+pub mod limits;
 pub mod resources;
 pub mod shader;
 
 pub use accuracy::AccuracyArgs;
 pub use debug::{build_debugger, DebugArgs};
+pub use limits::LimitArgs;
 pub use resources::{parse_buffer, parse_dispatch, parse_size};
 pub use shader::{bare_programs, compile_options, load, parse_module, ShaderArgs};

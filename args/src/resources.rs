@@ -3,6 +3,7 @@
 //! sizes (`WxH`).
 
 use wgsim_runtime::compute::Buffer;
+use wgsim_runtime::limits::MAX_BUFFER_SIZE;
 
 /// `G:B` of a binding argument.
 fn parse_binding(arg: &str, flag: &str, text: &str) -> Result<(u32, u32), String> {
@@ -22,8 +23,17 @@ fn parse_binding(arg: &str, flag: &str, text: &str) -> Result<(u32, u32), String
 pub fn parse_buffer(arg: &str, flag: &str, allow_size: bool) -> Result<Buffer, String> {
     if let Some((binding, file)) = arg.split_once('=') {
         let (g, b) = parse_binding(arg, flag, binding)?;
-        let data =
-            std::fs::read(file).map_err(|e| format!("{flag} {arg}: cannot read {file}: {e}"))?;
+        let cannot = |e: std::io::Error| format!("{flag} {arg}: cannot read {file}: {e}");
+        let meta = std::fs::metadata(file).map_err(cannot)?;
+        if !meta.is_file() {
+            return Err(format!("{flag} {arg}: {file} is not a regular file"));
+        }
+        MAX_BUFFER_SIZE.check(format!("{flag} {arg}: the size of {file}"), meta.len())?;
+        let data = std::fs::read(file).map_err(cannot)?;
+        MAX_BUFFER_SIZE.check(
+            format!("{flag} {arg}: the size of {file}"),
+            data.len() as u64,
+        )?;
         return Ok(Buffer {
             group: g,
             binding: b,
@@ -39,15 +49,11 @@ pub fn parse_buffer(arg: &str, flag: &str, allow_size: bool) -> Result<Buffer, S
         .next()
         .ok_or_else(|| format!("{flag} {arg}: expected G:B:SIZE or G:B=FILE"))?;
     let (g, b) = parse_binding(arg, flag, binding)?;
-    let size: usize = size
+    let size: u64 = size
         .parse()
         .map_err(|_| format!("{flag} {arg}: size `{size}` is not a byte count"))?;
-    if size > 1 << 32 {
-        return Err(format!(
-            "{flag} {arg}: {size} bytes is more than the 4 GiB wgsim allows"
-        ));
-    }
-    Ok(Buffer::zeroed(g, b, size))
+    MAX_BUFFER_SIZE.check(format!("{flag} {arg}: the buffer size"), size)?;
+    Ok(Buffer::zeroed(g, b, size as usize))
 }
 
 /// `--dispatch X[,Y[,Z]]`: workgroup counts (missing ones are 1).

@@ -575,12 +575,12 @@ fn measure(scene: &Path, size: [u32; 2], runs: usize) -> Result<(Vec<Row>, f64),
         },
         ..SceneOptions::default()
     };
-    let mut ref_options = base;
+    let mut ref_options = base.clone();
     reference(&mut ref_options);
     let (reference_pixels, reference_ms) = render(scene, &ref_options, runs)?;
     let mut rows = Vec::new();
     for s in settings(offers_techniques(scene)?) {
-        let mut o = base;
+        let mut o = base.clone();
         (s.apply)(&mut o);
         let (pixels, ms) = render(scene, &o, runs)?;
         let (rmse, max, psnr, over) = errors(&pixels, &reference_pixels);

@@ -31,6 +31,7 @@ mod peephole;
 mod regalloc;
 
 pub use diagnostic::Diagnostic;
+pub use lower::MAX_INSTRUCTIONS;
 
 use std::collections::HashMap;
 use wgsim_vm::bytecode::{Program, Stage};

@@ -216,3 +216,48 @@ fn every_shipped_shader_compiles() {
     }
     assert!(count >= 10, "only {count} entry points found");
 }
+
+#[test]
+fn a_call_tree_that_doubles_at_every_level_is_refused_naming_the_chain() {
+    // 2^24 copies of f0 once inlined: refused quickly, at a call, with the
+    // chain of calls being inlined, instead of exhausting memory.
+    let mut src = String::from(
+        "@group(0) @binding(0) var<storage, read_write> out: array<f32>;\n\
+         fn f0(x: f32) -> f32 { return x * 2.0 + 1.0; }\n",
+    );
+    for k in 1..=24 {
+        src += &format!(
+            "fn f{k}(x: f32) -> f32 {{ return f{}(x) + f{}(x + 1.0); }}\n",
+            k - 1,
+            k - 1
+        );
+    }
+    src += "@compute @workgroup_size(1) fn main() { out[0] = f24(out[1]); }\n";
+    let d = unsupported(&src);
+    let text = d.to_string();
+    assert!(text.contains("once its calls are inlined"), "{text}");
+    assert!(
+        text.contains("while inlining main -> f24 -> f23 -> "),
+        "{text}"
+    );
+    assert!(d.line > 2, "{text}");
+}
+
+#[test]
+fn a_call_tree_within_the_budget_compiles() {
+    let mut src = String::from(
+        "@group(0) @binding(0) var<storage, read_write> out: array<f32>;\n\
+         fn f0(x: f32) -> f32 { return x * 2.0 + 1.0; }\n",
+    );
+    for k in 1..=8 {
+        src += &format!(
+            "fn f{k}(x: f32) -> f32 {{ return f{}(x) + f{}(x + 1.0); }}\n",
+            k - 1,
+            k - 1
+        );
+    }
+    src += "@compute @workgroup_size(1) fn main() { out[0] = f8(out[1]); }\n";
+    let module = ShaderModule::parse("tree.wgsl", &src).unwrap();
+    let program = compile(&module, None, &CompileOptions::default()).unwrap();
+    assert!(program.code.len() <= wgsim_compiler::MAX_INSTRUCTIONS);
+}

@@ -6,7 +6,7 @@
 //! the same for every warp width whenever the shader is free of data races.
 //! Workgroups run in order of `workgroup_id` (x fastest).
 
-use crate::error::RuntimeError;
+use crate::error::{Invocation, RuntimeError};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 use wgsim_vm::bytecode::{BuiltIn, IoBinding, MemoryKind, Program, Stage};
@@ -63,12 +63,16 @@ pub fn le_words(bytes: &[u8]) -> Vec<u32> {
 }
 
 /// Knobs of a dispatch.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct ComputeOptions {
     /// Lanes per warp (1, 2, 4, 8, 16, 32 or 64).
     pub warp_size: usize,
-    /// Instruction budget per warp.
+    /// Instruction budget per invocation (a warp from its start to the
+    /// program's end); `0` for no limit.
     pub budget: u64,
+    /// Stop early once requested (a timeout, Ctrl-C): checked by the VM
+    /// where loops iterate and between workgroups.
+    pub stop: Option<std::sync::Arc<wgsim_vm::exec::Stop>>,
     /// Count instructions per pc (for `--stats` hot spots).
     pub profile: bool,
     /// Worker threads, each running a contiguous range of workgroups.
@@ -86,6 +90,7 @@ impl Default for ComputeOptions {
         ComputeOptions {
             warp_size: 32,
             budget: DEFAULT_BUDGET,
+            stop: None,
             profile: false,
             threads: 1,
             math: wgsim_vm::precision::MathMode::default(),
@@ -117,6 +122,22 @@ pub fn dispatch(
         shared_words,
     } = bind(program, buffers, groups)?;
     let [sx, sy, sz] = program.workgroup_size;
+    let warps = (sx * sy * sz).div_ceil(options.warp_size.max(1) as u32) as u64;
+    RuntimeError::check_limit(
+        crate::limits::MAX_WARP_BYTES,
+        || {
+            format!(
+                "the state of {} worker threads with {warps} warps of {} lanes each",
+                options.threads.max(1),
+                options.warp_size
+            )
+        },
+        crate::limits::product(&[
+            options.threads.max(1) as u64,
+            warps,
+            Warp::footprint(program, options.warp_size),
+        ]),
+    )?;
     // The VM addresses memories as words: the buffers' own bytes where
     // they are whole aligned words, copies (written back at the end) where not.
     let views: Vec<Words> = buffers
@@ -243,32 +264,26 @@ pub(crate) fn bind(
             stage: program.stage,
         });
     }
-    // WebGPU's default limits (`maxComputeWorkgroupsPerDimension`,
-    // `maxComputeWorkgroupSize*`, `maxComputeInvocationsPerWorkgroup`).
-    let limit = |what: String, value: u64, limit: u64| {
-        if value > limit {
-            Err(RuntimeError::Limit { what, value, limit })
-        } else {
-            Ok(())
-        }
-    };
+    use crate::limits::*;
+    let limit = |what: String, value: u64, limit| RuntimeError::check_limit(limit, || what, value);
     for (axis, &n) in ["x", "y", "z"].iter().zip(&groups) {
         limit(
             format!("the dispatch's workgroup count in {axis}"),
             n as u64,
-            65535,
+            MAX_COMPUTE_WORKGROUPS_PER_DIMENSION,
         )?;
     }
     let [sx, sy, sz] = program.workgroup_size;
     let entry = &program.entry;
-    limit(format!("`{entry}`'s @workgroup_size x"), sx as u64, 256)?;
-    limit(format!("`{entry}`'s @workgroup_size y"), sy as u64, 256)?;
-    limit(format!("`{entry}`'s @workgroup_size z"), sz as u64, 64)?;
+    let size = format!("`{entry}`'s @workgroup_size");
+    limit(format!("{size} x"), sx as u64, MAX_COMPUTE_WORKGROUP_SIZE_X)?;
+    limit(format!("{size} y"), sy as u64, MAX_COMPUTE_WORKGROUP_SIZE_Y)?;
+    limit(format!("{size} z"), sz as u64, MAX_COMPUTE_WORKGROUP_SIZE_Z)?;
     let invocations = sx as u64 * sy as u64 * sz as u64;
     limit(
         format!("`{entry}`'s invocations per workgroup"),
         invocations,
-        256,
+        MAX_COMPUTE_INVOCATIONS_PER_WORKGROUP,
     )?;
     // Which buffer backs each memory slot (None: workgroup memory).
     let mut backing: Vec<Option<usize>> = Vec::with_capacity(program.memories.len());
@@ -279,7 +294,19 @@ pub(crate) fn bind(
                 workgroup_size = workgroup_size.max(slot.min_size as usize);
                 backing.push(None);
             }
-            (_, Some((g, b))) => {
+            (kind, Some((g, b))) => {
+                let var = || format!("@group({g}) @binding({b}) `{}`", slot.name);
+                // The limits count groups and bindings: indices are below them.
+                limit(
+                    format!("{}'s group count", var()),
+                    g as u64 + 1,
+                    MAX_BIND_GROUPS,
+                )?;
+                limit(
+                    format!("{}'s binding count", var()),
+                    b as u64 + 1,
+                    MAX_BINDINGS_PER_BIND_GROUP,
+                )?;
                 let found = buffers
                     .iter()
                     .position(|buf| buf.group == g && buf.binding == b);
@@ -302,6 +329,16 @@ pub(crate) fn bind(
                         min_size: slot.min_size as usize,
                     });
                 }
+                let binding_limit = if kind == MemoryKind::Uniform {
+                    MAX_UNIFORM_BUFFER_BINDING_SIZE
+                } else {
+                    MAX_STORAGE_BUFFER_BINDING_SIZE
+                };
+                limit(
+                    format!("the size of the buffer bound to {}", var()),
+                    buffers[i].data.len() as u64,
+                    binding_limit,
+                )?;
                 backing.push(Some(i));
             }
         }
@@ -310,7 +347,7 @@ pub(crate) fn bind(
     limit(
         format!("`{entry}`'s workgroup memory (bytes)"),
         workgroup_size as u64,
-        16384,
+        MAX_COMPUTE_WORKGROUP_STORAGE_SIZE,
     )?;
     // Inputs this runtime cannot provide are an error before anything runs.
     for input in &program.inputs {
@@ -377,10 +414,16 @@ impl Job<'_> {
             budget: self.options.budget,
             step_limit: None,
             profile: self.options.profile,
+            stop: self.options.stop.clone(),
         };
         let [gx, gy, _] = self.groups;
         let ids = LocalIds::new(program, w);
+        let total = self.groups.iter().map(|&n| n as u64).product::<u64>();
         for linear in range {
+            RuntimeError::check_stop(self.options.stop.as_deref(), || {
+                format!("{linear} of {total} workgroups")
+            })
+            .map_err(|e| (linear, e))?;
             let g = linear as u32;
             let wg = [g % gx, (g / gx) % gy, g / (gx * gy)];
             for word in &shared {
@@ -394,7 +437,8 @@ impl Job<'_> {
                     wg[1] * sy + (local / sx) % sy,
                     wg[2] * sz + local / (sx * sy),
                 ];
-                (linear, RuntimeError::from_trap(program, e, Some(id)))
+                let invocation = Some(Invocation::Compute(id));
+                (linear, RuntimeError::from_trap(program, e, invocation))
             })?;
         }
         let mut stats = Stats::default();

@@ -3,7 +3,32 @@
 
 use std::fmt;
 use wgsim_vm::bytecode::{IoBinding, MemoryKind, Program, SourceLoc, Stage};
-use wgsim_vm::exec::Trap;
+use wgsim_vm::exec::{StopReason, Trap, TrapKind};
+
+/// The invocation an error happened in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Invocation {
+    /// A compute invocation, by `global_invocation_id`.
+    Compute([u32; 3]),
+    /// A vertex shader invocation: `vertex_index` of `instance_index`.
+    Vertex { index: u32, instance: u32 },
+    /// A fragment shader invocation at framebuffer pixel `(x, y)`.
+    Fragment { x: u32, y: u32 },
+}
+
+impl fmt::Display for Invocation {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match *self {
+            Invocation::Compute([x, y, z]) => {
+                write!(f, "invocation global_invocation_id = ({x}, {y}, {z})")
+            }
+            Invocation::Vertex { index, instance } => {
+                write!(f, "vertex {index} of instance {instance}")
+            }
+            Invocation::Fragment { x, y } => write!(f, "the fragment at pixel ({x}, {y})"),
+        }
+    }
+}
 
 /// An error while running a program.
 #[derive(Clone, Debug, PartialEq)]
@@ -27,11 +52,11 @@ pub enum RuntimeError {
     },
     /// The entry point is not of the stage the command runs.
     WrongStage { entry: String, stage: Stage },
-    /// A request beyond one of WebGPU's default limits.
+    /// A request beyond one of the limits of [`crate::limits`].
     Limit {
         what: String,
         value: u64,
-        limit: u64,
+        limit: crate::limits::Limit,
     },
     /// An input the runtime cannot provide for this stage.
     UnsupportedInput {
@@ -81,11 +106,14 @@ pub enum RuntimeError {
     },
     /// An output file could not be written (see [`crate::output`]).
     Output { path: String, message: String },
+    /// The run was asked to stop (a timeout, Ctrl-C) between two pieces
+    /// of work; `done` says how far it got ("12 of 4096 workgroups").
+    Stopped { reason: StopReason, done: String },
     /// The VM stopped the program.
     Trap {
         entry: String,
-        /// `global_invocation_id` of the invocation (compute), when known.
-        invocation: Option<[u32; 3]>,
+        /// The invocation (the first lane active in the warp), when known.
+        invocation: Option<Invocation>,
         file: String,
         loc: SourceLoc,
         trap: Box<Trap>,
@@ -94,7 +122,7 @@ pub enum RuntimeError {
 
 impl RuntimeError {
     /// Attach the program's names and the source location to a VM trap.
-    pub fn from_trap(program: &Program, trap: Trap, invocation: Option<[u32; 3]>) -> Self {
+    pub fn from_trap(program: &Program, trap: Trap, invocation: Option<Invocation>) -> Self {
         let loc = program
             .debug
             .locs
@@ -138,7 +166,7 @@ impl fmt::Display for RuntimeError {
                  but its type needs at least {min_size}"
             ),
             RuntimeError::Limit { what, value, limit } => {
-                write!(f, "{what} is {value}, beyond WebGPU's limit of {limit}")
+                write!(f, "{what} is {value}, beyond {limit}")
             }
             RuntimeError::WrongStage { entry, stage } => {
                 write!(f, "entry point `{entry}` is a {stage:?} shader, not a compute shader")
@@ -167,13 +195,64 @@ impl fmt::Display for RuntimeError {
             RuntimeError::UnsupportedInput { entry, name, binding } => {
                 write!(f, "entry point `{entry}`: input `{name}` ({binding:?}) is not available here")
             }
+            RuntimeError::Stopped { reason, done } => write!(f, "{}, after {done}", stopped(*reason)),
             RuntimeError::Trap { entry, invocation, file, loc, trap } => {
                 write!(f, "{file}:{}:{}: entry point `{entry}`", loc.line, loc.column)?;
-                if let Some([x, y, z]) = invocation {
-                    write!(f, ", invocation global_invocation_id = ({x}, {y}, {z})")?;
+                if let Some(invocation) = invocation {
+                    write!(f, ", {invocation}")?;
                 }
-                write!(f, ": {trap}")
+                match trap.kind {
+                    TrapKind::BudgetExceeded { budget } => write!(
+                        f,
+                        ": ran more than {budget} instructions and was still looping in the loop \
+                         at line {} (an endless loop? --max-steps sets the limit, 0 for none)",
+                        loc.line
+                    ),
+                    TrapKind::Stopped(reason) => write!(f, ": {}", stopped(reason)),
+                    _ => write!(f, ": {trap}"),
+                }
             }
+        }
+    }
+}
+
+/// How a stop of `reason` reads.
+fn stopped(reason: StopReason) -> &'static str {
+    match reason {
+        StopReason::Timeout => "stopped: the run took longer than its time limit (--timeout)",
+        StopReason::Interrupted => "stopped: interrupted",
+    }
+}
+
+impl RuntimeError {
+    /// `Err(Limit)` when `value` is beyond `limit`.
+    pub fn check_limit(
+        limit: crate::limits::Limit,
+        what: impl FnOnce() -> String,
+        value: u64,
+    ) -> Result<(), RuntimeError> {
+        if value > limit.max {
+            Err(RuntimeError::Limit {
+                what: what(),
+                value,
+                limit,
+            })
+        } else {
+            Ok(())
+        }
+    }
+
+    /// `Err(Stopped)` if `stop` was requested, with how far the run got.
+    pub fn check_stop(
+        stop: Option<&wgsim_vm::exec::Stop>,
+        done: impl FnOnce() -> String,
+    ) -> Result<(), RuntimeError> {
+        match stop.and_then(|s| s.reason()) {
+            None => Ok(()),
+            Some(reason) => Err(RuntimeError::Stopped {
+                reason,
+                done: done(),
+            }),
         }
     }
 }

@@ -5,10 +5,12 @@ pub mod compute;
 pub mod debug;
 pub mod error;
 pub mod filetest;
+pub mod limits;
 pub mod output;
 pub mod raster;
 pub mod render;
 pub mod scene;
 pub mod texture;
+pub mod watchdog;
 
 pub use error::RuntimeError;

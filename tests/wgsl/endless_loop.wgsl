@@ -2,7 +2,7 @@
 // invocation and the line, not a hang.
 //! budget 100000
 //! buffer 0:0 size 4
-//! error entry point `spin`, invocation global_invocation_id = (0, 0, 0): instruction budget of 100000 exceeded
+//! error entry point `spin`, invocation global_invocation_id = (0, 0, 0): ran more than 100000 instructions and was still looping in the loop at line 12
 
 @group(0) @binding(0) var<storage, read_write> out: array<u32>;
 

@@ -95,6 +95,7 @@ impl<'a> Lowerer<'a> {
         self.push_region();
         self.enter_body(&mut ctx);
         self.block(&mut ctx, &fun.body, true)?;
+        self.check_size()?;
         let end = self.emit(Op::End);
         self.pop_region(end);
         self.close_scope_at(end + 1);

@@ -253,6 +253,14 @@ fn mark_emitted(block: &naga::Block, emitted: &mut [bool]) {
     }
 }
 
+/// The most instructions an entry point may have once its calls are
+/// inlined. Every call is a copy of its function, so a call tree that
+/// branches at each level grows exponentially; this bound turns that into
+/// an error naming the call chain rather than memory exhausted. A warp
+/// keeps its own verified copy of the code (24 bytes an instruction) and
+/// per-instruction branch counters, so the bound also bounds a warp.
+pub const MAX_INSTRUCTIONS: usize = 1 << 20;
+
 /// The state of lowering one entry point.
 pub(crate) struct Lowerer<'a> {
     module: &'a naga::Module,
@@ -282,6 +290,9 @@ pub(crate) struct Lowerer<'a> {
     uses_derivatives: bool,
     functions: Vec<FunctionInfo>,
     function_ids: HashMap<Handle<naga::Function>, u32>,
+    /// The calls being inlined, outermost first (ids into `functions`),
+    /// for the error when the program outgrows [`MAX_INSTRUCTIONS`].
+    call_chain: Vec<u32>,
     vars: Vec<VarInfo>,
 
     /// The span of the statement or expression being lowered (for errors
@@ -337,6 +348,7 @@ pub(crate) fn lower_entry_point(
         uses_derivatives: false,
         functions: Vec::new(),
         function_ids: HashMap::new(),
+        call_chain: Vec::new(),
         vars: Vec::new(),
         span: Span::UNDEFINED,
         loc: SourceLoc::default(),
@@ -388,6 +400,35 @@ impl<'a> Lowerer<'a> {
         (self.span, self.loc) = saved;
     }
 
+    /// An error once the code outgrows [`MAX_INSTRUCTIONS`].
+    fn check_size(&self) -> Result<()> {
+        if self.code.len() <= MAX_INSTRUCTIONS {
+            return Ok(());
+        }
+        Err(self.outgrown(&format!("{MAX_INSTRUCTIONS} instructions")))
+    }
+
+    /// The program needs more than `what` (instructions, registers):
+    /// inside inlined calls, the error names the chain of calls being
+    /// inlined, as calls are what multiply a program's size.
+    fn outgrown(&self, what: &str) -> Diagnostic {
+        if self.call_chain.is_empty() {
+            return self.unsupported(format!("programs needing more than {what}"));
+        }
+        let mut chain = vec![self.functions[0].name.as_str()];
+        chain.extend(
+            self.call_chain
+                .iter()
+                .map(|&id| self.functions[id as usize].name.as_str()),
+        );
+        self.error(format!(
+            "the entry point needs more than {what} once its calls are inlined \
+             (while inlining {}); every call is a copy of its function, so calls that branch at \
+             every level grow exponentially: call in a loop instead",
+            chain.join(" -> ")
+        ))
+    }
+
     // ---- code and registers -------------------------------------------------
 
     fn pc(&self) -> Pc {
@@ -409,7 +450,7 @@ impl<'a> Lowerer<'a> {
                 self.num_regs = end;
                 Ok(Reg(first))
             }
-            _ => Err(self.unsupported(format!("programs needing more than {MAX_REGS} registers"))),
+            _ => Err(self.outgrown(&format!("{MAX_REGS} registers"))),
         }
     }
 

@@ -573,6 +573,8 @@ impl<'a> Lowerer<'a> {
             _ => Vec::new(),
         };
         let id = self.function_id(function);
+        self.call_chain.push(id);
+        self.check_size()?;
         self.emit(Op::CallBegin { func: id });
         let mut inner = FnCtx::new(module, info, callee, callee_info, id, args, result_regs);
         inner.direct_result = direct;
@@ -583,6 +585,8 @@ impl<'a> Lowerer<'a> {
         self.enter_body(&mut inner);
         self.block(&mut inner, &callee.body, true)?;
         let end = self.emit(Op::CallEnd);
+        self.check_size()?;
+        self.call_chain.pop();
         self.pop_region(end);
         self.close_scope();
         if let Some(r) = result {

@@ -26,7 +26,7 @@ use std::fmt::Write as _;
 use wgsim_vm::bytecode::{Program, ScalarKind};
 
 /// A bare shader drawn as `wgsim render SHADER.wgsl` draws it.
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 pub struct BareShader<'a> {
     pub vertex: &'a Program,
     pub fragment: &'a Program,
@@ -39,7 +39,7 @@ pub struct BareShader<'a> {
 }
 
 /// What is rendered: a scene, or a bare shader (one pass of one draw).
-#[derive(Clone, Copy)]
+#[derive(Clone)]
 pub enum Frame<'a> {
     Scene {
         scene: &'a Scene,
@@ -107,7 +107,7 @@ impl<'a> Frame<'a> {
 
     /// The vertex (or fragment) program of draw `draw` of pass `pass`.
     fn program(&self, pass: usize, draw: usize, fragment: bool) -> Option<&'a Program> {
-        match *self {
+        match self {
             Frame::Bare(b) => Some(if fragment { b.fragment } else { b.vertex }),
             Frame::Scene { scene, .. } => {
                 let plan = scene.passes.get(pass)?.get(draw)?;
@@ -137,7 +137,7 @@ impl<'a> Frame<'a> {
 
     /// Render the frame with `hooks`; what they recorded, per draw.
     pub fn render(&self, hooks: &SceneHooks) -> Result<Vec<DrawCapture>, DebugError> {
-        match *self {
+        match self {
             Frame::Scene { scene, options } => Ok(scene.render_with(options, hooks)?.1),
             Frame::Bare(b) => {
                 let mut target = ColorAttachment::new(

@@ -223,7 +223,7 @@ impl WarpRunner for Probe {
         };
         let step = ExecOptions {
             step_limit: Some(1),
-            ..*run.exec
+            ..run.exec.clone()
         };
         let mut pending = run
             .pixels

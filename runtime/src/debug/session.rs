@@ -23,7 +23,7 @@
 
 use super::error::DebugError;
 use crate::compute::{bind, run_workgroup, start_workgroup, Buffer};
-use crate::error::RuntimeError;
+use crate::error::{Invocation as At, RuntimeError};
 use crate::render::capture::{FragmentRecord, LaneId, OwnedTextures, WarpStart};
 use std::sync::atomic::{AtomicU32, Ordering};
 use wgsim_vm::bytecode::{Frame, Math1 as MathFn, Op, Pc, Program, Reg, SourceLoc};
@@ -202,6 +202,7 @@ impl Session {
                 budget: DEFAULT_BUDGET,
                 step_limit: None,
                 profile: false,
+                stop: None,
             },
             graphics: None,
         };
@@ -263,6 +264,7 @@ impl Session {
                 budget: DEFAULT_BUDGET,
                 step_limit: None,
                 profile: false,
+                stop: None,
             },
             graphics: Some(Graphics {
                 start,
@@ -296,7 +298,11 @@ impl Session {
                         wg[1] * size[1] + (local / size[0]) % size[1],
                         wg[2] * size[2] + local / (size[0] * size[1]),
                     ];
-                    DebugError::from(RuntimeError::from_trap(&self.program, e, Some(id)))
+                    DebugError::from(RuntimeError::from_trap(
+                        &self.program,
+                        e,
+                        Some(At::Compute(id)),
+                    ))
                 },
             )?;
         }
@@ -387,7 +393,7 @@ impl Session {
         let memories = memories(&self.backing, &self.words, &self.shared);
         let step = ExecOptions {
             step_limit: Some(1),
-            ..self.options
+            ..self.options.clone()
         };
         let status = match self.graphics.as_ref().and_then(|g| g.textures.as_ref()) {
             Some(t) => match t.bindings(&self.program) {
@@ -449,7 +455,7 @@ impl Session {
                 }
             }
             Err(trap) => {
-                let id = self.graphics.is_none().then_some(self.selection.global_id);
+                let id = (self.graphics.is_none()).then_some(At::Compute(self.selection.global_id));
                 let e = RuntimeError::from_trap(&self.program, trap, id);
                 self.stop_with(e.to_string());
             }
@@ -487,7 +493,8 @@ impl Session {
                         wg[1] * sy + (local / sx) % sy,
                         wg[2] * sz + local / (sx * sy),
                     ];
-                    return Err(RuntimeError::from_trap(&self.program, trap, Some(id)).to_string());
+                    let id = Some(At::Compute(id));
+                    return Err(RuntimeError::from_trap(&self.program, trap, id).to_string());
                 }
             }
         }

@@ -28,7 +28,13 @@ use std::path::Path;
 use wgpu_types::{Color, LoadOp, StoreOp, TextureFormat};
 
 /// Check an attachment's size and sample count.
-fn check_extent(what: &str, width: u32, height: u32, samples: u32) -> Result<(), RuntimeError> {
+fn check_extent(
+    what: &str,
+    width: u32,
+    height: u32,
+    samples: u32,
+    texel_bytes: usize,
+) -> Result<(), RuntimeError> {
     if width == 0 || height == 0 {
         return Err(RuntimeError::Render {
             message: format!("{what} of {width}x{height} pixels is empty"),
@@ -43,14 +49,20 @@ fn check_extent(what: &str, width: u32, height: u32, samples: u32) -> Result<(),
             ),
         });
     }
-    let texels = width as u64 * height as u64 * samples as u64;
-    if texels > 1 << 28 {
-        return Err(RuntimeError::Render {
-            message: format!(
-                "{what} of {width}x{height} pixels and {samples} samples is too large"
-            ),
-        });
-    }
+    let side = crate::limits::MAX_TEXTURE_DIMENSION_2D;
+    RuntimeError::check_limit(side, || format!("the width of {what}"), width.into())?;
+    RuntimeError::check_limit(side, || format!("the height of {what}"), height.into())?;
+    let bytes = crate::limits::product(&[
+        width.into(),
+        height.into(),
+        samples.into(),
+        texel_bytes as u64,
+    ]);
+    RuntimeError::check_limit(
+        crate::limits::MAX_ATTACHMENT_BYTES,
+        || format!("{what} of {width}x{height} pixels and {samples} samples: its size in bytes"),
+        bytes,
+    )?;
     Ok(())
 }
 
@@ -92,7 +104,13 @@ impl ColorAttachment {
         samples: u32,
     ) -> Result<ColorAttachment, RuntimeError> {
         let format = ColorFormat::from_texture_format(format)?;
-        check_extent("a colour attachment", width, height, samples)?;
+        check_extent(
+            "a colour attachment",
+            width,
+            height,
+            samples,
+            format.texel_size(),
+        )?;
         let texels = width as usize * height as usize * samples as usize;
         Ok(ColorAttachment {
             format,
@@ -340,7 +358,8 @@ impl DepthStencilAttachment {
         samples: u32,
     ) -> Result<DepthStencilAttachment, RuntimeError> {
         let format = DepthFormat::from_texture_format(format)?;
-        check_extent("a depth/stencil attachment", width, height, samples)?;
+        // 4 bytes of depth and 1 of stencil per sample at most.
+        check_extent("a depth/stencil attachment", width, height, samples, 5)?;
         let texels = width as usize * height as usize * samples as usize;
         Ok(DepthStencilAttachment {
             format,

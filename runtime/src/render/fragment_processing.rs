@@ -491,6 +491,9 @@ fn shade_batch(
         program.early_tests() && tile.depth.is_some() && inputs.merge.depth_stencil_enabled();
     let mut covered = [0u16; 64];
     for chunk in (0..slots).step_by(w) {
+        RuntimeError::check_stop(program.exec.stop.as_deref(), || {
+            format!("{} fragments shaded", report.fragments)
+        })?;
         let lanes_here = (slots - chunk).min(w);
         let t = Instant::now();
         // The lane of the pixel whose history is recorded, if in this warp.
@@ -642,12 +645,12 @@ fn shade_batch(
                 };
                 runner
                     .run(warp, &run)
-                    .map_err(|e| RuntimeError::from_trap(p, e, None))?;
+                    .map_err(|e| fragment_trap(p, e, quads, chunk, w))?;
             }
             None => {
                 while warp
                     .run_with(p, program.memories, program.textures, &program.exec)
-                    .map_err(|e| RuntimeError::from_trap(p, e, None))?
+                    .map_err(|e| fragment_trap(p, e, quads, chunk, w))?
                     != Status::Done
                 {}
             }
@@ -769,6 +772,22 @@ fn lane_pixels(
             [x, y]
         })
     })
+}
+
+/// A trap of the fragment warp starting at slot `chunk`, naming the pixel
+/// of the lane it happened in.
+fn fragment_trap(
+    program: &Program,
+    trap: wgsim_vm::exec::Trap,
+    quads: &[Quad],
+    chunk: usize,
+    w: usize,
+) -> RuntimeError {
+    let pixel = trap
+        .lane
+        .and_then(|lane| lane_pixels(quads, chunk, w).nth(lane).flatten());
+    let invocation = pixel.map(|[x, y]| crate::error::Invocation::Fragment { x, y });
+    RuntimeError::from_trap(program, trap, invocation)
 }
 
 /// Alpha-to-coverage: the first `round(alpha * samples)` samples (WebGPU

@@ -184,13 +184,17 @@ impl Framebuffer<'_> {
 }
 
 /// Knobs of a draw.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct RenderOptions {
     /// Lanes per warp (1, 2, 4, 8, 16, 32 or 64), for both shader stages
     /// (fragment shaders with derivatives use at least 4).
     pub warp_size: usize,
-    /// Instruction budget per warp run.
+    /// Instruction budget per invocation (a warp from its start to the
+    /// program's end); `0` for no limit.
     pub budget: u64,
+    /// Stop early once requested (a timeout, Ctrl-C): checked by the
+    /// VM where loops iterate and between vertex warps and tiles.
+    pub stop: Option<std::sync::Arc<wgsim_vm::exec::Stop>>,
     /// Fractional bits of the rasterizer's fixed-point positions.
     pub subpixel_bits: SubpixelBits,
     /// Shade tiles on the current rayon pool (otherwise on this thread).
@@ -209,6 +213,7 @@ impl Default for RenderOptions {
         RenderOptions {
             warp_size: 32,
             budget: DEFAULT_BUDGET,
+            stop: None,
             subpixel_bits: SubpixelBits::LAVAPIPE,
             parallel: true,
             heat: false,
@@ -275,6 +280,7 @@ pub fn draw_with(
             budget: options.budget,
             step_limit: None,
             profile: false,
+            stop: options.stop.clone(),
         },
     };
     let mut report = DrawReport::default();
@@ -547,7 +553,7 @@ fn process_vertices(
         buffers: draw.call.vertex_buffers,
         memories,
         textures: draw.call.vertex_textures,
-        exec: draw.exec,
+        exec: draw.exec.clone(),
         width: draw.options.warp_size,
         capture: draw.hooks.vertex.map(|v| (v, draw.hooks)),
     };
@@ -624,7 +630,7 @@ fn fragment_program<'a>(
             &writes,
             memories,
             draw.call.fragment_textures,
-            draw.exec,
+            draw.exec.clone(),
             draw.options.warp_size,
         )?
         .with_math(draw.options.math),

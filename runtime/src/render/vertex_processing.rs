@@ -103,7 +103,19 @@ pub fn shade(
     let position = slot(&program.outputs, IoBinding::BuiltIn(BuiltIn::Position))
         .expect("checked")
         .first;
-    let n = indices.len() * instances.len();
+    let n = crate::limits::product(&[indices.len() as u64, instances.len() as u64]);
+    RuntimeError::check_limit(
+        crate::limits::MAX_VERTEX_INVOCATIONS_PER_DRAW,
+        || {
+            format!(
+                "a draw of {} vertices and {} instances",
+                indices.len(),
+                instances.len()
+            )
+        },
+        n,
+    )?;
+    let n = n as usize;
     let mut out = Vertices {
         positions: Vec::with_capacity(n),
         smooth: Vec::with_capacity(n * layout.smooth.len()),
@@ -115,16 +127,21 @@ pub fn shade(
         return Ok(out);
     }
     let width = stage.width;
-    let trap = |e| RuntimeError::from_trap(program, e, None);
-    let mut warp = Warp::new(program, width).map_err(trap)?;
+    let mut warp =
+        Warp::new(program, width).map_err(|e| RuntimeError::from_trap(program, e, None))?;
     warp.set_math_mode(stage.math);
     let builtin = |b| slot(&program.inputs, IoBinding::BuiltIn(b)).map(|s| s.first);
     let (vertex_index, instance_index) = (
         builtin(BuiltIn::VertexIndex),
         builtin(BuiltIn::InstanceIndex),
     );
+    let mut done = 0;
     for instance in instances {
         for chunk in indices.chunks(width) {
+            RuntimeError::check_stop(stage.exec.stop.as_deref(), || {
+                format!("{done} of {n} vertex invocations")
+            })?;
+            done += chunk.len();
             let lanes = chunk.len();
             warp.start(if lanes >= 64 { !0 } else { (1u64 << lanes) - 1 });
             for (lane, &index) in chunk.iter().enumerate() {
@@ -161,7 +178,13 @@ pub fn shade(
             }
             while warp
                 .run_with(program, stage.memories, stage.textures, &stage.exec)
-                .map_err(trap)?
+                .map_err(|e| {
+                    let invocation = e
+                        .lane
+                        .and_then(|lane| chunk.get(lane))
+                        .map(|&index| crate::error::Invocation::Vertex { index, instance });
+                    RuntimeError::from_trap(program, e, invocation)
+                })?
                 != Status::Done
             {}
             for lane in 0..lanes {

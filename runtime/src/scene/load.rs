@@ -13,6 +13,10 @@ use super::settings::{SceneOptions, ShadingTechnique};
 use super::state::{DrawPlan, MeshBuffers, PipelineState, Resource, Scene, TargetInfo};
 use super::uniform::{pack, Context};
 use crate::error::RuntimeError;
+use crate::limits::{
+    self, MAX_BUFFER_SIZE, MAX_COLOR_ATTACHMENTS, MAX_TEXTURE_DIMENSION_2D,
+    MAX_VERTEX_INVOCATIONS_PER_DRAW,
+};
 use crate::output;
 use crate::render::attachment::{ColorAttachment, DepthStencilAttachment};
 use crate::render::bind::GpuBuffer;
@@ -100,10 +104,11 @@ impl Scene {
             }
         })?;
         let size = options.size.or(desc.size).unwrap_or([512, 512]);
-        if size[0] == 0 || size[1] == 0 || size[0] > 8192 || size[1] > 8192 {
+        let max_side = MAX_TEXTURE_DIMENSION_2D;
+        if size[0] == 0 || size[1] == 0 || u64::from(size[0].max(size[1])) > max_side.max {
             return Err(place.whole(format!(
-                "size {}x{} is not between 1 and 8192 pixels a side",
-                size[0], size[1]
+                "size {}x{} is not between 1 and {} pixels a side ({max_side})",
+                size[0], size[1], max_side.max
             )));
         }
         let aspect = size[0] as f32 / size[1] as f32;
@@ -194,6 +199,9 @@ impl Scene {
             let mut bytes =
                 pack(&b.fields, &ctx).map_err(|e| place.whole(format!("buffer `{name}`: {e}")))?;
             if let Some(size) = b.size {
+                MAX_BUFFER_SIZE
+                    .check(format!("buffer `{name}`: its size"), size)
+                    .map_err(|e| place.whole(e))?;
                 if (size as usize) < bytes.len() {
                     return Err(place.whole(format!(
                         "buffer `{name}`: size {size} is smaller than its {} bytes of fields",
@@ -205,6 +213,12 @@ impl Scene {
             if bytes.is_empty() {
                 return Err(place.whole(format!("buffer `{name}` has neither fields nor a size")));
             }
+            MAX_BUFFER_SIZE
+                .check(
+                    format!("buffer `{name}`: the size of its fields"),
+                    bytes.len() as u64,
+                )
+                .map_err(|e| place.whole(e))?;
             buffers.insert(name.clone(), Arc::new(GpuBuffer::new(&bytes)));
         }
         let mut targets = BTreeMap::new();
@@ -220,6 +234,17 @@ impl Scene {
                 )
             })?;
             let depth = t.format.is_depth_stencil_format();
+            if let Some([w, h]) = t.size {
+                if w == 0 || h == 0 || u64::from(w.max(h)) > max_side.max {
+                    return Err(place.at(
+                        spanned,
+                        format!(
+                            "target `{name}`: size {w}x{h} is not between 1 and {} pixels a side ({max_side})",
+                            max_side.max
+                        ),
+                    ));
+                }
+            }
             let info = TargetInfo {
                 format: t.format,
                 size: t.size.unwrap_or(size),
@@ -250,6 +275,12 @@ impl Scene {
         };
         let mut modules: BTreeMap<PathBuf, ShaderModule> = BTreeMap::new();
         for (p, pass) in desc.passes.iter().enumerate() {
+            MAX_COLOR_ATTACHMENTS
+                .check(
+                    format!("pass {p}: the number of colour attachments"),
+                    pass.color.len() as u64,
+                )
+                .map_err(|e| place.whole(e))?;
             let mut plans = Vec::new();
             let colors: Vec<TargetInfo> = pass
                 .color
@@ -514,6 +545,17 @@ impl Scene {
             }
             None => (None, 0..draw.vertices.unwrap_or(3)),
         };
+        let invocations = limits::product(&[vertices.len() as u64, u64::from(draw.instances)]);
+        MAX_VERTEX_INVOCATIONS_PER_DRAW
+            .check(
+                format!(
+                    "draw {d} of pass {p} ({} vertices, {} instances): its vertex invocations",
+                    vertices.len(),
+                    draw.instances
+                ),
+                invocations,
+            )
+            .map_err(|e| place.at(&draw.shader, e))?;
         let mut bindings = BTreeMap::new();
         for (key, value) in &draw.bind {
             let (g, b) = key

@@ -80,6 +80,15 @@ fn count(shape: &str, name: &str, value: u32, min: u32) -> Result<(), RuntimeErr
     }
 }
 
+/// A grid of `(a + 1) x (b + 1)` vertices within wgsim's limit on
+/// generated meshes.
+fn grid(shape: &str, a: u32, b: u32) -> Result<(), RuntimeError> {
+    let n = (u64::from(a) + 1) * (u64::from(b) + 1);
+    crate::limits::MAX_MESH_VERTICES
+        .check(format!("its vertex count ({} x {})", a + 1, b + 1), n)
+        .map_err(|e| bad(shape, e))
+}
+
 impl Mesh {
     /// An axis-aligned cube of edge `size` centred at the origin: 24
     /// vertices (4 per face, flat face normals), 12 triangles. On each
@@ -121,6 +130,7 @@ impl Mesh {
         positive("sphere", "radius", radius)?;
         count("sphere", "segments", segments, 3)?;
         count("sphere", "rings", rings, 2)?;
+        grid("sphere", segments, rings)?;
         let mut mesh = Mesh::default();
         for i in 0..=rings {
             let theta = PI * i as f32 / rings as f32;
@@ -162,6 +172,7 @@ impl Mesh {
     pub fn plane(size: f32, subdivisions: u32) -> Result<Mesh, RuntimeError> {
         positive("plane", "size", size)?;
         count("plane", "subdivisions", subdivisions, 1)?;
+        grid("plane", subdivisions, subdivisions)?;
         let n = subdivisions;
         let mut mesh = Mesh::default();
         for i in 0..=n {
@@ -200,6 +211,7 @@ impl Mesh {
         }
         count("torus", "segments", segments, 3)?;
         count("torus", "sides", sides, 3)?;
+        grid("torus", segments, sides)?;
         let mut mesh = Mesh::default();
         for i in 0..=sides {
             let theta = TAU * (i % sides) as f32 / sides as f32;

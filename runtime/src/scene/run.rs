@@ -342,7 +342,7 @@ impl Scene {
             colors: colors.iter_mut().map(Some).collect(),
             depth_stencil: depth,
         };
-        let mut render_options = options.render;
+        let mut render_options = options.render.clone();
         if let Some(bits) = options.subpixel_bits.or(self
             .desc
             .subpixel_bits

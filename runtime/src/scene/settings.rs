@@ -11,7 +11,7 @@ use crate::texture::Sampler;
 use wgpu_types::{FilterMode, MipmapFilterMode};
 
 /// Settings of a scene run that the command line can override.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct SceneOptions {
     /// Target size for targets without their own (`--size`).
     pub size: Option<[u32; 2]>,

@@ -19,7 +19,7 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use wgpu_types::{Extent3d, TextureDimension, TextureFormat};
 
 /// The largest texture wgsim allocates, in bytes (all levels).
-const MAX_BYTES: u64 = 1 << 31;
+const MAX_BYTES: u64 = 1 << 30;
 
 /// What [`Texture::new`] creates (the parts of WebGPU's
 /// `GPUTextureDescriptor` that matter to a CPU texture).
@@ -83,6 +83,27 @@ impl Texture {
             return Err(TextureError::new(format!(
                 "a 1D texture must have height and depth 1, not {width}x{height}x{depth}"
             )));
+        }
+        {
+            use crate::limits::*;
+            let check = |limit: Limit, what: &str, value: u32| {
+                limit
+                    .check(format!("the texture's {what}"), value.into())
+                    .map_err(TextureError::new)
+            };
+            match desc.dimension {
+                TextureDimension::D1 => check(MAX_TEXTURE_DIMENSION_1D, "width", width)?,
+                TextureDimension::D2 => {
+                    check(MAX_TEXTURE_DIMENSION_2D, "width", width)?;
+                    check(MAX_TEXTURE_DIMENSION_2D, "height", height)?;
+                    check(MAX_TEXTURE_ARRAY_LAYERS, "array layer count", depth)?;
+                }
+                TextureDimension::D3 => {
+                    check(MAX_TEXTURE_DIMENSION_3D, "width", width)?;
+                    check(MAX_TEXTURE_DIMENSION_3D, "height", height)?;
+                    check(MAX_TEXTURE_DIMENSION_3D, "depth", depth)?;
+                }
+            }
         }
         let max_mips = desc.size.max_mips(desc.dimension);
         if desc.mip_level_count == 0 || desc.mip_level_count > max_mips {
@@ -365,7 +386,19 @@ mod tests {
         assert!(Texture::new(d).unwrap_err().0.contains("Rgb10a2Unorm"));
         // Sizes whose byte count overflows are errors, not panics.
         let huge = TextureDescriptor::d2(TextureFormat::Rgba32Float, u32::MAX, u32::MAX, u32::MAX);
-        assert!(Texture::new(huge).unwrap_err().0.contains("more than"));
+        let e = Texture::new(huge).unwrap_err().0;
+        assert!(e.contains("maxTextureDimension2D of 8192"), "{e}");
+        // Within the dimension limits, but beyond the memory bound.
+        let big = TextureDescriptor::d2(TextureFormat::Rgba32Float, 8192, 8192, 2);
+        let e = Texture::new(big).unwrap_err().0;
+        assert!(e.contains("more than"), "{e}");
+        let mut deep = TextureDescriptor::d2(TextureFormat::R8Unorm, 4, 4, 300);
+        assert!(Texture::new(deep)
+            .unwrap_err()
+            .0
+            .contains("maxTextureArrayLayers"));
+        deep.size.depth_or_array_layers = 256;
+        assert!(Texture::new(deep).is_ok());
     }
 
     #[test]

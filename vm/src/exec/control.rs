@@ -189,6 +189,10 @@ impl<const W: usize> Lanes<W> {
             run.pc = run.this;
             return Some(Err(self.trap(TrapKind::BudgetExceeded { budget }, run.this)));
         }
+        if let Some(Err(kind)) = run.stop.map(|s| s.check()) {
+            run.pc = run.this;
+            return Some(Err(self.trap(kind, run.this)));
+        }
         if let Some(&Frame::Loop { parent, running }) = self.state.stack.last() {
             if running != 0 {
                 self.set_exec(running);

@@ -19,6 +19,9 @@ pub(super) struct State {
     pub(super) helpers: u64,
     pub(super) stack: Vec<Frame>,
     pub(super) stats: Stats,
+    /// Instructions issued since the last start: what the budget of
+    /// [`super::ExecOptions::budget`] is counted against.
+    pub(super) issued_since_start: u64,
     /// How float built-ins are computed (`Spec` unless set).
     pub(super) math: MathMode,
 }
@@ -61,6 +64,8 @@ pub(super) struct Run<'a> {
     pub(super) budget_left: u64,
     /// The budget, for the trap's message.
     pub(super) budget: u64,
+    /// Checked with the budget: set when the run is to stop early.
+    pub(super) stop: Option<&'a super::report::Stop>,
     /// `memories[i]` backs `Program::memories[i]`.
     pub(super) memories: &'a [&'a [AtomicU32]],
     pub(super) textures: &'a dyn TextureUnit,
@@ -116,6 +121,7 @@ impl<const W: usize> Lanes<W> {
                 helpers: 0,
                 stack: Vec::new(),
                 stats,
+                issued_since_start: 0,
                 math: MathMode::default(),
             },
             code: program.code.clone(),

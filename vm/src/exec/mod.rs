@@ -60,7 +60,9 @@ mod tests;
 pub use crate::scalar::{extract_bits, f32_to_i32, f32_to_u32, insert_bits};
 pub use convert::{pack, unpack};
 pub use memory::{bytes_from_words, words_from_bytes, Memory};
-pub use report::{BranchSite, ExecOptions, Stats, Status, Trap, TrapKind, DEFAULT_BUDGET};
+pub use report::{
+    BranchSite, ExecOptions, Stats, Status, Stop, StopReason, Trap, TrapKind, DEFAULT_BUDGET,
+};
 
 use crate::bytecode::{Frame, Mem, Pc, Program, Reg, VerifyError};
 use crate::precision::MathMode;
@@ -118,6 +120,18 @@ impl Warp {
     /// Lanes in this warp.
     pub fn width(&self) -> usize {
         self.inner.width()
+    }
+
+    /// The bytes a warp of `width` lanes for `program` holds (its registers,
+    /// its own copy of the code and image ops, branch counters), so that
+    /// callers creating many can check the total before allocating.
+    pub fn footprint(program: &Program, width: usize) -> u64 {
+        let per_pc = std::mem::size_of::<crate::bytecode::Op>() + std::mem::size_of::<BranchSite>();
+        let regs = program.num_regs as u64 * width as u64 * 4;
+        let code = program.code.len() as u64 * per_pc as u64;
+        let images =
+            program.image_ops.len() as u64 * std::mem::size_of::<crate::bytecode::ImageOp>() as u64;
+        regs + code + images
     }
 
     /// Prepare a new run from the first instruction with the lanes in
@@ -239,6 +253,7 @@ impl<const W: usize> WarpExec for Lanes<W> {
         self.state.killed = 0;
         self.state.helpers = helpers & lane_mask(W);
         self.state.stack.clear();
+        self.state.issued_since_start = 0;
         self.set_exec((active | helpers) & lane_mask(W));
         self.state.stats.warps += 1;
     }
@@ -320,8 +335,12 @@ impl<const W: usize> Lanes<W> {
             issued: 0,
             active_lanes: 0,
             run_start: 0,
-            budget_left: options.budget.saturating_sub(self.state.stats.issued),
+            budget_left: match options.budget {
+                0 => u64::MAX,
+                b => b.saturating_sub(self.state.issued_since_start),
+            },
             budget: options.budget,
+            stop: options.stop.as_deref(),
             memories,
             textures,
         };
@@ -351,6 +370,7 @@ impl<const W: usize> Lanes<W> {
         self.code = code_vec;
         self.state.pc = run.pc;
         self.state.stats.issued += run.issued;
+        self.state.issued_since_start += run.issued;
         self.state.stats.active_lanes += run.active_lanes;
         status
     }

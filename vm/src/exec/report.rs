@@ -5,6 +5,8 @@
 use crate::bytecode::{Mem, Pc, VerifyError};
 use crate::texture::TextureError;
 use std::fmt;
+use std::sync::atomic::{AtomicU8, Ordering};
+use std::sync::Arc;
 
 /// How a program run ended (for now).
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
@@ -18,15 +20,24 @@ pub enum Status {
 }
 
 /// Run-time limits and switches.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Debug)]
 pub struct ExecOptions {
-    /// The most instructions one warp may issue (all runs of it together)
-    /// before it traps with [`TrapKind::BudgetExceeded`].
+    /// The most instructions a warp may issue from one start
+    /// ([`crate::exec::Warp::start`]) to the end of the program, all its
+    /// runs (between barriers, pauses) together, before it traps with
+    /// [`TrapKind::BudgetExceeded`]; `0` for no limit. Every lane of the
+    /// warp executes each instruction issued at most once, so this bounds
+    /// the instructions of each invocation. Checked where loops iterate
+    /// (code without loops is bounded by its length).
     pub budget: u64,
     /// Pause after issuing this many more instructions (debugger stepping).
     pub step_limit: Option<u64>,
     /// Count issued and active lanes per instruction ([`Stats::profile`]).
     pub profile: bool,
+    /// Checked where loops iterate, with the budget: once requested, the
+    /// run traps with [`TrapKind::Stopped`]. Whoever runs many warps
+    /// checks it between them too.
+    pub stop: Option<Arc<Stop>>,
 }
 
 impl Default for ExecOptions {
@@ -35,19 +46,73 @@ impl Default for ExecOptions {
             budget: DEFAULT_BUDGET,
             step_limit: None,
             profile: false,
+            stop: None,
         }
     }
 }
 
-/// The default instruction budget per warp: generous (seconds of work), but
-/// an endless loop stops.
-pub const DEFAULT_BUDGET: u64 = 1 << 32;
+/// The default instruction budget per invocation: generous (a second or
+/// more of one warp's work), but an endless loop stops.
+pub const DEFAULT_BUDGET: u64 = 100_000_000;
+
+/// Why a run was asked to stop early.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum StopReason {
+    /// It ran longer than its time limit (`--timeout`).
+    Timeout,
+    /// The user interrupted it (Ctrl-C).
+    Interrupted,
+}
+
+/// A request to stop a run early, shared by every thread of the run and
+/// by whoever may end it (a timer, a signal handler): one atomic byte,
+/// set once; later requests keep the first reason.
+#[derive(Debug, Default)]
+pub struct Stop(AtomicU8);
+
+impl Stop {
+    /// No stop requested yet.
+    pub const fn new() -> Stop {
+        Stop(AtomicU8::new(0))
+    }
+
+    /// Ask every run watching this to stop.
+    pub fn request(&self, reason: StopReason) {
+        let code = match reason {
+            StopReason::Timeout => 1,
+            StopReason::Interrupted => 2,
+        };
+        let _ = self
+            .0
+            .compare_exchange(0, code, Ordering::Relaxed, Ordering::Relaxed);
+    }
+
+    /// Whether a stop was requested, and why.
+    #[inline]
+    pub fn reason(&self) -> Option<StopReason> {
+        match self.0.load(Ordering::Relaxed) {
+            0 => None,
+            1 => Some(StopReason::Timeout),
+            _ => Some(StopReason::Interrupted),
+        }
+    }
+
+    /// Turn a requested stop into the trap that reports it.
+    pub fn check(&self) -> Result<(), TrapKind> {
+        match self.reason() {
+            None => Ok(()),
+            Some(reason) => Err(TrapKind::Stopped(reason)),
+        }
+    }
+}
 
 /// Why a run stopped with an error.
 #[derive(Clone, PartialEq, Debug)]
 pub enum TrapKind {
     /// The warp issued more than the budget of instructions.
     BudgetExceeded { budget: u64 },
+    /// The run was asked to stop ([`ExecOptions::stop`]).
+    Stopped(StopReason),
     /// The program failed [`Program::verify`](crate::bytecode::Program::verify).
     InvalidProgram(VerifyError),
     /// A memory operand has no memory bound.
@@ -72,9 +137,12 @@ pub struct Trap {
 impl fmt::Display for Trap {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match &self.kind {
-            TrapKind::BudgetExceeded { budget } => {
-                write!(f, "instruction budget of {budget} exceeded (endless loop?)")
-            }
+            TrapKind::BudgetExceeded { budget } => write!(
+                f,
+                "ran more than {budget} instructions and was still looping (an endless loop?)"
+            ),
+            TrapKind::Stopped(StopReason::Timeout) => write!(f, "stopped: out of time"),
+            TrapKind::Stopped(StopReason::Interrupted) => write!(f, "stopped: interrupted"),
             TrapKind::InvalidProgram(e) => write!(f, "{e}"),
             TrapKind::MissingMemory(m) => write!(f, "memory {m} is not bound"),
             TrapKind::Texture(e) => write!(f, "texture unit error: {}", e.0),

@@ -520,13 +520,146 @@ fn a_failed_launch_and_bad_requests_get_error_responses() {
     assert!(success, "{stderr}");
 }
 
+/// Framed `body`.
+fn frame(body: &str) -> Vec<u8> {
+    format!("Content-Length: {}\r\n\r\n{body}", body.len()).into_bytes()
+}
+
 #[test]
-fn a_broken_frame_ends_the_server_with_a_message() {
+fn after_any_malformed_input_a_valid_request_is_still_answered() {
+    let huge = 16 * 1024 * 1024 + 1;
+    let mut too_large = format!("Content-Length: {huge}\r\n\r\n").into_bytes();
+    too_large.resize(too_large.len() + huge, b'x');
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        ("not JSON", frame("{\"seq\": 1,"), "is not JSON"),
+        ("not an object", frame("[1, 2]"), "it is an array, not an object"),
+        (
+            "no seq",
+            frame(r#"{"type": "request", "command": "threads"}"#),
+            "it has no `seq`",
+        ),
+        (
+            "no command",
+            frame(r#"{"seq": 1, "type": "request"}"#),
+            "it has no `command`",
+        ),
+        (
+            "a number for a seq",
+            frame(r#"{"seq": 1e400, "type": "request", "command": "threads"}"#),
+            "is not JSON",
+        ),
+        ("no header", b"hello there\r\n\r\n".to_vec(), "bad header line `hello there`"),
+        (
+            "a word for a length",
+            b"Content-Length: many\r\n\r\n{}".to_vec(),
+            "bad Content-Length `many`",
+        ),
+        (
+            "a negative length",
+            b"Content-Length: -2\r\n\r\n{}".to_vec(),
+            "bad Content-Length `-2`",
+        ),
+        (
+            "no length",
+            b"Content-Type: application/json\r\n\r\n".to_vec(),
+            "no Content-Length header",
+        ),
+        (
+            "two lengths",
+            b"Content-Length: 2\r\nContent-Length: 4\r\n\r\n{}".to_vec(),
+            "two Content-Length headers (`2` and `4`)",
+        ),
+        ("a long header line", vec![b'h'; 100_000], "longer than 4096 bytes"),
+        (
+            "a header without end",
+            b"X-Header: value\r\n".repeat(1000),
+            "more than 32 lines",
+        ),
+        ("a body over 16 MiB", too_large, "over the limit of 16777216 bytes"),
+        (
+            "binary",
+            b"\x00\x01\xff\xfe\r\n\x00\r\n\r\n".to_vec(),
+            "bad header line",
+        ),
+    ];
+    for (what, garbage, text) in cases {
+        let mut c = Client::start();
+        c.send_raw(&garbage);
+        let caps = c.ok("initialize", json!({}));
+        assert_eq!(caps["supportsConfigurationDoneRequest"], true, "{what}");
+        c.event("initialized");
+        let output = c.drain_output();
+        assert!(output.contains(text), "{what}: {output}");
+        // And the session goes on.
+        let threads = c.ok("threads", json!({}));
+        assert_eq!(threads["threads"], json!([]), "{what}");
+        c.ok("disconnect", json!({}));
+        let (success, stderr) = c.finish();
+        assert!(success, "{what}: {stderr}");
+        assert!(stderr.contains(text), "{what}: {stderr}");
+    }
+}
+
+#[test]
+fn bad_requests_are_answered_and_the_server_goes_on() {
     let mut c = Client::start();
-    c.send_raw(b"Content-Length: many\r\n\r\n{}");
+    for (command, arguments, text) in [
+        ("frobnicate", json!({}), "does not support the `frobnicate` request"),
+        ("initialize", json!({ "linesStartAt1": "yes" }), "`linesStartAt1` must be true or false"),
+        ("launch", json!({ "program": SHADER, "globalId": "x" }), "--global-id"),
+        ("launch", json!({ "program": SHADER, "warpSize": -8 }), "`warpSize` must be a number"),
+        ("launch", json!({ "program": SHADER, "dispatch": [1e20] }), "`dispatch` must be [x, y, z]"),
+        ("launch", json!({ "program": SHADER, "overrides": { "K": [1] } }), "`overrides.K` must be"),
+        ("setBreakpoints", json!({ "source": { "path": SHADER }, "breakpoints": 5 }), "`breakpoints` must be an array"),
+        ("setBreakpoints", json!({ "source": { "path": SHADER }, "breakpoints": [{ "line": "x" }] }), "`breakpoints[0].line` must be a line number"),
+        ("setBreakpoints", json!({ "source": { "path": SHADER }, "breakpoints": [{ "line": 99999999999u64 }] }), "`breakpoints[0].line`"),
+        ("setBreakpoints", json!({}), "`source` is missing"),
+        ("evaluate", json!({ "expression": ["x"] }), "`expression` must be a string"),
+    ] {
+        let r = c.request(command, arguments);
+        assert_eq!(r["success"], false, "{command}: {r}");
+        let message = r["message"].as_str().unwrap();
+        assert!(message.contains(text), "{command}: {message}");
+    }
+    // `arguments` that are not an object.
+    c.send_raw(&frame(&format!(
+        r#"{{"seq": {}, "type": "request", "command": "threads", "arguments": 5}}"#,
+        c.next_seq
+    )));
+    c.next_seq += 1;
+    let r = c.receive();
+    assert_eq!(r["success"], false, "{r}");
+    assert!(r["message"].as_str().unwrap().contains("`arguments` must be an object, not 5"));
+    let caps = c.ok("initialize", json!({}));
+    assert_eq!(caps["supportsStepBack"], true);
+    c.event("initialized");
+    c.ok(
+        "launch",
+        json!({ "program": SHADER, "globalId": [5], "dispatch": [1], "buffers": ["0:0:32"], "warpSize": 4, "stopOnEntry": true }),
+    );
+    c.ok("configurationDone", json!({}));
+    assert_stopped(&c.event("stopped"), "entry");
+    let deep = format!("{}acc{}", "(".repeat(5000), ")".repeat(5000));
+    let r = c.request("evaluate", json!({ "expression": deep }));
+    assert_eq!(r["success"], false, "{r}");
+    assert!(r["message"].as_str().unwrap().contains("deeper than 256"), "{r}");
+    assert_eq!(stack(&mut c, 2).len(), 1);
+    c.ok("disconnect", json!({}));
+    let (success, stderr) = c.finish();
+    assert!(success, "{stderr}");
+}
+
+#[test]
+fn input_ending_inside_a_message_ends_the_server_with_a_message() {
+    let mut c = Client::start();
+    c.ok("initialize", json!({}));
+    c.send_raw(b"Content-Length: 100\r\n\r\n{\"seq\": 2");
     let (success, stderr) = c.finish();
     assert!(!success);
-    assert!(stderr.contains("bad Content-Length `many`"), "{stderr}");
+    assert!(
+        stderr.contains("the input ended inside a message (9 of its 100 bytes came)"),
+        "{stderr}"
+    );
 }
 
 #[test]

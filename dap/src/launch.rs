@@ -58,7 +58,7 @@ pub(crate) fn launch_command_line(
     if let Some(v) = args.get("warpSize") {
         let n = v
             .as_u64()
-            .ok_or_else(|| format!("`warpSize` must be a number of lanes, not {v}"))?;
+            .ok_or_else(|| format!("`warpSize` must be a number of lanes, not {}", shown(v)))?;
         cli.push("--warp-size".into());
         cli.push(n.to_string());
     }
@@ -70,6 +70,16 @@ pub(crate) fn launch_command_line(
         None => {}
         Some(Json::Object(map)) => {
             for (name, value) in map {
+                let value = match value {
+                    Json::String(s) => s.clone(),
+                    Json::Number(_) | Json::Bool(_) => value.to_string(),
+                    v => {
+                        return Err(format!(
+                            "`overrides.{name}` must be a number, a bool or a string, not {}",
+                            shown(v)
+                        ))
+                    }
+                };
                 cli.push("--override".into());
                 cli.push(format!("{name}={value}"));
             }
@@ -87,7 +97,7 @@ pub(crate) fn launch_command_line(
     let flag = |key: &str| match args.get(key) {
         None | Some(Json::Null) => Ok(false),
         Some(Json::Bool(b)) => Ok(*b),
-        Some(v) => Err(format!("`{key}` must be true or false, not {v}")),
+        Some(v) => Err(format!("`{key}` must be true or false, not {}", shown(v))),
     };
     let options = LaunchOptions {
         stop_on_entry: flag("stopOnEntry")?,
@@ -96,14 +106,23 @@ pub(crate) fn launch_command_line(
     Ok((cli, options))
 }
 
+/// `v` as JSON text for a message, cut to 80 characters.
+pub(crate) fn shown(v: &Json) -> String {
+    let text = v.to_string();
+    match text.char_indices().nth(80) {
+        Some((at, _)) => format!("{}...", &text[..at]),
+        None => text,
+    }
+}
+
 pub(crate) fn string_arg(v: &Json, key: &str) -> Result<String, String> {
     v.as_str()
         .map(str::to_string)
-        .ok_or_else(|| format!("`{key}` must be a string, not {v}"))
+        .ok_or_else(|| format!("`{key}` must be a string, not {}", shown(v)))
 }
 
 pub(crate) fn strings_arg(v: &Json, key: &str) -> Result<Vec<String>, String> {
-    let error = || format!("`{key}` must be an array of strings, not {v}");
+    let error = || format!("`{key}` must be an array of strings, not {}", shown(v));
     v.as_array()
         .ok_or_else(error)?
         .iter()
@@ -113,7 +132,7 @@ pub(crate) fn strings_arg(v: &Json, key: &str) -> Result<Vec<String>, String> {
 
 /// `[x, y, z]` (1 to 3 numbers), a number, or a string, as `X,Y,Z`.
 pub(crate) fn xyz_arg(v: &Json, key: &str) -> Result<String, String> {
-    let error = || format!("`{key}` must be [x, y, z] (1 to 3 non-negative integers), not {v}");
+    let error = || format!("`{key}` must be [x, y, z] (1 to 3 non-negative integers), not {}", shown(v));
     match v {
         Json::String(s) => Ok(s.clone()),
         Json::Number(n) => n.as_u64().map(|n| n.to_string()).ok_or_else(error),

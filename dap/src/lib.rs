@@ -4,9 +4,16 @@
 //! `wgsim dap` and talks to it over standard input and output: messages
 //! are JSON bodies behind a `Content-Length: N` header and a blank line
 //! ([base protocol]). Standard output carries protocol messages only;
-//! everything meant for a person goes out as `output` events, and a
-//! framing error (after which the stream cannot be followed) ends the
-//! server with a message on standard error.
+//! everything meant for a person goes out as `output` events.
+//!
+//! Bad input never ends the session: a malformed frame (see `framing` for
+//! the limits: 16 MiB a body, 4 KiB a header line) is reported with an
+//! `output` event and a line on standard error and skipped; a body that is
+//! not JSON, not an object or not a request is reported the same way (or
+//! answered with a failed response when it has a `seq` and a `command`);
+//! an unknown request, or arguments of the wrong type, get a response with
+//! `success: false` and a `message` naming the argument. Only a failed
+//! read or write, or the input ending inside a message, end the server.
 //!
 //! The session is the one `wgsim debug` runs, built by the same parser
 //! ([`wgsim_args::debug::build_debugger`]) from the `launch` request's arguments.
@@ -55,21 +62,33 @@ pub fn run(_args: DapArgs) -> Result<ExitCode, String> {
 }
 
 /// Read requests and answer them until the client disconnects or closes
-/// the stream. Errors are framing errors and failed writes.
+/// the stream. A malformed frame is reported (an `output` event and a line
+/// on standard error) and skipped; errors are the fatal framing errors
+/// (a failed read, the input ending inside a message) and failed writes.
 fn serve<R: BufRead, W: Write>(
     reader: &mut FrameReader<R>,
     server: &mut Server<W>,
 ) -> Result<(), String> {
+    let write_error = |e: io::Error| format!("wgsim dap: writing a message: {e}");
     loop {
         let body = match reader.read_message() {
             Ok(Some(body)) => body,
             Ok(None) => return Ok(()),
-            Err(e) => return Err(format!("wgsim dap: {e}")),
+            Err(e) if e.is_fatal() => {
+                // The client may still read: say why the server ends.
+                let _ = server.notify(&format!("{e}; the server ends"));
+                return Err(format!("wgsim dap: {e}"));
+            }
+            Err(e) => {
+                eprintln!("wgsim dap: {e}");
+                server.notify(&e.to_string()).map_err(write_error)?;
+                continue;
+            }
         };
         match server.handle(&body) {
             Ok(true) => {}
             Ok(false) => return Ok(()),
-            Err(e) => return Err(format!("wgsim dap: writing a message: {e}")),
+            Err(e) => return Err(write_error(e)),
         }
     }
 }
@@ -77,7 +96,7 @@ fn serve<R: BufRead, W: Write>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::framing::{write_message, FrameError};
+    use crate::framing::{self, write_message, FrameError};
     use crate::launch::{launch_command_line, LaunchOptions};
     use serde_json::{json, Value as Json};
     use std::io::{Cursor, Read};
@@ -102,6 +121,7 @@ mod tests {
         }
     }
 
+    /// The messages of `bytes` up to the first error, and the error.
     fn read_all(bytes: &[u8]) -> (Vec<String>, Option<FrameError>) {
         let mut r = FrameReader::new(Cursor::new(bytes.to_vec()));
         let mut out = Vec::new();
@@ -149,7 +169,8 @@ mod tests {
 
     #[test]
     fn bad_frames_are_errors() {
-        let cases: [(&[u8], FrameError); 6] = [
+        let truncated = |expected, got| FrameError::Truncated { expected, got };
+        let cases: Vec<(&[u8], FrameError)> = vec![
             (
                 b"Content-Length: x\r\n\r\n{}",
                 FrameError::BadLength("x".into()),
@@ -159,23 +180,112 @@ mod tests {
                 FrameError::BadLength("-3".into()),
             ),
             (
-                b"Content-Length: 99999999999\r\n\r\n",
-                FrameError::BadLength("99999999999".into()),
+                b"Content-Length: +3\r\n\r\n{}",
+                FrameError::BadLength("+3".into()),
+            ),
+            (
+                b"Content-Length:\r\n\r\n{}",
+                FrameError::BadLength("".into()),
+            ),
+            (
+                b"Content-Length: 99999999999999999999999\r\n\r\n",
+                FrameError::BadLength("99999999999999999999999".into()),
+            ),
+            (
+                b"Content-Length: 2\r\ncontent-length: 2\r\n\r\n{}",
+                FrameError::DuplicateLength("2".into(), "2".into()),
             ),
             (b"Content-Type: json\r\n\r\n{}", FrameError::NoLength),
             (b"[1, 2]\r\n\r\n", FrameError::BadHeader("[1, 2]".into())),
-            (b"Content-Length: 10\r\n\r\n{}", FrameError::Truncated),
+            (b"{\"a\": 1}\r\n\r\n", FrameError::BadHeader("{\"a\": 1}".into())),
+            (b"Content-Length: 10\r\n\r\n{}", truncated(Some(10), 2)),
+            (b"Content-Length: 2\r\n", truncated(None, 0)),
+            (b"Content-Len", truncated(None, 0)),
         ];
         for (bytes, expected) in cases {
-            assert_eq!(read_all(bytes).1, Some(expected));
+            assert_eq!(
+                read_all(bytes).1,
+                Some(expected),
+                "{}",
+                String::from_utf8_lossy(bytes)
+            );
         }
-        assert_eq!(
-            read_all(b"Content-Length: 2\r\n").1,
-            Some(FrameError::Truncated)
-        );
         let long = vec![b'a'; 10_000];
-        assert!(matches!(read_all(&long).1, Some(FrameError::BadHeader(_))));
+        assert!(matches!(
+            read_all(&long).1,
+            Some(FrameError::LongHeaderLine(_))
+        ));
+        let endless = b"X-Padding: 1\r\n".repeat(40);
+        assert_eq!(read_all(&endless).1, Some(FrameError::LongHeader));
         assert_eq!(read_all(b""), (vec![], None));
+        // Blank lines between messages are not messages.
+        assert_eq!(read_all(b"\r\n\r\n\n"), (vec![], None));
+    }
+
+    #[test]
+    fn reading_goes_on_after_a_malformed_frame() {
+        let ok = frame(r#"{"seq":1}"#);
+        let garbage: [&[u8]; 9] = [
+            b"hello\r\n\r\n",
+            b"Content-Length: x\r\n\r\n{\"seq\":9}",
+            b"Content-Length: 2\r\nContent-Length: 3\r\n\r\n{}",
+            b"Content-Type: json\r\n\r\n",
+            b"\x00\xff\xfe binary \x01\r\n",
+            &[b'z'; 5000],
+            b"X: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\nX: 1\r\n",
+            // A length too short for its body: the rest runs into the
+            // next header.
+            b"Content-Length: 4\r\n\r\n{\"seq\":2}",
+            b"CONTENT-LENGTH: 3\r\n\r\n[1]",
+        ];
+        for g in garbage {
+            let mut bytes = g.to_vec();
+            bytes.extend(&ok);
+            let mut r = FrameReader::new(Cursor::new(bytes));
+            let mut errors = 0;
+            let mut bodies = Vec::new();
+            loop {
+                match r.read_message() {
+                    Ok(Some(b)) => bodies.push(String::from_utf8_lossy(&b).into_owned()),
+                    Ok(None) => break,
+                    Err(e) => {
+                        assert!(!e.is_fatal(), "{e}");
+                        errors += 1;
+                        assert!(errors < 5, "{e}");
+                    }
+                }
+            }
+            assert_eq!(
+                bodies.last().map(String::as_str),
+                Some(r#"{"seq":1}"#),
+                "after {}",
+                String::from_utf8_lossy(g)
+            );
+        }
+    }
+
+    #[test]
+    fn a_body_over_the_limit_is_skipped_without_being_held() {
+        let size = framing::MAX_BODY + 1;
+        let mut bytes = format!("Content-Length: {size}\r\n\r\n").into_bytes();
+        bytes.resize(bytes.len() + size as usize, b' ');
+        bytes.extend(frame("{}"));
+        let mut r = FrameReader::new(Cursor::new(bytes));
+        let e = r.read_message().unwrap_err();
+        assert_eq!(e, FrameError::TooLarge(size));
+        assert!(e.to_string().contains("over the limit of 16777216 bytes"));
+        assert_eq!(r.read_message().unwrap().unwrap(), b"{}");
+        assert_eq!(r.read_message().unwrap(), None);
+        // A huge length whose body never comes ends the stream: nothing of
+        // that size is allocated (the test would fail to allocate it).
+        let (_, e) = read_all(b"Content-Length: 18446744073709551615\r\n\r\n{}");
+        assert_eq!(
+            e,
+            Some(FrameError::Truncated {
+                expected: Some(u64::MAX),
+                got: 2
+            })
+        );
     }
 
     #[test]
@@ -256,14 +366,131 @@ mod tests {
     }
 
     #[test]
-    fn a_framing_error_ends_the_server_cleanly() {
+    fn arguments_of_the_wrong_type_name_the_argument() {
+        let shader = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/dap/scale.wgsl");
+        let bad: Vec<(&str, Json, &str)> = vec![
+            ("initialize", json!({ "linesStartAt1": "no" }), "`linesStartAt1` must be true or false, not \"no\""),
+            ("setBreakpoints", json!({ "source": "a.wgsl" }), "`source` must be an object"),
+            ("setBreakpoints", json!({ "source": { "path": 5 } }), "`path` must be a string"),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": 5 }), "`breakpoints` must be an array, not 5"),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [7] }), "`breakpoints[0]` must be an object"),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": "x" }] }), "`breakpoints[0].line` must be a line number (1 to 4294967295), not \"x\""),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 2 }, { "line": -4 }] }), "`breakpoints[1].line` must be a line number"),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 0 }] }), "`breakpoints[0].line` must be a line number (1 to"),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 4294967295u64 + 1 }] }), "`breakpoints[0].line`"),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 1e300 }] }), "`breakpoints[0].line`"),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{}] }), "`breakpoints[0].line` is missing"),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 3, "condition": 1 }] }), "breakpoints[0]: `condition` must be a string"),
+            ("setBreakpoints", json!({ "source": { "path": shader }, "lines": [1, "2"] }), "`lines[1]` must be a line number"),
+            ("setExceptionBreakpoints", json!({ "filters": "nan" }), "`filters` must be an array of strings"),
+            ("stackTrace", json!({ "threadId": 1, "startFrame": -1 }), "`startFrame` must be a non-negative integer, not -1"),
+            ("stackTrace", json!({ "threadId": 1, "levels": "all" }), "`levels` must be a non-negative integer"),
+            ("stackTrace", json!({ "threadId": "one" }), "`threadId` must be a thread id, not \"one\""),
+            ("stackTrace", json!({}), "`threadId` is missing"),
+            ("stackTrace", json!({ "threadId": 18446744073709551615u64 }), "`threadId`: no thread 18446744073709551615"),
+            ("scopes", json!({ "frameId": [] }), "`frameId` must be a frame id, not []"),
+            ("scopes", json!({}), "`frameId` is missing"),
+            ("variables", json!({ "variablesReference": 1.5 }), "`variablesReference` must be a reference number, not 1.5"),
+            ("variables", json!({ "variablesReference": 1, "count": -2 }), "`count` must be a non-negative integer"),
+            ("evaluate", json!({ "expression": 42 }), "`expression` must be a string, not 42"),
+            ("evaluate", json!({ "expression": "x", "context": {} }), "`context` must be a string"),
+            ("next", json!({ "threadId": 1, "granularity": 3 }), "`granularity` must be a string"),
+            ("next", json!({ "threadId": 1, "granularity": "word" }), "`granularity` must be \"statement\""),
+        ];
+        let mut list = vec![
+            json!({ "seq": 1, "type": "request", "command": "initialize" }),
+            json!({ "seq": 2, "type": "request", "command": "launch", "arguments": {
+                "program": shader, "globalId": [5], "dispatch": [1],
+                "buffers": ["0:0:32"], "warpSize": 4, "stopOnEntry": true } }),
+            json!({ "seq": 3, "type": "request", "command": "configurationDone" }),
+        ];
+        for (i, (command, arguments, _)) in bad.iter().enumerate() {
+            list.push(json!({ "seq": i + 4, "type": "request", "command": command, "arguments": arguments }));
+        }
+        let last = bad.len() as i64 + 4;
+        list.push(json!({ "seq": last, "type": "request", "command": "stackTrace", "arguments": { "threadId": 2 } }));
+        let (out, result) = serve_bytes(requests(&list));
+        assert_eq!(result, Ok(()));
+        let response = |seq: i64| {
+            out.iter()
+                .find(|m| m["type"] == "response" && m["request_seq"] == seq)
+                .unwrap_or_else(|| panic!("no response to {seq}"))
+        };
+        assert_eq!(response(2)["success"], true, "{}", response(2));
+        for (i, (command, _, text)) in bad.iter().enumerate() {
+            let r = response(i as i64 + 4);
+            assert_eq!(r["success"], false, "{command}: {r}");
+            let message = r["message"].as_str().unwrap();
+            assert!(message.contains(text), "{command}: {message}");
+        }
+        // The session is unchanged and still answers.
+        let trace = response(last);
+        assert_eq!(trace["success"], true, "{trace}");
+        assert_eq!(trace["body"]["totalFrames"], 1);
+    }
+
+    #[test]
+    fn messages_that_are_not_requests_are_reported() {
+        let mut input = frame("[1, 2, 3]");
+        input.extend(frame("42"));
+        input.extend(frame("\"text\""));
+        input.extend(frame("{}"));
+        input.extend(frame(r#"{"seq": "1", "type": "request", "command": "threads"}"#));
+        input.extend(frame(r#"{"seq": 1, "type": "request", "command": 5}"#));
+        input.extend(frame(&format!("[{}]", "[".repeat(200) + &"]".repeat(200))));
+        input.extend(frame(&format!("{{\"seq\": 2, \"command\": \"{}\"}}", "x".repeat(100_000))));
+        input.extend(requests(&[json!({ "seq": 3, "type": "request", "command": "initialize" })]));
+        let (out, result) = serve_bytes(input);
+        assert_eq!(result, Ok(()));
+        let outputs: Vec<&str> = out
+            .iter()
+            .filter(|m| m["event"] == "output")
+            .map(|m| m["body"]["output"].as_str().unwrap())
+            .collect();
+        for (i, text) in [
+            "it is an array, not an object",
+            "it is a number, not an object",
+            "it is a string, not an object",
+            "it has no `seq`",
+            "its `seq` is \"1\", not an integer",
+            "its `command` is 5, not a string",
+            "not JSON (recursion limit exceeded",
+        ]
+        .iter()
+        .enumerate()
+        {
+            assert!(outputs[i].contains(text), "{i}: {}", outputs[i]);
+        }
+        // A request with a `seq` and a `command` gets a response, its
+        // command cut short in the message.
+        let failed = out.iter().find(|m| m["request_seq"] == 2).unwrap();
+        assert_eq!(failed["success"], false);
+        assert!(failed["message"].as_str().unwrap().len() < 1000);
+        let init = out.iter().find(|m| m["request_seq"] == 3).unwrap();
+        assert_eq!(init["success"], true);
+    }
+
+    #[test]
+    fn a_malformed_frame_is_reported_and_the_server_goes_on() {
         let mut input =
             requests(&[json!({ "seq": 1, "type": "request", "command": "initialize" })]);
-        input.extend(b"Content-Length: lots\r\n\r\n");
+        input.extend(b"Content-Length: lots\r\n\r\n{\"seq\": 7}");
+        input.extend(requests(&[
+            json!({ "seq": 2, "type": "request", "command": "threads" }),
+        ]));
+        input.extend(b"Content-Length: 10\r\n\r\n{}");
         let (out, result) = serve_bytes(input);
         assert_eq!(out[0]["command"], "initialize");
         assert_eq!(out[1]["event"], "initialized");
-        assert!(result.unwrap_err().contains("bad Content-Length `lots`"));
+        assert_eq!(out[2]["event"], "output");
+        let text = out[2]["body"]["output"].as_str().unwrap();
+        assert!(text.contains("bad Content-Length `lots`"), "{text}");
+        assert_eq!(out[3]["command"], "threads");
+        assert_eq!(out[3]["success"], true);
+        // The input ends inside the last message: said, then the end.
+        let text = out[4]["body"]["output"].as_str().unwrap();
+        assert!(text.contains("2 of its 10 bytes"), "{text}");
+        assert!(result.unwrap_err().contains("ended inside a message"));
     }
 
     proptest::proptest! {

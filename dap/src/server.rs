@@ -3,7 +3,9 @@
 //! warp is in the crate's documentation).
 
 use crate::framing::write_message;
-use crate::launch::{launch_command_line, launch_debugger, string_arg, strings_arg, LaunchOptions};
+use crate::launch::{
+    launch_command_line, launch_debugger, shown, string_arg, strings_arg, LaunchOptions,
+};
 use serde_json::{json, Map, Value as Json};
 use std::collections::HashMap;
 use std::io::{self, Write};
@@ -134,17 +136,22 @@ impl<W: Write> Server<W> {
         }
     }
 
+    /// Tell the client about input that cannot be answered (an `output`
+    /// event, category `stderr`), now.
+    pub(crate) fn notify(&mut self, text: &str) -> io::Result<()> {
+        self.output("stderr", &format!("wgsim dap: {text}\n"));
+        self.flush_events()
+    }
+
     /// Answer one message; `false` once the client has disconnected.
     pub(crate) fn handle(&mut self, body: &[u8]) -> io::Result<bool> {
         let message: Json = match serde_json::from_slice(body) {
             Ok(m) => m,
             Err(e) => {
                 // The framing is intact, so the next message can be read.
-                self.output(
-                    "stderr",
-                    &format!("wgsim dap: a message is not JSON ({e}); ignored\n"),
-                );
-                self.flush_events()?;
+                let text = format!("a message is not JSON ({e}); ignored");
+                eprintln!("wgsim dap: {text}");
+                self.notify(&text)?;
                 return Ok(true);
             }
         };
@@ -155,15 +162,32 @@ impl<W: Write> Server<W> {
             if kind == Some("response") || kind == Some("event") {
                 return Ok(true); // answers to reverse requests: none are sent
             }
-            let text = "wgsim dap: a message is not a request (it needs `type`: \"request\", an integer `seq` and a string `command`); ignored\n";
+            let missing = match (message.is_object(), seq, command) {
+                (false, ..) => format!("it is {}, not an object", kind_of(&message)),
+                (true, None, _) => match message.get("seq") {
+                    None => "it has no `seq`".to_string(),
+                    Some(v) => format!("its `seq` is {}, not an integer", shown(v)),
+                },
+                (true, _, None) => match message.get("command") {
+                    None => "it has no `command`".to_string(),
+                    Some(v) => format!("its `command` is {}, not a string", shown(v)),
+                },
+                (true, Some(_), Some(_)) => match message.get("type") {
+                    None => "it has no `type`".to_string(),
+                    Some(v) => format!("its `type` is {}, not \"request\"", shown(v)),
+                },
+            };
+            let text = format!(
+                "a message is not a request ({missing}: a request needs `type`: \"request\", an integer `seq` and a string `command`); ignored"
+            );
             match (seq, command) {
                 (Some(seq), Some(command)) => {
                     let command = command.to_string();
-                    self.respond(seq, &command, Err(text.trim_end().to_string()))?
+                    self.respond(seq, &command, Err(text))?
                 }
                 _ => {
-                    self.output("stderr", text);
-                    self.flush_events()?;
+                    eprintln!("wgsim dap: {text}");
+                    self.notify(&text)?;
                 }
             }
             return Ok(true);
@@ -173,8 +197,9 @@ impl<W: Write> Server<W> {
         let arguments = match message.get("arguments") {
             Some(Json::Object(a)) => a,
             None | Some(Json::Null) => &empty,
-            Some(_) => {
-                self.respond(seq, &command, Err("`arguments` must be an object".into()))?;
+            Some(a) => {
+                let text = format!("`arguments` must be an object, not {}", shown(a));
+                self.respond(seq, &command, Err(text))?;
                 return Ok(true);
             }
         };
@@ -217,7 +242,7 @@ impl<W: Write> Server<W> {
 
     fn dispatch(&mut self, command: &str, args: &Map<String, Json>) -> Result<Json, Failure> {
         match command {
-            "initialize" => Ok(self.initialize(args)),
+            "initialize" => self.initialize(args),
             "launch" => self.launch(args),
             "attach" => Err("wgsim dap starts its own session: use `launch`".into()),
             "setBreakpoints" => self.set_breakpoints(args),
@@ -244,16 +269,21 @@ impl<W: Write> Server<W> {
                 Ok(Json::Null)
             }
             "disconnect" => Ok(Json::Null),
-            other => Err(format!("wgsim dap does not support the `{other}` request")),
+            other => {
+                let name: String = other.chars().take(80).collect();
+                let cut = if name.len() < other.len() { "..." } else { "" };
+                Err(format!("wgsim dap does not support the `{name}{cut}` request"))
+            }
         }
     }
 
     // ---- configuration ----------------------------------------------------
 
-    fn initialize(&mut self, args: &Map<String, Json>) -> Json {
-        let flag = |key: &str| args.get(key).and_then(Json::as_bool).unwrap_or(true);
-        self.lines_start_at1 = flag("linesStartAt1");
-        self.columns_start_at1 = flag("columnsStartAt1");
+    fn initialize(&mut self, args: &Map<String, Json>) -> Result<Json, Failure> {
+        let lines = opt_bool(args, "linesStartAt1")?.unwrap_or(true);
+        let columns = opt_bool(args, "columnsStartAt1")?.unwrap_or(true);
+        self.lines_start_at1 = lines;
+        self.columns_start_at1 = columns;
         self.event("initialized", json!({}));
         let filters: Vec<Json> = FILTERS
             .iter()
@@ -261,7 +291,7 @@ impl<W: Write> Server<W> {
                 json!({ "filter": filter, "label": label, "description": description, "default": false })
             })
             .collect();
-        json!({
+        Ok(json!({
             "supportsConfigurationDoneRequest": true,
             "supportsConditionalBreakpoints": true,
             "supportsStepBack": true,
@@ -274,7 +304,7 @@ impl<W: Write> Server<W> {
             "supportsSetVariable": false,
             "supportsRestartRequest": false,
             "exceptionBreakpointFilters": filters,
-        })
+        }))
     }
 
     fn launch(&mut self, args: &Map<String, Json>) -> Result<Json, Failure> {
@@ -355,38 +385,55 @@ impl<W: Write> Server<W> {
     }
 
     fn set_breakpoints(&mut self, args: &Map<String, Json>) -> Result<Json, Failure> {
-        let source = args
-            .get("source")
-            .and_then(Json::as_object)
-            .ok_or("`source` is missing")?;
-        let path = source
-            .get("path")
-            .and_then(Json::as_str)
-            .or_else(|| source.get("name").and_then(Json::as_str))
-            .ok_or("`source` has no `path`")?
-            .to_string();
-        let offset = u32::from(!self.lines_start_at1);
-        let mut wanted = Vec::new();
-        let line_of = |v: &Json| {
-            v.as_u64()
-                .and_then(|l| u32::try_from(l).ok())
-                .map(|l| l + offset)
-                .ok_or_else(|| format!("a breakpoint line must be a positive integer, not {v}"))
+        let source = match args.get("source") {
+            Some(Json::Object(source)) => source,
+            None | Some(Json::Null) => return Err("`source` is missing".into()),
+            Some(v) => return Err(format!("`source` must be an object, not {}", shown(v))),
         };
-        if let Some(list) = args.get("breakpoints") {
-            for bp in list.as_array().ok_or("`breakpoints` must be an array")? {
-                let line = line_of(bp.get("line").unwrap_or(&Json::Null))?;
-                let condition = bp
-                    .get("condition")
-                    .and_then(Json::as_str)
+        let path = match (opt_str(source, "path")?, opt_str(source, "name")?) {
+            (Some(path), _) | (None, Some(path)) => path.to_string(),
+            (None, None) => return Err("`source` has no `path`".into()),
+        };
+        let one_based = self.lines_start_at1;
+        let line_of = |v: &Json, what: &str| {
+            let first = if one_based { 1 } else { 0 };
+            v.as_u64()
+                .filter(|&l| l >= first)
+                .and_then(|l| u32::try_from(l + 1 - first).ok())
+                .ok_or_else(|| {
+                    format!(
+                        "`{what}` must be a line number ({first} to {}), not {}",
+                        u32::MAX as u64 - 1 + first,
+                        shown(v)
+                    )
+                })
+        };
+        let mut wanted = Vec::new();
+        if let Some(list) = args.get("breakpoints").filter(|v| !v.is_null()) {
+            let list = list.as_array().ok_or_else(|| {
+                format!("`breakpoints` must be an array, not {}", shown(list))
+            })?;
+            for (i, bp) in list.iter().enumerate() {
+                let bp = bp.as_object().ok_or_else(|| {
+                    format!("`breakpoints[{i}]` must be an object, not {}", shown(bp))
+                })?;
+                let line = match bp.get("line") {
+                    Some(v) => line_of(v, &format!("breakpoints[{i}].line"))?,
+                    None => return Err(format!("`breakpoints[{i}].line` is missing")),
+                };
+                let condition = opt_str(bp, "condition")
+                    .map_err(|e| format!("breakpoints[{i}]: {e}"))?
                     .map(str::trim)
                     .filter(|c| !c.is_empty())
                     .map(str::to_string);
                 wanted.push((line, condition));
             }
-        } else if let Some(lines) = args.get("lines") {
-            for l in lines.as_array().ok_or("`lines` must be an array")? {
-                wanted.push((line_of(l)?, None));
+        } else if let Some(lines) = args.get("lines").filter(|v| !v.is_null()) {
+            let lines = lines
+                .as_array()
+                .ok_or_else(|| format!("`lines` must be an array, not {}", shown(lines)))?;
+            for (i, l) in lines.iter().enumerate() {
+                wanted.push((line_of(l, &format!("lines[{i}]"))?, None));
             }
         }
         // Replace the source's breakpoints.
@@ -516,9 +563,18 @@ impl<W: Write> Server<W> {
             return Err("the session starts at `configurationDone`".into());
         }
         if let Some(id) = args.get("threadId") {
-            self.lane_of_thread(id)?;
+            self.lane_of_thread(Some(id))?;
         }
-        let by_instruction = args.get("granularity").and_then(Json::as_str) == Some("instruction");
+        let by_instruction = match opt_str(args, "granularity")? {
+            None | Some("statement") | Some("line") => false,
+            Some("instruction") => true,
+            Some(other) => {
+                return Err(format!(
+                    "`granularity` must be \"statement\", \"line\" or \"instruction\", not {}",
+                    shown(&json!(other))
+                ))
+            }
+        };
         let how = match how {
             Resume::Next | Resume::StepIn if by_instruction => Resume::StepInstruction,
             other => other,
@@ -624,30 +680,35 @@ impl<W: Write> Server<W> {
     }
 
     /// The lane of thread id `id`.
-    fn lane_of_thread(&self, id: &Json) -> Result<usize, Failure> {
+    fn lane_of_thread(&self, id: Option<&Json>) -> Result<usize, Failure> {
         let debugger = self.debugger()?;
+        let id = id.ok_or("`threadId` is missing")?;
+        let t = id
+            .as_u64()
+            .ok_or_else(|| format!("`threadId` must be a thread id, not {}", shown(id)))?;
         let lanes = debugger.lane_infos();
-        id.as_u64()
-            .and_then(|t| lanes.iter().find(|l| l.lane as u64 + 1 == t))
+        lanes
+            .iter()
+            .find(|l| l.lane as u64 + 1 == t)
             .map(|l| l.lane)
             .ok_or_else(|| {
                 format!(
-                    "no thread {id}: the threads are the warp's lanes, 1 to {}",
+                    "`threadId`: no thread {t}: the threads are the warp's lanes, 1 to {}",
                     lanes.len()
                 )
             })
     }
 
     fn stack_trace(&mut self, args: &Map<String, Json>) -> Result<Json, Failure> {
-        let lane = self.lane_of_thread(args.get("threadId").unwrap_or(&Json::Null))?;
+        let lane = self.lane_of_thread(args.get("threadId"))?;
         let debugger = self.debugger()?;
         let frames = debugger.stack_frames();
         let finished = debugger.session().finished();
         let total = frames.len();
-        let start = args.get("startFrame").and_then(Json::as_u64).unwrap_or(0) as usize;
-        let levels = match args.get("levels").and_then(Json::as_u64) {
+        let start = to_usize(opt_index(args, "startFrame")?.unwrap_or(0));
+        let levels = match opt_index(args, "levels")? {
             Some(0) | None => total,
-            Some(n) => n as usize,
+            Some(n) => to_usize(n),
         };
         let source = self.source_json();
         let mut out = Vec::new();
@@ -668,11 +729,14 @@ impl<W: Write> Server<W> {
     }
 
     fn frame(&self, args: &Map<String, Json>) -> Result<(usize, usize), Failure> {
-        let id = args.get("frameId").unwrap_or(&Json::Null);
-        id.as_u64()
-            .and_then(|i| self.frames.get((i as usize).wrapping_sub(1)))
+        let id = args.get("frameId").ok_or("`frameId` is missing")?;
+        let i = id
+            .as_u64()
+            .ok_or_else(|| format!("`frameId` must be a frame id, not {}", shown(id)))?;
+        self.frames
+            .get(to_usize(i).wrapping_sub(1))
             .copied()
-            .ok_or_else(|| format!("no frame {id} (frame ids last until the next step)"))
+            .ok_or_else(|| format!("`frameId`: no frame {i} (frame ids last until the next step)"))
     }
 
     fn new_ref(&mut self, r: Ref) -> usize {
@@ -727,13 +791,26 @@ impl<W: Write> Server<W> {
     }
 
     fn variables(&mut self, args: &Map<String, Json>) -> Result<Json, Failure> {
-        let id = args.get("variablesReference").unwrap_or(&Json::Null);
-        let r = id
-            .as_u64()
-            .and_then(|i| self.refs.get((i as usize).wrapping_sub(1)))
+        let id = args
+            .get("variablesReference")
+            .ok_or("`variablesReference` is missing")?;
+        let i = id.as_u64().ok_or_else(|| {
+            format!(
+                "`variablesReference` must be a reference number, not {}",
+                shown(id)
+            )
+        })?;
+        let start = to_usize(opt_index(args, "start")?.unwrap_or(0));
+        let count = opt_index(args, "count")?;
+        opt_str(args, "filter")?;
+        let r = self
+            .refs
+            .get(to_usize(i).wrapping_sub(1))
             .cloned()
             .ok_or_else(|| {
-                format!("no variables reference {id} (they last until the next step)")
+                format!(
+                    "`variablesReference`: no variables reference {i} (they last until the next step)"
+                )
             })?;
         let mut out = Vec::new();
         match r {
@@ -753,10 +830,9 @@ impl<W: Write> Server<W> {
                 }
             }
         }
-        let start = args.get("start").and_then(Json::as_u64).unwrap_or(0) as usize;
-        let count = match args.get("count").and_then(Json::as_u64) {
+        let count = match count {
             Some(0) | None => out.len(),
-            Some(n) => n as usize,
+            Some(n) => to_usize(n),
         };
         let out: Vec<Json> = out.into_iter().skip(start).take(count).collect();
         Ok(json!({ "variables": out }))
@@ -820,12 +896,11 @@ impl<W: Write> Server<W> {
     }
 
     fn evaluate(&mut self, args: &Map<String, Json>) -> Result<Json, Failure> {
-        let expression = args
-            .get("expression")
-            .and_then(Json::as_str)
+        let expression = opt_str(args, "expression")?
             .ok_or("`expression` is missing")?
             .trim()
             .to_string();
+        let context = opt_str(args, "context")?;
         if let Some(command) = expression.strip_prefix("-exec") {
             return self.raw_command(command.trim());
         }
@@ -837,7 +912,7 @@ impl<W: Write> Server<W> {
             Ok(e) => e,
             // In the Debug Console, a debugger command works without `-exec`.
             Err(_)
-                if args.get("context").and_then(Json::as_str) == Some("repl")
+                if context == Some("repl")
                     && matches!(command::parse(&expression), Ok(Some(_))) =>
             {
                 return self.raw_command(&expression);
@@ -924,4 +999,54 @@ impl<W: Write> Server<W> {
             "breakMode": "always",
         }))
     }
+}
+
+/// What kind of JSON value `v` is, for a message.
+fn kind_of(v: &Json) -> &'static str {
+    match v {
+        Json::Null => "null",
+        Json::Bool(_) => "a bool",
+        Json::Number(_) => "a number",
+        Json::String(_) => "a string",
+        Json::Array(_) => "an array",
+        Json::Object(_) => "an object",
+    }
+}
+
+/// An optional argument that must be a non-negative integer (`null` is
+/// absent).
+fn opt_index(args: &Map<String, Json>, key: &str) -> Result<Option<u64>, Failure> {
+    match args.get(key) {
+        None | Some(Json::Null) => Ok(None),
+        Some(v) => v.as_u64().map(Some).ok_or_else(|| {
+            format!(
+                "`{key}` must be a non-negative integer, not {}",
+                shown(v)
+            )
+        }),
+    }
+}
+
+/// An optional argument that must be true or false.
+fn opt_bool(args: &Map<String, Json>, key: &str) -> Result<Option<bool>, Failure> {
+    match args.get(key) {
+        None | Some(Json::Null) => Ok(None),
+        Some(Json::Bool(b)) => Ok(Some(*b)),
+        Some(v) => Err(format!("`{key}` must be true or false, not {}", shown(v))),
+    }
+}
+
+/// An optional argument that must be a string.
+fn opt_str<'a>(args: &'a Map<String, Json>, key: &str) -> Result<Option<&'a str>, Failure> {
+    match args.get(key) {
+        None | Some(Json::Null) => Ok(None),
+        Some(Json::String(s)) => Ok(Some(s)),
+        Some(v) => Err(format!("`{key}` must be a string, not {}", shown(v))),
+    }
+}
+
+/// A count or index from the client, saturating (a huge one skips or
+/// takes everything).
+fn to_usize(n: u64) -> usize {
+    usize::try_from(n).unwrap_or(usize::MAX)
 }

@@ -23,7 +23,7 @@
 use super::expr::{self, Expr};
 use super::path::Path;
 pub use super::syntax::{lex, parse_path_text, ParseError, Token};
-use super::syntax::{parse_path, Parser};
+use super::syntax::{lex_with_columns, parse_path, Parser};
 
 /// What a breakpoint stops on.
 #[derive(Clone, Debug, PartialEq)]
@@ -78,7 +78,7 @@ pub enum Command {
 /// Parse one command line. An empty line is `Ok(None)` (the front end
 /// repeats nothing: there is no implicit command).
 pub fn parse(text: &str) -> Result<Option<Command>, ParseError> {
-    let tokens = lex(text)?;
+    let (tokens, columns) = lex_with_columns(text)?;
     let Some((first, rest)) = tokens.split_first() else {
         return Ok(None);
     };
@@ -87,10 +87,7 @@ pub fn parse(text: &str) -> Result<Option<Command>, ParseError> {
             "expected a command, found `{first}` (try `help`)"
         )));
     };
-    let mut p = Parser {
-        tokens: rest,
-        pos: 0,
-    };
+    let mut p = Parser::new(rest, &columns[1..]);
     let command = match name.as_str() {
         "break" | "b" => Command::Break(p.break_kind()?),
         "delete" | "d" => {
@@ -138,7 +135,8 @@ pub fn parse(text: &str) -> Result<Option<Command>, ParseError> {
     };
     if let Some(extra) = p.peek() {
         return Err(ParseError(format!(
-            "unexpected `{extra}` after `{name}` command"
+            "unexpected `{}` after `{name}` command",
+            super::syntax::cut(&extra.to_string())
         )));
     }
     Ok(Some(command))
@@ -193,6 +191,7 @@ impl Parser<'_> {
                 };
                 Ok(BreakKind::Line { line, condition })
             }
+            Some(Token::Minus) => Err(ParseError(format!("{USAGE} (not a negative number)"))),
             _ => Err(ParseError(USAGE.into())),
         }
     }
@@ -347,7 +346,7 @@ mod tests {
                 "`if` needs a condition, e.g. `break 12 if i == 3`",
             ),
             ("break 4 if x <", "expected a value after `<`"),
-            ("break 4 if (x < 1", "expected `)`"),
+            ("break 4 if (x < 1", "expected `)` at column 18"),
             ("break 4 if x < 1 1", "unexpected `1` after `break` command"),
             (
                 "delete",
@@ -381,5 +380,92 @@ mod tests {
             assert_eq!(e, message, "{text}");
             assert!(!e.contains('\n'));
         }
+    }
+
+    #[test]
+    fn nesting_is_bounded_with_the_column() {
+        use crate::debug::syntax::MAX_DEPTH;
+        // At the limit it parses; one more level is refused where it
+        // starts, however deep the input goes.
+        let ok_depth = format!(
+            "break 3 if {}x == 1{}",
+            "(".repeat(MAX_DEPTH),
+            ")".repeat(MAX_DEPTH)
+        );
+        assert!(parse(&ok_depth).is_ok(), "{:?}", parse(&ok_depth));
+        for n in [MAX_DEPTH + 1, 10_000, 30_000] {
+            let text = format!("break 3 if {}x == 1{}", "(".repeat(n), ")".repeat(n));
+            let e = err(&text);
+            let column = "break 3 if ".len() + MAX_DEPTH + 1;
+            assert_eq!(
+                e,
+                format!("the expression nests deeper than {MAX_DEPTH} levels (brackets, `!`, `&&` and `||`) at column {column}")
+            );
+            let nots = format!("break 3 if {}b", "!".repeat(n));
+            assert!(err(&nots).contains(&format!("at column {column}")), "{}", err(&nots));
+            let chain = format!("break 3 if b{}", " && b".repeat(n.min(12_000)));
+            assert!(err(&chain).contains("nests deeper than 256"), "{}", err(&chain));
+            let mixed = format!("break 3 if {}b", "!(".repeat(n));
+            assert!(err(&mixed).contains("nests deeper than 256"));
+        }
+        // Unbalanced input fails at its end, without recursing further.
+        assert_eq!(
+            err(&format!("break 3 if {}b", "(".repeat(200))),
+            format!("expected `)` at column {}", "break 3 if ".len() + 202)
+        );
+        // `-` takes only a number, and indices only constants: these do
+        // not nest at all.
+        assert_eq!(
+            err("break 3 if x == ------1"),
+            "expected a number after `-`, found `-` at column 18"
+        );
+        assert_eq!(
+            err(&format!("print {}0{}", "a[".repeat(1000), "]".repeat(1000))),
+            "expected a constant index after `[`, e.g. `a[2]`"
+        );
+    }
+
+    #[test]
+    fn hostile_numbers_and_text_are_clean_errors() {
+        assert_eq!(
+            err("break 99999999999999999999"),
+            "`99999999999999999999` is too large (at most 4294967295): `break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`"
+        );
+        assert_eq!(
+            err("break 4294967296"),
+            "`4294967296` is too large (at most 4294967295): `break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`"
+        );
+        assert_eq!(ok("break 4294967295"), Command::Break(BreakKind::Line { line: u32::MAX, condition: None }));
+        assert!(err("break -1").ends_with("(not a negative number)"));
+        assert!(err("delete -1").ends_with("(not a negative number)"));
+        assert!(err("list -5").ends_with("(not a negative number)"));
+        assert_eq!(
+            err("step 18446744073709551616"),
+            "unexpected `18446744073709551616` after `step` command"
+        );
+        assert!(err(&format!("delete {}", "9".repeat(5000))).contains("is too large"));
+        assert!(err(&format!("delete {}", "9".repeat(5000))).len() < 200);
+        assert_eq!(
+            err("print a[99999999999]"),
+            "index `99999999999` is too large (at most 4294967295)"
+        );
+        // Literals beyond i64 become floats; beyond f64, infinities.
+        assert!(parse("break 3 if x > 99999999999999999999999").is_ok());
+        assert!(parse(&format!("break 3 if x > 1{}", "0".repeat(400))).is_ok());
+        assert!(parse("break 3 if x > -9223372036854775808").is_ok());
+        assert!(err("break 3 if x > 0xffffffffffffffffff").contains("is not a number"));
+        // NUL and other control characters are named, escaped.
+        assert_eq!(err("print x\0"), "unexpected `\\u{0}` at column 8");
+        assert_eq!(err("\u{7}step"), "unexpected `\\u{7}` at column 1");
+        assert_eq!(err("print é"), "unexpected `é` at column 7");
+        // A megabyte of input is refused before it is lexed.
+        let long = format!("print {}", "x".repeat(1 << 20));
+        assert_eq!(
+            err(&long),
+            "the input is 1048582 bytes long; at most 65536 are accepted"
+        );
+        // Long but accepted input does not echo itself back whole.
+        let e = err(&format!("step {}", "y".repeat(60_000)));
+        assert!(e.len() < 200, "{}", e.len());
     }
 }

@@ -78,31 +78,53 @@ impl fmt::Display for Expr {
     }
 }
 
-/// Parse a condition from the parser's position.
+/// Parse a condition from the parser's position. Nesting is bounded
+/// ([`super::syntax::MAX_DEPTH`]): each bracket, `!` and `&&` or `||`
+/// deepens the tree (and the recursion that evaluates, prints and drops
+/// it) by one.
 pub(crate) fn parse_expr(p: &mut Parser<'_>) -> Result<Expr, ParseError> {
     let mut left = parse_and(p)?;
+    let mut levels = 0;
     while p.peek() == Some(&Token::Or) {
+        if let Err(e) = p.enter() {
+            p.leave(levels);
+            return Err(e);
+        }
+        levels += 1;
         p.pos += 1;
-        let right = parse_and(p)?;
+        let right = parse_and(p);
+        let right = right.inspect_err(|_| p.leave(levels))?;
         left = Expr::Or(Box::new(left), Box::new(right));
     }
+    p.leave(levels);
     Ok(left)
 }
 
 fn parse_and(p: &mut Parser<'_>) -> Result<Expr, ParseError> {
     let mut left = parse_unary(p)?;
+    let mut levels = 0;
     while p.peek() == Some(&Token::And) {
+        if let Err(e) = p.enter() {
+            p.leave(levels);
+            return Err(e);
+        }
+        levels += 1;
         p.pos += 1;
-        let right = parse_unary(p)?;
+        let right = parse_unary(p);
+        let right = right.inspect_err(|_| p.leave(levels))?;
         left = Expr::And(Box::new(left), Box::new(right));
     }
+    p.leave(levels);
     Ok(left)
 }
 
 fn parse_unary(p: &mut Parser<'_>) -> Result<Expr, ParseError> {
     if p.peek() == Some(&Token::Not) {
+        p.enter()?;
         p.pos += 1;
-        return Ok(Expr::Not(Box::new(parse_unary(p)?)));
+        let inner = parse_unary(p);
+        p.leave(1);
+        return Ok(Expr::Not(Box::new(inner?)));
     }
     let left = parse_operand(p, None)?;
     let op = match p.peek() {
@@ -128,9 +150,14 @@ fn parse_operand(p: &mut Parser<'_>, after: Option<&Token>) -> Result<Expr, Pars
         None => Err(missing()),
         Some(Token::Minus) => {
             p.pos += 1;
+            let at = p.column();
             match p.next().cloned() {
                 Some(Token::Number(n)) => Ok(Expr::Literal(negate(number(&n)?))),
-                _ => Err(ParseError("expected a number after `-`".into())),
+                Some(other) => Err(ParseError(format!(
+                    "expected a number after `-`, found `{}` at column {at}",
+                    super::syntax::cut(&other.to_string())
+                ))),
+                None => Err(ParseError("expected a number after `-`".into())),
             }
         }
         Some(Token::Number(n)) => {
@@ -143,11 +170,18 @@ fn parse_operand(p: &mut Parser<'_>, after: Option<&Token>) -> Result<Expr, Pars
         }
         Some(Token::Word(_)) => Ok(Expr::Path(parse_path(p)?)),
         Some(Token::LParen) => {
+            p.enter()?;
             p.pos += 1;
-            let e = parse_expr(p)?;
-            if p.next() != Some(&Token::RParen) {
-                return Err(ParseError("expected `)`".into()));
+            let e = parse_expr(p);
+            p.leave(1);
+            let e = e?;
+            if p.peek() != Some(&Token::RParen) {
+                return Err(ParseError(format!(
+                    "expected `)` at column {}",
+                    p.column()
+                )));
             }
+            p.pos += 1;
             Ok(e)
         }
         Some(other) => Err(ParseError(format!("expected a value, found `{other}`"))),
@@ -157,7 +191,7 @@ fn parse_operand(p: &mut Parser<'_>, after: Option<&Token>) -> Result<Expr, Pars
 /// A number token as a literal: decimal or hex integers (with an optional
 /// `i`/`u` suffix) and floats (with an optional `f`).
 fn number(text: &str) -> Result<Literal, ParseError> {
-    let bad = || ParseError(format!("`{text}` is not a number"));
+    let bad = || ParseError(format!("`{}` is not a number", super::syntax::cut(text)));
     let t = text.trim_end_matches(['i', 'u']);
     if let Some(hex) = t.strip_prefix("0x").or_else(|| t.strip_prefix("0X")) {
         return i64::from_str_radix(hex, 16)
@@ -253,15 +287,12 @@ fn eval_scalar(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::debug::syntax::lex;
+    use crate::debug::syntax::lex_with_columns;
     use crate::debug::value::Ty;
 
     fn parse(text: &str) -> Expr {
-        let tokens = lex(text).unwrap();
-        let mut p = Parser {
-            tokens: &tokens,
-            pos: 0,
-        };
+        let (tokens, columns) = lex_with_columns(text).unwrap();
+        let mut p = Parser::new(&tokens, &columns);
         let e = parse_expr(&mut p).unwrap();
         assert!(p.at_end(), "{text}");
         e
@@ -345,5 +376,16 @@ mod tests {
         assert_eq!(parse("-2"), Expr::Literal(Literal::Int(-2)));
         assert_eq!(parse("1e3"), Expr::Literal(Literal::Float(1000.0)));
         assert_eq!(parse("0xffu"), Expr::Literal(Literal::Int(255)));
+    }
+
+    #[test]
+    fn the_deepest_accepted_condition_evaluates_and_prints() {
+        use crate::debug::syntax::MAX_DEPTH;
+        let text = format!("{}b{}", "!(".repeat(MAX_DEPTH / 2), ")".repeat(MAX_DEPTH / 2));
+        // An even number of `!`: `b` itself.
+        assert_eq!(check(&text), Ok(true));
+        assert!(parse(&text).to_string().starts_with("!(!("));
+        let chain = format!("b{}", " && b".repeat(MAX_DEPTH));
+        assert_eq!(check(&chain), Ok(true));
     }
 }

@@ -14,7 +14,7 @@ use super::command::BreakKind;
 use super::debugger::Debugger;
 use super::expr::{self, parse_expr};
 use super::path::Path;
-use super::syntax::{lex, parse_path, Parser};
+use super::syntax::{lex_with_columns, parse_path, Parser};
 use super::value::{Ty, Value, ValueError};
 use std::fmt;
 
@@ -326,14 +326,11 @@ impl Debugger {
     /// Evaluate `text`, a variable path or a condition of the debugger's
     /// language, in `lane`.
     pub fn evaluate_in_lane(&self, text: &str, lane: usize) -> Result<Evaluated, String> {
-        let tokens = lex(text).map_err(|e| e.0)?;
+        let (tokens, columns) = lex_with_columns(text).map_err(|e| e.0)?;
         if tokens.is_empty() {
             return Err("nothing to evaluate".into());
         }
-        let mut p = Parser {
-            tokens: &tokens,
-            pos: 0,
-        };
+        let mut p = Parser::new(&tokens, &columns);
         if let Ok(path) = parse_path(&mut p) {
             if p.at_end() {
                 return self
@@ -342,10 +339,7 @@ impl Debugger {
                     .map_err(|e| e.0);
             }
         }
-        let mut p = Parser {
-            tokens: &tokens,
-            pos: 0,
-        };
+        let mut p = Parser::new(&tokens, &columns);
         let e = parse_expr(&mut p).map_err(|e| e.0)?;
         if !p.at_end() {
             return Err(format!("unexpected text after `{e}` in `{text}`"));

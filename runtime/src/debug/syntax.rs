@@ -96,32 +96,62 @@ impl fmt::Display for ParseError {
 
 impl std::error::Error for ParseError {}
 
+/// The longest command or expression accepted, in bytes.
+pub const MAX_INPUT: usize = 64 * 1024;
+
+/// The deepest nesting accepted in an expression: each bracket, `!` and
+/// `&&` or `||` operator is one level. Parsing and evaluation recurse
+/// once per level, so this bounds their stack.
+pub const MAX_DEPTH: usize = 256;
+
 /// Split `text` into tokens; an unknown character is an error naming it.
 pub fn lex(text: &str) -> Result<Vec<Token>, ParseError> {
+    lex_with_columns(text).map(|(tokens, _)| tokens)
+}
+
+/// The tokens of `text` and the 1-based column where each starts, with
+/// one more column: the end of the text.
+pub(crate) fn lex_with_columns(text: &str) -> Result<(Vec<Token>, Vec<usize>), ParseError> {
+    if text.len() > MAX_INPUT {
+        return Err(ParseError(format!(
+            "the input is {} bytes long; at most {MAX_INPUT} are accepted",
+            text.len()
+        )));
+    }
     let mut lexer = Token::lexer(text);
     let mut tokens = Vec::new();
+    let mut columns = Vec::new();
     while let Some(token) = lexer.next() {
         match token {
-            Ok(t) => tokens.push(t),
+            Ok(t) => {
+                tokens.push(t);
+                columns.push(lexer.span().start + 1);
+            }
             Err(()) => {
+                // Control characters (a NUL byte) are shown escaped.
+                let shown: String = lexer
+                    .slice()
+                    .chars()
+                    .flat_map(|c| match c.is_control() {
+                        true => c.escape_default().collect::<Vec<_>>(),
+                        false => vec![c],
+                    })
+                    .collect();
                 return Err(ParseError(format!(
-                    "unexpected `{}` at column {}",
-                    lexer.slice(),
+                    "unexpected `{shown}` at column {}",
                     lexer.span().start + 1
-                )))
+                )));
             }
         }
     }
-    Ok(tokens)
+    columns.push(text.len() + 1);
+    Ok((tokens, columns))
 }
 
 /// Parse `text` as a variable path alone (`n`, `color.rgb`, `a[2].pos`).
 pub fn parse_path_text(text: &str) -> Result<Path, ParseError> {
-    let tokens = lex(text)?;
-    let mut p = Parser {
-        tokens: &tokens,
-        pos: 0,
-    };
+    let (tokens, columns) = lex_with_columns(text)?;
+    let mut p = Parser::new(&tokens, &columns);
     let path = parse_path(&mut p)?;
     if let Some(extra) = p.peek() {
         return Err(ParseError(format!("unexpected `{extra}` after `{path}`")));
@@ -132,10 +162,49 @@ pub fn parse_path_text(text: &str) -> Result<Path, ParseError> {
 /// A cursor over tokens (for a command: the tokens after its name).
 pub(crate) struct Parser<'t> {
     pub(crate) tokens: &'t [Token],
+    /// The column of each token, and of the end of the text.
+    columns: &'t [usize],
     pub(crate) pos: usize,
+    /// Levels of nesting entered (at most [`MAX_DEPTH`]).
+    depth: usize,
 }
 
-impl Parser<'_> {
+impl<'t> Parser<'t> {
+    /// A cursor at the first of `tokens`, which start at `columns` (one
+    /// more column: where the text ends).
+    pub(crate) fn new(tokens: &'t [Token], columns: &'t [usize]) -> Self {
+        Parser {
+            tokens,
+            columns,
+            pos: 0,
+            depth: 0,
+        }
+    }
+
+    /// The 1-based column of the next token (or of the text's end).
+    pub(crate) fn column(&self) -> usize {
+        let last = self.columns.last().copied().unwrap_or(1);
+        self.columns.get(self.pos).copied().unwrap_or(last)
+    }
+
+    /// Enter one more level of nesting at the next token, or an error
+    /// naming its column beyond [`MAX_DEPTH`] levels.
+    pub(crate) fn enter(&mut self) -> Result<(), ParseError> {
+        if self.depth >= MAX_DEPTH {
+            return Err(ParseError(format!(
+                "the expression nests deeper than {MAX_DEPTH} levels (brackets, `!`, `&&` and `||`) at column {}",
+                self.column()
+            )));
+        }
+        self.depth += 1;
+        Ok(())
+    }
+
+    /// Leave `levels` levels of nesting.
+    pub(crate) fn leave(&mut self, levels: usize) {
+        self.depth = self.depth.saturating_sub(levels);
+    }
+
     pub(crate) fn peek(&self) -> Option<&Token> {
         self.tokens.get(self.pos)
     }
@@ -153,11 +222,29 @@ impl Parser<'_> {
     /// A non-negative decimal integer, or `message` as the error.
     pub(crate) fn integer(&mut self, message: &str) -> Result<u32, ParseError> {
         match self.next() {
-            Some(Token::Number(n)) => n
-                .parse::<u32>()
-                .map_err(|_| ParseError(format!("`{n}` is not a whole number: {message}"))),
+            Some(Token::Number(n)) => whole_number(n)
+                .map_err(|why| ParseError(format!("`{}` {why}: {message}", cut(n)))),
+            Some(Token::Minus) => Err(ParseError(format!("{message} (not a negative number)"))),
             _ => Err(ParseError(message.to_string())),
         }
+    }
+}
+
+/// `text` as a `u32`, or why not ("is not a whole number", "is too
+/// large").
+fn whole_number(text: &str) -> Result<u32, String> {
+    if text.is_empty() || !text.bytes().all(|b| b.is_ascii_digit()) {
+        return Err("is not a whole number".into());
+    }
+    text.parse::<u32>()
+        .map_err(|_| format!("is too large (at most {})", u32::MAX))
+}
+
+/// At most 40 characters of `text`, for a message.
+pub(crate) fn cut(text: &str) -> String {
+    match text.char_indices().nth(40) {
+        Some((at, _)) => format!("{}...", &text[..at]),
+        None => text.to_string(),
     }
 }
 
@@ -195,10 +282,8 @@ pub(crate) fn parse_path(p: &mut Parser<'_>) -> Result<Path, ParseError> {
             Some(Token::LBracket) => {
                 p.pos += 1;
                 let index = match p.next() {
-                    Some(Token::Number(n)) => n
-                        .trim_end_matches(['u', 'i'])
-                        .parse::<u32>()
-                        .map_err(|_| ParseError(format!("index `{n}` is not a whole number")))?,
+                    Some(Token::Number(n)) => whole_number(n.trim_end_matches(['u', 'i']))
+                        .map_err(|why| ParseError(format!("index `{}` {why}", cut(n))))?,
                     _ => {
                         return Err(ParseError(
                             "expected a constant index after `[`, e.g. `a[2]`".into(),

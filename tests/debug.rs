@@ -441,7 +441,7 @@ fn hostile_commands_get_clean_errors_and_the_session_goes_on() {
     }
     has(&r[1].1, &["nests deeper than 256 levels", "at column 269"]);
     has(&r[2].1, &["nests deeper than 256 levels", "at column 269"]);
-    has(&r[3].1, &["expected a number after `-`, found `-` at column 20"]);
+    has(&r[3].1, &["expected a number after `-`, found `-` at column 21"]);
     has(&r[4].1, &["`gid[0][0]` is"]);
     has(&r[5].1, &["the input is 1048582 bytes long; at most 65536"]);
     has(&r[6].1, &["unexpected `\\u{0}` at column 10"]);

@@ -3,7 +3,8 @@
 //! shader on both and compare its storage buffers. The `wgsim` binary
 //! parses the arguments ([`ConformArgs`], in `wgsim-args`) and calls
 //! [`run`] when it is built with its `conform` feature; `--table` runs
-//! every family instead ([`crate::table`]).
+//! every family instead, `--shard I/N` a part of them, and `--merge` joins
+//! the parts' reports ([`crate::table`]).
 
 // Output that stops quietly when the reader goes away (`wgsim conform ...
 // | head`) instead of panicking on a broken pipe.
@@ -266,9 +267,29 @@ pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
         max_fraction_over: args.max_fraction,
         why: "given on the command line",
     };
+    let given_input = args.input.is_some() || args.dispatch.is_some();
+    if !args.merge.is_empty() {
+        if args.shard.is_some() || given_input {
+            return Err("--merge combines the shards' reports: give it no --shard, input or --dispatch (add --table FILE for the table, --json for the merged report)".into());
+        }
+        return crate::table::merge(&args.merge, &args.table, args.json);
+    }
+    if let Some(shard) = args.shard {
+        if given_input {
+            return Err(format!(
+                "--shard {shard} splits the cases of the conformance table (`--table`): give it no input or --dispatch"
+            ));
+        }
+        if !args.table.is_empty() {
+            return Err(format!(
+                "--shard {shard} runs part of the table's cases and writes no table: leave --table to `--merge`, and give --json to write this shard's report"
+            ));
+        }
+        return crate::table::run(&[], Lavapipe::get()?, shard, args.json);
+    }
     let lavapipe = Lavapipe::get()?;
     if !args.table.is_empty() {
-        return crate::table::run(&args.table, lavapipe);
+        return crate::table::run(&args.table, lavapipe, wgsim_args::conform::Shard::ALL, args.json);
     }
     if let Some(d) = &args.dispatch {
         return compute(&args, d, lavapipe);
@@ -402,6 +423,8 @@ mod tests {
             diff_dir: None,
             json: true,
             table: Vec::new(),
+            shard: None,
+            merge: Vec::new(),
         };
         assert_eq!(run(args).unwrap(), std::process::ExitCode::SUCCESS);
     }
@@ -425,7 +448,58 @@ mod tests {
             diff_dir: None,
             json: true,
             table: Vec::new(),
+            shard: None,
+            merge: Vec::new(),
         };
         assert_eq!(run(args).unwrap(), std::process::ExitCode::SUCCESS);
+    }
+
+    #[test]
+    fn shard_and_merge_refuse_what_they_cannot_combine_with() {
+        use wgsim_args::conform::Shard;
+        let base = || ConformArgs {
+            input: None,
+            tolerance: 1.0,
+            max_fraction: 0.0,
+            size: None,
+            vertices: 3,
+            dispatch: None,
+            buffers: Vec::new(),
+            uniforms: Vec::new(),
+            entry: None,
+            max_ulp: 0,
+            diff_dir: None,
+            json: true,
+            table: Vec::new(),
+            shard: None,
+            merge: Vec::new(),
+        };
+        let shard = Some(Shard { index: 2, count: 3 });
+        let cases = [
+            (
+                ConformArgs { shard, table: vec!["t.md".into()], ..base() },
+                "--shard 2/3 runs part of the table's cases and writes no table",
+            ),
+            (
+                ConformArgs { shard, input: Some(shader("render/triangle.wgsl")), ..base() },
+                "--shard 2/3 splits the cases of the conformance table",
+            ),
+            (
+                ConformArgs { shard, dispatch: Some("1".into()), ..base() },
+                "give it no input or --dispatch",
+            ),
+            (
+                ConformArgs { shard, merge: vec!["a.json".into()], ..base() },
+                "--merge combines the shards' reports",
+            ),
+            (
+                ConformArgs { merge: vec!["/nonexistent/a.json".into()], ..base() },
+                "--merge /nonexistent/a.json",
+            ),
+        ];
+        for (args, text) in cases {
+            let e = run(args).err().unwrap();
+            assert!(e.contains(text), "{e}");
+        }
     }
 }

@@ -532,7 +532,11 @@ fn after_any_malformed_input_a_valid_request_is_still_answered() {
     too_large.resize(too_large.len() + huge, b'x');
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
         ("not JSON", frame("{\"seq\": 1,"), "is not JSON"),
-        ("not an object", frame("[1, 2]"), "it is an array, not an object"),
+        (
+            "not an object",
+            frame("[1, 2]"),
+            "it is an array, not an object",
+        ),
         (
             "no seq",
             frame(r#"{"type": "request", "command": "threads"}"#),
@@ -548,7 +552,11 @@ fn after_any_malformed_input_a_valid_request_is_still_answered() {
             frame(r#"{"seq": 1e400, "type": "request", "command": "threads"}"#),
             "is not JSON",
         ),
-        ("no header", b"hello there\r\n\r\n".to_vec(), "bad header line `hello there`"),
+        (
+            "no header",
+            b"hello there\r\n\r\n".to_vec(),
+            "bad header line `hello there`",
+        ),
         (
             "a word for a length",
             b"Content-Length: many\r\n\r\n{}".to_vec(),
@@ -569,13 +577,21 @@ fn after_any_malformed_input_a_valid_request_is_still_answered() {
             b"Content-Length: 2\r\nContent-Length: 4\r\n\r\n{}".to_vec(),
             "two Content-Length headers (`2` and `4`)",
         ),
-        ("a long header line", vec![b'h'; 100_000], "longer than 4096 bytes"),
+        (
+            "a long header line",
+            vec![b'h'; 100_000],
+            "longer than 4096 bytes",
+        ),
         (
             "a header without end",
             b"X-Header: value\r\n".repeat(1000),
             "more than 32 lines",
         ),
-        ("a body over 16 MiB", too_large, "over the limit of 16777216 bytes"),
+        (
+            "a body over 16 MiB",
+            too_large,
+            "over the limit of 16777216 bytes",
+        ),
         (
             "binary",
             b"\x00\x01\xff\xfe\r\n\x00\r\n\r\n".to_vec(),
@@ -604,17 +620,57 @@ fn after_any_malformed_input_a_valid_request_is_still_answered() {
 fn bad_requests_are_answered_and_the_server_goes_on() {
     let mut c = Client::start();
     for (command, arguments, text) in [
-        ("frobnicate", json!({}), "does not support the `frobnicate` request"),
-        ("initialize", json!({ "linesStartAt1": "yes" }), "`linesStartAt1` must be true or false"),
-        ("launch", json!({ "program": SHADER, "globalId": "x" }), "--global-id"),
-        ("launch", json!({ "program": SHADER, "warpSize": -8 }), "`warpSize` must be a number"),
-        ("launch", json!({ "program": SHADER, "dispatch": [1e20] }), "`dispatch` must be [x, y, z]"),
-        ("launch", json!({ "program": SHADER, "overrides": { "K": [1] } }), "`overrides.K` must be"),
-        ("setBreakpoints", json!({ "source": { "path": SHADER }, "breakpoints": 5 }), "`breakpoints` must be an array"),
-        ("setBreakpoints", json!({ "source": { "path": SHADER }, "breakpoints": [{ "line": "x" }] }), "`breakpoints[0].line` must be a line number"),
-        ("setBreakpoints", json!({ "source": { "path": SHADER }, "breakpoints": [{ "line": 99999999999u64 }] }), "`breakpoints[0].line`"),
+        (
+            "frobnicate",
+            json!({}),
+            "does not support the `frobnicate` request",
+        ),
+        (
+            "initialize",
+            json!({ "linesStartAt1": "yes" }),
+            "`linesStartAt1` must be true or false",
+        ),
+        (
+            "launch",
+            json!({ "program": SHADER, "globalId": "x" }),
+            "--global-id",
+        ),
+        (
+            "launch",
+            json!({ "program": SHADER, "warpSize": -8 }),
+            "`warpSize` must be a number",
+        ),
+        (
+            "launch",
+            json!({ "program": SHADER, "dispatch": [1e20] }),
+            "`dispatch` must be [x, y, z]",
+        ),
+        (
+            "launch",
+            json!({ "program": SHADER, "overrides": { "K": [1] } }),
+            "`overrides.K` must be",
+        ),
+        (
+            "setBreakpoints",
+            json!({ "source": { "path": SHADER }, "breakpoints": 5 }),
+            "`breakpoints` must be an array",
+        ),
+        (
+            "setBreakpoints",
+            json!({ "source": { "path": SHADER }, "breakpoints": [{ "line": "x" }] }),
+            "`breakpoints[0].line` must be a line number",
+        ),
+        (
+            "setBreakpoints",
+            json!({ "source": { "path": SHADER }, "breakpoints": [{ "line": 99999999999u64 }] }),
+            "`breakpoints[0].line`",
+        ),
         ("setBreakpoints", json!({}), "`source` is missing"),
-        ("evaluate", json!({ "expression": ["x"] }), "`expression` must be a string"),
+        (
+            "evaluate",
+            json!({ "expression": ["x"] }),
+            "`expression` must be a string",
+        ),
     ] {
         let r = c.request(command, arguments);
         assert_eq!(r["success"], false, "{command}: {r}");
@@ -629,7 +685,10 @@ fn bad_requests_are_answered_and_the_server_goes_on() {
     c.next_seq += 1;
     let r = c.receive();
     assert_eq!(r["success"], false, "{r}");
-    assert!(r["message"].as_str().unwrap().contains("`arguments` must be an object, not 5"));
+    assert!(r["message"]
+        .as_str()
+        .unwrap()
+        .contains("`arguments` must be an object, not 5"));
     let caps = c.ok("initialize", json!({}));
     assert_eq!(caps["supportsStepBack"], true);
     c.event("initialized");
@@ -642,7 +701,10 @@ fn bad_requests_are_answered_and_the_server_goes_on() {
     let deep = format!("{}acc{}", "(".repeat(5000), ")".repeat(5000));
     let r = c.request("evaluate", json!({ "expression": deep }));
     assert_eq!(r["success"], false, "{r}");
-    assert!(r["message"].as_str().unwrap().contains("deeper than 256"), "{r}");
+    assert!(
+        r["message"].as_str().unwrap().contains("deeper than 256"),
+        "{r}"
+    );
     assert_eq!(stack(&mut c, 2).len(), 1);
     c.ok("disconnect", json!({}));
     let (success, stderr) = c.finish();

@@ -411,7 +411,11 @@ fn bad_commands_get_one_line_messages() {
 
 #[test]
 fn hostile_commands_get_clean_errors_and_the_session_goes_on() {
-    let deep = format!("break 19 if {}acc > 1.0{}", "(".repeat(20_000), ")".repeat(20_000));
+    let deep = format!(
+        "break 19 if {}acc > 1.0{}",
+        "(".repeat(20_000),
+        ")".repeat(20_000)
+    );
     let nots = format!("break 19 if {}flag", "!".repeat(50_000));
     let minus = format!("break 19 if acc == {}1", "-".repeat(1000));
     let index = format!("print gid{}", "[0]".repeat(10_000));
@@ -420,7 +424,6 @@ fn hostile_commands_get_clean_errors_and_the_session_goes_on() {
         deep.as_str(),
         nots.as_str(),
         minus.as_str(),
-        index.as_str(),
         long.as_str(),
         "print acc\0",
         "break 99999999999999999999",
@@ -430,10 +433,12 @@ fn hostile_commands_get_clean_errors_and_the_session_goes_on() {
         "break 19",
         "continue",
         "print acc",
+        index.as_str(),
+        "print gid.x",
     ];
     let r = session("hostile", LOOP, LOOP_ARGS, &(lines.join("\n") + "\n"));
     assert_eq!(r.len(), lines.len() + 1);
-    for (i, (command, text)) in r[1..11].iter().enumerate() {
+    for (i, (command, text)) in r[1..10].iter().enumerate() {
         assert!(text.starts_with("error: "), "{i}: {text}");
         assert_eq!(text.lines().count(), 1, "{i}: {text}");
         assert!(text.len() < 300, "{i}: {} bytes", text.len());
@@ -441,17 +446,31 @@ fn hostile_commands_get_clean_errors_and_the_session_goes_on() {
     }
     has(&r[1].1, &["nests deeper than 256 levels", "at column 269"]);
     has(&r[2].1, &["nests deeper than 256 levels", "at column 269"]);
-    has(&r[3].1, &["expected a number after `-`, found `-` at column 21"]);
-    has(&r[4].1, &["`gid[0][0]` is"]);
-    has(&r[5].1, &["the input is 1048582 bytes long; at most 65536"]);
-    has(&r[6].1, &["unexpected `\\u{0}` at column 10"]);
-    has(&r[7].1, &["`99999999999999999999` is too large (at most 4294967295)"]);
-    has(&r[8].1, &["unexpected `18446744073709551616` after `step` command"]);
-    has(&r[9].1, &["(not a negative number)"]);
-    has(&r[10].1, &["line 4294967295 is outside"]);
-    has(reply(&r, 11, "break 19"), &["breakpoint 1 at line 19"]);
-    has(reply(&r, 12, "continue"), &["breakpoint 1, line 19"]);
-    assert_eq!(reply(&r, 13, "print acc"), "acc = 6.0\n");
+    has(
+        &r[3].1,
+        &["expected a number after `-`, found `-` at column 21"],
+    );
+    has(&r[4].1, &["the input is 1048582 bytes long; at most 65536"]);
+    has(&r[5].1, &["unexpected `\\u{0}` at column 10"]);
+    has(
+        &r[6].1,
+        &["`99999999999999999999` is too large (at most 4294967295)"],
+    );
+    has(
+        &r[7].1,
+        &["unexpected `18446744073709551616` after `step` command"],
+    );
+    has(&r[8].1, &["(not a negative number)"]);
+    has(&r[9].1, &["line 4294967295 is outside"]);
+    has(reply(&r, 10, "break 19"), &["breakpoint 1 at line 19"]);
+    has(reply(&r, 11, "continue"), &["breakpoint 1, line 19"]);
+    assert_eq!(reply(&r, 12, "print acc"), "acc = 6.0\n");
+    // Indexing 10,000 levels deep into a vector is one clean error.
+    let deep_index = &r[13].1;
+    assert!(deep_index.starts_with("error: "), "{deep_index}");
+    assert_eq!(deep_index.lines().count(), 1);
+    assert!(deep_index.len() < 300, "{} bytes", deep_index.len());
+    assert_eq!(reply(&r, 14, "print gid.x"), "gid.x = 3u\n");
 }
 
 #[test]
@@ -464,7 +483,10 @@ fn a_commands_file_that_is_not_text_is_an_error_naming_it() {
     let out = wgsim(&args);
     assert!(!out.status.success());
     let err = String::from_utf8_lossy(&out.stderr);
-    has(&err, &["--commands", "binary.txt", "cannot read it", "UTF-8"]);
+    has(
+        &err,
+        &["--commands", "binary.txt", "cannot read it", "UTF-8"],
+    );
     assert!(!err.contains("panicked"), "{err}");
 }
 

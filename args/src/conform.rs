@@ -56,7 +56,9 @@ pub fn parse_shard(text: &str) -> Result<Shard, String> {
     let number = |s: &str, what: &str| {
         let s = s.trim();
         if s.is_empty() || !s.bytes().all(|b| b.is_ascii_digit()) {
-            return Err(format!("`{text}`: {what} `{s}` is not a whole number; {usage}"));
+            return Err(format!(
+                "`{text}`: {what} `{s}` is not a whole number; {usage}"
+            ));
         }
         s.parse::<usize>()
             .ok()
@@ -68,7 +70,9 @@ pub fn parse_shard(text: &str) -> Result<Shard, String> {
         return Err(format!("`{text}`: N must be at least 1; {usage}"));
     }
     if index == 0 || index > count {
-        return Err(format!("`{text}`: I must be between 1 and N ({count}); {usage}"));
+        return Err(format!(
+            "`{text}`: I must be between 1 and N ({count}); {usage}"
+        ));
     }
     Ok(Shard { index, count })
 }
@@ -127,7 +131,7 @@ pub struct ConformArgs {
     /// 0-based in the table's order, runs in shard k mod N + 1. A shard
     /// writes no table: give `--json` for its report, and merge the
     /// reports with `--merge`.
-    #[arg(long, value_name = "I/N", value_parser = parse_shard)]
+    #[arg(long, value_name = "I/N", value_parser = parse_shard, allow_hyphen_values = true)]
     pub shard: Option<Shard>,
     /// Merge the `--shard --json` reports of shards 1/N to N/N (one each)
     /// into the whole run's summary, exit status and, with `--table`, its
@@ -155,7 +159,10 @@ mod tests {
             ("2", "expected I/N"),
             ("a/b", "I `a` is not a whole number"),
             ("1/4/5", "N `4/5` is not a whole number"),
-            ("1/99999999999999999999999", "N `99999999999999999999999` is over 100000"),
+            (
+                "1/99999999999999999999999",
+                "N `99999999999999999999999` is over 100000",
+            ),
             ("", "expected I/N"),
         ] {
             let e = parse_shard(bad).unwrap_err();
@@ -190,8 +197,18 @@ mod tests {
             .err()
             .unwrap()
             .to_string();
-        assert!(e.contains("--shard") && e.contains("between 1 and N (8)"), "{e}");
-        let cli = Cli::try_parse_from(["conform", "--merge", "a.json", "b.json", "--table", "t.md"]).unwrap();
+        assert!(
+            e.contains("--shard") && e.contains("between 1 and N (8)"),
+            "{e}"
+        );
+        let e = Cli::try_parse_from(["conform", "--shard", "-1/8"])
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(e.contains("I `-1` is not a whole number"), "{e}");
+        let cli =
+            Cli::try_parse_from(["conform", "--merge", "a.json", "b.json", "--table", "t.md"])
+                .unwrap();
         assert_eq!(cli.conform.merge.len(), 2);
         assert_eq!(cli.conform.table.len(), 1);
     }

@@ -289,7 +289,12 @@ pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
     }
     let lavapipe = Lavapipe::get()?;
     if !args.table.is_empty() {
-        return crate::table::run(&args.table, lavapipe, wgsim_args::conform::Shard::ALL, args.json);
+        return crate::table::run(
+            &args.table,
+            lavapipe,
+            wgsim_args::conform::Shard::ALL,
+            args.json,
+        );
     }
     if let Some(d) = &args.dispatch {
         return compute(&args, d, lavapipe);
@@ -477,23 +482,42 @@ mod tests {
         let shard = Some(Shard { index: 2, count: 3 });
         let cases = [
             (
-                ConformArgs { shard, table: vec!["t.md".into()], ..base() },
+                ConformArgs {
+                    shard,
+                    table: vec!["t.md".into()],
+                    ..base()
+                },
                 "--shard 2/3 runs part of the table's cases and writes no table",
             ),
             (
-                ConformArgs { shard, input: Some(shader("render/triangle.wgsl")), ..base() },
+                ConformArgs {
+                    shard,
+                    input: Some(shader("render/triangle.wgsl")),
+                    ..base()
+                },
                 "--shard 2/3 splits the cases of the conformance table",
             ),
             (
-                ConformArgs { shard, dispatch: Some("1".into()), ..base() },
+                ConformArgs {
+                    shard,
+                    dispatch: Some("1".into()),
+                    ..base()
+                },
                 "give it no input or --dispatch",
             ),
             (
-                ConformArgs { shard, merge: vec!["a.json".into()], ..base() },
+                ConformArgs {
+                    shard,
+                    merge: vec!["a.json".into()],
+                    ..base()
+                },
                 "--merge combines the shards' reports",
             ),
             (
-                ConformArgs { merge: vec!["/nonexistent/a.json".into()], ..base() },
+                ConformArgs {
+                    merge: vec!["/nonexistent/a.json".into()],
+                    ..base()
+                },
                 "--merge /nonexistent/a.json",
             ),
         ];

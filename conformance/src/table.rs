@@ -75,7 +75,10 @@ impl Class {
 
     /// The name in reports.
     pub fn name(self) -> &'static str {
-        Class::NAMES.iter().find(|(c, _)| *c == self).map_or("", |n| n.1)
+        Class::NAMES
+            .iter()
+            .find(|(c, _)| *c == self)
+            .map_or("", |n| n.1)
     }
 
     fn from_name(name: &str) -> Option<Class> {
@@ -141,7 +144,10 @@ pub fn plan() -> Result<Plan, String> {
         Outcome::Beyond(why) => {
             let known = families::known(r.family, &r.case);
             let listed = known.map_or("NOT LISTED".to_string(), |k| format!("known: {}", k.why));
-            let line = format!("{}/{}: beyond tolerance ({listed}): {why}", r.family, r.case);
+            let line = format!(
+                "{}/{}: beyond tolerance ({listed}): {why}",
+                r.family, r.case
+            );
             match known {
                 Some(_) => (Class::Known, Some(line)),
                 None => (Class::Failing, Some(line)),
@@ -433,19 +439,6 @@ pub fn merge_reports(
             return Err(format!("{other} and {name} are both shard {}", r.shard));
         }
         seen[r.shard.index - 1] = Some(name);
-        if r.total != plan_cases.len() {
-            return Err(format!(
-                "{name} is of a table of {} cases; this wgsim's has {}: the shards ran another version",
-                r.total,
-                plan_cases.len()
-            ));
-        }
-        if r.reference != first.reference {
-            return Err(format!(
-                "{name} ran against {} but {first_name} against {}: every shard must run on the same reference",
-                r.reference, first.reference
-            ));
-        }
     }
     let missing: Vec<String> = (1..=count)
         .filter(|&i| seen[i - 1].is_none())
@@ -460,6 +453,21 @@ pub fn merge_reports(
             "{noun} {} {verb} missing: merge one report of each shard, 1/{count} to {count}/{count}",
             missing.join(", ")
         ));
+    }
+    for (name, r) in reports {
+        if r.total != plan_cases.len() {
+            return Err(format!(
+                "{name} is of a table of {} cases; this wgsim's has {}: the shards ran another version",
+                r.total,
+                plan_cases.len()
+            ));
+        }
+        if r.reference != first.reference {
+            return Err(format!(
+                "{name} ran against {} but {first_name} against {}: every shard must run on the same reference",
+                r.reference, first.reference
+            ));
+        }
     }
     let mut slots: Vec<Option<CaseRecord>> = vec![None; plan_cases.len()];
     for (name, r) in reports {
@@ -485,7 +493,10 @@ pub fn merge_reports(
                 ));
             }
             if slots[c.index].is_some() {
-                return Err(format!("{name} holds case {} ({group}/{case}) twice", c.index));
+                return Err(format!(
+                    "{name} holds case {} ({group}/{case}) twice",
+                    c.index
+                ));
             }
             slots[c.index] = Some(c.clone());
         }
@@ -575,7 +586,10 @@ pub fn run(
     if shard != Shard::ALL {
         say(
             json,
-            &format!("shard {shard}: {} of the table's {total} cases", records.len()),
+            &format!(
+                "shard {shard}: {} of the table's {total} cases",
+                records.len()
+            ),
         );
     }
     let reference = lavapipe.describe();
@@ -601,10 +615,14 @@ pub fn merge(paths: &[PathBuf], files: &[PathBuf], json: bool) -> Result<ExitCod
         .iter()
         .map(|c| (plan.groups[c.group].name.clone(), c.name.clone()))
         .collect();
-    let (records, reference) = merge_reports(&names, &reports).map_err(|e| format!("--merge: {e}"))?;
+    let (records, reference) =
+        merge_reports(&names, &reports).map_err(|e| format!("--merge: {e}"))?;
     let status = finish(&plan.groups, &records, &reference, files, json, start)?;
     if json {
-        println!("{}", report_json(Shard::ALL, names.len(), &reference, &records));
+        println!(
+            "{}",
+            report_json(Shard::ALL, names.len(), &reference, &records)
+        );
     }
     Ok(status)
 }
@@ -628,7 +646,13 @@ mod tests {
             .iter()
             .enumerate()
             .map(|(index, (group, case))| {
-                let class = [Class::Exact, Class::Within, Class::Exact, Class::Known, Class::Failing][index % 5];
+                let class = [
+                    Class::Exact,
+                    Class::Within,
+                    Class::Exact,
+                    Class::Known,
+                    Class::Failing,
+                ][index % 5];
                 CaseRecord {
                     index,
                     group: group.clone(),
@@ -645,8 +669,11 @@ mod tests {
         (1..=count)
             .map(|index| {
                 let shard = Shard { index, count };
-                let mine: Vec<CaseRecord> =
-                    all.iter().filter(|r| shard.selects(r.index)).cloned().collect();
+                let mine: Vec<CaseRecord> = all
+                    .iter()
+                    .filter(|r| shard.selects(r.index))
+                    .cloned()
+                    .collect();
                 let text = report_json(shard, all.len(), "llvmpipe", &mine).to_string();
                 (format!("shard-{index}.json"), parse_report(&text).unwrap())
             })
@@ -712,8 +739,15 @@ mod tests {
         );
         let mut r = three();
         r.truncate(1);
-        assert!(err(&r).starts_with("shards 2/3, 3/3 are missing"), "{}", err(&r));
-        assert_eq!(merge_reports(&names, &[]).unwrap_err(), "--merge needs the shards' reports");
+        assert!(
+            err(&r).starts_with("shards 2/3, 3/3 are missing"),
+            "{}",
+            err(&r)
+        );
+        assert_eq!(
+            merge_reports(&names, &[]).unwrap_err(),
+            "--merge needs the shards' reports"
+        );
         // A shard twice.
         let mut r = three();
         let again = shard_reports(&all, 3).remove(0);
@@ -722,11 +756,19 @@ mod tests {
         // Shards of different splits.
         let mut r = three();
         r[2] = shard_reports(&all, 4).remove(2);
-        assert!(err(&r).contains("is shard 3/4 but shard-1.json is shard 1/3"), "{}", err(&r));
+        assert!(
+            err(&r).contains("is shard 3/4 but shard-1.json is shard 1/3"),
+            "{}",
+            err(&r)
+        );
         // A report of another table.
         let mut r = three();
         r[0].1.total += 1;
-        assert!(err(&r).contains("shard-1.json is of a table of"), "{}", err(&r));
+        assert!(
+            err(&r).contains("shard-1.json is of a table of"),
+            "{}",
+            err(&r)
+        );
         let mut r = three();
         r[1].1.cases[0].case = "renamed".into();
         assert!(err(&r).contains("shard-2.json: case 1 is"), "{}", err(&r));
@@ -734,10 +776,18 @@ mod tests {
         let mut r = three();
         let stray = r[0].1.cases[0].clone();
         r[1].1.cases.push(stray);
-        assert!(err(&r).contains("shard-2.json (shard 2/3) holds case 0"), "{}", err(&r));
+        assert!(
+            err(&r).contains("shard-2.json (shard 2/3) holds case 0"),
+            "{}",
+            err(&r)
+        );
         let mut r = three();
         r[2].1.cases.pop();
-        assert!(err(&r).contains("shard-3.json (shard 3/3) lacks case"), "{}", err(&r));
+        assert!(
+            err(&r).contains("shard-3.json (shard 3/3) lacks case"),
+            "{}",
+            err(&r)
+        );
         // Another reference.
         let mut r = three();
         r[1].1.reference = "swiftshader".into();
@@ -749,13 +799,31 @@ mod tests {
         for (text, message) in [
             ("", "not a JSON report"),
             ("[]", "not a `wgsim conform --shard I/N --json` report"),
-            (r#"{"wgsim_conform_report": 2}"#, "of version 1 (`wgsim_conform_report` is 2)"),
+            (
+                r#"{"wgsim_conform_report": 2}"#,
+                "of version 1 (`wgsim_conform_report` is 2)",
+            ),
             (r#"{"wgsim_conform_report": 1}"#, "`shard` is missing"),
-            (r#"{"wgsim_conform_report": 1, "shard": {"index": 0, "count": 2}}"#, "`shard` 0/2 is not a shard"),
-            (r#"{"wgsim_conform_report": 1, "shard": {"index": 3, "count": 2}}"#, "`shard` 3/2 is not a shard"),
-            (r#"{"wgsim_conform_report": 1, "shard": {"index": 1, "count": -2}}"#, "shard: `count` is missing or not a whole number"),
-            (r#"{"wgsim_conform_report": 1, "shard": {"index": 1, "count": 1}, "total_cases": 3, "reference": "x", "cases": [{"index": 0, "family": "f", "case": "c", "class": "great"}]}"#, "cases[0]: `class` `great` is not exact"),
-            (r#"{"wgsim_conform_report": 1, "shard": {"index": 1, "count": 1}, "total_cases": 3, "reference": "x", "cases": [{"family": "f"}]}"#, "cases[0]: `class` is missing"),
+            (
+                r#"{"wgsim_conform_report": 1, "shard": {"index": 0, "count": 2}}"#,
+                "`shard` 0/2 is not a shard",
+            ),
+            (
+                r#"{"wgsim_conform_report": 1, "shard": {"index": 3, "count": 2}}"#,
+                "`shard` 3/2 is not a shard",
+            ),
+            (
+                r#"{"wgsim_conform_report": 1, "shard": {"index": 1, "count": -2}}"#,
+                "shard: `count` is missing or not a whole number",
+            ),
+            (
+                r#"{"wgsim_conform_report": 1, "shard": {"index": 1, "count": 1}, "total_cases": 3, "reference": "x", "cases": [{"index": 0, "family": "f", "case": "c", "class": "great"}]}"#,
+                "cases[0]: `class` `great` is not exact",
+            ),
+            (
+                r#"{"wgsim_conform_report": 1, "shard": {"index": 1, "count": 1}, "total_cases": 3, "reference": "x", "cases": [{"family": "f"}]}"#,
+                "cases[0]: `class` is missing",
+            ),
         ] {
             let e = parse_report(text).unwrap_err();
             assert!(e.contains(message), "{text}: {e}");
@@ -765,7 +833,10 @@ mod tests {
         let file = dir.join("bad.json");
         std::fs::write(&file, "{").unwrap();
         let e = read_report(&file).unwrap_err();
-        assert!(e.starts_with(&format!("--merge {}: not a JSON report", file.display())), "{e}");
+        assert!(
+            e.starts_with(&format!("--merge {}: not a JSON report", file.display())),
+            "{e}"
+        );
         let e = read_report(&dir.join("none.json")).unwrap_err();
         assert!(e.contains("none.json"), "{e}");
         let _ = std::fs::remove_dir_all(&dir);

@@ -58,10 +58,7 @@ pub enum FrameError {
     TooLarge(u64),
     /// The stream ended inside a message (fatal): `got` of `expected`
     /// body bytes, or in the header section (`expected` is `None`).
-    Truncated {
-        expected: Option<u64>,
-        got: u64,
-    },
+    Truncated { expected: Option<u64>, got: u64 },
 }
 
 impl FrameError {
@@ -247,7 +244,10 @@ impl<R: BufRead> FrameReader<R> {
                 .to_string();
             if let Some((_, first)) = &length {
                 self.resync = true;
-                return Err(FrameError::DuplicateLength(first.clone(), excerpt(value.as_bytes())));
+                return Err(FrameError::DuplicateLength(
+                    first.clone(),
+                    excerpt(value.as_bytes()),
+                ));
             }
             let n = Some(&value)
                 .filter(|v| !v.is_empty() && v.bytes().all(|b| b.is_ascii_digit()))

@@ -132,7 +132,12 @@ pub(crate) fn strings_arg(v: &Json, key: &str) -> Result<Vec<String>, String> {
 
 /// `[x, y, z]` (1 to 3 numbers), a number, or a string, as `X,Y,Z`.
 pub(crate) fn xyz_arg(v: &Json, key: &str) -> Result<String, String> {
-    let error = || format!("`{key}` must be [x, y, z] (1 to 3 non-negative integers), not {}", shown(v));
+    let error = || {
+        format!(
+            "`{key}` must be [x, y, z] (1 to 3 non-negative integers), not {}",
+            shown(v)
+        )
+    };
     match v {
         Json::String(s) => Ok(s.clone()),
         Json::Number(n) => n.as_u64().map(|n| n.to_string()).ok_or_else(error),

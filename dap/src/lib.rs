@@ -197,7 +197,10 @@ mod tests {
             ),
             (b"Content-Type: json\r\n\r\n{}", FrameError::NoLength),
             (b"[1, 2]\r\n\r\n", FrameError::BadHeader("[1, 2]".into())),
-            (b"{\"a\": 1}\r\n\r\n", FrameError::BadHeader("{\"a\": 1}".into())),
+            (
+                b"{\"a\": 1}\r\n\r\n",
+                FrameError::BadHeader("{\"a\": 1}".into()),
+            ),
             (b"Content-Length: 10\r\n\r\n{}", truncated(Some(10), 2)),
             (b"Content-Length: 2\r\n", truncated(None, 0)),
             (b"Content-Len", truncated(None, 0)),
@@ -369,33 +372,133 @@ mod tests {
     fn arguments_of_the_wrong_type_name_the_argument() {
         let shader = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/dap/scale.wgsl");
         let bad: Vec<(&str, Json, &str)> = vec![
-            ("initialize", json!({ "linesStartAt1": "no" }), "`linesStartAt1` must be true or false, not \"no\""),
-            ("setBreakpoints", json!({ "source": "a.wgsl" }), "`source` must be an object"),
-            ("setBreakpoints", json!({ "source": { "path": 5 } }), "`path` must be a string"),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": 5 }), "`breakpoints` must be an array, not 5"),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [7] }), "`breakpoints[0]` must be an object"),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": "x" }] }), "`breakpoints[0].line` must be a line number (1 to 4294967295), not \"x\""),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 2 }, { "line": -4 }] }), "`breakpoints[1].line` must be a line number"),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 0 }] }), "`breakpoints[0].line` must be a line number (1 to"),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 4294967295u64 + 1 }] }), "`breakpoints[0].line`"),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 1e300 }] }), "`breakpoints[0].line`"),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{}] }), "`breakpoints[0].line` is missing"),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "breakpoints": [{ "line": 3, "condition": 1 }] }), "breakpoints[0]: `condition` must be a string"),
-            ("setBreakpoints", json!({ "source": { "path": shader }, "lines": [1, "2"] }), "`lines[1]` must be a line number"),
-            ("setExceptionBreakpoints", json!({ "filters": "nan" }), "`filters` must be an array of strings"),
-            ("stackTrace", json!({ "threadId": 1, "startFrame": -1 }), "`startFrame` must be a non-negative integer, not -1"),
-            ("stackTrace", json!({ "threadId": 1, "levels": "all" }), "`levels` must be a non-negative integer"),
-            ("stackTrace", json!({ "threadId": "one" }), "`threadId` must be a thread id, not \"one\""),
+            (
+                "initialize",
+                json!({ "linesStartAt1": "no" }),
+                "`linesStartAt1` must be true or false, not \"no\"",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": "a.wgsl" }),
+                "`source` must be an object",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": 5 } }),
+                "`path` must be a string",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": 5 }),
+                "`breakpoints` must be an array, not 5",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": [7] }),
+                "`breakpoints[0]` must be an object",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": [{ "line": "x" }] }),
+                "`breakpoints[0].line` must be a line number (1 to 4294967295), not \"x\"",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": [{ "line": 2 }, { "line": -4 }] }),
+                "`breakpoints[1].line` must be a line number",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": [{ "line": 0 }] }),
+                "`breakpoints[0].line` must be a line number (1 to",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": [{ "line": 4294967295u64 + 1 }] }),
+                "`breakpoints[0].line`",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": [{ "line": 1e300 }] }),
+                "`breakpoints[0].line`",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": [{}] }),
+                "`breakpoints[0].line` is missing",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": [{ "line": 3, "condition": 1 }] }),
+                "breakpoints[0]: `condition` must be a string",
+            ),
+            (
+                "setBreakpoints",
+                json!({ "source": { "path": shader }, "lines": [1, "2"] }),
+                "`lines[1]` must be a line number",
+            ),
+            (
+                "setExceptionBreakpoints",
+                json!({ "filters": "nan" }),
+                "`filters` must be an array of strings",
+            ),
+            (
+                "stackTrace",
+                json!({ "threadId": 1, "startFrame": -1 }),
+                "`startFrame` must be a non-negative integer, not -1",
+            ),
+            (
+                "stackTrace",
+                json!({ "threadId": 1, "levels": "all" }),
+                "`levels` must be a non-negative integer",
+            ),
+            (
+                "stackTrace",
+                json!({ "threadId": "one" }),
+                "`threadId` must be a thread id, not \"one\"",
+            ),
             ("stackTrace", json!({}), "`threadId` is missing"),
-            ("stackTrace", json!({ "threadId": 18446744073709551615u64 }), "`threadId`: no thread 18446744073709551615"),
-            ("scopes", json!({ "frameId": [] }), "`frameId` must be a frame id, not []"),
+            (
+                "stackTrace",
+                json!({ "threadId": 18446744073709551615u64 }),
+                "`threadId`: no thread 18446744073709551615",
+            ),
+            (
+                "scopes",
+                json!({ "frameId": [] }),
+                "`frameId` must be a frame id, not []",
+            ),
             ("scopes", json!({}), "`frameId` is missing"),
-            ("variables", json!({ "variablesReference": 1.5 }), "`variablesReference` must be a reference number, not 1.5"),
-            ("variables", json!({ "variablesReference": 1, "count": -2 }), "`count` must be a non-negative integer"),
-            ("evaluate", json!({ "expression": 42 }), "`expression` must be a string, not 42"),
-            ("evaluate", json!({ "expression": "x", "context": {} }), "`context` must be a string"),
-            ("next", json!({ "threadId": 1, "granularity": 3 }), "`granularity` must be a string"),
-            ("next", json!({ "threadId": 1, "granularity": "word" }), "`granularity` must be \"statement\""),
+            (
+                "variables",
+                json!({ "variablesReference": 1.5 }),
+                "`variablesReference` must be a reference number, not 1.5",
+            ),
+            (
+                "variables",
+                json!({ "variablesReference": 1, "count": -2 }),
+                "`count` must be a non-negative integer",
+            ),
+            (
+                "evaluate",
+                json!({ "expression": 42 }),
+                "`expression` must be a string, not 42",
+            ),
+            (
+                "evaluate",
+                json!({ "expression": "x", "context": {} }),
+                "`context` must be a string",
+            ),
+            (
+                "next",
+                json!({ "threadId": 1, "granularity": 3 }),
+                "`granularity` must be a string",
+            ),
+            (
+                "next",
+                json!({ "threadId": 1, "granularity": "word" }),
+                "`granularity` must be \"statement\"",
+            ),
         ];
         let mut list = vec![
             json!({ "seq": 1, "type": "request", "command": "initialize" }),
@@ -435,11 +538,18 @@ mod tests {
         input.extend(frame("42"));
         input.extend(frame("\"text\""));
         input.extend(frame("{}"));
-        input.extend(frame(r#"{"seq": "1", "type": "request", "command": "threads"}"#));
+        input.extend(frame(
+            r#"{"seq": "1", "type": "request", "command": "threads"}"#,
+        ));
         input.extend(frame(r#"{"seq": 1, "type": "request", "command": 5}"#));
         input.extend(frame(&format!("[{}]", "[".repeat(200) + &"]".repeat(200))));
-        input.extend(frame(&format!("{{\"seq\": 2, \"command\": \"{}\"}}", "x".repeat(100_000))));
-        input.extend(requests(&[json!({ "seq": 3, "type": "request", "command": "initialize" })]));
+        input.extend(frame(&format!(
+            "{{\"seq\": 2, \"command\": \"{}\"}}",
+            "x".repeat(100_000)
+        )));
+        input.extend(requests(&[
+            json!({ "seq": 3, "type": "request", "command": "initialize" }),
+        ]));
         let (out, result) = serve_bytes(input);
         assert_eq!(result, Ok(()));
         let outputs: Vec<&str> = out

@@ -272,7 +272,9 @@ impl<W: Write> Server<W> {
             other => {
                 let name: String = other.chars().take(80).collect();
                 let cut = if name.len() < other.len() { "..." } else { "" };
-                Err(format!("wgsim dap does not support the `{name}{cut}` request"))
+                Err(format!(
+                    "wgsim dap does not support the `{name}{cut}` request"
+                ))
             }
         }
     }
@@ -410,9 +412,9 @@ impl<W: Write> Server<W> {
         };
         let mut wanted = Vec::new();
         if let Some(list) = args.get("breakpoints").filter(|v| !v.is_null()) {
-            let list = list.as_array().ok_or_else(|| {
-                format!("`breakpoints` must be an array, not {}", shown(list))
-            })?;
+            let list = list
+                .as_array()
+                .ok_or_else(|| format!("`breakpoints` must be an array, not {}", shown(list)))?;
             for (i, bp) in list.iter().enumerate() {
                 let bp = bp.as_object().ok_or_else(|| {
                     format!("`breakpoints[{i}]` must be an object, not {}", shown(bp))
@@ -1018,12 +1020,10 @@ fn kind_of(v: &Json) -> &'static str {
 fn opt_index(args: &Map<String, Json>, key: &str) -> Result<Option<u64>, Failure> {
     match args.get(key) {
         None | Some(Json::Null) => Ok(None),
-        Some(v) => v.as_u64().map(Some).ok_or_else(|| {
-            format!(
-                "`{key}` must be a non-negative integer, not {}",
-                shown(v)
-            )
-        }),
+        Some(v) => v
+            .as_u64()
+            .map(Some)
+            .ok_or_else(|| format!("`{key}` must be a non-negative integer, not {}", shown(v))),
     }
 }
 

@@ -402,9 +402,17 @@ mod tests {
                 format!("the expression nests deeper than {MAX_DEPTH} levels (brackets, `!`, `&&` and `||`) at column {column}")
             );
             let nots = format!("break 3 if {}b", "!".repeat(n));
-            assert!(err(&nots).contains(&format!("at column {column}")), "{}", err(&nots));
+            assert!(
+                err(&nots).contains(&format!("at column {column}")),
+                "{}",
+                err(&nots)
+            );
             let chain = format!("break 3 if b{}", " && b".repeat(n.min(12_000)));
-            assert!(err(&chain).contains("nests deeper than 256"), "{}", err(&chain));
+            assert!(
+                err(&chain).contains("nests deeper than 256"),
+                "{}",
+                err(&chain)
+            );
             let mixed = format!("break 3 if {}b", "!(".repeat(n));
             assert!(err(&mixed).contains("nests deeper than 256"));
         }
@@ -435,7 +443,13 @@ mod tests {
             err("break 4294967296"),
             "`4294967296` is too large (at most 4294967295): `break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`"
         );
-        assert_eq!(ok("break 4294967295"), Command::Break(BreakKind::Line { line: u32::MAX, condition: None }));
+        assert_eq!(
+            ok("break 4294967295"),
+            Command::Break(BreakKind::Line {
+                line: u32::MAX,
+                condition: None
+            })
+        );
         assert!(err("break -1").ends_with("(not a negative number)"));
         assert!(err("delete -1").ends_with("(not a negative number)"));
         assert!(err("list -5").ends_with("(not a negative number)"));

@@ -176,10 +176,7 @@ fn parse_operand(p: &mut Parser<'_>, after: Option<&Token>) -> Result<Expr, Pars
             p.leave(1);
             let e = e?;
             if p.peek() != Some(&Token::RParen) {
-                return Err(ParseError(format!(
-                    "expected `)` at column {}",
-                    p.column()
-                )));
+                return Err(ParseError(format!("expected `)` at column {}", p.column())));
             }
             p.pos += 1;
             Ok(e)
@@ -381,7 +378,11 @@ mod tests {
     #[test]
     fn the_deepest_accepted_condition_evaluates_and_prints() {
         use crate::debug::syntax::MAX_DEPTH;
-        let text = format!("{}b{}", "!(".repeat(MAX_DEPTH / 2), ")".repeat(MAX_DEPTH / 2));
+        let text = format!(
+            "{}b{}",
+            "!(".repeat(MAX_DEPTH / 2),
+            ")".repeat(MAX_DEPTH / 2)
+        );
         // An even number of `!`: `b` itself.
         assert_eq!(check(&text), Ok(true));
         assert!(parse(&text).to_string().starts_with("!(!("));

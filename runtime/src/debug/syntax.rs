@@ -222,8 +222,9 @@ impl<'t> Parser<'t> {
     /// A non-negative decimal integer, or `message` as the error.
     pub(crate) fn integer(&mut self, message: &str) -> Result<u32, ParseError> {
         match self.next() {
-            Some(Token::Number(n)) => whole_number(n)
-                .map_err(|why| ParseError(format!("`{}` {why}: {message}", cut(n)))),
+            Some(Token::Number(n)) => {
+                whole_number(n).map_err(|why| ParseError(format!("`{}` {why}: {message}", cut(n))))
+            }
             Some(Token::Minus) => Err(ParseError(format!("{message} (not a negative number)"))),
             _ => Err(ParseError(message.to_string())),
         }

@@ -424,6 +424,11 @@ mod tests {
             ),
             (
                 "setBreakpoints",
+                json!({ "source": { "path": shader }, "breakpoints": [{ "line": u64::MAX }] }),
+                "`breakpoints[0].line` must be a line number (1 to 4294967295), not 18446744073709551615",
+            ),
+            (
+                "setBreakpoints",
                 json!({ "source": { "path": shader }, "breakpoints": [{}] }),
                 "`breakpoints[0].line` is missing",
             ),
@@ -637,6 +642,53 @@ mod tests {
             let _ = read_all(&data);
         }
 
+        /// Reading on after every error that is not fatal ends (each
+        /// error consumes input), and a valid message after any bytes
+        /// that hold no `Content-Length` and end in a newline is read.
+        #[test]
+        fn reading_on_after_errors_ends_and_finds_the_next_message(
+            bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..300),
+            pieces in proptest::collection::vec(
+                proptest::sample::select(vec![
+                    "Content-Length: 3\r\n", "content-length:x\r\n", "\r\n", "X: y\r\n",
+                    "{}", ":", "Content-Length: 99999999999\r\n\r\n", "\n",
+                ]),
+                0..12,
+            ),
+        ) {
+            let mut data = bytes;
+            for p in &pieces {
+                data.extend(p.as_bytes());
+            }
+            let mut r = FrameReader::new(Cursor::new(data.clone()));
+            let mut steps = 0;
+            loop {
+                steps += 1;
+                proptest::prop_assert!(steps <= data.len() + 2, "no progress");
+                match r.read_message() {
+                    Ok(Some(_)) => {}
+                    Ok(None) => break,
+                    Err(e) if e.is_fatal() => break,
+                    Err(_) => {}
+                }
+            }
+            let clean = !data.windows(15).any(|w| w.eq_ignore_ascii_case(b"content-length:"));
+            if clean {
+                data.extend(b"\n");
+                data.extend(frame(r#"{"seq":1}"#));
+                let mut r = FrameReader::new(Cursor::new(data));
+                let mut last = None;
+                for _ in 0..1000 {
+                    match r.read_message() {
+                        Ok(Some(b)) => last = Some(b),
+                        Ok(None) => break,
+                        Err(e) => proptest::prop_assert!(!e.is_fatal(), "{}", e),
+                    }
+                }
+                proptest::prop_assert_eq!(last, Some(br#"{"seq":1}"#.to_vec()));
+            }
+        }
+
         /// Any sequence of requests on a launched session gets one
         /// response per request, in order, with `seq` counting up.
         #[test]
@@ -723,6 +775,12 @@ mod tests {
                 "buffers": ["0:0:32"], "warpSize": 4 } }),
             json!({ "seq": 5, "type": "request", "command": "configurationDone" }),
             json!({ "seq": 6, "type": "request", "command": "stackTrace", "arguments": { "threadId": 2 } }),
+            json!({ "seq": 7, "type": "request", "command": "setBreakpoints",
+                    "arguments": { "source": { "path": shader }, "breakpoints": [{ "line": u64::MAX }] } }),
+            json!({ "seq": 8, "type": "request", "command": "setBreakpoints",
+                    "arguments": { "source": { "path": shader }, "lines": [4294967295u64] } }),
+            json!({ "seq": 9, "type": "request", "command": "setBreakpoints",
+                    "arguments": { "source": { "path": shader }, "lines": [4294967294u64] } }),
         ]));
         assert_eq!(result, Ok(()));
         let response = |seq: i64| {
@@ -758,6 +816,23 @@ mod tests {
         let stopped = out.iter().find(|m| m["event"] == "stopped").unwrap();
         assert_eq!(stopped["body"]["reason"], "breakpoint");
         assert_eq!(stopped["body"]["hitBreakpointIds"], json!([pending["id"]]));
+        // 0-based lines go from 0 to 4294967294.
+        for seq in [7, 8] {
+            let message = response(seq)["message"].as_str().unwrap();
+            assert!(
+                message.contains("must be a line number (0 to 4294967294)"),
+                "{message}"
+            );
+        }
+        let last = &response(9)["body"]["breakpoints"][0];
+        assert_eq!(last["verified"], false);
+        assert!(
+            last["message"]
+                .as_str()
+                .unwrap()
+                .contains("line 4294967295 has no code"),
+            "{last}"
+        );
         let frame = &response(6)["body"]["stackFrames"][0];
         assert_eq!(frame["line"], 15);
         assert!(frame["column"].as_i64().unwrap() >= 0);

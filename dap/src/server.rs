@@ -401,7 +401,7 @@ impl<W: Write> Server<W> {
             let first = if one_based { 1 } else { 0 };
             v.as_u64()
                 .filter(|&l| l >= first)
-                .and_then(|l| u32::try_from(l + 1 - first).ok())
+                .and_then(|l| u32::try_from((l - first).checked_add(1)?).ok())
                 .ok_or_else(|| {
                     format!(
                         "`{what}` must be a line number ({first} to {}), not {}",

@@ -591,8 +591,12 @@ fn hostile_inputs_end_in_clear_errors() {
             (Err(e), None) => problems.push(format!("{id}: {e}")),
         }
     }
+    let mut families = BTreeMap::new();
+    for (id, _, _) in &results {
+        *families.entry(id.split('-').next().unwrap()).or_insert(0) += 1;
+    }
     println!(
-        "hostile suite: {} cases in {:.1} s, {} pending",
+        "hostile suite: {} cases in {:.1} s, {} pending; by family: {families:?}",
         results.len(),
         start.elapsed().as_secs_f64(),
         still_pending.len()

@@ -71,8 +71,11 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
     for b in &args.buffers {
         buffers.push(parse_buffer(b, "--buffer", true)?);
     }
+    let mut uniform_at = Vec::new();
     for u in &args.uniforms {
-        buffers.push(parse_buffer(u, "--uniform", false)?);
+        let buffer = parse_buffer(u, "--uniform", false)?;
+        uniform_at.push((buffer.group, buffer.binding));
+        buffers.push(buffer);
     }
     let mut seen = HashMap::new();
     for b in &buffers {
@@ -84,6 +87,24 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         }
     }
     let (module, program) = load(&args.shader)?;
+    // `--uniform` for uniform bindings, `--buffer` for storage ones.
+    for slot in &program.memories {
+        let Some((g, b)) = slot.binding else { continue };
+        let given_as_uniform = uniform_at.contains(&(g, b));
+        let bound = buffers.iter().any(|x| (x.group, x.binding) == (g, b));
+        let (is_uniform, var) = (slot.kind == MemoryKind::Uniform, &slot.name);
+        if bound && given_as_uniform != is_uniform {
+            let (given, want) = if is_uniform {
+                ("--buffer", "--uniform")
+            } else {
+                ("--uniform", "--buffer")
+            };
+            return Err(format!(
+                "{given} {g}:{b}...: @group({g}) @binding({b}) `{var}` is a var<{}> binding: give it with {want}",
+                if is_uniform { "uniform" } else { "storage" }
+            ));
+        }
+    }
     let stop = crate::interrupt::stop();
     let options = ComputeOptions {
         warp_size: args.warp_size,

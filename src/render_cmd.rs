@@ -135,6 +135,7 @@ fn stem(path: &Path) -> String {
 }
 
 fn write_heatmap(
+    outputs: &mut Outputs,
     heat: Option<(u32, u32, Vec<PixelHeat>)>,
     heatmap: Option<(HeatKind, PathBuf)>,
 ) -> Result<(), String> {
@@ -145,8 +146,10 @@ fn write_heatmap(
         return Err("--heatmap: no pass with a fragment shader and a colour target".into());
     };
     let (pixels, max) = heatmap::render(&heat, kind);
-    output::write_png(&path, w, h, ExtendedColorType::Rgba8, &pixels)?;
-    wrote(&path, format_args!("{kind:?} heat map, maximum {max:.3}"));
+    outputs
+        .batch
+        .write_png(&path, w, h, ExtendedColorType::Rgba8, &pixels)?;
+    outputs.note(&path, format_args!("{kind:?} heat map, maximum {max:.3}"));
     Ok(())
 }
 
@@ -198,15 +201,23 @@ fn render_bare(
     )
     .map_err(|e| e.to_string())?;
     drop(watchdog);
+    let mut outputs = Outputs::default();
     if let Some((probe, out)) = &probe {
-        write_probe(probe, out)?;
+        write_probe(&mut outputs, probe, out)?;
     }
-    target.save_png(&output).map_err(|e| e.to_string())?;
-    wrote(
+    target
+        .stage_png(&mut outputs.batch, &output)
+        .map_err(|e| e.to_string())?;
+    outputs.note(
         &output,
         format_args!("{width}x{height}, {} vertices", args.vertices),
     );
-    write_heatmap(report.heat.take().map(|h| (width, height, h)), heatmap)?;
+    write_heatmap(
+        &mut outputs,
+        report.heat.take().map(|h| (width, height, h)),
+        heatmap,
+    )?;
+    outputs.commit()?;
     if args.stats {
         let _ = vs;
         print!(
@@ -247,8 +258,9 @@ fn render_scene(
         .render_with(&options, &hooks)
         .map_err(|e| e.to_string())?;
     drop(watchdog);
+    let mut outputs = Outputs::default();
     if let Some((probe, file)) = &probe {
-        write_probe(probe, file)?;
+        write_probe(&mut outputs, probe, file)?;
     }
     let rendered = started.elapsed() - loaded;
     // Where each output goes: one output to a FILE.png, otherwise into a
@@ -274,14 +286,17 @@ fn render_scene(
             output::path_in(&dir, &format!("{name}-{target}.png"))?
         };
         let image = &out.targets[target];
-        image.save_png(&path).map_err(|e| e.to_string())?;
+        image
+            .stage_png(&mut outputs.batch, &path)
+            .map_err(|e| e.to_string())?;
         let (w, h, format) = match image {
             TargetImage::Color(c) => (c.width(), c.height(), c.format().texture_format()),
             TargetImage::Depth(d) => (d.width(), d.height(), d.format().texture_format()),
         };
-        wrote(&path, format_args!("target `{target}`, {w}x{h} {format:?}"));
+        outputs.note(&path, format_args!("target `{target}`, {w}x{h} {format:?}"));
     }
-    write_heatmap(out.heat.take(), heatmap)?;
+    write_heatmap(&mut outputs, out.heat.take(), heatmap)?;
+    outputs.commit()?;
     if args.stats {
         println!(
             "scene {}: loaded (meshes, textures, shaders) in {:.1} ms, rendered in {:.1} ms with {} thread(s), warp size {}",
@@ -352,11 +367,13 @@ fn scene_probe(scene: &Scene, path: ProbePath, line: u32) -> Result<Probe, Strin
     )
 }
 
-/// Write a probe's image as PNG.
-fn write_probe(probe: &Probe, path: &Path) -> Result<(), String> {
+/// Stage a probe's image as PNG.
+fn write_probe(outputs: &mut Outputs, probe: &Probe, path: &Path) -> Result<(), String> {
     let [w, h] = probe.size();
-    output::write_png(path, w, h, ExtendedColorType::Rgba8, &probe.rgba8())?;
-    wrote(path, format_args!("probe, {w}x{h}"));
+    outputs
+        .batch
+        .write_png(path, w, h, ExtendedColorType::Rgba8, &probe.rgba8())?;
+    outputs.note(path, format_args!("probe, {w}x{h}"));
     Ok(())
 }
 
@@ -446,12 +463,32 @@ fn draw_stats_text(label: &str, r: &DrawReport) -> String {
     out
 }
 
-/// Says that `path` was written: on stdout, unless `path` is a device
-/// (`-o /dev/stdout`), whose bytes must not be followed by the message.
-fn wrote(path: &Path, detail: std::fmt::Arguments) {
-    if output::is_device(path) {
-        eprintln!("wrote {} ({detail})", path.display());
-    } else {
-        println!("wrote {} ({detail})", path.display());
+/// The files of one render, written together at the end or not at all
+/// (see `wgsim_runtime::output::Batch`): a failure leaves every earlier
+/// output as it was.
+#[derive(Default)]
+struct Outputs {
+    batch: output::Batch,
+    /// What each output is, for the "wrote" lines printed once written.
+    notes: Vec<(PathBuf, String)>,
+}
+
+impl Outputs {
+    fn note(&mut self, path: &Path, detail: std::fmt::Arguments) {
+        self.notes.push((path.to_path_buf(), detail.to_string()));
+    }
+
+    /// Write every output, then say so: on stdout, except for a device
+    /// (`-o /dev/stdout`), whose bytes must not be followed by the message.
+    fn commit(self) -> Result<(), String> {
+        self.batch.commit()?;
+        for (path, detail) in self.notes {
+            if output::is_device(&path) {
+                eprintln!("wrote {} ({detail})", path.display());
+            } else {
+                println!("wrote {} ({detail})", path.display());
+            }
+        }
+        Ok(())
     }
 }

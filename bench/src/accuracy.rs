@@ -47,7 +47,7 @@ pub struct AccuracyBenchArgs {
     /// Render size WxH (default 256x256).
     #[arg(long)]
     pub size: Option<String>,
-    /// Runs per setting (median; default 3).
+    /// Runs per setting (median; default 3, at most 1000).
     #[arg(long)]
     pub runs: Option<usize>,
     /// Where to write accuracy-SCENE.csv, .md, .svg and .png.
@@ -418,11 +418,23 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
         None => [256, 256],
     };
     let runs = args.runs.unwrap_or(if args.quick { 1 } else { 3 });
-    std::fs::create_dir_all(&args.out)
-        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    if runs == 0 || runs > MAX_RUNS {
+        return Err(format!("--runs {runs}: between 1 and {MAX_RUNS}"));
+    }
+    // Read before measuring, so that a bad README fails first.
+    let readme_text = match &args.readme {
+        Some(readme) => Some(
+            std::fs::read_to_string(readme)
+                .map_err(|e| format!("--readme {}: cannot read it: {e}", readme.display()))?,
+        ),
+        None => None,
+    };
     let mut summary = Vec::new();
     // Tables by name, for --readme.
     let mut tables: Vec<(String, String)> = Vec::new();
+    // Every file, written together once every scene is measured: a
+    // failure leaves no directory and no file behind.
+    let mut files: Vec<(String, Vec<u8>)> = Vec::new();
     for scene in &scenes {
         let rows_and_ref = measure(scene, size, runs)?;
         let (rows, reference_ms) = rows_and_ref;
@@ -433,37 +445,32 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
             .map(|s| s.to_string_lossy().into_owned())
             .unwrap_or_else(|| "scene".into());
         let title = format!("{stem}: error against time, one knob at a time");
-        let files: [(&str, Vec<u8>); 4] = [
-            ("md", md.clone().into_bytes()),
-            ("csv", csv(&rows).into_bytes()),
-            ("svg", svg(&rows, &title)?.into_bytes()),
-            ("png", png(&rows, &title)?),
-        ];
-        for (ext, bytes) in files {
-            let path = output::path_in(&args.out, &format!("accuracy-{stem}.{ext}"))?;
-            output::write_file(&path, &bytes)?;
-        }
-        println!(
-            "\nwrote {0}/accuracy-{stem}.md, .csv, .svg and .png\n",
-            args.out.display()
-        );
+        files.extend([
+            (format!("accuracy-{stem}.md"), md.clone().into_bytes()),
+            (format!("accuracy-{stem}.csv"), csv(&rows).into_bytes()),
+            (format!("accuracy-{stem}.svg"), svg(&rows, &title)?.into_bytes()),
+            (format!("accuracy-{stem}.png"), png(&rows, &title)?),
+        ]);
         tables.push((stem.clone(), md));
         summary.push((stem, rows));
     }
     if scenes.len() > 1 {
         let md = summary_markdown(&summary, size);
         print!("{md}");
-        let path = args.out.join("accuracy-summary.md");
-        output::write_file(&path, md.as_bytes())?;
-        println!("\nwrote {}", path.display());
+        files.push(("accuracy-summary.md".into(), md.clone().into_bytes()));
         tables.push(("summary".into(), md));
     }
-    if let Some(readme) = &args.readme {
-        let text = std::fs::read_to_string(readme)
-            .map_err(|e| format!("--readme {}: cannot read it: {e}", readme.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .map_err(|e| format!("cannot create {}: {e}", args.out.display()))?;
+    let mut batch = output::Batch::new();
+    for (name, bytes) in &files {
+        batch.write_file(&output::path_in(&args.out, name)?, bytes)?;
+    }
+    let mut readme_note = None;
+    if let (Some(readme), Some(text)) = (&args.readme, readme_text) {
         let (text, replaced) = fill_blocks(&text, &tables);
-        output::write_file(readme, text.as_bytes())?;
-        println!(
+        batch.write_file(readme, text.as_bytes())?;
+        readme_note = Some(format!(
             "updated {} ({})",
             readme.display(),
             if replaced.is_empty() {
@@ -471,10 +478,20 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
             } else {
                 replaced.join(", ")
             }
-        );
+        ));
+    }
+    batch.commit()?;
+    for (name, _) in &files {
+        println!("wrote {}", args.out.join(name).display());
+    }
+    if let Some(note) = readme_note {
+        println!("{note}");
     }
     Ok(ExitCode::SUCCESS)
 }
+
+/// The most `--runs`.
+const MAX_RUNS: usize = 1000;
 
 /// Every knob of every scene in one table: per knob, its least and most
 /// accurate settings with their time relative to the default settings and

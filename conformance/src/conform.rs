@@ -258,10 +258,20 @@ fn num(v: f64) -> serde_json::Value {
 /// Run `wgsim conform`: compare `args`' scenes, shader or table with
 /// lavapipe; exit status 1 when something is beyond its tolerance.
 pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
-    if args.tolerance.is_nan() || args.tolerance < 0.0 || !(0.0..=1.0).contains(&args.max_fraction)
-    {
-        return Err("--tolerance must be at least 0 and --max-fraction between 0 and 1".into());
+    if !args.tolerance.is_finite() || args.tolerance < 0.0 {
+        return Err(format!(
+            "--tolerance {}: a finite difference, at least 0",
+            args.tolerance
+        ));
     }
+    if !(0.0..=1.0).contains(&args.max_fraction) {
+        return Err(format!(
+            "--max-fraction {}: a fraction between 0 and 1",
+            args.max_fraction
+        ));
+    }
+    wgsim_runtime::limits::MAX_VERTEX_INVOCATIONS_PER_DRAW
+        .check("--vertices", args.vertices.into())?;
     let tolerance = Tolerance {
         max_channel: args.tolerance,
         max_fraction_over: args.max_fraction,

@@ -487,10 +487,10 @@ impl<'a> Renderer<'a> {
                 occlusion_query_set: None,
                 multiview_mask: None,
             });
-            if let Some(v) = pass.viewport {
+            if let Some(v) = pass.viewport.as_ref().map(|v| v.get_ref()) {
                 rp.set_viewport(v.x, v.y, v.width, v.height, v.min_depth, v.max_depth);
             }
-            if let Some([x, y, w, h]) = pass.scissor {
+            if let Some(&[x, y, w, h]) = pass.scissor.as_ref().map(|s| s.get_ref()) {
                 rp.set_scissor_rect(x, y, w, h);
             }
             for (plan, pipeline, groups) in &prepared {

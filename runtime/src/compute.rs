@@ -329,6 +329,15 @@ pub(crate) fn bind(
                         min_size: slot.min_size as usize,
                     });
                 }
+                let size = buffers[i].data.len();
+                if size == 0 || (kind != MemoryKind::Uniform && !size.is_multiple_of(4)) {
+                    return Err(RuntimeError::BadBindingSize {
+                        group: g,
+                        binding: b,
+                        name: slot.name.clone(),
+                        size,
+                    });
+                }
                 let binding_limit = if kind == MemoryKind::Uniform {
                     MAX_UNIFORM_BUFFER_BINDING_SIZE
                 } else {

@@ -50,6 +50,14 @@ pub enum RuntimeError {
         size: usize,
         min_size: usize,
     },
+    /// A binding of 0 bytes, or a storage binding that is not whole
+    /// 4-byte words (WebGPU's binding size rules).
+    BadBindingSize {
+        group: u32,
+        binding: u32,
+        name: String,
+        size: usize,
+    },
     /// The entry point is not of the stage the command runs.
     WrongStage { entry: String, stage: Stage },
     /// A request beyond one of the limits of [`crate::limits`].
@@ -164,6 +172,11 @@ impl fmt::Display for RuntimeError {
                 f,
                 "the buffer at @group({group}) @binding({binding}) ({name}: {type_name}) is {size} bytes, \
                  but its type needs at least {min_size}"
+            ),
+            RuntimeError::BadBindingSize { group, binding, name, size } => write!(
+                f,
+                "the buffer at @group({group}) @binding({binding}) ({name}) is {size} bytes: \
+                 a binding must be at least 4 bytes, and a storage binding a multiple of 4"
             ),
             RuntimeError::Limit { what, value, limit } => {
                 write!(f, "{what} is {value}, beyond {limit}")

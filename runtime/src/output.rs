@@ -24,10 +24,12 @@
 //! The destination is classified once, before writing: a path that
 //! another process changes meanwhile gets whatever that change allows.
 //!
-//! A command writing several outputs writes each by this rule, one after
-//! another: when it fails half-way, the outputs it finished are complete
-//! files, the one it was writing is unchanged, and later ones are not
-//! written.
+//! A command writing several outputs stages them in one [`Batch`]: each
+//! is written to its temporary file (a device's bytes are held), and only
+//! when every one of them was written are they renamed into place (and
+//! devices written). When one fails, the batch's temporary files are
+//! removed and no destination has changed: a failed run leaves earlier
+//! outputs as they were.
 //!
 //! [`check_file_name`] is the other half: a name from a scene file that
 //! becomes part of an output's file name must be one plain file name, so
@@ -75,12 +77,148 @@ pub fn write_with(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<(), OutputError> {
-    match destination(path)? {
-        Destination::Replace {
-            target,
-            permissions,
-        } => replace(path, &target, permissions, write),
-        Destination::InPlace => in_place(path, write),
+    let mut batch = Batch::new();
+    batch.write_with(path, write)?;
+    batch.commit()
+}
+
+/// Outputs written together or not at all: see the module documentation.
+/// Dropping a batch without [`Batch::commit`] removes what it staged.
+#[derive(Default)]
+pub struct Batch {
+    staged: Vec<Staged>,
+}
+
+/// One output of a [`Batch`], written but not yet in place.
+enum Staged {
+    /// A complete temporary file, renamed over `target` at commit.
+    Rename {
+        path: PathBuf,
+        tmp: PathBuf,
+        target: PathBuf,
+    },
+    /// The bytes for a device, FIFO or socket, written at commit.
+    Device { path: PathBuf, bytes: Vec<u8> },
+}
+
+impl Batch {
+    /// An empty batch.
+    pub fn new() -> Batch {
+        Batch::default()
+    }
+
+    /// Stage `bytes` for `path`.
+    pub fn write_file(&mut self, path: &Path, bytes: &[u8]) -> Result<(), OutputError> {
+        self.write_with(path, |w| w.write_all(bytes))
+    }
+
+    /// Stage for `path` what `write` writes (see [`write_with`]).
+    pub fn write_with(
+        &mut self,
+        path: &Path,
+        write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+    ) -> Result<(), OutputError> {
+        let staged = match destination(path)? {
+            Destination::Replace {
+                target,
+                permissions,
+            } => {
+                let tmp = stage(path, &target, permissions, write)?;
+                Staged::Rename {
+                    path: path.to_path_buf(),
+                    tmp,
+                    target,
+                }
+            }
+            Destination::InPlace => {
+                let mut bytes = Vec::new();
+                write(&mut bytes).map_err(|e| OutputError {
+                    path: path.to_path_buf(),
+                    reason: e.to_string(),
+                })?;
+                Staged::Device {
+                    path: path.to_path_buf(),
+                    bytes,
+                }
+            }
+        };
+        self.staged.push(staged);
+        Ok(())
+    }
+
+    /// Stage `pixels` as a PNG image at `path` (see [`write_png`]).
+    pub fn write_png(
+        &mut self,
+        path: &Path,
+        width: u32,
+        height: u32,
+        color: image::ExtendedColorType,
+        pixels: &[u8],
+    ) -> Result<(), OutputError> {
+        use image::ImageEncoder as _;
+        let expected = (u64::from(width) * u64::from(height) * u64::from(color.bits_per_pixel()))
+            .div_ceil(8);
+        if expected != pixels.len() as u64 {
+            return Err(OutputError {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "{} bytes of pixels for a {width}x{height} {color:?} image of {expected} bytes",
+                    pixels.len()
+                ),
+            });
+        }
+        self.write_with(path, |w| {
+            image::codecs::png::PngEncoder::new(w)
+                .write_image(pixels, width, height, color)
+                .map_err(|e| match e {
+                    image::ImageError::IoError(e) => e,
+                    e => io::Error::other(e),
+                })
+        })
+    }
+
+    /// Put every staged output in place: devices are written first (a
+    /// full or closed device fails the batch before any file is
+    /// replaced), then the temporary files are renamed over their
+    /// destinations, in the order staged. The first failure stops the
+    /// commit; temporaries not yet renamed are removed.
+    pub fn commit(mut self) -> Result<(), OutputError> {
+        let staged = std::mem::take(&mut self.staged);
+        let (devices, renames): (Vec<_>, Vec<_>) = staged
+            .into_iter()
+            .partition(|s| matches!(s, Staged::Device { .. }));
+        // Until renamed, the temporaries are removed on drop.
+        self.staged = renames;
+        for device in devices {
+            if let Staged::Device { path, bytes } = device {
+                in_place(&path, |w| w.write_all(&bytes))?;
+            }
+        }
+        // Renamed ones leave the list; on a failure, drop removes the rest.
+        while let Some(Staged::Rename { path, tmp, target }) = self.staged.first() {
+            if let Err(e) = fs::rename(tmp, target) {
+                return Err(OutputError {
+                    path: path.clone(),
+                    reason: if target == path {
+                        e.to_string()
+                    } else {
+                        format!("{}: {e}", target.display())
+                    },
+                });
+            }
+            self.staged.remove(0);
+        }
+        Ok(())
+    }
+}
+
+impl Drop for Batch {
+    fn drop(&mut self) {
+        for staged in &self.staged {
+            if let Staged::Rename { tmp, .. } = staged {
+                let _ = fs::remove_file(tmp);
+            }
+        }
     }
 }
 
@@ -93,26 +231,9 @@ pub fn write_png(
     color: image::ExtendedColorType,
     pixels: &[u8],
 ) -> Result<(), OutputError> {
-    use image::ImageEncoder as _;
-    let expected =
-        (u64::from(width) * u64::from(height) * u64::from(color.bits_per_pixel())).div_ceil(8);
-    if expected != pixels.len() as u64 {
-        return Err(OutputError {
-            path: path.to_path_buf(),
-            reason: format!(
-                "{} bytes of pixels for a {width}x{height} {color:?} image of {expected} bytes",
-                pixels.len()
-            ),
-        });
-    }
-    write_with(path, |w| {
-        image::codecs::png::PngEncoder::new(w)
-            .write_image(pixels, width, height, color)
-            .map_err(|e| match e {
-                image::ImageError::IoError(e) => e,
-                e => io::Error::other(e),
-            })
-    })
+    let mut batch = Batch::new();
+    batch.write_png(path, width, height, color, pixels)?;
+    batch.commit()
 }
 
 /// Whether `path` (its links followed) is a character or block device, a
@@ -323,13 +444,14 @@ fn dangling_target(path: &Path) -> Result<PathBuf, String> {
 /// One temporary file name per call in this process.
 static TEMPORARIES: AtomicU64 = AtomicU64::new(0);
 
-/// Write through a temporary file beside `target`, renamed over it.
-fn replace(
+/// Write a complete temporary file beside `target` (to be renamed over
+/// it); its path.
+fn stage(
     path: &Path,
     target: &Path,
     permissions: Option<Permissions>,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
-) -> Result<(), OutputError> {
+) -> Result<PathBuf, OutputError> {
     let error = |e: &dyn fmt::Display| OutputError {
         path: path.to_path_buf(),
         reason: if target == path {
@@ -353,13 +475,22 @@ fn replace(
         if let Some(p) = permissions {
             file.set_permissions(plain(p))?;
         }
-        drop(file);
-        fs::rename(&tmp, target)
+        file.sync_data().or_else(|e| {
+            // Some file systems cannot sync; the data is written anyway.
+            if e.kind() == io::ErrorKind::Unsupported {
+                Ok(())
+            } else {
+                Err(e)
+            }
+        })
     })();
-    result.map_err(|e| {
-        let _ = fs::remove_file(&tmp);
-        error(&e)
-    })
+    match result {
+        Ok(()) => Ok(tmp),
+        Err(e) => {
+            let _ = fs::remove_file(&tmp);
+            Err(error(&e))
+        }
+    }
 }
 
 /// `p` without set-user-id, set-group-id and sticky bits: a replaced

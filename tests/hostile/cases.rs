@@ -461,8 +461,8 @@ fn compute_args() -> Vec<Case> {
         ),
         comp(
             "dispatch_huge_total_budget",
-            &with(&b, &["--dispatch", "65535,65535,65535", "--budget", "1000"]),
-            fail(&["--dispatch"]),
+            &with(&b, &["--dispatch", "65535,65535,65535", "--budget", "1000", "--timeout", "1"]),
+            fail(&["workgroups", "--timeout"]),
         ),
         comp(
             "buffer_1e12",
@@ -651,12 +651,12 @@ fn compute_args() -> Vec<Case> {
         comp(
             "budget_negative",
             &with(&["--budget=-5"], &db),
-            usage(&["--budget"]),
+            usage(&["--max-steps"]),
         ),
         comp(
             "budget_letters",
             &with(&["--budget", "lots"], &db),
-            usage(&["--budget"]),
+            usage(&["--max-steps"]),
         ),
         comp(
             "precision_bogus",
@@ -846,7 +846,7 @@ fn scenes() -> Vec<Case> {
         scene("subpixel_bits_100", format!("subpixel-bits = 100\n{b}"), fail(&["subpixel-bits = 100"])),
         scene("precision_bogus", format!("precision = \"bogus\"\n{b}"), fail(&["precision", "bogus"])),
         scene_at("format_bogus", set("rgba8unorm", "rgba9000"), "rgba9000", &["rgba9000"]),
-        scene("texture_65536", add("[textures.t]\nkind = \"checker\"\nsize = [65536, 65536]"), fail(&["texture `t`", "65536x65536"])),
+        scene("texture_65536", add("[textures.t]\nkind = \"checker\"\nsize = [65536, 65536]"), fail(&["texture `t`", "65536"])),
         scene("texture_noise_huge", add("[textures.t]\nkind = \"noise\"\nsize = [100000, 100000]\noctaves = 4000000000"), fail(&["texture `t`", "octaves"])),
         scene("texture_sky_huge", add("[textures.t]\nkind = \"sky\"\nsize = 1000000000"), fail(&["texture `t`"])),
         scene("texture_checker_zero", add("[textures.t]\nkind = \"checker\"\nsize = [0, 0]"), fail(&["texture `t`"])),

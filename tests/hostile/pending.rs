@@ -5,11 +5,6 @@
 /// A size from the input is allocated before it is checked against a
 /// limit: the process aborts with `memory allocation of N bytes failed`.
 const ALLOC: &str = "allocates before checking the size: abort";
-/// A recursive-descent parser without a depth bound: stack overflow.
-const DEPTH: &str = "debugger expression parser has no depth bound: stack overflow";
-/// No instruction budget or wall-clock limit by default, or the flags
-/// (`--max-steps`, `--timeout`) do not exist yet.
-const BUDGET: &str = "no --max-steps/--timeout yet, or no default bound: hang";
 /// Input WebGPU (or the flag's meaning) forbids is accepted.
 const ACCEPTED: &str = "invalid value accepted (exit 0)";
 /// The error does not name the place (no line, no item, no flag).
@@ -21,22 +16,12 @@ const UTF8: &str = "debugger stops silently at invalid UTF-8 on stdin";
 
 /// `(case id, why it fails today)`.
 pub const PENDING: &[(&str, &str)] = &[
-    ("arg-buffer_3gib", ALLOC),
     ("cb-bench_accuracy_runs_huge", ALLOC),
     ("cb-conform_vertices_huge", ALLOC),
     ("scene-buffer_size_1e12", ALLOC),
     ("scene-file_cube_instances_huge", ALLOC),
     ("scene-instances_4e9", ALLOC),
     ("scene-vertices_4e9", ALLOC),
-    ("dbg-break_cond_not_100k", DEPTH),
-    ("dbg-break_cond_parens_100k", DEPTH),
-    ("dap-evaluate_parens_100k", DEPTH),
-    ("arg-dispatch_huge_total", BUDGET),
-    ("arg-dispatch_huge_total_budget", BUDGET),
-    ("wgsl-loop_endless_default", BUDGET),
-    ("wgsl-loop_endless_max_steps", BUDGET),
-    ("wgsl-loop_endless_timeout", BUDGET),
-    ("wgsl-render_endless_fragment", BUDGET),
     ("arg-buffer_empty_file", ACCEPTED),
     ("arg-buffer_unaligned", ACCEPTED),
     ("arg-buffer_zero", ACCEPTED),
@@ -49,8 +34,6 @@ pub const PENDING: &[(&str, &str)] = &[
     ("cb-conform_tolerance_1e400", ACCEPTED),
     ("cb-conform_tolerance_inf", ACCEPTED),
     ("arg-override_inf", PLACE),
-    ("scene-target_size_huge", PLACE),
-    ("scene-target_size_zero", PLACE),
     ("wgsl-gen_index_chain_5000", PLACE),
     ("wgsl-huge_array_of_arrays", PLACE),
     ("wgsl-huge_function_array", PLACE),

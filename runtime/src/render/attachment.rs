@@ -323,8 +323,15 @@ impl ColorAttachment {
     /// [`crate::output`]'s rule (an existing file is never left
     /// half-written, a device is written in place).
     pub fn save_png(&self, path: &Path) -> Result<(), RuntimeError> {
+        let mut batch = output::Batch::new();
+        self.stage_png(&mut batch, path)?;
+        Ok(batch.commit()?)
+    }
+
+    /// [`Self::save_png`] as part of `batch` (written when it commits).
+    pub fn stage_png(&self, batch: &mut output::Batch, path: &Path) -> Result<(), RuntimeError> {
         let rgba = self.to_rgba8();
-        output::write_png(
+        batch.write_png(
             path,
             self.width,
             self.height,
@@ -525,8 +532,15 @@ impl DepthStencilAttachment {
     /// Write [`Self::to_grey8`] as a greyscale PNG at `path`, by
     /// [`crate::output`]'s rule.
     pub fn save_png(&self, path: &Path) -> Result<(), RuntimeError> {
+        let mut batch = output::Batch::new();
+        self.stage_png(&mut batch, path)?;
+        Ok(batch.commit()?)
+    }
+
+    /// [`Self::save_png`] as part of `batch` (written when it commits).
+    pub fn stage_png(&self, batch: &mut output::Batch, path: &Path) -> Result<(), RuntimeError> {
         let grey = self.to_grey8();
-        output::write_png(path, self.width, self.height, ExtendedColorType::L8, &grey)?;
+        batch.write_png(path, self.width, self.height, ExtendedColorType::L8, &grey)?;
         Ok(())
     }
 }

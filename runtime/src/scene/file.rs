@@ -167,6 +167,9 @@ fn one() -> f32 {
 fn one_u32() -> u32 {
     1
 }
+fn one_instance() -> Spanned<u32> {
+    Spanned::new(0..0, 1)
+}
 fn quarter() -> f32 {
     0.25
 }
@@ -282,7 +285,7 @@ fn one_u16() -> u16 {
 pub struct BufferDesc {
     #[serde(default)]
     pub fields: Vec<Field>,
-    pub size: Option<u64>,
+    pub size: Option<Spanned<u64>>,
 }
 
 /// A render target (a texture that passes render into and later passes
@@ -305,9 +308,9 @@ pub struct PassDesc {
     #[serde(default)]
     pub color: Vec<ColorDesc>,
     pub depth: Option<DepthDesc>,
-    pub viewport: Option<ViewportDesc>,
+    pub viewport: Option<Spanned<ViewportDesc>>,
     /// `[x, y, width, height]` in pixels.
-    pub scissor: Option<[u32; 4]>,
+    pub scissor: Option<Spanned<[u32; 4]>>,
     #[serde(default, rename = "draw")]
     pub draws: Vec<DrawDesc>,
 }
@@ -372,9 +375,9 @@ pub struct DrawDesc {
     /// The mesh whose vertex (and index) buffer is drawn.
     pub mesh: Option<Spanned<String>>,
     /// Vertex count without a mesh (or to draw fewer of its vertices).
-    pub vertices: Option<u32>,
-    #[serde(default = "one_u32")]
-    pub instances: u32,
+    pub vertices: Option<Spanned<u32>>,
+    #[serde(default = "one_instance")]
+    pub instances: Spanned<u32>,
     #[serde(default = "triangle_list")]
     pub topology: PrimitiveTopology,
     pub strip_index_format: Option<IndexFormat>,

@@ -198,10 +198,11 @@ impl Scene {
         for (name, b) in &desc.buffers {
             let mut bytes =
                 pack(&b.fields, &ctx).map_err(|e| place.whole(format!("buffer `{name}`: {e}")))?;
-            if let Some(size) = b.size {
+            if let Some(spanned) = &b.size {
+                let size = *spanned.get_ref();
                 MAX_BUFFER_SIZE
                     .check(format!("buffer `{name}`: its size"), size)
-                    .map_err(|e| place.whole(e))?;
+                    .map_err(|e| place.at(spanned, e))?;
                 if (size as usize) < bytes.len() {
                     return Err(place.whole(format!(
                         "buffer `{name}`: size {size} is smaller than its {} bytes of fields",
@@ -295,6 +296,24 @@ impl Scene {
             let Some(first) = first else {
                 return Err(place.whole(format!("pass {p} has no attachments")));
             };
+            if let Some(v) = &pass.viewport {
+                check_viewport(v.get_ref(), first.size)
+                    .map_err(|e| place.at(v, format!("pass {p}: viewport: {e}")))?;
+            }
+            if let Some(s) = &pass.scissor {
+                let [x, y, w, h] = *s.get_ref();
+                let [tw, th] = first.size;
+                if u64::from(x) + u64::from(w) > u64::from(tw)
+                    || u64::from(y) + u64::from(h) > u64::from(th)
+                {
+                    return Err(place.at(
+                        s,
+                        format!(
+                            "pass {p}: scissor [{x}, {y}, {w}, {h}] reaches beyond the {tw}x{th} attachments"
+                        ),
+                    ));
+                }
+            }
             for (c, info) in pass.color.iter().zip(&colors) {
                 if (info.size, info.samples) != (first.size, first.samples) {
                     return Err(place.at(
@@ -540,22 +559,32 @@ impl Scene {
                 };
                 (
                     Some(m.get_ref().clone()),
-                    0..draw.vertices.unwrap_or(count).min(count),
+                    0..draw.vertices.as_ref().map_or(count, |v| *v.get_ref()).min(count),
                 )
             }
-            None => (None, 0..draw.vertices.unwrap_or(3)),
+            None => (None, 0..draw.vertices.as_ref().map_or(3, |v| *v.get_ref())),
         };
-        let invocations = limits::product(&[vertices.len() as u64, u64::from(draw.instances)]);
+        let instances = *draw.instances.get_ref();
+        let invocations = limits::product(&[vertices.len() as u64, u64::from(instances)]);
         MAX_VERTEX_INVOCATIONS_PER_DRAW
             .check(
                 format!(
                     "draw {d} of pass {p} ({} vertices, {} instances): its vertex invocations",
                     vertices.len(),
-                    draw.instances
+                    instances
                 ),
                 invocations,
             )
-            .map_err(|e| place.at(&draw.shader, e))?;
+            .map_err(|e| {
+                // At the count that makes it too many.
+                if instances > 1 && !draw.instances.span().is_empty() {
+                    place.at(&draw.instances, e)
+                } else if let Some(v) = &draw.vertices {
+                    place.at(v, e)
+                } else {
+                    place.at(&draw.shader, e)
+                }
+            })?;
         let mut bindings = BTreeMap::new();
         for (key, value) in &draw.bind {
             let (g, b) = key
@@ -725,12 +754,44 @@ impl Scene {
             pipeline_state,
             mesh,
             vertices,
-            instances: draw.instances,
+            instances,
             bindings,
             blend_constant: draw.blend_constant,
             stencil_reference: draw.stencil.as_ref().map_or(0, |s| s.reference),
         })
     }
+}
+
+/// WebGPU's `setViewport` rules: a rectangle inside the attachments of
+/// `size`, and a depth range inside `[0, 1]`, not reversed.
+fn check_viewport(v: &super::file::ViewportDesc, size: [u32; 2]) -> Result<(), String> {
+    let values = [v.x, v.y, v.width, v.height, v.min_depth, v.max_depth];
+    if values.iter().any(|c| !c.is_finite()) {
+        return Err(format!("every value must be finite, not {values:?}"));
+    }
+    if v.x < 0.0 || v.y < 0.0 || v.width < 0.0 || v.height < 0.0 {
+        return Err(format!(
+            "x, y, width and height must not be negative (have {}, {}, {}, {})",
+            v.x, v.y, v.width, v.height
+        ));
+    }
+    let [w, h] = size.map(|n| n as f32);
+    if v.x + v.width > w || v.y + v.height > h {
+        return Err(format!(
+            "[{}, {}] + [{}, {}] reaches beyond the {}x{} attachments",
+            v.x, v.y, v.width, v.height, size[0], size[1]
+        ));
+    }
+    if !(0.0..=1.0).contains(&v.min_depth)
+        || !(0.0..=1.0).contains(&v.max_depth)
+        || v.min_depth > v.max_depth
+    {
+        return Err(format!(
+            "min-depth {} and max-depth {} must be in [0, 1], min-depth <= max-depth",
+            v.min_depth, v.max_depth
+        ));
+    }
+    Ok(())
 }
 
 fn build_mesh(m: &MeshDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<Mesh, String> {

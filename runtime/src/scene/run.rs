@@ -40,6 +40,18 @@ impl TargetImage {
             TargetImage::Depth(d) => d.save_png(path),
         }
     }
+
+    /// [`Self::save_png`] as part of `batch` (written when it commits).
+    pub fn stage_png(
+        &self,
+        batch: &mut crate::output::Batch,
+        path: &Path,
+    ) -> Result<(), RuntimeError> {
+        match self {
+            TargetImage::Color(c) => c.stage_png(batch, path),
+            TargetImage::Depth(d) => d.stage_png(batch, path),
+        }
+    }
 }
 
 /// What one pass did.
@@ -319,7 +331,7 @@ impl Scene {
             fragment_textures,
         };
         let state = PassState {
-            viewport: pass.viewport.map(|v| crate::raster::viewport::Viewport {
+            viewport: pass.viewport.as_ref().map(super::file::Spanned::get_ref).map(|v| crate::raster::viewport::Viewport {
                 x: v.x,
                 y: v.y,
                 width: v.width,
@@ -329,6 +341,8 @@ impl Scene {
             }),
             scissor: pass
                 .scissor
+                .as_ref()
+                .map(|s| *s.get_ref())
                 .map(|[x, y, width, height]| crate::raster::Rect {
                     x,
                     y,

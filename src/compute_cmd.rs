@@ -9,6 +9,7 @@ use std::process::ExitCode;
 use wgsim_args::shader::{load, ShaderArgs};
 use wgsim_args::{parse_buffer, parse_dispatch, LimitArgs};
 use wgsim_runtime::compute::{dispatch, ComputeOptions, ComputeReport};
+use wgsim_runtime::RuntimeError;
 use wgsim_vm::bytecode::{MemoryKind, Op, Program};
 use wgsim_vm::exec::WIDTHS;
 use wgsim_vm::precision::{MathMode, Precision};
@@ -121,7 +122,27 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         },
     };
     let watchdog = args.limits.watch(&stop)?;
-    let report = dispatch(&program, &mut buffers, groups, &options).map_err(|e| e.to_string())?;
+    let report = dispatch(&program, &mut buffers, groups, &options).map_err(|e| {
+        // Errors about one binding name the argument that gave it.
+        let at = match &e {
+            RuntimeError::BadBindingSize { group, binding, .. }
+            | RuntimeError::BufferTooSmall { group, binding, .. } => Some((*group, *binding)),
+            _ => None,
+        };
+        let arg = at.and_then(|(g, b)| {
+            let buffers = args.buffers.iter().map(|a| ("--buffer", a));
+            let mut flags = buffers.chain(args.uniforms.iter().map(|a| ("--uniform", a)));
+            let names = |a: &str| {
+                let rest = a.trim_start().strip_prefix(&format!("{g}:{b}"));
+                rest.is_some_and(|r| r.starts_with([':', '=']))
+            };
+            flags.find(|(_, a)| names(a))
+        });
+        match arg {
+            Some((flag, a)) => format!("{flag} {a}: {e}"),
+            None => e.to_string(),
+        }
+    })?;
     drop(watchdog);
 
     // Print the buffers in the order the shader declares them.

@@ -165,8 +165,14 @@ mod tests {
         let lines: Vec<_> = BoundedLines::new(&input[..]).collect();
         assert_eq!(lines.len(), 4, "{lines:?}");
         assert_eq!(lines[0], Ok("print x\n".to_string()));
-        assert!(lines[1].as_ref().unwrap_err().contains("line 2 is longer than"));
-        assert!(lines[2].as_ref().unwrap_err().contains("line 3 is not UTF-8 text (invalid byte at column 5)"));
+        assert!(lines[1]
+            .as_ref()
+            .unwrap_err()
+            .contains("line 2 is longer than"));
+        assert!(lines[2]
+            .as_ref()
+            .unwrap_err()
+            .contains("line 3 is not UTF-8 text (invalid byte at column 5)"));
         assert_eq!(lines[3], Ok("step".to_string()));
         // A line of exactly the limit is kept.
         let mut exact = vec![b'b'; MAX_LINE - 1];

@@ -448,7 +448,10 @@ pub fn run(args: AccuracyBenchArgs) -> Result<ExitCode, String> {
         files.extend([
             (format!("accuracy-{stem}.md"), md.clone().into_bytes()),
             (format!("accuracy-{stem}.csv"), csv(&rows).into_bytes()),
-            (format!("accuracy-{stem}.svg"), svg(&rows, &title)?.into_bytes()),
+            (
+                format!("accuracy-{stem}.svg"),
+                svg(&rows, &title)?.into_bytes(),
+            ),
             (format!("accuracy-{stem}.png"), png(&rows, &title)?),
         ]);
         tables.push((stem.clone(), md));

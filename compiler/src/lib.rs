@@ -79,7 +79,17 @@ impl ShaderModule {
             naga::valid::Capabilities::all(),
         )
         .validate(&module)
-        .map_err(|e| Diagnostic::from_validation(file, source, &e))?;
+        .map_err(|e| {
+            let d = Diagnostic::from_validation(file, source, &e);
+            if d.line == 0 {
+                // naga gives layout errors no span: point at a variable
+                // of the type named, if there is one.
+                if let Some(span) = type_user(&module, &d.message) {
+                    return Diagnostic::at(file, source, span, d.message);
+                }
+            }
+            d
+        })?;
         Ok(ShaderModule {
             file: file.to_string(),
             source: source.to_string(),
@@ -197,6 +207,25 @@ fn compile_here(
 
     let mut constants = naga::back::PipelineConstants::default();
     for (name, &value) in &options.overrides {
+        if !value.is_finite() {
+            let span = module
+                .module
+                .overrides
+                .iter()
+                .find(|(_, o)| {
+                    o.name.as_deref() == Some(name.as_str())
+                        || o.id.map(|id| id.to_string()).as_deref() == Some(name.as_str())
+                })
+                .map_or(naga::Span::UNDEFINED, |(h, _)| {
+                    module.module.overrides.get_span(h)
+                });
+            return Err(Diagnostic::at(
+                file,
+                &module.source,
+                span,
+                format!("override `{name}` = {value}: an override's value must be finite"),
+            ));
+        }
         constants.insert(name.clone(), value);
     }
     let (processed, info) = naga::back::pipeline_constants::process_overrides(
@@ -223,6 +252,41 @@ fn compile_here(
         })?;
     }
     Ok(program)
+}
+
+/// The declaration of a variable (global, or local to a function or entry
+/// point) whose type is or contains the type `[N]` that `message` names.
+fn type_user(module: &naga::Module, message: &str) -> Option<naga::Span> {
+    let at = message.find("type [")? + "type [".len();
+    let n: usize = message[at..].split(']').next()?.parse().ok()?;
+    let contains = |mut ty: naga::Handle<naga::Type>| loop {
+        if ty.index() == n {
+            return true;
+        }
+        match module.types[ty].inner {
+            naga::TypeInner::Array { base, .. } | naga::TypeInner::BindingArray { base, .. } => {
+                ty = base
+            }
+            naga::TypeInner::Struct { ref members, .. } => {
+                break members.iter().any(|m| m.ty.index() == n);
+            }
+            _ => return false,
+        }
+    };
+    if let Some((h, _)) = module.global_variables.iter().find(|(_, g)| contains(g.ty)) {
+        return Some(module.global_variables.get_span(h));
+    }
+    let functions = module
+        .functions
+        .iter()
+        .map(|(_, f)| f)
+        .chain(module.entry_points.iter().map(|ep| &ep.function));
+    for f in functions {
+        if let Some((h, _)) = f.local_variables.iter().find(|(_, v)| contains(v.ty)) {
+            return Some(f.local_variables.get_span(h));
+        }
+    }
+    None
 }
 
 fn override_error(

@@ -156,8 +156,8 @@ impl Batch {
         pixels: &[u8],
     ) -> Result<(), OutputError> {
         use image::ImageEncoder as _;
-        let expected = (u64::from(width) * u64::from(height) * u64::from(color.bits_per_pixel()))
-            .div_ceil(8);
+        let expected =
+            (u64::from(width) * u64::from(height) * u64::from(color.bits_per_pixel())).div_ceil(8);
         if expected != pixels.len() as u64 {
             return Err(OutputError {
                 path: path.to_path_buf(),

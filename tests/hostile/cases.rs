@@ -461,7 +461,17 @@ fn compute_args() -> Vec<Case> {
         ),
         comp(
             "dispatch_huge_total_budget",
-            &with(&b, &["--dispatch", "65535,65535,65535", "--budget", "1000", "--timeout", "1"]),
+            &with(
+                &b,
+                &[
+                    "--dispatch",
+                    "65535,65535,65535",
+                    "--budget",
+                    "1000",
+                    "--timeout",
+                    "1",
+                ],
+            ),
             fail(&["workgroups", "--timeout"]),
         ),
         comp(

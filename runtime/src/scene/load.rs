@@ -559,7 +559,11 @@ impl Scene {
                 };
                 (
                     Some(m.get_ref().clone()),
-                    0..draw.vertices.as_ref().map_or(count, |v| *v.get_ref()).min(count),
+                    0..draw
+                        .vertices
+                        .as_ref()
+                        .map_or(count, |v| *v.get_ref())
+                        .min(count),
                 )
             }
             None => (None, 0..draw.vertices.as_ref().map_or(3, |v| *v.get_ref())),

@@ -331,14 +331,18 @@ impl Scene {
             fragment_textures,
         };
         let state = PassState {
-            viewport: pass.viewport.as_ref().map(super::file::Spanned::get_ref).map(|v| crate::raster::viewport::Viewport {
-                x: v.x,
-                y: v.y,
-                width: v.width,
-                height: v.height,
-                min_depth: v.min_depth,
-                max_depth: v.max_depth,
-            }),
+            viewport: pass
+                .viewport
+                .as_ref()
+                .map(super::file::Spanned::get_ref)
+                .map(|v| crate::raster::viewport::Viewport {
+                    x: v.x,
+                    y: v.y,
+                    width: v.width,
+                    height: v.height,
+                    min_depth: v.min_depth,
+                    max_depth: v.max_depth,
+                }),
             scissor: pass
                 .scissor
                 .as_ref()

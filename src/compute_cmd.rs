@@ -107,10 +107,12 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         }
     }
     let stop = crate::interrupt::stop();
+    let progress = std::sync::Arc::new(wgsim_runtime::progress::Progress::new());
     let options = ComputeOptions {
         warp_size: args.warp_size,
         budget: args.limits.max_steps,
         stop: Some(stop.clone()),
+        progress: Some(progress.clone()),
         profile: args.stats,
         threads: args.threads,
         math: MathMode {
@@ -122,6 +124,7 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         },
     };
     let watchdog = args.limits.watch(&stop)?;
+    let bar = crate::progress_bar::Bar::follow(&progress, "workgroups");
     let report = dispatch(&program, &mut buffers, groups, &options).map_err(|e| {
         // Errors about one binding name the argument that gave it.
         let at = match &e {
@@ -143,7 +146,7 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
             None => e.to_string(),
         }
     })?;
-    drop(watchdog);
+    drop((bar, watchdog));
 
     // Print the buffers in the order the shader declares them.
     let mut shown = Vec::new();

@@ -24,6 +24,7 @@ mod cli;
 mod compute_cmd;
 mod debug_cmd;
 mod interrupt;
+mod progress_bar;
 mod render_cmd;
 
 use std::process::ExitCode;

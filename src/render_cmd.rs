@@ -102,6 +102,7 @@ pub(crate) fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
         heat: heatmap.is_some(),
         budget: args.limits.max_steps,
         stop: Some(stop.clone()),
+        progress: Some(std::sync::Arc::new(wgsim_runtime::progress::Progress::new())),
         ..RenderOptions::default()
     };
     // Checked before anything runs; started where rendering starts.
@@ -125,6 +126,12 @@ pub(crate) fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
 /// The stop request `render_cmd` put in the options.
 fn stop_of(options: &RenderOptions) -> std::sync::Arc<wgsim_vm::exec::Stop> {
     options.stop.clone().unwrap_or_default()
+}
+
+/// A progress bar over the tiles `options` count.
+fn bar_of(options: &RenderOptions) -> Option<crate::progress_bar::Bar> {
+    let progress = options.progress.as_ref()?;
+    Some(crate::progress_bar::Bar::follow(progress, "tiles"))
 }
 
 /// The input's file name without its extension.
@@ -191,6 +198,7 @@ fn render_bare(
         None => DrawHooks::none(),
     };
     let watchdog = args.limits.watch(&stop_of(&render_options))?;
+    let bar = bar_of(&render_options);
     let mut report = render::draw_bare_with(
         &vs,
         &fs,
@@ -200,7 +208,7 @@ fn render_bare(
         &hooks,
     )
     .map_err(|e| e.to_string())?;
-    drop(watchdog);
+    drop((bar, watchdog));
     let mut outputs = Outputs::default();
     if let Some((probe, out)) = &probe {
         write_probe(&mut outputs, probe, out)?;
@@ -244,6 +252,7 @@ fn render_scene(
     )?;
     let started = std::time::Instant::now();
     let watchdog = args.limits.watch(&stop_of(&options.render))?;
+    let bar = bar_of(&options.render);
     let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
     let loaded = started.elapsed();
     let probe = match probe_spec(args)? {
@@ -257,7 +266,7 @@ fn render_scene(
     let (mut out, _) = scene
         .render_with(&options, &hooks)
         .map_err(|e| e.to_string())?;
-    drop(watchdog);
+    drop((bar, watchdog));
     let mut outputs = Outputs::default();
     if let Some((probe, file)) = &probe {
         write_probe(&mut outputs, probe, file)?;
@@ -481,6 +490,9 @@ impl Outputs {
     /// Write every output, then say so: on stdout, except for a device
     /// (`-o /dev/stdout`), whose bytes must not be followed by the message.
     fn commit(self) -> Result<(), String> {
+        if crate::interrupt::interrupted() {
+            return Err("interrupted: no output written".into());
+        }
         self.batch.commit()?;
         for (path, detail) in self.notes {
             if output::is_device(&path) {

@@ -232,3 +232,39 @@ fn a_huge_dispatch_ends_at_its_timeout() {
     assert!(err.contains("workgroups"), "{err}");
     assert!(err.contains("--timeout"), "{err}");
 }
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_run_cleanly_and_writes_nothing() {
+    let s = scratch("spin_int.wgsl", SPIN);
+    let child = Command::new(env!("CARGO_BIN_EXE_wgsim"))
+        .args([
+            "compute",
+            &s,
+            "--dispatch",
+            "1",
+            "--buffer",
+            "0:0:4",
+            "--max-steps",
+            "0",
+            "--timeout",
+            "0",
+        ])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The handler is installed before the dispatch starts; give it time.
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("stopped: interrupted"), "{err}");
+    assert!(
+        o.stdout.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+}

@@ -73,6 +73,8 @@ pub struct ComputeOptions {
     /// Stop early once requested (a timeout, Ctrl-C): checked by the VM
     /// where loops iterate and between workgroups.
     pub stop: Option<std::sync::Arc<wgsim_vm::exec::Stop>>,
+    /// Counts the workgroups as they finish.
+    pub progress: Option<std::sync::Arc<crate::progress::Progress>>,
     /// Count instructions per pc (for `--stats` hot spots).
     pub profile: bool,
     /// Worker threads, each running a contiguous range of workgroups.
@@ -91,6 +93,7 @@ impl Default for ComputeOptions {
             warp_size: 32,
             budget: DEFAULT_BUDGET,
             stop: None,
+            progress: None,
             profile: false,
             threads: 1,
             math: wgsim_vm::precision::MathMode::default(),
@@ -147,6 +150,9 @@ pub fn dispatch(
     let words: Vec<Memory> = views.iter().map(Words::words).collect();
     let [gx, gy, gz] = groups;
     let total = gx as u64 * gy as u64 * gz as u64;
+    if let Some(p) = &options.progress {
+        p.add_work(total);
+    }
     let threads = (options.threads.max(1) as u64).min(total.max(1));
     let job = Job {
         program,
@@ -449,6 +455,9 @@ impl Job<'_> {
                 let invocation = Some(Invocation::Compute(id));
                 (linear, RuntimeError::from_trap(program, e, invocation))
             })?;
+            if let Some(p) = &self.options.progress {
+                p.advance(1);
+            }
         }
         let mut stats = Stats::default();
         for warp in &mut warps {

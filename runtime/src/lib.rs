@@ -7,6 +7,7 @@ pub mod error;
 pub mod filetest;
 pub mod limits;
 pub mod output;
+pub mod progress;
 pub mod raster;
 pub mod render;
 pub mod scene;

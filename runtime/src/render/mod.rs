@@ -195,6 +195,8 @@ pub struct RenderOptions {
     /// Stop early once requested (a timeout, Ctrl-C): checked by the
     /// VM where loops iterate and between vertex warps and tiles.
     pub stop: Option<std::sync::Arc<wgsim_vm::exec::Stop>>,
+    /// Counts the tiles of each draw as they are shaded.
+    pub progress: Option<std::sync::Arc<crate::progress::Progress>>,
     /// Fractional bits of the rasterizer's fixed-point positions.
     pub subpixel_bits: SubpixelBits,
     /// Shade tiles on the current rayon pool (otherwise on this thread).
@@ -214,6 +216,7 @@ impl Default for RenderOptions {
             warp_size: 32,
             budget: DEFAULT_BUDGET,
             stop: None,
+            progress: None,
             subpixel_bits: SubpixelBits::LAVAPIPE,
             parallel: true,
             heat: false,
@@ -693,9 +696,16 @@ fn shade_tiles(
         };
         tiles.push((extract_tile(framebuffer, bounds, options.heat)?, list));
     }
+    if let Some(p) = &options.progress {
+        p.add_work(tiles.len() as u64);
+    }
     let run = |(tile, list): &mut (Tile, Vec<u32>)| {
         let mut r = DrawReport::default();
-        fragment_processing::shade_tile(inputs, list, tile, &mut r).map(|()| r)
+        let result = fragment_processing::shade_tile(inputs, list, tile, &mut r).map(|()| r);
+        if let Some(p) = &options.progress {
+            p.advance(1);
+        }
+        result
     };
     let results: Vec<Result<DrawReport, RuntimeError>> = if options.parallel {
         tiles.par_iter_mut().map(run).collect()

@@ -183,9 +183,10 @@ fn quick_accuracy_bench_measures_every_knob_against_the_reference() {
     let png = image::open(out.join("accuracy-lit.png")).unwrap();
     assert_eq!((png.width(), png.height()), (800, 480));
     let csv = std::fs::read_to_string(out.join("accuracy-textured.csv")).unwrap();
+    // The table printed for textured.toml (each starts "Scene `PATH`").
     let textured_rows = text
-        .split("accuracy-textured")
-        .next()
+        .split("Scene `")
+        .find(|t| t.starts_with("shaders/scenes/textured.toml"))
         .map(|t| table_rows(t).len())
         .unwrap();
     assert_eq!(csv.lines().count(), textured_rows - 2 + 1);

@@ -252,26 +252,42 @@ fn a_failed_write_leaves_the_existing_file_unchanged() {
 /// before it are complete files, the failing one is untouched, and the
 /// error names it.
 #[test]
-fn outputs_finished_before_a_failure_are_complete() {
+fn a_failed_output_leaves_every_output_as_it_was() {
     let dir = scratch("several");
     let scene = scene(&dir, &["a", "b", "c"]);
     let out = dir.join("out");
     std::fs::create_dir(&out).unwrap();
     // `scene-b.png` is a directory: the second output cannot be written.
     std::fs::create_dir(out.join("scene-b.png")).unwrap();
-    std::fs::write(out.join("scene-c.png"), "earlier").unwrap();
+    std::fs::write(out.join("scene-a.png"), "earlier a").unwrap();
+    std::fs::write(out.join("scene-c.png"), "earlier c").unwrap();
     let o = wgsim(&["render", s(&scene), "-o", s(&out)]);
     assert!(!o.status.success(), "{}", stdout(&o));
     let err = stderr(&o);
     assert!(err.contains(s(&out.join("scene-b.png"))), "{err}");
     assert!(err.contains("it is a directory; name a file"), "{err}");
-    assert_eq!(png_size(&out.join("scene-a.png")), (8, 8));
+    assert!(!stdout(&o).contains("wrote"), "{}", stdout(&o));
+    // The outputs of a run are written together or not at all: the one
+    // before the failure is unchanged too, and no temporary file is left.
+    for (name, text) in [("scene-a.png", "earlier a"), ("scene-c.png", "earlier c")] {
+        assert_eq!(std::fs::read_to_string(out.join(name)).unwrap(), text);
+    }
     assert!(out.join("scene-b.png").is_dir());
-    assert_eq!(
-        std::fs::read_to_string(out.join("scene-c.png")).unwrap(),
-        "earlier"
-    );
     assert_eq!(names(&out), ["scene-a.png", "scene-b.png", "scene-c.png"]);
+}
+
+/// Every output of a successful run is written, and said so.
+#[test]
+fn a_run_writes_all_its_outputs() {
+    let dir = scratch("all");
+    let scene = scene(&dir, &["a", "b"]);
+    let out = dir.join("out");
+    let o = wgsim(&["render", s(&scene), "-o", s(&out)]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_size(&out.join("scene-a.png")), (8, 8));
+    assert_eq!(png_size(&out.join("scene-b.png")), (8, 8));
+    assert_eq!(stdout(&o).matches("wrote ").count(), 2, "{}", stdout(&o));
+    assert_eq!(names(&out), ["scene-a.png", "scene-b.png"]);
 }
 
 /// `-o /dev/stdout` into a pipe: stdout is the PNG and nothing else (the

@@ -297,7 +297,7 @@ impl Scene {
                 return Err(place.whole(format!("pass {p} has no attachments")));
             };
             if let Some(v) = &pass.viewport {
-                check_viewport(v.get_ref(), first.size)
+                check_viewport(v.get_ref())
                     .map_err(|e| place.at(v, format!("pass {p}: viewport: {e}")))?;
             }
             if let Some(s) = &pass.scissor {
@@ -766,24 +766,31 @@ impl Scene {
     }
 }
 
-/// WebGPU's `setViewport` rules: a rectangle inside the attachments of
-/// `size`, and a depth range inside `[0, 1]`, not reversed.
-fn check_viewport(v: &super::file::ViewportDesc, size: [u32; 2]) -> Result<(), String> {
+/// `setViewport`'s rules as wgpu checks them: a size from 0 to
+/// `maxTextureDimension2D`, a rectangle within twice that range on either
+/// side of the origin (it may reach past the attachments: what falls
+/// outside is clipped), and a depth range inside `[0, 1]`, not reversed.
+fn check_viewport(v: &super::file::ViewportDesc) -> Result<(), String> {
     let values = [v.x, v.y, v.width, v.height, v.min_depth, v.max_depth];
     if values.iter().any(|c| !c.is_finite()) {
         return Err(format!("every value must be finite, not {values:?}"));
     }
-    if v.x < 0.0 || v.y < 0.0 || v.width < 0.0 || v.height < 0.0 {
+    let max = MAX_TEXTURE_DIMENSION_2D.max as f32;
+    if !(0.0..=max).contains(&v.width) || !(0.0..=max).contains(&v.height) {
         return Err(format!(
-            "x, y, width and height must not be negative (have {}, {}, {}, {})",
-            v.x, v.y, v.width, v.height
+            "width {} and height {} must be between 0 and {max} ({MAX_TEXTURE_DIMENSION_2D})",
+            v.width, v.height
         ));
     }
-    let [w, h] = size.map(|n| n as f32);
-    if v.x + v.width > w || v.y + v.height > h {
+    let range = 2.0 * max;
+    if v.x < -range || v.y < -range || v.x + v.width > range - 1.0 || v.y + v.height > range - 1.0 {
         return Err(format!(
-            "[{}, {}] + [{}, {}] reaches beyond the {}x{} attachments",
-            v.x, v.y, v.width, v.height, size[0], size[1]
+            "the rectangle [{}, {}] + [{}, {}] must lie within [-{range}, {}]",
+            v.x,
+            v.y,
+            v.width,
+            v.height,
+            range - 1.0
         ));
     }
     if !(0.0..=1.0).contains(&v.min_depth)

@@ -124,7 +124,7 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         },
     };
     let watchdog = args.limits.watch(&stop)?;
-    let bar = crate::progress_bar::Bar::follow(&progress, "workgroups");
+    let bar = wgsim_args::progress_bar::Bar::follow(&progress, "workgroups");
     let report = dispatch(&program, &mut buffers, groups, &options).map_err(|e| {
         // Errors about one binding name the argument that gave it.
         let at = match &e {

@@ -24,7 +24,6 @@ mod cli;
 mod compute_cmd;
 mod debug_cmd;
 mod interrupt;
-mod progress_bar;
 mod render_cmd;
 
 use std::process::ExitCode;

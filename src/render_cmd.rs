@@ -129,9 +129,9 @@ fn stop_of(options: &RenderOptions) -> std::sync::Arc<wgsim_vm::exec::Stop> {
 }
 
 /// A progress bar over the tiles `options` count.
-fn bar_of(options: &RenderOptions) -> Option<crate::progress_bar::Bar> {
+fn bar_of(options: &RenderOptions) -> Option<wgsim_args::progress_bar::Bar> {
     let progress = options.progress.as_ref()?;
-    Some(crate::progress_bar::Bar::follow(progress, "tiles"))
+    Some(wgsim_args::progress_bar::Bar::follow(progress, "tiles"))
 }
 
 /// The input's file name without its extension.

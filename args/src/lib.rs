@@ -26,6 +26,7 @@ pub mod accuracy;
 pub mod conform;
 pub mod debug;
 pub mod limits;
+pub mod progress_bar;
 pub mod resources;
 pub mod shader;
 

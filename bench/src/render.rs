@@ -301,6 +301,11 @@ pub fn measure(
     runs: usize,
 ) -> Result<Vec<Measurement>, String> {
     let mut out = Vec::new();
+    // One piece of work per render: a warm-up and `runs` timed ones per
+    // scene, size and thread count.
+    let progress = std::sync::Arc::new(wgsim_runtime::progress::Progress::new());
+    progress.add_work((sizes.len() * threads.len() * entries.len() * (runs + 1)) as u64);
+    let _bar = wgsim_args::progress_bar::Bar::follow(&progress, "renders");
     for &size in sizes {
         let load_options = SceneOptions {
             size: Some(size),
@@ -325,8 +330,11 @@ pub fn measure(
                 ..SceneOptions::default()
             };
             let render = |scene: &Scene| -> Result<SceneOutput, String> {
-                pool.install(|| scene.render(&options))
-                    .map_err(|e| format!("{}: {e}", scene.path.display()))
+                let output = pool
+                    .install(|| scene.render(&options))
+                    .map_err(|e| format!("{}: {e}", scene.path.display()));
+                progress.advance(1);
+                output
             };
             let mut stages = Vec::with_capacity(scenes.len());
             for scene in &scenes {

@@ -570,11 +570,15 @@ pub fn run(
     let total = plan.cases.len();
     let groups = plan.groups;
     let mut records = Vec::new();
+    let progress = std::sync::Arc::new(wgsim_runtime::progress::Progress::new());
+    progress.add_work((0..total).filter(|&i| shard.selects(i)).count() as u64);
+    let bar = wgsim_args::progress_bar::Bar::follow(&progress, "cases");
     for (index, case) in plan.cases.into_iter().enumerate() {
         if !shard.selects(index) {
             continue;
         }
         let (class, report) = (case.run)(lavapipe)?;
+        progress.advance(1);
         records.push(CaseRecord {
             index,
             group: groups[case.group].name.clone(),
@@ -583,6 +587,7 @@ pub fn run(
             report,
         });
     }
+    drop(bar);
     if shard != Shard::ALL {
         say(
             json,

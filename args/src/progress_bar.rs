@@ -1,4 +1,5 @@
-//! The progress bar of long runs (`wgsim compute`, `wgsim render`): drawn
+//! The progress bar of long runs (`wgsim compute`, `wgsim render`, `wgsim
+//! conform --table`): drawn
 //! with indicatif on standard error, only when it is a terminal, and only
 //! once a run has taken longer than [`SHOW_AFTER`] (short runs print
 //! nothing extra). The run advances a [`Progress`]; a thread here reads it
@@ -16,7 +17,7 @@ use wgsim_runtime::progress::Progress;
 const SHOW_AFTER: Duration = Duration::from_millis(500);
 
 /// A bar following a [`Progress`] until dropped.
-pub(crate) struct Bar {
+pub struct Bar {
     finished: Arc<AtomicBool>,
     thread: Option<JoinHandle<()>>,
 }
@@ -24,7 +25,7 @@ pub(crate) struct Bar {
 impl Bar {
     /// Follow `progress`, counting `unit` (workgroups, tiles); nothing is
     /// drawn when standard error is not a terminal.
-    pub(crate) fn follow(progress: &Arc<Progress>, unit: &'static str) -> Bar {
+    pub fn follow(progress: &Arc<Progress>, unit: &'static str) -> Bar {
         let finished = Arc::new(AtomicBool::new(false));
         if !std::io::stderr().is_terminal() {
             return Bar {

@@ -2,9 +2,6 @@
 //! them and prints their failures instead of failing, and fails when one
 //! of them passes (remove it from this list then).
 
-/// serde reads a fixed-size array (`size = [W, H]`) from the first
-/// elements of a longer TOML array and ignores the rest.
-const SERDE_ARRAY: &str = "extra elements of a fixed-size TOML array are ignored";
 /// naga's uniformity analysis does not report a `workgroupBarrier` in
 /// non-uniform control flow, which WGSL makes an error.
 const NAGA_UNIFORMITY: &str = "naga accepts a barrier in non-uniform control flow";
@@ -13,7 +10,6 @@ const NAGA_SPAN: &str = "naga's error for the invalid index chain has no span";
 
 /// `(case id, why it fails today)`.
 pub const PENDING: &[(&str, &str)] = &[
-    ("scene-size_three", SERDE_ARRAY),
     ("wgsl-barrier_nonuniform", NAGA_UNIFORMITY),
     ("wgsl-gen_index_chain_5000", NAGA_SPAN),
 ];

@@ -59,6 +59,7 @@ pub struct SceneFile {
     pub description: Option<String>,
     /// Default size of targets, `[width, height]` (512 x 512 if absent);
     /// `--size` overrides it.
+    #[serde(default, deserialize_with = "exact::option")]
     pub size: Option<[u32; 2]>,
     /// Accuracy settings (the command line's flags override them):
     /// fractional bits of the rasterizer's fixed-point grid (4 to 16).
@@ -190,6 +191,7 @@ pub enum TextureDesc {
     /// A checkerboard of `cells` x `cells` squares in two colours (linear
     /// RGBA in `[0, 1]`).
     Checker {
+        #[serde(deserialize_with = "exact::array")]
         size: [u32; 2],
         #[serde(default = "cells")]
         cells: u32,
@@ -200,6 +202,7 @@ pub enum TextureDesc {
     },
     /// Deterministic fractal value noise.
     Noise {
+        #[serde(deserialize_with = "exact::array")]
         size: [u32; 2],
         #[serde(default)]
         seed: u32,
@@ -295,6 +298,7 @@ pub struct BufferDesc {
 pub struct TargetDesc {
     pub format: TextureFormat,
     /// `[width, height]`; the scene's size by default.
+    #[serde(default, deserialize_with = "exact::option")]
     pub size: Option<[u32; 2]>,
     #[serde(default = "one_u32")]
     pub samples: u32,
@@ -571,5 +575,34 @@ mod tests {
     fn line_col_counts_from_one() {
         assert_eq!(line_col("ab\ncd", 0), (1, 1));
         assert_eq!(line_col("ab\ncd", 4), (2, 2));
+    }
+}
+
+/// Fixed-size arrays that refuse a TOML array of another length (serde's
+/// own reads the first `N` elements and ignores the rest, so
+/// `size = [8, 8, 8]` would pass as `[8, 8]`).
+mod exact {
+    use serde::de::{Deserialize, Deserializer, Error};
+
+    /// `[T; N]` from an array of exactly `N` elements.
+    pub fn array<'de, D, T, const N: usize>(d: D) -> Result<[T; N], D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        let items = Vec::<T>::deserialize(d)?;
+        let len = items.len();
+        items.try_into().map_err(|_| {
+            D::Error::invalid_length(len, &format!("an array of {N} elements").as_str())
+        })
+    }
+
+    /// An optional `[T; N]` (with `#[serde(default)]`).
+    pub fn option<'de, D, T, const N: usize>(d: D) -> Result<Option<[T; N]>, D::Error>
+    where
+        D: Deserializer<'de>,
+        T: Deserialize<'de>,
+    {
+        array(d).map(Some)
     }
 }

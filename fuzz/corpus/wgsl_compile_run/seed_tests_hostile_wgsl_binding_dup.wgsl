@@ -1,0 +1,10 @@
+// expect: binding
+// args: compute --dispatch 1 --buffer 0:0:16 --buffer 0:1:16
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@group(0) @binding(1) var<storage, read_write> a: array<f32>;
+@group(0) @binding(1) var<storage, read_write> b: array<f32>;
+@compute @workgroup_size(1)
+fn main() {
+    a[0] = b[0];
+    out[0] = 1.0;
+}

@@ -1,0 +1,8 @@
+// expect: loop_endless_default.wgsl:5:
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@compute @workgroup_size(1)
+fn main() {
+    loop {
+        out[0] = out[0] + 1.0;
+    }
+}

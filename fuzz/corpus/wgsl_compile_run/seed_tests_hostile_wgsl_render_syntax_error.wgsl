@@ -1,0 +1,10 @@
+// expect: render_syntax_error.wgsl:5:
+// args: render --size 8x8 -o {d}/out.png
+@vertex
+fn vs() -> @builtin(position) vec4<f32> {
+    return vec4<f32>(0.0) +;
+}
+@fragment
+fn fs() -> @location(0) vec4<f32> {
+    return vec4<f32>(1.0);
+}

@@ -1,0 +1,6 @@
+// expect: syntax_bad_token.wgsl:5:
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@compute @workgroup_size(1)
+fn main() {
+    out[0] = $;
+}

@@ -1,0 +1,6 @@
+// expect: Entry point main
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@compute @workgroup_size(1000000)
+fn main() {
+    out[0] = 1.0;
+}

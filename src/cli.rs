@@ -1,5 +1,5 @@
 //! The `wgsim` command line: the subcommands (`bench`, `compute`,
-//! `conform`, `dap`, `debug`, `disasm`, `render`) and their dispatch. The
+//! `conform`, `dap`, `debug`, `disasm`, `fuzz`, `render`) and their dispatch. The
 //! help text is these doc comments' and those of the argument structs
 //! (here, in `compute_cmd`/`render_cmd`, and in `wgsim-args`,
 //! `wgsim-bench` and `wgsim-dap`).
@@ -44,6 +44,9 @@ enum Command {
     Debug(wgsim_args::DebugArgs),
     /// Serve the debugger over the Debug Adapter Protocol on stdin/stdout.
     Dap(wgsim_dap::DapArgs),
+    /// Fuzz wgsim (`fuzz diff`: generated compute programs run by wgsim and
+    /// by wgpu on lavapipe, differences reduced and written out).
+    Fuzz(wgsim_args::fuzz::FuzzArgs),
 }
 
 #[derive(Args)]
@@ -88,6 +91,7 @@ pub fn run() -> Result<ExitCode, String> {
         Command::Conform(args) => conform_cmd(args),
         Command::Debug(args) => debug_cmd::run(args),
         Command::Dap(args) => wgsim_dap::run(args),
+        Command::Fuzz(args) => fuzz_cmd(args),
     }
 }
 
@@ -103,6 +107,22 @@ fn conform_cmd(_args: wgsim_args::conform::ConformArgs) -> Result<ExitCode, Stri
     Err(
         "this wgsim was built without the `conform` feature (it needs wgpu and a Vulkan \
          driver such as lavapipe): rebuild with `cargo build --features conform`"
+            .into(),
+    )
+}
+
+/// Run `wgsim fuzz`.
+#[cfg(feature = "conform")]
+fn fuzz_cmd(args: wgsim_args::fuzz::FuzzArgs) -> Result<ExitCode, String> {
+    wgsim_conformance::fuzz::run(args)
+}
+
+/// Run `wgsim fuzz` in a build without the `conform` feature.
+#[cfg(not(feature = "conform"))]
+fn fuzz_cmd(_args: wgsim_args::fuzz::FuzzArgs) -> Result<ExitCode, String> {
+    Err(
+        "this wgsim was built without the `conform` feature (`wgsim fuzz diff` compares \
+         with wgpu on a Vulkan driver such as lavapipe): rebuild with `cargo build --features conform`"
             .into(),
     )
 }

@@ -15,7 +15,7 @@
 //! target sizes), [`accuracy`] (the accuracy knobs of a render) and
 //! [`debug`] (`wgsim debug`'s arguments and the session they select, built
 //! from the other three); [`conform`] holds `wgsim conform`'s arguments,
-//! which the conformance crate runs. Errors are the messages shown to the user, as
+//! which the conformance crate runs, and [`fuzz`] `wgsim fuzz`'s. Errors are the messages shown to the user, as
 //! `String`s naming the flag at fault.
 
 // The doc comments of the arguments are clap's help text (`X[,Y[,Z]]`),
@@ -25,6 +25,7 @@
 pub mod accuracy;
 pub mod conform;
 pub mod debug;
+pub mod fuzz;
 pub mod limits;
 pub mod resources;
 pub mod shader;

@@ -13,6 +13,7 @@
 //! [`conform`] is `wgsim conform` (scenes, shaders and compute buffers
 //! compared from the command line) and [`table`] its `--table`, which runs
 //! every family of [`families`] and writes the conformance table.
+//! [`fuzz`] is `wgsim fuzz diff`: generated programs compared the same way.
 //!
 //! One device is created per process ([`Lavapipe::get`]) and shared: the
 //! first pipeline of each shader pays lavapipe's shader compilation, and
@@ -21,6 +22,7 @@
 pub mod compare;
 pub mod conform;
 pub mod families;
+pub mod fuzz;
 pub mod render;
 pub mod scenes;
 pub mod table;

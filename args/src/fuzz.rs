@@ -45,7 +45,7 @@ pub struct FuzzDiffArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Programs to generate: indices 0 to COUNT - 1.
-    #[arg(long, default_value_t = 100, value_parser = parse_count)]
+    #[arg(long, default_value_t = 100, value_parser = parse_count, allow_hyphen_values = true)]
     pub count: u64,
     /// Run only shard I of N (I from 1 to N): index k runs in shard
     /// k mod N + 1, so shards 1/N to N/N together run every index once.

@@ -92,8 +92,7 @@ fn the_reducer_shrinks_a_planted_difference() {
     // a countOneBits call in it.
     let needle = "countOneBits(";
     let p = program_with(needle);
-    let mut interesting =
-        |c: &Program| validate(&c.wgsl()).is_ok() && c.wgsl().contains(needle);
+    let mut interesting = |c: &Program| validate(&c.wgsl()).is_ok() && c.wgsl().contains(needle);
     assert!(interesting(&p));
     let r = reduce::reduce(&p, 2000, &mut interesting);
     assert!(interesting(&r), "the reduced program lost the difference");
@@ -114,10 +113,7 @@ fn twenty_programs_agree_with_lavapipe() {
     for index in 0..20 {
         let p = generate(3, index);
         let (v, _) = check(lavapipe, &p);
-        assert!(
-            !matches!(v, Verdict::Invalid(_)),
-            "program {index}: {v:?}"
-        );
+        assert!(!matches!(v, Verdict::Invalid(_)), "program {index}: {v:?}");
         if v != Verdict::Same {
             findings.push(format!("program {index}: {v:?}"));
         }

@@ -450,7 +450,10 @@ fn prelude() -> String {
         let (lo, hi) = if n == 1 {
             ("-256.0".to_string(), "256.0".to_string())
         } else {
-            (format!("{}(-256.0)", t.wgsl()), format!("{}(256.0)", t.wgsl()))
+            (
+                format!("{}(-256.0)", t.wgsl()),
+                format!("{}(256.0)", t.wgsl()),
+            )
         };
         let _ = writeln!(
             s,
@@ -461,9 +464,7 @@ fn prelude() -> String {
         );
     }
     for n in 2..=4u8 {
-        let cols: Vec<String> = (0..n)
-            .map(|c| format!("fq_v{n}f32(m[{c}])"))
-            .collect();
+        let cols: Vec<String> = (0..n).map(|c| format!("fq_v{n}f32(m[{c}])")).collect();
         let _ = writeln!(
             s,
             "fn fq_m{n}(m: mat{n}x{n}<f32>) -> mat{n}x{n}<f32> {{ return mat{n}x{n}<f32>({}); }}",
@@ -630,7 +631,11 @@ fn print_stmt(st: &Stmt, depth: usize, wg: u32, s: &mut String) {
                 args[2].text()
             );
             for (i, v) in ["x", "y", "z"].iter().enumerate() {
-                let _ = writeln!(s, "{ind}    out[ob + {}u] = bitcast<u32>({v});", slot + i as u32);
+                let _ = writeln!(
+                    s,
+                    "{ind}    out[ob + {}u] = bitcast<u32>({v});",
+                    slot + i as u32
+                );
             }
             let _ = writeln!(
                 s,
@@ -694,7 +699,17 @@ pub fn generate(seed: u64, index: u64) -> Program {
     let mut rng = Rng::new(seed, index);
     let workgroup = *rng.pick(&[1u32, 2, 4, 8, 16, 32, 64]);
     let groups = *rng.pick(&[1u32, 2, 3]);
-    let special = [0u32, 1, 2, 0xffff_ffff, 0x8000_0000, 0x7fff_ffff, 31, 32, 0xffff];
+    let special = [
+        0u32,
+        1,
+        2,
+        0xffff_ffff,
+        0x8000_0000,
+        0x7fff_ffff,
+        31,
+        32,
+        0xffff,
+    ];
     let input = (0..INPUT_WORDS)
         .map(|_| {
             if rng.chance(1, 4) {
@@ -821,7 +836,9 @@ impl Gen {
     fn literal(&mut self, s: Scalar) -> String {
         match s {
             Scalar::I32 => {
-                let v = *self.rng.pick(&[0i64, 1, 2, 3, 5, 7, -1, -2, -8, 100, -100, 65535, 2147483647]);
+                let v = *self.rng.pick(&[
+                    0i64, 1, 2, 3, 5, 7, -1, -2, -8, 100, -100, 65535, 2147483647,
+                ]);
                 if v < 0 {
                     format!("({v}i)")
                 } else {
@@ -834,7 +851,12 @@ impl Gen {
                     .pick(&[0u64, 1, 2, 3, 4, 7, 9, 31, 32, 255, 65536, 4294967295])
             ),
             Scalar::F32 => lit_f32((self.rng.below(81) as i32 - 40) as f32 * 0.25),
-            Scalar::Bool => if self.rng.chance(1, 2) { "true" } else { "false" }.into(),
+            Scalar::Bool => if self.rng.chance(1, 2) {
+                "true"
+            } else {
+                "false"
+            }
+            .into(),
         }
     }
 
@@ -924,7 +946,11 @@ impl Gen {
         if !reads.is_empty() && self.rng.chance(3, 5) {
             let (name, array) = self.rng.pick(&reads).clone();
             if array {
-                let len = if name == "pa" { 8 } else { self.array_len(&name) };
+                let len = if name == "pa" {
+                    8
+                } else {
+                    self.array_len(&name)
+                };
                 if self.rng.chance(1, 2) {
                     let i = self.rng.below(len as usize);
                     return Expr::leaf(ty, format!("{name}[{i}]"), true);
@@ -1019,11 +1045,7 @@ impl Gen {
                 Some(Self::op(ty, &["(", op, ")"], vec![a, b]))
             }
             (_, 3) if ty.is_int() => {
-                let f = format!(
-                    "{}_{}(",
-                    self.rng.pick(&["div", "rem"]),
-                    ty.ident()
-                );
+                let f = format!("{}_{}(", self.rng.pick(&["div", "rem"]), ty.ident());
                 let (a, b) = (self.expr(ty, d), self.expr(ty, d));
                 Some(Self::op(ty, &[&f, ", ", ")"], vec![a, b]))
             }
@@ -1083,7 +1105,13 @@ impl Gen {
             }
             (_, 9) if s == Scalar::F32 => {
                 let f = *self.rng.pick(&[
-                    "floor(", "ceil(", "round(", "trunc(", "fract(", "sign(", "saturate(",
+                    "floor(",
+                    "ceil(",
+                    "round(",
+                    "trunc(",
+                    "fract(",
+                    "sign(",
+                    "saturate(",
                 ]);
                 let a = self.expr(ty, d);
                 Some(Self::op(ty, &[f, ")"], vec![a]))
@@ -1183,10 +1211,7 @@ impl Gen {
                     parts.push(k);
                     left -= k;
                 }
-                let args = parts
-                    .iter()
-                    .map(|&k| self.expr(Ty::of(k, s), d))
-                    .collect();
+                let args = parts.iter().map(|&k| self.expr(Ty::of(k, s), d)).collect();
                 Some(self.compose(ty, args))
             }
             // naga's WGSL front end takes `dot` of float vectors only.
@@ -1203,7 +1228,11 @@ impl Gen {
             (Ty::S(Scalar::F32), 16) => {
                 let m = 2 + self.rng.below(3) as u8;
                 let a = self.expr(Ty::M(m), d);
-                let tail = format!(")[{}][{}]", self.rng.below(m as usize), self.rng.below(m as usize));
+                let tail = format!(
+                    ")[{}][{}]",
+                    self.rng.below(m as usize),
+                    self.rng.below(m as usize)
+                );
                 Some(Self::op(ty, &["(", &tail], vec![a]))
             }
             (Ty::V(m, Scalar::F32), 16) => Some(match self.rng.below(3) {
@@ -1225,7 +1254,9 @@ impl Gen {
             (Ty::S(Scalar::Bool), c) => Some(match c % 5 {
                 0 | 1 => {
                     let t = Ty::S(*self.rng.pick(&[Scalar::I32, Scalar::U32, Scalar::F32]));
-                    let op = *self.rng.pick(&[" < ", " <= ", " > ", " >= ", " == ", " != "]);
+                    let op = *self
+                        .rng
+                        .pick(&[" < ", " <= ", " > ", " >= ", " == ", " != "]);
                     let (a, b) = (self.expr(t, d), self.expr(t, d));
                     Self::op(ty, &["(", op, ")"], vec![a, b])
                 }
@@ -1248,7 +1279,9 @@ impl Gen {
             (Ty::V(m, Scalar::Bool), c) => Some(match c % 3 {
                 0 => {
                     let t = Ty::V(m, *self.rng.pick(&[Scalar::I32, Scalar::U32, Scalar::F32]));
-                    let op = *self.rng.pick(&[" < ", " <= ", " > ", " >= ", " == ", " != "]);
+                    let op = *self
+                        .rng
+                        .pick(&[" < ", " <= ", " > ", " >= ", " == ", " != "]);
                     let (a, b) = (self.expr(t, d), self.expr(t, d));
                     Self::op(ty, &["(", op, ")"], vec![a, b])
                 }
@@ -1398,7 +1431,10 @@ impl Gen {
                     VarKind::Value(t @ Ty::V(n, s)) if self.rng.chance(1, 3) => {
                         let c = ["x", "y", "z", "w"][self.rng.below(n as usize)];
                         let _ = t;
-                        (Expr::leaf(Ty::S(s), format!("{}.{c}", v.name), true), Ty::S(s))
+                        (
+                            Expr::leaf(Ty::S(s), format!("{}.{c}", v.name), true),
+                            Ty::S(s),
+                        )
                     }
                     VarKind::Value(t) => (Expr::leaf(t, v.name.clone(), true), t),
                     VarKind::Array(t, len) => {
@@ -1407,7 +1443,10 @@ impl Gen {
                             Expr {
                                 ty: t,
                                 node: Node::Op {
-                                    parts: vec![format!("{}[(", v.name), format!(") & {}u]", len - 1)],
+                                    parts: vec![
+                                        format!("{}[(", v.name),
+                                        format!(") & {}u]", len - 1),
+                                    ],
                                     args: vec![index],
                                 },
                             },
@@ -1473,9 +1512,17 @@ impl Gen {
                 let b = self.block(depth - 1, 4);
                 self.scopes.pop();
                 body.push(if self.rng.chance(1, 2) {
-                    Stmt::For { name, count, body: b }
+                    Stmt::For {
+                        name,
+                        count,
+                        body: b,
+                    }
                 } else {
-                    Stmt::Loop { name, count, body: b }
+                    Stmt::Loop {
+                        name,
+                        count,
+                        body: b,
+                    }
                 });
             }
             9 => {
@@ -1540,7 +1587,10 @@ impl Gen {
                         Ty::S(Scalar::U32),
                     )
                 } else {
-                    (Expr::leaf(Ty::S(Scalar::I32), "ps.a", true), Ty::S(Scalar::I32))
+                    (
+                        Expr::leaf(Ty::S(Scalar::I32), "ps.a", true),
+                        Ty::S(Scalar::I32),
+                    )
                 };
                 let rhs = self.expr(ty, ed);
                 body.push(Stmt::Assign { lhs, rhs });
@@ -1566,7 +1616,11 @@ impl Gen {
                             node: Node::Op {
                                 parts: vec![
                                     "(".into(),
-                                    format!(")[{}][{}]", self.rng.below(n as usize), self.rng.below(n as usize)),
+                                    format!(
+                                        ")[{}][{}]",
+                                        self.rng.below(n as usize),
+                                        self.rng.below(n as usize)
+                                    ),
                                 ],
                                 args: vec![e],
                             },

@@ -70,7 +70,12 @@ pub fn buffers(p: &Program) -> Vec<BufferSpec> {
     vec![
         (0, 0, vec![0; p.out_words() * 4], BufferKind::Storage),
         (0, 1, inp, BufferKind::ReadOnly),
-        (0, 2, vec![0; generate::ATOMICS as usize * 4], BufferKind::Storage),
+        (
+            0,
+            2,
+            vec![0; generate::ATOMICS as usize * 4],
+            BufferKind::Storage,
+        ),
     ]
 }
 
@@ -179,11 +184,7 @@ pub fn compare(p: &Program, ours: &[Vec<u8>], theirs: &[Vec<u8>]) -> Vec<String>
             SlotKind::Int
         };
         let place = if i < per_invocation {
-            format!(
-                "out[{i}] (invocation {}, slot {})",
-                i / slots,
-                i % slots
-            )
+            format!("out[{i}] (invocation {}, slot {})", i / slots, i % slots)
         } else {
             let k = i - per_invocation;
             format!(
@@ -223,7 +224,9 @@ pub fn compare(p: &Program, ours: &[Vec<u8>], theirs: &[Vec<u8>]) -> Vec<String>
                 }
                 for (side, bits) in [("wgsim", x), ("lavapipe", y)] {
                     let got = f32::from_bits(bits) as f64;
-                    if !((got - exact).abs() <= bound) {
+                    // NaN is beyond too.
+                    let within = (got - exact).abs() <= bound;
+                    if !within {
                         say(format!(
                             "{place}: {} at x={ax:?} y={ay:?} z={az:?}: {side} {got:e} is beyond \
                              WGSL's bound {bound:e} around {exact:e} (wgsim {:?}, lavapipe {:?})",
@@ -240,7 +243,9 @@ pub fn compare(p: &Program, ours: &[Vec<u8>], theirs: &[Vec<u8>]) -> Vec<String>
     for i in 0..a.len().min(b.len()) / 4 {
         let (x, y) = (word(a, i), word(b, i));
         if x != y {
-            say(format!("acc[{i}]: wgsim {x} (0x{x:08x}), lavapipe {y} (0x{y:08x})"));
+            say(format!(
+                "acc[{i}]: wgsim {x} (0x{x:08x}), lavapipe {y} (0x{y:08x})"
+            ));
         }
     }
     if more > 0 {
@@ -281,8 +286,7 @@ pub fn write_case(
     runs: &Runs,
 ) -> Result<PathBuf, String> {
     let case = wgsim_runtime::output::path_in(dir, name)?;
-    std::fs::create_dir_all(&case)
-        .map_err(|e| format!("cannot create {}: {e}", case.display()))?;
+    std::fs::create_dir_all(&case).map_err(|e| format!("cannot create {}: {e}", case.display()))?;
     let mut batch = Batch::new();
     let wgsl = reduced.wgsl();
     batch.write_file(&case.join("case.wgsl"), wgsl.as_bytes())?;
@@ -382,7 +386,10 @@ fn diff(args: FuzzDiffArgs) -> Result<ExitCode, String> {
             Verdict::Invalid(e) => {
                 // A generator bug: say so, never count it as wgsim's.
                 invalid += 1;
-                eprintln!("seed {} index {index}: generated an invalid program: {e}", args.seed);
+                eprintln!(
+                    "seed {} index {index}: generated an invalid program: {e}",
+                    args.seed
+                );
             }
             _ => {
                 found += 1;

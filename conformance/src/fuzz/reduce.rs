@@ -131,7 +131,11 @@ pub fn size(p: &Program) -> usize {
         b.iter()
             .map(|s| {
                 let mut s = s.clone();
-                1 + { let (e, b) = s.parts_mut(); e.iter().map(|e| e.size()).sum::<usize>() + b.iter().map(|b| body(b)).sum::<usize>() }
+                1 + {
+                    let (e, b) = s.parts_mut();
+                    e.iter().map(|e| e.size()).sum::<usize>()
+                        + b.iter().map(|b| body(b)).sum::<usize>()
+                }
             })
             .sum()
     }
@@ -188,10 +192,16 @@ fn lists(p: &mut Program) -> usize {
 }
 
 /// Lists in `b` and nested in it (`b` itself included).
-fn count_lists(b: &mut Vec<Stmt>) -> usize {
+fn count_lists(b: &mut [Stmt]) -> usize {
     1 + b
         .iter_mut()
-        .map(|s| s.parts_mut().1.into_iter().map(count_lists).sum::<usize>())
+        .map(|s| {
+            s.parts_mut()
+                .1
+                .into_iter()
+                .map(|b| count_lists(b))
+                .sum::<usize>()
+        })
         .sum::<usize>()
 }
 

@@ -378,15 +378,19 @@ fn is_device_like(kind: &fs::FileType) -> bool {
 /// How long a write to a FIFO waits for a process to open it for reading.
 const READER_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
 
-/// Opening a FIFO that no process reads blocks until one does, maybe
-/// forever: wait for a reader at most `patience` instead (a non-blocking
-/// open fails with `ENXIO` while there is none), then refuse. With a
-/// reader, the blocking open that follows returns at once.
+/// Open `path` (a device, FIFO or socket) for writing. Opening a FIFO
+/// that no process reads blocks until one does, maybe forever: wait for
+/// a reader at most `patience` instead (a non-blocking open fails with
+/// `ENXIO` while there is none), then refuse. The descriptor that found
+/// the reader is the one written (made blocking again): closing it and
+/// opening again would let a reader that was waiting in `open` see the
+/// end of the stream before the data.
 #[cfg(unix)]
-fn wait_for_reader(path: &Path, patience: std::time::Duration) -> io::Result<()> {
+fn open_device(path: &Path, patience: std::time::Duration) -> io::Result<File> {
     use std::os::unix::fs::{FileTypeExt as _, OpenOptionsExt as _};
+    use std::os::unix::io::AsRawFd as _;
     if !fs::metadata(path)?.file_type().is_fifo() {
-        return Ok(());
+        return OpenOptions::new().write(true).open(path);
     }
     let started = std::time::Instant::now();
     loop {
@@ -395,7 +399,18 @@ fn wait_for_reader(path: &Path, patience: std::time::Duration) -> io::Result<()>
             .custom_flags(libc::O_NONBLOCK)
             .open(path);
         match probe {
-            Ok(_) => return Ok(()),
+            Ok(file) => {
+                let fd = file.as_raw_fd();
+                // SAFETY: `fd` is open for as long as `file` lives; F_GETFL
+                // and F_SETFL only read and set its status flags.
+                let flags = unsafe { libc::fcntl(fd, libc::F_GETFL) };
+                if flags < 0
+                    || unsafe { libc::fcntl(fd, libc::F_SETFL, flags & !libc::O_NONBLOCK) } < 0
+                {
+                    return Err(io::Error::last_os_error());
+                }
+                return Ok(file);
+            }
             Err(e) if e.raw_os_error() == Some(libc::ENXIO) => {
                 if started.elapsed() >= patience {
                     return Err(io::Error::other(format!(
@@ -411,8 +426,8 @@ fn wait_for_reader(path: &Path, patience: std::time::Duration) -> io::Result<()>
 }
 
 #[cfg(not(unix))]
-fn wait_for_reader(_: &Path, _: std::time::Duration) -> io::Result<()> {
-    Ok(())
+fn open_device(path: &Path, _: std::time::Duration) -> io::Result<File> {
+    OpenOptions::new().write(true).open(path)
 }
 
 /// Elsewhere: whatever is neither a file, a directory nor a link.
@@ -533,8 +548,7 @@ fn in_place(
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<(), OutputError> {
     let result = (|| {
-        wait_for_reader(path, READER_WAIT)?;
-        let file = OpenOptions::new().write(true).open(path)?;
+        let file = open_device(path, READER_WAIT)?;
         let mut out = BufWriter::new(file);
         write(&mut out)?;
         out.flush()
@@ -726,12 +740,12 @@ mod tests {
             eprintln!("mkfifo is not available: skipped");
             return;
         }
-        let e = wait_for_reader(&fifo, std::time::Duration::from_millis(50)).unwrap_err();
+        let e = open_device(&fifo, std::time::Duration::from_millis(50)).unwrap_err();
         assert!(e.to_string().contains("no process read"), "{e}");
-        // A regular file never waits.
+        // Anything but a FIFO is opened at once.
         let file = dir.join("plain");
         fs::write(&file, b"x").unwrap();
-        wait_for_reader(&file, std::time::Duration::ZERO).unwrap();
+        open_device(&file, std::time::Duration::ZERO).unwrap();
     }
 
     #[test]

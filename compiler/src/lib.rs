@@ -208,17 +208,7 @@ fn compile_here(
     let mut constants = naga::back::PipelineConstants::default();
     for (name, &value) in &options.overrides {
         if !value.is_finite() {
-            let span = module
-                .module
-                .overrides
-                .iter()
-                .find(|(_, o)| {
-                    o.name.as_deref() == Some(name.as_str())
-                        || o.id.map(|id| id.to_string()).as_deref() == Some(name.as_str())
-                })
-                .map_or(naga::Span::UNDEFINED, |(h, _)| {
-                    module.module.overrides.get_span(h)
-                });
+            let span = override_span(module, name);
             return Err(Diagnostic::at(
                 file,
                 &module.source,
@@ -289,6 +279,18 @@ fn type_user(module: &naga::Module, message: &str) -> Option<naga::Span> {
     None
 }
 
+/// The declaration of the override named `name` (or with `@id(name)`).
+fn override_span(module: &ShaderModule, name: &str) -> naga::Span {
+    let overrides = &module.module.overrides;
+    overrides
+        .iter()
+        .find(|(_, o)| {
+            o.name.as_deref() == Some(name)
+                || o.id.map(|id| id.to_string()).as_deref() == Some(name)
+        })
+        .map_or(naga::Span::UNDEFINED, |(h, _)| overrides.get_span(h))
+}
+
 fn override_error(
     module: &ShaderModule,
     e: naga::back::pipeline_constants::PipelineConstantError,
@@ -297,17 +299,7 @@ fn override_error(
     let (file, source) = (module.file.as_str(), module.source.as_str());
     match e {
         P::MissingValue(name) => {
-            let span = module
-                .module
-                .overrides
-                .iter()
-                .find(|(_, o)| {
-                    o.name.as_deref() == Some(name.as_str())
-                        || o.id.map(|id| id.to_string()) == Some(name.clone())
-                })
-                .map_or(naga::Span::UNDEFINED, |(h, _)| {
-                    module.module.overrides.get_span(h)
-                });
+            let span = override_span(module, &name);
             Diagnostic::at(
                 file,
                 source,

@@ -10,15 +10,17 @@
 
 use std::io::{BufRead, IsTerminal, Read, Write};
 use std::process::ExitCode;
-use wgsim_args::debug::{build_debugger, DebugArgs};
+use wgsim_args::debug::{build_debugger_with, DebugArgs};
 use wgsim_runtime::debug::Debugger;
+use wgsim_vm::exec::StopReason;
 
 /// The prompt, also printed before every command of a transcript.
 const PROMPT: &str = "(wgsim) ";
 
 /// Set up the session and run its commands.
 pub(super) fn run(args: DebugArgs) -> Result<ExitCode, String> {
-    let Some(mut debugger) = build_debugger(&args)? else {
+    // Ctrl-C stops the command running (and, in a transcript, the rest).
+    let Some(mut debugger) = build_debugger_with(&args, crate::interrupt::stop())? else {
         return Ok(ExitCode::SUCCESS);
     };
     let mut out = std::io::stdout();
@@ -26,14 +28,13 @@ pub(super) fn run(args: DebugArgs) -> Result<ExitCode, String> {
     if let Some(path) = &args.commands {
         let text = std::fs::read_to_string(path)
             .map_err(|e| format!("--commands {}: cannot read it: {e}", path.display()))?;
-        transcript(&mut debugger, text.lines().map(|l| Ok(l.to_string())));
+        transcript(&mut debugger, text.lines().map(|l| Ok(l.to_string())))
     } else if !std::io::stdin().is_terminal() {
         let lines = BoundedLines::new(std::io::stdin().lock());
-        transcript(&mut debugger, lines);
+        transcript(&mut debugger, lines)
     } else {
-        interactive(&mut debugger)?;
+        interactive(&mut debugger)
     }
-    Ok(ExitCode::SUCCESS)
 }
 
 /// The longest command line read from standard input (the debugger's
@@ -101,15 +102,19 @@ impl<R: BufRead> Iterator for BoundedLines<R> {
 }
 
 /// Run `lines` as commands, echoing each after the prompt; an unreadable
-/// line is reported and skipped.
-fn transcript(debugger: &mut Debugger, lines: impl Iterator<Item = Result<String, String>>) {
+/// line is reported and skipped. Ctrl-C ends the command running and the
+/// transcript, with status 130.
+fn transcript(
+    debugger: &mut Debugger,
+    lines: impl Iterator<Item = Result<String, String>>,
+) -> Result<ExitCode, String> {
     let mut out = std::io::stdout();
     for line in lines {
         let line = match line {
             Ok(line) => line,
             Err(e) => {
                 if writeln!(out, "error: {e}").is_err() {
-                    return;
+                    break;
                 }
                 continue;
             }
@@ -120,13 +125,18 @@ fn transcript(debugger: &mut Debugger, lines: impl Iterator<Item = Result<String
         }
         let reply = debugger.execute(command);
         if write!(out, "{PROMPT}{command}\n{}", reply.text).is_err() || reply.quit {
-            return;
+            break;
+        }
+        if reply.stopped == Some(StopReason::Interrupted) {
+            return Ok(ExitCode::from(130));
         }
     }
+    Ok(ExitCode::SUCCESS)
 }
 
 /// The prompt: line editing and history with rustyline.
-fn interactive(debugger: &mut Debugger) -> Result<(), String> {
+/// Ctrl-C during a command ends the command and comes back to the prompt.
+fn interactive(debugger: &mut Debugger) -> Result<ExitCode, String> {
     use rustyline::error::ReadlineError;
     let mut editor = rustyline::DefaultEditor::new()
         .map_err(|e| format!("cannot start the line editor: {e}"))?;
@@ -143,11 +153,11 @@ fn interactive(debugger: &mut Debugger) -> Result<(), String> {
                 let _ = write!(out, "{}", reply.text);
                 let _ = out.flush();
                 if reply.quit {
-                    return Ok(());
+                    return Ok(ExitCode::SUCCESS);
                 }
             }
             Err(ReadlineError::Interrupted) => continue,
-            Err(ReadlineError::Eof) => return Ok(()),
+            Err(ReadlineError::Eof) => return Ok(ExitCode::SUCCESS),
             Err(e) => return Err(format!("reading a command: {e}")),
         }
     }

@@ -268,3 +268,116 @@ fn ctrl_c_stops_a_run_cleanly_and_writes_nothing() {
         String::from_utf8_lossy(&o.stdout)
     );
 }
+
+/// `wgsim debug` with the commands `commands` (one per line) on `SPIN`.
+fn debug_spin(name: &str, commands: &str, extra: &[&str]) -> std::process::Output {
+    let s = scratch(&format!("{name}.wgsl"), SPIN);
+    let c = scratch(&format!("{name}.txt"), commands);
+    let base = [
+        "debug",
+        &s,
+        "--global-id",
+        "0",
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:4",
+        "--commands",
+        &c,
+    ];
+    wgsim(&[&base[..], extra].concat())
+}
+
+#[test]
+fn the_debugger_ends_a_command_at_its_timeout_and_goes_on() {
+    let o = debug_spin(
+        "debug_timeout",
+        "continue\nprint i\nstep\n",
+        &["--timeout", "0.3"],
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(
+        out.contains("stopped: `continue` ran longer than its time limit of 0.3 s (--timeout)"),
+        "{out}"
+    );
+    // The session goes on from where the command stopped: `i` has counted.
+    let printed = out
+        .lines()
+        .find_map(|l| l.strip_prefix("i = "))
+        .unwrap_or_else(|| panic!("no value of i: {out}"));
+    assert!(
+        printed.trim_end_matches('u').parse::<u64>().unwrap() > 0,
+        "{out}"
+    );
+    assert!(out.contains("(wgsim) step\n"), "{out}");
+}
+
+#[test]
+fn the_debugger_counts_max_steps_over_the_whole_invocation() {
+    let o = debug_spin(
+        "debug_budget",
+        "continue\ncontinue\nprint i\n",
+        &["--max-steps", "1000"],
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(out.contains("ran more than 1000 instructions"), "{out}");
+    assert!(out.contains("the loop at line 5"), "{out}");
+    // Once stopped, it stays stopped: the second `continue` says so.
+    assert!(out.contains("the invocation has finished"), "{out}");
+}
+
+#[test]
+fn the_debugger_refuses_bad_limits_by_name() {
+    for (flag, bad) in [
+        ("--timeout", "-1"),
+        ("--timeout", "nan"),
+        ("--max-steps", "x"),
+    ] {
+        let o = debug_spin("debug_bad", "step\n", &[&format!("{flag}={bad}")]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            matches!(o.status.code(), Some(1 | 2)),
+            "{flag} {bad}: {err}"
+        );
+        assert!(err.contains(flag), "{flag} {bad}: {err}");
+    }
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_ends_a_debugger_command_and_the_transcript() {
+    let s = scratch("debug_int.wgsl", SPIN);
+    let c = scratch("debug_int.txt", "continue\nprint i\n");
+    let child = Command::new(env!("CARGO_BIN_EXE_wgsim"))
+        .args([
+            "debug",
+            &s,
+            "--global-id",
+            "0",
+            "--dispatch",
+            "1",
+            "--buffer",
+            "0:0:4",
+            "--max-steps",
+            "0",
+            "--timeout",
+            "0",
+            "--commands",
+            &c,
+        ])
+        .stderr(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(700));
+    // SAFETY: sending a signal to our own child process.
+    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
+    let o = child.wait_with_output().unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(130), "{out}");
+    assert!(out.contains("interrupted: `continue` stopped"), "{out}");
+    // The transcript ends there.
+    assert!(!out.contains("print i"), "{out}");
+}

@@ -16,20 +16,23 @@
 //! Debug Adapter Protocol.
 
 use crate::accuracy::AccuracyArgs;
+use crate::limits::DebugLimitArgs;
 use crate::resources::{parse_buffer, parse_dispatch, parse_size};
 use crate::shader::{bare_programs, load, ShaderArgs};
 use clap::Args;
 use std::collections::HashSet;
 use std::io::Write;
 use std::path::PathBuf;
+use std::sync::Arc;
 use wgsim_runtime::debug::graphics::{
     format_history, pixel_history, BareShader, FragmentQuery, Frame,
 };
-use wgsim_runtime::debug::session::Session;
+use wgsim_runtime::debug::session::{Limits, Session};
 use wgsim_runtime::debug::Debugger;
 use wgsim_runtime::render::RenderOptions;
 use wgsim_runtime::scene::Scene;
-use wgsim_vm::exec::WIDTHS;
+use wgsim_runtime::watchdog::Watchdog;
+use wgsim_vm::exec::{Stop, WIDTHS};
 
 /// Arguments of `wgsim debug`.
 #[derive(Args)]
@@ -93,6 +96,8 @@ pub struct DebugArgs {
     pub fragment_entry: Option<String>,
     #[command(flatten)]
     pub accuracy: AccuracyArgs,
+    #[command(flatten)]
+    pub limits: DebugLimitArgs,
     /// Run the commands in FILE (one per line; `#` starts a comment line)
     /// and print a transcript instead of prompting.
     #[arg(long, value_name = "FILE")]
@@ -142,6 +147,31 @@ fn parse_pair(flag: &str, text: &str, default: Option<u32>) -> Result<[u32; 2], 
 /// too); `None` when the arguments ask for no session (`--history` prints
 /// the pixel's history and is done).
 pub fn build_debugger(args: &DebugArgs) -> Result<Option<Debugger>, String> {
+    build_debugger_with(args, Arc::new(Stop::new()))
+}
+
+/// [`build_debugger`] with the stop request its runs watch (Ctrl-C may
+/// request it; the `--timeout` watchdogs do): setting up the session runs
+/// under `--timeout`, and so does each command afterwards.
+pub fn build_debugger_with(args: &DebugArgs, stop: Arc<Stop>) -> Result<Option<Debugger>, String> {
+    let time_limit = args.limits.time_limit()?;
+    let limits = Limits {
+        budget: args.limits.max_steps,
+        stop: Some(stop.clone()),
+    };
+    let setup = Watchdog::start(stop.clone(), time_limit);
+    let debugger = build(args, &limits);
+    drop(setup);
+    // A stop that ended the setup stays requested, for the caller to see.
+    let mut debugger = debugger?;
+    stop.clear();
+    if let Some(d) = &mut debugger {
+        d.set_time_limit(time_limit);
+    }
+    Ok(debugger)
+}
+
+fn build(args: &DebugArgs, limits: &Limits) -> Result<Option<Debugger>, String> {
     if !WIDTHS.contains(&args.warp_size) {
         return Err(format!(
             "--warp-size {}: must be one of {WIDTHS:?}",
@@ -162,9 +192,9 @@ pub fn build_debugger(args: &DebugArgs) -> Result<Option<Debugger>, String> {
         return Err("--history lists the fragments of a pixel: give --pixel X,Y".into());
     }
     let (session, file, source) = if let Some(id) = &args.global_id {
-        compute_session(args, id)?
+        compute_session(args, id, limits)?
     } else {
-        graphics_session(args)?
+        graphics_session(args, limits)?
     };
     Ok(session.map(|session| Debugger::new(session, &file, &source)))
 }
@@ -174,7 +204,7 @@ pub fn build_debugger(args: &DebugArgs) -> Result<Option<Debugger>, String> {
 type Setup = (Option<Session>, String, String);
 
 /// A compute invocation, as `wgsim compute` would dispatch it.
-fn compute_session(args: &DebugArgs, id: &str) -> Result<Setup, String> {
+fn compute_session(args: &DebugArgs, id: &str, limits: &Limits) -> Result<Setup, String> {
     let global_id = parse_global_id(id)?;
     let dispatch = args
         .dispatch
@@ -203,8 +233,15 @@ fn compute_session(args: &DebugArgs, id: &str) -> Result<Setup, String> {
         overrides: args.overrides.clone(),
     };
     let (module, program) = load(&shader)?;
-    let session = Session::new(program, &buffers, groups, args.warp_size, global_id)
-        .map_err(|e| e.to_string())?;
+    let session = Session::with_limits(
+        program,
+        &buffers,
+        groups,
+        args.warp_size,
+        global_id,
+        limits.clone(),
+    )
+    .map_err(|e| e.to_string())?;
     Ok((
         Some(session),
         module.file().to_string(),
@@ -214,10 +251,12 @@ fn compute_session(args: &DebugArgs, id: &str) -> Result<Setup, String> {
 
 /// The render options `wgsim render` would use for these arguments (on
 /// one thread, which gives the same image).
-fn render_options(args: &DebugArgs) -> Result<RenderOptions, String> {
+fn render_options(args: &DebugArgs, limits: &Limits) -> Result<RenderOptions, String> {
     let mut options = RenderOptions {
         warp_size: args.warp_size,
         parallel: false,
+        budget: limits.budget,
+        stop: limits.stop.clone(),
         ..RenderOptions::default()
     };
     args.accuracy.apply(&mut options)?;
@@ -226,8 +265,8 @@ fn render_options(args: &DebugArgs) -> Result<RenderOptions, String> {
 
 /// A fragment or a vertex of a scene or a bare shader; or, with
 /// `--history`, the pixel's history printed.
-fn graphics_session(args: &DebugArgs) -> Result<Setup, String> {
-    let render = render_options(args)?;
+fn graphics_session(args: &DebugArgs, limits: &Limits) -> Result<Setup, String> {
+    let render = render_options(args, limits)?;
     let is_scene = args
         .input
         .extension()

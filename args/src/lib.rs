@@ -33,6 +33,6 @@ pub mod shader;
 
 pub use accuracy::AccuracyArgs;
 pub use debug::{build_debugger, DebugArgs};
-pub use limits::LimitArgs;
+pub use limits::{DebugLimitArgs, LimitArgs};
 pub use resources::{parse_buffer, parse_dispatch, parse_size};
 pub use shader::{bare_programs, compile_options, load, parse_module, ShaderArgs};

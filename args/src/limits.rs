@@ -34,21 +34,46 @@ impl Default for LimitArgs {
     }
 }
 
+/// `wgsim debug`'s (and a DAP `launch`'s) `--max-steps` and `--timeout`:
+/// the same budgets, for a session that runs one command at a time.
+#[derive(Args, Clone, Debug)]
+pub struct DebugLimitArgs {
+    /// Instructions each invocation may execute: the followed one, and
+    /// every other one run to reproduce its memory (earlier workgroups,
+    /// the rest of its workgroup, the frame); beyond it, the invocation
+    /// stops with an error naming the loop. 0: no limit. The followed
+    /// invocation's instructions are also recorded, for going back: the
+    /// debugger keeps at most 33554432.
+    #[arg(long, alias = "budget", value_name = "N", default_value_t = DEFAULT_BUDGET)]
+    pub max_steps: u64,
+    /// Seconds that setting up the session (running what comes before the
+    /// invocation) may take, and then each command that runs it (`step`,
+    /// `continue`, `reverse-step`, ...): such a command stops where it is,
+    /// says so, and the session goes on. 0: no limit.
+    #[arg(long, value_name = "SECONDS", default_value_t = DEFAULT_TIMEOUT)]
+    pub timeout: f64,
+}
+
+impl Default for DebugLimitArgs {
+    fn default() -> Self {
+        DebugLimitArgs {
+            max_steps: DEFAULT_BUDGET,
+            timeout: DEFAULT_TIMEOUT,
+        }
+    }
+}
+
+impl DebugLimitArgs {
+    /// The time limit (`None`: none), or an error naming `--timeout`.
+    pub fn time_limit(&self) -> Result<Option<Duration>, String> {
+        time_limit(self.timeout)
+    }
+}
+
 impl LimitArgs {
     /// The time limit (`None`: none), or an error naming `--timeout`.
     pub fn time_limit(&self) -> Result<Option<Duration>, String> {
-        let t = self.timeout;
-        if !t.is_finite() || t < 0.0 {
-            return Err(format!(
-                "--timeout {t}: expected a number of seconds, 0 or more (0: no limit)"
-            ));
-        }
-        if t == 0.0 {
-            return Ok(None);
-        }
-        Duration::try_from_secs_f64(t)
-            .map(Some)
-            .map_err(|e| format!("--timeout {t}: {e}"))
+        time_limit(self.timeout)
     }
 
     /// Start the time limit of a run that stops when `stop` is requested;
@@ -56,6 +81,21 @@ impl LimitArgs {
     pub fn watch(&self, stop: &Arc<Stop>) -> Result<Watchdog, String> {
         Ok(Watchdog::start(stop.clone(), self.time_limit()?))
     }
+}
+
+/// `--timeout t` as a time limit (`None`: none), or an error naming it.
+fn time_limit(t: f64) -> Result<Option<Duration>, String> {
+    if !t.is_finite() || t < 0.0 {
+        return Err(format!(
+            "--timeout {t}: expected a number of seconds, 0 or more (0: no limit)"
+        ));
+    }
+    if t == 0.0 {
+        return Ok(None);
+    }
+    Duration::try_from_secs_f64(t)
+        .map(Some)
+        .map_err(|e| format!("--timeout {t}: {e}"))
 }
 
 #[cfg(test)]

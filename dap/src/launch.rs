@@ -31,7 +31,9 @@ pub(crate) struct LaunchOptions {
 /// Keys: `program` (the shader), `globalId` and `dispatch` (`[x, y, z]`
 /// with 1 to 3 numbers, a number, or a string `X,Y,Z`), `buffers` and
 /// `uniforms` (strings as on the command line: `G:B:SIZE`, `G:B=FILE`),
-/// `warpSize`, `entry`, `overrides` (`NAME=VALUE` strings, or an object),
+/// `warpSize`, `maxSteps` and `timeout` (as `--max-steps`, `--timeout`:
+/// a limit per invocation, and per request that runs it), `entry`,
+/// `overrides` (`NAME=VALUE` strings, or an object),
 /// `args` (more command-line strings, appended as they are),
 /// `stopOnEntry`, `noDebug`; `cwd` is handled by the caller.
 pub(crate) fn launch_command_line(
@@ -61,6 +63,26 @@ pub(crate) fn launch_command_line(
             .ok_or_else(|| format!("`warpSize` must be a number of lanes, not {}", shown(v)))?;
         cli.push("--warp-size".into());
         cli.push(n.to_string());
+    }
+    if let Some(v) = args.get("maxSteps") {
+        let n = v.as_u64().ok_or_else(|| {
+            format!(
+                "`maxSteps` must be a number of instructions (0: no limit), not {}",
+                shown(v)
+            )
+        })?;
+        cli.push("--max-steps".into());
+        cli.push(n.to_string());
+    }
+    if let Some(v) = args.get("timeout") {
+        let t = v.as_f64().filter(|t| *t >= 0.0).ok_or_else(|| {
+            format!(
+                "`timeout` must be a number of seconds, 0 or more (0: no limit), not {}",
+                shown(v)
+            )
+        })?;
+        cli.push("--timeout".into());
+        cli.push(t.to_string());
     }
     if let Some(v) = args.get("entry") {
         cli.push("--entry".into());

@@ -839,6 +839,50 @@ mod tests {
     }
 
     #[test]
+    fn a_request_that_runs_past_its_timeout_stops_with_reason_pause() {
+        let dir = std::env::temp_dir().join(format!("wgsim-dap-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let shader = dir.join("spin.wgsl");
+        std::fs::write(
+            &shader,
+            "@group(0) @binding(0) var<storage, read_write> out: array<u32>;\n\
+             @compute @workgroup_size(1)\n\
+             fn main() {\n    var i = 0u;\n    loop { i += 1u; out[0] = i; }\n}\n",
+        )
+        .unwrap();
+        let list = [
+            json!({ "seq": 1, "type": "request", "command": "initialize" }),
+            json!({ "seq": 2, "type": "request", "command": "launch", "arguments": {
+                "program": shader, "globalId": 0, "dispatch": 1, "buffers": ["0:0:4"],
+                "maxSteps": 0, "timeout": 0.2 } }),
+            json!({ "seq": 3, "type": "request", "command": "configurationDone" }),
+            json!({ "seq": 4, "type": "request", "command": "stackTrace", "arguments": { "threadId": 1 } }),
+            json!({ "seq": 5, "type": "request", "command": "next",
+                "arguments": { "threadId": 1, "granularity": "instruction" } }),
+        ];
+        let (out, result) = serve_bytes(requests(&list));
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(result, Ok(()));
+        let stops: Vec<&Json> = out
+            .iter()
+            .filter(|m| m["type"] == "event" && m["event"] == "stopped")
+            .collect();
+        // The run to the first breakpoint (there is none) stops at its
+        // time limit; the session goes on and a step stops as a step.
+        assert_eq!(stops.len(), 2, "{out:?}");
+        assert_eq!(stops[0]["body"]["reason"], "pause", "{}", stops[0]);
+        let why = stops[0]["body"]["description"].as_str().unwrap();
+        assert!(why.contains("time limit of 0.2 s"), "{why}");
+        assert_eq!(stops[1]["body"]["reason"], "step", "{}", stops[1]);
+        let trace = out
+            .iter()
+            .find(|m| m["type"] == "response" && m["request_seq"] == 4)
+            .unwrap();
+        assert_eq!(trace["success"], true, "{trace}");
+        assert!(!out.iter().any(|m| m["event"] == "terminated"), "{out:?}");
+    }
+
+    #[test]
     fn launch_arguments_become_a_command_line() {
         let args = json!({
             "program": "a.wgsl",
@@ -847,6 +891,8 @@ mod tests {
             "buffers": ["0:0:64", "0:1=x.bin"],
             "uniforms": ["1:0=u.bin"],
             "warpSize": 8,
+            "maxSteps": 1000,
+            "timeout": 2.5,
             "overrides": { "K": 2 },
             "args": ["--entry", "main"],
             "stopOnEntry": true,
@@ -868,6 +914,10 @@ mod tests {
                 "1:0=u.bin",
                 "--warp-size",
                 "8",
+                "--max-steps",
+                "1000",
+                "--timeout",
+                "2.5",
                 "--override",
                 "K=2",
                 "--entry",
@@ -889,6 +939,9 @@ mod tests {
             (json!({ "dispatch": [-1] }), "`dispatch` must be [x, y, z]"),
             (json!({ "buffers": "0:0:4" }), "`buffers` must be an array"),
             (json!({ "warpSize": "8" }), "`warpSize` must be a number"),
+            (json!({ "maxSteps": -1 }), "`maxSteps` must be a number"),
+            (json!({ "timeout": "1" }), "`timeout` must be a number"),
+            (json!({ "timeout": -2 }), "`timeout` must be a number"),
             (
                 json!({ "stopOnEntry": 1 }),
                 "`stopOnEntry` must be true or false",

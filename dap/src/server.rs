@@ -631,6 +631,10 @@ impl<W: Write> Server<W> {
                 self.terminated = true;
             }
             StopReason::Entry => self.event("stopped", stopped("entry", "entry")),
+            StopReason::Paused(why) => {
+                self.output("console", &stop.text);
+                self.event("stopped", stopped("pause", why));
+            }
             StopReason::Step => {
                 if stop.text.starts_with("watch ") {
                     self.output("console", &stop.text);

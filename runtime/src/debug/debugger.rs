@@ -26,8 +26,11 @@ use super::path::Path;
 use super::scope;
 use super::session::{self, Invocation, Session, TraceEntry};
 use super::value::{TypeTable, Value, ValueError};
+use crate::watchdog::Watchdog;
 use std::fmt::Write as _;
+use std::time::Duration;
 use wgsim_vm::bytecode::{Op, Pc, VarInfo};
+use wgsim_vm::exec::StopReason;
 
 /// The most instructions one command runs before it gives up (an endless
 /// loop with no breakpoint in it).
@@ -58,6 +61,8 @@ pub struct Reply {
     pub text: String,
     /// The user asked to leave.
     pub quit: bool,
+    /// The command was stopped early: its time limit passed, or Ctrl-C.
+    pub stopped: Option<StopReason>,
 }
 
 /// How far a resumed run goes.
@@ -87,6 +92,8 @@ pub struct Debugger {
     pub(super) breakpoints: Vec<Breakpoint>,
     watches: Vec<Watch>,
     next_id: u32,
+    /// How long one command may run (`None`: no limit).
+    time_limit: Option<Duration>,
 }
 
 const HELP: &str = "\
@@ -128,7 +135,17 @@ impl Debugger {
             breakpoints: Vec::new(),
             watches: Vec::new(),
             next_id: 1,
+            time_limit: None,
         }
+    }
+
+    /// Let each command that runs the invocation (`step`, `continue`,
+    /// `reverse-step`, ...) run for at most `limit`: then it stops where
+    /// it is, says so, and the session goes on. The time is measured by a
+    /// watchdog that requests the session's stop ([`Session::stop`]),
+    /// which Ctrl-C may request too.
+    pub fn set_time_limit(&mut self, limit: Option<Duration>) {
+        self.time_limit = limit;
     }
 
     /// The session being debugged.
@@ -206,8 +223,55 @@ impl Debugger {
                 return Reply {
                     text: String::new(),
                     quit: true,
+                    stopped: None,
                 }
             }
+            Command::Step
+            | Command::Next
+            | Command::Finish
+            | Command::StepInstruction
+            | Command::Continue
+            | Command::Run
+            | Command::ReverseStep
+            | Command::ReverseContinue => return self.run_command(line.trim(), command),
+            _ => self.run(command),
+        };
+        reply(text)
+    }
+
+    /// Run a command that moves the invocation, under the time limit: a
+    /// stop (the limit, Ctrl-C) ends it where it is, and is withdrawn.
+    fn run_command(&mut self, line: &str, command: Command) -> Reply {
+        let stop = self.session.stop();
+        let before = self.session.steps();
+        let dog = Watchdog::start(stop.clone(), self.time_limit);
+        let text = self.run(command);
+        drop(dog);
+        let stopped = stop.reason();
+        stop.clear();
+        let note = match stopped {
+            None => String::new(),
+            Some(StopReason::Timeout) => format!(
+                "stopped: `{line}` ran longer than its time limit of {} s (--timeout), {} instructions from where it started\n",
+                self.time_limit.map_or(0.0, |t| t.as_secs_f64()),
+                self.session.steps().abs_diff(before)
+            ),
+            Some(StopReason::Interrupted) => format!(
+                "interrupted: `{line}` stopped {} instructions from where it started\n",
+                self.session.steps().abs_diff(before)
+            ),
+        };
+        Reply {
+            text: note + &text,
+            quit: false,
+            stopped,
+        }
+    }
+
+    /// Carry out `command` (`quit`, which `execute` answers, does nothing).
+    fn run(&mut self, command: Command) -> String {
+        match command {
+            Command::Quit => String::new(),
             Command::Help => format!("{HELP}\n"),
             Command::Break(kind) => self.add_breakpoint(kind),
             Command::Delete(id) => self.delete(id),
@@ -242,8 +306,7 @@ impl Debugger {
             Command::Watch(None) | Command::Info(InfoTopic::Watch) => self.watch_histories(),
             Command::Info(InfoTopic::Breakpoints) => self.info_breakpoints(),
             Command::History => self.history(),
-        };
-        reply(text)
+        }
     }
 
     // ---- breakpoints -------------------------------------------------------
@@ -486,6 +549,9 @@ impl Debugger {
             if self.session.finished() {
                 return out + &self.finished_text();
             }
+            if self.session.stop_requested().is_some() {
+                return out + &self.where_text();
+            }
             if mode != Mode::Run {
                 if let Some(text) = self.stop_for(Some(&entry)) {
                     return text + &self.where_text();
@@ -618,7 +684,10 @@ impl Debugger {
         for w in &mut self.watches {
             w.history.clear();
         }
-        while self.session.steps() < steps && !self.session.finished() {
+        while self.session.steps() < steps
+            && !self.session.finished()
+            && self.session.stop_requested().is_none()
+        {
             self.session.advance();
             self.record_watches();
         }
@@ -648,7 +717,7 @@ impl Debugger {
         if !self.hits(None).is_empty() {
             last = Some(0);
         }
-        while self.session.steps() + 1 < current {
+        while self.session.steps() + 1 < current && self.session.stop_requested().is_none() {
             let Some(entry) = self.session.advance() else {
                 break;
             };
@@ -941,7 +1010,11 @@ impl Debugger {
 }
 
 fn reply(text: String) -> Reply {
-    Reply { text, quit: false }
+    Reply {
+        text,
+        quit: false,
+        stopped: None,
+    }
 }
 
 #[cfg(test)]

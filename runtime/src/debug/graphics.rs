@@ -16,7 +16,7 @@
 //! debugged, but the history lists them.
 
 use super::error::DebugError;
-use super::session::{Invocation, Session};
+use super::session::{Invocation, Limits, Session};
 use crate::render::attachment::ColorAttachment;
 use crate::render::capture::{DrawHooks, FragmentRecord};
 use crate::render::merge::DsOutcome;
@@ -71,6 +71,18 @@ struct PassInfo {
 }
 
 impl<'a> Frame<'a> {
+    /// The limits the frame renders under, for the session's own runs.
+    fn limits(&self) -> Limits {
+        let render = match self {
+            Frame::Bare(b) => &b.options,
+            Frame::Scene { options, .. } => &options.render,
+        };
+        Limits {
+            budget: render.budget,
+            stop: render.stop.clone(),
+        }
+    }
+
     fn passes(&self) -> Vec<PassInfo> {
         match self {
             Frame::Bare(b) => vec![PassInfo {
@@ -340,6 +352,7 @@ impl Session {
             capture.fragment_textures,
             invocation,
             history,
+            frame.limits(),
         )
     }
 
@@ -391,6 +404,7 @@ impl Session {
             capture.vertex_textures,
             invocation,
             Vec::new(),
+            frame.limits(),
         )
     }
 }

@@ -72,6 +72,9 @@ pub enum StopReason {
     Finished,
     /// A run-time error stopped the workgroup (its message).
     Trapped(String),
+    /// The command was stopped early, where it was: its time limit passed
+    /// or Ctrl-C (the message saying so).
+    Paused(String),
 }
 
 /// The outcome of [`Debugger::resume_to_stop`].
@@ -161,16 +164,20 @@ impl Debugger {
     pub fn resume_to_stop(&mut self, how: Resume) -> Result<Stop, Refused> {
         let before = self.breakpoint_hits();
         let steps = self.session.steps();
-        let text = self.execute(how.command()).text;
+        let reply = self.execute(how.command());
+        let text = reply.text;
         if let Some(message) = text.strip_prefix("error: ") {
             if self.session.steps() == steps {
                 return Err(Refused(message.lines().next().unwrap_or("").to_string()));
             }
         }
-        Ok(Stop {
-            reason: self.stop_reason_since(&before),
-            text,
-        })
+        let reason = match reply.stopped {
+            Some(_) if !self.session.finished() => {
+                StopReason::Paused(text.lines().next().unwrap_or("").to_string())
+            }
+            _ => self.stop_reason_since(&before),
+        };
+        Ok(Stop { reason, text })
     }
 
     /// Why the warp is where it is, given the breakpoint hit counts

@@ -26,8 +26,11 @@ use crate::compute::{bind, run_workgroup, start_workgroup, Buffer};
 use crate::error::{Invocation as At, RuntimeError};
 use crate::render::capture::{FragmentRecord, LaneId, OwnedTextures, WarpStart};
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::Arc;
 use wgsim_vm::bytecode::{Frame, Math1 as MathFn, Op, Pc, Program, Reg, SourceLoc};
-use wgsim_vm::exec::{words_from_bytes, ExecOptions, Memory, Status, Warp, DEFAULT_BUDGET};
+use wgsim_vm::exec::{
+    words_from_bytes, ExecOptions, Memory, Status, Stop, StopReason, Warp, DEFAULT_BUDGET,
+};
 
 /// One instruction the selected warp issued.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -122,6 +125,39 @@ pub struct Session {
     graphics: Option<Graphics>,
 }
 
+/// The most instructions of the selected warp a session records (24
+/// bytes each): it runs no further, whatever the budget.
+pub const MAX_RECORDED_STEPS: usize = 1 << 25;
+
+/// What bounds the warps a session runs: each invocation's instruction
+/// budget (as [`ExecOptions::budget`]; 0: none) and the stop request that
+/// ends a run early (a time limit, Ctrl-C).
+#[derive(Clone, Debug)]
+pub struct Limits {
+    pub budget: u64,
+    pub stop: Option<Arc<Stop>>,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            budget: DEFAULT_BUDGET,
+            stop: None,
+        }
+    }
+}
+
+impl Limits {
+    fn exec_options(&self) -> ExecOptions {
+        ExecOptions {
+            budget: self.budget,
+            step_limit: None,
+            profile: false,
+            stop: self.stop.clone(),
+        }
+    }
+}
+
 /// Which lanes `width` covers.
 fn lanes_mask(lanes: usize) -> u64 {
     if lanes >= 64 {
@@ -141,6 +177,26 @@ impl Session {
         groups: [u32; 3],
         warp_size: usize,
         global_id: [u32; 3],
+    ) -> Result<Session, DebugError> {
+        Session::with_limits(
+            program,
+            buffers,
+            groups,
+            warp_size,
+            global_id,
+            Limits::default(),
+        )
+    }
+
+    /// [`Session::new`] with `limits` for every warp it runs (the
+    /// workgroups before the selected one included).
+    pub fn with_limits(
+        program: Program,
+        buffers: &[Buffer],
+        groups: [u32; 3],
+        warp_size: usize,
+        global_id: [u32; 3],
+        limits: Limits,
     ) -> Result<Session, DebugError> {
         if !wgsim_vm::exec::WIDTHS.contains(&warp_size) {
             return Err(DebugError(format!(
@@ -198,12 +254,7 @@ impl Session {
             calls: Vec::new(),
             last_line: 0,
             caller_lines: Vec::new(),
-            options: ExecOptions {
-                budget: DEFAULT_BUDGET,
-                step_limit: None,
-                profile: false,
-                stop: None,
-            },
+            options: limits.exec_options(),
             graphics: None,
         };
         session.run_earlier_workgroups()?;
@@ -225,6 +276,7 @@ impl Session {
         textures: Option<OwnedTextures>,
         invocation: Invocation,
         history: Vec<FragmentRecord>,
+        limits: Limits,
     ) -> Result<Session, DebugError> {
         let probe = start
             .restore(&program)
@@ -260,12 +312,7 @@ impl Session {
             calls: Vec::new(),
             last_line: 0,
             caller_lines: Vec::new(),
-            options: ExecOptions {
-                budget: DEFAULT_BUDGET,
-                step_limit: None,
-                profile: false,
-                stop: None,
-            },
+            options: limits.exec_options(),
             graphics: Some(Graphics {
                 start,
                 textures,
@@ -311,7 +358,8 @@ impl Session {
 
     /// Go back (or forward) to the state after the selected warp issued
     /// `steps` instructions: memory as at the start of the workgroup, then
-    /// a replay. Stops early if the warp finishes first.
+    /// a replay. Stops early if the warp finishes first, or when a stop is
+    /// requested ([`Session::stop_requested`]).
     pub fn rewind(&mut self, steps: u64) {
         for (w, s) in self.words.iter().zip(&self.snapshot) {
             for (x, &v) in w.iter().zip(s) {
@@ -352,9 +400,23 @@ impl Session {
         self.calls.clear();
         self.last_line = 0;
         self.caller_lines.clear();
-        while self.steps() < steps && !self.finished {
+        while self.steps() < steps && !self.finished && self.stop_requested().is_none() {
             self.advance();
         }
+    }
+
+    /// The stop request its warps watch (made now if it had none).
+    pub fn stop(&mut self) -> Arc<Stop> {
+        self.options
+            .stop
+            .get_or_insert_with(|| Arc::new(Stop::new()))
+            .clone()
+    }
+
+    /// Whether the stop request of the session's [`Limits`] was made (a
+    /// time limit passed, Ctrl-C), and why.
+    pub fn stop_requested(&self) -> Option<StopReason> {
+        self.options.stop.as_ref().and_then(|s| s.reason())
     }
 
     /// Issue one instruction of the selected warp (running the other warps
@@ -362,6 +424,13 @@ impl Session {
     /// Returns the new trace entry, or `None` if the warp had finished.
     pub fn advance(&mut self) -> Option<TraceEntry> {
         if self.finished {
+            return None;
+        }
+        if self.trace.len() >= MAX_RECORDED_STEPS {
+            self.stop_with(format!(
+                "the debugger has recorded {MAX_RECORDED_STEPS} instructions of this invocation \
+                 (the most it keeps, for going back) and stops it here"
+            ));
             return None;
         }
         let sel = self.selection.warp;
@@ -827,6 +896,12 @@ fn main(@builtin(local_invocation_index) li: u32, @builtin(workgroup_id) wg: vec
                 prop_assert_eq!(s.reg(Reg(r)), forward.reg(Reg(r)));
             }
         }
+    }
+
+    #[test]
+    fn a_trace_entry_is_24_bytes() {
+        // What `MAX_RECORDED_STEPS` and `--max-steps`' help count on.
+        assert_eq!(std::mem::size_of::<TraceEntry>(), 24);
     }
 
     #[test]

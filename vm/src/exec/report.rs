@@ -87,6 +87,12 @@ impl Stop {
             .compare_exchange(0, code, Ordering::Relaxed, Ordering::Relaxed);
     }
 
+    /// Withdraw the request (a debugger does, once the command it ended
+    /// has returned), so that the next run goes on.
+    pub fn clear(&self) {
+        self.0.store(0, Ordering::Relaxed);
+    }
+
     /// Whether a stop was requested, and why.
     #[inline]
     pub fn reason(&self) -> Option<StopReason> {

@@ -35,11 +35,12 @@
 //!
 //! [base protocol]: https://microsoft.github.io/debug-adapter-protocol/overview#base-protocol
 //!
-//! Files: `framing` (headers and bodies), `launch` (the `launch`
-//! request as a `wgsim debug` command line) and `server` (the session
-//! and its requests); `serve` joins them.
+//! Files: [`framing`] (headers and bodies; public, for clients and tests
+//! that speak the base protocol), `launch` (the `launch` request as a
+//! `wgsim debug` command line) and `server` (the session and its
+//! requests); [`serve_stream`] joins them.
 
-mod framing;
+pub mod framing;
 mod launch;
 mod server;
 
@@ -55,19 +56,34 @@ pub struct DapArgs {}
 
 /// Serve one debugging session on standard input and output.
 pub fn run(_args: DapArgs) -> Result<ExitCode, String> {
-    let mut reader = FrameReader::new(io::stdin().lock());
-    let mut server = Server::new(io::stdout().lock());
-    serve(&mut reader, &mut server)?;
+    let mut log = |e: &str| eprintln!("wgsim dap: {e}");
+    let (_, result) = serve_stream(io::stdin().lock(), io::stdout().lock(), &mut log);
+    result?;
     Ok(ExitCode::SUCCESS)
 }
 
-/// Read requests and answer them until the client disconnects or closes
-/// the stream. A malformed frame is reported (an `output` event and a line
-/// on standard error) and skipped; errors are the fatal framing errors
-/// (a failed read, the input ending inside a message) and failed writes.
+/// Serve one debugging session reading requests from `input` and writing
+/// responses and events to `output`, as `wgsim dap` does on standard input
+/// and output, until the client disconnects or the input ends; `output`
+/// is handed back with the outcome. A malformed frame is reported (an
+/// `output` event, and `log`) and skipped; errors are the fatal framing
+/// errors (a failed read, the input ending inside a message) and failed
+/// writes.
+pub fn serve_stream<R: BufRead, W: Write>(
+    input: R,
+    output: W,
+    log: &mut dyn FnMut(&str),
+) -> (W, Result<(), String>) {
+    let mut reader = FrameReader::new(input);
+    let mut server = Server::new(output);
+    let result = serve(&mut reader, &mut server, log);
+    (server.out, result)
+}
+
 fn serve<R: BufRead, W: Write>(
     reader: &mut FrameReader<R>,
     server: &mut Server<W>,
+    log: &mut dyn FnMut(&str),
 ) -> Result<(), String> {
     let write_error = |e: io::Error| format!("wgsim dap: writing a message: {e}");
     loop {
@@ -80,7 +96,7 @@ fn serve<R: BufRead, W: Write>(
                 return Err(format!("wgsim dap: {e}"));
             }
             Err(e) => {
-                eprintln!("wgsim dap: {e}");
+                log(&e.to_string());
                 server.notify(&e.to_string()).map_err(write_error)?;
                 continue;
             }
@@ -305,10 +321,8 @@ mod tests {
 
     /// Run the server on `input` (raw framed bytes); its messages.
     fn serve_bytes(input: Vec<u8>) -> (Vec<Json>, Result<(), String>) {
-        let mut reader = FrameReader::new(Cursor::new(input));
-        let mut server = Server::new(Vec::new());
-        let result = serve(&mut reader, &mut server);
-        let (messages, error) = read_all(&server.out);
+        let (out, result) = serve_stream(Cursor::new(input), Vec::new(), &mut |_| {});
+        let (messages, error) = read_all(&out);
         assert_eq!(error, None);
         let messages = messages
             .iter()

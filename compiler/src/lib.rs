@@ -29,6 +29,7 @@ mod lower;
 pub mod nesting;
 mod peephole;
 mod regalloc;
+mod uniformity;
 
 pub use diagnostic::Diagnostic;
 pub use lower::MAX_INSTRUCTIONS;
@@ -90,6 +91,9 @@ impl ShaderModule {
             }
             d
         })?;
+        if let Some((span, message)) = uniformity::check(source, &module) {
+            return Err(Diagnostic::at(file, source, span, message));
+        }
         Ok(ShaderModule {
             file: file.to_string(),
             source: source.to_string(),

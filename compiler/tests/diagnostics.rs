@@ -261,3 +261,117 @@ fn a_call_tree_within_the_budget_compiles() {
     let program = compile(&module, None, &CompileOptions::default()).unwrap();
     assert!(program.code.len() <= wgsim_compiler::MAX_INSTRUCTIONS);
 }
+
+/// The module around a compute entry point whose body is `body`, with a
+/// read_write buffer `out`, a read-only one `ro`, a uniform `u` and
+/// workgroup memory `tile`.
+fn barrier_module(body: &str) -> String {
+    format!(
+        "@group(0) @binding(0) var<storage, read_write> out: array<u32>;
+@group(0) @binding(1) var<storage, read> ro: array<u32>;
+@group(0) @binding(2) var<uniform> u: vec4<u32>;
+var<workgroup> tile: array<u32, 64>;
+var<workgroup> flag: u32;
+fn sync() {{ workgroupBarrier(); }}
+fn helper(x: u32) -> u32 {{ return x + 1u; }}
+struct In {{ @builtin(local_invocation_id) lid: vec3<u32>, @builtin(workgroup_id) wg: vec3<u32> }}
+@compute @workgroup_size(64)
+fn main(@builtin(local_invocation_index) li: u32, @builtin(global_invocation_id) gid: vec3<u32>,
+        @builtin(num_workgroups) groups: vec3<u32>, input: In) {{
+{body}
+}}
+"
+    )
+}
+
+#[test]
+fn a_barrier_in_non_uniform_control_flow_is_refused_at_the_barrier() {
+    // (body, line of the offence within it, what the condition depends on)
+    let cases = [
+        (
+            "    if li == 0u {\n        workgroupBarrier();\n    }",
+            2,
+            "`local_invocation_index`",
+        ),
+        (
+            "    if gid.x % 2u == 1u { } else { storageBarrier(); }",
+            1,
+            "`global_invocation_id`",
+        ),
+        (
+            "    if input.lid.y > 3u { if u.x > 0u { workgroupBarrier(); } }",
+            1,
+            "`local_invocation_id`",
+        ),
+        (
+            "    switch min(li, 3u) {\n        case 1u: { workgroupBarrier(); }\n        default: {}\n    }",
+            2,
+            "`local_invocation_index`",
+        ),
+        (
+            "    if out[0] == 7u {\n        textureBarrier();\n    }",
+            2,
+            "a load from a read_write storage buffer",
+        ),
+        (
+            "    if tile[3] != 0u { loop { workgroupBarrier(); break; } }",
+            1,
+            "a load from workgroup memory",
+        ),
+        (
+            "    if atomicAdd(&flag_a, 1u) == 0u {\n        let v = workgroupUniformLoad(&flag);\n    }",
+            2,
+            "the result of an atomic",
+        ),
+        (
+            "    if select(0u, 1u, li < 8u) == 1u {\n        sync();\n    }",
+            2,
+            "`local_invocation_index`",
+        ),
+    ];
+    for (body, line, cause) in cases {
+        let source = barrier_module(body).replace(
+            "var<workgroup> flag: u32;",
+            "var<workgroup> flag: u32;\nvar<workgroup> flag_a: atomic<u32>;",
+        );
+        let first = source
+            .lines()
+            .position(|l| l.starts_with("        @builtin(num_workgroups)"))
+            .unwrap() as u32
+            + 2;
+        let d = match ShaderModule::parse("bad.wgsl", &source) {
+            Ok(_) => panic!("{body}: accepted"),
+            Err(e) => e,
+        };
+        let text = d.to_string();
+        assert_eq!(d.line, first + line - 1, "{body}: {text}");
+        assert!(
+            text.contains("must be reached in uniform control flow"),
+            "{body}: {text}"
+        );
+        assert!(text.contains(cause), "{body}: {text}");
+    }
+}
+
+#[test]
+fn barriers_in_uniform_control_flow_are_accepted() {
+    for body in [
+        // Counted loops: the loop variable is a `var`, uniform in WGSL.
+        "    for (var i = 0u; i < 4u; i++) { tile[li] = i; workgroupBarrier(); }",
+        "    var n = u.x;\n    loop { if n == 0u { break; } n -= 1u; workgroupBarrier(); }",
+        // Conditions on uniform values: uniforms, read-only storage,
+        // workgroup ids, the number of workgroups, a uniform load, helpers.
+        "    if u.y > 2u { workgroupBarrier(); }",
+        "    if ro[0] == 1u { storageBarrier(); }",
+        "    if input.wg.x == 0u && groups.y > 1u { workgroupBarrier(); }",
+        "    if workgroupUniformLoad(&flag) == 1u { workgroupBarrier(); }",
+        "    if helper(u.x) > 3u { sync(); }",
+        // Non-uniform branches that hold no barrier.
+        "    if li == 0u { tile[0] = 1u; }\n    workgroupBarrier();\n    out[li] = tile[0];",
+    ] {
+        let source = barrier_module(body);
+        if let Err(e) = ShaderModule::parse("ok.wgsl", &source) {
+            panic!("{body}: {e}");
+        }
+    }
+}

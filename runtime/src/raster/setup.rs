@@ -91,14 +91,21 @@ pub struct EdgeFunction {
 impl EdgeFunction {
     /// The edge from `from` to `to` of a polygon with positive area, with
     /// lavapipe's top-left bias.
+    ///
+    /// A zero-length edge (`from == to`) is neither top nor left and
+    /// covers no point: a polygon with one covers nothing.
     pub fn new(from: [i64; 2], to: [i64; 2]) -> EdgeFunction {
         let dcdx = from[1] - to[1];
         let dcdy = from[0] - to[0];
-        let mut c = dcdx * from[0] - dcdy * from[1];
-        if dcdx < 0 || (dcdx == 0 && dcdy > 0) {
-            c += 1;
+        let mut edge = EdgeFunction {
+            c: dcdx * from[0] - dcdy * from[1],
+            dcdx,
+            dcdy,
+        };
+        if edge.is_top_left() {
+            edge.c += 1;
         }
-        EdgeFunction { c, dcdx, dcdy }
+        edge
     }
 
     /// The edge value at `(x, y)` (fixed-point units).
@@ -111,7 +118,9 @@ impl EdgeFunction {
         self.eval(x, y) > 0
     }
 
-    /// Whether the bias was added: a left edge, or a top one.
+    /// Whether the edge is a left or a top one under lavapipe's rule
+    /// (`dcdx < 0`, or horizontal with `dcdy > 0`): the edges whose own
+    /// points count as inside, so [`EdgeFunction::new`] adds the bias.
     pub fn is_top_left(&self) -> bool {
         self.dcdx < 0 || (self.dcdx == 0 && self.dcdy > 0)
     }
@@ -141,7 +150,8 @@ pub fn signed_area(p: [[i64; 2]; 3]) -> i64 {
     (p[0][0] - p[1][0]) * (p[2][1] - p[0][1]) - (p[2][0] - p[0][0]) * (p[0][1] - p[1][1])
 }
 
-/// Whether a triangle of signed area `area` is front-facing.
+/// Whether a triangle of signed area `area` (never 0: zero-area triangles
+/// are rejected before facing is asked) is front-facing.
 pub fn is_front_facing(area: i64, front_face: FrontFace) -> bool {
     (area > 0) == (front_face == FrontFace::Ccw)
 }
@@ -199,6 +209,7 @@ pub fn setup_triangle(xy: [[f32; 2]; 3], state: &RasterState) -> Result<Triangle
     if is_culled(front_facing, state.cull_mode) {
         return Err(Rejection::Culled);
     }
+    // `area` is not 0 here, so `> 0` and `>= 0` are the same test.
     let (order, positions, area) = if area > 0 {
         ([0, 1, 2], p, area)
     } else {
@@ -478,5 +489,16 @@ mod tests {
         assert!(top.covers(128, 0));
         let bottom = EdgeFunction::new([0, 0], [256, 0]);
         assert!(!bottom.is_top_left() && !bottom.covers(128, 0));
+    }
+
+    #[test]
+    fn a_zero_length_edge_is_not_top_left_and_covers_nothing() {
+        for p in [[0, 0], [256, -512], [-FIXED_LIMIT, FIXED_LIMIT]] {
+            let e = EdgeFunction::new(p, p);
+            assert!(!e.is_top_left(), "{p:?}");
+            for (x, y) in [(0, 0), (p[0], p[1]), (p[0] + 1, p[1] - 1), (-7, 9)] {
+                assert!(!e.covers(x, y), "{p:?} at {x},{y}");
+            }
+        }
     }
 }

@@ -7,7 +7,10 @@
 //! never a panic. A loaded scene is rendered when that is cheap: every
 //! target at most 64x64 pixel-samples and every draw at most 65 536 vertex
 //! invocations (a file may ask for far more within wgsim's limits, which is
-//! slow, not wrong).
+//! slow, not wrong). For the same reason a file whose generated textures
+//! or meshes are large (a texture over 128x128 texels a layer, a mesh
+//! over 128x128 segments) is not loaded at all: building them is correct
+//! and linear, and under the sanitizer too slow to fuzz.
 
 #![no_main]
 
@@ -79,6 +82,47 @@ fn scratch() -> &'static PathBuf {
     })
 }
 
+/// The most texels of one layer of a generated texture that a file may
+/// ask for and still be loaded.
+const MAX_TEXTURE_TEXELS: i64 = 128 * 128;
+
+/// The most segments x rings of a generated mesh a loaded file may ask for.
+const MAX_MESH_FACES: i64 = 128 * 128;
+
+/// Whether the textures and meshes `text` asks for are small (or the text
+/// is not TOML, which `Scene::load` reports quickly).
+fn small_resources(text: &[u8]) -> bool {
+    let Some(table) = std::str::from_utf8(text)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+    else {
+        return true;
+    };
+    let int = |v: Option<&toml::Value>| v.and_then(toml::Value::as_integer).unwrap_or(1);
+    let product = |v: Option<&toml::Value>| match v {
+        Some(toml::Value::Array(a)) => a
+            .iter()
+            .take(2)
+            .map(|x| x.as_integer().unwrap_or(1))
+            .fold(1i64, |p, x| p.saturating_mul(x.max(1))),
+        Some(toml::Value::Integer(n)) => n.saturating_mul(*n),
+        _ => 1,
+    };
+    let tables = |key: &str| {
+        table
+            .get(key)
+            .and_then(toml::Value::as_table)
+            .map(|t| t.values().filter_map(toml::Value::as_table).collect::<Vec<_>>())
+            .unwrap_or_default()
+    };
+    tables("textures")
+        .iter()
+        .all(|t| product(t.get("size")) <= MAX_TEXTURE_TEXELS)
+        && tables("meshes").iter().all(|m| {
+            int(m.get("segments")).saturating_mul(int(m.get("rings"))) <= MAX_MESH_FACES
+        })
+}
+
 /// Whether rendering `scene` stays within the fuzzer's small budgets.
 fn cheap(scene: &Scene) -> bool {
     let targets = scene
@@ -93,6 +137,9 @@ fn cheap(scene: &Scene) -> bool {
 }
 
 fuzz_target!(|data: &[u8]| {
+    if !small_resources(data) {
+        return;
+    }
     let path = scratch().join("scene.toml");
     std::fs::write(&path, data).expect("write scene.toml");
     let options = SceneOptions {

@@ -56,8 +56,8 @@ pub struct DapArgs {}
 
 /// Serve one debugging session on standard input and output.
 pub fn run(_args: DapArgs) -> Result<ExitCode, String> {
-    let mut log = |e: &str| eprintln!("wgsim dap: {e}");
-    let (_, result) = serve_stream(io::stdin().lock(), io::stdout().lock(), &mut log);
+    let log = |e: &str| eprintln!("wgsim dap: {e}");
+    let (_, result) = serve_stream(io::stdin().lock(), io::stdout().lock(), log);
     result?;
     Ok(ExitCode::SUCCESS)
 }
@@ -65,25 +65,25 @@ pub fn run(_args: DapArgs) -> Result<ExitCode, String> {
 /// Serve one debugging session reading requests from `input` and writing
 /// responses and events to `output`, as `wgsim dap` does on standard input
 /// and output, until the client disconnects or the input ends; `output`
-/// is handed back with the outcome. A malformed frame is reported (an
-/// `output` event, and `log`) and skipped; errors are the fatal framing
+/// is handed back with the outcome. Input that cannot be answered (a
+/// malformed frame, a body that is no request) is reported with an
+/// `output` event and to `log`, and skipped; errors are the fatal framing
 /// errors (a failed read, the input ending inside a message) and failed
 /// writes.
 pub fn serve_stream<R: BufRead, W: Write>(
     input: R,
     output: W,
-    log: &mut dyn FnMut(&str),
+    log: fn(&str),
 ) -> (W, Result<(), String>) {
     let mut reader = FrameReader::new(input);
-    let mut server = Server::new(output);
-    let result = serve(&mut reader, &mut server, log);
+    let mut server = Server::new(output, log);
+    let result = serve(&mut reader, &mut server);
     (server.out, result)
 }
 
 fn serve<R: BufRead, W: Write>(
     reader: &mut FrameReader<R>,
     server: &mut Server<W>,
-    log: &mut dyn FnMut(&str),
 ) -> Result<(), String> {
     let write_error = |e: io::Error| format!("wgsim dap: writing a message: {e}");
     loop {
@@ -92,11 +92,10 @@ fn serve<R: BufRead, W: Write>(
             Ok(None) => return Ok(()),
             Err(e) if e.is_fatal() => {
                 // The client may still read: say why the server ends.
-                let _ = server.notify(&format!("{e}; the server ends"));
+                let _ = server.notify_client(&format!("{e}; the server ends"));
                 return Err(format!("wgsim dap: {e}"));
             }
             Err(e) => {
-                log(&e.to_string());
                 server.notify(&e.to_string()).map_err(write_error)?;
                 continue;
             }
@@ -321,7 +320,7 @@ mod tests {
 
     /// Run the server on `input` (raw framed bytes); its messages.
     fn serve_bytes(input: Vec<u8>) -> (Vec<Json>, Result<(), String>) {
-        let (out, result) = serve_stream(Cursor::new(input), Vec::new(), &mut |_| {});
+        let (out, result) = serve_stream(Cursor::new(input), Vec::new(), |_| {});
         let (messages, error) = read_all(&out);
         assert_eq!(error, None);
         let messages = messages

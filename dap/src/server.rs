@@ -41,6 +41,9 @@ pub(crate) enum Ref {
 /// One debugging session: the protocol state around a [`Debugger`].
 pub(crate) struct Server<W> {
     pub(crate) out: W,
+    /// Where input that cannot be answered is also reported (standard
+    /// error for `wgsim dap`).
+    log: fn(&str),
     /// The last `seq` sent.
     seq: i64,
     lines_start_at1: bool,
@@ -95,9 +98,10 @@ pub(crate) const FILTERS: [(&str, &str, &str, &str); 3] = [
 pub(crate) type Failure = String;
 
 impl<W: Write> Server<W> {
-    pub(crate) fn new(out: W) -> Self {
+    pub(crate) fn new(out: W, log: fn(&str)) -> Self {
         Server {
             out,
+            log,
             seq: 0,
             lines_start_at1: true,
             columns_start_at1: true,
@@ -136,9 +140,15 @@ impl<W: Write> Server<W> {
         }
     }
 
-    /// Tell the client about input that cannot be answered (an `output`
-    /// event, category `stderr`), now.
+    /// Report input that cannot be answered: to the log, and to the client
+    /// (an `output` event, category `stderr`), now.
     pub(crate) fn notify(&mut self, text: &str) -> io::Result<()> {
+        (self.log)(text);
+        self.notify_client(text)
+    }
+
+    /// Tell the client only (an `output` event, category `stderr`), now.
+    pub(crate) fn notify_client(&mut self, text: &str) -> io::Result<()> {
         self.output("stderr", &format!("wgsim dap: {text}\n"));
         self.flush_events()
     }
@@ -150,7 +160,6 @@ impl<W: Write> Server<W> {
             Err(e) => {
                 // The framing is intact, so the next message can be read.
                 let text = format!("a message is not JSON ({e}); ignored");
-                eprintln!("wgsim dap: {text}");
                 self.notify(&text)?;
                 return Ok(true);
             }
@@ -185,10 +194,7 @@ impl<W: Write> Server<W> {
                     let command = command.to_string();
                     self.respond(seq, &command, Err(text))?
                 }
-                _ => {
-                    eprintln!("wgsim dap: {text}");
-                    self.notify(&text)?;
-                }
+                _ => self.notify(&text)?,
             }
             return Ok(true);
         };

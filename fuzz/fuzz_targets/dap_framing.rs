@@ -60,7 +60,7 @@ fuzz_target!(|data: &[u8]| {
     // The whole server, answering into memory.
     let home = std::env::current_dir().expect("the working directory");
     std::env::set_current_dir(scratch()).expect("enter the scratch directory");
-    let (out, _) = wgsim_dap::serve_stream(io::Cursor::new(data), Vec::new(), &mut |_| {});
+    let (out, _) = wgsim_dap::serve_stream(io::Cursor::new(data), Vec::new(), |_| {});
     std::env::set_current_dir(home).expect("go back to the working directory");
     // What the server wrote is well framed: it reads back without errors.
     let mut replies = FrameReader::new(io::Cursor::new(&out[..]));

@@ -12,6 +12,7 @@ mod memory;
 mod moves;
 mod quad;
 mod vector_form;
+mod warp;
 
 use super::*;
 use crate::bytecode::*;

@@ -25,6 +25,7 @@
 
 mod diagnostic;
 mod layout;
+mod locate;
 mod lower;
 pub mod nesting;
 mod peephole;
@@ -73,8 +74,17 @@ impl ShaderModule {
     }
 
     fn parse_here(file: &str, source: &str) -> Result<ShaderModule, Diagnostic> {
-        let module = naga::front::wgsl::parse_str(source)
-            .map_err(|e| Diagnostic::from_parse(file, source, &e))?;
+        let module = naga::front::wgsl::parse_str(source).map_err(|e| {
+            let d = Diagnostic::from_parse(file, source, &e);
+            if d.line == 0 {
+                // Some errors naga finds while lowering have no span: find
+                // the statement by parsing truncated copies.
+                if let Some(span) = locate::spanless_parse_error(source, e.message()) {
+                    return Diagnostic::at(file, source, span, d.message);
+                }
+            }
+            d
+        })?;
         let info = naga::valid::Validator::new(
             naga::valid::ValidationFlags::all(),
             naga::valid::Capabilities::all(),

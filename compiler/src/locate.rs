@@ -15,38 +15,53 @@
 //!
 //! Errors outside function bodies (in a `const` initializer, say) are not
 //! located. Each step parses the module once; the search takes a number
-//! of parses logarithmic in the number of statements per nesting level.
+//! of parses logarithmic in the number of functions and of statements per
+//! nesting level, within a bound on the text parsed in all.
 
 use naga::Span;
 
-/// The most parses one search may take (a bound on the work the error
-/// path does for a pathological module).
-const MAX_PARSES: usize = 256;
+/// The most source text all the parses of one search may read together
+/// (64 MiB: some 6 000 parses of a 10 KiB shader, 64 of a 1 MiB one), so
+/// that the error path of a huge module stays short.
+const MAX_PARSED_BYTES: usize = 64 << 20;
 
 /// The span of the statement of `source` that makes naga report
 /// `message` without a span, if one is found.
 pub(crate) fn spanless_parse_error(source: &str, message: &str) -> Option<Span> {
     let scan = Scan::new(source);
-    let mut parses = 0usize;
+    let mut budget = MAX_PARSED_BYTES;
     let mut reports = |text: &str| -> Option<bool> {
-        parses += 1;
-        if parses > MAX_PARSES {
-            return None;
-        }
+        budget = budget.checked_sub(text.len())?;
         Some(match naga::front::wgsl::parse_str(text) {
             Ok(_) => false,
             Err(e) => e.message() == message && e.labels().next().is_none(),
         })
     };
-    for body in scan.function_bodies() {
-        // The error is in this function if emptying its body removes it.
-        let emptied = format!("{}{}", &source[..=body.open], &source[body.close..]);
-        if reports(&emptied)? {
-            continue;
+    // The function: the first `k` such that emptying the bodies of the
+    // functions after it (their signatures stay, so calls still resolve)
+    // keeps the error.
+    let bodies = scan.function_bodies();
+    let emptied_after = |k: usize| -> String {
+        let mut text = String::with_capacity(source.len());
+        let mut from = 0;
+        for b in &bodies[k + 1..] {
+            text.push_str(&source[from..=b.open]);
+            from = b.close;
         }
-        return narrow(source, &scan, body, &mut reports);
+        text.push_str(&source[from..]);
+        text
+    };
+    let (mut lo, mut hi) = (0usize, bodies.len());
+    while lo < hi {
+        let mid = (lo + hi) / 2;
+        if reports(&emptied_after(mid))? {
+            hi = mid;
+        } else {
+            lo = mid + 1;
+        }
     }
-    None
+    let body = *bodies.get(lo)?;
+    narrow(source, &scan, body, &mut reports)
 }
 
 /// Find the statement of the block `block` (known to hold the error) that
@@ -342,6 +357,21 @@ mod tests {
         let header =
             "fn g() {\n    let v = 2.0;\n    if v[0] > 1.0 {\n        let w = 1.0;\n    }\n}\n";
         assert_eq!(located(header).as_deref(), Some("if v[0] > 1.0"));
+    }
+
+    #[test]
+    fn a_module_of_many_functions_takes_few_parses() {
+        let mut source = String::new();
+        for i in 0..3000 {
+            source.push_str(&format!(
+                "fn g{i}() -> f32 {{ let a = {i}.0; return a; }}\n"
+            ));
+        }
+        source.push_str("fn bad() -> f32 { let s = 1.0; return s[0]; }\n");
+        // A binary search: some twenty parses, not three thousand (each
+        // takes the whole module; the budget would not allow 3000).
+        assert!(MAX_PARSED_BYTES / source.len() < 1000);
+        assert_eq!(located(&source).as_deref(), Some("return s[0];"));
     }
 
     #[test]

@@ -375,3 +375,21 @@ fn barriers_in_uniform_control_flow_are_accepted() {
         }
     }
 }
+
+#[test]
+fn errors_naga_gives_no_span_are_placed_at_their_statement() {
+    let d = parse_error(
+        "@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@compute @workgroup_size(1)
+fn main() {
+    let x = 1.0;
+    if x > 0.5 {
+        out[0] = x[1];
+    }
+}
+",
+    );
+    assert_eq!((d.line, d.column), (6, 9), "{d}");
+    assert!(d.message.contains("Invalid access"), "{d}");
+    assert!(d.to_string().contains("out[0] = x[1];"), "{d}");
+}

@@ -309,3 +309,125 @@ fn endless_loop_hits_the_budget() {
     assert_eq!(err.pc, 1);
     assert_eq!(err.lane, Some(1));
 }
+
+#[test]
+fn the_budget_counts_across_paused_runs_and_restarts_with_the_warp() {
+    // The debugger runs a warp one instruction at a time: the budget is
+    // the warp's since its start, not each run's.
+    let p = program(
+        vec![Op::LoopBegin { exit_pc: 2 }, Op::LoopEnd { body_pc: 1 }],
+        1,
+        vec![],
+    );
+    let mut warp = Warp::new(&p, 2).unwrap();
+    let step = ExecOptions {
+        budget: 100,
+        step_limit: Some(1),
+        ..ExecOptions::default()
+    };
+    for _ in 0..2 {
+        warp.start(0b11);
+        let mut runs = 0;
+        let err = loop {
+            runs += 1;
+            match warp.run(&p, &[&[]], &step) {
+                Ok(Status::Paused) if runs < 1000 => {}
+                Ok(s) => panic!("{s:?} after {runs} runs"),
+                Err(e) => break e,
+            }
+        };
+        assert_eq!(err.kind, TrapKind::BudgetExceeded { budget: 100 });
+        // About 100 instructions, in runs of one; a new start counts afresh.
+        assert!((100..=102).contains(&runs), "{runs}");
+    }
+}
+
+/// `fn f() { loop { if r0 > 3 { out = 7; return/discard; } n += 1;
+/// continuing { break if n == 4 } } out = 9; }` then `out += n`: the lanes
+/// that leave inside the loop never run again, in the loop or after it,
+/// and the others loop on.
+fn leave_from_a_loop(leave: Op) -> Program {
+    let (one, three, four, seven, nine) = (Reg(1), Reg(2), Reg(3), Reg(4), Reg(5));
+    let (n, c, n1, out) = (Reg(6), Reg(7), Reg(8), Reg(9));
+    let code = vec![
+        Op::CallBegin { func: 0 },     // 0
+        Op::LoopBegin { exit_pc: 13 }, // 1
+        Op::ULt {
+            dst: c,
+            a: three,
+            b: Reg(0),
+        }, // 2
+        Op::If {
+            cond: c,
+            else_pc: 6,
+        }, // 3
+        Op::MovMasked {
+            dst: out,
+            src: seven,
+        }, // 4
+        leave,                         // 5 (skip to 6)
+        Op::EndIf,                     // 6
+        Op::IAdd {
+            dst: n1,
+            a: n,
+            b: one,
+        }, // 7
+        Op::MovMasked { dst: n, src: n1 }, // 8
+        Op::LoopContinuing { end_pc: 12 }, // 9
+        Op::IEq {
+            dst: c,
+            a: n,
+            b: four,
+        }, // 10
+        Op::BreakIf { cond: c },       // 11
+        Op::LoopEnd { body_pc: 2 },    // 12
+        Op::MovMasked {
+            dst: out,
+            src: nine,
+        }, // 13
+        Op::CallEnd,                   // 14
+        Op::IAdd {
+            dst: out,
+            a: out,
+            b: n,
+        }, // 15
+    ];
+    program(
+        code,
+        10,
+        vec![
+            (one, 1),
+            (three, 3),
+            (four, 4),
+            (seven, 7),
+            (nine, 9),
+            (n, 0),
+            (out, 0),
+        ],
+    )
+}
+
+#[test]
+fn lanes_returning_inside_a_loop_leave_the_loop_and_the_code_after_it() {
+    let p = leave_from_a_loop(Op::Return { skip: 6 });
+    let inputs: Vec<u32> = (0..70).collect();
+    let (got, stats) = run_all(&p, &inputs, Reg(9), &mut vec![]);
+    // Returned lanes: out = 7, n = 0; the others loop 4 times: 9 + 4.
+    let want: Vec<u32> = inputs.iter().map(|&i| if i > 3 { 7 } else { 13 }).collect();
+    assert_eq!(got, want);
+    // The stats count the lanes arriving at the `if` and taking it, at any
+    // width: 66 lanes once (they return), 4 lanes 4 times.
+    let site = &stats.sites[3];
+    assert_eq!((site.lanes_in, site.lanes_taken), (66 + 4 * 4, 66));
+}
+
+#[test]
+fn lanes_discarded_inside_a_loop_leave_everything_after() {
+    // A program without derivatives: `discard` ends the lanes at once.
+    let p = leave_from_a_loop(Op::Kill { skip: 6 });
+    let inputs: Vec<u32> = (0..70).collect();
+    let (got, _) = run_all(&p, &inputs, Reg(9), &mut vec![]);
+    // Discarded lanes keep out = 7 and skip the `out += n` after the call.
+    let want: Vec<u32> = inputs.iter().map(|&i| if i > 3 { 7 } else { 13 }).collect();
+    assert_eq!(got, want);
+}

@@ -431,3 +431,78 @@ fn lanes_discarded_inside_a_loop_leave_everything_after() {
     let want: Vec<u32> = inputs.iter().map(|&i| if i > 3 { 7 } else { 13 }).collect();
     assert_eq!(got, want);
 }
+
+/// `loop { n += 1; continuing { break if n == r0 } }`, with `n` in r2.
+fn counted_loop() -> Program {
+    let (one, n, n1, c) = (Reg(1), Reg(2), Reg(3), Reg(4));
+    let code = vec![
+        Op::LoopBegin { exit_pc: 7 }, // 0
+        Op::IAdd {
+            dst: n1,
+            a: n,
+            b: one,
+        }, // 1
+        Op::MovMasked { dst: n, src: n1 }, // 2
+        Op::LoopContinuing { end_pc: 6 }, // 3
+        Op::IEq {
+            dst: c,
+            a: n,
+            b: Reg(0),
+        }, // 4
+        Op::BreakIf { cond: c },      // 5
+        Op::LoopEnd { body_pc: 1 },   // 6
+    ];
+    program(code, 5, vec![(one, 1), (n, 0)])
+}
+
+#[test]
+fn the_budget_allows_exactly_its_count() {
+    let p = counted_loop();
+    let run = |budget: u64| {
+        let mut warp = Warp::new(&p, 1).unwrap();
+        warp.start(1);
+        warp.reg_mut(Reg(0))[0] = 3;
+        let options = ExecOptions {
+            budget,
+            ..ExecOptions::default()
+        };
+        let status = warp.run(&p, &[&[]], &options);
+        (status, warp.stats().issued)
+    };
+    let (status, issued) = run(0);
+    assert_eq!(status, Ok(Status::Done));
+    // The budget is checked at each `LoopEnd`; the last one is the
+    // instruction before the final `End`.
+    let at_last_loop_end = issued - 1;
+    assert_eq!(run(at_last_loop_end).0, Ok(Status::Done));
+    let e = run(at_last_loop_end - 1).0.unwrap_err();
+    assert_eq!(
+        e.kind,
+        TrapKind::BudgetExceeded {
+            budget: at_last_loop_end - 1
+        }
+    );
+}
+
+#[test]
+fn lanes_leaving_by_break_if_are_not_active_at_the_loop_end() {
+    // Lane l loops l + 1 times: at the k-th `LoopEnd` the lanes with
+    // l >= k are still running (those that left by `break if` are not).
+    let p = counted_loop();
+    let mut warp = Warp::new(&p, 4).unwrap();
+    warp.start(0b1111);
+    for l in 0..4 {
+        warp.reg_mut(Reg(0))[l] = l as u32 + 1;
+    }
+    let options = ExecOptions {
+        profile: true,
+        ..ExecOptions::default()
+    };
+    assert_eq!(warp.run(&p, &[&[]], &options), Ok(Status::Done));
+    let profile = &warp.stats().profile;
+    // 4 executions of LoopEnd with 3 + 2 + 1 + 0 lanes still looping.
+    assert_eq!(profile[6], (4, 3 + 2 + 1));
+    // The body ran with 4, 3, 2 and 1 lanes.
+    assert_eq!(profile[1], (4, 4 + 3 + 2 + 1));
+    assert_eq!(warp.reg(Reg(2)), &[1, 2, 3, 4]);
+}

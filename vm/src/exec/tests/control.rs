@@ -506,3 +506,68 @@ fn lanes_leaving_by_break_if_are_not_active_at_the_loop_end() {
     assert_eq!(profile[1], (4, 4 + 3 + 2 + 1));
     assert_eq!(warp.reg(Reg(2)), &[1, 2, 3, 4]);
 }
+
+#[test]
+fn a_falling_through_case_keeps_the_lanes_it_carries_and_takes() {
+    // `exec = (parent & cond) | (fallthrough ? exec : 0)`: a lane carried
+    // in from the previous case and matching this one stays active.
+    let (c1, c2, out, one) = (Reg(1), Reg(2), Reg(3), Reg(4));
+    let code = vec![
+        Op::SwitchBegin, // 0
+        Op::Case {
+            cond: c1,
+            fallthrough: false,
+            next_pc: 2,
+        }, // 1
+        Op::Case {
+            cond: c2,
+            fallthrough: true,
+            next_pc: 4,
+        }, // 2
+        Op::IAdd {
+            dst: out,
+            a: out,
+            b: one,
+        }, // 3
+        Op::SwitchEnd,   // 4
+    ];
+    let p = program(code, 5, vec![(c1, 1), (c2, 1), (one, 1), (out, 0)]);
+    let mut warp = Warp::new(&p, 2).unwrap();
+    warp.start(0b11);
+    assert_eq!(
+        warp.run(&p, &[&[]], &ExecOptions::default()),
+        Ok(Status::Done)
+    );
+    assert_eq!(warp.reg(out), &[1, 1]);
+}
+
+#[test]
+fn when_every_lane_leaves_the_code_up_to_the_skip_is_not_issued() {
+    // `return` with every lane active jumps over the rest of the body.
+    let (out, one) = (Reg(1), Reg(2));
+    let add = Op::IAdd {
+        dst: out,
+        a: out,
+        b: one,
+    };
+    let code = vec![
+        Op::CallBegin { func: 0 }, // 0
+        Op::Return { skip: 4 },    // 1
+        add,                       // 2
+        add,                       // 3
+        Op::CallEnd,               // 4
+        add,                       // 5
+    ];
+    let p = program(code, 3, vec![(one, 1), (out, 0)]);
+    let mut warp = Warp::new(&p, 4).unwrap();
+    warp.start(0b1111);
+    assert_eq!(
+        warp.run(&p, &[&[]], &ExecOptions::default()),
+        Ok(Status::Done)
+    );
+    assert_eq!(warp.reg(out), &[1; 4]);
+    // CallBegin, Return, CallEnd, the add after the call, End.
+    assert_eq!(warp.stats().issued, 5);
+    // A finished warp stays at its `End`.
+    assert_eq!(warp.pc() as usize, p.code.len() - 1);
+}

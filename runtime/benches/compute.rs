@@ -79,5 +79,42 @@ fn throughput(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, throughput);
+/// What the run limits cost on the same work: no budget and nothing to
+/// watch, the default instruction budget, and the budget with a stop
+/// request watched at every loop iteration (never made), as `wgsim
+/// compute` runs (its Ctrl-C handler and `--timeout` watch one).
+fn limits(c: &mut Criterion) {
+    // Mandelbrot's inner loop: one `LoopEnd` check every few instructions.
+    let kernel = kernels()
+        .into_iter()
+        .find(|k| k.name == "mandelbrot")
+        .expect("the mandelbrot kernel");
+    let program = load(kernel.name);
+    let mut group = c.benchmark_group(format!("limits/{}", kernel.name));
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_millis(500));
+    group.measurement_time(Duration::from_secs(4));
+    let stop = std::sync::Arc::new(wgsim_vm::exec::Stop::new());
+    let variants = [
+        ("none", 0, None),
+        ("budget", wgsim_vm::exec::DEFAULT_BUDGET, None),
+        ("budget+stop", wgsim_vm::exec::DEFAULT_BUDGET, Some(stop)),
+    ];
+    for (name, budget, stop) in variants {
+        let options = ComputeOptions {
+            warp_size: 32,
+            threads: 1,
+            budget,
+            stop,
+            ..ComputeOptions::default()
+        };
+        let mut buffers = kernel.buffers.clone();
+        group.bench_function(name, |b| {
+            b.iter(|| dispatch(&program, &mut buffers, kernel.groups, &options).unwrap())
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, throughput, limits);
 criterion_main!(benches);

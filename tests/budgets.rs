@@ -233,32 +233,38 @@ fn a_huge_dispatch_ends_at_its_timeout() {
     assert!(err.contains("--timeout"), "{err}");
 }
 
+/// Run wgsim with `args`, send it SIGINT after 0.7 s (its handler is
+/// installed before the run starts), and wait for it.
 #[cfg(unix)]
-#[test]
-fn ctrl_c_stops_a_run_cleanly_and_writes_nothing() {
-    let s = scratch("spin_int.wgsl", SPIN);
+fn interrupted(args: &[&str]) -> std::process::Output {
     let child = Command::new(env!("CARGO_BIN_EXE_wgsim"))
-        .args([
-            "compute",
-            &s,
-            "--dispatch",
-            "1",
-            "--buffer",
-            "0:0:4",
-            "--max-steps",
-            "0",
-            "--timeout",
-            "0",
-        ])
+        .args(args)
         .stderr(std::process::Stdio::piped())
         .stdout(std::process::Stdio::piped())
         .spawn()
         .unwrap();
-    // The handler is installed before the dispatch starts; give it time.
     std::thread::sleep(std::time::Duration::from_millis(700));
     // SAFETY: sending a signal to our own child process.
     unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
-    let o = child.wait_with_output().unwrap();
+    child.wait_with_output().unwrap()
+}
+
+#[cfg(unix)]
+#[test]
+fn ctrl_c_stops_a_run_cleanly_and_writes_nothing() {
+    let s = scratch("spin_int.wgsl", SPIN);
+    let o = interrupted(&[
+        "compute",
+        &s,
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:4",
+        "--max-steps",
+        "0",
+        "--timeout",
+        "0",
+    ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
     assert!(err.contains("stopped: interrupted"), "{err}");
@@ -350,31 +356,22 @@ fn the_debugger_refuses_bad_limits_by_name() {
 fn ctrl_c_ends_a_debugger_command_and_the_transcript() {
     let s = scratch("debug_int.wgsl", SPIN);
     let c = scratch("debug_int.txt", "continue\nprint i\n");
-    let child = Command::new(env!("CARGO_BIN_EXE_wgsim"))
-        .args([
-            "debug",
-            &s,
-            "--global-id",
-            "0",
-            "--dispatch",
-            "1",
-            "--buffer",
-            "0:0:4",
-            "--max-steps",
-            "0",
-            "--timeout",
-            "0",
-            "--commands",
-            &c,
-        ])
-        .stderr(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(700));
-    // SAFETY: sending a signal to our own child process.
-    unsafe { libc::kill(child.id() as libc::pid_t, libc::SIGINT) };
-    let o = child.wait_with_output().unwrap();
+    let o = interrupted(&[
+        "debug",
+        &s,
+        "--global-id",
+        "0",
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:4",
+        "--max-steps",
+        "0",
+        "--timeout",
+        "0",
+        "--commands",
+        &c,
+    ]);
     let out = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(130), "{out}");
     assert!(out.contains("interrupted: `continue` stopped"), "{out}");

@@ -85,9 +85,15 @@ impl LimitArgs {
 
 /// `--timeout t` as a time limit (`None`: none), or an error naming it.
 fn time_limit(t: f64) -> Result<Option<Duration>, String> {
+    // Huge values as `1e300`, not three hundred digits.
+    let shown = if t.abs() >= 1e9 {
+        format!("{t:e}")
+    } else {
+        t.to_string()
+    };
     if !t.is_finite() || t < 0.0 {
         return Err(format!(
-            "--timeout {t}: expected a number of seconds, 0 or more (0: no limit)"
+            "--timeout {shown}: expected a number of seconds, 0 or more (0: no limit)"
         ));
     }
     if t == 0.0 {
@@ -95,7 +101,7 @@ fn time_limit(t: f64) -> Result<Option<Duration>, String> {
     }
     Duration::try_from_secs_f64(t)
         .map(Some)
-        .map_err(|e| format!("--timeout {t}: {e}"))
+        .map_err(|e| format!("--timeout {shown}: {e}"))
 }
 
 #[cfg(test)]
@@ -116,6 +122,11 @@ mod tests {
         for bad in [-1.0, f64::NAN, f64::INFINITY, 1e300] {
             let e = with(bad).time_limit().unwrap_err();
             assert!(e.starts_with("--timeout"), "{e}");
+            assert!(e.len() < 120, "{e}");
         }
+        assert!(with(1e300)
+            .time_limit()
+            .unwrap_err()
+            .starts_with("--timeout 1e300:"));
     }
 }

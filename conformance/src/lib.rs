@@ -45,6 +45,18 @@ pub enum BufferKind {
 /// One buffer of a dispatch: `(group, binding, initial contents, kind)`.
 pub type BufferSpec = (u32, u32, Vec<u8>, BufferKind);
 
+/// The buffers `specs` describe, as wgsim's dispatch takes them.
+pub fn wgsim_buffers(specs: &[BufferSpec]) -> Vec<wgsim_runtime::compute::Buffer> {
+    specs
+        .iter()
+        .map(|(g, b, data, _)| wgsim_runtime::compute::Buffer {
+            group: *g,
+            binding: *b,
+            data: data.clone(),
+        })
+        .collect()
+}
+
 /// wgpu's device on lavapipe, shared by the whole process.
 pub struct Lavapipe {
     device: wgpu::Device,

@@ -17,7 +17,7 @@
 use super::{CaseResult, Outcome};
 use crate::{BufferKind, BufferSpec, Lavapipe};
 use std::fmt::Write as _;
-use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions};
+use wgsim_runtime::compute::{dispatch, ComputeOptions};
 
 /// `2^e`.
 fn p2(e: i32) -> f64 {
@@ -1103,15 +1103,7 @@ pub fn run_case(
     let program =
         wgsim_compiler::compile(&module, None, &wgsim_compiler::CompileOptions::default())
             .map_err(|d| format!("{}: {d}", case.name))?;
-    let mut ours: Vec<Buffer> = case
-        .buffers
-        .iter()
-        .map(|(g, b, data, _)| Buffer {
-            group: *g,
-            binding: *b,
-            data: data.clone(),
-        })
-        .collect();
+    let mut ours = crate::wgsim_buffers(&case.buffers);
     dispatch(
         &program,
         &mut ours,
@@ -1349,6 +1341,7 @@ pub fn application_cases() -> Vec<ComputeCase> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use wgsim_runtime::compute::Buffer;
 
     #[test]
     fn ulp_is_the_gap_between_neighbours() {

@@ -23,7 +23,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 use wgsim_args::fuzz::{FuzzArgs, FuzzCommand, FuzzDiffArgs};
-use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions};
+use wgsim_runtime::compute::{dispatch, ComputeOptions};
 use wgsim_runtime::output::Batch;
 
 /// What running a program on both sides gave.
@@ -101,14 +101,7 @@ pub fn run_wgsim(p: &Program, wgsl: &str) -> Result<Vec<Vec<u8>>, Verdict> {
         let program =
             wgsim_compiler::compile(&module, None, &wgsim_compiler::CompileOptions::default())
                 .map_err(|d| format!("compile: {d}"))?;
-        let mut ours: Vec<Buffer> = specs
-            .iter()
-            .map(|(g, b, data, _)| Buffer {
-                group: *g,
-                binding: *b,
-                data: data.clone(),
-            })
-            .collect();
+        let mut ours = crate::wgsim_buffers(&specs);
         dispatch(&program, &mut ours, groups, &ComputeOptions::default())
             .map_err(|e| format!("dispatch: {e}"))?;
         Ok(vec![ours[0].data.clone(), ours[2].data.clone()])

@@ -277,6 +277,12 @@ fn ctrl_c_stops_a_run_cleanly_and_writes_nothing() {
 
 /// `wgsim debug` with the commands `commands` (one per line) on `SPIN`.
 fn debug_spin(name: &str, commands: &str, extra: &[&str]) -> std::process::Output {
+    let args = debug_spin_args(name, commands, extra);
+    wgsim(&args.iter().map(String::as_str).collect::<Vec<_>>())
+}
+
+/// The arguments of [`debug_spin`].
+fn debug_spin_args(name: &str, commands: &str, extra: &[&str]) -> Vec<String> {
     let s = scratch(&format!("{name}.wgsl"), SPIN);
     let c = scratch(&format!("{name}.txt"), commands);
     let base = [
@@ -291,7 +297,11 @@ fn debug_spin(name: &str, commands: &str, extra: &[&str]) -> std::process::Outpu
         "--commands",
         &c,
     ];
-    wgsim(&[&base[..], extra].concat())
+    [&base[..], extra]
+        .concat()
+        .into_iter()
+        .map(String::from)
+        .collect()
 }
 
 #[test]
@@ -354,24 +364,12 @@ fn the_debugger_refuses_bad_limits_by_name() {
 #[cfg(unix)]
 #[test]
 fn ctrl_c_ends_a_debugger_command_and_the_transcript() {
-    let s = scratch("debug_int.wgsl", SPIN);
-    let c = scratch("debug_int.txt", "continue\nprint i\n");
-    let o = interrupted(&[
-        "debug",
-        &s,
-        "--global-id",
-        "0",
-        "--dispatch",
-        "1",
-        "--buffer",
-        "0:0:4",
-        "--max-steps",
-        "0",
-        "--timeout",
-        "0",
-        "--commands",
-        &c,
-    ]);
+    let args = debug_spin_args(
+        "debug_int",
+        "continue\nprint i\n",
+        &["--max-steps", "0", "--timeout", "0"],
+    );
+    let o = interrupted(&args.iter().map(String::as_str).collect::<Vec<_>>());
     let out = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(130), "{out}");
     assert!(out.contains("interrupted: `continue` stopped"), "{out}");

@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use std::process::ExitCode;
 use wgsim_args::shader::{load, ShaderArgs};
 use wgsim_args::{parse_buffer, parse_dispatch, LimitArgs};
+use wgsim_runtime::check::Checks;
 use wgsim_runtime::compute::{dispatch, ComputeOptions, ComputeReport};
 use wgsim_runtime::RuntimeError;
 use wgsim_vm::bytecode::{MemoryKind, Op, Program};
@@ -51,6 +52,12 @@ pub(crate) struct ComputeArgs {
     /// Flush subnormal inputs and results of float built-ins to zero.
     #[arg(long)]
     pub(crate) flush_denormals: bool,
+    /// Check the run as it goes: `races` reports every pair of accesses to
+    /// workgroup or storage memory that no barrier orders (on stderr, or in
+    /// the JSON document); the results are unchanged. Workgroups then run
+    /// on one thread.
+    #[arg(long = "check", value_name = "races")]
+    pub(crate) checks: Vec<String>,
 }
 
 /// Run `wgsim compute`.
@@ -122,6 +129,7 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
                 .map_err(|e| format!("--precision {}: {e}", args.precision))?,
             flush_denormals: args.flush_denormals,
         },
+        checks: Checks::parse(&args.checks)?,
     };
     let watchdog = args.limits.watch(&stop)?;
     let bar = wgsim_args::progress_bar::Bar::follow(&progress, "workgroups");
@@ -174,7 +182,11 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
             .collect();
         // Counters are always gathered; `--stats` adds the per-line profile
         // to the text output only.
-        let out = serde_json::json!({ "buffers": bufs, "stats": stats_json(&program, &report) });
+        let mut out =
+            serde_json::json!({ "buffers": bufs, "stats": stats_json(&program, &report) });
+        if let Some(races) = &report.races {
+            out["races"] = races.to_json();
+        }
         println!("{out}");
     } else {
         for (slot, buf) in &shown {
@@ -193,6 +205,12 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         }
         if args.stats {
             eprint!("{}", stats_text(&program, module.source(), &report));
+        }
+        if let Some(races) = &report.races {
+            match races.races.len() {
+                0 => eprintln!("race check: no data races"),
+                _ => eprint!("{}", races.to_text(&program.debug.file)),
+            }
         }
     }
     Ok(ExitCode::SUCCESS)

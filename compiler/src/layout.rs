@@ -16,7 +16,7 @@
 
 use naga::{ArraySize, Scalar, ScalarKind as NagaKind, Type, TypeInner, UniqueArena, VectorSize};
 use std::borrow::Cow;
-use wgsim_vm::bytecode::ScalarKind;
+use wgsim_vm::bytecode::{MemType, MemVar, ScalarKind};
 
 pub(crate) type Types = UniqueArena<Type>;
 
@@ -338,6 +338,47 @@ pub(crate) fn runtime_array_offset(types: &Types, inner: &TypeInner) -> Option<u
         }
         _ => None,
     }
+}
+
+/// The memory layout of a value of type `inner`, as the checkers and the
+/// debugger name addresses with it ([`MemType`]). Member names fall back to
+/// their index when the struct has none.
+pub(crate) fn mem_type(types: &Types, inner: &TypeInner) -> Result<MemType, Unsupported> {
+    Ok(match *inner {
+        TypeInner::Scalar(s) => MemType::Scalar(scalar_kind(s)?),
+        TypeInner::Atomic(s) => MemType::Atomic(scalar_kind(s)?),
+        TypeInner::Vector { size, scalar } => MemType::Vector {
+            size: size as u8,
+            kind: scalar_kind(scalar)?,
+        },
+        TypeInner::Matrix { columns, rows, .. } => MemType::Matrix {
+            columns: columns as u8,
+            rows: rows as u8,
+            column_stride: column_stride(rows),
+        },
+        TypeInner::Array { base, size, stride } => MemType::Array {
+            element: Box::new(mem_type(types, &types[base].inner)?),
+            stride,
+            len: match size {
+                ArraySize::Constant(n) => Some(n.get()),
+                _ => None,
+            },
+        },
+        TypeInner::Struct { ref members, .. } => MemType::Struct {
+            members: members
+                .iter()
+                .enumerate()
+                .map(|(i, m)| {
+                    Ok(MemVar {
+                        name: m.name.clone().unwrap_or_else(|| i.to_string()),
+                        offset: m.offset,
+                        ty: mem_type(types, &types[m.ty].inner)?,
+                    })
+                })
+                .collect::<Result<_, Unsupported>>()?,
+        },
+        ref other => return Err(unsupported_type(other)),
+    })
 }
 
 #[cfg(test)]

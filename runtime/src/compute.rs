@@ -13,6 +13,7 @@ use wgsim_vm::bytecode::{BuiltIn, IoBinding, MemoryKind, Program, Stage};
 use wgsim_vm::exec::{
     bytes_from_words, words_from_bytes, ExecOptions, Memory, Stats, Status, Warp, DEFAULT_BUDGET,
 };
+use wgsim_vm::texture::NoTextures;
 
 /// A buffer bound at `@group(group) @binding(binding)`.
 #[derive(Clone, Debug, PartialEq)]
@@ -85,6 +86,10 @@ pub struct ComputeOptions {
     pub threads: usize,
     /// How float built-ins are computed (`--precision`, `--flush-denormals`).
     pub math: wgsim_vm::precision::MathMode,
+    /// The checks made beside running (`--check`). With any, the
+    /// workgroups run on one thread, in order, whatever `threads` says:
+    /// the checker's reports are the same at every thread count.
+    pub checks: crate::check::Checks,
 }
 
 impl Default for ComputeOptions {
@@ -97,6 +102,7 @@ impl Default for ComputeOptions {
             profile: false,
             threads: 1,
             math: wgsim_vm::precision::MathMode::default(),
+            checks: crate::check::Checks::default(),
         }
     }
 }
@@ -108,6 +114,8 @@ pub struct ComputeReport {
     pub invocations: u64,
     pub workgroups: u64,
     pub elapsed: Duration,
+    /// What `--check races` found (`None` when it was off).
+    pub races: Option<crate::check::RaceReport>,
 }
 
 /// Run `program` (a compute entry point) over `groups` workgroups.
@@ -153,7 +161,11 @@ pub fn dispatch(
     if let Some(p) = &options.progress {
         p.add_work(total);
     }
-    let threads = (options.threads.max(1) as u64).min(total.max(1));
+    let threads = if options.checks.any() {
+        1
+    } else {
+        (options.threads.max(1) as u64).min(total.max(1))
+    };
     let job = Job {
         program,
         groups,
@@ -166,13 +178,20 @@ pub fn dispatch(
     let ranges: Vec<std::ops::Range<u64>> = (0..threads)
         .map(|t| total * t / threads..total * (t + 1) / threads)
         .collect();
+    let mut races = options.checks.races.then(|| {
+        let sizes = backing
+            .iter()
+            .map(|b| b.map_or(shared_words, |i| words[i].len()))
+            .collect();
+        crate::check::RaceChecker::new(program, groups, sizes)
+    });
     let results: Vec<Result<Stats, (u64, RuntimeError)>> = if threads == 1 {
-        vec![job.run(ranges[0].clone())]
+        vec![job.run(ranges[0].clone(), races.as_mut())]
     } else {
         std::thread::scope(|scope| {
             let handles: Vec<_> = ranges
                 .iter()
-                .map(|r| scope.spawn(|| job.run(r.clone())))
+                .map(|r| scope.spawn(|| job.run(r.clone(), None)))
                 .collect();
             handles
                 .into_iter()
@@ -200,6 +219,7 @@ pub fn dispatch(
     if let Some((_, e)) = first_error {
         return Err(e);
     }
+    report.races = races.map(crate::check::RaceChecker::finish);
     report.workgroups = total;
     report.invocations = total * (sx * sy * sz) as u64;
     report.elapsed = started.elapsed();
@@ -402,7 +422,11 @@ struct Job<'a> {
 impl Job<'_> {
     /// Run the workgroups with linear indices in `range` (x fastest). On an
     /// error, returns the index of the workgroup it happened in.
-    fn run(&self, range: std::ops::Range<u64>) -> Result<Stats, (u64, RuntimeError)> {
+    fn run(
+        &self,
+        range: std::ops::Range<u64>,
+        mut races: Option<&mut crate::check::RaceChecker<'_>>,
+    ) -> Result<Stats, (u64, RuntimeError)> {
         let program = self.program;
         let w = self.options.warp_size;
         let [sx, sy, sz] = program.workgroup_size;
@@ -445,7 +469,17 @@ impl Job<'_> {
                 word.store(0, Ordering::Relaxed);
             }
             ids.start(program, &mut warps, wg, self.groups);
-            run_workgroup(program, &mut warps, &memories, &exec_options).map_err(|(k, e)| {
+            if let Some(races) = races.as_deref_mut() {
+                races.start_workgroup(linear);
+            }
+            let ran = run_workgroup(
+                program,
+                &mut warps,
+                &memories,
+                &exec_options,
+                races.as_deref_mut(),
+            );
+            ran.map_err(|(k, e)| {
                 let local = (k * w + e.lane.unwrap_or(0)) as u32;
                 let id = [
                     wg[0] * sx + local % sx,
@@ -551,13 +585,15 @@ pub(crate) fn start_workgroup(
     LocalIds::new(program, width).start(program, warps, wg, groups);
 }
 
-/// Run every warp of one workgroup to the end, synchronising at barriers.
-/// On a trap, returns the index of the warp that trapped.
+/// Run every warp of one workgroup to the end, synchronising at barriers,
+/// with the race checker watching if there is one. On a trap, returns the
+/// index of the warp that trapped.
 pub(crate) fn run_workgroup(
     program: &Program,
     warps: &mut [Warp],
     memories: &[Memory],
     options: &ExecOptions,
+    mut races: Option<&mut crate::check::RaceChecker<'_>>,
 ) -> Result<(), (usize, wgsim_vm::exec::Trap)> {
     // Finished warps, a bit each: `bind` allows at most 256 invocations per
     // workgroup (WebGPU's limit), so at most 256 warps (of one lane each).
@@ -570,13 +606,49 @@ pub(crate) fn run_workgroup(
             if done[word] & bit != 0 {
                 continue;
             }
-            match warp.run(program, memories, options).map_err(|e| (k, e))? {
+            let status = match races.as_deref_mut() {
+                None => warp.run(program, memories, options),
+                Some(races) => {
+                    races.start_warp((k * warp.width()) as u32);
+                    warp.run_observed(program, memories, &NoTextures, options, races)
+                }
+            };
+            match status.map_err(|e| (k, e))? {
                 Status::Done => done[word] |= bit,
                 Status::Barrier | Status::Paused => all_done = false,
+            }
+        }
+        if let Some(races) = races.as_deref_mut() {
+            if all_done {
+                races.end_workgroup();
+            } else if let Some(kind) = released_barrier(program, warps, &done) {
+                races.barrier(kind);
             }
         }
         if all_done {
             return Ok(());
         }
     }
+}
+
+/// The kind of barrier every unfinished warp waits at, if they all wait at
+/// one of the same kind (WGSL requires barriers in uniform control flow;
+/// where a shader breaks that rule, no epoch ends).
+fn released_barrier(
+    program: &Program,
+    warps: &[Warp],
+    done: &[u64; 4],
+) -> Option<wgsim_vm::bytecode::Barrier> {
+    let mut kind = None;
+    for (k, warp) in warps.iter().enumerate() {
+        if done[k / 64] & (1u64 << (k % 64)) != 0 {
+            continue;
+        }
+        let here = crate::check::races::waiting_at(program, warp.pc())?;
+        if kind.is_some_and(|k| k != here) {
+            return None;
+        }
+        kind = Some(here);
+    }
+    kind
 }

@@ -1,6 +1,7 @@
 //! wgsim's runtime: binds resources, drives the VM through the stages of
 //! WebGPU's pipelines: compute dispatch and a first render pipeline.
 
+pub mod check;
 pub mod compute;
 pub mod debug;
 pub mod error;

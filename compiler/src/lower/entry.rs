@@ -22,8 +22,8 @@ use super::{FnCtx, Lowered, Lowerer, Place, Result, RuntimeArray};
 use crate::layout;
 use naga::{AddressSpace, Binding, Handle, Span, TypeInner};
 use wgsim_vm::bytecode::{
-    BuiltIn, FunctionInfo, Interpolation, IoBinding, IoSlot, Mem, MemoryKind, MemorySlot, Op,
-    Program, Reg, Sampling, ScalarKind, Stage,
+    BuiltIn, FunctionInfo, Interpolation, IoBinding, IoSlot, Mem, MemVar, MemoryKind, MemorySlot,
+    Op, Program, Reg, Sampling, ScalarKind, Stage,
 };
 
 impl<'a> Lowerer<'a> {
@@ -162,13 +162,25 @@ impl<'a> Lowerer<'a> {
             let inner = &module.types[var.ty].inner;
             let (min_size, runtime_stride) =
                 layout::binding_size(&module.types, inner, layouter[var.ty].size);
+            let name = var.name.clone().unwrap_or_default();
+            // A type the compiler cannot lower is an error where it is
+            // used; unused, the binding is only left unnamed.
+            let ty = layout::mem_type(&module.types, inner).ok();
             self.memories.push(MemorySlot {
                 kind,
                 binding: var.binding.as_ref().map(|b| (b.group, b.binding)),
                 min_size,
                 runtime_stride,
-                name: var.name.clone().unwrap_or_default(),
+                name: name.clone(),
                 type_name: module.to_ctx().type_to_string(var.ty),
+                vars: ty
+                    .map(|ty| MemVar {
+                        name,
+                        offset: 0,
+                        ty,
+                    })
+                    .into_iter()
+                    .collect(),
             });
             self.globals.insert(
                 h,
@@ -196,7 +208,7 @@ impl<'a> Lowerer<'a> {
         if !workgroup.is_empty() {
             let mem = self.next_mem()?;
             let mut size = 0u32;
-            let (mut names, mut types) = (Vec::new(), Vec::new());
+            let (mut names, mut types, mut vars) = (Vec::new(), Vec::new(), Vec::new());
             for h in workgroup {
                 let var = &module.global_variables[h];
                 let l = layouter[var.ty];
@@ -212,7 +224,15 @@ impl<'a> Lowerer<'a> {
                         offset,
                     },
                 );
-                names.push(var.name.clone().unwrap_or_default());
+                let name = var.name.clone().unwrap_or_default();
+                if let Ok(ty) = layout::mem_type(&module.types, &module.types[var.ty].inner) {
+                    vars.push(MemVar {
+                        name: name.clone(),
+                        offset,
+                        ty,
+                    });
+                }
+                names.push(name);
                 types.push(module.to_ctx().type_to_string(var.ty));
             }
             self.memories.push(MemorySlot {
@@ -222,6 +242,7 @@ impl<'a> Lowerer<'a> {
                 runtime_stride: None,
                 name: names.join(", "),
                 type_name: types.join(", "),
+                vars,
             });
         }
         Ok(())

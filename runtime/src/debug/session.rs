@@ -337,21 +337,26 @@ impl Session {
             }
             start_workgroup(&self.program, &mut self.warps, wg, self.groups);
             let memories = memories(&self.backing, &self.words, &self.shared);
-            run_workgroup(&self.program, &mut self.warps, &memories, &self.options).map_err(
-                |(k, e)| {
-                    let local = (k * self.warps[0].width() + e.lane.unwrap_or(0)) as u32;
-                    let id = [
-                        wg[0] * size[0] + local % size[0],
-                        wg[1] * size[1] + (local / size[0]) % size[1],
-                        wg[2] * size[2] + local / (size[0] * size[1]),
-                    ];
-                    DebugError::from(RuntimeError::from_trap(
-                        &self.program,
-                        e,
-                        Some(At::Compute(id)),
-                    ))
-                },
-            )?;
+            run_workgroup(
+                &self.program,
+                &mut self.warps,
+                &memories,
+                &self.options,
+                None,
+            )
+            .map_err(|(k, e)| {
+                let local = (k * self.warps[0].width() + e.lane.unwrap_or(0)) as u32;
+                let id = [
+                    wg[0] * size[0] + local % size[0],
+                    wg[1] * size[1] + (local / size[0]) % size[1],
+                    wg[2] * size[2] + local / (size[0] * size[1]),
+                ];
+                DebugError::from(RuntimeError::from_trap(
+                    &self.program,
+                    e,
+                    Some(At::Compute(id)),
+                ))
+            })?;
         }
         Ok(())
     }

@@ -97,12 +97,14 @@
 
 pub mod binding;
 pub mod image;
+pub mod layout;
 pub mod op;
 pub mod operand;
 pub mod program;
 
 pub use binding::*;
 pub use image::*;
+pub use layout::{MemType, MemVar};
 pub use op::{Category, Op, VecOp};
 pub use operand::*;
 pub use program::*;

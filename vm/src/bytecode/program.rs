@@ -5,6 +5,7 @@
 
 use super::binding::{ImageClass, SamplerSlot, TextureSlot};
 use super::image::ImageOp;
+use super::layout::MemVar;
 use super::op::Op;
 use super::operand::{Pc, Reg, ScalarKind};
 use std::fmt;
@@ -114,6 +115,9 @@ pub struct MemorySlot {
     /// The WGSL variable name and type, for messages (`buf: array<u32>`).
     pub name: String,
     pub type_name: String,
+    /// The variables it holds with their layouts (one for a binding, every
+    /// `var<workgroup>` for workgroup memory), to name an address.
+    pub vars: Vec<MemVar>,
 }
 
 /// A source location: 1-based line and column.

@@ -22,7 +22,7 @@ macro_rules! handler {
         $s.$m($($field),*)
     };
     ($s:ident $run:ident mem $m:ident; $($field:ident),*) => {
-        $s.$m($run.memories, $($field),*)
+        $s.$m($run, $($field),*)
     };
     ($s:ident $run:ident flow $m:ident; $($field:ident),*) => {
         return $s.$m($run, $($field),*)

@@ -3,6 +3,7 @@
 //! dispatch loop ([`Run`]), and the lane-loop macros every handler is
 //! written with.
 
+use super::observe::Observer;
 use super::report::{BranchSite, Stats, Status, Trap, TrapKind};
 use crate::bytecode::{Frame, ImageOp, Op, Pc, Program};
 use crate::precision::MathMode;
@@ -69,6 +70,8 @@ pub(super) struct Run<'a> {
     /// `memories[i]` backs `Program::memories[i]`.
     pub(super) memories: &'a [&'a [AtomicU32]],
     pub(super) textures: &'a dyn TextureUnit,
+    /// Sees every memory access (the checkers); `None` in plain runs.
+    pub(super) observer: Option<&'a mut dyn Observer>,
 }
 
 impl Run<'_> {

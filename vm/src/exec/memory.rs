@@ -3,6 +3,7 @@
 //! order, skipping helper lanes) and barriers.
 
 use super::lanes::{Flow, Lanes, Run};
+use super::observe::{Access, AccessKind};
 use super::report::Status;
 #[cfg(doc)]
 use crate::bytecode::Op;
@@ -56,15 +57,9 @@ fn word(mem: &[AtomicU32], addr: u64) -> Option<&AtomicU32> {
 impl<const W: usize> Lanes<W> {
     /// [`Op::Load`].
     #[inline(always)]
-    pub(super) fn load(
-        &mut self,
-        memories: &[&[AtomicU32]],
-        dst: Reg,
-        mem: Mem,
-        addr: Reg,
-        offset: u32,
-    ) {
-        let m = memories[mem.0 as usize];
+    pub(super) fn load(&mut self, run: &mut Run<'_>, dst: Reg, mem: Mem, addr: Reg, offset: u32) {
+        self.observe(run, AccessKind::Read, mem, addr, offset);
+        let m = run.memories[mem.0 as usize];
         let av = self.regs[addr.idx()];
         let mut d = [0u32; W];
         for l in 0..W {
@@ -76,15 +71,9 @@ impl<const W: usize> Lanes<W> {
 
     /// [`Op::Store`].
     #[inline(always)]
-    pub(super) fn store(
-        &mut self,
-        memories: &[&[AtomicU32]],
-        mem: Mem,
-        addr: Reg,
-        offset: u32,
-        src: Reg,
-    ) {
-        let m = memories[mem.0 as usize];
+    pub(super) fn store(&mut self, run: &mut Run<'_>, mem: Mem, addr: Reg, offset: u32, src: Reg) {
+        self.observe(run, AccessKind::Write, mem, addr, offset);
+        let m = run.memories[mem.0 as usize];
         let (av, sv) = (self.regs[addr.idx()], self.regs[src.idx()]);
         let exec = self.state.exec & !self.state.helpers;
         for l in 0..W {
@@ -100,13 +89,13 @@ impl<const W: usize> Lanes<W> {
     #[inline(always)]
     pub(super) fn array_length(
         &mut self,
-        memories: &[&[AtomicU32]],
+        run: &mut Run<'_>,
         dst: Reg,
         mem: Mem,
         offset: u32,
         stride: u32,
     ) {
-        let size = memories[mem.0 as usize].len() as u64 * 4;
+        let size = run.memories[mem.0 as usize].len() as u64 * 4;
         let n = size.saturating_sub(offset as u64) / stride.max(1) as u64;
         self.regs[dst.idx()] = [n.min(u32::MAX as u64) as u32; W];
     }
@@ -116,7 +105,7 @@ impl<const W: usize> Lanes<W> {
     #[allow(clippy::too_many_arguments)] // the instruction's fields, as dispatched
     pub(super) fn atomic(
         &mut self,
-        memories: &[&[AtomicU32]],
+        run: &mut Run<'_>,
         aop: AtomicOp,
         dst: Reg,
         mem: Mem,
@@ -124,7 +113,8 @@ impl<const W: usize> Lanes<W> {
         offset: u32,
         value: Reg,
     ) {
-        let m = memories[mem.0 as usize];
+        self.observe(run, AccessKind::Atomic, mem, addr, offset);
+        let m = run.memories[mem.0 as usize];
         let (av, vv) = (self.regs[addr.idx()], self.regs[value.idx()]);
         let (exec, helpers) = (self.state.exec, self.state.helpers);
         let mut d = self.regs[dst.idx()];
@@ -152,7 +142,7 @@ impl<const W: usize> Lanes<W> {
     #[allow(clippy::too_many_arguments)] // the instruction's fields, as dispatched
     pub(super) fn atomic_cmpxchg(
         &mut self,
-        memories: &[&[AtomicU32]],
+        run: &mut Run<'_>,
         dst: Reg,
         mem: Mem,
         addr: Reg,
@@ -160,7 +150,8 @@ impl<const W: usize> Lanes<W> {
         cmp: Reg,
         value: Reg,
     ) {
-        let m = memories[mem.0 as usize];
+        self.observe(run, AccessKind::Atomic, mem, addr, offset);
+        let m = run.memories[mem.0 as usize];
         let (av, cv, vv) = (
             self.regs[addr.idx()],
             self.regs[cmp.idx()],
@@ -184,6 +175,42 @@ impl<const W: usize> Lanes<W> {
             };
             self.regs[dst.idx()][l] = old;
             self.regs[dst.idx() + 1][l] = ok as u32;
+        }
+    }
+
+    /// Show the access of every active, non-helper lane to the run's
+    /// observer, if it has one (before the access, so an observer that
+    /// reads the word sees the value it had).
+    #[inline(always)]
+    fn observe(&self, run: &mut Run<'_>, kind: AccessKind, mem: Mem, addr: Reg, offset: u32) {
+        if let Some(observer) = run.observer.as_deref_mut() {
+            self.observe_lanes(observer, run.this, kind, mem, addr, offset);
+        }
+    }
+
+    #[inline(never)]
+    #[cold]
+    fn observe_lanes(
+        &self,
+        observer: &mut dyn super::observe::Observer,
+        pc: crate::bytecode::Pc,
+        kind: AccessKind,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+    ) {
+        let lanes = self.state.exec & !self.state.helpers;
+        let av = &self.regs[addr.idx()];
+        for (lane, &a) in av.iter().enumerate() {
+            if lanes >> lane & 1 != 0 {
+                observer.access(Access {
+                    mem,
+                    addr: a as u64 + offset as u64,
+                    lane: lane as u32,
+                    pc,
+                    kind,
+                });
+            }
         }
     }
 

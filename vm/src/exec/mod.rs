@@ -51,6 +51,7 @@ mod image;
 mod lanes;
 mod memory;
 mod moves;
+mod observe;
 mod quad;
 mod report;
 
@@ -60,6 +61,7 @@ mod tests;
 pub use crate::scalar::{extract_bits, f32_to_i32, f32_to_u32, insert_bits};
 pub use convert::{pack, unpack};
 pub use memory::{bytes_from_words, words_from_bytes, Memory};
+pub use observe::{Access, AccessKind, Observer};
 pub use report::{
     BranchSite, ExecOptions, Stats, Status, Stop, StopReason, Trap, TrapKind, DEFAULT_BUDGET,
 };
@@ -168,7 +170,8 @@ impl Warp {
         memories: &[Memory],
         options: &ExecOptions,
     ) -> Result<Status, Trap> {
-        self.inner.run(program, memories, &NoTextures, options)
+        self.inner
+            .run(program, memories, &NoTextures, options, None)
     }
 
     /// [`Warp::run`] with `textures` serving the program's image
@@ -180,7 +183,21 @@ impl Warp {
         textures: &dyn TextureUnit,
         options: &ExecOptions,
     ) -> Result<Status, Trap> {
-        self.inner.run(program, memories, textures, options)
+        self.inner.run(program, memories, textures, options, None)
+    }
+
+    /// [`Warp::run_with`], showing every memory access to `observer` (the
+    /// race checker); the results are the same.
+    pub fn run_observed(
+        &mut self,
+        program: &Program,
+        memories: &[Memory],
+        textures: &dyn TextureUnit,
+        options: &ExecOptions,
+        observer: &mut dyn Observer,
+    ) -> Result<Status, Trap> {
+        self.inner
+            .run(program, memories, textures, options, Some(observer))
     }
 
     /// The current exec mask.
@@ -237,6 +254,7 @@ trait WarpExec {
         memories: &[Memory],
         textures: &dyn TextureUnit,
         options: &ExecOptions,
+        observer: Option<&mut dyn Observer>,
     ) -> Result<Status, Trap>;
     fn state(&self) -> &State;
     fn set_math_mode(&mut self, mode: MathMode);
@@ -289,13 +307,14 @@ impl<const W: usize> WarpExec for Lanes<W> {
         memories: &[Memory],
         textures: &dyn TextureUnit,
         options: &ExecOptions,
+        observer: Option<&mut dyn Observer>,
     ) -> Result<Status, Trap> {
         // The plain loop has no per-instruction test for stepping or
         // profiling at all; the debugger and `--stats` take the other one.
         if options.profile || options.step_limit.is_some() {
-            self.exec::<true>(program, memories, textures, options)
+            self.exec::<true>(program, memories, textures, options, observer)
         } else {
-            self.exec::<false>(program, memories, textures, options)
+            self.exec::<false>(program, memories, textures, options, observer)
         }
     }
 }
@@ -308,6 +327,7 @@ impl<const W: usize> Lanes<W> {
         memories: &[Memory],
         textures: &dyn TextureUnit,
         options: &ExecOptions,
+        observer: Option<&mut dyn Observer>,
     ) -> Result<Status, Trap> {
         if memories.len() < program.memories.len() {
             let missing = Mem(memories.len() as u16);
@@ -343,6 +363,8 @@ impl<const W: usize> Lanes<W> {
             stop: options.stop.as_deref(),
             memories,
             textures,
+            // Shortened to the run's lifetime (a reborrow).
+            observer: observer.map(|o| o as &mut dyn Observer),
         };
         let step_limit = options.step_limit.unwrap_or(u64::MAX);
         let status = loop {

@@ -42,6 +42,7 @@ pub(super) fn program(mut code: Vec<Op>, num_regs: u32, constants: Vec<(Reg, u32
             runtime_stride: Some(4),
             name: "buf".into(),
             type_name: "array<u32>".into(),
+            vars: vec![],
         }],
         textures: vec![],
         samplers: vec![],

@@ -1,0 +1,765 @@
+//! `--check races`: the data races of a compute dispatch, in the terms of
+//! WGSL's memory model.
+//!
+//! Two accesses to the same 32-bit word *race* when they come from
+//! different invocations, at least one writes, neither is atomic, and
+//! nothing orders them:
+//!
+//! - `var<workgroup>` memory: a `workgroupBarrier()` orders the accesses of
+//!   a workgroup before it with those after it; each workgroup has its own
+//!   memory, so workgroups never race on it.
+//! - `var<storage, read_write>` memory: a `storageBarrier()` orders the
+//!   storage accesses of a workgroup the same way; **nothing** orders the
+//!   accesses of two workgroups of one dispatch.
+//!
+//! (Uniform and read-only storage buffers are never written, so never
+//! raced on; atomics do not race with atomics, and WGSL allows no other
+//! access to an atomic.)
+//!
+//! # How
+//!
+//! The VM shows the checker every access of every lane
+//! ([`wgsim_vm::exec::Observer`]). Within a workgroup, time is cut into
+//! *epochs* by the barriers (one count per barrier kind); every access
+//! belongs to one. For each word touched in the current epoch the checker
+//! keeps the two lowest-indexed invocations that wrote it and the two that
+//! read it (each with the first instruction it used): that is enough to
+//! tell whether two different invocations conflicted, and the choice does
+//! not depend on the order in which warps ran, so the reports are the same
+//! at every warp width. When the epoch ends (the barrier is released, or
+//! the workgroup ends) the touched words are examined in address order.
+//! For storage memory it also keeps, for the whole dispatch, the two
+//! lowest-numbered workgroups that wrote each word and the two that read
+//! it: any pair from different workgroups races. These are examined when
+//! the dispatch ends. The shadow state is therefore bounded by the memory:
+//! at most [`SHADOW_LIMIT`] bytes, allocated in pages as words are first
+//! touched; accesses beyond it are counted as unchecked, never guessed at.
+//!
+//! Reports are merged per (variable, kind, pair of source lines): the first
+//! element found, and how many elements share that pair. At most
+//! [`MAX_REPORTS_PER_VARIABLE`] pairs are reported per variable; the rest
+//! are counted.
+
+use std::collections::{BTreeMap, HashMap};
+use std::fmt;
+use wgsim_vm::bytecode::{layout::describe_offset, Barrier, MemoryKind, Pc, Program};
+use wgsim_vm::exec::{Access, AccessKind, Observer};
+
+/// The most bytes of shadow state one dispatch keeps (beyond it, accesses
+/// to words not yet tracked are counted as unchecked).
+pub const SHADOW_LIMIT: u64 = 1 << 30;
+
+/// The most distinct reports (pairs of source lines) per variable.
+pub const MAX_REPORTS_PER_VARIABLE: usize = 8;
+
+/// Whether the two accesses of a race both write.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Debug, Hash)]
+pub enum RaceKind {
+    /// Both write: which value remains depends on scheduling.
+    WriteWrite,
+    /// One writes, the other reads: the value read depends on scheduling.
+    WriteRead,
+}
+
+impl fmt::Display for RaceKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(match self {
+            RaceKind::WriteWrite => "write-write",
+            RaceKind::WriteRead => "write-read",
+        })
+    }
+}
+
+/// One of the two accesses of a race.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RaceAccess {
+    pub workgroup_id: [u32; 3],
+    pub local_invocation_id: [u32; 3],
+    pub write: bool,
+    pub pc: Pc,
+    /// Where in the source (1-based; 0 when the program has no locations).
+    pub line: u32,
+    pub column: u32,
+}
+
+/// A data race: two accesses to `element` that nothing orders.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Race {
+    pub kind: RaceKind,
+    /// The WGSL variable (`tile`, `out`).
+    pub variable: String,
+    /// The first element found racing between these two lines
+    /// (`tile[3]`, `out.data[17].x`).
+    pub element: String,
+    /// `var<workgroup>` or `var<storage>` memory.
+    pub workgroup_memory: bool,
+    /// The write (for a write-read race), else the lower-numbered invocation.
+    pub first: RaceAccess,
+    pub second: RaceAccess,
+    /// How many words of the variable race between the same two lines.
+    pub elements: u64,
+}
+
+impl Race {
+    /// Whether the two accesses are in different workgroups.
+    pub fn between_workgroups(&self) -> bool {
+        self.first.workgroup_id != self.second.workgroup_id
+    }
+
+    /// What would order the two accesses, in WGSL's terms.
+    pub fn remedy(&self) -> String {
+        let (a, b) = (self.first.line, self.second.line);
+        if self.between_workgroups() {
+            "no barrier orders storage accesses of different workgroups of one dispatch: \
+             use atomics, or split the work into two dispatches"
+                .to_string()
+        } else {
+            let barrier = if self.workgroup_memory {
+                "workgroupBarrier()"
+            } else {
+                "storageBarrier()"
+            };
+            if a == b {
+                format!(
+                    "line {a} races with itself in another invocation: a {barrier} orders such \
+                     accesses only between loop iterations; otherwise let one invocation \
+                     access the element, or use atomics"
+                )
+            } else {
+                format!("a {barrier} between line {a} and line {b} would order them")
+            }
+        }
+    }
+}
+
+/// What the race checker found in one dispatch.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct RaceReport {
+    pub races: Vec<Race>,
+    /// Per variable, the reports left out past [`MAX_REPORTS_PER_VARIABLE`]
+    /// (pairs of lines, each possibly over many elements).
+    pub omitted: Vec<(String, u64)>,
+    /// Accesses not checked because the shadow state reached [`SHADOW_LIMIT`].
+    pub unchecked_accesses: u64,
+}
+
+impl RaceReport {
+    /// The report as text, one race per paragraph (`file` names the shader).
+    pub fn to_text(&self, file: &str) -> String {
+        let mut out = String::new();
+        for r in &self.races {
+            let side = |s: &RaceAccess| {
+                let [wx, wy, wz] = s.workgroup_id;
+                let [lx, ly, lz] = s.local_invocation_id;
+                format!(
+                    "{} at {file}:{}:{} by workgroup ({wx}, {wy}, {wz}) local ({lx}, {ly}, {lz})",
+                    if s.write { "write" } else { "read " },
+                    s.line,
+                    s.column
+                )
+            };
+            let space = if r.workgroup_memory {
+                "var<workgroup>"
+            } else {
+                "var<storage>"
+            };
+            let more = match r.elements {
+                0 | 1 => String::new(),
+                n => format!(" (and {} more elements of `{}`)", n - 1, r.variable),
+            };
+            out.push_str(&format!(
+                "race: {} on `{}` ({space} {}){more}\n  {}\n  {}\n  {}\n",
+                r.kind,
+                r.element,
+                r.variable,
+                side(&r.first),
+                side(&r.second),
+                r.remedy()
+            ));
+        }
+        for (var, n) in &self.omitted {
+            out.push_str(&format!(
+                "race: {n} more pairs of racing lines on `{var}` not shown\n"
+            ));
+        }
+        if self.unchecked_accesses > 0 {
+            out.push_str(&format!(
+                "race check: {} accesses not checked (the checker's shadow memory reached {} MiB)\n",
+                self.unchecked_accesses,
+                SHADOW_LIMIT >> 20
+            ));
+        }
+        out
+    }
+
+    /// The report as JSON (for `--json`).
+    pub fn to_json(&self) -> serde_json::Value {
+        let side = |s: &RaceAccess| {
+            serde_json::json!({
+                "workgroup_id": s.workgroup_id,
+                "local_invocation_id": s.local_invocation_id,
+                "access": if s.write { "write" } else { "read" },
+                "line": s.line,
+                "column": s.column,
+            })
+        };
+        serde_json::json!({
+            "races": self.races.iter().map(|r| serde_json::json!({
+                "kind": r.kind.to_string(),
+                "variable": r.variable,
+                "element": r.element,
+                "space": if r.workgroup_memory { "workgroup" } else { "storage" },
+                "elements": r.elements,
+                "first": side(&r.first),
+                "second": side(&r.second),
+                "remedy": r.remedy(),
+            })).collect::<Vec<_>>(),
+            "omitted": self.omitted.iter().map(|(v, n)| serde_json::json!({
+                "variable": v, "pairs": n,
+            })).collect::<Vec<_>>(),
+            "unchecked_accesses": self.unchecked_accesses,
+        })
+    }
+}
+
+/// An access as the shadow state keeps it: who, and the first
+/// instruction it made that kind of access with. `wg == NONE`: empty.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct Who {
+    wg: u32,
+    local: u32,
+    pc: Pc,
+}
+
+const NONE: u32 = u32::MAX;
+const EMPTY: Who = Who {
+    wg: NONE,
+    local: NONE,
+    pc: 0,
+};
+
+impl Who {
+    fn is_some(self) -> bool {
+        self.wg != NONE
+    }
+}
+
+/// The two smallest accessors of a word, distinct by `key` (the local
+/// index within an epoch, the workgroup across a dispatch); for one key,
+/// the smallest local index, and for one invocation its first access.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct Two([Who; 2]);
+
+impl Two {
+    const EMPTY: Two = Two([EMPTY; 2]);
+
+    fn keep(&mut self, who: Who, key: fn(Who) -> u32) {
+        for i in 0..2 {
+            let cur = self.0[i];
+            if !cur.is_some() {
+                self.0[i] = who;
+                return;
+            }
+            if key(cur) == key(who) {
+                if (who.wg, who.local) < (cur.wg, cur.local) {
+                    self.0[i] = who;
+                }
+                return;
+            }
+            if key(who) < key(cur) {
+                if i == 0 {
+                    self.0[1] = self.0[0];
+                }
+                self.0[i] = who;
+                return;
+            }
+        }
+    }
+}
+
+/// The accessors of one word: the two smallest writers and readers.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct Word {
+    writers: Two,
+    readers: Two,
+}
+
+impl Word {
+    const EMPTY: Word = Word {
+        writers: Two::EMPTY,
+        readers: Two::EMPTY,
+    };
+
+    fn keep(&mut self, who: Who, write: bool, key: fn(Who) -> u32) {
+        if write {
+            self.writers.keep(who, key)
+        } else {
+            self.readers.keep(who, key)
+        }
+    }
+
+    /// The conflicting pairs among the accessors kept (at most one per
+    /// kind): two writers with different keys, and a writer and a reader
+    /// with different keys (the writer first).
+    fn conflicts(&self, key: fn(Who) -> u32) -> [Option<(RaceKind, Who, Who)>; 2] {
+        let [w0, w1] = self.writers.0;
+        let [r0, r1] = self.readers.0;
+        let ww = (w0.is_some() && w1.is_some()).then_some((RaceKind::WriteWrite, w0, w1));
+        let differ = |w: Who, r: Who| w.is_some() && r.is_some() && key(w) != key(r);
+        let wr = [(w0, r0), (w0, r1), (w1, r0)]
+            .into_iter()
+            .find(|&(w, r)| differ(w, r))
+            .map(|(w, r)| (RaceKind::WriteRead, w, r));
+        [ww, wr]
+    }
+}
+
+fn by_local(w: Who) -> u32 {
+    w.local
+}
+
+fn by_workgroup(w: Who) -> u32 {
+    w.wg
+}
+
+/// How the checker tracks one memory of the program.
+enum Tracked {
+    /// Never written (uniform, read-only storage): nothing to check.
+    No,
+    /// `var<workgroup>`: per epoch only.
+    Workgroup,
+    /// `var<storage, read_write>`: per epoch, and across workgroups in
+    /// pages of [`PAGE`] words allocated when first touched.
+    Storage { pages: Vec<Option<Box<[Word]>>> },
+}
+
+const PAGE: usize = 1024;
+
+/// Where a report is merged: the variable, the kind, both lines, and
+/// whether the accesses are in different workgroups.
+type Key = (u16, usize, RaceKind, u32, u32, bool);
+
+/// The race checker of one dispatch: an [`Observer`] for its warps, told
+/// by the dispatch where each warp's lanes start, and when barriers are
+/// released and workgroups end.
+pub struct RaceChecker<'p> {
+    program: &'p Program,
+    groups: [u32; 3],
+    /// Per memory of the program: its size in words and how it is tracked.
+    words: Vec<usize>,
+    tracked: Vec<Tracked>,
+    /// The workgroup running (its linear index) and the local index of
+    /// lane 0 of the warp running.
+    wg: u32,
+    warp_base: u32,
+    /// The words touched in the current epoch, per barrier kind.
+    workgroup_epoch: HashMap<(u16, u32), Word>,
+    storage_epoch: HashMap<(u16, u32), Word>,
+    shadow_bytes: u64,
+    /// [`SHADOW_LIMIT`], or less in tests.
+    shadow_limit: u64,
+    unchecked: u64,
+    found: BTreeMap<Key, Race>,
+    /// The words each report covers (to count distinct elements).
+    elements: HashMap<Key, std::collections::HashSet<u32>>,
+    /// Discovery order of `found`'s keys, so reports read in the order
+    /// their races happened.
+    order: Vec<Key>,
+    per_variable: HashMap<(u16, usize), usize>,
+    omitted: BTreeMap<(u16, usize), u64>,
+    omitted_keys: std::collections::HashSet<Key>,
+}
+
+impl<'p> RaceChecker<'p> {
+    /// A checker for a dispatch of `groups` workgroups of `program`, whose
+    /// memories (in the program's order) hold `words[i]` 32-bit words.
+    pub fn new(program: &'p Program, groups: [u32; 3], words: Vec<usize>) -> RaceChecker<'p> {
+        let tracked = program
+            .memories
+            .iter()
+            .zip(&words)
+            .map(|(slot, &n)| match slot.kind {
+                MemoryKind::Workgroup => Tracked::Workgroup,
+                MemoryKind::Storage { read_only: false } => Tracked::Storage {
+                    pages: (0..n.div_ceil(PAGE)).map(|_| None).collect(),
+                },
+                _ => Tracked::No,
+            })
+            .collect();
+        RaceChecker {
+            program,
+            groups,
+            words,
+            tracked,
+            wg: 0,
+            warp_base: 0,
+            workgroup_epoch: HashMap::new(),
+            storage_epoch: HashMap::new(),
+            shadow_bytes: 0,
+            shadow_limit: SHADOW_LIMIT,
+            unchecked: 0,
+            found: BTreeMap::new(),
+            elements: HashMap::new(),
+            order: Vec::new(),
+            per_variable: HashMap::new(),
+            omitted: BTreeMap::new(),
+            omitted_keys: std::collections::HashSet::new(),
+        }
+    }
+
+    /// Workgroup `linear` (x fastest) starts.
+    pub fn start_workgroup(&mut self, linear: u64) {
+        self.wg = linear as u32;
+    }
+
+    /// The warp about to run holds local invocation indices from `base`.
+    pub fn start_warp(&mut self, base: u32) {
+        self.warp_base = base;
+    }
+
+    /// Every warp of the workgroup still running waits at a barrier of
+    /// `kind`: it is released, ending the epoch of that kind.
+    pub fn barrier(&mut self, kind: Barrier) {
+        match kind {
+            Barrier::Workgroup => self.end_epoch(true),
+            Barrier::Storage => self.end_epoch(false),
+            // Storage textures are not tracked.
+            Barrier::Texture => {}
+        }
+    }
+
+    /// The workgroup ended: its last epochs end.
+    pub fn end_workgroup(&mut self) {
+        self.end_epoch(true);
+        self.end_epoch(false);
+    }
+
+    /// The dispatch ended: the races between workgroups, and the report.
+    pub fn finish(mut self) -> RaceReport {
+        for m in 0..self.tracked.len() {
+            let Tracked::Storage { pages } = std::mem::replace(&mut self.tracked[m], Tracked::No)
+            else {
+                continue;
+            };
+            for (p, page) in pages.iter().enumerate() {
+                let Some(page) = page else { continue };
+                for (i, word) in page.iter().enumerate() {
+                    let address = ((p * PAGE + i) * 4) as u64;
+                    for conflict in word.conflicts(by_workgroup).into_iter().flatten() {
+                        self.found(m as u16, address, conflict);
+                    }
+                }
+            }
+        }
+        let mut races = Vec::with_capacity(self.order.len());
+        for key in &self.order {
+            if let Some(r) = self.found.remove(key) {
+                races.push(r);
+            }
+        }
+        let omitted = self
+            .omitted
+            .iter()
+            .map(|(&(m, v), &n)| (self.variable_name(m, v), n))
+            .collect();
+        RaceReport {
+            races,
+            omitted,
+            unchecked_accesses: self.unchecked,
+        }
+    }
+
+    fn end_epoch(&mut self, workgroup: bool) {
+        let epoch = if workgroup {
+            std::mem::take(&mut self.workgroup_epoch)
+        } else {
+            std::mem::take(&mut self.storage_epoch)
+        };
+        if epoch.is_empty() {
+            return;
+        }
+        self.shadow_bytes = self
+            .shadow_bytes
+            .saturating_sub(epoch.len() as u64 * EPOCH_ENTRY_BYTES);
+        let mut words: Vec<_> = epoch.into_iter().collect();
+        words.sort_unstable_by_key(|&(k, _)| k);
+        for ((m, w), word) in words {
+            for conflict in word.conflicts(by_local).into_iter().flatten() {
+                self.found(m, w as u64 * 4, conflict);
+            }
+        }
+    }
+
+    /// Merge one conflict on byte `address` of memory `m` into the reports.
+    fn found(&mut self, m: u16, address: u64, (kind, a, b): (RaceKind, Who, Who)) {
+        let slot = &self.program.memories[m as usize];
+        let var = slot
+            .vars
+            .iter()
+            .rposition(|v| v.offset as u64 <= address)
+            .unwrap_or(0);
+        let (la, lb) = (self.line(a.pc), self.line(b.pc));
+        // Write-write pairs are unordered: one key for both orders.
+        let (first, second, la, lb) = if kind == RaceKind::WriteWrite && lb < la {
+            (b, a, lb, la)
+        } else {
+            (a, b, la, lb)
+        };
+        let key = (m, var, kind, la, lb, a.wg != b.wg);
+        if let Some(race) = self.found.get_mut(&key) {
+            let words = self.elements.entry(key).or_default();
+            let word = (address / 4) as u32;
+            if !words.contains(&word) && self.shadow_bytes + 16 <= self.shadow_limit {
+                self.shadow_bytes += 16;
+                words.insert(word);
+                race.elements = words.len() as u64;
+            }
+            return;
+        }
+        let count = self.per_variable.entry((m, var)).or_default();
+        if *count >= MAX_REPORTS_PER_VARIABLE {
+            // Bounded: at most one key per pair of lines of the program.
+            if self.omitted_keys.insert(key) {
+                *self.omitted.entry((m, var)).or_default() += 1;
+            }
+            return;
+        }
+        *count += 1;
+        let element = describe_offset(&slot.vars, address)
+            .unwrap_or_else(|| format!("{}+{address}", slot.name));
+        let race = Race {
+            kind,
+            variable: self.variable_name(m, var),
+            element,
+            workgroup_memory: slot.kind == MemoryKind::Workgroup,
+            first: self.side(first, true),
+            second: self.side(second, kind == RaceKind::WriteWrite),
+            elements: 1,
+        };
+        self.found.insert(key, race);
+        self.elements
+            .entry(key)
+            .or_default()
+            .insert((address / 4) as u32);
+        self.order.push(key);
+    }
+
+    fn variable_name(&self, m: u16, var: usize) -> String {
+        let slot = &self.program.memories[m as usize];
+        slot.vars
+            .get(var)
+            .map_or_else(|| slot.name.clone(), |v| v.name.clone())
+    }
+
+    fn line(&self, pc: Pc) -> u32 {
+        self.program
+            .debug
+            .locs
+            .get(pc as usize)
+            .map_or(0, |l| l.line)
+    }
+
+    fn side(&self, who: Who, write: bool) -> RaceAccess {
+        let [gx, gy, _] = self.groups;
+        let [sx, sy, _] = self.program.workgroup_size;
+        let (g, l) = (who.wg, who.local);
+        let loc = self
+            .program
+            .debug
+            .locs
+            .get(who.pc as usize)
+            .copied()
+            .unwrap_or_default();
+        RaceAccess {
+            workgroup_id: [g % gx, (g / gx) % gy, g / (gx * gy)],
+            local_invocation_id: [l % sx, (l / sx) % sy, l / (sx * sy)],
+            write,
+            pc: who.pc,
+            line: loc.line,
+            column: loc.column,
+        }
+    }
+
+    /// Room for `bytes` more shadow state, or `false` (counted unchecked).
+    fn reserve(&mut self, bytes: u64) -> bool {
+        if self.shadow_bytes + bytes > self.shadow_limit {
+            self.unchecked += 1;
+            return false;
+        }
+        self.shadow_bytes += bytes;
+        true
+    }
+}
+
+/// What one word touched in an epoch costs (key, value and the map's
+/// overhead, roughly).
+const EPOCH_ENTRY_BYTES: u64 = 64;
+
+impl Observer for RaceChecker<'_> {
+    fn access(&mut self, a: Access) {
+        if a.kind == AccessKind::Atomic || !a.addr.is_multiple_of(4) {
+            return;
+        }
+        let m = a.mem.0 as usize;
+        let Some(&words) = self.words.get(m) else {
+            return;
+        };
+        let word = a.addr / 4;
+        if word >= words as u64 {
+            return; // out of bounds: nothing is read or written
+        }
+        let write = a.kind == AccessKind::Write;
+        let who = Who {
+            wg: self.wg,
+            local: self.warp_base + a.lane,
+            pc: a.pc,
+        };
+        let key = (a.mem.0, word as u32);
+        let workgroup = match self.tracked[m] {
+            Tracked::No => return,
+            Tracked::Workgroup => true,
+            Tracked::Storage { .. } => false,
+        };
+        let epoch = if workgroup {
+            &self.workgroup_epoch
+        } else {
+            &self.storage_epoch
+        };
+        if !epoch.contains_key(&key) && !self.reserve(EPOCH_ENTRY_BYTES) {
+            return;
+        }
+        let epoch = if workgroup {
+            &mut self.workgroup_epoch
+        } else {
+            &mut self.storage_epoch
+        };
+        epoch
+            .entry(key)
+            .or_insert(Word::EMPTY)
+            .keep(who, write, by_local);
+        if workgroup {
+            return;
+        }
+        let (p, i) = (word as usize / PAGE, word as usize % PAGE);
+        let page_bytes = (PAGE * std::mem::size_of::<Word>()) as u64;
+        let missing = matches!(&self.tracked[m], Tracked::Storage { pages } if pages[p].is_none());
+        if missing && !self.reserve(page_bytes) {
+            return;
+        }
+        if let Tracked::Storage { pages } = &mut self.tracked[m] {
+            let page = pages[p].get_or_insert_with(|| vec![Word::EMPTY; PAGE].into_boxed_slice());
+            page[i].keep(who, write, by_workgroup);
+        }
+    }
+}
+
+/// The barrier a warp waits at: the instruction before its pc.
+pub(crate) fn waiting_at(program: &Program, pc: Pc) -> Option<Barrier> {
+    match program.code.get(pc.checked_sub(1)? as usize)? {
+        wgsim_vm::bytecode::Op::Barrier { kind } => Some(*kind),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn who(wg: u32, local: u32, pc: Pc) -> Who {
+        Who { wg, local, pc }
+    }
+
+    #[test]
+    fn two_keeps_the_smallest_distinct_accessors_whatever_the_order() {
+        let accesses = [
+            who(0, 5, 1),
+            who(0, 2, 7),
+            who(0, 5, 0),
+            who(0, 9, 3),
+            who(0, 2, 9),
+        ];
+        let mut orders = vec![accesses.to_vec()];
+        orders.push(accesses.iter().rev().copied().collect());
+        let mut kept = Vec::new();
+        for order in orders {
+            let mut two = Two::EMPTY;
+            for &a in &order {
+                two.keep(a, by_local);
+            }
+            kept.push(two);
+        }
+        // Locals 2 and 5; for one invocation, the access that came first
+        // (an invocation's own accesses come in program order, so which
+        // one is first does not depend on the warp width).
+        assert_eq!(kept[0].0.map(|w| w.local), [2, 5]);
+        assert_eq!(kept[1].0.map(|w| w.local), [2, 5]);
+    }
+
+    #[test]
+    fn across_workgroups_the_lowest_invocation_of_each_workgroup_is_kept() {
+        let mut two = Two::EMPTY;
+        for a in [
+            who(3, 4, 0),
+            who(1, 7, 0),
+            who(1, 2, 0),
+            who(2, 0, 0),
+            who(3, 1, 0),
+        ] {
+            two.keep(a, by_workgroup);
+        }
+        assert_eq!(two.0.map(|w| (w.wg, w.local)), [(1, 2), (2, 0)]);
+    }
+
+    #[test]
+    fn conflicts_need_two_invocations_and_a_write() {
+        let mut word = Word::EMPTY;
+        word.keep(who(0, 3, 1), true, by_local);
+        word.keep(who(0, 3, 2), false, by_local);
+        assert_eq!(word.conflicts(by_local), [None, None], "one invocation");
+        word.keep(who(0, 4, 5), false, by_local);
+        let [ww, wr] = word.conflicts(by_local);
+        assert_eq!(ww, None);
+        assert_eq!(wr, Some((RaceKind::WriteRead, who(0, 3, 1), who(0, 4, 5))));
+        let mut readers = Word::EMPTY;
+        readers.keep(who(0, 1, 0), false, by_local);
+        readers.keep(who(0, 2, 0), false, by_local);
+        assert_eq!(
+            readers.conflicts(by_local),
+            [None, None],
+            "reads never race"
+        );
+        let mut writers = Word::EMPTY;
+        writers.keep(who(0, 1, 0), true, by_local);
+        writers.keep(who(0, 2, 0), true, by_local);
+        assert!(writers.conflicts(by_local)[0].is_some());
+    }
+
+    #[test]
+    fn past_the_shadow_limit_accesses_are_counted_unchecked() {
+        let src = "@group(0) @binding(0) var<storage, read_write> b: array<u32>;\n\
+                   @compute @workgroup_size(1) fn main() { for (var i = 0u; i < 4096u; i++) { b[i] = i; } }";
+        let module = wgsim_compiler::ShaderModule::parse("t.wgsl", src).unwrap();
+        let program =
+            wgsim_compiler::compile(&module, None, &wgsim_compiler::CompileOptions::default())
+                .unwrap();
+        let mut checker = RaceChecker::new(&program, [1, 1, 1], vec![4096]);
+        // Room for the epoch entries of about 100 words and no page.
+        checker.shadow_limit = 100 * EPOCH_ENTRY_BYTES;
+        for w in 0..4096u64 {
+            checker.access(Access {
+                mem: wgsim_vm::bytecode::Mem(0),
+                addr: w * 4,
+                lane: 0,
+                pc: 0,
+                kind: AccessKind::Write,
+            });
+        }
+        checker.end_workgroup();
+        let report = checker.finish();
+        assert_eq!(report.races, []);
+        assert_eq!(report.unchecked_accesses, 4096);
+        assert!(report
+            .to_text("t.wgsl")
+            .contains("4096 accesses not checked"));
+    }
+}

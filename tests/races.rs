@@ -1,0 +1,430 @@
+//! `--check races`: known-correct programs report nothing (and compute
+//! the same results as without the checker), known-racy variants report
+//! the race on the right variable and lines, and the reports are the same
+//! at every warp width and thread count. The shaders are in
+//! `tests/wgsl/races/`; the racy variants are made from the correct ones by
+//! deleting or replacing one line, as a user forgets a barrier.
+
+use std::process::Command;
+use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+use wgsim_runtime::check::{Checks, RaceKind, RaceReport};
+use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions};
+use wgsim_vm::bytecode::Program;
+use wgsim_vm::exec::WIDTHS;
+
+fn source(name: &str) -> String {
+    let path = format!("{}/tests/wgsl/races/{name}", env!("CARGO_MANIFEST_DIR"));
+    std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))
+}
+
+fn program(name: &str, source: &str) -> Program {
+    let module = ShaderModule::parse(name, source).unwrap_or_else(|e| panic!("{e}"));
+    compile(&module, None, &CompileOptions::default()).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// `source` without the lines containing `marker` (which must exist).
+fn without(source: &str, marker: &str) -> String {
+    assert!(source.contains(marker), "no `{marker}` line");
+    source
+        .lines()
+        .filter(|l| !l.contains(marker))
+        .map(|l| format!("{l}\n"))
+        .collect()
+}
+
+/// Run with the checker at `warp_size` and `threads`: the report, and the
+/// buffers afterwards.
+fn check(
+    program: &Program,
+    buffers: &[Buffer],
+    groups: [u32; 3],
+    warp_size: usize,
+    threads: usize,
+    races: bool,
+) -> (Option<RaceReport>, Vec<Buffer>) {
+    let mut buffers = buffers.to_vec();
+    let options = ComputeOptions {
+        warp_size,
+        threads,
+        checks: Checks { races },
+        ..ComputeOptions::default()
+    };
+    let report = dispatch(program, &mut buffers, groups, &options)
+        .unwrap_or_else(|e| panic!("warp {warp_size}: {e}"));
+    (report.races, buffers)
+}
+
+/// The report at warp width 32, after checking that every other width and
+/// two threads give the same report, and that the buffers are those of a
+/// run without the checker.
+fn report(program: &Program, buffers: &[Buffer], groups: [u32; 3]) -> RaceReport {
+    let (reference, plain) = check(program, buffers, groups, 32, 1, false);
+    assert!(reference.is_none(), "no report without the check");
+    let (first, checked) = check(program, buffers, groups, 32, 1, true);
+    let first = first.expect("a report with the check");
+    // Racy programs may compute different values at different widths;
+    // the checker must not change them at one width.
+    assert_eq!(checked, plain, "the checker changed the results");
+    for &w in &WIDTHS {
+        for threads in [1, 2] {
+            let (r, _) = check(program, buffers, groups, w, threads, true);
+            assert_eq!(
+                r.as_ref(),
+                Some(&first),
+                "warp {w}, {threads} threads: a different report"
+            );
+        }
+    }
+    first
+}
+
+fn f32s(values: impl IntoIterator<Item = f32>) -> Vec<u32> {
+    values.into_iter().map(f32::to_bits).collect()
+}
+
+fn reduce_input() -> Vec<Buffer> {
+    // Small integers: every order of summation gives the same f32 sum.
+    let input = f32s((0..128).map(|i| (i % 7) as f32));
+    vec![Buffer::from_u32(0, 0, &input), Buffer::zeroed(0, 1, 8)]
+}
+
+#[test]
+fn a_tree_reduction_with_its_barrier_is_race_free_and_sums_right() {
+    let p = program("reduce.wgsl", &source("reduce.wgsl"));
+    let r = report(&p, &reduce_input(), [2, 1, 1]);
+    assert_eq!(r, RaceReport::default(), "{}", r.to_text("reduce.wgsl"));
+    let (_, out) = check(&p, &reduce_input(), [2, 1, 1], 16, 1, true);
+    let sums: Vec<f32> = out[1].words().into_iter().map(f32::from_bits).collect();
+    let expect = |wg: u32| (0..64).map(|i| ((wg * 64 + i) % 7) as f32).sum::<f32>();
+    assert_eq!(sums, vec![expect(0), expect(1)]);
+}
+
+#[test]
+fn a_tree_reduction_without_its_inner_barrier_races_on_the_partial_sums() {
+    let src = without(&source("reduce.wgsl"), "// inner barrier");
+    let p = program("reduce_racy.wgsl", &src);
+    let r = report(&p, &reduce_input(), [2, 1, 1]);
+    let text = r.to_text("reduce_racy.wgsl");
+    assert_eq!(r.races.len(), 1, "{text}");
+    let race = &r.races[0];
+    assert_eq!(race.kind, RaceKind::WriteRead, "{text}");
+    assert_eq!(race.variable, "partial");
+    assert!(race.workgroup_memory);
+    assert!(!race.between_workgroups());
+    // `partial[li] += partial[li + stride];`: written by one invocation,
+    // read by another in a later round.
+    let line = src
+        .lines()
+        .position(|l| l.contains("partial[li] += partial[li + stride]"))
+        .unwrap() as u32
+        + 1;
+    assert_eq!((race.first.line, race.second.line), (line, line), "{text}");
+    assert!(race.first.write && !race.second.write);
+    assert_ne!(
+        race.first.local_invocation_id,
+        race.second.local_invocation_id
+    );
+    assert_eq!(race.first.workgroup_id, [0, 0, 0]);
+    assert!(race.element.starts_with("partial["), "{text}");
+    // Rounds of 16, 8, 4, 2 and 1 read what the round before wrote:
+    // partial[1..32] each race.
+    assert_eq!(race.elements, 31, "{text}");
+    assert!(text.contains("workgroupBarrier()"), "{text}");
+}
+
+#[test]
+fn correct_scans_matrix_products_atomics_and_storage_barriers_report_nothing() {
+    let scan = program("scan.wgsl", &source("scan.wgsl"));
+    let data: Vec<u32> = (0..64).collect();
+    let r = report(&scan, &[Buffer::from_u32(0, 0, &data)], [2, 1, 1]);
+    assert_eq!(r, RaceReport::default(), "{}", r.to_text("scan.wgsl"));
+
+    let mm = program("matmul_tiled.wgsl", &source("matmul_tiled.wgsl"));
+    let a = f32s((0..256).map(|i| (i % 5) as f32));
+    let b = f32s((0..256).map(|i| (i % 3) as f32));
+    let bufs = [
+        Buffer::from_u32(0, 0, &a),
+        Buffer::from_u32(0, 1, &b),
+        Buffer::zeroed(0, 2, 1024),
+    ];
+    let r = report(&mm, &bufs, [4, 4, 1]);
+    assert_eq!(
+        r,
+        RaceReport::default(),
+        "{}",
+        r.to_text("matmul_tiled.wgsl")
+    );
+    // And the product is right with the checker on.
+    let (_, out) = check(&mm, &bufs, [4, 4, 1], 8, 1, true);
+    let c: Vec<f32> = out[2].words().into_iter().map(f32::from_bits).collect();
+    for (i, &got) in c.iter().enumerate() {
+        let (row, col) = (i / 16, i % 16);
+        let want: f32 = (0..16)
+            .map(|k| ((row * 16 + k) % 5) as f32 * ((k * 16 + col) % 3) as f32)
+            .sum();
+        assert_eq!(got, want, "c[{row}][{col}]");
+    }
+
+    let hist = program("histogram_atomic.wgsl", &source("histogram_atomic.wgsl"));
+    let values: Vec<u32> = (0..256).map(|i| i * 7).collect();
+    let bufs = [Buffer::from_u32(0, 0, &values), Buffer::zeroed(0, 1, 64)];
+    let r = report(&hist, &bufs, [4, 1, 1]);
+    assert_eq!(
+        r,
+        RaceReport::default(),
+        "{}",
+        r.to_text("histogram_atomic.wgsl")
+    );
+
+    let nb = program("neighbours.wgsl", &source("neighbours.wgsl"));
+    let bufs = [Buffer::zeroed(0, 0, 260), Buffer::zeroed(0, 1, 256)];
+    let r = report(&nb, &bufs, [1, 1, 1]);
+    assert_eq!(r, RaceReport::default(), "{}", r.to_text("neighbours.wgsl"));
+}
+
+#[test]
+fn a_workgroup_barrier_does_not_order_storage_memory() {
+    let src = source("neighbours.wgsl").replace("storageBarrier();", "workgroupBarrier();");
+    let p = program("neighbours_racy.wgsl", &src);
+    let bufs = [Buffer::zeroed(0, 0, 260), Buffer::zeroed(0, 1, 256)];
+    let r = report(&p, &bufs, [1, 1, 1]);
+    let text = r.to_text("neighbours_racy.wgsl");
+    assert_eq!(r.races.len(), 1, "{text}");
+    let race = &r.races[0];
+    assert_eq!(race.kind, RaceKind::WriteRead);
+    assert_eq!(race.variable, "data");
+    assert!(!race.workgroup_memory);
+    assert!(race.element.starts_with("data.values["), "{text}");
+    assert_eq!((race.first.line, race.second.line), (13, 16), "{text}");
+    assert_eq!(race.elements, 64, "every neighbour read races");
+    assert!(race.remedy().contains("storageBarrier()"), "{text}");
+    // The atomic counter beside the values never races.
+    assert!(!text.contains("data.count"), "{text}");
+}
+
+#[test]
+fn a_tiled_matrix_product_that_reuses_its_tiles_too_early_races() {
+    let src = without(&source("matmul_tiled.wgsl"), "// reuse barrier");
+    let p = program("matmul_racy.wgsl", &src);
+    let bufs = [
+        Buffer::zeroed(0, 0, 1024),
+        Buffer::zeroed(0, 1, 1024),
+        Buffer::zeroed(0, 2, 1024),
+    ];
+    let r = report(&p, &bufs, [4, 4, 1]);
+    let text = r.to_text("matmul_racy.wgsl");
+    let vars: Vec<&str> = r.races.iter().map(|r| r.variable.as_str()).collect();
+    assert_eq!(vars, ["ta", "tb"], "{text}");
+    // The next tile's stores (lines 17 and 18) against the previous
+    // tile's reads (line 21).
+    assert_eq!((r.races[0].first.line, r.races[0].second.line), (17, 21));
+    assert_eq!((r.races[1].first.line, r.races[1].second.line), (18, 21));
+    assert!(r.races.iter().all(|r| r.kind == RaceKind::WriteRead));
+}
+
+#[test]
+fn storage_races_between_workgroups_are_told_apart_from_races_within_one() {
+    let p = program("last_writer.wgsl", &source("last_writer.wgsl"));
+    let r = report(&p, &[Buffer::zeroed(0, 0, 36)], [2, 1, 1]);
+    let text = r.to_text("last_writer.wgsl");
+    let summary: Vec<(RaceKind, bool, u32, u32)> = r
+        .races
+        .iter()
+        .map(|r| (r.kind, r.between_workgroups(), r.first.line, r.second.line))
+        .collect();
+    assert_eq!(
+        summary,
+        [
+            (RaceKind::WriteWrite, false, 11, 11),
+            (RaceKind::WriteRead, false, 11, 13),
+            (RaceKind::WriteWrite, true, 11, 11),
+            (RaceKind::WriteRead, true, 11, 13),
+        ],
+        "{text}"
+    );
+    assert!(r.races.iter().all(|r| r.element == "result.last"), "{text}");
+    let between = &r.races[2];
+    assert_eq!(between.first.workgroup_id, [0, 0, 0]);
+    assert_eq!(between.second.workgroup_id, [1, 0, 0]);
+    assert!(between.remedy().contains("no barrier orders"), "{text}");
+}
+
+#[test]
+fn a_shader_racing_everywhere_gets_capped_reports() {
+    // Twelve racing stores to one variable, from twelve lines.
+    let mut src = String::from(
+        "@group(0) @binding(0) var<storage, read_write> big: array<u32>;\n\
+         @compute @workgroup_size(64)\n\
+         fn main(@builtin(global_invocation_id) gid: vec3<u32>) {\n",
+    );
+    for k in 0..12 {
+        src.push_str(&format!("    big[{k}u] = gid.x;\n"));
+    }
+    src.push_str("}\n");
+    let p = program("many.wgsl", &src);
+    let r = report(&p, &[Buffer::zeroed(0, 0, 64)], [2, 1, 1]);
+    let within = r.races.iter().filter(|r| !r.between_workgroups()).count();
+    assert_eq!(
+        r.races.len(),
+        wgsim_runtime::check::races::MAX_REPORTS_PER_VARIABLE
+    );
+    assert_eq!(within, 8, "the first races found are kept");
+    let omitted: u64 = r.omitted.iter().map(|(_, n)| n).sum();
+    assert_eq!(r.omitted[0].0, "big");
+    assert_eq!(omitted, 24 - 8, "12 lines, within and between workgroups");
+    assert!(r
+        .to_text("many.wgsl")
+        .contains("16 more pairs of racing lines on `big`"));
+
+    // Every invocation writing every word of a buffer: one report per
+    // kind, all elements counted.
+    let p = program("everywhere.wgsl", &source("everywhere.wgsl"));
+    let r = report(&p, &[Buffer::zeroed(0, 0, 4096)], [2, 1, 1]);
+    assert_eq!(r.races.len(), 2, "{}", r.to_text("everywhere.wgsl"));
+    assert!(r.races.iter().all(|r| r.elements == 1024));
+}
+
+#[test]
+fn the_shipped_compute_shaders_are_race_free() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let load = |name: &str| {
+        let path = format!("{root}/shaders/compute/{name}.wgsl");
+        program(name, &std::fs::read_to_string(path).unwrap())
+    };
+    let cases: [(&str, Vec<Buffer>, [u32; 3]); 5] = [
+        (
+            "blinn_phong",
+            vec![Buffer::zeroed(0, 0, 64 * 64 * 16)],
+            [8, 8, 1],
+        ),
+        (
+            "histogram",
+            vec![
+                Buffer::from_u32(
+                    0,
+                    0,
+                    &(0..16384u32)
+                        .map(|i| i.wrapping_mul(2654435761))
+                        .collect::<Vec<_>>(),
+                ),
+                Buffer::zeroed(0, 1, 1024),
+            ],
+            [8, 1, 1],
+        ),
+        (
+            "mandelbrot",
+            vec![Buffer::zeroed(0, 0, 64 * 64 * 4)],
+            [8, 8, 1],
+        ),
+        (
+            "prefix_sum",
+            vec![
+                Buffer::from_u32(0, 0, &(0..4096u32).collect::<Vec<_>>()),
+                Buffer::zeroed(0, 1, 16384),
+                Buffer::zeroed(0, 2, 64),
+            ],
+            [16, 1, 1],
+        ),
+        (
+            "saxpy",
+            vec![
+                Buffer::from_u32(0, 0, &f32s((0..1024).map(|i| i as f32))),
+                Buffer::zeroed(0, 1, 4096),
+                Buffer::from_u32(0, 2, &f32s([2.0])),
+            ],
+            [4, 1, 1],
+        ),
+    ];
+    for (name, buffers, groups) in cases {
+        let p = load(name);
+        let (r, _) = check(&p, &buffers, groups, 32, 1, true);
+        let r = r.unwrap();
+        assert_eq!(r, RaceReport::default(), "{name}: {}", r.to_text(name));
+    }
+}
+
+fn wgsim(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_wgsim"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("run wgsim")
+}
+
+#[test]
+fn the_command_line_reports_races_on_stderr_and_in_json() {
+    let shader = "tests/wgsl/races/last_writer.wgsl";
+    let o = wgsim(&[
+        "compute",
+        shader,
+        "--dispatch",
+        "2",
+        "--buffer",
+        "0:0:36",
+        "--check",
+        "races",
+    ]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("race: write-write on `result.last` (var<storage> result)"),
+        "{err}"
+    );
+    assert!(err.contains("write at tests/wgsl/races/last_writer.wgsl:11:5 by workgroup (0, 0, 0) local (0, 0, 0)"), "{err}");
+    // The buffer is printed as without the check.
+    let plain = wgsim(&["compute", shader, "--dispatch", "2", "--buffer", "0:0:36"]);
+    assert_eq!(o.stdout, plain.stdout);
+
+    let o = wgsim(&[
+        "compute",
+        shader,
+        "--dispatch",
+        "2",
+        "--buffer",
+        "0:0:36",
+        "--check",
+        "races",
+        "--json",
+    ]);
+    assert!(o.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let races = v["races"]["races"].as_array().unwrap();
+    assert_eq!(races.len(), 4);
+    assert_eq!(races[0]["kind"], "write-write");
+    assert_eq!(races[0]["element"], "result.last");
+    assert_eq!(races[0]["first"]["line"], 11);
+    assert_eq!(races[1]["second"]["access"], "read");
+    assert!(v["buffers"][0]["u32"].is_array());
+
+    let correct = "tests/wgsl/races/reduce.wgsl";
+    let o = wgsim(&[
+        "compute",
+        correct,
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:256",
+        "--buffer",
+        "0:1:4",
+        "--check",
+        "races",
+    ]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("race check: no data races"));
+
+    let o = wgsim(&[
+        "compute",
+        correct,
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:256",
+        "--buffer",
+        "0:1:4",
+        "--check",
+        "speed",
+    ]);
+    assert!(!o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--check speed: unknown check"), "{err}");
+}

@@ -1,0 +1,41 @@
+//! What a checker sees of a run: every lane's access to memory
+//! ([`Access`]), handed to an [`Observer`] given to
+//! [`Warp::run_observed`](super::Warp::run_observed). A run without one
+//! (every [`Warp::run`](super::Warp::run)) pays one predictable branch per
+//! memory instruction and nothing per lane.
+
+use crate::bytecode::{Mem, Pc};
+
+/// What a lane did to a word of memory.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum AccessKind {
+    /// A plain load ([`Op::Load`](crate::bytecode::Op::Load)).
+    Read,
+    /// A plain store ([`Op::Store`](crate::bytecode::Op::Store)).
+    Write,
+    /// An atomic read-modify-write, load or store
+    /// ([`Op::Atomic`](crate::bytecode::Op::Atomic),
+    /// [`Op::AtomicCmpXchg`](crate::bytecode::Op::AtomicCmpXchg)).
+    Atomic,
+}
+
+/// One lane's access to one 32-bit word.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct Access {
+    pub mem: Mem,
+    /// The byte address (`addr + offset` of the instruction): inside the
+    /// memory or not (an out-of-bounds access reads zero and writes nothing).
+    pub addr: u64,
+    /// The lane of the warp.
+    pub lane: u32,
+    /// The instruction.
+    pub pc: Pc,
+    pub kind: AccessKind,
+}
+
+/// Sees the accesses of a run, lane by lane in the order the VM makes
+/// them (lanes of one instruction in lane order). Helper lanes, which never
+/// write, are not shown.
+pub trait Observer {
+    fn access(&mut self, access: Access);
+}

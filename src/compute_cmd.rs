@@ -6,7 +6,7 @@ use clap::Args;
 use std::collections::HashMap;
 use std::fmt::Write as _;
 use std::process::ExitCode;
-use wgsim_args::shader::{load, ShaderArgs};
+use wgsim_args::shader::{load_checked, ShaderArgs};
 use wgsim_args::{parse_buffer, parse_dispatch, LimitArgs};
 use wgsim_runtime::check::Checks;
 use wgsim_runtime::compute::{dispatch, ComputeOptions, ComputeReport};
@@ -52,11 +52,12 @@ pub(crate) struct ComputeArgs {
     /// Flush subnormal inputs and results of float built-ins to zero.
     #[arg(long)]
     pub(crate) flush_denormals: bool,
-    /// Check the run as it goes: `races` reports every pair of accesses to
-    /// workgroup or storage memory that no barrier orders (on stderr, or in
-    /// the JSON document); the results are unchanged. Workgroups then run
-    /// on one thread.
-    #[arg(long = "check", value_name = "races")]
+    /// Check the run as it goes (on stderr, or in the JSON document; the
+    /// results are unchanged; workgroups then run on one thread): `races`
+    /// reports every pair of accesses to workgroup or storage memory that
+    /// no barrier orders, `bounds` every index past the end that robust
+    /// access clamped or dropped. Comma-separated or repeated.
+    #[arg(long = "check", value_name = "races,bounds")]
     pub(crate) checks: Vec<String>,
 }
 
@@ -94,7 +95,8 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
             ));
         }
     }
-    let (module, program) = load(&args.shader)?;
+    let checks = Checks::parse(&args.checks)?;
+    let (module, program) = load_checked(&args.shader, checks.bounds)?;
     // `--uniform` for uniform bindings, `--buffer` for storage ones.
     for slot in &program.memories {
         let Some((g, b)) = slot.binding else { continue };
@@ -129,7 +131,7 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
                 .map_err(|e| format!("--precision {}: {e}", args.precision))?,
             flush_denormals: args.flush_denormals,
         },
-        checks: Checks::parse(&args.checks)?,
+        checks,
     };
     let watchdog = args.limits.watch(&stop)?;
     let bar = wgsim_args::progress_bar::Bar::follow(&progress, "workgroups");
@@ -187,6 +189,9 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         if let Some(races) = &report.races {
             out["races"] = races.to_json();
         }
+        if let Some(bounds) = &report.bounds {
+            out["out_of_bounds"] = bounds.to_json();
+        }
         println!("{out}");
     } else {
         for (slot, buf) in &shown {
@@ -210,6 +215,12 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
             match races.races.len() {
                 0 => eprintln!("race check: no data races"),
                 _ => eprint!("{}", races.to_text(&program.debug.file)),
+            }
+        }
+        if let Some(bounds) = &report.bounds {
+            match bounds.violations.len() {
+                0 => eprintln!("bounds check: no index out of bounds"),
+                _ => eprint!("{}", bounds.to_text(&program.debug.file)),
             }
         }
     }

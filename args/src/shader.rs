@@ -23,8 +23,17 @@ pub struct ShaderArgs {
 
 /// The module and the compiled entry point `args` name.
 pub fn load(args: &ShaderArgs) -> Result<(ShaderModule, Program), String> {
+    load_checked(args, false)
+}
+
+/// [`load`], with bounds checks compiled in when `check_bounds` (`--check bounds`).
+pub fn load_checked(
+    args: &ShaderArgs,
+    check_bounds: bool,
+) -> Result<(ShaderModule, Program), String> {
     let module = parse_module(&args.shader)?;
-    let options = compile_options(&args.overrides)?;
+    let mut options = compile_options(&args.overrides)?;
+    options.check_bounds = check_bounds;
     let program = compile(&module, args.entry.as_deref(), &options).map_err(|d| d.to_string())?;
     Ok((module, program))
 }

@@ -160,6 +160,11 @@ pub struct CompileOptions {
     /// default). Off, every value keeps a register of its own: a larger
     /// register file and exactly the same results, to check the allocator.
     pub share_registers: bool,
+    /// Emit an [`Op::CheckBounds`](wgsim_vm::bytecode::Op::CheckBounds)
+    /// before every dynamic index into an array, vector or matrix
+    /// (`--check bounds`). Off (the default), none is emitted: the program
+    /// is exactly the one without the check.
+    pub check_bounds: bool,
 }
 
 impl Default for CompileOptions {
@@ -167,6 +172,7 @@ impl Default for CompileOptions {
         CompileOptions {
             overrides: HashMap::new(),
             share_registers: true,
+            check_bounds: false,
         }
     }
 }
@@ -246,7 +252,14 @@ fn compile_here(
         .ok_or_else(|| {
             no_location("internal compiler error: entry point lost in override processing".into())
         })?;
-    let mut program = lower::lower_entry_point(&processed, &info, index, file, &module.source)?;
+    let mut program = lower::lower_entry_point(
+        &processed,
+        &info,
+        index,
+        file,
+        &module.source,
+        options.check_bounds,
+    )?;
     if options.share_registers {
         regalloc::share_registers(&mut program);
         program.verify().map_err(|e| {

@@ -116,6 +116,8 @@ pub struct ComputeReport {
     pub elapsed: Duration,
     /// What `--check races` found (`None` when it was off).
     pub races: Option<crate::check::RaceReport>,
+    /// What `--check bounds` found (`None` when it was off).
+    pub bounds: Option<crate::check::BoundsReport>,
 }
 
 /// Run `program` (a compute entry point) over `groups` workgroups.
@@ -178,15 +180,14 @@ pub fn dispatch(
     let ranges: Vec<std::ops::Range<u64>> = (0..threads)
         .map(|t| total * t / threads..total * (t + 1) / threads)
         .collect();
-    let mut races = options.checks.races.then(|| {
-        let sizes = backing
+    let mut checkers = crate::check::Checkers::new(options.checks, program, groups, || {
+        backing
             .iter()
             .map(|b| b.map_or(shared_words, |i| words[i].len()))
-            .collect();
-        crate::check::RaceChecker::new(program, groups, sizes)
+            .collect()
     });
     let results: Vec<Result<Stats, (u64, RuntimeError)>> = if threads == 1 {
-        vec![job.run(ranges[0].clone(), races.as_mut())]
+        vec![job.run(ranges[0].clone(), checkers.as_mut())]
     } else {
         std::thread::scope(|scope| {
             let handles: Vec<_> = ranges
@@ -219,7 +220,9 @@ pub fn dispatch(
     if let Some((_, e)) = first_error {
         return Err(e);
     }
-    report.races = races.map(crate::check::RaceChecker::finish);
+    if let Some(checkers) = checkers {
+        (report.races, report.bounds) = checkers.finish();
+    }
     report.workgroups = total;
     report.invocations = total * (sx * sy * sz) as u64;
     report.elapsed = started.elapsed();
@@ -425,7 +428,7 @@ impl Job<'_> {
     fn run(
         &self,
         range: std::ops::Range<u64>,
-        mut races: Option<&mut crate::check::RaceChecker<'_>>,
+        mut checks: Option<&mut crate::check::Checkers<'_>>,
     ) -> Result<Stats, (u64, RuntimeError)> {
         let program = self.program;
         let w = self.options.warp_size;
@@ -469,15 +472,15 @@ impl Job<'_> {
                 word.store(0, Ordering::Relaxed);
             }
             ids.start(program, &mut warps, wg, self.groups);
-            if let Some(races) = races.as_deref_mut() {
-                races.start_workgroup(linear);
+            if let Some(checks) = checks.as_deref_mut() {
+                checks.start_workgroup(linear);
             }
             let ran = run_workgroup(
                 program,
                 &mut warps,
                 &memories,
                 &exec_options,
-                races.as_deref_mut(),
+                checks.as_deref_mut(),
             );
             ran.map_err(|(k, e)| {
                 let local = (k * w + e.lane.unwrap_or(0)) as u32;
@@ -593,7 +596,7 @@ pub(crate) fn run_workgroup(
     warps: &mut [Warp],
     memories: &[Memory],
     options: &ExecOptions,
-    mut races: Option<&mut crate::check::RaceChecker<'_>>,
+    mut checks: Option<&mut crate::check::Checkers<'_>>,
 ) -> Result<(), (usize, wgsim_vm::exec::Trap)> {
     // Finished warps, a bit each: `bind` allows at most 256 invocations per
     // workgroup (WebGPU's limit), so at most 256 warps (of one lane each).
@@ -606,11 +609,11 @@ pub(crate) fn run_workgroup(
             if done[word] & bit != 0 {
                 continue;
             }
-            let status = match races.as_deref_mut() {
+            let status = match checks.as_deref_mut() {
                 None => warp.run(program, memories, options),
-                Some(races) => {
-                    races.start_warp((k * warp.width()) as u32);
-                    warp.run_observed(program, memories, &NoTextures, options, races)
+                Some(checks) => {
+                    checks.start_warp((k * warp.width()) as u32);
+                    warp.run_observed(program, memories, &NoTextures, options, checks)
                 }
             };
             match status.map_err(|e| (k, e))? {
@@ -618,11 +621,11 @@ pub(crate) fn run_workgroup(
                 Status::Barrier | Status::Paused => all_done = false,
             }
         }
-        if let Some(races) = races.as_deref_mut() {
+        if let Some(checks) = checks.as_deref_mut() {
             if all_done {
-                races.end_workgroup();
+                checks.end_workgroup();
             } else if let Some(kind) = released_barrier(program, warps, &done) {
-                races.barrier(kind);
+                checks.barrier(kind);
             }
         }
         if all_done {

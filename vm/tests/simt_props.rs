@@ -450,6 +450,7 @@ fn lower(body: &[Stmt]) -> Program {
             file: "random".into(),
             locs: vec![SourceLoc::default(); n],
             vars: vec![],
+            bounds: vec![],
         },
     }
 }

@@ -400,6 +400,10 @@ impl<'a> Lowerer<'a> {
                 None => Err(self.internal("constant index out of range")),
             };
         }
+        if self.check_bounds {
+            let n = self.konst(len)?;
+            self.check_index(idx, n, true)?;
+        }
         let base = self.contiguous(regs)?;
         if Some(&base) != regs.first() {
             self.last_copy = Some(base);

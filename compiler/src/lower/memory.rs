@@ -53,12 +53,38 @@ impl<'a> Lowerer<'a> {
         })
     }
 
+    /// With `--check bounds`: check `idx < len` where the access is
+    /// (the current span), before robust access clamps it.
+    pub(super) fn check_index(&mut self, idx: Reg, len: Reg, clamped: bool) -> Result<()> {
+        if !self.check_bounds {
+            return Ok(());
+        }
+        let text = match self.source.get(self.span.to_range().unwrap_or(0..0)) {
+            Some(t) if !t.trim().is_empty() => t.split_whitespace().collect::<Vec<_>>().join(" "),
+            _ => "an indexed access".to_string(),
+        };
+        let site = u32::try_from(self.bounds.len())
+            .map_err(|_| self.unsupported("more than 2^32 checked accesses"))?;
+        self.bounds
+            .push(wgsim_vm::bytecode::BoundsSite { text, clamped });
+        self.emit(Op::CheckBounds {
+            index: idx,
+            len,
+            site,
+        });
+        Ok(())
+    }
+
     /// `place[idx]` for a place holding a value of type `ty`.
     pub(super) fn index_place(&mut self, place: Place, ty: &TypeInner, idx: Reg) -> Result<Place> {
         match place {
             Place::Regs { base, index } => {
                 let (stride, len) = layout::reg_indexing(&self.module.types, ty)
                     .map_err(|e| self.layout_error(e))?;
+                if self.check_bounds && self.const_value(idx).is_none() {
+                    let n = self.konst(len)?;
+                    self.check_index(idx, n, true)?;
+                }
                 if let Some(c) = self.const_value(idx) {
                     return Ok(Place::Regs {
                         base: base.offset(c.min(len - 1) * stride),
@@ -89,13 +115,21 @@ impl<'a> Lowerer<'a> {
                                 offset: self.add_offset(offset, c.min(n - 1) * stride)?,
                             });
                         }
+                        if self.check_bounds {
+                            let len = self.konst(n)?;
+                            self.check_index(idx, len, true)?;
+                        }
                         self.konst(n - 1)?
                     }
                     None => match self.runtime_arrays.get(&mem) {
                         // Clamped to one past the end: the access is out of
                         // bounds, so it reads zero and the write is skipped,
                         // as Vulkan's robust buffer access does on lavapipe.
-                        Some(array) => array.len,
+                        Some(array) => {
+                            let len = array.len;
+                            self.check_index(idx, len, false)?;
+                            len
+                        }
                         None => return Err(self.internal("runtime-sized array without a length")),
                     },
                 };

@@ -316,6 +316,10 @@ pub(crate) struct Lowerer<'a> {
     last_copy: Option<Reg>,
     /// Registers of `var`s (written after their definition), by index.
     var_regs: Vec<bool>,
+    /// Emit `CheckBounds` before dynamic indices ([`crate::CompileOptions::check_bounds`]),
+    /// for the accesses recorded in `bounds`.
+    check_bounds: bool,
+    bounds: Vec<wgsim_vm::bytecode::BoundsSite>,
 }
 
 /// Lower entry point `index` of `module` (already processed for overrides).
@@ -325,8 +329,11 @@ pub(crate) fn lower_entry_point(
     index: usize,
     file: &str,
     source: &str,
+    check_bounds: bool,
 ) -> Result<Program> {
     let lowerer = Lowerer {
+        check_bounds,
+        bounds: Vec::new(),
         module,
         info,
         file,
@@ -796,6 +803,7 @@ impl<'a> Lowerer<'a> {
                 file: self.file.to_string(),
                 locs: self.locs,
                 vars: self.vars,
+                bounds: self.bounds,
             },
         };
         crate::peephole::remove_dead_code(&mut program);
@@ -852,7 +860,8 @@ mod tests {
         )
         .validate(&module)
         .expect("test WGSL validates");
-        lower_entry_point(&module, &info, 0, "test.wgsl", source).unwrap_or_else(|e| panic!("{e}"))
+        lower_entry_point(&module, &info, 0, "test.wgsl", source, false)
+            .unwrap_or_else(|e| panic!("{e}"))
     }
 
     #[test]

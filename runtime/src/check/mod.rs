@@ -1,28 +1,43 @@
 //! The checkers a run can make beside executing (`--check`): data races
-//! ([`races`]). Each watches the run through the VM's
-//! [`Observer`](wgsim_vm::exec::Observer); a run without checks creates
-//! none and pays nothing for them.
+//! ([`races`]) and out-of-bounds indices ([`bounds`]). They watch the run
+//! through the VM's [`Observer`]; a run without checks creates none and
+//! pays nothing for them (one untaken branch per memory instruction; the
+//! bounds checks are not even compiled in).
 
+pub mod bounds;
 pub mod races;
 
+pub use bounds::{BoundsChecker, BoundsReport, BoundsViolation};
 pub use races::{Race, RaceAccess, RaceChecker, RaceKind, RaceReport};
+
+use wgsim_vm::bytecode::{Barrier, Program};
+use wgsim_vm::exec::{Access, Observer, OutOfBounds};
 
 /// Which checks a run makes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Checks {
     /// Data races on workgroup and storage memory ([`races`]).
     pub races: bool,
+    /// Indices past the end that robust access clamped or discarded
+    /// ([`bounds`]); the program must be compiled with
+    /// [`CompileOptions::check_bounds`](wgsim_compiler::CompileOptions::check_bounds).
+    pub bounds: bool,
 }
 
 impl Checks {
-    /// Parse `--check`'s list: `races` (comma-separated, repeatable).
+    /// Parse `--check`'s list: `races`, `bounds` (comma-separated, repeatable).
     pub fn parse(list: &[String]) -> Result<Checks, String> {
         let mut checks = Checks::default();
         for item in list.iter().flat_map(|l| l.split(',')) {
             match item.trim() {
                 "races" => checks.races = true,
+                "bounds" => checks.bounds = true,
                 "" => {}
-                other => return Err(format!("--check {other}: unknown check (one of: races)")),
+                other => {
+                    return Err(format!(
+                        "--check {other}: unknown check (one of: races, bounds)"
+                    ))
+                }
             }
         }
         Ok(checks)
@@ -30,6 +45,83 @@ impl Checks {
 
     /// Whether any check is on.
     pub fn any(&self) -> bool {
-        self.races
+        self.races || self.bounds
+    }
+}
+
+/// The checkers of one dispatch, as one [`Observer`]: told where each
+/// warp's lanes start, when barriers are released and workgroups end.
+pub struct Checkers<'p> {
+    pub races: Option<RaceChecker<'p>>,
+    pub bounds: Option<BoundsChecker<'p>>,
+}
+
+impl<'p> Checkers<'p> {
+    /// The checkers `checks` asks for, for a dispatch of `groups`
+    /// workgroups of `program` whose memories hold `words[i]` words.
+    pub fn new(
+        checks: Checks,
+        program: &'p Program,
+        groups: [u32; 3],
+        words: impl FnOnce() -> Vec<usize>,
+    ) -> Option<Checkers<'p>> {
+        checks.any().then(|| Checkers {
+            races: checks
+                .races
+                .then(|| RaceChecker::new(program, groups, words())),
+            bounds: checks.bounds.then(|| BoundsChecker::new(program, groups)),
+        })
+    }
+
+    pub fn start_workgroup(&mut self, linear: u64) {
+        if let Some(r) = &mut self.races {
+            r.start_workgroup(linear);
+        }
+        if let Some(b) = &mut self.bounds {
+            b.start_workgroup(linear);
+        }
+    }
+
+    pub fn start_warp(&mut self, base: u32) {
+        if let Some(r) = &mut self.races {
+            r.start_warp(base);
+        }
+        if let Some(b) = &mut self.bounds {
+            b.start_warp(base);
+        }
+    }
+
+    pub fn barrier(&mut self, kind: Barrier) {
+        if let Some(r) = &mut self.races {
+            r.barrier(kind);
+        }
+    }
+
+    pub fn end_workgroup(&mut self) {
+        if let Some(r) = &mut self.races {
+            r.end_workgroup();
+        }
+    }
+
+    /// The reports.
+    pub fn finish(self) -> (Option<RaceReport>, Option<BoundsReport>) {
+        (
+            self.races.map(RaceChecker::finish),
+            self.bounds.map(BoundsChecker::finish),
+        )
+    }
+}
+
+impl Observer for Checkers<'_> {
+    fn access(&mut self, access: Access) {
+        if let Some(r) = &mut self.races {
+            r.access(access);
+        }
+    }
+
+    fn out_of_bounds(&mut self, o: OutOfBounds) {
+        if let Some(b) = &mut self.bounds {
+            b.out_of_bounds(o);
+        }
     }
 }

@@ -349,6 +349,13 @@ macro_rules! for_each_op {
                 offset: u32,
                 src: Use,
             } = Memory ("store {mem}[{addr} + {offset}], {src}") mem(store);
+            /// `--check bounds`: for every active lane with `index[l] >= len[l]`,
+            /// tell the run's observer that the access of
+            /// [`DebugInfo::bounds`](crate::bytecode::DebugInfo::bounds)`[site]` was out of
+            /// bounds (robust access then clamps or discards it). Writes
+            /// nothing; the compiler emits it only when asked to check.
+            CheckBounds { index: Use, len: Use, site: u32 } = Memory
+                ("check.bounds {index}, len {len}, site {site}") mem(check_bounds);
             /// `arrayLength`: `dst = (size(mem) - offset) / stride`, `0` if the memory
             /// is smaller than `offset`.
             ArrayLength {

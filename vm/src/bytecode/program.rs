@@ -159,6 +159,20 @@ pub struct DebugInfo {
     /// `locs[pc]` is where `code[pc]` came from.
     pub locs: Vec<SourceLoc>,
     pub vars: Vec<VarInfo>,
+    /// The indexed accesses that [`Op::CheckBounds`] checks (empty unless
+    /// the program was compiled with bounds checks).
+    pub bounds: Vec<BoundsSite>,
+}
+
+/// An indexed access checked by [`Op::CheckBounds`].
+#[derive(Clone, PartialEq, Debug)]
+pub struct BoundsSite {
+    /// The access as written in the source (`data.values[i + 1u]`).
+    pub text: String,
+    /// What robust access does past the end: `true` for a fixed-size array,
+    /// vector or matrix (the index is clamped to the last element), `false`
+    /// for a runtime-sized array (reads give zero, writes are dropped).
+    pub clamped: bool,
 }
 
 /// One compiled entry point.

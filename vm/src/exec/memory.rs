@@ -178,6 +178,26 @@ impl<const W: usize> Lanes<W> {
         }
     }
 
+    /// [`Op::CheckBounds`]: only a run with an observer looks.
+    #[inline(always)]
+    pub(super) fn check_bounds(&mut self, run: &mut Run<'_>, index: Reg, len: Reg, site: u32) {
+        if let Some(observer) = run.observer.as_deref_mut() {
+            let lanes = self.state.exec & !self.state.helpers;
+            let (iv, lv) = (&self.regs[index.idx()], &self.regs[len.idx()]);
+            for lane in 0..W {
+                if lanes >> lane & 1 != 0 && iv[lane] >= lv[lane] {
+                    observer.out_of_bounds(super::observe::OutOfBounds {
+                        site,
+                        lane: lane as u32,
+                        pc: run.this,
+                        index: iv[lane],
+                        len: lv[lane],
+                    });
+                }
+            }
+        }
+    }
+
     /// Show the access of every active, non-helper lane to the run's
     /// observer, if it has one (before the access, so an observer that
     /// reads the word sees the value it had).

@@ -38,4 +38,19 @@ pub struct Access {
 /// write, are not shown.
 pub trait Observer {
     fn access(&mut self, access: Access);
+
+    /// [`Op::CheckBounds`](crate::bytecode::Op::CheckBounds) found
+    /// `index >= len` in `lane`, at the access of check site `site` of
+    /// [`DebugInfo::bounds`](crate::bytecode::DebugInfo::bounds).
+    fn out_of_bounds(&mut self, _bounds: OutOfBounds) {}
+}
+
+/// An index past the end, as [`Op::CheckBounds`](crate::bytecode::Op::CheckBounds) saw it.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct OutOfBounds {
+    pub site: u32,
+    pub lane: u32,
+    pub pc: Pc,
+    pub index: u32,
+    pub len: u32,
 }

@@ -32,6 +32,7 @@ fn program(op: Op) -> Program {
             file: "fold.wgsl".into(),
             locs: vec![SourceLoc::default(); code.len()],
             vars: vec![],
+            bounds: vec![],
         },
         code,
     }

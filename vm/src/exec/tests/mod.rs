@@ -55,6 +55,7 @@ pub(super) fn program(mut code: Vec<Op>, num_regs: u32, constants: Vec<(Reg, u32
             file: "test.wgsl".into(),
             locs: vec![SourceLoc::default(); n],
             vars: vec![],
+            bounds: vec![],
         },
     }
 }

@@ -1,13 +1,16 @@
-//! `--check races`: known-correct programs report nothing (and compute
-//! the same results as without the checker), known-racy variants report
-//! the race on the right variable and lines, and the reports are the same
-//! at every warp width and thread count. The shaders are in
-//! `tests/wgsl/races/`; the racy variants are made from the correct ones by
-//! deleting or replacing one line, as a user forgets a barrier.
+//! `--check races` and `--check bounds`. Races: known-correct programs
+//! report nothing (and compute the same results as without the checker),
+//! known-racy variants report the race on the right variable and lines,
+//! and the reports are the same at every warp width and thread count. The
+//! shaders are in `tests/wgsl/races/`; the racy variants are made from the
+//! correct ones by deleting or replacing one line, as a user forgets a
+//! barrier. Bounds: every kind of indexed access past its end is reported
+//! at its line with the index and the length, and compiling the checks in
+//! changes no result.
 
 use std::process::Command;
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
-use wgsim_runtime::check::{Checks, RaceKind, RaceReport};
+use wgsim_runtime::check::{BoundsReport, Checks, RaceKind, RaceReport};
 use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions};
 use wgsim_vm::bytecode::Program;
 use wgsim_vm::exec::WIDTHS;
@@ -46,7 +49,10 @@ fn check(
     let options = ComputeOptions {
         warp_size,
         threads,
-        checks: Checks { races },
+        checks: Checks {
+            races,
+            bounds: false,
+        },
         ..ComputeOptions::default()
     };
     let report = dispatch(program, &mut buffers, groups, &options)
@@ -427,4 +433,190 @@ fn the_command_line_reports_races_on_stderr_and_in_json() {
     assert!(!o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("--check speed: unknown check"), "{err}");
+}
+
+const OUT_OF_BOUNDS: &str = "\
+@group(0) @binding(0) var<storage, read_write> data: array<u32>;
+var<workgroup> tile: array<u32, 8>;
+
+@compute @workgroup_size(8)
+fn main(@builtin(local_invocation_index) li: u32) {
+    var local: array<f32, 4>;
+    local[li % 5u] = 1.0;
+    tile[min(li + 1u, 8u)] = li;
+    workgroupBarrier();
+    let v = vec3<u32>(1u, 2u, 3u);
+    data[li * 2u] = tile[li] + v[li % 4u] + u32(local[0]);
+}
+";
+
+/// `(text, line, index, len, count, first local id, clamped)`.
+type Violation<'a> = (&'a str, u32, u32, u32, u64, [u32; 3], bool);
+
+fn compile_checked(name: &str, source: &str, check_bounds: bool) -> Program {
+    let module = ShaderModule::parse(name, source).unwrap_or_else(|e| panic!("{e}"));
+    let options = CompileOptions {
+        check_bounds,
+        ..CompileOptions::default()
+    };
+    compile(&module, None, &options).unwrap_or_else(|e| panic!("{e}"))
+}
+
+fn bounds_report(
+    program: &Program,
+    buffers: &mut [Buffer],
+    groups: [u32; 3],
+    w: usize,
+) -> BoundsReport {
+    let options = ComputeOptions {
+        warp_size: w,
+        checks: Checks {
+            races: false,
+            bounds: true,
+        },
+        ..ComputeOptions::default()
+    };
+    let report = dispatch(program, buffers, groups, &options).unwrap();
+    report.bounds.expect("a bounds report")
+}
+
+#[test]
+fn every_kind_of_index_past_the_end_is_reported_with_its_index_and_length() {
+    let checked = compile_checked("oob.wgsl", OUT_OF_BOUNDS, true);
+    let plain = compile_checked("oob.wgsl", OUT_OF_BOUNDS, false);
+    assert!(
+        !plain
+            .code
+            .iter()
+            .any(|op| matches!(op, wgsim_vm::bytecode::Op::CheckBounds { .. })),
+        "no check is compiled in unless asked"
+    );
+    assert!(plain.debug.bounds.is_empty());
+    let mut reference = vec![Buffer::zeroed(0, 0, 40)];
+    dispatch(
+        &plain,
+        &mut reference,
+        [2, 1, 1],
+        &ComputeOptions::default(),
+    )
+    .unwrap();
+    let mut first: Option<BoundsReport> = None;
+    for &w in &WIDTHS {
+        let mut buffers = vec![Buffer::zeroed(0, 0, 40)];
+        let r = bounds_report(&checked, &mut buffers, [2, 1, 1], w);
+        assert_eq!(
+            buffers, reference,
+            "warp {w}: the checks changed the results"
+        );
+        match &first {
+            None => first = Some(r),
+            Some(f) => assert_eq!(&r, f, "warp {w}: a different report"),
+        }
+    }
+    let r = first.unwrap();
+    let text = r.to_text("oob.wgsl");
+    let got: Vec<Violation> = r
+        .violations
+        .iter()
+        .map(|v| {
+            (
+                v.text.as_str(),
+                v.line,
+                v.index,
+                v.len,
+                v.count,
+                v.local_invocation_id,
+                v.clamped,
+            )
+        })
+        .collect();
+    assert_eq!(
+        got,
+        [
+            // A function-local array (registers): li = 4 in both workgroups.
+            ("local[li % 5u]", 7, 4, 4, 2, [4, 0, 0], true),
+            // A workgroup array: li = 7.
+            ("tile[min(li + 1u, 8u)]", 8, 8, 8, 2, [7, 0, 0], true),
+            // A runtime-sized storage array of 10 words: li = 5, 6, 7.
+            ("data[li * 2u]", 11, 10, 10, 6, [5, 0, 0], false),
+            // A vector value: li % 4 = 3.
+            ("v[li % 4u]", 11, 3, 3, 4, [3, 0, 0], true),
+        ],
+        "{text}"
+    );
+    assert_eq!(r.violations[2].max_index, 14);
+    assert!(text.contains("out of bounds: `data[li * 2u]` at oob.wgsl:11:5: index 10 with length 10 by workgroup (0, 0, 0) local (5, 0, 0); 6 invocations in all (largest index 14), each read as zero, or the write dropped"), "{text}");
+}
+
+#[test]
+fn the_shipped_and_correct_shaders_index_in_bounds() {
+    for name in [
+        "reduce.wgsl",
+        "scan.wgsl",
+        "matmul_tiled.wgsl",
+        "neighbours.wgsl",
+    ] {
+        let p = compile_checked(name, &source(name), true);
+        let (mut buffers, groups) = match name {
+            "reduce.wgsl" => (reduce_input(), [2, 1, 1]),
+            "scan.wgsl" => (vec![Buffer::zeroed(0, 0, 256)], [2, 1, 1]),
+            "matmul_tiled.wgsl" => (
+                vec![
+                    Buffer::zeroed(0, 0, 1024),
+                    Buffer::zeroed(0, 1, 1024),
+                    Buffer::zeroed(0, 2, 1024),
+                ],
+                [4, 4, 1],
+            ),
+            _ => (
+                vec![Buffer::zeroed(0, 0, 260), Buffer::zeroed(0, 1, 256)],
+                [1, 1, 1],
+            ),
+        };
+        let r = bounds_report(&p, &mut buffers, groups, 32);
+        assert_eq!(r, BoundsReport::default(), "{name}: {}", r.to_text(name));
+    }
+}
+
+#[test]
+fn the_command_line_checks_bounds_and_races_together() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("checks");
+    std::fs::create_dir_all(&dir).unwrap();
+    let shader = dir.join("oob.wgsl");
+    std::fs::write(&shader, OUT_OF_BOUNDS).unwrap();
+    let shader = shader.to_str().unwrap();
+    let o = wgsim(&[
+        "compute",
+        shader,
+        "--dispatch",
+        "2",
+        "--buffer",
+        "0:0:40",
+        "--check",
+        "bounds,races",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let oob = v["out_of_bounds"].as_array().unwrap();
+    assert_eq!(oob.len(), 4);
+    assert_eq!(oob[2]["access"], "data[li * 2u]");
+    assert_eq!(oob[2]["effect"], "zero or dropped");
+    assert_eq!(oob[0]["effect"], "clamped");
+    // The clamped store makes invocations 6 and 7 both write tile[7], and
+    // every workgroup writes data[0..10]: races the race checker sees.
+    let races = v["races"]["races"].as_array().unwrap();
+    assert!(races.iter().any(|r| r["element"] == "tile[7]"), "{races:?}");
+    let plain = wgsim(&[
+        "compute",
+        shader,
+        "--dispatch",
+        "2",
+        "--buffer",
+        "0:0:40",
+        "--json",
+    ]);
+    let p: serde_json::Value = serde_json::from_slice(&plain.stdout).unwrap();
+    assert_eq!(p["buffers"], v["buffers"], "the checks change no result");
+    assert!(p.get("out_of_bounds").is_none() && p.get("races").is_none());
 }

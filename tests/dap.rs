@@ -774,3 +774,42 @@ fn nan_filters_stop_with_reason_exception() {
     c.ok("disconnect", json!({}));
     assert!(c.finish().0);
 }
+
+#[test]
+fn the_race_filter_stops_at_a_racing_access_as_an_exception() {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let source = std::fs::read_to_string(format!("{root}/tests/wgsl/races/reduce.wgsl")).unwrap();
+    let racy: String = source
+        .lines()
+        .filter(|l| !l.contains("// inner barrier"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("dap");
+    std::fs::create_dir_all(&dir).unwrap();
+    let shader = dir.join("reduce_racy.wgsl");
+    std::fs::write(&shader, racy).unwrap();
+    let mut c = Client::start();
+    let caps = c.ok("initialize", json!({}));
+    let filters = caps["exceptionBreakpointFilters"].as_array().unwrap();
+    assert!(filters.iter().any(|f| f["filter"] == "race"), "{caps}");
+    assert!(filters.iter().any(|f| f["filter"] == "race-any"), "{caps}");
+    c.event("initialized");
+    c.ok(
+        "launch",
+        json!({ "program": shader, "globalId": 0, "dispatch": 2,
+                "buffers": ["0:0:512", "0:1:8"], "warpSize": 8 }),
+    );
+    c.ok("setExceptionBreakpoints", json!({ "filters": ["race"] }));
+    c.ok("configurationDone", json!({}));
+    let stop = c.event("stopped");
+    assert_eq!(stop["reason"], "exception", "{stop}");
+    let info = c.ok("exceptionInfo", json!({ "threadId": 1 }));
+    assert_eq!(info["exceptionId"], "race");
+    let description = info["description"].as_str().unwrap();
+    assert!(
+        description.contains("reads `partial[4]` at line 15:28, which local (4, 0, 0) wrote"),
+        "{info}"
+    );
+    c.ok("disconnect", json!({}));
+    assert!(c.finish().0);
+}

@@ -1091,3 +1091,137 @@ fn a_fragment_that_discards_runs_on_as_a_helper() {
         ],
     );
 }
+
+/// `tests/wgsl/races/reduce.wgsl` with its inner barrier deleted.
+fn racy_reduction() -> PathBuf {
+    let root = env!("CARGO_MANIFEST_DIR");
+    let source = std::fs::read_to_string(format!("{root}/tests/wgsl/races/reduce.wgsl")).unwrap();
+    let racy: String = source
+        .lines()
+        .filter(|l| !l.contains("// inner barrier"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    scratch("reduce_racy.wgsl", &racy)
+}
+
+const REDUCE_ARGS: &[&str] = &[
+    "--global-id",
+    "0",
+    "--dispatch",
+    "2",
+    "--buffer",
+    "0:0:512",
+    "--buffer",
+    "0:1:8",
+    "--warp-size",
+    "8",
+];
+
+#[test]
+fn break_race_stops_at_the_access_that_races_and_names_the_other() {
+    let shader = racy_reduction();
+    let r = session(
+        "race",
+        shader.to_str().unwrap(),
+        REDUCE_ARGS,
+        "break race\ncontinue\nprint li\nprint stride\ncontinue\nreverse-continue\ninfo breakpoints\n",
+    );
+    has(
+        reply(&r, 1, "break race"),
+        &["breakpoint 1 on a data race in lane 0"],
+    );
+    // Round 2 (stride 16... 4 with eight lanes per warp): lane 0 reads
+    // partial[4], which invocation 4 wrote in the round before, with no
+    // barrier between.
+    has(
+        reply(&r, 2, "continue"),
+        &[
+            "breakpoint 1: data race (write-read): global id 0,0,0 reads `partial[4]` at line 15:28",
+            "which local (4, 0, 0) wrote at line 15:13 (no workgroupBarrier() between them)",
+            "partial[li] += partial[li + stride];",
+        ],
+    );
+    assert_eq!(reply(&r, 3, "print li"), "li = 0u\n");
+    assert_eq!(reply(&r, 4, "print stride"), "stride = 4u\n");
+    has(
+        reply(&r, 5, "continue"),
+        &["reads `partial[2]`", "local (2, 0, 0) wrote"],
+    );
+    // Going back replays the checker too: the first race again.
+    has(reply(&r, 6, "reverse-continue"), &["reads `partial[4]`"]);
+    has(
+        reply(&r, 7, "info breakpoints"),
+        &["on a data race in lane 0, hit 3 times"],
+    );
+
+    // With the barrier, nothing races: the invocation runs to its end.
+    let root = env!("CARGO_MANIFEST_DIR");
+    let correct = format!("{root}/tests/wgsl/races/reduce.wgsl");
+    let r = session(
+        "no-race",
+        &correct,
+        REDUCE_ARGS,
+        "break race any\ncontinue\n",
+    );
+    has(reply(&r, 2, "continue"), &["the invocation finished"]);
+}
+
+#[test]
+fn break_race_sees_other_workgroups_with_check_races() {
+    let shader = format!(
+        "{}/tests/wgsl/races/last_writer.wgsl",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    // Invocation 8 is local 0 of workgroup 1: nobody in its workgroup
+    // wrote `result.last` before its write at line 11 (it is lane 0), but
+    // workgroup 0 did. Without `--check races` the first race it sees is
+    // its read at line 13 of what its neighbours wrote.
+    let args = [
+        "--global-id",
+        "8",
+        "--dispatch",
+        "2",
+        "--buffer",
+        "0:0:36",
+        "--warp-size",
+        "4",
+    ];
+    let r = session("race-wg", &shader, &args, "break race\ncontinue\n");
+    has(
+        reply(&r, 2, "continue"),
+        &["global id 8,0,0 reads `result.last` at line 13:35, which local (1, 0, 0) wrote"],
+    );
+    let mut checked = args.to_vec();
+    checked.extend_from_slice(&["--check", "races"]);
+    let r = session(
+        "race-wg-checked",
+        &shader,
+        &checked,
+        "break race\ncontinue\n",
+    );
+    has(
+        reply(&r, 2, "continue"),
+        &[
+            "data race (write-write): global id 8,0,0 writes `result.last` at line 11:5",
+            "which workgroup (0, 0, 0) local (0, 0, 0) wrote at line 11:5",
+            "nothing orders storage accesses of different workgroups",
+        ],
+    );
+    let o = wgsim(&[
+        "debug",
+        &shader,
+        "--global-id",
+        "8",
+        "--dispatch",
+        "2",
+        "--buffer",
+        "0:0:36",
+        "--check",
+        "bounds",
+    ]);
+    assert!(!o.status.success());
+    has(
+        &String::from_utf8_lossy(&o.stderr),
+        &["--check bounds: `wgsim debug` checks races only"],
+    );
+}

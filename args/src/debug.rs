@@ -98,6 +98,12 @@ pub struct DebugArgs {
     pub accuracy: AccuracyArgs,
     #[command(flatten)]
     pub limits: DebugLimitArgs,
+    /// `races`: watch the workgroups before the followed one for data
+    /// races too, so that `break race` also stops on storage accesses that
+    /// race with another workgroup's (races within the followed workgroup
+    /// are always watched).
+    #[arg(long = "check", value_name = "races")]
+    pub checks: Vec<String>,
     /// Run the commands in FILE (one per line; `#` starts a comment line)
     /// and print a transcript instead of prompting.
     #[arg(long, value_name = "FILE")]
@@ -158,6 +164,7 @@ pub fn build_debugger_with(args: &DebugArgs, stop: Arc<Stop>) -> Result<Option<D
     let limits = Limits {
         budget: args.limits.max_steps,
         stop: Some(stop.clone()),
+        races: check_races(&args.checks)?,
     };
     let setup = Watchdog::start(stop.clone(), time_limit);
     let debugger = build(args, &limits);
@@ -169,6 +176,15 @@ pub fn build_debugger_with(args: &DebugArgs, stop: Arc<Stop>) -> Result<Option<D
         d.set_time_limit(time_limit);
     }
     Ok(debugger)
+}
+
+/// Whether `--check` asks for races (the only check the debugger makes).
+fn check_races(checks: &[String]) -> Result<bool, String> {
+    let checks = wgsim_runtime::check::Checks::parse(checks)?;
+    if checks.bounds {
+        return Err("--check bounds: `wgsim debug` checks races only; use `wgsim compute --check bounds` to find the accesses out of bounds".into());
+    }
+    Ok(checks.races)
 }
 
 fn build(args: &DebugArgs, limits: &Limits) -> Result<Option<Debugger>, String> {

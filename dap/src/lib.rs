@@ -26,7 +26,7 @@
 //! | scope `Locals` | the frame's WGSL variables in scope, in that lane |
 //! | scope `Warp` | exec mask, lanes, selection, pc and instructions issued |
 //! | `next`, `stepIn`, `stepOut`, `stepBack`, `continue`, `reverseContinue` | `next`, `step`, `finish`, `reverse-step`, `continue`, `reverse-continue` |
-//! | exception filters `nan`, `nan-any`, `diverge` | `break nan`, `break nan any`, `break diverge` |
+//! | exception filters `nan`, `nan-any`, `race`, `race-any`, `diverge` | `break nan`, `break nan any`, `break race`, `break race any`, `break diverge` |
 //! | `evaluate` | a variable path or condition; `-exec CMD` runs any debugger command |
 //!
 //! The warp moves in lockstep, so a step requested on any thread moves

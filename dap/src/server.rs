@@ -73,7 +73,7 @@ pub(crate) struct Server<W> {
 
 /// The exception breakpoint filters: id, label, description, and the
 /// debugger's `break` arguments.
-pub(crate) const FILTERS: [(&str, &str, &str, &str); 3] = [
+pub(crate) const FILTERS: [(&str, &str, &str, &str); 5] = [
     (
         "nan",
         "NaN or infinity (selected lane)",
@@ -91,6 +91,18 @@ pub(crate) const FILTERS: [(&str, &str, &str, &str); 3] = [
         "Divergent branch",
         "Stop at a branch where the warp's active lanes split",
         "diverge",
+    ),
+    (
+        "race",
+        "Data race (selected lane)",
+        "Stop at an access of the selected lane to workgroup or storage memory that races with an earlier access by another invocation",
+        "race",
+    ),
+    (
+        "race-any",
+        "Data race (any lane)",
+        "Stop at an access of any lane to workgroup or storage memory that races with an earlier access by another invocation",
+        "race any",
     ),
 ];
 
@@ -654,9 +666,10 @@ impl<W: Write> Server<W> {
                 self.output("console", &stop.text);
                 self.event("stopped", body);
             }
-            StopReason::Nan(_) | StopReason::Diverge(_) => {
+            StopReason::Nan(_) | StopReason::Diverge(_) | StopReason::Race(_) => {
                 let what = match stop.reason {
                     StopReason::Nan(_) => "NaN or infinity",
+                    StopReason::Race(_) => "data race",
                     _ => "divergent branch",
                 };
                 let mut body = stopped("exception", what);
@@ -1003,6 +1016,7 @@ impl<W: Write> Server<W> {
         let (id, description) = match stop.reason {
             StopReason::Nan(_) => ("nan", "NaN or infinity"),
             StopReason::Diverge(_) => ("diverge", "divergent branch"),
+            StopReason::Race(_) => ("race", "data race"),
             _ => return Err("the last stop was not at an exception".into()),
         };
         Ok(json!({

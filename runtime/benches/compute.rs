@@ -116,5 +116,86 @@ fn limits(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, throughput, limits);
+/// What `--check races` and `--check bounds` cost when on, against the
+/// same dispatch without checks, in one run: every kernel that touches
+/// memory (prefix sum: workgroup memory and barriers; saxpy: storage;
+/// mandelbrot: one store per invocation).
+fn checks(c: &mut Criterion) {
+    use wgsim_runtime::check::Checks;
+    let prefix = Kernel {
+        name: "prefix_sum",
+        groups: [64, 1, 1],
+        buffers: vec![
+            Buffer::from_u32(0, 0, &(0..64 * 256).collect::<Vec<u32>>()),
+            Buffer::zeroed(0, 1, 4 * 64 * 256),
+            Buffer::zeroed(0, 2, 4 * 64),
+        ],
+    };
+    let small_saxpy = Kernel {
+        name: "saxpy",
+        groups: [256, 1, 1],
+        buffers: vec![
+            Buffer::from_u32(0, 0, &vec![1.5f32.to_bits(); 65536]),
+            Buffer::from_u32(0, 1, &vec![0.25f32.to_bits(); 65536]),
+            Buffer::from_u32(0, 2, &[2.0f32.to_bits(), 0, 0, 0]),
+        ],
+    };
+    let mandelbrot = kernels()
+        .into_iter()
+        .find(|k| k.name == "mandelbrot")
+        .expect("the mandelbrot kernel");
+    for kernel in [prefix, small_saxpy, mandelbrot] {
+        let path = format!(
+            "{}/../shaders/compute/{}.wgsl",
+            env!("CARGO_MANIFEST_DIR"),
+            kernel.name
+        );
+        let source = std::fs::read_to_string(&path).expect("kernel source");
+        let module = ShaderModule::parse(&path, &source).unwrap_or_else(|e| panic!("{e}"));
+        let bounds_options = CompileOptions {
+            check_bounds: true,
+            ..CompileOptions::default()
+        };
+        let plain = compile(&module, None, &CompileOptions::default()).unwrap();
+        let with_bounds = compile(&module, None, &bounds_options).unwrap();
+        let mut group = c.benchmark_group(format!("checks/{}", kernel.name));
+        group.sample_size(10);
+        group.warm_up_time(Duration::from_millis(500));
+        group.measurement_time(Duration::from_secs(3));
+        let variants = [
+            ("off", &plain, Checks::default()),
+            (
+                "races",
+                &plain,
+                Checks {
+                    races: true,
+                    bounds: false,
+                },
+            ),
+            (
+                "bounds",
+                &with_bounds,
+                Checks {
+                    races: false,
+                    bounds: true,
+                },
+            ),
+        ];
+        for (name, program, checks) in variants {
+            let options = ComputeOptions {
+                warp_size: 32,
+                threads: 1,
+                checks,
+                ..ComputeOptions::default()
+            };
+            let mut buffers = kernel.buffers.clone();
+            group.bench_function(name, |b| {
+                b.iter(|| dispatch(program, &mut buffers, kernel.groups, &options).unwrap())
+            });
+        }
+        group.finish();
+    }
+}
+
+criterion_group!(benches, throughput, limits, checks);
 criterion_main!(benches);

@@ -637,7 +637,7 @@ pub(crate) fn run_workgroup(
 /// The kind of barrier every unfinished warp waits at, if they all wait at
 /// one of the same kind (WGSL requires barriers in uniform control flow;
 /// where a shader breaks that rule, no epoch ends).
-fn released_barrier(
+pub(crate) fn released_barrier(
     program: &Program,
     warps: &[Warp],
     done: &[u64; 4],

@@ -8,7 +8,7 @@ pub mod bounds;
 pub mod races;
 
 pub use bounds::{BoundsChecker, BoundsReport, BoundsViolation};
-pub use races::{Race, RaceAccess, RaceChecker, RaceKind, RaceReport};
+pub use races::{Race, RaceAccess, RaceChecker, RaceHit, RaceKind, RaceReport};
 
 use wgsim_vm::bytecode::{Barrier, Program};
 use wgsim_vm::exec::{Access, Observer, OutOfBounds};
@@ -52,7 +52,7 @@ impl Checks {
 /// The checkers of one dispatch, as one [`Observer`]: told where each
 /// warp's lanes start, when barriers are released and workgroups end.
 pub struct Checkers<'p> {
-    pub races: Option<RaceChecker<'p>>,
+    pub races: Option<RaceChecker>,
     pub bounds: Option<BoundsChecker<'p>>,
 }
 

@@ -42,7 +42,9 @@
 
 use std::collections::{BTreeMap, HashMap};
 use std::fmt;
-use wgsim_vm::bytecode::{layout::describe_offset, Barrier, MemoryKind, Pc, Program};
+use wgsim_vm::bytecode::{
+    layout::describe_offset, Barrier, MemoryKind, MemorySlot, Pc, Program, SourceLoc,
+};
 use wgsim_vm::exec::{Access, AccessKind, Observer};
 
 /// The most bytes of shadow state one dispatch keeps (beyond it, accesses
@@ -121,9 +123,9 @@ impl Race {
             };
             if a == b {
                 format!(
-                    "line {a} races with itself in another invocation: a {barrier} orders such \
-                     accesses only between loop iterations; otherwise let one invocation \
-                     access the element, or use atomics"
+                    "line {a} races with itself in another invocation: in a loop, a {barrier} \
+                     at the end of the loop's body orders one iteration's accesses before the \
+                     next's; otherwise let only one invocation access the element, or use atomics"
                 )
             } else {
                 format!("a {barrier} between line {a} and line {b} would order them")
@@ -323,6 +325,7 @@ fn by_workgroup(w: Who) -> u32 {
 }
 
 /// How the checker tracks one memory of the program.
+#[derive(Clone)]
 enum Tracked {
     /// Never written (uniform, read-only storage): nothing to check.
     No,
@@ -342,8 +345,13 @@ type Key = (u16, usize, RaceKind, u32, u32, bool);
 /// The race checker of one dispatch: an [`Observer`] for its warps, told
 /// by the dispatch where each warp's lanes start, and when barriers are
 /// released and workgroups end.
-pub struct RaceChecker<'p> {
-    program: &'p Program,
+#[derive(Clone)]
+pub struct RaceChecker {
+    /// What the reports need of the program (owned, so that a debugger
+    /// session can keep a checker beside its program).
+    memories: Vec<MemorySlot>,
+    locs: Vec<SourceLoc>,
+    workgroup_size: [u32; 3],
     groups: [u32; 3],
     /// Per memory of the program: its size in words and how it is tracked.
     words: Vec<usize>,
@@ -368,12 +376,31 @@ pub struct RaceChecker<'p> {
     per_variable: HashMap<(u16, usize), usize>,
     omitted: BTreeMap<(u16, usize), u64>,
     omitted_keys: std::collections::HashSet<Key>,
+    /// While set, each access that races with one made before it is
+    /// recorded in `hits` as it happens (the debugger's `break race`).
+    watch: bool,
+    hits: Vec<RaceHit>,
 }
 
-impl<'p> RaceChecker<'p> {
+/// An access that raced with an earlier one, seen as it happened
+/// ([`RaceChecker::watch`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RaceHit {
+    /// The lane of the warp that made it, and what it did.
+    pub lane: u32,
+    pub write: bool,
+    pub kind: RaceKind,
+    /// The element (`partial[4]`).
+    pub element: String,
+    pub workgroup_memory: bool,
+    /// The earlier access it races with.
+    pub other: RaceAccess,
+}
+
+impl RaceChecker {
     /// A checker for a dispatch of `groups` workgroups of `program`, whose
     /// memories (in the program's order) hold `words[i]` 32-bit words.
-    pub fn new(program: &'p Program, groups: [u32; 3], words: Vec<usize>) -> RaceChecker<'p> {
+    pub fn new(program: &Program, groups: [u32; 3], words: Vec<usize>) -> RaceChecker {
         let tracked = program
             .memories
             .iter()
@@ -387,7 +414,9 @@ impl<'p> RaceChecker<'p> {
             })
             .collect();
         RaceChecker {
-            program,
+            memories: program.memories.clone(),
+            locs: program.debug.locs.clone(),
+            workgroup_size: program.workgroup_size,
             groups,
             words,
             tracked,
@@ -404,7 +433,19 @@ impl<'p> RaceChecker<'p> {
             per_variable: HashMap::new(),
             omitted: BTreeMap::new(),
             omitted_keys: std::collections::HashSet::new(),
+            watch: false,
+            hits: Vec::new(),
         }
+    }
+
+    /// Record races as they happen ([`RaceChecker::take_hits`]) or not.
+    pub fn watch(&mut self, on: bool) {
+        self.watch = on;
+    }
+
+    /// The accesses recorded while watching, since the last call.
+    pub fn take_hits(&mut self) -> Vec<RaceHit> {
+        std::mem::take(&mut self.hits)
     }
 
     /// Workgroup `linear` (x fastest) starts.
@@ -492,7 +533,7 @@ impl<'p> RaceChecker<'p> {
 
     /// Merge one conflict on byte `address` of memory `m` into the reports.
     fn found(&mut self, m: u16, address: u64, (kind, a, b): (RaceKind, Who, Who)) {
-        let slot = &self.program.memories[m as usize];
+        let slot = &self.memories[m as usize];
         let var = slot
             .vars
             .iter()
@@ -545,31 +586,21 @@ impl<'p> RaceChecker<'p> {
     }
 
     fn variable_name(&self, m: u16, var: usize) -> String {
-        let slot = &self.program.memories[m as usize];
+        let slot = &self.memories[m as usize];
         slot.vars
             .get(var)
             .map_or_else(|| slot.name.clone(), |v| v.name.clone())
     }
 
     fn line(&self, pc: Pc) -> u32 {
-        self.program
-            .debug
-            .locs
-            .get(pc as usize)
-            .map_or(0, |l| l.line)
+        self.locs.get(pc as usize).map_or(0, |l| l.line)
     }
 
     fn side(&self, who: Who, write: bool) -> RaceAccess {
         let [gx, gy, _] = self.groups;
-        let [sx, sy, _] = self.program.workgroup_size;
+        let [sx, sy, _] = self.workgroup_size;
         let (g, l) = (who.wg, who.local);
-        let loc = self
-            .program
-            .debug
-            .locs
-            .get(who.pc as usize)
-            .copied()
-            .unwrap_or_default();
+        let loc = self.locs.get(who.pc as usize).copied().unwrap_or_default();
         RaceAccess {
             workgroup_id: [g % gx, (g / gx) % gy, g / (gx * gy)],
             local_invocation_id: [l % sx, (l / sx) % sy, l / (sx * sy)],
@@ -595,7 +626,7 @@ impl<'p> RaceChecker<'p> {
 /// overhead, roughly).
 const EPOCH_ENTRY_BYTES: u64 = 64;
 
-impl Observer for RaceChecker<'_> {
+impl Observer for RaceChecker {
     fn access(&mut self, a: Access) {
         if a.kind == AccessKind::Atomic || !a.addr.is_multiple_of(4) {
             return;
@@ -620,6 +651,9 @@ impl Observer for RaceChecker<'_> {
             Tracked::Workgroup => true,
             Tracked::Storage { .. } => false,
         };
+        if self.watch {
+            self.watch_access(key, who, write, workgroup);
+        }
         let epoch = if workgroup {
             &self.workgroup_epoch
         } else {
@@ -649,6 +683,64 @@ impl Observer for RaceChecker<'_> {
         if let Tracked::Storage { pages } = &mut self.tracked[m] {
             let page = pages[p].get_or_insert_with(|| vec![Word::EMPTY; PAGE].into_boxed_slice());
             page[i].keep(who, write, by_workgroup);
+        }
+    }
+}
+
+impl RaceChecker {
+    /// While watching: whether the access `who` is making to word `key`
+    /// races with one made before it (in this epoch by another invocation
+    /// of the workgroup, or, for storage, by another workgroup).
+    fn watch_access(&mut self, key: (u16, u32), who: Who, write: bool, workgroup: bool) {
+        let conflict = |word: &Word, key_of: fn(Who) -> u32| {
+            let other = |two: &Two| {
+                two.0
+                    .into_iter()
+                    .find(|w| w.is_some() && key_of(*w) != key_of(who))
+            };
+            match other(&word.writers) {
+                Some(w) => Some((w, true)),
+                None if write => other(&word.readers).map(|r| (r, false)),
+                None => None,
+            }
+        };
+        let epoch = if workgroup {
+            &self.workgroup_epoch
+        } else {
+            &self.storage_epoch
+        };
+        let mut found = epoch.get(&key).and_then(|w| conflict(w, by_local));
+        if found.is_none() {
+            if let Tracked::Storage { pages } = &self.tracked[key.0 as usize] {
+                let (p, i) = (key.1 as usize / PAGE, key.1 as usize % PAGE);
+                if let Some(Some(page)) = pages.get(p) {
+                    found = conflict(&page[i], by_workgroup);
+                }
+            }
+        }
+        let Some((other, other_writes)) = found else {
+            return;
+        };
+        let slot = &self.memories[key.0 as usize];
+        let address = key.1 as u64 * 4;
+        let element = describe_offset(&slot.vars, address)
+            .unwrap_or_else(|| format!("{}+{address}", slot.name));
+        let kind = if write && other_writes {
+            RaceKind::WriteWrite
+        } else {
+            RaceKind::WriteRead
+        };
+        let hit = RaceHit {
+            lane: who.local - self.warp_base,
+            write,
+            kind,
+            element,
+            workgroup_memory: slot.kind == MemoryKind::Workgroup,
+            other: self.side(other, other_writes),
+        };
+        // One per lane and instruction is enough to stop on.
+        if self.hits.len() < 64 && !self.hits.iter().any(|h| h.lane == hit.lane) {
+            self.hits.push(hit);
         }
     }
 }

@@ -2,7 +2,7 @@
 //! the tokens of [`super::syntax`], with conditions from [`super::expr`].
 //!
 //! ```text
-//! command   := "break" LINE ["if" expr] | "break" "nan" ["any"] | "break" "diverge"
+//! command   := "break" LINE ["if" expr] | "break" ("nan" | "race") ["any"] | "break" "diverge"
 //!            | "delete" N | "step" | "next" | "finish" | "stepi"
 //!            | "reverse-step" | "reverse-continue" | "continue" | "run"
 //!            | "print" [path] | "lanes" path | "bt" | "history" | "list" [LINE] | "disasm"
@@ -34,6 +34,10 @@ pub enum BreakKind {
     /// finite operands, in the selected lane (`any_lane` false) or in any
     /// active lane of the warp.
     Nan { any_lane: bool },
+    /// An access to workgroup or storage memory that races with an earlier
+    /// access by another invocation (see [`crate::check::races`]), in the
+    /// selected lane or in any lane of the warp.
+    Race { any_lane: bool },
     /// A branch where the active lanes of the warp split.
     Diverge,
 }
@@ -146,9 +150,10 @@ pub fn parse(text: &str) -> Result<Option<Command>, ParseError> {
 impl Parser<'_> {
     fn break_kind(&mut self) -> Result<BreakKind, ParseError> {
         const USAGE: &str =
-            "`break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`";
+            "`break` needs a line number, `nan`, `race` or `diverge`, e.g. `break 12 if x > 0.5`";
         match self.peek() {
-            Some(Token::Word(w)) if w == "nan" => {
+            Some(Token::Word(w)) if w == "nan" || w == "race" => {
+                let race = w == "race";
                 self.pos += 1;
                 let any_lane = match self.peek() {
                     Some(Token::Word(w)) if w == "any" => {
@@ -161,7 +166,11 @@ impl Parser<'_> {
                     }
                     _ => false,
                 };
-                Ok(BreakKind::Nan { any_lane })
+                Ok(if race {
+                    BreakKind::Race { any_lane }
+                } else {
+                    BreakKind::Nan { any_lane }
+                })
             }
             Some(Token::Word(w)) if w == "diverge" || w == "divergence" => {
                 self.pos += 1;
@@ -330,11 +339,11 @@ mod tests {
             ("42", "expected a command, found `42` (try `help`)"),
             (
                 "break",
-                "`break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`",
+                "`break` needs a line number, `nan`, `race` or `diverge`, e.g. `break 12 if x > 0.5`",
             ),
             (
                 "break foo",
-                "`break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`",
+                "`break` needs a line number, `nan`, `race` or `diverge`, e.g. `break 12 if x > 0.5`",
             ),
             ("break 0", "line numbers start at 1"),
             (
@@ -437,11 +446,11 @@ mod tests {
     fn hostile_numbers_and_text_are_clean_errors() {
         assert_eq!(
             err("break 99999999999999999999"),
-            "`99999999999999999999` is too large (at most 4294967295): `break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`"
+            "`99999999999999999999` is too large (at most 4294967295): `break` needs a line number, `nan`, `race` or `diverge`, e.g. `break 12 if x > 0.5`"
         );
         assert_eq!(
             err("break 4294967296"),
-            "`4294967296` is too large (at most 4294967295): `break` needs a line number, `nan` or `diverge`, e.g. `break 12 if x > 0.5`"
+            "`4294967296` is too large (at most 4294967295): `break` needs a line number, `nan`, `race` or `diverge`, e.g. `break 12 if x > 0.5`"
         );
         assert_eq!(
             ok("break 4294967295"),

@@ -101,6 +101,10 @@ Commands (short forms in brackets):
   break LINE [if COND]  [b]  stop when the invocation enters LINE (and COND holds)
   break nan [any]            stop at the first instruction making a NaN or an infinity
                              from finite operands, in the selected lane (or any lane)
+  break race [any]           stop at an access to workgroup or storage memory that races
+                             with an earlier one by another invocation (no barrier between),
+                             in the selected lane (or any lane); with --check races, races
+                             with earlier workgroups too
   break diverge              stop at a branch where the warp's active lanes split
   delete N              [d]  remove breakpoint or watch N
   step                  [s]  to the next source line, into inlined calls
@@ -359,6 +363,12 @@ impl Debugger {
                 "breakpoint {} on the first NaN or infinity in any lane",
                 bp.id
             ),
+            BreakKind::Race { any_lane: false } => {
+                format!("breakpoint {} on a data race in lane {lane}", bp.id)
+            }
+            BreakKind::Race { any_lane: true } => {
+                format!("breakpoint {} on a data race in any lane", bp.id)
+            }
             BreakKind::Diverge => format!("breakpoint {} on divergent branches", bp.id),
         }
     }
@@ -405,6 +415,18 @@ impl Debugger {
                     };
                     if lanes != 0 {
                         out.push((bp.id, self.nan_text(bp.id, e, lanes)));
+                    }
+                }
+                (BreakKind::Race { any_lane }, Some(e)) => {
+                    // `entry` is the last instruction the warp issued.
+                    let step = self.session.steps().saturating_sub(1);
+                    let hits = self.session.race_hits(step);
+                    let hit = hits
+                        .iter()
+                        .find(|h| h.lane as usize == lane)
+                        .or_else(|| hits.first().filter(|_| *any_lane));
+                    if let Some(hit) = hit {
+                        out.push((bp.id, self.race_text(bp.id, e, hit)));
                     }
                 }
                 (BreakKind::Diverge, Some(e)) if e.diverged => {
@@ -505,6 +527,38 @@ impl Debugger {
             }
         }
         None
+    }
+
+    fn race_text(&self, id: u32, e: &TraceEntry, hit: &crate::check::RaceHit) -> String {
+        let loc = self.session.loc(e.pc);
+        let who = self.session.lane_label(hit.lane as usize);
+        let o = &hit.other;
+        let [wx, wy, wz] = o.workgroup_id;
+        let [lx, ly, lz] = o.local_invocation_id;
+        let same_group = o.workgroup_id == self.session.selection().workgroup_id;
+        let other = if same_group {
+            format!("local ({lx}, {ly}, {lz})")
+        } else {
+            format!("workgroup ({wx}, {wy}, {wz}) local ({lx}, {ly}, {lz})")
+        };
+        let order = if !same_group {
+            "nothing orders storage accesses of different workgroups".to_string()
+        } else if hit.workgroup_memory {
+            "no workgroupBarrier() between them".to_string()
+        } else {
+            "no storageBarrier() between them".to_string()
+        };
+        format!(
+            "breakpoint {id}: data race ({}): {who} {} `{}` at line {}:{}, which {other} {} at line {}:{} ({order})",
+            hit.kind,
+            if hit.write { "writes" } else { "reads" },
+            hit.element,
+            loc.line,
+            loc.column,
+            if o.write { "wrote" } else { "read" },
+            o.line,
+            o.column,
+        )
     }
 
     fn diverge_text(&self, id: u32, e: &TraceEntry) -> String {

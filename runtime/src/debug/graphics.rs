@@ -80,6 +80,7 @@ impl<'a> Frame<'a> {
         Limits {
             budget: render.budget,
             stop: render.stop.clone(),
+            races: false,
         }
     }
 

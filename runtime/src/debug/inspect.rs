@@ -68,6 +68,8 @@ pub enum StopReason {
     Nan(Vec<u32>),
     /// A divergent-branch breakpoint stopped it (their ids).
     Diverge(Vec<u32>),
+    /// A data-race breakpoint stopped it (their ids).
+    Race(Vec<u32>),
     /// The invocation ran to its end.
     Finished,
     /// A run-time error stopped the workgroup (its message).
@@ -192,14 +194,18 @@ impl Debugger {
         let grew =
             |id: u32, hits: u64| before.iter().find(|b| b.0 == id).is_none_or(|b| hits > b.1);
         let (mut lines, mut nans, mut diverges) = (Vec::new(), Vec::new(), Vec::new());
+        let mut races = Vec::new();
         for bp in self.breakpoints.iter().filter(|b| grew(b.id, b.hits)) {
             match bp.kind {
                 BreakKind::Line { .. } => lines.push(bp.id),
                 BreakKind::Nan { .. } => nans.push(bp.id),
+                BreakKind::Race { .. } => races.push(bp.id),
                 BreakKind::Diverge => diverges.push(bp.id),
             }
         }
-        if !nans.is_empty() {
+        if !races.is_empty() {
+            StopReason::Race(races)
+        } else if !nans.is_empty() {
             StopReason::Nan(nans)
         } else if !diverges.is_empty() {
             StopReason::Diverge(diverges)

@@ -22,6 +22,7 @@
 //! proportional to the position.
 
 use super::error::DebugError;
+use crate::check::{Checkers, RaceChecker, RaceHit};
 use crate::compute::{bind, run_workgroup, start_workgroup, Buffer};
 use crate::error::{Invocation as At, RuntimeError};
 use crate::render::capture::{FragmentRecord, LaneId, OwnedTextures, WarpStart};
@@ -31,6 +32,7 @@ use wgsim_vm::bytecode::{Frame, Math1 as MathFn, Op, Pc, Program, Reg, SourceLoc
 use wgsim_vm::exec::{
     words_from_bytes, ExecOptions, Memory, Status, Stop, StopReason, Warp, DEFAULT_BUDGET,
 };
+use wgsim_vm::texture::NoTextures;
 
 /// One instruction the selected warp issued.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -123,6 +125,14 @@ pub struct Session {
     options: ExecOptions,
     /// `Some` for a vertex or fragment warp (then `warps` holds it alone).
     graphics: Option<Graphics>,
+    /// Compute sessions: the race checker watching the selected workgroup
+    /// (and, with [`Limits::races`], the workgroups before it), as it was
+    /// when the workgroup started (for replays) and as it is now.
+    races_at_start: Option<RaceChecker>,
+    races: Option<RaceChecker>,
+    /// The accesses of the selected warp that raced with an earlier one:
+    /// per trace entry that made any (by its index), in order.
+    race_hits: Vec<(u64, Vec<RaceHit>)>,
 }
 
 /// The most instructions of the selected warp a session records (24
@@ -136,6 +146,11 @@ pub const MAX_RECORDED_STEPS: usize = 1 << 25;
 pub struct Limits {
     pub budget: u64,
     pub stop: Option<Arc<Stop>>,
+    /// Watch the workgroups before the selected one for data races too
+    /// (`--check races`), so that `break race` also stops on storage
+    /// accesses that race with another workgroup's. Races within the
+    /// selected workgroup are always watched.
+    pub races: bool,
 }
 
 impl Default for Limits {
@@ -143,6 +158,7 @@ impl Default for Limits {
         Limits {
             budget: DEFAULT_BUDGET,
             stop: None,
+            races: false,
         }
     }
 }
@@ -256,8 +272,28 @@ impl Session {
             caller_lines: Vec::new(),
             options: limits.exec_options(),
             graphics: None,
+            races_at_start: None,
+            races: None,
+            race_hits: Vec::new(),
         };
-        session.run_earlier_workgroups()?;
+        let sizes = session
+            .backing
+            .iter()
+            .map(|b| b.map_or(session.shared.len(), |i| session.words[i].len()))
+            .collect();
+        let checker = RaceChecker::new(&session.program, groups, sizes);
+        let mut checkers = Checkers {
+            races: Some(checker),
+            bounds: None,
+        };
+        session.run_earlier_workgroups(limits.races.then_some(&mut checkers))?;
+        let mut checker = checkers.races.take();
+        if let Some(c) = &mut checker {
+            let [gx, gy, _] = groups;
+            let [wx, wy, wz] = session.selection.workgroup_id;
+            c.start_workgroup(wx as u64 + gx as u64 * (wy as u64 + gy as u64 * wz as u64));
+        }
+        session.races_at_start = checker;
         session.snapshot = session
             .words
             .iter()
@@ -318,13 +354,19 @@ impl Session {
                 textures,
                 history,
             }),
+            races_at_start: None,
+            races: None,
+            race_hits: Vec::new(),
         };
         session.rewind(0);
         Ok(session)
     }
 
     /// Run the workgroups before the selected one, as a dispatch does.
-    fn run_earlier_workgroups(&mut self) -> Result<(), DebugError> {
+    fn run_earlier_workgroups(
+        &mut self,
+        mut checkers: Option<&mut Checkers<'_>>,
+    ) -> Result<(), DebugError> {
         let [gx, gy, _] = self.groups;
         let [wx, wy, wz] = self.selection.workgroup_id;
         let target = wx as u64 + gx as u64 * (wy as u64 + gy as u64 * wz as u64);
@@ -337,12 +379,15 @@ impl Session {
             }
             start_workgroup(&self.program, &mut self.warps, wg, self.groups);
             let memories = memories(&self.backing, &self.words, &self.shared);
+            if let Some(c) = checkers.as_deref_mut() {
+                c.start_workgroup(linear);
+            }
             run_workgroup(
                 &self.program,
                 &mut self.warps,
                 &memories,
                 &self.options,
-                None,
+                checkers.as_deref_mut(),
             )
             .map_err(|(k, e)| {
                 let local = (k * self.warps[0].width() + e.lane.unwrap_or(0)) as u32;
@@ -398,6 +443,8 @@ impl Session {
             );
         }
         self.done.iter_mut().for_each(|d| *d = false);
+        self.races = self.races_at_start.clone();
+        self.race_hits.clear();
         self.before_ran = false;
         self.finished = false;
         self.trap = None;
@@ -477,7 +524,26 @@ impl Session {
                     return None;
                 }
             },
-            None => self.warps[sel].run(&self.program, &memories, &step),
+            None => match &mut self.races {
+                Some(races) => {
+                    races.start_warp((sel * self.warps[sel].width()) as u32);
+                    races.watch(true);
+                    let status = self.warps[sel].run_observed(
+                        &self.program,
+                        &memories,
+                        &NoTextures,
+                        &step,
+                        races,
+                    );
+                    races.watch(false);
+                    let hits = races.take_hits();
+                    if !hits.is_empty() {
+                        self.race_hits.push((self.trace.len() as u64, hits));
+                    }
+                    status
+                }
+                None => self.warps[sel].run(&self.program, &memories, &step),
+            },
         };
         let warp = &self.warps[sel];
         let diverged = warp.stats().divergent_branches > divergent_before;
@@ -518,13 +584,15 @@ impl Session {
                 if let Err(e) = self.run_siblings(sel + 1..self.warps.len()) {
                     self.stop_with(e);
                 }
+                self.end_round();
             }
             Ok(Status::Done) => {
                 self.finished = true;
                 self.done[sel] = true;
                 // The rest of the workgroup finishes as in the real run.
                 let rest: Vec<usize> = (sel + 1..self.warps.len()).collect();
-                if let Err(e) = self.run_list(&rest).and_then(|_| self.run_others_to_end()) {
+                let rest = self.run_list(&rest).map(|_| self.end_round());
+                if let Err(e) = rest.and_then(|_| self.run_others_to_end()) {
                     self.stop_with(e);
                 }
             }
@@ -554,7 +622,20 @@ impl Session {
             if self.done[k] {
                 continue;
             }
-            match self.warps[k].run(&self.program, &memories, &self.options) {
+            let status = match &mut self.races {
+                Some(races) => {
+                    races.start_warp((k * self.warps[k].width()) as u32);
+                    self.warps[k].run_observed(
+                        &self.program,
+                        &memories,
+                        &NoTextures,
+                        &self.options,
+                        races,
+                    )
+                }
+                None => self.warps[k].run(&self.program, &memories, &self.options),
+            };
+            match status {
                 Ok(Status::Done) => self.done[k] = true,
                 Ok(_) => {}
                 Err(trap) => {
@@ -580,8 +661,41 @@ impl Session {
         let all: Vec<usize> = (0..self.warps.len()).collect();
         while self.done.iter().any(|d| !d) {
             self.run_list(&all)?;
+            self.end_round();
         }
         Ok(())
+    }
+
+    /// Every warp of the workgroup has run its part of a round: for the
+    /// race checker, the barrier they all wait at is released, or the
+    /// workgroup is over.
+    fn end_round(&mut self) {
+        let Some(races) = &mut self.races else { return };
+        let mut kind = None;
+        for (k, warp) in self.warps.iter().enumerate() {
+            if self.done[k] {
+                continue;
+            }
+            match crate::check::races::waiting_at(&self.program, warp.pc()) {
+                Some(here) if kind.is_none_or(|k| k == here) => kind = Some(here),
+                // Not all at one kind of barrier: no epoch ends.
+                _ => return,
+            }
+        }
+        match kind {
+            Some(kind) => races.barrier(kind),
+            None => races.end_workgroup(),
+        }
+    }
+
+    /// The accesses that trace entry `step` made which raced with an
+    /// earlier access (by another invocation of the workgroup, or with
+    /// [`Limits::races`] another workgroup), one per lane.
+    pub fn race_hits(&self, step: u64) -> &[RaceHit] {
+        match self.race_hits.binary_search_by_key(&step, |(s, _)| *s) {
+            Ok(i) => &self.race_hits[i].1,
+            Err(_) => &[],
+        }
     }
 
     /// Instructions the selected warp has issued.

@@ -33,9 +33,9 @@
 //!   does too and lets the compiler fold the instruction on constant
 //!   operands with that same function; `exec(m)` calls the hand-written
 //!   method `m(fields...)` of the interpreter's warp, `mem(m)` calls
-//!   `m(memories, fields...)`, and `flow(m)` calls `m(run, fields...)`, which
-//!   may move the pc or stop the run (control flow, barriers, texture
-//!   errors).
+//!   `m(run, fields...)` (the run holds the memories and the observer), and
+//!   `flow(m)` calls `m(run, fields...)`, which may move the pc or stop the
+//!   run (control flow, barriers, texture errors).
 //! - `single(dst)`: the instruction writes exactly the one register `dst`,
 //!   in every lane, and nothing else (no memory); the compiler may retarget
 //!   it ([`Op::single_dst_mut`]).

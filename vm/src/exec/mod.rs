@@ -29,7 +29,8 @@
 //! # Files
 //!
 //! This file holds the public [`Warp`] and the dispatch loop; `report.rs`
-//! what a run reports; `lanes.rs` the per-width warp (`Lanes`) and
+//! what a run reports; `observe.rs` what a checker sees of a run (every
+//! memory access, for [`Warp::run_observed`]); `lanes.rs` the per-width warp (`Lanes`) and
 //! the lane-loop macros; `dispatch.rs` the `match` over instructions,
 //! generated from the instruction table ([`crate::bytecode::op`]). The
 //! handlers that are not a [`crate::scalar`] function in a lane loop are
@@ -40,7 +41,7 @@
 //! loads, stores, atomics, barriers) and `control.rs` (structured control
 //! flow). Dependencies go one way: this file uses the handlers, which use
 //! `lanes.rs`, which uses `report.rs`; none names an item of a file before
-//! it.
+//! it (`observe.rs` sits beside `report.rs`).
 
 mod arith;
 mod control;

@@ -119,6 +119,10 @@ impl Observer for Checkers<'_> {
         }
     }
 
+    fn wants_accesses(&self) -> bool {
+        self.races.is_some()
+    }
+
     fn out_of_bounds(&mut self, o: OutOfBounds) {
         if let Some(b) = &mut self.bounds {
             b.out_of_bounds(o);

@@ -361,8 +361,8 @@ pub struct RaceChecker {
     wg: u32,
     warp_base: u32,
     /// The words touched in the current epoch, per barrier kind.
-    workgroup_epoch: HashMap<(u16, u32), Word>,
-    storage_epoch: HashMap<(u16, u32), Word>,
+    workgroup_epoch: Epoch,
+    storage_epoch: Epoch,
     shadow_bytes: u64,
     /// [`SHADOW_LIMIT`], or less in tests.
     shadow_limit: u64,
@@ -422,8 +422,8 @@ impl RaceChecker {
             tracked,
             wg: 0,
             warp_base: 0,
-            workgroup_epoch: HashMap::new(),
-            storage_epoch: HashMap::new(),
+            workgroup_epoch: Epoch::default(),
+            storage_epoch: Epoch::default(),
             shadow_bytes: 0,
             shadow_limit: SHADOW_LIMIT,
             unchecked: 0,
@@ -512,23 +512,30 @@ impl RaceChecker {
 
     fn end_epoch(&mut self, workgroup: bool) {
         let epoch = if workgroup {
-            std::mem::take(&mut self.workgroup_epoch)
+            &mut self.workgroup_epoch
         } else {
-            std::mem::take(&mut self.storage_epoch)
+            &mut self.storage_epoch
         };
-        if epoch.is_empty() {
+        if epoch.words.is_empty() {
             return;
         }
         self.shadow_bytes = self
             .shadow_bytes
-            .saturating_sub(epoch.len() as u64 * EPOCH_ENTRY_BYTES);
-        let mut words: Vec<_> = epoch.into_iter().collect();
+            .saturating_sub(epoch.words.len() as u64 * EPOCH_ENTRY_BYTES);
+        let mut words = epoch.take();
         words.sort_unstable_by_key(|&(k, _)| k);
-        for ((m, w), word) in words {
+        for &((m, w), word) in &words {
             for conflict in word.conflicts(by_local).into_iter().flatten() {
                 self.found(m, w as u64 * 4, conflict);
             }
         }
+        words.clear();
+        let epoch = if workgroup {
+            &mut self.workgroup_epoch
+        } else {
+            &mut self.storage_epoch
+        };
+        epoch.words = words;
     }
 
     /// Merge one conflict on byte `address` of memory `m` into the reports.
@@ -622,6 +629,60 @@ impl RaceChecker {
     }
 }
 
+/// The words touched in one epoch: their accessors in the order first
+/// touched, found through a map of indices with a cheap hash (the keys are
+/// small integers from the program, not chosen by an adversary).
+#[derive(Clone, Default)]
+struct Epoch {
+    index: HashMap<(u16, u32), u32, std::hash::BuildHasherDefault<WordHasher>>,
+    words: Vec<((u16, u32), Word)>,
+}
+
+impl Epoch {
+    fn get(&self, key: (u16, u32)) -> Option<&Word> {
+        self.index.get(&key).map(|&i| &self.words[i as usize].1)
+    }
+
+    fn entry(&mut self, key: (u16, u32)) -> &mut Word {
+        let next = self.words.len() as u32;
+        let i = *self.index.entry(key).or_insert(next);
+        if i == next {
+            self.words.push((key, Word::EMPTY));
+        }
+        &mut self.words[i as usize].1
+    }
+
+    /// The words, leaving the epoch empty (the map keeps its capacity).
+    fn take(&mut self) -> Vec<((u16, u32), Word)> {
+        self.index.clear();
+        std::mem::take(&mut self.words)
+    }
+}
+
+/// A multiplicative hash for `(memory, word)` keys.
+#[derive(Default)]
+struct WordHasher(u64);
+
+impl std::hash::Hasher for WordHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(b as u64);
+        }
+    }
+    fn write_u16(&mut self, v: u16) {
+        self.write_u64(v as u64);
+    }
+    fn write_u32(&mut self, v: u32) {
+        self.write_u64(v as u64);
+    }
+    fn write_u64(&mut self, v: u64) {
+        self.0 = (self.0.rotate_left(26) ^ v).wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    }
+}
+
 /// What one word touched in an epoch costs (key, value and the map's
 /// overhead, roughly).
 const EPOCH_ENTRY_BYTES: u64 = 64;
@@ -659,7 +720,7 @@ impl Observer for RaceChecker {
         } else {
             &self.storage_epoch
         };
-        if !epoch.contains_key(&key) && !self.reserve(EPOCH_ENTRY_BYTES) {
+        if epoch.get(key).is_none() && !self.reserve(EPOCH_ENTRY_BYTES) {
             return;
         }
         let epoch = if workgroup {
@@ -667,10 +728,7 @@ impl Observer for RaceChecker {
         } else {
             &mut self.storage_epoch
         };
-        epoch
-            .entry(key)
-            .or_insert(Word::EMPTY)
-            .keep(who, write, by_local);
+        epoch.entry(key).keep(who, write, by_local);
         if workgroup {
             return;
         }
@@ -709,7 +767,7 @@ impl RaceChecker {
         } else {
             &self.storage_epoch
         };
-        let mut found = epoch.get(&key).and_then(|w| conflict(w, by_local));
+        let mut found = epoch.get(key).and_then(|w| conflict(w, by_local));
         if found.is_none() {
             if let Tracked::Storage { pages } = &self.tracked[key.0 as usize] {
                 let (p, i) = (key.1 as usize / PAGE, key.1 as usize % PAGE);

@@ -72,6 +72,8 @@ pub(super) struct Run<'a> {
     pub(super) textures: &'a dyn TextureUnit,
     /// Sees every memory access (the checkers); `None` in plain runs.
     pub(super) observer: Option<&'a mut dyn Observer>,
+    /// The observer wants every access ([`Observer::wants_accesses`]).
+    pub(super) observe_accesses: bool,
 }
 
 impl Run<'_> {

@@ -203,8 +203,10 @@ impl<const W: usize> Lanes<W> {
     /// reads the word sees the value it had).
     #[inline(always)]
     fn observe(&self, run: &mut Run<'_>, kind: AccessKind, mem: Mem, addr: Reg, offset: u32) {
-        if let Some(observer) = run.observer.as_deref_mut() {
-            self.observe_lanes(observer, run.this, kind, mem, addr, offset);
+        if run.observe_accesses {
+            if let Some(observer) = run.observer.as_deref_mut() {
+                self.observe_lanes(observer, run.this, kind, mem, addr, offset);
+            }
         }
     }
 

@@ -364,6 +364,7 @@ impl<const W: usize> Lanes<W> {
             stop: options.stop.as_deref(),
             memories,
             textures,
+            observe_accesses: observer.as_ref().is_some_and(|o| o.wants_accesses()),
             // Shortened to the run's lifetime (a reborrow).
             observer: observer.map(|o| o as &mut dyn Observer),
         };

@@ -39,6 +39,13 @@ pub struct Access {
 pub trait Observer {
     fn access(&mut self, access: Access);
 
+    /// Whether [`Observer::access`] is to be called at all (asked once per
+    /// run): an observer of bounds checks only says no, and the memory
+    /// instructions skip it.
+    fn wants_accesses(&self) -> bool {
+        true
+    }
+
     /// [`Op::CheckBounds`](crate::bytecode::Op::CheckBounds) found
     /// `index >= len` in `lane`, at the access of check site `site` of
     /// [`DebugInfo::bounds`](crate::bytecode::DebugInfo::bounds).

@@ -620,3 +620,23 @@ fn the_command_line_checks_bounds_and_races_together() {
     assert_eq!(p["buffers"], v["buffers"], "the checks change no result");
     assert!(p.get("out_of_bounds").is_none() && p.get("races").is_none());
 }
+
+#[test]
+fn a_dispatch_too_big_to_check_is_refused_before_it_runs() {
+    let p = program("reduce.wgsl", &source("reduce.wgsl"));
+    let mut buffers = reduce_input();
+    let options = ComputeOptions {
+        checks: Checks {
+            races: true,
+            bounds: false,
+        },
+        ..ComputeOptions::default()
+    };
+    let e = dispatch(&p, &mut buffers, [65535, 65535, 2], &options).unwrap_err();
+    let text = e.to_string();
+    assert!(
+        text.contains("workgroups of a dispatch checked for races"),
+        "{text}"
+    );
+    assert_eq!(buffers, reduce_input(), "nothing ran");
+}

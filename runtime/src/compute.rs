@@ -163,6 +163,13 @@ pub fn dispatch(
     if let Some(p) = &options.progress {
         p.add_work(total);
     }
+    if options.checks.races {
+        RuntimeError::check_limit(
+            crate::limits::MAX_CHECKED_WORKGROUPS,
+            || "the dispatch's workgroups, with --check races".into(),
+            total,
+        )?;
+    }
     let threads = if options.checks.any() {
         1
     } else {

@@ -113,6 +113,12 @@ pub const MAX_MESH_VERTICES: Limit = Limit::wgsim("vertices of a generated mesh"
 /// Memory of the warps one dispatch or draw creates (each holds its own
 /// verified copy of the code, branch counters and registers).
 pub const MAX_WARP_BYTES: Limit = Limit::wgsim("bytes of warp state", 1 << 30);
+/// Workgroups of one dispatch run under `--check races` (the checker
+/// numbers them in 32 bits).
+pub const MAX_CHECKED_WORKGROUPS: Limit = Limit::wgsim(
+    "workgroups of a dispatch checked for races",
+    u32::MAX as u64 - 1,
+);
 
 /// `a * b`, saturating: sizes multiplied for a check cannot wrap past it.
 pub fn product(factors: &[u64]) -> u64 {

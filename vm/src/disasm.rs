@@ -357,6 +357,14 @@ mod tests {
                 "mov r1, r2",
             ),
             (
+                Op::CheckBounds {
+                    index: r(3),
+                    len: r(4),
+                    site: 2,
+                },
+                "check.bounds r3, len r4, site 2",
+            ),
+            (
                 Op::MovMasked {
                     dst: r(1),
                     src: r(2),

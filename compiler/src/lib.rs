@@ -236,6 +236,23 @@ fn compile_here(
                 format!("override `{name}` = {value}: an override's value must be finite"),
             ));
         }
+        if let Some(range) = override_range(module, name).filter(|r| !r.fits(value)) {
+            return Err(Diagnostic::at(
+                file,
+                &module.source,
+                override_span(module, name),
+                format!(
+                    "override `{name}` = {}: does not fit in its type {} ({})",
+                    if value.abs() >= 1e16 {
+                        format!("{value:e}")
+                    } else {
+                        value.to_string()
+                    },
+                    range.ty,
+                    range.text
+                ),
+            ));
+        }
         constants.insert(name.clone(), value);
     }
     let (processed, info) = naga::back::pipeline_constants::process_overrides(
@@ -316,6 +333,53 @@ fn override_span(module: &ShaderModule, name: &str) -> naga::Span {
                 || o.id.map(|id| id.to_string()).as_deref() == Some(name)
         })
         .map_or(naga::Span::UNDEFINED, |(h, _)| overrides.get_span(h))
+}
+
+/// The values an override of a numeric type can take.
+struct OverrideRange {
+    ty: &'static str,
+    min: f64,
+    max: f64,
+    text: &'static str,
+}
+
+impl OverrideRange {
+    fn fits(&self, v: f64) -> bool {
+        (self.min..=self.max).contains(&v)
+    }
+}
+
+/// The range of override `name`'s type (`None`: not found, or a type
+/// whose values naga checks itself).
+fn override_range(module: &ShaderModule, name: &str) -> Option<OverrideRange> {
+    let (_, o) = module.module.overrides.iter().find(|(_, o)| {
+        o.name.as_deref() == Some(name) || o.id.map(|id| id.to_string()).as_deref() == Some(name)
+    })?;
+    let naga::TypeInner::Scalar(scalar) = module.module.types[o.ty].inner else {
+        return None;
+    };
+    use naga::ScalarKind as K;
+    Some(match (scalar.kind, scalar.width) {
+        (K::Uint, 4) => OverrideRange {
+            ty: "u32",
+            min: 0.0,
+            max: u32::MAX as f64,
+            text: "0 to 4294967295",
+        },
+        (K::Sint, 4) => OverrideRange {
+            ty: "i32",
+            min: i32::MIN as f64,
+            max: i32::MAX as f64,
+            text: "-2147483648 to 2147483647",
+        },
+        (K::Float, 4) => OverrideRange {
+            ty: "f32",
+            min: f32::MIN as f64,
+            max: f32::MAX as f64,
+            text: "at most 3.4028235e38 in magnitude",
+        },
+        _ => return None,
+    })
 }
 
 fn override_error(

@@ -176,6 +176,45 @@ fn main() {
 }
 
 #[test]
+fn an_override_value_outside_its_type_names_the_override_and_the_range() {
+    let source = "\
+override count: u32 = 1u;
+override offset: i32 = 0;
+override scale: f32 = 1.0;
+@group(0) @binding(0) var<storage, read_write> out: array<f32>;
+@compute @workgroup_size(1)
+fn main() {
+    out[0] = f32(count) + f32(offset) * scale;
+}
+";
+    let cases = [
+        ("count", 1e300, 1, "override `count` = 1e300: does not fit in its type u32 (0 to 4294967295)"),
+        ("count", -1.0, 1, "override `count` = -1: does not fit in its type u32 (0 to 4294967295)"),
+        ("offset", 2147483648.0, 2, "override `offset` = 2147483648: does not fit in its type i32 (-2147483648 to 2147483647)"),
+        ("scale", 1e39, 3, "override `scale` = 1e39: does not fit in its type f32 (at most 3.4028235e38 in magnitude)"),
+    ];
+    for (name, value, line, message) in cases {
+        let mut options = CompileOptions::default();
+        options.overrides.insert(name.into(), value);
+        let d = compile_error(source, None, &options);
+        assert_eq!(d.message, message);
+        assert_eq!(d.line, line, "{d}");
+    }
+    // The edges of each range are accepted (one at a time: together the
+    // constant expression would overflow).
+    let module = ShaderModule::parse("edges.wgsl", source).unwrap();
+    for (name, value) in [
+        ("count", u32::MAX as f64),
+        ("offset", i32::MIN as f64),
+        ("scale", f32::MAX as f64),
+    ] {
+        let mut options = CompileOptions::default();
+        options.overrides.insert(name.into(), value);
+        compile(&module, None, &options).unwrap_or_else(|e| panic!("{name} = {value}: {e}"));
+    }
+}
+
+#[test]
 fn every_shipped_shader_compiles() {
     let root = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
     let mut count = 0;

@@ -1,4 +1,4 @@
-// expect: k
+// expect: override `k` = NaN: an override's value must be finite
 // args: compute --dispatch 1 --buffer 0:0:16 --override k=nan
 // exit: clean
 @group(0) @binding(0) var<storage, read_write> out: array<f32>;

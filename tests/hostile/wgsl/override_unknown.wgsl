@@ -1,4 +1,4 @@
-// expect: zzz
+// expect: override `zzz` is not declared in the shader
 // args: compute --dispatch 1 --buffer 0:0:16 --override zzz=1
 @group(0) @binding(0) var<storage, read_write> out: array<f32>;
 override k: f32 = 1.0;

@@ -1,4 +1,4 @@
-// expect: nope
+// expect: --vertex-entry nope: no @vertex entry point of that name
 // args: render --size 8x8 -o {d}/out.png --vertex-entry nope
 @vertex
 fn vs() -> @builtin(position) vec4<f32> {

@@ -629,36 +629,15 @@ pub(crate) fn run_workgroup(
             }
         }
         if let Some(checks) = checks.as_deref_mut() {
-            if all_done {
-                checks.end_workgroup();
-            } else if let Some(kind) = released_barrier(program, warps, &done) {
-                checks.barrier(kind);
-            }
+            let unfinished = warps
+                .iter()
+                .enumerate()
+                .filter(|(k, _)| done[k / 64] & (1u64 << (k % 64)) == 0)
+                .map(|(_, w)| w);
+            checks.end_round(crate::check::races::round_end(program, unfinished));
         }
         if all_done {
             return Ok(());
         }
     }
-}
-
-/// The kind of barrier every unfinished warp waits at, if they all wait at
-/// one of the same kind (WGSL requires barriers in uniform control flow;
-/// where a shader breaks that rule, no epoch ends).
-pub(crate) fn released_barrier(
-    program: &Program,
-    warps: &[Warp],
-    done: &[u64; 4],
-) -> Option<wgsim_vm::bytecode::Barrier> {
-    let mut kind = None;
-    for (k, warp) in warps.iter().enumerate() {
-        if done[k / 64] & (1u64 << (k % 64)) != 0 {
-            continue;
-        }
-        let here = crate::check::races::waiting_at(program, warp.pc())?;
-        if kind.is_some_and(|k| k != here) {
-            return None;
-        }
-        kind = Some(here);
-    }
-    kind
 }

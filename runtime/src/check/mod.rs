@@ -8,9 +8,9 @@ pub mod bounds;
 pub mod races;
 
 pub use bounds::{BoundsChecker, BoundsReport, BoundsViolation};
-pub use races::{Race, RaceAccess, RaceChecker, RaceHit, RaceKind, RaceReport};
+pub use races::{Race, RaceAccess, RaceChecker, RaceHit, RaceKind, RaceReport, RoundEnd};
 
-use wgsim_vm::bytecode::{Barrier, Program};
+use wgsim_vm::bytecode::Program;
 use wgsim_vm::exec::{Access, Observer, OutOfBounds};
 
 /// Which checks a run makes.
@@ -50,7 +50,7 @@ impl Checks {
 }
 
 /// The checkers of one dispatch, as one [`Observer`]: told where each
-/// warp's lanes start, when barriers are released and workgroups end.
+/// warp's lanes start, and how each round of a workgroup ends.
 pub struct Checkers<'p> {
     pub races: Option<RaceChecker>,
     pub bounds: Option<BoundsChecker<'p>>,
@@ -91,15 +91,9 @@ impl<'p> Checkers<'p> {
         }
     }
 
-    pub fn barrier(&mut self, kind: Barrier) {
+    pub fn end_round(&mut self, end: RoundEnd) {
         if let Some(r) = &mut self.races {
-            r.barrier(kind);
-        }
-    }
-
-    pub fn end_workgroup(&mut self) {
-        if let Some(r) = &mut self.races {
-            r.end_workgroup();
+            r.end_round(end);
         }
     }
 

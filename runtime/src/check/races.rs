@@ -475,6 +475,15 @@ impl RaceChecker {
         self.end_epoch(false);
     }
 
+    /// A round of the workgroup's warps ended this way.
+    pub fn end_round(&mut self, end: RoundEnd) {
+        match end {
+            RoundEnd::Barrier(kind) => self.barrier(kind),
+            RoundEnd::Workgroup => self.end_workgroup(),
+            RoundEnd::Nothing => {}
+        }
+    }
+
     /// The dispatch ended: the races between workgroups, and the report.
     pub fn finish(mut self) -> RaceReport {
         for m in 0..self.tracked.len() {
@@ -803,12 +812,37 @@ impl RaceChecker {
     }
 }
 
-/// The barrier a warp waits at: the instruction before its pc.
-pub(crate) fn waiting_at(program: &Program, pc: Pc) -> Option<Barrier> {
-    match program.code.get(pc.checked_sub(1)? as usize)? {
+/// What ends once every unfinished warp of a workgroup has run its part
+/// of a round (to its next barrier or its end).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub enum RoundEnd {
+    /// They all wait at a barrier of this kind: it is released.
+    Barrier(Barrier),
+    /// None is unfinished: the workgroup.
+    Workgroup,
+    /// Nothing: they wait at barriers of different kinds, which WGSL's
+    /// uniformity rules forbid, so no epoch ends.
+    Nothing,
+}
+
+/// How the round of `unfinished` (the warps of a workgroup that have not
+/// ended) ends: each waits at the barrier before its pc.
+pub(crate) fn round_end<'w>(
+    program: &Program,
+    unfinished: impl IntoIterator<Item = &'w wgsim_vm::exec::Warp>,
+) -> RoundEnd {
+    let waiting_at = |pc: Pc| match program.code.get(pc.checked_sub(1)? as usize)? {
         wgsim_vm::bytecode::Op::Barrier { kind } => Some(*kind),
         _ => None,
+    };
+    let mut kind = None;
+    for warp in unfinished {
+        match waiting_at(warp.pc()) {
+            Some(here) if kind.is_none_or(|k| k == here) => kind = Some(here),
+            _ => return RoundEnd::Nothing,
+        }
     }
+    kind.map_or(RoundEnd::Workgroup, RoundEnd::Barrier)
 }
 
 #[cfg(test)]

@@ -671,21 +671,13 @@ impl Session {
     /// workgroup is over.
     fn end_round(&mut self) {
         let Some(races) = &mut self.races else { return };
-        let mut kind = None;
-        for (k, warp) in self.warps.iter().enumerate() {
-            if self.done[k] {
-                continue;
-            }
-            match crate::check::races::waiting_at(&self.program, warp.pc()) {
-                Some(here) if kind.is_none_or(|k| k == here) => kind = Some(here),
-                // Not all at one kind of barrier: no epoch ends.
-                _ => return,
-            }
-        }
-        match kind {
-            Some(kind) => races.barrier(kind),
-            None => races.end_workgroup(),
-        }
+        let unfinished = self
+            .warps
+            .iter()
+            .zip(&self.done)
+            .filter(|(_, done)| !**done)
+            .map(|(w, _)| w);
+        races.end_round(crate::check::races::round_end(&self.program, unfinished));
     }
 
     /// The accesses that trace entry `step` made which raced with an

@@ -74,6 +74,7 @@ pub fn run() -> Result<ExitCode, String> {
             accuracy: AccuracyArgs::default(),
             limits: wgsim_args::LimitArgs::default(),
             probe: Vec::new(),
+            checks: Vec::new(),
         });
     };
     match command {

@@ -214,13 +214,13 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
         if let Some(races) = &report.races {
             match races.races.len() {
                 0 => eprintln!("race check: no data races"),
-                _ => eprint!("{}", races.to_text(&program.debug.file)),
+                _ => eprint!("{}", races.to_text()),
             }
         }
         if let Some(bounds) = &report.bounds {
             match bounds.violations.len() {
                 0 => eprintln!("bounds check: no index out of bounds"),
-                _ => eprint!("{}", bounds.to_text(&program.debug.file)),
+                _ => eprint!("{}", bounds.to_text()),
             }
         }
     }

@@ -9,6 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use wgsim_args::shader::bare_programs;
 use wgsim_args::{parse_size, AccuracyArgs, LimitArgs};
+use wgsim_runtime::check::{BoundsReport, Checks, PassChecks, RaceReport};
 use wgsim_runtime::debug::expr::Path as ProbePath;
 use wgsim_runtime::debug::probe::{self, Probe};
 use wgsim_runtime::output;
@@ -71,6 +72,13 @@ pub(crate) struct RenderArgs {
     /// are transparent black.
     #[arg(long, num_args = 2, value_names = ["EXPR@LINE", "PATH"])]
     pub(crate) probe: Vec<String>,
+    /// Check each pass as it renders (the images are unchanged): `races`
+    /// reports storage-buffer accesses of different vertex or fragment
+    /// invocations that nothing orders, `bounds` every index past the end
+    /// that robust access clamped or discarded (comma-separated, on
+    /// stderr). Tiles are then shaded on one thread.
+    #[arg(long = "check", value_name = "races,bounds")]
+    pub(crate) checks: Vec<String>,
 }
 
 /// Run `wgsim render`.
@@ -80,6 +88,10 @@ pub(crate) fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
             "--warp-size {}: must be one of {WIDTHS:?}",
             args.warp_size
         ));
+    }
+    let checks = Checks::parse(&args.checks)?;
+    if checks.any() && !args.probe.is_empty() {
+        return Err("--check and --probe: one at a time (a probe runs the fragment warps its own way, unchecked)".into());
     }
     let threads = match args.threads {
         Some(0) => return Err("--threads 0: at least one thread".into()),
@@ -117,9 +129,9 @@ pub(crate) fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_scene {
-        pool.install(|| render_scene(&args, render_options, heatmap))
+        pool.install(|| render_scene(&args, render_options, heatmap, checks))
     } else {
-        pool.install(|| render_bare(&args, render_options, heatmap))
+        pool.install(|| render_bare(&args, render_options, heatmap, checks))
     }
 }
 
@@ -164,6 +176,7 @@ fn render_bare(
     args: &RenderArgs,
     render_options: RenderOptions,
     heatmap: Option<(HeatKind, PathBuf)>,
+    checks: Checks,
 ) -> Result<ExitCode, String> {
     let (width, height) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
     args.accuracy.check_bare()?;
@@ -174,9 +187,9 @@ fn render_bare(
     let (module, vs, fs) = bare_programs(
         &args.input,
         args.vertices,
-        args.vertex_entry.as_deref(),
-        args.fragment_entry.as_deref(),
+        (args.vertex_entry.as_deref(), args.fragment_entry.as_deref()),
         &args.overrides,
+        checks.bounds,
     )?;
     let output = args
         .output
@@ -193,10 +206,12 @@ fn render_bare(
         }
         None => None,
     };
+    let pass_checks = PassChecks::new(checks).map(std::sync::Mutex::new);
     let hooks = match &probe {
         Some((p, _)) => DrawHooks::with_fragment_runner(p),
         None => DrawHooks::none(),
-    };
+    }
+    .checked(pass_checks.as_ref());
     let watchdog = args.limits.watch(&stop_of(&render_options))?;
     let bar = bar_of(&render_options);
     let mut report = render::draw_bare_with(
@@ -226,6 +241,10 @@ fn render_bare(
         heatmap,
     )?;
     outputs.commit()?;
+    if let Some(c) = pass_checks {
+        let (races, bounds) = c.into_inner().unwrap_or_else(|e| e.into_inner()).finish();
+        eprint!("{}", check_text(None, races.as_ref(), bounds.as_ref()));
+    }
     if args.stats {
         let _ = vs;
         print!(
@@ -240,8 +259,9 @@ fn render_scene(
     args: &RenderArgs,
     render: RenderOptions,
     heatmap: Option<(HeatKind, PathBuf)>,
+    checks: Checks,
 ) -> Result<ExitCode, String> {
-    let options = args.accuracy.scene_file_options(
+    let mut options = args.accuracy.scene_file_options(
         &[
             ("--vertex-entry", args.vertex_entry.is_some()),
             ("--fragment-entry", args.fragment_entry.is_some()),
@@ -250,6 +270,7 @@ fn render_scene(
         args.size.as_deref(),
         render,
     )?;
+    options.checks = checks;
     let started = std::time::Instant::now();
     let watchdog = args.limits.watch(&stop_of(&options.render))?;
     let bar = bar_of(&options.render);
@@ -306,6 +327,10 @@ fn render_scene(
     }
     write_heatmap(&mut outputs, out.heat.take(), heatmap)?;
     outputs.commit()?;
+    for pass in &out.passes {
+        let (races, bounds) = (pass.races.as_ref(), pass.bounds.as_ref());
+        eprint!("{}", check_text(Some(&pass.name), races, bounds));
+    }
     if args.stats {
         println!(
             "scene {}: loaded (meshes, textures, shaders) in {:.1} ms, rendered in {:.1} ms with {} thread(s), warp size {}",
@@ -326,6 +351,40 @@ fn render_scene(
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// What a pass's checks found, as `--check` prints it (nothing for a
+/// check not made); `pass` names the pass of a scene.
+fn check_text(
+    pass: Option<&str>,
+    races: Option<&RaceReport>,
+    bounds: Option<&BoundsReport>,
+) -> String {
+    let mut out = String::new();
+    let prefix = pass.map_or_else(String::new, |p| format!("pass `{p}`: "));
+    if let Some(r) = races {
+        match r.races.len() {
+            0 => writeln!(out, "{prefix}race check: no data races").unwrap(),
+            _ => {
+                if pass.is_some() {
+                    writeln!(out, "{prefix}race check:").unwrap();
+                }
+                out.push_str(&r.to_text());
+            }
+        }
+    }
+    if let Some(b) = bounds {
+        match b.violations.len() {
+            0 => writeln!(out, "{prefix}bounds check: no index out of bounds").unwrap(),
+            _ => {
+                if pass.is_some() {
+                    writeln!(out, "{prefix}bounds check:").unwrap();
+                }
+                out.push_str(&b.to_text());
+            }
+        }
+    }
+    out
 }
 
 /// `--probe EXPR@LINE PATH`, parsed.

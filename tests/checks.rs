@@ -10,7 +10,7 @@
 
 use std::process::Command;
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
-use wgsim_runtime::check::{BoundsReport, Checks, RaceKind, RaceReport};
+use wgsim_runtime::check::{BoundsReport, Checks, Invocation, RaceKind, RaceReport};
 use wgsim_runtime::compute::{dispatch, Buffer, ComputeOptions};
 use wgsim_vm::bytecode::Program;
 use wgsim_vm::exec::WIDTHS;
@@ -98,7 +98,7 @@ fn reduce_input() -> Vec<Buffer> {
 fn a_tree_reduction_with_its_barrier_is_race_free_and_sums_right() {
     let p = program("reduce.wgsl", &source("reduce.wgsl"));
     let r = report(&p, &reduce_input(), [2, 1, 1]);
-    assert_eq!(r, RaceReport::default(), "{}", r.to_text("reduce.wgsl"));
+    assert_eq!(r, RaceReport::default(), "{}", r.to_text());
     let (_, out) = check(&p, &reduce_input(), [2, 1, 1], 16, 1, true);
     let sums: Vec<f32> = out[1].words().into_iter().map(f32::from_bits).collect();
     let expect = |wg: u32| (0..64).map(|i| ((wg * 64 + i) % 7) as f32).sum::<f32>();
@@ -110,7 +110,7 @@ fn a_tree_reduction_without_its_inner_barrier_races_on_the_partial_sums() {
     let src = without(&source("reduce.wgsl"), "// inner barrier");
     let p = program("reduce_racy.wgsl", &src);
     let r = report(&p, &reduce_input(), [2, 1, 1]);
-    let text = r.to_text("reduce_racy.wgsl");
+    let text = r.to_text();
     assert_eq!(r.races.len(), 1, "{text}");
     let race = &r.races[0];
     assert_eq!(race.kind, RaceKind::WriteRead, "{text}");
@@ -126,11 +126,9 @@ fn a_tree_reduction_without_its_inner_barrier_races_on_the_partial_sums() {
         + 1;
     assert_eq!((race.first.line, race.second.line), (line, line), "{text}");
     assert!(race.first.write && !race.second.write);
-    assert_ne!(
-        race.first.local_invocation_id,
-        race.second.local_invocation_id
-    );
-    assert_eq!(race.first.workgroup_id, [0, 0, 0]);
+    assert_ne!(race.first.invocation, race.second.invocation);
+    assert_eq!(race.first.invocation.workgroup_id(), Some([0, 0, 0]));
+    assert_eq!(race.second.invocation.workgroup_id(), Some([0, 0, 0]));
     assert!(race.element.starts_with("partial["), "{text}");
     // Rounds of 16, 8, 4, 2 and 1 read what the round before wrote:
     // partial[1..32] each race.
@@ -143,7 +141,7 @@ fn correct_scans_matrix_products_atomics_and_storage_barriers_report_nothing() {
     let scan = program("scan.wgsl", &source("scan.wgsl"));
     let data: Vec<u32> = (0..64).collect();
     let r = report(&scan, &[Buffer::from_u32(0, 0, &data)], [2, 1, 1]);
-    assert_eq!(r, RaceReport::default(), "{}", r.to_text("scan.wgsl"));
+    assert_eq!(r, RaceReport::default(), "{}", r.to_text());
 
     let mm = program("matmul_tiled.wgsl", &source("matmul_tiled.wgsl"));
     let a = f32s((0..256).map(|i| (i % 5) as f32));
@@ -154,12 +152,7 @@ fn correct_scans_matrix_products_atomics_and_storage_barriers_report_nothing() {
         Buffer::zeroed(0, 2, 1024),
     ];
     let r = report(&mm, &bufs, [4, 4, 1]);
-    assert_eq!(
-        r,
-        RaceReport::default(),
-        "{}",
-        r.to_text("matmul_tiled.wgsl")
-    );
+    assert_eq!(r, RaceReport::default(), "{}", r.to_text());
     // And the product is right with the checker on.
     let (_, out) = check(&mm, &bufs, [4, 4, 1], 8, 1, true);
     let c: Vec<f32> = out[2].words().into_iter().map(f32::from_bits).collect();
@@ -175,17 +168,12 @@ fn correct_scans_matrix_products_atomics_and_storage_barriers_report_nothing() {
     let values: Vec<u32> = (0..256).map(|i| i * 7).collect();
     let bufs = [Buffer::from_u32(0, 0, &values), Buffer::zeroed(0, 1, 64)];
     let r = report(&hist, &bufs, [4, 1, 1]);
-    assert_eq!(
-        r,
-        RaceReport::default(),
-        "{}",
-        r.to_text("histogram_atomic.wgsl")
-    );
+    assert_eq!(r, RaceReport::default(), "{}", r.to_text());
 
     let nb = program("neighbours.wgsl", &source("neighbours.wgsl"));
     let bufs = [Buffer::zeroed(0, 0, 260), Buffer::zeroed(0, 1, 256)];
     let r = report(&nb, &bufs, [1, 1, 1]);
-    assert_eq!(r, RaceReport::default(), "{}", r.to_text("neighbours.wgsl"));
+    assert_eq!(r, RaceReport::default(), "{}", r.to_text());
 }
 
 #[test]
@@ -194,7 +182,7 @@ fn a_workgroup_barrier_does_not_order_storage_memory() {
     let p = program("neighbours_racy.wgsl", &src);
     let bufs = [Buffer::zeroed(0, 0, 260), Buffer::zeroed(0, 1, 256)];
     let r = report(&p, &bufs, [1, 1, 1]);
-    let text = r.to_text("neighbours_racy.wgsl");
+    let text = r.to_text();
     assert_eq!(r.races.len(), 1, "{text}");
     let race = &r.races[0];
     assert_eq!(race.kind, RaceKind::WriteRead);
@@ -218,7 +206,7 @@ fn a_tiled_matrix_product_that_reuses_its_tiles_too_early_races() {
         Buffer::zeroed(0, 2, 1024),
     ];
     let r = report(&p, &bufs, [4, 4, 1]);
-    let text = r.to_text("matmul_racy.wgsl");
+    let text = r.to_text();
     let vars: Vec<&str> = r.races.iter().map(|r| r.variable.as_str()).collect();
     assert_eq!(vars, ["ta", "tb"], "{text}");
     // The next tile's stores (lines 17 and 18) against the previous
@@ -232,7 +220,7 @@ fn a_tiled_matrix_product_that_reuses_its_tiles_too_early_races() {
 fn storage_races_between_workgroups_are_told_apart_from_races_within_one() {
     let p = program("last_writer.wgsl", &source("last_writer.wgsl"));
     let r = report(&p, &[Buffer::zeroed(0, 0, 36)], [2, 1, 1]);
-    let text = r.to_text("last_writer.wgsl");
+    let text = r.to_text();
     let summary: Vec<(RaceKind, bool, u32, u32)> = r
         .races
         .iter()
@@ -250,8 +238,8 @@ fn storage_races_between_workgroups_are_told_apart_from_races_within_one() {
     );
     assert!(r.races.iter().all(|r| r.element == "result.last"), "{text}");
     let between = &r.races[2];
-    assert_eq!(between.first.workgroup_id, [0, 0, 0]);
-    assert_eq!(between.second.workgroup_id, [1, 0, 0]);
+    assert_eq!(between.first.invocation.workgroup_id(), Some([0, 0, 0]));
+    assert_eq!(between.second.invocation.workgroup_id(), Some([1, 0, 0]));
     assert!(between.remedy().contains("no barrier orders"), "{text}");
 }
 
@@ -279,14 +267,14 @@ fn a_shader_racing_everywhere_gets_capped_reports() {
     assert_eq!(r.omitted[0].0, "big");
     assert_eq!(omitted, 24 - 8, "12 lines, within and between workgroups");
     assert!(r
-        .to_text("many.wgsl")
+        .to_text()
         .contains("16 more pairs of racing lines on `big`"));
 
     // Every invocation writing every word of a buffer: one report per
     // kind, all elements counted.
     let p = program("everywhere.wgsl", &source("everywhere.wgsl"));
     let r = report(&p, &[Buffer::zeroed(0, 0, 4096)], [2, 1, 1]);
-    assert_eq!(r.races.len(), 2, "{}", r.to_text("everywhere.wgsl"));
+    assert_eq!(r.races.len(), 2, "{}", r.to_text());
     assert!(r.races.iter().all(|r| r.elements == 1024));
 }
 
@@ -345,7 +333,7 @@ fn the_shipped_compute_shaders_are_race_free() {
         let p = load(name);
         let (r, _) = check(&p, &buffers, groups, 32, 1, true);
         let r = r.unwrap();
-        assert_eq!(r, RaceReport::default(), "{name}: {}", r.to_text(name));
+        assert_eq!(r, RaceReport::default(), "{name}: {}", r.to_text());
     }
 }
 
@@ -514,7 +502,7 @@ fn every_kind_of_index_past_the_end_is_reported_with_its_index_and_length() {
         }
     }
     let r = first.unwrap();
-    let text = r.to_text("oob.wgsl");
+    let text = r.to_text();
     let got: Vec<Violation> = r
         .violations
         .iter()
@@ -525,7 +513,13 @@ fn every_kind_of_index_past_the_end_is_reported_with_its_index_and_length() {
                 v.index,
                 v.len,
                 v.count,
-                v.local_invocation_id,
+                match v.invocation {
+                    Invocation::Compute {
+                        local_invocation_id,
+                        ..
+                    } => local_invocation_id,
+                    other => panic!("{other}"),
+                },
                 v.clamped,
             )
         })
@@ -574,7 +568,7 @@ fn the_shipped_and_correct_shaders_index_in_bounds() {
             ),
         };
         let r = bounds_report(&p, &mut buffers, groups, 32);
-        assert_eq!(r, BoundsReport::default(), "{name}: {}", r.to_text(name));
+        assert_eq!(r, BoundsReport::default(), "{name}: {}", r.to_text());
     }
 }
 
@@ -639,4 +633,193 @@ fn a_dispatch_too_big_to_check_is_refused_before_it_runs() {
         "{text}"
     );
     assert_eq!(buffers, reduce_input(), "nothing ran");
+}
+
+// Render passes: every vertex and fragment invocation of a pass is
+// unordered with every other, across draws.
+
+/// Render the scene `tests/wgsl/races/NAME.toml` with `checks` at
+/// `warp_size` and `threads`: the pass's reports and the target's bytes.
+fn render_checked(
+    name: &str,
+    checks: Checks,
+    warp_size: usize,
+    threads: usize,
+) -> (Option<RaceReport>, Option<BoundsReport>, Vec<u8>) {
+    use wgsim_runtime::scene::run::{SceneOptions, TargetImage};
+    let path = format!(
+        "{}/tests/wgsl/races/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let mut options = SceneOptions {
+        checks,
+        ..SceneOptions::default()
+    };
+    options.render.warp_size = warp_size;
+    options.render.parallel = threads > 1;
+    let scene = wgsim_runtime::scene::Scene::load(std::path::Path::new(&path), &options)
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .unwrap();
+    let mut out = pool
+        .install(|| scene.render(&options))
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    let pass = out.passes.remove(0);
+    let image = match &out.targets["color"] {
+        TargetImage::Color(c) => c.to_rgba8(),
+        TargetImage::Depth(_) => unreachable!(),
+    };
+    (pass.races, pass.bounds, image)
+}
+
+/// The pass's reports with both checks, after checking that every warp
+/// width and two threads give the same reports, and that the image is
+/// the one rendered without checks.
+fn render_reports(name: &str) -> (RaceReport, BoundsReport) {
+    let both = Checks {
+        races: true,
+        bounds: true,
+    };
+    let (none, _, plain) = render_checked(name, Checks::default(), 32, 1);
+    assert!(none.is_none());
+    let (races, bounds, image) = render_checked(name, both, 32, 1);
+    assert_eq!(image, plain, "{name}: the checks changed the image");
+    for &w in &WIDTHS {
+        for threads in [1, 2] {
+            let (r, b, _) = render_checked(name, both, w, threads);
+            assert_eq!(
+                (&r, &b),
+                (&races, &bounds),
+                "{name}: warp {w}, {threads} threads"
+            );
+        }
+    }
+    (races.unwrap(), bounds.unwrap())
+}
+
+#[test]
+fn draws_shading_every_pixel_once_do_not_race() {
+    let (races, bounds) = render_reports("render_apart");
+    assert_eq!(races, RaceReport::default(), "{}", races.to_text());
+    assert_eq!(bounds, BoundsReport::default(), "{}", bounds.to_text());
+}
+
+#[test]
+fn overlapping_draws_writing_one_pixel_race() {
+    let (races, _) = render_reports("render_overlap");
+    let text = races.to_text();
+    assert_eq!(races.races.len(), 1, "{text}");
+    let race = &races.races[0];
+    assert_eq!(race.kind, RaceKind::WriteWrite, "{text}");
+    assert_eq!(race.variable, "owner");
+    // Columns 4..8 of 16 rows; the lowest pixel of each draw.
+    assert_eq!(race.element, "owner[4]", "{text}");
+    assert_eq!(race.elements, 64, "{text}");
+    let fragment = |draw| Invocation::Fragment {
+        draw,
+        primitive: 0,
+        position: [4, 0],
+        sample: None,
+    };
+    assert_eq!(race.first.invocation, fragment(0), "{text}");
+    assert_eq!(race.second.invocation, fragment(1), "{text}");
+    assert_eq!((race.first.line, race.second.line), (37, 37), "{text}");
+    assert!(race.first.file.ends_with("render_owner.wgsl"), "{text}");
+    assert!(race.remedy().contains("not even draw order"), "{text}");
+    // The atomic counter beside it does not race.
+    assert!(!text.contains("shaded"), "{text}");
+}
+
+#[test]
+fn vertices_reading_what_fragments_of_the_pass_write_race() {
+    let (races, _) = render_reports("render_reading");
+    let text = races.to_text();
+    assert_eq!(races.races.len(), 1, "{text}");
+    let race = &races.races[0];
+    assert_eq!(race.kind, RaceKind::WriteRead, "{text}");
+    // Read through another binding of the same buffer.
+    assert_eq!(race.element, "owner[0]", "{text}");
+    assert_eq!(
+        race.first.invocation,
+        Invocation::Fragment {
+            draw: 0,
+            primitive: 0,
+            position: [0, 0],
+            sample: None
+        },
+        "{text}"
+    );
+    assert_eq!(
+        race.second.invocation,
+        Invocation::Vertex {
+            draw: 1,
+            vertex_index: 0,
+            instance_index: 0
+        },
+        "{text}"
+    );
+    assert_eq!((race.first.line, race.second.line), (37, 30), "{text}");
+}
+
+#[test]
+fn fragments_indexing_past_a_table_are_reported() {
+    let (races, bounds) = render_reports("render_table");
+    assert_eq!(races, RaceReport::default());
+    let text = bounds.to_text();
+    assert_eq!(bounds.violations.len(), 1, "{text}");
+    let v = &bounds.violations[0];
+    assert_eq!(v.text, "table[u32(p.x)]");
+    assert_eq!((v.index, v.len, v.max_index), (4, 4, 15), "{text}");
+    // Columns 4..16 of 16 rows.
+    assert_eq!(v.count, 192, "{text}");
+    assert!(v.clamped);
+    assert_eq!(
+        v.invocation,
+        Invocation::Fragment {
+            draw: 0,
+            primitive: 0,
+            position: [4, 0],
+            sample: None
+        },
+        "{text}"
+    );
+}
+
+#[test]
+fn the_render_command_reports_each_pass_on_stderr() {
+    let scene = "tests/wgsl/races/render_overlap.toml";
+    let dir = std::env::temp_dir().join(format!("wgsim-render-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (checked, plain) = (dir.join("checked.png"), dir.join("plain.png"));
+    let o = wgsim(&[
+        "render",
+        scene,
+        "-o",
+        checked.to_str().unwrap(),
+        "--check",
+        "races,bounds",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("pass `marks`: race check:\nrace: write-write on `owner[4]` (var<storage> owner) (and 63 more elements of `owner`)\n  write at tests/wgsl/races/render_owner.wgsl:37:5 by fragment (4, 0) of draw 0 (rasterized primitive 0)\n  write at tests/wgsl/races/render_owner.wgsl:37:5 by fragment (4, 0) of draw 1 (rasterized primitive 0)\n"), "{err}");
+    assert!(
+        err.contains("pass `marks`: bounds check: no index out of bounds"),
+        "{err}"
+    );
+    let o = wgsim(&["render", scene, "-o", plain.to_str().unwrap()]);
+    assert!(o.status.success());
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("race"));
+    assert_eq!(
+        std::fs::read(&checked).unwrap(),
+        std::fs::read(&plain).unwrap()
+    );
+    let o = wgsim(&["render", scene, "--check", "deadlocks"]);
+    assert!(!o.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&o.stderr).trim(),
+        "error: --check deadlocks: unknown check (one of: races, bounds)"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }

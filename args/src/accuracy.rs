@@ -132,6 +132,7 @@ impl AccuracyArgs {
             precision: self.precision.as_ref().map(|_| render.math.precision),
             flush_denormals: self.flush_denormals.then_some(true),
             render,
+            checks: Default::default(),
         })
     }
 

@@ -310,9 +310,9 @@ fn graphics_session(args: &DebugArgs, limits: &Limits) -> Result<Setup, String> 
         let (module, vs, fs) = bare_programs(
             &args.input,
             args.vertices,
-            args.vertex_entry.as_deref(),
-            args.fragment_entry.as_deref(),
+            (args.vertex_entry.as_deref(), args.fragment_entry.as_deref()),
             &args.overrides,
+            false,
         )?;
         let frame = Frame::Bare(BareShader {
             vertex: &vs,

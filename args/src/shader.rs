@@ -74,13 +74,14 @@ pub const MAX_VERTICES: u32 = 1 << 24;
 
 /// A bare shader's vertex and fragment programs, as `wgsim render` and
 /// `wgsim debug` draw it: `vertices` checked, the entry points picked
-/// (named ones, or the only one of each stage), the overrides applied.
+/// (named ones, or the only one of each stage), the overrides applied,
+/// bounds checks compiled in when asked.
 pub fn bare_programs(
     input: &Path,
     vertices: u32,
-    vertex_entry: Option<&str>,
-    fragment_entry: Option<&str>,
+    (vertex_entry, fragment_entry): (Option<&str>, Option<&str>),
     overrides: &[String],
+    check_bounds: bool,
 ) -> Result<(ShaderModule, Program, Program), String> {
     if vertices > MAX_VERTICES {
         return Err(format!(
@@ -90,7 +91,10 @@ pub fn bare_programs(
     let module = parse_module(input)?;
     let vs_name = pick_entry(&module, Stage::Vertex, vertex_entry, "--vertex-entry")?;
     let fs_name = pick_entry(&module, Stage::Fragment, fragment_entry, "--fragment-entry")?;
-    let options = compile_options(overrides)?;
+    let options = CompileOptions {
+        check_bounds,
+        ..compile_options(overrides)?
+    };
     let vs = compile(&module, Some(&vs_name), &options).map_err(|d| d.to_string())?;
     let fs = compile(&module, Some(&fs_name), &options).map_err(|d| d.to_string())?;
     Ok((module, vs, fs))

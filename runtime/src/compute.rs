@@ -435,7 +435,7 @@ impl Job<'_> {
     fn run(
         &self,
         range: std::ops::Range<u64>,
-        mut checks: Option<&mut crate::check::Checkers<'_>>,
+        mut checks: Option<&mut crate::check::Checkers>,
     ) -> Result<Stats, (u64, RuntimeError)> {
         let program = self.program;
         let w = self.options.warp_size;
@@ -603,7 +603,7 @@ pub(crate) fn run_workgroup(
     warps: &mut [Warp],
     memories: &[Memory],
     options: &ExecOptions,
-    mut checks: Option<&mut crate::check::Checkers<'_>>,
+    mut checks: Option<&mut crate::check::Checkers>,
 ) -> Result<(), (usize, wgsim_vm::exec::Trap)> {
     // Finished warps, a bit each: `bind` allows at most 256 invocations per
     // workgroup (WebGPU's limit), so at most 256 warps (of one lane each).

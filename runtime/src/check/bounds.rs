@@ -11,7 +11,8 @@
 //! ([`CompileOptions::check_bounds`](wgsim_compiler::CompileOptions::check_bounds));
 //! the state is one entry per access site.
 
-use wgsim_vm::bytecode::Program;
+use super::invocation::{Invocation, Numbering, RenderNumbering};
+use wgsim_vm::bytecode::{Op, Program, SourceLoc};
 use wgsim_vm::exec::OutOfBounds;
 
 /// One access site that went out of bounds.
@@ -21,13 +22,15 @@ pub struct BoundsViolation {
     pub text: String,
     /// `true`: clamped to the last element; `false`: read zero / write dropped.
     pub clamped: bool,
+    /// The shader file, and where in it.
+    pub file: String,
     pub line: u32,
     pub column: u32,
     /// Invocations (lanes) that indexed past the end here.
     pub count: u64,
-    /// The first invocation that did, its index and the length.
-    pub workgroup_id: [u32; 3],
-    pub local_invocation_id: [u32; 3],
+    /// The first invocation that did (the lowest numbered), its index and
+    /// the length.
+    pub invocation: Invocation,
     pub index: u32,
     pub len: u32,
     /// The largest index seen here.
@@ -53,18 +56,18 @@ pub struct BoundsReport {
 }
 
 impl BoundsReport {
-    pub fn to_text(&self, file: &str) -> String {
+    pub fn to_text(&self) -> String {
         let mut out = String::new();
         for v in &self.violations {
-            let [wx, wy, wz] = v.workgroup_id;
-            let [lx, ly, lz] = v.local_invocation_id;
             out.push_str(&format!(
-                "out of bounds: `{}` at {file}:{}:{}: index {} with length {} by workgroup ({wx}, {wy}, {wz}) local ({lx}, {ly}, {lz}); {} invocation{} in all (largest index {}), each {}\n",
+                "out of bounds: `{}` at {}:{}:{}: index {} with length {} by {}; {} invocation{} in all (largest index {}), each {}\n",
                 v.text,
+                v.file,
                 v.line,
                 v.column,
                 v.index,
                 v.len,
+                v.invocation,
                 v.count,
                 if v.count == 1 { "" } else { "s" },
                 v.max_index,
@@ -79,32 +82,47 @@ impl BoundsReport {
             self.violations
                 .iter()
                 .map(|v| {
-                    serde_json::json!({
+                    let mut fields = v.invocation.json_fields();
+                    let more = serde_json::json!({
                         "access": v.text,
+                        "file": v.file,
                         "line": v.line,
                         "column": v.column,
                         "count": v.count,
-                        "workgroup_id": v.workgroup_id,
-                        "local_invocation_id": v.local_invocation_id,
                         "index": v.index,
                         "len": v.len,
                         "max_index": v.max_index,
                         "effect": if v.clamped { "clamped" } else { "zero or dropped" },
-                    })
+                    });
+                    if let serde_json::Value::Object(more) = more {
+                        fields.extend(more);
+                    }
+                    serde_json::Value::Object(fields)
                 })
                 .collect(),
         )
     }
 }
 
-/// The bounds checker of one dispatch.
-pub struct BoundsChecker<'p> {
-    program: &'p Program,
-    groups: [u32; 3],
+/// The bounds checker of one dispatch or render pass.
+pub struct BoundsChecker {
+    numbering: Numbering,
+    programs: Vec<Sites>,
+    /// The running program.
+    program: usize,
     wg: u32,
     warp_base: u32,
-    /// Per check site: `(first (wg, local), index, len)`, count, max index.
-    sites: Vec<Option<Site>>,
+    /// In a render pass: the number of each lane's invocation.
+    lanes: Vec<(u32, u32)>,
+}
+
+/// A program's check sites: what each is, where, and what it saw.
+struct Sites {
+    file: String,
+    /// Per site of [`DebugInfo::bounds`](wgsim_vm::bytecode::DebugInfo::bounds):
+    /// its text, whether clamped, and the place of its first check.
+    info: Vec<(String, bool, SourceLoc)>,
+    seen: Vec<Option<Site>>,
 }
 
 #[derive(Clone, Copy)]
@@ -116,15 +134,83 @@ struct Site {
     max_index: u32,
 }
 
-impl<'p> BoundsChecker<'p> {
-    pub fn new(program: &'p Program, groups: [u32; 3]) -> BoundsChecker<'p> {
+impl Sites {
+    fn new(program: &Program) -> Sites {
+        let info = program
+            .debug
+            .bounds
+            .iter()
+            .enumerate()
+            .map(|(i, b)| {
+                // The first instruction checking this site gives its place.
+                let loc = program
+                    .code
+                    .iter()
+                    .position(
+                        |op| matches!(op, Op::CheckBounds { site, .. } if *site as usize == i),
+                    )
+                    .and_then(|pc| program.debug.locs.get(pc))
+                    .copied()
+                    .unwrap_or_default();
+                (b.text.clone(), b.clamped, loc)
+            })
+            .collect::<Vec<_>>();
+        Sites {
+            file: program.debug.file.clone(),
+            seen: vec![None; info.len()],
+            info,
+        }
+    }
+}
+
+impl BoundsChecker {
+    /// The checker of a dispatch of `groups` workgroups of `program`.
+    pub fn new(program: &Program, groups: [u32; 3]) -> BoundsChecker {
         BoundsChecker {
-            program,
-            groups,
+            numbering: Numbering::Dispatch {
+                groups,
+                workgroup_size: program.workgroup_size,
+            },
+            programs: vec![Sites::new(program)],
+            program: 0,
             wg: 0,
             warp_base: 0,
-            sites: vec![None; program.debug.bounds.len()],
+            lanes: Vec::new(),
         }
+    }
+
+    /// The checker of a render pass: programs are added with
+    /// [`BoundsChecker::add_program`], warps started with
+    /// [`BoundsChecker::start_render_warp`], and the draws numbered by
+    /// `numbering` (the race checker's, when both run).
+    pub fn render_pass() -> BoundsChecker {
+        BoundsChecker {
+            numbering: Numbering::RenderPass(RenderNumbering::default()),
+            programs: Vec::new(),
+            program: 0,
+            wg: 0,
+            warp_base: 0,
+            lanes: Vec::new(),
+        }
+    }
+
+    /// The render pass's draws are numbered by `numbering`.
+    pub(super) fn set_numbering(&mut self, numbering: RenderNumbering) {
+        self.numbering = Numbering::RenderPass(numbering);
+    }
+
+    /// A render pass's draw runs `program`: its index.
+    pub fn add_program(&mut self, program: &Program) -> usize {
+        self.programs.push(Sites::new(program));
+        self.programs.len() - 1
+    }
+
+    /// A warp of render program `program` is about to run; `lanes[i]`
+    /// numbers lane `i`'s invocation.
+    pub fn start_render_warp(&mut self, program: usize, lanes: &[(u32, u32)]) {
+        self.program = program;
+        self.lanes.clear();
+        self.lanes.extend_from_slice(lanes);
     }
 
     pub fn start_workgroup(&mut self, linear: u64) {
@@ -136,10 +222,17 @@ impl<'p> BoundsChecker<'p> {
     }
 
     pub fn out_of_bounds(&mut self, o: OutOfBounds) {
-        let Some(slot) = self.sites.get_mut(o.site as usize) else {
+        let who = match self.lanes.get(o.lane as usize) {
+            Some(&number) => number,
+            None => (self.wg, self.warp_base + o.lane),
+        };
+        let Some(slot) = self
+            .programs
+            .get_mut(self.program)
+            .and_then(|p| p.seen.get_mut(o.site as usize))
+        else {
             return;
         };
-        let who = (self.wg, self.warp_base + o.lane);
         match slot {
             None => {
                 *slot = Some(Site {
@@ -161,38 +254,43 @@ impl<'p> BoundsChecker<'p> {
     }
 
     pub fn finish(self) -> BoundsReport {
-        let [gx, gy, _] = self.groups;
-        let [sx, sy, _] = self.program.workgroup_size;
-        let mut violations: Vec<BoundsViolation> = Vec::new();
-        for (i, site) in self.sites.iter().enumerate() {
-            let Some(s) = site else { continue };
-            let info = &self.program.debug.bounds[i];
-            // The first instruction checking this site gives its place.
-            let loc = self
-                .program
-                .code
-                .iter()
-                .position(|op| {
-                    matches!(op, wgsim_vm::bytecode::Op::CheckBounds { site, .. } if *site as usize == i)
-                })
-                .and_then(|pc| self.program.debug.locs.get(pc))
-                .copied()
-                .unwrap_or_default();
-            let (g, l) = s.first;
-            violations.push(BoundsViolation {
-                text: info.text.clone(),
-                clamped: info.clamped,
-                line: loc.line,
-                column: loc.column,
-                count: s.count,
-                workgroup_id: [g % gx, (g / gx) % gy, g / (gx * gy)],
-                local_invocation_id: [l % sx, (l / sx) % sy, l / (sx * sy)],
-                index: s.index,
-                len: s.len,
-                max_index: s.max_index,
-            });
+        // A pass's programs may come from one file (and a shader may be
+        // drawn twice): one report per site of the source.
+        let mut merged: std::collections::BTreeMap<(&str, u32, u32, &str), (bool, Site)> =
+            Default::default();
+        for program in &self.programs {
+            for ((text, clamped, loc), seen) in program.info.iter().zip(&program.seen) {
+                let Some(s) = *seen else { continue };
+                let key = (program.file.as_str(), loc.line, loc.column, text.as_str());
+                merged
+                    .entry(key)
+                    .and_modify(|(_, m)| {
+                        m.count += s.count;
+                        m.max_index = m.max_index.max(s.max_index);
+                        if s.first < m.first {
+                            (m.first, m.index, m.len) = (s.first, s.index, s.len);
+                        }
+                    })
+                    .or_insert((*clamped, s));
+            }
         }
-        violations.sort_by_key(|v| (v.line, v.column));
+        let violations = merged
+            .into_iter()
+            .map(
+                |((file, line, column, text), (clamped, s))| BoundsViolation {
+                    text: text.to_string(),
+                    clamped,
+                    file: file.to_string(),
+                    line,
+                    column,
+                    count: s.count,
+                    invocation: self.numbering.decode(s.first),
+                    index: s.index,
+                    len: s.len,
+                    max_index: s.max_index,
+                },
+            )
+            .collect();
         BoundsReport { violations }
     }
 }

@@ -5,10 +5,14 @@
 //! bounds checks are not even compiled in).
 
 pub mod bounds;
+pub mod invocation;
 pub mod races;
+pub mod render;
 
 pub use bounds::{BoundsChecker, BoundsReport, BoundsViolation};
+pub use invocation::{Invocation, Numbering, RenderNumbering};
 pub use races::{Race, RaceAccess, RaceChecker, RaceHit, RaceKind, RaceReport, RoundEnd};
+pub use render::PassChecks;
 
 use wgsim_vm::bytecode::Program;
 use wgsim_vm::exec::{Access, Observer, OutOfBounds};
@@ -51,20 +55,20 @@ impl Checks {
 
 /// The checkers of one dispatch, as one [`Observer`]: told where each
 /// warp's lanes start, and how each round of a workgroup ends.
-pub struct Checkers<'p> {
+pub struct Checkers {
     pub races: Option<RaceChecker>,
-    pub bounds: Option<BoundsChecker<'p>>,
+    pub bounds: Option<BoundsChecker>,
 }
 
-impl<'p> Checkers<'p> {
+impl Checkers {
     /// The checkers `checks` asks for, for a dispatch of `groups`
     /// workgroups of `program` whose memories hold `words[i]` words.
     pub fn new(
         checks: Checks,
-        program: &'p Program,
+        program: &Program,
         groups: [u32; 3],
         words: impl FnOnce() -> Vec<usize>,
-    ) -> Option<Checkers<'p>> {
+    ) -> Option<Checkers> {
         checks.any().then(|| Checkers {
             races: checks
                 .races
@@ -106,7 +110,7 @@ impl<'p> Checkers<'p> {
     }
 }
 
-impl Observer for Checkers<'_> {
+impl Observer for Checkers {
     fn access(&mut self, access: Access) {
         if let Some(r) = &mut self.races {
             r.access(access);

@@ -47,6 +47,8 @@ use wgsim_vm::bytecode::{
 };
 use wgsim_vm::exec::{Access, AccessKind, Observer};
 
+use super::invocation::{Invocation, Numbering, RenderNumbering};
+
 /// The most bytes of shadow state one dispatch keeps (beyond it, accesses
 /// to words not yet tracked are counted as unchecked).
 pub const SHADOW_LIMIT: u64 = 1 << 30;
@@ -75,11 +77,13 @@ impl fmt::Display for RaceKind {
 /// One of the two accesses of a race.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct RaceAccess {
-    pub workgroup_id: [u32; 3],
-    pub local_invocation_id: [u32; 3],
+    pub invocation: Invocation,
     pub write: bool,
+    /// The instruction, in its program.
     pub pc: Pc,
-    /// Where in the source (1-based; 0 when the program has no locations).
+    /// The shader file and where in it (1-based; 0 when the program has
+    /// no locations).
+    pub file: String,
     pub line: u32,
     pub column: u32,
 }
@@ -103,15 +107,25 @@ pub struct Race {
 }
 
 impl Race {
-    /// Whether the two accesses are in different workgroups.
+    /// Whether the two accesses are in different workgroups of a dispatch.
     pub fn between_workgroups(&self) -> bool {
-        self.first.workgroup_id != self.second.workgroup_id
+        self.first.invocation.workgroup_id() != self.second.invocation.workgroup_id()
+    }
+
+    /// Whether the two accesses are made by a render pass's shaders.
+    pub fn in_render_pass(&self) -> bool {
+        self.first.invocation.workgroup_id().is_none()
     }
 
     /// What would order the two accesses, in WGSL's terms.
     pub fn remedy(&self) -> String {
         let (a, b) = (self.first.line, self.second.line);
-        if self.between_workgroups() {
+        if self.in_render_pass() {
+            "nothing orders the storage accesses of a render pass's vertex and fragment \
+             invocations, not even draw order or overlapping primitives: use atomics, let \
+             only one invocation access the element, or move the accesses to different passes"
+                .to_string()
+        } else if self.between_workgroups() {
             "no barrier orders storage accesses of different workgroups of one dispatch: \
              use atomics, or split the work into two dispatches"
                 .to_string()
@@ -146,18 +160,18 @@ pub struct RaceReport {
 }
 
 impl RaceReport {
-    /// The report as text, one race per paragraph (`file` names the shader).
-    pub fn to_text(&self, file: &str) -> String {
+    /// The report as text, one race per paragraph.
+    pub fn to_text(&self) -> String {
         let mut out = String::new();
         for r in &self.races {
             let side = |s: &RaceAccess| {
-                let [wx, wy, wz] = s.workgroup_id;
-                let [lx, ly, lz] = s.local_invocation_id;
                 format!(
-                    "{} at {file}:{}:{} by workgroup ({wx}, {wy}, {wz}) local ({lx}, {ly}, {lz})",
+                    "{} at {}:{}:{} by {}",
                     if s.write { "write" } else { "read " },
+                    s.file,
                     s.line,
-                    s.column
+                    s.column,
+                    s.invocation
                 )
             };
             let space = if r.workgroup_memory {
@@ -197,13 +211,19 @@ impl RaceReport {
     /// The report as JSON (for `--json`).
     pub fn to_json(&self) -> serde_json::Value {
         let side = |s: &RaceAccess| {
-            serde_json::json!({
-                "workgroup_id": s.workgroup_id,
-                "local_invocation_id": s.local_invocation_id,
-                "access": if s.write { "write" } else { "read" },
-                "line": s.line,
-                "column": s.column,
-            })
+            let mut fields = s.invocation.json_fields();
+            for (k, v) in [
+                (
+                    "access",
+                    serde_json::json!(if s.write { "write" } else { "read" }),
+                ),
+                ("file", serde_json::json!(s.file)),
+                ("line", serde_json::json!(s.line)),
+                ("column", serde_json::json!(s.column)),
+            ] {
+                fields.insert(k.to_string(), v);
+            }
+            serde_json::Value::Object(fields)
         };
         serde_json::json!({
             "races": self.races.iter().map(|r| serde_json::json!({
@@ -255,7 +275,7 @@ struct Two([Who; 2]);
 impl Two {
     const EMPTY: Two = Two([EMPTY; 2]);
 
-    fn keep(&mut self, who: Who, key: fn(Who) -> u32) {
+    fn keep(&mut self, who: Who, key: fn(Who) -> u64) {
         for i in 0..2 {
             let cur = self.0[i];
             if !cur.is_some() {
@@ -292,7 +312,7 @@ impl Word {
         readers: Two::EMPTY,
     };
 
-    fn keep(&mut self, who: Who, write: bool, key: fn(Who) -> u32) {
+    fn keep(&mut self, who: Who, write: bool, key: fn(Who) -> u64) {
         if write {
             self.writers.keep(who, key)
         } else {
@@ -303,7 +323,7 @@ impl Word {
     /// The conflicting pairs among the accessors kept (at most one per
     /// kind): two writers with different keys, and a writer and a reader
     /// with different keys (the writer first).
-    fn conflicts(&self, key: fn(Who) -> u32) -> [Option<(RaceKind, Who, Who)>; 2] {
+    fn conflicts(&self, key: fn(Who) -> u64) -> [Option<(RaceKind, Who, Who)>; 2] {
         let [w0, w1] = self.writers.0;
         let [r0, r1] = self.readers.0;
         let ww = (w0.is_some() && w1.is_some()).then_some((RaceKind::WriteWrite, w0, w1));
@@ -316,12 +336,18 @@ impl Word {
     }
 }
 
-fn by_local(w: Who) -> u32 {
-    w.local
+fn by_local(w: Who) -> u64 {
+    w.local.into()
 }
 
-fn by_workgroup(w: Who) -> u32 {
-    w.wg
+fn by_workgroup(w: Who) -> u64 {
+    w.wg.into()
+}
+
+/// The whole invocation (in a render pass, where every invocation is
+/// unordered with every other).
+fn by_invocation(w: Who) -> u64 {
+    u64::from(w.wg) << 32 | u64::from(w.local)
 }
 
 /// How the checker tracks one memory of the program.
@@ -338,28 +364,55 @@ enum Tracked {
 
 const PAGE: usize = 1024;
 
-/// Where a report is merged: the variable, the kind, both lines, and
-/// whether the accesses are in different workgroups.
-type Key = (u16, usize, RaceKind, u32, u32, bool);
+/// Where a report is merged: the variable, the kind, both lines (with
+/// their file: `file << 32 | line`), and whether the accesses are in
+/// different workgroups.
+type Key = (u16, usize, RaceKind, u64, u64, bool);
+
+/// A memory of the running program that the checker does not track.
+const UNTRACKED: u16 = u16::MAX;
+
+/// A program whose accesses the checker sees: its instructions are
+/// numbered from `base` in the checker's code space.
+#[derive(Clone)]
+struct CodeSpace {
+    base: Pc,
+    file: String,
+    /// Its memories' indices among the checker's ([`UNTRACKED`]: none).
+    memories: Vec<u16>,
+}
 
 /// The race checker of one dispatch: an [`Observer`] for its warps, told
 /// by the dispatch where each warp's lanes start, and when barriers are
 /// released and workgroups end.
 #[derive(Clone)]
 pub struct RaceChecker {
-    /// What the reports need of the program (owned, so that a debugger
-    /// session can keep a checker beside its program).
+    /// What the reports need of the programs (owned, so that a debugger
+    /// session can keep a checker beside its program): the memories
+    /// tracked (a dispatch's program's; a render pass's buffers, each as
+    /// the first program to bind it declares it), and the source location
+    /// of every instruction of every program, one code space after another.
     memories: Vec<MemorySlot>,
     locs: Vec<SourceLoc>,
-    workgroup_size: [u32; 3],
-    groups: [u32; 3],
-    /// Per memory of the program: its size in words and how it is tracked.
+    programs: Vec<CodeSpace>,
+    /// The running program.
+    program: usize,
+    /// How invocations are numbered (`Who::wg`, `Who::local`).
+    numbering: Numbering,
+    /// In a render pass no barrier orders anything: accesses are checked
+    /// between invocations over the whole pass, never per epoch.
+    render: bool,
+    /// Per tracked memory: its size in words and how it is tracked.
     words: Vec<usize>,
     tracked: Vec<Tracked>,
     /// The workgroup running (its linear index) and the local index of
     /// lane 0 of the warp running.
     wg: u32,
     warp_base: u32,
+    /// In a render pass: the number of each lane's invocation.
+    lanes: Vec<(u32, u32)>,
+    /// Render-pass buffers already tracked, by identity.
+    buffers: HashMap<usize, u16>,
     /// The words touched in the current epoch, per barrier kind.
     workgroup_epoch: Epoch,
     storage_epoch: Epoch,
@@ -416,12 +469,35 @@ impl RaceChecker {
         RaceChecker {
             memories: program.memories.clone(),
             locs: program.debug.locs.clone(),
-            workgroup_size: program.workgroup_size,
-            groups,
+            programs: vec![CodeSpace {
+                base: 0,
+                file: program.debug.file.clone(),
+                memories: (0..program.memories.len() as u16).collect(),
+            }],
             words,
             tracked,
+            ..RaceChecker::blank(Numbering::Dispatch {
+                groups,
+                workgroup_size: program.workgroup_size,
+            })
+        }
+    }
+
+    /// A checker of nothing yet, numbering invocations by `numbering`.
+    fn blank(numbering: Numbering) -> RaceChecker {
+        RaceChecker {
+            memories: Vec::new(),
+            locs: Vec::new(),
+            programs: Vec::new(),
+            program: 0,
+            render: matches!(numbering, Numbering::RenderPass(_)),
+            numbering,
+            words: Vec::new(),
+            tracked: Vec::new(),
             wg: 0,
             warp_base: 0,
+            lanes: Vec::new(),
+            buffers: HashMap::new(),
             workgroup_epoch: Epoch::default(),
             storage_epoch: Epoch::default(),
             shadow_bytes: 0,
@@ -436,6 +512,63 @@ impl RaceChecker {
             watch: false,
             hits: Vec::new(),
         }
+    }
+
+    /// A checker for a render pass: its draws' programs are added with
+    /// [`RaceChecker::add_program`], its warps started with
+    /// [`RaceChecker::start_render_warp`].
+    pub fn render_pass() -> RaceChecker {
+        RaceChecker::blank(Numbering::RenderPass(RenderNumbering::default()))
+    }
+
+    /// The render pass's draws are numbered by `numbering`.
+    pub(super) fn set_numbering(&mut self, numbering: RenderNumbering) {
+        self.numbering = Numbering::RenderPass(numbering);
+    }
+
+    /// A render pass's draw runs `program`, whose memories are backed by
+    /// `buffers` (for each: the buffer's identity and size in words, or
+    /// `None` for private memory); its index for
+    /// [`RaceChecker::start_render_warp`]. Accesses to one buffer through
+    /// any binding of any program are checked against each other.
+    pub fn add_program(&mut self, program: &Program, buffers: &[Option<(usize, usize)>]) -> usize {
+        let base = self.locs.len() as Pc;
+        let mut memories = Vec::with_capacity(program.memories.len());
+        for (slot, buffer) in program.memories.iter().zip(buffers) {
+            let bound = matches!(slot.kind, MemoryKind::Uniform | MemoryKind::Storage { .. });
+            let m = match buffer {
+                Some((id, words)) if bound && self.memories.len() < UNTRACKED as usize => {
+                    *self.buffers.entry(*id).or_insert_with(|| {
+                        self.memories.push(slot.clone());
+                        self.words.push(*words);
+                        self.tracked.push(Tracked::Storage {
+                            pages: (0..words.div_ceil(PAGE)).map(|_| None).collect(),
+                        });
+                        self.memories.len() as u16 - 1
+                    })
+                }
+                _ => UNTRACKED,
+            };
+            memories.push(m);
+        }
+        self.locs.extend_from_slice(&program.debug.locs);
+        self.locs
+            .resize(base as usize + program.code.len(), SourceLoc::default());
+        self.programs.push(CodeSpace {
+            base,
+            file: program.debug.file.clone(),
+            memories,
+        });
+        self.programs.len() - 1
+    }
+
+    /// A warp of render program `program` (from
+    /// [`RaceChecker::add_program`]) is about to run; `lanes[i]` numbers
+    /// lane `i`'s invocation ([`RenderNumbering`]).
+    pub fn start_render_warp(&mut self, program: usize, lanes: &[(u32, u32)]) {
+        self.program = program;
+        self.lanes.clear();
+        self.lanes.extend_from_slice(lanes);
     }
 
     /// Record races as they happen ([`RaceChecker::take_hits`]) or not.
@@ -486,6 +619,11 @@ impl RaceChecker {
 
     /// The dispatch ended: the races between workgroups, and the report.
     pub fn finish(mut self) -> RaceReport {
+        let across = if self.render {
+            by_invocation
+        } else {
+            by_workgroup
+        };
         for m in 0..self.tracked.len() {
             let Tracked::Storage { pages } = std::mem::replace(&mut self.tracked[m], Tracked::No)
             else {
@@ -495,7 +633,7 @@ impl RaceChecker {
                 let Some(page) = page else { continue };
                 for (i, word) in page.iter().enumerate() {
                     let address = ((p * PAGE + i) * 4) as u64;
-                    for conflict in word.conflicts(by_workgroup).into_iter().flatten() {
+                    for conflict in word.conflicts(across).into_iter().flatten() {
                         self.found(m as u16, address, conflict);
                     }
                 }
@@ -562,7 +700,7 @@ impl RaceChecker {
         } else {
             (a, b, la, lb)
         };
-        let key = (m, var, kind, la, lb, a.wg != b.wg);
+        let key = (m, var, kind, la, lb, self.render || a.wg != b.wg);
         if let Some(race) = self.found.get_mut(&key) {
             let words = self.elements.entry(key).or_default();
             let word = (address / 4) as u32;
@@ -608,20 +746,28 @@ impl RaceChecker {
             .map_or_else(|| slot.name.clone(), |v| v.name.clone())
     }
 
-    fn line(&self, pc: Pc) -> u32 {
-        self.locs.get(pc as usize).map_or(0, |l| l.line)
+    /// The code space holding checker pc `pc`.
+    fn code_space(&self, pc: Pc) -> usize {
+        self.programs
+            .partition_point(|p| p.base <= pc)
+            .saturating_sub(1)
+    }
+
+    /// The line of checker pc `pc`, with its program's index as the high
+    /// half (lines of different files never merge).
+    fn line(&self, pc: Pc) -> u64 {
+        let line = self.locs.get(pc as usize).map_or(0, |l| l.line);
+        (self.code_space(pc) as u64) << 32 | u64::from(line)
     }
 
     fn side(&self, who: Who, write: bool) -> RaceAccess {
-        let [gx, gy, _] = self.groups;
-        let [sx, sy, _] = self.workgroup_size;
-        let (g, l) = (who.wg, who.local);
         let loc = self.locs.get(who.pc as usize).copied().unwrap_or_default();
+        let space = self.programs.get(self.code_space(who.pc));
         RaceAccess {
-            workgroup_id: [g % gx, (g / gx) % gy, g / (gx * gy)],
-            local_invocation_id: [l % sx, (l / sx) % sy, l / (sx * sy)],
+            invocation: self.numbering.decode((who.wg, who.local)),
             write,
-            pc: who.pc,
+            pc: who.pc - space.map_or(0, |p| p.base),
+            file: space.map_or_else(String::new, |p| p.file.clone()),
             line: loc.line,
             column: loc.column,
         }
@@ -701,7 +847,13 @@ impl Observer for RaceChecker {
         if a.kind == AccessKind::Atomic || !a.addr.is_multiple_of(4) {
             return;
         }
-        let m = a.mem.0 as usize;
+        let Some(space) = self.programs.get(self.program) else {
+            return;
+        };
+        let m = match space.memories.get(a.mem.0 as usize) {
+            Some(&m) if m != UNTRACKED => m as usize,
+            _ => return,
+        };
         let Some(&words) = self.words.get(m) else {
             return;
         };
@@ -710,17 +862,22 @@ impl Observer for RaceChecker {
             return; // out of bounds: nothing is read or written
         }
         let write = a.kind == AccessKind::Write;
-        let who = Who {
-            wg: self.wg,
-            local: self.warp_base + a.lane,
-            pc: a.pc,
+        let pc = space.base + a.pc;
+        let (wg, local) = match self.lanes.get(a.lane as usize) {
+            Some(&number) if self.render => number,
+            _ => (self.wg, self.warp_base + a.lane),
         };
-        let key = (a.mem.0, word as u32);
+        let who = Who { wg, local, pc };
+        let key = (m as u16, word as u32);
         let workgroup = match self.tracked[m] {
             Tracked::No => return,
             Tracked::Workgroup => true,
             Tracked::Storage { .. } => false,
         };
+        if self.render {
+            self.track_across(m, word as usize, who, write, by_invocation);
+            return;
+        }
         if self.watch {
             self.watch_access(key, who, write, workgroup);
         }
@@ -741,7 +898,15 @@ impl Observer for RaceChecker {
         if workgroup {
             return;
         }
-        let (p, i) = (word as usize / PAGE, word as usize % PAGE);
+        self.track_across(m, word as usize, who, write, by_workgroup);
+    }
+}
+
+impl RaceChecker {
+    /// Keep `who`'s access to `word` of storage memory `m` in the
+    /// dispatch- or pass-wide shadow state, distinct by `key`.
+    fn track_across(&mut self, m: usize, word: usize, who: Who, write: bool, key: fn(Who) -> u64) {
+        let (p, i) = (word / PAGE, word % PAGE);
         let page_bytes = (PAGE * std::mem::size_of::<Word>()) as u64;
         let missing = matches!(&self.tracked[m], Tracked::Storage { pages } if pages[p].is_none());
         if missing && !self.reserve(page_bytes) {
@@ -749,7 +914,7 @@ impl Observer for RaceChecker {
         }
         if let Tracked::Storage { pages } = &mut self.tracked[m] {
             let page = pages[p].get_or_insert_with(|| vec![Word::EMPTY; PAGE].into_boxed_slice());
-            page[i].keep(who, write, by_workgroup);
+            page[i].keep(who, write, key);
         }
     }
 }
@@ -759,7 +924,7 @@ impl RaceChecker {
     /// races with one made before it (in this epoch by another invocation
     /// of the workgroup, or, for storage, by another workgroup).
     fn watch_access(&mut self, key: (u16, u32), who: Who, write: bool, workgroup: bool) {
-        let conflict = |word: &Word, key_of: fn(Who) -> u32| {
+        let conflict = |word: &Word, key_of: fn(Who) -> u64| {
             let other = |two: &Two| {
                 two.0
                     .into_iter()
@@ -942,8 +1107,6 @@ mod tests {
         let report = checker.finish();
         assert_eq!(report.races, []);
         assert_eq!(report.unchecked_accesses, 4096);
-        assert!(report
-            .to_text("t.wgsl")
-            .contains("4096 accesses not checked"));
+        assert!(report.to_text().contains("4096 accesses not checked"));
     }
 }

@@ -533,13 +533,13 @@ impl Debugger {
         let loc = self.session.loc(e.pc);
         let who = self.session.lane_label(hit.lane as usize);
         let o = &hit.other;
-        let [wx, wy, wz] = o.workgroup_id;
-        let [lx, ly, lz] = o.local_invocation_id;
-        let same_group = o.workgroup_id == self.session.selection().workgroup_id;
-        let other = if same_group {
-            format!("local ({lx}, {ly}, {lz})")
-        } else {
-            format!("workgroup ({wx}, {wy}, {wz}) local ({lx}, {ly}, {lz})")
+        let same_group = o.invocation.workgroup_id() == Some(self.session.selection().workgroup_id);
+        let other = match o.invocation {
+            crate::check::Invocation::Compute {
+                local_invocation_id: [lx, ly, lz],
+                ..
+            } if same_group => format!("local ({lx}, {ly}, {lz})"),
+            other => other.to_string(),
         };
         let order = if !same_group {
             "nothing orders storage accesses of different workgroups".to_string()

@@ -365,7 +365,7 @@ impl Session {
     /// Run the workgroups before the selected one, as a dispatch does.
     fn run_earlier_workgroups(
         &mut self,
-        mut checkers: Option<&mut Checkers<'_>>,
+        mut checkers: Option<&mut Checkers>,
     ) -> Result<(), DebugError> {
         let [gx, gy, _] = self.groups;
         let [wx, wy, wz] = self.selection.workgroup_id;

@@ -126,6 +126,19 @@ impl ProgramMemories {
         Ok(ProgramMemories { backing })
     }
 
+    /// Per memory: the buffer's identity (its address, the same in every
+    /// draw that binds it) and size in words, or `None` for private
+    /// memory (for the race checker).
+    pub fn identities(&self) -> Vec<Option<(usize, usize)>> {
+        self.backing
+            .iter()
+            .map(|b| match b {
+                Backing::Bound(buf) => Some((Arc::as_ptr(buf) as usize, buf.words().len())),
+                Backing::Private(_) => None,
+            })
+            .collect()
+    }
+
     /// The slices the VM runs with.
     pub fn slices(&self) -> Vec<&[AtomicU32]> {
         self.backing

@@ -188,6 +188,9 @@ pub struct DrawHooks<'a> {
     pub vertex: Option<(u32, u32)>,
     /// Run every fragment warp with this runner.
     pub fragment_runner: Option<&'a dyn WarpRunner>,
+    /// The pass's checkers (`--check`): every vertex and fragment warp
+    /// runs observed by them (tiles are then shaded on one thread).
+    pub checks: Option<&'a Mutex<crate::check::PassChecks>>,
     pub(crate) captured: Mutex<Captured>,
 }
 
@@ -203,6 +206,11 @@ impl<'a> DrawHooks<'a> {
             fragment_runner: Some(runner),
             ..DrawHooks::default()
         }
+    }
+
+    /// The same hooks, with the pass's checkers watching every warp.
+    pub fn checked(self, checks: Option<&'a Mutex<crate::check::PassChecks>>) -> DrawHooks<'a> {
+        DrawHooks { checks, ..self }
     }
 
     /// What was recorded so far (leaving nothing behind).

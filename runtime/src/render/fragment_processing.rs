@@ -647,13 +647,38 @@ fn shade_batch(
                     .run(warp, &run)
                     .map_err(|e| fragment_trap(p, e, quads, chunk, w))?;
             }
-            None => {
-                while warp
-                    .run_with(p, program.memories, program.textures, &program.exec)
-                    .map_err(|e| fragment_trap(p, e, quads, chunk, w))?
-                    != Status::Done
-                {}
-            }
+            None => match inputs.hooks.checks {
+                Some(checks) => {
+                    let mut checks = crate::check::render::lock(checks);
+                    let lanes = (0..w).map(|lane| {
+                        let s = chunk + lane;
+                        (s < slots && active >> lane & 1 == 1).then(|| {
+                            let (q, p) = &quads[s / 4];
+                            let (x, y) = q.pixel(s % 4);
+                            (*p, [x, y])
+                        })
+                    });
+                    let observer = checks.fragment_warp(lanes, sample.map(|s| s as u32));
+                    while warp
+                        .run_observed(
+                            p,
+                            program.memories,
+                            program.textures,
+                            &program.exec,
+                            observer,
+                        )
+                        .map_err(|e| fragment_trap(p, e, quads, chunk, w))?
+                        != Status::Done
+                    {}
+                }
+                None => {
+                    while warp
+                        .run_with(p, program.memories, program.textures, &program.exec)
+                        .map_err(|e| fragment_trap(p, e, quads, chunk, w))?
+                        != Status::Done
+                    {}
+                }
+            },
         }
         report.times.fragment += t.elapsed();
         let issued = warp.stats().issued - before.0;

@@ -274,6 +274,21 @@ pub fn draw_with(
         None => None,
     };
     let state = raster_state(pipeline, pass, (width, height, samples), options)?;
+    if let Some(checks) = hooks.checks {
+        let (v, f) = (
+            vertex_memory.identities(),
+            fragment_memory.as_ref().map(ProgramMemories::identities),
+        );
+        crate::check::render::lock(checks)
+            .begin_draw(
+                call.instances.clone(),
+                (vertex, &v),
+                fragment.zip(f.as_deref()),
+            )
+            .map_err(|message| RuntimeError::Render {
+                message: format!("--check: {message}"),
+            })?;
+    }
     let draw = Draw {
         pipeline,
         call,
@@ -314,6 +329,13 @@ pub fn draw_with(
         &mut report,
     );
     report.times.primitive += t.elapsed();
+    if let Some(checks) = hooks.checks {
+        crate::check::render::lock(checks)
+            .primitives(primitives.len())
+            .map_err(|message| RuntimeError::Render {
+                message: format!("--check: {message}"),
+            })?;
+    }
 
     let fragment_slices: Vec<Memory> = fragment_memory
         .as_ref()
@@ -559,6 +581,7 @@ fn process_vertices(
         exec: draw.exec.clone(),
         width: draw.options.warp_size,
         capture: draw.hooks.vertex.map(|v| (v, draw.hooks)),
+        checks: draw.hooks.checks,
     };
     vertex_processing::shade(
         &stage,
@@ -707,7 +730,11 @@ fn shade_tiles(
         }
         result
     };
-    let results: Vec<Result<DrawReport, RuntimeError>> = if options.parallel {
+    // Checked tiles are shaded in order, on this thread (the checkers'
+    // reports do not depend on the order, but one lock taken by every
+    // warp would make threads wait anyway).
+    let parallel = options.parallel && inputs.hooks.checks.is_none();
+    let results: Vec<Result<DrawReport, RuntimeError>> = if parallel {
         tiles.par_iter_mut().map(run).collect()
     } else {
         tiles.iter_mut().map(run).collect()

@@ -59,6 +59,8 @@ pub struct VertexStage<'a> {
     /// A debugger's request: keep the starting state of the warp that
     /// shades `(vertex index, instance)`.
     pub capture: Option<((u32, u32), &'a super::capture::DrawHooks<'a>)>,
+    /// The pass's checkers, watching every warp.
+    pub checks: Option<&'a std::sync::Mutex<crate::check::PassChecks>>,
 }
 
 /// Check that the vertex program's inputs and outputs are ones the
@@ -176,17 +178,37 @@ pub fn shade(
                     ));
                 }
             }
-            while warp
-                .run_with(program, stage.memories, stage.textures, &stage.exec)
-                .map_err(|e| {
-                    let invocation = e
-                        .lane
-                        .and_then(|lane| chunk.get(lane))
-                        .map(|&index| crate::error::Invocation::Vertex { index, instance });
-                    RuntimeError::from_trap(program, e, invocation)
-                })?
-                != Status::Done
-            {}
+            let trap = |e: wgsim_vm::exec::Trap| {
+                let invocation = e
+                    .lane
+                    .and_then(|lane| chunk.get(lane))
+                    .map(|&index| crate::error::Invocation::Vertex { index, instance });
+                RuntimeError::from_trap(program, e, invocation)
+            };
+            match stage.checks {
+                Some(checks) => {
+                    let mut checks = crate::check::render::lock(checks);
+                    let observer = checks.vertex_warp(chunk, instance);
+                    while warp
+                        .run_observed(
+                            program,
+                            stage.memories,
+                            stage.textures,
+                            &stage.exec,
+                            observer,
+                        )
+                        .map_err(trap)?
+                        != Status::Done
+                    {}
+                }
+                None => {
+                    while warp
+                        .run_with(program, stage.memories, stage.textures, &stage.exec)
+                        .map_err(trap)?
+                        != Status::Done
+                    {}
+                }
+            }
             for lane in 0..lanes {
                 let p = [0, 1, 2, 3].map(|c| f32::from_bits(warp.reg(position.offset(c))[lane]));
                 out.positions.push(p);

@@ -337,7 +337,7 @@ impl Scene {
                     dir,
                     &mut modules,
                     draw,
-                    technique,
+                    (technique, options.checks.bounds),
                     (p, d),
                     &colors,
                     depth,
@@ -441,7 +441,7 @@ impl Scene {
         dir: &Path,
         modules: &mut BTreeMap<PathBuf, ShaderModule>,
         draw: &DrawDesc,
-        technique: ShadingTechnique,
+        (technique, check_bounds): (ShadingTechnique, bool),
         (p, d): (usize, usize),
         colors: &[TargetInfo],
         depth: Option<TargetInfo>,
@@ -520,6 +520,7 @@ impl Scene {
                 .iter()
                 .map(|(k, v)| (k.clone(), *v))
                 .collect(),
+            check_bounds,
             ..CompileOptions::default()
         };
         let compile_one = |entry: &str| {

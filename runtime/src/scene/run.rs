@@ -59,6 +59,10 @@ pub struct PassReport {
     pub name: String,
     /// Per draw: its label (`shader.wgsl: vs/fs`) and report.
     pub draws: Vec<(String, DrawReport)>,
+    /// With [`SceneOptions::checks`]: the data races among the pass's
+    /// vertex and fragment invocations, and its indices out of bounds.
+    pub races: Option<crate::check::RaceReport>,
+    pub bounds: Option<crate::check::BoundsReport>,
 }
 
 /// The result of [`Scene::render`].
@@ -185,8 +189,10 @@ impl Scene {
             };
             let mut draws = Vec::new();
             let mut pass_heat: Option<Vec<PixelHeat>> = None;
+            let checks = crate::check::PassChecks::new(options.checks).map(std::sync::Mutex::new);
             for (d, plan) in plans.iter().enumerate() {
                 let draw_hooks = DrawHooks {
+                    checks: checks.as_ref(),
                     pixel: hooks.pixel,
                     capture_fragments: hooks.capture_fragments,
                     vertex: hooks
@@ -249,9 +255,15 @@ impl Scene {
             if let (Some(d), Some(att)) = (&pass.depth, depth) {
                 images.insert(d.target.get_ref().clone(), TargetImage::Depth(att));
             }
+            let (races, bounds) = match checks {
+                Some(c) => c.into_inner().unwrap_or_else(|e| e.into_inner()).finish(),
+                None => (None, None),
+            };
             reports.push(PassReport {
                 name: pass_name,
                 draws,
+                races,
+                bounds,
             });
         }
         let out = SceneOutput {

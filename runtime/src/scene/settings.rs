@@ -34,6 +34,10 @@ pub struct SceneOptions {
     /// The shading technique (`--shading`) of draws that offer several,
     /// overriding the scene.
     pub shading: Option<ShadingTechnique>,
+    /// The checks every pass makes (`--check`): its shaders are compiled
+    /// with bounds checks when asked, and each pass reports its races and
+    /// out-of-bounds indices ([`PassReport`](super::run::PassReport)).
+    pub checks: crate::check::Checks,
 }
 
 /// How a lit surface is shaded: the per-pixel cost of lighting against

@@ -439,7 +439,7 @@ fn main(@builtin(local_invocation_index) li: u32) {
 ";
 
 /// `(text, line, index, len, count, first local id, clamped)`.
-type Violation<'a> = (&'a str, u32, u32, u32, u64, [u32; 3], bool);
+type Violation<'a> = (&'a str, u32, i64, u32, u64, [u32; 3], bool);
 
 fn compile_checked(name: &str, source: &str, check_bounds: bool) -> Program {
     let module = ShaderModule::parse(name, source).unwrap_or_else(|e| panic!("{e}"));
@@ -822,4 +822,90 @@ fn the_render_command_reports_each_pass_on_stderr() {
         "error: --check deadlocks: unknown check (one of: races, bounds)"
     );
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn draws_painting_one_storage_texel_race_and_apart_they_do_not() {
+    let (races, bounds) = render_reports("render_canvas_apart");
+    assert_eq!(races, RaceReport::default(), "{}", races.to_text());
+    assert_eq!(bounds, BoundsReport::default(), "{}", bounds.to_text());
+    let (races, _) = render_reports("render_canvas_overlap");
+    let text = races.to_text();
+    assert_eq!(races.races.len(), 1, "{text}");
+    let race = &races.races[0];
+    assert!(race.texture, "{text}");
+    assert_eq!(race.kind, RaceKind::WriteWrite, "{text}");
+    assert_eq!(race.element, "canvas(4, 0)", "{text}");
+    assert_eq!(race.elements, 64, "{text}");
+    assert_eq!(
+        race.second.invocation,
+        Invocation::Fragment {
+            draw: 1,
+            primitive: 0,
+            position: [4, 0],
+            sample: None
+        },
+        "{text}"
+    );
+    assert!(text.contains("(storage texture canvas)"), "{text}");
+}
+
+#[test]
+fn texel_coordinates_out_of_range_are_reported_per_operand() {
+    let (races, bounds) = render_reports("render_shifted");
+    // Each fragment stores its own (shifted) texel.
+    assert_eq!(races, RaceReport::default(), "{}", races.to_text());
+    let text = bounds.to_text();
+    let got: Vec<_> = bounds
+        .violations
+        .iter()
+        .map(|v| {
+            (
+                v.text.as_str(),
+                v.operand,
+                v.clamped,
+                v.index,
+                v.len,
+                v.count,
+                v.invocation,
+            )
+        })
+        .collect();
+    let fragment = |x, y, primitive| Invocation::Fragment {
+        draw: 0,
+        primitive,
+        position: [x, y],
+        sample: None,
+    };
+    assert_eq!(
+        got,
+        [
+            // The last column stores one texel right of the texture: dropped.
+            (
+                "textureStore(canvas, q + vec2<i32>(1, 0), vec4f(1.0))",
+                Some("x coordinate"),
+                false,
+                16,
+                16,
+                16,
+                // (15, 0) is in the quad's second triangle.
+                fragment(15, 0, 1)
+            ),
+            // The first row loads one texel above it: clamped.
+            (
+                "textureLoad(picture, q - vec2<i32>(0, 1), 0)",
+                Some("y coordinate"),
+                true,
+                -1,
+                16,
+                16,
+                fragment(0, 0, 0)
+            ),
+        ],
+        "{text}"
+    );
+    assert!(
+        text.contains("/tests/wgsl/races/render_canvas.wgsl:36:5: index 16 with length 16 by fragment (15, 0) of draw 0"),
+        "{text}"
+    );
 }

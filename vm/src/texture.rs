@@ -117,6 +117,11 @@ pub trait TextureUnit: Sync {
     fn store(&self, req: &StoreRequest) -> Result<(), TextureError>;
     /// A query's value (uniform across the warp).
     fn query(&self, texture: u32, query: Query) -> Result<[u32; 3], TextureError>;
+    /// What `texture` is bound to, the same number for every binding of
+    /// the same texels (the race checker's name for them); `None`: unknown.
+    fn identity(&self, _texture: u32) -> Option<usize> {
+        None
+    }
 }
 
 /// The texture unit of programs that use no textures: every call is an error.

@@ -44,7 +44,9 @@ use naga::{
     SampleLevel, Statement as S, TypeInner,
 };
 use std::collections::HashSet;
-use wgsim_vm::bytecode::{DerivAxis, ImageOp, ImageQuery, Op, Reg, SampleLod, ScalarKind};
+use wgsim_vm::bytecode::{
+    DerivAxis, ImageOp, ImageQuery, Op, Reg, SampleLod, ScalarKind, TexelAxis,
+};
 use wgsim_vm::texture::{ImageClass, ImageDim, SamplerSlot, StorageFormat, TextureSlot};
 
 impl<'a> Lowerer<'a> {
@@ -191,6 +193,29 @@ impl<'a> Lowerer<'a> {
         let (regs, nregs) = image.reg_window();
         self.image_ops.push(image);
         self.emit(Op::Image { index, regs, nregs });
+        Ok(())
+    }
+
+    /// With `--check bounds`: a bounds site for each integer operand of
+    /// the texture instruction about to be pushed (its `ncoords`
+    /// coordinates and the `operands` it has; `clamped`: a load).
+    fn texel_sites<const N: usize>(
+        &mut self,
+        ncoords: u32,
+        operands: [(bool, TexelAxis); N],
+        clamped: bool,
+    ) -> Result<()> {
+        if !self.check_bounds {
+            return Ok(());
+        }
+        let image = u32::try_from(self.image_ops.len())
+            .map_err(|_| self.unsupported("more than 2^32 texture instructions"))?;
+        let coords = TexelAxis::COORDS.into_iter().take(ncoords as usize);
+        let others = operands.into_iter().filter(|o| o.0).map(|o| o.1);
+        for axis in coords.chain(others) {
+            let operand = wgsim_vm::bytecode::TexelOperand { image, axis };
+            self.bounds_site(clamped, Some(operand))?;
+        }
         Ok(())
     }
 
@@ -351,6 +376,12 @@ impl<'a> Lowerer<'a> {
         let sample = sample.map(|s| self.scalar(ctx, s)).transpose()?;
         let level = level.map(|l| self.scalar(ctx, l)).transpose()?;
         let (dst, results) = self.results(ctx, h)?;
+        let operands = [
+            (array_index.is_some(), TexelAxis::ArrayIndex),
+            (level.is_some(), TexelAxis::Level),
+            (sample.is_some(), TexelAxis::Sample),
+        ];
+        self.texel_sites(ncoords, operands, true)?;
         self.push_image(ImageOp::Load {
             texture,
             dst,
@@ -385,6 +416,8 @@ impl<'a> Lowerer<'a> {
         if n != 4 {
             return Err(self.internal("textureStore value is not a vec4"));
         }
+        let operands = [(array_index.is_some(), TexelAxis::ArrayIndex)];
+        self.texel_sites(ncoords, operands, false)?;
         self.push_image(ImageOp::Store {
             texture,
             coords,

@@ -59,20 +59,37 @@ impl<'a> Lowerer<'a> {
         if !self.check_bounds {
             return Ok(());
         }
-        let text = match self.source.get(self.span.to_range().unwrap_or(0..0)) {
-            Some(t) if !t.trim().is_empty() => t.split_whitespace().collect::<Vec<_>>().join(" "),
-            _ => "an indexed access".to_string(),
-        };
-        let site = u32::try_from(self.bounds.len())
-            .map_err(|_| self.unsupported("more than 2^32 checked accesses"))?;
-        self.bounds
-            .push(wgsim_vm::bytecode::BoundsSite { text, clamped });
+        let site = self.bounds_site(clamped, None)?;
         self.emit(Op::CheckBounds {
             index: idx,
             len,
             site,
         });
         Ok(())
+    }
+
+    /// A new bounds site for the access at the current span: its index.
+    pub(super) fn bounds_site(
+        &mut self,
+        clamped: bool,
+        operand: Option<wgsim_vm::bytecode::TexelOperand>,
+    ) -> Result<u32> {
+        let mut range = self.span.to_range().unwrap_or(0..0);
+        if operand.is_some() {
+            range.end = call_end(self.source, range.end);
+        }
+        let text = match self.source.get(range) {
+            Some(t) if !t.trim().is_empty() => t.split_whitespace().collect::<Vec<_>>().join(" "),
+            _ => "an indexed access".to_string(),
+        };
+        let site = u32::try_from(self.bounds.len())
+            .map_err(|_| self.unsupported("more than 2^32 checked accesses"))?;
+        self.bounds.push(wgsim_vm::bytecode::BoundsSite {
+            text,
+            clamped,
+            operand,
+        });
+        Ok(site)
     }
 
     /// `place[idx]` for a place holding a value of type `ty`.
@@ -505,5 +522,47 @@ fn own_local(fun: &naga::Function, mut pointer: Handle<E>) -> bool {
             E::AccessIndex { base, .. } | E::Access { base, .. } => pointer = base,
             _ => return false,
         }
+    }
+}
+
+/// Where a call whose name ends at `end` of `source` ends: past the
+/// parenthesis closing its arguments (a texture built-in's span names only
+/// the function); `end` itself when no argument list follows.
+fn call_end(source: &str, end: usize) -> usize {
+    let Some(rest) = source.get(end..) else {
+        return end;
+    };
+    let open = rest.len() - rest.trim_start().len();
+    if !rest[open..].starts_with('(') {
+        return end;
+    }
+    let mut depth = 0usize;
+    for (i, c) in rest.char_indices().skip_while(|&(i, _)| i < open) {
+        match c {
+            '(' => depth += 1,
+            ')' => {
+                depth -= 1;
+                if depth == 0 {
+                    return end + i + 1;
+                }
+            }
+            _ => {}
+        }
+    }
+    end
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn a_call_ends_past_its_closing_parenthesis() {
+        let src = "x = textureLoad(t, f(a, (b)), 0) + 1;";
+        let end = "x = textureLoad".len();
+        assert_eq!(
+            &src[4..super::call_end(src, end)],
+            "textureLoad(t, f(a, (b)), 0)"
+        );
+        assert_eq!(super::call_end(src, 1), 1, "no argument list");
+        assert_eq!(super::call_end("f(a", 1), 1, "unclosed");
     }
 }

@@ -15,7 +15,8 @@ pub use races::{Race, RaceAccess, RaceChecker, RaceHit, RaceKind, RaceReport, Ro
 pub use render::PassChecks;
 
 use wgsim_vm::bytecode::Program;
-use wgsim_vm::exec::{Access, Observer, OutOfBounds};
+use wgsim_vm::exec::{Access, Observer, OutOfBounds, TexelAccess};
+use wgsim_vm::texture::TextureUnit;
 
 /// Which checks a run makes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -124,6 +125,12 @@ impl Observer for Checkers {
     fn out_of_bounds(&mut self, o: OutOfBounds) {
         if let Some(b) = &mut self.bounds {
             b.out_of_bounds(o);
+        }
+    }
+
+    fn texels(&mut self, access: &TexelAccess, textures: &dyn TextureUnit) {
+        if let Some(b) = &mut self.bounds {
+            b.texels(access, textures);
         }
     }
 }

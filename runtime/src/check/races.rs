@@ -45,7 +45,8 @@ use std::fmt;
 use wgsim_vm::bytecode::{
     layout::describe_offset, Barrier, MemoryKind, MemorySlot, Pc, Program, SourceLoc,
 };
-use wgsim_vm::exec::{Access, AccessKind, Observer};
+use wgsim_vm::exec::{Access, AccessKind, Observer, TexelAccess};
+use wgsim_vm::texture::{Query, TextureUnit};
 
 use super::invocation::{Invocation, Numbering, RenderNumbering};
 
@@ -99,6 +100,8 @@ pub struct Race {
     pub element: String,
     /// `var<workgroup>` or `var<storage>` memory.
     pub workgroup_memory: bool,
+    /// A storage texture's texel (`element` is `canvas(3, 4)`).
+    pub texture: bool,
     /// The write (for a write-read race), else the lower-numbered invocation.
     pub first: RaceAccess,
     pub second: RaceAccess,
@@ -174,10 +177,10 @@ impl RaceReport {
                     s.invocation
                 )
             };
-            let space = if r.workgroup_memory {
-                "var<workgroup>"
-            } else {
-                "var<storage>"
+            let space = match (r.workgroup_memory, r.texture) {
+                (true, _) => "var<workgroup>",
+                (false, true) => "storage texture",
+                (false, false) => "var<storage>",
             };
             let more = match r.elements {
                 0 | 1 => String::new(),
@@ -230,7 +233,11 @@ impl RaceReport {
                 "kind": r.kind.to_string(),
                 "variable": r.variable,
                 "element": r.element,
-                "space": if r.workgroup_memory { "workgroup" } else { "storage" },
+                "space": match (r.workgroup_memory, r.texture) {
+                    (true, _) => "workgroup",
+                    (false, true) => "texture",
+                    (false, false) => "storage",
+                },
                 "elements": r.elements,
                 "first": side(&r.first),
                 "second": side(&r.second),
@@ -380,6 +387,9 @@ struct CodeSpace {
     file: String,
     /// Its memories' indices among the checker's ([`UNTRACKED`]: none).
     memories: Vec<u16>,
+    /// Its texture slots' indices among the checker's memories (storage
+    /// textures of a render pass; [`UNTRACKED`] for the rest).
+    textures: Vec<u16>,
 }
 
 /// The race checker of one dispatch: an [`Observer`] for its warps, told
@@ -411,8 +421,12 @@ pub struct RaceChecker {
     warp_base: u32,
     /// In a render pass: the number of each lane's invocation.
     lanes: Vec<(u32, u32)>,
-    /// Render-pass buffers already tracked, by identity.
-    buffers: HashMap<usize, u16>,
+    /// Render-pass buffers (`false`) and storage textures (`true`)
+    /// already tracked, by identity.
+    buffers: HashMap<(bool, usize), u16>,
+    /// Per tracked memory, for a storage texture: its texels' extent
+    /// (width, height, depth or layers), to name a texel.
+    extents: Vec<Option<[u32; 3]>>,
     /// The words touched in the current epoch, per barrier kind.
     workgroup_epoch: Epoch,
     storage_epoch: Epoch,
@@ -473,7 +487,9 @@ impl RaceChecker {
                 base: 0,
                 file: program.debug.file.clone(),
                 memories: (0..program.memories.len() as u16).collect(),
+                textures: Vec::new(),
             }],
+            extents: vec![None; program.memories.len()],
             words,
             tracked,
             ..RaceChecker::blank(Numbering::Dispatch {
@@ -498,6 +514,7 @@ impl RaceChecker {
             warp_base: 0,
             lanes: Vec::new(),
             buffers: HashMap::new(),
+            extents: Vec::new(),
             workgroup_epoch: Epoch::default(),
             storage_epoch: Epoch::default(),
             shadow_bytes: 0,
@@ -528,28 +545,47 @@ impl RaceChecker {
 
     /// A render pass's draw runs `program`, whose memories are backed by
     /// `buffers` (for each: the buffer's identity and size in words, or
-    /// `None` for private memory); its index for
-    /// [`RaceChecker::start_render_warp`]. Accesses to one buffer through
-    /// any binding of any program are checked against each other.
-    pub fn add_program(&mut self, program: &Program, buffers: &[Option<(usize, usize)>]) -> usize {
+    /// `None` for private memory) and whose textures `textures` serves;
+    /// its index for [`RaceChecker::start_render_warp`]. Accesses to one
+    /// buffer or storage texture through any binding of any program are
+    /// checked against each other. (Sampled textures are not tracked: a
+    /// pass may not write what it samples.)
+    pub fn add_program(
+        &mut self,
+        program: &Program,
+        buffers: &[Option<(usize, usize)>],
+        textures: &dyn TextureUnit,
+    ) -> usize {
         let base = self.locs.len() as Pc;
         let mut memories = Vec::with_capacity(program.memories.len());
         for (slot, buffer) in program.memories.iter().zip(buffers) {
             let bound = matches!(slot.kind, MemoryKind::Uniform | MemoryKind::Storage { .. });
-            let m = match buffer {
-                Some((id, words)) if bound && self.memories.len() < UNTRACKED as usize => {
-                    *self.buffers.entry(*id).or_insert_with(|| {
-                        self.memories.push(slot.clone());
-                        self.words.push(*words);
-                        self.tracked.push(Tracked::Storage {
-                            pages: (0..words.div_ceil(PAGE)).map(|_| None).collect(),
-                        });
-                        self.memories.len() as u16 - 1
+            let m = match *buffer {
+                Some((id, words)) if bound => self.track((false, id), words, None, || slot.clone()),
+                _ => UNTRACKED,
+            };
+            memories.push(m);
+        }
+        let mut texture_memories = Vec::with_capacity(program.textures.len());
+        for (t, slot) in program.textures.iter().enumerate() {
+            let storage = matches!(slot.class, wgsim_vm::texture::ImageClass::Storage { .. });
+            let extent = texel_extent(textures, t as u32);
+            let m = match (textures.identity(t as u32), extent) {
+                (Some(id), Some(extent)) if storage => {
+                    let words = extent.iter().map(|&e| e as usize).product();
+                    self.track((true, id), words, Some(extent), || MemorySlot {
+                        kind: MemoryKind::Storage { read_only: false },
+                        binding: Some(slot.binding),
+                        min_size: 0,
+                        runtime_stride: None,
+                        name: slot.name.clone(),
+                        type_name: slot.type_name.clone(),
+                        vars: Vec::new(),
                     })
                 }
                 _ => UNTRACKED,
             };
-            memories.push(m);
+            texture_memories.push(m);
         }
         self.locs.extend_from_slice(&program.debug.locs);
         self.locs
@@ -558,8 +594,35 @@ impl RaceChecker {
             base,
             file: program.debug.file.clone(),
             memories,
+            textures: texture_memories,
         });
         self.programs.len() - 1
+    }
+
+    /// The checker's memory for the buffer or texture `id` of `words`
+    /// words (texels), tracked from its first binding on.
+    fn track(
+        &mut self,
+        id: (bool, usize),
+        words: usize,
+        extent: Option<[u32; 3]>,
+        slot: impl FnOnce() -> MemorySlot,
+    ) -> u16 {
+        if let Some(&m) = self.buffers.get(&id) {
+            return m;
+        }
+        if self.memories.len() >= UNTRACKED as usize {
+            return UNTRACKED;
+        }
+        self.memories.push(slot());
+        self.words.push(words);
+        self.extents.push(extent);
+        self.tracked.push(Tracked::Storage {
+            pages: (0..words.div_ceil(PAGE)).map(|_| None).collect(),
+        });
+        let m = self.memories.len() as u16 - 1;
+        self.buffers.insert(id, m);
+        m
     }
 
     /// A warp of render program `program` (from
@@ -720,13 +783,13 @@ impl RaceChecker {
             return;
         }
         *count += 1;
-        let element = describe_offset(&slot.vars, address)
-            .unwrap_or_else(|| format!("{}+{address}", slot.name));
+        let element = self.element(m, address);
         let race = Race {
             kind,
             variable: self.variable_name(m, var),
             element,
             workgroup_memory: slot.kind == MemoryKind::Workgroup,
+            texture: matches!(self.extents.get(m as usize), Some(Some(_))),
             first: self.side(first, true),
             second: self.side(second, kind == RaceKind::WriteWrite),
             elements: 1,
@@ -737,6 +800,22 @@ impl RaceChecker {
             .or_default()
             .insert((address / 4) as u32);
         self.order.push(key);
+    }
+
+    /// The element at byte `address` of memory `m` (`out.data[17].x`, or
+    /// for a storage texture its texel: `canvas(3, 4)`).
+    fn element(&self, m: u16, address: u64) -> String {
+        let slot = &self.memories[m as usize];
+        if let Some(Some([w, h, _])) = self.extents.get(m as usize) {
+            let texel = address / 4;
+            let (w, h) = (u64::from((*w).max(1)), u64::from((*h).max(1)));
+            let (x, y, z) = (texel % w, texel / w % h, texel / (w * h));
+            return match z {
+                0 => format!("{}({x}, {y})", slot.name),
+                _ => format!("{}({x}, {y}, {z})", slot.name),
+            };
+        }
+        describe_offset(&slot.vars, address).unwrap_or_else(|| format!("{}+{address}", slot.name))
     }
 
     fn variable_name(&self, m: u16, var: usize) -> String {
@@ -838,6 +917,15 @@ impl std::hash::Hasher for WordHasher {
     }
 }
 
+/// Level 0 of texture slot `t`: width, height, and depth or layers.
+fn texel_extent(textures: &dyn TextureUnit, t: u32) -> Option<[u32; 3]> {
+    let [w, h, d] = textures.query(t, Query::Size { level: 0 }).ok()?;
+    let layers = textures
+        .query(t, Query::NumLayers)
+        .map_or(1, |v| v[0].max(1));
+    Some([w, h, d.max(1) * layers])
+}
+
 /// What one word touched in an epoch costs (key, value and the map's
 /// overhead, roughly).
 const EPOCH_ENTRY_BYTES: u64 = 64;
@@ -903,6 +991,59 @@ impl Observer for RaceChecker {
 }
 
 impl RaceChecker {
+    /// A texture instruction of a render pass's program is about to run:
+    /// each lane's texel of a tracked storage texture, if in range (a
+    /// store out of range is dropped; a storage texture has one level),
+    /// is an access to one word.
+    pub fn texels(&mut self, access: &TexelAccess, textures: &dyn TextureUnit) {
+        let Some(space) = self.programs.get(self.program) else {
+            return;
+        };
+        let m = match space.textures.get(access.texels.texture as usize) {
+            Some(&m) if m != UNTRACKED => m as usize,
+            _ => return,
+        };
+        let Some(Some([w, h, d])) = self.extents.get(m).copied() else {
+            return;
+        };
+        let _ = textures;
+        let r = access.texels;
+        let int = |v: &[u32], l: usize| match r.coords_signed {
+            true => i64::from(v[l] as i32),
+            false => i64::from(v[l]),
+        };
+        let pc = space.base + access.pc;
+        for l in (0..64).filter(|l| r.mask >> l & 1 == 1) {
+            if r.coords[0].len() <= l {
+                break;
+            }
+            let x = int(r.coords[0], l);
+            let y = if r.coords[1].is_empty() {
+                0
+            } else {
+                int(r.coords[1], l)
+            };
+            // The third axis: the 3D texture's z, or the array layer.
+            let z = match (r.coords[2].is_empty(), r.array_index) {
+                (false, _) => int(r.coords[2], l),
+                (true, Some(a)) => int(a, l),
+                (true, None) => 0,
+            };
+            let inside = (0..i64::from(w)).contains(&x)
+                && (0..i64::from(h)).contains(&y)
+                && (0..i64::from(d)).contains(&z);
+            if !inside {
+                continue;
+            }
+            let word = ((z as u64 * u64::from(h) + y as u64) * u64::from(w) + x as u64) as usize;
+            let Some(&(wg, local)) = self.lanes.get(l) else {
+                continue;
+            };
+            let who = Who { wg, local, pc };
+            self.track_across(m, word, who, access.write, by_invocation);
+        }
+    }
+
     /// Keep `who`'s access to `word` of storage memory `m` in the
     /// dispatch- or pass-wide shadow state, distinct by `key`.
     fn track_across(&mut self, m: usize, word: usize, who: Who, write: bool, key: fn(Who) -> u64) {

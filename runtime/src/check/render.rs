@@ -14,7 +14,8 @@
 
 use super::{BoundsChecker, BoundsReport, Checks, RaceChecker, RaceReport, RenderNumbering};
 use wgsim_vm::bytecode::Program;
-use wgsim_vm::exec::{Access, Observer, OutOfBounds};
+use wgsim_vm::exec::{Access, Observer, OutOfBounds, TexelAccess};
+use wgsim_vm::texture::TextureUnit;
 
 /// The checkers of one render pass, and the observer of its warps.
 pub struct PassChecks {
@@ -28,9 +29,10 @@ pub struct PassChecks {
     lanes: Vec<(u32, u32)>,
 }
 
-/// How one program's memories are backed in a draw: per memory, the
-/// buffer's identity and size in words, or `None` for private memory.
-pub type Backing<'a> = &'a [Option<(usize, usize)>];
+/// How one program's memories and textures are backed in a draw: per
+/// memory, the buffer's identity and size in words (`None`: private
+/// memory), and the texture unit serving its texture slots.
+pub type Backing<'a> = (&'a [Option<(usize, usize)>], &'a dyn TextureUnit);
 
 impl PassChecks {
     /// The checkers `checks` asks for, or `None` when it asks for none.
@@ -60,11 +62,14 @@ impl PassChecks {
     }
 
     /// `program`'s indices in the race and bounds checkers.
-    fn add_program(&mut self, (program, backing): (&Program, Backing)) -> (usize, usize) {
+    fn add_program(
+        &mut self,
+        (program, (buffers, textures)): (&Program, Backing),
+    ) -> (usize, usize) {
         (
             self.races
                 .as_mut()
-                .map_or(0, |r| r.add_program(program, backing)),
+                .map_or(0, |r| r.add_program(program, buffers, textures)),
             self.bounds.as_mut().map_or(0, |b| b.add_program(program)),
         )
     }
@@ -152,6 +157,15 @@ impl Observer for PassChecks {
     fn out_of_bounds(&mut self, o: OutOfBounds) {
         if let Some(b) = &mut self.bounds {
             b.out_of_bounds(o);
+        }
+    }
+
+    fn texels(&mut self, access: &TexelAccess, textures: &dyn TextureUnit) {
+        if let Some(r) = &mut self.races {
+            r.texels(access, textures);
+        }
+        if let Some(b) = &mut self.bounds {
+            b.texels(access, textures);
         }
     }
 }

@@ -282,8 +282,10 @@ pub fn draw_with(
         crate::check::render::lock(checks)
             .begin_draw(
                 call.instances.clone(),
-                (vertex, &v),
-                fragment.zip(f.as_deref()),
+                (vertex, (&v, call.vertex_textures)),
+                fragment
+                    .zip(f.as_deref())
+                    .map(|(p, m)| (p, (m, call.fragment_textures))),
             )
             .map_err(|message| RuntimeError::Render {
                 message: format!("--check: {message}"),

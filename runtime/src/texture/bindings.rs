@@ -556,6 +556,21 @@ impl TextureUnit for TextureBindings<'_> {
         Ok(())
     }
 
+    /// The view's texture and its first level and layer, hashed: two
+    /// bindings of the same view of one texture have the same identity.
+    fn identity(&self, texture: u32) -> Option<usize> {
+        use std::hash::{Hash, Hasher};
+        let view = &self.texture(texture).ok()?.view;
+        let mut h = std::collections::hash_map::DefaultHasher::new();
+        (
+            view.texture as *const Texture as usize,
+            view.base_level,
+            view.base_layer,
+        )
+            .hash(&mut h);
+        Some(h.finish() as usize)
+    }
+
     /// `Size` is the view's level size, `max(1, size >> level)` (the depth
     /// too for 3D; 1 for axes the view lacks, layers included); the counts
     /// are in component 0, the other components 0.

@@ -173,6 +173,48 @@ pub struct BoundsSite {
     /// vector or matrix (the index is clamped to the last element), `false`
     /// for a runtime-sized array (reads give zero, writes are dropped).
     pub clamped: bool,
+    /// For a texture instruction's operand (checked by the runtime, which
+    /// knows the texture's size, rather than by
+    /// [`Op::CheckBounds`](crate::bytecode::Op::CheckBounds)): which.
+    pub operand: Option<TexelOperand>,
+}
+
+/// An integer operand of a `textureLoad` or `textureStore` that must be in
+/// range (a load clamps it into range; a store out of range is dropped).
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct TexelOperand {
+    /// The instruction: [`Program::image_ops`]`[image]`.
+    pub image: u32,
+    pub axis: TexelAxis,
+}
+
+/// Which operand of a texture instruction: a coordinate, the array
+/// layer, the mip level, the sample.
+#[derive(Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Debug)]
+pub enum TexelAxis {
+    X,
+    Y,
+    Z,
+    ArrayIndex,
+    Level,
+    Sample,
+}
+
+impl TexelAxis {
+    /// The coordinate axes, in order.
+    pub const COORDS: [TexelAxis; 3] = [TexelAxis::X, TexelAxis::Y, TexelAxis::Z];
+
+    /// How a report names it.
+    pub fn name(self) -> &'static str {
+        match self {
+            TexelAxis::X => "x coordinate",
+            TexelAxis::Y => "y coordinate",
+            TexelAxis::Z => "z coordinate",
+            TexelAxis::ArrayIndex => "array index",
+            TexelAxis::Level => "mip level",
+            TexelAxis::Sample => "sample index",
+        }
+    }
 }
 
 /// One compiled entry point.

@@ -4,11 +4,12 @@
 //! lanes of the exec mask.
 
 use super::lanes::{Flow, Lanes, Run};
+use super::observe::{Observer, TexelAccess};
 use super::quad::quad_deriv;
 use super::report::TrapKind;
 #[cfg(doc)]
 use crate::bytecode::Op;
-use crate::bytecode::{DerivAxis, ImageOp, ImageQuery, Reg, SampleLod};
+use crate::bytecode::{DerivAxis, ImageOp, ImageQuery, Pc, Reg, SampleLod};
 use crate::texture::{
     LoadRequest, Lod, Query, SampleRequest, StoreRequest, TextureError, TextureUnit,
 };
@@ -18,7 +19,8 @@ impl<const W: usize> Lanes<W> {
     /// refuses it.
     #[inline(always)]
     pub(super) fn image(&mut self, run: &mut Run<'_>, index: u32, _regs: Reg, _nregs: u32) -> Flow {
-        if let Err(e) = self.image_op(index, run.textures) {
+        let observer = run.observer.as_deref_mut();
+        if let Err(e) = self.image_op(index, run.textures, observer, run.this) {
             run.pc = run.this;
             return Some(Err(self.trap(TrapKind::Texture(e), run.this)));
         }
@@ -28,8 +30,15 @@ impl<const W: usize> Lanes<W> {
     /// [`Op::Image`]: gather the operands of `image_ops[index]` for the
     /// whole warp into a request, hand it to the texture unit and write the
     /// results of the lanes of the exec mask.
+    /// An observer sees the texels of loads and stores first.
     #[inline(never)]
-    fn image_op(&mut self, index: u32, textures: &dyn TextureUnit) -> Result<(), TextureError> {
+    fn image_op<'o>(
+        &mut self,
+        index: u32,
+        textures: &dyn TextureUnit,
+        observer: Option<&mut (dyn Observer + 'o)>,
+        pc: Pc,
+    ) -> Result<(), TextureError> {
         let Some(&image) = self.image_ops.get(index as usize) else {
             return Err(TextureError(format!("image op {index} not declared")));
         };
@@ -117,6 +126,20 @@ impl<const W: usize> Lanes<W> {
                     level: level.map(|r| &regs[r.idx()][..]),
                     sample: sample.map(|r| &regs[r.idx()][..]),
                 };
+                let helpers = self.state.helpers;
+                if let Some(o) = observer.filter(|_| mask & !helpers != 0) {
+                    let texels = LoadRequest {
+                        mask: mask & !helpers,
+                        ..req
+                    };
+                    let access = TexelAccess {
+                        image: index,
+                        pc,
+                        write: false,
+                        texels,
+                    };
+                    o.texels(&access, textures);
+                }
                 let mut out = self.results(dst, results);
                 {
                     let [a, b, c, d] = &mut out;
@@ -148,6 +171,24 @@ impl<const W: usize> Lanes<W> {
                     array_index: array_index.map(|r| &regs[r.idx()][..]),
                     value: [v(0), v(1), v(2), v(3)],
                 };
+                if let Some(o) = observer {
+                    let texels = LoadRequest {
+                        texture,
+                        mask,
+                        coords: c,
+                        coords_signed,
+                        array_index: req.array_index,
+                        level: None,
+                        sample: None,
+                    };
+                    let access = TexelAccess {
+                        image: index,
+                        pc,
+                        write: true,
+                        texels,
+                    };
+                    o.texels(&access, textures);
+                }
                 textures.store(&req)?;
             }
             ImageOp::Query {

@@ -5,6 +5,7 @@
 //! memory instruction and nothing per lane.
 
 use crate::bytecode::{Mem, Pc};
+use crate::texture::{LoadRequest, TextureUnit};
 
 /// What a lane did to a word of memory.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
@@ -50,6 +51,26 @@ pub trait Observer {
     /// `index >= len` in `lane`, at the access of check site `site` of
     /// [`DebugInfo::bounds`](crate::bytecode::DebugInfo::bounds).
     fn out_of_bounds(&mut self, _bounds: OutOfBounds) {}
+
+    /// A `textureLoad` or `textureStore` is about to run over the lanes of
+    /// `access.texels.mask` (helper lanes left out); `textures` answers
+    /// the texture's size and identity.
+    fn texels(&mut self, _access: &TexelAccess, _textures: &dyn TextureUnit) {}
+}
+
+/// The texels one texture instruction loads or stores, before the texture
+/// unit resolves them (and, by WGSL's robust rules, clamps a load's
+/// operands into range or drops a store out of it).
+#[derive(Clone, Copy, Debug)]
+pub struct TexelAccess<'a> {
+    /// The instruction: [`Program::image_ops`](crate::bytecode::Program::image_ops)`[image]`.
+    pub image: u32,
+    pub pc: Pc,
+    /// `textureStore` (else `textureLoad`).
+    pub write: bool,
+    /// The texture, the lanes and their integer operands (a store has no
+    /// level and no sample).
+    pub texels: LoadRequest<'a>,
 }
 
 /// An index past the end, as [`Op::CheckBounds`](crate::bytecode::Op::CheckBounds) saw it.

@@ -344,7 +344,23 @@ fn render_scene(
             println!("  {d}");
         }
         for pass in &out.passes {
-            println!("pass `{}`", pass.name);
+            match &pass.dispatch {
+                Some((label, groups, report)) => {
+                    println!("pass `{}` (compute)", pass.name);
+                    match groups {
+                        Some([x, y, z]) => println!(
+                            "  dispatch {label}: {x}x{y}x{z} workgroups, {} invocations, {} instructions issued, in {:.3} ms",
+                            report.invocations,
+                            report.stats.issued,
+                            report.elapsed.as_secs_f64() * 1e3
+                        ),
+                        None => println!(
+                            "  dispatch {label}: skipped (indirect workgroup counts beyond WebGPU's maxComputeWorkgroupsPerDimension)"
+                        ),
+                    }
+                }
+                None => println!("pass `{}`", pass.name),
+            }
             for (label, report) in &pass.draws {
                 print!("{}", draw_stats_text(label, report));
             }
@@ -447,6 +463,9 @@ fn write_probe(outputs: &mut Outputs, probe: &Probe, path: &Path) -> Result<(), 
 
 /// What one draw ran and cost, for `--stats`.
 fn draw_stats_text(label: &str, r: &DrawReport) -> String {
+    if let Some(why) = &r.skipped {
+        return format!("  draw {label}: skipped: {why}\n");
+    }
     let ms = |d: std::time::Duration| d.as_secs_f64() * 1e3;
     let t = &r.times;
     let st = &r.stages;

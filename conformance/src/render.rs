@@ -15,7 +15,10 @@
 //! - pipelines use wgpu's automatic layouts (`layout: None`), the WGSL
 //!   source, entry points and overrides of each draw;
 //! - passes run in order with the scene's load ops: clear where the scene
-//!   gives a clear value, load otherwise.
+//!   gives a clear value, load otherwise; a compute pass is a compute pass
+//!   with one (direct or indirect) dispatch, its pipeline's layout
+//!   automatic too; textures a shader writes as storage textures get
+//!   `STORAGE_BINDING`.
 //!
 //! Read back: every single-sampled colour target (texel bytes in the
 //! format's layout), and `depth32float` targets (`f32` values).
@@ -31,8 +34,9 @@
 use crate::Lavapipe;
 use std::collections::BTreeMap;
 use wgpu::util::DeviceExt;
-use wgsim_runtime::scene::run::{DrawPlan, Resource};
+use wgsim_runtime::scene::run::{ComputePlan, DispatchSize, DrawPlan, Resource};
 use wgsim_runtime::scene::Scene;
+use wgsim_vm::bytecode::Program;
 use wgsim_vm::texture::{ImageClass, ImageDim, TextureSlot};
 
 /// One target read back from the device.
@@ -109,6 +113,8 @@ impl<'a> Renderer<'a> {
                 contents: &bytes,
                 usage: wgpu::BufferUsages::UNIFORM
                     | wgpu::BufferUsages::STORAGE
+                    | wgpu::BufferUsages::INDIRECT
+                    | wgpu::BufferUsages::VERTEX
                     | wgpu::BufferUsages::COPY_DST,
             });
             r.buffers.insert(name.clone(), buffer);
@@ -133,8 +139,29 @@ impl<'a> Renderer<'a> {
             });
             r.vertex_buffers.insert(name.clone(), (vertices, indices));
         }
+        // Textures some shader writes as a storage texture.
+        let programs = scene
+            .passes
+            .iter()
+            .flatten()
+            .flat_map(|d| {
+                std::iter::once((&d.vertex, &d.bindings))
+                    .chain(d.fragment.as_ref().map(|f| (f, &d.bindings)))
+            })
+            .chain(scene.computes.values().map(|c| (&c.program, &c.bindings)));
+        let mut storage = std::collections::BTreeSet::new();
+        for (program, bindings) in programs {
+            for slot in &program.textures {
+                if let (ImageClass::Storage { .. }, Some(Resource::Texture(t))) =
+                    (slot.class, bindings.get(&slot.binding))
+                {
+                    storage.insert(t.clone());
+                }
+            }
+        }
         for (name, t) in &scene.textures {
-            r.textures.insert(name.clone(), r.upload_texture(name, t)?);
+            let texture = r.upload_texture(name, t, storage.contains(name))?;
+            r.textures.insert(name.clone(), texture);
         }
         for (name, info) in &scene.targets {
             let mut usage =
@@ -178,13 +205,24 @@ impl<'a> Renderer<'a> {
             });
             r.samplers.insert(name.clone(), sampler);
         }
-        for plan in scene.passes.iter().flatten() {
-            if !r.modules.contains_key(&plan.shader_path) {
+        let shaders = scene
+            .passes
+            .iter()
+            .flatten()
+            .map(|d| (&d.shader_path, &d.label, &d.shader_source))
+            .chain(
+                scene
+                    .computes
+                    .values()
+                    .map(|c| (&c.shader_path, &c.label, &c.shader_source)),
+            );
+        for (path, label, source) in shaders {
+            if !r.modules.contains_key(path) {
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(&plan.label),
-                    source: wgpu::ShaderSource::Wgsl(plan.shader_source.as_str().into()),
+                    label: Some(label),
+                    source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
                 });
-                r.modules.insert(plan.shader_path.clone(), module);
+                r.modules.insert(path.clone(), module);
             }
         }
         Ok(r)
@@ -195,6 +233,7 @@ impl<'a> Renderer<'a> {
         &self,
         name: &str,
         t: &wgsim_runtime::texture::Texture,
+        storage: bool,
     ) -> Result<wgpu::Texture, String> {
         let format = t.format();
         let texel = format
@@ -207,7 +246,13 @@ impl<'a> Renderer<'a> {
             sample_count: t.sample_count(),
             dimension: t.dimension(),
             format,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_DST
+                | if storage {
+                    wgpu::TextureUsages::STORAGE_BINDING
+                } else {
+                    wgpu::TextureUsages::empty()
+                },
             view_formats: &[],
         });
         for level in 0..t.mip_level_count() {
@@ -330,8 +375,8 @@ impl<'a> Renderer<'a> {
     /// programs use (an automatic layout holds only those).
     fn bind_groups(
         &self,
-        plan: &DrawPlan,
-        pipeline: &wgpu::RenderPipeline,
+        (label, programs, bindings): (&str, &[&Program], &BTreeMap<(u32, u32), Resource>),
+        layout: impl Fn(u32) -> wgpu::BindGroupLayout,
     ) -> Result<Vec<(u32, wgpu::BindGroup)>, String> {
         enum Used<'s> {
             Buffer,
@@ -339,7 +384,7 @@ impl<'a> Renderer<'a> {
             Sampler,
         }
         let mut used: BTreeMap<(u32, u32), Used> = BTreeMap::new();
-        for program in std::iter::once(&plan.vertex).chain(plan.fragment.as_ref()) {
+        for program in programs {
             for slot in &program.memories {
                 if let Some(key) = slot.binding {
                     used.insert(key, Used::Buffer);
@@ -355,10 +400,9 @@ impl<'a> Renderer<'a> {
         let mut views = BTreeMap::new();
         for (key, u) in &used {
             if let Used::Texture(slot) = u {
-                let res = plan
-                    .bindings
+                let res = bindings
                     .get(key)
-                    .ok_or_else(|| format!("{}: {} is not bound", plan.label, slot.name))?;
+                    .ok_or_else(|| format!("{label}: {} is not bound", slot.name))?;
                 views.insert(*key, self.texture_view(res, slot)?);
             }
         }
@@ -367,10 +411,10 @@ impl<'a> Renderer<'a> {
         for g in groups {
             let mut entries = Vec::new();
             for (key, u) in used.range((g, 0)..=(g, u32::MAX)) {
-                let res = plan.bindings.get(key).ok_or_else(|| {
+                let res = bindings.get(key).ok_or_else(|| {
                     format!(
-                        "{}: @group({}) @binding({}) is not bound",
-                        plan.label, key.0, key.1
+                        "{label}: @group({}) @binding({}) is not bound",
+                        key.0, key.1
                     )
                 })?;
                 let resource = match (u, res) {
@@ -381,8 +425,8 @@ impl<'a> Renderer<'a> {
                     }
                     (_, other) => {
                         return Err(format!(
-                            "{}: @group({}) @binding({}) is bound to {other:?}",
-                            plan.label, key.0, key.1
+                            "{label}: @group({}) @binding({}) is bound to {other:?}",
+                            key.0, key.1
                         ))
                     }
                 };
@@ -391,13 +435,12 @@ impl<'a> Renderer<'a> {
                     resource,
                 });
             }
-            let layout = pipeline.get_bind_group_layout(g);
             let group = self
                 .lp
                 .device
                 .create_bind_group(&wgpu::BindGroupDescriptor {
-                    label: Some(&plan.label),
-                    layout: &layout,
+                    label: Some(label),
+                    layout: &layout(g),
                     entries: &entries,
                 });
             out.push((g, group));
@@ -409,11 +452,27 @@ impl<'a> Renderer<'a> {
     fn run(self) -> Result<BTreeMap<String, ReferenceImage>, String> {
         let device = &self.lp.device;
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
-        for (pass, plans) in self.scene.desc.passes.iter().zip(&self.scene.passes) {
+        for (p, (pass, plans)) in self
+            .scene
+            .desc
+            .passes
+            .iter()
+            .zip(&self.scene.passes)
+            .enumerate()
+        {
+            if let Some(plan) = self.scene.computes.get(&p) {
+                self.compute_pass(&mut encoder, pass.name.as_deref(), plan)?;
+                continue;
+            }
             let mut prepared = Vec::new();
             for plan in plans {
                 let pipeline = self.pipeline(plan);
-                let groups = self.bind_groups(plan, &pipeline)?;
+                let programs: Vec<&Program> = std::iter::once(&plan.vertex)
+                    .chain(plan.fragment.as_ref())
+                    .collect();
+                let groups = self.bind_groups((&plan.label, &programs, &plan.bindings), |g| {
+                    pipeline.get_bind_group_layout(g)
+                })?;
                 prepared.push((plan, pipeline, groups));
             }
             let views: Vec<(wgpu::TextureView, Option<wgpu::TextureView>)> = pass
@@ -512,14 +571,66 @@ impl<'a> Renderer<'a> {
                     }
                     None => false,
                 };
-                if indexed {
-                    rp.draw_indexed(plan.vertices.clone(), 0, 0..plan.instances);
-                } else {
-                    rp.draw(plan.vertices.clone(), 0..plan.instances);
+                if let Some(b) = &plan.instance_buffer {
+                    let slot = u32::from(plan.mesh.is_some());
+                    rp.set_vertex_buffer(slot, self.buffers[b].slice(..));
+                }
+                match (&plan.indirect, indexed) {
+                    (Some(i), true) => rp.draw_indexed_indirect(&self.buffers[&i.buffer], i.offset),
+                    (Some(i), false) => rp.draw_indirect(&self.buffers[&i.buffer], i.offset),
+                    (None, true) => rp.draw_indexed(plan.vertices.clone(), 0, 0..plan.instances),
+                    (None, false) => rp.draw(plan.vertices.clone(), 0..plan.instances),
                 }
             }
         }
         self.read_back(encoder)
+    }
+
+    /// Encode compute pass `plan`: its pipeline (automatic layout), bind
+    /// groups and dispatch.
+    fn compute_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        name: Option<&str>,
+        plan: &ComputePlan,
+    ) -> Result<(), String> {
+        let constants: Vec<(&str, f64)> = plan
+            .overrides
+            .iter()
+            .map(|(k, v)| (k.as_str(), *v))
+            .collect();
+        let pipeline = self
+            .lp
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(&plan.label),
+                layout: None,
+                module: &self.modules[&plan.shader_path],
+                entry_point: Some(&plan.entry_point),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants: &constants,
+                    zero_initialize_workgroup_memory: true,
+                },
+                cache: None,
+            });
+        let groups = self.bind_groups((&plan.label, &[&plan.program], &plan.bindings), |g| {
+            pipeline.get_bind_group_layout(g)
+        })?;
+        let mut cp = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: name,
+            timestamp_writes: None,
+        });
+        cp.set_pipeline(&pipeline);
+        for (g, group) in &groups {
+            cp.set_bind_group(*g, group, &[]);
+        }
+        match &plan.dispatch {
+            DispatchSize::Direct([x, y, z]) => cp.dispatch_workgroups(*x, *y, *z),
+            DispatchSize::Indirect { buffer, offset } => {
+                cp.dispatch_workgroups_indirect(&self.buffers[buffer], *offset)
+            }
+        }
+        Ok(())
     }
 
     /// Copy every readable target into a buffer, submit, and unpad.

@@ -13,7 +13,7 @@ use wgsim_vm::bytecode::{BuiltIn, IoBinding, MemoryKind, Program, Stage};
 use wgsim_vm::exec::{
     bytes_from_words, words_from_bytes, ExecOptions, Memory, Stats, Status, Warp, DEFAULT_BUDGET,
 };
-use wgsim_vm::texture::NoTextures;
+use wgsim_vm::texture::{NoTextures, TextureUnit};
 
 /// A buffer bound at `@group(group) @binding(binding)`.
 #[derive(Clone, Debug, PartialEq)]
@@ -129,11 +129,40 @@ pub fn dispatch(
     groups: [u32; 3],
     options: &ComputeOptions,
 ) -> Result<ComputeReport, RuntimeError> {
+    let binding = bind(program, buffers, groups)?;
+    // The VM addresses memories as words: the buffers' own bytes where
+    // they are whole aligned words, copies (written back at the end) where not.
+    let views: Vec<Words> = buffers
+        .iter_mut()
+        .map(|b| Words::new(&mut b.data))
+        .collect();
+    let words: Vec<Memory> = views.iter().map(Words::words).collect();
+    let report = dispatch_bound(program, &binding, &words, &NoTextures, groups, options);
+    // Buffers are written back even after an error: what ran is kept.
+    drop(words);
+    for view in views {
+        view.finish();
+    }
+    report
+}
+
+/// [`dispatch`] over memories already bound ([`bind_with`]): the buffers'
+/// words are `words[i]` for `binding.backing`'s indices, its textures
+/// served by `textures`.
+pub fn dispatch_bound(
+    program: &Program,
+    binding: &Binding,
+    words: &[Memory],
+    textures: &dyn TextureUnit,
+    groups: [u32; 3],
+    options: &ComputeOptions,
+) -> Result<ComputeReport, RuntimeError> {
     let started = Instant::now();
     let Binding {
         backing,
         shared_words,
-    } = bind(program, buffers, groups)?;
+    } = binding;
+    let shared_words = *shared_words;
     let [sx, sy, sz] = program.workgroup_size;
     let warps = (sx * sy * sz).div_ceil(options.warp_size.max(1) as u32) as u64;
     RuntimeError::check_limit(
@@ -151,13 +180,6 @@ pub fn dispatch(
             Warp::footprint(program, options.warp_size),
         ]),
     )?;
-    // The VM addresses memories as words: the buffers' own bytes where
-    // they are whole aligned words, copies (written back at the end) where not.
-    let views: Vec<Words> = buffers
-        .iter_mut()
-        .map(|b| Words::new(&mut b.data))
-        .collect();
-    let words: Vec<Memory> = views.iter().map(Words::words).collect();
     let [gx, gy, gz] = groups;
     let total = gx as u64 * gy as u64 * gz as u64;
     if let Some(p) = &options.progress {
@@ -178,8 +200,9 @@ pub fn dispatch(
     let job = Job {
         program,
         groups,
-        backing: &backing,
-        words: &words,
+        backing,
+        words,
+        textures,
         shared_words,
         options,
     };
@@ -193,6 +216,9 @@ pub fn dispatch(
             .map(|b| b.map_or(shared_words, |i| words[i].len()))
             .collect()
     });
+    if let Some(races) = checkers.as_mut().and_then(|c| c.races.as_mut()) {
+        races.add_textures(program, textures);
+    }
     let results: Vec<Result<Stats, (u64, RuntimeError)>> = if threads == 1 {
         vec![job.run(ranges[0].clone(), checkers.as_mut())]
     } else {
@@ -218,11 +244,6 @@ pub fn dispatch(
                 }
             }
         }
-    }
-    // Buffers are written back even after an error: what ran is kept.
-    drop(words);
-    for view in views {
-        view.finish();
     }
     if let Some((_, e)) = first_error {
         return Err(e);
@@ -279,7 +300,7 @@ impl<'a> Words<'a> {
 }
 
 /// How a compute program's memory slots are backed in one dispatch.
-pub(crate) struct Binding {
+pub struct Binding {
     /// The buffer (an index into the dispatch's buffers) backing each
     /// memory slot; `None` for workgroup memory.
     pub(crate) backing: Vec<Option<usize>>,
@@ -293,6 +314,21 @@ pub(crate) fn bind(
     program: &Program,
     buffers: &[Buffer],
     groups: [u32; 3],
+) -> Result<Binding, RuntimeError> {
+    bind_with(program, groups, |g, b| {
+        let i = buffers
+            .iter()
+            .position(|buf| buf.group == g && buf.binding == b)?;
+        Some((i, buffers[i].data.len()))
+    })
+}
+
+/// [`bind`] with the buffers found by `find(group, binding)`: an index
+/// (into the words the dispatch is given) and a size in bytes.
+pub fn bind_with(
+    program: &Program,
+    groups: [u32; 3],
+    find: impl Fn(u32, u32) -> Option<(usize, usize)>,
 ) -> Result<Binding, RuntimeError> {
     if program.stage != Stage::Compute {
         return Err(RuntimeError::WrongStage {
@@ -343,10 +379,7 @@ pub(crate) fn bind(
                     b as u64 + 1,
                     MAX_BINDINGS_PER_BIND_GROUP,
                 )?;
-                let found = buffers
-                    .iter()
-                    .position(|buf| buf.group == g && buf.binding == b);
-                let Some(i) = found else {
+                let Some((i, size)) = find(g, b) else {
                     return Err(RuntimeError::MissingBinding {
                         group: g,
                         binding: b,
@@ -355,17 +388,16 @@ pub(crate) fn bind(
                         kind: slot.kind,
                     });
                 };
-                if buffers[i].data.len() < slot.min_size as usize {
+                if size < slot.min_size as usize {
                     return Err(RuntimeError::BufferTooSmall {
                         group: g,
                         binding: b,
                         name: slot.name.clone(),
                         type_name: slot.type_name.clone(),
-                        size: buffers[i].data.len(),
+                        size,
                         min_size: slot.min_size as usize,
                     });
                 }
-                let size = buffers[i].data.len();
                 if size == 0 || (kind != MemoryKind::Uniform && !size.is_multiple_of(4)) {
                     return Err(RuntimeError::BadBindingSize {
                         group: g,
@@ -381,7 +413,7 @@ pub(crate) fn bind(
                 };
                 limit(
                     format!("the size of the buffer bound to {}", var()),
-                    buffers[i].data.len() as u64,
+                    size as u64,
                     binding_limit,
                 )?;
                 backing.push(Some(i));
@@ -425,6 +457,7 @@ struct Job<'a> {
     groups: [u32; 3],
     backing: &'a [Option<usize>],
     words: &'a [Memory<'a>],
+    textures: &'a dyn TextureUnit,
     shared_words: usize,
     options: &'a ComputeOptions,
 }
@@ -485,7 +518,7 @@ impl Job<'_> {
             let ran = run_workgroup(
                 program,
                 &mut warps,
-                &memories,
+                (&memories, self.textures),
                 &exec_options,
                 checks.as_deref_mut(),
             );
@@ -601,7 +634,7 @@ pub(crate) fn start_workgroup(
 pub(crate) fn run_workgroup(
     program: &Program,
     warps: &mut [Warp],
-    memories: &[Memory],
+    (memories, textures): (&[Memory], &dyn TextureUnit),
     options: &ExecOptions,
     mut checks: Option<&mut crate::check::Checkers>,
 ) -> Result<(), (usize, wgsim_vm::exec::Trap)> {
@@ -617,10 +650,10 @@ pub(crate) fn run_workgroup(
                 continue;
             }
             let status = match checks.as_deref_mut() {
-                None => warp.run(program, memories, options),
+                None => warp.run_with(program, memories, textures, options),
                 Some(checks) => {
                     checks.start_warp((k * warp.width()) as u32);
-                    warp.run_observed(program, memories, &NoTextures, options, checks)
+                    warp.run_observed(program, memories, textures, options, checks)
                 }
             };
             match status.map_err(|e| (k, e))? {

@@ -129,6 +129,9 @@ impl Observer for Checkers {
     }
 
     fn texels(&mut self, access: &TexelAccess, textures: &dyn TextureUnit) {
+        if let Some(r) = &mut self.races {
+            r.texels(access, textures);
+        }
         if let Some(b) = &mut self.bounds {
             b.texels(access, textures);
         }

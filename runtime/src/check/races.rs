@@ -133,10 +133,10 @@ impl Race {
              use atomics, or split the work into two dispatches"
                 .to_string()
         } else {
-            let barrier = if self.workgroup_memory {
-                "workgroupBarrier()"
-            } else {
-                "storageBarrier()"
+            let barrier = match (self.workgroup_memory, self.texture) {
+                (true, _) => "workgroupBarrier()",
+                (false, true) => "textureBarrier()",
+                (false, false) => "storageBarrier()",
             };
             if a == b {
                 format!(
@@ -428,8 +428,8 @@ pub struct RaceChecker {
     /// (width, height, depth or layers), to name a texel.
     extents: Vec<Option<[u32; 3]>>,
     /// The words touched in the current epoch, per barrier kind.
-    workgroup_epoch: Epoch,
-    storage_epoch: Epoch,
+    /// Indexed by [`WORKGROUP`], [`STORAGE`], [`TEXTURE`].
+    epochs: [Epoch; 3],
     shadow_bytes: u64,
     /// [`SHADOW_LIMIT`], or less in tests.
     shadow_limit: u64,
@@ -515,8 +515,7 @@ impl RaceChecker {
             lanes: Vec::new(),
             buffers: HashMap::new(),
             extents: Vec::new(),
-            workgroup_epoch: Epoch::default(),
-            storage_epoch: Epoch::default(),
+            epochs: Default::default(),
             shadow_bytes: 0,
             shadow_limit: SHADOW_LIMIT,
             unchecked: 0,
@@ -568,24 +567,7 @@ impl RaceChecker {
         }
         let mut texture_memories = Vec::with_capacity(program.textures.len());
         for (t, slot) in program.textures.iter().enumerate() {
-            let storage = matches!(slot.class, wgsim_vm::texture::ImageClass::Storage { .. });
-            let extent = texel_extent(textures, t as u32);
-            let m = match (textures.identity(t as u32), extent) {
-                (Some(id), Some(extent)) if storage => {
-                    let words = extent.iter().map(|&e| e as usize).product();
-                    self.track((true, id), words, Some(extent), || MemorySlot {
-                        kind: MemoryKind::Storage { read_only: false },
-                        binding: Some(slot.binding),
-                        min_size: 0,
-                        runtime_stride: None,
-                        name: slot.name.clone(),
-                        type_name: slot.type_name.clone(),
-                        vars: Vec::new(),
-                    })
-                }
-                _ => UNTRACKED,
-            };
-            texture_memories.push(m);
+            texture_memories.push(self.track_texture(t as u32, slot, textures));
         }
         self.locs.extend_from_slice(&program.debug.locs);
         self.locs
@@ -658,17 +640,17 @@ impl RaceChecker {
     /// `kind`: it is released, ending the epoch of that kind.
     pub fn barrier(&mut self, kind: Barrier) {
         match kind {
-            Barrier::Workgroup => self.end_epoch(true),
-            Barrier::Storage => self.end_epoch(false),
-            // Storage textures are not tracked.
-            Barrier::Texture => {}
+            Barrier::Workgroup => self.end_epoch(WORKGROUP),
+            Barrier::Storage => self.end_epoch(STORAGE),
+            Barrier::Texture => self.end_epoch(TEXTURE),
         }
     }
 
     /// The workgroup ended: its last epochs end.
     pub fn end_workgroup(&mut self) {
-        self.end_epoch(true);
-        self.end_epoch(false);
+        for e in [WORKGROUP, STORAGE, TEXTURE] {
+            self.end_epoch(e);
+        }
     }
 
     /// A round of the workgroup's warps ended this way.
@@ -720,12 +702,8 @@ impl RaceChecker {
         }
     }
 
-    fn end_epoch(&mut self, workgroup: bool) {
-        let epoch = if workgroup {
-            &mut self.workgroup_epoch
-        } else {
-            &mut self.storage_epoch
-        };
+    fn end_epoch(&mut self, e: usize) {
+        let epoch = &mut self.epochs[e];
         if epoch.words.is_empty() {
             return;
         }
@@ -740,12 +718,7 @@ impl RaceChecker {
             }
         }
         words.clear();
-        let epoch = if workgroup {
-            &mut self.workgroup_epoch
-        } else {
-            &mut self.storage_epoch
-        };
-        epoch.words = words;
+        self.epochs[e].words = words;
     }
 
     /// Merge one conflict on byte `address` of memory `m` into the reports.
@@ -966,31 +939,71 @@ impl Observer for RaceChecker {
             self.track_across(m, word as usize, who, write, by_invocation);
             return;
         }
-        if self.watch {
-            self.watch_access(key, who, write, workgroup);
-        }
-        let epoch = if workgroup {
-            &self.workgroup_epoch
-        } else {
-            &self.storage_epoch
-        };
-        if epoch.get(key).is_none() && !self.reserve(EPOCH_ENTRY_BYTES) {
-            return;
-        }
-        let epoch = if workgroup {
-            &mut self.workgroup_epoch
-        } else {
-            &mut self.storage_epoch
-        };
-        epoch.entry(key).keep(who, write, by_local);
-        if workgroup {
-            return;
-        }
-        self.track_across(m, word as usize, who, write, by_workgroup);
+        let e = if workgroup { WORKGROUP } else { STORAGE };
+        self.record(key, who, write, e);
     }
 }
 
+/// The epochs of a workgroup, one per barrier kind: what
+/// `workgroupBarrier()`, `storageBarrier()` and `textureBarrier()` order.
+const WORKGROUP: usize = 0;
+const STORAGE: usize = 1;
+const TEXTURE: usize = 2;
+
 impl RaceChecker {
+    /// In a dispatch: `who`'s access to word `key` in the current epoch of
+    /// kind `e`, and (storage buffers and textures) across workgroups.
+    fn record(&mut self, key: (u16, u32), who: Who, write: bool, e: usize) {
+        if self.watch {
+            self.watch_access(key, who, write, e);
+        }
+        if self.epochs[e].get(key).is_none() && !self.reserve(EPOCH_ENTRY_BYTES) {
+            return;
+        }
+        self.epochs[e].entry(key).keep(who, write, by_local);
+        if e != WORKGROUP {
+            self.track_across(key.0 as usize, key.1 as usize, who, write, by_workgroup);
+        }
+    }
+
+    /// A dispatch's storage textures, served by `textures`, are tracked
+    /// (texels in [`TEXTURE`] epochs, ordered by `textureBarrier()`).
+    pub fn add_textures(&mut self, program: &Program, textures: &dyn TextureUnit) {
+        let mut memories = Vec::with_capacity(program.textures.len());
+        for (t, slot) in program.textures.iter().enumerate() {
+            memories.push(self.track_texture(t as u32, slot, textures));
+        }
+        if let Some(space) = self.programs.get_mut(self.program) {
+            space.textures = memories;
+        }
+    }
+
+    /// Texture slot `t` as a tracked memory when it is a storage texture
+    /// whose identity and size `textures` knows.
+    fn track_texture(
+        &mut self,
+        t: u32,
+        slot: &wgsim_vm::texture::TextureSlot,
+        textures: &dyn TextureUnit,
+    ) -> u16 {
+        let storage = matches!(slot.class, wgsim_vm::texture::ImageClass::Storage { .. });
+        match (storage, textures.identity(t), texel_extent(textures, t)) {
+            (true, Some(id), Some(extent)) => {
+                let words = extent.iter().map(|&e| e as usize).product();
+                self.track((true, id), words, Some(extent), || MemorySlot {
+                    kind: MemoryKind::Storage { read_only: false },
+                    binding: Some(slot.binding),
+                    min_size: 0,
+                    runtime_stride: None,
+                    name: slot.name.clone(),
+                    type_name: slot.type_name.clone(),
+                    vars: Vec::new(),
+                })
+            }
+            _ => UNTRACKED,
+        }
+    }
+
     /// A texture instruction of a render pass's program is about to run:
     /// each lane's texel of a tracked storage texture, if in range (a
     /// store out of range is dropped; a storage texture has one level),
@@ -1036,6 +1049,16 @@ impl RaceChecker {
                 continue;
             }
             let word = ((z as u64 * u64::from(h) + y as u64) * u64::from(w) + x as u64) as usize;
+            if !self.render {
+                let local = self.warp_base + l as u32;
+                let who = Who {
+                    wg: self.wg,
+                    local,
+                    pc,
+                };
+                self.record((m as u16, word as u32), who, access.write, TEXTURE);
+                continue;
+            }
             let Some(&(wg, local)) = self.lanes.get(l) else {
                 continue;
             };
@@ -1064,7 +1087,7 @@ impl RaceChecker {
     /// While watching: whether the access `who` is making to word `key`
     /// races with one made before it (in this epoch by another invocation
     /// of the workgroup, or, for storage, by another workgroup).
-    fn watch_access(&mut self, key: (u16, u32), who: Who, write: bool, workgroup: bool) {
+    fn watch_access(&mut self, key: (u16, u32), who: Who, write: bool, e: usize) {
         let conflict = |word: &Word, key_of: fn(Who) -> u64| {
             let other = |two: &Two| {
                 two.0
@@ -1077,12 +1100,7 @@ impl RaceChecker {
                 None => None,
             }
         };
-        let epoch = if workgroup {
-            &self.workgroup_epoch
-        } else {
-            &self.storage_epoch
-        };
-        let mut found = epoch.get(key).and_then(|w| conflict(w, by_local));
+        let mut found = self.epochs[e].get(key).and_then(|w| conflict(w, by_local));
         if found.is_none() {
             if let Tracked::Storage { pages } = &self.tracked[key.0 as usize] {
                 let (p, i) = (key.1 as usize / PAGE, key.1 as usize % PAGE);
@@ -1095,9 +1113,7 @@ impl RaceChecker {
             return;
         };
         let slot = &self.memories[key.0 as usize];
-        let address = key.1 as u64 * 4;
-        let element = describe_offset(&slot.vars, address)
-            .unwrap_or_else(|| format!("{}+{address}", slot.name));
+        let element = self.element(key.0, key.1 as u64 * 4);
         let kind = if write && other_writes {
             RaceKind::WriteWrite
         } else {

@@ -385,7 +385,7 @@ impl Session {
             run_workgroup(
                 &self.program,
                 &mut self.warps,
-                &memories,
+                (&memories, &wgsim_vm::texture::NoTextures),
                 &self.options,
                 checkers.as_deref_mut(),
             )

@@ -43,6 +43,9 @@ pub struct StagesRun {
 /// What a draw did.
 #[derive(Clone, Debug, Default)]
 pub struct DrawReport {
+    /// Why the draw did nothing (an indirect draw WebGPU's validation
+    /// turns into a no-op); `None` for a draw that ran.
+    pub skipped: Option<String>,
     pub stages: StagesRun,
     /// Vertex shader invocations.
     pub vertices: u64,

@@ -39,6 +39,23 @@
 //! depth-compare = "less"
 //! bind = { "0:0" = "object" }
 //! ```
+//!
+//! A compute pass runs one dispatch before, between or after the render
+//! passes; what it writes (buffers, storage textures) later passes read:
+//!
+//! ```toml
+//! [textures.canvas]
+//! kind = "zeroed"
+//! size = [64, 64]
+//! format = "rgba8unorm"
+//!
+//! [[pass]]
+//! kind = "compute"
+//! shader = "paint.wgsl"
+//! entry-point = "main"
+//! dispatch = [8, 8, 1]    # or dispatch-indirect = { buffer = "args", offset = 0 }
+//! bind = { "0:0" = "canvas" }
+//! ```
 
 use super::transform::{Camera, Transform};
 use super::uniform::Field;
@@ -239,6 +256,15 @@ pub enum TextureDesc {
         #[serde(default)]
         mips: bool,
     },
+    /// A texture of `format` with every texel zero (for a pass to write
+    /// as a storage texture): `[width, height]`, `layers` array layers.
+    Zeroed {
+        #[serde(deserialize_with = "exact::array")]
+        size: [u32; 2],
+        format: TextureFormat,
+        #[serde(default = "one_u32")]
+        layers: u32,
+    },
 }
 
 fn cells() -> u32 {
@@ -304,11 +330,14 @@ pub struct TargetDesc {
     pub samples: u32,
 }
 
-/// A render pass: its attachments and draws.
+/// A pass: a render pass (its attachments and draws), or with `kind =
+/// "compute"` a compute pass (one dispatch of a compute entry point).
 #[derive(Clone, Debug, Deserialize)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub struct PassDesc {
     pub name: Option<String>,
+    /// `"render"` (the default) or `"compute"`.
+    pub kind: Option<Spanned<PassKind>>,
     #[serde(default)]
     pub color: Vec<ColorDesc>,
     pub depth: Option<DepthDesc>,
@@ -317,6 +346,42 @@ pub struct PassDesc {
     pub scissor: Option<Spanned<[u32; 4]>>,
     #[serde(default, rename = "draw")]
     pub draws: Vec<DrawDesc>,
+    /// A compute pass's WGSL file (relative to the scene).
+    pub shader: Option<Spanned<String>>,
+    /// Its `@compute` entry point (needed when the shader has several).
+    pub entry_point: Option<Spanned<String>>,
+    /// Its pipeline-overridable constants.
+    #[serde(default)]
+    pub overrides: BTreeMap<String, f64>,
+    /// Its resources by `"group:binding"`: buffers, textures (storage
+    /// textures are written in place), targets and samplers.
+    #[serde(default)]
+    pub bind: BTreeMap<String, Spanned<String>>,
+    /// Its workgroup counts `[x, y, z]` (`dispatchWorkgroups`).
+    pub dispatch: Option<Spanned<[u32; 3]>>,
+    /// Or the counts read, when the pass runs, from three `u32`s of a
+    /// buffer (`dispatchWorkgroupsIndirect`), which earlier passes may
+    /// have written.
+    pub dispatch_indirect: Option<Spanned<IndirectDesc>>,
+}
+
+/// What a pass does.
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum PassKind {
+    #[default]
+    Render,
+    Compute,
+}
+
+/// Where an indirect command's arguments are: a buffer of the scene and a
+/// byte offset (a multiple of 4).
+#[derive(Clone, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct IndirectDesc {
+    pub buffer: String,
+    #[serde(default)]
+    pub offset: u64,
 }
 
 /// A colour attachment: cleared (`clear = [r, g, b, a]`) or loaded.
@@ -407,6 +472,35 @@ pub struct DrawDesc {
     /// Resources by `"group:binding"`: a buffer, texture, target or sampler name.
     #[serde(default)]
     pub bind: BTreeMap<String, Spanned<String>>,
+    /// The draw's counts read, when it runs, from a buffer that earlier
+    /// passes may have written (`drawIndirect`: vertex count, instance
+    /// count, first vertex, first instance, four `u32`s).
+    pub draw_indirect: Option<Spanned<IndirectDesc>>,
+    /// The same for the mesh's indices (`drawIndexedIndirect`: index
+    /// count, instance count, first index, base vertex, first instance).
+    pub draw_indexed_indirect: Option<Spanned<IndirectDesc>>,
+    /// Per-instance vertex attributes from a buffer of the scene.
+    pub instance_buffer: Option<Spanned<InstanceBufferDesc>>,
+}
+
+/// A buffer read per instance (a vertex buffer with step mode
+/// `instance`): its elements' stride and attributes.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct InstanceBufferDesc {
+    pub buffer: String,
+    pub stride: u64,
+    pub attributes: Vec<AttributeDesc>,
+}
+
+/// One vertex attribute: `@location`, format and byte offset.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct AttributeDesc {
+    pub location: u32,
+    pub format: wgpu_types::VertexFormat,
+    #[serde(default)]
+    pub offset: u64,
 }
 
 /// WebGPU's depth bias state.

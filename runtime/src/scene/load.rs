@@ -5,17 +5,20 @@
 //! [`super::state`]), fully resolved.
 
 use super::file::{
-    self, Address, BlendDesc, BlendPreset, DrawDesc, MeshDesc, SamplerDesc, SceneFile, Spanned,
-    TextureDesc,
+    self, Address, BlendDesc, BlendPreset, DrawDesc, IndirectDesc, MeshDesc, PassKind, SamplerDesc,
+    SceneFile, Spanned, TextureDesc,
 };
 use super::mesh::Mesh;
 use super::settings::{SceneOptions, ShadingTechnique};
-use super::state::{DrawPlan, MeshBuffers, PipelineState, Resource, Scene, TargetInfo};
+use super::state::{
+    ComputePlan, DispatchSize, DrawPlan, IndirectDraw, MeshBuffers, PipelineState, Resource, Scene,
+    TargetInfo,
+};
 use super::uniform::{pack, Context};
 use crate::error::RuntimeError;
 use crate::limits::{
-    self, MAX_BUFFER_SIZE, MAX_COLOR_ATTACHMENTS, MAX_TEXTURE_DIMENSION_2D,
-    MAX_VERTEX_INVOCATIONS_PER_DRAW,
+    self, MAX_BUFFER_SIZE, MAX_COLOR_ATTACHMENTS, MAX_COMPUTE_WORKGROUPS_PER_DIMENSION,
+    MAX_TEXTURE_DIMENSION_2D, MAX_VERTEX_INVOCATIONS_PER_DRAW,
 };
 use crate::output;
 use crate::render::attachment::{ColorAttachment, DepthStencilAttachment};
@@ -30,6 +33,8 @@ use wgpu_types::{
     MultisampleState, PrimitiveState, StencilFaceState, StencilState, TextureDimension,
 };
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
+use wgsim_vm::bytecode::Program;
+use wgsim_vm::texture::ImageClass;
 
 /// Errors at a place of the scene file.
 struct Place<'a> {
@@ -48,6 +53,17 @@ impl Place<'_> {
         }
     }
 
+    /// At byte offset `span.start` of the file.
+    fn span(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> RuntimeError {
+        let (line, column) = file::line_col(self.text, span.start);
+        RuntimeError::Scene {
+            file: self.file.to_string(),
+            line,
+            column,
+            message: message.into(),
+        }
+    }
+
     fn whole(&self, message: impl Into<String>) -> RuntimeError {
         RuntimeError::Scene {
             file: self.file.to_string(),
@@ -56,6 +72,30 @@ impl Place<'_> {
             message: message.into(),
         }
     }
+}
+
+/// The WGSL file `shader` names (relative to `dir`), parsed once per
+/// scene: its path and module.
+fn load_module<'m>(
+    place: &Place,
+    dir: &Path,
+    modules: &'m mut BTreeMap<PathBuf, ShaderModule>,
+    shader: &Spanned<String>,
+) -> Result<(PathBuf, &'m ShaderModule), RuntimeError> {
+    let shader_path = dir.join(shader.get_ref());
+    if !modules.contains_key(&shader_path) {
+        let source = std::fs::read_to_string(&shader_path).map_err(|e| {
+            place.at(
+                shader,
+                format!("cannot read {}: {e}", shader_path.display()),
+            )
+        })?;
+        let module = ShaderModule::parse(&shader_path.display().to_string(), &source)
+            .map_err(|diag| place.at(shader, diag.to_string()))?;
+        modules.insert(shader_path.clone(), module);
+    }
+    let module = &modules[&shader_path];
+    Ok((shader_path, module))
 }
 
 fn names<T>(map: &BTreeMap<String, T>) -> String {
@@ -271,11 +311,45 @@ impl Scene {
             buffers,
             targets,
             passes: Vec::new(),
+            computes: BTreeMap::new(),
             outputs: Vec::new(),
             desc: desc.clone(),
         };
         let mut modules: BTreeMap<PathBuf, ShaderModule> = BTreeMap::new();
         for (p, pass) in desc.passes.iter().enumerate() {
+            if pass.kind.as_ref().map(|k| *k.get_ref()) == Some(PassKind::Compute) {
+                let plan = scene.plan_compute(
+                    &place,
+                    dir,
+                    &mut modules,
+                    pass,
+                    p,
+                    options.checks.bounds,
+                )?;
+                scene.computes.insert(p, plan);
+                scene.passes.push(Vec::new());
+                continue;
+            }
+            let compute_only: [(&str, Option<std::ops::Range<usize>>); 6] = [
+                ("shader", pass.shader.as_ref().map(Spanned::span)),
+                ("entry-point", pass.entry_point.as_ref().map(Spanned::span)),
+                ("dispatch", pass.dispatch.as_ref().map(Spanned::span)),
+                (
+                    "dispatch-indirect",
+                    pass.dispatch_indirect.as_ref().map(Spanned::span),
+                ),
+                ("bind", pass.bind.values().next().map(Spanned::span)),
+                ("overrides", (!pass.overrides.is_empty()).then_some(0..0)),
+            ];
+            if let Some((key, span)) = compute_only.iter().find(|k| k.1.is_some()) {
+                let message = format!(
+                    "pass {p}: `{key}` belongs to a compute pass (add kind = \"compute\"; a render pass's draws name their shaders)"
+                );
+                return Err(match span.clone().filter(|s| !s.is_empty()) {
+                    Some(s) => place.span(s, message),
+                    None => place.whole(message),
+                });
+            }
             MAX_COLOR_ATTACHMENTS
                 .check(
                     format!("pass {p}: the number of colour attachments"),
@@ -371,7 +445,9 @@ impl Scene {
         }
         scene.outputs = if desc.output.is_empty() {
             desc.passes
-                .last()
+                .iter()
+                .rev()
+                .find(|p| !p.color.is_empty())
                 .and_then(|p| {
                     p.color
                         .first()
@@ -402,6 +478,258 @@ impl Scene {
             ));
         }
         Ok(scene)
+    }
+
+    /// A `bind` table's resources by `(group, binding)`.
+    fn resolve_bindings(
+        &self,
+        place: &Place,
+        bind: &BTreeMap<String, Spanned<String>>,
+    ) -> Result<BTreeMap<(u32, u32), Resource>, RuntimeError> {
+        let mut bindings = BTreeMap::new();
+        for (key, value) in bind {
+            let (g, b) = key
+                .split_once(':')
+                .and_then(|(g, b)| {
+                    Some((g.trim().parse::<u32>().ok()?, b.trim().parse::<u32>().ok()?))
+                })
+                .ok_or_else(|| place.at(value, format!("binding `{key}` is not GROUP:BINDING")))?;
+            let name = value.get_ref();
+            let res = if self.buffers.contains_key(name) {
+                Resource::Buffer(name.clone())
+            } else if self.textures.contains_key(name) {
+                Resource::Texture(name.clone())
+            } else if self.samplers.contains_key(name) {
+                Resource::Sampler(name.clone())
+            } else if self.targets.contains_key(name) {
+                Resource::Target(name.clone())
+            } else {
+                return Err(place.at(
+                    value,
+                    format!("`{name}` is no buffer, texture, sampler or target of the scene"),
+                ));
+            };
+            bindings.insert((g, b), res);
+        }
+        Ok(bindings)
+    }
+
+    /// Every binding `program` declares must be bound by `bindings`
+    /// (`who`: "the draw", "the pass"), with a resource of the right kind.
+    fn check_bindings(
+        &self,
+        place: &Place,
+        shader: &Spanned<String>,
+        program: &Program,
+        bindings: &BTreeMap<(u32, u32), Resource>,
+        who: &str,
+    ) -> Result<(), RuntimeError> {
+        for slot in &program.memories {
+            if let Some(key) = slot.binding {
+                match bindings.get(&key) {
+                    Some(Resource::Buffer(_)) => {}
+                    Some(other) => {
+                        return Err(place.at(shader, format!(
+                            "@group({}) @binding({}) `{}: {}` needs a buffer, but the scene binds {other:?}",
+                            key.0, key.1, slot.name, slot.type_name
+                        )))
+                    }
+                    None => {
+                        return Err(place.at(shader, format!(
+                            "the shader needs @group({}) @binding({}) `{}: {}`, but {who} binds nothing there (add it to `bind`)",
+                            key.0, key.1, slot.name, slot.type_name
+                        )))
+                    }
+                }
+            }
+        }
+        for slot in &program.textures {
+            let writes = matches!(slot.class, ImageClass::Storage { write: true, .. });
+            match bindings.get(&slot.binding) {
+                Some(Resource::Texture(_)) => {}
+                Some(Resource::Target(t)) if writes => {
+                    return Err(place.at(shader, format!(
+                        "@group({}) @binding({}) `{}: {}` is written, but `{t}` is a render target: bind a texture of the scene (`[textures.NAME]`)",
+                        slot.binding.0, slot.binding.1, slot.name, slot.type_name
+                    )))
+                }
+                Some(Resource::Target(_)) => {}
+                _ => {
+                    return Err(place.at(shader, format!(
+                        "the shader needs texture @group({}) @binding({}) `{}: {}`, but {who} binds no texture or target there",
+                        slot.binding.0, slot.binding.1, slot.name, slot.type_name
+                    )))
+                }
+            }
+        }
+        for slot in &program.samplers {
+            match bindings.get(&slot.binding) {
+                Some(Resource::Sampler(_)) => {}
+                _ => {
+                    return Err(place.at(shader, format!(
+                        "the shader needs sampler @group({}) @binding({}) `{}`, but {who} binds no sampler there",
+                        slot.binding.0, slot.binding.1, slot.name
+                    )))
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Compute pass `p`: its shader compiled, its bindings and workgroup
+    /// counts checked.
+    fn plan_compute(
+        &self,
+        place: &Place,
+        dir: &Path,
+        modules: &mut BTreeMap<PathBuf, ShaderModule>,
+        pass: &file::PassDesc,
+        p: usize,
+        check_bounds: bool,
+    ) -> Result<ComputePlan, RuntimeError> {
+        let kind = pass.kind.as_ref().expect("a compute pass");
+        // What only render passes have.
+        let render_only: [(&str, Option<std::ops::Range<usize>>); 5] = [
+            ("color", pass.color.first().map(|c| c.target.span())),
+            ("depth", pass.depth.as_ref().map(|d| d.target.span())),
+            ("viewport", pass.viewport.as_ref().map(Spanned::span)),
+            ("scissor", pass.scissor.as_ref().map(Spanned::span)),
+            ("draw", pass.draws.first().map(|d| d.shader.span())),
+        ];
+        if let Some((key, span)) = render_only.iter().find(|k| k.1.is_some()) {
+            let message =
+                format!("pass {p} is a compute pass: it has no `{key}` (only render passes do)");
+            return Err(match span.clone().filter(|s| !s.is_empty()) {
+                Some(s) => place.span(s, message),
+                None => place.at(kind, message),
+            });
+        }
+        let Some(shader) = &pass.shader else {
+            return Err(place.at(kind, format!("compute pass {p} needs a `shader`")));
+        };
+        let dispatch = match (&pass.dispatch, &pass.dispatch_indirect) {
+            (Some(d), None) => {
+                let groups = *d.get_ref();
+                for (axis, &n) in ["x", "y", "z"].iter().zip(&groups) {
+                    MAX_COMPUTE_WORKGROUPS_PER_DIMENSION
+                        .check(
+                            format!("compute pass {p}: the dispatch's workgroup count in {axis}"),
+                            u64::from(n),
+                        )
+                        .map_err(|e| place.at(d, e))?;
+                }
+                DispatchSize::Direct(groups)
+            }
+            (None, Some(i)) => {
+                let IndirectDesc { buffer, offset } = i.get_ref();
+                let Some(b) = self.buffers.get(buffer) else {
+                    return Err(place.at(
+                        i,
+                        format!(
+                            "dispatch-indirect: no buffer named `{buffer}` (buffers: {})",
+                            names(&self.buffers)
+                        ),
+                    ));
+                };
+                if !offset.is_multiple_of(4) || offset.saturating_add(12) > b.len() as u64 {
+                    return Err(place.at(
+                        i,
+                        format!(
+                            "dispatch-indirect: offset {offset} of buffer `{buffer}` ({} bytes) must be a multiple of 4 with 12 bytes after it",
+                            b.len()
+                        ),
+                    ));
+                }
+                DispatchSize::Indirect {
+                    buffer: buffer.clone(),
+                    offset: *offset,
+                }
+            }
+            (Some(d), Some(_)) => {
+                return Err(place.at(
+                    d,
+                    format!("compute pass {p}: `dispatch` or `dispatch-indirect`, not both"),
+                ))
+            }
+            (None, None) => {
+                return Err(place.at(
+                    kind,
+                    format!("compute pass {p} needs `dispatch = [x, y, z]` or `dispatch-indirect = {{ buffer, offset }}`"),
+                ))
+            }
+        };
+        let (shader_path, module) = load_module(place, dir, modules, shader)?;
+        let all: Vec<String> = module
+            .entry_points()
+            .into_iter()
+            .filter(|(_, s)| *s == wgsim_vm::bytecode::Stage::Compute)
+            .map(|(n, _)| n)
+            .collect();
+        let entry = match &pass.entry_point {
+            Some(e) if all.contains(e.get_ref()) => e.get_ref().clone(),
+            Some(e) => {
+                return Err(place.at(
+                    e,
+                    format!(
+                        "compute entry point `{}` not found (found: {})",
+                        e.get_ref(),
+                        if all.is_empty() {
+                            "none".to_string()
+                        } else {
+                            all.join(", ")
+                        }
+                    ),
+                ))
+            }
+            None if all.len() == 1 => all[0].clone(),
+            None if all.is_empty() => {
+                return Err(place.at(shader, "the shader has no @compute entry point"))
+            }
+            None => {
+                return Err(place.at(
+                    shader,
+                    format!(
+                        "several compute entry points ({}): name one with entry-point",
+                        all.join(", ")
+                    ),
+                ))
+            }
+        };
+        let options = CompileOptions {
+            overrides: pass
+                .overrides
+                .iter()
+                .map(|(k, v)| (k.clone(), *v))
+                .collect(),
+            check_bounds,
+            ..CompileOptions::default()
+        };
+        let program = compile(module, Some(&entry), &options)
+            .map_err(|diag| place.at(shader, diag.to_string()))?;
+        let bindings = self.resolve_bindings(place, &pass.bind)?;
+        self.check_bindings(place, shader, &program, &bindings, "the pass")?;
+        // Checked here as a dispatch checks it, so that the error names the
+        // scene and the pass before anything runs.
+        let find = |g, b| match bindings.get(&(g, b)) {
+            Some(Resource::Buffer(name)) => Some((0, self.buffers[name].len())),
+            _ => None,
+        };
+        let groups = match dispatch {
+            DispatchSize::Direct(g) => g,
+            DispatchSize::Indirect { .. } => [1, 1, 1],
+        };
+        crate::compute::bind_with(&program, groups, find)
+            .map_err(|e| place.at(shader, format!("compute pass {p}: {e}")))?;
+        Ok(ComputePlan {
+            label: format!("{}: {entry}", shader.get_ref()),
+            shader_path,
+            shader_source: module.source().to_string(),
+            entry_point: entry,
+            overrides: pass.overrides.clone(),
+            program,
+            dispatch,
+            bindings,
+        })
     }
 
     fn target_info(
@@ -447,19 +775,7 @@ impl Scene {
         depth: Option<TargetInfo>,
         samples: u32,
     ) -> Result<DrawPlan, RuntimeError> {
-        let shader_path = dir.join(draw.shader.get_ref());
-        if !modules.contains_key(&shader_path) {
-            let source = std::fs::read_to_string(&shader_path).map_err(|e| {
-                place.at(
-                    &draw.shader,
-                    format!("cannot read {}: {e}", shader_path.display()),
-                )
-            })?;
-            let module = ShaderModule::parse(&shader_path.display().to_string(), &source)
-                .map_err(|diag| place.at(&draw.shader, diag.to_string()))?;
-            modules.insert(shader_path.clone(), module);
-        }
-        let module = &modules[&shader_path];
+        let (shader_path, module) = load_module(place, dir, modules, &draw.shader)?;
         let shader_source = module.source().to_string();
         let pick =
             |stage, wanted: Option<&String>, what: &str| -> Result<Option<String>, RuntimeError> {
@@ -590,74 +906,9 @@ impl Scene {
                     place.at(&draw.shader, e)
                 }
             })?;
-        let mut bindings = BTreeMap::new();
-        for (key, value) in &draw.bind {
-            let (g, b) = key
-                .split_once(':')
-                .and_then(|(g, b)| {
-                    Some((g.trim().parse::<u32>().ok()?, b.trim().parse::<u32>().ok()?))
-                })
-                .ok_or_else(|| place.at(value, format!("binding `{key}` is not GROUP:BINDING")))?;
-            let name = value.get_ref();
-            let res = if self.buffers.contains_key(name) {
-                Resource::Buffer(name.clone())
-            } else if self.textures.contains_key(name) {
-                Resource::Texture(name.clone())
-            } else if self.samplers.contains_key(name) {
-                Resource::Sampler(name.clone())
-            } else if self.targets.contains_key(name) {
-                Resource::Target(name.clone())
-            } else {
-                return Err(place.at(
-                    value,
-                    format!("`{name}` is no buffer, texture, sampler or target of the scene"),
-                ));
-            };
-            bindings.insert((g, b), res);
-        }
-        // Every binding the shaders declare must be bound, with the right kind.
+        let bindings = self.resolve_bindings(place, &draw.bind)?;
         for program in std::iter::once(&vertex).chain(fragment.as_ref()) {
-            for slot in &program.memories {
-                if let Some(key) = slot.binding {
-                    match bindings.get(&key) {
-                        Some(Resource::Buffer(_)) => {}
-                        Some(other) => {
-                            return Err(place.at(&draw.shader, format!(
-                                "@group({}) @binding({}) `{}: {}` needs a buffer, but the scene binds {other:?}",
-                                key.0, key.1, slot.name, slot.type_name
-                            )))
-                        }
-                        None => {
-                            return Err(place.at(&draw.shader, format!(
-                                "the shader needs @group({}) @binding({}) `{}: {}`, but the draw binds nothing there (add it to `bind`)",
-                                key.0, key.1, slot.name, slot.type_name
-                            )))
-                        }
-                    }
-                }
-            }
-            for slot in &program.textures {
-                match bindings.get(&slot.binding) {
-                    Some(Resource::Texture(_) | Resource::Target(_)) => {}
-                    _ => {
-                        return Err(place.at(&draw.shader, format!(
-                            "the shader needs texture @group({}) @binding({}) `{}: {}`, but the draw binds no texture or target there",
-                            slot.binding.0, slot.binding.1, slot.name, slot.type_name
-                        )))
-                    }
-                }
-            }
-            for slot in &program.samplers {
-                match bindings.get(&slot.binding) {
-                    Some(Resource::Sampler(_)) => {}
-                    _ => {
-                        return Err(place.at(&draw.shader, format!(
-                            "the shader needs sampler @group({}) @binding({}) `{}`, but the draw binds no sampler there",
-                            slot.binding.0, slot.binding.1, slot.name
-                        )))
-                    }
-                }
-            }
+            self.check_bindings(place, &draw.shader, program, &bindings, "the draw")?;
         }
         let blend = draw.blend.map(blend_state);
         let write_mask = match &draw.write_mask {
@@ -709,11 +960,115 @@ impl Scene {
                     .unwrap_or_default(),
             }
         });
+        let mut vertex_buffers: Vec<_> = mesh
+            .as_ref()
+            .map(|m| vec![self.meshes[m].layout.clone()])
+            .unwrap_or_default();
+        let instance_buffer = match &draw.instance_buffer {
+            Some(ib) => {
+                let desc = ib.get_ref();
+                if !self.buffers.contains_key(&desc.buffer) {
+                    return Err(place.at(
+                        ib,
+                        format!(
+                            "instance-buffer: no buffer named `{}` (buffers: {})",
+                            desc.buffer,
+                            names(&self.buffers)
+                        ),
+                    ));
+                }
+                vertex_buffers.push(crate::render::input_assembly::VertexBufferLayout {
+                    array_stride: desc.stride,
+                    step_mode: wgpu_types::VertexStepMode::Instance,
+                    attributes: desc
+                        .attributes
+                        .iter()
+                        .map(|a| wgpu_types::VertexAttribute {
+                            format: a.format,
+                            offset: a.offset,
+                            shader_location: a.location,
+                        })
+                        .collect(),
+                });
+                Some(desc.buffer.clone())
+            }
+            None => None,
+        };
+        let indirect = match (&draw.draw_indirect, &draw.draw_indexed_indirect) {
+            (Some(a), Some(_)) => {
+                return Err(place.at(a, "draw-indirect or draw-indexed-indirect, not both"))
+            }
+            (Some(i), None) | (None, Some(i)) => {
+                let indexed = draw.draw_indexed_indirect.is_some();
+                let key = if indexed {
+                    "draw-indexed-indirect"
+                } else {
+                    "draw-indirect"
+                };
+                let IndirectDesc { buffer, offset } = i.get_ref();
+                let Some(b) = self.buffers.get(buffer) else {
+                    return Err(place.at(
+                        i,
+                        format!(
+                            "{key}: no buffer named `{buffer}` (buffers: {})",
+                            names(&self.buffers)
+                        ),
+                    ));
+                };
+                let size = if indexed { 20 } else { 16 };
+                if !offset.is_multiple_of(4) || offset.saturating_add(size) > b.len() as u64 {
+                    return Err(place.at(
+                        i,
+                        format!(
+                            "{key}: offset {offset} of buffer `{buffer}` ({} bytes) must be a multiple of 4 with {size} bytes after it",
+                            b.len()
+                        ),
+                    ));
+                }
+                let has_indices = mesh
+                    .as_ref()
+                    .is_some_and(|m| self.meshes[m].index_count > 0);
+                if indexed && !has_indices {
+                    return Err(place.at(i, "draw-indexed-indirect needs a mesh with indices"));
+                }
+                if !indexed && has_indices {
+                    return Err(place.at(i, "the mesh has indices: use draw-indexed-indirect"));
+                }
+                if let Some(v) = &draw.vertices {
+                    return Err(place.at(v, format!("{key} gives the counts: no `vertices`")));
+                }
+                if *draw.instances.get_ref() != 1 || !draw.instances.span().is_empty() {
+                    return Err(place.at(
+                        &draw.instances,
+                        format!("{key} gives the counts: no `instances`"),
+                    ));
+                }
+                Some(IndirectDraw {
+                    buffer: buffer.clone(),
+                    offset: *offset,
+                    indexed,
+                })
+            }
+            (None, None) => None,
+        };
+        if let (Some(ib), None) = (&draw.instance_buffer, &indirect) {
+            let desc = ib.get_ref();
+            let len = self.buffers[&desc.buffer].len() as u64;
+            let instances = u64::from(*draw.instances.get_ref());
+            if desc.stride > 0 && instances > len / desc.stride {
+                return Err(place.at(
+                    ib,
+                    format!(
+                        "instance-buffer `{}` holds {} elements of {} bytes, fewer than the draw's {instances} instances",
+                        desc.buffer,
+                        len / desc.stride,
+                        desc.stride
+                    ),
+                ));
+            }
+        }
         let pipeline_state = PipelineState {
-            vertex_buffers: mesh
-                .as_ref()
-                .map(|m| vec![self.meshes[m].layout.clone()])
-                .unwrap_or_default(),
+            vertex_buffers,
             primitive: PrimitiveState {
                 topology: draw.topology,
                 strip_index_format: draw.strip_index_format.or_else(|| {
@@ -741,7 +1096,22 @@ impl Scene {
         // here, at the draw, rather than when the pass runs).
         crate::render::input_assembly::VertexInput::new(&vertex, &pipeline_state.vertex_buffers)
             .map_err(|e| match &draw.mesh {
-                Some(m) => place.at(m, format!("mesh `{}` cannot feed `{vs}`: {e}", m.get_ref())),
+                Some(m) if draw.instance_buffer.is_none() => {
+                    place.at(m, format!("mesh `{}` cannot feed `{vs}`: {e}", m.get_ref()))
+                }
+                Some(m) => place.at(
+                    m,
+                    format!(
+                        "mesh `{}` and the instance buffer cannot feed `{vs}`: {e}",
+                        m.get_ref()
+                    ),
+                ),
+                None if draw.instance_buffer.is_some() => place.at(
+                    &draw.shader,
+                    format!(
+                        "the instance buffer cannot feed `{vs}` (and the draw has no mesh): {e}"
+                    ),
+                ),
                 None => place.at(
                     &draw.shader,
                     format!("`{vs}` reads vertex attributes but the draw has no mesh: {e}"),
@@ -761,6 +1131,8 @@ impl Scene {
             vertices,
             instances,
             bindings,
+            indirect,
+            instance_buffer,
             blend_constant: draw.blend_constant,
             stencil_reference: draw.stencil.as_ref().map_or(0, |s| s.reference),
         })
@@ -872,6 +1244,16 @@ fn build_texture(t: &TextureDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<T
             (Texture::from_image(resolve(file), *srgb), *mips)
         }
         TextureDesc::Sky { size, mips } => (Texture::sky_cube(*size, [0.4, 0.7, 0.6]), *mips),
+        TextureDesc::Zeroed {
+            size: [w, h],
+            format,
+            layers,
+        } => (
+            Texture::new(crate::texture::TextureDescriptor::d2(
+                *format, *w, *h, *layers,
+            )),
+            false,
+        ),
         TextureDesc::Array { .. } | TextureDesc::Volume { .. } => {
             unreachable!("stacks are built after the textures they stack")
         }

@@ -7,7 +7,17 @@
 //! items of both stay reachable here, where they were first defined.
 
 pub use super::settings::{FilterSetting, SceneOptions, ShadingTechnique};
-pub use super::state::{DrawPlan, MeshBuffers, PipelineState, Resource, Scene, TargetInfo};
+pub use super::state::{
+    ComputePlan, DispatchSize, DrawPlan, MeshBuffers, PipelineState, Resource, Scene, TargetInfo,
+};
+
+/// A compute pass's report (label, workgroup counts, dispatch) and what
+/// its checks found.
+type ComputeRun = (
+    (String, Option<[u32; 3]>, crate::compute::ComputeReport),
+    Option<crate::check::RaceReport>,
+    Option<crate::check::BoundsReport>,
+);
 
 use super::file;
 use crate::error::RuntimeError;
@@ -59,6 +69,10 @@ pub struct PassReport {
     pub name: String,
     /// Per draw: its label (`shader.wgsl: vs/fs`) and report.
     pub draws: Vec<(String, DrawReport)>,
+    /// A compute pass: its label (`shader.wgsl: main`), the workgroup
+    /// counts it ran (`None`: an indirect dispatch over WebGPU's limits,
+    /// skipped) and its report.
+    pub dispatch: Option<(String, Option<[u32; 3]>, crate::compute::ComputeReport)>,
     /// With [`SceneOptions::checks`]: the data races among the pass's
     /// vertex and fragment invocations, and its indices out of bounds.
     pub races: Option<crate::check::RaceReport>,
@@ -75,6 +89,59 @@ pub struct SceneOutput {
     /// The targets the scene asks to write, in order.
     pub outputs: Vec<String>,
     pub passes: Vec<PassReport>,
+    /// Every buffer's contents after the last pass (each render starts from
+    /// the contents the scene declares).
+    pub buffers: BTreeMap<String, Vec<u8>>,
+}
+
+/// What one render of a scene reads and writes: its own copies of the
+/// scene's buffers and of the textures its passes write as storage
+/// textures, so that every render starts from the scene's contents.
+struct Live {
+    buffers: BTreeMap<String, std::sync::Arc<crate::render::bind::GpuBuffer>>,
+    written: BTreeMap<String, Texture>,
+}
+
+impl Live {
+    fn new(scene: &Scene) -> Live {
+        let buffers = scene
+            .buffers
+            .iter()
+            .map(|(k, b)| {
+                let copy = crate::render::bind::GpuBuffer::new(&b.bytes());
+                (k.clone(), std::sync::Arc::new(copy))
+            })
+            .collect();
+        let programs = scene
+            .passes
+            .iter()
+            .flatten()
+            .flat_map(|d| {
+                let b = &d.bindings;
+                std::iter::once((&d.vertex, b)).chain(d.fragment.as_ref().map(|f| (f, b)))
+            })
+            .chain(scene.computes.values().map(|c| (&c.program, &c.bindings)));
+        let mut written = BTreeMap::new();
+        for (program, bindings) in programs {
+            for slot in &program.textures {
+                let writes = matches!(
+                    slot.class,
+                    wgsim_vm::texture::ImageClass::Storage { write: true, .. }
+                );
+                if let (true, Some(Resource::Texture(t))) = (writes, bindings.get(&slot.binding)) {
+                    written
+                        .entry(t.clone())
+                        .or_insert_with(|| scene.textures[t].duplicate());
+                }
+            }
+        }
+        Live { buffers, written }
+    }
+
+    /// The texture named `t`: this render's copy if it writes it.
+    fn texture<'s>(&'s self, scene: &'s Scene, t: &str) -> &'s Texture {
+        self.written.get(t).unwrap_or(&scene.textures[t])
+    }
 }
 
 /// A vertex whose warp a [`SceneHooks`] captures.
@@ -123,6 +190,7 @@ impl Scene {
         hooks: &SceneHooks,
     ) -> Result<(SceneOutput, Vec<DrawCapture>), RuntimeError> {
         let mut captures = Vec::new();
+        let live = Live::new(self);
         let mut images: BTreeMap<String, TargetImage> = BTreeMap::new();
         for (name, info) in &self.targets {
             let [w, h] = info.size;
@@ -145,12 +213,26 @@ impl Scene {
         for (p, (pass, plans)) in self.desc.passes.iter().zip(&self.passes).enumerate() {
             let pass_name = pass.name.clone().unwrap_or_else(|| format!("pass {p}"));
             // Targets this pass samples, converted from their latest contents.
-            for plan in plans {
-                for res in plan.bindings.values() {
-                    if let Resource::Target(t) = res {
-                        sampled.insert(t.clone(), target_texture(&images[t])?);
-                    }
+            let compute = self.computes.get(&p);
+            let bindings = plans
+                .iter()
+                .map(|d| &d.bindings)
+                .chain(compute.map(|c| &c.bindings));
+            for res in bindings.flat_map(|b| b.values()) {
+                if let Resource::Target(t) = res {
+                    sampled.insert(t.clone(), target_texture(&images[t])?);
                 }
+            }
+            if let Some(plan) = compute {
+                let (dispatch, races, bounds) = self.run_compute(plan, &live, &sampled, options)?;
+                reports.push(PassReport {
+                    name: pass_name,
+                    draws: Vec::new(),
+                    dispatch: Some(dispatch),
+                    races,
+                    bounds,
+                });
+                continue;
             }
             // Take this pass's attachments out of the map.
             let mut colors: Vec<ColorAttachment> = Vec::new();
@@ -203,10 +285,10 @@ impl Scene {
                     ..DrawHooks::none()
                 };
                 let mut report = self.run_draw(
+                    (&live, &sampled),
                     plan,
                     pass,
                     (&mut colors, depth.as_mut()),
-                    &sampled,
                     options,
                     &draw_hooks,
                 )?;
@@ -216,7 +298,9 @@ impl Scene {
                         (f.record.pass, f.record.draw) = (p, d);
                     }
                     let owned = |program: Option<&Program>, wanted: bool| match program {
-                        Some(program) if wanted => self.owned_textures(program, plan, &sampled),
+                        Some(program) if wanted => {
+                            self.owned_textures(&live, program, plan, &sampled)
+                        }
                         _ => Ok(None),
                     };
                     let keeps_fragments = captured.fragments.iter().any(|f| f.warp.is_some());
@@ -262,6 +346,7 @@ impl Scene {
             reports.push(PassReport {
                 name: pass_name,
                 draws,
+                dispatch: None,
                 races,
                 bounds,
             });
@@ -271,28 +356,126 @@ impl Scene {
             targets: images,
             outputs: self.outputs.clone(),
             passes: reports,
+            buffers: live
+                .buffers
+                .iter()
+                .map(|(k, b)| (k.clone(), b.bytes()))
+                .collect(),
         };
         Ok((out, captures))
     }
 
+    /// Run compute pass `plan`: its report, and what the checks found.
+    fn run_compute(
+        &self,
+        plan: &ComputePlan,
+        live: &Live,
+        sampled: &BTreeMap<String, Texture>,
+        options: &SceneOptions,
+    ) -> Result<ComputeRun, RuntimeError> {
+        let err = |e: RuntimeError| RuntimeError::Render {
+            message: format!("{}: {e}", plan.label),
+        };
+        let groups = match &plan.dispatch {
+            DispatchSize::Direct(g) => Some(*g),
+            DispatchSize::Indirect { buffer, offset } => {
+                // Checked at load: three whole words inside the buffer.
+                let bytes = live.buffers[buffer].bytes();
+                let at = *offset as usize;
+                let word = |k: usize| {
+                    let b = &bytes[at + 4 * k..at + 4 * k + 4];
+                    u32::from_le_bytes([b[0], b[1], b[2], b[3]])
+                };
+                let g = [word(0), word(1), word(2)];
+                // WebGPU: an indirect dispatch over the limit does nothing.
+                let max = crate::limits::MAX_COMPUTE_WORKGROUPS_PER_DIMENSION.max;
+                g.iter().all(|&n| u64::from(n) <= max).then_some(g)
+            }
+        };
+        let mut bound: Vec<&std::sync::Arc<crate::render::bind::GpuBuffer>> = Vec::new();
+        let find = |g, b| match plan.bindings.get(&(g, b)) {
+            Some(Resource::Buffer(name)) => Some(name),
+            _ => None,
+        };
+        let mut index = BTreeMap::new();
+        for slot in &plan.program.memories {
+            if let Some(name) = slot.binding.and_then(|(g, b)| find(g, b)) {
+                let next = bound.len();
+                index.entry(name).or_insert_with(|| {
+                    bound.push(&live.buffers[name]);
+                    next
+                });
+            }
+        }
+        let Some(groups) = groups else {
+            let report = crate::compute::ComputeReport::default();
+            return Ok(((plan.label.clone(), None, report), None, None));
+        };
+        let binding = crate::compute::bind_with(&plan.program, groups, |g, b| {
+            let name = find(g, b)?;
+            Some((index[name], live.buffers[name].len()))
+        })
+        .map_err(err)?;
+        let words: Vec<wgsim_vm::exec::Memory> = bound.iter().map(|b| b.words()).collect();
+        let units = self.texture_unit(live, &plan.program, &plan.bindings, &plan.label, sampled)?;
+        let textures: &dyn TextureUnit = match &units {
+            Some(t) => t,
+            None => &NoTextures,
+        };
+        let r = &options.render;
+        let mut math = r.math;
+        if let Some(p) = options.precision {
+            math.precision = p;
+        }
+        if let Some(f) = options.flush_denormals {
+            math.flush_denormals = f;
+        }
+        let compute_options = crate::compute::ComputeOptions {
+            warp_size: r.warp_size,
+            budget: r.budget,
+            stop: r.stop.clone(),
+            progress: None,
+            profile: false,
+            threads: if r.parallel {
+                rayon::current_num_threads()
+            } else {
+                1
+            },
+            math,
+            checks: options.checks,
+        };
+        let mut report = crate::compute::dispatch_bound(
+            &plan.program,
+            &binding,
+            &words,
+            textures,
+            groups,
+            &compute_options,
+        )
+        .map_err(err)?;
+        let (races, bounds) = (report.races.take(), report.bounds.take());
+        Ok(((plan.label.clone(), Some(groups), report), races, bounds))
+    }
+
     fn run_draw(
         &self,
+        (live, sampled): (&Live, &BTreeMap<String, Texture>),
         plan: &DrawPlan,
         pass: &file::PassDesc,
         (colors, depth): (&mut [ColorAttachment], Option<&mut DepthStencilAttachment>),
-        sampled: &BTreeMap<String, Texture>,
         options: &SceneOptions,
         hooks: &DrawHooks,
     ) -> Result<DrawReport, RuntimeError> {
         let mut groups = BindGroups::new();
         for (&(g, b), res) in &plan.bindings {
             if let Resource::Buffer(name) = res {
-                groups.bind_buffer(g, b, self.buffers[name].clone());
+                groups.bind_buffer(g, b, live.buffers[name].clone());
             }
         }
-        let vertex_units = self.texture_unit(&plan.vertex, plan, sampled)?;
+        let unit = |program| self.texture_unit(live, program, &plan.bindings, &plan.label, sampled);
+        let vertex_units = unit(&plan.vertex)?;
         let fragment_units = match &plan.fragment {
-            Some(f) => Some(self.texture_unit(f, plan, sampled)?),
+            Some(f) => Some(unit(f)?),
             None => None,
         };
         let vertex_textures: &dyn TextureUnit = match &vertex_units {
@@ -304,14 +487,28 @@ impl Scene {
                 Some(t) => t,
                 None => &NoTextures,
             };
-        let (buffers, index_buffer) = match &plan.mesh {
+        let counts = match draw_counts(self, live, plan) {
+            Ok(counts) => counts,
+            Err(skipped) => {
+                return Ok(DrawReport {
+                    skipped: Some(skipped),
+                    ..DrawReport::default()
+                })
+            }
+        };
+        // Read when the draw runs: an earlier pass may have written it.
+        let instance_bytes = plan
+            .instance_buffer
+            .as_ref()
+            .map(|b| live.buffers[b].bytes());
+        let (mut buffers, index_buffer) = match &plan.mesh {
             Some(m) => {
                 let mb = &self.meshes[m];
                 let ib = (mb.index_count > 0).then(|| IndexBuffer {
                     format: IndexFormat::Uint32,
                     data: &mb.indices,
                     offset: 0,
-                    base_vertex: 0,
+                    base_vertex: counts.base_vertex,
                 });
                 (
                     vec![VertexBufferBinding {
@@ -323,6 +520,12 @@ impl Scene {
             }
             None => (Vec::new(), None),
         };
+        if let Some(bytes) = &instance_bytes {
+            buffers.push(VertexBufferBinding {
+                data: bytes,
+                offset: 0,
+            });
+        }
         let s = &plan.pipeline_state;
         let pipeline = RenderPipeline {
             vertex: &plan.vertex,
@@ -334,8 +537,8 @@ impl Scene {
             targets: s.targets.clone(),
         };
         let call = DrawCall {
-            vertices: plan.vertices.clone(),
-            instances: 0..plan.instances,
+            vertices: counts.vertices,
+            instances: counts.instances,
             index_buffer,
             vertex_buffers: &buffers,
             bind_groups: &groups,
@@ -408,6 +611,7 @@ impl Scene {
     /// a debugging session that outlives the render).
     fn owned_textures(
         &self,
+        live: &Live,
         program: &Program,
         plan: &DrawPlan,
         sampled: &BTreeMap<String, Texture>,
@@ -418,7 +622,7 @@ impl Scene {
         let mut textures = Vec::new();
         for slot in &program.textures {
             match plan.bindings.get(&slot.binding) {
-                Some(Resource::Texture(t)) => textures.push(&self.textures[t]),
+                Some(Resource::Texture(t)) => textures.push(live.texture(self, t)),
                 Some(Resource::Target(t)) => textures.push(&sampled[t]),
                 _ => unreachable!("checked at load"),
             }
@@ -440,8 +644,10 @@ impl Scene {
     /// The texture unit for `program`'s texture and sampler slots.
     fn texture_unit<'s>(
         &'s self,
+        live: &'s Live,
         program: &Program,
-        plan: &DrawPlan,
+        bindings: &BTreeMap<(u32, u32), Resource>,
+        label: &str,
         sampled: &'s BTreeMap<String, Texture>,
     ) -> Result<Option<TextureBindings<'s>>, RuntimeError> {
         if program.textures.is_empty() && program.samplers.is_empty() {
@@ -449,8 +655,8 @@ impl Scene {
         }
         let mut textures = Vec::new();
         for slot in &program.textures {
-            let texture = match plan.bindings.get(&slot.binding) {
-                Some(Resource::Texture(t)) => &self.textures[t],
+            let texture = match bindings.get(&slot.binding) {
+                Some(Resource::Texture(t)) => live.texture(self, t),
                 Some(Resource::Target(t)) => &sampled[t],
                 _ => unreachable!("checked at load"),
             };
@@ -458,7 +664,7 @@ impl Scene {
         }
         let mut samplers = Vec::new();
         for slot in &program.samplers {
-            match plan.bindings.get(&slot.binding) {
+            match bindings.get(&slot.binding) {
                 Some(Resource::Sampler(s)) => samplers.push(&self.samplers[s]),
                 _ => unreachable!("checked at load"),
             }
@@ -466,9 +672,82 @@ impl Scene {
         TextureBindings::new(&program.textures, &program.samplers, &textures, &samplers)
             .map(Some)
             .map_err(|e| RuntimeError::Render {
-                message: format!("{}: {}", plan.label, e.0),
+                message: format!("{label}: {}", e.0),
             })
     }
+}
+
+/// What a draw draws: its vertices (or indices), instances and base vertex.
+struct DrawCounts {
+    vertices: std::ops::Range<u32>,
+    instances: std::ops::Range<u32>,
+    base_vertex: i32,
+}
+
+/// `plan`'s counts: its own, or for an indirect draw those in its buffer,
+/// validated as WebGPU validates indirect draws; `Err`: why the draw is
+/// skipped (a no-op, as on a WebGPU device).
+fn draw_counts(scene: &Scene, live: &Live, plan: &DrawPlan) -> Result<DrawCounts, String> {
+    let Some(ind) = &plan.indirect else {
+        return Ok(DrawCounts {
+            vertices: plan.vertices.clone(),
+            instances: 0..plan.instances,
+            base_vertex: 0,
+        });
+    };
+    // Checked at load: whole words inside the buffer.
+    let bytes = live.buffers[&ind.buffer].bytes();
+    let word = |k: u64| {
+        let at = (ind.offset + 4 * k) as usize;
+        u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]])
+    };
+    let (count, instance_count, first, base_vertex, first_instance) = if ind.indexed {
+        (word(0), word(1), word(2), word(3) as i32, word(4))
+    } else {
+        (word(0), word(1), word(2), 0, word(3))
+    };
+    let what = if ind.indexed { "indices" } else { "vertices" };
+    if first_instance != 0 {
+        return Err(format!(
+            "indirect first instance {first_instance}: without the indirect-first-instance feature (wgsim has none) a draw must start at instance 0"
+        ));
+    }
+    let end = u64::from(first) + u64::from(count);
+    if let Some(m) = &plan.mesh {
+        let mb = &scene.meshes[m];
+        let available = if ind.indexed {
+            mb.index_count
+        } else {
+            mb.vertex_count
+        };
+        if end > u64::from(available) {
+            return Err(format!(
+                "indirect {what} {first}..{end} reach past the mesh's {available} {what}"
+            ));
+        }
+    }
+    if let Some(b) = &plan.instance_buffer {
+        let stride = plan
+            .pipeline_state
+            .vertex_buffers
+            .last()
+            .map_or(0, |l| l.array_stride);
+        let elements = match stride {
+            0 => u64::MAX,
+            s => live.buffers[b].len() as u64 / s,
+        };
+        if u64::from(instance_count) > elements {
+            return Err(format!(
+                "indirect instance count {instance_count} reaches past the {elements} elements of instance buffer `{b}`"
+            ));
+        }
+    }
+    let end = u32::try_from(end).map_err(|_| format!("indirect {what} past 2^32"))?;
+    Ok(DrawCounts {
+        vertices: first..end,
+        instances: 0..instance_count,
+        base_vertex,
+    })
 }
 
 /// A target's contents as a sampleable texture.

@@ -71,8 +71,50 @@ pub struct DrawPlan {
     pub instances: u32,
     /// `(group, binding) -> resource`.
     pub bindings: BTreeMap<(u32, u32), Resource>,
+    /// Counts read from a buffer when the draw runs (then `vertices` and
+    /// `instances` are unused).
+    pub indirect: Option<IndirectDraw>,
+    /// The buffer read per instance: the last of
+    /// `pipeline_state.vertex_buffers` (after the mesh's, if any).
+    pub instance_buffer: Option<String>,
     pub blend_constant: [f64; 4],
     pub stencil_reference: u32,
+}
+
+/// A compute pass, compiled and checked.
+pub struct ComputePlan {
+    /// `shader.wgsl: main`, for reports.
+    pub label: String,
+    pub shader_path: PathBuf,
+    pub shader_source: String,
+    pub entry_point: String,
+    /// The override values the shader was compiled with.
+    pub overrides: BTreeMap<String, f64>,
+    pub program: Program,
+    pub dispatch: DispatchSize,
+    /// `(group, binding) -> resource`.
+    pub bindings: BTreeMap<(u32, u32), Resource>,
+}
+
+/// Where an indirect draw's arguments are.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct IndirectDraw {
+    pub buffer: String,
+    pub offset: u64,
+    /// `drawIndexedIndirect` (five words) rather than `drawIndirect` (four).
+    pub indexed: bool,
+}
+
+/// A compute pass's workgroup counts.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum DispatchSize {
+    Direct([u32; 3]),
+    /// Three `u32`s at byte `offset` of buffer `buffer`, read when the
+    /// pass runs.
+    Indirect {
+        buffer: String,
+        offset: u64,
+    },
 }
 
 /// The owned parts of a [`crate::render::RenderPipeline`].
@@ -100,8 +142,10 @@ pub struct Scene {
     pub samplers: BTreeMap<String, Sampler>,
     pub buffers: BTreeMap<String, Arc<GpuBuffer>>,
     pub targets: BTreeMap<String, TargetInfo>,
-    /// Per pass of `desc.passes`, its draws.
+    /// Per pass of `desc.passes`, its draws (none for a compute pass).
     pub passes: Vec<Vec<DrawPlan>>,
+    /// The compute passes, by index in `desc.passes`.
+    pub computes: BTreeMap<usize, ComputePlan>,
     /// The targets the scene writes, in order.
     pub outputs: Vec<String>,
 }

@@ -63,6 +63,23 @@ pub struct Texture {
 }
 
 impl Texture {
+    /// A copy of the texture and its texels (each render of a scene writes
+    /// its own copy of the textures its passes write).
+    pub fn duplicate(&self) -> Texture {
+        Texture {
+            desc: self.desc,
+            levels: self
+                .levels
+                .iter()
+                .map(|l| {
+                    l.iter()
+                        .map(|w| AtomicU32::new(w.load(Ordering::Relaxed)))
+                        .collect()
+                })
+                .collect(),
+        }
+    }
+
     /// A zeroed texture, validated like WebGPU's `createTexture`: supported
     /// format, non-zero size, 1D textures of height and depth 1, at most
     /// the full mip chain, 1 or 4 samples (multisampled textures are 2D with

@@ -481,3 +481,179 @@ fn storage_texels_race_in_compute_passes_unless_a_texture_barrier_orders_them() 
         "{text}"
     );
 }
+
+const INDIRECT: &str = "
+struct Args { a: u32, b: u32, c: u32, d: u32, e: u32 }
+@group(0) @binding(0) var<storage, read_write> args: Args;
+@group(0) @binding(1) var<uniform> wanted: array<vec4<u32>, 2>;
+
+@compute @workgroup_size(1)
+fn plan() {
+    args = Args(wanted[0].x, wanted[0].y, wanted[0].z, wanted[0].w, wanted[1].x);
+}
+
+@vertex
+fn vs(@location(0) p: vec3<f32>, @location(4) place: vec4<f32>) -> @builtin(position) vec4<f32> {
+    return vec4<f32>(p.xy * place.z + place.xy, 0.0, 1.0);
+}
+
+@fragment
+fn fs() -> @location(0) vec4<f32> {
+    return vec4<f32>(1.0);
+}
+";
+
+/// A scene whose compute pass writes `args` (five words) for its draw
+/// `draw` (the draw's keys), over a 16x16 target.
+fn indirect_scene(args: [u32; 5], draw: &str) -> String {
+    let [a, b, c, d, e] = args;
+    format!(
+        r#"
+size = [16, 16]
+
+[meshes.quad]
+kind = "quad"
+
+[meshes.strip]
+kind = "inline"
+positions = [[-1, -1, 0], [1, -1, 0], [-1, 1, 0], [1, 1, 0], [0, 1, 0], [0, -1, 0]]
+
+[buffers.args]
+size = 20
+
+[buffers.wanted]
+fields = [{{ vec4u = [{a}, {b}, {c}, {d}] }}, {{ vec4u = [{e}, 0, 0, 0] }}]
+
+[buffers.instances]
+fields = [{{ array-vec4 = [[-0.5, -0.5, 0.4, 0.0], [0.5, 0.5, 0.4, 0.0]] }}]
+
+[targets.color]
+format = "rgba8unorm"
+
+[[pass]]
+kind = "compute"
+shader = "shader.wgsl"
+entry-point = "plan"
+dispatch = [1, 1, 1]
+bind = {{ "0:0" = "args", "0:1" = "wanted" }}
+
+[[pass]]
+color = [{{ target = "color", clear = [0, 0, 0, 1] }}]
+
+[[pass.draw]]
+shader = "shader.wgsl"
+instance-buffer = {{ buffer = "instances", stride = 16, attributes = [{{ location = 4, format = "float32x4" }}] }}
+{draw}
+"#
+    )
+}
+
+/// Render `scene`: the draw's report and the number of lit pixels.
+fn indirect_run(test: &str, scene: &str) -> (Option<String>, usize) {
+    let options = SceneOptions::default();
+    let scene = load(test, scene, INDIRECT, &options);
+    let out = scene
+        .render(&options)
+        .unwrap_or_else(|e| panic!("{test}: {e}"));
+    let TargetImage::Color(c) = &out.targets["color"] else {
+        panic!("color")
+    };
+    let lit = c.to_rgba8().chunks(4).filter(|p| p[0] == 255).count();
+    (out.passes[1].draws[0].1.skipped.clone(), lit)
+}
+
+#[test]
+fn indirect_draws_run_what_the_buffer_says_and_skip_what_webgpu_skips() {
+    let indexed = "mesh = \"quad\"\ndraw-indexed-indirect = { buffer = \"args\", offset = 0 }";
+    // Two instances of the quad's six indices: two squares, each a fifth
+    // of the target wide, apart.
+    let (skipped, lit) = indirect_run("two", &indirect_scene([6, 2, 0, 0, 0], indexed));
+    assert_eq!(skipped, None);
+    let (_, one) = indirect_run("one", &indirect_scene([6, 1, 0, 0, 0], indexed));
+    assert!(one > 0 && lit == 2 * one, "{one} and {lit} pixels");
+    // The first triangle only: first index 0, three indices.
+    let (_, half) = indirect_run("half", &indirect_scene([3, 1, 0, 0, 0], indexed));
+    assert!(half > 0 && half < one, "{half} of {one}");
+    let cases: [(&str, [u32; 5], &str); 3] = [
+        (
+            "first-instance",
+            [6, 1, 0, 0, 1],
+            "indirect first instance 1: without the indirect-first-instance feature (wgsim has none) a draw must start at instance 0",
+        ),
+        (
+            "past-indices",
+            [6, 1, 3, 0, 0],
+            "indirect indices 3..9 reach past the mesh's 6 indices",
+        ),
+        (
+            "past-instances",
+            [6, 3, 0, 0, 0],
+            "indirect instance count 3 reaches past the 2 elements of instance buffer `instances`",
+        ),
+    ];
+    for (test, args, why) in cases {
+        let (skipped, lit) = indirect_run(test, &indirect_scene(args, indexed));
+        assert_eq!(skipped.as_deref(), Some(why), "{test}");
+        assert_eq!(lit, 0, "{test}: a skipped draw draws nothing");
+    }
+    // Non-indexed: the strip mesh's vertices.
+    let plain = "mesh = \"strip\"\ntopology = \"triangle-strip\"\ndraw-indirect = { buffer = \"args\", offset = 4 }";
+    // Words 1.. of the args: 4 vertices, 1 instance, first vertex 0, first instance 0.
+    let (skipped, lit) = indirect_run("strip", &indirect_scene([0, 4, 1, 0, 0], plain));
+    assert_eq!((skipped, lit > 0), (None, true));
+    let (skipped, _) = indirect_run("strip-past", &indirect_scene([0, 4, 1, 3, 0], plain));
+    assert_eq!(
+        skipped.as_deref(),
+        Some("indirect vertices 3..7 reach past the mesh's 6 vertices")
+    );
+}
+
+#[test]
+fn indirect_draw_mistakes_are_errors_at_their_line() {
+    let err = |test: &str, draw: &str| {
+        let scene = indirect_scene([6, 1, 0, 0, 0], draw);
+        let dir = scratch(test, &[("scene.toml", &scene), ("shader.wgsl", INDIRECT)]);
+        match Scene::load(&dir.join("scene.toml"), &SceneOptions::default()) {
+            Ok(_) => panic!("{test}: loaded"),
+            Err(e) => e
+                .to_string()
+                .replace(&dir.join("scene.toml").display().to_string(), "scene.toml"),
+        }
+    };
+    let line = 36; // the draw's first line, after `instance-buffer`
+    let cases = [
+        (
+            "both",
+            "mesh = \"quad\"\ndraw-indirect = { buffer = \"args\" }\ndraw-indexed-indirect = { buffer = \"args\" }",
+            format!("scene.toml:{}:17: draw-indirect or draw-indexed-indirect, not both", line + 1),
+        ),
+        (
+            "not-indexed",
+            "mesh = \"strip\"\ndraw-indexed-indirect = { buffer = \"args\" }",
+            format!("scene.toml:{}:25: draw-indexed-indirect needs a mesh with indices", line + 1),
+        ),
+        (
+            "indexed",
+            "mesh = \"quad\"\ndraw-indirect = { buffer = \"args\" }",
+            format!("scene.toml:{}:17: the mesh has indices: use draw-indexed-indirect", line + 1),
+        ),
+        (
+            "short",
+            "mesh = \"quad\"\ndraw-indexed-indirect = { buffer = \"args\", offset = 4 }",
+            format!("scene.toml:{}:25: draw-indexed-indirect: offset 4 of buffer `args` (20 bytes) must be a multiple of 4 with 20 bytes after it", line + 1),
+        ),
+        (
+            "counts",
+            "mesh = \"quad\"\ninstances = 2\ndraw-indexed-indirect = { buffer = \"args\" }",
+            format!("scene.toml:{}:13: draw-indexed-indirect gives the counts: no `instances`", line + 1),
+        ),
+        (
+            "few-instances",
+            "mesh = \"quad\"\ninstances = 3",
+            format!("scene.toml:{}:19: instance-buffer `instances` holds 2 elements of 16 bytes, fewer than the draw's 3 instances", line - 1),
+        ),
+    ];
+    for (test, draw, want) in cases {
+        assert_eq!(err(test, draw), want, "{test}");
+    }
+}

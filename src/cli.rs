@@ -75,6 +75,8 @@ pub fn run() -> Result<ExitCode, String> {
             limits: wgsim_args::LimitArgs::default(),
             probe: Vec::new(),
             checks: Vec::new(),
+            frames: None,
+            every: false,
         });
     };
     match command {

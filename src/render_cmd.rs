@@ -79,6 +79,16 @@ pub(crate) struct RenderArgs {
     /// stderr). Tiles are then shaded on one thread.
     #[arg(long = "check", value_name = "races,bounds")]
     pub(crate) checks: Vec<String>,
+    /// Render a scene's passes N times: per-frame buffer fields
+    /// (`{ frame = "index" }`, `{ frame = "time" }`) advance and the
+    /// scene's `swap` pairs trade places between frames; the last frame
+    /// is written.
+    /// (default: the scene's `frames`, or 1)
+    #[arg(long, value_name = "N")]
+    pub(crate) frames: Option<u32>,
+    /// With --frames: write every frame, as SCENE-TARGET-fK.png.
+    #[arg(long)]
+    pub(crate) every: bool,
 }
 
 /// Run `wgsim render`.
@@ -90,6 +100,9 @@ pub(crate) fn render_cmd(args: RenderArgs) -> Result<ExitCode, String> {
         ));
     }
     let checks = Checks::parse(&args.checks)?;
+    if args.frames == Some(0) {
+        return Err("--frames 0: at least one frame".into());
+    }
     if checks.any() && !args.probe.is_empty() {
         return Err("--check and --probe: one at a time (a probe runs the fragment warps its own way, unchecked)".into());
     }
@@ -271,6 +284,7 @@ fn render_scene(
         render,
     )?;
     options.checks = checks;
+    options.frames = args.frames.unwrap_or(0);
     let started = std::time::Instant::now();
     let watchdog = args.limits.watch(&stop_of(&options.render))?;
     let bar = bar_of(&options.render);
@@ -280,8 +294,43 @@ fn render_scene(
         Some((path, line, file)) => Some((scene_probe(&scene, path, line)?, file)),
         None => None,
     };
+    let name = stem(&args.input);
+    let frame_count = scene.frames(&options);
+    if args.every && frame_count < 2 {
+        return Err("--every writes each of several frames: give --frames N with N > 1".into());
+    }
+    if args.every
+        && args.output.as_ref().is_some_and(|o| {
+            o.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) || output::is_device(o)
+        })
+    {
+        return Err("--every writes a file per frame: -o names a directory".into());
+    }
+    if let Some(dir) = args.output.as_ref().filter(|_| args.every) {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
+    }
+    // With --every: each frame's outputs, staged as they are rendered.
+    let frames = std::cell::RefCell::new(Outputs::default());
+    let digits = (frame_count - 1).to_string().len();
+    let stage_frame = |frame: u32, images: &std::collections::BTreeMap<String, TargetImage>| {
+        let mut staged = frames.borrow_mut();
+        for target in &scene.outputs {
+            let dir = args.output.clone().unwrap_or_default();
+            let file = format!("{name}-{target}-f{frame:0digits$}.png");
+            let path = output::path_in(&dir, &file).map_err(|e| {
+                wgsim_runtime::error::RuntimeError::Render {
+                    message: e.to_string(),
+                }
+            })?;
+            images[target].stage_png(&mut staged.batch, &path)?;
+            staged.note(&path, format_args!("target `{target}`, frame {frame}"));
+        }
+        Ok(())
+    };
     let hooks = SceneHooks {
         fragment_runner: probe.as_ref().map(|(p, _)| p as &dyn WarpRunner),
+        on_frame: args.every.then_some(&stage_frame as _),
         ..SceneHooks::default()
     };
     let (mut out, _) = scene
@@ -289,13 +338,15 @@ fn render_scene(
         .map_err(|e| e.to_string())?;
     drop((bar, watchdog));
     let mut outputs = Outputs::default();
+    if args.every {
+        outputs = frames.into_inner();
+    }
     if let Some((probe, file)) = &probe {
         write_probe(&mut outputs, probe, file)?;
     }
     let rendered = started.elapsed() - loaded;
     // Where each output goes: one output to a FILE.png, otherwise into a
     // directory (the current one by default) as SCENE-TARGET.png.
-    let name = stem(&args.input);
     // A device (`-o /dev/null`, `-o /dev/stdout`) takes one output too.
     let single_file = out.outputs.len() == 1
         && args.output.as_ref().is_none_or(|o| {
@@ -305,7 +356,13 @@ fn render_scene(
         std::fs::create_dir_all(dir)
             .map_err(|e| format!("cannot create {}: {e}", dir.display()))?;
     }
-    for target in &out.outputs {
+    // With --every, the last frame's outputs were staged with the others.
+    let last = if args.every {
+        &[][..]
+    } else {
+        &out.outputs[..]
+    };
+    for target in last {
         let path = if single_file {
             args.output
                 .clone()

@@ -133,6 +133,7 @@ impl AccuracyArgs {
             flush_denormals: self.flush_denormals.then_some(true),
             render,
             checks: Default::default(),
+            frames: 0,
         })
     }
 

@@ -95,6 +95,12 @@ pub struct ConformArgs {
     /// without their own size).
     #[arg(long, value_name = "WxH")]
     pub size: Option<String>,
+    /// Render a scene's passes N times both ways (per-frame buffer fields
+    /// and `swap` pairs, as `wgsim render --frames`) and compare the last
+    /// frame.
+    /// (default: the scene's `frames`, or 1)
+    #[arg(long, value_name = "N")]
+    pub frames: Option<u32>,
     /// Vertices a bare shader draws (triangle-list).
     #[arg(long, default_value_t = 3)]
     pub vertices: u32,

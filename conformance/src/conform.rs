@@ -16,7 +16,7 @@ macro_rules! println {
 }
 
 use crate::compare::{compare_images, Tolerance};
-use crate::render::{render_scene, unreadable_reason};
+use crate::render::{render_frames, unreadable_reason};
 use crate::Lavapipe;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -32,6 +32,7 @@ fn load_inputs(args: &ConformArgs) -> Result<Vec<(String, Scene)>, String> {
     };
     let options = SceneOptions {
         size,
+        frames: args.frames.unwrap_or(0),
         ..SceneOptions::default()
     };
     let path = args
@@ -317,10 +318,15 @@ pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
     let mut all_pass = true;
     let mut rows = Vec::new();
     for (name, scene) in &scenes {
+        let options = SceneOptions {
+            frames: args.frames.unwrap_or(0),
+            ..SceneOptions::default()
+        };
         let ours = scene
-            .render(&SceneOptions::default())
+            .render(&options)
             .map_err(|e| format!("{name}: wgsim: {e}"))?;
-        let reference = render_scene(scene).map_err(|e| format!("{name}: lavapipe: {e}"))?;
+        let reference = render_frames(scene, scene.frames(&options))
+            .map_err(|e| format!("{name}: lavapipe: {e}"))?;
         for (target, info) in &scene.targets {
             if let Some(why) = unreadable_reason(info.format, info.samples) {
                 if !args.json {
@@ -430,6 +436,7 @@ mod tests {
             max_fraction: 0.0,
             size: Some("64x48".into()),
             vertices: 3,
+            frames: None,
             dispatch: None,
             buffers: Vec::new(),
             uniforms: Vec::new(),
@@ -455,6 +462,7 @@ mod tests {
             max_fraction: 0.0,
             size: None,
             vertices: 3,
+            frames: None,
             dispatch: Some("2".into()),
             buffers: vec!["0:0:4096".into(), "0:1:1024".into()],
             uniforms: Vec::new(),
@@ -478,6 +486,7 @@ mod tests {
             max_fraction: 0.0,
             size: None,
             vertices: 3,
+            frames: None,
             dispatch: None,
             buffers: Vec::new(),
             uniforms: Vec::new(),

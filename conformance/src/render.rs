@@ -39,6 +39,17 @@ use wgsim_runtime::scene::Scene;
 use wgsim_vm::bytecode::Program;
 use wgsim_vm::texture::{ImageClass, ImageDim, TextureSlot};
 
+/// Entries `a` and `b` of `m` trade places (where `m` has both).
+fn swap_entries<T>(m: &mut BTreeMap<String, T>, a: &str, b: &str) {
+    if !(m.contains_key(a) && m.contains_key(b)) {
+        return;
+    }
+    if let (Some(x), Some(y)) = (m.remove(a), m.remove(b)) {
+        m.insert(a.to_string(), y);
+        m.insert(b.to_string(), x);
+    }
+}
+
 /// One target read back from the device.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ReferenceImage {
@@ -70,9 +81,20 @@ pub fn unreadable_reason(format: wgpu::TextureFormat, samples: u32) -> Option<&'
 /// Draw `scene` with wgpu on lavapipe and read back every target that can
 /// be read (see the module documentation), by name.
 pub fn render_scene(scene: &Scene) -> Result<BTreeMap<String, ReferenceImage>, String> {
+    render_frames(scene, 1)
+}
+
+/// [`render_scene`] over `frames` frames (as `Scene::render` with
+/// `SceneOptions::frames`): per-frame buffer contents written before each
+/// frame, the scene's `swap` pairs traded between frames, the last frame
+/// read back.
+pub fn render_frames(
+    scene: &Scene,
+    frames: u32,
+) -> Result<BTreeMap<String, ReferenceImage>, String> {
     let lp = Lavapipe::get()?;
     let scope = lp.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let result = Renderer::new(lp, scene).and_then(|r| r.run());
+    let result = Renderer::new(lp, scene).and_then(|r| r.run(frames));
     if let Some(e) = pollster::block_on(scope.pop()) {
         return Err(format!("wgpu validation error: {e}"));
     }
@@ -449,7 +471,39 @@ impl<'a> Renderer<'a> {
     }
 
     /// Encode every pass, submit, and read the targets back.
-    fn run(self) -> Result<BTreeMap<String, ReferenceImage>, String> {
+    fn run(mut self, frames: u32) -> Result<BTreeMap<String, ReferenceImage>, String> {
+        for frame in 0..frames.max(1) {
+            if frame > 0 {
+                self.next_frame(frame);
+            }
+            let encoder = self.encode_frame()?;
+            self.lp.queue.submit([encoder.finish()]);
+        }
+        let encoder = self
+            .lp
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
+        self.read_back(encoder)
+    }
+
+    /// Frame `frame` begins: `swap`'s pairs trade places, per-frame
+    /// buffers get this frame's contents.
+    fn next_frame(&mut self, frame: u32) {
+        for [a, b] in &self.scene.swaps {
+            swap_entries(&mut self.buffers, a, b);
+            swap_entries(&mut self.textures, a, b);
+            swap_entries(&mut self.targets, a, b);
+        }
+        for name in self.scene.buffers.keys() {
+            if let Some(mut bytes) = self.scene.frame_bytes(name, frame) {
+                bytes.resize(bytes.len().max(4).next_multiple_of(4), 0);
+                self.lp.queue.write_buffer(&self.buffers[name], 0, &bytes);
+            }
+        }
+    }
+
+    /// Encode every pass of one frame.
+    fn encode_frame(&self) -> Result<wgpu::CommandEncoder, String> {
         let device = &self.lp.device;
         let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor::default());
         for (p, (pass, plans)) in self
@@ -583,7 +637,7 @@ impl<'a> Renderer<'a> {
                 }
             }
         }
-        self.read_back(encoder)
+        Ok(encoder)
     }
 
     /// Encode compute pass `plan`: its pipeline (automatic layout), bind

@@ -5,7 +5,7 @@
 //! `wgsim conform --table` counts them.
 
 use crate::compare::{compare_images, ImageComparison, Tolerance};
-use crate::render::{render_scene, unreadable_reason};
+use crate::render::{render_frames, unreadable_reason};
 use std::path::{Path, PathBuf};
 use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
 
@@ -140,7 +140,8 @@ pub fn run_scene(
     let ours = scene
         .render(&options)
         .map_err(|e| format!("{shown}: {e}"))?;
-    let reference = render_scene(&scene).map_err(|e| format!("{shown}: {e}"))?;
+    let reference =
+        render_frames(&scene, scene.frames(&options)).map_err(|e| format!("{shown}: {e}"))?;
     let name = path
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())

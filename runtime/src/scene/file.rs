@@ -121,6 +121,16 @@ pub struct SceneFile {
     /// first colour target of the last pass.
     #[serde(default)]
     pub output: Vec<Spanned<String>>,
+    /// Seconds between frames (`--frames`): what a `{ frame = "time" }`
+    /// field advances by; 1/60 if absent.
+    pub frame_time: Option<f32>,
+    /// Frames to render when `--frames` does not say (1 if absent).
+    pub frames: Option<Spanned<u32>>,
+    /// Pairs of buffers, targets or textures whose contents trade places
+    /// after every frame (ping-pong): each pair of one kind, size and
+    /// format, each name in one pair at most.
+    #[serde(default)]
+    pub swap: Vec<Spanned<[String; 2]>>,
 }
 
 /// How perspective varyings are interpolated.

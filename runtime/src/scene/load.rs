@@ -229,10 +229,21 @@ impl Scene {
                 .map_err(|e| place.whole(format!("sampler `{name}`: {}", e.0)))?;
             samplers.insert(name.clone(), sampler);
         }
+        if let Some(f) = desc.frames.as_ref().filter(|f| *f.get_ref() == 0) {
+            return Err(place.at(f, "frames = 0: at least one frame"));
+        }
+        let frame_time = desc.frame_time.unwrap_or(1.0 / 60.0);
+        if !(frame_time.is_finite() && frame_time >= 0.0) {
+            return Err(place.whole(format!(
+                "frame-time = {frame_time}: seconds between frames, finite and not negative"
+            )));
+        }
         let ctx = Context {
             cameras: &desc.cameras,
             transforms: &desc.transforms,
             aspect,
+            frame: 0,
+            frame_time,
         };
         let mut buffers = BTreeMap::new();
         for (name, b) in &desc.buffers {
@@ -312,6 +323,9 @@ impl Scene {
             targets,
             passes: Vec::new(),
             computes: BTreeMap::new(),
+            aspect,
+            frame_time,
+            swaps: Vec::new(),
             outputs: Vec::new(),
             desc: desc.clone(),
         };
@@ -477,7 +491,72 @@ impl Scene {
                 "the scene draws nothing to write (no pass with a colour target and no `output`)",
             ));
         }
+        scene.swaps = scene.check_swaps(&place, &desc.swap)?;
         Ok(scene)
+    }
+
+    /// `swap`'s pairs, checked: names of the scene, of one kind, size and
+    /// format, each in one pair at most.
+    fn check_swaps(
+        &self,
+        place: &Place,
+        swaps: &[Spanned<[String; 2]>],
+    ) -> Result<Vec<[String; 2]>, RuntimeError> {
+        let mut seen: BTreeMap<&str, usize> = BTreeMap::new();
+        let mut out = Vec::new();
+        for (i, pair) in swaps.iter().enumerate() {
+            let [a, b] = pair.get_ref();
+            for name in [a, b] {
+                if let Some(j) = seen.insert(name, i) {
+                    return Err(place.at(
+                        pair,
+                        format!(
+                            "swap: `{name}` is in pair {j} already (each name trades places with one other)"
+                        ),
+                    ));
+                }
+            }
+            let what = |n: &str| -> Option<String> {
+                if let Some(b) = self.buffers.get(n) {
+                    Some(format!("a buffer of {} bytes", b.len()))
+                } else if let Some(t) = self.targets.get(n) {
+                    Some(format!(
+                        "a {}x{} {:?} target with {} samples",
+                        t.size[0], t.size[1], t.format, t.samples
+                    ))
+                } else {
+                    self.textures.get(n).map(|t| {
+                        let s = t.size();
+                        format!(
+                            "a {}x{}x{} {:?} texture with {} levels",
+                            s.width,
+                            s.height,
+                            s.depth_or_array_layers,
+                            t.format(),
+                            t.mip_level_count()
+                        )
+                    })
+                }
+            };
+            let (wa, wb) = match (what(a), what(b)) {
+                (Some(wa), Some(wb)) => (wa, wb),
+                (None, _) | (_, None) => {
+                    let missing = if what(a).is_none() { a } else { b };
+                    return Err(place.at(
+                        pair,
+                        format!("swap: `{missing}` is no buffer, target or texture of the scene"),
+                    ));
+                }
+            };
+            if a == b || wa != wb {
+                return Err(place.at(
+                    pair,
+                    format!("swap: `{a}` ({wa}) and `{b}` ({wb}) cannot trade places"),
+                ));
+            }
+            out.push([a.clone(), b.clone()]);
+        }
+        Ok(out)
     }
 
     /// A `bind` table's resources by `(group, binding)`.

@@ -122,6 +122,14 @@ impl Live {
             })
             .chain(scene.computes.values().map(|c| (&c.program, &c.bindings)));
         let mut written = BTreeMap::new();
+        // Swapped textures change hands: this render's copies.
+        for pair in &scene.swaps {
+            for t in pair {
+                if let Some(texture) = scene.textures.get(t) {
+                    written.insert(t.clone(), texture.duplicate());
+                }
+            }
+        }
         for (program, bindings) in programs {
             for slot in &program.textures {
                 let writes = matches!(
@@ -163,7 +171,13 @@ pub struct SceneHooks<'a> {
     pub capture_fragments: bool,
     pub vertex: Option<VertexTarget>,
     pub fragment_runner: Option<&'a dyn WarpRunner>,
+    /// Called with the targets after every frame (`--frames N --every`).
+    pub on_frame: Option<FrameSink<'a>>,
 }
+
+/// What receives each frame's targets.
+pub type FrameSink<'a> =
+    &'a dyn Fn(u32, &BTreeMap<String, TargetImage>) -> Result<(), RuntimeError>;
 
 /// What the hooks recorded in one draw, with copies of the textures its
 /// captured warps ran with.
@@ -210,146 +224,161 @@ impl Scene {
         let mut sampled: BTreeMap<String, Texture> = BTreeMap::new();
         let mut reports = Vec::new();
         let mut heat = None;
-        for (p, (pass, plans)) in self.desc.passes.iter().zip(&self.passes).enumerate() {
-            let pass_name = pass.name.clone().unwrap_or_else(|| format!("pass {p}"));
-            // Targets this pass samples, converted from their latest contents.
-            let compute = self.computes.get(&p);
-            let bindings = plans
-                .iter()
-                .map(|d| &d.bindings)
-                .chain(compute.map(|c| &c.bindings));
-            for res in bindings.flat_map(|b| b.values()) {
-                if let Resource::Target(t) = res {
-                    sampled.insert(t.clone(), target_texture(&images[t])?);
+        let frames = self.frames(options);
+        let mut live = live;
+        for frame in 0..frames {
+            if frame > 0 {
+                self.next_frame(&mut live, &mut images, frame);
+                reports.clear();
+                heat = None;
+            }
+            for (p, (pass, plans)) in self.desc.passes.iter().zip(&self.passes).enumerate() {
+                let pass_name = pass.name.clone().unwrap_or_else(|| format!("pass {p}"));
+                // Targets this pass samples, converted from their latest contents.
+                let compute = self.computes.get(&p);
+                let bindings = plans
+                    .iter()
+                    .map(|d| &d.bindings)
+                    .chain(compute.map(|c| &c.bindings));
+                for res in bindings.flat_map(|b| b.values()) {
+                    if let Resource::Target(t) = res {
+                        sampled.insert(t.clone(), target_texture(&images[t])?);
+                    }
                 }
-            }
-            if let Some(plan) = compute {
-                let (dispatch, races, bounds) = self.run_compute(plan, &live, &sampled, options)?;
-                reports.push(PassReport {
-                    name: pass_name,
-                    draws: Vec::new(),
-                    dispatch: Some(dispatch),
-                    races,
-                    bounds,
-                });
-                continue;
-            }
-            // Take this pass's attachments out of the map.
-            let mut colors: Vec<ColorAttachment> = Vec::new();
-            for c in &pass.color {
-                let Some(TargetImage::Color(mut att)) = images.remove(c.target.get_ref()) else {
-                    return Err(RuntimeError::Render {
-                        message: format!(
-                            "target `{}` is used twice in {pass_name}",
-                            c.target.get_ref()
-                        ),
+                if let Some(plan) = compute {
+                    let (dispatch, races, bounds) =
+                        self.run_compute(plan, &live, &sampled, options)?;
+                    reports.push(PassReport {
+                        name: pass_name,
+                        draws: Vec::new(),
+                        dispatch: Some(dispatch),
+                        races,
+                        bounds,
                     });
-                };
-                if let Some(clear) = c.clear {
-                    att.clear(clear);
+                    continue;
                 }
-                colors.push(att);
-            }
-            let mut depth = match &pass.depth {
-                Some(d) => {
-                    let Some(TargetImage::Depth(mut att)) = images.remove(d.target.get_ref())
+                // Take this pass's attachments out of the map.
+                let mut colors: Vec<ColorAttachment> = Vec::new();
+                for c in &pass.color {
+                    let Some(TargetImage::Color(mut att)) = images.remove(c.target.get_ref())
                     else {
                         return Err(RuntimeError::Render {
                             message: format!(
                                 "target `{}` is used twice in {pass_name}",
-                                d.target.get_ref()
+                                c.target.get_ref()
                             ),
                         });
                     };
-                    if d.clear.is_some() || d.stencil_clear.is_some() {
-                        let keep_depth = att.depth().first().copied().unwrap_or(1.0);
-                        att.clear(d.clear.unwrap_or(keep_depth), d.stencil_clear.unwrap_or(0))?;
+                    if let Some(clear) = c.clear {
+                        att.clear(clear);
                     }
-                    Some(att)
+                    colors.push(att);
                 }
-                None => None,
-            };
-            let mut draws = Vec::new();
-            let mut pass_heat: Option<Vec<PixelHeat>> = None;
-            let checks = crate::check::PassChecks::new(options.checks).map(std::sync::Mutex::new);
-            for (d, plan) in plans.iter().enumerate() {
-                let draw_hooks = DrawHooks {
-                    checks: checks.as_ref(),
-                    pixel: hooks.pixel,
-                    capture_fragments: hooks.capture_fragments,
-                    vertex: hooks
-                        .vertex
-                        .filter(|v| (v.pass, v.draw) == (p, d))
-                        .map(|v| (v.index, v.instance)),
-                    fragment_runner: hooks.fragment_runner,
-                    ..DrawHooks::none()
+                let mut depth = match &pass.depth {
+                    Some(d) => {
+                        let Some(TargetImage::Depth(mut att)) = images.remove(d.target.get_ref())
+                        else {
+                            return Err(RuntimeError::Render {
+                                message: format!(
+                                    "target `{}` is used twice in {pass_name}",
+                                    d.target.get_ref()
+                                ),
+                            });
+                        };
+                        if d.clear.is_some() || d.stencil_clear.is_some() {
+                            let keep_depth = att.depth().first().copied().unwrap_or(1.0);
+                            att.clear(d.clear.unwrap_or(keep_depth), d.stencil_clear.unwrap_or(0))?;
+                        }
+                        Some(att)
+                    }
+                    None => None,
                 };
-                let mut report = self.run_draw(
-                    (&live, &sampled),
-                    plan,
-                    pass,
-                    (&mut colors, depth.as_mut()),
-                    options,
-                    &draw_hooks,
-                )?;
-                let mut captured = draw_hooks.take();
-                if !captured.fragments.is_empty() || captured.vertex.is_some() {
-                    for f in &mut captured.fragments {
-                        (f.record.pass, f.record.draw) = (p, d);
-                    }
-                    let owned = |program: Option<&Program>, wanted: bool| match program {
-                        Some(program) if wanted => {
-                            self.owned_textures(&live, program, plan, &sampled)
-                        }
-                        _ => Ok(None),
+                let mut draws = Vec::new();
+                let mut pass_heat: Option<Vec<PixelHeat>> = None;
+                let checks =
+                    crate::check::PassChecks::new(options.checks).map(std::sync::Mutex::new);
+                for (d, plan) in plans.iter().enumerate() {
+                    let draw_hooks = DrawHooks {
+                        checks: checks.as_ref(),
+                        pixel: hooks.pixel,
+                        capture_fragments: hooks.capture_fragments,
+                        vertex: hooks
+                            .vertex
+                            .filter(|v| (v.pass, v.draw) == (p, d))
+                            .map(|v| (v.index, v.instance)),
+                        fragment_runner: hooks.fragment_runner,
+                        ..DrawHooks::none()
                     };
-                    let keeps_fragments = captured.fragments.iter().any(|f| f.warp.is_some());
-                    captures.push(DrawCapture {
-                        pass: p,
-                        draw: d,
-                        vertex_textures: owned(Some(&plan.vertex), captured.vertex.is_some())?,
-                        fragment_textures: owned(plan.fragment.as_ref(), keeps_fragments)?,
-                        captured,
-                    });
-                }
-                if let Some(h) = report.heat.take() {
-                    match pass_heat.as_mut() {
-                        Some(acc) => {
-                            for (a, b) in acc.iter_mut().zip(&h) {
-                                a.invocations += b.invocations;
-                                a.cost += b.cost;
-                                a.simd += b.simd;
-                            }
+                    let mut report = self.run_draw(
+                        (&live, &sampled),
+                        plan,
+                        pass,
+                        (&mut colors, depth.as_mut()),
+                        options,
+                        &draw_hooks,
+                    )?;
+                    let mut captured = draw_hooks.take();
+                    if !captured.fragments.is_empty() || captured.vertex.is_some() {
+                        for f in &mut captured.fragments {
+                            (f.record.pass, f.record.draw) = (p, d);
                         }
-                        None => pass_heat = Some(h),
+                        let owned = |program: Option<&Program>, wanted: bool| match program {
+                            Some(program) if wanted => {
+                                self.owned_textures(&live, program, plan, &sampled)
+                            }
+                            _ => Ok(None),
+                        };
+                        let keeps_fragments = captured.fragments.iter().any(|f| f.warp.is_some());
+                        captures.push(DrawCapture {
+                            pass: p,
+                            draw: d,
+                            vertex_textures: owned(Some(&plan.vertex), captured.vertex.is_some())?,
+                            fragment_textures: owned(plan.fragment.as_ref(), keeps_fragments)?,
+                            captured,
+                        });
                     }
+                    if let Some(h) = report.heat.take() {
+                        match pass_heat.as_mut() {
+                            Some(acc) => {
+                                for (a, b) in acc.iter_mut().zip(&h) {
+                                    a.invocations += b.invocations;
+                                    a.cost += b.cost;
+                                    a.simd += b.simd;
+                                }
+                            }
+                            None => pass_heat = Some(h),
+                        }
+                    }
+                    draws.push((plan.label.clone(), report));
                 }
-                draws.push((plan.label.clone(), report));
-            }
-            if let (Some(h), Some(c)) = (pass_heat, colors.first()) {
-                heat = Some((c.width(), c.height(), h));
-            }
-            // Resolve and put the attachments back.
-            for (c, att) in pass.color.iter().zip(colors) {
-                if let Some(r) = &c.resolve {
-                    images.insert(r.get_ref().clone(), TargetImage::Color(att.resolve()?));
+                if let (Some(h), Some(c)) = (pass_heat, colors.first()) {
+                    heat = Some((c.width(), c.height(), h));
                 }
-                images.insert(c.target.get_ref().clone(), TargetImage::Color(att));
+                // Resolve and put the attachments back.
+                for (c, att) in pass.color.iter().zip(colors) {
+                    if let Some(r) = &c.resolve {
+                        images.insert(r.get_ref().clone(), TargetImage::Color(att.resolve()?));
+                    }
+                    images.insert(c.target.get_ref().clone(), TargetImage::Color(att));
+                }
+                if let (Some(d), Some(att)) = (&pass.depth, depth) {
+                    images.insert(d.target.get_ref().clone(), TargetImage::Depth(att));
+                }
+                let (races, bounds) = match checks {
+                    Some(c) => c.into_inner().unwrap_or_else(|e| e.into_inner()).finish(),
+                    None => (None, None),
+                };
+                reports.push(PassReport {
+                    name: pass_name,
+                    draws,
+                    dispatch: None,
+                    races,
+                    bounds,
+                });
             }
-            if let (Some(d), Some(att)) = (&pass.depth, depth) {
-                images.insert(d.target.get_ref().clone(), TargetImage::Depth(att));
+            if let Some(on_frame) = hooks.on_frame {
+                on_frame(frame, &images)?;
             }
-            let (races, bounds) = match checks {
-                Some(c) => c.into_inner().unwrap_or_else(|e| e.into_inner()).finish(),
-                None => (None, None),
-            };
-            reports.push(PassReport {
-                name: pass_name,
-                draws,
-                dispatch: None,
-                races,
-                bounds,
-            });
         }
         let out = SceneOutput {
             heat,
@@ -363,6 +392,24 @@ impl Scene {
                 .collect(),
         };
         Ok((out, captures))
+    }
+
+    /// Frame `frame` begins: the pairs of `swap` trade the contents the
+    /// frame before left, and buffers with per-frame fields get this
+    /// frame's.
+    fn next_frame(&self, live: &mut Live, images: &mut BTreeMap<String, TargetImage>, frame: u32) {
+        for [a, b] in &self.swaps {
+            swap_entries(&mut live.buffers, a, b);
+            swap_entries(&mut live.written, a, b);
+            swap_entries(images, a, b);
+        }
+        for name in self.buffers.keys() {
+            if let Some(bytes) = self.frame_bytes(name, frame) {
+                let buffer = crate::render::bind::GpuBuffer::new(&bytes);
+                live.buffers
+                    .insert(name.clone(), std::sync::Arc::new(buffer));
+            }
+        }
     }
 
     /// Run compute pass `plan`: its report, and what the checks found.
@@ -674,6 +721,18 @@ impl Scene {
             .map_err(|e| RuntimeError::Render {
                 message: format!("{label}: {}", e.0),
             })
+    }
+}
+
+/// Entries `a` and `b` of `m` trade places (where `m` has both; checked
+/// at load: a pair is of one kind).
+fn swap_entries<T>(m: &mut BTreeMap<String, T>, a: &str, b: &str) {
+    if !(m.contains_key(a) && m.contains_key(b)) {
+        return;
+    }
+    if let (Some(x), Some(y)) = (m.remove(a), m.remove(b)) {
+        m.insert(a.to_string(), y);
+        m.insert(b.to_string(), x);
     }
 }
 

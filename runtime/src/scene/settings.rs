@@ -38,6 +38,10 @@ pub struct SceneOptions {
     /// with bounds checks when asked, and each pass reports its races and
     /// out-of-bounds indices ([`PassReport`](super::run::PassReport)).
     pub checks: crate::check::Checks,
+    /// Frames to render (`--frames`; 0: the scene's `frames`, or one): the
+    /// passes run once per frame, with per-frame buffer fields and `swap`
+    /// pairs.
+    pub frames: u32,
 }
 
 /// How a lit surface is shaded: the per-pixel cost of lighting against

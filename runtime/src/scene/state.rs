@@ -81,6 +81,39 @@ pub struct DrawPlan {
     pub stencil_reference: u32,
 }
 
+impl Scene {
+    /// How many frames a render with `options` renders: theirs, else the
+    /// scene's, else one.
+    pub fn frames(&self, options: &super::settings::SceneOptions) -> u32 {
+        match options.frames {
+            0 => self.desc.frames.as_ref().map_or(1, |f| *f.get_ref()),
+            n => n,
+        }
+    }
+
+    /// Buffer `name`'s contents at frame `frame`, when its fields change
+    /// from frame to frame (`None`: they do not).
+    pub fn frame_bytes(&self, name: &str, frame: u32) -> Option<Vec<u8>> {
+        let b = self.desc.buffers.get(name)?;
+        if !b.fields.iter().any(super::uniform::Field::per_frame) {
+            return None;
+        }
+        let ctx = super::uniform::Context {
+            cameras: &self.desc.cameras,
+            transforms: &self.desc.transforms,
+            aspect: self.aspect,
+            frame,
+            frame_time: self.frame_time,
+        };
+        // Packed at load for frame 0: frame values cannot fail.
+        let mut bytes = super::uniform::pack(&b.fields, &ctx).ok()?;
+        if let Some(size) = &b.size {
+            bytes.resize(*size.get_ref() as usize, 0);
+        }
+        Some(bytes)
+    }
+}
+
 /// A compute pass, compiled and checked.
 pub struct ComputePlan {
     /// `shader.wgsl: main`, for reports.
@@ -146,6 +179,12 @@ pub struct Scene {
     pub passes: Vec<Vec<DrawPlan>>,
     /// The compute passes, by index in `desc.passes`.
     pub computes: BTreeMap<usize, ComputePlan>,
+    /// Width over height of the scene's size (for cameras), and the
+    /// seconds between frames.
+    pub aspect: f32,
+    pub frame_time: f32,
+    /// Names trading contents after every frame.
+    pub swaps: Vec<[String; 2]>,
     /// The targets the scene writes, in order.
     pub outputs: Vec<String>,
 }

@@ -44,6 +44,24 @@ pub enum Field {
     ArrayU32(Vec<u32>),
     /// An `array<vec4<f32>, N>`.
     ArrayVec4(Vec<[f32; 4]>),
+    /// A value of the frame being rendered (`--frames`): `"index"` (a
+    /// `u32` from 0) or `"time"` (an `f32`, index times `frame-time`).
+    Frame(FrameValue),
+}
+
+/// What a [`Field::Frame`] holds.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case")]
+pub enum FrameValue {
+    Index,
+    Time,
+}
+
+impl Field {
+    /// Whether the field changes from frame to frame.
+    pub fn per_frame(&self) -> bool {
+        matches!(self, Field::Frame(_))
+    }
 }
 
 /// Where a matrix comes from.
@@ -95,6 +113,9 @@ pub struct Context<'a> {
     pub transforms: &'a BTreeMap<String, Vec<Transform>>,
     /// Width over height of the output, for cameras without their own.
     pub aspect: f32,
+    /// The frame (from 0) and the seconds between frames.
+    pub frame: u32,
+    pub frame_time: f32,
 }
 
 impl Context<'_> {
@@ -161,7 +182,7 @@ impl Context<'_> {
 /// WGSL `AlignOf` and `SizeOf` of a field's type.
 fn align_size(field: &Field) -> (usize, usize) {
     match field {
-        Field::F32(_) | Field::U32(_) | Field::I32(_) => (4, 4),
+        Field::F32(_) | Field::U32(_) | Field::I32(_) | Field::Frame(_) => (4, 4),
         Field::Vec2(_) => (8, 8),
         Field::Vec3(_) | Field::CameraPosition(_) => (16, 12),
         Field::Vec4(_) | Field::Vec4u(_) | Field::Vec4i(_) => (16, 16),
@@ -215,6 +236,10 @@ pub fn pack(fields: &[Field], ctx: &Context) -> Result<Vec<u8>, String> {
             }
             Field::ArrayF32(v) => words(&mut out, &bits(v)),
             Field::ArrayU32(v) => words(&mut out, v),
+            Field::Frame(FrameValue::Index) => words(&mut out, &[ctx.frame]),
+            Field::Frame(FrameValue::Time) => {
+                words(&mut out, &[(ctx.frame as f32 * ctx.frame_time).to_bits()])
+            }
             Field::ArrayVec4(v) => {
                 for x in v {
                     words(&mut out, &bits(x));
@@ -253,6 +278,30 @@ mod tests {
     }
 
     #[test]
+    fn frame_fields_hold_the_frame_index_and_time() {
+        let (cams, aspect) = ctx();
+        let t = BTreeMap::new();
+        let c = Context {
+            cameras: &cams,
+            transforms: &t,
+            aspect,
+            frame: 3,
+            frame_time: 0.25,
+        };
+        let fields = [
+            Field::Frame(FrameValue::Index),
+            Field::Vec2([1.0, 2.0]),
+            Field::Frame(FrameValue::Time),
+        ];
+        let bytes = pack(&fields, &c).unwrap();
+        // u32 at 0, vec2 at 8, f32 at 16; size 24 (align 8).
+        assert_eq!(bytes.len(), 24);
+        assert_eq!(u32::from_le_bytes(bytes[0..4].try_into().unwrap()), 3);
+        assert_eq!(f32_at(&bytes, 16), 0.75);
+        assert!(fields[0].per_frame() && !fields[1].per_frame());
+    }
+
+    #[test]
     fn layout_follows_wgsl_alignment() {
         let (cams, aspect) = ctx();
         let t = BTreeMap::new();
@@ -260,6 +309,8 @@ mod tests {
             cameras: &cams,
             transforms: &t,
             aspect,
+            frame: 0,
+            frame_time: 0.0,
         };
         // struct { a: f32, b: vec3<f32>, c: f32, d: vec2<f32>, e: mat3x3<f32> }
         // offsets 0, 16, 28, 32, 48; size 96 (align 16).
@@ -312,6 +363,8 @@ mod tests {
             cameras: &cams,
             transforms: &t,
             aspect,
+            frame: 0,
+            frame_time: 0.0,
         };
         let vp = cams["main"].view_projection(aspect).unwrap();
         let bytes = pack(

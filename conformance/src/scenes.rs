@@ -62,6 +62,15 @@ pub const EXPECTED: &[Expected] = &[
     e("outline.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("pbr.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("particles.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("raymarch.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("toon.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e(
+        "toon.toml",
+        "geometry",
+        0.00048828125,
+        tol(0.00048828125, 0.0, ROUNDING),
+    ),
+    e("toon.toml", "shaded", 1.0, tol(1.0, 0.0, ROUNDING)),
     e(
         "post.toml",
         "hdr",

@@ -62,7 +62,9 @@ pub const EXPECTED: &[Expected] = &[
     e("outline.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("pbr.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("particles.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("displacement.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("raymarch.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("triplanar.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("toon.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e(
         "toon.toml",

@@ -61,6 +61,7 @@ pub const EXPECTED: &[Expected] = &[
     e("normal_map.toml", "color", 5.0, tol(2.0, 0.016, FILTER)),
     e("outline.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("pbr.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("parallax.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("particles.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("displacement.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("raymarch.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),

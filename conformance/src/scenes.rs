@@ -57,6 +57,7 @@ pub const EXPECTED: &[Expected] = &[
     e("blend.toml", "color", 2.0, tol(2.0, 0.0, BLEND)),
     e("dissolve.toml", "color", 216.0, tol(2.0, 0.08, FILTER)),
     e("envmap.toml", "color", 23.0, tol(2.0, 0.00025, FILTER)),
+    e("fog.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("lit.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e("normal_map.toml", "color", 5.0, tol(2.0, 0.016, FILTER)),
     e("outline.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),

@@ -55,6 +55,20 @@ const FILTER: &str = "texture filtering: implicit LOD (llvmpipe computes derivat
 /// tolerance and the measured maximum difference.
 pub const EXPECTED: &[Expected] = &[
     e("blend.toml", "color", 2.0, tol(2.0, 0.0, BLEND)),
+    e("deferred.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e(
+        "deferred.toml",
+        "normal",
+        0.00048828125,
+        tol(0.00048828125, 0.0, ROUNDING),
+    ),
+    e("deferred.toml", "occlusion", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e(
+        "deferred.toml",
+        "position",
+        4.5627355575561523e-5,
+        tol(5e-5, 0.0, ROUNDING),
+    ),
     e("dissolve.toml", "color", 216.0, tol(2.0, 0.08, FILTER)),
     e("envmap.toml", "color", 23.0, tol(2.0, 0.00025, FILTER)),
     e("fog.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),

@@ -657,3 +657,106 @@ fn indirect_draw_mistakes_are_errors_at_their_line() {
         assert_eq!(err(test, draw), want, "{test}");
     }
 }
+
+/// The words of buffer `buffer` of a scene whose buffers are `buffers`
+/// (TOML), loaded from `dir` (which may hold data files).
+fn buffer_words(test: &str, buffers: &str, files: &[(&str, &[u8])]) -> Result<Vec<u32>, String> {
+    let scene = format!(
+        "{buffers}\n[targets.color]\nformat = \"rgba8unorm\"\n\n[[pass]]\ncolor = [{{ target = \"color\" }}]\n"
+    );
+    let dir = scratch(test, &[("scene.toml", &scene)]);
+    for (name, bytes) in files {
+        std::fs::write(dir.join(name), bytes).unwrap();
+    }
+    let scene = Scene::load(&dir.join("scene.toml"), &SceneOptions::default()).map_err(|e| {
+        e.to_string()
+            .replace(&dir.join("scene.toml").display().to_string(), "scene.toml")
+            .replace(&dir.display().to_string(), "DIR")
+    })?;
+    Ok(words(&scene.buffers["b"].bytes()))
+}
+
+#[test]
+fn buffers_are_filled_by_formula_or_read_from_a_file() {
+    let fill = |f: &str, size: u32| {
+        buffer_words(f, &format!("[buffers.b]\nsize = {size}\nfill = {f}\n"), &[]).unwrap()
+    };
+    assert_eq!(
+        fill("{ kind = \"constant-u32\", value = 7 }", 12),
+        [7, 7, 7]
+    );
+    assert_eq!(
+        fill("{ kind = \"constant-f32\", value = 1.5 }", 8),
+        [1.5f32.to_bits(); 2]
+    );
+    assert_eq!(
+        fill("{ kind = \"sequence-u32\", start = 10, step = 3 }", 16),
+        [10, 13, 16, 19]
+    );
+    let random = fill(
+        "{ kind = \"random-f32\", seed = 4, min = -2.0, max = 2.0 }",
+        4096,
+    );
+    let values: Vec<f32> = random.iter().map(|&w| f32::from_bits(w)).collect();
+    assert!(values.iter().all(|v| (-2.0..2.0).contains(v)), "in range");
+    let mean = values.iter().sum::<f32>() / values.len() as f32;
+    assert!(mean.abs() < 0.1, "uniform: mean {mean}");
+    assert_eq!(
+        random,
+        fill(
+            "{ kind = \"random-f32\", seed = 4, min = -2.0, max = 2.0 }",
+            4096
+        ),
+        "the same every time"
+    );
+    assert_ne!(
+        random,
+        fill(
+            "{ kind = \"random-f32\", seed = 5, min = -2.0, max = 2.0 }",
+            4096
+        )
+    );
+    let bytes: Vec<u8> = (1u32..=3).flat_map(|w| w.to_le_bytes()).collect();
+    let from_file = buffer_words(
+        "file",
+        "[buffers.b]\nfile = \"data.bin\"\nsize = 16\n",
+        &[("data.bin", &bytes)],
+    );
+    assert_eq!(from_file.unwrap(), [1, 2, 3, 0], "zero-padded to its size");
+
+    let err = |test: &str, b: &str| buffer_words(test, b, &[("data.bin", &bytes)]).unwrap_err();
+    assert_eq!(
+        err(
+            "fill-no-size",
+            "[buffers.b]\nfill = { kind = \"random-u32\" }\n"
+        ),
+        "scene.toml:2:8: buffer `b`: `fill` needs a `size`"
+    );
+    assert_eq!(
+        err(
+            "fill-odd",
+            "[buffers.b]\nsize = 6\nfill = { kind = \"random-u32\" }\n"
+        ),
+        "scene.toml:3:8: buffer `b`: `fill` writes words: size 6 must be a multiple of 4"
+    );
+    assert_eq!(
+        err(
+            "both",
+            "[buffers.b]\nfields = [{ u32 = 1 }]\nfile = \"data.bin\"\n"
+        ),
+        "scene.toml:3:8: buffer `b`: `fields` or `file`, not both"
+    );
+    assert_eq!(
+        err("small", "[buffers.b]\nfile = \"data.bin\"\nsize = 8\n"),
+        "scene.toml: buffer `b`: size 8 is smaller than its 12 bytes of contents"
+    );
+    let missing = err("missing", "[buffers.b]\nfile = \"nope.bin\"\n");
+    assert!(
+        missing.starts_with("scene.toml:2:8: buffer `b`: cannot read DIR/nope.bin: "),
+        "{missing}"
+    );
+    assert_eq!(
+        err("huge", "[buffers.b]\nsize = 4294967296000\nfill = { kind = \"random-u32\" }\n"),
+        "scene.toml:3:8: buffer `b`: its size is 4294967296000, beyond WebGPU's maxBufferSize of 268435456"
+    );
+}

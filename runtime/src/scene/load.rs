@@ -247,8 +247,60 @@ impl Scene {
         };
         let mut buffers = BTreeMap::new();
         for (name, b) in &desc.buffers {
-            let mut bytes =
-                pack(&b.fields, &ctx).map_err(|e| place.whole(format!("buffer `{name}`: {e}")))?;
+            let mut bytes = match (&b.fill, &b.file) {
+                (Some(f), _) if !b.fields.is_empty() => {
+                    return Err(
+                        place.at(f, format!("buffer `{name}`: `fields` or `fill`, not both"))
+                    )
+                }
+                (None, Some(f)) if !b.fields.is_empty() => {
+                    return Err(
+                        place.at(f, format!("buffer `{name}`: `fields` or `file`, not both"))
+                    )
+                }
+                (Some(f), Some(_)) => {
+                    return Err(place.at(f, format!("buffer `{name}`: `fill` or `file`, not both")))
+                }
+                (Some(f), None) => {
+                    let Some(size) = &b.size else {
+                        return Err(place.at(f, format!("buffer `{name}`: `fill` needs a `size`")));
+                    };
+                    let size = *size.get_ref();
+                    MAX_BUFFER_SIZE
+                        .check(format!("buffer `{name}`: its size"), size)
+                        .map_err(|e| place.at(f, e))?;
+                    if !size.is_multiple_of(4) {
+                        return Err(place.at(
+                            f,
+                            format!("buffer `{name}`: `fill` writes words: size {size} must be a multiple of 4"),
+                        ));
+                    }
+                    f.get_ref()
+                        .words(size as usize / 4)
+                        .iter()
+                        .flat_map(|w| w.to_le_bytes())
+                        .collect()
+                }
+                (None, Some(file)) => {
+                    let path = resolve(file.get_ref());
+                    let err = |e: std::io::Error| {
+                        place.at(
+                            file,
+                            format!("buffer `{name}`: cannot read {}: {e}", path.display()),
+                        )
+                    };
+                    let len = std::fs::metadata(&path).map_err(err)?.len();
+                    MAX_BUFFER_SIZE
+                        .check(
+                            format!("buffer `{name}`: the size of {}", path.display()),
+                            len,
+                        )
+                        .map_err(|e| place.at(file, e))?;
+                    std::fs::read(&path).map_err(err)?
+                }
+                (None, None) => pack(&b.fields, &ctx)
+                    .map_err(|e| place.whole(format!("buffer `{name}`: {e}")))?,
+            };
             if let Some(spanned) = &b.size {
                 let size = *spanned.get_ref();
                 MAX_BUFFER_SIZE
@@ -256,14 +308,16 @@ impl Scene {
                     .map_err(|e| place.at(spanned, e))?;
                 if (size as usize) < bytes.len() {
                     return Err(place.whole(format!(
-                        "buffer `{name}`: size {size} is smaller than its {} bytes of fields",
+                        "buffer `{name}`: size {size} is smaller than its {} bytes of contents",
                         bytes.len()
                     )));
                 }
                 bytes.resize(size as usize, 0);
             }
             if bytes.is_empty() {
-                return Err(place.whole(format!("buffer `{name}` has neither fields nor a size")));
+                return Err(place.whole(format!(
+                    "buffer `{name}` has no contents: give `fields`, `fill`, `file` or a `size`"
+                )));
             }
             MAX_BUFFER_SIZE
                 .check(

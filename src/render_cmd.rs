@@ -23,6 +23,10 @@ use wgsim_runtime::scene::{Scene, TargetImage};
 use wgsim_vm::exec::WIDTHS;
 
 #[derive(Args)]
+#[command(
+    after_help = "Scene files: every key, with an example each, is in docs/scenes.md; \
+                  the shipped scenes are in shaders/scenes/."
+)]
 pub(crate) struct RenderArgs {
     /// A scene file (.toml), or a WGSL file with one @vertex and one
     /// @fragment entry point and no bindings.

@@ -1225,3 +1225,45 @@ fn break_race_sees_other_workgroups_with_check_races() {
         &["--check bounds: `wgsim debug` checks races only"],
     );
 }
+
+#[test]
+fn an_invocation_of_a_scenes_compute_pass_starts_from_what_earlier_passes_wrote() {
+    // The fountain's `simulate` pass reads the particles `launch` wrote.
+    let scene = "shaders/scenes/particles.toml";
+    let r = session(
+        "scene-compute",
+        scene,
+        &["--pass", "1", "--global-id", "5"],
+        "break 81\ncontinue\nprint p\nquit\n",
+    );
+    has(&r[0].1, &["debugging `simulate`", "global id 5,0,0"]);
+    has(reply(&r, 2, "continue"), &["breakpoint 1, line 81"]);
+    // Launched from the nozzle (y = FLOOR + 0.02) with its own velocity.
+    has(
+        reply(&r, 3, "print p"),
+        &["p = Particle(vec2<f32>(0.0, -0.78000003), vec2<f32>("],
+    );
+    let err = |args: &[&str]| {
+        let mut all = vec!["debug", scene];
+        all.extend_from_slice(args);
+        String::from_utf8_lossy(&wgsim(&all).stderr)
+            .trim()
+            .to_string()
+    };
+    assert_eq!(
+        err(&["--global-id", "5"]),
+        "error: --global-id in a scene follows an invocation of a compute pass: give --pass P (compute passes: 0, 1)"
+    );
+    assert_eq!(
+        err(&["--pass", "2", "--global-id", "5"]),
+        "error: --pass 2: not a compute pass of the scene (compute passes: 0, 1)"
+    );
+    assert_eq!(
+        err(&["--pass", "1", "--global-id", "5", "--dispatch", "4"]),
+        "error: --dispatch: a scene's compute pass takes its dispatch and buffers from the scene"
+    );
+    assert_eq!(
+        err(&["--pass", "1", "--global-id", "99999"]),
+        "error: --pass 1 (particles.wgsl: simulate): --global-id 99999,0,0 is outside the dispatch: 16384x1x1 invocations (256x1x1 workgroups of 64x1x1)"
+    );
+}

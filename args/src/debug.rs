@@ -219,9 +219,17 @@ fn build(args: &DebugArgs, limits: &Limits) -> Result<Option<Debugger>, String> 
 /// command printed what it was asked and is done).
 type Setup = (Option<Session>, String, String);
 
-/// A compute invocation, as `wgsim compute` would dispatch it.
+/// A compute invocation, as `wgsim compute` would dispatch it (or, for a
+/// scene, as its compute pass `--pass` runs it).
 fn compute_session(args: &DebugArgs, id: &str, limits: &Limits) -> Result<Setup, String> {
     let global_id = parse_global_id(id)?;
+    if args
+        .input
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"))
+    {
+        return scene_compute_session(args, global_id, limits);
+    }
     let dispatch = args
         .dispatch
         .as_deref()
@@ -262,6 +270,107 @@ fn compute_session(args: &DebugArgs, id: &str, limits: &Limits) -> Result<Setup,
         Some(session),
         module.file().to_string(),
         module.source().to_string(),
+    ))
+}
+
+/// An invocation of a scene's compute pass `--pass P`, starting from the
+/// buffers the passes before it left.
+fn scene_compute_session(
+    args: &DebugArgs,
+    global_id: [u32; 3],
+    limits: &Limits,
+) -> Result<Setup, String> {
+    let scene_says = [
+        ("--dispatch", args.dispatch.is_some()),
+        ("--buffer", !args.buffers.is_empty()),
+        ("--uniform", !args.uniforms.is_empty()),
+    ];
+    if let Some((flag, _)) = scene_says.iter().find(|f| f.1) {
+        return Err(format!(
+            "{flag}: a scene's compute pass takes its dispatch and buffers from the scene"
+        ));
+    }
+    let render = render_options(args, limits)?;
+    let options = args.accuracy.scene_file_options(
+        &[
+            ("--vertex-entry", args.vertex_entry.is_some()),
+            ("--fragment-entry", args.fragment_entry.is_some()),
+            ("--override", !args.overrides.is_empty()),
+            ("--entry", args.entry.is_some()),
+        ],
+        args.size.as_deref(),
+        render,
+    )?;
+    let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
+    let computes: Vec<String> = scene.computes.keys().map(|p| p.to_string()).collect();
+    let Some(p) = args.pass else {
+        return Err(format!(
+            "--global-id in a scene follows an invocation of a compute pass: give --pass P (compute passes: {})",
+            if computes.is_empty() { "none".to_string() } else { computes.join(", ") }
+        ));
+    };
+    let Some(plan) = scene.computes.get(&p) else {
+        return Err(format!(
+            "--pass {p}: not a compute pass of the scene (compute passes: {})",
+            if computes.is_empty() {
+                "none".to_string()
+            } else {
+                computes.join(", ")
+            }
+        ));
+    };
+    if !plan.program.textures.is_empty() {
+        return Err(format!(
+            "--pass {p}: {} binds textures, which the compute debugger does not serve yet",
+            plan.label
+        ));
+    }
+    let hooks = wgsim_runtime::scene::run::SceneHooks {
+        until_pass: Some(p),
+        ..Default::default()
+    };
+    let (before, _) = scene
+        .render_with(&options, &hooks)
+        .map_err(|e| e.to_string())?;
+    let mut buffers = Vec::new();
+    for slot in &plan.program.memories {
+        let Some((group, binding)) = slot.binding else {
+            continue;
+        };
+        if let Some(wgsim_runtime::scene::run::Resource::Buffer(name)) =
+            plan.bindings.get(&(group, binding))
+        {
+            buffers.push(wgsim_runtime::compute::Buffer {
+                group,
+                binding,
+                data: before.buffers[name].clone(),
+            });
+        }
+    }
+    let groups = match &plan.dispatch {
+        wgsim_runtime::scene::run::DispatchSize::Direct(g) => *g,
+        wgsim_runtime::scene::run::DispatchSize::Indirect { buffer, offset } => {
+            let bytes = &before.buffers[buffer];
+            let word = |k: usize| {
+                let at = *offset as usize + 4 * k;
+                u32::from_le_bytes([bytes[at], bytes[at + 1], bytes[at + 2], bytes[at + 3]])
+            };
+            [word(0), word(1), word(2)]
+        }
+    };
+    let session = Session::with_limits(
+        plan.program.clone(),
+        &buffers,
+        groups,
+        args.warp_size,
+        global_id,
+        limits.clone(),
+    )
+    .map_err(|e| format!("--pass {p} ({}): {e}", plan.label))?;
+    Ok((
+        Some(session),
+        plan.shader_path.display().to_string(),
+        plan.shader_source.clone(),
     ))
 }
 

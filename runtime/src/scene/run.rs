@@ -173,6 +173,10 @@ pub struct SceneHooks<'a> {
     pub fragment_runner: Option<&'a dyn WarpRunner>,
     /// Called with the targets after every frame (`--frames N --every`).
     pub on_frame: Option<FrameSink<'a>>,
+    /// Stop before this pass (its index) of the last frame: the output
+    /// then holds what the passes before it left (a debugger starting a
+    /// compute pass's invocation from there).
+    pub until_pass: Option<usize>,
 }
 
 /// What receives each frame's targets.
@@ -226,7 +230,7 @@ impl Scene {
         let mut heat = None;
         let frames = self.frames(options);
         let mut live = live;
-        for frame in 0..frames {
+        'frames: for frame in 0..frames {
             if frame > 0 {
                 self.next_frame(&mut live, &mut images, frame);
                 reports.clear();
@@ -234,6 +238,9 @@ impl Scene {
             }
             for (p, (pass, plans)) in self.desc.passes.iter().zip(&self.passes).enumerate() {
                 let pass_name = pass.name.clone().unwrap_or_else(|| format!("pass {p}"));
+                if hooks.until_pass == Some(p) && frame + 1 == frames {
+                    break 'frames;
+                }
                 // Targets this pass samples, converted from their latest contents.
                 let compute = self.computes.get(&p);
                 let bindings = plans

@@ -1267,3 +1267,44 @@ fn an_invocation_of_a_scenes_compute_pass_starts_from_what_earlier_passes_wrote(
         "error: --pass 1 (particles.wgsl: simulate): --global-id 99999,0,0 is outside the dispatch: 16384x1x1 invocations (256x1x1 workgroups of 64x1x1)"
     );
 }
+
+#[test]
+fn a_fragment_of_any_frame_of_a_multi_frame_scene_can_be_debugged() {
+    // Each frame adds 1/255 to what the frame before left at the pixel.
+    let scene = "conformance/tests/render/pingpong.toml";
+    let was = |frame: Option<&str>| {
+        let mut args = vec!["--pixel", "0,0"];
+        if let Some(k) = frame {
+            args.extend_from_slice(&["--frame", k]);
+        }
+        let r = session(
+            &format!("frame-{frame:?}"),
+            scene,
+            &args,
+            "next\nprint was\nquit\n",
+        );
+        reply(&r, 2, "print was").trim().to_string()
+    };
+    assert_eq!(was(Some("0")), "was = vec4<f32>(0.0, 0.0, 0.0, 0.0)");
+    assert_eq!(
+        was(Some("1")),
+        "was = vec4<f32>(0.003921569, 0.003921569, 0.003921569, 1.0)"
+    );
+    // By default, the scene's last frame (it renders three).
+    assert_eq!(
+        was(None),
+        "was = vec4<f32>(0.007843138, 0.007843138, 0.007843138, 1.0)"
+    );
+    let out = wgsim(&[
+        "debug",
+        "shaders/render/triangle.wgsl",
+        "--pixel",
+        "1,1",
+        "--frame",
+        "2",
+    ]);
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr).trim(),
+        "error: --frame 2: frames belong to scenes (a bare shader draws one)"
+    );
+}

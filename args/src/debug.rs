@@ -71,6 +71,10 @@ pub struct DebugArgs {
     /// Only fragments (or the vertex) of this draw of the pass (0-based).
     #[arg(long)]
     pub draw: Option<usize>,
+    /// A multi-frame scene: debug frame K (0-based; frames 0 to K run, as
+    /// `wgsim render --frames K+1`). Default: the scene's last frame.
+    #[arg(long, value_name = "K")]
+    pub frame: Option<u32>,
     /// The vertex to follow: its vertex_index and instance_index.
     #[arg(long, value_name = "N[,INSTANCE]")]
     pub vertex: Option<String>,
@@ -273,6 +277,17 @@ fn compute_session(args: &DebugArgs, id: &str, limits: &Limits) -> Result<Setup,
     ))
 }
 
+/// The frames a scene session renders: up to `--frame K` (0: the
+/// scene's own count).
+fn frame_count(args: &DebugArgs) -> Result<u32, String> {
+    match args.frame {
+        None => Ok(0),
+        Some(k) => k
+            .checked_add(1)
+            .ok_or_else(|| format!("--frame {k}: too many frames")),
+    }
+}
+
 /// An invocation of a scene's compute pass `--pass P`, starting from the
 /// buffers the passes before it left.
 fn scene_compute_session(
@@ -291,7 +306,7 @@ fn scene_compute_session(
         ));
     }
     let render = render_options(args, limits)?;
-    let options = args.accuracy.scene_file_options(
+    let mut options = args.accuracy.scene_file_options(
         &[
             ("--vertex-entry", args.vertex_entry.is_some()),
             ("--fragment-entry", args.fragment_entry.is_some()),
@@ -301,6 +316,7 @@ fn scene_compute_session(
         args.size.as_deref(),
         render,
     )?;
+    options.frames = frame_count(args)?;
     let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
     let computes: Vec<String> = scene.computes.keys().map(|p| p.to_string()).collect();
     let Some(p) = args.pass else {
@@ -397,7 +413,7 @@ fn graphics_session(args: &DebugArgs, limits: &Limits) -> Result<Setup, String> 
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
     if is_scene {
-        let options = args.accuracy.scene_file_options(
+        let mut options = args.accuracy.scene_file_options(
             &[
                 ("--vertex-entry", args.vertex_entry.is_some()),
                 ("--fragment-entry", args.fragment_entry.is_some()),
@@ -407,6 +423,7 @@ fn graphics_session(args: &DebugArgs, limits: &Limits) -> Result<Setup, String> 
             args.size.as_deref(),
             render,
         )?;
+        options.frames = frame_count(args)?;
         let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
         let frame = Frame::Scene {
             scene: &scene,
@@ -415,6 +432,11 @@ fn graphics_session(args: &DebugArgs, limits: &Limits) -> Result<Setup, String> 
         pick(args, &frame, None)
     } else {
         args.accuracy.check_bare()?;
+        if let Some(k) = args.frame {
+            return Err(format!(
+                "--frame {k}: frames belong to scenes (a bare shader draws one)"
+            ));
+        }
         let (w, h) = parse_size(args.size.as_deref().unwrap_or("256x256"))?;
         let (module, vs, fs) = bare_programs(
             &args.input,

@@ -164,7 +164,8 @@ pub struct VertexTarget {
 }
 
 /// A debugger's hooks on a whole scene (see [`DrawHooks`]): the pixel
-/// is recorded in every draw, the vertex in its own draw.
+/// is recorded in every draw, the vertex in its own draw, in the last
+/// frame of a multi-frame render.
 #[derive(Default)]
 pub struct SceneHooks<'a> {
     pub pixel: Option<[u32; 2]>,
@@ -305,15 +306,17 @@ impl Scene {
                 let checks =
                     crate::check::PassChecks::new(options.checks).map(std::sync::Mutex::new);
                 for (d, plan) in plans.iter().enumerate() {
+                    // A debugger's hooks watch the last frame only.
+                    let last = frame + 1 == frames;
                     let draw_hooks = DrawHooks {
                         checks: checks.as_ref(),
-                        pixel: hooks.pixel,
+                        pixel: hooks.pixel.filter(|_| last),
                         capture_fragments: hooks.capture_fragments,
                         vertex: hooks
                             .vertex
-                            .filter(|v| (v.pass, v.draw) == (p, d))
+                            .filter(|v| last && (v.pass, v.draw) == (p, d))
                             .map(|v| (v.index, v.instance)),
-                        fragment_runner: hooks.fragment_runner,
+                        fragment_runner: hooks.fragment_runner.filter(|_| last),
                         ..DrawHooks::none()
                     };
                     let mut report = self.run_draw(

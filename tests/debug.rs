@@ -1258,6 +1258,27 @@ fn an_invocation_of_a_scenes_compute_pass_starts_from_what_earlier_passes_wrote(
         err(&["--pass", "2", "--global-id", "5"]),
         "error: --pass 2: not a compute pass of the scene (compute passes: 0, 1)"
     );
+    // A pass by its name.
+    let named = wgsim(&[
+        "debug",
+        scene,
+        "--pass",
+        "simulate",
+        "--global-id",
+        "5",
+        "--commands",
+        "/dev/null",
+    ]);
+    assert!(
+        named.status.success(),
+        "{}",
+        String::from_utf8_lossy(&named.stderr)
+    );
+    assert!(String::from_utf8_lossy(&named.stdout).contains("debugging `simulate`"));
+    assert_eq!(
+        err(&["--pass", "simulat", "--global-id", "5"]),
+        "error: --pass simulat: no pass of that name (named passes: launch, simulate, draw)"
+    );
     assert_eq!(
         err(&["--pass", "1", "--global-id", "5", "--dispatch", "4"]),
         "error: --dispatch: a scene's compute pass takes its dispatch and buffers from the scene"

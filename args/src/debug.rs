@@ -65,9 +65,10 @@ pub struct DebugArgs {
     /// With --pixel: the sample of a multisampled target.
     #[arg(long, default_value_t = 0)]
     pub sample: u32,
-    /// Only fragments (or the vertex) of this pass (0-based).
-    #[arg(long)]
-    pub pass: Option<usize>,
+    /// Only fragments (or the vertex) of this pass: its index (0-based)
+    /// or its name; with --global-id in a scene, the compute pass.
+    #[arg(long, value_name = "INDEX|NAME")]
+    pub pass: Option<String>,
     /// Only fragments (or the vertex) of this draw of the pass (0-based).
     #[arg(long)]
     pub draw: Option<usize>,
@@ -277,6 +278,44 @@ fn compute_session(args: &DebugArgs, id: &str, limits: &Limits) -> Result<Setup,
     ))
 }
 
+/// `--pass`: an index, or the name of a pass of `scene` (a bare shader's
+/// only pass is 0).
+fn pass_index(args: &DebugArgs, scene: Option<&Scene>) -> Result<Option<usize>, String> {
+    let Some(text) = &args.pass else {
+        return Ok(None);
+    };
+    if let Ok(i) = text.trim().parse::<usize>() {
+        return Ok(Some(i));
+    }
+    let Some(scene) = scene else {
+        return Err(format!(
+            "--pass {text}: a bare shader draws one pass, 0; names belong to scenes' passes"
+        ));
+    };
+    let names: Vec<&str> = scene
+        .desc
+        .passes
+        .iter()
+        .filter_map(|p| p.name.as_deref())
+        .collect();
+    scene
+        .desc
+        .passes
+        .iter()
+        .position(|p| p.name.as_deref() == Some(text.as_str()))
+        .map(Some)
+        .ok_or_else(|| {
+            format!(
+                "--pass {text}: no pass of that name (named passes: {})",
+                if names.is_empty() {
+                    "none".to_string()
+                } else {
+                    names.join(", ")
+                }
+            )
+        })
+}
+
 /// The frames a scene session renders: up to `--frame K` (0: the
 /// scene's own count).
 fn frame_count(args: &DebugArgs) -> Result<u32, String> {
@@ -319,7 +358,7 @@ fn scene_compute_session(
     options.frames = frame_count(args)?;
     let scene = Scene::load(&args.input, &options).map_err(|e| e.to_string())?;
     let computes: Vec<String> = scene.computes.keys().map(|p| p.to_string()).collect();
-    let Some(p) = args.pass else {
+    let Some(p) = pass_index(args, Some(&scene))? else {
         return Err(format!(
             "--global-id in a scene follows an invocation of a compute pass: give --pass P (compute passes: {})",
             if computes.is_empty() { "none".to_string() } else { computes.join(", ") }
@@ -464,6 +503,11 @@ fn graphics_session(args: &DebugArgs, limits: &Limits) -> Result<Setup, String> 
 /// The session `--pixel` or `--vertex` asks for in `frame`; `bare`: the
 /// bare shader's file and source.
 fn pick(args: &DebugArgs, frame: &Frame, bare: Option<(String, String)>) -> Result<Setup, String> {
+    let scene = match frame {
+        Frame::Scene { scene, .. } => Some(*scene),
+        _ => None,
+    };
+    let pass_arg = pass_index(args, scene)?;
     let session = if let Some(pixel) = &args.pixel {
         let pixel = parse_pair("--pixel", pixel, None)?;
         if args.history {
@@ -475,14 +519,14 @@ fn pick(args: &DebugArgs, frame: &Frame, bare: Option<(String, String)>) -> Resu
         let query = FragmentQuery {
             pixel,
             sample: args.sample,
-            pass: args.pass,
+            pass: pass_arg,
             draw: args.draw,
         };
         Session::fragment(frame, query).map_err(|e| e.to_string())?
     } else {
         let text = args.vertex.as_deref().unwrap_or_default();
         let [index, instance] = parse_pair("--vertex", text, Some(0))?;
-        let (pass, draw) = (args.pass.unwrap_or(0), args.draw.unwrap_or(0));
+        let (pass, draw) = (pass_arg.unwrap_or(0), args.draw.unwrap_or(0));
         Session::vertex(frame, pass, draw, index, instance).map_err(|e| e.to_string())?
     };
     let (pass, draw) = match session.selection().invocation {

@@ -34,21 +34,10 @@
 use crate::Lavapipe;
 use std::collections::BTreeMap;
 use wgpu::util::DeviceExt;
-use wgsim_runtime::scene::run::{ComputePlan, DispatchSize, DrawPlan, Resource};
+use wgsim_runtime::scene::run::{swap_entries, ComputePlan, DispatchSize, DrawPlan, Resource};
 use wgsim_runtime::scene::Scene;
 use wgsim_vm::bytecode::Program;
 use wgsim_vm::texture::{ImageClass, ImageDim, TextureSlot};
-
-/// Entries `a` and `b` of `m` trade places (where `m` has both).
-fn swap_entries<T>(m: &mut BTreeMap<String, T>, a: &str, b: &str) {
-    if !(m.contains_key(a) && m.contains_key(b)) {
-        return;
-    }
-    if let (Some(x), Some(y)) = (m.remove(a), m.remove(b)) {
-        m.insert(a.to_string(), y);
-        m.insert(b.to_string(), x);
-    }
-}
 
 /// One target read back from the device.
 #[derive(Clone, Debug, PartialEq)]

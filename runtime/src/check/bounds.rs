@@ -262,10 +262,7 @@ impl BoundsChecker {
             return;
         };
         let r = &access.texels;
-        let int = |v: &[u32], l: usize| match r.coords_signed {
-            true => i64::from(v[l] as i32),
-            false => i64::from(v[l]),
-        };
+        let int = |v: &[u32], l: usize| crate::texture::lane_int(v, l, r.coords_signed);
         let query = |q| textures.query(r.texture, q).map_or(0, |v| v[0]);
         let levels = query(Query::NumLevels);
         let mut sizes: Vec<(i64, [u32; 3])> = Vec::new();

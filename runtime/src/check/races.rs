@@ -1021,10 +1021,7 @@ impl RaceChecker {
         };
         let _ = textures;
         let r = access.texels;
-        let int = |v: &[u32], l: usize| match r.coords_signed {
-            true => i64::from(v[l] as i32),
-            false => i64::from(v[l]),
-        };
+        let int = |v: &[u32], l: usize| crate::texture::lane_int(v, l, r.coords_signed);
         let pc = space.base + access.pc;
         for l in (0..64).filter(|l| r.mask >> l & 1 == 1) {
             if r.coords[0].len() <= l {

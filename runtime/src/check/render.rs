@@ -12,15 +12,17 @@
 //! ([`PassChecks::vertex_warp`], [`PassChecks::fragment_warp`]); the
 //! reports come from [`PassChecks::finish`] at the end of the pass.
 
-use super::{BoundsChecker, BoundsReport, Checks, RaceChecker, RaceReport, RenderNumbering};
+use super::{
+    BoundsChecker, BoundsReport, Checkers, Checks, RaceChecker, RaceReport, RenderNumbering,
+};
 use wgsim_vm::bytecode::Program;
-use wgsim_vm::exec::{Access, Observer, OutOfBounds, TexelAccess};
+use wgsim_vm::exec::Observer;
 use wgsim_vm::texture::TextureUnit;
 
-/// The checkers of one render pass, and the observer of its warps.
+/// The checkers of one render pass: [`Checkers`] (the observer of its
+/// warps) and how the pass's invocations are numbered.
 pub struct PassChecks {
-    races: Option<RaceChecker>,
-    bounds: Option<BoundsChecker>,
+    checkers: Checkers,
     numbering: RenderNumbering,
     /// The current draw's programs: their indices in the race and bounds
     /// checkers.
@@ -38,8 +40,10 @@ impl PassChecks {
     /// The checkers `checks` asks for, or `None` when it asks for none.
     pub fn new(checks: Checks) -> Option<PassChecks> {
         checks.any().then(|| PassChecks {
-            races: checks.races.then(RaceChecker::render_pass),
-            bounds: checks.bounds.then(BoundsChecker::render_pass),
+            checkers: Checkers {
+                races: checks.races.then(RaceChecker::render_pass),
+                bounds: checks.bounds.then(BoundsChecker::render_pass),
+            },
             numbering: RenderNumbering::default(),
             vertex: (0, 0),
             fragment: None,
@@ -67,10 +71,14 @@ impl PassChecks {
         (program, (buffers, textures)): (&Program, Backing),
     ) -> (usize, usize) {
         (
-            self.races
+            self.checkers
+                .races
                 .as_mut()
                 .map_or(0, |r| r.add_program(program, buffers, textures)),
-            self.bounds.as_mut().map_or(0, |b| b.add_program(program)),
+            self.checkers
+                .bounds
+                .as_mut()
+                .map_or(0, |b| b.add_program(program)),
         )
     }
 
@@ -87,7 +95,7 @@ impl PassChecks {
             self.lanes.push(self.numbering.vertex(index, instance));
         }
         self.start(self.vertex);
-        self
+        &mut self.checkers
     }
 
     /// A fragment warp is about to run: lane `i` shades the fragment at
@@ -109,31 +117,28 @@ impl PassChecks {
         if let Some(f) = self.fragment {
             self.start(f);
         }
-        self
+        &mut self.checkers
     }
 
     fn start(&mut self, (race_program, bounds_program): (usize, usize)) {
-        if let Some(r) = &mut self.races {
+        if let Some(r) = &mut self.checkers.races {
             r.start_render_warp(race_program, &self.lanes);
         }
-        if let Some(b) = &mut self.bounds {
+        if let Some(b) = &mut self.checkers.bounds {
             b.start_render_warp(bounds_program, &self.lanes);
         }
     }
 
     /// The pass ended: the reports.
     pub fn finish(self) -> (Option<RaceReport>, Option<BoundsReport>) {
-        let numbering = self.numbering;
-        (
-            self.races.map(|mut r| {
-                r.set_numbering(numbering.clone());
-                r.finish()
-            }),
-            self.bounds.map(|mut b| {
-                b.set_numbering(numbering);
-                b.finish()
-            }),
-        )
+        let mut checkers = self.checkers;
+        if let Some(r) = &mut checkers.races {
+            r.set_numbering(self.numbering.clone());
+        }
+        if let Some(b) = &mut checkers.bounds {
+            b.set_numbering(self.numbering);
+        }
+        checkers.finish()
     }
 }
 
@@ -141,31 +146,4 @@ impl PassChecks {
 /// panicked; the state is still whole).
 pub(crate) fn lock(checks: &std::sync::Mutex<PassChecks>) -> std::sync::MutexGuard<'_, PassChecks> {
     checks.lock().unwrap_or_else(|e| e.into_inner())
-}
-
-impl Observer for PassChecks {
-    fn access(&mut self, access: Access) {
-        if let Some(r) = &mut self.races {
-            r.access(access);
-        }
-    }
-
-    fn wants_accesses(&self) -> bool {
-        self.races.is_some()
-    }
-
-    fn out_of_bounds(&mut self, o: OutOfBounds) {
-        if let Some(b) = &mut self.bounds {
-            b.out_of_bounds(o);
-        }
-    }
-
-    fn texels(&mut self, access: &TexelAccess, textures: &dyn TextureUnit) {
-        if let Some(r) = &mut self.races {
-            r.texels(access, textures);
-        }
-        if let Some(b) = &mut self.bounds {
-            b.texels(access, textures);
-        }
-    }
 }

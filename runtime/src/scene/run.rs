@@ -422,6 +422,38 @@ impl Scene {
         }
     }
 
+    /// `options.render` with the accuracy settings the command line gives
+    /// or, failing that, the scene file: what every draw and dispatch runs
+    /// with.
+    fn render_options(&self, options: &SceneOptions) -> render::RenderOptions {
+        let mut render_options = options.render.clone();
+        if let Some(bits) = options.subpixel_bits.or(self
+            .desc
+            .subpixel_bits
+            .and_then(crate::raster::SubpixelBits::new))
+        {
+            render_options.subpixel_bits = bits;
+        }
+        if let Some(affine) = options.affine.or(self
+            .desc
+            .interpolation
+            .map(|i| i == file::InterpolationSetting::Affine))
+        {
+            render_options.affine = affine;
+        }
+        if let Some(p) =
+            options
+                .precision
+                .or(self.desc.precision.as_deref().and_then(|p| p.parse().ok()))
+        {
+            render_options.math.precision = p;
+        }
+        if let Some(f) = options.flush_denormals.or(self.desc.flush_denormals) {
+            render_options.math.flush_denormals = f;
+        }
+        render_options
+    }
+
     /// Run compute pass `plan`: its report, and what the checks found.
     fn run_compute(
         &self,
@@ -479,14 +511,7 @@ impl Scene {
             Some(t) => t,
             None => &NoTextures,
         };
-        let r = &options.render;
-        let mut math = r.math;
-        if let Some(p) = options.precision {
-            math.precision = p;
-        }
-        if let Some(f) = options.flush_denormals {
-            math.flush_denormals = f;
-        }
+        let r = self.render_options(options);
         let compute_options = crate::compute::ComputeOptions {
             warp_size: r.warp_size,
             budget: r.budget,
@@ -498,7 +523,7 @@ impl Scene {
             } else {
                 1
             },
-            math,
+            math: r.math,
             checks: options.checks,
         };
         let mut report = crate::compute::dispatch_bound(
@@ -632,31 +657,7 @@ impl Scene {
             colors: colors.iter_mut().map(Some).collect(),
             depth_stencil: depth,
         };
-        let mut render_options = options.render.clone();
-        if let Some(bits) = options.subpixel_bits.or(self
-            .desc
-            .subpixel_bits
-            .and_then(crate::raster::SubpixelBits::new))
-        {
-            render_options.subpixel_bits = bits;
-        }
-        if let Some(affine) = options.affine.or(self
-            .desc
-            .interpolation
-            .map(|i| i == file::InterpolationSetting::Affine))
-        {
-            render_options.affine = affine;
-        }
-        if let Some(p) =
-            options
-                .precision
-                .or(self.desc.precision.as_deref().and_then(|p| p.parse().ok()))
-        {
-            render_options.math.precision = p;
-        }
-        if let Some(f) = options.flush_denormals.or(self.desc.flush_denormals) {
-            render_options.math.flush_denormals = f;
-        }
+        let render_options = self.render_options(options);
         render::draw_with(&pipeline, &call, &state, &mut fb, &render_options, hooks).map_err(|e| {
             RuntimeError::Render {
                 message: format!("{}: {e}", plan.label),
@@ -736,7 +737,7 @@ impl Scene {
 
 /// Entries `a` and `b` of `m` trade places (where `m` has both; checked
 /// at load: a pair is of one kind).
-fn swap_entries<T>(m: &mut BTreeMap<String, T>, a: &str, b: &str) {
+pub fn swap_entries<T>(m: &mut BTreeMap<String, T>, a: &str, b: &str) {
     if !(m.contains_key(a) && m.contains_key(b)) {
         return;
     }

@@ -280,7 +280,7 @@ fn lane_f32(values: &[u32], l: usize) -> f32 {
 }
 
 /// Lane `l` of an integer operand, by its signedness.
-fn lane_int(values: &[u32], l: usize, signed: bool) -> i64 {
+pub(crate) fn lane_int(values: &[u32], l: usize, signed: bool) -> i64 {
     let v = lane(values, l);
     if signed {
         i64::from(v as i32)

@@ -25,6 +25,7 @@
 #![deny(missing_docs)]
 
 mod bindings;
+pub(crate) use bindings::lane_int;
 mod error;
 mod filter;
 mod format;

@@ -8,7 +8,8 @@ use wgsim_runtime::check::{Checks, RaceKind};
 use wgsim_runtime::scene::run::PassReport;
 use wgsim_runtime::scene::{Scene, SceneOptions, TargetImage};
 
-/// A fresh directory holding `files`.
+/// A fresh directory holding `files` (each helper names its own, as tests
+/// run in parallel).
 fn scratch(test: &str, files: &[(&str, &str)]) -> std::path::PathBuf {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("compute-passes")
@@ -22,7 +23,10 @@ fn scratch(test: &str, files: &[(&str, &str)]) -> std::path::PathBuf {
 }
 
 fn load(test: &str, scene: &str, shader: &str, options: &SceneOptions) -> Scene {
-    let dir = scratch(test, &[("scene.toml", scene), ("shader.wgsl", shader)]);
+    let dir = scratch(
+        &format!("load-{test}"),
+        &[("scene.toml", scene), ("shader.wgsl", shader)],
+    );
     Scene::load(&dir.join("scene.toml"), options).unwrap_or_else(|e| panic!("{test}: {e}"))
 }
 
@@ -272,7 +276,10 @@ fn checks_run_inside_compute_passes() {
 
 /// The error of loading `scene` (with the `COUNTERS` shader).
 fn error(test: &str, scene: &str) -> String {
-    let dir = scratch(test, &[("scene.toml", scene), ("shader.wgsl", COUNTERS)]);
+    let dir = scratch(
+        &format!("pass-{test}"),
+        &[("scene.toml", scene), ("shader.wgsl", COUNTERS)],
+    );
     match Scene::load(&dir.join("scene.toml"), &SceneOptions::default()) {
         Ok(_) => panic!("{test}: loaded"),
         Err(e) => e
@@ -612,7 +619,10 @@ fn indirect_draws_run_what_the_buffer_says_and_skip_what_webgpu_skips() {
 fn indirect_draw_mistakes_are_errors_at_their_line() {
     let err = |test: &str, draw: &str| {
         let scene = indirect_scene([6, 1, 0, 0, 0], draw);
-        let dir = scratch(test, &[("scene.toml", &scene), ("shader.wgsl", INDIRECT)]);
+        let dir = scratch(
+            &format!("draw-{test}"),
+            &[("scene.toml", &scene), ("shader.wgsl", INDIRECT)],
+        );
         match Scene::load(&dir.join("scene.toml"), &SceneOptions::default()) {
             Ok(_) => panic!("{test}: loaded"),
             Err(e) => e
@@ -664,7 +674,7 @@ fn buffer_words(test: &str, buffers: &str, files: &[(&str, &[u8])]) -> Result<Ve
     let scene = format!(
         "{buffers}\n[targets.color]\nformat = \"rgba8unorm\"\n\n[[pass]]\ncolor = [{{ target = \"color\" }}]\n"
     );
-    let dir = scratch(test, &[("scene.toml", &scene)]);
+    let dir = scratch(&format!("buffer-{test}"), &[("scene.toml", &scene)]);
     for (name, bytes) in files {
         std::fs::write(dir.join(name), bytes).unwrap();
     }

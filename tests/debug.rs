@@ -1329,3 +1329,35 @@ fn a_fragment_of_any_frame_of_a_multi_frame_scene_can_be_debugged() {
         "error: --frame 2: frames belong to scenes (a bare shader draws one)"
     );
 }
+
+#[test]
+fn an_invocation_of_a_compute_pass_samples_and_writes_textures_and_going_back_restores_them() {
+    // `first` leaves (0 + 1 + 1) * 2 = 4 at the red texel (0, 0); `second`
+    // reads it, adds 2 and doubles. Going back must put the storage
+    // texture back as `second` found it (else `before` would read 12).
+    let r = session(
+        "scene-compute-textures",
+        "tests/debug/accumulate.toml",
+        &["--pass", "second", "--global-id", "0,0"],
+        "break 15\ncontinue\nprint texel\nprint filtered\nprint before\nnext\nnext\nprint after\n\
+         reverse-step\nreverse-step\nprint before\nnext\nnext\nprint after\ncontinue\n",
+    );
+    has(&r[0].1, &["debugging `add`", "global id 0,0,0"]);
+    has(reply(&r, 3, "print texel"), &["texel = 1.0"]);
+    has(reply(&r, 4, "print filtered"), &["filtered = 1.0"]);
+    has(reply(&r, 5, "print before"), &["before = 4.0"]);
+    has(reply(&r, 8, "print after"), &["after = 6.0"]);
+    has(reply(&r, 11, "print before"), &["before = 4.0"]);
+    has(reply(&r, 14, "print after"), &["after = 6.0"]);
+    has(reply(&r, 15, "continue"), &["the invocation finished"]);
+    // A black texel of the first pass: nothing to add.
+    let r = session(
+        "scene-compute-textures-first",
+        "tests/debug/accumulate.toml",
+        &["--pass", "first", "--global-id", "1,0"],
+        "break 17\ncontinue\nprint texel\nprint before\nprint after\n",
+    );
+    has(reply(&r, 3, "print texel"), &["texel = 0.0"]);
+    has(reply(&r, 4, "print before"), &["before = 0.0"]);
+    has(reply(&r, 5, "print after"), &["after = 0.0"]);
+}

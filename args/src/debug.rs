@@ -374,12 +374,6 @@ fn scene_compute_session(
             }
         ));
     };
-    if !plan.program.textures.is_empty() {
-        return Err(format!(
-            "--pass {p}: {} binds textures, which the compute debugger does not serve yet",
-            plan.label
-        ));
-    }
     let hooks = wgsim_runtime::scene::run::SceneHooks {
         until_pass: Some(p),
         ..Default::default()
@@ -413,9 +407,10 @@ fn scene_compute_session(
             [word(0), word(1), word(2)]
         }
     };
-    let session = Session::with_limits(
+    let session = Session::with_textures(
         plan.program.clone(),
         &buffers,
+        before.compute_textures,
         groups,
         args.warp_size,
         global_id,

@@ -18,21 +18,22 @@
 //! instructions is recomputed by restoring the buffers to their contents at
 //! the start of the workgroup and replaying `n` instructions
 //! ([`Session::rewind`]). This restores registers, masks, the SIMT stack
-//! *and* memory (buffers and workgroup memory), at the cost of a replay
-//! proportional to the position.
+//! *and* memory (buffers, textures and workgroup memory), at the cost of a
+//! replay proportional to the position.
 
 use super::error::DebugError;
 use crate::check::{Checkers, RaceChecker, RaceHit};
 use crate::compute::{bind, run_workgroup, start_workgroup, Buffer};
 use crate::error::{Invocation as At, RuntimeError};
 use crate::render::capture::{FragmentRecord, LaneId, OwnedTextures, WarpStart};
+use crate::texture::TextureBindings;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 use wgsim_vm::bytecode::{Frame, Math1 as MathFn, Op, Pc, Program, Reg, SourceLoc};
 use wgsim_vm::exec::{
     words_from_bytes, ExecOptions, Memory, Status, Stop, StopReason, Warp, DEFAULT_BUDGET,
 };
-use wgsim_vm::texture::NoTextures;
+use wgsim_vm::texture::{NoTextures, TextureUnit};
 
 /// One instruction the selected warp issued.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -89,11 +90,10 @@ pub struct Selection {
     pub invocation: Invocation,
 }
 
-/// A graphics warp: how it started, the textures it samples, and for a
-/// fragment the history of its pixel.
+/// A graphics warp: how it started, and for a fragment the history of its
+/// pixel.
 struct Graphics {
     start: WarpStart,
-    textures: Option<OwnedTextures>,
     history: Vec<FragmentRecord>,
 }
 
@@ -125,6 +125,11 @@ pub struct Session {
     options: ExecOptions,
     /// `Some` for a vertex or fragment warp (then `warps` holds it alone).
     graphics: Option<Graphics>,
+    /// The textures and samplers bound to the program's slots (`None`: it
+    /// has none), which its warps sample and write; and their texels when
+    /// the selected workgroup (or graphics warp) started, for replays.
+    textures: Option<OwnedTextures>,
+    textures_at_start: Option<OwnedTextures>,
     /// Compute sessions: the race checker watching the selected workgroup
     /// (and, with [`Limits::races`], the workgroups before it), as it was
     /// when the workgroup started (for replays) and as it is now.
@@ -214,6 +219,31 @@ impl Session {
         global_id: [u32; 3],
         limits: Limits,
     ) -> Result<Session, DebugError> {
+        Session::with_textures(program, buffers, None, groups, warp_size, global_id, limits)
+    }
+
+    /// [`Session::with_limits`] for a program that binds textures or
+    /// samplers: `textures` in its slot order (as
+    /// [`OwnedTextures::bindings`] binds them). The session's warps sample
+    /// and write these (storage textures), and going back restores their
+    /// texels too.
+    pub fn with_textures(
+        program: Program,
+        buffers: &[Buffer],
+        textures: Option<OwnedTextures>,
+        groups: [u32; 3],
+        warp_size: usize,
+        global_id: [u32; 3],
+        limits: Limits,
+    ) -> Result<Session, DebugError> {
+        if let Some(t) = &textures {
+            t.bindings(&program).map_err(|e| DebugError(e.0))?;
+        } else if !(program.textures.is_empty() && program.samplers.is_empty()) {
+            return Err(DebugError(format!(
+                "`{}` binds textures or samplers: the session needs them",
+                program.entry
+            )));
+        }
         if !wgsim_vm::exec::WIDTHS.contains(&warp_size) {
             return Err(DebugError(format!(
                 "warp size {warp_size}: must be one of {:?}",
@@ -272,6 +302,8 @@ impl Session {
             caller_lines: Vec::new(),
             options: limits.exec_options(),
             graphics: None,
+            textures,
+            textures_at_start: None,
             races_at_start: None,
             races: None,
             race_hits: Vec::new(),
@@ -299,6 +331,7 @@ impl Session {
             .iter()
             .map(|w| w.iter().map(|x| x.load(Ordering::Relaxed)).collect())
             .collect();
+        session.textures_at_start = session.textures.as_ref().map(OwnedTextures::duplicate);
         session.rewind(0);
         Ok(session)
     }
@@ -349,11 +382,9 @@ impl Session {
             last_line: 0,
             caller_lines: Vec::new(),
             options: limits.exec_options(),
-            graphics: Some(Graphics {
-                start,
-                textures,
-                history,
-            }),
+            graphics: Some(Graphics { start, history }),
+            textures_at_start: textures.as_ref().map(OwnedTextures::duplicate),
+            textures,
             races_at_start: None,
             races: None,
             race_hits: Vec::new(),
@@ -382,10 +413,11 @@ impl Session {
             if let Some(c) = checkers.as_deref_mut() {
                 c.start_workgroup(linear);
             }
+            let unit = texture_unit(&self.program, &self.textures).map_err(DebugError)?;
             run_workgroup(
                 &self.program,
                 &mut self.warps,
-                (&memories, &wgsim_vm::texture::NoTextures),
+                (&memories, unit.get()),
                 &self.options,
                 checkers.as_deref_mut(),
             )
@@ -418,6 +450,9 @@ impl Session {
         }
         for word in &self.shared {
             word.store(0, Ordering::Relaxed);
+        }
+        if let (Some(t), Some(start)) = (&self.textures, &self.textures_at_start) {
+            t.restore(start);
         }
         if let Some(g) = &self.graphics {
             // The captured warp, as it started.
@@ -516,35 +551,34 @@ impl Session {
             step_limit: Some(1),
             ..self.options.clone()
         };
-        let status = match self.graphics.as_ref().and_then(|g| g.textures.as_ref()) {
-            Some(t) => match t.bindings(&self.program) {
-                Ok(unit) => self.warps[sel].run_with(&self.program, &memories, &unit, &step),
-                Err(e) => {
-                    self.stop_with(e.0);
-                    return None;
-                }
-            },
-            None => match &mut self.races {
-                Some(races) => {
-                    races.start_warp((sel * self.warps[sel].width()) as u32);
-                    races.watch(true);
-                    let status = self.warps[sel].run_observed(
-                        &self.program,
-                        &memories,
-                        &NoTextures,
-                        &step,
-                        races,
-                    );
-                    races.watch(false);
-                    let hits = races.take_hits();
-                    if !hits.is_empty() {
-                        self.race_hits.push((self.trace.len() as u64, hits));
-                    }
-                    status
-                }
-                None => self.warps[sel].run(&self.program, &memories, &step),
-            },
+        let unit = match texture_unit(&self.program, &self.textures) {
+            Ok(unit) => unit,
+            Err(e) => {
+                self.stop_with(e);
+                return None;
+            }
         };
+        let status = match &mut self.races {
+            Some(races) => {
+                races.start_warp((sel * self.warps[sel].width()) as u32);
+                races.watch(true);
+                let status = self.warps[sel].run_observed(
+                    &self.program,
+                    &memories,
+                    unit.get(),
+                    &step,
+                    races,
+                );
+                races.watch(false);
+                let hits = races.take_hits();
+                if !hits.is_empty() {
+                    self.race_hits.push((self.trace.len() as u64, hits));
+                }
+                status
+            }
+            None => self.warps[sel].run_with(&self.program, &memories, unit.get(), &step),
+        };
+        drop(unit);
         let warp = &self.warps[sel];
         let diverged = warp.stats().divergent_branches > divergent_before;
         let mut nan_lanes = 0;
@@ -618,6 +652,7 @@ impl Session {
 
     fn run_list(&mut self, list: &[usize]) -> Result<(), String> {
         let memories = memories(&self.backing, &self.words, &self.shared);
+        let unit = texture_unit(&self.program, &self.textures)?;
         for &k in list {
             if self.done[k] {
                 continue;
@@ -628,12 +663,12 @@ impl Session {
                     self.warps[k].run_observed(
                         &self.program,
                         &memories,
-                        &NoTextures,
+                        unit.get(),
                         &self.options,
                         races,
                     )
                 }
-                None => self.warps[k].run(&self.program, &memories, &self.options),
+                None => self.warps[k].run_with(&self.program, &memories, unit.get(), &self.options),
             };
             match status {
                 Ok(Status::Done) => self.done[k] = true,
@@ -906,6 +941,32 @@ pub fn float_results(op: &Op) -> Vec<(Reg, Vec<Reg>)> {
             range(dst, n).map(|d| (d, inputs.clone())).collect()
         }
         _ => vec![],
+    }
+}
+
+/// The texture unit a session's warps run with: its textures bound to the
+/// program's slots, or none.
+enum Unit<'t> {
+    None,
+    Bound(TextureBindings<'t>),
+}
+
+impl Unit<'_> {
+    fn get(&self) -> &dyn TextureUnit {
+        match self {
+            Unit::None => &NoTextures,
+            Unit::Bound(b) => b,
+        }
+    }
+}
+
+fn texture_unit<'t>(
+    program: &Program,
+    textures: &'t Option<OwnedTextures>,
+) -> Result<Unit<'t>, String> {
+    match textures {
+        None => Ok(Unit::None),
+        Some(t) => t.bindings(program).map(Unit::Bound).map_err(|e| e.0),
     }
 }
 

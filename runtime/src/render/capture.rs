@@ -256,6 +256,22 @@ impl OwnedTextures {
         })
     }
 
+    /// Copies of these textures' texels, and the same samplers.
+    pub fn duplicate(&self) -> OwnedTextures {
+        OwnedTextures {
+            textures: self.textures.iter().map(Texture::duplicate).collect(),
+            samplers: self.samplers.clone(),
+        }
+    }
+
+    /// Put back the texels of `from`, a [`OwnedTextures::duplicate`] of
+    /// these made earlier.
+    pub fn restore(&self, from: &OwnedTextures) {
+        for (t, f) in self.textures.iter().zip(&from.textures) {
+            t.copy_texels_from(f);
+        }
+    }
+
     /// The texture unit binding them to `program`'s slots.
     pub fn bindings(&self, program: &Program) -> Result<TextureBindings<'_>, TextureError> {
         let bound: Vec<BoundTexture> = self.textures.iter().map(BoundTexture::whole).collect();

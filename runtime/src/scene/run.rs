@@ -92,6 +92,11 @@ pub struct SceneOutput {
     /// Every buffer's contents after the last pass (each render starts from
     /// the contents the scene declares).
     pub buffers: BTreeMap<String, Vec<u8>>,
+    /// With [`SceneHooks::until_pass`] at a compute pass that binds
+    /// textures or samplers: copies of them, in its program's slot order,
+    /// as the pass would find them (a debugger's session samples and
+    /// writes these).
+    pub compute_textures: Option<OwnedTextures>,
 }
 
 /// What one render of a scene reads and writes: its own copies of the
@@ -231,6 +236,7 @@ impl Scene {
         let mut heat = None;
         let frames = self.frames(options);
         let mut live = live;
+        let mut compute_textures = None;
         'frames: for frame in 0..frames {
             if frame > 0 {
                 self.next_frame(&mut live, &mut images, frame);
@@ -239,9 +245,6 @@ impl Scene {
             }
             for (p, (pass, plans)) in self.desc.passes.iter().zip(&self.passes).enumerate() {
                 let pass_name = pass.name.clone().unwrap_or_else(|| format!("pass {p}"));
-                if hooks.until_pass == Some(p) && frame + 1 == frames {
-                    break 'frames;
-                }
                 // Targets this pass samples, converted from their latest contents.
                 let compute = self.computes.get(&p);
                 let bindings = plans
@@ -252,6 +255,18 @@ impl Scene {
                     if let Resource::Target(t) = res {
                         sampled.insert(t.clone(), target_texture(&images[t])?);
                     }
+                }
+                if hooks.until_pass == Some(p) && frame + 1 == frames {
+                    if let Some(plan) = compute {
+                        compute_textures = self.owned_textures(
+                            &live,
+                            &plan.program,
+                            &plan.bindings,
+                            &plan.label,
+                            &sampled,
+                        )?;
+                    }
+                    break 'frames;
                 }
                 if let Some(plan) = compute {
                     let (dispatch, races, bounds) =
@@ -333,9 +348,13 @@ impl Scene {
                             (f.record.pass, f.record.draw) = (p, d);
                         }
                         let owned = |program: Option<&Program>, wanted: bool| match program {
-                            Some(program) if wanted => {
-                                self.owned_textures(&live, program, plan, &sampled)
-                            }
+                            Some(program) if wanted => self.owned_textures(
+                                &live,
+                                program,
+                                &plan.bindings,
+                                &plan.label,
+                                &sampled,
+                            ),
                             _ => Ok(None),
                         };
                         let keeps_fragments = captured.fragments.iter().any(|f| f.warp.is_some());
@@ -400,6 +419,7 @@ impl Scene {
                 .iter()
                 .map(|(k, b)| (k.clone(), b.bytes()))
                 .collect(),
+            compute_textures,
         };
         Ok((out, captures))
     }
@@ -671,31 +691,18 @@ impl Scene {
         &self,
         live: &Live,
         program: &Program,
-        plan: &DrawPlan,
+        bindings: &BTreeMap<(u32, u32), Resource>,
+        label: &str,
         sampled: &BTreeMap<String, Texture>,
     ) -> Result<Option<OwnedTextures>, RuntimeError> {
         if program.textures.is_empty() && program.samplers.is_empty() {
             return Ok(None);
         }
-        let mut textures = Vec::new();
-        for slot in &program.textures {
-            match plan.bindings.get(&slot.binding) {
-                Some(Resource::Texture(t)) => textures.push(live.texture(self, t)),
-                Some(Resource::Target(t)) => textures.push(&sampled[t]),
-                _ => unreachable!("checked at load"),
-            }
-        }
-        let mut samplers = Vec::new();
-        for slot in &program.samplers {
-            match plan.bindings.get(&slot.binding) {
-                Some(Resource::Sampler(s)) => samplers.push(&self.samplers[s]),
-                _ => unreachable!("checked at load"),
-            }
-        }
+        let (textures, samplers) = self.bound_textures(live, program, bindings, sampled);
         OwnedTextures::copy(&textures, &samplers)
             .map(Some)
             .map_err(|e| RuntimeError::Render {
-                message: format!("{}: {}", plan.label, e.0),
+                message: format!("{label}: {}", e.0),
             })
     }
 
@@ -711,14 +718,31 @@ impl Scene {
         if program.textures.is_empty() && program.samplers.is_empty() {
             return Ok(None);
         }
+        let (textures, samplers) = self.bound_textures(live, program, bindings, sampled);
+        let textures: Vec<BoundTexture> = textures.into_iter().map(BoundTexture::whole).collect();
+        TextureBindings::new(&program.textures, &program.samplers, &textures, &samplers)
+            .map(Some)
+            .map_err(|e| RuntimeError::Render {
+                message: format!("{label}: {}", e.0),
+            })
+    }
+
+    /// The textures and samplers `bindings` puts in `program`'s slots, in
+    /// slot order (every slot is bound: checked at load).
+    fn bound_textures<'s>(
+        &'s self,
+        live: &'s Live,
+        program: &Program,
+        bindings: &BTreeMap<(u32, u32), Resource>,
+        sampled: &'s BTreeMap<String, Texture>,
+    ) -> (Vec<&'s Texture>, Vec<&'s crate::texture::Sampler>) {
         let mut textures = Vec::new();
         for slot in &program.textures {
-            let texture = match bindings.get(&slot.binding) {
-                Some(Resource::Texture(t)) => live.texture(self, t),
-                Some(Resource::Target(t)) => &sampled[t],
+            match bindings.get(&slot.binding) {
+                Some(Resource::Texture(t)) => textures.push(live.texture(self, t)),
+                Some(Resource::Target(t)) => textures.push(&sampled[t]),
                 _ => unreachable!("checked at load"),
-            };
-            textures.push(BoundTexture::whole(texture));
+            }
         }
         let mut samplers = Vec::new();
         for slot in &program.samplers {
@@ -727,11 +751,7 @@ impl Scene {
                 _ => unreachable!("checked at load"),
             }
         }
-        TextureBindings::new(&program.textures, &program.samplers, &textures, &samplers)
-            .map(Some)
-            .map_err(|e| RuntimeError::Render {
-                message: format!("{label}: {}", e.0),
-            })
+        (textures, samplers)
     }
 }
 

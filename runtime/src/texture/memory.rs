@@ -80,6 +80,17 @@ impl Texture {
         }
     }
 
+    /// Set the texels to those of `from`, a texture of the same descriptor
+    /// (a [`Texture::duplicate`] of this one).
+    pub(crate) fn copy_texels_from(&self, from: &Texture) {
+        debug_assert_eq!(self.desc, from.desc);
+        for (level, from) in self.levels.iter().zip(&from.levels) {
+            for (w, f) in level.iter().zip(from) {
+                w.store(f.load(Ordering::Relaxed), Ordering::Relaxed);
+            }
+        }
+    }
+
     /// A zeroed texture, validated like WebGPU's `createTexture`: supported
     /// format, non-zero size, 1D textures of height and depth 1, at most
     /// the full mip chain, 1 or 4 samples (multisampled textures are 2D with

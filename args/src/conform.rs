@@ -120,6 +120,10 @@ pub struct ConformArgs {
     /// ULP two `f32` buffer elements may be apart (integers are exact).
     #[arg(long, default_value_t = 0)]
     pub max_ulp: u64,
+    /// The absolute difference two `f32` values of a scene's written
+    /// buffers may have (they agree within this or within --max-ulp).
+    #[arg(long, default_value_t = 0.0, value_name = "DIFF")]
+    pub max_abs: f64,
     /// Write a diff image per target here (SCENE-TARGET-diff.png).
     #[arg(long, value_name = "DIR")]
     pub diff_dir: Option<PathBuf>,

@@ -265,6 +265,12 @@ pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
             args.tolerance
         ));
     }
+    if !args.max_abs.is_finite() || args.max_abs < 0.0 {
+        return Err(format!(
+            "--max-abs {}: a finite difference, at least 0",
+            args.max_abs
+        ));
+    }
     if !(0.0..=1.0).contains(&args.max_fraction) {
         return Err(format!(
             "--max-fraction {}: a fraction between 0 and 1",
@@ -317,6 +323,7 @@ pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
     let scenes = load_inputs(&args)?;
     let mut all_pass = true;
     let mut rows = Vec::new();
+    let mut buffer_rows = Vec::new();
     for (name, scene) in &scenes {
         let options = SceneOptions {
             frames: args.frames.unwrap_or(0),
@@ -337,7 +344,8 @@ pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
                 }));
                 continue;
             }
-            let (Some(mine), Some(theirs)) = (ours.targets.get(target), reference.get(target))
+            let (Some(mine), Some(theirs)) =
+                (ours.targets.get(target), reference.targets.get(target))
             else {
                 return Err(format!("{name} {target}: missing on one side"));
             };
@@ -373,12 +381,59 @@ pub fn run(args: ConformArgs) -> Result<ExitCode, String> {
                 "pass": pass,
             }));
         }
+        let file_name = scene
+            .path
+            .file_name()
+            .map(|f| f.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let compared = crate::scenes::compare_written_buffers(
+            &file_name,
+            scene,
+            &ours.buffers,
+            &reference.buffers,
+            crate::buffers::FloatTolerance {
+                max_ulp: args.max_ulp,
+                max_abs: args.max_abs,
+            },
+        )
+        .map_err(|e| format!("{name}: {e}"))?;
+        for (buffer, c) in compared {
+            let pass = c.is_match();
+            all_pass &= pass;
+            if !args.json {
+                println!(
+                    "{name} buffer {buffer}: {} of {} values differ, max {} ULP, max abs {:e}, {}",
+                    c.mismatches,
+                    c.scalars,
+                    c.max_ulp,
+                    c.max_abs,
+                    if pass { "PASS" } else { "FAIL" }
+                );
+                if let Some(e) = crate::scenes::expected_buffer(&file_name, &buffer) {
+                    println!("  compared as KNOWN_DIFFERENCES.md lists it: {}", e.why);
+                }
+                if let Some((at, x, y)) = &c.first {
+                    println!("  first: {at}: wgsim {x}, lavapipe {y}");
+                }
+            }
+            buffer_rows.push(serde_json::json!({
+                "scene": name,
+                "buffer": buffer,
+                "values": c.scalars,
+                "mismatches": c.mismatches,
+                "max_ulp": c.max_ulp,
+                "max_abs": num(c.max_abs),
+                "first": c.first.as_ref().map(|(at, x, y)| serde_json::json!({"at": at, "wgsim": x, "lavapipe": y})),
+                "pass": pass,
+            }));
+        }
     }
     if args.json {
         let out = serde_json::json!({
             "reference": lavapipe.describe(),
             "tolerance": { "max_channel": args.tolerance, "max_fraction_over": args.max_fraction },
             "targets": rows,
+            "buffers": buffer_rows,
             "pass": all_pass,
         });
         println!("{out}");
@@ -442,6 +497,7 @@ mod tests {
             uniforms: Vec::new(),
             entry: None,
             max_ulp: 0,
+            max_abs: 0.0,
             diff_dir: None,
             json: true,
             table: Vec::new(),
@@ -468,6 +524,7 @@ mod tests {
             uniforms: Vec::new(),
             entry: None,
             max_ulp: 0,
+            max_abs: 0.0,
             diff_dir: None,
             json: true,
             table: Vec::new(),
@@ -492,6 +549,7 @@ mod tests {
             uniforms: Vec::new(),
             entry: None,
             max_ulp: 0,
+            max_abs: 0.0,
             diff_dir: None,
             json: true,
             table: Vec::new(),

@@ -19,6 +19,7 @@
 //! first pipeline of each shader pays lavapipe's shader compilation, and
 //! Mesa's on-disk shader cache is left on so that later runs are faster.
 
+pub mod buffers;
 pub mod compare;
 pub mod conform;
 pub mod families;

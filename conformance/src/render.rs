@@ -50,6 +50,14 @@ pub struct ReferenceImage {
     pub bytes: Vec<u8>,
 }
 
+/// What a scene left on the device: its readable targets, and the
+/// buffers its shaders write ([`Scene::written_buffers`]), read back.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Reference {
+    pub targets: BTreeMap<String, ReferenceImage>,
+    pub buffers: BTreeMap<String, Vec<u8>>,
+}
+
 /// Why a target is not read back (`None`: it is).
 pub fn unreadable_reason(format: wgpu::TextureFormat, samples: u32) -> Option<&'static str> {
     use wgpu::TextureFormat as F;
@@ -69,7 +77,7 @@ pub fn unreadable_reason(format: wgpu::TextureFormat, samples: u32) -> Option<&'
 
 /// Draw `scene` with wgpu on lavapipe and read back every target that can
 /// be read (see the module documentation), by name.
-pub fn render_scene(scene: &Scene) -> Result<BTreeMap<String, ReferenceImage>, String> {
+pub fn render_scene(scene: &Scene) -> Result<Reference, String> {
     render_frames(scene, 1)
 }
 
@@ -77,10 +85,7 @@ pub fn render_scene(scene: &Scene) -> Result<BTreeMap<String, ReferenceImage>, S
 /// `SceneOptions::frames`): per-frame buffer contents written before each
 /// frame, the scene's `swap` pairs traded between frames, the last frame
 /// read back.
-pub fn render_frames(
-    scene: &Scene,
-    frames: u32,
-) -> Result<BTreeMap<String, ReferenceImage>, String> {
+pub fn render_frames(scene: &Scene, frames: u32) -> Result<Reference, String> {
     let lp = Lavapipe::get()?;
     let scope = lp.device.push_error_scope(wgpu::ErrorFilter::Validation);
     let result = Renderer::new(lp, scene).and_then(|r| r.run(frames));
@@ -126,7 +131,8 @@ impl<'a> Renderer<'a> {
                     | wgpu::BufferUsages::STORAGE
                     | wgpu::BufferUsages::INDIRECT
                     | wgpu::BufferUsages::VERTEX
-                    | wgpu::BufferUsages::COPY_DST,
+                    | wgpu::BufferUsages::COPY_DST
+                    | wgpu::BufferUsages::COPY_SRC,
             });
             r.buffers.insert(name.clone(), buffer);
         }
@@ -460,7 +466,7 @@ impl<'a> Renderer<'a> {
     }
 
     /// Encode every pass, submit, and read the targets back.
-    fn run(mut self, frames: u32) -> Result<BTreeMap<String, ReferenceImage>, String> {
+    fn run(mut self, frames: u32) -> Result<Reference, String> {
         for frame in 0..frames.max(1) {
             if frame > 0 {
                 self.next_frame(frame);
@@ -677,11 +683,20 @@ impl<'a> Renderer<'a> {
     }
 
     /// Copy every readable target into a buffer, submit, and unpad.
-    fn read_back(
-        &self,
-        mut encoder: wgpu::CommandEncoder,
-    ) -> Result<BTreeMap<String, ReferenceImage>, String> {
+    fn read_back(&self, mut encoder: wgpu::CommandEncoder) -> Result<Reference, String> {
         let device = &self.lp.device;
+        let mut written = Vec::new();
+        for name in self.scene.written_buffers().keys() {
+            let source = &self.buffers[*name];
+            let staging = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(name),
+                size: source.size(),
+                usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            });
+            encoder.copy_buffer_to_buffer(source, 0, &staging, 0, source.size());
+            written.push((name.to_string(), staging));
+        }
         let mut staged = Vec::new();
         for (name, info) in &self.scene.targets {
             if unreadable_reason(info.format, info.samples).is_some() {
@@ -725,7 +740,12 @@ impl<'a> Renderer<'a> {
         }
         self.lp.queue.submit([encoder.finish()]);
         let (tx, rx) = std::sync::mpsc::channel();
-        for (i, (.., buffer)) in staged.iter().enumerate() {
+        let names = staged
+            .iter()
+            .map(|s| (&s.0, &s.4))
+            .chain(written.iter().map(|(n, b)| (n, b)));
+        let names: Vec<(&String, &wgpu::Buffer)> = names.collect();
+        for (i, (_, buffer)) in names.iter().enumerate() {
             let tx = tx.clone();
             buffer.map_async(wgpu::MapMode::Read, .., move |r| {
                 let _ = tx.send((i, r));
@@ -736,7 +756,17 @@ impl<'a> Renderer<'a> {
             .poll(wgpu::PollType::wait_indefinitely())
             .map_err(|e| format!("lavapipe: poll failed: {e}"))?;
         for (i, r) in rx.iter() {
-            r.map_err(|e| format!("mapping the readback of `{}`: {e}", staged[i].0))?;
+            r.map_err(|e| format!("mapping the readback of `{}`: {e}", names[i].0))?;
+        }
+        drop(names);
+        let mut buffers = BTreeMap::new();
+        for (name, staging) in written {
+            let bytes = staging
+                .get_mapped_range(..)
+                .map_err(|e| format!("reading buffer `{name}`: {e:?}"))?
+                .to_vec();
+            staging.unmap();
+            buffers.insert(name, bytes);
         }
         let mut out = BTreeMap::new();
         for (name, info, row, padded, buffer) in staged {
@@ -759,6 +789,9 @@ impl<'a> Renderer<'a> {
                 },
             );
         }
-        Ok(out)
+        Ok(Reference {
+            targets: out,
+            buffers,
+        })
     }
 }

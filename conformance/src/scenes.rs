@@ -4,6 +4,7 @@
 //! `KNOWN_DIFFERENCES.md` ("Rendering"). `tests/render.rs` asserts them;
 //! `wgsim conform --table` counts them.
 
+use crate::buffers::{compare_typed, BufferComparison, BufferOrder, FloatTolerance};
 use crate::compare::{compare_images, ImageComparison, Tolerance};
 use crate::render::{render_frames, unreadable_reason};
 use std::path::{Path, PathBuf};
@@ -123,6 +124,48 @@ pub const EXPECTED: &[Expected] = &[
     e("transparency.toml", "color", 1.0, tol(1.0, 0.0, BLEND)),
 ];
 
+/// A written buffer's expected comparison, where it is not bit-identical
+/// in place: how its words are matched up, the ULP its `f32`s may be
+/// apart, and why.
+pub struct ExpectedBuffer {
+    pub scene: &'static str,
+    pub buffer: &'static str,
+    pub order: BufferOrder,
+    /// How far its `f32`s may be apart: also the largest distances
+    /// measured today (the test keeps them true).
+    pub tolerance: FloatTolerance,
+    pub why: &'static str,
+}
+
+/// Every written buffer of a scene that is not compared bit-exactly in
+/// place (the rest must be).
+pub const EXPECTED_BUFFERS: &[ExpectedBuffer] = &[
+    ExpectedBuffer {
+        scene: "particles.toml",
+        buffer: "particles",
+        order: BufferOrder::InPlace,
+        tolerance: FloatTolerance {
+            max_ulp: 0,
+            max_abs: 1e-6,
+        },
+        why: "positions and velocities after up to 160 integration steps from a launch through `inverseSqrt` (2 ULP in WGSL) and LLVM's FMA contraction: at most 7.2e-7 apart (large in ULP only near zero)",
+    },
+    ExpectedBuffer {
+        scene: "particles.toml",
+        buffer: "visible",
+        order: BufferOrder::Unordered,
+        tolerance: FloatTolerance::EXACT,
+        why: "an append buffer: each visible particle's index lands at the slot an `atomicAdd` returned, in an order WebGPU leaves open (the image does not depend on it: max blending)",
+    },
+];
+
+/// The stated expectation for a written buffer of a scene.
+pub fn expected_buffer(scene: &str, buffer: &str) -> Option<&'static ExpectedBuffer> {
+    EXPECTED_BUFFERS
+        .iter()
+        .find(|e| e.scene == scene && e.buffer == buffer)
+}
+
 /// The directory of the shipped scenes.
 pub fn scenes_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/scenes")
@@ -151,13 +194,42 @@ pub fn expected(scene: &str, target: &str) -> Option<&'static Expected> {
         .find(|e| e.scene == scene && e.target == target)
 }
 
-/// Draw a scene both ways (at `size`, or the scene's own); per compared
-/// target, its wgsim image and the comparison under its tolerance (the
-/// table's, or exact).
-pub fn run_scene(
-    path: &Path,
-    size: Option<[u32; 2]>,
-) -> Result<Vec<(String, TargetImage, ImageComparison)>, String> {
+/// A scene drawn both ways: per compared target, its wgsim image and the
+/// comparison under its tolerance (the table's, or exact); per buffer its
+/// shaders write, the comparison of its values.
+pub struct SceneResults {
+    pub targets: Vec<(String, TargetImage, ImageComparison)>,
+    pub buffers: Vec<(String, BufferComparison)>,
+}
+
+/// Compare the buffers `scene`'s shaders write (`ours` after wgsim's run,
+/// `theirs` read back from lavapipe), each as its expectation says (`name`:
+/// the scene's file name; `tolerance`: that of buffers not listed).
+pub fn compare_written_buffers(
+    name: &str,
+    scene: &Scene,
+    ours: &std::collections::BTreeMap<String, Vec<u8>>,
+    theirs: &std::collections::BTreeMap<String, Vec<u8>>,
+    tolerance: FloatTolerance,
+) -> Result<Vec<(String, BufferComparison)>, String> {
+    let mut out = Vec::new();
+    for (buffer, slot) in scene.written_buffers() {
+        let (Some(mine), Some(reference)) = (ours.get(buffer), theirs.get(buffer)) else {
+            return Err(format!("{name} buffer `{buffer}`: missing on one side"));
+        };
+        let (order, tolerance) = expected_buffer(name, buffer)
+            .map_or((BufferOrder::InPlace, tolerance), |e| {
+                (e.order, e.tolerance)
+            });
+        let c = compare_typed(mine, reference, &slot.vars, tolerance, order);
+        out.push((buffer.to_string(), c));
+    }
+    Ok(out)
+}
+
+/// Draw a scene both ways (at `size`, or the scene's own) and compare its
+/// targets and written buffers.
+pub fn run_scene(path: &Path, size: Option<[u32; 2]>) -> Result<SceneResults, String> {
     let shown = path.display();
     let options = SceneOptions {
         size,
@@ -175,7 +247,7 @@ pub fn run_scene(
         .unwrap_or_default();
     let mut out = Vec::new();
     let mut targets = ours.targets;
-    for (target, image) in &reference {
+    for (target, image) in &reference.targets {
         if let Some(info) = scene.targets.get(target) {
             if unreadable_reason(info.format, info.samples).is_some() {
                 continue;
@@ -189,7 +261,17 @@ pub fn run_scene(
             .map_err(|e| format!("{name} {target}: {e}"))?;
         out.push((target.clone(), mine, c));
     }
-    Ok(out)
+    let buffers = compare_written_buffers(
+        &name,
+        &scene,
+        &ours.buffers,
+        &reference.buffers,
+        FloatTolerance::EXACT,
+    )?;
+    Ok(SceneResults {
+        targets: out,
+        buffers,
+    })
 }
 
 /// How a scene counts in the conformance table.
@@ -207,9 +289,19 @@ pub enum SceneClass {
 }
 
 /// Classify a scene's comparisons (`name`: its file name).
-pub fn classify(name: &str, results: &[(String, TargetImage, ImageComparison)]) -> SceneClass {
+pub fn classify(name: &str, results: &SceneResults) -> SceneClass {
     let mut class = SceneClass::Exact;
-    for (target, _, c) in results {
+    for (_, c) in &results.buffers {
+        let this = if !c.is_match() {
+            SceneClass::Failing
+        } else if c.max_ulp > 0 {
+            SceneClass::Within
+        } else {
+            SceneClass::Exact
+        };
+        class = class.max(this);
+    }
+    for (target, _, c) in &results.targets {
         let tolerance = expected(name, target).map_or(Tolerance::EXACT, |e| e.tolerance);
         let this = if !c.passes(&tolerance) {
             SceneClass::Failing

@@ -14,6 +14,12 @@
 //! (coverage: a triangle fan with shared edges and top-left ties, drawn
 //! with additive blending so a pixel covered twice or not at all shows).
 //!
+//! The buffers the scenes' shaders write are compared value by value in
+//! their WGSL types: bit-exact in place, unless
+//! `wgsim_conformance::scenes::EXPECTED_BUFFERS` lists the buffer (an
+//! append buffer compared as a multiset, a ULP budget), whose stated
+//! distance must stay true as well.
+//!
 //! Scenes are drawn at 256x256 (targets with their own size keep it), to
 //! keep the suite short in debug builds.
 //!
@@ -21,13 +27,15 @@
 //! `WGSIM_REQUIRE_LAVAPIPE=1` makes them fail.
 
 use std::path::Path;
-use wgsim_conformance::compare::{ImageComparison, Tolerance};
+use wgsim_conformance::buffers::FloatTolerance;
+use wgsim_conformance::compare::Tolerance;
 use wgsim_conformance::lavapipe_or_skip;
-use wgsim_conformance::scenes::{cases_dir, expected, scenes_dir};
-use wgsim_runtime::scene::TargetImage;
+use wgsim_conformance::scenes::{
+    cases_dir, expected, expected_buffer, scenes_dir, SceneResults, EXPECTED_BUFFERS,
+};
 
 /// Draw a scene both ways (see [`wgsim_conformance::scenes::run_scene`]).
-fn run_scene(path: &Path, size: Option<[u32; 2]>) -> Vec<(String, TargetImage, ImageComparison)> {
+fn run_scene(path: &Path, size: Option<[u32; 2]>) -> SceneResults {
     wgsim_conformance::scenes::run_scene(path, size).unwrap_or_else(|e| panic!("{e}"))
 }
 
@@ -37,9 +45,34 @@ fn tomls(dir: &Path) -> Vec<std::path::PathBuf> {
 
 /// Check every compared target against the table; the failures, one line
 /// each.
-fn check(name: &str, results: &[(String, TargetImage, ImageComparison)]) -> Vec<String> {
+fn check(name: &str, results: &SceneResults) -> Vec<String> {
     let mut failures = Vec::new();
-    for (target, _, c) in results {
+    for (buffer, c) in &results.buffers {
+        let line = format!(
+            "{name} buffer {buffer}: {} of {} values differ, max {} ULP, first {:?}",
+            c.mismatches, c.scalars, c.max_ulp, c.first
+        );
+        println!("{line}");
+        if !c.is_match() {
+            failures.push(format!("{line}: beyond its tolerance"));
+        }
+        let stated = expected_buffer(name, buffer).map_or(FloatTolerance::EXACT, |e| e.tolerance);
+        // The stated bounds are also what is measured: a bound far above
+        // the measurement (or a stated exact buffer that is not) is untrue.
+        let in_band = match (stated.max_ulp, stated.max_abs) {
+            (0, 0.0) => c.max_ulp == 0,
+            (ulp, abs) => {
+                (ulp == 0 || c.max_ulp >= ulp.div_ceil(4)) && (abs == 0.0 || c.max_abs >= abs / 4.0)
+            }
+        };
+        if !in_band {
+            failures.push(format!(
+                "{line}, max abs {:e}: the stated bounds are {stated:?} (update EXPECTED_BUFFERS and KNOWN_DIFFERENCES.md)",
+                c.max_abs
+            ));
+        }
+    }
+    for (target, _, c) in &results.targets {
         let line = format!(
             "{name} {target}: max diff {:?} (max {}), {} pixels over ({:.6}), PSNR {:.2} dB",
             c.max_diff,
@@ -103,7 +136,7 @@ fn focused_cases_match_lavapipe() {
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
         let results = run_scene(&path, None);
         // Coverage: the alpha channel of every focused case is exact.
-        for (target, _, c) in &results {
+        for (target, _, c) in &results.targets {
             if c.channels == 4 && c.max_diff[3] != 0.0 {
                 failures.push(format!("{name} {target}: alpha (coverage) differs"));
             }
@@ -111,4 +144,19 @@ fn focused_cases_match_lavapipe() {
         failures.extend(check(&name, &results));
     }
     assert!(failures.is_empty(), "\n{}", failures.join("\n"));
+}
+
+#[test]
+fn every_listed_buffer_is_a_written_buffer_of_its_scene() {
+    for e in EXPECTED_BUFFERS {
+        let path = scenes_dir().join(e.scene);
+        let scene = wgsim_runtime::scene::Scene::load(&path, &Default::default())
+            .unwrap_or_else(|err| panic!("{}: {err}", e.scene));
+        assert!(
+            scene.written_buffers().contains_key(e.buffer),
+            "{} buffer {}: listed, but no shader writes it",
+            e.scene,
+            e.buffer
+        );
+    }
 }

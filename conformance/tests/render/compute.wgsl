@@ -27,5 +27,11 @@ fn paint(@builtin(global_invocation_id) id: vec3<u32>) {
 }
 
 @fragment fn show(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
-    return textureLoad(painted, vec2<i32>(p.xy), 0);
+    // Black outside the canvas (at another --size): a load out of bounds
+    // may return any texel.
+    let at = vec2<u32>(p.xy);
+    if any(at >= textureDimensions(painted)) {
+        return vec4<f32>(0.0);
+    }
+    return textureLoad(painted, at, 0);
 }

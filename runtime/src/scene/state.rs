@@ -188,3 +188,35 @@ pub struct Scene {
     /// The targets the scene writes, in order.
     pub outputs: Vec<String>,
 }
+
+impl Scene {
+    /// The buffers some shader of the scene writes (bound as `read_write`
+    /// storage), each with the memory slot of the first pass that writes
+    /// it: its WGSL variable and type.
+    pub fn written_buffers(&self) -> BTreeMap<&str, &wgsim_vm::bytecode::MemorySlot> {
+        use wgsim_vm::bytecode::MemoryKind;
+        let mut out = BTreeMap::new();
+        for (p, draws) in self.passes.iter().enumerate() {
+            let programs = draws
+                .iter()
+                .flat_map(|d| {
+                    std::iter::once((&d.vertex, &d.bindings))
+                        .chain(d.fragment.as_ref().map(|f| (f, &d.bindings)))
+                })
+                .chain(self.computes.get(&p).map(|c| (&c.program, &c.bindings)));
+            for (program, bindings) in programs {
+                for slot in &program.memories {
+                    if slot.kind != (MemoryKind::Storage { read_only: false }) {
+                        continue;
+                    }
+                    if let Some(Resource::Buffer(name)) =
+                        slot.binding.and_then(|b| bindings.get(&b))
+                    {
+                        out.entry(name.as_str()).or_insert(slot);
+                    }
+                }
+            }
+        }
+        out
+    }
+}

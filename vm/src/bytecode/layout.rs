@@ -116,6 +116,42 @@ impl MemType {
         }
     }
 
+    /// The kind of the 32-bit scalar at byte `offset` (a multiple of 4),
+    /// or `None` where the type has padding there or ends before it.
+    pub fn scalar_at(&self, offset: u32) -> Option<ScalarKind> {
+        match self {
+            MemType::Scalar(k) | MemType::Atomic(k) => (offset == 0).then_some(*k),
+            MemType::Vector { size, kind } => {
+                (offset.is_multiple_of(4) && offset / 4 < u32::from(*size)).then_some(*kind)
+            }
+            MemType::Matrix {
+                columns,
+                rows,
+                column_stride,
+            } => {
+                let stride = (*column_stride).max(1);
+                let (c, within) = (offset / stride, offset % stride);
+                (c < u32::from(*columns) && within % 4 == 0 && within / 4 < u32::from(*rows))
+                    .then_some(ScalarKind::Float)
+            }
+            MemType::Array {
+                element,
+                stride,
+                len,
+            } => {
+                let stride = (*stride).max(1);
+                if len.is_some_and(|n| offset / stride >= n) {
+                    return None;
+                }
+                element.scalar_at(offset % stride)
+            }
+            MemType::Struct { members } => {
+                let m = members.iter().rev().find(|m| m.offset <= offset)?;
+                m.ty.scalar_at(offset - m.offset)
+            }
+        }
+    }
+
     /// Whether the scalar at byte `offset` is an atomic.
     pub fn is_atomic_at(&self, offset: u32) -> bool {
         match self {
@@ -147,6 +183,34 @@ pub fn describe_offset(vars: &[MemVar], offset: u64) -> Option<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn scalar_at_names_each_word_and_skips_padding() {
+        let ty = &data()[0].ty;
+        assert_eq!(ty.scalar_at(0), Some(ScalarKind::Uint));
+        // `pos` (a vec3<f32> at 16): x, y, z, then its padding word.
+        assert_eq!(ty.scalar_at(4), None);
+        assert_eq!(ty.scalar_at(16), Some(ScalarKind::Float));
+        assert_eq!(ty.scalar_at(24), Some(ScalarKind::Float));
+        assert_eq!(ty.scalar_at(28), None);
+        // The runtime-sized `data`, far along.
+        assert_eq!(ty.scalar_at(32 + 8 * 1000 + 4), Some(ScalarKind::Float));
+        let sized = MemType::Array {
+            element: Box::new(MemType::Scalar(ScalarKind::Sint)),
+            stride: 4,
+            len: Some(3),
+        };
+        assert_eq!(sized.scalar_at(8), Some(ScalarKind::Sint));
+        assert_eq!(sized.scalar_at(12), None);
+        let m = MemType::Matrix {
+            columns: 2,
+            rows: 3,
+            column_stride: 16,
+        };
+        assert_eq!(m.scalar_at(20), Some(ScalarKind::Float));
+        assert_eq!(m.scalar_at(28), None);
+        assert_eq!(m.scalar_at(32), None);
+    }
 
     fn data() -> Vec<MemVar> {
         // struct Out { count: atomic<u32>, pos: vec3<f32>, data: array<vec2<f32>> }

@@ -104,7 +104,7 @@ pub mod program;
 
 pub use binding::*;
 pub use image::*;
-pub use layout::{MemType, MemVar};
+pub use layout::{describe_offset, MemType, MemVar};
 pub use op::{Category, Op, VecOp};
 pub use operand::*;
 pub use program::*;

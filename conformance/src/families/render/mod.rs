@@ -65,7 +65,8 @@ pub fn run_case(family: &'static str, case: &RenderCase) -> Result<CaseResult, S
         if unreadable_reason(info.format, info.samples).is_some() {
             continue;
         }
-        let (Some(mine), Some(reference)) = (ours.targets.get(target), theirs.get(target)) else {
+        let (Some(mine), Some(reference)) = (ours.targets.get(target), theirs.targets.get(target))
+        else {
             return Err(format!("{shown} {target}: missing on one side"));
         };
         let c = compare_images(mine, reference, &case.tolerance)

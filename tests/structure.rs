@@ -660,13 +660,13 @@ fn dependencies(manifest: &str) -> BTreeSet<String> {
 
 /// Heavy or front-end crates stay where ARCHITECTURE.md puts them: naga
 /// only in the compiler (the VM knows nothing of WGSL), wgpu only in the
-/// conformance crate (the core crates never build it), plotters only in
-/// the benchmarks.
+/// conformance crate and the wgpu backend (the core crates never build
+/// it), plotters only in the benchmarks.
 #[test]
 fn heavy_dependencies_stay_out_of_the_core_crates() {
     let allowed: &[(&str, &[&str])] = &[
         ("naga", &["compiler"]),
-        ("wgpu", &["conformance"]),
+        ("wgpu", &["conformance", "wgpu-backend"]),
         ("plotters", &["bench"]),
     ];
     let mut wrong = Vec::new();

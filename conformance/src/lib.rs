@@ -77,6 +77,15 @@ impl Lavapipe {
             .map_err(Clone::clone)
     }
 
+    /// The device, for programs written against wgpu directly.
+    pub fn device(&self) -> &wgpu::Device {
+        &self.device
+    }
+
+    pub fn queue(&self) -> &wgpu::Queue {
+        &self.queue
+    }
+
     fn create() -> Result<Lavapipe, String> {
         // Silences the Vulkan device-select layer's harmless warning. Set
         // once, before the instance (and so the Vulkan loader) exists.

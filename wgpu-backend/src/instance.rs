@@ -1,0 +1,195 @@
+//! The instance and its one adapter: what the virtual GPU offers.
+
+use crate::device::{Device, Queue};
+use crate::Options;
+use std::future::ready;
+use std::pin::Pin;
+use wgpu::custom::{
+    AdapterInterface, DispatchAdapter, DispatchDevice, DispatchQueue, DispatchSurface,
+    InstanceInterface, RequestAdapterFuture, RequestDeviceFuture,
+};
+
+/// The instance: `wgpu::Instance::from_custom(Context)` (see
+/// [`crate::instance_with`]).
+#[derive(Debug)]
+pub struct Context {
+    options: Options,
+}
+
+impl Context {
+    pub(crate) fn new(options: Options) -> Context {
+        Context { options }
+    }
+
+    fn adapter(&self) -> DispatchAdapter {
+        DispatchAdapter::custom(Adapter {
+            options: self.options.clone(),
+        })
+    }
+}
+
+impl InstanceInterface for Context {
+    fn new(_desc: wgpu::InstanceDescriptor) -> Self
+    where
+        Self: Sized,
+    {
+        Context::new(Options::default())
+    }
+
+    unsafe fn create_surface(
+        &self,
+        _target: wgpu::SurfaceTargetUnsafe,
+    ) -> Result<DispatchSurface, wgpu::CreateSurfaceError> {
+        // Offscreen only. `CreateSurfaceError` has no public constructor
+        // but wgpu-core's error: the backend was not enabled.
+        Err(wgpu::CreateSurfaceError::from(
+            wgpu::wgc::instance::CreateSurfaceError::BackendNotEnabled(wgpu::Backend::Noop),
+        ))
+    }
+
+    fn request_adapter(
+        &self,
+        options: &wgpu::RequestAdapterOptions<'_, '_>,
+    ) -> Pin<Box<dyn RequestAdapterFuture>> {
+        let result = if options.compatible_surface.is_some() {
+            Err(wgpu::RequestAdapterError::NotFound {
+                active_backends: wgpu::Backends::empty(),
+                requested_backends: wgpu::Backends::empty(),
+                supported_backends: wgpu::Backends::empty(),
+                no_fallback_backends: wgpu::Backends::empty(),
+                no_adapter_backends: wgpu::Backends::empty(),
+                incompatible_surface_backends: wgpu::Backends::all(),
+            })
+        } else {
+            Ok(self.adapter())
+        };
+        Box::pin(ready(result))
+    }
+
+    fn poll_all_devices(&self, _force_wait: bool) -> bool {
+        crate::shared::poll_all();
+        true
+    }
+
+    fn wgsl_language_features(&self) -> wgpu::WgslLanguageFeatures {
+        wgpu::WgslLanguageFeatures::ReadOnlyAndReadWriteStorageTextures
+            | wgpu::WgslLanguageFeatures::Packed4x8IntegerDotProduct
+            | wgpu::WgslLanguageFeatures::UnrestrictedPointerParameters
+            | wgpu::WgslLanguageFeatures::PointerCompositeAccess
+    }
+
+    fn enumerate_adapters(
+        &self,
+        _backends: wgpu::Backends,
+    ) -> Pin<Box<dyn wgpu::custom::EnumerateAdapterFuture>> {
+        Box::pin(ready(vec![self.adapter()]))
+    }
+}
+
+/// The virtual GPU.
+#[derive(Debug)]
+pub struct Adapter {
+    options: Options,
+}
+
+/// What the VM supports: no optional feature yet.
+fn features() -> wgpu::Features {
+    wgpu::Features::empty()
+}
+
+/// WebGPU's default limits: those the runtime checks (`runtime/src/limits.rs`).
+fn limits() -> wgpu::Limits {
+    wgpu::Limits::default()
+}
+
+/// Why `required` cannot be had from `offered` (the first limit beyond).
+fn limits_beyond(required: &wgpu::Limits, offered: &wgpu::Limits) -> Option<String> {
+    let mut beyond = None;
+    required.check_limits_with_fail_fn(offered, true, |name, wanted, allowed| {
+        beyond.get_or_insert(format!(
+            "limit `{name}` of {wanted} requested, wgsim offers {allowed}"
+        ));
+    });
+    beyond
+}
+
+impl AdapterInterface for Adapter {
+    fn request_device(
+        &self,
+        desc: &wgpu::DeviceDescriptor<'_>,
+    ) -> Pin<Box<dyn RequestDeviceFuture>> {
+        let missing = desc.required_features - features();
+        let result = if !missing.is_empty() {
+            Err(wgpu::RequestDeviceError::from_message(format!(
+                "wgsim does not support the features {missing:?}"
+            )))
+        } else if let Some(why) = limits_beyond(&desc.required_limits, &limits()) {
+            Err(wgpu::RequestDeviceError::from_message(why))
+        } else {
+            let device = Device::new(self.options.clone(), desc.required_features, limits());
+            let queue = Queue::new(&device);
+            Ok((DispatchDevice::custom(device), DispatchQueue::custom(queue)))
+        };
+        Box::pin(ready(result))
+    }
+
+    fn is_surface_supported(&self, _surface: &DispatchSurface) -> bool {
+        false
+    }
+
+    fn features(&self) -> wgpu::Features {
+        features()
+    }
+
+    fn limits(&self) -> wgpu::Limits {
+        limits()
+    }
+
+    fn downlevel_capabilities(&self) -> wgpu::DownlevelCapabilities {
+        wgpu::DownlevelCapabilities {
+            flags: wgpu::DownlevelFlags::COMPUTE_SHADERS | wgpu::DownlevelFlags::INDIRECT_EXECUTION,
+            limits: wgpu::DownlevelLimits::default(),
+            shader_model: wgpu::ShaderModel::Sm5,
+        }
+    }
+
+    fn get_info(&self) -> wgpu::AdapterInfo {
+        crate::shared::info()
+    }
+
+    fn get_texture_format_features(
+        &self,
+        _format: wgpu::TextureFormat,
+    ) -> wgpu::TextureFormatFeatures {
+        // No textures yet.
+        wgpu::TextureFormatFeatures {
+            allowed_usages: wgpu::TextureUsages::empty(),
+            flags: wgpu::TextureFormatFeatureFlags::empty(),
+        }
+    }
+
+    fn get_presentation_timestamp(&self) -> wgpu::PresentationTimestamp {
+        wgpu::PresentationTimestamp::INVALID_TIMESTAMP
+    }
+
+    fn cooperative_matrix_properties(&self) -> Vec<wgpu::wgt::CooperativeMatrixProperties> {
+        Vec::new()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn limits_beyond_names_the_limit() {
+        let mut wanted = limits();
+        assert_eq!(limits_beyond(&wanted, &limits()), None);
+        wanted.max_bind_groups = 16;
+        let why = limits_beyond(&wanted, &limits()).unwrap();
+        assert!(
+            why.contains("max_bind_groups") && why.contains("16"),
+            "{why}"
+        );
+    }
+}

@@ -1,0 +1,80 @@
+//! wgsim as a wgpu backend: a wgpu program runs on wgsim's virtual GPU by
+//! creating its instance with [`instance()`] in place of
+//! `wgpu::Instance::new(..)`; nothing else in the program changes.
+//!
+//! ```no_run
+//! let instance = wgsim_wgpu::instance();
+//! let adapter = pollster::block_on(instance.request_adapter(&Default::default())).unwrap();
+//! assert!(adapter.get_info().name.contains("wgsim"));
+//! ```
+//!
+//! The backend implements wgpu 30's custom-backend interface
+//! (`wgpu::custom`): every object the program creates is one of this
+//! crate's (`Buffer`, `ComputePipeline`, ...), which keeps what the
+//! runtime needs (the buffer's words, the compiled program) and validates
+//! its use as WebGPU does, reporting misuse as `wgpu::Error::Validation`
+//! through the device's error scopes or its uncaptured-error handler
+//! (which, by default, panics with the message, as wgpu's own does).
+//!
+//! # What runs
+//!
+//! Buffers (mapping, `write_buffer`, copies, clears), shader modules from
+//! WGSL (compiled per pipeline, with its entry point and override
+//! constants), bind group and pipeline layouts (explicit, or derived from
+//! the shader for `layout: None`), bind groups of buffers (offsets, sizes,
+//! dynamic offsets), compute pipelines and passes (direct and indirect
+//! dispatches), error scopes. Work runs when it is submitted, on the
+//! calling thread; map and work-done callbacks run from `poll` or after a
+//! submission, never while the backend holds a lock.
+//!
+//! Refused with a validation error naming the call (the objects they
+//! return are invalid): textures, samplers, render pipelines and passes,
+//! render bundles, query sets, acceleration structures, surfaces. These
+//! are the next steps (see the README).
+
+mod command;
+mod device;
+mod error;
+mod instance;
+mod resource;
+mod shared;
+
+pub use instance::Context;
+
+/// How the virtual GPU runs a program's work.
+#[derive(Clone, Debug)]
+pub struct Options {
+    /// Lanes per warp: 1, 2, 4, 8, 16, 32 or 64.
+    pub warp_size: usize,
+    /// Worker threads for a dispatch's workgroups (1: bit-reproducible
+    /// even for programs whose workgroups race).
+    pub threads: usize,
+    /// How float built-ins are computed.
+    pub math: wgsim_vm::precision::MathMode,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            warp_size: 32,
+            threads: 1,
+            math: wgsim_vm::precision::MathMode::default(),
+        }
+    }
+}
+
+/// A wgpu instance whose one adapter is wgsim's virtual GPU, with the
+/// default [`Options`].
+pub fn instance() -> wgpu::Instance {
+    instance_with(Options::default())
+}
+
+/// [`instance()`] with `options`. A warp size the VM does not run is
+/// replaced by the default (32); `threads` of 0 means 1.
+pub fn instance_with(mut options: Options) -> wgpu::Instance {
+    if !wgsim_vm::exec::WIDTHS.contains(&options.warp_size) {
+        options.warp_size = Options::default().warp_size;
+    }
+    options.threads = options.threads.max(1);
+    wgpu::Instance::from_custom(Context::new(options))
+}

@@ -1,0 +1,1183 @@
+//! The device's objects: buffers (with their mapping), shader modules,
+//! layouts, bind groups and pipelines, each validated when it is created
+//! as WebGPU's `create*` steps validate it; and the objects of what is
+//! refused so far (textures, samplers, render pipelines, ...), which are
+//! always invalid.
+
+use crate::error::Checked;
+use crate::shared::Shared;
+use std::collections::BTreeMap;
+use std::ops::Range;
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::{Arc, Mutex};
+use wgpu::custom::*;
+use wgsim_vm::bytecode::{MemoryKind, Program, Stage};
+
+/// An object of a call that failed validation.
+pub(crate) trait Invalid {
+    fn invalid() -> Self;
+}
+
+fn named(kind: &str, label: &str) -> String {
+    if label.is_empty() {
+        format!("the {kind}")
+    } else {
+        format!("{kind} `{label}`")
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Buffers
+
+/// A buffer's mapping state (WebGPU's "unmapped", "pending", "mapped").
+#[derive(Debug)]
+enum MapState {
+    Unmapped,
+    Pending {
+        mode: wgpu::MapMode,
+        range: Range<u64>,
+    },
+    /// `bytes` holds the mapped range; written back at `unmap` unless the
+    /// mapping is for reading.
+    Mapped {
+        write: bool,
+        range: Range<u64>,
+        bytes: Vec<u8>,
+    },
+}
+
+#[derive(Debug)]
+struct MapSlot {
+    state: MapState,
+    /// Counts mappings, so that a mapped range or a pending map outliving
+    /// its mapping does nothing.
+    generation: u64,
+    /// A `map_async` was refused and `unmap` not called since: wgpu's
+    /// front end takes the buffer for mapped (it records the range before
+    /// asking the backend).
+    refused: bool,
+}
+
+/// A buffer's contents and state, shared by the buffer, its bind groups,
+/// its mapped ranges and the commands that use it.
+pub(crate) struct BufferShared {
+    pub(crate) label: String,
+    pub(crate) size: u64,
+    pub(crate) usage: wgpu::BufferUsages,
+    /// False for a buffer whose creation failed validation.
+    pub(crate) valid: bool,
+    /// The contents, as the VM's memories are: little-endian words.
+    pub(crate) words: Vec<AtomicU32>,
+    map: Mutex<MapSlot>,
+    destroyed: AtomicBool,
+}
+
+impl std::fmt::Debug for BufferShared {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Buffer")
+            .field("label", &self.label)
+            .field("size", &self.size)
+            .finish_non_exhaustive()
+    }
+}
+
+impl BufferShared {
+    fn slot(&self) -> std::sync::MutexGuard<'_, MapSlot> {
+        self.map.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    pub(crate) fn name(&self) -> String {
+        named("buffer", &self.label)
+    }
+
+    /// Bytes `range` of the contents.
+    pub(crate) fn read(&self, range: Range<u64>) -> Vec<u8> {
+        let mut out = Vec::with_capacity((range.end - range.start) as usize);
+        for at in range {
+            let w = self.words[(at / 4) as usize].load(Ordering::Relaxed);
+            out.push((w >> (8 * (at % 4))) as u8);
+        }
+        out
+    }
+
+    /// Write `data` at byte `offset` (checked to be inside).
+    pub(crate) fn write(&self, offset: u64, data: &[u8]) {
+        let mut at = offset;
+        let mut rest = data;
+        // Whole words where aligned, bytes at the ends.
+        while !rest.is_empty() {
+            let word = &self.words[(at / 4) as usize];
+            if at.is_multiple_of(4) && rest.len() >= 4 {
+                word.store(
+                    u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]),
+                    Ordering::Relaxed,
+                );
+                at += 4;
+                rest = &rest[4..];
+            } else {
+                let shift = 8 * (at % 4);
+                let old = word.load(Ordering::Relaxed);
+                let new = (old & !(0xff << shift)) | (u32::from(rest[0]) << shift);
+                word.store(new, Ordering::Relaxed);
+                at += 1;
+                rest = &rest[1..];
+            }
+        }
+    }
+
+    /// Why the buffer cannot be used by a command or a queue operation now.
+    pub(crate) fn check_usable(&self, call: &str) -> Checked<()> {
+        if !self.valid {
+            return Err(format!("{call}: {} is invalid", self.name()));
+        }
+        if self.destroyed.load(Ordering::Acquire) {
+            return Err(format!("{call}: {} was destroyed", self.name()));
+        }
+        if !matches!(self.slot().state, MapState::Unmapped) {
+            return Err(format!(
+                "{call}: {} is mapped (or a mapping is pending): unmap it first",
+                self.name()
+            ));
+        }
+        Ok(())
+    }
+
+    /// Check a write of `len` bytes at `offset` by the queue.
+    pub(crate) fn check_write(&self, call: &str, offset: u64, len: u64) -> Checked<()> {
+        self.check_usable(call)?;
+        if !self.usage.contains(wgpu::BufferUsages::COPY_DST) {
+            return Err(format!("{call}: {} lacks the usage COPY_DST", self.name()));
+        }
+        if !offset.is_multiple_of(4) || !len.is_multiple_of(4) {
+            return Err(format!(
+                "{call}: offset {offset} and size {len} must be multiples of 4"
+            ));
+        }
+        if offset.checked_add(len).is_none_or(|end| end > self.size) {
+            return Err(format!(
+                "{call}: {len} bytes at offset {offset} run past the end of {} ({} bytes)",
+                self.name(),
+                self.size
+            ));
+        }
+        Ok(())
+    }
+
+    /// A pending mapping of `generation` completes: `Err` when it was
+    /// unmapped (or destroyed) meanwhile.
+    pub(crate) fn finish_map(&self, generation: u64) -> Result<(), ()> {
+        let mut slot = self.slot();
+        if slot.generation != generation || self.destroyed.load(Ordering::Acquire) {
+            return Err(());
+        }
+        let MapState::Pending { mode, range } = &slot.state else {
+            return Err(());
+        };
+        let (write, range) = (*mode == wgpu::MapMode::Write, range.clone());
+        let bytes = self.read(range.clone());
+        slot.state = MapState::Mapped {
+            write,
+            range,
+            bytes,
+        };
+        Ok(())
+    }
+}
+
+/// A buffer.
+#[derive(Debug)]
+pub struct Buffer {
+    pub(crate) shared: Arc<BufferShared>,
+    device: Arc<Shared>,
+}
+
+impl Invalid for BufferShared {
+    fn invalid() -> Self {
+        BufferShared {
+            label: String::new(),
+            size: 0,
+            usage: wgpu::BufferUsages::empty(),
+            valid: false,
+            words: Vec::new(),
+            map: Mutex::new(MapSlot {
+                state: MapState::Unmapped,
+                generation: 0,
+                refused: false,
+            }),
+            destroyed: AtomicBool::new(false),
+        }
+    }
+}
+
+impl Buffer {
+    pub(crate) fn new(device: &Arc<Shared>, desc: &wgpu::BufferDescriptor<'_>) -> Buffer {
+        let label = desc.label.unwrap_or_default().to_string();
+        let checked = Buffer::check(device, desc);
+        let valid = device.errors.check(checked).is_some();
+        let mut shared = BufferShared::invalid();
+        shared.label = label;
+        shared.usage = desc.usage;
+        if valid {
+            shared.valid = true;
+            shared.size = desc.size;
+            shared.words = (0..desc.size.div_ceil(4))
+                .map(|_| AtomicU32::new(0))
+                .collect();
+        }
+        if desc.mapped_at_creation {
+            // An invalid buffer is still mapped (WebGPU maps a scratch area);
+            // one too large to allocate maps nothing.
+            let size = if valid { desc.size } else { 0 };
+            shared
+                .map
+                .get_mut()
+                .unwrap_or_else(|e| e.into_inner())
+                .state = MapState::Mapped {
+                write: true,
+                range: 0..size,
+                bytes: vec![0; size as usize],
+            };
+        }
+        Buffer {
+            shared: Arc::new(shared),
+            device: device.clone(),
+        }
+    }
+
+    fn check(device: &Shared, desc: &wgpu::BufferDescriptor<'_>) -> Checked<()> {
+        use wgpu::BufferUsages as U;
+        let name = named("buffer", desc.label.unwrap_or_default());
+        let call = format!("create_buffer ({name})");
+        let max = device.limits.max_buffer_size;
+        if desc.size > max {
+            return Err(format!(
+                "{call}: {} bytes, beyond maxBufferSize of {max}",
+                desc.size
+            ));
+        }
+        if desc.usage.is_empty() {
+            return Err(format!("{call}: no usage"));
+        }
+        if desc.usage.contains(U::MAP_READ) && !(U::MAP_READ | U::COPY_DST).contains(desc.usage) {
+            return Err(format!(
+                "{call}: MAP_READ may only be combined with COPY_DST (usage {:?})",
+                desc.usage
+            ));
+        }
+        if desc.usage.contains(U::MAP_WRITE) && !(U::MAP_WRITE | U::COPY_SRC).contains(desc.usage) {
+            return Err(format!(
+                "{call}: MAP_WRITE may only be combined with COPY_SRC (usage {:?})",
+                desc.usage
+            ));
+        }
+        if desc.mapped_at_creation && !desc.size.is_multiple_of(4) {
+            return Err(format!(
+                "{call}: mapped at creation, its size {} must be a multiple of 4",
+                desc.size
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_map(&self, mode: wgpu::MapMode, range: &Range<u64>) -> Checked<()> {
+        let b = &self.shared;
+        let call = format!("map_async ({})", b.name());
+        if !b.valid {
+            return Err(format!("{call}: the buffer is invalid"));
+        }
+        if b.destroyed.load(Ordering::Acquire) {
+            return Err(format!("{call}: the buffer was destroyed"));
+        }
+        if !matches!(b.slot().state, MapState::Unmapped) {
+            return Err(format!(
+                "{call}: the buffer is already mapped or being mapped"
+            ));
+        }
+        let usage = match mode {
+            wgpu::MapMode::Read => wgpu::BufferUsages::MAP_READ,
+            wgpu::MapMode::Write => wgpu::BufferUsages::MAP_WRITE,
+        };
+        if !b.usage.contains(usage) {
+            return Err(format!(
+                "{call}: mapping for {mode:?} needs the usage {usage:?}"
+            ));
+        }
+        if !range.start.is_multiple_of(wgpu::MAP_ALIGNMENT)
+            || !(range.end - range.start).is_multiple_of(4)
+        {
+            return Err(format!(
+                "{call}: range {range:?} must start at a multiple of 8 and be a multiple of 4 long"
+            ));
+        }
+        if range.end > b.size || range.start > range.end {
+            return Err(format!(
+                "{call}: range {range:?} is outside the buffer's {} bytes",
+                b.size
+            ));
+        }
+        Ok(())
+    }
+}
+
+impl BufferInterface for Buffer {
+    fn map_async(&self, mode: wgpu::MapMode, range: Range<u64>, callback: BufferMapCallback) {
+        let checked = self.check_map(mode, &range);
+        if self.device.errors.check(checked).is_none() {
+            self.shared.slot().refused = true;
+            self.device
+                .defer(Box::new(move || callback(Err(wgpu::BufferAsyncError))));
+            return;
+        }
+        let generation = {
+            let mut slot = self.shared.slot();
+            slot.generation += 1;
+            slot.state = MapState::Pending { mode, range };
+            slot.generation
+        };
+        let buffer = self.shared.clone();
+        self.device.defer(Box::new(move || {
+            let mapped = buffer.finish_map(generation);
+            callback(mapped.map_err(|()| wgpu::BufferAsyncError));
+        }));
+    }
+
+    fn get_mapped_range(
+        &self,
+        sub_range: Range<u64>,
+    ) -> Result<DispatchBufferMappedRange, wgpu::MapRangeError> {
+        let slot = self.shared.slot();
+        let len = sub_range.end.saturating_sub(sub_range.start);
+        let mapped = match &slot.state {
+            MapState::Mapped {
+                write,
+                range,
+                bytes,
+            } if range.start <= sub_range.start && sub_range.end <= range.end => {
+                let at = (sub_range.start - range.start) as usize;
+                Some((*write, bytes[at..at + len as usize].to_vec()))
+            }
+            _ => None,
+        };
+        // Not mapped there. Where wgpu's front end knows (the buffer is
+        // unmapped, the range outside the mapping) its check after this
+        // call returns the error; where it does not (the mapping is still
+        // pending, or was refused), the error is reported here. Either way
+        // the view is of zeros: `MapRangeError` has no public constructor.
+        if mapped.is_none() && (slot.refused || matches!(slot.state, MapState::Pending { .. })) {
+            self.device.errors.validation(format!(
+                "get_mapped_range ({}): the buffer is not mapped (its mapping {}); the view holds zeros",
+                self.shared.name(),
+                if slot.refused { "was refused" } else { "is pending: poll until its callback has run" }
+            ));
+        }
+        let (write, data) = mapped.unwrap_or_else(|| {
+            (
+                false,
+                vec![
+                    0;
+                    if len <= self.shared.size {
+                        len as usize
+                    } else {
+                        0
+                    }
+                ],
+            )
+        });
+        Ok(DispatchBufferMappedRange::custom(MappedRange {
+            buffer: self.shared.clone(),
+            generation: slot.generation,
+            offset: sub_range.start,
+            write,
+            data,
+        }))
+    }
+
+    fn unmap(&self) {
+        let mut slot = self.shared.slot();
+        slot.refused = false;
+        let state = std::mem::replace(&mut slot.state, MapState::Unmapped);
+        if let MapState::Mapped {
+            write: true,
+            range,
+            bytes,
+        } = state
+        {
+            if self.shared.valid {
+                self.shared.write(range.start, &bytes);
+            }
+        }
+    }
+
+    fn destroy(&self) {
+        self.shared.destroyed.store(true, Ordering::Release);
+        self.shared.slot().state = MapState::Unmapped;
+    }
+}
+
+/// A view of a mapped range: a copy of its bytes, written into the
+/// mapping when it is dropped (for a write mapping).
+#[derive(Debug)]
+pub struct MappedRange {
+    buffer: Arc<BufferShared>,
+    generation: u64,
+    offset: u64,
+    write: bool,
+    data: Vec<u8>,
+}
+
+impl BufferMappedRangeInterface for MappedRange {
+    fn len(&self) -> usize {
+        self.data.len()
+    }
+
+    unsafe fn read_slice(&self) -> &[u8] {
+        &self.data
+    }
+
+    unsafe fn write_slice(&mut self) -> wgpu::WriteOnly<'_, [u8]> {
+        wgpu::WriteOnly::from(&mut self.data[..])
+    }
+}
+
+impl Drop for MappedRange {
+    fn drop(&mut self) {
+        if !self.write {
+            return;
+        }
+        let mut slot = self.buffer.slot();
+        if slot.generation != self.generation {
+            return;
+        }
+        if let MapState::Mapped { range, bytes, .. } = &mut slot.state {
+            let at = (self.offset - range.start) as usize;
+            bytes[at..at + self.data.len()].copy_from_slice(&self.data);
+        }
+    }
+}
+
+/// The buffer behind `buffer`, if it is one of this backend's (else a
+/// validation error of `call`).
+pub(crate) fn buffer_of(
+    device: &Shared,
+    call: &str,
+    buffer: &DispatchBuffer,
+) -> Option<Arc<BufferShared>> {
+    match buffer.as_custom::<Buffer>() {
+        Some(b) => Some(b.shared.clone()),
+        None => {
+            device
+                .errors
+                .validation(format!("{call}: a buffer of another backend"));
+            None
+        }
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Shader modules
+
+/// Why a shader module is invalid: naga's (or wgsim's) message and where.
+#[derive(Debug)]
+pub(crate) struct Failure {
+    message: String,
+    /// 1-based; 0 without a location.
+    line: u32,
+    column: u32,
+}
+
+/// A WGSL module, parsed and validated by naga when it is created;
+/// compiled per pipeline (entry point and overrides come with it).
+pub struct ShaderModule {
+    label: String,
+    source: String,
+    pub(crate) parsed: Result<Arc<wgsim_compiler::ShaderModule>, Failure>,
+}
+
+impl std::fmt::Debug for ShaderModule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("ShaderModule")
+            .field("label", &self.label)
+            .field("valid", &self.parsed.is_ok())
+            .finish_non_exhaustive()
+    }
+}
+
+impl Invalid for ShaderModule {
+    fn invalid() -> Self {
+        ShaderModule {
+            label: String::new(),
+            source: String::new(),
+            parsed: Err(Failure {
+                message: "the shader module is invalid".into(),
+                line: 0,
+                column: 0,
+            }),
+        }
+    }
+}
+
+impl ShaderModule {
+    pub(crate) fn new(device: &Shared, desc: wgpu::ShaderModuleDescriptor<'_>) -> ShaderModule {
+        let label = desc.label.unwrap_or_default().to_string();
+        let file = if label.is_empty() {
+            "shader.wgsl".to_string()
+        } else {
+            label.clone()
+        };
+        let source = match desc.source {
+            wgpu::ShaderSource::Wgsl(text) => text.into_owned(),
+            _ => {
+                device.errors.validation(format!(
+                    "create_shader_module ({}): only WGSL sources are supported",
+                    named("shader module", &label)
+                ));
+                let mut m = ShaderModule::invalid();
+                m.label = label;
+                return m;
+            }
+        };
+        let parsed = match wgsim_compiler::ShaderModule::parse(&file, &source) {
+            Ok(m) => Ok(Arc::new(m)),
+            Err(d) => {
+                device.errors.validation(format!(
+                    "create_shader_module ({}): {d}",
+                    named("shader module", &label)
+                ));
+                Err(Failure {
+                    message: d.message.clone(),
+                    line: d.line,
+                    column: d.column,
+                })
+            }
+        };
+        ShaderModule {
+            label,
+            source,
+            parsed,
+        }
+    }
+
+    pub(crate) fn name(&self) -> String {
+        named("shader module", &self.label)
+    }
+
+    fn messages(&self) -> Vec<wgpu::CompilationMessage> {
+        let Err(d) = &self.parsed else {
+            return Vec::new();
+        };
+        let location = (d.line > 0).then(|| {
+            let line_start: usize = self
+                .source
+                .split_inclusive('\n')
+                .take(d.line as usize - 1)
+                .map(str::len)
+                .sum();
+            wgpu::SourceLocation {
+                line_number: d.line,
+                line_position: d.column,
+                offset: (line_start + d.column.saturating_sub(1) as usize) as u32,
+                length: 0,
+            }
+        });
+        vec![wgpu::CompilationMessage {
+            message: d.message.clone(),
+            message_type: wgpu::CompilationMessageType::Error,
+            location,
+        }]
+    }
+}
+
+impl ShaderModuleInterface for ShaderModule {
+    fn get_compilation_info(&self) -> std::pin::Pin<Box<dyn ShaderCompilationInfoFuture>> {
+        Box::pin(std::future::ready(wgpu::CompilationInfo {
+            messages: self.messages(),
+        }))
+    }
+}
+
+// ---------------------------------------------------------------------------
+// Layouts and bind groups
+
+/// A bind group layout's entries, by binding.
+#[derive(Debug, PartialEq)]
+pub(crate) struct LayoutShared {
+    pub(crate) label: String,
+    pub(crate) entries: BTreeMap<u32, wgpu::BindGroupLayoutEntry>,
+    pub(crate) valid: bool,
+}
+
+impl LayoutShared {
+    /// WebGPU's group-equivalence: the same entries.
+    pub(crate) fn equivalent(&self, other: &LayoutShared) -> bool {
+        self.entries == other.entries
+    }
+
+    /// The bindings with a dynamic offset, in binding order.
+    pub(crate) fn dynamic(&self) -> impl Iterator<Item = &wgpu::BindGroupLayoutEntry> {
+        self.entries.values().filter(|e| {
+            matches!(
+                e.ty,
+                wgpu::BindingType::Buffer {
+                    has_dynamic_offset: true,
+                    ..
+                }
+            )
+        })
+    }
+}
+
+#[derive(Debug)]
+pub struct BindGroupLayout {
+    pub(crate) shared: Arc<LayoutShared>,
+}
+
+impl BindGroupLayout {
+    pub(crate) fn new(
+        device: &Shared,
+        desc: &wgpu::BindGroupLayoutDescriptor<'_>,
+    ) -> BindGroupLayout {
+        let label = desc.label.unwrap_or_default().to_string();
+        let mut entries = BTreeMap::new();
+        let mut error = None;
+        for e in desc.entries {
+            if entries.insert(e.binding, *e).is_some() {
+                error.get_or_insert(format!("binding {} appears twice", e.binding));
+            }
+            if e.count.is_some() {
+                error.get_or_insert(format!(
+                    "binding {}: binding arrays are not supported",
+                    e.binding
+                ));
+            }
+        }
+        let max = device.limits.max_bindings_per_bind_group;
+        if let Some(b) = entries.keys().find(|&&b| b >= max) {
+            error.get_or_insert(format!(
+                "binding {b} is beyond maxBindingsPerBindGroup of {max}"
+            ));
+        }
+        let valid = match error {
+            Some(e) => {
+                device.errors.validation(format!(
+                    "create_bind_group_layout ({}): {e}",
+                    named("bind group layout", &label)
+                ));
+                false
+            }
+            None => true,
+        };
+        BindGroupLayout {
+            shared: Arc::new(LayoutShared {
+                label,
+                entries,
+                valid,
+            }),
+        }
+    }
+
+    pub(crate) fn empty() -> BindGroupLayout {
+        BindGroupLayout {
+            shared: Arc::new(LayoutShared {
+                label: String::new(),
+                entries: BTreeMap::new(),
+                valid: true,
+            }),
+        }
+    }
+}
+
+impl BindGroupLayoutInterface for BindGroupLayout {}
+
+/// A buffer bound at a binding: the range it exposes.
+#[derive(Debug, Clone)]
+pub(crate) struct BoundBuffer {
+    pub(crate) buffer: Arc<BufferShared>,
+    pub(crate) offset: u64,
+    pub(crate) size: u64,
+}
+
+#[derive(Debug)]
+pub(crate) struct GroupShared {
+    pub(crate) label: String,
+    pub(crate) layout: Arc<LayoutShared>,
+    pub(crate) buffers: BTreeMap<u32, BoundBuffer>,
+    pub(crate) valid: bool,
+}
+
+#[derive(Debug)]
+pub struct BindGroup {
+    pub(crate) shared: Arc<GroupShared>,
+}
+
+impl BindGroup {
+    pub(crate) fn new(device: &Shared, desc: &wgpu::BindGroupDescriptor<'_>) -> BindGroup {
+        let label = desc.label.unwrap_or_default().to_string();
+        let layout = desc
+            .layout
+            .as_custom::<BindGroupLayout>()
+            .map(|l| l.shared.clone());
+        let checked = layout
+            .as_ref()
+            .ok_or_else(|| "a layout of another backend".to_string())
+            .and_then(|l| BindGroup::check(device, l, desc.entries));
+        let (buffers, valid) = match checked {
+            Ok(b) => (b, true),
+            Err(e) => {
+                device.errors.validation(format!(
+                    "create_bind_group ({}): {e}",
+                    named("bind group", &label)
+                ));
+                (BTreeMap::new(), false)
+            }
+        };
+        BindGroup {
+            shared: Arc::new(GroupShared {
+                label,
+                layout: layout.unwrap_or_else(|| BindGroupLayout::empty().shared),
+                buffers,
+                valid,
+            }),
+        }
+    }
+
+    fn check(
+        device: &Shared,
+        layout: &LayoutShared,
+        entries: &[wgpu::BindGroupEntry<'_>],
+    ) -> Checked<BTreeMap<u32, BoundBuffer>> {
+        if !layout.valid {
+            return Err(format!(
+                "{} is invalid",
+                named("bind group layout", &layout.label)
+            ));
+        }
+        let mut buffers = BTreeMap::new();
+        let mut seen = std::collections::BTreeSet::new();
+        for entry in entries {
+            let b = entry.binding;
+            if !seen.insert(b) {
+                return Err(format!("binding {b} appears twice"));
+            }
+            let Some(le) = layout.entries.get(&b) else {
+                return Err(format!("binding {b} is not in the layout"));
+            };
+            match (&entry.resource, le.ty) {
+                (
+                    wgpu::BindingResource::Buffer(binding),
+                    wgpu::BindingType::Buffer {
+                        ty,
+                        min_binding_size,
+                        ..
+                    },
+                ) => {
+                    let bound = BindGroup::check_buffer(device, b, binding, ty, min_binding_size)?;
+                    buffers.insert(b, bound);
+                }
+                (wgpu::BindingResource::Buffer(_), ty) => {
+                    return Err(format!("binding {b}: a buffer where the layout has {ty:?}"));
+                }
+                (_, wgpu::BindingType::Buffer { .. }) => {
+                    return Err(format!("binding {b}: the layout has a buffer there"));
+                }
+                _ => {
+                    return Err(format!(
+                        "binding {b}: textures, samplers and arrays are not supported by wgsim-wgpu yet"
+                    ));
+                }
+            }
+        }
+        if let Some(missing) = layout.entries.keys().find(|b| !seen.contains(b)) {
+            return Err(format!("binding {missing} of the layout has no entry"));
+        }
+        Ok(buffers)
+    }
+
+    fn check_buffer(
+        device: &Shared,
+        b: u32,
+        binding: &wgpu::BufferBinding<'_>,
+        ty: wgpu::BufferBindingType,
+        min_binding_size: Option<wgpu::BufferSize>,
+    ) -> Checked<BoundBuffer> {
+        let Some(buffer) = binding.buffer.as_custom::<Buffer>() else {
+            return Err(format!("binding {b}: a buffer of another backend"));
+        };
+        if !std::ptr::eq(&*buffer.device, device) {
+            return Err(format!(
+                "binding {b}: {} belongs to another device",
+                buffer.shared.name()
+            ));
+        }
+        let buffer = buffer.shared.clone();
+        if !buffer.valid {
+            return Err(format!("binding {b}: {} is invalid", buffer.name()));
+        }
+        let limits = &device.limits;
+        let (usage, alignment, max) = match ty {
+            wgpu::BufferBindingType::Uniform => (
+                wgpu::BufferUsages::UNIFORM,
+                limits.min_uniform_buffer_offset_alignment,
+                limits.max_uniform_buffer_binding_size,
+            ),
+            wgpu::BufferBindingType::Storage { .. } => (
+                wgpu::BufferUsages::STORAGE,
+                limits.min_storage_buffer_offset_alignment,
+                limits.max_storage_buffer_binding_size,
+            ),
+        };
+        if !buffer.usage.contains(usage) {
+            return Err(format!(
+                "binding {b}: {} lacks the usage {usage:?}",
+                buffer.name()
+            ));
+        }
+        let offset = binding.offset;
+        if !offset.is_multiple_of(u64::from(alignment)) {
+            return Err(format!(
+                "binding {b}: offset {offset} is not a multiple of {alignment}"
+            ));
+        }
+        if offset > buffer.size {
+            return Err(format!(
+                "binding {b}: offset {offset} is past the end of {} ({} bytes)",
+                buffer.name(),
+                buffer.size
+            ));
+        }
+        let size = binding.size.map_or(buffer.size - offset, |s| s.get());
+        if size == 0 || offset + size > buffer.size {
+            return Err(format!(
+                "binding {b}: {size} bytes at offset {offset} do not fit {} ({} bytes)",
+                buffer.name(),
+                buffer.size
+            ));
+        }
+        if size > max {
+            return Err(format!(
+                "binding {b}: {size} bytes, beyond the binding size limit of {max}"
+            ));
+        }
+        if matches!(ty, wgpu::BufferBindingType::Storage { .. }) && !size.is_multiple_of(4) {
+            return Err(format!(
+                "binding {b}: a storage binding's size {size} must be a multiple of 4"
+            ));
+        }
+        if let Some(min) = min_binding_size {
+            if size < min.get() {
+                return Err(format!(
+                    "binding {b}: {size} bytes, less than the layout's min_binding_size of {min}"
+                ));
+            }
+        }
+        Ok(BoundBuffer {
+            buffer,
+            offset,
+            size,
+        })
+    }
+}
+
+impl BindGroupInterface for BindGroup {}
+
+#[derive(Debug)]
+pub struct PipelineLayout {
+    pub(crate) groups: Vec<Arc<LayoutShared>>,
+    pub(crate) valid: bool,
+}
+
+impl PipelineLayout {
+    pub(crate) fn new(
+        device: &Shared,
+        desc: &wgpu::PipelineLayoutDescriptor<'_>,
+    ) -> PipelineLayout {
+        let label = desc.label.unwrap_or_default();
+        let mut groups = Vec::new();
+        let mut error = None;
+        for (i, l) in desc.bind_group_layouts.iter().enumerate() {
+            match l {
+                Some(l) => match l.as_custom::<BindGroupLayout>() {
+                    Some(l) if l.shared.valid => groups.push(l.shared.clone()),
+                    _ => {
+                        error.get_or_insert(format!("bind group layout {i} is invalid"));
+                        groups.push(BindGroupLayout::empty().shared);
+                    }
+                },
+                None => groups.push(BindGroupLayout::empty().shared),
+            }
+        }
+        let max = device.limits.max_bind_groups as usize;
+        if groups.len() > max {
+            error.get_or_insert(format!(
+                "{} bind group layouts, beyond maxBindGroups of {max}",
+                groups.len()
+            ));
+        }
+        if desc.immediate_size > device.limits.max_immediate_size {
+            error.get_or_insert(format!(
+                "immediate_size {} is beyond the limit of {}",
+                desc.immediate_size, device.limits.max_immediate_size
+            ));
+        }
+        let valid = match error {
+            Some(e) => {
+                device.errors.validation(format!(
+                    "create_pipeline_layout ({}): {e}",
+                    named("pipeline layout", label)
+                ));
+                false
+            }
+            None => true,
+        };
+        PipelineLayout { groups, valid }
+    }
+}
+
+impl PipelineLayoutInterface for PipelineLayout {}
+
+// ---------------------------------------------------------------------------
+// Compute pipelines
+
+#[derive(Debug)]
+pub(crate) struct ComputeShared {
+    pub(crate) label: String,
+    /// `None` when creation failed.
+    pub(crate) program: Option<Arc<Program>>,
+    pub(crate) groups: Vec<Arc<LayoutShared>>,
+}
+
+#[derive(Debug)]
+pub struct ComputePipeline {
+    pub(crate) shared: Arc<ComputeShared>,
+    device: Arc<Shared>,
+}
+
+/// The layout entry `program`'s binding needs: the buffer type of its
+/// memory slot.
+fn buffer_type(kind: MemoryKind) -> Option<wgpu::BufferBindingType> {
+    match kind {
+        MemoryKind::Uniform => Some(wgpu::BufferBindingType::Uniform),
+        MemoryKind::Storage { read_only } => Some(wgpu::BufferBindingType::Storage { read_only }),
+        MemoryKind::Workgroup => None,
+    }
+}
+
+/// `layout: None`: the layouts derived from the program's bindings (its
+/// buffers; one layout per group up to the highest it uses).
+fn default_layout(program: &Program) -> Vec<Arc<LayoutShared>> {
+    let mut groups: Vec<BTreeMap<u32, wgpu::BindGroupLayoutEntry>> = Vec::new();
+    for slot in &program.memories {
+        let (Some((g, b)), Some(ty)) = (slot.binding, buffer_type(slot.kind)) else {
+            continue;
+        };
+        if groups.len() <= g as usize {
+            groups.resize_with(g as usize + 1, BTreeMap::new);
+        }
+        groups[g as usize].insert(
+            b,
+            wgpu::BindGroupLayoutEntry {
+                binding: b,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(u64::from(slot.min_size)),
+                },
+                count: None,
+            },
+        );
+    }
+    groups
+        .into_iter()
+        .map(|entries| {
+            Arc::new(LayoutShared {
+                label: String::new(),
+                entries,
+                valid: true,
+            })
+        })
+        .collect()
+}
+
+impl ComputePipeline {
+    pub(crate) fn new(
+        device: &Arc<Shared>,
+        desc: &wgpu::ComputePipelineDescriptor<'_>,
+    ) -> ComputePipeline {
+        let label = desc.label.unwrap_or_default().to_string();
+        let built = ComputePipeline::build(desc);
+        let (program, groups) = match built {
+            Ok(v) => (Some(v.0), v.1),
+            Err(e) => {
+                device.errors.validation(format!(
+                    "create_compute_pipeline ({}): {e}",
+                    named("compute pipeline", &label)
+                ));
+                (None, Vec::new())
+            }
+        };
+        ComputePipeline {
+            shared: Arc::new(ComputeShared {
+                label,
+                program,
+                groups,
+            }),
+            device: device.clone(),
+        }
+    }
+
+    fn build(
+        desc: &wgpu::ComputePipelineDescriptor<'_>,
+    ) -> Checked<(Arc<Program>, Vec<Arc<LayoutShared>>)> {
+        let module = desc
+            .module
+            .as_custom::<ShaderModule>()
+            .ok_or("a shader module of another backend")?;
+        let parsed = module
+            .parsed
+            .as_ref()
+            .map_err(|_| format!("{} is invalid", module.name()))?;
+        let options = wgsim_compiler::CompileOptions {
+            overrides: desc
+                .compilation_options
+                .constants
+                .iter()
+                .map(|(k, v)| (k.to_string(), *v))
+                .collect(),
+            ..Default::default()
+        };
+        let program = wgsim_compiler::compile(parsed, desc.entry_point, &options)
+            .map_err(|d| d.to_string())?;
+        if program.stage != Stage::Compute {
+            return Err(format!("`{}` is not a compute entry point", program.entry));
+        }
+        if !(program.textures.is_empty() && program.samplers.is_empty()) {
+            return Err(format!(
+                "`{}` binds textures or samplers (not supported by wgsim-wgpu yet)",
+                program.entry
+            ));
+        }
+        let groups = match desc.layout {
+            None => default_layout(&program),
+            Some(l) => {
+                let l = l
+                    .as_custom::<PipelineLayout>()
+                    .ok_or("a pipeline layout of another backend")?;
+                if !l.valid {
+                    return Err("its pipeline layout is invalid".into());
+                }
+                check_layout(&program, &l.groups)?;
+                l.groups.clone()
+            }
+        };
+        Ok((Arc::new(program), groups))
+    }
+}
+
+/// Every binding of `program` must be in `groups` with the right type and
+/// stage visibility.
+fn check_layout(program: &Program, groups: &[Arc<LayoutShared>]) -> Checked<()> {
+    for slot in &program.memories {
+        let (Some((g, b)), Some(ty)) = (slot.binding, buffer_type(slot.kind)) else {
+            continue;
+        };
+        let at = format!(
+            "@group({g}) @binding({b}) (`{}: {}`)",
+            slot.name, slot.type_name
+        );
+        let Some(entry) = groups.get(g as usize).and_then(|l| l.entries.get(&b)) else {
+            return Err(format!("{at} is not in the pipeline layout"));
+        };
+        match entry.ty {
+            wgpu::BindingType::Buffer { ty: t, .. } if t == ty => {}
+            other => {
+                return Err(format!(
+                    "{at} needs a buffer of type {ty:?}; the layout has {other:?}"
+                ))
+            }
+        }
+        if !entry.visibility.contains(wgpu::ShaderStages::COMPUTE) {
+            return Err(format!(
+                "{at} is not visible to the compute stage in the layout"
+            ));
+        }
+    }
+    Ok(())
+}
+
+impl ComputePipelineInterface for ComputePipeline {
+    fn get_bind_group_layout(&self, index: u32) -> DispatchBindGroupLayout {
+        let layout = match self.shared.groups.get(index as usize) {
+            Some(l) => BindGroupLayout { shared: l.clone() },
+            None => {
+                if self.shared.program.is_some() {
+                    self.device.errors.validation(format!(
+                        "get_bind_group_layout({index}) of {}: it has {} bind group layouts",
+                        named("compute pipeline", &self.shared.label),
+                        self.shared.groups.len()
+                    ));
+                }
+                BindGroupLayout::empty()
+            }
+        };
+        DispatchBindGroupLayout::custom(layout)
+    }
+}
+
+// ---------------------------------------------------------------------------
+// What is not supported yet: always invalid objects.
+
+macro_rules! invalid_objects {
+    ($($(#[$doc:meta])* $name:ident: $iface:ident { $($body:tt)* })*) => {$(
+        $(#[$doc])*
+        #[derive(Debug)]
+        pub struct $name;
+        impl Invalid for $name {
+            fn invalid() -> Self {
+                $name
+            }
+        }
+        impl $iface for $name { $($body)* }
+    )*};
+}
+
+invalid_objects! {
+    Texture: TextureInterface {
+        fn create_view(&self, _desc: &wgpu::TextureViewDescriptor<'_>) -> DispatchTextureView {
+            DispatchTextureView::custom(TextureView)
+        }
+        fn destroy(&self) {}
+    }
+    TextureView: TextureViewInterface {}
+    Sampler: SamplerInterface {}
+    ExternalTexture: ExternalTextureInterface {
+        fn destroy(&self) {}
+    }
+    RenderPipeline: RenderPipelineInterface {
+        fn get_bind_group_layout(&self, _index: u32) -> DispatchBindGroupLayout {
+            DispatchBindGroupLayout::custom(BindGroupLayout::empty())
+        }
+    }
+    QuerySet: QuerySetInterface {
+        fn destroy(&self) {}
+    }
+    Blas: BlasInterface {
+        fn prepare_compact_async(&self, callback: BlasCompactCallback) {
+            callback(Err(wgpu::BlasAsyncError));
+        }
+        fn ready_for_compaction(&self) -> bool {
+            false
+        }
+    }
+    Tlas: TlasInterface {}
+    RenderBundle: RenderBundleInterface {}
+}
+
+/// A cache that keeps nothing (wgsim compiles quickly).
+#[derive(Debug)]
+pub struct PipelineCache;
+
+impl PipelineCacheInterface for PipelineCache {
+    fn get_data(&self) -> Option<Vec<u8>> {
+        None
+    }
+}

@@ -1,0 +1,96 @@
+//! The two GPUs every test program runs on: wgsim through this crate, and
+//! wgpu on lavapipe (when the machine has it).
+
+#![allow(dead_code)]
+
+/// A device and its queue, and which GPU they are.
+pub struct Gpu {
+    pub name: &'static str,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+}
+
+/// wgsim's device: the one line a program changes is the instance.
+pub fn wgsim() -> Gpu {
+    let instance = wgsim_wgpu::instance();
+    let adapter =
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+            .expect("wgsim's adapter");
+    let (device, queue) =
+        pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
+            .expect("wgsim's device");
+    Gpu {
+        name: "wgsim",
+        device,
+        queue,
+    }
+}
+
+/// wgsim, then lavapipe when there is one (`WGSIM_REQUIRE_LAVAPIPE=1`
+/// makes its absence a failure).
+pub fn both() -> Vec<Gpu> {
+    let mut gpus = vec![wgsim()];
+    if let Some(lp) = wgsim_conformance::lavapipe_or_skip() {
+        gpus.push(Gpu {
+            name: "lavapipe",
+            device: lp.device().clone(),
+            queue: lp.queue().clone(),
+        });
+    }
+    gpus
+}
+
+/// Read `buffer` back the way programs do: copy into a MAP_READ buffer,
+/// map it, wait.
+pub fn read(gpu: &Gpu, buffer: &wgpu::Buffer) -> Vec<u8> {
+    let staging = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("staging"),
+        size: buffer.size(),
+        usage: wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, buffer.size());
+    gpu.queue.submit([encoder.finish()]);
+    let (tx, rx) = std::sync::mpsc::channel();
+    staging
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, move |r| tx.send(r).unwrap());
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .expect("poll");
+    rx.recv().unwrap().expect("mapping the staging buffer");
+    let bytes = staging
+        .slice(..)
+        .get_mapped_range()
+        .expect("the mapped range")
+        .to_vec();
+    staging.unmap();
+    bytes
+}
+
+pub fn words(bytes: &[u8]) -> Vec<u32> {
+    bytes
+        .chunks_exact(4)
+        .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+        .collect()
+}
+
+pub fn floats(bytes: &[u8]) -> Vec<f32> {
+    words(bytes).into_iter().map(f32::from_bits).collect()
+}
+
+pub fn bytes_of_f32(v: &[f32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+pub fn bytes_of_u32(v: &[u32]) -> Vec<u8> {
+    v.iter().flat_map(|x| x.to_le_bytes()).collect()
+}
+
+/// Run `f` inside a validation error scope: the error it caught.
+pub fn validation_error(gpu: &Gpu, f: impl FnOnce()) -> Option<String> {
+    let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    f();
+    pollster::block_on(scope.pop()).map(|e| e.to_string())
+}

@@ -1,0 +1,369 @@
+//! Compute programs written as users write them, against the plain wgpu
+//! API, run on wgsim and on lavapipe in the same test; every read-back
+//! buffer must be identical (the programs use only exactly rounded
+//! operations: +, *, sqrt, integer and atomic arithmetic).
+
+mod common;
+
+use common::*;
+use wgpu::util::DeviceExt;
+
+const REDUCE: &str = r#"
+struct Params { count: u32, scale: f32 }
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> input: array<f32>;
+@group(0) @binding(2) var<storage, read_write> output: array<f32>;
+@group(0) @binding(3) var<storage, read_write> histogram: array<atomic<u32>, 16>;
+
+var<workgroup> partial: array<f32, 64>;
+
+@compute @workgroup_size(64)
+fn main(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+    @builtin(workgroup_id) wg: vec3<u32>,
+) {
+    let i = gid.x;
+    var v = 0.0;
+    if i < params.count {
+        v = input[i] * params.scale;
+        output[i] = sqrt(abs(v));
+        atomicAdd(&histogram[u32(abs(v)) % 16u], 1u);
+    }
+    partial[li] = v;
+    workgroupBarrier();
+    for (var s = 32u; s > 0u; s >>= 1u) {
+        if li < s {
+            partial[li] += partial[li + s];
+        }
+        workgroupBarrier();
+    }
+    if li == 0u {
+        output[params.count + wg.x] = partial[0];
+    }
+}
+"#;
+
+/// A reduction with workgroup memory and barriers, a histogram of
+/// atomics, a uniform and two storage buffers, through `layout: None`
+/// and `get_bind_group_layout`, buffers from `create_buffer_init`.
+fn reduce(gpu: &Gpu) -> (Vec<u8>, Vec<u8>) {
+    let count = 1000u32;
+    let input: Vec<f32> = (0..count).map(|i| (i as f32 - 500.0) * 0.25).collect();
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("reduce.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(REDUCE.into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("reduce"),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let mut params = bytes_of_u32(&[count]);
+    params.extend_from_slice(&1.5f32.to_le_bytes());
+    let params = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("params"),
+        contents: &params,
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("input"),
+        contents: &bytes_of_f32(&input),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let groups = count.div_ceil(64);
+    let output = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("output"),
+        size: 4 * u64::from(count + groups),
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let histogram = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("histogram"),
+        size: 64,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("reduce"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: params.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: input.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: output.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: histogram.as_entire_binding(),
+            },
+        ],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &bind_group, &[]);
+        pass.dispatch_workgroups(groups, 1, 1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    (read(gpu, &output), read(gpu, &histogram))
+}
+
+#[test]
+fn a_reduction_with_workgroup_memory_and_atomics_gives_lavapipes_buffers() {
+    // Per GPU: its name, the output and the histogram.
+    type Buffers = (Vec<u8>, Vec<u8>);
+    let results: Vec<(&str, Buffers)> = both().iter().map(|g| (g.name, reduce(g))).collect();
+    let (_, (output, histogram)) = &results[0];
+    // The values are right, not only the same on both sides.
+    let out = floats(output);
+    assert_eq!(out[0], (500.0f32 * 0.25 * 1.5).sqrt());
+    let sum: f32 = out[1000..].iter().sum();
+    let expected: f32 = (0..1000).map(|i| (i as f32 - 500.0) * 0.25 * 1.5).sum();
+    assert!((sum - expected).abs() < 1.0, "{sum} vs {expected}");
+    assert_eq!(words(histogram).iter().sum::<u32>(), 1000);
+    for (name, (o, h)) in &results[1..] {
+        assert_eq!(floats(o), out, "output: wgsim vs {name}");
+        assert_eq!(words(h), words(histogram), "histogram: wgsim vs {name}");
+    }
+}
+
+const SCALE: &str = r#"
+@group(0) @binding(0) var<uniform> factor: vec4<u32>;
+@group(0) @binding(1) var<storage, read_write> data: array<u32>;
+
+@compute @workgroup_size(4)
+fn scale(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x < arrayLength(&data) {
+        data[id.x] = data[id.x] * factor.x + factor.y;
+    }
+}
+"#;
+
+/// An explicit layout with a dynamic uniform offset, an indirect dispatch
+/// whose counts `write_buffer` wrote, `clear_buffer`, buffer-to-buffer
+/// copies and a storage binding of part of a buffer.
+fn scale(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("scale.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(SCALE.into()),
+    });
+    let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("scale"),
+        entries: &[
+            wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: true,
+                    min_binding_size: wgpu::BufferSize::new(16),
+                },
+                count: None,
+            },
+            wgpu::BindGroupLayoutEntry {
+                binding: 1,
+                visibility: wgpu::ShaderStages::COMPUTE,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Storage { read_only: false },
+                    has_dynamic_offset: false,
+                    min_binding_size: None,
+                },
+                count: None,
+            },
+        ],
+    });
+    let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: Some("scale"),
+        bind_group_layouts: &[Some(&layout)],
+        immediate_size: 0,
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("scale"),
+        layout: Some(&pipeline_layout),
+        module: &module,
+        entry_point: None,
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    // Two factors, 256 bytes apart (the dynamic offset's alignment).
+    let mut factors = vec![0u8; 512];
+    factors[..8].copy_from_slice(&bytes_of_u32(&[3, 1]));
+    factors[256..264].copy_from_slice(&bytes_of_u32(&[2, 5]));
+    let factors = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("factors"),
+        contents: &factors,
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    // 256 bytes of padding, then 40 words; the pass scales words 0..32.
+    let data = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("data"),
+        size: 256 + 160,
+        usage: wgpu::BufferUsages::STORAGE
+            | wgpu::BufferUsages::COPY_DST
+            | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let seq: Vec<u32> = (0..40).collect();
+    gpu.queue.write_buffer(&data, 256, &bytes_of_u32(&seq));
+    let args = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("args"),
+        size: 16,
+        usage: wgpu::BufferUsages::INDIRECT | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    gpu.queue.write_buffer(&args, 4, &bytes_of_u32(&[8, 1, 1]));
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("scale"),
+        layout: &layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &factors,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(16),
+                }),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &data,
+                    offset: 256,
+                    size: wgpu::BufferSize::new(128),
+                }),
+            },
+        ],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        // x * 3 + 1 over 32 words (8 workgroups of 4), indirectly ...
+        pass.set_bind_group(0, &bind_group, &[0]);
+        pass.dispatch_workgroups_indirect(&args, 4);
+        // ... then x * 2 + 5 over the first 8.
+        pass.set_bind_group(0, &bind_group, &[256]);
+        pass.dispatch_workgroups(2, 1, 1);
+    }
+    // Words 36..40 cleared, two words of another buffer copied over 34..36.
+    let extra = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("extra"),
+        contents: &bytes_of_u32(&[7, 100, 101, 9]),
+        usage: wgpu::BufferUsages::COPY_SRC,
+    });
+    encoder.clear_buffer(&data, 256 + 144, Some(16));
+    encoder.copy_buffer_to_buffer(&extra, 4, &data, 256 + 136, 8);
+    gpu.queue.submit([encoder.finish()]);
+    read(gpu, &data)
+}
+
+#[test]
+fn dynamic_offsets_indirect_dispatches_copies_and_clears_give_lavapipes_buffer() {
+    let results: Vec<(&str, Vec<u8>)> = both().iter().map(|g| (g.name, scale(g))).collect();
+    let ours = words(&results[0].1[256..]);
+    let expected: Vec<u32> = (0..40)
+        .map(|x| match x {
+            0..8 => (x * 3 + 1) * 2 + 5,
+            8..32 => x * 3 + 1,
+            32..34 => x,
+            34 => 100,
+            35 => 101,
+            _ => 0,
+        })
+        .collect();
+    assert_eq!(ours, expected);
+    for (name, theirs) in &results[1..] {
+        assert_eq!(words(theirs), words(&results[0].1), "wgsim vs {name}");
+    }
+}
+
+#[test]
+fn an_error_scope_catches_the_validation_error_on_both() {
+    for gpu in both() {
+        let device = &gpu.device;
+        let uniform_only = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("uniform-only"),
+            size: 64,
+            usage: wgpu::BufferUsages::UNIFORM,
+            mapped_at_creation: false,
+        });
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("scale.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(SCALE.into()),
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("scale"),
+            layout: None,
+            module: &module,
+            entry_point: Some("scale"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        // A buffer without STORAGE bound as storage.
+        let error = validation_error(&gpu, || {
+            let _ = device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("bad"),
+                layout: &pipeline.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: uniform_only.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 1,
+                        resource: uniform_only.as_entire_binding(),
+                    },
+                ],
+            });
+        });
+        let error = error.unwrap_or_else(|| panic!("{}: no error caught", gpu.name));
+        assert!(
+            error.to_lowercase().contains("usage"),
+            "{}: {error}",
+            gpu.name
+        );
+        // Nothing else is caught: the scope is clean afterwards.
+        assert_eq!(validation_error(&gpu, || {}), None, "{}", gpu.name);
+    }
+}
+
+/// The crate's example program (wgpu's "hello compute", one line changed).
+#[allow(dead_code)]
+#[path = "../examples/collatz.rs"]
+mod collatz;
+
+#[test]
+fn the_example_program_counts_collatz_steps() {
+    let cpu = |mut n: u32| {
+        let mut i = 0;
+        while n > 1 {
+            if n.is_multiple_of(2) {
+                n /= 2;
+            } else if n >= 1431655765 {
+                return u32::MAX;
+            } else {
+                n = 3 * n + 1;
+            }
+            i += 1;
+        }
+        i
+    };
+    let numbers: Vec<u32> = (0..300).chain([77031, 837799, u32::MAX]).collect();
+    let steps = pollster::block_on(collatz::run(&numbers));
+    let expected: Vec<u32> = numbers.iter().map(|&n| cpu(n)).collect();
+    assert_eq!(steps, expected);
+}

@@ -2,11 +2,15 @@
 //! clears, compute passes), validating each as it is recorded; a command
 //! buffer runs them in order when it is submitted.
 
+use crate::render::{
+    check_attachments, ColorTarget, DepthTarget, DrawKind, QuerySet, QuerySetShared, Recorder,
+    RenderBundle, RenderPassCommands, Targets,
+};
 use crate::resource::{
     buffer_of, BindGroup, BoundBuffer, BufferShared, ComputePipeline, ComputeShared, GroupShared,
-    Invalid, RenderBundle,
 };
 use crate::shared::Shared;
+use crate::texture::{Linear, TextureCopy};
 use std::ops::Range;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
@@ -47,6 +51,31 @@ enum Command {
         range: Range<u64>,
     },
     Dispatch(Dispatch),
+    BufferToTexture {
+        buffer: Arc<BufferShared>,
+        linear: Linear,
+        texture: TextureCopy,
+        extent: wgpu::Extent3d,
+    },
+    TextureToBuffer {
+        texture: TextureCopy,
+        buffer: Arc<BufferShared>,
+        linear: Linear,
+        extent: wgpu::Extent3d,
+    },
+    TextureToTexture {
+        source: TextureCopy,
+        destination: TextureCopy,
+        extent: wgpu::Extent3d,
+    },
+    Render(RenderPassCommands),
+    /// Occlusion query results, as `u64`s, into a buffer.
+    ResolveQueries {
+        set: Arc<QuerySetShared>,
+        queries: Range<u32>,
+        buffer: Arc<BufferShared>,
+        offset: u64,
+    },
 }
 
 impl Command {
@@ -58,7 +87,12 @@ impl Command {
                 destination,
                 ..
             } => vec![source, destination],
-            Command::ClearBuffer { buffer, .. } => vec![buffer],
+            Command::ClearBuffer { buffer, .. }
+            | Command::BufferToTexture { buffer, .. }
+            | Command::TextureToBuffer { buffer, .. } => vec![buffer],
+            Command::TextureToTexture { .. } => Vec::new(),
+            Command::Render(r) => r.buffers(),
+            Command::ResolveQueries { buffer, .. } => vec![buffer],
             Command::Dispatch(d) => {
                 let mut v: Vec<&Arc<BufferShared>> = d
                     .groups
@@ -219,6 +253,25 @@ impl CommandEncoder {
         }
     }
 
+    fn copy_buffer(
+        &self,
+        call: &str,
+        buffer: &wgpu::Buffer,
+        usage: wgpu::BufferUsages,
+    ) -> Result<Arc<BufferShared>, String> {
+        let Some(b) = buffer.as_custom::<crate::resource::Buffer>() else {
+            return Err(format!("{call}: a buffer of another backend"));
+        };
+        let b = b.shared.clone();
+        if !b.valid {
+            return Err(format!("{call}: {} is invalid", b.name()));
+        }
+        if !b.usage.contains(usage) {
+            return Err(format!("{call}: {} lacks the usage {usage:?}", b.name()));
+        }
+        Ok(b)
+    }
+
     fn refuse(&self, call: &str, what: &str) {
         self.fail(format!("{call}: {what} (not supported by wgsim-wgpu yet)"));
     }
@@ -244,29 +297,99 @@ impl CommandEncoderInterface for CommandEncoder {
 
     fn copy_buffer_to_texture(
         &self,
-        _source: wgpu::TexelCopyBufferInfo<'_>,
-        _destination: wgpu::TexelCopyTextureInfo<'_>,
-        _copy_size: wgpu::Extent3d,
+        source: wgpu::TexelCopyBufferInfo<'_>,
+        destination: wgpu::TexelCopyTextureInfo<'_>,
+        copy_size: wgpu::Extent3d,
     ) {
-        self.refuse("copy_buffer_to_texture", "textures");
+        let call = "copy_buffer_to_texture";
+        let checked = (|| {
+            let texture =
+                TextureCopy::check(call, &destination, copy_size, wgpu::TextureUsages::COPY_DST)?;
+            let buffer = self.copy_buffer(call, source.buffer, wgpu::BufferUsages::COPY_SRC)?;
+            let linear = Linear::check(
+                call,
+                source.layout,
+                copy_size,
+                texture.block,
+                buffer.size,
+                true,
+            )?;
+            Ok(Command::BufferToTexture {
+                buffer,
+                linear,
+                texture,
+                extent: copy_size,
+            })
+        })();
+        self.record(checked);
     }
 
     fn copy_texture_to_buffer(
         &self,
-        _source: wgpu::TexelCopyTextureInfo<'_>,
-        _destination: wgpu::TexelCopyBufferInfo<'_>,
-        _copy_size: wgpu::Extent3d,
+        source: wgpu::TexelCopyTextureInfo<'_>,
+        destination: wgpu::TexelCopyBufferInfo<'_>,
+        copy_size: wgpu::Extent3d,
     ) {
-        self.refuse("copy_texture_to_buffer", "textures");
+        let call = "copy_texture_to_buffer";
+        let checked = (|| {
+            let texture =
+                TextureCopy::check(call, &source, copy_size, wgpu::TextureUsages::COPY_SRC)?;
+            let buffer =
+                self.copy_buffer(call, destination.buffer, wgpu::BufferUsages::COPY_DST)?;
+            let linear = Linear::check(
+                call,
+                destination.layout,
+                copy_size,
+                texture.block,
+                buffer.size,
+                true,
+            )?;
+            Ok(Command::TextureToBuffer {
+                texture,
+                buffer,
+                linear,
+                extent: copy_size,
+            })
+        })();
+        self.record(checked);
     }
 
     fn copy_texture_to_texture(
         &self,
-        _source: wgpu::TexelCopyTextureInfo<'_>,
-        _destination: wgpu::TexelCopyTextureInfo<'_>,
-        _copy_size: wgpu::Extent3d,
+        source: wgpu::TexelCopyTextureInfo<'_>,
+        destination: wgpu::TexelCopyTextureInfo<'_>,
+        copy_size: wgpu::Extent3d,
     ) {
-        self.refuse("copy_texture_to_texture", "textures");
+        let call = "copy_texture_to_texture";
+        let checked = (|| {
+            let source =
+                TextureCopy::check(call, &source, copy_size, wgpu::TextureUsages::COPY_SRC)?;
+            let destination =
+                TextureCopy::check(call, &destination, copy_size, wgpu::TextureUsages::COPY_DST)?;
+            let (a, b) = (&source.texture, &destination.texture);
+            if a.format.remove_srgb_suffix() != b.format.remove_srgb_suffix() {
+                return Err(format!(
+                    "{call}: {:?} and {:?} are not copy-compatible",
+                    a.format, b.format
+                ));
+            }
+            if Arc::ptr_eq(a, b)
+                && source.mip_level == destination.mip_level
+                && source.origin.z < destination.origin.z + copy_size.depth_or_array_layers
+                && destination.origin.z < source.origin.z + copy_size.depth_or_array_layers
+            {
+                return Err(format!(
+                    "{call}: the source and destination subresources of {} overlap",
+                    a.name()
+                ));
+            }
+            Ok(Command::TextureToTexture {
+                source,
+                destination,
+                extent: copy_size,
+            })
+        })();
+        self.record(checked);
     }
 
     fn begin_compute_pass(&self, desc: &wgpu::ComputePassDescriptor<'_>) -> DispatchComputePass {
@@ -287,14 +410,41 @@ impl CommandEncoderInterface for CommandEncoder {
     }
 
     fn begin_render_pass(&self, desc: &wgpu::RenderPassDescriptor<'_>) -> DispatchRenderPass {
-        self.refuse(
-            &format!(
-                "begin_render_pass{}",
-                desc.label.map(|l| format!(" `{l}`")).unwrap_or_default()
-            ),
-            "render passes",
-        );
-        DispatchRenderPass::custom(RejectedRenderPass)
+        let mut pass = RenderPass {
+            label: desc.label.unwrap_or_default().to_string(),
+            recording: self.recording.clone(),
+            open_passes: self.open_passes.clone(),
+            colors: Vec::new(),
+            depth: None,
+            recorder: Recorder::new(&self.device, Targets::default()),
+            occlusion_set: None,
+            queries: Vec::new(),
+            invalid: false,
+        };
+        self.open_passes.fetch_add(1, Ordering::AcqRel);
+        if let Some(set) = desc.occlusion_query_set {
+            match set.as_custom::<QuerySet>() {
+                Some(q) if q.shared.valid => pass.occlusion_set = Some(q.shared.clone()),
+                _ => pass.fail("begin_render_pass: the occlusion query set is invalid".into()),
+            }
+        }
+        if desc.timestamp_writes.is_some() {
+            pass.fail(
+                "begin_render_pass: timestamp writes (not supported by wgsim-wgpu yet)".into(),
+            );
+        } else if desc.multiview_mask.is_some() {
+            pass.fail("begin_render_pass: multiview (not supported)".into());
+        } else {
+            match check_attachments(desc, self.device.limits.max_color_attachments) {
+                Ok((colors, depth, targets)) => {
+                    pass.colors = colors;
+                    pass.depth = depth;
+                    pass.recorder.targets = targets;
+                }
+                Err(e) => pass.fail(format!("begin_render_pass: {e}")),
+            }
+        }
+        DispatchRenderPass::custom(pass)
     }
 
     fn finish(&mut self) -> DispatchCommandBuffer {
@@ -339,13 +489,57 @@ impl CommandEncoderInterface for CommandEncoder {
 
     fn resolve_query_set(
         &self,
-        _query_set: &DispatchQuerySet,
-        _first_query: u32,
-        _query_count: u32,
-        _destination: &DispatchBuffer,
-        _destination_offset: wgpu::BufferAddress,
+        query_set: &DispatchQuerySet,
+        first_query: u32,
+        query_count: u32,
+        destination: &DispatchBuffer,
+        destination_offset: wgpu::BufferAddress,
     ) {
-        self.refuse("resolve_query_set", "query sets");
+        let call = "resolve_query_set";
+        let checked = (|| {
+            let set = query_set
+                .as_custom::<QuerySet>()
+                .filter(|q| q.shared.valid)
+                .ok_or_else(|| format!("{call}: the query set is invalid"))?
+                .shared
+                .clone();
+            let end = first_query
+                .checked_add(query_count)
+                .filter(|&e| e <= set.count)
+                .ok_or_else(|| {
+                    format!(
+                        "{call}: queries {first_query}..{} of a set of {}",
+                        first_query.saturating_add(query_count),
+                        set.count
+                    )
+                })?;
+            let buffer = self.buffer(call, destination)?;
+            if !buffer.usage.contains(wgpu::BufferUsages::QUERY_RESOLVE) {
+                return Err(format!(
+                    "{call}: {} lacks the usage QUERY_RESOLVE",
+                    buffer.name()
+                ));
+            }
+            let bytes = 8 * u64::from(query_count);
+            if !destination_offset.is_multiple_of(wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT)
+                || destination_offset
+                    .checked_add(bytes)
+                    .is_none_or(|e| e > buffer.size)
+            {
+                return Err(format!(
+                    "{call}: {bytes} bytes at offset {destination_offset} (a multiple of {}) do not fit {}",
+                    wgpu::QUERY_RESOLVE_BUFFER_ALIGNMENT,
+                    buffer.name()
+                ));
+            }
+            Ok(Command::ResolveQueries {
+                set,
+                queries: first_query..end,
+                buffer,
+                offset: destination_offset,
+            })
+        })();
+        self.record(checked);
     }
 
     fn mark_acceleration_structures_built<'a>(
@@ -478,7 +672,7 @@ impl ComputePassInterface for ComputePass {
             },
         };
         if let Some(g) = &group {
-            if let Err(e) = check_dynamic_offsets(&self.device, g, offsets) {
+            if let Err(e) = crate::resource::check_dynamic_offsets(&self.device, g, offsets) {
                 return self.fail(format!("set_bind_group({index}): {e}"));
             }
         }
@@ -592,49 +786,6 @@ impl Drop for ComputePass {
     }
 }
 
-/// WebGPU's `setBindGroup` checks of dynamic offsets: one per dynamic
-/// binding, aligned, and the binding still inside its buffer.
-fn check_dynamic_offsets(
-    device: &Shared,
-    group: &GroupShared,
-    offsets: &[u32],
-) -> Result<(), String> {
-    let dynamic: Vec<&wgpu::BindGroupLayoutEntry> = group.layout.dynamic().collect();
-    if dynamic.len() != offsets.len() {
-        return Err(format!(
-            "{} dynamic offsets given, the bind group has {} dynamic bindings",
-            offsets.len(),
-            dynamic.len()
-        ));
-    }
-    for (entry, &offset) in dynamic.iter().zip(offsets) {
-        let alignment = match entry.ty {
-            wgpu::BindingType::Buffer {
-                ty: wgpu::BufferBindingType::Uniform,
-                ..
-            } => device.limits.min_uniform_buffer_offset_alignment,
-            _ => device.limits.min_storage_buffer_offset_alignment,
-        };
-        if offset % alignment != 0 {
-            return Err(format!(
-                "dynamic offset {offset} of binding {} is not a multiple of {alignment}",
-                entry.binding
-            ));
-        }
-        if let Some(b) = group.buffers.get(&entry.binding) {
-            if b.offset + u64::from(offset) + b.size > b.buffer.size {
-                return Err(format!(
-                    "dynamic offset {offset} of binding {} puts its {} bytes past the end of {}",
-                    entry.binding,
-                    b.size,
-                    b.buffer.name()
-                ));
-            }
-        }
-    }
-    Ok(())
-}
-
 /// A finished encoder's commands, run once when submitted.
 #[derive(Debug)]
 pub struct CommandBuffer {
@@ -714,6 +865,69 @@ fn run(device: &Shared, command: Command) -> Result<(), String> {
             Ok(())
         }
         Command::Dispatch(d) => dispatch(device, d),
+        Command::BufferToTexture {
+            buffer,
+            linear,
+            texture,
+            extent,
+        } => {
+            let mut packed =
+                Vec::with_capacity((linear.row * linear.rows * linear.images) as usize);
+            for r in linear.row_ranges() {
+                packed.extend_from_slice(&buffer.read(r));
+            }
+            texture
+                .texture
+                .write_region(texture.mip_level, texture.origin, extent, &packed)
+        }
+        Command::TextureToBuffer {
+            texture,
+            buffer,
+            linear,
+            extent,
+        } => {
+            let packed = texture
+                .texture
+                .read_region(texture.mip_level, texture.origin, extent)?;
+            for (r, row) in linear
+                .row_ranges()
+                .zip(packed.chunks(linear.row.max(1) as usize))
+            {
+                buffer.write(r.start, row);
+            }
+            Ok(())
+        }
+        Command::TextureToTexture {
+            source,
+            destination,
+            extent,
+        } => {
+            let packed = source
+                .texture
+                .read_region(source.mip_level, source.origin, extent)?;
+            destination.texture.write_region(
+                destination.mip_level,
+                destination.origin,
+                extent,
+                &packed,
+            )
+        }
+        Command::Render(pass) => crate::render::execute(device, &pass),
+        Command::ResolveQueries {
+            set,
+            queries,
+            buffer,
+            offset,
+        } => {
+            let results = set.results.lock().unwrap_or_else(|e| e.into_inner());
+            let bytes: Vec<u8> = results[queries.start as usize..queries.end as usize]
+                .iter()
+                .flat_map(|r| r.to_le_bytes())
+                .collect();
+            drop(results);
+            buffer.write(offset, &bytes);
+            Ok(())
+        }
     }
 }
 
@@ -775,9 +989,15 @@ fn dispatch(device: &Shared, d: Dispatch) -> Result<(), String> {
         .map(|r| {
             let start = (r.offset / 4) as usize;
             let end = (r.offset + r.size).div_ceil(4) as usize;
-            &r.buffer.words[start..end]
+            &r.buffer.gpu.words()[start..end]
         })
         .collect();
+    let bound = crate::render::bound_textures(program, &d.groups)?;
+    let unit = crate::render::texture_unit(program, &bound)?;
+    let textures: &dyn wgsim_vm::texture::TextureUnit = match &unit {
+        Some(u) => u,
+        None => &wgsim_vm::texture::NoTextures,
+    };
     let options = wgsim_runtime::compute::ComputeOptions {
         warp_size: device.options.warp_size,
         threads: device.options.threads,
@@ -785,59 +1005,247 @@ fn dispatch(device: &Shared, d: Dispatch) -> Result<(), String> {
         ..Default::default()
     };
     wgsim_runtime::compute::dispatch_bound(
-        program,
-        &binding,
-        &memories,
-        &wgsim_vm::texture::NoTextures,
-        groups,
-        &options,
+        program, &binding, &memories, textures, groups, &options,
     )
     .map_err(|e| format!("{} ({}): {e}", d.pipeline.label, program.entry))?;
     Ok(())
 }
 
-/// The render pass of a refused `begin_render_pass`: it records nothing
-/// (the error was reported when it began).
+/// A render pass: draws validated as they are recorded, each with the
+/// state it runs with; the encoder gets them when the pass is dropped.
 #[derive(Debug)]
-pub struct RejectedRenderPass;
-
-impl Drop for RejectedRenderPass {
-    fn drop(&mut self) {}
+pub struct RenderPass {
+    label: String,
+    recording: Arc<Mutex<Recording>>,
+    open_passes: Arc<AtomicUsize>,
+    colors: Vec<Option<ColorTarget>>,
+    depth: Option<DepthTarget>,
+    recorder: Recorder,
+    occlusion_set: Option<Arc<QuerySetShared>>,
+    queries: Vec<(Arc<QuerySetShared>, u32)>,
+    invalid: bool,
 }
 
-impl RenderPassInterface for RejectedRenderPass {
-    fn set_pipeline(&mut self, _: &DispatchRenderPipeline) {}
-    fn set_bind_group(&mut self, _: u32, _: Option<&DispatchBindGroup>, _: &[wgpu::DynamicOffset]) {
+impl RenderPass {
+    fn fail(&mut self, message: String) {
+        self.invalid = true;
+        let pass = if self.label.is_empty() {
+            "render pass".to_string()
+        } else {
+            format!("render pass `{}`", self.label)
+        };
+        self.recorder
+            .device()
+            .errors
+            .validation(format!("{pass}: {message}"));
     }
+
+    fn check(&mut self, result: Result<(), String>) {
+        if let Err(e) = result {
+            self.fail(e);
+        }
+    }
+
+    fn refuse(&mut self, call: &str, what: &str) {
+        self.fail(format!("{call}: {what} (not supported by wgsim-wgpu yet)"));
+    }
+}
+
+impl Drop for RenderPass {
+    fn drop(&mut self) {
+        let mut r = self.recording.lock().unwrap_or_else(|e| e.into_inner());
+        if self.invalid {
+            r.invalid = true;
+        } else {
+            r.commands.push(Command::Render(RenderPassCommands {
+                colors: std::mem::take(&mut self.colors),
+                depth: self.depth.take(),
+                draws: std::mem::take(&mut self.recorder.draws),
+                queries: std::mem::take(&mut self.queries),
+            }));
+        }
+        drop(r);
+        self.open_passes.fetch_sub(1, Ordering::AcqRel);
+    }
+}
+
+impl RenderPassInterface for RenderPass {
+    fn set_pipeline(&mut self, pipeline: &DispatchRenderPipeline) {
+        let r = self.recorder.set_pipeline(pipeline);
+        self.check(r);
+    }
+
+    fn set_bind_group(
+        &mut self,
+        index: u32,
+        bind_group: Option<&DispatchBindGroup>,
+        offsets: &[wgpu::DynamicOffset],
+    ) {
+        let r = self.recorder.set_bind_group(index, bind_group, offsets);
+        self.check(r);
+    }
+
     fn set_index_buffer(
         &mut self,
-        _: &DispatchBuffer,
-        _: wgpu::IndexFormat,
-        _: u64,
-        _: Option<wgpu::BufferSize>,
+        buffer: &DispatchBuffer,
+        index_format: wgpu::IndexFormat,
+        offset: u64,
+        size: Option<wgpu::BufferSize>,
     ) {
+        let r = self
+            .recorder
+            .set_index_buffer(buffer, index_format, offset, size);
+        self.check(r);
     }
+
     fn set_vertex_buffer(
         &mut self,
-        _: u32,
-        _: Option<&DispatchBuffer>,
-        _: u64,
-        _: Option<wgpu::BufferSize>,
+        slot: u32,
+        buffer: Option<&DispatchBuffer>,
+        offset: u64,
+        size: Option<wgpu::BufferSize>,
     ) {
+        let r = self.recorder.set_vertex_buffer(slot, buffer, offset, size);
+        self.check(r);
     }
-    fn set_immediates(&mut self, _: u32, _: &[u8]) {}
-    fn set_blend_constant(&mut self, _: wgpu::Color) {}
-    fn set_scissor_rect(&mut self, _: u32, _: u32, _: u32, _: u32) {}
-    fn set_viewport(&mut self, _: f32, _: f32, _: f32, _: f32, _: f32, _: f32) {}
-    fn set_stencil_reference(&mut self, _: u32) {}
-    fn draw(&mut self, _: Range<u32>, _: Range<u32>) {}
-    fn draw_indexed(&mut self, _: Range<u32>, _: i32, _: Range<u32>) {}
-    fn draw_mesh_tasks(&mut self, _: u32, _: u32, _: u32) {}
-    fn draw_indirect(&mut self, _: &DispatchBuffer, _: u64) {}
-    fn draw_indexed_indirect(&mut self, _: &DispatchBuffer, _: u64) {}
-    fn draw_mesh_tasks_indirect(&mut self, _: &DispatchBuffer, _: u64) {}
-    fn multi_draw_indirect(&mut self, _: &DispatchBuffer, _: u64, _: u32) {}
-    fn multi_draw_indexed_indirect(&mut self, _: &DispatchBuffer, _: u64, _: u32) {}
+
+    fn set_immediates(&mut self, _offset: u32, _data: &[u8]) {
+        self.refuse("set_immediates", "immediates");
+    }
+
+    fn set_blend_constant(&mut self, c: wgpu::Color) {
+        self.recorder.state.blend_constant = [c.r, c.g, c.b, c.a];
+    }
+
+    fn set_scissor_rect(&mut self, x: u32, y: u32, width: u32, height: u32) {
+        let [w, h] = self.recorder.targets.size;
+        if x.checked_add(width).is_none_or(|e| e > w) || y.checked_add(height).is_none_or(|e| e > h)
+        {
+            return self.fail(format!(
+                "set_scissor_rect({x}, {y}, {width}, {height}): outside the {w}x{h} attachments"
+            ));
+        }
+        self.recorder.state.scissor = Some(wgsim_runtime::raster::Rect {
+            x,
+            y,
+            width,
+            height,
+        });
+    }
+
+    fn set_viewport(
+        &mut self,
+        x: f32,
+        y: f32,
+        width: f32,
+        height: f32,
+        min_depth: f32,
+        max_depth: f32,
+    ) {
+        let [w, h] = self.recorder.targets.size;
+        let ok = x >= 0.0
+            && y >= 0.0
+            && width >= 0.0
+            && height >= 0.0
+            && x + width <= w as f32
+            && y + height <= h as f32
+            && (0.0..=1.0).contains(&min_depth)
+            && (0.0..=1.0).contains(&max_depth)
+            && min_depth <= max_depth;
+        if !ok {
+            return self.fail(format!(
+                "set_viewport({x}, {y}, {width}, {height}, {min_depth}, {max_depth}): outside the {w}x{h} attachments or depths outside 0..1"
+            ));
+        }
+        self.recorder.state.viewport = Some(wgsim_runtime::raster::viewport::Viewport {
+            x,
+            y,
+            width,
+            height,
+            min_depth,
+            max_depth,
+        });
+    }
+
+    fn set_stencil_reference(&mut self, reference: u32) {
+        self.recorder.state.stencil_reference = reference;
+    }
+
+    fn draw(&mut self, vertices: Range<u32>, instances: Range<u32>) {
+        if self.invalid {
+            return;
+        }
+        let r = self.recorder.draw(
+            "draw",
+            DrawKind::Direct {
+                vertices,
+                instances,
+            },
+        );
+        self.check(r);
+    }
+
+    fn draw_indexed(&mut self, indices: Range<u32>, base_vertex: i32, instances: Range<u32>) {
+        if self.invalid {
+            return;
+        }
+        let r = self.recorder.draw(
+            "draw_indexed",
+            DrawKind::Indexed {
+                indices,
+                base_vertex,
+                instances,
+            },
+        );
+        self.check(r);
+    }
+
+    fn draw_mesh_tasks(&mut self, _: u32, _: u32, _: u32) {
+        self.refuse("draw_mesh_tasks", "mesh shaders");
+    }
+
+    fn draw_indirect(&mut self, indirect_buffer: &DispatchBuffer, indirect_offset: u64) {
+        let r = self
+            .recorder
+            .indirect("draw_indirect", indirect_buffer, indirect_offset, false);
+        self.check(r);
+    }
+
+    fn draw_indexed_indirect(&mut self, indirect_buffer: &DispatchBuffer, indirect_offset: u64) {
+        let r = self.recorder.indirect(
+            "draw_indexed_indirect",
+            indirect_buffer,
+            indirect_offset,
+            true,
+        );
+        self.check(r);
+    }
+
+    fn draw_mesh_tasks_indirect(&mut self, _: &DispatchBuffer, _: u64) {
+        self.refuse("draw_mesh_tasks_indirect", "mesh shaders");
+    }
+
+    fn multi_draw_indirect(&mut self, buffer: &DispatchBuffer, offset: u64, count: u32) {
+        for k in 0..u64::from(count) {
+            let r = self
+                .recorder
+                .indirect("multi_draw_indirect", buffer, offset + 16 * k, false);
+            self.check(r);
+        }
+    }
+
+    fn multi_draw_indexed_indirect(&mut self, buffer: &DispatchBuffer, offset: u64, count: u32) {
+        for k in 0..u64::from(count) {
+            let r = self.recorder.indirect(
+                "multi_draw_indexed_indirect",
+                buffer,
+                offset + 20 * k,
+                true,
+            );
+            self.check(r);
+        }
+    }
+
     fn multi_draw_indirect_count(
         &mut self,
         _: &DispatchBuffer,
@@ -846,8 +1254,13 @@ impl RenderPassInterface for RejectedRenderPass {
         _: u64,
         _: u32,
     ) {
+        self.refuse("multi_draw_indirect_count", "indirect counts");
     }
-    fn multi_draw_mesh_tasks_indirect(&mut self, _: &DispatchBuffer, _: u64, _: u32) {}
+
+    fn multi_draw_mesh_tasks_indirect(&mut self, _: &DispatchBuffer, _: u64, _: u32) {
+        self.refuse("multi_draw_mesh_tasks_indirect", "mesh shaders");
+    }
+
     fn multi_draw_indexed_indirect_count(
         &mut self,
         _: &DispatchBuffer,
@@ -856,7 +1269,9 @@ impl RenderPassInterface for RejectedRenderPass {
         _: u64,
         _: u32,
     ) {
+        self.refuse("multi_draw_indexed_indirect_count", "indirect counts");
     }
+
     fn multi_draw_mesh_tasks_indirect_count(
         &mut self,
         _: &DispatchBuffer,
@@ -865,65 +1280,84 @@ impl RenderPassInterface for RejectedRenderPass {
         _: u64,
         _: u32,
     ) {
+        self.refuse("multi_draw_mesh_tasks_indirect_count", "mesh shaders");
     }
+
     fn insert_debug_marker(&mut self, _: &str) {}
+
     fn push_debug_group(&mut self, _: &str) {}
+
     fn pop_debug_group(&mut self) {}
-    fn write_timestamp(&mut self, _: &DispatchQuerySet, _: u32) {}
-    fn begin_occlusion_query(&mut self, _: u32) {}
-    fn end_occlusion_query(&mut self) {}
-    fn begin_pipeline_statistics_query(&mut self, _: &DispatchQuerySet, _: u32) {}
-    fn end_pipeline_statistics_query(&mut self) {}
-    fn execute_bundles(&mut self, _: &mut dyn Iterator<Item = &DispatchRenderBundle>) {}
-}
 
-/// The encoder of a refused `create_render_bundle_encoder`.
-#[derive(Debug)]
-pub struct RejectedRenderBundleEncoder;
-
-impl Invalid for RejectedRenderBundleEncoder {
-    fn invalid() -> Self {
-        RejectedRenderBundleEncoder
-    }
-}
-
-impl RenderBundleEncoderInterface for RejectedRenderBundleEncoder {
-    fn set_pipeline(&mut self, _: &DispatchRenderPipeline) {}
-    fn set_bind_group(&mut self, _: u32, _: Option<&DispatchBindGroup>, _: &[wgpu::DynamicOffset]) {
-    }
-    fn set_index_buffer(
-        &mut self,
-        _: &DispatchBuffer,
-        _: wgpu::IndexFormat,
-        _: u64,
-        _: Option<wgpu::BufferSize>,
-    ) {
-    }
-    fn set_vertex_buffer(
-        &mut self,
-        _: u32,
-        _: Option<&DispatchBuffer>,
-        _: u64,
-        _: Option<wgpu::BufferSize>,
-    ) {
-    }
-    fn set_immediates(&mut self, _: u32, _: &[u8]) {}
-    fn draw(&mut self, _: Range<u32>, _: Range<u32>) {}
-    fn draw_indexed(&mut self, _: Range<u32>, _: i32, _: Range<u32>) {}
-    fn draw_indirect(&mut self, _: &DispatchBuffer, _: u64) {}
-    fn draw_indexed_indirect(&mut self, _: &DispatchBuffer, _: u64) {}
-
-    fn finish(self, _desc: &wgpu::RenderBundleDescriptor<'_>) -> DispatchRenderBundle
-    where
-        Self: Sized,
-    {
-        DispatchRenderBundle::custom(RenderBundle)
+    fn write_timestamp(&mut self, _: &DispatchQuerySet, _: u32) {
+        self.refuse("write_timestamp", "timestamp queries");
     }
 
-    fn finish_boxed(
-        self: Box<Self>,
-        desc: &wgpu::RenderBundleDescriptor<'_>,
-    ) -> DispatchRenderBundle {
-        (*self).finish(desc)
+    fn begin_occlusion_query(&mut self, query_index: u32) {
+        let call = format!("begin_occlusion_query({query_index})");
+        let Some(set) = self.occlusion_set.clone() else {
+            return self.fail(format!("{call}: the pass has no occlusion_query_set"));
+        };
+        if self.recorder.occlusion.is_some() {
+            return self.fail(format!("{call}: another occlusion query is active"));
+        }
+        if query_index >= set.count {
+            return self.fail(format!("{call}: the query set has {} queries", set.count));
+        }
+        if self.queries.iter().any(|(_, q)| *q == query_index) {
+            return self.fail(format!(
+                "{call}: query {query_index} was already used in this pass"
+            ));
+        }
+        self.queries.push((set.clone(), query_index));
+        self.recorder.occlusion = Some((set, query_index));
+    }
+
+    fn end_occlusion_query(&mut self) {
+        if self.recorder.occlusion.take().is_none() {
+            self.fail("end_occlusion_query: no occlusion query is active".into());
+        }
+    }
+
+    fn begin_pipeline_statistics_query(&mut self, _: &DispatchQuerySet, _: u32) {
+        self.refuse(
+            "begin_pipeline_statistics_query",
+            "pipeline statistics queries",
+        );
+    }
+
+    fn end_pipeline_statistics_query(&mut self) {
+        self.refuse(
+            "end_pipeline_statistics_query",
+            "pipeline statistics queries",
+        );
+    }
+
+    fn execute_bundles(&mut self, render_bundles: &mut dyn Iterator<Item = &DispatchRenderBundle>) {
+        for bundle in render_bundles {
+            let Some(bundle) = bundle.as_custom::<RenderBundle>() else {
+                return self.fail("execute_bundles: a render bundle of another backend".into());
+            };
+            if !bundle.valid {
+                return self.fail("execute_bundles: a render bundle is invalid".into());
+            }
+            let (ours, theirs) = (&self.recorder.targets, &bundle.targets);
+            if ours.formats != theirs.formats
+                || ours.depth != theirs.depth
+                || ours.samples != theirs.samples
+            {
+                return self.fail(format!(
+                    "execute_bundles: the bundle draws into {:?} / {:?} with {} samples, the pass has {:?} / {:?} with {}",
+                    theirs.formats, theirs.depth, theirs.samples, ours.formats, ours.depth, ours.samples
+                ));
+            }
+            for d in &bundle.draws {
+                let mut d = d.clone();
+                d.state = self.recorder.state;
+                d.occlusion = self.recorder.occlusion.clone();
+                self.recorder.draws.push(d);
+            }
+        }
+        self.recorder.clear_bindings();
     }
 }

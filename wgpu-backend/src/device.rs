@@ -1,7 +1,7 @@
 //! The device and its queue: object creation (validated as WebGPU
 //! validates it), submissions, and the callbacks `poll` runs.
 
-use crate::command::{CommandBuffer, CommandEncoder, RejectedRenderBundleEncoder};
+use crate::command::{CommandBuffer, CommandEncoder};
 use crate::error::ErrorSink;
 use crate::resource::{
     self, BindGroup, BindGroupLayout, Buffer, ComputePipeline, Invalid, PipelineLayout,
@@ -103,16 +103,14 @@ impl DeviceInterface for Device {
         &self,
         desc: &wgpu::RenderPipelineDescriptor<'_>,
     ) -> DispatchRenderPipeline {
-        let p: resource::RenderPipeline =
-            self.refuse("create_render_pipeline", desc.label, "render pipelines");
-        DispatchRenderPipeline::custom(p)
+        DispatchRenderPipeline::custom(crate::render::RenderPipeline::new(&self.shared, desc))
     }
 
     fn create_mesh_pipeline(
         &self,
         desc: &wgpu::MeshPipelineDescriptor<'_>,
     ) -> DispatchRenderPipeline {
-        let p: resource::RenderPipeline =
+        let p: resource::RejectedRenderPipeline =
             self.refuse("create_mesh_pipeline", desc.label, "mesh shaders");
         DispatchRenderPipeline::custom(p)
     }
@@ -137,8 +135,7 @@ impl DeviceInterface for Device {
     }
 
     fn create_texture(&self, desc: &wgpu::TextureDescriptor<'_>) -> DispatchTexture {
-        let t: resource::Texture = self.refuse("create_texture", desc.label, "textures");
-        DispatchTexture::custom(t)
+        DispatchTexture::custom(crate::texture::Texture::new(&self.shared, desc))
     }
 
     fn create_external_texture(
@@ -166,13 +163,11 @@ impl DeviceInterface for Device {
     }
 
     fn create_sampler(&self, desc: &wgpu::SamplerDescriptor<'_>) -> DispatchSampler {
-        let s: resource::Sampler = self.refuse("create_sampler", desc.label, "samplers");
-        DispatchSampler::custom(s)
+        DispatchSampler::custom(crate::texture::Sampler::new(&self.shared, desc))
     }
 
     fn create_query_set(&self, desc: &wgpu::QuerySetDescriptor<'_>) -> DispatchQuerySet {
-        let q: resource::QuerySet = self.refuse("create_query_set", desc.label, "query sets");
-        DispatchQuerySet::custom(q)
+        DispatchQuerySet::custom(crate::render::QuerySet::new(&self.shared, desc))
     }
 
     fn create_command_encoder(
@@ -186,9 +181,10 @@ impl DeviceInterface for Device {
         &self,
         desc: &wgpu::RenderBundleEncoderDescriptor<'_>,
     ) -> DispatchRenderBundleEncoder {
-        let e: RejectedRenderBundleEncoder =
-            self.refuse("create_render_bundle_encoder", desc.label, "render bundles");
-        DispatchRenderBundleEncoder::custom(e)
+        DispatchRenderBundleEncoder::custom(crate::render::RenderBundleEncoder::new(
+            &self.shared,
+            desc,
+        ))
     }
 
     fn set_device_lost_callback(&self, device_lost_callback: BoxDeviceLostCallback) {
@@ -345,14 +341,25 @@ impl QueueInterface for Queue {
 
     fn write_texture(
         &self,
-        _texture: wgpu::TexelCopyTextureInfo<'_>,
-        _data: &[u8],
-        _data_layout: wgpu::TexelCopyBufferLayout,
-        _size: wgpu::Extent3d,
+        texture: wgpu::TexelCopyTextureInfo<'_>,
+        data: &[u8],
+        data_layout: wgpu::TexelCopyBufferLayout,
+        size: wgpu::Extent3d,
     ) {
-        self.shared
-            .errors
-            .validation("write_texture: textures (not supported by wgsim-wgpu yet)".into());
+        use crate::texture::{Linear, TextureCopy};
+        let call = "write_texture";
+        let checked = TextureCopy::check(call, &texture, size, wgpu::TextureUsages::COPY_DST)
+            .and_then(|t| {
+                let linear =
+                    Linear::check(call, data_layout, size, t.block, data.len() as u64, false)?;
+                let mut packed =
+                    Vec::with_capacity((linear.row * linear.rows * linear.images) as usize);
+                for r in linear.row_ranges() {
+                    packed.extend_from_slice(&data[r.start as usize..r.end as usize]);
+                }
+                t.texture.write_region(t.mip_level, t.origin, size, &packed)
+            });
+        self.shared.errors.check(checked);
     }
 
     fn submit(&self, command_buffers: &mut dyn Iterator<Item = DispatchCommandBuffer>) -> u64 {

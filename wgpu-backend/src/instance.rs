@@ -102,6 +102,33 @@ fn limits() -> wgpu::Limits {
     wgpu::Limits::default()
 }
 
+/// What wgsim does with `format`: WebGPU's guaranteed features, less what
+/// the runtime cannot do (sample or store a format its texture unit lacks,
+/// draw into a format its output merger lacks).
+pub(crate) fn format_features(format: wgpu::TextureFormat) -> wgpu::TextureFormatFeatures {
+    use wgpu::TextureUsages as U;
+    use wgsim_runtime::render::texel_format::{ColorFormat, DepthFormat};
+    let mut f = format.guaranteed_format_features(features());
+    let sampleable = wgsim_runtime::texture::is_supported(format);
+    let drawable = ColorFormat::from_texture_format(format).is_ok()
+        || DepthFormat::from_texture_format(format).is_ok();
+    if !sampleable {
+        f.allowed_usages -= U::TEXTURE_BINDING | U::STORAGE_BINDING;
+        f.flags -= wgpu::TextureFormatFeatureFlags::FILTERABLE;
+    }
+    if !drawable {
+        f.allowed_usages -= U::RENDER_ATTACHMENT;
+        f.flags -= wgpu::TextureFormatFeatureFlags::MULTISAMPLE_X4
+            | wgpu::TextureFormatFeatureFlags::MULTISAMPLE_RESOLVE
+            | wgpu::TextureFormatFeatureFlags::BLENDABLE;
+    }
+    if !(sampleable || drawable) {
+        f.allowed_usages = U::empty();
+        f.flags = wgpu::TextureFormatFeatureFlags::empty();
+    }
+    f
+}
+
 /// Why `required` cannot be had from `offered` (the first limit beyond).
 fn limits_beyond(required: &wgpu::Limits, offered: &wgpu::Limits) -> Option<String> {
     let mut beyond = None;
@@ -146,8 +173,24 @@ impl AdapterInterface for Adapter {
     }
 
     fn downlevel_capabilities(&self) -> wgpu::DownlevelCapabilities {
+        use wgpu::DownlevelFlags as F;
         wgpu::DownlevelCapabilities {
-            flags: wgpu::DownlevelFlags::COMPUTE_SHADERS | wgpu::DownlevelFlags::INDIRECT_EXECUTION,
+            flags: F::COMPUTE_SHADERS
+                | F::INDIRECT_EXECUTION
+                | F::FRAGMENT_WRITABLE_STORAGE
+                | F::VERTEX_STORAGE
+                | F::INDEPENDENT_BLEND
+                | F::MULTISAMPLED_SHADING
+                | F::DEPTH_TEXTURE_AND_BUFFER_COPIES
+                | F::FULL_DRAW_INDEX_UINT32
+                | F::READ_ONLY_DEPTH_STENCIL
+                | F::NON_POWER_OF_TWO_MIPMAPPED_TEXTURES
+                | F::CUBE_ARRAY_TEXTURES
+                | F::COMPARISON_SAMPLERS
+                | F::ANISOTROPIC_FILTERING
+                | F::BASE_VERTEX
+                | F::FRAGMENT_STORAGE
+                | F::VIEW_FORMATS,
             limits: wgpu::DownlevelLimits::default(),
             shader_model: wgpu::ShaderModel::Sm5,
         }
@@ -159,13 +202,9 @@ impl AdapterInterface for Adapter {
 
     fn get_texture_format_features(
         &self,
-        _format: wgpu::TextureFormat,
+        format: wgpu::TextureFormat,
     ) -> wgpu::TextureFormatFeatures {
-        // No textures yet.
-        wgpu::TextureFormatFeatures {
-            allowed_usages: wgpu::TextureUsages::empty(),
-            flags: wgpu::TextureFormatFeatureFlags::empty(),
-        }
+        format_features(format)
     }
 
     fn get_presentation_timestamp(&self) -> wgpu::PresentationTimestamp {

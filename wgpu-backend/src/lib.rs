@@ -18,26 +18,35 @@
 //!
 //! # What runs
 //!
-//! Buffers (mapping, `write_buffer`, copies, clears), shader modules from
-//! WGSL (compiled per pipeline, with its entry point and override
-//! constants), bind group and pipeline layouts (explicit, or derived from
-//! the shader for `layout: None`), bind groups of buffers (offsets, sizes,
-//! dynamic offsets), compute pipelines and passes (direct and indirect
-//! dispatches), error scopes. Work runs when it is submitted, on the
-//! calling thread; map and work-done callbacks run from `poll` or after a
-//! submission, never while the backend holds a lock.
+//! Buffers (mapping, `write_buffer`, copies, clears); textures (1D, 2D,
+//! arrays, cubes, 3D, mip levels, multisampled render targets), views,
+//! samplers, `write_texture` and buffer/texture copies; shader modules
+//! from WGSL (compiled per pipeline, with its entry point and override
+//! constants); bind group and pipeline layouts (explicit, or derived from
+//! the shaders for `layout: None`); bind groups of buffers (offsets,
+//! sizes, dynamic offsets), texture views and samplers; compute pipelines
+//! and passes; render pipelines and passes (vertex and index buffers,
+//! direct, indexed and indirect draws, instancing, viewport, scissor,
+//! blend constant, stencil reference, load and store ops, depth/stencil,
+//! MSAA with resolve targets, several colour targets); render bundles;
+//! occlusion queries; error scopes.
+//! Work runs when it is submitted, on the calling thread; map and
+//! work-done callbacks run from `poll` or after a submission, never while
+//! the backend holds a lock.
 //!
 //! Refused with a validation error naming the call (the objects they
-//! return are invalid): textures, samplers, render pipelines and passes,
-//! render bundles, query sets, acceleration structures, surfaces. These
-//! are the next steps (see the README).
+//! return are invalid): timestamp and pipeline-statistics queries,
+//! immediates, acceleration structures, mesh shaders, surfaces (see the
+//! README).
 
 mod command;
 mod device;
 mod error;
 mod instance;
+mod render;
 mod resource;
 mod shared;
+mod texture;
 
 pub use instance::Context;
 

@@ -6,12 +6,16 @@
 
 use crate::error::Checked;
 use crate::shared::Shared;
+use crate::texture::{Sampler, TextureView};
 use std::collections::BTreeMap;
 use std::ops::Range;
-use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
 use wgpu::custom::*;
-use wgsim_vm::bytecode::{MemoryKind, Program, Stage};
+use wgsim_runtime::render::bind::GpuBuffer;
+use wgsim_vm::bytecode::{
+    ImageClass, ImageDim, MemoryKind, Program, ScalarKind, Stage, StorageFormat, TextureSlot,
+};
 
 /// An object of a call that failed validation.
 pub(crate) trait Invalid {
@@ -66,8 +70,8 @@ pub(crate) struct BufferShared {
     pub(crate) usage: wgpu::BufferUsages,
     /// False for a buffer whose creation failed validation.
     pub(crate) valid: bool,
-    /// The contents, as the VM's memories are: little-endian words.
-    pub(crate) words: Vec<AtomicU32>,
+    /// The contents, as the runtime's buffers are (little-endian words).
+    pub(crate) gpu: Arc<GpuBuffer>,
     map: Mutex<MapSlot>,
     destroyed: AtomicBool,
 }
@@ -92,37 +96,12 @@ impl BufferShared {
 
     /// Bytes `range` of the contents.
     pub(crate) fn read(&self, range: Range<u64>) -> Vec<u8> {
-        let mut out = Vec::with_capacity((range.end - range.start) as usize);
-        for at in range {
-            let w = self.words[(at / 4) as usize].load(Ordering::Relaxed);
-            out.push((w >> (8 * (at % 4))) as u8);
-        }
-        out
+        self.gpu.read(range.start as usize..range.end as usize)
     }
 
     /// Write `data` at byte `offset` (checked to be inside).
     pub(crate) fn write(&self, offset: u64, data: &[u8]) {
-        let mut at = offset;
-        let mut rest = data;
-        // Whole words where aligned, bytes at the ends.
-        while !rest.is_empty() {
-            let word = &self.words[(at / 4) as usize];
-            if at.is_multiple_of(4) && rest.len() >= 4 {
-                word.store(
-                    u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]),
-                    Ordering::Relaxed,
-                );
-                at += 4;
-                rest = &rest[4..];
-            } else {
-                let shift = 8 * (at % 4);
-                let old = word.load(Ordering::Relaxed);
-                let new = (old & !(0xff << shift)) | (u32::from(rest[0]) << shift);
-                word.store(new, Ordering::Relaxed);
-                at += 1;
-                rest = &rest[1..];
-            }
-        }
+        self.gpu.write(offset as usize, data);
     }
 
     /// Why the buffer cannot be used by a command or a queue operation now.
@@ -198,7 +177,7 @@ impl Invalid for BufferShared {
             size: 0,
             usage: wgpu::BufferUsages::empty(),
             valid: false,
-            words: Vec::new(),
+            gpu: Arc::new(GpuBuffer::zeroed(0)),
             map: Mutex::new(MapSlot {
                 state: MapState::Unmapped,
                 generation: 0,
@@ -220,9 +199,7 @@ impl Buffer {
         if valid {
             shared.valid = true;
             shared.size = desc.size;
-            shared.words = (0..desc.size.div_ceil(4))
-                .map(|_| AtomicU32::new(0))
-                .collect();
+            shared.gpu = Arc::new(GpuBuffer::zeroed(desc.size as usize));
         }
         if desc.mapped_at_creation {
             // An invalid buffer is still mapped (WebGPU maps a scratch area);
@@ -696,11 +673,20 @@ pub(crate) struct BoundBuffer {
     pub(crate) size: u64,
 }
 
+#[derive(Debug, Default)]
+pub(crate) struct GroupResources {
+    pub(crate) buffers: BTreeMap<u32, BoundBuffer>,
+    pub(crate) textures: BTreeMap<u32, TextureView>,
+    pub(crate) samplers: BTreeMap<u32, wgsim_runtime::texture::Sampler>,
+}
+
 #[derive(Debug)]
 pub(crate) struct GroupShared {
     pub(crate) label: String,
     pub(crate) layout: Arc<LayoutShared>,
     pub(crate) buffers: BTreeMap<u32, BoundBuffer>,
+    pub(crate) textures: BTreeMap<u32, TextureView>,
+    pub(crate) samplers: BTreeMap<u32, wgsim_runtime::texture::Sampler>,
     pub(crate) valid: bool,
 }
 
@@ -720,21 +706,23 @@ impl BindGroup {
             .as_ref()
             .ok_or_else(|| "a layout of another backend".to_string())
             .and_then(|l| BindGroup::check(device, l, desc.entries));
-        let (buffers, valid) = match checked {
-            Ok(b) => (b, true),
+        let (resources, valid) = match checked {
+            Ok(r) => (r, true),
             Err(e) => {
                 device.errors.validation(format!(
                     "create_bind_group ({}): {e}",
                     named("bind group", &label)
                 ));
-                (BTreeMap::new(), false)
+                (GroupResources::default(), false)
             }
         };
         BindGroup {
             shared: Arc::new(GroupShared {
                 label,
                 layout: layout.unwrap_or_else(|| BindGroupLayout::empty().shared),
-                buffers,
+                buffers: resources.buffers,
+                textures: resources.textures,
+                samplers: resources.samplers,
                 valid,
             }),
         }
@@ -744,14 +732,14 @@ impl BindGroup {
         device: &Shared,
         layout: &LayoutShared,
         entries: &[wgpu::BindGroupEntry<'_>],
-    ) -> Checked<BTreeMap<u32, BoundBuffer>> {
+    ) -> Checked<GroupResources> {
         if !layout.valid {
             return Err(format!(
                 "{} is invalid",
                 named("bind group layout", &layout.label)
             ));
         }
-        let mut buffers = BTreeMap::new();
+        let mut out = GroupResources::default();
         let mut seen = std::collections::BTreeSet::new();
         for entry in entries {
             let b = entry.binding;
@@ -771,7 +759,39 @@ impl BindGroup {
                     },
                 ) => {
                     let bound = BindGroup::check_buffer(device, b, binding, ty, min_binding_size)?;
-                    buffers.insert(b, bound);
+                    out.buffers.insert(b, bound);
+                }
+                (wgpu::BindingResource::TextureView(view), ty) => {
+                    let view = check_texture(b, view, ty)?;
+                    out.textures.insert(b, view);
+                }
+                (wgpu::BindingResource::Sampler(sampler), wgpu::BindingType::Sampler(ty)) => {
+                    let Some(s) = sampler.as_custom::<Sampler>() else {
+                        return Err(format!("binding {b}: a sampler of another backend"));
+                    };
+                    let Some(s) = s.sampler else {
+                        return Err(format!("binding {b}: the sampler is invalid"));
+                    };
+                    let comparison = s.compare.is_some();
+                    let filtering = [s.mag_filter, s.min_filter]
+                        .contains(&wgpu::FilterMode::Linear)
+                        || s.mipmap_filter == wgpu::MipmapFilterMode::Linear;
+                    let ok = match ty {
+                        wgpu::SamplerBindingType::Comparison => comparison,
+                        wgpu::SamplerBindingType::Filtering => !comparison,
+                        wgpu::SamplerBindingType::NonFiltering => !comparison && !filtering,
+                    };
+                    if !ok {
+                        return Err(format!(
+                            "binding {b}: the sampler does not fit the layout's {ty:?}"
+                        ));
+                    }
+                    out.samplers.insert(b, s);
+                }
+                (wgpu::BindingResource::Sampler(_), ty) => {
+                    return Err(format!(
+                        "binding {b}: a sampler where the layout has {ty:?}"
+                    ));
                 }
                 (wgpu::BindingResource::Buffer(_), ty) => {
                     return Err(format!("binding {b}: a buffer where the layout has {ty:?}"));
@@ -781,7 +801,7 @@ impl BindGroup {
                 }
                 _ => {
                     return Err(format!(
-                        "binding {b}: textures, samplers and arrays are not supported by wgsim-wgpu yet"
+                        "binding {b}: binding arrays and external textures are not supported by wgsim-wgpu yet"
                     ));
                 }
             }
@@ -789,7 +809,7 @@ impl BindGroup {
         if let Some(missing) = layout.entries.keys().find(|b| !seen.contains(b)) {
             return Err(format!("binding {missing} of the layout has no entry"));
         }
-        Ok(buffers)
+        Ok(out)
     }
 
     fn check_buffer(
@@ -877,7 +897,140 @@ impl BindGroup {
     }
 }
 
+/// WebGPU's `setBindGroup` checks of dynamic offsets: one per dynamic
+/// binding, aligned, and the binding still inside its buffer.
+pub(crate) fn check_dynamic_offsets(
+    device: &Shared,
+    group: &GroupShared,
+    offsets: &[u32],
+) -> Result<(), String> {
+    let dynamic: Vec<&wgpu::BindGroupLayoutEntry> = group.layout.dynamic().collect();
+    if dynamic.len() != offsets.len() {
+        return Err(format!(
+            "{} dynamic offsets given, the bind group has {} dynamic bindings",
+            offsets.len(),
+            dynamic.len()
+        ));
+    }
+    for (entry, &offset) in dynamic.iter().zip(offsets) {
+        let alignment = match entry.ty {
+            wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                ..
+            } => device.limits.min_uniform_buffer_offset_alignment,
+            _ => device.limits.min_storage_buffer_offset_alignment,
+        };
+        if offset % alignment != 0 {
+            return Err(format!(
+                "dynamic offset {offset} of binding {} is not a multiple of {alignment}",
+                entry.binding
+            ));
+        }
+        if let Some(b) = group.buffers.get(&entry.binding) {
+            if b.offset + u64::from(offset) + b.size > b.buffer.size {
+                return Err(format!(
+                    "dynamic offset {offset} of binding {} puts its {} bytes past the end of {}",
+                    entry.binding,
+                    b.size,
+                    b.buffer.name()
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 impl BindGroupInterface for BindGroup {}
+
+/// A texture view bound where the layout has `ty`: WebGPU's checks of
+/// usage, dimension, sample type, multisampling and storage format.
+fn check_texture(b: u32, view: &wgpu::TextureView, ty: wgpu::BindingType) -> Checked<TextureView> {
+    let Some(view) = view.as_custom::<TextureView>() else {
+        return Err(format!("binding {b}: a texture view of another backend"));
+    };
+    if !view.valid {
+        return Err(format!("binding {b}: the texture view is invalid"));
+    }
+    let t = &view.texture;
+    t.check_usable(&format!("binding {b}"))?;
+    let (usage, dimension) = match ty {
+        wgpu::BindingType::Texture {
+            sample_type,
+            view_dimension,
+            multisampled,
+        } => {
+            if multisampled != (t.sample_count > 1) {
+                return Err(format!(
+                    "binding {b}: multisampling of {} does not match the layout",
+                    t.name()
+                ));
+            }
+            let has = view.format.sample_type(Some(view.aspect), None);
+            let fits = match (sample_type, has) {
+                (
+                    wgpu::TextureSampleType::Float { filterable },
+                    Some(wgpu::TextureSampleType::Float { filterable: f }),
+                ) => f || !filterable,
+                // A depth texture may also be read as unfilterable float.
+                (
+                    wgpu::TextureSampleType::Float { filterable: false },
+                    Some(wgpu::TextureSampleType::Depth),
+                ) => true,
+                (wanted, has) => has == Some(wanted),
+            };
+            if !fits {
+                return Err(format!(
+                    "binding {b}: {:?} texels do not fit the layout's {sample_type:?}",
+                    view.format
+                ));
+            }
+            (wgpu::TextureUsages::TEXTURE_BINDING, view_dimension)
+        }
+        wgpu::BindingType::StorageTexture {
+            format,
+            view_dimension,
+            ..
+        } => {
+            if format != view.format {
+                return Err(format!(
+                    "binding {b}: a {:?} view where the layout has a {format:?} storage texture",
+                    view.format
+                ));
+            }
+            if view.mip_level_count != 1 {
+                return Err(format!(
+                    "binding {b}: a storage texture view sees one mip level"
+                ));
+            }
+            (wgpu::TextureUsages::STORAGE_BINDING, view_dimension)
+        }
+        other => {
+            return Err(format!(
+                "binding {b}: a texture view where the layout has {other:?}"
+            ))
+        }
+    };
+    if !t.usage.contains(usage) {
+        return Err(format!(
+            "binding {b}: {} lacks the usage {usage:?}",
+            t.name()
+        ));
+    }
+    if view.dimension != dimension {
+        return Err(format!(
+            "binding {b}: a {:?} view where the layout has {dimension:?}",
+            view.dimension
+        ));
+    }
+    if t.texels().is_none() {
+        return Err(format!(
+            "binding {b}: {} ({:?}) cannot be sampled by wgsim",
+            t.name(),
+            t.format
+        ));
+    }
+    Ok(view.clone())
+}
 
 #[derive(Debug)]
 pub struct PipelineLayout {
@@ -961,30 +1114,151 @@ fn buffer_type(kind: MemoryKind) -> Option<wgpu::BufferBindingType> {
     }
 }
 
-/// `layout: None`: the layouts derived from the program's bindings (its
-/// buffers; one layout per group up to the highest it uses).
-fn default_layout(program: &Program) -> Vec<Arc<LayoutShared>> {
-    let mut groups: Vec<BTreeMap<u32, wgpu::BindGroupLayoutEntry>> = Vec::new();
-    for slot in &program.memories {
-        let (Some((g, b)), Some(ty)) = (slot.binding, buffer_type(slot.kind)) else {
-            continue;
-        };
-        if groups.len() <= g as usize {
-            groups.resize_with(g as usize + 1, BTreeMap::new);
-        }
-        groups[g as usize].insert(
-            b,
-            wgpu::BindGroupLayoutEntry {
-                binding: b,
-                visibility: wgpu::ShaderStages::COMPUTE,
-                ty: wgpu::BindingType::Buffer {
-                    ty,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(u64::from(slot.min_size)),
-                },
-                count: None,
+/// The view dimension a texture slot declares.
+fn view_dimension(slot: &TextureSlot) -> wgpu::TextureViewDimension {
+    use wgpu::TextureViewDimension as V;
+    match (slot.dim, slot.arrayed) {
+        (ImageDim::D1, _) => V::D1,
+        (ImageDim::D2, false) => V::D2,
+        (ImageDim::D2, true) => V::D2Array,
+        (ImageDim::D3, _) => V::D3,
+        (ImageDim::Cube, false) => V::Cube,
+        (ImageDim::Cube, true) => V::CubeArray,
+    }
+}
+
+/// The texture format of a WGSL storage texel format.
+fn storage_format(f: StorageFormat) -> wgpu::TextureFormat {
+    use wgpu::TextureFormat as T;
+    match f {
+        StorageFormat::Rgba8Unorm => T::Rgba8Unorm,
+        StorageFormat::Rgba8Snorm => T::Rgba8Snorm,
+        StorageFormat::Rgba8Uint => T::Rgba8Uint,
+        StorageFormat::Rgba8Sint => T::Rgba8Sint,
+        StorageFormat::Rgba16Uint => T::Rgba16Uint,
+        StorageFormat::Rgba16Sint => T::Rgba16Sint,
+        StorageFormat::Rgba16Float => T::Rgba16Float,
+        StorageFormat::R32Uint => T::R32Uint,
+        StorageFormat::R32Sint => T::R32Sint,
+        StorageFormat::R32Float => T::R32Float,
+        StorageFormat::Rg32Uint => T::Rg32Uint,
+        StorageFormat::Rg32Sint => T::Rg32Sint,
+        StorageFormat::Rg32Float => T::Rg32Float,
+        StorageFormat::Rgba32Uint => T::Rgba32Uint,
+        StorageFormat::Rgba32Sint => T::Rgba32Sint,
+        StorageFormat::Rgba32Float => T::Rgba32Float,
+        StorageFormat::Bgra8Unorm => T::Bgra8Unorm,
+    }
+}
+
+/// The layout entry type a texture slot needs (for `layout: None`: the
+/// most permissive one WebGPU's default layout allows).
+fn texture_type(slot: &TextureSlot) -> wgpu::BindingType {
+    let view_dimension = view_dimension(slot);
+    match slot.class {
+        ImageClass::Sampled { kind, multisampled } => wgpu::BindingType::Texture {
+            sample_type: match kind {
+                ScalarKind::Sint => wgpu::TextureSampleType::Sint,
+                ScalarKind::Uint => wgpu::TextureSampleType::Uint,
+                _ => wgpu::TextureSampleType::Float { filterable: false },
             },
-        );
+            view_dimension,
+            multisampled,
+        },
+        ImageClass::Depth { multisampled } => wgpu::BindingType::Texture {
+            sample_type: wgpu::TextureSampleType::Depth,
+            view_dimension,
+            multisampled,
+        },
+        ImageClass::Storage {
+            format,
+            read,
+            write,
+        } => wgpu::BindingType::StorageTexture {
+            access: match (read, write) {
+                (true, true) => wgpu::StorageTextureAccess::ReadWrite,
+                (true, false) => wgpu::StorageTextureAccess::ReadOnly,
+                _ => wgpu::StorageTextureAccess::WriteOnly,
+            },
+            format: storage_format(format),
+            view_dimension,
+        },
+    }
+}
+
+/// Every binding of `program` as a layout entry: `(group, binding, type)`.
+fn bindings_of(program: &Program) -> Vec<(u32, u32, wgpu::BindingType, String)> {
+    let mut out = Vec::new();
+    for slot in &program.memories {
+        if let (Some((g, b)), Some(ty)) = (slot.binding, buffer_type(slot.kind)) {
+            let ty = wgpu::BindingType::Buffer {
+                ty,
+                has_dynamic_offset: false,
+                min_binding_size: wgpu::BufferSize::new(u64::from(slot.min_size)),
+            };
+            out.push((g, b, ty, format!("`{}: {}`", slot.name, slot.type_name)));
+        }
+    }
+    for slot in &program.textures {
+        let (g, b) = slot.binding;
+        out.push((
+            g,
+            b,
+            texture_type(slot),
+            format!("`{}: {}`", slot.name, slot.type_name),
+        ));
+    }
+    for slot in &program.samplers {
+        let (g, b) = slot.binding;
+        let ty = if slot.comparison {
+            wgpu::SamplerBindingType::Comparison
+        } else {
+            wgpu::SamplerBindingType::Filtering
+        };
+        out.push((
+            g,
+            b,
+            wgpu::BindingType::Sampler(ty),
+            format!("`{}`", slot.name),
+        ));
+    }
+    out
+}
+
+/// `layout: None`: the layouts derived from the stages' bindings (one
+/// layout per group up to the highest used; visible to the stages that
+/// use each binding).
+pub(crate) fn default_layout(stages: &[(&Program, wgpu::ShaderStages)]) -> Vec<Arc<LayoutShared>> {
+    let mut groups: Vec<BTreeMap<u32, wgpu::BindGroupLayoutEntry>> = Vec::new();
+    for (program, stage) in stages {
+        for (g, b, ty, _) in bindings_of(program) {
+            if groups.len() <= g as usize {
+                groups.resize_with(g as usize + 1, BTreeMap::new);
+            }
+            let entry = groups[g as usize]
+                .entry(b)
+                .or_insert(wgpu::BindGroupLayoutEntry {
+                    binding: b,
+                    visibility: wgpu::ShaderStages::empty(),
+                    ty,
+                    count: None,
+                });
+            entry.visibility |= *stage;
+            // Two stages declaring one buffer: the larger minimum size.
+            if let (
+                wgpu::BindingType::Buffer {
+                    min_binding_size: Some(have),
+                    ..
+                },
+                wgpu::BindingType::Buffer {
+                    min_binding_size: Some(more),
+                    ..
+                },
+            ) = (&mut entry.ty, ty)
+            {
+                *have = (*have).max(more);
+            }
+        }
     }
     groups
         .into_iter()
@@ -996,6 +1270,136 @@ fn default_layout(program: &Program) -> Vec<Arc<LayoutShared>> {
             })
         })
         .collect()
+}
+
+/// Whether a layout entry of type `have` serves a binding needing `need`.
+fn serves(have: wgpu::BindingType, need: wgpu::BindingType) -> bool {
+    use wgpu::BindingType as B;
+    match (have, need) {
+        (B::Buffer { ty: a, .. }, B::Buffer { ty: b, .. }) => a == b,
+        (
+            B::Texture {
+                sample_type: a,
+                view_dimension: da,
+                multisampled: ma,
+            },
+            B::Texture {
+                sample_type: b,
+                view_dimension: db,
+                multisampled: mb,
+            },
+        ) => {
+            let types = match (a, b) {
+                (wgpu::TextureSampleType::Float { .. }, wgpu::TextureSampleType::Float { .. }) => {
+                    true
+                }
+                (x, y) => x == y,
+            };
+            types && da == db && ma == mb
+        }
+        (
+            B::StorageTexture {
+                access: a,
+                format: fa,
+                view_dimension: da,
+            },
+            B::StorageTexture {
+                access: b,
+                format: fb,
+                view_dimension: db,
+            },
+        ) => a == b && fa == fb && da == db,
+        (B::Sampler(a), B::Sampler(b)) => {
+            (a == wgpu::SamplerBindingType::Comparison)
+                == (b == wgpu::SamplerBindingType::Comparison)
+        }
+        _ => false,
+    }
+}
+
+/// Every binding of `program` must be in `groups`, of a type that serves
+/// it and visible to `stage`.
+pub(crate) fn check_layout(
+    program: &Program,
+    stage: wgpu::ShaderStages,
+    groups: &[Arc<LayoutShared>],
+) -> Checked<()> {
+    for (g, b, need, what) in bindings_of(program) {
+        let at = format!("@group({g}) @binding({b}) ({what})");
+        let Some(entry) = groups.get(g as usize).and_then(|l| l.entries.get(&b)) else {
+            return Err(format!("{at} is not in the pipeline layout"));
+        };
+        if !serves(entry.ty, need) {
+            return Err(format!(
+                "{at} needs {need:?}; the layout has {:?}",
+                entry.ty
+            ));
+        }
+        if !entry.visibility.contains(stage) {
+            return Err(format!(
+                "{at} is not visible to the {stage:?} stage in the layout"
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Compile `module`'s entry point `entry` for `stage` with the pipeline's
+/// override constants. Without a name, the module's one entry point of
+/// that stage (WebGPU's rule).
+pub(crate) fn compile_stage(
+    module: &wgpu::ShaderModule,
+    entry: Option<&str>,
+    options: &wgpu::PipelineCompilationOptions<'_>,
+    stage: Stage,
+) -> Checked<Program> {
+    let module = module
+        .as_custom::<ShaderModule>()
+        .ok_or("a shader module of another backend")?;
+    let parsed = module
+        .parsed
+        .as_ref()
+        .map_err(|_| format!("{} is invalid", module.name()))?;
+    let compile_options = wgsim_compiler::CompileOptions {
+        overrides: options
+            .constants
+            .iter()
+            .map(|(k, v)| (k.to_string(), *v))
+            .collect(),
+        ..Default::default()
+    };
+    let name = match entry {
+        Some(e) => e.to_string(),
+        None => {
+            let names: Vec<String> = parsed
+                .entry_points()
+                .into_iter()
+                .filter(|(_, s)| *s == stage)
+                .map(|(n, _)| n)
+                .collect();
+            match names.as_slice() {
+                [one] => one.clone(),
+                [] => return Err(format!("{} has no {stage:?} entry point", module.name())),
+                _ => {
+                    return Err(format!(
+                        "{} has {} {stage:?} entry points ({}): name one",
+                        module.name(),
+                        names.len(),
+                        names.join(", ")
+                    ))
+                }
+            }
+        }
+    };
+    let program = wgsim_compiler::compile(parsed, Some(&name), &compile_options)
+        .map_err(|d| d.to_string())?;
+    if program.stage != stage {
+        return Err(format!(
+            "`{}` is not a {stage:?} entry point",
+            program.entry
+        ));
+    }
+    Ok(program)
 }
 
 impl ComputePipeline {
@@ -1028,36 +1432,14 @@ impl ComputePipeline {
     fn build(
         desc: &wgpu::ComputePipelineDescriptor<'_>,
     ) -> Checked<(Arc<Program>, Vec<Arc<LayoutShared>>)> {
-        let module = desc
-            .module
-            .as_custom::<ShaderModule>()
-            .ok_or("a shader module of another backend")?;
-        let parsed = module
-            .parsed
-            .as_ref()
-            .map_err(|_| format!("{} is invalid", module.name()))?;
-        let options = wgsim_compiler::CompileOptions {
-            overrides: desc
-                .compilation_options
-                .constants
-                .iter()
-                .map(|(k, v)| (k.to_string(), *v))
-                .collect(),
-            ..Default::default()
-        };
-        let program = wgsim_compiler::compile(parsed, desc.entry_point, &options)
-            .map_err(|d| d.to_string())?;
-        if program.stage != Stage::Compute {
-            return Err(format!("`{}` is not a compute entry point", program.entry));
-        }
-        if !(program.textures.is_empty() && program.samplers.is_empty()) {
-            return Err(format!(
-                "`{}` binds textures or samplers (not supported by wgsim-wgpu yet)",
-                program.entry
-            ));
-        }
+        let program = compile_stage(
+            desc.module,
+            desc.entry_point,
+            &desc.compilation_options,
+            Stage::Compute,
+        )?;
         let groups = match desc.layout {
-            None => default_layout(&program),
+            None => default_layout(&[(&program, wgpu::ShaderStages::COMPUTE)]),
             Some(l) => {
                 let l = l
                     .as_custom::<PipelineLayout>()
@@ -1065,43 +1447,12 @@ impl ComputePipeline {
                 if !l.valid {
                     return Err("its pipeline layout is invalid".into());
                 }
-                check_layout(&program, &l.groups)?;
+                check_layout(&program, wgpu::ShaderStages::COMPUTE, &l.groups)?;
                 l.groups.clone()
             }
         };
         Ok((Arc::new(program), groups))
     }
-}
-
-/// Every binding of `program` must be in `groups` with the right type and
-/// stage visibility.
-fn check_layout(program: &Program, groups: &[Arc<LayoutShared>]) -> Checked<()> {
-    for slot in &program.memories {
-        let (Some((g, b)), Some(ty)) = (slot.binding, buffer_type(slot.kind)) else {
-            continue;
-        };
-        let at = format!(
-            "@group({g}) @binding({b}) (`{}: {}`)",
-            slot.name, slot.type_name
-        );
-        let Some(entry) = groups.get(g as usize).and_then(|l| l.entries.get(&b)) else {
-            return Err(format!("{at} is not in the pipeline layout"));
-        };
-        match entry.ty {
-            wgpu::BindingType::Buffer { ty: t, .. } if t == ty => {}
-            other => {
-                return Err(format!(
-                    "{at} needs a buffer of type {ty:?}; the layout has {other:?}"
-                ))
-            }
-        }
-        if !entry.visibility.contains(wgpu::ShaderStages::COMPUTE) {
-            return Err(format!(
-                "{at} is not visible to the compute stage in the layout"
-            ));
-        }
-    }
-    Ok(())
 }
 
 impl ComputePipelineInterface for ComputePipeline {
@@ -1141,24 +1492,13 @@ macro_rules! invalid_objects {
 }
 
 invalid_objects! {
-    Texture: TextureInterface {
-        fn create_view(&self, _desc: &wgpu::TextureViewDescriptor<'_>) -> DispatchTextureView {
-            DispatchTextureView::custom(TextureView)
-        }
-        fn destroy(&self) {}
-    }
-    TextureView: TextureViewInterface {}
-    Sampler: SamplerInterface {}
     ExternalTexture: ExternalTextureInterface {
         fn destroy(&self) {}
     }
-    RenderPipeline: RenderPipelineInterface {
+    RejectedRenderPipeline: RenderPipelineInterface {
         fn get_bind_group_layout(&self, _index: u32) -> DispatchBindGroupLayout {
             DispatchBindGroupLayout::custom(BindGroupLayout::empty())
         }
-    }
-    QuerySet: QuerySetInterface {
-        fn destroy(&self) {}
     }
     Blas: BlasInterface {
         fn prepare_compact_async(&self, callback: BlasCompactCallback) {
@@ -1169,7 +1509,6 @@ invalid_objects! {
         }
     }
     Tlas: TlasInterface {}
-    RenderBundle: RenderBundleInterface {}
 }
 
 /// A cache that keeps nothing (wgsim compiles quickly).

@@ -408,10 +408,16 @@ fn uncaptured_errors_reach_the_handler_and_refused_features_say_so() {
         .on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
             s.lock().unwrap().push(e.to_string());
         }));
+    let _ = gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+        label: Some("q"),
+        ty: wgpu::QueryType::Timestamp,
+        count: 4,
+    });
+    // A texture too large.
     let _ = gpu.device.create_texture(&wgpu::TextureDescriptor {
         label: Some("t"),
         size: wgpu::Extent3d {
-            width: 4,
+            width: 1 << 20,
             height: 4,
             depth_or_array_layers: 1,
         },
@@ -423,9 +429,14 @@ fn uncaptured_errors_reach_the_handler_and_refused_features_say_so() {
         view_formats: &[],
     });
     let seen = seen.lock().unwrap();
-    assert_eq!(seen.len(), 1, "{seen:?}");
+    assert_eq!(seen.len(), 2, "{seen:?}");
     assert!(
-        seen[0].contains("create_texture `t`") && seen[0].contains("not supported"),
+        seen[0].contains("create_query_set `q`")
+            && seen[0].contains("feature wgsim does not offer"),
+        "{seen:?}"
+    );
+    assert!(
+        seen[1].contains("create_texture `t`") && seen[1].contains("maxTextureDimension2D"),
         "{seen:?}"
     );
 }

@@ -9,7 +9,7 @@
 
 use crate::error::RuntimeError;
 use std::collections::BTreeMap;
-use std::sync::atomic::AtomicU32;
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
 use wgsim_vm::bytecode::{MemoryKind, Program};
 use wgsim_vm::exec::{bytes_from_words, words_from_bytes};
@@ -39,6 +39,14 @@ impl GpuBuffer {
         self.len == 0
     }
 
+    /// A buffer of `len` zero bytes.
+    pub fn zeroed(len: usize) -> GpuBuffer {
+        GpuBuffer {
+            words: (0..len.div_ceil(4)).map(|_| AtomicU32::new(0)).collect(),
+            len,
+        }
+    }
+
     /// A copy of its bytes.
     pub fn bytes(&self) -> Vec<u8> {
         let mut out = vec![0; self.words.len() * 4];
@@ -47,15 +55,59 @@ impl GpuBuffer {
         out
     }
 
-    pub(crate) fn words(&self) -> &[AtomicU32] {
+    /// A copy of the bytes in `range` (which must lie inside the buffer).
+    pub fn read(&self, range: std::ops::Range<usize>) -> Vec<u8> {
+        let mut out = Vec::with_capacity(range.len());
+        for at in range {
+            let w = self.words[at / 4].load(Ordering::Relaxed);
+            out.push((w >> (8 * (at % 4))) as u8);
+        }
+        out
+    }
+
+    /// Write `data` at byte `offset` (the range must lie inside the
+    /// buffer): whole words where aligned, bytes at the ends.
+    pub fn write(&self, offset: usize, data: &[u8]) {
+        let (mut at, mut rest) = (offset, data);
+        while !rest.is_empty() {
+            let word = &self.words[at / 4];
+            if at.is_multiple_of(4) && rest.len() >= 4 {
+                word.store(
+                    u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]),
+                    Ordering::Relaxed,
+                );
+                (at, rest) = (at + 4, &rest[4..]);
+            } else {
+                let shift = 8 * (at % 4);
+                let old = word.load(Ordering::Relaxed);
+                word.store(
+                    (old & !(0xff << shift)) | (u32::from(rest[0]) << shift),
+                    Ordering::Relaxed,
+                );
+                (at, rest) = (at + 1, &rest[1..]);
+            }
+        }
+    }
+
+    /// Its words, as the VM's memories are (the last one zero-padded).
+    pub fn words(&self) -> &[AtomicU32] {
         &self.words
     }
+}
+
+/// A buffer bound at a binding, and the byte range of it the shader sees
+/// (WebGPU's `GPUBufferBinding`: offset and size, 4-byte aligned).
+#[derive(Clone, Debug)]
+struct BoundRange {
+    buffer: Arc<GpuBuffer>,
+    offset: usize,
+    size: usize,
 }
 
 /// The buffers of a draw's bind groups, by `(group, binding)`.
 #[derive(Clone, Debug, Default)]
 pub struct BindGroups {
-    buffers: BTreeMap<(u32, u32), Arc<GpuBuffer>>,
+    buffers: BTreeMap<(u32, u32), BoundRange>,
 }
 
 impl BindGroups {
@@ -63,14 +115,56 @@ impl BindGroups {
         BindGroups::default()
     }
 
-    /// Bind `buffer` at `@group(group) @binding(binding)`.
+    /// Bind the whole of `buffer` at `@group(group) @binding(binding)`.
     pub fn bind_buffer(&mut self, group: u32, binding: u32, buffer: Arc<GpuBuffer>) {
-        self.buffers.insert((group, binding), buffer);
+        let size = buffer.len();
+        self.buffers.insert(
+            (group, binding),
+            BoundRange {
+                buffer,
+                offset: 0,
+                size,
+            },
+        );
+    }
+
+    /// Bind `size` bytes of `buffer` from `offset` (both multiples of 4,
+    /// inside the buffer: an error otherwise).
+    pub fn bind_range(
+        &mut self,
+        group: u32,
+        binding: u32,
+        buffer: Arc<GpuBuffer>,
+        offset: usize,
+        size: usize,
+    ) -> Result<(), RuntimeError> {
+        if !offset.is_multiple_of(4)
+            || !size.is_multiple_of(4)
+            || offset
+                .checked_add(size)
+                .is_none_or(|end| end > buffer.len())
+        {
+            return Err(RuntimeError::Render {
+                message: format!(
+                    "@group({group}) @binding({binding}): {size} bytes at offset {offset} of a buffer of {} bytes (both multiples of 4, inside it)",
+                    buffer.len()
+                ),
+            });
+        }
+        self.buffers.insert(
+            (group, binding),
+            BoundRange {
+                buffer,
+                offset,
+                size,
+            },
+        );
+        Ok(())
     }
 
     /// The buffer at `(group, binding)`.
     pub fn buffer(&self, group: u32, binding: u32) -> Option<&Arc<GpuBuffer>> {
-        self.buffers.get(&(group, binding))
+        self.buffers.get(&(group, binding)).map(|b| &b.buffer)
     }
 }
 
@@ -81,7 +175,8 @@ pub struct ProgramMemories {
 }
 
 enum Backing {
-    Bound(Arc<GpuBuffer>),
+    /// A buffer's words `range` (the bound byte range).
+    Bound(Arc<GpuBuffer>, std::ops::Range<usize>),
     /// Private memory of a stage without bindings (zeroed).
     Private(Vec<AtomicU32>),
 }
@@ -95,7 +190,7 @@ impl ProgramMemories {
         for slot in &program.memories {
             match (slot.kind, slot.binding) {
                 (MemoryKind::Uniform | MemoryKind::Storage { .. }, Some((g, b))) => {
-                    let Some(buffer) = groups.buffer(g, b) else {
+                    let Some(bound) = groups.buffers.get(&(g, b)) else {
                         return Err(RuntimeError::MissingBinding {
                             group: g,
                             binding: b,
@@ -104,17 +199,18 @@ impl ProgramMemories {
                             kind: slot.kind,
                         });
                     };
-                    if buffer.len() < slot.min_size as usize {
+                    if bound.size < slot.min_size as usize {
                         return Err(RuntimeError::BufferTooSmall {
                             group: g,
                             binding: b,
                             name: slot.name.clone(),
                             type_name: slot.type_name.clone(),
-                            size: buffer.len(),
+                            size: bound.size,
                             min_size: slot.min_size as usize,
                         });
                     }
-                    backing.push(Backing::Bound(buffer.clone()));
+                    let words = bound.offset / 4..(bound.offset + bound.size).div_ceil(4);
+                    backing.push(Backing::Bound(bound.buffer.clone(), words));
                 }
                 _ => backing.push(Backing::Private(
                     (0..(slot.min_size as usize).div_ceil(4))
@@ -133,7 +229,10 @@ impl ProgramMemories {
         self.backing
             .iter()
             .map(|b| match b {
-                Backing::Bound(buf) => Some((Arc::as_ptr(buf) as usize, buf.words().len())),
+                // A range is its own memory: its first word's address.
+                Backing::Bound(buf, words) => {
+                    Some((Arc::as_ptr(buf) as usize + 4 * words.start, words.len()))
+                }
                 Backing::Private(_) => None,
             })
             .collect()
@@ -144,7 +243,7 @@ impl ProgramMemories {
         self.backing
             .iter()
             .map(|b| match b {
-                Backing::Bound(buf) => buf.words(),
+                Backing::Bound(buf, words) => &buf.words()[words.clone()],
                 Backing::Private(words) => &words[..],
             })
             .collect()

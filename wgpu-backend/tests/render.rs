@@ -1,0 +1,1078 @@
+//! Render programs written against the plain wgpu API, on wgsim and on
+//! lavapipe in the same test: indexed and instanced draws with a depth
+//! test and a uniform, indirect draws, MSAA with a resolve target, a
+//! second pass sampling what the first rendered. Every pixel compared.
+
+mod common;
+
+use common::*;
+use wgpu::util::DeviceExt;
+
+const SIZE: u32 = 64;
+
+fn target(
+    gpu: &Gpu,
+    label: &str,
+    format: wgpu::TextureFormat,
+    samples: u32,
+    usage: wgpu::TextureUsages,
+) -> wgpu::Texture {
+    gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d {
+            width: SIZE,
+            height: SIZE,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: samples,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage,
+        view_formats: &[],
+    })
+}
+
+/// An rgba8unorm texture's pixels, through a buffer with 256-byte rows.
+fn pixels(gpu: &Gpu, t: &wgpu::Texture) -> Vec<u8> {
+    let row = SIZE * 4;
+    let padded = row.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: u64::from(padded * SIZE),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        t.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(SIZE),
+            },
+        },
+        wgpu::Extent3d {
+            width: SIZE,
+            height: SIZE,
+            depth_or_array_layers: 1,
+        },
+    );
+    gpu.queue.submit([encoder.finish()]);
+    read(gpu, &buffer)
+        .chunks(padded as usize)
+        .flat_map(|r| r[..row as usize].to_vec())
+        .collect()
+}
+
+const SCENE: &str = r#"
+struct Globals { tint: vec4<f32>, offset: vec2<f32> }
+@group(0) @binding(0) var<uniform> globals: Globals;
+
+struct Out {
+    @builtin(position) position: vec4<f32>,
+    @location(0) color: vec3<f32>,
+}
+
+@vertex
+fn vs(@location(0) pos: vec3<f32>, @location(1) color: vec3<f32>, @location(2) shift: vec2<f32>) -> Out {
+    var out: Out;
+    out.position = vec4<f32>(pos.xy + shift + globals.offset, pos.z, 1.0);
+    out.color = color;
+    return out;
+}
+
+@fragment
+fn fs(in: Out) -> @location(0) vec4<f32> {
+    return vec4<f32>(in.color * globals.tint.rgb, 1.0);
+}
+"#;
+
+/// Two overlapping quads (indexed, u16), drawn twice as instances moved by
+/// a per-instance attribute, with a depth test; then a triangle drawn
+/// indirectly. Returns the colour target's pixels.
+fn scene(gpu: &Gpu, samples: u32) -> Vec<u8> {
+    let device = &gpu.device;
+    use wgpu::TextureUsages as U;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("scene.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(SCENE.into()),
+    });
+    #[rustfmt::skip]
+    let vertices: Vec<f32> = vec![
+        // far quad, red-ish: x, y, z, r, g, b
+        -0.8, -0.8, 0.6,  0.9, 0.2, 0.1,
+         0.4, -0.8, 0.6,  0.9, 0.4, 0.1,
+         0.4,  0.4, 0.6,  0.8, 0.2, 0.3,
+        -0.8,  0.4, 0.6,  0.7, 0.1, 0.2,
+        // near quad, blue-ish, overlapping
+        -0.4, -0.4, 0.3,  0.1, 0.3, 0.9,
+         0.8, -0.4, 0.3,  0.2, 0.5, 0.8,
+         0.8,  0.8, 0.3,  0.1, 0.6, 0.7,
+        -0.4,  0.8, 0.3,  0.3, 0.3, 0.9,
+        // the indirect triangle, in front of everything
+        -0.9,  0.9, 0.1,  0.2, 0.9, 0.2,
+        -0.5,  0.9, 0.1,  0.2, 0.9, 0.4,
+        -0.9,  0.5, 0.1,  0.4, 0.9, 0.2,
+    ];
+    let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("vertices"),
+        contents: &bytes_of_f32(&vertices),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let indices: Vec<u16> = vec![0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7];
+    let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("indices"),
+        contents: &indices
+            .iter()
+            .flat_map(|i| i.to_le_bytes())
+            .collect::<Vec<u8>>(),
+        usage: wgpu::BufferUsages::INDEX,
+    });
+    let shifts = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("shifts"),
+        contents: &bytes_of_f32(&[0.0, 0.0, 0.1, -0.15]),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let mut globals = bytes_of_f32(&[1.0, 0.8, 0.9, 1.0, 0.05, 0.0, 0.0, 0.0]);
+    globals.truncate(32);
+    let globals = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("globals"),
+        contents: &globals,
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    // vertex_count, instance_count, first_vertex, first_instance
+    let indirect = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("indirect"),
+        contents: &bytes_of_u32(&[3, 1, 8, 0]),
+        usage: wgpu::BufferUsages::INDIRECT,
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("scene"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: 24,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x3],
+                }),
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: 8,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &wgpu::vertex_attr_array![2 => Float32x2],
+                }),
+            ],
+        },
+        primitive: wgpu::PrimitiveState {
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: wgpu::TextureFormat::Depth32Float,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("globals"),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: globals.as_entire_binding(),
+        }],
+    });
+    let color = target(
+        gpu,
+        "color",
+        wgpu::TextureFormat::Rgba8Unorm,
+        samples,
+        U::RENDER_ATTACHMENT | U::COPY_SRC,
+    );
+    let resolved = target(
+        gpu,
+        "resolved",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::RENDER_ATTACHMENT | U::COPY_SRC,
+    );
+    let depth = target(
+        gpu,
+        "depth",
+        wgpu::TextureFormat::Depth32Float,
+        samples,
+        U::RENDER_ATTACHMENT,
+    );
+    let color_view = color.create_view(&Default::default());
+    let resolved_view = resolved.create_view(&Default::default());
+    let depth_view = depth.create_view(&Default::default());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("scene"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &color_view,
+                depth_slice: None,
+                resolve_target: (samples > 1).then_some(&resolved_view),
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 0.05,
+                        g: 0.05,
+                        b: 0.1,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.set_vertex_buffer(0, vertex_buffer.slice(..));
+        pass.set_vertex_buffer(1, shifts.slice(..));
+        pass.set_index_buffer(index_buffer.slice(..), wgpu::IndexFormat::Uint16);
+        pass.draw_indexed(0..12, 0, 0..2);
+        pass.draw_indirect(&indirect, 0);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    pixels(gpu, if samples > 1 { &resolved } else { &color })
+}
+
+/// The largest channel difference and the pixels that differ at all.
+fn diff(a: &[u8], b: &[u8]) -> (u8, usize) {
+    let max = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| x.abs_diff(*y))
+        .max()
+        .unwrap_or(0);
+    let pixels = a.chunks(4).zip(b.chunks(4)).filter(|(x, y)| x != y).count();
+    (max, pixels)
+}
+
+#[test]
+fn indexed_instanced_and_indirect_draws_with_depth_match_lavapipe() {
+    let results: Vec<(&str, Vec<u8>)> = both().iter().map(|g| (g.name, scene(g, 1))).collect();
+    let ours = &results[0].1;
+    // The background, both quads and the triangle are all there.
+    let distinct: std::collections::BTreeSet<&[u8]> = ours.chunks(4).collect();
+    assert!(distinct.len() > 20, "{} colours", distinct.len());
+    for (name, theirs) in &results[1..] {
+        // Coverage is identical (8 sub-pixel bits, the top-left rule);
+        // interpolated colours within 1 LSB (the conformance suite's
+        // tolerance for untextured scenes, KNOWN_DIFFERENCES.md).
+        let (max, _) = diff(ours, theirs);
+        assert!(max <= 1, "wgsim vs {name}: max diff {max}");
+    }
+}
+
+#[test]
+fn msaa_with_a_resolve_target_matches_lavapipe() {
+    let results: Vec<(&str, Vec<u8>)> = both().iter().map(|g| (g.name, scene(g, 4))).collect();
+    let ours = &results[0].1;
+    // Edges are resolved to in-between colours.
+    let single = scene(&both()[0], 1);
+    assert_ne!(ours, &single, "MSAA changed nothing");
+    for (name, theirs) in &results[1..] {
+        let (max, _) = diff(ours, theirs);
+        assert!(max <= 1, "wgsim vs {name}: max diff {max}");
+    }
+}
+
+const POST: &str = r#"
+@group(0) @binding(0) var src: texture_2d<f32>;
+@group(0) @binding(1) var smp: sampler;
+
+struct Out { @builtin(position) p: vec4<f32>, @location(0) uv: vec2<f32> }
+
+@vertex fn vs(@builtin(vertex_index) i: u32) -> Out {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return Out(vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0), uv);
+}
+
+@fragment fn fs(in: Out) -> @location(0) vec4<f32> {
+    // Invert, and read the texel to the right (nearest, clamped).
+    let c = textureSample(src, smp, in.uv + vec2<f32>(1.0 / 64.0, 0.0));
+    return vec4<f32>(1.0 - c.rgb, 1.0);
+}
+"#;
+
+/// The scene rendered into a texture, then a full-screen pass sampling it.
+fn two_passes(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    use wgpu::TextureUsages as U;
+    let first = scene(gpu, 1);
+    let src = target(
+        gpu,
+        "src",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::TEXTURE_BINDING | U::COPY_DST,
+    );
+    gpu.queue.write_texture(
+        src.as_image_copy(),
+        &first,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(SIZE * 4),
+            rows_per_image: None,
+        },
+        src.size(),
+    );
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("post.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(POST.into()),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("post"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let sampler = device.create_sampler(&Default::default());
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&src.create_view(&Default::default())),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&sampler),
+            },
+        ],
+    });
+    let out = target(
+        gpu,
+        "out",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::RENDER_ATTACHMENT | U::COPY_SRC,
+    );
+    let view = out.create_view(&Default::default());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("post"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    pixels(gpu, &out)
+}
+
+#[test]
+fn a_second_pass_sampling_the_first_matches_lavapipe() {
+    let results: Vec<(&str, Vec<u8>)> = both().iter().map(|g| (g.name, two_passes(g))).collect();
+    let ours = &results[0].1;
+    // The background (0.05, 0.05, 0.1), stored as 13, 13, 26, inverted.
+    assert_eq!(&ours[..4], &[242, 242, 229, 255]);
+    for (name, theirs) in &results[1..] {
+        let (max, _) = diff(ours, theirs);
+        assert!(max <= 1, "wgsim vs {name}: max diff {max}");
+    }
+}
+
+const STENCIL: &str = r#"
+@group(0) @binding(0) var<uniform> color: vec4<f32>;
+
+@vertex fn vs(@location(0) p: vec2<f32>) -> @builtin(position) vec4<f32> {
+    return vec4<f32>(p, 0.5, 1.0);
+}
+
+@fragment fn fs() -> @location(0) vec4<f32> {
+    return color;
+}
+"#;
+
+/// A triangle marks the stencil (replace with the reference 1), then a
+/// full-screen quad is drawn where the stencil equals 1, through a
+/// scissor; depth24plus-stencil8, blending with a constant.
+fn stencil(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    use wgpu::TextureUsages as U;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("stencil.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(STENCIL.into()),
+    });
+    let make = |face: wgpu::StencilFaceState, blend: Option<wgpu::BlendState>| {
+        device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("stencil"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: None,
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 8,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x2],
+                })],
+            },
+            primitive: Default::default(),
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: wgpu::TextureFormat::Depth24PlusStencil8,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Always),
+                stencil: wgpu::StencilState {
+                    front: face,
+                    back: face,
+                    read_mask: 0xff,
+                    write_mask: 0xff,
+                },
+                bias: Default::default(),
+            }),
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: None,
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format: wgpu::TextureFormat::Rgba8Unorm,
+                    blend,
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
+        })
+    };
+    let mark = make(
+        wgpu::StencilFaceState {
+            compare: wgpu::CompareFunction::Always,
+            fail_op: wgpu::StencilOperation::Keep,
+            depth_fail_op: wgpu::StencilOperation::Keep,
+            pass_op: wgpu::StencilOperation::Replace,
+        },
+        None,
+    );
+    let fill = make(
+        wgpu::StencilFaceState {
+            compare: wgpu::CompareFunction::Equal,
+            fail_op: wgpu::StencilOperation::Keep,
+            depth_fail_op: wgpu::StencilOperation::Keep,
+            pass_op: wgpu::StencilOperation::Keep,
+        },
+        Some(wgpu::BlendState {
+            color: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::Constant,
+                dst_factor: wgpu::BlendFactor::OneMinusConstant,
+                operation: wgpu::BlendOperation::Add,
+            },
+            alpha: wgpu::BlendComponent::REPLACE,
+        }),
+    );
+    let geometry = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("geometry"),
+        contents: &bytes_of_f32(&[
+            -0.7, -0.7, 0.7, -0.6, 0.0, 0.8, // the triangle
+            -1.0, -1.0, 1.0, -1.0, 1.0, 1.0, -1.0, -1.0, 1.0, 1.0, -1.0, 1.0, // the quad
+        ]),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let uniform = |c: [f32; 4]| {
+        device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("colour"),
+            contents: &bytes_of_f32(&c),
+            usage: wgpu::BufferUsages::UNIFORM,
+        })
+    };
+    let (white, orange) = (uniform([1.0, 1.0, 1.0, 1.0]), uniform([1.0, 0.5, 0.0, 1.0]));
+    let group = |p: &wgpu::RenderPipeline, b: &wgpu::Buffer| {
+        device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &p.get_bind_group_layout(0),
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: b.as_entire_binding(),
+            }],
+        })
+    };
+    let (g_mark, g_fill) = (group(&mark, &white), group(&fill, &orange));
+    let color = target(
+        gpu,
+        "color",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::RENDER_ATTACHMENT | U::COPY_SRC,
+    );
+    let ds = target(
+        gpu,
+        "ds",
+        wgpu::TextureFormat::Depth24PlusStencil8,
+        1,
+        U::RENDER_ATTACHMENT,
+    );
+    let (cv, dv) = (
+        color.create_view(&Default::default()),
+        ds.create_view(&Default::default()),
+    );
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("stencil"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &cv,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &dv,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0),
+                    store: wgpu::StoreOp::Store,
+                }),
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_vertex_buffer(0, geometry.slice(..));
+        pass.set_pipeline(&mark);
+        pass.set_bind_group(0, &g_mark, &[]);
+        pass.set_stencil_reference(1);
+        pass.draw(0..3, 0..1);
+        pass.set_pipeline(&fill);
+        pass.set_bind_group(0, &g_fill, &[]);
+        pass.set_blend_constant(wgpu::Color {
+            r: 0.25,
+            g: 0.25,
+            b: 0.25,
+            a: 1.0,
+        });
+        pass.set_scissor_rect(8, 0, 48, 64);
+        pass.draw(3..9, 0..1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    pixels(gpu, &color)
+}
+
+#[test]
+fn stencil_scissor_and_blend_constants_match_lavapipe() {
+    let results: Vec<(&str, Vec<u8>)> = both().iter().map(|g| (g.name, stencil(g))).collect();
+    let ours = &results[0].1;
+    // Inside the triangle and the scissor: orange blended over white by 1/4.
+    let centre = ((32 * SIZE + 32) * 4) as usize;
+    assert_eq!(&ours[centre..centre + 4], &[255, 223, 191, 255]);
+    // Outside the triangle: black.
+    assert_eq!(&ours[..4], &[0, 0, 0, 255]);
+    for (name, theirs) in &results[1..] {
+        let (max, _) = diff(ours, theirs);
+        assert!(
+            max <= 2,
+            "wgsim vs {name}: max diff {max} (blending: 2 LSB, KNOWN_DIFFERENCES.md)"
+        );
+    }
+}
+
+#[test]
+fn render_misuse_is_a_validation_error() {
+    let gpu = wgsim();
+    use wgpu::TextureUsages as U;
+    let color = target(
+        &gpu,
+        "color",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::RENDER_ATTACHMENT,
+    );
+    let small = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("small"),
+        size: wgpu::Extent3d {
+            width: 8,
+            height: 8,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Depth32Float,
+        usage: U::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let (cv, sv) = (
+        color.create_view(&Default::default()),
+        small.create_view(&Default::default()),
+    );
+    let pass_with = |depth: Option<&wgpu::TextureView>, f: &dyn Fn(&mut wgpu::RenderPass)| {
+        validation_error(&gpu, || {
+            let mut encoder = gpu.device.create_command_encoder(&Default::default());
+            {
+                let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                    label: Some("bad"),
+                    color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                        view: &cv,
+                        depth_slice: None,
+                        resolve_target: None,
+                        ops: Default::default(),
+                    })],
+                    depth_stencil_attachment: depth.map(|v| {
+                        wgpu::RenderPassDepthStencilAttachment {
+                            view: v,
+                            depth_ops: None,
+                            stencil_ops: None,
+                        }
+                    }),
+                    timestamp_writes: None,
+                    occlusion_query_set: None,
+                    multiview_mask: None,
+                });
+                f(&mut pass);
+            }
+            gpu.queue.submit([encoder.finish()]);
+        })
+        .unwrap_or_default()
+    };
+    let e = pass_with(Some(&sv), &|_| {});
+    assert!(e.contains("attachments differ in size"), "{e}");
+    let e = pass_with(None, &|p| p.draw(0..3, 0..1));
+    assert!(e.contains("no pipeline is set"), "{e}");
+    let e = pass_with(None, &|p| p.set_viewport(0.0, 0.0, 100.0, 10.0, 0.0, 1.0));
+    assert!(e.contains("set_viewport"), "{e}");
+    let e = pass_with(None, &|p| p.set_scissor_rect(60, 0, 10, 10));
+    assert!(e.contains("set_scissor_rect"), "{e}");
+    // A pipeline whose target format is not the pass's.
+    let module = gpu
+        .device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("stencil.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(STENCIL.into()),
+        });
+    let pipeline = gpu
+        .device
+        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("r32"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: None,
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 8,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x2],
+                })],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: None,
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::TextureFormat::R32Float.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+    let e = pass_with(None, &|p| {
+        p.set_pipeline(&pipeline);
+        p.draw(0..3, 0..1);
+    });
+    assert!(
+        e.contains("writes targets") && e.contains("R32Float"),
+        "{e}"
+    );
+}
+
+/// The full-screen pass of `POST` drawn through a render bundle, with an
+/// occlusion query around it and one around a draw the scissor hides.
+fn bundled(gpu: &Gpu) -> (Vec<u8>, Vec<u64>) {
+    let device = &gpu.device;
+    use wgpu::TextureUsages as U;
+    let src = target(
+        gpu,
+        "src",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::TEXTURE_BINDING | U::COPY_DST,
+    );
+    let texels: Vec<u8> = (0..SIZE * SIZE)
+        .flat_map(|i| [(i % 251) as u8, (i / 64 * 4) as u8, 128, 255])
+        .collect();
+    gpu.queue.write_texture(
+        src.as_image_copy(),
+        &texels,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(SIZE * 4),
+            rows_per_image: None,
+        },
+        src.size(),
+    );
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("post.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(POST.into()),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("post"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let sampler = device.create_sampler(&Default::default());
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&src.create_view(&Default::default())),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&sampler),
+            },
+        ],
+    });
+    let mut bundle = device.create_render_bundle_encoder(&wgpu::RenderBundleEncoderDescriptor {
+        label: Some("post"),
+        color_formats: &[Some(wgpu::TextureFormat::Rgba8Unorm)],
+        depth_stencil: None,
+        sample_count: 1,
+        multiview: None,
+    });
+    bundle.set_pipeline(&pipeline);
+    bundle.set_bind_group(0, &group, &[]);
+    bundle.draw(0..3, 0..1);
+    let bundle = bundle.finish(&wgpu::RenderBundleDescriptor {
+        label: Some("post"),
+    });
+    let queries = device.create_query_set(&wgpu::QuerySetDescriptor {
+        label: Some("occlusion"),
+        ty: wgpu::QueryType::Occlusion,
+        count: 2,
+    });
+    let out = target(
+        gpu,
+        "out",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::RENDER_ATTACHMENT | U::COPY_SRC,
+    );
+    let view = out.create_view(&Default::default());
+    let resolved = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("query results"),
+        size: 16,
+        usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("bundled"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: Default::default(),
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: Some(&queries),
+            multiview_mask: None,
+        });
+        // A quarter of the target, through the scissor.
+        pass.set_scissor_rect(0, 0, 32, 32);
+        pass.begin_occlusion_query(0);
+        pass.execute_bundles([&bundle]);
+        pass.end_occlusion_query();
+        // Nothing passes an empty scissor.
+        pass.set_scissor_rect(0, 0, 0, 0);
+        pass.begin_occlusion_query(1);
+        pass.execute_bundles([&bundle]);
+        pass.end_occlusion_query();
+    }
+    encoder.resolve_query_set(&queries, 0..2, &resolved, 0);
+    gpu.queue.submit([encoder.finish()]);
+    let counts = read(gpu, &resolved)
+        .chunks_exact(8)
+        .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    (pixels(gpu, &out), counts)
+}
+
+#[test]
+fn render_bundles_and_occlusion_queries_match_lavapipe() {
+    // Per GPU: the pixels and the two queries' counts.
+    type Out = (Vec<u8>, Vec<u64>);
+    let results: Vec<(&str, Out)> = both().iter().map(|g| (g.name, bundled(g))).collect();
+    let (ours, counts) = &results[0].1;
+    // The bundle drew the top-left quarter only; 32x32 samples passed.
+    assert_eq!(counts, &vec![32 * 32, 0]);
+    assert_eq!(&ours[((SIZE * 63 + 63) * 4) as usize..][..4], &[0, 0, 0, 0]);
+    assert_ne!(&ours[..4], &[0, 0, 0, 0]);
+    for (name, (theirs, their_counts)) in &results[1..] {
+        let (max, _) = diff(ours, theirs);
+        assert!(max <= 1, "wgsim vs {name}: max diff {max}");
+        // WebGPU only promises zero or not; lavapipe counts exactly.
+        assert_eq!(their_counts, counts, "occlusion counts: wgsim vs {name}");
+    }
+}
+
+const DOWNSAMPLE: &str = r#"
+@group(0) @binding(0) var src: texture_2d<f32>;
+@group(0) @binding(1) var smp: sampler;
+
+struct Out { @builtin(position) p: vec4<f32>, @location(0) uv: vec2<f32> }
+
+@vertex fn vs(@builtin(vertex_index) i: u32) -> Out {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return Out(vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0), uv);
+}
+
+@fragment fn fs(in: Out) -> @location(0) vec4<f32> {
+    return textureSample(src, smp, in.uv);
+}
+"#;
+
+/// wgpu's mipmap example in small: each level rendered from the one above
+/// it by a render pass sampling it linearly.
+fn mipmaps(gpu: &Gpu) -> Vec<Vec<u8>> {
+    let device = &gpu.device;
+    use wgpu::TextureUsages as U;
+    let levels = 4;
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("mipped"),
+        size: wgpu::Extent3d {
+            width: SIZE,
+            height: SIZE,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: levels,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: U::TEXTURE_BINDING | U::RENDER_ATTACHMENT | U::COPY_DST | U::COPY_SRC,
+        view_formats: &[],
+    });
+    // Level 0: 2x2 blocks of a value, so that each average is exact.
+    let texels: Vec<u8> = (0..SIZE * SIZE)
+        .flat_map(|i| {
+            let (x, y) = (i % SIZE / 2, i / SIZE / 2);
+            [(x * 8) as u8, (y * 8) as u8, ((x + y) * 4) as u8, 255]
+        })
+        .collect();
+    gpu.queue.write_texture(
+        texture.as_image_copy(),
+        &texels,
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(SIZE * 4),
+            rows_per_image: None,
+        },
+        texture.size(),
+    );
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("downsample.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(DOWNSAMPLE.into()),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("downsample"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    let level = |l: u32| {
+        texture.create_view(&wgpu::TextureViewDescriptor {
+            base_mip_level: l,
+            mip_level_count: Some(1),
+            ..Default::default()
+        })
+    };
+    let mut encoder = device.create_command_encoder(&Default::default());
+    for l in 1..levels {
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&level(l - 1)),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::Sampler(&sampler),
+                },
+            ],
+        });
+        let target = level(l);
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("mip"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &target,
+                depth_slice: None,
+                resolve_target: None,
+                ops: Default::default(),
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    (0..levels)
+        .map(|l| {
+            let w = SIZE >> l;
+            let row = w * 4;
+            let padded = row.next_multiple_of(256);
+            let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("level"),
+                size: u64::from(padded * w),
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            });
+            let mut encoder = device.create_command_encoder(&Default::default());
+            encoder.copy_texture_to_buffer(
+                wgpu::TexelCopyTextureInfo {
+                    texture: &texture,
+                    mip_level: l,
+                    origin: wgpu::Origin3d::ZERO,
+                    aspect: wgpu::TextureAspect::All,
+                },
+                wgpu::TexelCopyBufferInfo {
+                    buffer: &buffer,
+                    layout: wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(padded),
+                        rows_per_image: None,
+                    },
+                },
+                wgpu::Extent3d {
+                    width: w,
+                    height: w,
+                    depth_or_array_layers: 1,
+                },
+            );
+            gpu.queue.submit([encoder.finish()]);
+            read(gpu, &buffer)
+                .chunks(padded as usize)
+                .flat_map(|r| r[..row as usize].to_vec())
+                .collect()
+        })
+        .collect()
+}
+
+#[test]
+fn mip_levels_rendered_from_each_other_match_lavapipe() {
+    let results: Vec<(&str, Vec<Vec<u8>>)> = both().iter().map(|g| (g.name, mipmaps(g))).collect();
+    let ours = &results[0].1;
+    // Level 1 averages 2x2 blocks of one value: exactly level 0's blocks.
+    assert_eq!(&ours[1][..8], &[0, 0, 0, 255, 8, 0, 4, 255]);
+    for (name, theirs) in &results[1..] {
+        for (l, (a, b)) in ours.iter().zip(theirs).enumerate() {
+            let (max, _) = diff(a, b);
+            // Bilinear filtering: llvmpipe's 8-bit fixed-point weights
+            // (2 LSB, KNOWN_DIFFERENCES.md).
+            assert!(max <= 2, "level {l}: wgsim vs {name}: max diff {max}");
+        }
+    }
+}

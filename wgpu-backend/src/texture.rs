@@ -155,6 +155,34 @@ impl TextureShared {
         Ok(())
     }
 
+    /// The byte ranges, within its level of a runtime texture, of a
+    /// region's rows (one range per slice when the rows are whole).
+    fn texel_ranges(
+        &self,
+        level: u32,
+        origin: wgpu::Origin3d,
+        extent: wgpu::Extent3d,
+        block: usize,
+    ) -> Vec<std::ops::Range<usize>> {
+        let [w, h, _] = self.level_extent(level);
+        let pitch = w as usize * block;
+        let slice_len = pitch * h as usize;
+        let row = extent.width as usize * block;
+        let mut out = Vec::new();
+        for s in origin.z..origin.z + extent.depth_or_array_layers {
+            let base = s as usize * slice_len + origin.y as usize * pitch;
+            if origin.x == 0 && extent.width == w {
+                out.push(base..base + pitch * extent.height as usize);
+            } else {
+                for y in 0..extent.height as usize {
+                    let at = base + y * pitch + origin.x as usize * block;
+                    out.push(at..at + row);
+                }
+            }
+        }
+        out
+    }
+
     /// Rows of texels of a region, tightly packed (rows, then slices).
     /// Checked by [`TextureShared::check_region`]; colour images and
     /// runtime textures only.
@@ -169,6 +197,13 @@ impl TextureShared {
             .ok_or_else(|| format!("{:?} textures cannot be copied whole", self.format))?
             as usize;
         let row = extent.width as usize * block;
+        if let Some(t) = self.texels() {
+            let mut out = Vec::new();
+            for r in self.texel_ranges(level, origin, extent, block) {
+                out.extend_from_slice(&t.read_bytes(level, r));
+            }
+            return Ok(out);
+        }
         let mut out =
             Vec::with_capacity(row * (extent.height * extent.depth_or_array_layers) as usize);
         self.with_slices(
@@ -200,6 +235,18 @@ impl TextureShared {
             .ok_or_else(|| format!("{:?} textures cannot be copied whole", self.format))?
             as usize;
         let row = extent.width as usize * block;
+        if let Some(t) = self.texels() {
+            let mut at = 0;
+            for r in self.texel_ranges(level, origin, extent, block) {
+                let n = r.len();
+                let part = bytes
+                    .get(at..at + n)
+                    .ok_or_else(|| format!("{} bytes for a region of more", bytes.len()))?;
+                t.write_bytes(level, r.start, part).map_err(|e| e.0)?;
+                at += n;
+            }
+            return Ok(());
+        }
         let mut rows = bytes.chunks_exact(row.max(1));
         self.with_slices(
             level,
@@ -217,9 +264,9 @@ impl TextureShared {
         )
     }
 
-    /// Call `f` with the bytes of each of `count` slices (layers, or depth
-    /// slices of a 3D level) from `first`, and its row pitch; `f` returns
-    /// whether it wrote them.
+    /// Call `f` with the bytes of each of `count` layers from `first` of
+    /// an attachment-image texture, and its row pitch; `f` returns whether
+    /// it wrote them.
     fn with_slices(
         &self,
         level: u32,
@@ -227,23 +274,10 @@ impl TextureShared {
         count: u32,
         mut f: impl FnMut(&mut [u8], usize) -> bool,
     ) -> Checked<()> {
-        let [w, h, _] = self.level_extent(level);
+        let [_, h, _] = self.level_extent(level);
         match &self.storage {
-            Some(Storage::Texels(t)) => {
-                let block = self.block_size(wgpu::TextureAspect::All).unwrap_or(4) as usize;
-                let pitch = w as usize * block;
-                let slice_len = pitch * h as usize;
-                let mut bytes = t.level_bytes(level);
-                let mut wrote = false;
-                for s in first..first + count {
-                    let at = s as usize * slice_len;
-                    wrote |= f(&mut bytes[at..at + slice_len], pitch);
-                }
-                if wrote {
-                    t.set_level_bytes(level, &bytes).map_err(|e| e.0)?;
-                }
-                Ok(())
-            }
+            // Runtime textures are read and written by byte ranges.
+            Some(Storage::Texels(_)) => Err(format!("{} is not an attachment image", self.name())),
             Some(Storage::Images(images)) => {
                 let mut images = images.lock().unwrap_or_else(|e| e.into_inner());
                 let layers = self.layers();

@@ -131,19 +131,31 @@ impl ColorAttachment {
         samples: u32,
         bytes: Vec<u8>,
     ) -> Result<ColorAttachment, RuntimeError> {
-        let mut att = ColorAttachment::new(format, width, height, samples)?;
-        if bytes.len() != att.bytes.len() {
+        let color = ColorFormat::from_texture_format(format)?;
+        check_extent(
+            "a colour attachment",
+            width,
+            height,
+            samples,
+            color.texel_size(),
+        )?;
+        let needed = width as usize * height as usize * samples as usize * color.texel_size();
+        if bytes.len() != needed {
             return Err(RuntimeError::Render {
                 message: format!(
-                    "a {width}x{height} {format:?} attachment with {samples} samples needs {} \
+                    "a {width}x{height} {format:?} attachment with {samples} samples needs {needed} \
                      bytes, got {}",
-                    att.bytes.len(),
                     bytes.len()
                 ),
             });
         }
-        att.bytes = bytes;
-        Ok(att)
+        Ok(ColorAttachment {
+            format: color,
+            width,
+            height,
+            samples,
+            bytes,
+        })
     }
 
     /// The format.

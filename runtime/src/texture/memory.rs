@@ -282,6 +282,78 @@ impl Texture {
         out
     }
 
+    /// A copy of bytes `range` of `level` (in the layout of
+    /// [`Texture::level_bytes`]; clamped to the level).
+    pub fn read_bytes(&self, level: u32, range: std::ops::Range<usize>) -> Vec<u8> {
+        let Some(words) = self.levels.get(level as usize) else {
+            return Vec::new();
+        };
+        let end = range.end.min(self.level_byte_len(level));
+        let start = range.start.min(end);
+        let mut out = vec![0u8; end - start];
+        if start.is_multiple_of(4) {
+            let first = start / 4;
+            let mut chunks = out.chunks_exact_mut(4);
+            for (w, c) in words[first..].iter().zip(&mut chunks) {
+                c.copy_from_slice(&w.load(Ordering::Relaxed).to_le_bytes());
+            }
+            let tail = chunks.into_remainder();
+            if !tail.is_empty() {
+                let w = words[first + (end - start) / 4]
+                    .load(Ordering::Relaxed)
+                    .to_le_bytes();
+                let n = tail.len();
+                tail.copy_from_slice(&w[..n]);
+            }
+        } else {
+            for (i, b) in out.iter_mut().enumerate() {
+                let at = start + i;
+                *b = (words[at / 4].load(Ordering::Relaxed) >> (8 * (at % 4))) as u8;
+            }
+        }
+        out
+    }
+
+    /// Overwrites bytes of `level` from `offset` with `bytes` (which must
+    /// lie inside the level).
+    pub fn write_bytes(&self, level: u32, offset: usize, bytes: &[u8]) -> Result<(), TextureError> {
+        let Some(words) = self.levels.get(level as usize) else {
+            return Err(TextureError::new(format!(
+                "mip level {level} does not exist"
+            )));
+        };
+        if offset
+            .checked_add(bytes.len())
+            .is_none_or(|end| end > self.level_byte_len(level))
+        {
+            return Err(TextureError::new(format!(
+                "{} bytes at offset {offset} run past mip level {level} ({} bytes)",
+                bytes.len(),
+                self.level_byte_len(level)
+            )));
+        }
+        let (mut at, mut rest) = (offset, bytes);
+        while !rest.is_empty() {
+            let word = &words[at / 4];
+            if at.is_multiple_of(4) && rest.len() >= 4 {
+                word.store(
+                    u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]),
+                    Ordering::Relaxed,
+                );
+                (at, rest) = (at + 4, &rest[4..]);
+            } else {
+                let shift = 8 * (at % 4);
+                let old = word.load(Ordering::Relaxed);
+                word.store(
+                    (old & !(0xff << shift)) | (u32::from(rest[0]) << shift),
+                    Ordering::Relaxed,
+                );
+                (at, rest) = (at + 1, &rest[1..]);
+            }
+        }
+        Ok(())
+    }
+
     /// Overwrites `level` with `bytes` in the layout of
     /// [`Texture::level_bytes`] (uploading a mip level or a storage
     /// texture's initial contents).

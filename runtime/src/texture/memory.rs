@@ -474,6 +474,26 @@ mod tests {
     use super::*;
 
     #[test]
+    fn byte_ranges_read_and_write_what_the_level_holds() {
+        // r8unorm: one byte per texel, so ranges start and end mid-word.
+        let t = Texture::new(TextureDescriptor::d2(TextureFormat::R8Unorm, 5, 3, 1)).unwrap();
+        let bytes: Vec<u8> = (0..15).collect();
+        t.set_level_bytes(0, &bytes).unwrap();
+        assert_eq!(t.read_bytes(0, 0..15), bytes);
+        assert_eq!(t.read_bytes(0, 3..9), vec![3, 4, 5, 6, 7, 8]);
+        assert_eq!(t.read_bytes(0, 4..7), vec![4, 5, 6]);
+        // Clamped to the level.
+        assert_eq!(t.read_bytes(0, 13..40), vec![13, 14]);
+        t.write_bytes(0, 2, &[90, 91, 92, 93, 94]).unwrap();
+        assert_eq!(
+            t.level_bytes(0),
+            vec![0, 1, 90, 91, 92, 93, 94, 7, 8, 9, 10, 11, 12, 13, 14]
+        );
+        assert!(t.write_bytes(0, 12, &[1, 2, 3, 4]).is_err());
+        assert!(t.write_bytes(1, 0, &[1]).is_err());
+    }
+
+    #[test]
     fn zero_sizes_bad_formats_and_mips_are_errors() {
         let mut d = TextureDescriptor::d2(TextureFormat::Rgba8Unorm, 0, 4, 1);
         assert!(Texture::new(d).unwrap_err().0.contains("zero"));

@@ -1076,3 +1076,176 @@ fn mip_levels_rendered_from_each_other_match_lavapipe() {
         }
     }
 }
+
+const SHADOW: &str = r#"
+@group(0) @binding(0) var shadow: texture_depth_2d;
+@group(0) @binding(1) var cmp: sampler_comparison;
+
+struct Out { @builtin(position) p: vec4<f32>, @location(0) uv: vec2<f32> }
+
+// Depth pass: a triangle at depth 0.25 over the left half.
+@vertex fn occluder(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let c = array<vec2<f32>, 3>(vec2<f32>(-1.0, -1.0), vec2<f32>(0.2, -1.0), vec2<f32>(-1.0, 1.0));
+    return vec4<f32>(c[i], 0.25, 1.0);
+}
+
+@vertex fn vs(@builtin(vertex_index) i: u32) -> Out {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return Out(vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0), uv);
+}
+
+// Lit where the receiver (depth 0.5) is nearer than the shadow map's depth.
+@fragment fn fs(in: Out) -> @location(0) vec4<f32> {
+    let lit = textureSampleCompare(shadow, cmp, in.uv, 0.5);
+    return vec4<f32>(vec3<f32>(0.2 + 0.8 * lit), 1.0);
+}
+"#;
+
+/// A shadow map: a depth-only pass into depth32float, then a pass
+/// sampling it with a comparison sampler (linear: PCF at the edge).
+fn shadow_map(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    use wgpu::TextureUsages as U;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("shadow.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(SHADOW.into()),
+    });
+    let depth_only = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("occluder"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("occluder"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: wgpu::TextureFormat::Depth32Float,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: None,
+        multiview_mask: None,
+        cache: None,
+    });
+    let map = target(
+        gpu,
+        "shadow",
+        wgpu::TextureFormat::Depth32Float,
+        1,
+        U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
+    );
+    let map_view = map.create_view(&Default::default());
+    let lit = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("lit"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let cmp = device.create_sampler(&wgpu::SamplerDescriptor {
+        compare: Some(wgpu::CompareFunction::LessEqual),
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &lit.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&map_view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&cmp),
+            },
+        ],
+    });
+    let out = target(
+        gpu,
+        "out",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::RENDER_ATTACHMENT | U::COPY_SRC,
+    );
+    let out_view = out.create_view(&Default::default());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("depth"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &map_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&depth_only);
+        pass.draw(0..3, 0..1);
+    }
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("lit"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &out_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: Default::default(),
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&lit);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    pixels(gpu, &out)
+}
+
+#[test]
+fn a_shadow_map_sampled_with_a_comparison_sampler_matches_lavapipe() {
+    let results: Vec<(&str, Vec<u8>)> = both().iter().map(|g| (g.name, shadow_map(g))).collect();
+    let ours = &results[0].1;
+    // Bottom left is in shadow (0.2), top right lit (1.0).
+    let at = |x: u32, y: u32| ours[((y * SIZE + x) * 4) as usize];
+    assert_eq!(at(2, 60), 51);
+    assert_eq!(at(60, 2), 255);
+    for (name, theirs) in &results[1..] {
+        let (max, pixels) = diff(ours, theirs);
+        // Linear comparison filtering at the shadow's edge: llvmpipe's
+        // fixed-point weights (KNOWN_DIFFERENCES.md, sampling family).
+        assert!(
+            max <= 2,
+            "wgsim vs {name}: max diff {max} on {pixels} pixels"
+        );
+    }
+}

@@ -798,9 +798,9 @@ pub struct CommandBuffer {
 impl CommandBufferInterface for CommandBuffer {}
 
 impl CommandBuffer {
-    /// Run the commands in order. Errors go to `device`'s error sink; a
-    /// command that cannot run is skipped.
-    pub(crate) fn execute(&self, device: &Arc<Shared>) {
+    /// Take the commands for a submission after WebGPU's checks (errors
+    /// go to `device`'s error sink now, on the submitting thread).
+    pub(crate) fn take_checked(&self, device: &Arc<Shared>) -> Option<Work> {
         let name = if self.label.is_empty() {
             "a command buffer".to_string()
         } else {
@@ -810,13 +810,13 @@ impl CommandBuffer {
             device
                 .errors
                 .validation(format!("submit: {name} was encoded on another device"));
-            return;
+            return None;
         }
         if self.invalid {
             device.errors.validation(format!(
                 "submit: {name} is invalid (an error was reported while it was encoded)"
             ));
-            return;
+            return None;
         }
         let Some(commands) = self
             .commands
@@ -827,22 +827,38 @@ impl CommandBuffer {
             device
                 .errors
                 .validation(format!("submit: {name} was already submitted"));
-            return;
+            return None;
         };
         // WebGPU validates every buffer the submission uses first.
         for c in &commands {
             for b in c.buffers() {
                 if let Err(e) = b.check_usable("submit") {
                     device.errors.validation(format!("{e} ({name})"));
-                    return;
+                    return None;
                 }
             }
         }
-        for c in commands {
+        Some(Work { name, commands })
+    }
+}
+
+/// A submitted command buffer's commands, run on the queue's worker.
+pub(crate) struct Work {
+    name: String,
+    commands: Vec<Command>,
+}
+
+impl Work {
+    /// Run the commands in order; the first error (a command that cannot
+    /// run is skipped).
+    pub(crate) fn run(self, device: &Shared) -> Result<(), String> {
+        let mut first = Ok(());
+        for c in self.commands {
             if let Err(e) = run(device, c) {
-                device.errors.validation(format!("submit ({name}): {e}"));
+                first = first.and(Err(format!("submit ({}): {e}", self.name)));
             }
         }
+        first
     }
 }
 

@@ -28,7 +28,11 @@ impl Device {
             limits,
             errors: ErrorSink::default(),
             pending: Mutex::new(Vec::new()),
-            submissions: AtomicU64::new(0),
+            queued: AtomicU64::new(0),
+            finished: Mutex::new(0),
+            finished_changed: std::sync::Condvar::new(),
+            late_errors: Mutex::new(Vec::new()),
+            jobs: Mutex::new(None),
             lost: Mutex::new(None),
             destroyed: AtomicBool::new(false),
         });
@@ -211,17 +215,17 @@ impl DeviceInterface for Device {
         &self,
         poll_type: wgpu::wgt::PollType<u64>,
     ) -> Result<wgpu::PollStatus, wgpu::PollError> {
-        let last = self.shared.submissions.load(Ordering::Acquire);
-        if let wgpu::wgt::PollType::Wait {
-            submission_index: Some(i),
-            ..
-        } = poll_type
-        {
-            if i > last {
-                return Err(wgpu::PollError::WrongSubmissionIndex(i, last));
-            }
+        let last = self.shared.queued.load(Ordering::Acquire);
+        match poll_type {
+            wgpu::wgt::PollType::Wait {
+                submission_index: Some(i),
+                ..
+            } if i > last => return Err(wgpu::PollError::WrongSubmissionIndex(i, last)),
+            wgpu::wgt::PollType::Wait {
+                submission_index, ..
+            } => self.shared.wait(submission_index.unwrap_or(last)),
+            wgpu::wgt::PollType::Poll => {}
         }
-        // Submitted work is done when `submit` returns.
         self.shared.run_pending();
         Ok(match poll_type {
             wgpu::wgt::PollType::Poll => wgpu::PollStatus::Poll,
@@ -292,7 +296,11 @@ impl QueueInterface for Queue {
         };
         let checked = b.check_write("write_buffer", offset, data.len() as u64);
         if self.shared.errors.check(checked).is_some() {
-            b.write(offset, data);
+            let data = data.to_vec();
+            self.shared.enqueue(Box::new(move |_| {
+                b.write(offset, &data);
+                Ok(())
+            }));
         }
     }
 
@@ -335,7 +343,11 @@ impl QueueInterface for Queue {
         };
         let checked = b.check_write("write_buffer_with", offset, staging.data.len() as u64);
         if self.shared.errors.check(checked).is_some() {
-            b.write(offset, &staging.data);
+            let data = staging.data.clone();
+            self.shared.enqueue(Box::new(move |_| {
+                b.write(offset, &data);
+                Ok(())
+            }));
         }
     }
 
@@ -357,24 +369,39 @@ impl QueueInterface for Queue {
                 for r in linear.row_ranges() {
                     packed.extend_from_slice(&data[r.start as usize..r.end as usize]);
                 }
-                t.texture.write_region(t.mip_level, t.origin, size, &packed)
+                Ok((t, packed))
             });
-        self.shared.errors.check(checked);
+        if let Some((t, packed)) = self.shared.errors.check(checked) {
+            self.shared.enqueue(Box::new(move |_| {
+                t.texture
+                    .write_region(t.mip_level, t.origin, size, &packed)
+                    .map_err(|e| format!("write_texture: {e}"))
+            }));
+        }
     }
 
     fn submit(&self, command_buffers: &mut dyn Iterator<Item = DispatchCommandBuffer>) -> u64 {
         // Drain the iterator first, whatever happens (the interface says so).
         let buffers: Vec<DispatchCommandBuffer> = command_buffers.collect();
+        let mut work = Vec::new();
         for cb in &buffers {
             match cb.as_custom::<CommandBuffer>() {
-                Some(cb) => cb.execute(&self.shared),
+                Some(cb) => work.extend(cb.take_checked(&self.shared)),
                 None => self
                     .shared
                     .errors
                     .validation("submit: a command buffer of another backend".into()),
             }
         }
-        let index = self.shared.submissions.fetch_add(1, Ordering::AcqRel) + 1;
+        let index = self.shared.enqueue(Box::new(move |device| {
+            let mut first = Ok(());
+            for w in work {
+                if let Err(e) = w.run(device) {
+                    first = first.and(Err(e));
+                }
+            }
+            first
+        }));
         self.shared.run_pending();
         index
     }

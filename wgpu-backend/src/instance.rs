@@ -66,8 +66,8 @@ impl InstanceInterface for Context {
         Box::pin(ready(result))
     }
 
-    fn poll_all_devices(&self, _force_wait: bool) -> bool {
-        crate::shared::poll_all();
+    fn poll_all_devices(&self, force_wait: bool) -> bool {
+        crate::shared::poll_all(force_wait);
         true
     }
 

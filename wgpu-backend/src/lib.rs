@@ -30,9 +30,11 @@
 //! blend constant, stencil reference, load and store ops, depth/stencil,
 //! MSAA with resolve targets, several colour targets); render bundles;
 //! occlusion queries; error scopes.
-//! Work runs when it is submitted, on the calling thread; map and
-//! work-done callbacks run from `poll` or after a submission, never while
-//! the backend holds a lock.
+//! Work is validated when it is submitted and runs in order on the
+//! device's queue thread, so the submitting thread is free until it waits
+//! (`poll(Wait)`); map and work-done callbacks run from `poll` or after a
+//! submission on the caller's thread, once the work before them is done,
+//! never while the backend holds a lock.
 //!
 //! Refused with a validation error naming the call (the objects they
 //! return are invalid): timestamp and pipeline-statistics queries,

@@ -440,3 +440,114 @@ fn uncaptured_errors_reach_the_handler_and_refused_features_say_so() {
         "{seen:?}"
     );
 }
+
+#[test]
+fn the_queue_runs_in_order_and_reports_late_errors_on_the_callers_thread() {
+    let gpu = wgsim();
+    // Work-done callbacks wait for the work before them and run from poll.
+    let done = Arc::new(AtomicUsize::new(0));
+    let d = done.clone();
+    let data = storage(&gpu, 64);
+    gpu.queue.write_buffer(&data, 0, &bytes_of_u32(&[7; 16]));
+    gpu.queue.on_submitted_work_done(move || {
+        d.fetch_add(1, Ordering::SeqCst);
+    });
+    let index = gpu.queue.submit([]);
+    gpu.device
+        .poll(wgpu::PollType::Wait {
+            submission_index: Some(index),
+            timeout: None,
+        })
+        .unwrap();
+    assert_eq!(done.load(Ordering::SeqCst), 1);
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
+    assert_eq!(done.load(Ordering::SeqCst), 1, "called exactly once");
+    // A draw reading past its vertex buffer fails when it runs (on the
+    // queue's thread); the error reaches the scope open on this thread
+    // when it polls.
+    let module = gpu.device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("v.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(
+            "@vertex fn vs(@location(0) p: vec2<f32>) -> @builtin(position) vec4<f32> { return vec4<f32>(p, 0.0, 1.0); }\n\
+             @fragment fn fs() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }\n"
+                .into(),
+        ),
+    });
+    let pipeline = gpu
+        .device
+        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("v"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: None,
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: 8,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x2],
+                })],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: None,
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+    let vertices = gpu
+        .device
+        .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("three vertices"),
+            contents: &bytes_of_f32(&[0.0; 6]),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+    let color = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("c"),
+        size: wgpu::Extent3d {
+            width: 4,
+            height: 4,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let view = color.create_view(&Default::default());
+    let e = error_of(&gpu, || {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("past the end"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: Default::default(),
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_vertex_buffer(0, vertices.slice(..));
+            pass.draw(0..300, 0..1);
+        }
+        gpu.queue.submit([encoder.finish()]);
+        gpu.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .unwrap();
+    });
+    assert!(e.contains("draw 0 with render pipeline `v`"), "{e}");
+}

@@ -107,6 +107,50 @@ impl Command {
             }
         }
     }
+
+    /// The textures it uses (which must not be destroyed when it runs).
+    fn textures(&self) -> Vec<&Arc<crate::texture::TextureShared>> {
+        match self {
+            Command::CopyBuffer { .. }
+            | Command::ClearBuffer { .. }
+            | Command::ResolveQueries { .. } => Vec::new(),
+            Command::BufferToTexture { texture, .. } | Command::TextureToBuffer { texture, .. } => {
+                vec![&texture.texture]
+            }
+            Command::TextureToTexture {
+                source,
+                destination,
+                ..
+            } => vec![&source.texture, &destination.texture],
+            Command::Dispatch(d) => group_textures(&d.groups),
+            Command::Render(r) => {
+                let mut v: Vec<&Arc<crate::texture::TextureShared>> = r
+                    .colors
+                    .iter()
+                    .flatten()
+                    .flat_map(|c| {
+                        std::iter::once(&c.view.texture).chain(c.resolve.iter().map(|v| &v.texture))
+                    })
+                    .chain(r.depth.iter().map(|d| &d.view.texture))
+                    .collect();
+                for d in &r.draws {
+                    v.extend(group_textures(&d.groups));
+                }
+                v
+            }
+        }
+    }
+}
+
+/// The textures bound in `groups`.
+fn group_textures(
+    groups: &[Option<(Arc<GroupShared>, Vec<u32>)>],
+) -> Vec<&Arc<crate::texture::TextureShared>> {
+    groups
+        .iter()
+        .flatten()
+        .flat_map(|(g, _)| g.textures.values().map(|v| &v.texture))
+        .collect()
 }
 
 /// What an encoder and its passes share: the commands so far, whether an
@@ -829,13 +873,21 @@ impl CommandBuffer {
                 .validation(format!("submit: {name} was already submitted"));
             return None;
         };
-        // WebGPU validates every buffer the submission uses first.
+        // WebGPU validates every buffer and texture the submission uses
+        // first.
         for c in &commands {
-            for b in c.buffers() {
-                if let Err(e) = b.check_usable("submit") {
-                    device.errors.validation(format!("{e} ({name})"));
-                    return None;
-                }
+            let checked = c
+                .buffers()
+                .iter()
+                .try_for_each(|b| b.check_usable("submit"))
+                .and_then(|()| {
+                    c.textures()
+                        .iter()
+                        .try_for_each(|t| t.check_usable("submit"))
+                });
+            if let Err(e) = checked {
+                device.errors.validation(format!("{e} ({name})"));
+                return None;
             }
         }
         Some(Work { name, commands })

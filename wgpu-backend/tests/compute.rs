@@ -367,3 +367,20 @@ fn the_example_program_counts_collatz_steps() {
     let expected: Vec<u32> = numbers.iter().map(|&n| cpu(n)).collect();
     assert_eq!(steps, expected);
 }
+
+#[test]
+fn results_are_the_same_at_every_warp_width_and_thread_count() {
+    let reference = (reduce(&wgsim()), scale(&wgsim()));
+    for (warp_size, threads) in [(1, 1), (4, 2), (8, 1), (64, 2)] {
+        let gpu = wgsim_with(wgsim_wgpu::Options {
+            warp_size,
+            threads,
+            ..Default::default()
+        });
+        assert_eq!(
+            (reduce(&gpu), scale(&gpu)),
+            reference,
+            "warp size {warp_size}, {threads} threads"
+        );
+    }
+}

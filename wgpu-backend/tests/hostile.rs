@@ -551,3 +551,46 @@ fn the_queue_runs_in_order_and_reports_late_errors_on_the_callers_thread() {
     });
     assert!(e.contains("draw 0 with render pipeline `v`"), "{e}");
 }
+
+#[test]
+fn a_destroyed_texture_in_a_submission_is_an_error() {
+    let gpu = wgsim();
+    let t = gpu.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("gone"),
+        size: wgpu::Extent3d {
+            width: 4,
+            height: 4,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let b = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("out"),
+        size: 256 * 4,
+        usage: wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        t.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &b,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(256),
+                rows_per_image: None,
+            },
+        },
+        t.size(),
+    );
+    t.destroy();
+    let e = error_of(&gpu, || {
+        gpu.queue.submit([encoder.finish()]);
+    });
+    assert!(e.contains("texture `gone` was destroyed"), "{e}");
+}

@@ -12,7 +12,12 @@ pub struct Gpu {
 
 /// wgsim's device: the one line a program changes is the instance.
 pub fn wgsim() -> Gpu {
-    let instance = wgsim_wgpu::instance();
+    wgsim_with(wgsim_wgpu::Options::default())
+}
+
+/// wgsim's device with `options` (warp width, threads).
+pub fn wgsim_with(options: wgsim_wgpu::Options) -> Gpu {
+    let instance = wgsim_wgpu::instance_with(options);
     let adapter =
         pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
             .expect("wgsim's adapter");

@@ -384,3 +384,21 @@ fn results_are_the_same_at_every_warp_width_and_thread_count() {
         );
     }
 }
+
+#[test]
+fn one_device_serves_several_threads_at_once() {
+    let gpu = wgsim();
+    let reference = scale(&gpu);
+    // Four threads encode, submit, map and wait on the same device and
+    // queue concurrently; each gets the single-threaded result.
+    std::thread::scope(|s| {
+        let runs: Vec<_> = (0..4)
+            .map(|_| s.spawn(|| (0..3).map(|_| scale(&gpu)).collect::<Vec<_>>()))
+            .collect();
+        for r in runs {
+            for bytes in r.join().expect("a thread panicked") {
+                assert_eq!(bytes, reference);
+            }
+        }
+    });
+}

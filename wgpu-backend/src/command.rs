@@ -69,6 +69,12 @@ enum Command {
         extent: wgpu::Extent3d,
     },
     Render(RenderPassCommands),
+    /// Zeros into levels and layers of a texture.
+    ClearTexture {
+        texture: Arc<crate::texture::TextureShared>,
+        levels: Range<u32>,
+        layers: Range<u32>,
+    },
     /// Occlusion query results, as `u64`s, into a buffer.
     ResolveQueries {
         set: Arc<QuerySetShared>,
@@ -92,6 +98,7 @@ impl Command {
             | Command::TextureToBuffer { buffer, .. } => vec![buffer],
             Command::TextureToTexture { .. } => Vec::new(),
             Command::Render(r) => r.buffers(),
+            Command::ClearTexture { .. } => Vec::new(),
             Command::ResolveQueries { buffer, .. } => vec![buffer],
             Command::Dispatch(d) => {
                 let mut v: Vec<&Arc<BufferShared>> = d
@@ -114,6 +121,7 @@ impl Command {
             Command::CopyBuffer { .. }
             | Command::ClearBuffer { .. }
             | Command::ResolveQueries { .. } => Vec::new(),
+            Command::ClearTexture { texture, .. } => vec![texture],
             Command::BufferToTexture { texture, .. } | Command::TextureToBuffer { texture, .. } => {
                 vec![&texture.texture]
             }
@@ -508,8 +516,43 @@ impl CommandEncoderInterface for CommandEncoder {
         })
     }
 
-    fn clear_texture(&self, _texture: &DispatchTexture, _range: &wgpu::ImageSubresourceRange) {
-        self.refuse("clear_texture", "textures");
+    fn clear_texture(&self, texture: &DispatchTexture, range: &wgpu::ImageSubresourceRange) {
+        let call = "clear_texture";
+        let checked = (|| {
+            if !self.device.features.contains(wgpu::Features::CLEAR_TEXTURE) {
+                return Err(format!("{call}: needs the CLEAR_TEXTURE feature"));
+            }
+            let t = texture
+                .as_custom::<crate::texture::Texture>()
+                .ok_or_else(|| format!("{call}: a texture of another backend"))?
+                .shared
+                .clone();
+            t.check_usable(call)?;
+            if !t.usage.contains(wgpu::TextureUsages::COPY_DST) {
+                return Err(format!("{call}: {} lacks the usage COPY_DST", t.name()));
+            }
+            if range.aspect != wgpu::TextureAspect::All {
+                return Err(format!("{call}: clearing one aspect is not supported"));
+            }
+            let levels = range
+                .mip_level_count
+                .unwrap_or(t.mip_level_count.saturating_sub(range.base_mip_level));
+            let layers = range
+                .array_layer_count
+                .unwrap_or(t.layers().saturating_sub(range.base_array_layer));
+            let fits = |base: u32, n: u32, max: u32| base.checked_add(n).is_some_and(|e| e <= max);
+            if !fits(range.base_mip_level, levels, t.mip_level_count)
+                || !fits(range.base_array_layer, layers, t.layers())
+            {
+                return Err(format!("{call}: the range is outside {}", t.name()));
+            }
+            Ok(Command::ClearTexture {
+                texture: t,
+                levels: range.base_mip_level..range.base_mip_level + levels,
+                layers: range.base_array_layer..range.base_array_layer + layers,
+            })
+        })();
+        self.record(checked);
     }
 
     fn clear_buffer(
@@ -981,6 +1024,54 @@ fn run(device: &Shared, command: Command) -> Result<(), String> {
             )
         }
         Command::Render(pass) => crate::render::execute(device, &pass),
+        Command::ClearTexture {
+            texture,
+            levels,
+            layers,
+        } => {
+            for level in levels {
+                let [w, h, d] = texture.level_extent(level);
+                let slices = if texture.dimension == wgpu::TextureDimension::D3 {
+                    0..d
+                } else {
+                    layers.clone()
+                };
+                let extent = wgpu::Extent3d {
+                    width: w,
+                    height: h,
+                    depth_or_array_layers: slices.len() as u32,
+                };
+                let origin = wgpu::Origin3d {
+                    x: 0,
+                    y: 0,
+                    z: slices.start,
+                };
+                match texture.images() {
+                    Some(mut images) => {
+                        for layer in slices {
+                            match images.get_mut((level * texture.layers() + layer) as usize) {
+                                Some(crate::texture::Image::Color(c)) => c.bytes_mut().fill(0),
+                                Some(crate::texture::Image::Depth(d)) => {
+                                    let (depth, stencil) = d.planes_mut();
+                                    depth.fill(0.0);
+                                    stencil.fill(0);
+                                }
+                                None => {}
+                            }
+                        }
+                    }
+                    None => {
+                        let block = texture.block_size(wgpu::TextureAspect::All).unwrap_or(4);
+                        let bytes = (u64::from(w)
+                            * u64::from(h)
+                            * u64::from(extent.depth_or_array_layers)
+                            * u64::from(block)) as usize;
+                        texture.write_region(level, origin, extent, &vec![0; bytes])?;
+                    }
+                }
+            }
+            Ok(())
+        }
         Command::ResolveQueries {
             set,
             queries,

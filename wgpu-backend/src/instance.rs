@@ -92,9 +92,10 @@ pub struct Adapter {
     options: Options,
 }
 
-/// What the VM supports: no optional feature yet.
+/// The optional features wgsim has: indirect draws with a first
+/// instance, and clearing textures from an encoder.
 fn features() -> wgpu::Features {
-    wgpu::Features::empty()
+    wgpu::Features::INDIRECT_FIRST_INSTANCE | wgpu::Features::CLEAR_TEXTURE
 }
 
 /// WebGPU's default limits: those the runtime checks (`runtime/src/limits.rs`).

@@ -542,8 +542,15 @@ fn put_depth(view: &TextureView, taken: Taken<DepthStencilAttachment>) -> Checke
     }
 }
 
-/// The counts of an indirect draw, read when it runs.
-fn indirect_counts(buffer: &BufferShared, offset: u64, indexed: bool) -> DrawKind {
+/// The counts of an indirect draw, read when it runs; `None` when WebGPU
+/// makes it a no-op: a first instance other than 0 without the
+/// `INDIRECT_FIRST_INSTANCE` feature.
+fn indirect_counts(
+    buffer: &BufferShared,
+    offset: u64,
+    indexed: bool,
+    first_instance: bool,
+) -> Option<DrawKind> {
     let n = if indexed { 5 } else { 4 };
     let bytes = buffer.read(offset..offset + 4 * n);
     let w = |k: usize| {
@@ -554,18 +561,22 @@ fn indirect_counts(buffer: &BufferShared, offset: u64, indexed: bool) -> DrawKin
             bytes[4 * k + 3],
         ])
     };
-    if indexed {
+    let first = if indexed { w(4) } else { w(3) };
+    if first != 0 && !first_instance {
+        return None;
+    }
+    Some(if indexed {
         DrawKind::Indexed {
             indices: w(2)..w(2).saturating_add(w(0)),
             base_vertex: w(3) as i32,
-            instances: w(4)..w(4).saturating_add(w(1)),
+            instances: first..first.saturating_add(w(1)),
         }
     } else {
         DrawKind::Direct {
             vertices: w(2)..w(2).saturating_add(w(0)),
-            instances: w(3)..w(3).saturating_add(w(1)),
+            instances: first..first.saturating_add(w(1)),
         }
-    }
+    })
 }
 
 /// Run a render pass: load, draw, store, resolve, put back.
@@ -665,7 +676,15 @@ fn run_draw(device: &Shared, draw: &Draw, mut fb: Framebuffer) -> Result<u64, St
             buffer,
             offset,
             indexed,
-        } => indirect_counts(buffer, *offset, *indexed),
+        } => {
+            let first_instance = device
+                .features
+                .contains(wgpu::Features::INDIRECT_FIRST_INSTANCE);
+            match indirect_counts(buffer, *offset, *indexed, first_instance) {
+                Some(k) => k,
+                None => return Ok(0),
+            }
+        }
         k => k.clone(),
     };
     let (vertices, instances, base_vertex) = match &kind {

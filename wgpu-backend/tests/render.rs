@@ -1249,3 +1249,127 @@ fn a_shadow_map_sampled_with_a_comparison_sampler_matches_lavapipe() {
         );
     }
 }
+
+/// A triangle drawn indirectly with `first_instance` 1 (its colour from
+/// the instance index), on a device with or without
+/// `INDIRECT_FIRST_INSTANCE`.
+fn first_instance(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("instance.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(
+            "struct O { @builtin(position) p: vec4<f32>, @location(0) @interpolate(flat) i: u32 }\n\
+             @vertex fn vs(@builtin(vertex_index) v: u32, @builtin(instance_index) i: u32) -> O {\n\
+                 let c = array<vec2<f32>, 3>(vec2<f32>(-1.0, -1.0), vec2<f32>(3.0, -1.0), vec2<f32>(-1.0, 3.0));\n\
+                 return O(vec4<f32>(c[v], 0.0, 1.0), i);\n\
+             }\n\
+             @fragment fn fs(in: O) -> @location(0) vec4<f32> { return vec4<f32>(f32(in.i) * 0.5, 1.0, 0.0, 1.0); }\n"
+                .into(),
+        ),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("instance"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let args = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("args"),
+        contents: &bytes_of_u32(&[3, 1, 0, 1]),
+        usage: wgpu::BufferUsages::INDIRECT,
+    });
+    let out = target(
+        gpu,
+        "out",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+    );
+    let view = out.create_view(&Default::default());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("instance"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: Default::default(),
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.draw_indirect(&args, 0);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    pixels(gpu, &out)
+}
+
+#[test]
+fn an_indirect_first_instance_needs_its_feature_as_webgpu_says() {
+    // Without the feature the draw is a no-op, on both.
+    for gpu in both() {
+        let p = first_instance(&gpu);
+        assert!(
+            p.iter().all(|&b| b == 0),
+            "{}: drew without INDIRECT_FIRST_INSTANCE",
+            gpu.name
+        );
+    }
+    // With it (wgsim offers it), instance 1 is drawn.
+    let instance = wgsim_wgpu::instance();
+    let adapter = pollster::block_on(instance.request_adapter(&Default::default())).unwrap();
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_features: wgpu::Features::INDIRECT_FIRST_INSTANCE | wgpu::Features::CLEAR_TEXTURE,
+        ..Default::default()
+    }))
+    .unwrap();
+    let gpu = Gpu {
+        name: "wgsim",
+        device,
+        queue,
+    };
+    let p = first_instance(&gpu);
+    assert_eq!(&p[..4], &[128, 255, 0, 255]);
+    // CLEAR_TEXTURE: clear the target again and read zeros.
+    let t = target(
+        &gpu,
+        "cleared",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
+    );
+    gpu.queue.write_texture(
+        t.as_image_copy(),
+        &vec![200; (SIZE * SIZE * 4) as usize],
+        wgpu::TexelCopyBufferLayout {
+            offset: 0,
+            bytes_per_row: Some(SIZE * 4),
+            rows_per_image: None,
+        },
+        t.size(),
+    );
+    assert!(pixels(&gpu, &t).iter().all(|&b| b == 200));
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    encoder.clear_texture(&t, &Default::default());
+    gpu.queue.submit([encoder.finish()]);
+    assert!(pixels(&gpu, &t).iter().all(|&b| b == 0));
+}

@@ -916,6 +916,28 @@ pub(crate) fn check_attachments(
     let Some(&(w, h, samples)) = extents.first() else {
         return Err("a render pass needs at least one attachment".into());
     };
+    // One subresource may be one attachment (or resolve target) only.
+    let mut seen = std::collections::BTreeSet::new();
+    let views = colors
+        .iter()
+        .flatten()
+        .flat_map(|c| std::iter::once(&c.view).chain(c.resolve.as_ref()))
+        .chain(depth.iter().map(|d| &d.view));
+    for v in views {
+        let key = (
+            Arc::as_ptr(&v.texture) as usize,
+            v.base_mip_level,
+            v.base_array_layer,
+        );
+        if !seen.insert(key) {
+            return Err(format!(
+                "mip level {} layer {} of {} is used by two attachments",
+                v.base_mip_level,
+                v.base_array_layer,
+                v.texture.name()
+            ));
+        }
+    }
     if let Some(other) = extents.iter().find(|e| **e != (w, h, samples)) {
         return Err(format!(
             "attachments differ in size or sample count: {w}x{h} with {samples} samples and {}x{} with {}",

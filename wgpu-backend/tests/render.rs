@@ -1373,3 +1373,41 @@ fn an_indirect_first_instance_needs_its_feature_as_webgpu_says() {
     gpu.queue.submit([encoder.finish()]);
     assert!(pixels(&gpu, &t).iter().all(|&b| b == 0));
 }
+
+#[test]
+fn one_texture_as_two_attachments_is_an_error() {
+    let gpu = wgsim();
+    let t = target(
+        &gpu,
+        "twice",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        wgpu::TextureUsages::RENDER_ATTACHMENT,
+    );
+    let (a, b) = (
+        t.create_view(&Default::default()),
+        t.create_view(&Default::default()),
+    );
+    let e = validation_error(&gpu, || {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        let attachment = |view| {
+            Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: Default::default(),
+            })
+        };
+        drop(encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("twice"),
+            color_attachments: &[attachment(&a), attachment(&b)],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        }));
+        gpu.queue.submit([encoder.finish()]);
+    })
+    .unwrap_or_default();
+    assert!(e.contains("used by two attachments"), "{e}");
+}

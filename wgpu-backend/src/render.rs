@@ -796,6 +796,8 @@ pub(crate) struct Targets {
     pub(crate) depth: Option<wgpu::TextureFormat>,
     pub(crate) samples: u32,
     pub(crate) size: [u32; 2],
+    /// The attachments' subresources: texture, level, layer.
+    pub(crate) subresources: Vec<(usize, u32, u32)>,
 }
 
 fn attachment_view(what: &str, view: &wgpu::TextureView) -> Checked<TextureView> {
@@ -929,6 +931,7 @@ pub(crate) fn check_attachments(
             v.base_mip_level,
             v.base_array_layer,
         );
+        targets.subresources.push(key);
         if !seen.insert(key) {
             return Err(format!(
                 "mip level {} layer {} of {} is used by two attachments",
@@ -1177,6 +1180,26 @@ impl Recorder {
                 ));
             }
         }
+        // A texture drawn into cannot be bound in the same pass.
+        for (g, group) in self.groups.iter().enumerate() {
+            let Some((group, _)) = group else { continue };
+            for (b, v) in &group.textures {
+                let t = Arc::as_ptr(&v.texture) as usize;
+                let levels = v.base_mip_level..v.base_mip_level + v.mip_level_count;
+                let layers = v.base_array_layer..v.base_array_layer + v.array_layer_count;
+                if self
+                    .targets
+                    .subresources
+                    .iter()
+                    .any(|&(a, l, y)| a == t && levels.contains(&l) && layers.contains(&y))
+                {
+                    return Err(format!(
+                        "{call}: {} is an attachment of the pass and bound at @group({g}) @binding({b})",
+                        v.texture.name()
+                    ));
+                }
+            }
+        }
         for (slot, layout) in pipeline.vertex_buffers.iter().enumerate() {
             let needed = layout.as_ref().is_some_and(|l| !l.attributes.is_empty());
             if needed
@@ -1274,6 +1297,7 @@ impl RenderBundleEncoder {
             depth: desc.depth_stencil.map(|d| d.format),
             samples: desc.sample_count,
             size: [0, 0],
+            subresources: Vec::new(),
         };
         let mut encoder = RenderBundleEncoder {
             label: desc.label.unwrap_or_default().to_string(),

@@ -1411,3 +1411,88 @@ fn one_texture_as_two_attachments_is_an_error() {
     .unwrap_or_default();
     assert!(e.contains("used by two attachments"), "{e}");
 }
+
+#[test]
+fn sampling_a_texture_the_pass_draws_into_is_an_error() {
+    let gpu = wgsim();
+    use wgpu::TextureUsages as U;
+    let t = target(
+        &gpu,
+        "feedback",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
+    );
+    let module = gpu
+        .device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("downsample.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(DOWNSAMPLE.into()),
+        });
+    let pipeline = gpu
+        .device
+        .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+            label: Some("feedback"),
+            layout: None,
+            vertex: wgpu::VertexState {
+                module: &module,
+                entry_point: None,
+                compilation_options: Default::default(),
+                buffers: &[],
+            },
+            primitive: Default::default(),
+            depth_stencil: None,
+            multisample: Default::default(),
+            fragment: Some(wgpu::FragmentState {
+                module: &module,
+                entry_point: None,
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+            }),
+            multiview_mask: None,
+            cache: None,
+        });
+    let view = t.create_view(&Default::default());
+    let sampler = gpu.device.create_sampler(&Default::default());
+    let group = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::TextureView(&view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::Sampler(&sampler),
+            },
+        ],
+    });
+    let e = validation_error(&gpu, || {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+                label: Some("feedback"),
+                color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                    view: &view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: Default::default(),
+                })],
+                depth_stencil_attachment: None,
+                timestamp_writes: None,
+                occlusion_query_set: None,
+                multiview_mask: None,
+            });
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &group, &[]);
+            pass.draw(0..3, 0..1);
+        }
+        gpu.queue.submit([encoder.finish()]);
+    })
+    .unwrap_or_default();
+    assert!(
+        e.contains("is an attachment of the pass and bound at @group(0) @binding(0)"),
+        "{e}"
+    );
+}

@@ -800,7 +800,13 @@ pub(crate) struct Targets {
     pub(crate) subresources: Vec<(usize, u32, u32)>,
 }
 
-fn attachment_view(what: &str, view: &wgpu::TextureView) -> Checked<TextureView> {
+/// An attachment's view, checked; for a 3D texture, the view of its
+/// `depth_slice` (as its layer).
+fn attachment_view(
+    what: &str,
+    view: &wgpu::TextureView,
+    depth_slice: Option<u32>,
+) -> Checked<TextureView> {
     let view = view
         .as_custom::<TextureView>()
         .ok_or_else(|| format!("{what}: a texture view of another backend"))?;
@@ -820,11 +826,34 @@ fn attachment_view(what: &str, view: &wgpu::TextureView) -> Checked<TextureView>
             "{what}: an attachment view sees one mip level and one layer"
         ));
     }
-    if t.dimension != wgpu::TextureDimension::D2 {
-        return Err(format!(
-            "{what}: {} is not 2D (3D attachments are not supported yet)",
-            t.name()
-        ));
+    match (t.dimension, depth_slice) {
+        (wgpu::TextureDimension::D2, None) => {}
+        (wgpu::TextureDimension::D3, Some(slice)) => {
+            let depth = t.level_extent(view.base_mip_level)[2];
+            if slice >= depth {
+                return Err(format!(
+                    "{what}: depth slice {slice} of a level with {depth} slices"
+                ));
+            }
+            if t.texels().is_none() {
+                return Err(format!(
+                    "{what}: 3D {:?} attachments are not supported",
+                    t.format
+                ));
+            }
+            let mut v = view.clone();
+            v.base_array_layer = slice;
+            return Ok(v);
+        }
+        (wgpu::TextureDimension::D3, None) => {
+            return Err(format!("{what}: a 3D attachment needs a depth_slice"));
+        }
+        (_, Some(_)) => {
+            return Err(format!("{what}: depth_slice is for 3D attachments"));
+        }
+        (d, None) => {
+            return Err(format!("{what}: {} is {d:?}, not 2D or 3D", t.name()));
+        }
     }
     Ok(view.clone())
 }
@@ -852,7 +881,7 @@ pub(crate) fn check_attachments(
             continue;
         };
         let what = format!("colour attachment {i}");
-        let view = attachment_view(&what, c.view)?;
+        let view = attachment_view(&what, c.view, c.depth_slice)?;
         if view.format.is_depth_stencil_format() {
             return Err(format!("{what}: {:?} is a depth format", view.format));
         }
@@ -860,7 +889,7 @@ pub(crate) fn check_attachments(
         extents.push((w, h, view.texture.sample_count));
         let resolve = match c.resolve_target {
             Some(r) => {
-                let r = attachment_view(&format!("{what}'s resolve target"), r)?;
+                let r = attachment_view(&format!("{what}'s resolve target"), r, None)?;
                 if view.texture.sample_count == 1 || r.texture.sample_count != 1 {
                     return Err(format!("{what}: a resolve target resolves a multisampled attachment into a single-sampled one"));
                 }
@@ -884,7 +913,7 @@ pub(crate) fn check_attachments(
     }
     let depth = match &desc.depth_stencil_attachment {
         Some(d) => {
-            let view = attachment_view("the depth/stencil attachment", d.view)?;
+            let view = attachment_view("the depth/stencil attachment", d.view, None)?;
             if !view.format.is_depth_stencil_format() {
                 return Err(format!(
                     "the depth/stencil attachment: {:?} is not a depth format",

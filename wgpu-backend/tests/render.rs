@@ -1496,3 +1496,133 @@ fn sampling_a_texture_the_pass_draws_into_is_an_error() {
         "{e}"
     );
 }
+
+/// Each depth slice of a 3D texture cleared by a pass of its own and drawn
+/// into (`depth_slice`), then read back slice by slice.
+fn slices(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    use wgpu::TextureUsages as U;
+    let volume = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("volume"),
+        size: wgpu::Extent3d {
+            width: 16,
+            height: 16,
+            depth_or_array_layers: 4,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format: wgpu::TextureFormat::Rgba8Unorm,
+        usage: U::RENDER_ATTACHMENT | U::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = volume.create_view(&Default::default());
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("stencil.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(STENCIL.into()),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("slice"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: 8,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x2],
+            })],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let triangle = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("triangle"),
+        contents: &bytes_of_f32(&[-1.0, -1.0, 1.0, -1.0, -1.0, 1.0]),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    for s in 0..4u32 {
+        let color = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("colour"),
+            contents: &bytes_of_f32(&[0.25 * s as f32, 1.0, 0.5, 1.0]),
+            usage: wgpu::BufferUsages::UNIFORM,
+        });
+        let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: None,
+            layout: &pipeline.get_bind_group_layout(0),
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: color.as_entire_binding(),
+            }],
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("slice"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: Some(s),
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 0.0,
+                        g: 0.0,
+                        b: f64::from(s) / 4.0,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.set_vertex_buffer(0, triangle.slice(..));
+        pass.draw(0..3, 0..1);
+    }
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("slices"),
+        size: 256 * 16 * 4,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    encoder.copy_texture_to_buffer(
+        volume.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(256),
+                rows_per_image: Some(16),
+            },
+        },
+        volume.size(),
+    );
+    gpu.queue.submit([encoder.finish()]);
+    read(gpu, &buffer)
+}
+
+#[test]
+fn depth_slices_of_a_3d_texture_are_attachments_as_on_lavapipe() {
+    let results: Vec<(&str, Vec<u8>)> = both().iter().map(|g| (g.name, slices(g))).collect();
+    let ours = &results[0].1;
+    // Slice 2, top right (not covered): its clear colour; bottom left: drawn.
+    let texel = |s: usize, x: usize, y: usize| &ours[s * 256 * 16 + y * 256 + x * 4..][..4];
+    assert_eq!(texel(2, 15, 0), &[0, 0, 128, 255]);
+    assert_eq!(texel(2, 0, 15), &[128, 255, 128, 255]);
+    for (name, theirs) in &results[1..] {
+        assert_eq!(theirs, ours, "wgsim vs {name}");
+    }
+}

@@ -442,9 +442,28 @@ fn create(device: &Shared, desc: &wgpu::TextureDescriptor<'_>) -> Checked<Storag
     if !desc.usage.contains(U::RENDER_ATTACHMENT) {
         return Err(format!("the format {format:?} is not supported"));
     }
-    // Drawn into only: one attachment image per level and layer.
-    let mut images = Vec::new();
+    // Drawn into only: one attachment image per level and layer, all
+    // together within the runtime's texture size limit (checked before
+    // anything is allocated).
     let is_depth = format.is_depth_stencil_format();
+    let texel = if is_depth {
+        5
+    } else {
+        u64::from(format.block_copy_size(None).unwrap_or(16))
+    };
+    let total: u64 = (0..desc.mip_level_count)
+        .map(|level| {
+            let shrink = |n: u32| u64::from((n >> level).max(1));
+            shrink(width) * shrink(height) * u64::from(depth) * u64::from(desc.sample_count) * texel
+        })
+        .sum();
+    const MAX_BYTES: u64 = 1 << 30;
+    if total > MAX_BYTES {
+        return Err(format!(
+            "{total} bytes of attachment images, beyond wgsim's limit of {MAX_BYTES} per texture"
+        ));
+    }
+    let mut images = Vec::new();
     for level in 0..desc.mip_level_count {
         let shrink = |n: u32| (n >> level).max(1);
         for _ in 0..depth {

@@ -594,3 +594,27 @@ fn a_destroyed_texture_in_a_submission_is_an_error() {
     });
     assert!(e.contains("texture `gone` was destroyed"), "{e}");
 }
+
+#[test]
+fn a_huge_render_target_array_is_refused_before_it_is_allocated() {
+    let gpu = wgsim();
+    // rg8unorm is drawn into, not sampled: 256 layers of 8192x8192 would be
+    // 32 GiB of attachment images.
+    let e = error_of(&gpu, || {
+        let _ = gpu.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("huge"),
+            size: wgpu::Extent3d {
+                width: 8192,
+                height: 8192,
+                depth_or_array_layers: 256,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rg8Unorm,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+    });
+    assert!(e.contains("beyond wgsim's limit"), "{e}");
+}

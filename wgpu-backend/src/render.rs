@@ -697,7 +697,8 @@ fn run_draw(device: &Shared, draw: &Draw, mut fb: Framebuffer) -> Result<u64, St
             base_vertex,
             instances,
         } => (indices.clone(), instances.clone(), *base_vertex),
-        DrawKind::Indirect { .. } => unreachable!("resolved above"),
+        // Resolved into counts above.
+        DrawKind::Indirect { .. } => return Ok(0),
     };
     if vertices.is_empty() || instances.is_empty() {
         return Ok(0);

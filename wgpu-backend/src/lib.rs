@@ -19,7 +19,8 @@
 //! # What runs
 //!
 //! Buffers (mapping, `write_buffer`, copies, clears); textures (1D, 2D,
-//! arrays, cubes, 3D, mip levels, multisampled render targets), views,
+//! arrays, cubes, 3D, mip levels, multisampled render targets, also
+//! sampled as `texture_multisampled_2d`), views,
 //! samplers, `write_texture` and buffer/texture copies; shader modules
 //! from WGSL (compiled per pipeline, with its entry point and override
 //! constants); bind group and pipeline layouts (explicit, or derived from

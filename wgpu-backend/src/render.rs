@@ -384,25 +384,58 @@ fn image_index(view: &TextureView) -> usize {
     (view.base_mip_level * view.texture.layers() + view.base_array_layer) as usize
 }
 
+/// The texels of a view's subresource (level and layer; every sample of
+/// a multisampled texture, whose one level and layer it is).
+fn subresource_bytes(view: &TextureView) -> Checked<Vec<u8>> {
+    let t = &view.texture;
+    if let (Some(texels), true) = (t.texels(), t.sample_count > 1) {
+        return Ok(texels.read_bytes(0, 0..texels.level_byte_len(0)));
+    }
+    let [w, h, _] = t.level_extent(view.base_mip_level);
+    t.read_region(
+        view.base_mip_level,
+        wgpu::Origin3d {
+            x: 0,
+            y: 0,
+            z: view.base_array_layer,
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    )
+}
+
+fn set_subresource_bytes(view: &TextureView, bytes: &[u8]) -> Checked<()> {
+    let t = &view.texture;
+    if let (Some(texels), true) = (t.texels(), t.sample_count > 1) {
+        return texels.write_bytes(0, 0, bytes).map_err(|e| e.0);
+    }
+    let [w, h, _] = t.level_extent(view.base_mip_level);
+    t.write_region(
+        view.base_mip_level,
+        wgpu::Origin3d {
+            x: 0,
+            y: 0,
+            z: view.base_array_layer,
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        bytes,
+    )
+}
+
 fn take_color(view: &TextureView) -> Checked<Taken<ColorAttachment>> {
     let t = &view.texture;
     let [w, h, _] = t.level_extent(view.base_mip_level);
     match &t.storage {
         Some(Storage::Texels(_)) => {
-            let bytes = t.read_region(
-                view.base_mip_level,
-                wgpu::Origin3d {
-                    x: 0,
-                    y: 0,
-                    z: view.base_array_layer,
-                },
-                wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-            )?;
-            ColorAttachment::from_bytes(view.format, w, h, 1, bytes)
+            let bytes = subresource_bytes(view)?;
+            ColorAttachment::from_bytes(view.format, w, h, t.sample_count, bytes)
                 .map(Taken::Copied)
                 .map_err(|e| e.to_string())
         }
@@ -422,23 +455,7 @@ fn take_color(view: &TextureView) -> Checked<Taken<ColorAttachment>> {
 fn put_color(view: &TextureView, taken: Taken<ColorAttachment>) -> Checked<()> {
     let t = &view.texture;
     match taken {
-        Taken::Copied(c) => {
-            let [w, h, _] = t.level_extent(view.base_mip_level);
-            t.write_region(
-                view.base_mip_level,
-                wgpu::Origin3d {
-                    x: 0,
-                    y: 0,
-                    z: view.base_array_layer,
-                },
-                wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                c.bytes(),
-            )
-        }
+        Taken::Copied(c) => set_subresource_bytes(view, c.bytes()),
         Taken::Own(c) => {
             if let Some(mut images) = t.images() {
                 if let Some(slot) = images.get_mut(image_index(view)) {
@@ -479,21 +496,9 @@ fn take_depth(view: &TextureView) -> Checked<Taken<DepthStencilAttachment>> {
     let [w, h, _] = t.level_extent(view.base_mip_level);
     match &t.storage {
         Some(Storage::Texels(_)) => {
-            let bytes = t.read_region(
-                view.base_mip_level,
-                wgpu::Origin3d {
-                    x: 0,
-                    y: 0,
-                    z: view.base_array_layer,
-                },
-                wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-            )?;
-            let mut att =
-                DepthStencilAttachment::new(t.format, w, h, 1).map_err(|e| e.to_string())?;
+            let bytes = subresource_bytes(view)?;
+            let mut att = DepthStencilAttachment::new(t.format, w, h, t.sample_count)
+                .map_err(|e| e.to_string())?;
             att.depth_mut()
                 .copy_from_slice(&depth_from_bytes(t.format, &bytes));
             Ok(Taken::Copied(att))
@@ -514,23 +519,7 @@ fn take_depth(view: &TextureView) -> Checked<Taken<DepthStencilAttachment>> {
 fn put_depth(view: &TextureView, taken: Taken<DepthStencilAttachment>) -> Checked<()> {
     let t = &view.texture;
     match taken {
-        Taken::Copied(d) => {
-            let [w, h, _] = t.level_extent(view.base_mip_level);
-            t.write_region(
-                view.base_mip_level,
-                wgpu::Origin3d {
-                    x: 0,
-                    y: 0,
-                    z: view.base_array_layer,
-                },
-                wgpu::Extent3d {
-                    width: w,
-                    height: h,
-                    depth_or_array_layers: 1,
-                },
-                &depth_to_bytes(t.format, d.depth()),
-            )
-        }
+        Taken::Copied(d) => set_subresource_bytes(view, &depth_to_bytes(t.format, d.depth())),
         Taken::Own(d) => {
             if let Some(mut images) = t.images() {
                 if let Some(slot) = images.get_mut(image_index(view)) {

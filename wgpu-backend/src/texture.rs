@@ -412,21 +412,29 @@ fn create(device: &Shared, desc: &wgpu::TextureDescriptor<'_>) -> Checked<Storag
             {
                 return Err("a multisampled texture is 2D with one level and one layer, a render attachment, not a storage texture".into());
             }
-            if desc.usage.contains(U::TEXTURE_BINDING) {
-                return Err("sampling multisampled textures (texture_multisampled_2d) is not supported by wgsim-wgpu yet".into());
+            if desc.usage.contains(U::TEXTURE_BINDING)
+                && !wgsim_runtime::texture::is_supported(desc.format)
+            {
+                return Err(format!(
+                    "sampling multisampled {:?} textures is not supported by wgsim",
+                    desc.format
+                ));
             }
         }
         n => return Err(format!("sample count {n} (1 or 4)")),
     }
     let format = desc.format;
     let sampleable = wgsim_runtime::texture::is_supported(format);
-    if desc.sample_count == 1 && sampleable {
+    // Multisampled textures are runtime textures when they are sampled
+    // (`texture_multisampled_2d`), attachment images otherwise.
+    let sampled_ms = desc.sample_count > 1 && desc.usage.contains(U::TEXTURE_BINDING);
+    if sampleable && (desc.sample_count == 1 || sampled_ms) {
         let texels = Texels::new(TextureDescriptor {
             format,
             size: desc.size,
             dimension: desc.dimension,
             mip_level_count: desc.mip_level_count,
-            sample_count: 1,
+            sample_count: desc.sample_count,
         })
         .map_err(|e| e.0)?;
         return Ok(Storage::Texels(texels));

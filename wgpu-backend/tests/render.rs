@@ -1626,3 +1626,189 @@ fn depth_slices_of_a_3d_texture_are_attachments_as_on_lavapipe() {
         assert_eq!(theirs, ours, "wgsim vs {name}");
     }
 }
+
+const MS_RESOLVE: &str = r#"
+@group(0) @binding(0) var ms: texture_multisampled_2d<f32>;
+
+@vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv.x * 2.0 - 1.0, 1.0 - uv.y * 2.0, 0.0, 1.0);
+}
+
+// A resolve by hand: the mean of the four samples, and sample 3 alone.
+@fragment fn fs(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
+    let at = vec2<i32>(p.xy);
+    var sum = vec4<f32>(0.0);
+    for (var s = 0; s < 4; s++) {
+        sum += textureLoad(ms, at, s);
+    }
+    return vec4<f32>(sum.rgb * 0.25, textureLoad(ms, at, 3).g);
+}
+"#;
+
+/// A triangle drawn into a 4x multisampled texture, then read sample by
+/// sample through `texture_multisampled_2d`.
+fn multisampled_read(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    use wgpu::TextureUsages as U;
+    let ms = target(
+        gpu,
+        "ms",
+        wgpu::TextureFormat::Rgba8Unorm,
+        4,
+        U::RENDER_ATTACHMENT | U::TEXTURE_BINDING,
+    );
+    let ms_view = ms.create_view(&Default::default());
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("stencil.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(STENCIL.into()),
+    });
+    let draw = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("triangle"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: 8,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &wgpu::vertex_attr_array![0 => Float32x2],
+            })],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState {
+            count: 4,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let triangle = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("triangle"),
+        contents: &bytes_of_f32(&[-0.9, -0.8, 0.85, -0.3, -0.2, 0.9]),
+        usage: wgpu::BufferUsages::VERTEX,
+    });
+    let color = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("colour"),
+        contents: &bytes_of_f32(&[1.0, 0.6, 0.2, 1.0]),
+        usage: wgpu::BufferUsages::UNIFORM,
+    });
+    let draw_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &draw.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: color.as_entire_binding(),
+        }],
+    });
+    let resolve_module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("ms_resolve.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(MS_RESOLVE.into()),
+    });
+    let resolve = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("resolve"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &resolve_module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &resolve_module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let resolve_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &resolve.get_bind_group_layout(0),
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: wgpu::BindingResource::TextureView(&ms_view),
+        }],
+    });
+    let out = target(
+        gpu,
+        "out",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        U::RENDER_ATTACHMENT | U::COPY_SRC,
+    );
+    let out_view = out.create_view(&Default::default());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("ms"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &ms_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color::BLACK),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&draw);
+        pass.set_bind_group(0, &draw_group, &[]);
+        pass.set_vertex_buffer(0, triangle.slice(..));
+        pass.draw(0..3, 0..1);
+    }
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("resolve by hand"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &out_view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: Default::default(),
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&resolve);
+        pass.set_bind_group(0, &resolve_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    pixels(gpu, &out)
+}
+
+#[test]
+fn multisampled_textures_are_read_sample_by_sample_as_on_lavapipe() {
+    let results: Vec<(&str, Vec<u8>)> = both()
+        .iter()
+        .map(|g| (g.name, multisampled_read(g)))
+        .collect();
+    let ours = &results[0].1;
+    // Edge pixels have partial coverage: means strictly between 0 and 1.
+    assert!(
+        ours.chunks(4).any(|p| p[0] > 0 && p[0] < 255),
+        "no partly covered pixel"
+    );
+    for (name, theirs) in &results[1..] {
+        let (max, _) = diff(ours, theirs);
+        assert!(max <= 1, "wgsim vs {name}: max diff {max}");
+    }
+}

@@ -266,6 +266,19 @@ pub enum TextureDesc {
         #[serde(default)]
         mips: bool,
     },
+    /// A texture of `format` whose texels are the raw bytes of a file
+    /// (every mip level in order, each as rows of texels, then layers or
+    /// depth slices): `size` is `[width, height]` or `[width, height,
+    /// layers or depth]`.
+    Raw {
+        file: String,
+        format: TextureFormat,
+        size: Vec<u32>,
+        #[serde(default = "dimension_2d")]
+        dimension: wgpu_types::TextureDimension,
+        #[serde(default = "one_u32", rename = "mip-levels")]
+        mip_levels: u32,
+    },
     /// A texture of `format` with every texel zero (for a pass to write
     /// as a storage texture): `[width, height]`, `layers` array layers.
     Zeroed {
@@ -275,6 +288,10 @@ pub enum TextureDesc {
         #[serde(default = "one_u32")]
         layers: u32,
     },
+}
+
+fn dimension_2d() -> wgpu_types::TextureDimension {
+    wgpu_types::TextureDimension::D2
 }
 
 fn cells() -> u32 {

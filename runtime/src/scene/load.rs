@@ -1394,7 +1394,7 @@ fn build_texture(t: &TextureDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<T
             dimension,
             mip_levels,
         } => (
-            raw_texture(&resolve(file), *format, size, *dimension, *mip_levels),
+            Texture::from_raw_file(resolve(file), *format, size, *dimension, *mip_levels),
             false,
         ),
         TextureDesc::Array { .. } | TextureDesc::Volume { .. } => {
@@ -1404,57 +1404,6 @@ fn build_texture(t: &TextureDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<T
     let mut texture = texture.map_err(|e| e.0)?;
     if mips {
         texture.generate_mips().map_err(|e| e.0)?;
-    }
-    Ok(texture)
-}
-
-/// A texture whose levels are the bytes of `path`, in order; the file's
-/// size is checked against the texture's before it is read.
-fn raw_texture(
-    path: &std::path::Path,
-    format: wgpu_types::TextureFormat,
-    size: &[u32],
-    dimension: TextureDimension,
-    mip_levels: u32,
-) -> Result<Texture, crate::texture::TextureError> {
-    let err = |m: String| crate::texture::TextureError(m);
-    let (width, height, depth) = match *size {
-        [w, h] => (w, h, 1),
-        [w, h, d] => (w, h, d),
-        _ => {
-            return Err(err(format!(
-                "`size` is [width, height] or [width, height, layers], not {size:?}"
-            )))
-        }
-    };
-    let texture = Texture::new(crate::texture::TextureDescriptor {
-        format,
-        size: wgpu_types::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: depth,
-        },
-        dimension,
-        mip_level_count: mip_levels,
-        sample_count: 1,
-    })?;
-    let lens: Vec<usize> = (0..mip_levels).map(|l| texture.level_byte_len(l)).collect();
-    let expected: usize = lens.iter().sum();
-    let len = std::fs::metadata(path)
-        .map_err(|e| err(format!("cannot read {}: {e}", path.display())))?
-        .len();
-    if len != expected as u64 {
-        return Err(err(format!(
-            "{} has {len} bytes; {mip_levels} mip levels of {width}x{height}x{depth} {format:?} texels need {expected}",
-            path.display()
-        )));
-    }
-    let bytes =
-        std::fs::read(path).map_err(|e| err(format!("cannot read {}: {e}", path.display())))?;
-    let mut at = 0;
-    for (level, n) in lens.iter().enumerate() {
-        texture.set_level_bytes(level as u32, &bytes[at..at + n])?;
-        at += n;
     }
     Ok(texture)
 }

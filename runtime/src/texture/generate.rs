@@ -68,6 +68,67 @@ impl Texture {
         Ok(())
     }
 
+    /// A texture whose levels are the bytes of the file at `path`, in
+    /// order (each in the layout of [`Texture::level_bytes`]): `size` is
+    /// `[width, height]` or `[width, height, layers or depth]`. The file's
+    /// size is checked against the texture's before it is read.
+    pub fn from_raw_file(
+        path: impl AsRef<Path>,
+        format: TextureFormat,
+        size: &[u32],
+        dimension: TextureDimension,
+        mip_levels: u32,
+    ) -> Result<Texture, TextureError> {
+        let (width, height, depth) = match *size {
+            [w, h] => (w, h, 1),
+            [w, h, d] => (w, h, d),
+            _ => {
+                return Err(TextureError::new(format!(
+                    "`size` is [width, height] or [width, height, layers], not {size:?}"
+                )))
+            }
+        };
+        let desc = TextureDescriptor {
+            format,
+            size: Extent3d {
+                width,
+                height,
+                depth_or_array_layers: depth,
+            },
+            dimension,
+            mip_level_count: mip_levels,
+            sample_count: 1,
+        };
+        let path = path.as_ref();
+        let texture = Texture::new(desc)?;
+        let lens: Vec<usize> = (0..desc.mip_level_count)
+            .map(|l| texture.level_byte_len(l))
+            .collect();
+        let expected: usize = lens.iter().sum();
+        let cannot =
+            |e: std::io::Error| TextureError::new(format!("cannot read {}: {e}", path.display()));
+        let len = std::fs::metadata(path).map_err(cannot)?.len();
+        if len != expected as u64 {
+            let s = desc.size;
+            return Err(TextureError::new(format!(
+                "{} has {len} bytes; {} mip levels of {}x{}x{} {:?} texels need {expected}",
+                path.display(),
+                desc.mip_level_count,
+                s.width,
+                s.height,
+                s.depth_or_array_layers,
+                desc.format
+            )));
+        }
+        let bytes = std::fs::read(path).map_err(cannot)?;
+        let mut at = 0;
+        for (level, n) in lens.iter().enumerate() {
+            texture.set_level_bytes(level as u32, &bytes[at..at + n])?;
+            at += n;
+        }
+        Ok(texture)
+    }
+
     /// A PNG file as an rgba8unorm (or, with `srgb`, rgba8unorm-srgb) 2D
     /// texture of one level. Errors name the file.
     pub fn from_image(path: impl AsRef<Path>, srgb: bool) -> Result<Texture, TextureError> {

@@ -7,7 +7,7 @@ use crate::render::{
     RenderBundle, RenderPassCommands, Targets,
 };
 use crate::resource::{
-    buffer_of, BindGroup, BoundBuffer, BufferShared, ComputePipeline, ComputeShared, GroupShared,
+    buffer_of, BoundBuffer, BufferShared, ComputePipeline, ComputeShared, GroupShared,
 };
 use crate::shared::Shared;
 use crate::texture::{Linear, TextureCopy};
@@ -702,23 +702,7 @@ impl ComputePass {
         if pipeline.program.is_none() {
             return Err(format!("{call}: the pipeline is invalid"));
         }
-        for (i, layout) in pipeline.groups.iter().enumerate() {
-            if layout.entries.is_empty() {
-                continue;
-            }
-            let Some(Some((group, _))) = self.groups.get(i) else {
-                return Err(format!("{call}: bind group {i} is not set"));
-            };
-            if !group.valid {
-                return Err(format!("{call}: bind group {i} is invalid"));
-            }
-            if !group.layout.equivalent(layout) {
-                return Err(format!(
-                    "{call}: bind group {i} ({}) does not match the pipeline's layout for group {i}",
-                    if group.label.is_empty() { "unlabelled".to_string() } else { format!("`{}`", group.label) }
-                ));
-            }
-        }
+        crate::resource::check_groups(call, &pipeline.groups, &self.groups)?;
         Ok(Dispatch {
             pipeline: pipeline.clone(),
             groups: self.groups.clone(),
@@ -741,33 +725,16 @@ impl ComputePassInterface for ComputePass {
         bind_group: Option<&DispatchBindGroup>,
         offsets: &[wgpu::DynamicOffset],
     ) {
-        let max = self.device.limits.max_bind_groups;
-        if index >= max {
-            return self.fail(format!(
-                "set_bind_group({index}): beyond maxBindGroups of {max}"
-            ));
+        let set = crate::resource::set_bind_group(
+            &self.device,
+            &mut self.groups,
+            index,
+            bind_group,
+            offsets,
+        );
+        if let Err(e) = set {
+            self.fail(e);
         }
-        let group = match bind_group {
-            None => None,
-            Some(g) => match g.as_custom::<BindGroup>() {
-                Some(g) => Some(g.shared.clone()),
-                None => {
-                    return self.fail(format!(
-                        "set_bind_group({index}): a bind group of another backend"
-                    ))
-                }
-            },
-        };
-        if let Some(g) = &group {
-            if let Err(e) = crate::resource::check_dynamic_offsets(&self.device, g, offsets) {
-                return self.fail(format!("set_bind_group({index}): {e}"));
-            }
-        }
-        let i = index as usize;
-        if self.groups.len() <= i {
-            self.groups.resize(i + 1, None);
-        }
-        self.groups[i] = group.map(|g| (g, offsets.to_vec()));
     }
 
     fn set_immediates(&mut self, _offset: u32, _data: &[u8]) {
@@ -1122,12 +1089,7 @@ fn dispatch(device: &Shared, d: Dispatch) -> Result<(), String> {
     // The bound range of each (group, binding), with its dynamic offset.
     let bound = |g: u32, b: u32| -> Option<BoundBuffer> {
         let (group, offsets) = d.groups.get(g as usize)?.as_ref()?;
-        let mut buffer = group.buffers.get(&b)?.clone();
-        let k = group.layout.dynamic().position(|e| e.binding == b);
-        if let Some(k) = k {
-            buffer.offset += u64::from(offsets[k]);
-        }
-        Some(buffer)
+        group.bound_buffer(b, offsets)
     };
     let mut ranges: Vec<BoundBuffer> = Vec::new();
     let mut index = std::collections::BTreeMap::new();

@@ -6,7 +6,7 @@
 
 use crate::error::Checked;
 use crate::resource::{
-    check_dynamic_offsets, check_layout, compile_stage as compile, default_layout, BindGroup,
+    check_groups, check_layout, compile_stage as compile, default_layout, set_bind_group,
     BufferShared, GroupShared, LayoutShared, PipelineLayout,
 };
 use crate::shared::Shared;
@@ -161,20 +161,9 @@ impl RenderPipeline {
 
 impl RenderPipelineInterface for RenderPipeline {
     fn get_bind_group_layout(&self, index: u32) -> DispatchBindGroupLayout {
-        let layout = match self.shared.groups.get(index as usize) {
-            Some(l) => crate::resource::BindGroupLayout { shared: l.clone() },
-            None => {
-                if self.shared.stages.is_some() {
-                    self.device.errors.validation(format!(
-                        "get_bind_group_layout({index}) of render pipeline `{}`: it has {} bind group layouts",
-                        self.shared.label,
-                        self.shared.groups.len()
-                    ));
-                }
-                crate::resource::BindGroupLayout::empty()
-            }
-        };
-        DispatchBindGroupLayout::custom(layout)
+        let what = format!("render pipeline `{}`", self.shared.label);
+        let valid = self.shared.stages.is_some();
+        crate::resource::layout_at(&self.device, &what, valid, &self.shared.groups, index)
     }
 }
 
@@ -345,17 +334,15 @@ pub(crate) fn runtime_groups(
         let Some((group, offsets)) = entry else {
             continue;
         };
-        for (b, bound) in &group.buffers {
-            let dynamic = group
-                .layout
-                .dynamic()
-                .position(|e| e.binding == *b)
-                .map_or(0, |k| u64::from(offsets[k]));
+        for b in group.buffers.keys() {
+            let Some(bound) = group.bound_buffer(*b, offsets) else {
+                continue;
+            };
             out.bind_range(
                 g as u32,
                 *b,
                 bound.buffer.gpu.clone(),
-                (bound.offset + dynamic) as usize,
+                bound.offset as usize,
                 bound.size as usize,
             )
             .map_err(|e| e.to_string())?;
@@ -1067,33 +1054,7 @@ impl Recorder {
         bind_group: Option<&DispatchBindGroup>,
         offsets: &[wgpu::DynamicOffset],
     ) -> Checked<()> {
-        let max = self.device.limits.max_bind_groups;
-        if index >= max {
-            return Err(format!(
-                "set_bind_group({index}): beyond maxBindGroups of {max}"
-            ));
-        }
-        let group = match bind_group {
-            None => None,
-            Some(g) => Some(
-                g.as_custom::<BindGroup>()
-                    .ok_or_else(|| {
-                        format!("set_bind_group({index}): a bind group of another backend")
-                    })?
-                    .shared
-                    .clone(),
-            ),
-        };
-        if let Some(g) = &group {
-            check_dynamic_offsets(&self.device, g, offsets)
-                .map_err(|e| format!("set_bind_group({index}): {e}"))?;
-        }
-        let i = index as usize;
-        if self.groups.len() <= i {
-            self.groups.resize(i + 1, None);
-        }
-        self.groups[i] = group.map(|g| (g, offsets.to_vec()));
-        Ok(())
+        set_bind_group(&self.device, &mut self.groups, index, bind_group, offsets)
     }
 
     /// A bound buffer range (`size` `None`: the rest of the buffer).
@@ -1183,22 +1144,7 @@ impl Recorder {
             return Err(format!("{call}: no pipeline is set"));
         };
         check_pipeline(pipeline, &self.targets).map_err(|e| format!("{call}: {e}"))?;
-        for (i, layout) in pipeline.groups.iter().enumerate() {
-            if layout.entries.is_empty() {
-                continue;
-            }
-            let Some(Some((group, _))) = self.groups.get(i) else {
-                return Err(format!("{call}: bind group {i} is not set"));
-            };
-            if !group.valid {
-                return Err(format!("{call}: bind group {i} is invalid"));
-            }
-            if !group.layout.equivalent(layout) {
-                return Err(format!(
-                    "{call}: bind group {i} does not match the pipeline's layout for group {i}"
-                ));
-            }
-        }
+        check_groups(call, &pipeline.groups, &self.groups)?;
         // A texture drawn into cannot be bound in the same pass.
         for (g, group) in self.groups.iter().enumerate() {
             let Some((group, _)) = group else { continue };

@@ -940,6 +940,114 @@ pub(crate) fn check_dynamic_offsets(
     Ok(())
 }
 
+/// The bind groups a pass has set, by index, each with its dynamic
+/// offsets.
+pub(crate) type BoundGroups = Vec<Option<(Arc<GroupShared>, Vec<u32>)>>;
+
+impl GroupShared {
+    /// The range binding `b` exposes, moved by its dynamic offset (one of
+    /// `offsets`, checked by `set_bind_group`).
+    pub(crate) fn bound_buffer(&self, b: u32, offsets: &[u32]) -> Option<BoundBuffer> {
+        let mut bound = self.buffers.get(&b)?.clone();
+        if let Some(k) = self.layout.dynamic().position(|e| e.binding == b) {
+            bound.offset += u64::from(*offsets.get(k)?);
+        }
+        Some(bound)
+    }
+}
+
+/// WebGPU's `setBindGroup` on a pass's `groups`: `bind_group` (or none)
+/// at `index` with `offsets`, checked.
+pub(crate) fn set_bind_group(
+    device: &Shared,
+    groups: &mut BoundGroups,
+    index: u32,
+    bind_group: Option<&DispatchBindGroup>,
+    offsets: &[wgpu::DynamicOffset],
+) -> Checked<()> {
+    let max = device.limits.max_bind_groups;
+    if index >= max {
+        return Err(format!(
+            "set_bind_group({index}): beyond maxBindGroups of {max}"
+        ));
+    }
+    let group = match bind_group {
+        None => None,
+        Some(g) => Some(
+            g.as_custom::<BindGroup>()
+                .ok_or_else(|| format!("set_bind_group({index}): a bind group of another backend"))?
+                .shared
+                .clone(),
+        ),
+    };
+    if let Some(g) = &group {
+        check_dynamic_offsets(device, g, offsets)
+            .map_err(|e| format!("set_bind_group({index}): {e}"))?;
+    }
+    let i = index as usize;
+    if groups.len() <= i {
+        groups.resize(i + 1, None);
+    }
+    groups[i] = group.map(|g| (g, offsets.to_vec()));
+    Ok(())
+}
+
+/// The groups a pipeline's `layouts` need are set, valid, and
+/// group-equivalent to them (WebGPU's draw and dispatch checks).
+pub(crate) fn check_groups(
+    call: &str,
+    layouts: &[Arc<LayoutShared>],
+    groups: &BoundGroups,
+) -> Checked<()> {
+    for (i, layout) in layouts.iter().enumerate() {
+        if layout.entries.is_empty() {
+            continue;
+        }
+        let Some(Some((group, _))) = groups.get(i) else {
+            return Err(format!("{call}: bind group {i} is not set"));
+        };
+        if !group.valid {
+            return Err(format!("{call}: bind group {i} is invalid"));
+        }
+        if !group.layout.equivalent(layout) {
+            return Err(format!(
+                "{call}: bind group {i} ({}) does not match the pipeline's layout for group {i}",
+                if group.label.is_empty() {
+                    "unlabelled".to_string()
+                } else {
+                    format!("`{}`", group.label)
+                }
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// `get_bind_group_layout(index)` of a pipeline (`what`, e.g. "compute
+/// pipeline `x`") with `layouts`: past the last, an error (unless the
+/// pipeline is invalid, which was reported) and an empty layout.
+pub(crate) fn layout_at(
+    device: &Shared,
+    what: &str,
+    valid: bool,
+    layouts: &[Arc<LayoutShared>],
+    index: u32,
+) -> DispatchBindGroupLayout {
+    let layout = match layouts.get(index as usize) {
+        Some(l) => BindGroupLayout { shared: l.clone() },
+        None => {
+            if valid {
+                device.errors.validation(format!(
+                    "get_bind_group_layout({index}) of {what}: it has {} bind group layouts",
+                    layouts.len()
+                ));
+            }
+            BindGroupLayout::empty()
+        }
+    };
+    DispatchBindGroupLayout::custom(layout)
+}
+
 impl BindGroupInterface for BindGroup {}
 
 /// A texture view bound where the layout has `ty`: WebGPU's checks of
@@ -1457,20 +1565,9 @@ impl ComputePipeline {
 
 impl ComputePipelineInterface for ComputePipeline {
     fn get_bind_group_layout(&self, index: u32) -> DispatchBindGroupLayout {
-        let layout = match self.shared.groups.get(index as usize) {
-            Some(l) => BindGroupLayout { shared: l.clone() },
-            None => {
-                if self.shared.program.is_some() {
-                    self.device.errors.validation(format!(
-                        "get_bind_group_layout({index}) of {}: it has {} bind group layouts",
-                        named("compute pipeline", &self.shared.label),
-                        self.shared.groups.len()
-                    ));
-                }
-                BindGroupLayout::empty()
-            }
-        };
-        DispatchBindGroupLayout::custom(layout)
+        let what = named("compute pipeline", &self.shared.label);
+        let valid = self.shared.program.is_some();
+        layout_at(&self.device, &what, valid, &self.shared.groups, index)
     }
 }
 

@@ -9,10 +9,10 @@
 
 use crate::error::RuntimeError;
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::AtomicU32;
 use std::sync::Arc;
 use wgsim_vm::bytecode::{MemoryKind, Program};
-use wgsim_vm::exec::{bytes_from_words, words_from_bytes};
+use wgsim_vm::exec::{bytes_from_words, read_word_bytes, words_from_bytes, write_word_bytes};
 
 /// A GPU buffer's contents.
 #[derive(Debug)]
@@ -57,36 +57,13 @@ impl GpuBuffer {
 
     /// A copy of the bytes in `range` (which must lie inside the buffer).
     pub fn read(&self, range: std::ops::Range<usize>) -> Vec<u8> {
-        let mut out = Vec::with_capacity(range.len());
-        for at in range {
-            let w = self.words[at / 4].load(Ordering::Relaxed);
-            out.push((w >> (8 * (at % 4))) as u8);
-        }
-        out
+        read_word_bytes(&self.words, range)
     }
 
     /// Write `data` at byte `offset` (the range must lie inside the
-    /// buffer): whole words where aligned, bytes at the ends.
+    /// buffer).
     pub fn write(&self, offset: usize, data: &[u8]) {
-        let (mut at, mut rest) = (offset, data);
-        while !rest.is_empty() {
-            let word = &self.words[at / 4];
-            if at.is_multiple_of(4) && rest.len() >= 4 {
-                word.store(
-                    u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]),
-                    Ordering::Relaxed,
-                );
-                (at, rest) = (at + 4, &rest[4..]);
-            } else {
-                let shift = 8 * (at % 4);
-                let old = word.load(Ordering::Relaxed);
-                word.store(
-                    (old & !(0xff << shift)) | (u32::from(rest[0]) << shift),
-                    Ordering::Relaxed,
-                );
-                (at, rest) = (at + 1, &rest[1..]);
-            }
-        }
+        write_word_bytes(&self.words, offset, data);
     }
 
     /// Its words, as the VM's memories are (the last one zero-padded).

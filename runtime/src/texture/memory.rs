@@ -290,28 +290,7 @@ impl Texture {
         };
         let end = range.end.min(self.level_byte_len(level));
         let start = range.start.min(end);
-        let mut out = vec![0u8; end - start];
-        if start.is_multiple_of(4) {
-            let first = start / 4;
-            let mut chunks = out.chunks_exact_mut(4);
-            for (w, c) in words[first..].iter().zip(&mut chunks) {
-                c.copy_from_slice(&w.load(Ordering::Relaxed).to_le_bytes());
-            }
-            let tail = chunks.into_remainder();
-            if !tail.is_empty() {
-                let w = words[first + (end - start) / 4]
-                    .load(Ordering::Relaxed)
-                    .to_le_bytes();
-                let n = tail.len();
-                tail.copy_from_slice(&w[..n]);
-            }
-        } else {
-            for (i, b) in out.iter_mut().enumerate() {
-                let at = start + i;
-                *b = (words[at / 4].load(Ordering::Relaxed) >> (8 * (at % 4))) as u8;
-            }
-        }
-        out
+        wgsim_vm::exec::read_word_bytes(words, start..end)
     }
 
     /// Overwrites bytes of `level` from `offset` with `bytes` (which must
@@ -332,25 +311,7 @@ impl Texture {
                 self.level_byte_len(level)
             )));
         }
-        let (mut at, mut rest) = (offset, bytes);
-        while !rest.is_empty() {
-            let word = &words[at / 4];
-            if at.is_multiple_of(4) && rest.len() >= 4 {
-                word.store(
-                    u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]),
-                    Ordering::Relaxed,
-                );
-                (at, rest) = (at + 4, &rest[4..]);
-            } else {
-                let shift = 8 * (at % 4);
-                let old = word.load(Ordering::Relaxed);
-                word.store(
-                    (old & !(0xff << shift)) | (u32::from(rest[0]) << shift),
-                    Ordering::Relaxed,
-                );
-                (at, rest) = (at + 1, &rest[1..]);
-            }
-        }
+        wgsim_vm::exec::write_word_bytes(words, offset, bytes);
         Ok(())
     }
 

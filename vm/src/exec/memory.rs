@@ -31,6 +31,45 @@ pub fn words_from_bytes(bytes: &[u8]) -> Vec<AtomicU32> {
     words
 }
 
+/// A copy of bytes `range` of `words` (little-endian; the range must lie
+/// inside them).
+pub fn read_word_bytes(words: &[AtomicU32], range: std::ops::Range<usize>) -> Vec<u8> {
+    let mut out = vec![0u8; range.len()];
+    if range.start.is_multiple_of(4) {
+        bytes_from_words(&words[range.start / 4..], &mut out);
+    } else {
+        for (i, b) in out.iter_mut().enumerate() {
+            let at = range.start + i;
+            *b = (words[at / 4].load(Ordering::Relaxed) >> (8 * (at % 4))) as u8;
+        }
+    }
+    out
+}
+
+/// Write `bytes` into `words` at byte `offset` (inside them): whole words
+/// where aligned, single bytes at the ends.
+pub fn write_word_bytes(words: &[AtomicU32], offset: usize, bytes: &[u8]) {
+    let (mut at, mut rest) = (offset, bytes);
+    while !rest.is_empty() {
+        let word = &words[at / 4];
+        if at.is_multiple_of(4) && rest.len() >= 4 {
+            word.store(
+                u32::from_le_bytes([rest[0], rest[1], rest[2], rest[3]]),
+                Ordering::Relaxed,
+            );
+            (at, rest) = (at + 4, &rest[4..]);
+        } else {
+            let shift = 8 * (at % 4);
+            let old = word.load(Ordering::Relaxed);
+            word.store(
+                (old & !(0xff << shift)) | (u32::from(rest[0]) << shift),
+                Ordering::Relaxed,
+            );
+            (at, rest) = (at + 1, &rest[1..]);
+        }
+    }
+}
+
 /// Copy words back into `bytes` (as many as fit).
 pub fn bytes_from_words(words: &[AtomicU32], bytes: &mut [u8]) {
     let full = bytes.len() / 4;

@@ -61,7 +61,7 @@ mod tests;
 
 pub use crate::scalar::{extract_bits, f32_to_i32, f32_to_u32, insert_bits};
 pub use convert::{pack, unpack};
-pub use memory::{bytes_from_words, words_from_bytes, Memory};
+pub use memory::{bytes_from_words, read_word_bytes, words_from_bytes, write_word_bytes, Memory};
 pub use observe::{Access, AccessKind, Observer, OutOfBounds, TexelAccess};
 pub use report::{
     BranchSite, ExecOptions, Stats, Status, Stop, StopReason, Trap, TrapKind, DEFAULT_BUDGET,

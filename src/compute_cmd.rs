@@ -19,9 +19,10 @@ use wgsim_vm::precision::{MathMode, Precision};
 pub(crate) struct ComputeArgs {
     #[command(flatten)]
     pub(crate) shader: ShaderArgs,
-    /// Workgroups to dispatch: X[,Y[,Z]].
+    /// Workgroups to dispatch: X[,Y[,Z]] (for a shader; a scene's passes
+    /// say their own).
     #[arg(long, value_name = "X[,Y[,Z]]")]
-    pub(crate) dispatch: String,
+    pub(crate) dispatch: Option<String>,
     /// A storage buffer: G:B:SIZE (zero-filled, SIZE bytes) or G:B=FILE (its bytes).
     #[arg(long = "buffer", value_name = "G:B:SIZE|G:B=FILE")]
     pub(crate) buffers: Vec<String>,
@@ -75,7 +76,17 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
             args.threads
         ));
     }
-    let groups = parse_dispatch(&args.dispatch)?;
+    if args.shader.shader.extension().is_some_and(|e| e == "toml") {
+        return scene_buffers(&args);
+    }
+    let Some(dispatch_arg) = &args.dispatch else {
+        // A usage error, as clap reports a missing argument (exit 2).
+        eprintln!(
+            "error: the following required argument was not provided: --dispatch <X[,Y[,Z]]> (the workgroups to run a shader with; a scene's passes give their own)"
+        );
+        return Ok(ExitCode::from(2));
+    };
+    let groups = parse_dispatch(dispatch_arg)?;
     let mut buffers = Vec::new();
     for b in &args.buffers {
         buffers.push(parse_buffer(b, "--buffer", true)?);
@@ -222,6 +233,76 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
                 0 => eprintln!("bounds check: no index out of bounds"),
                 _ => eprint!("{}", bounds.to_text()),
             }
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// `wgsim compute SCENE.toml`: run every pass of a scene (a capture of a
+/// wgpu program, or one of compute passes) and print every buffer after
+/// the last, typed as the first shader that writes it declares it.
+fn scene_buffers(args: &ComputeArgs) -> Result<ExitCode, String> {
+    for (flag, given) in [
+        ("--dispatch", args.dispatch.is_some()),
+        ("--buffer", !args.buffers.is_empty()),
+        ("--uniform", !args.uniforms.is_empty()),
+        ("--entry", args.shader.entry.is_some()),
+        ("--override", !args.shader.overrides.is_empty()),
+    ] {
+        if given {
+            eprintln!(
+                "error: {flag}: a scene's passes give their own dispatches, buffers, entry points and overrides"
+            );
+            return Ok(ExitCode::from(2));
+        }
+    }
+    let mut options = wgsim_runtime::scene::SceneOptions::default();
+    options.render.warp_size = args.warp_size;
+    options.render.parallel = args.threads > 1;
+    options.precision = Some(
+        args.precision
+            .parse::<Precision>()
+            .map_err(|e| format!("--precision {}: {e}", args.precision))?,
+    );
+    options.flush_denormals = args.flush_denormals.then_some(true);
+    options.checks = Checks::parse(&args.checks)?;
+    let scene = wgsim_runtime::scene::Scene::load(&args.shader.shader, &options)
+        .map_err(|e| e.to_string())?;
+    let out = scene.render(&options).map_err(|e| e.to_string())?;
+    let written = scene.written_buffers();
+    let words = |bytes: &[u8]| -> Vec<u32> {
+        bytes
+            .chunks(4)
+            .map(|c| {
+                let mut w = [0; 4];
+                w[..c.len()].copy_from_slice(c);
+                u32::from_le_bytes(w)
+            })
+            .collect()
+    };
+    if args.json {
+        let bufs: Vec<serde_json::Value> = out
+            .buffers
+            .iter()
+            .map(|(name, bytes)| {
+                serde_json::json!({
+                    "name": name,
+                    "type": written.get(name.as_str()).map(|s| s.type_name.clone()),
+                    "bytes": bytes.len(),
+                    "u32": words(bytes),
+                })
+            })
+            .collect();
+        println!("{}", serde_json::json!({ "buffers": bufs }));
+    } else {
+        for (name, bytes) in &out.buffers {
+            let ty = written.get(name.as_str()).map(|s| s.type_name.as_str());
+            println!(
+                "buffer `{name}`{} ({} bytes)",
+                ty.map(|t| format!(": {t}")).unwrap_or_default(),
+                bytes.len()
+            );
+            print!("{}", format_words(&words(bytes), ty.unwrap_or("u32")));
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -349,6 +349,12 @@ fn render_scene(
         write_probe(&mut outputs, probe, file)?;
     }
     let rendered = started.elapsed() - loaded;
+    if out.outputs.is_empty() {
+        eprintln!(
+            "the scene draws no target (its passes compute and copy): `wgsim compute {}` prints its buffers",
+            args.input.display()
+        );
+    }
     // Where each output goes: one output to a FILE.png, otherwise into a
     // directory (the current one by default) as SCENE-TARGET.png.
     // A device (`-o /dev/null`, `-o /dev/stdout`) takes one output too.

@@ -640,7 +640,7 @@ fn indirect_draw_mistakes_are_errors_at_their_line() {
         (
             "not-indexed",
             "mesh = \"strip\"\ndraw-indexed-indirect = { buffer = \"args\" }",
-            format!("scene.toml:{}:25: draw-indexed-indirect needs a mesh with indices", line + 1),
+            format!("scene.toml:{}:25: draw-indexed-indirect needs a mesh with indices or an index-buffer", line + 1),
         ),
         (
             "indexed",

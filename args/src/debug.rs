@@ -386,13 +386,17 @@ fn scene_compute_session(
         let Some((group, binding)) = slot.binding else {
             continue;
         };
-        if let Some(wgsim_runtime::scene::run::Resource::Buffer(name)) =
+        if let Some(wgsim_runtime::scene::run::Resource::Buffer { name, offset, size }) =
             plan.bindings.get(&(group, binding))
         {
+            // The bound range (two ranges of one buffer become two copies).
+            let bytes = &before.buffers[name];
+            let start = (*offset as usize).min(bytes.len());
+            let end = size.map_or(bytes.len(), |s| (start + s as usize).min(bytes.len()));
             buffers.push(wgsim_runtime::compute::Buffer {
                 group,
                 binding,
-                data: before.buffers[name].clone(),
+                data: bytes[start..end].to_vec(),
             });
         }
     }

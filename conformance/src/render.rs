@@ -111,6 +111,14 @@ impl<'a> Renderer<'a> {
     /// Create every resource of the scene.
     fn new(lp: &'a Lavapipe, scene: &'a Scene) -> Result<Self, String> {
         let device = &lp.device;
+        if !scene.copies.is_empty() {
+            return Err("copy passes do not run on lavapipe yet".into());
+        }
+        if let Some(t) = scene.target_contents.keys().next() {
+            return Err(format!(
+                "target `{t}` has initial contents (`file`), which are not uploaded to lavapipe yet"
+            ));
+        }
         let mut r = Renderer {
             lp,
             scene,
@@ -131,6 +139,7 @@ impl<'a> Renderer<'a> {
                     | wgpu::BufferUsages::STORAGE
                     | wgpu::BufferUsages::INDIRECT
                     | wgpu::BufferUsages::VERTEX
+                    | wgpu::BufferUsages::INDEX
                     | wgpu::BufferUsages::COPY_DST
                     | wgpu::BufferUsages::COPY_SRC,
             });
@@ -169,7 +178,7 @@ impl<'a> Renderer<'a> {
         let mut storage = std::collections::BTreeSet::new();
         for (program, bindings) in programs {
             for slot in &program.textures {
-                if let (ImageClass::Storage { .. }, Some(Resource::Texture(t))) =
+                if let (ImageClass::Storage { .. }, Some(Resource::Texture { name: t, .. })) =
                     (slot.class, bindings.get(&slot.binding))
                 {
                     storage.insert(t.clone());
@@ -226,7 +235,13 @@ impl<'a> Renderer<'a> {
             .passes
             .iter()
             .flatten()
-            .map(|d| (&d.shader_path, &d.label, &d.shader_source))
+            .flat_map(|d| {
+                std::iter::once((&d.shader_path, &d.label, &d.shader_source)).chain(
+                    d.fragment_shader
+                        .as_ref()
+                        .map(|(path, source)| (path, &d.label, source)),
+                )
+            })
             .chain(
                 scene
                     .computes
@@ -303,9 +318,9 @@ impl<'a> Renderer<'a> {
         res: &Resource,
         slot: &TextureSlot,
     ) -> Result<wgpu::TextureView, String> {
-        let texture = match res {
-            Resource::Texture(t) => &self.textures[t],
-            Resource::Target(t) => &self.targets[t],
+        let (texture, view) = match res {
+            Resource::Texture { name, view } => (&self.textures[name], *view),
+            Resource::Target(t) => (&self.targets[t], Default::default()),
             other => return Err(format!("{} is bound to {other:?}", slot.name)),
         };
         let dimension = match (slot.dim, slot.arrayed) {
@@ -322,8 +337,12 @@ impl<'a> Renderer<'a> {
             _ => wgpu::TextureAspect::All,
         };
         Ok(texture.create_view(&wgpu::TextureViewDescriptor {
-            dimension: Some(dimension),
+            dimension: Some(view.dimension.unwrap_or(dimension)),
             aspect,
+            base_mip_level: view.base_mip_level,
+            mip_level_count: view.mip_level_count,
+            base_array_layer: view.base_array_layer,
+            array_layer_count: view.array_layer_count,
             ..Default::default()
         }))
     }
@@ -352,11 +371,15 @@ impl<'a> Renderer<'a> {
             constants: &constants,
             zero_initialize_workgroup_memory: true,
         };
+        let fragment_module = plan
+            .fragment_shader
+            .as_ref()
+            .map_or(module, |(path, _)| &self.modules[path]);
         let fragment = plan
             .fragment_entry
             .as_deref()
             .map(|entry| wgpu::FragmentState {
-                module,
+                module: fragment_module,
                 entry_point: Some(entry),
                 compilation_options: options(),
                 targets: &state.targets,
@@ -435,7 +458,13 @@ impl<'a> Renderer<'a> {
                     )
                 })?;
                 let resource = match (u, res) {
-                    (Used::Buffer, Resource::Buffer(b)) => self.buffers[b].as_entire_binding(),
+                    (Used::Buffer, Resource::Buffer { name, offset, size }) => {
+                        wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                            buffer: &self.buffers[name],
+                            offset: *offset,
+                            size: size.and_then(wgpu::BufferSize::new),
+                        })
+                    }
                     (Used::Texture(_), _) => wgpu::BindingResource::TextureView(&views[key]),
                     (Used::Sampler, Resource::Sampler(s)) => {
                         wgpu::BindingResource::Sampler(&self.samplers[s])
@@ -552,7 +581,7 @@ impl<'a> Renderer<'a> {
                                 }
                                 None => wgpu::LoadOp::Load,
                             },
-                            store: wgpu::StoreOp::Store,
+                            store: c.store.unwrap_or(wgpu::StoreOp::Store),
                         },
                     })
                 })
@@ -567,7 +596,6 @@ impl<'a> Renderer<'a> {
                     .zip(depth_view.as_ref())
                     .map(|(d, view)| {
                         let format = self.scene.targets[d.target.get_ref()].format;
-                        let cleared = d.clear.is_some() || d.stencil_clear.is_some();
                         wgpu::RenderPassDepthStencilAttachment {
                             view,
                             depth_ops: format.has_depth_aspect().then_some(wgpu::Operations {
@@ -575,15 +603,14 @@ impl<'a> Renderer<'a> {
                                     Some(z) => wgpu::LoadOp::Clear(z),
                                     None => wgpu::LoadOp::Load,
                                 },
-                                store: wgpu::StoreOp::Store,
+                                store: d.store.unwrap_or(wgpu::StoreOp::Store),
                             }),
                             stencil_ops: format.has_stencil_aspect().then_some(wgpu::Operations {
-                                load: if cleared {
-                                    wgpu::LoadOp::Clear(d.stencil_clear.unwrap_or(0))
-                                } else {
-                                    wgpu::LoadOp::Load
+                                load: match d.stencil_clear {
+                                    Some(s) => wgpu::LoadOp::Clear(s),
+                                    None => wgpu::LoadOp::Load,
                                 },
-                                store: wgpu::StoreOp::Store,
+                                store: d.stencil_store.unwrap_or(wgpu::StoreOp::Store),
                             }),
                         }
                     });
@@ -609,6 +636,53 @@ impl<'a> Renderer<'a> {
                 let [r, g, b, a] = plan.blend_constant;
                 rp.set_blend_constant(wgpu::Color { r, g, b, a });
                 rp.set_stencil_reference(plan.stencil_reference);
+                let viewport = plan.viewport.or(pass.viewport.as_ref().map(|v| {
+                    let v = v.get_ref();
+                    wgsim_runtime::raster::viewport::Viewport {
+                        x: v.x,
+                        y: v.y,
+                        width: v.width,
+                        height: v.height,
+                        min_depth: v.min_depth,
+                        max_depth: v.max_depth,
+                    }
+                }));
+                // Draws with their own viewport or scissor: every draw of
+                // the pass sets both (its own, the pass's or the whole).
+                let own = plans
+                    .iter()
+                    .any(|p| p.viewport.is_some() || p.scissor.is_some());
+                if own {
+                    let [w, h] = pass
+                        .color
+                        .first()
+                        .map(|c| &c.target)
+                        .or(pass.depth.as_ref().map(|d| &d.target))
+                        .map_or([1, 1], |t| self.scene.targets[t.get_ref()].size);
+                    let v = viewport.unwrap_or(wgsim_runtime::raster::viewport::Viewport {
+                        x: 0.0,
+                        y: 0.0,
+                        width: w as f32,
+                        height: h as f32,
+                        min_depth: 0.0,
+                        max_depth: 1.0,
+                    });
+                    rp.set_viewport(v.x, v.y, v.width, v.height, v.min_depth, v.max_depth);
+                    let [x, y, sw, sh] = plan
+                        .scissor
+                        .map(|s| [s.x, s.y, s.width, s.height])
+                        .or(pass.scissor.as_ref().map(|s| *s.get_ref()))
+                        .unwrap_or([0, 0, w, h]);
+                    rp.set_scissor_rect(x, y, sw, sh);
+                }
+                for (slot, s) in plan.vertex_buffers.iter().enumerate() {
+                    let b = &self.buffers[&s.name];
+                    rp.set_vertex_buffer(slot as u32, b.slice(s.offset..s.offset + s.size));
+                }
+                if let Some((s, format)) = &plan.index_buffer {
+                    let b = &self.buffers[&s.name];
+                    rp.set_index_buffer(b.slice(s.offset..s.offset + s.size), *format);
+                }
                 let indexed = match &plan.mesh {
                     Some(m) => {
                         let (vb, ib) = &self.vertex_buffers[m];
@@ -618,17 +692,20 @@ impl<'a> Renderer<'a> {
                         }
                         ib.is_some()
                     }
-                    None => false,
+                    None => plan.index_buffer.is_some(),
                 };
                 if let Some(b) = &plan.instance_buffer {
                     let slot = u32::from(plan.mesh.is_some());
                     rp.set_vertex_buffer(slot, self.buffers[b].slice(..));
                 }
+                let instances = plan.first_instance..plan.first_instance + plan.instances;
                 match (&plan.indirect, indexed) {
                     (Some(i), true) => rp.draw_indexed_indirect(&self.buffers[&i.buffer], i.offset),
                     (Some(i), false) => rp.draw_indirect(&self.buffers[&i.buffer], i.offset),
-                    (None, true) => rp.draw_indexed(plan.vertices.clone(), 0, 0..plan.instances),
-                    (None, false) => rp.draw(plan.vertices.clone(), 0..plan.instances),
+                    (None, true) => {
+                        rp.draw_indexed(plan.vertices.clone(), plan.base_vertex, instances)
+                    }
+                    (None, false) => rp.draw(plan.vertices.clone(), instances),
                 }
             }
         }

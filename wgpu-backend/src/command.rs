@@ -19,15 +19,15 @@ use wgsim_vm::exec::Memory;
 
 /// One dispatch, with everything it reads resolved.
 #[derive(Debug)]
-struct Dispatch {
-    pipeline: Arc<ComputeShared>,
+pub(crate) struct Dispatch {
+    pub(crate) pipeline: Arc<ComputeShared>,
     /// Per bind group index: the group and its dynamic offsets.
-    groups: Vec<Option<(Arc<GroupShared>, Vec<u32>)>>,
-    size: DispatchSize,
+    pub(crate) groups: Vec<Option<(Arc<GroupShared>, Vec<u32>)>>,
+    pub(crate) size: DispatchSize,
 }
 
 #[derive(Debug)]
-enum DispatchSize {
+pub(crate) enum DispatchSize {
     Direct([u32; 3]),
     /// Three `u32`s at `offset` (checked to be inside the buffer).
     Indirect {
@@ -38,7 +38,7 @@ enum DispatchSize {
 
 /// A recorded command.
 #[derive(Debug)]
-enum Command {
+pub(crate) enum Command {
     CopyBuffer {
         source: Arc<BufferShared>,
         source_offset: u64,
@@ -86,7 +86,7 @@ enum Command {
 
 impl Command {
     /// The buffers it uses (which must be unmapped when it runs).
-    fn buffers(&self) -> Vec<&Arc<BufferShared>> {
+    pub(crate) fn buffers(&self) -> Vec<&Arc<BufferShared>> {
         match self {
             Command::CopyBuffer {
                 source,
@@ -116,7 +116,7 @@ impl Command {
     }
 
     /// The textures it uses (which must not be destroyed when it runs).
-    fn textures(&self) -> Vec<&Arc<crate::texture::TextureShared>> {
+    pub(crate) fn textures(&self) -> Vec<&Arc<crate::texture::TextureShared>> {
         match self {
             Command::CopyBuffer { .. }
             | Command::ClearBuffer { .. }
@@ -906,8 +906,8 @@ impl CommandBuffer {
 
 /// A submitted command buffer's commands, run on the queue's worker.
 pub(crate) struct Work {
-    name: String,
-    commands: Vec<Command>,
+    pub(crate) name: String,
+    pub(crate) commands: Vec<Command>,
 }
 
 impl Work {

@@ -263,12 +263,20 @@ impl DeviceInterface for Device {
 #[derive(Debug)]
 pub struct Queue {
     shared: Arc<Shared>,
+    /// Where its submissions are captured (`Options::capture`).
+    capture: Option<Arc<crate::capture::Captures>>,
 }
 
 impl Queue {
     pub(crate) fn new(device: &Device) -> Queue {
         Queue {
             shared: device.shared.clone(),
+            capture: device
+                .shared
+                .options
+                .capture
+                .as_ref()
+                .map(|dir| Arc::new(crate::capture::Captures::new(dir))),
         }
     }
 }
@@ -393,7 +401,12 @@ impl QueueInterface for Queue {
                     .validation("submit: a command buffer of another backend".into()),
             }
         }
+        let capture = self.capture.clone();
         let index = self.shared.enqueue(Box::new(move |device| {
+            // Before it runs: the contents it starts from.
+            if let Some(c) = &capture {
+                c.write(&work);
+            }
             let mut first = Ok(());
             for w in work {
                 if let Err(e) = w.run(device) {

@@ -42,6 +42,7 @@
 //! immediates, acceleration structures, mesh shaders, surfaces (see the
 //! README).
 
+mod capture;
 mod command;
 mod device;
 mod error;
@@ -63,6 +64,11 @@ pub struct Options {
     pub threads: usize,
     /// How float built-ins are computed.
     pub math: wgsim_vm::precision::MathMode,
+    /// Where each submission is written as a scene directory that
+    /// `wgsim render`, `wgsim compute` and `wgsim debug` replay (see the
+    /// `capture` module); by default the `WGSIM_CAPTURE` environment
+    /// variable's directory, if it is set.
+    pub capture: Option<std::path::PathBuf>,
 }
 
 impl Default for Options {
@@ -71,6 +77,9 @@ impl Default for Options {
             warp_size: 32,
             threads: 1,
             math: wgsim_vm::precision::MathMode::default(),
+            capture: std::env::var_os("WGSIM_CAPTURE")
+                .filter(|d| !d.is_empty())
+                .map(std::path::PathBuf::from),
         }
     }
 }

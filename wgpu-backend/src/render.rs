@@ -32,6 +32,11 @@ pub(crate) struct RenderShared {
     pub(crate) multisample: wgpu::MultisampleState,
     pub(crate) targets: Vec<Option<wgpu::ColorTargetState>>,
     pub(crate) groups: Vec<Arc<LayoutShared>>,
+    /// The vertex and fragment stages' sources.
+    pub(crate) sources: (
+        Option<crate::resource::StageSource>,
+        Option<crate::resource::StageSource>,
+    ),
 }
 
 #[derive(Debug)]
@@ -87,6 +92,15 @@ impl RenderPipeline {
                     .map(|f| f.targets.to_vec())
                     .unwrap_or_default(),
                 groups,
+                sources: (
+                    crate::resource::stage_source(
+                        desc.vertex.module,
+                        &desc.vertex.compilation_options,
+                    ),
+                    desc.fragment.as_ref().and_then(|f| {
+                        crate::resource::stage_source(f.module, &f.compilation_options)
+                    }),
+                ),
             }),
             device: device.clone(),
         }

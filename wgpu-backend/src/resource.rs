@@ -1204,6 +1204,7 @@ pub(crate) struct ComputeShared {
     /// `None` when creation failed.
     pub(crate) program: Option<Arc<Program>>,
     pub(crate) groups: Vec<Arc<LayoutShared>>,
+    pub(crate) source: Option<StageSource>,
 }
 
 #[derive(Debug)]
@@ -1455,6 +1456,32 @@ pub(crate) fn check_layout(
 /// Compile `module`'s entry point `entry` for `stage` with the pipeline's
 /// override constants. Without a name, the module's one entry point of
 /// that stage (WebGPU's rule).
+/// What a pipeline stage was compiled from: its module's label and WGSL
+/// and the override constants (what a capture writes).
+#[derive(Debug, Clone)]
+pub(crate) struct StageSource {
+    pub(crate) module: String,
+    pub(crate) source: String,
+    pub(crate) overrides: Vec<(String, f64)>,
+}
+
+/// The source of a stage compiled from `module` with `options`.
+pub(crate) fn stage_source(
+    module: &wgpu::ShaderModule,
+    options: &wgpu::PipelineCompilationOptions<'_>,
+) -> Option<StageSource> {
+    let m = module.as_custom::<ShaderModule>()?;
+    Some(StageSource {
+        module: m.label.clone(),
+        source: m.source.clone(),
+        overrides: options
+            .constants
+            .iter()
+            .map(|(k, v)| (k.to_string(), *v))
+            .collect(),
+    })
+}
+
 pub(crate) fn compile_stage(
     module: &wgpu::ShaderModule,
     entry: Option<&str>,
@@ -1532,6 +1559,7 @@ impl ComputePipeline {
                 label,
                 program,
                 groups,
+                source: stage_source(desc.module, &desc.compilation_options),
             }),
             device: device.clone(),
         }

@@ -402,3 +402,26 @@ fn one_device_serves_several_threads_at_once() {
         }
     });
 }
+
+/// The compute programs, captured: replaying the submission that ran the
+/// dispatches (through the scene runner, as `wgsim compute DIR/scene.toml`
+/// runs it) leaves a buffer with exactly the bytes the program read back.
+#[test]
+fn captures_of_the_compute_programs_replay_to_their_buffers() {
+    let ((output, histogram), replays) = captured("reduce", reduce);
+    for (what, bytes) in [("output", &output), ("histogram", &histogram)] {
+        let found = replays
+            .iter()
+            .filter(|r| r.works)
+            .flat_map(|r| &r.buffers)
+            .any(|(_, b)| b == bytes);
+        assert!(found, "reduce: no replayed buffer holds the {what}");
+    }
+    let (data, replays) = captured("scale", scale);
+    let found = replays
+        .iter()
+        .filter(|r| r.works)
+        .flat_map(|r| &r.buffers)
+        .any(|(_, b)| *b == data);
+    assert!(found, "scale: no replayed buffer holds the data");
+}

@@ -1812,3 +1812,53 @@ fn multisampled_textures_are_read_sample_by_sample_as_on_lavapipe() {
         assert!(max <= 1, "wgsim vs {name}: max diff {max}");
     }
 }
+
+/// The programs above, captured: the replay of the submission that drew
+/// (through the scene runner, as `wgsim render DIR/scene.toml` runs it)
+/// has a target with exactly the pixels the program read back, and the
+/// replay of the read-back copy fills the read-back buffer with them.
+#[test]
+fn captures_of_the_render_programs_replay_to_their_pixels() {
+    type Program = fn(&Gpu) -> Vec<u8>;
+    let programs: [(&str, Program); 5] = [
+        ("indexed-instanced-indirect", |g| scene(g, 1)),
+        ("msaa-resolve", |g| scene(g, 4)),
+        ("two-passes", two_passes),
+        ("stencil-scissor-blend", stencil),
+        ("shadow-map", shadow_map),
+    ];
+    for (name, program) in programs {
+        let (pixels, replays) = captured(name, program);
+        let drawn = replays
+            .iter()
+            .filter(|r| r.works)
+            .flat_map(|r| &r.targets)
+            .any(|(_, t)| *t == pixels);
+        assert!(
+            drawn,
+            "{name}: no replayed target has the program's pixels (captures: {:?})",
+            replays.iter().map(|r| &r.dir).collect::<Vec<_>>()
+        );
+        let row = (SIZE * 4) as usize;
+        let padded = row.next_multiple_of(256);
+        let read_back = replays.iter().flat_map(|r| &r.buffers).any(|(_, b)| {
+            b.len() == padded * SIZE as usize
+                && (0..SIZE as usize)
+                    .all(|y| b[y * padded..y * padded + row] == pixels[y * row..(y + 1) * row])
+        });
+        assert!(read_back, "{name}: the read-back copy did not replay");
+    }
+}
+
+/// Rendering into mip levels cannot be captured yet: the program runs on
+/// unchanged (and still matches lavapipe), its render submissions are not
+/// written.
+#[test]
+fn a_program_whose_capture_is_refused_runs_unchanged() {
+    let (levels, replays) = captured("mipmaps", mipmaps);
+    assert_eq!(levels, mipmaps(&wgsim()));
+    assert!(
+        replays.iter().all(|r| !r.works),
+        "rendering into mip levels was captured"
+    );
+}

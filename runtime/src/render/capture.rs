@@ -239,19 +239,22 @@ impl<'a> DrawHooks<'a> {
 pub struct OwnedTextures {
     /// One per `Program::textures` slot.
     pub textures: Vec<Texture>,
+    /// The view each is bound through.
+    pub views: Vec<crate::texture::TextureView>,
     /// One per `Program::samplers` slot.
     pub samplers: Vec<Sampler>,
 }
 
 impl OwnedTextures {
     /// Copies of `textures` (each texel of each level) and `samplers`.
-    pub fn copy(textures: &[&Texture], samplers: &[&Sampler]) -> Result<Self, TextureError> {
+    pub fn copy(textures: &[BoundTexture], samplers: &[&Sampler]) -> Result<Self, TextureError> {
         let mut owned = Vec::with_capacity(textures.len());
         for t in textures {
-            owned.push(copy_texture(t)?);
+            owned.push(copy_texture(t.texture)?);
         }
         Ok(OwnedTextures {
             textures: owned,
+            views: textures.iter().map(|t| t.view).collect(),
             samplers: samplers.iter().map(|s| **s).collect(),
         })
     }
@@ -260,6 +263,7 @@ impl OwnedTextures {
     pub fn duplicate(&self) -> OwnedTextures {
         OwnedTextures {
             textures: self.textures.iter().map(Texture::duplicate).collect(),
+            views: self.views.clone(),
             samplers: self.samplers.clone(),
         }
     }
@@ -274,7 +278,15 @@ impl OwnedTextures {
 
     /// The texture unit binding them to `program`'s slots.
     pub fn bindings(&self, program: &Program) -> Result<TextureBindings<'_>, TextureError> {
-        let bound: Vec<BoundTexture> = self.textures.iter().map(BoundTexture::whole).collect();
+        let bound: Vec<BoundTexture> = self
+            .textures
+            .iter()
+            .enumerate()
+            .map(|(k, texture)| BoundTexture {
+                texture,
+                view: self.views.get(k).copied().unwrap_or_default(),
+            })
+            .collect();
         let samplers: Vec<&Sampler> = self.samplers.iter().collect();
         TextureBindings::new(&program.textures, &program.samplers, &bound, &samplers)
     }

@@ -419,6 +419,12 @@ pub struct TargetDesc {
     pub size: Option<[u32; 2]>,
     #[serde(default = "one_u32")]
     pub samples: u32,
+    /// Its contents before the first pass, the raw bytes of a file
+    /// (relative to the scene file): colour texels row by row, each
+    /// pixel's samples in turn; for a depth or stencil format every
+    /// sample's depth as an `f32` and then every sample's stencil byte.
+    /// Zeros without it.
+    pub file: Option<Spanned<String>>,
 }
 
 /// A pass: a render pass (its attachments and draws), or with `kind =
@@ -447,7 +453,10 @@ pub struct PassDesc {
     /// Its resources by `"group:binding"`: buffers, textures (storage
     /// textures are written in place), targets and samplers.
     #[serde(default)]
-    pub bind: BTreeMap<String, Spanned<String>>,
+    pub bind: BTreeMap<String, Spanned<BindDesc>>,
+    /// A copy pass's copies, in order (`kind = "copy"`).
+    #[serde(default, rename = "copy")]
+    pub copies: Vec<Spanned<CopyDesc>>,
     /// Its workgroup counts `[x, y, z]` (`dispatchWorkgroups`).
     pub dispatch: Option<Spanned<[u32; 3]>>,
     /// Or the counts read, when the pass runs, from three `u32`s of a
@@ -463,6 +472,110 @@ pub enum PassKind {
     #[default]
     Render,
     Compute,
+    /// Copies between buffers, textures and targets and clears of buffer
+    /// ranges (WebGPU's `copyBufferToBuffer`, `copyBufferToTexture`,
+    /// `copyTextureToBuffer`, `copyTextureToTexture`, `clearBuffer`), in
+    /// order: `[[pass.copy]]` tables.
+    Copy,
+}
+
+/// What a `bind` entry binds: a resource by name (a whole buffer, a whole
+/// texture viewed as the shader declares it, a target or a sampler), a
+/// range of a buffer, or a view of part of a texture.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(untagged)]
+pub enum BindDesc {
+    Name(String),
+    /// `{ buffer = "b", offset = 256, size = 64 }` (the rest of the buffer
+    /// without `size`).
+    Buffer(BufferRangeDesc),
+    /// `{ texture = "t", base-mip = 1, mips = 1, base-layer = 0, layers =
+    /// 6, dimension = "cube" }`.
+    Texture(TextureViewDesc),
+}
+
+impl BindDesc {
+    /// The resource's name.
+    pub fn name(&self) -> &str {
+        match self {
+            BindDesc::Name(n) => n,
+            BindDesc::Buffer(b) => &b.buffer,
+            BindDesc::Texture(t) => &t.texture,
+        }
+    }
+}
+
+/// A range of a buffer.
+#[derive(Clone, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct BufferRangeDesc {
+    pub buffer: String,
+    #[serde(default)]
+    pub offset: u64,
+    pub size: Option<u64>,
+}
+
+/// A view of a texture (WebGPU's `GPUTextureViewDescriptor`): its mip
+/// levels and array layers, and how the shader sees them.
+#[derive(Clone, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct TextureViewDesc {
+    pub texture: String,
+    #[serde(default)]
+    pub base_mip: u32,
+    /// Mip levels from `base-mip` (the rest without it).
+    pub mips: Option<u32>,
+    #[serde(default)]
+    pub base_layer: u32,
+    /// Array layers from `base-layer` (the rest without it).
+    pub layers: Option<u32>,
+    /// `"2d"`, `"2d-array"`, `"cube"`, `"cube-array"`, `"3d"`, `"1d"`
+    /// (what the shader declares without it).
+    pub dimension: Option<wgpu_types::TextureViewDimension>,
+}
+
+/// One copy of a copy pass. Buffer ranges are `{ buffer, offset }`;
+/// texture regions `{ texture = "t", mip, origin = [x, y, z] }` (a layer
+/// or depth slice in `z`) or `{ target = "color" }`; a buffer's side of a
+/// copy with a texture adds `bytes-per-row` and `rows-per-image` (WebGPU's
+/// `GPUTexelCopyBufferLayout`).
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct CopyDesc {
+    /// What is read (absent: `clear` zeros `to`).
+    pub from: Option<CopyPlace>,
+    pub to: CopyPlace,
+    /// Bytes between buffers and for `clear`; `[width, height,
+    /// depth-or-layers]` texels with a texture.
+    pub size: CopySize,
+}
+
+/// The size of a copy: bytes, or a texel extent.
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(untagged)]
+pub enum CopySize {
+    Bytes(u64),
+    Extent([u32; 3]),
+}
+
+/// One side of a copy.
+#[derive(Clone, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct CopyPlace {
+    pub buffer: Option<String>,
+    pub texture: Option<String>,
+    pub target: Option<String>,
+    /// A buffer's byte offset.
+    #[serde(default)]
+    pub offset: u64,
+    pub bytes_per_row: Option<u32>,
+    pub rows_per_image: Option<u32>,
+    /// A texture's mip level.
+    #[serde(default)]
+    pub mip: u32,
+    /// A texture's or target's first texel (`z`: layer or depth slice).
+    #[serde(default)]
+    pub origin: [u32; 3],
 }
 
 /// Where an indirect command's arguments are: a buffer of the scene and a
@@ -483,6 +596,9 @@ pub struct ColorDesc {
     pub clear: Option<[f64; 4]>,
     /// A single-sample target the multisampled one resolves into.
     pub resolve: Option<Spanned<String>>,
+    /// `"discard"`: the target's contents are undefined after the pass
+    /// (zeros, as wgsim and lavapipe leave them); `"store"` if absent.
+    pub store: Option<wgpu_types::StoreOp>,
 }
 
 /// The depth-stencil attachment: cleared or loaded.
@@ -492,6 +608,10 @@ pub struct DepthDesc {
     pub target: Spanned<String>,
     pub clear: Option<f32>,
     pub stencil_clear: Option<u32>,
+    /// `"discard"` (depth and stencil are zero after the pass) or
+    /// `"store"` (the default).
+    pub store: Option<wgpu_types::StoreOp>,
+    pub stencil_store: Option<wgpu_types::StoreOp>,
 }
 
 /// The viewport (WebGPU's `setViewport`).
@@ -560,9 +680,36 @@ pub struct DrawDesc {
     pub write_mask: Option<String>,
     #[serde(default)]
     pub alpha_to_coverage: bool,
-    /// Resources by `"group:binding"`: a buffer, texture, target or sampler name.
+    /// Resources by `"group:binding"`: a buffer, texture, target or
+    /// sampler name, or a buffer range or texture view ([`BindDesc`]).
     #[serde(default)]
-    pub bind: BTreeMap<String, Spanned<String>>,
+    pub bind: BTreeMap<String, Spanned<BindDesc>>,
+    /// The fragment stage's WGSL file, when it is not `shader`.
+    pub fragment_shader: Option<Spanned<String>>,
+    /// Vertex buffers by slot (WebGPU's `setVertexBuffer` with the
+    /// pipeline's `GPUVertexBufferLayout`s), in place of a mesh and an
+    /// instance buffer.
+    #[serde(default)]
+    pub vertex_buffers: Vec<Spanned<VertexBufferDesc>>,
+    /// An index buffer (`setIndexBuffer`), in place of a mesh's indices:
+    /// then `indices`, `first-index` and `base-vertex` say what is drawn.
+    pub index_buffer: Option<Spanned<IndexBufferDesc>>,
+    pub indices: Option<Spanned<u32>>,
+    #[serde(default)]
+    pub first_index: u32,
+    #[serde(default)]
+    pub base_vertex: i32,
+    /// The first vertex (without an index buffer) and instance drawn.
+    #[serde(default)]
+    pub first_vertex: u32,
+    #[serde(default)]
+    pub first_instance: u32,
+    /// This draw's viewport and scissor rectangle, in place of the pass's
+    /// (`setViewport` and `setScissorRect` between draws).
+    pub viewport: Option<Spanned<ViewportDesc>>,
+    pub scissor: Option<Spanned<[u32; 4]>>,
+    /// The multisample mask (every sample if absent).
+    pub sample_mask: Option<u32>,
     /// The draw's counts read, when it runs, from a buffer that earlier
     /// passes may have written (`drawIndirect`: vertex count, instance
     /// count, first vertex, first instance, four `u32`s).
@@ -582,6 +729,33 @@ pub struct InstanceBufferDesc {
     pub buffer: String,
     pub stride: u64,
     pub attributes: Vec<AttributeDesc>,
+}
+
+/// A vertex buffer bound to a slot, with its layout.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct VertexBufferDesc {
+    pub buffer: String,
+    #[serde(default)]
+    pub offset: u64,
+    /// Bytes bound from `offset` (the rest of the buffer without it).
+    pub size: Option<u64>,
+    pub stride: u64,
+    /// `"vertex"` (the default) or `"instance"`.
+    #[serde(default)]
+    pub step_mode: wgpu_types::VertexStepMode,
+    pub attributes: Vec<AttributeDesc>,
+}
+
+/// An index buffer: a buffer of the scene, its format, a byte range.
+#[derive(Clone, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct IndexBufferDesc {
+    pub buffer: String,
+    pub format: IndexFormat,
+    #[serde(default)]
+    pub offset: u64,
+    pub size: Option<u64>,
 }
 
 /// One vertex attribute: `@location`, format and byte offset.

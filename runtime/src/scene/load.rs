@@ -4,11 +4,13 @@
 //! before anything is drawn. The result is a [`Scene`] (its state, in
 //! [`super::state`]), fully resolved.
 
+use super::draw_input::check_viewport;
 use super::file::{
     self, Address, BlendDesc, BlendPreset, DrawDesc, IndirectDesc, MeshDesc, PassKind, SamplerDesc,
     SceneFile, Spanned, TextureDesc,
 };
 use super::mesh::Mesh;
+use super::place::{load_module, names, Place};
 use super::settings::{SceneOptions, ShadingTechnique};
 use super::state::{
     ComputePlan, DispatchSize, DrawPlan, IndirectDraw, MeshBuffers, PipelineState, Resource, Scene,
@@ -33,78 +35,6 @@ use wgpu_types::{
     MultisampleState, PrimitiveState, StencilFaceState, StencilState, TextureDimension,
 };
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
-use wgsim_vm::bytecode::Program;
-use wgsim_vm::texture::ImageClass;
-
-/// Errors at a place of the scene file.
-struct Place<'a> {
-    file: &'a str,
-    text: &'a str,
-}
-
-impl Place<'_> {
-    fn at<T>(&self, spanned: &Spanned<T>, message: impl Into<String>) -> RuntimeError {
-        let (line, column) = file::line_col(self.text, spanned.span().start);
-        RuntimeError::Scene {
-            file: self.file.to_string(),
-            line,
-            column,
-            message: message.into(),
-        }
-    }
-
-    /// At byte offset `span.start` of the file.
-    fn span(&self, span: std::ops::Range<usize>, message: impl Into<String>) -> RuntimeError {
-        let (line, column) = file::line_col(self.text, span.start);
-        RuntimeError::Scene {
-            file: self.file.to_string(),
-            line,
-            column,
-            message: message.into(),
-        }
-    }
-
-    fn whole(&self, message: impl Into<String>) -> RuntimeError {
-        RuntimeError::Scene {
-            file: self.file.to_string(),
-            line: 0,
-            column: 0,
-            message: message.into(),
-        }
-    }
-}
-
-/// The WGSL file `shader` names (relative to `dir`), parsed once per
-/// scene: its path and module.
-fn load_module<'m>(
-    place: &Place,
-    dir: &Path,
-    modules: &'m mut BTreeMap<PathBuf, ShaderModule>,
-    shader: &Spanned<String>,
-) -> Result<(PathBuf, &'m ShaderModule), RuntimeError> {
-    let shader_path = dir.join(shader.get_ref());
-    if !modules.contains_key(&shader_path) {
-        let source = std::fs::read_to_string(&shader_path).map_err(|e| {
-            place.at(
-                shader,
-                format!("cannot read {}: {e}", shader_path.display()),
-            )
-        })?;
-        let module = ShaderModule::parse(&shader_path.display().to_string(), &source)
-            .map_err(|diag| place.at(shader, diag.to_string()))?;
-        modules.insert(shader_path.clone(), module);
-    }
-    let module = &modules[&shader_path];
-    Ok((shader_path, module))
-}
-
-fn names<T>(map: &BTreeMap<String, T>) -> String {
-    if map.is_empty() {
-        "none declared".into()
-    } else {
-        map.keys().cloned().collect::<Vec<_>>().join(", ")
-    }
-}
 
 impl Scene {
     /// Read, build and check the scene at `path`.
@@ -328,6 +258,7 @@ impl Scene {
             buffers.insert(name.clone(), Arc::new(GpuBuffer::new(&bytes)));
         }
         let mut targets = BTreeMap::new();
+        let mut target_contents = BTreeMap::new();
         for (spanned, t) in &desc.targets {
             let name = spanned.get_ref();
             // Target names become output file names (`SCENE-NAME.png`,
@@ -364,6 +295,11 @@ impl Scene {
                 ColorAttachment::new(t.format, 1, 1, info.samples).map(|_| ())
             };
             check.map_err(|e| place.whole(format!("target `{name}`: {e}")))?;
+            if let Some(f) = &t.file {
+                let bytes = read_target_file(&resolve(f.get_ref()), &info)
+                    .map_err(|e| place.at(f, format!("target `{name}`: {e}")))?;
+                target_contents.insert(name.clone(), bytes);
+            }
             targets.insert(name.clone(), info);
         }
 
@@ -375,8 +311,10 @@ impl Scene {
             samplers,
             buffers,
             targets,
+            target_contents,
             passes: Vec::new(),
             computes: BTreeMap::new(),
+            copies: BTreeMap::new(),
             aspect,
             frame_time,
             swaps: Vec::new(),
@@ -385,6 +323,18 @@ impl Scene {
         };
         let mut modules: BTreeMap<PathBuf, ShaderModule> = BTreeMap::new();
         for (p, pass) in desc.passes.iter().enumerate() {
+            if pass.kind.as_ref().map(|k| *k.get_ref()) == Some(PassKind::Copy) {
+                let plans = scene.plan_copies(&place, pass, p)?;
+                scene.copies.insert(p, plans);
+                scene.passes.push(Vec::new());
+                continue;
+            }
+            if let Some(c) = pass.copies.first() {
+                return Err(place.at(
+                    c,
+                    format!("pass {p}: `[[pass.copy]]` belongs to a copy pass (kind = \"copy\")"),
+                ));
+            }
             if pass.kind.as_ref().map(|k| *k.get_ref()) == Some(PassKind::Compute) {
                 let plan = scene.plan_compute(
                     &place,
@@ -500,7 +450,7 @@ impl Scene {
                                 .draws
                                 .iter()
                                 .flat_map(|d| d.bind.values())
-                                .find(|v| v.get_ref() == t);
+                                .find(|v| v.get_ref().name() == t);
                             return Err(match bound {
                                 Some(v) => place.at(v, message),
                                 None => place.whole(message),
@@ -540,7 +490,9 @@ impl Scene {
             }
             out
         };
-        if scene.outputs.is_empty() {
+        // A scene of compute and copy passes writes buffers, not images.
+        let writes_buffers = !scene.computes.is_empty() || !scene.copies.is_empty();
+        if scene.outputs.is_empty() && !writes_buffers {
             return Err(place.whole(
                 "the scene draws nothing to write (no pass with a colour target and no `output`)",
             ));
@@ -611,102 +563,6 @@ impl Scene {
             out.push([a.clone(), b.clone()]);
         }
         Ok(out)
-    }
-
-    /// A `bind` table's resources by `(group, binding)`.
-    fn resolve_bindings(
-        &self,
-        place: &Place,
-        bind: &BTreeMap<String, Spanned<String>>,
-    ) -> Result<BTreeMap<(u32, u32), Resource>, RuntimeError> {
-        let mut bindings = BTreeMap::new();
-        for (key, value) in bind {
-            let (g, b) = key
-                .split_once(':')
-                .and_then(|(g, b)| {
-                    Some((g.trim().parse::<u32>().ok()?, b.trim().parse::<u32>().ok()?))
-                })
-                .ok_or_else(|| place.at(value, format!("binding `{key}` is not GROUP:BINDING")))?;
-            let name = value.get_ref();
-            let res = if self.buffers.contains_key(name) {
-                Resource::Buffer(name.clone())
-            } else if self.textures.contains_key(name) {
-                Resource::Texture(name.clone())
-            } else if self.samplers.contains_key(name) {
-                Resource::Sampler(name.clone())
-            } else if self.targets.contains_key(name) {
-                Resource::Target(name.clone())
-            } else {
-                return Err(place.at(
-                    value,
-                    format!("`{name}` is no buffer, texture, sampler or target of the scene"),
-                ));
-            };
-            bindings.insert((g, b), res);
-        }
-        Ok(bindings)
-    }
-
-    /// Every binding `program` declares must be bound by `bindings`
-    /// (`who`: "the draw", "the pass"), with a resource of the right kind.
-    fn check_bindings(
-        &self,
-        place: &Place,
-        shader: &Spanned<String>,
-        program: &Program,
-        bindings: &BTreeMap<(u32, u32), Resource>,
-        who: &str,
-    ) -> Result<(), RuntimeError> {
-        for slot in &program.memories {
-            if let Some(key) = slot.binding {
-                match bindings.get(&key) {
-                    Some(Resource::Buffer(_)) => {}
-                    Some(other) => {
-                        return Err(place.at(shader, format!(
-                            "@group({}) @binding({}) `{}: {}` needs a buffer, but the scene binds {other:?}",
-                            key.0, key.1, slot.name, slot.type_name
-                        )))
-                    }
-                    None => {
-                        return Err(place.at(shader, format!(
-                            "the shader needs @group({}) @binding({}) `{}: {}`, but {who} binds nothing there (add it to `bind`)",
-                            key.0, key.1, slot.name, slot.type_name
-                        )))
-                    }
-                }
-            }
-        }
-        for slot in &program.textures {
-            let writes = matches!(slot.class, ImageClass::Storage { write: true, .. });
-            match bindings.get(&slot.binding) {
-                Some(Resource::Texture(_)) => {}
-                Some(Resource::Target(t)) if writes => {
-                    return Err(place.at(shader, format!(
-                        "@group({}) @binding({}) `{}: {}` is written, but `{t}` is a render target: bind a texture of the scene (`[textures.NAME]`)",
-                        slot.binding.0, slot.binding.1, slot.name, slot.type_name
-                    )))
-                }
-                Some(Resource::Target(_)) => {}
-                _ => {
-                    return Err(place.at(shader, format!(
-                        "the shader needs texture @group({}) @binding({}) `{}: {}`, but {who} binds no texture or target there",
-                        slot.binding.0, slot.binding.1, slot.name, slot.type_name
-                    )))
-                }
-            }
-        }
-        for slot in &program.samplers {
-            match bindings.get(&slot.binding) {
-                Some(Resource::Sampler(_)) => {}
-                _ => {
-                    return Err(place.at(shader, format!(
-                        "the shader needs sampler @group({}) @binding({}) `{}`, but {who} binds no sampler there",
-                        slot.binding.0, slot.binding.1, slot.name
-                    )))
-                }
-            }
-        }
-        Ok(())
     }
 
     /// Compute pass `p`: its shader compiled, its bindings and workgroup
@@ -844,7 +700,10 @@ impl Scene {
         // Checked here as a dispatch checks it, so that the error names the
         // scene and the pass before anything runs.
         let find = |g, b| match bindings.get(&(g, b)) {
-            Some(Resource::Buffer(name)) => Some((0, self.buffers[name].len())),
+            Some(Resource::Buffer { name, offset, size }) => {
+                let len = self.buffers[name].len() as u64;
+                Some((0, size.unwrap_or(len - offset) as usize))
+            }
             _ => None,
         };
         let groups = match dispatch {
@@ -908,36 +767,50 @@ impl Scene {
         depth: Option<TargetInfo>,
         samples: u32,
     ) -> Result<DrawPlan, RuntimeError> {
-        let (shader_path, module) = load_module(place, dir, modules, &draw.shader)?;
+        let fragment_shader = match &draw.fragment_shader {
+            Some(f) => {
+                let (path, m) = load_module(place, dir, modules, f)?;
+                Some((path, m.source().to_string(), f))
+            }
+            None => None,
+        };
+        let (shader_path, _) = load_module(place, dir, modules, &draw.shader)?;
+        let modules: &BTreeMap<PathBuf, ShaderModule> = modules;
+        let module = &modules[&shader_path];
+        let fragment_module = fragment_shader.as_ref().map_or(module, |f| &modules[&f.0]);
+        let fragment_spanned = fragment_shader.as_ref().map_or(&draw.shader, |f| f.2);
         let shader_source = module.source().to_string();
-        let pick =
-            |stage, wanted: Option<&String>, what: &str| -> Result<Option<String>, RuntimeError> {
-                let all: Vec<String> = module
-                    .entry_points()
-                    .into_iter()
-                    .filter(|(_, s)| *s == stage)
-                    .map(|(n, _)| n)
-                    .collect();
-                match wanted {
-                    Some(w) if all.contains(w) => Ok(Some(w.clone())),
-                    Some(w) => Err(place.at(
-                        &draw.shader,
-                        format!(
-                            "{what} entry point `{w}` not found (found: {})",
-                            all.join(", ")
-                        ),
-                    )),
-                    None if all.len() == 1 => Ok(Some(all[0].clone())),
-                    None if all.is_empty() => Ok(None),
-                    None => Err(place.at(
-                        &draw.shader,
-                        format!(
-                            "several {what} entry points ({}): name one with {what}-entry",
-                            all.join(", ")
-                        ),
-                    )),
-                }
-            };
+        let pick = |(module, shader): (&ShaderModule, &Spanned<String>),
+                    stage,
+                    wanted: Option<&String>,
+                    what: &str|
+         -> Result<Option<String>, RuntimeError> {
+            let all: Vec<String> = module
+                .entry_points()
+                .into_iter()
+                .filter(|(_, s)| *s == stage)
+                .map(|(n, _)| n)
+                .collect();
+            match wanted {
+                Some(w) if all.contains(w) => Ok(Some(w.clone())),
+                Some(w) => Err(place.at(
+                    shader,
+                    format!(
+                        "{what} entry point `{w}` not found (found: {})",
+                        all.join(", ")
+                    ),
+                )),
+                None if all.len() == 1 => Ok(Some(all[0].clone())),
+                None if all.is_empty() => Ok(None),
+                None => Err(place.at(
+                    shader,
+                    format!(
+                        "several {what} entry points ({}): name one with {what}-entry",
+                        all.join(", ")
+                    ),
+                )),
+            }
+        };
         let (vertex_entry, fragment_entry) = if draw.techniques.is_empty() {
             (draw.vertex_entry.as_ref(), draw.fragment_entry.as_ref())
         } else {
@@ -956,9 +829,15 @@ impl Scene {
                 t.fragment_entry.as_ref().or(draw.fragment_entry.as_ref()),
             )
         };
-        let vs = pick(wgsim_vm::bytecode::Stage::Vertex, vertex_entry, "vertex")?
-            .ok_or_else(|| place.at(&draw.shader, "the shader has no @vertex entry point"))?;
+        let vs = pick(
+            (module, &draw.shader),
+            wgsim_vm::bytecode::Stage::Vertex,
+            vertex_entry,
+            "vertex",
+        )?
+        .ok_or_else(|| place.at(&draw.shader, "the shader has no @vertex entry point"))?;
         let fs = pick(
+            (fragment_module, fragment_spanned),
             wgsim_vm::bytecode::Stage::Fragment,
             fragment_entry,
             "fragment",
@@ -972,13 +851,15 @@ impl Scene {
             check_bounds,
             ..CompileOptions::default()
         };
-        let compile_one = |entry: &str| {
+        let compile_one = |(module, shader): (&ShaderModule, &Spanned<String>), entry: &str| {
             compile(module, Some(entry), &options)
-                .map_err(|diag| place.at(&draw.shader, diag.to_string()))
+                .map_err(|diag| place.at(shader, diag.to_string()))
         };
-        let vertex = compile_one(&vs)?;
+        let vertex = compile_one((module, &draw.shader), &vs)?;
         let fragment = match &fs {
-            Some(f) if !colors.is_empty() => Some(compile_one(f)?),
+            Some(f) if !colors.is_empty() => {
+                Some(compile_one((fragment_module, fragment_spanned), f)?)
+            }
             _ => None,
         };
         let label = format!(
@@ -990,6 +871,9 @@ impl Scene {
                 .map(|f| format!("/{f}"))
                 .unwrap_or_default()
         );
+        let input = super::draw_input::plan(place, draw, &self.buffers)?;
+        let size = colors.first().or(depth.as_ref()).map_or([1, 1], |t| t.size);
+        let (viewport, scissor) = super::draw_input::view_state(place, draw, size)?;
         let (mesh, vertices) = match &draw.mesh {
             Some(m) => {
                 let buffers = self.meshes.get(m.get_ref()).ok_or_else(|| {
@@ -1016,8 +900,31 @@ impl Scene {
                         .min(count),
                 )
             }
-            None => (None, 0..draw.vertices.as_ref().map_or(3, |v| *v.get_ref())),
+            None => match input.as_ref().and_then(|i| i.index_buffer.as_ref()) {
+                Some(ib) => {
+                    if let Some(v) = &draw.vertices {
+                        return Err(place.at(v, "an indexed draw counts `indices`, not `vertices`"));
+                    }
+                    (None, super::draw_input::index_range(place, draw, ib)?)
+                }
+                None => {
+                    let count = draw.vertices.as_ref().map_or(3, |v| *v.get_ref());
+                    let first = draw.first_vertex;
+                    let end = first.checked_add(count).ok_or_else(|| {
+                        place.at(&draw.shader, "first-vertex + vertices is past 2^32")
+                    })?;
+                    (None, first..end)
+                }
+            },
         };
+        if input.as_ref().is_none_or(|i| i.index_buffer.is_none())
+            && (draw.first_index != 0 || draw.base_vertex != 0)
+        {
+            return Err(place.at(
+                &draw.shader,
+                "first-index and base-vertex belong to a draw with an `index-buffer`",
+            ));
+        }
         let instances = *draw.instances.get_ref();
         let invocations = limits::product(&[vertices.len() as u64, u64::from(instances)]);
         MAX_VERTEX_INVOCATIONS_PER_DRAW
@@ -1093,10 +1000,11 @@ impl Scene {
                     .unwrap_or_default(),
             }
         });
-        let mut vertex_buffers: Vec<_> = mesh
-            .as_ref()
-            .map(|m| vec![self.meshes[m].layout.clone()])
-            .unwrap_or_default();
+        let mut vertex_buffers: Vec<_> = match (&mesh, &input) {
+            (Some(m), _) => vec![self.meshes[m].layout.clone()],
+            (None, Some(i)) => i.layouts.clone(),
+            (None, None) => Vec::new(),
+        };
         let instance_buffer = match &draw.instance_buffer {
             Some(ib) => {
                 let desc = ib.get_ref();
@@ -1160,15 +1068,22 @@ impl Scene {
                 }
                 let has_indices = mesh
                     .as_ref()
-                    .is_some_and(|m| self.meshes[m].index_count > 0);
+                    .is_some_and(|m| self.meshes[m].index_count > 0)
+                    || input.as_ref().is_some_and(|i| i.index_buffer.is_some());
                 if indexed && !has_indices {
-                    return Err(place.at(i, "draw-indexed-indirect needs a mesh with indices"));
+                    return Err(place.at(
+                        i,
+                        "draw-indexed-indirect needs a mesh with indices or an index-buffer",
+                    ));
                 }
                 if !indexed && has_indices {
                     return Err(place.at(i, "the mesh has indices: use draw-indexed-indirect"));
                 }
-                if let Some(v) = &draw.vertices {
-                    return Err(place.at(v, format!("{key} gives the counts: no `vertices`")));
+                if let Some(v) = draw.vertices.as_ref().or(draw.indices.as_ref()) {
+                    return Err(place.at(
+                        v,
+                        format!("{key} gives the counts: no `vertices` or `indices`"),
+                    ));
                 }
                 if *draw.instances.get_ref() != 1 || !draw.instances.span().is_empty() {
                     return Err(place.at(
@@ -1210,7 +1125,12 @@ impl Scene {
                         wgpu_types::PrimitiveTopology::LineStrip
                             | wgpu_types::PrimitiveTopology::TriangleStrip
                     );
-                    (strip && mesh.is_some()).then_some(IndexFormat::Uint32)
+                    let indexed =
+                        mesh.is_some() || input.as_ref().is_some_and(|i| i.index_buffer.is_some());
+                    match input.as_ref().and_then(|i| i.index_buffer.as_ref()) {
+                        Some((_, format)) if strip => Some(*format),
+                        _ => (strip && indexed).then_some(IndexFormat::Uint32),
+                    }
                 }),
                 front_face: draw.front_face,
                 cull_mode: draw.cull,
@@ -1219,7 +1139,7 @@ impl Scene {
             depth_stencil,
             multisample: MultisampleState {
                 count: samples,
-                mask: !0,
+                mask: draw.sample_mask.map_or(!0, u64::from),
                 alpha_to_coverage_enabled: draw.alpha_to_coverage,
             },
             targets,
@@ -1245,6 +1165,10 @@ impl Scene {
                         "the instance buffer cannot feed `{vs}` (and the draw has no mesh): {e}"
                     ),
                 ),
+                None if input.is_some() => place.at(
+                    &draw.shader,
+                    format!("the draw's vertex-buffers cannot feed `{vs}`: {e}"),
+                ),
                 None => place.at(
                     &draw.shader,
                     format!("`{vs}` reads vertex attributes but the draw has no mesh: {e}"),
@@ -1268,47 +1192,47 @@ impl Scene {
             instance_buffer,
             blend_constant: draw.blend_constant,
             stencil_reference: draw.stencil.as_ref().map_or(0, |s| s.reference),
+            first_instance: draw.first_instance,
+            base_vertex: draw.base_vertex,
+            viewport,
+            scissor,
+            fragment_shader: fragment_shader.map(|(path, source, _)| (path, source)),
+            vertex_buffers: input
+                .as_ref()
+                .map(|i| i.vertex_buffers.clone())
+                .unwrap_or_default(),
+            index_buffer: input.and_then(|i| i.index_buffer),
         })
     }
 }
 
-/// `setViewport`'s rules as wgpu checks them: a size from 0 to
-/// `maxTextureDimension2D`, a rectangle within twice that range on either
-/// side of the origin (it may reach past the attachments: what falls
-/// outside is clipped), and a depth range inside `[0, 1]`, not reversed.
-fn check_viewport(v: &super::file::ViewportDesc) -> Result<(), String> {
-    let values = [v.x, v.y, v.width, v.height, v.min_depth, v.max_depth];
-    if values.iter().any(|c| !c.is_finite()) {
-        return Err(format!("every value must be finite, not {values:?}"));
-    }
-    let max = MAX_TEXTURE_DIMENSION_2D.max as f32;
-    if !(0.0..=max).contains(&v.width) || !(0.0..=max).contains(&v.height) {
+/// A target's initial contents from a file, its size checked before it
+/// is read: colour texels (every sample), or every depth as an `f32` and
+/// then every stencil byte.
+fn read_target_file(path: &Path, info: &TargetInfo) -> Result<Vec<u8>, String> {
+    let [w, h] = info.size;
+    let samples = w as u64 * h as u64 * u64::from(info.samples);
+    let texel = if info.depth {
+        5
+    } else {
+        ColorAttachment::new(info.format, 1, 1, 1)
+            .map_err(|e| e.to_string())?
+            .bytes()
+            .len() as u64
+    };
+    let expected = samples * texel;
+    let len = std::fs::metadata(path)
+        .map_err(|e| format!("cannot read {}: {e}", path.display()))?
+        .len();
+    if len != expected {
         return Err(format!(
-            "width {} and height {} must be between 0 and {max} ({MAX_TEXTURE_DIMENSION_2D})",
-            v.width, v.height
+            "{} holds {len} bytes; {w}x{h} {:?} with {} samples needs {expected}",
+            path.display(),
+            info.format,
+            info.samples
         ));
     }
-    let range = 2.0 * max;
-    if v.x < -range || v.y < -range || v.x + v.width > range - 1.0 || v.y + v.height > range - 1.0 {
-        return Err(format!(
-            "the rectangle [{}, {}] + [{}, {}] must lie within [-{range}, {}]",
-            v.x,
-            v.y,
-            v.width,
-            v.height,
-            range - 1.0
-        ));
-    }
-    if !(0.0..=1.0).contains(&v.min_depth)
-        || !(0.0..=1.0).contains(&v.max_depth)
-        || v.min_depth > v.max_depth
-    {
-        return Err(format!(
-            "min-depth {} and max-depth {} must be in [0, 1], min-depth <= max-depth",
-            v.min_depth, v.max_depth
-        ));
-    }
-    Ok(())
+    std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))
 }
 
 fn build_mesh(m: &MeshDesc, resolve: &dyn Fn(&str) -> PathBuf) -> Result<Mesh, String> {

@@ -8,7 +8,8 @@
 
 pub use super::settings::{FilterSetting, SceneOptions, ShadingTechnique};
 pub use super::state::{
-    ComputePlan, DispatchSize, DrawPlan, MeshBuffers, PipelineState, Resource, Scene, TargetInfo,
+    BufferSlice, ComputePlan, CopyPlan, DispatchSize, DrawPlan, Image, ImageRegion, MeshBuffers,
+    PipelineState, Resource, Scene, TargetInfo, TexelLayout,
 };
 
 /// A compute pass's report (label, workgroup counts, dispatch) and what
@@ -31,7 +32,7 @@ use crate::render::{
 use crate::texture::{BoundTexture, Texture, TextureBindings};
 use std::collections::BTreeMap;
 use std::path::Path;
-use wgpu_types::{Extent3d, IndexFormat, TextureDimension, TextureFormat};
+use wgpu_types::{Extent3d, IndexFormat, LoadOp, TextureDimension, TextureFormat};
 use wgsim_vm::bytecode::Program;
 use wgsim_vm::texture::{NoTextures, TextureUnit};
 
@@ -141,11 +142,26 @@ impl Live {
                     slot.class,
                     wgsim_vm::texture::ImageClass::Storage { write: true, .. }
                 );
-                if let (true, Some(Resource::Texture(t))) = (writes, bindings.get(&slot.binding)) {
+                if let (true, Some(Resource::Texture { name: t, .. })) =
+                    (writes, bindings.get(&slot.binding))
+                {
                     written
                         .entry(t.clone())
                         .or_insert_with(|| scene.textures[t].duplicate());
                 }
+            }
+        }
+        // Textures that copies write.
+        for plan in scene.copies.values().flatten() {
+            let to = match plan {
+                CopyPlan::BufferToImage { image, .. } => image,
+                CopyPlan::Images { to, .. } => to,
+                _ => continue,
+            };
+            if let Image::Texture(t) = &to.image {
+                written
+                    .entry(t.clone())
+                    .or_insert_with(|| scene.textures[t].duplicate());
             }
         }
         Live { buffers, written }
@@ -218,15 +234,27 @@ impl Scene {
         let mut images: BTreeMap<String, TargetImage> = BTreeMap::new();
         for (name, info) in &self.targets {
             let [w, h] = info.size;
+            let contents = self.target_contents.get(name);
             let image = if info.depth {
-                TargetImage::Depth(DepthStencilAttachment::new(
-                    info.format,
-                    w,
-                    h,
-                    info.samples,
-                )?)
+                let mut d = DepthStencilAttachment::new(info.format, w, h, info.samples)?;
+                if let Some(bytes) = contents {
+                    // Checked at load: every depth, then every stencil byte.
+                    let (depth, stencil) = d.planes_mut();
+                    let (zs, ss) = bytes.split_at(4 * depth.len());
+                    for (z, b) in depth.iter_mut().zip(zs.chunks_exact(4)) {
+                        *z = f32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+                    }
+                    let n = stencil.len().min(ss.len());
+                    stencil[..n].copy_from_slice(&ss[..n]);
+                }
+                TargetImage::Depth(d)
             } else {
-                TargetImage::Color(ColorAttachment::new(info.format, w, h, info.samples)?)
+                TargetImage::Color(match contents {
+                    Some(bytes) => {
+                        ColorAttachment::from_bytes(info.format, w, h, info.samples, bytes.clone())?
+                    }
+                    None => ColorAttachment::new(info.format, w, h, info.samples)?,
+                })
             };
             images.insert(name.clone(), image);
         }
@@ -268,6 +296,23 @@ impl Scene {
                     }
                     break 'frames;
                 }
+                if let Some(copies) = self.copies.get(&p) {
+                    for plan in copies {
+                        self.run_copy(plan, &live, &mut images).map_err(|e| {
+                            RuntimeError::Render {
+                                message: format!("{pass_name}: {e}"),
+                            }
+                        })?;
+                    }
+                    reports.push(PassReport {
+                        name: pass_name,
+                        draws: Vec::new(),
+                        dispatch: None,
+                        races: None,
+                        bounds: None,
+                    });
+                    continue;
+                }
                 if let Some(plan) = compute {
                     let (dispatch, races, bounds) =
                         self.run_compute(plan, &live, &sampled, options)?;
@@ -308,10 +353,10 @@ impl Scene {
                                 ),
                             });
                         };
-                        if d.clear.is_some() || d.stencil_clear.is_some() {
-                            let keep_depth = att.depth().first().copied().unwrap_or(1.0);
-                            att.clear(d.clear.unwrap_or(keep_depth), d.stencil_clear.unwrap_or(0))?;
-                        }
+                        // Each aspect cleared or loaded on its own.
+                        let load = |c: Option<f32>| c.map_or(LoadOp::Load, LoadOp::Clear);
+                        let stencil = d.stencil_clear.map_or(LoadOp::Load, LoadOp::Clear);
+                        att.load(Some(load(d.clear)), Some(stencil))?;
                         Some(att)
                     }
                     None => None,
@@ -383,14 +428,16 @@ impl Scene {
                 if let (Some(h), Some(c)) = (pass_heat, colors.first()) {
                     heat = Some((c.width(), c.height(), h));
                 }
-                // Resolve and put the attachments back.
-                for (c, att) in pass.color.iter().zip(colors) {
+                // Resolve, store and put the attachments back.
+                for (c, mut att) in pass.color.iter().zip(colors) {
                     if let Some(r) = &c.resolve {
                         images.insert(r.get_ref().clone(), TargetImage::Color(att.resolve()?));
                     }
+                    att.store(c.store.unwrap_or(wgpu_types::StoreOp::Store));
                     images.insert(c.target.get_ref().clone(), TargetImage::Color(att));
                 }
-                if let (Some(d), Some(att)) = (&pass.depth, depth) {
+                if let (Some(d), Some(mut att)) = (&pass.depth, depth) {
+                    att.store(d.store, d.stencil_store);
                     images.insert(d.target.get_ref().clone(), TargetImage::Depth(att));
                 }
                 let (races, bounds) = match checks {
@@ -501,17 +548,30 @@ impl Scene {
                 g.iter().all(|&n| u64::from(n) <= max).then_some(g)
             }
         };
-        let mut bound: Vec<&std::sync::Arc<crate::render::bind::GpuBuffer>> = Vec::new();
+        // Each bound range once: (buffer, first word, words).
+        let mut bound: Vec<(
+            &std::sync::Arc<crate::render::bind::GpuBuffer>,
+            usize,
+            usize,
+        )> = Vec::new();
         let find = |g, b| match plan.bindings.get(&(g, b)) {
-            Some(Resource::Buffer(name)) => Some(name),
+            Some(Resource::Buffer { name, offset, size }) => {
+                let len = live.buffers[name].len() as u64;
+                Some((name, *offset, size.unwrap_or(len - offset)))
+            }
             _ => None,
         };
         let mut index = BTreeMap::new();
         for slot in &plan.program.memories {
-            if let Some(name) = slot.binding.and_then(|(g, b)| find(g, b)) {
+            if let Some(key @ (name, offset, size)) = slot.binding.and_then(|(g, b)| find(g, b)) {
                 let next = bound.len();
-                index.entry(name).or_insert_with(|| {
-                    bound.push(&live.buffers[name]);
+                index.entry(key).or_insert_with(|| {
+                    let start = (offset / 4) as usize;
+                    bound.push((
+                        &live.buffers[name],
+                        start,
+                        (offset + size).div_ceil(4) as usize,
+                    ));
                     next
                 });
             }
@@ -521,11 +581,14 @@ impl Scene {
             return Ok(((plan.label.clone(), None, report), None, None));
         };
         let binding = crate::compute::bind_with(&plan.program, groups, |g, b| {
-            let name = find(g, b)?;
-            Some((index[name], live.buffers[name].len()))
+            let key = find(g, b)?;
+            Some((index[&key], key.2 as usize))
         })
         .map_err(err)?;
-        let words: Vec<wgsim_vm::exec::Memory> = bound.iter().map(|b| b.words()).collect();
+        let words: Vec<wgsim_vm::exec::Memory> = bound
+            .iter()
+            .map(|(b, start, end)| &b.words()[*start..*end])
+            .collect();
         let units = self.texture_unit(live, &plan.program, &plan.bindings, &plan.label, sampled)?;
         let textures: &dyn TextureUnit = match &units {
             Some(t) => t,
@@ -570,8 +633,10 @@ impl Scene {
     ) -> Result<DrawReport, RuntimeError> {
         let mut groups = BindGroups::new();
         for (&(g, b), res) in &plan.bindings {
-            if let Resource::Buffer(name) = res {
-                groups.bind_buffer(g, b, live.buffers[name].clone());
+            if let Resource::Buffer { name, offset, size } = res {
+                let buffer = live.buffers[name].clone();
+                let size = size.unwrap_or(buffer.len() as u64 - offset);
+                groups.bind_range(g, b, buffer, *offset as usize, size as usize)?;
             }
         }
         let unit = |program| self.texture_unit(live, program, &plan.bindings, &plan.label, sampled);
@@ -603,6 +668,13 @@ impl Scene {
             .instance_buffer
             .as_ref()
             .map(|b| live.buffers[b].bytes());
+        // A draw's own buffers, read when it runs.
+        let own: Vec<Vec<u8>> = plan
+            .vertex_buffers
+            .iter()
+            .chain(plan.index_buffer.as_ref().map(|(s, _)| s))
+            .map(|s| live.buffers[&s.name].read(s.offset as usize..(s.offset + s.size) as usize))
+            .collect();
         let (mut buffers, index_buffer) = match &plan.mesh {
             Some(m) => {
                 let mb = &self.meshes[m];
@@ -620,7 +692,20 @@ impl Scene {
                     ib,
                 )
             }
-            None => (Vec::new(), None),
+            None => {
+                let vertex = &own[..plan.vertex_buffers.len()];
+                let ib = plan.index_buffer.as_ref().map(|(_, format)| IndexBuffer {
+                    format: *format,
+                    data: &own[plan.vertex_buffers.len()],
+                    offset: 0,
+                    base_vertex: counts.base_vertex,
+                });
+                let vb = vertex
+                    .iter()
+                    .map(|data| VertexBufferBinding { data, offset: 0 })
+                    .collect();
+                (vb, ib)
+            }
         };
         if let Some(bytes) = &instance_bytes {
             buffers.push(VertexBufferBinding {
@@ -648,7 +733,7 @@ impl Scene {
             fragment_textures,
         };
         let state = PassState {
-            viewport: pass
+            viewport: plan.viewport.or(pass
                 .viewport
                 .as_ref()
                 .map(super::file::Spanned::get_ref)
@@ -659,17 +744,19 @@ impl Scene {
                     height: v.height,
                     min_depth: v.min_depth,
                     max_depth: v.max_depth,
-                }),
-            scissor: pass
+                })),
+            scissor: plan
                 .scissor
-                .as_ref()
-                .map(|s| *s.get_ref())
-                .map(|[x, y, width, height]| crate::raster::Rect {
-                    x,
-                    y,
-                    width,
-                    height,
-                }),
+                .or(pass
+                    .scissor
+                    .as_ref()
+                    .map(|s| *s.get_ref())
+                    .map(|[x, y, width, height]| crate::raster::Rect {
+                        x,
+                        y,
+                        width,
+                        height,
+                    })),
             blend_constant: plan.blend_constant,
             stencil_reference: plan.stencil_reference,
         };
@@ -683,6 +770,95 @@ impl Scene {
                 message: format!("{}: {e}", plan.label),
             }
         })
+    }
+
+    /// Run one copy of a copy pass (checked at load: every range and
+    /// region is inside its resource).
+    fn run_copy(
+        &self,
+        plan: &CopyPlan,
+        live: &Live,
+        images: &mut BTreeMap<String, TargetImage>,
+    ) -> Result<(), RuntimeError> {
+        use super::copy::{read_region, write_region, ImageMut};
+        let range = |s: &BufferSlice| s.offset as usize..(s.offset + s.size) as usize;
+        fn image<'a>(
+            scene: &'a Scene,
+            live: &'a Live,
+            images: &'a mut BTreeMap<String, TargetImage>,
+            i: &Image,
+        ) -> Result<ImageMut<'a>, RuntimeError> {
+            match i {
+                Image::Texture(t) => Ok(ImageMut::Texture(live.texture(scene, t))),
+                Image::Target(t) => match images.get_mut(t) {
+                    Some(TargetImage::Color(c)) => Ok(ImageMut::Color(c)),
+                    Some(TargetImage::Depth(d)) => Ok(ImageMut::Depth(d)),
+                    None => Err(RuntimeError::Render {
+                        message: format!("target `{t}` is missing"),
+                    }),
+                },
+            }
+        }
+        // The buffer rows of a region: (byte offset, length) per row.
+        let rows = |layout: &TexelLayout, r: &ImageRegion, row: usize| -> Vec<(usize, usize)> {
+            let [_, h, d] = r.extent.map(u64::from);
+            let mut out = Vec::new();
+            for z in 0..d {
+                for y in 0..h {
+                    let at = layout.offset
+                        + z * layout.bytes_per_row * layout.rows_per_image
+                        + y * layout.bytes_per_row;
+                    out.push((at as usize, row));
+                }
+            }
+            out
+        };
+        match plan {
+            CopyPlan::Buffers {
+                from,
+                to_buffer,
+                to_offset,
+            } => {
+                let bytes = live.buffers[&from.name].read(range(from));
+                live.buffers[to_buffer].write(*to_offset as usize, &bytes);
+            }
+            CopyPlan::Clear(s) => {
+                live.buffers[&s.name].write(s.offset as usize, &vec![0; s.size as usize]);
+            }
+            CopyPlan::BufferToImage {
+                buffer,
+                layout,
+                image: r,
+            } => {
+                let b = &live.buffers[buffer];
+                let row = region_row_bytes(self, r);
+                let mut bytes = Vec::new();
+                for (at, n) in rows(layout, r, row) {
+                    bytes.extend_from_slice(&b.read(at..at + n));
+                }
+                write_region(image(self, live, images, &r.image)?, r, &bytes)?;
+            }
+            CopyPlan::ImageToBuffer {
+                image: r,
+                buffer,
+                layout,
+            } => {
+                let bytes = read_region(&image(self, live, images, &r.image)?, r)?;
+                let row = region_row_bytes(self, r);
+                let b = &live.buffers[buffer];
+                for ((at, n), chunk) in rows(layout, r, row)
+                    .into_iter()
+                    .zip(bytes.chunks(row.max(1)))
+                {
+                    b.write(at, &chunk[..n.min(chunk.len())]);
+                }
+            }
+            CopyPlan::Images { from, to } => {
+                let bytes = read_region(&image(self, live, images, &from.image)?, from)?;
+                write_region(image(self, live, images, &to.image)?, to, &bytes)?;
+            }
+        }
+        Ok(())
     }
 
     /// Copies of the textures and samplers bound to `program`'s slots (for
@@ -719,7 +895,6 @@ impl Scene {
             return Ok(None);
         }
         let (textures, samplers) = self.bound_textures(live, program, bindings, sampled);
-        let textures: Vec<BoundTexture> = textures.into_iter().map(BoundTexture::whole).collect();
         TextureBindings::new(&program.textures, &program.samplers, &textures, &samplers)
             .map(Some)
             .map_err(|e| RuntimeError::Render {
@@ -735,12 +910,15 @@ impl Scene {
         program: &Program,
         bindings: &BTreeMap<(u32, u32), Resource>,
         sampled: &'s BTreeMap<String, Texture>,
-    ) -> (Vec<&'s Texture>, Vec<&'s crate::texture::Sampler>) {
+    ) -> (Vec<BoundTexture<'s>>, Vec<&'s crate::texture::Sampler>) {
         let mut textures = Vec::new();
         for slot in &program.textures {
             match bindings.get(&slot.binding) {
-                Some(Resource::Texture(t)) => textures.push(live.texture(self, t)),
-                Some(Resource::Target(t)) => textures.push(&sampled[t]),
+                Some(Resource::Texture { name, view }) => textures.push(BoundTexture {
+                    texture: live.texture(self, name),
+                    view: *view,
+                }),
+                Some(Resource::Target(t)) => textures.push(BoundTexture::whole(&sampled[t])),
                 _ => unreachable!("checked at load"),
             }
         }
@@ -781,8 +959,8 @@ fn draw_counts(scene: &Scene, live: &Live, plan: &DrawPlan) -> Result<DrawCounts
     let Some(ind) = &plan.indirect else {
         return Ok(DrawCounts {
             vertices: plan.vertices.clone(),
-            instances: 0..plan.instances,
-            base_vertex: 0,
+            instances: plan.first_instance..plan.first_instance.saturating_add(plan.instances),
+            base_vertex: plan.base_vertex,
         });
     };
     // Checked at load: whole words inside the buffer.
@@ -838,6 +1016,19 @@ fn draw_counts(scene: &Scene, live: &Live, plan: &DrawPlan) -> Result<DrawCounts
         instances: 0..instance_count,
         base_vertex,
     })
+}
+
+/// The bytes of one row of region `r`.
+fn region_row_bytes(scene: &Scene, r: &ImageRegion) -> usize {
+    let format = match &r.image {
+        Image::Texture(t) => scene.textures[t].format(),
+        Image::Target(t) => scene.targets[t].format,
+    };
+    let block = match format {
+        TextureFormat::Depth32Float => 4,
+        f => f.block_copy_size(None).unwrap_or(4) as usize,
+    };
+    r.extent[0] as usize * block
 }
 
 /// A target's contents as a sampleable texture.

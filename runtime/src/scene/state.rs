@@ -42,8 +42,17 @@ pub struct TargetInfo {
 /// What a binding refers to.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Resource {
-    Buffer(String),
-    Texture(String),
+    /// Bytes `offset..offset + size` of a buffer (`size`: to its end).
+    Buffer {
+        name: String,
+        offset: u64,
+        size: Option<u64>,
+    },
+    /// A texture, through a view of some of its levels and layers.
+    Texture {
+        name: String,
+        view: crate::texture::TextureView,
+    },
     /// A render target sampled as a texture.
     Target(String),
     Sampler(String),
@@ -79,6 +88,83 @@ pub struct DrawPlan {
     pub instance_buffer: Option<String>,
     pub blend_constant: [f64; 4],
     pub stencil_reference: u32,
+    /// The draw's own vertex and index buffers (`vertex-buffers`,
+    /// `index-buffer`), one per slot of `pipeline_state.vertex_buffers`:
+    /// empty with a mesh.
+    pub vertex_buffers: Vec<BufferSlice>,
+    pub index_buffer: Option<(BufferSlice, wgpu_types::IndexFormat)>,
+    pub first_instance: u32,
+    pub base_vertex: i32,
+    /// The draw's own viewport and scissor, in place of the pass's.
+    pub viewport: Option<crate::raster::viewport::Viewport>,
+    pub scissor: Option<crate::raster::Rect>,
+    /// The fragment stage's WGSL file and source when it is not
+    /// `shader_path`'s.
+    pub fragment_shader: Option<(PathBuf, String)>,
+}
+
+/// Bytes `offset..offset + size` of buffer `name` (checked at load to lie
+/// inside it).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct BufferSlice {
+    pub name: String,
+    pub offset: u64,
+    pub size: u64,
+}
+
+/// One copy of a copy pass, checked at load: every range and region lies
+/// inside its resource.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum CopyPlan {
+    Buffers {
+        from: BufferSlice,
+        to_buffer: String,
+        to_offset: u64,
+    },
+    /// Zeros into a buffer range.
+    Clear(BufferSlice),
+    /// Texel rows between a buffer (`bytes_per_row` apart, `rows_per_image`
+    /// rows per layer) and a region of a texture or target.
+    BufferToImage {
+        buffer: String,
+        layout: TexelLayout,
+        image: ImageRegion,
+    },
+    ImageToBuffer {
+        image: ImageRegion,
+        buffer: String,
+        layout: TexelLayout,
+    },
+    Images {
+        from: ImageRegion,
+        to: ImageRegion,
+    },
+}
+
+/// A buffer's side of a copy with a texture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TexelLayout {
+    pub offset: u64,
+    pub bytes_per_row: u64,
+    pub rows_per_image: u64,
+}
+
+/// A region of a texture's mip level (or of a target, whose only level
+/// it is).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ImageRegion {
+    pub image: Image,
+    pub mip: u32,
+    /// The first texel; `z` is the array layer or depth slice.
+    pub origin: [u32; 3],
+    pub extent: [u32; 3],
+}
+
+/// A texture or a target of the scene.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Image {
+    Texture(String),
+    Target(String),
 }
 
 impl Scene {
@@ -175,10 +261,15 @@ pub struct Scene {
     pub samplers: BTreeMap<String, Sampler>,
     pub buffers: BTreeMap<String, Arc<GpuBuffer>>,
     pub targets: BTreeMap<String, TargetInfo>,
+    /// The targets with initial contents (`file`), in the layout of
+    /// [`super::file::TargetDesc::file`].
+    pub target_contents: BTreeMap<String, Vec<u8>>,
     /// Per pass of `desc.passes`, its draws (none for a compute pass).
     pub passes: Vec<Vec<DrawPlan>>,
     /// The compute passes, by index in `desc.passes`.
     pub computes: BTreeMap<usize, ComputePlan>,
+    /// The copy passes' copies, by index in `desc.passes`.
+    pub copies: BTreeMap<usize, Vec<CopyPlan>>,
     /// Width over height of the scene's size (for cameras), and the
     /// seconds between frames.
     pub aspect: f32,
@@ -209,8 +300,10 @@ impl Scene {
                     if slot.kind != (MemoryKind::Storage { read_only: false }) {
                         continue;
                     }
-                    if let Some(Resource::Buffer(name)) =
-                        slot.binding.and_then(|b| bindings.get(&b))
+                    // Typed from its first byte: whole-buffer bindings.
+                    if let Some(Resource::Buffer {
+                        name, offset: 0, ..
+                    }) = slot.binding.and_then(|b| bindings.get(&b))
                     {
                         out.entry(name.as_str()).or_insert(slot);
                     }

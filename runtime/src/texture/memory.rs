@@ -315,6 +315,78 @@ impl Texture {
         Ok(())
     }
 
+    /// The byte ranges of `level` holding a region (`origin` its first
+    /// texel, `z` the slice; `extent` texels), row by row, slice by slice:
+    /// an error naming the level's size when it does not fit (or the
+    /// texture is multisampled, whose samples are not copied by region).
+    fn region_ranges(
+        &self,
+        level: u32,
+        origin: [u32; 3],
+        extent: [u32; 3],
+    ) -> Result<Vec<std::ops::Range<usize>>, TextureError> {
+        let size = self.level_extent(level);
+        let fits =
+            (0..3).all(|k| u64::from(origin[k]) + u64::from(extent[k]) <= u64::from(size[k]));
+        if level >= self.desc.mip_level_count || !fits || self.desc.sample_count != 1 {
+            return Err(TextureError::new(format!(
+                "the region {extent:?} at {origin:?} is not inside mip level {level} ({size:?}) of a single-sampled texture with {} levels",
+                self.desc.mip_level_count
+            )));
+        }
+        let block = texel_size(self.desc.format);
+        let [w, h, _] = size.map(|n| n as usize);
+        let row = extent[0] as usize * block;
+        let mut out = Vec::new();
+        for z in origin[2] as usize..(origin[2] + extent[2]) as usize {
+            for y in origin[1] as usize..(origin[1] + extent[1]) as usize {
+                let at = ((z * h + y) * w + origin[0] as usize) * block;
+                out.push(at..at + row);
+            }
+        }
+        Ok(out)
+    }
+
+    /// A region's texels, tightly packed (rows, then slices).
+    pub fn read_region(
+        &self,
+        level: u32,
+        origin: [u32; 3],
+        extent: [u32; 3],
+    ) -> Result<Vec<u8>, TextureError> {
+        let mut out = Vec::new();
+        for r in self.region_ranges(level, origin, extent)? {
+            out.extend_from_slice(&self.read_bytes(level, r));
+        }
+        Ok(out)
+    }
+
+    /// Overwrites a region with `bytes` laid out as
+    /// [`Texture::read_region`] gives them.
+    pub fn write_region(
+        &self,
+        level: u32,
+        origin: [u32; 3],
+        extent: [u32; 3],
+        bytes: &[u8],
+    ) -> Result<(), TextureError> {
+        let ranges = self.region_ranges(level, origin, extent)?;
+        let needed: usize = ranges.iter().map(|r| r.len()).sum();
+        if bytes.len() != needed {
+            return Err(TextureError::new(format!(
+                "{} bytes for a region of {needed}",
+                bytes.len()
+            )));
+        }
+        let mut at = 0;
+        for r in ranges {
+            let n = r.len();
+            self.write_bytes(level, r.start, &bytes[at..at + n])?;
+            at += n;
+        }
+        Ok(())
+    }
+
     /// Overwrites `level` with `bytes` in the layout of
     /// [`Texture::level_bytes`] (uploading a mip level or a storage
     /// texture's initial contents).

@@ -99,3 +99,65 @@ pub fn validation_error(gpu: &Gpu, f: impl FnOnce()) -> Option<String> {
     f();
     pollster::block_on(scope.pop()).map(|e| e.to_string())
 }
+
+/// What one captured submission replays to through the scene runner (as
+/// `wgsim render` and `wgsim compute` run it): its targets' bytes and its
+/// buffers' bytes by name, and whether it ran a draw or a dispatch.
+pub struct Replay {
+    pub dir: std::path::PathBuf,
+    pub targets: Vec<(String, Vec<u8>)>,
+    pub buffers: Vec<(String, Vec<u8>)>,
+    pub works: bool,
+}
+
+/// Run `program` on wgsim with captures into a fresh directory, then
+/// replay every submission it made, in order.
+pub fn captured<T>(test: &str, program: impl FnOnce(&Gpu) -> T) -> (T, Vec<Replay>) {
+    let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("captures")
+        .join(test);
+    let _ = std::fs::remove_dir_all(&root);
+    let gpu = wgsim_with(wgsim_wgpu::Options {
+        capture: Some(root.clone()),
+        ..wgsim_wgpu::Options::default()
+    });
+    let result = program(&gpu);
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
+    drop(gpu);
+    let dir = root.join("capture-1");
+    let mut subs: Vec<std::path::PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .collect();
+    subs.sort();
+    let options = wgsim_runtime::scene::SceneOptions::default();
+    let replays = subs
+        .into_iter()
+        .map(|d| {
+            let scene = wgsim_runtime::scene::Scene::load(&d.join("scene.toml"), &options)
+                .unwrap_or_else(|e| panic!("{e}"));
+            let out = scene
+                .render(&options)
+                .unwrap_or_else(|e| panic!("{}: {e}", d.display()));
+            let works = !scene.computes.is_empty() || scene.passes.iter().any(|p| !p.is_empty());
+            Replay {
+                dir: d,
+                targets: out
+                    .targets
+                    .iter()
+                    .filter_map(|(k, t)| match t {
+                        wgsim_runtime::scene::TargetImage::Color(c) => {
+                            Some((k.clone(), c.bytes().to_vec()))
+                        }
+                        wgsim_runtime::scene::TargetImage::Depth(_) => None,
+                    })
+                    .collect(),
+                buffers: out.buffers.into_iter().collect(),
+                works,
+            }
+        })
+        .collect();
+    (result, replays)
+}

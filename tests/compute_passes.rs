@@ -585,7 +585,7 @@ fn indirect_draws_run_what_the_buffer_says_and_skip_what_webgpu_skips() {
         (
             "first-instance",
             [6, 1, 0, 0, 1],
-            "indirect first instance 1: without the indirect-first-instance feature (wgsim has none) a draw must start at instance 0",
+            "indirect first instance 1: without the indirect-first-instance feature (`indirect-first-instance = true`) a draw must start at instance 0",
         ),
         (
             "past-indices",

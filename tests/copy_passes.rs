@@ -293,6 +293,78 @@ output = [\"copy\"]
 }
 
 #[test]
+fn clears_occlusion_queries_and_per_target_states() {
+    // Two targets: `a` cleared to white, then a region of it zeroed by a
+    // copy pass; `b` drawn with write mask "g" only. A query counts the
+    // samples of the draw (all 8x8 pass: no depth).
+    let shader = "
+struct O { @location(0) a: vec4<f32>, @location(1) b: vec4<f32> }
+@vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    return vec4<f32>(f32(i & 1u) * 4.0 - 1.0, f32(i >> 1u) * 4.0 - 1.0, 0.0, 1.0);
+}
+@fragment fn fs() -> O { return O(vec4<f32>(0.0, 0.0, 1.0, 1.0), vec4<f32>(1.0)); }
+";
+    let scene = "
+output = [\"a\", \"b\"]
+[targets.a]
+format = \"rgba8unorm\"
+size = [8, 8]
+[targets.b]
+format = \"rgba8unorm\"
+size = [8, 8]
+[buffers.queries]
+size = 16
+fill = { kind = \"constant-u32\", value = 99 }
+
+[[pass]]
+color = [{ target = \"a\", clear = [1, 1, 1, 1] }, { target = \"b\", clear = [0, 0, 0, 0] }]
+[[pass.draw]]
+shader = \"s.wgsl\"
+color-targets = [{ write-mask = \"\" }, { write-mask = \"g\" }]
+occlusion-query = { buffer = \"queries\", offset = 8 }
+
+[[pass]]
+kind = \"copy\"
+[[pass.copy]]
+to = { target = \"a\", origin = [2, 2, 0] }
+size = [4, 4, 1]
+";
+    let s = load(
+        "clears",
+        &[
+            ("scene.toml", scene.as_bytes()),
+            ("s.wgsl", shader.as_bytes()),
+        ],
+    )
+    .unwrap();
+    let out = s.render(&SceneOptions::default()).unwrap();
+    let a = color(&out, "a");
+    for y in 0..8 {
+        for x in 0..8 {
+            let at = (y * 8 + x) * 4;
+            let inside = (2..6).contains(&x) && (2..6).contains(&y);
+            let want: &[u8] = if inside { &[0; 4] } else { &[255; 4] };
+            assert_eq!(
+                &a[at..at + 4],
+                want,
+                "a ({x}, {y}): masked out, then cleared inside"
+            );
+        }
+    }
+    assert!(
+        color(&out, "b").chunks(4).all(|p| p == [0, 255, 0, 0]),
+        "b: green only"
+    );
+    let q = &out.buffers["queries"];
+    assert_eq!(&q[..8], &[99, 0, 0, 0, 99, 0, 0, 0], "untouched");
+    assert_eq!(
+        u64::from_le_bytes(q[8..16].try_into().unwrap()),
+        64,
+        "64 samples passed"
+    );
+}
+
+#[test]
 fn the_new_keys_mistakes_are_errors_at_their_line() {
     let shader = "@vertex fn vs() -> @builtin(position) vec4<f32> { return vec4<f32>(0.0); }
 @fragment fn fs() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }";
@@ -370,6 +442,21 @@ fn the_new_keys_mistakes_are_errors_at_their_line() {
             "scissor",
             draw("scissor = [8, 8, 9, 1]"),
             "scene.toml:12:11: scissor: [8, 8, 9, 1] reaches beyond the 16x16 attachments",
+        ),
+        (
+            "query",
+            draw("occlusion-query = { buffer = \"b\", offset = 4 }"),
+            "scene.toml:12:19: occlusion-query: 8 bytes at offset 4 of buffer `b` (64 bytes): the offset a multiple of 8, the range inside the buffer",
+        ),
+        (
+            "color-targets",
+            draw("color-targets = [{ write-mask = \"r\" }, {}]"),
+            "scene.toml:12:18: color-targets: 2 entries for the pass's 1 colour attachments",
+        ),
+        (
+            "clear-region",
+            copy("to = { target = \"color\", origin = [0, 8, 0] }\nsize = [16, 9, 1]"),
+            "scene.toml:10:1: pass 0: clear: [16, 9, 1] texels at [0, 8, 0] reach past mip 0 ([16, 16, 1])",
         ),
     ];
     for (test, body, want) in cases {

@@ -89,6 +89,35 @@ fn agree(x: u32, y: u32, kind: ScalarKind, tol: FloatTolerance, c: &mut BufferCo
     }
 }
 
+/// Compare two buffers word by word, exactly (a buffer copies wrote,
+/// whose type no shader declares).
+pub fn compare_words(wgsim: &[u8], reference: &[u8]) -> BufferComparison {
+    let (ours, theirs) = (le_words(wgsim), le_words(reference));
+    let mut c = BufferComparison::default();
+    if theirs.len() < ours.len() {
+        c.mismatches += 1;
+        c.first = Some((
+            "the buffer's length".into(),
+            format!("{} bytes", wgsim.len()),
+            format!("{} bytes", reference.len()),
+        ));
+    }
+    for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+        c.scalars += 1;
+        if a != b {
+            c.mismatches += 1;
+            if c.first.is_none() {
+                c.first = Some((
+                    format!("word {i} (byte {})", 4 * i),
+                    format!("{a:#010x}"),
+                    format!("{b:#010x}"),
+                ));
+            }
+        }
+    }
+    c
+}
+
 /// Compare wgsim's contents of a buffer with lavapipe's (`reference`, at
 /// least as long: lavapipe's buffers are padded to whole words), the
 /// buffer holding `vars` (the variable a shader writes it through).

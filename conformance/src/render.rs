@@ -111,13 +111,27 @@ impl<'a> Renderer<'a> {
     /// Create every resource of the scene.
     fn new(lp: &'a Lavapipe, scene: &'a Scene) -> Result<Self, String> {
         let device = &lp.device;
-        if !scene.copies.is_empty() {
-            return Err("copy passes do not run on lavapipe yet".into());
+        if scene.desc.indirect_first_instance == Some(true) {
+            return Err(
+                "indirect-first-instance: the lavapipe device is created without the feature"
+                    .into(),
+            );
         }
-        if let Some(t) = scene.target_contents.keys().next() {
-            return Err(format!(
-                "target `{t}` has initial contents (`file`), which are not uploaded to lavapipe yet"
-            ));
+        if scene
+            .passes
+            .iter()
+            .flatten()
+            .any(|d| d.occlusion_query.is_some())
+        {
+            return Err("occlusion queries do not run on lavapipe yet".into());
+        }
+        for t in scene.target_contents.keys() {
+            let info = &scene.targets[t];
+            if info.depth || info.samples > 1 {
+                return Err(format!(
+                    "target `{t}`: initial contents (`file`) of a depth or multisampled target cannot be uploaded to a WebGPU texture"
+                ));
+            }
         }
         let mut r = Renderer {
             lp,
@@ -193,7 +207,7 @@ impl<'a> Renderer<'a> {
             let mut usage =
                 wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::TEXTURE_BINDING;
             if unreadable_reason(info.format, info.samples).is_none() {
-                usage |= wgpu::TextureUsages::COPY_SRC;
+                usage |= wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::COPY_DST;
             }
             let texture = device.create_texture(&wgpu::TextureDescriptor {
                 label: Some(name),
@@ -209,6 +223,24 @@ impl<'a> Renderer<'a> {
                 usage,
                 view_formats: &[],
             });
+            if let Some(bytes) = scene.target_contents.get(name) {
+                // Colour, single-sampled: checked above.
+                let [w, h] = info.size;
+                lp.queue.write_texture(
+                    texture.as_image_copy(),
+                    bytes,
+                    wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(bytes.len() as u32 / h.max(1)),
+                        rows_per_image: None,
+                    },
+                    wgpu::Extent3d {
+                        width: w,
+                        height: h,
+                        depth_or_array_layers: 1,
+                    },
+                );
+            }
             r.targets.insert(name.clone(), texture);
         }
         for (name, s) in &scene.samplers {
@@ -280,6 +312,7 @@ impl<'a> Renderer<'a> {
             format,
             usage: wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_DST
+                | wgpu::TextureUsages::COPY_SRC
                 | if storage {
                     wgpu::TextureUsages::STORAGE_BINDING
                 } else {
@@ -542,6 +575,10 @@ impl<'a> Renderer<'a> {
                 self.compute_pass(&mut encoder, pass.name.as_deref(), plan)?;
                 continue;
             }
+            if let Some(copies) = self.scene.copies.get(&p) {
+                self.copy_pass(&mut encoder, copies)?;
+                continue;
+            }
             let mut prepared = Vec::new();
             for plan in plans {
                 let pipeline = self.pipeline(plan);
@@ -712,6 +749,125 @@ impl<'a> Renderer<'a> {
         Ok(encoder)
     }
 
+    /// Encode a copy pass's copies (clears of texture regions as copies
+    /// from a buffer of zeros: lavapipe's device has no CLEAR_TEXTURE).
+    fn copy_pass(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        copies: &[wgsim_runtime::scene::run::CopyPlan],
+    ) -> Result<(), String> {
+        use wgsim_runtime::scene::run::{CopyPlan, Image, ImageRegion, TexelLayout};
+        let image = |r: &ImageRegion| {
+            let (texture, aspect) = match &r.image {
+                Image::Texture(t) => (&self.textures[t], wgpu::TextureAspect::All),
+                Image::Target(t) => {
+                    let depth = self.scene.targets[t].depth;
+                    let aspect = if depth {
+                        wgpu::TextureAspect::DepthOnly
+                    } else {
+                        wgpu::TextureAspect::All
+                    };
+                    (&self.targets[t], aspect)
+                }
+            };
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: r.mip,
+                origin: wgpu::Origin3d {
+                    x: r.origin[0],
+                    y: r.origin[1],
+                    z: r.origin[2],
+                },
+                aspect,
+            }
+        };
+        let extent = |r: &ImageRegion| wgpu::Extent3d {
+            width: r.extent[0],
+            height: r.extent[1],
+            depth_or_array_layers: r.extent[2],
+        };
+        let layout = |l: &TexelLayout| wgpu::TexelCopyBufferLayout {
+            offset: l.offset,
+            bytes_per_row: Some(l.bytes_per_row as u32),
+            rows_per_image: Some(l.rows_per_image as u32),
+        };
+        for c in copies {
+            match c {
+                CopyPlan::Buffers {
+                    from,
+                    to_buffer,
+                    to_offset,
+                } => encoder.copy_buffer_to_buffer(
+                    &self.buffers[&from.name],
+                    from.offset,
+                    &self.buffers[to_buffer],
+                    *to_offset,
+                    from.size,
+                ),
+                CopyPlan::Clear(s) => {
+                    encoder.clear_buffer(&self.buffers[&s.name], s.offset, Some(s.size))
+                }
+                CopyPlan::ClearImage(r) => {
+                    let info = image(r);
+                    let block = u64::from(
+                        info.texture
+                            .format()
+                            .block_copy_size(Some(info.aspect))
+                            .unwrap_or(4),
+                    );
+                    let row = (u64::from(r.extent[0]) * block).next_multiple_of(256);
+                    let rows = u64::from(r.extent[1]) * u64::from(r.extent[2]);
+                    let zeros = self.lp.device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("zeros"),
+                        size: (row * rows).max(4),
+                        usage: wgpu::BufferUsages::COPY_SRC,
+                        mapped_at_creation: false,
+                    });
+                    encoder.copy_buffer_to_texture(
+                        wgpu::TexelCopyBufferInfo {
+                            buffer: &zeros,
+                            layout: wgpu::TexelCopyBufferLayout {
+                                offset: 0,
+                                bytes_per_row: Some(row as u32),
+                                rows_per_image: Some(r.extent[1]),
+                            },
+                        },
+                        info,
+                        extent(r),
+                    );
+                }
+                CopyPlan::BufferToImage {
+                    buffer,
+                    layout: l,
+                    image: r,
+                } => encoder.copy_buffer_to_texture(
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: &self.buffers[buffer],
+                        layout: layout(l),
+                    },
+                    image(r),
+                    extent(r),
+                ),
+                CopyPlan::ImageToBuffer {
+                    image: r,
+                    buffer,
+                    layout: l,
+                } => encoder.copy_texture_to_buffer(
+                    image(r),
+                    wgpu::TexelCopyBufferInfo {
+                        buffer: &self.buffers[buffer],
+                        layout: layout(l),
+                    },
+                    extent(r),
+                ),
+                CopyPlan::Images { from, to } => {
+                    encoder.copy_texture_to_texture(image(from), image(to), extent(from))
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Encode compute pass `plan`: its pipeline (automatic layout), bind
     /// groups and dispatch.
     fn compute_pass(
@@ -763,7 +919,9 @@ impl<'a> Renderer<'a> {
     fn read_back(&self, mut encoder: wgpu::CommandEncoder) -> Result<Reference, String> {
         let device = &self.lp.device;
         let mut written = Vec::new();
-        for name in self.scene.written_buffers().keys() {
+        let by_shaders = self.scene.written_buffers();
+        let copied = self.scene.copied_buffers();
+        for name in by_shaders.keys().chain(copied.iter()) {
             let source = &self.buffers[*name];
             let staging = device.create_buffer(&wgpu::BufferDescriptor {
                 label: Some(name),

@@ -224,6 +224,15 @@ pub fn compare_written_buffers(
         let c = compare_typed(mine, reference, &slot.vars, tolerance, order);
         out.push((buffer.to_string(), c));
     }
+    for buffer in scene.copied_buffers() {
+        let (Some(mine), Some(reference)) = (ours.get(buffer), theirs.get(buffer)) else {
+            return Err(format!("{name} buffer `{buffer}`: missing on one side"));
+        };
+        out.push((
+            buffer.to_string(),
+            crate::buffers::compare_words(mine, reference),
+        ));
+    }
     Ok(out)
 }
 

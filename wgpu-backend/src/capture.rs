@@ -33,19 +33,44 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
+/// `N`, `FIRST..LAST` (inclusive) or `FIRST..`: submission numbers.
+pub(crate) fn parse_submissions(s: &str) -> Result<std::ops::RangeInclusive<u64>, String> {
+    let number = |t: &str| {
+        t.trim()
+            .parse::<u64>()
+            .ok()
+            .filter(|&n| n > 0)
+            .ok_or_else(|| format!("`{t}` is not a submission number (1, 2, ...)"))
+    };
+    match s.split_once("..") {
+        None => number(s).map(|n| n..=n),
+        Some((a, "")) => number(a).map(|a| a..=u64::MAX),
+        Some((a, b)) => {
+            let (a, b) = (number(a)?, number(b.trim_start_matches('='))?);
+            if a > b {
+                return Err(format!("{a}..{b} is empty"));
+            }
+            Ok(a..=b)
+        }
+    }
+}
+
 /// A queue's captures.
 #[derive(Debug)]
 pub(crate) struct Captures {
     root: PathBuf,
+    /// The submissions to capture (all when `None`).
+    which: Option<std::ops::RangeInclusive<u64>>,
     /// `root/capture-K`, made at the first submission.
     dir: Mutex<Option<PathBuf>>,
     submitted: AtomicU64,
 }
 
 impl Captures {
-    pub(crate) fn new(root: &Path) -> Captures {
+    pub(crate) fn new(root: &Path, which: Option<std::ops::RangeInclusive<u64>>) -> Captures {
         Captures {
             root: root.to_path_buf(),
+            which,
             dir: Mutex::new(None),
             submitted: AtomicU64::new(0),
         }
@@ -53,14 +78,22 @@ impl Captures {
 
     /// Write one submission's capture (on the queue's thread, before the
     /// work runs); a failure is reported on stderr.
-    pub(crate) fn write(&self, works: &[Work]) {
+    pub(crate) fn write(&self, works: &[Work], features: wgpu::Features) {
         let n = self.submitted.fetch_add(1, Ordering::AcqRel) + 1;
-        if let Err(e) = self.try_write(n, works) {
+        if self.which.as_ref().is_some_and(|w| !w.contains(&n)) {
+            return;
+        }
+        if let Err(e) = self.try_write(n, works, features) {
             eprintln!("wgsim-wgpu: submission {n} was not captured: {e}");
         }
     }
 
-    fn try_write(&self, n: u64, works: &[Work]) -> Result<PathBuf, String> {
+    fn try_write(
+        &self,
+        n: u64,
+        works: &[Work],
+        features: wgpu::Features,
+    ) -> Result<PathBuf, String> {
         let dir = self.queue_dir()?;
         let final_dir = dir.join(format!("submit-{n:04}"));
         let partial = dir.join(format!("submit-{n:04}.partial"));
@@ -68,7 +101,7 @@ impl Captures {
         let result = Writer::new(&partial).and_then(|mut w| {
             let commands: Vec<&Command> = works.iter().flat_map(|w| &w.commands).collect();
             let names: Vec<&str> = works.iter().map(|w| w.name.as_str()).collect();
-            w.scene(n, &names, &commands)
+            w.scene(n, &names, &commands, features)
         });
         match result {
             Ok(()) => {
@@ -154,7 +187,12 @@ struct Writer {
     textures: HashMap<*const TextureShared, String>,
     /// The textures rendered into: the scene's targets.
     targets: HashSet<*const TextureShared>,
+    /// Targets of single levels and layers (`(texture, mip, layer)`) of
+    /// textures rendered into that have several.
+    subresources: HashMap<(*const TextureShared, u32, u32), String>,
     samplers: Vec<(String, String)>,
+    /// Occlusion query sets, as buffers of one `u64` per query.
+    queries: HashMap<*const crate::render::QuerySetShared, String>,
     shaders: HashMap<String, String>,
     outputs: Vec<String>,
 }
@@ -172,7 +210,9 @@ impl Writer {
             buffers: HashMap::new(),
             textures: HashMap::new(),
             targets: HashSet::new(),
+            subresources: HashMap::new(),
             samplers: Vec::new(),
+            queries: HashMap::new(),
             shaders: HashMap::new(),
             outputs: Vec::new(),
         })
@@ -184,7 +224,13 @@ impl Writer {
     }
 
     /// The whole scene of a submission of `commands`.
-    fn scene(&mut self, n: u64, names: &[&str], commands: &[&Command]) -> Result<(), String> {
+    fn scene(
+        &mut self,
+        n: u64,
+        names: &[&str],
+        commands: &[&Command],
+        features: wgpu::Features,
+    ) -> Result<(), String> {
         for c in commands {
             if let Command::Render(r) = c {
                 let views = r
@@ -197,19 +243,38 @@ impl Writer {
                     self.targets.insert(Arc::as_ptr(&v.texture));
                 }
             }
+            // Textures stored as attachment images (formats the texture
+            // unit does not sample) are targets wherever they appear.
+            for t in c.textures() {
+                if matches!(t.storage, Some(Storage::Images(_))) {
+                    self.targets.insert(Arc::as_ptr(t));
+                }
+            }
         }
         for c in commands {
             for b in c.buffers() {
                 self.buffer(b)?;
             }
             for t in c.textures() {
-                self.texture(t)?;
+                if !self.split(t) {
+                    self.texture(t)?;
+                }
             }
         }
         let mut copies = Vec::new();
         for c in commands {
             match c {
                 Command::Render(r) => {
+                    // The queries it begins start from zero (also those
+                    // no draw counts into).
+                    for (set, q) in &r.queries {
+                        let name = self.query_set(set)?;
+                        copies.push(format!(
+                            "to = {{ buffer = {}, offset = {} }}\nsize = 8\n",
+                            val(&name),
+                            8 * u64::from(*q)
+                        ));
+                    }
                     self.flush_copies(&mut copies);
                     self.render_pass(r)?;
                 }
@@ -228,6 +293,9 @@ impl Writer {
         );
         if !self.outputs.is_empty() {
             let _ = writeln!(scene, "output = {}", val(&self.outputs));
+        }
+        if features.contains(wgpu::Features::INDIRECT_FIRST_INSTANCE) {
+            scene.push_str("indirect-first-instance = true\n");
         }
         scene.push_str(&self.decls);
         for (name, desc) in &self.samplers {
@@ -263,37 +331,87 @@ impl Writer {
         Ok(name)
     }
 
+    /// Whether `t` is rendered into and has several levels or layers (or
+    /// depth slices): then each one the submission uses is a target of
+    /// its own ([`Writer::subresource`]).
+    fn split(&self, t: &Arc<TextureShared>) -> bool {
+        self.targets.contains(&Arc::as_ptr(t))
+            && (t.dimension != wgpu::TextureDimension::D2
+                || t.mip_level_count != 1
+                || t.layers() != 1)
+    }
+
+    /// The scene's name for texture `t` (for a split one, the stem of its
+    /// subresources' names).
+    fn stem(&mut self, t: &Arc<TextureShared>) -> String {
+        let next = self.textures.len();
+        self.textures
+            .entry(Arc::as_ptr(t))
+            .or_insert_with(|| format!("t{next}{}", clean(&t.label)))
+            .clone()
+    }
+
+    /// The target of level `mip`, layer (or depth slice) `layer` of `t`.
+    fn subresource(
+        &mut self,
+        t: &Arc<TextureShared>,
+        mip: u32,
+        layer: u32,
+    ) -> Result<String, String> {
+        if !self.split(t) {
+            return self.texture(t);
+        }
+        if let Some(name) = self.subresources.get(&(Arc::as_ptr(t), mip, layer)) {
+            return Ok(name.clone());
+        }
+        let name = format!("{}-m{mip}-l{layer}", self.stem(t));
+        let [w, h, _] = t.level_extent(mip);
+        let bytes = subresource_bytes(t, mip, layer)?;
+        self.declare_target(&name, t, [w, h], &bytes)?;
+        self.subresources
+            .insert((Arc::as_ptr(t), mip, layer), name.clone());
+        Ok(name)
+    }
+
+    fn declare_target(
+        &mut self,
+        name: &str,
+        t: &TextureShared,
+        [w, h]: [u32; 2],
+        bytes: &[u8],
+    ) -> Result<(), String> {
+        let _ = write!(
+            self.decls,
+            "\n[targets.{}]\nformat = {}\nsize = [{w}, {h}]\nsamples = {}\n",
+            key(name),
+            val(&t.format),
+            t.sample_count
+        );
+        if bytes.iter().any(|&x| x != 0) {
+            let rel = format!("targets/{name}.bin");
+            self.file(&rel, bytes)?;
+            let _ = writeln!(self.decls, "file = {}", val(&rel));
+        }
+        Ok(())
+    }
+
     fn texture(&mut self, t: &Arc<TextureShared>) -> Result<String, String> {
+        if self.split(t) {
+            return Err(format!(
+                "{} is rendered into and is used whole ({} mip levels, {} layers): only its single levels and layers are captured",
+                t.name(),
+                t.mip_level_count,
+                t.layers()
+            ));
+        }
         if let Some(name) = self.textures.get(&Arc::as_ptr(t)) {
             return Ok(name.clone());
         }
-        let name = format!("t{}{}", self.textures.len(), clean(&t.label));
+        let name = self.stem(t);
         let [w, h, _] = t.level_extent(0);
         if self.targets.contains(&Arc::as_ptr(t)) {
-            if t.dimension != wgpu::TextureDimension::D2
-                || t.mip_level_count != 1
-                || t.layers() != 1
-            {
-                return Err(format!(
-                    "{} is rendered into and has {} mip levels and {} layers: captures of rendering into one level or layer of a texture are not supported yet",
-                    t.name(),
-                    t.mip_level_count,
-                    t.layers()
-                ));
-            }
             let bytes = target_bytes(t)?;
-            let _ = write!(
-                self.decls,
-                "\n[targets.{}]\nformat = {}\nsize = [{w}, {h}]\nsamples = {}\n",
-                key(&name),
-                val(&t.format),
-                t.sample_count
-            );
-            if bytes.iter().any(|&x| x != 0) {
-                let rel = format!("targets/{name}.bin");
-                self.file(&rel, &bytes)?;
-                let _ = writeln!(self.decls, "file = {}", val(&rel));
-            }
+            self.declare_target(&name, t, [w, h], &bytes)?;
         } else {
             let Some(texels) = t.texels() else {
                 return Err(format!(
@@ -319,7 +437,35 @@ impl Writer {
                 t.mip_level_count
             );
         }
-        self.textures.insert(Arc::as_ptr(t), name.clone());
+        Ok(name)
+    }
+
+    /// The buffer holding an occlusion query set's results (as they are
+    /// when the submission starts).
+    fn query_set(&mut self, set: &Arc<crate::render::QuerySetShared>) -> Result<String, String> {
+        if let Some(name) = self.queries.get(&Arc::as_ptr(set)) {
+            return Ok(name.clone());
+        }
+        let name = format!("q{}-occlusion", self.queries.len());
+        let results = set
+            .results
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .clone();
+        let bytes: Vec<u8> = results.iter().flat_map(|r| r.to_le_bytes()).collect();
+        let _ = write!(
+            self.decls,
+            "\n# occlusion query set of {} queries\n[buffers.{}]\nsize = {}\n",
+            set.count,
+            key(&name),
+            8 * u64::from(set.count).max(1)
+        );
+        if bytes.iter().any(|&x| x != 0) {
+            let rel = format!("buffers/{name}.bin");
+            self.file(&rel, &bytes)?;
+            let _ = writeln!(self.decls, "file = {}", val(&rel));
+        }
+        self.queries.insert(Arc::as_ptr(set), name.clone());
         Ok(name)
     }
 
@@ -391,11 +537,28 @@ impl Writer {
                 entries.push(format!("\"{g}:{b}\" = {item}"));
             }
         }
-        Ok(format!("{{ {} }}", entries.join(", ")))
+        Ok(if entries.is_empty() {
+            "{}".to_string()
+        } else {
+            format!("{{ {} }}", entries.join(", "))
+        })
     }
 
     /// A texture view bound for sampling or storage.
     fn view(&mut self, v: &TextureView) -> Result<String, String> {
+        if self.split(&v.texture) {
+            let single = v.mip_level_count == 1
+                && v.array_layer_count == 1
+                && v.dimension == wgpu::TextureViewDimension::D2;
+            if !single || v.format != v.texture.format {
+                return Err(format!(
+                    "{} is rendered into and sampled through a view of several levels or layers (or another format) in one submission: not captured yet",
+                    v.texture.name()
+                ));
+            }
+            let name = self.subresource(&v.texture, v.base_mip_level, v.base_array_layer)?;
+            return Ok(val(&name));
+        }
         let name = self.texture(&v.texture)?;
         if self.targets.contains(&Arc::as_ptr(&v.texture)) {
             if v.format != v.texture.format {
@@ -451,8 +614,17 @@ impl Writer {
     /// A copy command as a `[[pass.copy]]` table.
     fn copy(&mut self, c: &Command) -> Result<String, String> {
         let image = |w: &mut Writer, t: &crate::texture::TextureCopy| -> Result<String, String> {
-            let name = w.texture(&t.texture)?;
             let o = t.origin;
+            if w.split(&t.texture) {
+                let name = w.subresource(&t.texture, t.mip_level, o.z)?;
+                return Ok(format!(
+                    "{{ target = {}, origin = [{}, {}, 0] }}",
+                    val(&name),
+                    o.x,
+                    o.y
+                ));
+            }
+            let name = w.texture(&t.texture)?;
             Ok(if w.targets.contains(&Arc::as_ptr(&t.texture)) {
                 format!(
                     "{{ target = {}, origin = [{}, {}, {}] }}",
@@ -540,14 +712,46 @@ impl Writer {
                 image(self, destination)?,
                 extent(e)
             ),
-            Command::ClearTexture { texture, .. } => {
-                return Err(format!(
-                    "clear_texture of {}: texture clears are not captured yet",
-                    texture.name()
-                ))
+            Command::ClearTexture {
+                texture,
+                levels,
+                layers,
+            } => {
+                // One clear per level and layer (or depth slice).
+                let mut out = Vec::new();
+                for mip in levels.clone() {
+                    let [w, h, d] = texture.level_extent(mip);
+                    let slices = if texture.dimension == wgpu::TextureDimension::D3 {
+                        0..d
+                    } else {
+                        layers.clone()
+                    };
+                    for z in slices {
+                        let place = crate::texture::TextureCopy {
+                            texture: texture.clone(),
+                            mip_level: mip,
+                            origin: wgpu::Origin3d { x: 0, y: 0, z },
+                            block: 0,
+                        };
+                        out.push(format!("to = {}\nsize = [{w}, {h}, 1]\n", image(self, &place)?));
+                    }
+                }
+                out.join("\n[[pass.copy]]\n")
             }
-            Command::ResolveQueries { .. } => {
-                return Err("resolve_query_set: queries are not captured yet".into())
+            Command::ResolveQueries {
+                set,
+                queries,
+                buffer,
+                offset,
+            } => {
+                let from = self.query_set(set)?;
+                format!(
+                    "from = {{ buffer = {}, offset = {} }}\nto = {{ buffer = {}, offset = {offset} }}\nsize = {}\n",
+                    val(&from),
+                    8 * u64::from(queries.start),
+                    val(&self.buffer(buffer)?),
+                    8 * u64::from(queries.end - queries.start)
+                )
             }
             Command::Render(_) | Command::Dispatch(_) => String::new(),
         })
@@ -557,16 +761,23 @@ impl Writer {
         if copies.is_empty() {
             return;
         }
+        copies.retain(|c| !c.is_empty());
+        if copies.is_empty() {
+            return;
+        }
         self.passes.push_str("\n[[pass]]\nkind = \"copy\"\n");
         for c in copies.drain(..) {
             let _ = write!(self.passes, "\n[[pass.copy]]\n{c}");
         }
     }
 
+    /// The target an attachment's view (one level and layer or depth
+    /// slice) renders into.
+    fn attachment(&mut self, v: &TextureView) -> Result<String, String> {
+        self.subresource(&v.texture, v.base_mip_level, v.base_array_layer)
+    }
+
     fn render_pass(&mut self, r: &RenderPassCommands) -> Result<(), String> {
-        if !r.queries.is_empty() {
-            return Err("occlusion queries are not captured yet".into());
-        }
         let mut colors = Vec::new();
         for c in &r.colors {
             let Some(c) = c else {
@@ -574,7 +785,7 @@ impl Writer {
                     "a render pass with an empty colour attachment slot is not captured yet".into(),
                 );
             };
-            let target = self.texture(&c.view.texture)?;
+            let target = self.attachment(&c.view)?;
             let mut item = format!("target = {}", val(&target));
             if let wgpu::LoadOp::Clear(k) = c.ops.load {
                 let _ = write!(
@@ -584,7 +795,7 @@ impl Writer {
                 );
             }
             if let Some(res) = &c.resolve {
-                let name = self.texture(&res.texture)?;
+                let name = self.attachment(res)?;
                 let _ = write!(item, ", resolve = {}", val(&name));
                 self.outputs.retain(|o| *o != name);
                 self.outputs.push(name);
@@ -599,7 +810,7 @@ impl Writer {
         }
         let mut pass = format!("\n[[pass]]\ncolor = [{}]\n", colors.join(", "));
         if let Some(d) = &r.depth {
-            let target = self.texture(&d.view.texture)?;
+            let target = self.attachment(&d.view)?;
             let mut item = format!("target = {}", val(&target));
             if let Some(wgpu::Operations {
                 load: wgpu::LoadOp::Clear(z),
@@ -765,6 +976,15 @@ impl Writer {
                 );
             }
         }
+        if let Some((set, q)) = &d.occlusion {
+            let name = self.query_set(set)?;
+            let _ = writeln!(
+                out,
+                "occlusion-query = {{ buffer = {}, offset = {} }}",
+                val(&name),
+                8 * u64::from(*q)
+            );
+        }
         let s = &d.state;
         if let Some(v) = &s.viewport {
             let _ = writeln!(
@@ -851,34 +1071,29 @@ impl Writer {
             let _ = writeln!(out, "sample-mask = {}", ms.mask & 0xffff_ffff);
         }
         let states: Vec<&wgpu::ColorTargetState> = p.targets.iter().flatten().collect();
-        if let Some(first) = states.first() {
-            if states
-                .iter()
-                .any(|s| s.blend != first.blend || s.write_mask != first.write_mask)
-            {
-                return Err(format!(
-                    "render pipeline `{}`: colour targets with different blend states or write masks are not captured yet",
-                    p.label
-                ));
-            }
-            if let Some(b) = first.blend {
-                let comp = |c: &wgpu::BlendComponent| {
-                    format!(
-                        "{{ src = {}, dst = {}, operation = {} }}",
-                        val(&c.src_factor),
-                        val(&c.dst_factor),
-                        val(&c.operation)
-                    )
-                };
-                let _ = writeln!(
-                    out,
-                    "blend = {{ color = {}, alpha = {} }}",
-                    comp(&b.color),
-                    comp(&b.alpha)
-                );
-            }
-            let m = first.write_mask;
-            let mask: String = [
+        if p.targets.len() != states.len() {
+            return Err(format!(
+                "render pipeline `{}`: an empty colour target slot is not captured yet",
+                p.label
+            ));
+        }
+        let blend = |b: &wgpu::BlendState| {
+            let comp = |c: &wgpu::BlendComponent| {
+                format!(
+                    "{{ src = {}, dst = {}, operation = {} }}",
+                    val(&c.src_factor),
+                    val(&c.dst_factor),
+                    val(&c.operation)
+                )
+            };
+            format!(
+                "{{ color = {}, alpha = {} }}",
+                comp(&b.color),
+                comp(&b.alpha)
+            )
+        };
+        let mask = |m: wgpu::ColorWrites| -> String {
+            let letters: String = [
                 (wgpu::ColorWrites::RED, 'r'),
                 (wgpu::ColorWrites::GREEN, 'g'),
                 (wgpu::ColorWrites::BLUE, 'b'),
@@ -888,7 +1103,32 @@ impl Writer {
             .filter(|(w, _)| m.contains(*w))
             .map(|(_, c)| *c)
             .collect();
-            let _ = writeln!(out, "write-mask = {}", val(&mask));
+            val(&letters)
+        };
+        let Some(first) = states.first() else {
+            return Ok(());
+        };
+        let same = states
+            .iter()
+            .all(|s| s.blend == first.blend && s.write_mask == first.write_mask);
+        if same {
+            if let Some(b) = &first.blend {
+                let _ = writeln!(out, "blend = {}", blend(b));
+            }
+            let _ = writeln!(out, "write-mask = {}", mask(first.write_mask));
+        } else {
+            let entries: Vec<String> = states
+                .iter()
+                .map(|s| {
+                    let b = s
+                        .blend
+                        .as_ref()
+                        .map(|b| format!("blend = {}, ", blend(b)))
+                        .unwrap_or_default();
+                    format!("{{ {b}write-mask = {} }}", mask(s.write_mask))
+                })
+                .collect();
+            let _ = writeln!(out, "color-targets = [{}]", entries.join(", "));
         }
         Ok(())
     }
@@ -905,49 +1145,104 @@ fn push_overrides(out: &mut String, overrides: &[(String, f64)]) {
     let _ = writeln!(out, "overrides = {{ {} }}", items.join(", "));
 }
 
+/// Level `mip`, layer `layer` of a texture rendered into, in the layout
+/// of [`target_bytes`].
+fn subresource_bytes(t: &TextureShared, mip: u32, layer: u32) -> Result<Vec<u8>, String> {
+    let [w, h, _] = t.level_extent(mip);
+    if let Some(texels) = t.texels() {
+        let bytes = texels
+            .read_region(mip, [0, 0, layer], [w, h, 1])
+            .map_err(|e| e.0)?;
+        return Ok(if t.format.is_depth_stencil_format() {
+            depth_planes(t.format, &bytes)
+        } else {
+            bytes
+        });
+    }
+    let images = t.images().ok_or("the texture has no images")?;
+    match images.get((mip * t.layers() + layer) as usize) {
+        Some(Image::Color(c)) => Ok(c.bytes().to_vec()),
+        Some(Image::Depth(d)) => Ok(depth_image_bytes(d)),
+        None => Err(format!("{} has no level {mip}, layer {layer}", t.name())),
+    }
+}
+
+/// A depth texture's texel bytes as a depth target's file: the depths as
+/// `f32`s, then a zero stencil byte each.
+fn depth_planes(format: wgpu::TextureFormat, bytes: &[u8]) -> Vec<u8> {
+    let depths: Vec<f32> = match format {
+        wgpu::TextureFormat::Depth16Unorm => bytes
+            .chunks_exact(2)
+            .map(|c| f32::from(u16::from_le_bytes([c[0], c[1]])) / 65535.0)
+            .collect(),
+        _ => bytes
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect(),
+    };
+    let mut out: Vec<u8> = depths.iter().flat_map(|z| z.to_le_bytes()).collect();
+    out.resize(out.len() + depths.len(), 0);
+    out
+}
+
+/// A depth-stencil attachment as a depth target's file.
+fn depth_image_bytes(d: &wgsim_runtime::render::attachment::DepthStencilAttachment) -> Vec<u8> {
+    // Both planes, each of one value per sample.
+    let n = (d.width() * d.height() * d.samples()) as usize;
+    let mut depth = d.depth().to_vec();
+    depth.resize(n, 0.0);
+    let mut out: Vec<u8> = depth.iter().flat_map(|z| z.to_le_bytes()).collect();
+    let mut stencil = d.stencil().to_vec();
+    stencil.resize(n, 0);
+    out.extend_from_slice(&stencil);
+    out
+}
+
 /// A target's contents in the layout of a scene target's `file`: colour
 /// texels (every sample), or every depth as an `f32` and then every
 /// stencil byte.
 fn target_bytes(t: &TextureShared) -> Result<Vec<u8>, String> {
-    let depth = t.format.is_depth_stencil_format();
     match &t.storage {
         Some(Storage::Texels(texels)) => {
             let bytes = texels.read_bytes(0, 0..texels.level_byte_len(0));
-            if !depth {
-                return Ok(bytes);
-            }
-            let depths: Vec<f32> = match t.format {
-                wgpu::TextureFormat::Depth16Unorm => bytes
-                    .chunks_exact(2)
-                    .map(|c| f32::from(u16::from_le_bytes([c[0], c[1]])) / 65535.0)
-                    .collect(),
-                _ => bytes
-                    .chunks_exact(4)
-                    .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-                    .collect(),
-            };
-            let mut out: Vec<u8> = depths.iter().flat_map(|z| z.to_le_bytes()).collect();
-            out.resize(out.len() + depths.len(), 0);
-            Ok(out)
+            Ok(if t.format.is_depth_stencil_format() {
+                depth_planes(t.format, &bytes)
+            } else {
+                bytes
+            })
         }
         Some(Storage::Images(_)) => {
             let images = t.images().ok_or("the texture has no images")?;
             match images.first() {
                 Some(Image::Color(c)) => Ok(c.bytes().to_vec()),
-                Some(Image::Depth(d)) => {
-                    // Both planes, each of one value per sample.
-                    let n = (d.width() * d.height() * d.samples()) as usize;
-                    let mut depth = d.depth().to_vec();
-                    depth.resize(n, 0.0);
-                    let mut out: Vec<u8> = depth.iter().flat_map(|z| z.to_le_bytes()).collect();
-                    let mut stencil = d.stencil().to_vec();
-                    stencil.resize(n, 0);
-                    out.extend_from_slice(&stencil);
-                    Ok(out)
-                }
+                Some(Image::Depth(d)) => Ok(depth_image_bytes(d)),
                 None => Err(format!("{} has no image", t.name())),
             }
         }
         None => Err(format!("{} is invalid", t.name())),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn submission_ranges_parse_or_say_why_not() {
+        assert_eq!(parse_submissions("3"), Ok(3..=3));
+        assert_eq!(parse_submissions("2..5"), Ok(2..=5));
+        assert_eq!(parse_submissions("2..=5"), Ok(2..=5));
+        assert_eq!(parse_submissions("7.."), Ok(7..=u64::MAX));
+        assert!(parse_submissions("0").unwrap_err().contains("`0`"));
+        assert!(parse_submissions("5..2").unwrap_err().contains("empty"));
+        assert!(parse_submissions("x..2").unwrap_err().contains("`x`"));
+    }
+
+    #[test]
+    fn names_are_plain_and_keys_bare_where_toml_allows() {
+        assert_eq!(clean("my texture #1"), "-my-texture--1");
+        assert_eq!(clean(""), "");
+        assert_eq!(key("b0-vertices"), "b0-vertices");
+        assert_eq!(key("a.b"), "\"a.b\"");
     }
 }

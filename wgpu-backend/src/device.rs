@@ -271,12 +271,10 @@ impl Queue {
     pub(crate) fn new(device: &Device) -> Queue {
         Queue {
             shared: device.shared.clone(),
-            capture: device
-                .shared
-                .options
-                .capture
-                .as_ref()
-                .map(|dir| Arc::new(crate::capture::Captures::new(dir))),
+            capture: device.shared.options.capture.as_ref().map(|dir| {
+                let which = device.shared.options.capture_submissions.clone();
+                Arc::new(crate::capture::Captures::new(dir, which))
+            }),
         }
     }
 }
@@ -405,7 +403,7 @@ impl QueueInterface for Queue {
         let index = self.shared.enqueue(Box::new(move |device| {
             // Before it runs: the contents it starts from.
             if let Some(c) = &capture {
-                c.write(&work);
+                c.write(&work, device.features);
             }
             let mut first = Ok(());
             for w in work {

@@ -69,6 +69,11 @@ pub struct Options {
     /// `capture` module); by default the `WGSIM_CAPTURE` environment
     /// variable's directory, if it is set.
     pub capture: Option<std::path::PathBuf>,
+    /// Which submissions are captured (numbered from 1 per queue); all
+    /// when `None`. By default `WGSIM_CAPTURE_SUBMISSIONS`: `N`, or
+    /// `FIRST..LAST` (both included), or `FIRST..` (an unreadable value
+    /// captures nothing and says so).
+    pub capture_submissions: Option<std::ops::RangeInclusive<u64>>,
 }
 
 impl Default for Options {
@@ -80,6 +85,15 @@ impl Default for Options {
             capture: std::env::var_os("WGSIM_CAPTURE")
                 .filter(|d| !d.is_empty())
                 .map(std::path::PathBuf::from),
+            capture_submissions: std::env::var("WGSIM_CAPTURE_SUBMISSIONS").ok().map(|s| {
+                capture::parse_submissions(&s).unwrap_or_else(|e| {
+                    eprintln!(
+                        "wgsim-wgpu: WGSIM_CAPTURE_SUBMISSIONS={s}: {e}; nothing is captured"
+                    );
+                    // Submissions count from 1: `0..=0` holds none.
+                    0..=0
+                })
+            }),
         }
     }
 }

@@ -425,3 +425,50 @@ fn captures_of_the_compute_programs_replay_to_their_buffers() {
         .any(|(_, b)| *b == data);
     assert!(found, "scale: no replayed buffer holds the data");
 }
+
+/// `capture_submissions` (`WGSIM_CAPTURE_SUBMISSIONS`) picks which
+/// submissions are written; the others run without a capture.
+#[test]
+fn only_the_chosen_submissions_are_captured() {
+    let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("captures")
+        .join("chosen");
+    let _ = std::fs::remove_dir_all(&root);
+    let gpu = wgsim_with(wgsim_wgpu::Options {
+        capture: Some(root.clone()),
+        capture_submissions: Some(2..=3),
+        ..wgsim_wgpu::Options::default()
+    });
+    for _ in 0..4 {
+        let encoder = gpu.device.create_command_encoder(&Default::default());
+        gpu.queue.submit([encoder.finish()]);
+    }
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
+    let mut written: Vec<String> = std::fs::read_dir(root.join("capture-1"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    written.sort();
+    assert_eq!(written, ["submit-0002", "submit-0003"]);
+}
+
+/// A capture directory that cannot be made (here, a file is in the way)
+/// costs the program nothing: its work runs and reads back as without.
+#[test]
+fn a_capture_that_cannot_be_written_leaves_the_program_running() {
+    let file = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("not-a-directory");
+    std::fs::write(&file, b"in the way").unwrap();
+    let gpu = wgsim_with(wgsim_wgpu::Options {
+        capture: Some(file.join("captures")),
+        ..wgsim_wgpu::Options::default()
+    });
+    let with = scale(&gpu);
+    assert_eq!(with, scale(&wgsim()));
+    assert_eq!(
+        std::fs::read(&file).unwrap(),
+        b"in the way",
+        "nothing replaced"
+    );
+}

@@ -1850,15 +1850,238 @@ fn captures_of_the_render_programs_replay_to_their_pixels() {
     }
 }
 
-/// Rendering into mip levels cannot be captured yet: the program runs on
-/// unchanged (and still matches lavapipe), its render submissions are not
-/// written.
+/// Mip generation by render passes, captured: each level rendered into is
+/// a target of the capture, and the replay of the submission that drew
+/// them has every level's pixels exactly.
 #[test]
-fn a_program_whose_capture_is_refused_runs_unchanged() {
+fn a_capture_of_mip_generation_replays_every_level() {
     let (levels, replays) = captured("mipmaps", mipmaps);
-    assert_eq!(levels, mipmaps(&wgsim()));
-    assert!(
-        replays.iter().all(|r| !r.works),
-        "rendering into mip levels was captured"
+    assert_eq!(levels, mipmaps(&wgsim()), "capturing changed nothing");
+    let drawing: Vec<&Replay> = replays.iter().filter(|r| r.works).collect();
+    assert_eq!(drawing.len(), 1, "one submission draws the levels");
+    for (l, level) in levels.iter().enumerate().skip(1) {
+        let found = drawing[0]
+            .targets
+            .iter()
+            .find(|(name, _)| name.ends_with(&format!("-m{l}-l0")));
+        let (name, pixels) = found.unwrap_or_else(|| panic!("no target for level {l}"));
+        assert_eq!(pixels, level, "level {l} (target `{name}`)");
+    }
+}
+
+/// Render bundles and occlusion queries, captured: the bundle's draws are
+/// the pass's draws, each query a `u64` of a buffer the draws count into;
+/// the replay has the pixels, and the resolved counts in the buffer the
+/// program resolved them into.
+#[test]
+fn a_capture_of_bundles_and_occlusion_queries_replays_pixels_and_counts() {
+    let ((pixels, counts), replays) = captured("bundles-queries", bundled);
+    assert_eq!(counts, vec![32 * 32, 0]);
+    let working: Vec<&Replay> = replays.iter().filter(|r| r.works).collect();
+    let drawn = working
+        .iter()
+        .flat_map(|r| &r.targets)
+        .any(|(_, t)| *t == pixels);
+    assert!(drawn, "no replayed target has the pixels");
+    let wanted: Vec<u8> = counts.iter().flat_map(|c| c.to_le_bytes()).collect();
+    let resolved = working
+        .iter()
+        .flat_map(|r| &r.buffers)
+        .any(|(name, b)| !name.starts_with('q') && b.windows(16).any(|w| w == wanted));
+    assert!(resolved, "no replayed buffer holds the resolved counts");
+}
+
+/// An indirect draw from instance 1 on a device with
+/// `INDIRECT_FIRST_INSTANCE`, captured: the scene says the feature, and
+/// the replay draws the instance as the program did.
+#[test]
+fn a_capture_keeps_the_indirect_first_instance_feature() {
+    let (pixels, replays) = captured_with(
+        "first-instance",
+        wgpu::Features::INDIRECT_FIRST_INSTANCE,
+        first_instance,
     );
+    assert_eq!(&pixels[..4], &[128, 255, 0, 255]);
+    let drawn = replays
+        .iter()
+        .filter(|r| r.works)
+        .flat_map(|r| &r.targets)
+        .any(|(_, t)| *t == pixels);
+    assert!(drawn, "the replay did not draw instance 1");
+}
+
+const MRT: &str = r#"
+struct Out { @location(0) a: vec4<f32>, @location(1) b: vec4<f32> }
+
+@vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let c = array<vec2<f32>, 3>(vec2<f32>(-1.0, -1.0), vec2<f32>(3.0, -1.0), vec2<f32>(-1.0, 3.0));
+    return vec4<f32>(c[i], 0.0, 1.0);
+}
+
+@fragment fn fs(@builtin(position) p: vec4<f32>) -> Out {
+    let g = p.x / 64.0;
+    return Out(vec4<f32>(g, 0.25, 1.0 - g, 0.5), vec4<f32>(0.75, g, 0.5, 1.0));
+}
+"#;
+
+/// Two colour targets with their own states: the first blended
+/// additively over its clear colour, the second writing red only.
+fn mrt(gpu: &Gpu) -> (Vec<u8>, Vec<u8>) {
+    use wgpu::TextureUsages as U;
+    let device = &gpu.device;
+    let usage = U::RENDER_ATTACHMENT | U::COPY_SRC;
+    let a = target(gpu, "a", wgpu::TextureFormat::Rgba8Unorm, 1, usage);
+    let b = target(gpu, "b", wgpu::TextureFormat::Rgba8Unorm, 1, usage);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("mrt.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(MRT.into()),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("mrt"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[
+                Some(wgpu::ColorTargetState {
+                    format: wgpu::TextureFormat::Rgba8Unorm,
+                    blend: Some(wgpu::BlendState {
+                        color: wgpu::BlendComponent {
+                            src_factor: wgpu::BlendFactor::SrcAlpha,
+                            dst_factor: wgpu::BlendFactor::One,
+                            operation: wgpu::BlendOperation::Add,
+                        },
+                        alpha: wgpu::BlendComponent::REPLACE,
+                    }),
+                    write_mask: wgpu::ColorWrites::ALL,
+                }),
+                Some(wgpu::ColorTargetState {
+                    format: wgpu::TextureFormat::Rgba8Unorm,
+                    blend: None,
+                    write_mask: wgpu::ColorWrites::RED,
+                }),
+            ],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let (va, vb) = (
+        a.create_view(&Default::default()),
+        b.create_view(&Default::default()),
+    );
+    // Clear values whose 8-bit conversions are not halfway cases.
+    let clear = wgpu::Color {
+        r: 0.0,
+        g: 0.2,
+        b: 0.4,
+        a: 1.0,
+    };
+    let attachment = |view| {
+        Some(wgpu::RenderPassColorAttachment {
+            view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(clear),
+                store: wgpu::StoreOp::Store,
+            },
+        })
+    };
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("mrt"),
+            color_attachments: &[attachment(&va), attachment(&vb)],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.draw(0..3, 0..1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    (pixels(gpu, &a), pixels(gpu, &b))
+}
+
+#[test]
+fn colour_targets_with_their_own_blend_and_write_mask_match_lavapipe_and_replay() {
+    type Targets = (Vec<u8>, Vec<u8>);
+    let results: Vec<(&str, Targets)> = both().iter().map(|g| (g.name, mrt(g))).collect();
+    let (a, b) = &results[0].1;
+    // Target b kept its clear green and blue (0.2, 0.4), red written.
+    assert_eq!(&b[..4], &[191, 51, 102, 255]);
+    for (name, (ta, tb)) in &results[1..] {
+        let (max, _) = diff(a, ta);
+        assert!(max <= 2, "target a: wgsim vs {name}: max diff {max}");
+        let (max, n) = diff(b, tb);
+        assert_eq!(max, 0, "target b: wgsim vs {name}: {n} pixels differ");
+    }
+    let ((ca, cb), replays) = captured("mrt", mrt);
+    let targets: Vec<&Vec<u8>> = replays
+        .iter()
+        .filter(|r| r.works)
+        .flat_map(|r| r.targets.iter().map(|(_, t)| t))
+        .collect();
+    assert!(targets.iter().any(|t| **t == ca), "target a did not replay");
+    assert!(targets.iter().any(|t| **t == cb), "target b did not replay");
+}
+
+/// `wgsim conform` on captures: every captured submission of the render
+/// programs, run again on lavapipe from the capture alone (uploads of
+/// the targets' and textures' contents, copy passes), matches wgsim
+/// within the tolerances the programs themselves are held to (2 LSB: the
+/// blended ones), and every buffer a copy wrote is bit-identical.
+#[test]
+fn captures_run_on_lavapipe_through_the_conformance_runner() {
+    if wgsim_conformance::lavapipe_or_skip().is_none() {
+        return;
+    }
+    type Program = fn(&Gpu) -> Vec<u8>;
+    let programs: [(&str, Program); 4] = [
+        ("conform-indexed", |g| scene(g, 1)),
+        ("conform-msaa", |g| scene(g, 4)),
+        ("conform-two-passes", two_passes),
+        ("conform-mipmaps", |g| mipmaps(g).concat()),
+    ];
+    for (name, program) in programs {
+        let (_, replays) = captured(name, program);
+        let (mut targets, mut buffers) = (0, 0);
+        for r in &replays {
+            let results = wgsim_conformance::scenes::run_scene(&r.dir.join("scene.toml"), None)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            targets += results.targets.len();
+            buffers += results.buffers.len();
+            for (target, _, c) in &results.targets {
+                let max = c.max_diff.iter().copied().fold(0.0, f64::max);
+                assert!(
+                    max <= 2.0,
+                    "{name} {}: target `{target}` differs by {max}",
+                    r.dir.display()
+                );
+            }
+            for (buffer, c) in &results.buffers {
+                assert!(
+                    c.is_match(),
+                    "{name} {}: buffer `{buffer}`: {:?}",
+                    r.dir.display(),
+                    c.first
+                );
+            }
+        }
+        assert!(
+            targets > 0 && buffers > 0,
+            "{name}: {targets} targets and {buffers} buffers compared"
+        );
+    }
 }

@@ -66,8 +66,9 @@ impl Scene {
                 let to = self.buffer_side(&c.to, size, "clear")?;
                 Ok(CopyPlan::Clear(to))
             }
-            (None, CopySize::Extent(_)) => {
-                Err("a clear (no `from`) zeros a buffer range: give `size` in bytes".into())
+            (None, CopySize::Extent(extent)) => {
+                let to = self.image_side(&c.to, extent, "clear")?;
+                Ok(CopyPlan::ClearImage(to))
             }
             (Some(from), CopySize::Bytes(size)) => {
                 let from = self.buffer_side(from, size, "from")?;

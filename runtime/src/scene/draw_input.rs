@@ -210,6 +210,27 @@ pub(super) fn index_range(
     Ok(first as u32..(first + count) as u32)
 }
 
+/// Where a draw's occlusion query counts (a `u64` inside a buffer).
+pub(super) fn occlusion_query(
+    place: &Place,
+    draw: &DrawDesc,
+    buffers: &BTreeMap<String, Arc<GpuBuffer>>,
+) -> Result<Option<(String, u64)>, RuntimeError> {
+    let Some(q) = &draw.occlusion_query else {
+        return Ok(None);
+    };
+    let d = q.get_ref();
+    let s = slice(
+        place,
+        q,
+        "occlusion-query",
+        buffers,
+        (&d.buffer, d.offset, Some(8)),
+        8,
+    )?;
+    Ok(Some((s.name, s.offset)))
+}
+
 /// A draw's own viewport and scissor, checked against its attachments'
 /// `size`.
 pub(super) fn view_state(

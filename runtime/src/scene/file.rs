@@ -124,6 +124,10 @@ pub struct SceneFile {
     /// Seconds between frames (`--frames`): what a `{ frame = "time" }`
     /// field advances by; 1/60 if absent.
     pub frame_time: Option<f32>,
+    /// The device feature `indirect-first-instance` (WebGPU's): indirect
+    /// draws may start at an instance other than 0 (without it, such a
+    /// draw is skipped).
+    pub indirect_first_instance: Option<bool>,
     /// Frames to render when `--frames` does not say (1 if absent).
     pub frames: Option<Spanned<u32>>,
     /// Pairs of buffers, targets or textures whose contents trade places
@@ -542,7 +546,8 @@ pub struct TextureViewDesc {
 #[derive(Clone, Debug, Deserialize, PartialEq)]
 #[serde(rename_all = "kebab-case", deny_unknown_fields)]
 pub struct CopyDesc {
-    /// What is read (absent: `clear` zeros `to`).
+    /// What is read (absent: the copy zeros `to`, a buffer range or a
+    /// texture or target region).
     pub from: Option<CopyPlace>,
     pub to: CopyPlace,
     /// Bytes between buffers and for `clear`; `[width, height,
@@ -678,6 +683,10 @@ pub struct DrawDesc {
     pub blend_constant: [f64; 4],
     /// Channels written, as in `"rgba"`, `"rgb"`, `""`.
     pub write_mask: Option<String>,
+    /// Per colour attachment, its own blending and write mask (in place
+    /// of `blend` and `write-mask`; one entry per attachment).
+    #[serde(default)]
+    pub color_targets: Vec<Spanned<ColorTargetDesc>>,
     #[serde(default)]
     pub alpha_to_coverage: bool,
     /// Resources by `"group:binding"`: a buffer, texture, target or
@@ -710,6 +719,10 @@ pub struct DrawDesc {
     pub scissor: Option<Spanned<[u32; 4]>>,
     /// The multisample mask (every sample if absent).
     pub sample_mask: Option<u32>,
+    /// An occlusion query: the samples of this draw that pass the depth
+    /// and stencil tests, added to the `u64` at `offset` of `buffer`
+    /// (zeroed when the pass begins, as `beginOcclusionQuery` does).
+    pub occlusion_query: Option<Spanned<QueryDesc>>,
     /// The draw's counts read, when it runs, from a buffer that earlier
     /// passes may have written (`drawIndirect`: vertex count, instance
     /// count, first vertex, first instance, four `u32`s).
@@ -729,6 +742,24 @@ pub struct InstanceBufferDesc {
     pub buffer: String,
     pub stride: u64,
     pub attributes: Vec<AttributeDesc>,
+}
+
+/// One colour target's blending (none without `blend`) and write mask.
+#[derive(Clone, Debug, Deserialize, PartialEq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct ColorTargetDesc {
+    pub blend: Option<BlendDesc>,
+    pub write_mask: Option<String>,
+}
+
+/// Where an occlusion query's `u64` is: a buffer of the scene and a
+/// byte offset (a multiple of 8).
+#[derive(Clone, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "kebab-case", deny_unknown_fields)]
+pub struct QueryDesc {
+    pub buffer: String,
+    #[serde(default)]
+    pub offset: u64,
 }
 
 /// A vertex buffer bound to a slot, with its layout.

@@ -950,26 +950,40 @@ impl Scene {
         for program in std::iter::once(&vertex).chain(fragment.as_ref()) {
             self.check_bindings(place, &draw.shader, program, &bindings, "the draw")?;
         }
-        let blend = draw.blend.map(blend_state);
-        let write_mask = match &draw.write_mask {
-            None => ColorWrites::ALL,
+        let mask = |m: &Option<String>| match m {
+            None => Ok(ColorWrites::ALL),
             Some(m) => parse_write_mask(m).ok_or_else(|| {
                 place.at(
                     &draw.shader,
                     format!("write-mask `{m}`: use letters of \"rgba\""),
                 )
-            })?,
+            }),
         };
-        let targets = colors
-            .iter()
-            .map(|c| {
-                Some(ColorTargetState {
-                    format: c.format,
-                    blend,
-                    write_mask,
-                })
-            })
-            .collect();
+        let (blend, write_mask) = (draw.blend.map(blend_state), mask(&draw.write_mask)?);
+        if let Some(first) = draw.color_targets.first() {
+            if draw.color_targets.len() != colors.len() {
+                return Err(place.at(
+                    first,
+                    format!(
+                        "color-targets: {} entries for the pass's {} colour attachments",
+                        draw.color_targets.len(),
+                        colors.len()
+                    ),
+                ));
+            }
+        }
+        let mut targets = Vec::new();
+        for (k, c) in colors.iter().enumerate() {
+            let own = draw.color_targets.get(k).map(Spanned::get_ref);
+            targets.push(Some(ColorTargetState {
+                format: c.format,
+                blend: own.map_or(blend, |o| o.blend.map(blend_state)),
+                write_mask: match own {
+                    Some(o) => mask(&o.write_mask)?,
+                    None => write_mask,
+                },
+            }));
+        }
         let depth_stencil = depth.map(|dt| {
             let stencil = draw.stencil.as_ref().map(|s| {
                 let face = |f: &file::StencilFaceDesc| StencilFaceState {
@@ -1197,6 +1211,7 @@ impl Scene {
             viewport,
             scissor,
             fragment_shader: fragment_shader.map(|(path, source, _)| (path, source)),
+            occlusion_query: super::draw_input::occlusion_query(place, draw, &self.buffers)?,
             vertex_buffers: input
                 .as_ref()
                 .map(|i| i.vertex_buffers.clone())

@@ -154,7 +154,7 @@ impl Live {
         // Textures that copies write.
         for plan in scene.copies.values().flatten() {
             let to = match plan {
-                CopyPlan::BufferToImage { image, .. } => image,
+                CopyPlan::BufferToImage { image, .. } | CopyPlan::ClearImage(image) => image,
                 CopyPlan::Images { to, .. } => to,
                 _ => continue,
             };
@@ -362,6 +362,10 @@ impl Scene {
                     None => None,
                 };
                 let mut draws = Vec::new();
+                // Occlusion queries begin with the pass.
+                for (b, offset) in plans.iter().filter_map(|d| d.occlusion_query.as_ref()) {
+                    live.buffers[b].write(*offset as usize, &[0; 8]);
+                }
                 let mut pass_heat: Option<Vec<PixelHeat>> = None;
                 let checks =
                     crate::check::PassChecks::new(options.checks).map(std::sync::Mutex::new);
@@ -387,6 +391,14 @@ impl Scene {
                         options,
                         &draw_hooks,
                     )?;
+                    if let Some((b, offset)) = &plan.occlusion_query {
+                        let at = *offset as usize;
+                        let buffer = &live.buffers[b];
+                        let before = buffer.read(at..at + 8);
+                        let count = u64::from_le_bytes(before.try_into().unwrap_or([0; 8]));
+                        let total = count.wrapping_add(report.samples_written);
+                        buffer.write(at, &total.to_le_bytes());
+                    }
                     let mut captured = draw_hooks.take();
                     if !captured.fragments.is_empty() || captured.vertex.is_some() {
                         for f in &mut captured.fragments {
@@ -825,6 +837,11 @@ impl Scene {
             CopyPlan::Clear(s) => {
                 live.buffers[&s.name].write(s.offset as usize, &vec![0; s.size as usize]);
             }
+            CopyPlan::ClearImage(r) => {
+                let zeros =
+                    vec![0; region_row_bytes(self, r) * (r.extent[1] * r.extent[2]) as usize];
+                write_region(image(self, live, images, &r.image)?, r, &zeros)?;
+            }
             CopyPlan::BufferToImage {
                 buffer,
                 layout,
@@ -975,9 +992,9 @@ fn draw_counts(scene: &Scene, live: &Live, plan: &DrawPlan) -> Result<DrawCounts
         (word(0), word(1), word(2), 0, word(3))
     };
     let what = if ind.indexed { "indices" } else { "vertices" };
-    if first_instance != 0 {
+    if first_instance != 0 && scene.desc.indirect_first_instance != Some(true) {
         return Err(format!(
-            "indirect first instance {first_instance}: without the indirect-first-instance feature (wgsim has none) a draw must start at instance 0"
+            "indirect first instance {first_instance}: without the indirect-first-instance feature (`indirect-first-instance = true`) a draw must start at instance 0"
         ));
     }
     let end = u64::from(first) + u64::from(count);
@@ -1004,7 +1021,7 @@ fn draw_counts(scene: &Scene, live: &Live, plan: &DrawPlan) -> Result<DrawCounts
             0 => u64::MAX,
             s => live.buffers[b].len() as u64 / s,
         };
-        if u64::from(instance_count) > elements {
+        if u64::from(first_instance) + u64::from(instance_count) > elements {
             return Err(format!(
                 "indirect instance count {instance_count} reaches past the {elements} elements of instance buffer `{b}`"
             ));
@@ -1013,7 +1030,7 @@ fn draw_counts(scene: &Scene, live: &Live, plan: &DrawPlan) -> Result<DrawCounts
     let end = u32::try_from(end).map_err(|_| format!("indirect {what} past 2^32"))?;
     Ok(DrawCounts {
         vertices: first..end,
-        instances: 0..instance_count,
+        instances: first_instance..first_instance.saturating_add(instance_count),
         base_vertex,
     })
 }

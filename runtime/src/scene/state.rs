@@ -101,6 +101,8 @@ pub struct DrawPlan {
     /// The fragment stage's WGSL file and source when it is not
     /// `shader_path`'s.
     pub fragment_shader: Option<(PathBuf, String)>,
+    /// The buffer and offset of its occlusion query's `u64`.
+    pub occlusion_query: Option<(String, u64)>,
 }
 
 /// Bytes `offset..offset + size` of buffer `name` (checked at load to lie
@@ -123,6 +125,8 @@ pub enum CopyPlan {
     },
     /// Zeros into a buffer range.
     Clear(BufferSlice),
+    /// Zeros into a region of a texture or target.
+    ClearImage(ImageRegion),
     /// Texel rows between a buffer (`bytes_per_row` apart, `rows_per_image`
     /// rows per layer) and a region of a texture or target.
     BufferToImage {
@@ -281,6 +285,23 @@ pub struct Scene {
 }
 
 impl Scene {
+    /// The buffers copy passes write that no shader writes (their bytes
+    /// are compared as words, not through a WGSL type).
+    pub fn copied_buffers(&self) -> std::collections::BTreeSet<&str> {
+        let written = self.written_buffers();
+        self.copies
+            .values()
+            .flatten()
+            .filter_map(|c| match c {
+                CopyPlan::Buffers { to_buffer, .. } => Some(to_buffer.as_str()),
+                CopyPlan::Clear(s) => Some(s.name.as_str()),
+                CopyPlan::ImageToBuffer { buffer, .. } => Some(buffer.as_str()),
+                _ => None,
+            })
+            .filter(|b| !written.contains_key(b))
+            .collect()
+    }
+
     /// The buffers some shader of the scene writes (bound as `read_write`
     /// storage), each with the memory slot of the first pass that writes
     /// it: its WGSL variable and type.

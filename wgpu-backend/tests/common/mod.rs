@@ -113,14 +113,36 @@ pub struct Replay {
 /// Run `program` on wgsim with captures into a fresh directory, then
 /// replay every submission it made, in order.
 pub fn captured<T>(test: &str, program: impl FnOnce(&Gpu) -> T) -> (T, Vec<Replay>) {
+    captured_with(test, wgpu::Features::empty(), program)
+}
+
+/// [`captured`] on a device with `features`.
+pub fn captured_with<T>(
+    test: &str,
+    features: wgpu::Features,
+    program: impl FnOnce(&Gpu) -> T,
+) -> (T, Vec<Replay>) {
     let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
         .join("captures")
         .join(test);
     let _ = std::fs::remove_dir_all(&root);
-    let gpu = wgsim_with(wgsim_wgpu::Options {
+    let instance = wgsim_wgpu::instance_with(wgsim_wgpu::Options {
         capture: Some(root.clone()),
         ..wgsim_wgpu::Options::default()
     });
+    let adapter =
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+            .expect("wgsim's adapter");
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_features: features,
+        ..Default::default()
+    }))
+    .expect("wgsim's device");
+    let gpu = Gpu {
+        name: "wgsim",
+        device,
+        queue,
+    };
     let result = program(&gpu);
     gpu.device
         .poll(wgpu::PollType::wait_indefinitely())

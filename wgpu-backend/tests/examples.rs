@@ -278,8 +278,8 @@ fn diff(a: &[u8], b: &[u8]) -> (u8, usize) {
 
 #[test]
 fn a_flock_simulated_and_drawn_matches_lavapipe() {
-    let results: Vec<(&str, (Vec<u8>, Vec<u8>))> =
-        both().iter().map(|g| (g.name, flock(g))).collect();
+    type Flock = (Vec<u8>, Vec<u8>);
+    let results: Vec<(&str, Flock)> = both().iter().map(|g| (g.name, flock(g))).collect();
     let (particles, image) = &results[0].1;
     let ours = floats(particles);
     assert!(ours.iter().all(|v| v.is_finite()), "finite");

@@ -1,4 +1,4 @@
-//! The `wgsim` command line: the subcommands (`bench`, `compute`,
+//! The `wgsim` command line: the subcommands (`bench`, `check`, `compute`,
 //! `conform`, `dap`, `debug`, `disasm`, `fuzz`, `render`) and their dispatch. The
 //! help text is these doc comments' and those of the argument structs
 //! (here, in `compute_cmd`/`render_cmd`, and in `wgsim-args`,
@@ -34,6 +34,9 @@ enum Command {
     Conform(wgsim_args::conform::ConformArgs),
     /// Print the bytecode of an entry point beside its WGSL source.
     Disasm(DisasmArgs),
+    /// Say for every entry point of WGSL files whether wgsim runs it (ok,
+    /// unsupported: FEATURE, or error: DIAGNOSTIC).
+    Check(crate::check_cmd::CheckArgs),
     /// Draw a shader's @vertex and @fragment entry points into a PNG.
     Render(RenderArgs),
     /// Measure performance (`bench render`: effect costs and shipped scenes;
@@ -90,6 +93,7 @@ pub fn run() -> Result<ExitCode, String> {
             Ok(ExitCode::SUCCESS)
         }
         Command::Render(args) => render_cmd(args),
+        Command::Check(args) => crate::check_cmd::check_cmd(args),
         Command::Bench(args) => wgsim_bench::run(args),
         Command::Conform(args) => conform_cmd(args),
         Command::Debug(args) => debug_cmd::run(args),

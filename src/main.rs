@@ -20,6 +20,7 @@ macro_rules! print {
 }
 
 // After the macros, so that every command prints through them.
+mod check_cmd;
 mod cli;
 mod compute_cmd;
 mod debug_cmd;

@@ -122,6 +122,43 @@ impl ShaderModule {
             .collect()
     }
 
+    /// Every entry point of the module with its stage as WGSL names it
+    /// (`"vertex"`, `"fragment"`, `"compute"`, `"task"`, `"mesh"`) and
+    /// whether wgsim runs that stage, in source order (what `wgsim check`
+    /// lists).
+    pub fn all_entry_points(&self) -> Vec<(String, &'static str, bool)> {
+        self.module
+            .entry_points
+            .iter()
+            .map(|ep| {
+                let name = match ep.stage {
+                    naga::ShaderStage::Vertex => "vertex",
+                    naga::ShaderStage::Fragment => "fragment",
+                    naga::ShaderStage::Compute => "compute",
+                    naga::ShaderStage::Task => "task",
+                    naga::ShaderStage::Mesh => "mesh",
+                    _ => "other",
+                };
+                (ep.name.clone(), name, stage(ep.stage).is_some())
+            })
+            .collect()
+    }
+
+    /// The `override`s without a default value, each by the key
+    /// [`CompileOptions::overrides`] takes (its `@id`, else its name).
+    pub fn overrides_without_default(&self) -> Vec<String> {
+        self.module
+            .overrides
+            .iter()
+            .filter(|(_, o)| o.init.is_none())
+            .filter_map(|(_, o)| match (o.id, &o.name) {
+                (Some(id), _) => Some(id.to_string()),
+                (None, Some(n)) => Some(n.clone()),
+                (None, None) => None,
+            })
+            .collect()
+    }
+
     pub fn source(&self) -> &str {
         &self.source
     }

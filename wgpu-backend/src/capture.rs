@@ -33,8 +33,20 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 
-/// `N`, `FIRST..LAST` (inclusive) or `FIRST..`: submission numbers.
-pub(crate) fn parse_submissions(s: &str) -> Result<std::ops::RangeInclusive<u64>, String> {
+/// The debug markers (`CommandEncoder::insert_debug_marker`) a capture
+/// between markers starts and stops at.
+pub(crate) const BEGIN: &str = "wgsim-capture-begin";
+pub(crate) const END: &str = "wgsim-capture-end";
+
+/// `N`, `FIRST..LAST` (inclusive), `FIRST..` or `markers`.
+pub(crate) fn parse_submissions(s: &str) -> Result<crate::CaptureSubmissions, String> {
+    if s.trim() == "markers" {
+        return Ok(crate::CaptureSubmissions::BetweenMarkers);
+    }
+    numbers(s).map(crate::CaptureSubmissions::Numbered)
+}
+
+fn numbers(s: &str) -> Result<std::ops::RangeInclusive<u64>, String> {
     let number = |t: &str| {
         t.trim()
             .parse::<u64>()
@@ -59,18 +71,20 @@ pub(crate) fn parse_submissions(s: &str) -> Result<std::ops::RangeInclusive<u64>
 #[derive(Debug)]
 pub(crate) struct Captures {
     root: PathBuf,
-    /// The submissions to capture (all when `None`).
-    which: Option<std::ops::RangeInclusive<u64>>,
+    which: crate::CaptureSubmissions,
+    /// Between a begin and an end marker (with `BetweenMarkers`).
+    inside: std::sync::atomic::AtomicBool,
     /// `root/capture-K`, made at the first submission.
     dir: Mutex<Option<PathBuf>>,
     submitted: AtomicU64,
 }
 
 impl Captures {
-    pub(crate) fn new(root: &Path, which: Option<std::ops::RangeInclusive<u64>>) -> Captures {
+    pub(crate) fn new(root: &Path, which: crate::CaptureSubmissions) -> Captures {
         Captures {
             root: root.to_path_buf(),
             which,
+            inside: std::sync::atomic::AtomicBool::new(false),
             dir: Mutex::new(None),
             submitted: AtomicU64::new(0),
         }
@@ -80,11 +94,41 @@ impl Captures {
     /// work runs); a failure is reported on stderr.
     pub(crate) fn write(&self, works: &[Work], features: wgpu::Features) {
         let n = self.submitted.fetch_add(1, Ordering::AcqRel) + 1;
-        if self.which.as_ref().is_some_and(|w| !w.contains(&n)) {
+        let empty = works
+            .iter()
+            .flat_map(|w| &w.commands)
+            .all(|c| matches!(c, Command::Marker(_)));
+        if !self.chosen(n, works) || empty {
             return;
         }
         if let Err(e) = self.try_write(n, works, features) {
             eprintln!("wgsim-wgpu: submission {n} was not captured: {e}");
+        }
+    }
+
+    /// Whether submission `n` (of `works`) is one to capture.
+    fn chosen(&self, n: u64, works: &[Work]) -> bool {
+        match &self.which {
+            crate::CaptureSubmissions::All => true,
+            crate::CaptureSubmissions::Numbered(r) => r.contains(&n),
+            crate::CaptureSubmissions::BetweenMarkers => {
+                let has = |m: &str| {
+                    works
+                        .iter()
+                        .flat_map(|w| &w.commands)
+                        .any(|c| matches!(c, Command::Marker(l) if l == m))
+                };
+                let was = if has(BEGIN) {
+                    self.inside.store(true, Ordering::Release);
+                    true
+                } else {
+                    self.inside.load(Ordering::Acquire)
+                };
+                if has(END) {
+                    self.inside.store(false, Ordering::Release);
+                }
+                was
+            }
         }
     }
 
@@ -753,7 +797,7 @@ impl Writer {
                     8 * u64::from(queries.end - queries.start)
                 )
             }
-            Command::Render(_) | Command::Dispatch(_) => String::new(),
+            Command::Render(_) | Command::Dispatch(_) | Command::Marker(_) => String::new(),
         })
     }
 
@@ -1229,10 +1273,12 @@ mod tests {
 
     #[test]
     fn submission_ranges_parse_or_say_why_not() {
-        assert_eq!(parse_submissions("3"), Ok(3..=3));
-        assert_eq!(parse_submissions("2..5"), Ok(2..=5));
-        assert_eq!(parse_submissions("2..=5"), Ok(2..=5));
-        assert_eq!(parse_submissions("7.."), Ok(7..=u64::MAX));
+        use crate::CaptureSubmissions::*;
+        assert_eq!(parse_submissions("3"), Ok(Numbered(3..=3)));
+        assert_eq!(parse_submissions("2..5"), Ok(Numbered(2..=5)));
+        assert_eq!(parse_submissions("2..=5"), Ok(Numbered(2..=5)));
+        assert_eq!(parse_submissions("7.."), Ok(Numbered(7..=u64::MAX)));
+        assert_eq!(parse_submissions("markers"), Ok(BetweenMarkers));
         assert!(parse_submissions("0").unwrap_err().contains("`0`"));
         assert!(parse_submissions("5..2").unwrap_err().contains("empty"));
         assert!(parse_submissions("x..2").unwrap_err().contains("`x`"));

@@ -75,6 +75,9 @@ pub(crate) enum Command {
         levels: Range<u32>,
         layers: Range<u32>,
     },
+    /// `insert_debug_marker` on the encoder (captures start and stop at
+    /// [`crate::capture::BEGIN`] and [`crate::capture::END`]).
+    Marker(String),
     /// Occlusion query results, as `u64`s, into a buffer.
     ResolveQueries {
         set: Arc<QuerySetShared>,
@@ -98,7 +101,7 @@ impl Command {
             | Command::TextureToBuffer { buffer, .. } => vec![buffer],
             Command::TextureToTexture { .. } => Vec::new(),
             Command::Render(r) => r.buffers(),
-            Command::ClearTexture { .. } => Vec::new(),
+            Command::ClearTexture { .. } | Command::Marker(_) => Vec::new(),
             Command::ResolveQueries { buffer, .. } => vec![buffer],
             Command::Dispatch(d) => {
                 let mut v: Vec<&Arc<BufferShared>> = d
@@ -120,6 +123,7 @@ impl Command {
         match self {
             Command::CopyBuffer { .. }
             | Command::ClearBuffer { .. }
+            | Command::Marker(_)
             | Command::ResolveQueries { .. } => Vec::new(),
             Command::ClearTexture { texture, .. } => vec![texture],
             Command::BufferToTexture { texture, .. } | Command::TextureToBuffer { texture, .. } => {
@@ -564,7 +568,10 @@ impl CommandEncoderInterface for CommandEncoder {
         self.record(self.check_clear(buffer, offset, size));
     }
 
-    fn insert_debug_marker(&self, _label: &str) {}
+    fn insert_debug_marker(&self, label: &str) {
+        // Kept for captures between markers; running it does nothing.
+        self.record(Ok(Command::Marker(label.to_string())));
+    }
 
     fn push_debug_group(&self, _label: &str) {}
 
@@ -926,6 +933,7 @@ impl Work {
 
 fn run(device: &Shared, command: Command) -> Result<(), String> {
     match command {
+        Command::Marker(_) => Ok(()),
         Command::CopyBuffer {
             source,
             source_offset,

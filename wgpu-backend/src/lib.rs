@@ -69,11 +69,25 @@ pub struct Options {
     /// `capture` module); by default the `WGSIM_CAPTURE` environment
     /// variable's directory, if it is set.
     pub capture: Option<std::path::PathBuf>,
-    /// Which submissions are captured (numbered from 1 per queue); all
-    /// when `None`. By default `WGSIM_CAPTURE_SUBMISSIONS`: `N`, or
-    /// `FIRST..LAST` (both included), or `FIRST..` (an unreadable value
-    /// captures nothing and says so).
-    pub capture_submissions: Option<std::ops::RangeInclusive<u64>>,
+    /// Which submissions are captured; by default
+    /// `WGSIM_CAPTURE_SUBMISSIONS`: `N`, `FIRST..LAST` (both included),
+    /// `FIRST..`, or `markers` (an unreadable value captures nothing and
+    /// says so), else all.
+    pub capture_submissions: CaptureSubmissions,
+}
+
+/// Which submissions a capture writes.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub enum CaptureSubmissions {
+    #[default]
+    All,
+    /// Those numbered so (from 1, per queue).
+    Numbered(std::ops::RangeInclusive<u64>),
+    /// From the submission holding an encoder's
+    /// `insert_debug_marker("wgsim-capture-begin")` to the one holding
+    /// `insert_debug_marker("wgsim-capture-end")`, both included (again at
+    /// the next begin marker).
+    BetweenMarkers,
 }
 
 impl Default for Options {
@@ -85,15 +99,16 @@ impl Default for Options {
             capture: std::env::var_os("WGSIM_CAPTURE")
                 .filter(|d| !d.is_empty())
                 .map(std::path::PathBuf::from),
-            capture_submissions: std::env::var("WGSIM_CAPTURE_SUBMISSIONS").ok().map(|s| {
-                capture::parse_submissions(&s).unwrap_or_else(|e| {
+            capture_submissions: match std::env::var("WGSIM_CAPTURE_SUBMISSIONS") {
+                Err(_) => CaptureSubmissions::All,
+                Ok(s) => capture::parse_submissions(&s).unwrap_or_else(|e| {
                     eprintln!(
                         "wgsim-wgpu: WGSIM_CAPTURE_SUBMISSIONS={s}: {e}; nothing is captured"
                     );
                     // Submissions count from 1: `0..=0` holds none.
-                    0..=0
-                })
-            }),
+                    CaptureSubmissions::Numbered(0..=0)
+                }),
+            },
         }
     }
 }

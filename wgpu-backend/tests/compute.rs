@@ -436,13 +436,23 @@ fn only_the_chosen_submissions_are_captured() {
     let _ = std::fs::remove_dir_all(&root);
     let gpu = wgsim_with(wgsim_wgpu::Options {
         capture: Some(root.clone()),
-        capture_submissions: Some(2..=3),
+        capture_submissions: wgsim_wgpu::CaptureSubmissions::Numbered(2..=u64::MAX),
         ..wgsim_wgpu::Options::default()
     });
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("cleared"),
+        size: 16,
+        usage: wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
     for _ in 0..4 {
-        let encoder = gpu.device.create_command_encoder(&Default::default());
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        encoder.clear_buffer(&buffer, 0, None);
         gpu.queue.submit([encoder.finish()]);
     }
+    // A submission of nothing is not written (nothing would replay).
+    let encoder = gpu.device.create_command_encoder(&Default::default());
+    gpu.queue.submit([encoder.finish()]);
     gpu.device
         .poll(wgpu::PollType::wait_indefinitely())
         .unwrap();
@@ -451,7 +461,7 @@ fn only_the_chosen_submissions_are_captured() {
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     written.sort();
-    assert_eq!(written, ["submit-0002", "submit-0003"]);
+    assert_eq!(written, ["submit-0002", "submit-0003", "submit-0004"]);
 }
 
 /// A capture directory that cannot be made (here, a file is in the way)
@@ -471,4 +481,45 @@ fn a_capture_that_cannot_be_written_leaves_the_program_running() {
         b"in the way",
         "nothing replaced"
     );
+}
+
+/// `CaptureSubmissions::BetweenMarkers` (`WGSIM_CAPTURE_SUBMISSIONS=markers`):
+/// from the submission with the begin marker to the one with the end
+/// marker.
+#[test]
+fn captures_between_markers() {
+    let root = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"))
+        .join("captures")
+        .join("markers");
+    let _ = std::fs::remove_dir_all(&root);
+    let gpu = wgsim_with(wgsim_wgpu::Options {
+        capture: Some(root.clone()),
+        capture_submissions: wgsim_wgpu::CaptureSubmissions::BetweenMarkers,
+        ..wgsim_wgpu::Options::default()
+    });
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("cleared"),
+        size: 16,
+        usage: wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    for k in 1..=5 {
+        let mut encoder = gpu.device.create_command_encoder(&Default::default());
+        match k {
+            2 => encoder.insert_debug_marker("wgsim-capture-begin"),
+            4 => encoder.insert_debug_marker("wgsim-capture-end"),
+            _ => encoder.insert_debug_marker("frame"),
+        }
+        encoder.clear_buffer(&buffer, 0, None);
+        gpu.queue.submit([encoder.finish()]);
+    }
+    gpu.device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .unwrap();
+    let mut written: Vec<String> = std::fs::read_dir(root.join("capture-1"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    written.sort();
+    assert_eq!(written, ["submit-0002", "submit-0003", "submit-0004"]);
 }

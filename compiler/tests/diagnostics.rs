@@ -69,18 +69,17 @@ fn type_error_is_a_diagnostic() {
 
 #[test]
 fn unsupported_features_are_named_with_their_line() {
-    let gather = "@group(0) @binding(0) var t: texture_2d<f32>;
-@group(0) @binding(1) var s: sampler;
-@fragment
-fn main(@location(0) uv: vec2<f32>) -> @location(0) vec4<f32> {
-    let c = textureSample(t, s, uv);
-    return c + textureGather(1, t, s, uv);
+    let half = "enable f16;
+@group(0) @binding(0) var<storage, read_write> o: array<f32>;
+@compute @workgroup_size(1)
+fn main() {
+    let x = 2.0;
+    o[0] = f32(f16(x) * 1.5h);
 }
 ";
-    let d = unsupported(gather);
-    assert_eq!(d.message, "unsupported: textureGather");
+    let d = unsupported(half);
+    assert_eq!(d.message, "unsupported: f16");
     assert_eq!(d.line, 6, "{d}");
-    assert!(d.to_string().contains("textureGather(1, t, s, uv)"), "{d}");
 
     let external = "@group(0) @binding(0) var t: texture_external;
 @fragment

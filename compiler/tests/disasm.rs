@@ -33,6 +33,7 @@ macro_rules! golden {
 }
 
 golden!(
+    texture_gather,
     arithmetic,
     vectors_matrices,
     structs_arrays,

@@ -131,10 +131,15 @@ impl fmt::Display for ImageOp {
                 depth_ref,
                 lod,
                 offset,
+                gather,
             } => {
+                let op = match gather {
+                    Some(c) => format!("gather.{}", ['x', 'y', 'z', 'w'][usize::from(c & 3)]),
+                    None => "sample".to_string(),
+                };
                 write!(
                     f,
-                    "sample {dst}..+{results}, t{texture}, s{sampler}, {coords}..+{ncoords}"
+                    "{op} {dst}..+{results}, t{texture}, s{sampler}, {coords}..+{ncoords}"
                 )?;
                 let sign = if array_index_signed { "i32" } else { "u32" };
                 if let Some(r) = array_index {

@@ -54,6 +54,10 @@ pub struct SampleRequest<'a> {
     pub lod: Lod<'a>,
     /// The constant texel offset (`offset` argument), zeros if none.
     pub offset: [i32; 3],
+    /// `textureGather*`: component `c` of the four texels of the linear
+    /// footprint at level 0 (see [`crate::bytecode::ImageOp::Sample`]);
+    /// `lod` is then level 0 and the sampler's filters do not matter.
+    pub gather: Option<u8>,
 }
 
 /// One `textureLoad` over a warp.

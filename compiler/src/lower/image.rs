@@ -255,10 +255,8 @@ impl<'a> Lowerer<'a> {
         else {
             return Err(self.internal("expected an image sample"));
         };
-        if gather.is_some() {
-            return Err(self.unsupported("textureGather"));
-        }
         let (texture, slot) = self.texture(ctx, image)?;
+        let gather = gather.map(|c| c as u8);
         let sampler = self.sampler(ctx, sampler)?;
         let (mut coords, ncoords) = self.operand(ctx, coordinate)?;
         if clamp_to_edge {
@@ -312,6 +310,7 @@ impl<'a> Lowerer<'a> {
             depth_ref,
             lod,
             offset,
+            gather,
         })?;
         Ok((0..results).map(|i| dst.offset(i)).collect())
     }

@@ -18,7 +18,7 @@
 //! texture.
 
 use super::error::TextureError;
-use super::filter::{sample, LodInput, SampleInput, ViewRef};
+use super::filter::{gather, sample, LodInput, SampleInput, ViewRef};
 use super::format::{decode_bits, encode_bits, sample_type, SampleType};
 use super::memory::Texture;
 use super::sampler::Sampler;
@@ -389,6 +389,7 @@ impl<'a> TextureBindings<'a> {
         t: &TextureBinding,
         s: &SamplerBinding,
         compare: bool,
+        gather: bool,
     ) -> Result<(), TextureError> {
         let what = describe(&t.slot);
         match t.slot.class {
@@ -405,7 +406,8 @@ impl<'a> TextureBindings<'a> {
                     "{what}: multisampled textures cannot be sampled"
                 )))
             }
-            ImageClass::Sampled { kind, .. } if kind != ScalarKind::Float => {
+            // Integer textures are gathered, never filtered.
+            ImageClass::Sampled { kind, .. } if kind != ScalarKind::Float && !gather => {
                 return Err(TextureError::new(format!(
                     "{what}: {kind:?} textures cannot be sampled"
                 )))
@@ -438,7 +440,7 @@ impl TextureUnit for TextureBindings<'_> {
     ) -> Result<(), wgsim_vm::texture::TextureError> {
         let t = self.texture(req.texture)?;
         let s = self.sampler(req.sampler)?;
-        self.check_sample(t, s, req.depth_ref.is_some())?;
+        self.check_sample(t, s, req.depth_ref.is_some(), req.gather.is_some())?;
         let width = out[0].len();
         for l in lanes(req.mask, width) {
             let coords = req.coords.map(|c| lane_f32(c, l));
@@ -458,9 +460,13 @@ impl TextureUnit for TextureBindings<'_> {
                 lod,
                 offset: req.offset,
                 depth_ref: req.depth_ref.map(|r| lane_f32(r, l)),
+                gather: req.gather,
             };
-            let value = sample(&t.view, s.sampler, &input);
-            write_lane(&mut out, l, value.map(f32::to_bits));
+            let value = match req.gather {
+                Some(_) => gather(&t.view, s.sampler, &input),
+                None => sample(&t.view, s.sampler, &input).map(f32::to_bits),
+            };
+            write_lane(&mut out, l, value);
         }
         Ok(())
     }
@@ -820,6 +826,7 @@ mod tests {
             depth_ref: None,
             lod: Lod::Level(&level),
             offset: [0; 3],
+            gather: None,
         };
         let mut out = [[7u32; 4]; 4];
         let [r, g, bl, a] = &mut out;
@@ -878,6 +885,7 @@ mod tests {
             depth_ref: Some(&refs),
             lod: Lod::Level(&zero),
             offset: [0; 3],
+            gather: None,
         };
         let mut out = [[0u32; 4]; 4];
         let [r, g, bl, a] = &mut out;
@@ -917,6 +925,7 @@ mod tests {
             depth_ref: None,
             lod: Lod::Level(&c),
             offset: [0; 3],
+            gather: None,
         };
         let mut out = [[0u32; 4]; 4];
         let [r, g, bl, a] = &mut out;
@@ -949,6 +958,7 @@ mod tests {
             depth_ref: Some(&c),
             lod: Lod::Level(&c),
             offset: [0; 3],
+            gather: None,
         };
         let mut out = [[0u32; 4]; 4];
         let [r, g, bl, a] = &mut out;
@@ -1287,6 +1297,7 @@ mod tests {
                 bias: None,
             },
             offset: [0; 3],
+            gather: None,
         };
         let mut out = [[0u32; 4]; 4];
         let [r, g, bl, a] = &mut out;

@@ -47,7 +47,7 @@
 //! (from NaN gradients, bias or level) is `-inf`, which the lod clamps turn
 //! into `lod_min_clamp`.
 
-use super::format::is_unorm_depth;
+use super::format::{decode_bits, is_unorm_depth, sample_type, SampleType};
 use super::memory::Texture;
 use super::sampler::Sampler;
 use wgpu_types::{
@@ -135,6 +135,8 @@ pub(crate) struct SampleInput {
     pub offset: [i32; 3],
     /// The comparison reference of comparison samplers.
     pub depth_ref: Option<f32>,
+    /// `textureGather*`'s component (see [`LevelFilter::gather`]).
+    pub gather: Option<u8>,
 }
 
 /// A cube map face, numbered like WebGPU's and Vulkan's array layers.
@@ -431,6 +433,52 @@ impl LevelFilter<'_> {
         [index(s), index(t), cube_base + next as u32]
     }
 
+    /// `textureGather`: component `c` of the four texels linear filtering
+    /// reads at level 0 around normalised `coords`, in WebGPU's (and
+    /// Vulkan's) order `(u0, v1), (u1, v1), (u1, v0), (u0, v0)`, as
+    /// register bits (`f32` bits; the values of integer textures; for a
+    /// comparison, the four results).
+    fn gather(&self, coords: [f32; 3], c: usize) -> [u32; 4] {
+        let size = self.view.level_size(0);
+        let mut first = [0i64; 3];
+        for a in 0..2 {
+            let u = texel_coord(coords[a], size[a]) + self.offset[a] as f32 - 0.5;
+            first[a] = u.floor() as i64;
+        }
+        let format = self.view.texture.format();
+        let integer = sample_type(format) == SampleType::Uint;
+        let at = |dx: i64, dy: i64| {
+            let mut idx = first;
+            idx[0] += dx;
+            idx[1] += dy;
+            if integer && self.depth_ref.is_none() {
+                self.texel_bits(idx, size)[c]
+            } else {
+                self.texel(0, idx, size)[c].to_bits()
+            }
+        };
+        [at(0, 1), at(1, 1), at(1, 0), at(0, 0)]
+    }
+
+    /// An integer texture's texel at level 0 as its values (the border
+    /// colour's components as integers outside, with `clamp-to-border`).
+    fn texel_bits(&self, idx: [i64; 3], size: [u32; 3]) -> [u32; 4] {
+        let modes = [self.sampler.address_mode_u, self.sampler.address_mode_v];
+        let mut at = [0u32, 0, self.slice];
+        if let Some(face) = self.face {
+            at = self.cube_texel(face, idx, size[0]);
+        } else {
+            for a in 0..2.min(self.view.axes()) {
+                match wrap(idx[a], size[a], modes[a]) {
+                    Some(i) => at[a] = i,
+                    None => return self.sampler.border_rgba().map(|v| v as u32),
+                }
+            }
+        }
+        let bytes = self.view.texture.read_texel(self.view.base_level, at, 0);
+        decode_bits(self.view.texture.format(), &bytes)
+    }
+
     /// Nearest or linear filtering of one level at normalised `coords`.
     fn filter_level(&self, level: u32, coords: [f32; 3]) -> [f32; 4] {
         let size = self.view.level_size(level);
@@ -476,14 +524,49 @@ impl LevelFilter<'_> {
     }
 }
 
-/// Samples `view` with `sampler` for one lane: the filtered RGBA (or the
-/// comparison result in component 0).
-pub(crate) fn sample(view: &ViewRef, sampler: &Sampler, input: &SampleInput) -> [f32; 4] {
-    let axes = view.axes();
+/// `textureGather*` for one lane (`input.gather` names the component):
+/// the four texels' register bits (see [`LevelFilter::gather`]).
+pub(crate) fn gather(view: &ViewRef, sampler: &Sampler, input: &SampleInput) -> [u32; 4] {
+    let (coords, _, slice, face) = locate(view, input);
+    let level_filter = LevelFilter {
+        view,
+        sampler,
+        filter: FilterMode::Linear,
+        slice,
+        face,
+        offset: input.offset,
+        depth_ref: depth_reference(view, sampler, input),
+    };
+    level_filter.gather(coords, usize::from(input.gather.unwrap_or(0) & 3))
+}
+
+/// The comparison of a comparison sampler: its function and the
+/// reference (clamped to `[0, 1]` for unorm depth formats).
+fn depth_reference(
+    view: &ViewRef,
+    sampler: &Sampler,
+    input: &SampleInput,
+) -> Option<(CompareFunction, f32)> {
+    match (sampler.compare, input.depth_ref) {
+        (Some(function), Some(r)) => {
+            let r = if is_unorm_depth(view.texture.format()) {
+                r.clamp(0.0, 1.0)
+            } else {
+                r
+            };
+            Some((function, r))
+        }
+        _ => None,
+    }
+}
+
+/// Where a lane samples: its coordinates (on the cube face for cubes),
+/// level-of-detail input (gradients on the face), the texture's layer
+/// and the cube face.
+fn locate(view: &ViewRef, input: &SampleInput) -> ([f32; 3], LodInput, u32, Option<CubeFace>) {
     let layers = view.shader_layers().max(1);
     let layer = input.array_index.clamp(0, i64::from(layers) - 1) as u32;
-    // 1. Cube face selection, and the gradients on the face.
-    let (coords, lod, slice, face) = if view.is_cube() {
+    if view.is_cube() {
         let (face, s, t) = select_cube_face(input.coords);
         let lod = match input.lod {
             LodInput::Gradient { ddx, ddy, bias } => LodInput::Gradient {
@@ -501,7 +584,15 @@ pub(crate) fn sample(view: &ViewRef, sampler: &Sampler, input: &SampleInput) -> 
         )
     } else {
         (input.coords, input.lod, view.base_layer + layer, None)
-    };
+    }
+}
+
+/// Samples `view` with `sampler` for one lane: the filtered RGBA (or the
+/// comparison result in component 0).
+pub(crate) fn sample(view: &ViewRef, sampler: &Sampler, input: &SampleInput) -> [f32; 4] {
+    let axes = view.axes();
+    // 1. Cube face selection, and the gradients on the face.
+    let (coords, lod, slice, face) = locate(view, input);
     // 2. and 3. Level of detail and anisotropy.
     let base_size = view.level_size(0);
     let (lambda_base, bias, probes, major) = match lod {
@@ -518,17 +609,7 @@ pub(crate) fn sample(view: &ViewRef, sampler: &Sampler, input: &SampleInput) -> 
     } else {
         sampler.min_filter
     };
-    let depth_ref = match (sampler.compare, input.depth_ref) {
-        (Some(function), Some(r)) => {
-            let r = if is_unorm_depth(view.texture.format()) {
-                r.clamp(0.0, 1.0)
-            } else {
-                r
-            };
-            Some((function, r))
-        }
-        _ => None,
-    };
+    let depth_ref = depth_reference(view, sampler, input);
     let level_filter = LevelFilter {
         view,
         sampler,
@@ -596,6 +677,7 @@ mod tests {
 
     fn input(coords: [f32; 3], lod: LodInput) -> SampleInput {
         SampleInput {
+            gather: None,
             coords,
             array_index: 0,
             lod,
@@ -1137,6 +1219,92 @@ mod tests {
         }
     }
 
+    /// `textureGather` of a 4x4 texture whose texel (x, y) holds 10y + x.
+    fn gathered(address: AddressMode, coords: [f32; 2], offset: [i32; 3]) -> [f32; 4] {
+        let values: Vec<f32> = (0..16).map(|i| (10 * (i / 4) + i % 4) as f32).collect();
+        let t = r32(4, 4, 1, TextureDimension::D2, &values);
+        let v = view(&t, TextureViewDimension::D2);
+        let mut i = input([coords[0], coords[1], 0.0], LodInput::Level(0.0));
+        i.gather = Some(0);
+        i.offset = offset;
+        gather(&v, &nearest(address), &i).map(f32::from_bits)
+    }
+
+    #[test]
+    fn gather_returns_the_linear_footprint_in_webgpus_order() {
+        // Between texels (0, 0) and (1, 1): (u0, v1), (u1, v1), (u1, v0), (u0, v0).
+        let mid = 1.0 / 4.0;
+        assert_eq!(
+            gathered(AddressMode::ClampToEdge, [mid, mid], [0; 3]),
+            [10.0, 11.0, 1.0, 0.0]
+        );
+        // Just past the middle of texel (1, 1): its footprint starts there.
+        let past = 1.6 / 4.0;
+        assert_eq!(
+            gathered(AddressMode::ClampToEdge, [past, past], [0; 3]),
+            [21.0, 22.0, 12.0, 11.0]
+        );
+        // Offsets move the footprint in texels (the sampler's filter does not matter).
+        assert_eq!(
+            gathered(AddressMode::ClampToEdge, [mid, mid], [1, 2, 0]),
+            [31.0, 32.0, 22.0, 21.0]
+        );
+        // At the corner: clamped, or wrapped to the far side.
+        assert_eq!(
+            gathered(AddressMode::ClampToEdge, [0.0, 0.0], [0; 3]),
+            [0.0; 4]
+        );
+        assert_eq!(
+            gathered(AddressMode::Repeat, [0.0, 0.0], [0; 3]),
+            [3.0, 0.0, 30.0, 33.0]
+        );
+    }
+
+    #[test]
+    fn gather_compare_and_integer_gathers_return_each_texel() {
+        let depths = [0.1f32, 0.3, 0.5, 0.7];
+        let bytes: Vec<u8> = depths.iter().flat_map(|d| d.to_le_bytes()).collect();
+        let size = Extent3d {
+            width: 2,
+            height: 2,
+            depth_or_array_layers: 1,
+        };
+        let t = Texture::from_bytes(
+            TextureFormat::Depth32Float,
+            size,
+            TextureDimension::D2,
+            &bytes,
+        )
+        .unwrap();
+        let v = view(&t, TextureViewDimension::D2);
+        let mut i = input([0.5, 0.5, 0.0], LodInput::Level(0.0));
+        i.gather = Some(0);
+        i.depth_ref = Some(0.4);
+        // Texel order (0, 1) = 0.5, (1, 1) = 0.7, (1, 0) = 0.3, (0, 0) = 0.1.
+        let passed = gather(
+            &v,
+            &compare_sampler(CompareFunction::Less, FilterMode::Nearest),
+            &i,
+        );
+        assert_eq!(passed.map(f32::from_bits), [1.0, 1.0, 0.0, 0.0]);
+        // Without a comparison: the depths.
+        i.depth_ref = None;
+        assert_eq!(
+            gather(&v, &Sampler::default(), &i).map(f32::from_bits),
+            [0.5, 0.7, 0.3, 0.1]
+        );
+        // Integer texels keep every bit.
+        let words = [7u32, u32::MAX, 0x8000_0001, 42];
+        let bytes: Vec<u8> = words.iter().flat_map(|w| w.to_le_bytes()).collect();
+        let t = Texture::from_bytes(TextureFormat::R32Uint, size, TextureDimension::D2, &bytes)
+            .unwrap();
+        let v = view(&t, TextureViewDimension::D2);
+        assert_eq!(
+            gather(&v, &Sampler::default(), &i),
+            [0x8000_0001, 42, u32::MAX, 7]
+        );
+    }
+
     #[test]
     fn every_compare_function() {
         let t = Texture::from_bytes(
@@ -1445,7 +1613,7 @@ mod tests {
             };
             let v = view(&texture, dimension);
             let lod = if explicit { LodInput::Level(level) } else { LodInput::Gradient { ddx, ddy, bias } };
-            let i = SampleInput { coords, array_index, lod, offset, depth_ref: None };
+            let i = SampleInput { coords, array_index, lod, offset, depth_ref: None, gather: None };
             let got = sample(&v, &sampler, &i);
             for c in 0..4 {
                 prop_assert!((got[c] - COLOR[c]).abs() <= 1e-5 * COLOR[c].abs().max(1.0), "{got:?}");

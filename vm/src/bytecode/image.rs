@@ -60,6 +60,12 @@ pub enum ImageOp {
         lod: SampleLod,
         /// The constant texel offset (zeros if none).
         offset: [i32; 3],
+        /// `textureGather(c, ..)` / `textureGatherCompare`: instead of
+        /// filtering, the four texels of level 0 that linear filtering
+        /// would read, component `c` of each (the comparison result for a
+        /// depth reference), as `(u0, v1), (u1, v1), (u1, v0), (u0, v0)`
+        /// into four results (also for depth textures).
+        gather: Option<u8>,
     },
     /// `textureLoad`: `dst..dst + results` = the texel at integer
     /// `coords..coords + ncoords`.

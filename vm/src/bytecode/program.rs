@@ -312,12 +312,16 @@ impl Program {
                 results,
                 ncoords,
                 array_index,
+                gather,
                 ..
             } => {
                 if sampler as usize >= self.samplers.len() {
                     return Err(format!("sampler {sampler} not declared"));
                 }
-                let want = if matches!(slot.class, ImageClass::Depth { .. }) {
+                if gather.is_some_and(|c| c > 3) {
+                    return Err(format!("gather of component {gather:?}"));
+                }
+                let want = if matches!(slot.class, ImageClass::Depth { .. }) && gather.is_none() {
                     1
                 } else {
                     4

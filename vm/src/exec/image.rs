@@ -59,6 +59,7 @@ impl<const W: usize> Lanes<W> {
                 depth_ref,
                 lod,
                 offset,
+                gather,
             } => {
                 let regs = &self.regs;
                 let n = ncoords as usize;
@@ -96,6 +97,7 @@ impl<const W: usize> Lanes<W> {
                     depth_ref: depth_ref.map(|r| &regs[r.idx()][..]),
                     lod,
                     offset,
+                    gather,
                 };
                 let mut out = self.results(dst, results);
                 {

@@ -184,6 +184,7 @@ fn implicit_lod_sampling_passes_quad_gradients_and_bias() {
         depth_ref: None,
         lod: SampleLod::Implicit { bias: Some(bias) },
         offset: [1, -2, 0],
+        gather: None,
     };
     let p = image_program(vec![sample], 8, slot(ImageDim::D2, true, SAMPLED));
     let unit = Recorder::default();
@@ -253,6 +254,7 @@ fn explicit_level_grad_and_compare_sampling() {
             depth_ref: Some(dref),
             lod: SampleLod::Level(lvl),
             offset: [0; 3],
+            gather: None,
         },
         ImageOp::Sample {
             texture: 0,
@@ -266,6 +268,7 @@ fn explicit_level_grad_and_compare_sampling() {
             depth_ref: None,
             lod: SampleLod::Gradient { ddx: gx, ddy: gy },
             offset: [0; 3],
+            gather: None,
         },
     ];
     let p = image_program(images, 13, slot(ImageDim::Cube, false, depth));
@@ -407,6 +410,7 @@ fn texture_errors_trap_at_their_instruction() {
         depth_ref: None,
         lod: SampleLod::Level(Reg(0)),
         offset: [0; 3],
+        gather: None,
     };
     let mut p = image_program(vec![sample], 6, slot(ImageDim::D2, false, SAMPLED));
     p.code.insert(

@@ -53,6 +53,9 @@ mod shared;
 mod texture;
 
 pub use instance::Context;
+/// The wgpu this backend serves (for programs and tests that reach it
+/// through this crate).
+pub use wgpu;
 
 /// How the virtual GPU runs a program's work.
 #[derive(Clone, Debug)]

@@ -392,7 +392,7 @@ fn scene_compute_session(
             // The bound range (two ranges of one buffer become two copies).
             let bytes = &before.buffers[name];
             let start = (*offset as usize).min(bytes.len());
-            let end = size.map_or(bytes.len(), |s| (start + s as usize).min(bytes.len()));
+            let end = (start + *size as usize).min(bytes.len());
             buffers.push(wgsim_runtime::compute::Buffer {
                 group,
                 binding,

@@ -495,7 +495,8 @@ impl<'a> Renderer<'a> {
                         wgpu::BindingResource::Buffer(wgpu::BufferBinding {
                             buffer: &self.buffers[name],
                             offset: *offset,
-                            size: size.and_then(wgpu::BufferSize::new),
+                            // lavapipe's buffers are padded to whole words.
+                            size: wgpu::BufferSize::new(size.next_multiple_of(4)),
                         })
                     }
                     (Used::Texture(_), _) => wgpu::BindingResource::TextureView(&views[key]),

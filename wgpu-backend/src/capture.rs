@@ -366,11 +366,7 @@ impl Writer {
             key(&name),
             b.size
         );
-        if bytes.iter().any(|&x| x != 0) {
-            let rel = format!("buffers/{name}.bin");
-            self.file(&rel, &bytes)?;
-            let _ = writeln!(self.decls, "file = {}", val(&rel));
-        }
+        self.contents("buffers", &name, &bytes)?;
         self.buffers.insert(Arc::as_ptr(b), name.clone());
         Ok(name)
     }
@@ -431,8 +427,14 @@ impl Writer {
             val(&t.format),
             t.sample_count
         );
+        self.contents("targets", name, bytes)
+    }
+
+    /// A resource's `file = ...` line and its file `DIR/NAME.bin`, unless
+    /// every byte is zero (the contents a scene starts from without one).
+    fn contents(&mut self, dir: &str, name: &str, bytes: &[u8]) -> Result<(), String> {
         if bytes.iter().any(|&x| x != 0) {
-            let rel = format!("targets/{name}.bin");
+            let rel = format!("{dir}/{name}.bin");
             self.file(&rel, bytes)?;
             let _ = writeln!(self.decls, "file = {}", val(&rel));
         }
@@ -454,7 +456,7 @@ impl Writer {
         let name = self.stem(t);
         let [w, h, _] = t.level_extent(0);
         if self.targets.contains(&Arc::as_ptr(t)) {
-            let bytes = target_bytes(t)?;
+            let bytes = subresource_bytes(t, 0, 0)?;
             self.declare_target(&name, t, [w, h], &bytes)?;
         } else {
             let Some(texels) = t.texels() else {
@@ -504,11 +506,7 @@ impl Writer {
             key(&name),
             8 * u64::from(set.count).max(1)
         );
-        if bytes.iter().any(|&x| x != 0) {
-            let rel = format!("buffers/{name}.bin");
-            self.file(&rel, &bytes)?;
-            let _ = writeln!(self.decls, "file = {}", val(&rel));
-        }
+        self.contents("buffers", &name, &bytes)?;
         self.queries.insert(Arc::as_ptr(set), name.clone());
         Ok(name)
     }
@@ -1190,20 +1188,28 @@ fn push_overrides(out: &mut String, overrides: &[(String, f64)]) {
 }
 
 /// Level `mip`, layer `layer` of a texture rendered into, in the layout
-/// of [`target_bytes`].
+/// of a scene target's `file`: colour texels (every sample), or every
+/// depth as an `f32` and then every stencil byte.
 fn subresource_bytes(t: &TextureShared, mip: u32, layer: u32) -> Result<Vec<u8>, String> {
     let [w, h, _] = t.level_extent(mip);
     if let Some(texels) = t.texels() {
-        let bytes = texels
-            .read_region(mip, [0, 0, layer], [w, h, 1])
-            .map_err(|e| e.0)?;
+        // A multisampled texture has one level and layer, every sample.
+        let bytes = if t.sample_count > 1 {
+            texels.read_bytes(0, 0..texels.level_byte_len(0))
+        } else {
+            texels
+                .read_region(mip, [0, 0, layer], [w, h, 1])
+                .map_err(|e| e.0)?
+        };
         return Ok(if t.format.is_depth_stencil_format() {
             depth_planes(t.format, &bytes)
         } else {
             bytes
         });
     }
-    let images = t.images().ok_or("the texture has no images")?;
+    let images = t
+        .images()
+        .ok_or_else(|| format!("{} is invalid", t.name()))?;
     match images.get((mip * t.layers() + layer) as usize) {
         Some(Image::Color(c)) => Ok(c.bytes().to_vec()),
         Some(Image::Depth(d)) => Ok(depth_image_bytes(d)),
@@ -1214,16 +1220,7 @@ fn subresource_bytes(t: &TextureShared, mip: u32, layer: u32) -> Result<Vec<u8>,
 /// A depth texture's texel bytes as a depth target's file: the depths as
 /// `f32`s, then a zero stencil byte each.
 fn depth_planes(format: wgpu::TextureFormat, bytes: &[u8]) -> Vec<u8> {
-    let depths: Vec<f32> = match format {
-        wgpu::TextureFormat::Depth16Unorm => bytes
-            .chunks_exact(2)
-            .map(|c| f32::from(u16::from_le_bytes([c[0], c[1]])) / 65535.0)
-            .collect(),
-        _ => bytes
-            .chunks_exact(4)
-            .map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]]))
-            .collect(),
-    };
+    let depths = crate::render::depth_from_bytes(format, bytes);
     let mut out: Vec<u8> = depths.iter().flat_map(|z| z.to_le_bytes()).collect();
     out.resize(out.len() + depths.len(), 0);
     out
@@ -1240,31 +1237,6 @@ fn depth_image_bytes(d: &wgsim_runtime::render::attachment::DepthStencilAttachme
     stencil.resize(n, 0);
     out.extend_from_slice(&stencil);
     out
-}
-
-/// A target's contents in the layout of a scene target's `file`: colour
-/// texels (every sample), or every depth as an `f32` and then every
-/// stencil byte.
-fn target_bytes(t: &TextureShared) -> Result<Vec<u8>, String> {
-    match &t.storage {
-        Some(Storage::Texels(texels)) => {
-            let bytes = texels.read_bytes(0, 0..texels.level_byte_len(0));
-            Ok(if t.format.is_depth_stencil_format() {
-                depth_planes(t.format, &bytes)
-            } else {
-                bytes
-            })
-        }
-        Some(Storage::Images(_)) => {
-            let images = t.images().ok_or("the texture has no images")?;
-            match images.first() {
-                Some(Image::Color(c)) => Ok(c.bytes().to_vec()),
-                Some(Image::Depth(d)) => Ok(depth_image_bytes(d)),
-                None => Err(format!("{} has no image", t.name())),
-            }
-        }
-        None => Err(format!("{} is invalid", t.name())),
-    }
 }
 
 #[cfg(test)]

@@ -469,7 +469,7 @@ fn put_color(view: &TextureView, taken: Taken<ColorAttachment>) -> Checked<()> {
 }
 
 /// Depth values of a depth texture's subresource bytes.
-fn depth_from_bytes(format: wgpu::TextureFormat, bytes: &[u8]) -> Vec<f32> {
+pub(crate) fn depth_from_bytes(format: wgpu::TextureFormat, bytes: &[u8]) -> Vec<f32> {
     match format {
         wgpu::TextureFormat::Depth16Unorm => bytes
             .chunks_exact(2)

@@ -17,6 +17,16 @@ use wgpu::custom::*;
 use wgsim_runtime::render::attachment::{ColorAttachment, DepthStencilAttachment};
 use wgsim_runtime::texture::{Texture as Texels, TextureDescriptor};
 
+/// A copy region's first texel and size as the runtime's texture
+/// memory takes them.
+fn origin_of(o: wgpu::Origin3d) -> [u32; 3] {
+    [o.x, o.y, o.z]
+}
+
+fn extent_of(e: wgpu::Extent3d) -> [u32; 3] {
+    [e.width, e.height, e.depth_or_array_layers]
+}
+
 /// A render pass's image of one subresource.
 #[derive(Debug)]
 pub(crate) enum Image {
@@ -155,34 +165,6 @@ impl TextureShared {
         Ok(())
     }
 
-    /// The byte ranges, within its level of a runtime texture, of a
-    /// region's rows (one range per slice when the rows are whole).
-    fn texel_ranges(
-        &self,
-        level: u32,
-        origin: wgpu::Origin3d,
-        extent: wgpu::Extent3d,
-        block: usize,
-    ) -> Vec<std::ops::Range<usize>> {
-        let [w, h, _] = self.level_extent(level);
-        let pitch = w as usize * block;
-        let slice_len = pitch * h as usize;
-        let row = extent.width as usize * block;
-        let mut out = Vec::new();
-        for s in origin.z..origin.z + extent.depth_or_array_layers {
-            let base = s as usize * slice_len + origin.y as usize * pitch;
-            if origin.x == 0 && extent.width == w {
-                out.push(base..base + pitch * extent.height as usize);
-            } else {
-                for y in 0..extent.height as usize {
-                    let at = base + y * pitch + origin.x as usize * block;
-                    out.push(at..at + row);
-                }
-            }
-        }
-        out
-    }
-
     /// Rows of texels of a region, tightly packed (rows, then slices).
     /// Checked by [`TextureShared::check_region`]; colour images and
     /// runtime textures only.
@@ -198,11 +180,9 @@ impl TextureShared {
             as usize;
         let row = extent.width as usize * block;
         if let Some(t) = self.texels() {
-            let mut out = Vec::new();
-            for r in self.texel_ranges(level, origin, extent, block) {
-                out.extend_from_slice(&t.read_bytes(level, r));
-            }
-            return Ok(out);
+            return t
+                .read_region(level, origin_of(origin), extent_of(extent))
+                .map_err(|e| e.0);
         }
         let mut out =
             Vec::with_capacity(row * (extent.height * extent.depth_or_array_layers) as usize);
@@ -236,16 +216,9 @@ impl TextureShared {
             as usize;
         let row = extent.width as usize * block;
         if let Some(t) = self.texels() {
-            let mut at = 0;
-            for r in self.texel_ranges(level, origin, extent, block) {
-                let n = r.len();
-                let part = bytes
-                    .get(at..at + n)
-                    .ok_or_else(|| format!("{} bytes for a region of more", bytes.len()))?;
-                t.write_bytes(level, r.start, part).map_err(|e| e.0)?;
-                at += n;
-            }
-            return Ok(());
+            return t
+                .write_region(level, origin_of(origin), extent_of(extent), bytes)
+                .map_err(|e| e.0);
         }
         let mut rows = bytes.chunks_exact(row.max(1));
         self.with_slices(

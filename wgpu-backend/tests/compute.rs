@@ -426,6 +426,16 @@ fn captures_of_the_compute_programs_replay_to_their_buffers() {
     assert!(found, "scale: no replayed buffer holds the data");
 }
 
+/// The submission directories a queue's capture wrote under `root`, sorted.
+fn submissions(root: &std::path::Path) -> Vec<String> {
+    let mut written: Vec<String> = std::fs::read_dir(root.join("capture-1"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    written.sort();
+    written
+}
+
 /// `capture_submissions` (`WGSIM_CAPTURE_SUBMISSIONS`) picks which
 /// submissions are written; the others run without a capture.
 #[test]
@@ -456,11 +466,7 @@ fn only_the_chosen_submissions_are_captured() {
     gpu.device
         .poll(wgpu::PollType::wait_indefinitely())
         .unwrap();
-    let mut written: Vec<String> = std::fs::read_dir(root.join("capture-1"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    written.sort();
+    let written = submissions(&root);
     assert_eq!(written, ["submit-0002", "submit-0003", "submit-0004"]);
 }
 
@@ -516,10 +522,6 @@ fn captures_between_markers() {
     gpu.device
         .poll(wgpu::PollType::wait_indefinitely())
         .unwrap();
-    let mut written: Vec<String> = std::fs::read_dir(root.join("capture-1"))
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    written.sort();
+    let written = submissions(&root);
     assert_eq!(written, ["submit-0002", "submit-0003", "submit-0004"]);
 }

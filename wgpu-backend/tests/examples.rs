@@ -234,48 +234,6 @@ fn color_target(gpu: &Gpu, label: &str) -> wgpu::Texture {
     })
 }
 
-/// An rgba8unorm target's pixels, through 256-byte rows.
-fn pixels(gpu: &Gpu, t: &wgpu::Texture) -> Vec<u8> {
-    let row = SIZE * 4;
-    let padded = row.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
-    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("readback"),
-        size: u64::from(padded * SIZE),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
-        mapped_at_creation: false,
-    });
-    let mut encoder = gpu.device.create_command_encoder(&Default::default());
-    encoder.copy_texture_to_buffer(
-        t.as_image_copy(),
-        wgpu::TexelCopyBufferInfo {
-            buffer: &buffer,
-            layout: wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(padded),
-                rows_per_image: Some(SIZE),
-            },
-        },
-        t.size(),
-    );
-    gpu.queue.submit([encoder.finish()]);
-    read(gpu, &buffer)
-        .chunks(padded as usize)
-        .flat_map(|r| r[..row as usize].to_vec())
-        .collect()
-}
-
-/// The largest channel difference and the pixels that differ at all.
-fn diff(a: &[u8], b: &[u8]) -> (u8, usize) {
-    let max = a
-        .iter()
-        .zip(b)
-        .map(|(x, y)| x.abs_diff(*y))
-        .max()
-        .unwrap_or(0);
-    let pixels = a.chunks(4).zip(b.chunks(4)).filter(|(x, y)| x != y).count();
-    (max, pixels)
-}
-
 #[test]
 fn a_flock_simulated_and_drawn_matches_lavapipe() {
     type Flock = (Vec<u8>, Vec<u8>);

@@ -58,7 +58,7 @@ impl Scene {
                 Resource::Buffer {
                     name: name.clone(),
                     offset: r.offset,
-                    size: r.size,
+                    size,
                 }
             } else if let file::BindDesc::Texture(v) = desc {
                 let t = self
@@ -95,11 +95,11 @@ impl Scene {
                         array_layer_count: v.layers,
                     },
                 }
-            } else if self.buffers.contains_key(name) {
+            } else if let Some(b) = self.buffers.get(name) {
                 Resource::Buffer {
                     name: name.clone(),
                     offset: 0,
-                    size: None,
+                    size: b.len() as u64,
                 }
             } else if self.textures.contains_key(name) {
                 Resource::Texture {

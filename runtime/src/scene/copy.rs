@@ -321,6 +321,11 @@ impl Scene {
         ))
     }
 
+    /// The bytes of one row of region `r` (its texels' copy size).
+    pub(super) fn row_bytes(&self, r: &ImageRegion) -> usize {
+        r.extent[0] as usize * texel_bytes(self.image_format(&r.image)) as usize
+    }
+
     fn image_format(&self, image: &Image) -> TextureFormat {
         match image {
             Image::Texture(t) => self.textures[t].format(),

@@ -4,7 +4,7 @@
 //! before anything is drawn. The result is a [`Scene`] (its state, in
 //! [`super::state`]), fully resolved.
 
-use super::draw_input::check_viewport;
+use super::draw_input::{check_scissor, check_viewport};
 use super::file::{
     self, Address, BlendDesc, BlendPreset, DrawDesc, IndirectDesc, MeshDesc, PassKind, SamplerDesc,
     SceneFile, Spanned, TextureDesc,
@@ -393,18 +393,8 @@ impl Scene {
                     .map_err(|e| place.at(v, format!("pass {p}: viewport: {e}")))?;
             }
             if let Some(s) = &pass.scissor {
-                let [x, y, w, h] = *s.get_ref();
-                let [tw, th] = first.size;
-                if u64::from(x) + u64::from(w) > u64::from(tw)
-                    || u64::from(y) + u64::from(h) > u64::from(th)
-                {
-                    return Err(place.at(
-                        s,
-                        format!(
-                            "pass {p}: scissor [{x}, {y}, {w}, {h}] reaches beyond the {tw}x{th} attachments"
-                        ),
-                    ));
-                }
+                check_scissor(*s.get_ref(), first.size)
+                    .map_err(|e| place.at(s, format!("pass {p}: scissor {e}")))?;
             }
             for (c, info) in pass.color.iter().zip(&colors) {
                 if (info.size, info.samples) != (first.size, first.samples) {
@@ -700,10 +690,7 @@ impl Scene {
         // Checked here as a dispatch checks it, so that the error names the
         // scene and the pass before anything runs.
         let find = |g, b| match bindings.get(&(g, b)) {
-            Some(Resource::Buffer { name, offset, size }) => {
-                let len = self.buffers[name].len() as u64;
-                Some((0, size.unwrap_or(len - offset) as usize))
-            }
+            Some(Resource::Buffer { size, .. }) => Some((0, *size as usize)),
             _ => None,
         };
         let groups = match dispatch {

@@ -567,10 +567,7 @@ impl Scene {
             usize,
         )> = Vec::new();
         let find = |g, b| match plan.bindings.get(&(g, b)) {
-            Some(Resource::Buffer { name, offset, size }) => {
-                let len = live.buffers[name].len() as u64;
-                Some((name, *offset, size.unwrap_or(len - offset)))
-            }
+            Some(Resource::Buffer { name, offset, size }) => Some((name, *offset, *size)),
             _ => None,
         };
         let mut index = BTreeMap::new();
@@ -647,8 +644,7 @@ impl Scene {
         for (&(g, b), res) in &plan.bindings {
             if let Resource::Buffer { name, offset, size } = res {
                 let buffer = live.buffers[name].clone();
-                let size = size.unwrap_or(buffer.len() as u64 - offset);
-                groups.bind_range(g, b, buffer, *offset as usize, size as usize)?;
+                groups.bind_range(g, b, buffer, *offset as usize, *size as usize)?;
             }
         }
         let unit = |program| self.texture_unit(live, program, &plan.bindings, &plan.label, sampled);
@@ -838,8 +834,7 @@ impl Scene {
                 live.buffers[&s.name].write(s.offset as usize, &vec![0; s.size as usize]);
             }
             CopyPlan::ClearImage(r) => {
-                let zeros =
-                    vec![0; region_row_bytes(self, r) * (r.extent[1] * r.extent[2]) as usize];
+                let zeros = vec![0; self.row_bytes(r) * (r.extent[1] * r.extent[2]) as usize];
                 write_region(image(self, live, images, &r.image)?, r, &zeros)?;
             }
             CopyPlan::BufferToImage {
@@ -848,7 +843,7 @@ impl Scene {
                 image: r,
             } => {
                 let b = &live.buffers[buffer];
-                let row = region_row_bytes(self, r);
+                let row = self.row_bytes(r);
                 let mut bytes = Vec::new();
                 for (at, n) in rows(layout, r, row) {
                     bytes.extend_from_slice(&b.read(at..at + n));
@@ -861,7 +856,7 @@ impl Scene {
                 layout,
             } => {
                 let bytes = read_region(&image(self, live, images, &r.image)?, r)?;
-                let row = region_row_bytes(self, r);
+                let row = self.row_bytes(r);
                 let b = &live.buffers[buffer];
                 for ((at, n), chunk) in rows(layout, r, row)
                     .into_iter()
@@ -1033,19 +1028,6 @@ fn draw_counts(scene: &Scene, live: &Live, plan: &DrawPlan) -> Result<DrawCounts
         instances: first_instance..first_instance.saturating_add(instance_count),
         base_vertex,
     })
-}
-
-/// The bytes of one row of region `r`.
-fn region_row_bytes(scene: &Scene, r: &ImageRegion) -> usize {
-    let format = match &r.image {
-        Image::Texture(t) => scene.textures[t].format(),
-        Image::Target(t) => scene.targets[t].format,
-    };
-    let block = match format {
-        TextureFormat::Depth32Float => 4,
-        f => f.block_copy_size(None).unwrap_or(4) as usize,
-    };
-    r.extent[0] as usize * block
 }
 
 /// A target's contents as a sampleable texture.

@@ -42,11 +42,12 @@ pub struct TargetInfo {
 /// What a binding refers to.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Resource {
-    /// Bytes `offset..offset + size` of a buffer (`size`: to its end).
+    /// Bytes `offset..offset + size` of a buffer (checked at load to lie
+    /// inside it; a whole buffer is `0..len`).
     Buffer {
         name: String,
         offset: u64,
-        size: Option<u64>,
+        size: u64,
     },
     /// A texture, through a view of some of its levels and layers.
     Texture {

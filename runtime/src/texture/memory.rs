@@ -339,6 +339,12 @@ impl Texture {
         let row = extent[0] as usize * block;
         let mut out = Vec::new();
         for z in origin[2] as usize..(origin[2] + extent[2]) as usize {
+            if origin[0] == 0 && extent[0] as usize == w {
+                // Whole rows: one range for the slice's part.
+                let at = (z * h + origin[1] as usize) * row;
+                out.push(at..at + row * extent[1] as usize);
+                continue;
+            }
             for y in origin[1] as usize..(origin[1] + extent[1]) as usize {
                 let at = ((z * h + y) * w + origin[0] as usize) * block;
                 out.push(at..at + row);

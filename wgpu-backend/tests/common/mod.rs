@@ -183,3 +183,52 @@ pub fn captured_with<T>(
         .collect();
     (result, replays)
 }
+
+/// A 4-byte-texel (rgba8) texture's level 0 read back the way programs
+/// do: copied into a buffer with 256-byte rows, the padding dropped.
+pub fn pixels(gpu: &Gpu, t: &wgpu::Texture) -> Vec<u8> {
+    let (w, h) = (t.width(), t.height());
+    let row = w * 4;
+    let padded = row.next_multiple_of(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT);
+    let buffer = gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("readback"),
+        size: u64::from(padded * h),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    encoder.copy_texture_to_buffer(
+        t.as_image_copy(),
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(h),
+            },
+        },
+        wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+    );
+    gpu.queue.submit([encoder.finish()]);
+    read(gpu, &buffer)
+        .chunks(padded as usize)
+        .flat_map(|r| r[..row as usize].to_vec())
+        .collect()
+}
+
+/// The largest channel difference between two images and the pixels that
+/// differ at all.
+pub fn diff(a: &[u8], b: &[u8]) -> (u8, usize) {
+    let max = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| x.abs_diff(*y))
+        .max()
+        .unwrap_or(0);
+    let pixels = a.chunks(4).zip(b.chunks(4)).filter(|(x, y)| x != y).count();
+    (max, pixels)
+}

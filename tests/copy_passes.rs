@@ -547,3 +547,15 @@ size = 8
         String::from_utf8_lossy(&refused.stderr)
     );
 }
+
+#[test]
+fn a_buffer_layout_past_any_buffer_is_an_error_not_an_overflow() {
+    let scene = "[buffers.a]\nsize = 1024\n[textures.t]\nkind = \"zeroed\"\nsize = [4, 4]\nformat = \"rgba8unorm\"\nlayers = 3\n[[pass]]\nkind = \"copy\"\n[[pass.copy]]\nfrom = { texture = \"t\" }\nto = { buffer = \"a\", bytes-per-row = 4294967040, rows-per-image = 4294967295 }\nsize = [4, 4, 3]\n";
+    let err = load("overflow", &[("scene.toml", scene.as_bytes())])
+        .err()
+        .expect("refused");
+    assert_eq!(
+        err,
+        "scene.toml:10:1: pass 0: to: the copy needs 18446744073709551615 bytes from offset 0 of buffer `a` (1024 bytes)"
+    );
+}

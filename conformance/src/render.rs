@@ -736,7 +736,8 @@ impl<'a> Renderer<'a> {
                     let slot = u32::from(plan.mesh.is_some());
                     rp.set_vertex_buffer(slot, self.buffers[b].slice(..));
                 }
-                let instances = plan.first_instance..plan.first_instance + plan.instances;
+                let instances =
+                    plan.first_instance..plan.first_instance.saturating_add(plan.instances);
                 match (&plan.indirect, indexed) {
                     (Some(i), true) => rp.draw_indexed_indirect(&self.buffers[&i.buffer], i.offset),
                     (Some(i), false) => rp.draw_indirect(&self.buffers[&i.buffer], i.offset),

@@ -302,7 +302,12 @@ impl Scene {
         let needed = if w == 0 || h == 0 || d == 0 {
             0
         } else {
-            bytes_per_row * rows_per_image * (d - 1) + bytes_per_row * (h - 1) + row
+            // Saturating: a layout past any buffer is refused below.
+            bytes_per_row
+                .saturating_mul(rows_per_image)
+                .saturating_mul(d - 1)
+                .saturating_add(bytes_per_row.saturating_mul(h - 1))
+                .saturating_add(row)
         };
         let len = b.len() as u64;
         if place.offset.checked_add(needed).is_none_or(|end| end > len) {

@@ -2,7 +2,8 @@
 //! directives (see `wgsim_runtime::filetest` for the syntax); each is
 //! compiled, run at every warp width and on three threads, and checked. All
 //! runs must give bit-identical buffers (width 1 is the scalar reference),
-//! and the buffers must match the `expect` lines.
+//! and the buffers must match the `expect` lines. A file with
+//! `subgroup-size N` runs at width N only (on one and three threads).
 
 use std::path::Path;
 use wgsim_compiler::{compile, CompileOptions, ShaderModule};
@@ -33,7 +34,10 @@ fn run_file(path: &Path) {
     let mut reference: Option<Vec<Buffer>> = None;
     // Every width on one thread, then width 32 on three threads (the file
     // tests are free of races between workgroups, so all must agree).
-    let configs = WIDTHS.iter().map(|&w| (w, 1)).chain([(32, 3)]);
+    let configs: Vec<(usize, usize)> = match spec.subgroup_size {
+        Some(n) => vec![(n, 1), (n, 3)],
+        None => WIDTHS.iter().map(|&w| (w, 1)).chain([(32, 3)]).collect(),
+    };
     for (w, threads) in configs {
         let mut buffers = spec.buffers.clone();
         let mut options = ComputeOptions {
@@ -65,7 +69,7 @@ fn run_file(path: &Path) {
                     assert_eq!(
                         a.words(),
                         b.words(),
-                        "{at}: warp {w} ({threads} threads) differs from warp 1 at @group({}) @binding({})",
+                        "{at}: warp {w} ({threads} threads) differs from the first run at @group({}) @binding({})",
                         a.group,
                         a.binding
                     );

@@ -24,6 +24,7 @@
 //! - The VM never sees naga: lowering is the only place that knows both.
 
 mod diagnostic;
+pub mod directives;
 mod layout;
 mod locate;
 mod lower;
@@ -74,7 +75,7 @@ impl ShaderModule {
     }
 
     fn parse_here(file: &str, source: &str) -> Result<ShaderModule, Diagnostic> {
-        let module = naga::front::wgsl::parse_str(source).map_err(|e| {
+        let module = naga::front::wgsl::parse_str(&directives::for_naga(source)).map_err(|e| {
             let d = Diagnostic::from_parse(file, source, &e);
             if d.line == 0 {
                 // Some errors naga finds while lowering have no span: find

@@ -63,6 +63,7 @@ pub struct Lavapipe {
     device: wgpu::Device,
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
+    subgroup_size: Option<u32>,
 }
 
 static LAVAPIPE: OnceLock<Result<Lavapipe, String>> = OnceLock::new();
@@ -119,11 +120,19 @@ impl Lavapipe {
             ));
         };
         let info = adapter.get_info();
+        // Subgroups run on wgsim's warps of one width: only an adapter with
+        // one subgroup size can be compared with them.
+        let subgroups = adapter.features().contains(wgpu::Features::SUBGROUP)
+            && info.subgroup_min_size == info.subgroup_max_size;
+        let subgroup_size = subgroups.then_some(info.subgroup_min_size);
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("wgsim-conformance"),
             // Clamp-to-border samplers, where the adapter has them (the
-            // sampling families use them; lavapipe does).
-            required_features: adapter.features() & wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER,
+            // sampling families use them; lavapipe does), and subgroups.
+            required_features: adapter.features()
+                & (wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER
+                    | wgpu::Features::SUBGROUP
+                    | wgpu::Features::SUBGROUP_BARRIER),
             required_limits: wgpu::Limits::default(),
             ..Default::default()
         }))
@@ -132,7 +141,14 @@ impl Lavapipe {
             device,
             queue,
             info,
+            subgroup_size,
         })
+    }
+
+    /// The adapter's one subgroup size, if it has subgroups (lavapipe: the
+    /// lanes of llvmpipe's vectors, 8 with 256-bit vectors).
+    pub fn subgroup_size(&self) -> Option<u32> {
+        self.subgroup_size
     }
 
     /// The adapter's name, driver and driver info (for reports).
@@ -188,7 +204,8 @@ impl Lavapipe {
         let device = &self.device;
         let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
             label: Some(entry),
-            source: wgpu::ShaderSource::Wgsl(wgsl.into()),
+            // naga refuses `enable subgroups;` (see wgsim's compiler).
+            source: wgpu::ShaderSource::Wgsl(wgsim_compiler::directives::for_naga(wgsl)),
         });
 
         // Device buffers, sized up to a multiple of 4 (wgpu's copy

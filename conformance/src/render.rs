@@ -284,7 +284,7 @@ impl<'a> Renderer<'a> {
             if !r.modules.contains_key(path) {
                 let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(label),
-                    source: wgpu::ShaderSource::Wgsl(source.as_str().into()),
+                    source: wgpu::ShaderSource::Wgsl(wgsim_compiler::directives::for_naga(source)),
                 });
                 r.modules.insert(path.clone(), module);
             }

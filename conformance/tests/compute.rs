@@ -161,6 +161,8 @@ struct Case {
     buffers: Vec<(u32, u32, Vec<u8>, bool)>, // (group, binding, data, uniform)
     elems: HashMap<(u32, u32), Elems>,
     dispatch: [u32; 3],
+    /// Uses subgroups: wgsim runs with warps of lavapipe's subgroup size.
+    subgroups: bool,
 }
 
 /// A `tests/wgsl` file test as a case, through the runtime's directive
@@ -201,6 +203,7 @@ fn file_case(path: &Path) -> Option<Case> {
             .collect(),
         elems,
         dispatch: t.dispatch,
+        subgroups: t.subgroup_size.is_some(),
     })
 }
 
@@ -244,6 +247,7 @@ fn kernel_cases() -> Vec<Case> {
         buffers,
         elems: elems.iter().copied().collect(),
         dispatch,
+        subgroups: false,
     };
     let f32_0 = Elems::Plain(ElemKind::F32 { max_ulp: 0 });
     // saxpy: x in [-8, 8), y in [-4, 4), a = 2.5.
@@ -345,13 +349,14 @@ fn run_both(l: &Lavapipe, case: &Case) -> Result<BothSides, String> {
             data: data.clone(),
         })
         .collect();
-    dispatch(
-        &program,
-        &mut buffers,
-        case.dispatch,
-        &ComputeOptions::default(),
-    )
-    .map_err(|e| format!("wgsim: {e}"))?;
+    let mut options = ComputeOptions::default();
+    if case.subgroups {
+        let size = l
+            .subgroup_size()
+            .ok_or("lavapipe has no subgroups of one size to compare with")?;
+        options.warp_size = size as usize;
+    }
+    dispatch(&program, &mut buffers, case.dispatch, &options).map_err(|e| format!("wgsim: {e}"))?;
     let ours = buffers.into_iter().map(|b| b.data).collect();
     let overrides: Vec<(&str, f64)> = case
         .overrides
@@ -866,6 +871,7 @@ fn builtin_sweep(l: &Lavapipe, inputs: &[f32], variant: &str, uniform_vec4: bool
         ],
         elems: HashMap::new(),
         dispatch: [n.div_ceil(64) as u32, 1, 1],
+        subgroups: false,
     };
     let (_, ours, theirs) = run_both(l, &case).unwrap_or_else(|e| panic!("{name}: {e}"));
     let word = |b: &[u8], i: usize| f32::from_le_bytes(b[i * 4..i * 4 + 4].try_into().unwrap());
@@ -1089,6 +1095,7 @@ fn int_cases() -> Vec<Case> {
             .into_iter()
             .collect(),
         dispatch: [n.div_ceil(64) as u32, 1, 1],
+        subgroups: false,
     };
     // Float inputs (NaN is left out: its conversion is indeterminate).
     let xs: Vec<f32> = vec![
@@ -1145,6 +1152,7 @@ fn int_cases() -> Vec<Case> {
         .into_iter()
         .collect(),
         dispatch: [n.div_ceil(64) as u32, 1, 1],
+        subgroups: false,
     };
     vec![ints, convert]
 }

@@ -3,7 +3,9 @@
 //! Each workgroup is split into warps of `W` lanes in `local_invocation_index`
 //! order. The warps of one workgroup share its workgroup memory and run one
 //! after the other up to the next barrier, so a run is deterministic and
-//! the same for every warp width whenever the shader is free of data races.
+//! the same for every warp width whenever the shader is free of data races
+//! and of subgroup operations (a subgroup is a warp: `subgroup_size` is
+//! `W`, `subgroup_id` the warp's index in its workgroup).
 //! Workgroups run in order of `workgroup_id` (x fastest).
 
 use crate::error::{Invocation, RuntimeError};
@@ -436,6 +438,10 @@ pub fn bind_with(
                     | BuiltIn::GlobalInvocationId
                     | BuiltIn::WorkgroupId
                     | BuiltIn::NumWorkgroups
+                    | BuiltIn::SubgroupSize
+                    | BuiltIn::SubgroupInvocationId
+                    | BuiltIn::SubgroupId
+                    | BuiltIn::NumSubgroups
             )
         ) {
             return Err(RuntimeError::UnsupportedInput {
@@ -589,8 +595,10 @@ impl LocalIds {
         groups: [u32; 3],
     ) {
         let size = program.workgroup_size;
-        for (warp, (mask, local)) in warps.iter_mut().zip(&self.warps) {
+        let subgroups = self.warps.len() as u32;
+        for (k, (warp, (mask, local))) in warps.iter_mut().zip(&self.warps).enumerate() {
             warp.start(*mask);
+            let width = warp.width() as u32;
             for input in &program.inputs {
                 for c in 0..input.components.min(3) as usize {
                     let reg = warp.reg_mut(input.first.offset(c as u32));
@@ -608,6 +616,15 @@ impl LocalIds {
                             }
                         }
                         IoBinding::BuiltIn(BuiltIn::WorkgroupId) => reg.fill(wg[c]),
+                        // A subgroup is a warp of consecutive local indices.
+                        IoBinding::BuiltIn(BuiltIn::SubgroupSize) => reg.fill(width),
+                        IoBinding::BuiltIn(BuiltIn::SubgroupInvocationId) => {
+                            for (lane, r) in reg.iter_mut().enumerate() {
+                                *r = lane as u32;
+                            }
+                        }
+                        IoBinding::BuiltIn(BuiltIn::SubgroupId) => reg.fill(k as u32),
+                        IoBinding::BuiltIn(BuiltIn::NumSubgroups) => reg.fill(subgroups),
                         _ => reg.fill(groups[c]), // NumWorkgroups (checked in `dispatch`)
                     }
                 }

@@ -15,6 +15,9 @@
 //! //!                                  `~v` (within 4 ULP of v)
 //! //! error TEXT                       compiling or running fails with TEXT in the message
 //! //! budget N                         instruction budget per warp
+//! //! subgroup-size N                  run with warps of N lanes only (the
+//! //!                                  results of subgroup operations depend
+//! //!                                  on it; a subgroup is a warp)
 //! ```
 
 use crate::compute::Buffer;
@@ -65,6 +68,8 @@ pub struct FileTest {
     pub expects: Vec<Expect>,
     pub error: Option<String>,
     pub budget: Option<u64>,
+    /// The one warp width the expectations hold for (`subgroup-size`).
+    pub subgroup_size: Option<usize>,
 }
 
 /// ULP distance between two f32 values: the number of representable f32
@@ -118,6 +123,7 @@ pub fn parse(file: &str, source: &str) -> Result<FileTest, String> {
         expects: Vec::new(),
         error: None,
         budget: None,
+        subgroup_size: None,
     };
     for (n, line) in source.lines().enumerate() {
         let Some(d) = line.trim().strip_prefix("//!") else {
@@ -163,6 +169,13 @@ pub fn parse(file: &str, source: &str) -> Result<FileTest, String> {
                 }
             }
             ["budget", n] => t.budget = Some(n.parse().map_err(|_| bad("bad budget"))?),
+            ["subgroup-size", n] => {
+                let n: usize = n.parse().map_err(|_| bad("bad subgroup size"))?;
+                if !matches!(n, 4 | 8 | 16 | 32 | 64) {
+                    return Err(bad("a subgroup size is 4, 8, 16, 32 or 64"));
+                }
+                t.subgroup_size = Some(n);
+            }
             ["buffer", gb, "size", size] => {
                 let (g, b) = binding(gb)?;
                 let size = size.parse().map_err(|_| bad("bad size"))?;

@@ -370,6 +370,35 @@ mod tests {
                 "check.bounds r3, len r4, site 2",
             ),
             (
+                Op::SubgroupReduce {
+                    op: SubgroupOp::FAdd,
+                    scan: Scan::Exclusive,
+                    dst: r(1),
+                    a: r(2),
+                },
+                "subgroup.fadd.exclusive r1, r2",
+            ),
+            (
+                Op::Ballot {
+                    dst: r(4),
+                    pred: r(2),
+                },
+                "ballot r4..+4, r2",
+            ),
+            (
+                Op::Shuffle {
+                    mode: Shuffle::Xor,
+                    dst: r(1),
+                    a: r(2),
+                    i: r(3),
+                },
+                "shuffle.xor r1, r2, r3",
+            ),
+            (
+                Op::BroadcastFirst { dst: r(1), a: r(2) },
+                "broadcast_first r1, r2",
+            ),
+            (
                 Op::MovMasked {
                     dst: r(1),
                     src: r(2),

@@ -58,7 +58,7 @@ impl<'a> Lowerer<'a> {
         });
 
         // Known before lowering: it changes how `discard` lowers.
-        self.uses_derivatives = super::image::needs_quads(module, fun);
+        self.uses_derivatives = super::image::needs_quads(module, fun, stage == Stage::Fragment);
         // Private variables are in scope for the whole program.
         self.open_scope();
         self.globals_and_memories(ep_info)?;
@@ -399,6 +399,10 @@ impl<'a> Lowerer<'a> {
             N::LocalInvocationIndex => BuiltIn::LocalInvocationIndex,
             N::WorkGroupId => BuiltIn::WorkgroupId,
             N::NumWorkGroups => BuiltIn::NumWorkgroups,
+            N::SubgroupSize => BuiltIn::SubgroupSize,
+            N::SubgroupInvocationId => BuiltIn::SubgroupInvocationId,
+            N::SubgroupId => BuiltIn::SubgroupId,
+            N::NumSubgroups => BuiltIn::NumSubgroups,
             other => return Err(self.unsupported(format!("builtin `{}`", builtin_name(other)))),
         })
     }
@@ -412,10 +416,6 @@ fn builtin_name(b: naga::BuiltIn) -> String {
         N::ViewIndex => "view_index".into(),
         N::ClipDistances => "clip_distances".into(),
         N::Barycentric { .. } => "barycentric".into(),
-        N::NumSubgroups => "num_subgroups".into(),
-        N::SubgroupId => "subgroup_id".into(),
-        N::SubgroupSize => "subgroup_size".into(),
-        N::SubgroupInvocationId => "subgroup_invocation_id".into(),
         other => format!("{other:?}"),
     }
 }

@@ -238,7 +238,7 @@ impl<'a> Lowerer<'a> {
             | E::RayQueryProceedResult
             | E::RayQueryGetIntersection { .. } => Err(self.unsupported("ray queries")),
             E::SubgroupBallotResult | E::SubgroupOperationResult { .. } => {
-                Err(self.unsupported("subgroup operations"))
+                Err(self.internal("a subgroup result before its statement"))
             }
             E::CooperativeLoad { .. } | E::CooperativeMultiplyAdd { .. } => {
                 Err(self.unsupported("cooperative matrices"))

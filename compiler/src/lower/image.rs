@@ -494,8 +494,9 @@ impl<'a> Lowerer<'a> {
 }
 
 /// Whether `fun` or a function it calls uses a derivative or samples with
-/// an implicit level of detail (so the program needs 2x2 quads).
-pub(super) fn needs_quads(module: &naga::Module, fun: &naga::Function) -> bool {
+/// an implicit level of detail (so the program needs 2x2 quads), or, with
+/// `subgroups` (fragment shaders), a subgroup operation.
+pub(super) fn needs_quads(module: &naga::Module, fun: &naga::Function, subgroups: bool) -> bool {
     fn calls(block: &naga::Block, out: &mut Vec<Handle<naga::Function>>) {
         for stmt in block.iter() {
             match *stmt {
@@ -528,15 +529,20 @@ pub(super) fn needs_quads(module: &naga::Module, fun: &naga::Function) -> bool {
     }
     let uses = |f: &naga::Function| {
         f.expressions.iter().any(|(_, e)| {
-            matches!(
+            let subgroup = matches!(
                 e,
-                E::Derivative { .. }
-                    | E::ImageSample {
-                        gather: None,
-                        level: SampleLevel::Auto | SampleLevel::Bias(_),
-                        ..
-                    }
-            )
+                E::SubgroupBallotResult | E::SubgroupOperationResult { .. }
+            );
+            (subgroups && subgroup)
+                || matches!(
+                    e,
+                    E::Derivative { .. }
+                        | E::ImageSample {
+                            gather: None,
+                            level: SampleLevel::Auto | SampleLevel::Bias(_),
+                            ..
+                        }
+                )
         })
     };
     let mut seen = HashSet::new();

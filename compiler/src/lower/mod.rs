@@ -59,6 +59,7 @@ mod expr;
 mod image;
 mod memory;
 mod stmt;
+mod subgroup;
 
 use crate::diagnostic::{Diagnostic, LineIndex};
 use crate::layout::{self, Unsupported};

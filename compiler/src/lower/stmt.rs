@@ -240,6 +240,9 @@ impl<'a> Lowerer<'a> {
                 // keep running the rest (for their neighbours' derivatives).
                 return Ok(!self.uses_derivatives);
             }
+            // A warp runs in lockstep: nothing to wait for within a subgroup.
+            S::ControlBarrier(flags) | S::MemoryBarrier(flags)
+                if flags == naga::Barrier::SUB_GROUP => {}
             S::ControlBarrier(flags) | S::MemoryBarrier(flags) => {
                 let kind = if flags.contains(naga::Barrier::WORK_GROUP) {
                     Barrier::Workgroup
@@ -247,8 +250,6 @@ impl<'a> Lowerer<'a> {
                     Barrier::Storage
                 } else if flags.contains(naga::Barrier::TEXTURE) {
                     Barrier::Texture
-                } else if flags.contains(naga::Barrier::SUB_GROUP) {
-                    return Err(self.unsupported("subgroup barriers"));
                 } else {
                     Barrier::Workgroup
                 };
@@ -278,11 +279,20 @@ impl<'a> Lowerer<'a> {
             } => self.call(ctx, function, arguments, result)?,
             S::RayQuery { .. } => return Err(self.unsupported("ray queries")),
             S::RayPipelineFunction(_) => return Err(self.unsupported("ray tracing pipelines")),
-            S::SubgroupBallot { .. }
-            | S::SubgroupGather { .. }
-            | S::SubgroupCollectiveOperation { .. } => {
-                return Err(self.unsupported("subgroup operations"))
+            S::SubgroupBallot { result, predicate } => {
+                self.subgroup_ballot(ctx, result, predicate)?
             }
+            S::SubgroupGather {
+                mode,
+                argument,
+                result,
+            } => self.subgroup_gather(ctx, mode, argument, result)?,
+            S::SubgroupCollectiveOperation {
+                op,
+                collective_op,
+                argument,
+                result,
+            } => self.subgroup_collective(ctx, op, collective_op, argument, result)?,
             S::CooperativeStore { .. } => return Err(self.unsupported("cooperative matrices")),
         }
         Ok(false)

@@ -49,6 +49,10 @@ enum Source {
     FrontFacing,
     SampleIndex,
     SampleMask,
+    /// The warp's width.
+    SubgroupSize,
+    /// The lane (in a quad warp, quad `q`'s pixels are lanes `4q..4q + 4`).
+    SubgroupInvocationId,
     Smooth(usize),
     Flat(usize),
 }
@@ -114,6 +118,12 @@ impl<'a> FragmentProgram<'a> {
                 }
                 IoBinding::BuiltIn(BuiltIn::SampleMask) => {
                     inputs.push((input.first, Source::SampleMask))
+                }
+                IoBinding::BuiltIn(BuiltIn::SubgroupSize) => {
+                    inputs.push((input.first, Source::SubgroupSize))
+                }
+                IoBinding::BuiltIn(BuiltIn::SubgroupInvocationId) => {
+                    inputs.push((input.first, Source::SubgroupInvocationId))
                 }
                 IoBinding::Location(_) => {}
                 _ => {
@@ -587,6 +597,8 @@ fn shade_batch(
                     Source::FrontFacing => prim.front_facing as u32,
                     Source::SampleIndex => index as u32,
                     Source::SampleMask => u32::from(mask),
+                    Source::SubgroupSize => w as u32,
+                    Source::SubgroupInvocationId => lane as u32,
                     Source::Smooth(c) => {
                         let v = &program.layout.smooth[c];
                         let at = match (v.sampling, sample) {

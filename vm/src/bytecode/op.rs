@@ -74,7 +74,8 @@
 //! check those when the new instruction belongs to such a group.
 
 use super::operand::{
-    AtomicOp, Barrier, Bits1, DerivAxis, Math1, Math2, Mem, Pack, Pc, Reg, VecArgs,
+    AtomicOp, Barrier, Bits1, DerivAxis, Math1, Math2, Mem, Pack, Pc, Reg, Scan, Shuffle,
+    SubgroupOp, VecArgs,
 };
 
 /// The instruction table (see the module documentation). `for_each_op!(m)`
@@ -323,6 +324,37 @@ macro_rules! for_each_op {
                 match axis { DerivAxis::X => "x", DerivAxis::Y => "y" },
                 if fine { "fine" } else { "coarse" }
             ) exec(deriv);
+
+            // ---- subgroup operations ----------------------------------------------------
+            // A subgroup is the warp: `subgroup_size` is its width and
+            // `subgroup_invocation_id` the lane. "Active" lanes are those of
+            // the exec mask (helper lanes included: they are in it); an
+            // inactive lane contributes nothing and is never read. These
+            // instructions write every lane of their result (what inactive
+            // lanes get is unspecified and never read), and need a warp of at
+            // least 4 lanes (WGSL's smallest subgroup; `Warp::new` checks).
+
+            /// Reduction or scan over the active lanes: a fold in lane order
+            /// from `op`'s [`SubgroupOp::identity`], `acc = op(a[k], acc)` for
+            /// every active lane `k`. `Reduce`: every lane gets the whole fold;
+            /// `Inclusive`: lane `l` gets the fold over active lanes `k <= l`;
+            /// `Exclusive`: over `k < l` (the identity when there is none).
+            SubgroupReduce { op: SubgroupOp, scan: Scan, dst: Def, a: Use } = Subgroup
+                ("subgroup.{}.{} {dst}, {a}", op.name(), lower(&scan)) exec(subgroup_reduce)
+                single(dst);
+            /// `subgroupBallot(pred)`: `dst .. dst + 4` = the bit set of the active
+            /// lanes with `pred != 0`, lanes 0..32 in `dst`, 32..64 in `dst + 1`;
+            /// `dst + 2` and `dst + 3` are 0. The same in every lane.
+            Ballot { dst: Def[4], pred: Use } = Subgroup "ballot" exec(ballot);
+            /// `dst[l] = a[s]` with `s` the lane of `mode` for lane `l` and `i[l]`;
+            /// `0` when `s` is past the warp or not active (WGSL leaves that
+            /// value indeterminate).
+            Shuffle { mode: Shuffle, dst: Def, a: Use, i: Use } = Subgroup
+                ("shuffle.{} {dst}, {a}, {i}", lower(&mode)) exec(shuffle) single(dst);
+            /// `subgroupBroadcastFirst(a)`: every lane gets `a` of the lowest
+            /// active lane.
+            BroadcastFirst { dst: Def, a: Use } = Subgroup "broadcast_first"
+                exec(broadcast_first) single(dst);
 
             // ---- textures -----------------------------------------------------------
             /// A texture instruction, [`Program::image_ops`](crate::bytecode::Program::image_ops)`[index]` (sample, load,
@@ -689,6 +721,8 @@ macro_rules! define_ops {
             Geometric,
             /// Derivatives over 2x2 quads.
             Quad,
+            /// Subgroup operations across the lanes of the warp.
+            Subgroup,
             /// Texture instructions.
             Texture,
             /// Memory loads, stores and atomics.

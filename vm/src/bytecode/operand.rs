@@ -208,6 +208,98 @@ impl Pack {
     }
 }
 
+/// How a subgroup reduction or scan ([`Op::SubgroupReduce`](crate::bytecode::Op::SubgroupReduce))
+/// combines the values of two lanes. The integer operations wrap; the float
+/// ones round every step as [`Op::FAdd`](crate::bytecode::Op::FAdd), [`Op::FMul`](crate::bytecode::Op::FMul), [`Op::FMin`](crate::bytecode::Op::FMin) and
+/// [`Op::FMax`](crate::bytecode::Op::FMax) do (so a NaN is ignored by `FMin`/`FMax` and spreads
+/// through `FAdd`/`FMul`). `subgroupAll`/`subgroupAny` are `And`/`Or` of
+/// bools.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum SubgroupOp {
+    IAdd,
+    FAdd,
+    IMul,
+    FMul,
+    SMin,
+    UMin,
+    FMin,
+    SMax,
+    UMax,
+    FMax,
+    And,
+    Or,
+    Xor,
+}
+
+impl SubgroupOp {
+    /// The name in the disassembly (that of the instruction it repeats).
+    pub fn name(self) -> &'static str {
+        match self {
+            SubgroupOp::IAdd => "iadd",
+            SubgroupOp::FAdd => "fadd",
+            SubgroupOp::IMul => "imul",
+            SubgroupOp::FMul => "fmul",
+            SubgroupOp::SMin => "smin",
+            SubgroupOp::UMin => "umin",
+            SubgroupOp::FMin => "fmin",
+            SubgroupOp::SMax => "smax",
+            SubgroupOp::UMax => "umax",
+            SubgroupOp::FMax => "fmax",
+            SubgroupOp::And => "and",
+            SubgroupOp::Or => "or",
+            SubgroupOp::Xor => "xor",
+        }
+    }
+
+    /// The value that leaves the other operand unchanged, where a fold
+    /// over the lanes starts: `0` for the sums, or and xor (`+0.0` for
+    /// `FAdd`, as lavapipe starts), `1` for the products, the type's
+    /// largest value for the minima (`+inf` for `FMin`), its smallest for
+    /// the maxima, all ones for `And`.
+    pub fn identity(self) -> u32 {
+        match self {
+            SubgroupOp::IAdd | SubgroupOp::FAdd | SubgroupOp::Or | SubgroupOp::Xor => 0,
+            SubgroupOp::UMax => 0,
+            SubgroupOp::IMul => 1,
+            SubgroupOp::FMul => 1.0f32.to_bits(),
+            SubgroupOp::SMin => i32::MAX as u32,
+            SubgroupOp::UMin | SubgroupOp::And => u32::MAX,
+            SubgroupOp::FMin => f32::INFINITY.to_bits(),
+            SubgroupOp::SMax => i32::MIN as u32,
+            SubgroupOp::FMax => f32::NEG_INFINITY.to_bits(),
+        }
+    }
+}
+
+/// Which lanes' values a subgroup reduction gives each lane
+/// ([`Op::SubgroupReduce`](crate::bytecode::Op::SubgroupReduce)).
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Scan {
+    /// Every active lane's (`subgroupAdd`).
+    Reduce,
+    /// Those of the active lanes up to and including this one
+    /// (`subgroupInclusiveAdd`).
+    Inclusive,
+    /// Those of the active lanes before this one (`subgroupExclusiveAdd`).
+    Exclusive,
+}
+
+/// Which lane a subgroup shuffle ([`Op::Shuffle`](crate::bytecode::Op::Shuffle)) reads, for lane `l`
+/// with operand `i`.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Shuffle {
+    /// Lane `i` (`subgroupShuffle`, `subgroupBroadcast`).
+    Index,
+    /// Lane `l - i` (`subgroupShuffleUp`).
+    Up,
+    /// Lane `l + i` (`subgroupShuffleDown`).
+    Down,
+    /// Lane `l ^ i` (`subgroupShuffleXor`; the quad swaps with `i` = 1, 2, 3).
+    Xor,
+    /// Lane `i` of `l`'s quad, `(l & !3) + i`, for `i < 4` (`quadBroadcast`).
+    Quad,
+}
+
 /// Atomic read-modify-write operations ([`Op::Atomic`](crate::bytecode::Op::Atomic)).
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub enum AtomicOp {

@@ -6,7 +6,7 @@
 use super::binding::{ImageClass, SamplerSlot, TextureSlot};
 use super::image::ImageOp;
 use super::layout::MemVar;
-use super::op::Op;
+use super::op::{Category, Op};
 use super::operand::{Pc, Reg, ScalarKind};
 use std::fmt;
 
@@ -47,6 +47,14 @@ pub enum BuiltIn {
     LocalInvocationIndex,
     WorkgroupId,
     NumWorkgroups,
+    /// The warp's width (compute and fragment).
+    SubgroupSize,
+    /// The lane in the warp (compute and fragment).
+    SubgroupInvocationId,
+    /// The warp's index in its workgroup (compute).
+    SubgroupId,
+    /// The number of warps of a workgroup (compute).
+    NumSubgroups,
 }
 
 /// Where a stage input or output lives.
@@ -265,6 +273,14 @@ impl fmt::Display for VerifyError {
 impl std::error::Error for VerifyError {}
 
 impl Program {
+    /// The program has subgroup operations ([`Category::Subgroup`]
+    /// instructions): its warps are its subgroups, of at least 4 lanes.
+    pub fn uses_subgroups(&self) -> bool {
+        self.code
+            .iter()
+            .any(|op| op.category() == Category::Subgroup)
+    }
+
     /// This program without its debug information: every instruction's
     /// source location reset and no variable map (the file name stays, for
     /// error messages). Execution never reads the debug information, so the

@@ -37,9 +37,9 @@
 //! grouped by category: `moves.rs` (masked moves, dynamic register
 //! indexing), `arith.rs` (bit functions, float built-ins), `convert.rs`
 //! (packing), `geometric.rs` (`dot`, `length`, `normalize`), `quad.rs`
-//! (derivatives), `image.rs` (texture instructions), `memory.rs` (memories,
-//! loads, stores, atomics, barriers) and `control.rs` (structured control
-//! flow). Dependencies go one way: this file uses the handlers, which use
+//! (derivatives), `subgroup.rs` (subgroup operations across lanes),
+//! `image.rs` (texture instructions), `memory.rs` (memories, loads, stores,
+//! atomics, barriers) and `control.rs` (structured control flow). Dependencies go one way: this file uses the handlers, which use
 //! `lanes.rs`, which uses `report.rs`; none names an item of a file before
 //! it (`observe.rs` sits beside `report.rs`).
 
@@ -55,6 +55,7 @@ mod moves;
 mod observe;
 mod quad;
 mod report;
+mod subgroup;
 
 #[cfg(test)]
 mod tests;
@@ -83,18 +84,20 @@ pub struct Warp {
 impl Warp {
     /// A warp of `width` lanes for `program` (which must pass
     /// [`Program::verify`]). Constant registers are loaded once here. A
-    /// program with [`Program::uses_derivatives`] needs `width >= 4`
-    /// ([`TrapKind::WarpTooNarrow`]).
+    /// program with [`Program::uses_derivatives`] or subgroup operations
+    /// needs `width >= 4` ([`TrapKind::WarpTooNarrow`]: quads, and WGSL's
+    /// smallest subgroup).
     pub fn new(program: &Program, width: usize) -> Result<Warp, Trap> {
         program.verify().map_err(|e| Trap {
             pc: e.pc,
             kind: TrapKind::InvalidProgram(e),
             lane: None,
         })?;
-        if program.uses_derivatives && width < 4 {
+        let subgroups = program.uses_subgroups();
+        if (program.uses_derivatives || subgroups) && width < 4 {
             return Err(Trap {
                 pc: 0,
-                kind: TrapKind::WarpTooNarrow { width },
+                kind: TrapKind::WarpTooNarrow { width, subgroups },
                 lane: None,
             });
         }

@@ -126,8 +126,9 @@ pub enum TrapKind {
     /// The texture unit refused an image instruction.
     Texture(TextureError),
     /// A program with [`Program::uses_derivatives`](crate::bytecode::Program::uses_derivatives) needs warps of 2x2
-    /// quads, so at least 4 lanes.
-    WarpTooNarrow { width: usize },
+    /// quads, so at least 4 lanes; one with subgroup operations
+    /// (`subgroups`) too, WGSL's subgroups being at least 4 invocations.
+    WarpTooNarrow { width: usize, subgroups: bool },
 }
 
 /// A run-time error, with where it happened.
@@ -152,9 +153,19 @@ impl fmt::Display for Trap {
             TrapKind::InvalidProgram(e) => write!(f, "{e}"),
             TrapKind::MissingMemory(m) => write!(f, "memory {m} is not bound"),
             TrapKind::Texture(e) => write!(f, "texture unit error: {}", e.0),
-            TrapKind::WarpTooNarrow { width } => write!(
+            TrapKind::WarpTooNarrow {
+                width,
+                subgroups: false,
+            } => write!(
                 f,
                 "the program uses derivatives, which need 2x2 quads: a warp of at least 4 lanes, not {width}"
+            ),
+            TrapKind::WarpTooNarrow {
+                width,
+                subgroups: true,
+            } => write!(
+                f,
+                "the program uses subgroup operations, and a subgroup (one warp) has at least 4 invocations in WGSL: use a warp of at least 4 lanes, not {width}"
             ),
         }
     }

@@ -11,6 +11,7 @@ mod image;
 mod memory;
 mod moves;
 mod quad;
+mod subgroup;
 mod vector_form;
 mod warp;
 

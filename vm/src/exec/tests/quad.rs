@@ -78,7 +78,13 @@ fn derivative_programs_need_four_lanes() {
         let Err(trap) = Warp::new(&p, width) else {
             panic!("width {width} accepted")
         };
-        assert_eq!(trap.kind, TrapKind::WarpTooNarrow { width });
+        assert_eq!(
+            trap.kind,
+            TrapKind::WarpTooNarrow {
+                width,
+                subgroups: false
+            }
+        );
         assert!(trap.to_string().contains("at least 4 lanes"), "{trap}");
     }
     assert!(Warp::new(&p, 4).is_ok());

@@ -33,6 +33,7 @@ macro_rules! golden {
 }
 
 golden!(
+    subgroups,
     texture_gather,
     arithmetic,
     vectors_matrices,

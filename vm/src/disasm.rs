@@ -289,7 +289,12 @@ pub fn disassemble(program: &Program, source: Option<&str>) -> String {
     if program.uses_derivatives {
         let _ = writeln!(
             out,
-            "; uses derivatives: runs in 2x2 quads with helper lanes"
+            "; runs in 2x2 quads with helper lanes (derivatives{})",
+            if program.uses_subgroups() {
+                " or subgroup operations"
+            } else {
+                ""
+            }
         );
     }
     for (dir, slots) in [("in", &program.inputs), ("out", &program.outputs)] {

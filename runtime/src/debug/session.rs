@@ -29,7 +29,7 @@ use crate::render::capture::{FragmentRecord, LaneId, OwnedTextures, WarpStart};
 use crate::texture::TextureBindings;
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::Arc;
-use wgsim_vm::bytecode::{Frame, Math1 as MathFn, Op, Pc, Program, Reg, SourceLoc};
+use wgsim_vm::bytecode::{Frame, Math1 as MathFn, Op, Pc, Program, Reg, SourceLoc, SubgroupOp};
 use wgsim_vm::exec::{
     words_from_bytes, ExecOptions, Memory, Status, Stop, StopReason, Warp, DEFAULT_BUDGET,
 };
@@ -940,6 +940,14 @@ pub fn float_results(op: &Op) -> Vec<(Reg, Vec<Reg>)> {
             let inputs: Vec<Reg> = range(src, n).collect();
             range(dst, n).map(|d| (d, inputs.clone())).collect()
         }
+        // A subgroup sum or product is NaN in this invocation from here
+        // when its own value was not (another lane's value, or inf - inf).
+        SubgroupReduce {
+            op: SubgroupOp::FAdd | SubgroupOp::FMul,
+            dst,
+            a,
+            ..
+        } => vec![(dst, vec![a])],
         _ => vec![],
     }
 }

@@ -9,9 +9,9 @@
 //!
 //! Only what the shader and state need runs:
 //! - **Helper lanes** (uncovered pixels of a covered quad, executing but
-//!   never writing) only when the shader uses derivatives or implicit-LOD
-//!   sampling ([`Program::uses_derivatives`]); otherwise those lanes are
-//!   simply inactive.
+//!   never writing) only when the shader uses derivatives, implicit-LOD
+//!   sampling or subgroup operations ([`Program::uses_derivatives`]);
+//!   otherwise those lanes are simply inactive.
 //! - **Early depth and stencil tests**, before shading, when the shader
 //!   neither discards nor writes `frag_depth` (then the result is the same
 //!   as testing after shading, and failing fragments are never shaded).

@@ -42,6 +42,17 @@
 //! do not: a helper's `var`s must hold what an active lane's would. In such
 //! programs `discard` demotes lanes to helpers ([`Op::Kill`]).
 //!
+//! # Subgroups
+//!
+//! A subgroup is one warp: the subgroup instructions ([`Op::SubgroupReduce`],
+//! [`Op::Ballot`], [`Op::Shuffle`], [`Op::BroadcastFirst`]) read other lanes of
+//! their operand, and only lanes of the exec mask take part (helpers
+//! included). They are the only instructions besides [`Op::Deriv`] and
+//! implicit-LOD sampling whose result in one lane depends on another lane,
+//! and they need a warp of at least 4 lanes. A fragment program with them
+//! is marked [`Program::uses_derivatives`], so that its subgroups are whole
+//! quads.
+//!
 //! # Structured control flow
 //!
 //! naga's IR is structured (`If`, `Switch`, `Loop`), so the merge point of

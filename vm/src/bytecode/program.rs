@@ -249,8 +249,10 @@ pub struct Program {
     /// Operands of the [`Op::Image`] instructions.
     pub image_ops: Vec<ImageOp>,
     /// The program computes derivatives ([`Op::Deriv`], or implicit-LOD
-    /// sampling): it must run on 2x2 quads, with helper lanes, in warps of
-    /// at least 4 lanes, and `discard` demotes lanes to helpers.
+    /// sampling), or is a fragment program with subgroup operations (whose
+    /// subgroups are made of quads, as on GPUs): it must run on 2x2 quads,
+    /// with helper lanes, in warps of at least 4 lanes, and `discard`
+    /// demotes lanes to helpers.
     pub uses_derivatives: bool,
     /// Functions by call id ([`Op::CallBegin`]); `functions[0]` is the entry point.
     pub functions: Vec<FunctionInfo>,

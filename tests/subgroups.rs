@@ -49,7 +49,7 @@ fn expected(width: usize) -> Vec<u32> {
                 let x = xs[lane];
                 let read = |s: Option<usize>| s.and_then(|s| xs.get(s).copied()).unwrap_or(0);
                 let o = &mut out[(wg * WORKGROUP + li) * K..][..K];
-                o[0] = if x % 3 != 0 { sum } else { 0 };
+                o[0] = if !x.is_multiple_of(3) { sum } else { 0 };
                 o[1] = xs[..lane].iter().fold(0u32, |a, &v| a.wrapping_add(v));
                 o[2] = ballot as u32;
                 o[3] = (ballot >> 32) as u32;
@@ -61,7 +61,7 @@ fn expected(width: usize) -> Vec<u32> {
                 o[9] = subgroups;
                 o[10] = max as u32;
                 o[11] = fsum.to_bits();
-                o[12] = if x % 2 == 0 { first_even } else { 0 };
+                o[12] = if x.is_multiple_of(2) { first_even } else { 0 };
                 o[13] = all + 2 * any;
                 o[14] = read(Some(lane ^ 1)) + (read(Some(lane / 4 * 4 + 3)) << 16);
                 o[15] = (0..x & 3).fold(0u32, |t, k| {

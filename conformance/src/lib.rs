@@ -132,7 +132,8 @@ impl Lavapipe {
             required_features: adapter.features()
                 & (wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER
                     | wgpu::Features::SUBGROUP
-                    | wgpu::Features::SUBGROUP_BARRIER),
+                    | wgpu::Features::SUBGROUP_BARRIER
+                    | wgpu::Features::PRIMITIVE_INDEX),
             required_limits: wgpu::Limits::default(),
             ..Default::default()
         }))

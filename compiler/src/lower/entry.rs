@@ -399,6 +399,7 @@ impl<'a> Lowerer<'a> {
             N::LocalInvocationIndex => BuiltIn::LocalInvocationIndex,
             N::WorkGroupId => BuiltIn::WorkgroupId,
             N::NumWorkGroups => BuiltIn::NumWorkgroups,
+            N::PrimitiveIndex => BuiltIn::PrimitiveIndex,
             N::SubgroupSize => BuiltIn::SubgroupSize,
             N::SubgroupInvocationId => BuiltIn::SubgroupInvocationId,
             N::SubgroupId => BuiltIn::SubgroupId,
@@ -412,7 +413,6 @@ impl<'a> Lowerer<'a> {
 fn builtin_name(b: naga::BuiltIn) -> String {
     use naga::BuiltIn as N;
     match b {
-        N::PrimitiveIndex => "primitive_index".into(),
         N::ViewIndex => "view_index".into(),
         N::ClipDistances => "clip_distances".into(),
         N::Barycentric { .. } => "barycentric".into(),

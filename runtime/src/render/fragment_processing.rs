@@ -49,6 +49,8 @@ enum Source {
     FrontFacing,
     SampleIndex,
     SampleMask,
+    /// The primitive's index in its instance.
+    PrimitiveIndex,
     /// The warp's width.
     SubgroupSize,
     /// The lane (in a quad warp, quad `q`'s pixels are lanes `4q..4q + 4`).
@@ -121,6 +123,9 @@ impl<'a> FragmentProgram<'a> {
                 }
                 IoBinding::BuiltIn(BuiltIn::SubgroupSize) => {
                     inputs.push((input.first, Source::SubgroupSize))
+                }
+                IoBinding::BuiltIn(BuiltIn::PrimitiveIndex) => {
+                    inputs.push((input.first, Source::PrimitiveIndex))
                 }
                 IoBinding::BuiltIn(BuiltIn::SubgroupInvocationId) => {
                     inputs.push((input.first, Source::SubgroupInvocationId))
@@ -597,6 +602,7 @@ fn shade_batch(
                     Source::FrontFacing => prim.front_facing as u32,
                     Source::SampleIndex => index as u32,
                     Source::SampleMask => u32::from(mask),
+                    Source::PrimitiveIndex => prim.primitive_index,
                     Source::SubgroupSize => w as u32,
                     Source::SubgroupInvocationId => lane as u32,
                     Source::Smooth(c) => {

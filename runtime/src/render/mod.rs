@@ -610,15 +610,13 @@ fn assemble_primitives(
     let per_instance = sequence.distinct.len();
     for k in 0..draw.call.instances.len() {
         let slot = |pos: u32| k * per_instance + sequence.slot_of[pos as usize] as usize;
-        for a in &sequence.primitives {
+        // `primitive_index` counts the primitives of each instance.
+        for (a, index) in sequence.primitives.iter().zip(0..=u32::MAX) {
+            let out = &mut primitives;
             match *a {
-                Assembled::Triangle(v) => {
-                    assembler.triangle(vertices, v.map(slot), &mut primitives, report)
-                }
-                Assembled::Line(v) => {
-                    assembler.line(vertices, v.map(slot), &mut primitives, report)
-                }
-                Assembled::Point(v) => assembler.point(vertices, slot(v), &mut primitives, report),
+                Assembled::Triangle(v) => assembler.triangle(vertices, v.map(slot), index, out, report),
+                Assembled::Line(v) => assembler.line(vertices, v.map(slot), index, out, report),
+                Assembled::Point(v) => assembler.point(vertices, slot(v), index, out, report),
             }
         }
     }

@@ -41,6 +41,10 @@ pub struct Primitive {
     /// clipping): Vulkan's depth bias for float formats scales its
     /// constant by this depth's exponent.
     pub max_vertex_depth: f32,
+    /// `@builtin(primitive_index)`: the primitive's place in its instance's
+    /// sequence, from 0 (a restart does not reset it; the pieces clipping
+    /// makes keep it).
+    pub primitive_index: u32,
 }
 
 /// Assembles, clips and sets up primitives, reusing its storage.
@@ -80,6 +84,7 @@ impl<'a> Assembler<'a> {
         &mut self,
         vertices: &Vertices,
         v: [usize; 3],
+        index: u32,
         out: &mut Vec<Primitive>,
         report: &mut DrawReport,
     ) {
@@ -133,6 +138,7 @@ impl<'a> Assembler<'a> {
                 provoking: v[0],
                 depth_bias: 0.0,
                 max_vertex_depth: p.window.iter().map(|w| w.z.abs()).fold(0.0, f32::max),
+                primitive_index: index,
             });
         }
     }
@@ -142,6 +148,7 @@ impl<'a> Assembler<'a> {
         &mut self,
         vertices: &Vertices,
         v: [usize; 2],
+        index: u32,
         out: &mut Vec<Primitive>,
         report: &mut DrawReport,
     ) {
@@ -202,6 +209,7 @@ impl<'a> Assembler<'a> {
             provoking: v[0],
             depth_bias: 0.0,
             max_vertex_depth: 0.0,
+            primitive_index: index,
         });
     }
 
@@ -210,6 +218,7 @@ impl<'a> Assembler<'a> {
         &mut self,
         vertices: &Vertices,
         v: usize,
+        index: u32,
         out: &mut Vec<Primitive>,
         report: &mut DrawReport,
     ) {
@@ -248,6 +257,7 @@ impl<'a> Assembler<'a> {
             provoking: v,
             depth_bias: 0.0,
             max_vertex_depth: 0.0,
+            primitive_index: index,
         });
     }
 }

@@ -47,6 +47,8 @@ pub enum BuiltIn {
     LocalInvocationIndex,
     WorkgroupId,
     NumWorkgroups,
+    /// The primitive's index in its instance (fragment).
+    PrimitiveIndex,
     /// The warp's width (compute and fragment).
     SubgroupSize,
     /// The lane in the warp (compute and fragment).

@@ -62,7 +62,7 @@ impl DeviceInterface for Device {
     }
 
     fn adapter_info(&self) -> wgpu::AdapterInfo {
-        crate::shared::info()
+        crate::shared::info(self.shared.options.warp_size)
     }
 
     fn create_shader_module(

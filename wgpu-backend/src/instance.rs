@@ -93,9 +93,16 @@ pub struct Adapter {
 }
 
 /// The optional features wgsim has: indirect draws with a first
-/// instance, and clearing textures from an encoder.
-fn features() -> wgpu::Features {
-    wgpu::Features::INDIRECT_FIRST_INSTANCE | wgpu::Features::CLEAR_TEXTURE
+/// instance, clearing textures from an encoder, `primitive_index`, and
+/// subgroups when the warps (the subgroups) have at least 4 lanes.
+fn features(options: &Options) -> wgpu::Features {
+    let mut f = wgpu::Features::INDIRECT_FIRST_INSTANCE
+        | wgpu::Features::CLEAR_TEXTURE
+        | wgpu::Features::PRIMITIVE_INDEX;
+    if options.warp_size >= 4 {
+        f |= wgpu::Features::SUBGROUP | wgpu::Features::SUBGROUP_BARRIER;
+    }
+    f
 }
 
 /// WebGPU's default limits: those the runtime checks (`runtime/src/limits.rs`).
@@ -109,7 +116,8 @@ fn limits() -> wgpu::Limits {
 pub(crate) fn format_features(format: wgpu::TextureFormat) -> wgpu::TextureFormatFeatures {
     use wgpu::TextureUsages as U;
     use wgsim_runtime::render::texel_format::{ColorFormat, DepthFormat};
-    let mut f = format.guaranteed_format_features(features());
+    // The guaranteed format features depend on no feature wgsim offers.
+    let mut f = format.guaranteed_format_features(wgpu::Features::empty());
     let sampleable = wgsim_runtime::texture::is_supported(format);
     let drawable = ColorFormat::from_texture_format(format).is_ok()
         || DepthFormat::from_texture_format(format).is_ok();
@@ -146,7 +154,7 @@ impl AdapterInterface for Adapter {
         &self,
         desc: &wgpu::DeviceDescriptor<'_>,
     ) -> Pin<Box<dyn RequestDeviceFuture>> {
-        let missing = desc.required_features - features();
+        let missing = desc.required_features - features(&self.options);
         let result = if !missing.is_empty() {
             Err(wgpu::RequestDeviceError::from_message(format!(
                 "wgsim does not support the features {missing:?}"
@@ -166,7 +174,7 @@ impl AdapterInterface for Adapter {
     }
 
     fn features(&self) -> wgpu::Features {
-        features()
+        features(&self.options)
     }
 
     fn limits(&self) -> wgpu::Limits {
@@ -198,7 +206,7 @@ impl AdapterInterface for Adapter {
     }
 
     fn get_info(&self) -> wgpu::AdapterInfo {
-        crate::shared::info()
+        crate::shared::info(self.options.warp_size)
     }
 
     fn get_texture_format_features(

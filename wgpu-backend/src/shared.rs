@@ -174,8 +174,10 @@ pub(crate) fn poll_all(wait: bool) {
     }
 }
 
-/// The adapter (and every device) describes itself so.
-pub(crate) fn info() -> wgpu::AdapterInfo {
+/// The adapter (and every device) describes itself so; its subgroups are
+/// its warps of `warp_size` lanes (none below 4).
+pub(crate) fn info(warp_size: usize) -> wgpu::AdapterInfo {
+    let subgroup = if warp_size >= 4 { warp_size as u32 } else { 0 };
     wgpu::AdapterInfo {
         name: "wgsim virtual GPU".into(),
         vendor: 0,
@@ -186,8 +188,8 @@ pub(crate) fn info() -> wgpu::AdapterInfo {
         driver_info: format!("wgsim {}", env!("CARGO_PKG_VERSION")),
         // There is no `Backend::Custom`.
         backend: wgpu::Backend::Noop,
-        subgroup_min_size: 0,
-        subgroup_max_size: 0,
+        subgroup_min_size: subgroup,
+        subgroup_max_size: subgroup,
         transient_saves_memory: None,
         limit_bucket: None,
     }

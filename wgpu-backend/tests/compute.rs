@@ -525,3 +525,160 @@ fn captures_between_markers() {
     let written = submissions(&root);
     assert_eq!(written, ["submit-0002", "submit-0003", "submit-0004"]);
 }
+
+const SUBGROUPS: &str = r#"
+@group(0) @binding(0) var<storage, read> input: array<u32>;
+@group(0) @binding(1) var<storage, read_write> sums: array<u32>;
+@group(0) @binding(2) var<storage, read_write> compacted: array<u32>;
+@group(0) @binding(3) var<storage, read_write> info: array<u32>;
+
+var<workgroup> partial: array<u32, 64>;
+var<workgroup> counts: array<u32, 64>;
+
+@compute @workgroup_size(64)
+fn main(
+    @builtin(global_invocation_id) gid: vec3<u32>,
+    @builtin(local_invocation_index) li: u32,
+    @builtin(workgroup_id) wg: vec3<u32>,
+    @builtin(subgroup_id) sid: u32,
+    @builtin(num_subgroups) n: u32,
+    @builtin(subgroup_invocation_id) lane: u32,
+    @builtin(subgroup_size) size: u32,
+) {
+    let v = input[gid.x];
+    // A workgroup sum: one subgroupAdd per subgroup, then the partials.
+    let s = subgroupAdd(v);
+    // Stream compaction of the odd values, in order: a ballot counts each
+    // subgroup's, an exclusive scan places them within it.
+    let keep = (v & 1u) == 1u;
+    let votes = subgroupBallot(keep);
+    let before = subgroupExclusiveAdd(select(0u, 1u, keep));
+    if lane == 0u {
+        partial[sid] = s;
+        counts[sid] = countOneBits(votes.x) + countOneBits(votes.y);
+    }
+    workgroupBarrier();
+    if li == 0u {
+        var t = 0u;
+        for (var k = 0u; k < n; k++) {
+            t += partial[k];
+        }
+        sums[wg.x] = t;
+    }
+    var offset = 0u;
+    for (var k = 0u; k < sid; k++) {
+        offset += counts[k];
+    }
+    if keep {
+        compacted[wg.x * 64u + offset + before] = v;
+    }
+    info[gid.x] = size * 10000u + sid * 100u + lane;
+}
+"#;
+
+/// A two-level reduction and a stream compaction with subgroups, as a
+/// program asks for them (the `SUBGROUP` feature, the adapter's subgroup
+/// size); wgsim's warps of 8 are lavapipe's subgroups.
+fn subgroups(gpu: &Gpu) -> Vec<Vec<u8>> {
+    let device = &gpu.device;
+    let input: Vec<u32> = (0..256u32)
+        .map(|i| i.wrapping_mul(2654435761) >> 20)
+        .collect();
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("subgroups.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(SUBGROUPS.into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("subgroups"),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("input"),
+        contents: &bytes_of_u32(&input),
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let out = |label, size| {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        })
+    };
+    let outputs = [out("sums", 16), out("compacted", 1024), out("info", 1024)];
+    let mut entries = vec![wgpu::BindGroupEntry {
+        binding: 0,
+        resource: input.as_entire_binding(),
+    }];
+    for (k, b) in outputs.iter().enumerate() {
+        entries.push(wgpu::BindGroupEntry {
+            binding: k as u32 + 1,
+            resource: b.as_entire_binding(),
+        });
+    }
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &entries,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups(4, 1, 1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    outputs.iter().map(|b| read(gpu, b)).collect()
+}
+
+#[test]
+fn a_subgroup_program_gives_lavapipes_buffers() {
+    let options = wgsim_wgpu::Options {
+        warp_size: 8,
+        ..Default::default()
+    };
+    let mut gpus = vec![wgsim_with_features(options, wgpu::Features::SUBGROUP)];
+    gpus.extend(both().into_iter().skip(1));
+    let mut results = Vec::new();
+    for gpu in &gpus {
+        let info = gpu.device.adapter_info();
+        assert!(
+            gpu.device.features().contains(wgpu::Features::SUBGROUP),
+            "{}",
+            gpu.name
+        );
+        assert_eq!(info.subgroup_min_size, 8, "{}", gpu.name);
+        results.push(subgroups(gpu));
+    }
+    let input: Vec<u32> = (0..256u32)
+        .map(|i| i.wrapping_mul(2654435761) >> 20)
+        .collect();
+    let ours = &results[0];
+    // The values are right, not only the same on both sides.
+    for wg in 0..4 {
+        let chunk = &input[wg * 64..][..64];
+        assert_eq!(words(&ours[0])[wg], chunk.iter().sum::<u32>());
+        let odd: Vec<u32> = chunk.iter().copied().filter(|v| v & 1 == 1).collect();
+        assert_eq!(&words(&ours[1])[wg * 64..][..odd.len()], &odd[..]);
+    }
+    assert_eq!(
+        words(&ours[2])[9],
+        80000 + 100 + 1,
+        "size 8, subgroup 1, lane 1"
+    );
+    for (gpu, theirs) in gpus.iter().zip(&results).skip(1) {
+        for (k, name) in ["sums", "compacted", "info"].iter().enumerate() {
+            assert_eq!(
+                words(&theirs[k]),
+                words(&ours[k]),
+                "{name}: wgsim vs {}",
+                gpu.name
+            );
+        }
+    }
+}

@@ -17,13 +17,20 @@ pub fn wgsim() -> Gpu {
 
 /// wgsim's device with `options` (warp width, threads).
 pub fn wgsim_with(options: wgsim_wgpu::Options) -> Gpu {
+    wgsim_with_features(options, wgpu::Features::empty())
+}
+
+/// wgsim's device with `options` and `features`.
+pub fn wgsim_with_features(options: wgsim_wgpu::Options, features: wgpu::Features) -> Gpu {
     let instance = wgsim_wgpu::instance_with(options);
     let adapter =
         pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
             .expect("wgsim's adapter");
-    let (device, queue) =
-        pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor::default()))
-            .expect("wgsim's device");
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_features: features,
+        ..Default::default()
+    }))
+    .expect("wgsim's device");
     Gpu {
         name: "wgsim",
         device,

@@ -469,3 +469,39 @@ fn sizes_beyond_the_limits_are_refused_before_allocating() {
         assert!(err.contains(want), "{test}: {err}");
     }
 }
+
+#[test]
+fn dual_source_factors_need_the_second_colour_and_one_target() {
+    let blend = "blend = { color = { src = \"one\", dst = \"one-minus-src1\" }, alpha = { src = \"one\", dst = \"zero\" } }";
+    let (err, _) = error_of("dual-no-src1", &scene_with("", blend), PLAIN);
+    assert!(
+        err.contains("OneMinusSrc1") && err.contains("@blend_src(1)"),
+        "{err}"
+    );
+    let dual = "enable dual_source_blending;
+@vertex fn vs(@location(0) p: vec3<f32>) -> @builtin(position) vec4<f32> { return vec4(p, 1.0); }
+struct Out { @location(0) @blend_src(0) a: vec4<f32>, @location(0) @blend_src(1) b: vec4<f32> }
+@fragment fn fs() -> Out { return Out(vec4(1.0), vec4(0.5)); }
+";
+    let two = scene_with("", &format!("color-targets = [{{ {blend} }}, {{}}]"))
+        .replace(
+            "color = [{ target = \"color\", clear = [0, 0, 0, 1] }]",
+            "color = [{ target = \"color\", clear = [0, 0, 0, 1] }, { target = \"more\", clear = [0, 0, 0, 1] }]",
+        )
+        .replace("[targets.color]", "[targets.more]\nformat = \"rgba8unorm\"\n\n[targets.color]");
+    let (err, _) = error_of("dual-two-targets", &two, dual);
+    assert!(err.contains("one colour target, not 2"), "{err}");
+    // With the second colour and one target it renders.
+    let dir = scratch(
+        "dual-ok",
+        &[("scene.toml", &scene_with("", blend)), ("shader.wgsl", dual)],
+    );
+    let options = SceneOptions {
+        size: Some([8, 8]),
+        ..SceneOptions::default()
+    };
+    Scene::load(&dir.join("scene.toml"), &options)
+        .unwrap()
+        .render(&options)
+        .unwrap();
+}

@@ -133,7 +133,8 @@ impl Lavapipe {
                 & (wgpu::Features::ADDRESS_MODE_CLAMP_TO_BORDER
                     | wgpu::Features::SUBGROUP
                     | wgpu::Features::SUBGROUP_BARRIER
-                    | wgpu::Features::PRIMITIVE_INDEX),
+                    | wgpu::Features::PRIMITIVE_INDEX
+                    | wgpu::Features::DUAL_SOURCE_BLENDING),
             required_limits: wgpu::Limits::default(),
             ..Default::default()
         }))

@@ -56,6 +56,13 @@ const FILTER: &str = "texture filtering: implicit LOD (llvmpipe computes derivat
 /// tolerance and the measured maximum difference.
 pub const EXPECTED: &[Expected] = &[
     e("blend.toml", "color", 2.0, tol(2.0, 0.0, BLEND)),
+    e("dual_source.toml", "color", 1.0, tol(1.0, 0.0, BLEND)),
+    e(
+        "dual_source.toml",
+        "hdr",
+        0.00048828125,
+        tol(0.00049, 0.0, "1 ULP of f16 in a blended value (`src + dst * (1 - src1)`): the same inputs (from the pixel position, exact on both sides), rounded differently in llvmpipe's float blending (not traced further)"),
+    ),
     e("deferred.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
     e(
         "deferred.toml",

@@ -349,6 +349,14 @@ impl<'a> Lowerer<'a> {
                 Interpolation::default(),
                 Sampling::default(),
             ),
+            // `@location(0) @blend_src(1)`: dual-source blending's second colour.
+            Binding::Location {
+                blend_src: Some(1), ..
+            } => (
+                IoBinding::SecondBlendSource,
+                Interpolation::default(),
+                Sampling::default(),
+            ),
             Binding::Location {
                 location,
                 interpolation,

@@ -8,15 +8,11 @@
 //! constant are clamped to `[0, 1]` (the caller decodes sRGB to linear).
 //! A `Zero` factor contributes exactly 0 and `One` the value unchanged (as
 //! llvmpipe folds them), so `REPLACE` writes the source even over a NaN.
-//! `Min` and `Max` ignore the factors. Dual-source factors are rejected.
+//! `Min` and `Max` ignore the factors. The dual-source factors (`Src1`,
+//! `Src1Alpha` and their `OneMinus`) read the fragment's second colour,
+//! `@location(0) @blend_src(1)`, clamped like the first.
 
-use crate::error::RuntimeError;
 use wgpu_types::{BlendComponent, BlendFactor, BlendOperation, BlendState};
-
-/// A render-state error.
-fn error(message: String) -> RuntimeError {
-    RuntimeError::Render { message }
-}
 
 /// Blending of one colour target, ready for the hot path.
 #[derive(Clone, Copy, Debug)]
@@ -38,10 +34,19 @@ fn clamp01(v: f32) -> f32 {
     }
 }
 
-/// Factor `f` for component `i` (3 is alpha) of source `s`, destination
-/// `d`, constant `c` (Vulkan "Blend Factors"; dual-source factors are
-/// rejected by [`Blend::new`] and give 0).
-fn blend_factor(f: BlendFactor, i: usize, s: &[f32; 4], d: &[f32; 4], c: &[f32; 4]) -> f32 {
+/// The colours a blend factor may read: the source (`s`), the second
+/// source of dual-source blending (`s1`), the destination (`d`) and the
+/// blend constant (`c`).
+struct Colors<'a> {
+    s: &'a [f32; 4],
+    s1: &'a [f32; 4],
+    d: &'a [f32; 4],
+    c: &'a [f32; 4],
+}
+
+/// Factor `f` for component `i` (3 is alpha) (Vulkan "Blend Factors").
+fn blend_factor(f: BlendFactor, i: usize, k: &Colors) -> f32 {
+    let Colors { s, s1, d, c } = *k;
     match f {
         BlendFactor::Zero => 0.0,
         BlendFactor::One => 1.0,
@@ -62,10 +67,10 @@ fn blend_factor(f: BlendFactor, i: usize, s: &[f32; 4], d: &[f32; 4], c: &[f32; 
         }
         BlendFactor::Constant => c[i],
         BlendFactor::OneMinusConstant => 1.0 - c[i],
-        BlendFactor::Src1
-        | BlendFactor::OneMinusSrc1
-        | BlendFactor::Src1Alpha
-        | BlendFactor::OneMinusSrc1Alpha => 0.0,
+        BlendFactor::Src1 => s1[i],
+        BlendFactor::OneMinusSrc1 => 1.0 - s1[i],
+        BlendFactor::Src1Alpha => s1[3],
+        BlendFactor::OneMinusSrc1Alpha => 1.0 - s1[3],
     }
 }
 
@@ -73,31 +78,19 @@ fn blend_factor(f: BlendFactor, i: usize, s: &[f32; 4], d: &[f32; 4], c: &[f32; 
 /// factor contributes exactly nothing and `One` the value itself (so a NaN
 /// or infinite value does not leak through `Zero`; llvmpipe folds these
 /// products the same way).
-fn blend_term(
-    value: f32,
-    factor: BlendFactor,
-    i: usize,
-    s: &[f32; 4],
-    d: &[f32; 4],
-    c: &[f32; 4],
-) -> Option<f32> {
+fn blend_term(value: f32, factor: BlendFactor, i: usize, k: &Colors) -> Option<f32> {
     match factor {
         BlendFactor::Zero => None,
         BlendFactor::One => Some(value),
-        f => Some(value * blend_factor(f, i, s, d, c)),
+        f => Some(value * blend_factor(f, i, k)),
     }
 }
 
 /// Component `i` of `component`'s blend equation.
-fn blend_component(
-    component: &BlendComponent,
-    i: usize,
-    s: &[f32; 4],
-    d: &[f32; 4],
-    c: &[f32; 4],
-) -> f32 {
-    let src = || blend_term(s[i], component.src_factor, i, s, d, c);
-    let dst = || blend_term(d[i], component.dst_factor, i, s, d, c);
+fn blend_component(component: &BlendComponent, i: usize, k: &Colors) -> f32 {
+    let (s, d) = (k.s, k.d);
+    let src = || blend_term(s[i], component.src_factor, i, k);
+    let dst = || blend_term(d[i], component.dst_factor, i, k);
     // `a - b` with absent terms as zero.
     let difference = |a: Option<f32>, b: Option<f32>| match (a, b) {
         (Some(a), Some(b)) => a - b,
@@ -118,17 +111,9 @@ fn blend_component(
 }
 
 impl Blend {
-    /// Validate and prepare `state` for colour target `target`: `clamp`
-    /// source, destination and constant to `[0, 1]` (unorm and sRGB
-    /// targets). A dual-source factor is an error.
-    pub(crate) fn new(
-        target: usize,
-        state: &BlendState,
-        clamp: bool,
-        blend_constant: [f64; 4],
-    ) -> Result<Blend, RuntimeError> {
-        check_blend_component(target, "colour", &state.color)?;
-        check_blend_component(target, "alpha", &state.alpha)?;
+    /// Prepare `state` for a colour target: `clamp` source, destination
+    /// and constant to `[0, 1]` (unorm and sRGB targets).
+    pub(crate) fn new(state: &BlendState, clamp: bool, blend_constant: [f64; 4]) -> Blend {
         let constant = blend_constant.map(|c| {
             let c = c as f32;
             if clamp {
@@ -137,48 +122,47 @@ impl Blend {
                 c
             }
         });
-        Ok(Blend {
+        Blend {
             color: state.color,
             alpha: state.alpha,
             clamp,
             constant,
-        })
-    }
-
-    /// Blend source `s` over destination `d` (both decoded, linear).
-    #[inline]
-    pub(crate) fn apply(&self, s: [f32; 4], d: [f32; 4]) -> [f32; 4] {
-        let (s, d) = if self.clamp {
-            (s.map(clamp01), d.map(clamp01))
-        } else {
-            (s, d)
-        };
-        let c = &self.constant;
-        [
-            blend_component(&self.color, 0, &s, &d, c),
-            blend_component(&self.color, 1, &s, &d, c),
-            blend_component(&self.color, 2, &s, &d, c),
-            blend_component(&self.alpha, 3, &s, &d, c),
-        ]
-    }
-}
-
-/// An error when `component` uses a dual-source factor.
-fn check_blend_component(
-    target: usize,
-    which: &str,
-    component: &BlendComponent,
-) -> Result<(), RuntimeError> {
-    for (side, factor) in [
-        ("src_factor", component.src_factor),
-        ("dst_factor", component.dst_factor),
-    ] {
-        if factor.ref_second_blend_source() {
-            return Err(error(format!(
-                "colour target {target}: {which} {side} {factor:?} needs dual-source blending, \
-                 which wgsim does not support"
-            )));
         }
     }
-    Ok(())
+
+    /// The first factor that reads the second source colour, if any (as
+    /// `"colour src_factor Src1"`).
+    pub(crate) fn second_source_factor(&self) -> Option<String> {
+        [("colour", &self.color), ("alpha", &self.alpha)]
+            .into_iter()
+            .flat_map(|(which, c)| {
+                [("src_factor", c.src_factor), ("dst_factor", c.dst_factor)]
+                    .map(|(side, f)| (which, side, f))
+            })
+            .find(|(_, _, f)| f.ref_second_blend_source())
+            .map(|(which, side, f)| format!("{which} {side} {f:?}"))
+    }
+
+    /// Blend source `s` (and the second source `s1`) over destination `d`
+    /// (all decoded, linear).
+    #[inline]
+    pub(crate) fn apply(&self, s: [f32; 4], s1: [f32; 4], d: [f32; 4]) -> [f32; 4] {
+        let (s, s1, d) = if self.clamp {
+            (s.map(clamp01), s1.map(clamp01), d.map(clamp01))
+        } else {
+            (s, s1, d)
+        };
+        let k = Colors {
+            s: &s,
+            s1: &s1,
+            d: &d,
+            c: &self.constant,
+        };
+        [
+            blend_component(&self.color, 0, &k),
+            blend_component(&self.color, 1, &k),
+            blend_component(&self.color, 2, &k),
+            blend_component(&self.alpha, 3, &k),
+        ]
+    }
 }

@@ -67,6 +67,9 @@ pub struct FragmentProgram<'a> {
     inputs: Vec<(Reg, Source)>,
     /// Per colour target: the `@location(i)` output registers and count.
     colors: Vec<Option<(Reg, u32)>>,
+    /// `@location(0) @blend_src(1)`: the second source colour of
+    /// dual-source blending, for colour target 0.
+    second_color: Option<(Reg, u32)>,
     frag_depth: Option<Reg>,
     sample_mask: Option<Reg>,
     pub memories: &'a [Memory<'a>],
@@ -178,6 +181,8 @@ impl<'a> FragmentProgram<'a> {
             layout,
             inputs,
             colors,
+            second_color: slot(&program.outputs, IoBinding::SecondBlendSource)
+                .map(|s| (s.first, s.components)),
             frag_depth: builtin(BuiltIn::FragDepth),
             sample_mask: builtin(BuiltIn::SampleMask),
             memories,
@@ -390,7 +395,7 @@ fn write_samples(
     tile: &mut Tile,
     (x, y): (u32, u32),
     mask: u16,
-    colors: &[Option<[u32; 4]>],
+    (colors, second): (&[Option<[u32; 4]>], [u32; 4]),
     report: &mut DrawReport,
 ) {
     let samples = inputs.state.pattern().count();
@@ -401,7 +406,7 @@ fn write_samples(
         let index = local_index(tile.bounds, samples, x, y, s);
         for (t, color) in colors.iter().enumerate() {
             if let (Some(src), Some(Some(att))) = (color, tile.colors.get_mut(t)) {
-                inputs.merge.write_color(t, att, index, *src);
+                inputs.merge.write_color_dual(t, att, index, *src, second);
             }
         }
         report.samples_written += 1;
@@ -736,15 +741,17 @@ fn shade_batch(
             if let Some(r) = program.sample_mask {
                 mask &= warp.reg(r)[lane] as u16;
             }
+            let read = |(reg, n): (Reg, u32)| {
+                let mut c = [0, 0, 0, 1f32.to_bits()];
+                for (k, v) in c.iter_mut().enumerate().take(n as usize) {
+                    *v = warp.reg(reg.offset(k as u32))[lane];
+                }
+                c
+            };
             for (t, out) in program.colors.iter().enumerate() {
-                colors[t] = out.map(|(reg, n)| {
-                    let mut c = [0, 0, 0, 1f32.to_bits()];
-                    for (k, v) in c.iter_mut().enumerate().take(n as usize) {
-                        *v = warp.reg(reg.offset(k as u32))[lane];
-                    }
-                    c
-                });
+                colors[t] = out.map(read);
             }
+            let second = program.second_color.map(read).unwrap_or_default();
             if inputs.alpha_to_coverage {
                 if let Some(Some(c)) = colors.first() {
                     mask &= alpha_coverage(f32::from_bits(c[3]), pattern.count());
@@ -771,7 +778,7 @@ fn shade_batch(
                 r.color = colors.first().copied().flatten();
                 r.written = mask;
             }
-            write_samples(inputs, tile, pixel, mask, colors, report);
+            write_samples(inputs, tile, pixel, mask, (colors, second), report);
         }
         if let (Some(lane), Some(mut record)) = (target, record) {
             record.discarded = killed >> lane & 1 == 1;

@@ -111,12 +111,7 @@ impl TargetMerge {
                         state.format
                     )));
                 }
-                Some(Blend::new(
-                    index,
-                    &blend,
-                    format.is_unorm(),
-                    blend_constant,
-                )?)
+                Some(Blend::new(&blend, format.is_unorm(), blend_constant))
             }
         };
         Ok(TargetMerge {
@@ -163,6 +158,15 @@ impl MergeState {
         Ok(MergeState {
             targets,
             depth_stencil,
+        })
+    }
+
+    /// The first colour target whose blending reads the second source
+    /// colour (dual-source blending), with the factor that does.
+    pub fn second_source_target(&self) -> Option<(usize, String)> {
+        self.targets.iter().enumerate().find_map(|(i, t)| {
+            let factor = t.as_ref()?.blend.as_ref()?.second_source_factor()?;
+            Some((i, factor))
         })
     }
 
@@ -322,6 +326,19 @@ impl MergeState {
         index: usize,
         src: [u32; 4],
     ) {
+        self.write_color_dual(target, att, index, src, [0; 4])
+    }
+
+    /// [`MergeState::write_color`] with the fragment's second source
+    /// colour `src1` for dual-source blend factors.
+    pub fn write_color_dual(
+        &self,
+        target: usize,
+        att: &mut ColorAttachment,
+        index: usize,
+        src: [u32; 4],
+        src1: [u32; 4],
+    ) {
         let Some(t) = self.target(target).filter(|t| t.writes) else {
             return;
         };
@@ -330,7 +347,11 @@ impl MergeState {
         let src = match &t.blend {
             None => src,
             Some(blend) => blend
-                .apply(src.map(f32::from_bits), (t.codec.decode)(dst))
+                .apply(
+                    src.map(f32::from_bits),
+                    src1.map(f32::from_bits),
+                    (t.codec.decode)(dst),
+                )
                 .map(f32::to_bits),
         };
         if t.full_write {
@@ -857,7 +878,9 @@ mod tests {
             },
             alpha: BlendComponent::REPLACE,
         };
-        let e = MergeState::new(
+        // Dual-source factors are state the draw checks against its shader
+        // and targets (`render::merge_state`); here they are found.
+        let s = MergeState::new(
             &[
                 None,
                 Some(target(
@@ -870,10 +893,10 @@ mod tests {
             [0.0; 4],
             0,
         )
-        .unwrap_err();
-        assert!(
-            e.to_string().contains("OneMinusSrc1Alpha") && e.to_string().contains("target 1"),
-            "{e}"
+        .unwrap();
+        assert_eq!(
+            s.second_source_target(),
+            Some((1, "colour dst_factor OneMinusSrc1Alpha".to_string()))
         );
         let e = MergeState::new(
             &[Some(target(
@@ -1061,6 +1084,54 @@ mod tests {
             operation: BlendOperation::Add,
         });
         assert_eq!(blend_float(dst_const, S, D, C), [0.21875, 0.25, 0.0, 0.375]);
+    }
+
+    #[test]
+    fn dual_source_factors_read_the_second_colour() {
+        use BlendFactor as F;
+        let s1 = [0.5f32, 0.75, 0.25, 0.5];
+        let dual = |blend: BlendState, dst: [f32; 4]| {
+            let s = MergeState::new(
+                &[Some(target(
+                    TextureFormat::Rgba8Unorm,
+                    Some(blend),
+                    ColorWrites::ALL,
+                ))],
+                None,
+                [0.0; 4],
+                0,
+            )
+            .unwrap();
+            let mut att = ColorAttachment::new(TextureFormat::Rgba8Unorm, 1, 1, 1).unwrap();
+            att.bytes_mut()
+                .copy_from_slice(&dst.map(|c| (c * 255.0) as u8));
+            s.write_color_dual(0, &mut att, 0, S.map(f32::to_bits), s1.map(f32::to_bits));
+            att.texel(0, 0, 0).unwrap().to_vec()
+        };
+        // src * src1 (Src1 as the source factor), dst zero:
+        // [0.25, 0.1875, 0.25, 0.375] in unorm8.
+        let src1 = both(BlendComponent {
+            src_factor: F::Src1,
+            dst_factor: F::Zero,
+            operation: BlendOperation::Add,
+        });
+        assert_eq!(dual(src1, [1.0; 4]), [64, 48, 64, 96]);
+        // The classic use: src + dst * (1 - src1), per channel.
+        let mask = both(BlendComponent {
+            src_factor: F::One,
+            dst_factor: F::OneMinusSrc1,
+            operation: BlendOperation::Add,
+        });
+        // [0.5 + 0.5, 0.25 + 0.25, 1.0 + 0.75, 0.75 + 0.5] clamped.
+        assert_eq!(dual(mask, [1.0; 4]), [255, 128, 255, 255]);
+        // Alpha of the second colour: src * 0.5 + dst * (1 - 0.5).
+        let alpha = both(BlendComponent {
+            src_factor: F::Src1Alpha,
+            dst_factor: F::OneMinusSrc1Alpha,
+            operation: BlendOperation::Add,
+        });
+        // [0.25 + 0, 0.125 + 0, 0.5 + 0, 0.375 + 0]
+        assert_eq!(dual(alpha, [0.0; 4]), [64, 32, 128, 96]);
     }
 
     #[test]

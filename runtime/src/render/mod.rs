@@ -443,6 +443,32 @@ fn merge_state(
         pass.stencil_reference,
     )?
     .with_depth_range(viewport.min_depth, viewport.max_depth)?;
+    // Dual-source blending (WebGPU's `dual-source-blending`): one colour
+    // target, and a fragment shader with both `@blend_src` outputs.
+    if let Some((t, factor)) = merge.second_source_target() {
+        if pipeline.targets.len() > 1 {
+            return Err(RuntimeError::Render {
+                message: format!(
+                    "colour target {t}: {factor} blends with a second source colour, which WebGPU \
+                 allows only with one colour target, not {}",
+                    pipeline.targets.len()
+                ),
+            });
+        }
+        let second = pipeline.fragment.is_some_and(|f| {
+            f.outputs
+                .iter()
+                .any(|o| o.binding == wgsim_vm::bytecode::IoBinding::SecondBlendSource)
+        });
+        if !second {
+            return Err(RuntimeError::Render {
+                message: format!(
+                    "colour target {t}: {factor} blends with a second source colour, but the \
+                 fragment shader has no `@location(0) @blend_src(1)` output"
+                ),
+            });
+        }
+    }
     for (t, att) in framebuffer.colors.iter().enumerate() {
         if let Some(att) = att {
             merge.check_color_attachment(t, att)?;
@@ -614,7 +640,9 @@ fn assemble_primitives(
         for (a, index) in sequence.primitives.iter().zip(0..=u32::MAX) {
             let out = &mut primitives;
             match *a {
-                Assembled::Triangle(v) => assembler.triangle(vertices, v.map(slot), index, out, report),
+                Assembled::Triangle(v) => {
+                    assembler.triangle(vertices, v.map(slot), index, out, report)
+                }
                 Assembled::Line(v) => assembler.line(vertices, v.map(slot), index, out, report),
                 Assembled::Point(v) => assembler.point(vertices, slot(v), index, out, report),
             }

@@ -63,8 +63,11 @@ pub enum BuiltIn {
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub enum IoBinding {
     BuiltIn(BuiltIn),
-    /// A user `@location(n)`.
+    /// A user `@location(n)` (for a fragment output, `@blend_src(0)` too).
     Location(u32),
+    /// The fragment output `@location(0) @blend_src(1)`: the second source
+    /// colour of dual-source blending.
+    SecondBlendSource,
 }
 
 /// Interpolation of a user varying (naga's `Interpolation` and `Sampling`).

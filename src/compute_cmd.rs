@@ -29,6 +29,10 @@ pub(crate) struct ComputeArgs {
     /// A uniform buffer filled from a file: G:B=FILE.
     #[arg(long = "uniform", value_name = "G:B=FILE")]
     pub(crate) uniforms: Vec<String>,
+    /// The dispatch's immediate data (`var<immediate>`, push constants):
+    /// the file's bytes, a multiple of 4, at most 128.
+    #[arg(long, value_name = "FILE")]
+    pub(crate) immediates: Option<std::path::PathBuf>,
     /// Lanes per warp: 1, 2, 4, 8, 16, 32 or 64.
     #[arg(long, default_value_t = 32)]
     pub(crate) warp_size: usize,
@@ -106,6 +110,16 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
             ));
         }
     }
+    if let Some(path) = &args.immediates {
+        let data =
+            std::fs::read(path).map_err(|e| format!("--immediates {}: {e}", path.display()))?;
+        let (group, binding) = wgsim_vm::bytecode::IMMEDIATE_DATA;
+        buffers.push(wgsim_runtime::compute::Buffer {
+            group,
+            binding,
+            data,
+        });
+    }
     let checks = Checks::parse(&args.checks)?;
     let (module, program) = load_checked(&args.shader, checks.bounds)?;
     // `--uniform` for uniform bindings, `--buffer` for storage ones.
@@ -162,9 +176,11 @@ pub(crate) fn compute_cmd(args: ComputeArgs) -> Result<ExitCode, String> {
             };
             flags.find(|(_, a)| names(a))
         });
-        match arg {
-            Some((flag, a)) => format!("{flag} {a}: {e}"),
-            None => e.to_string(),
+        let immediates = at == Some(wgsim_vm::bytecode::IMMEDIATE_DATA);
+        match (arg, &args.immediates) {
+            (Some((flag, a)), _) => format!("{flag} {a}: {e}"),
+            (None, Some(path)) if immediates => format!("--immediates {}: {e}", path.display()),
+            (None, _) => e.to_string(),
         }
     })?;
     drop((bar, watchdog));
@@ -246,6 +262,7 @@ fn scene_buffers(args: &ComputeArgs) -> Result<ExitCode, String> {
         ("--dispatch", args.dispatch.is_some()),
         ("--buffer", !args.buffers.is_empty()),
         ("--uniform", !args.uniforms.is_empty()),
+        ("--immediates", args.immediates.is_some()),
         ("--entry", args.shader.entry.is_some()),
         ("--override", !args.shader.overrides.is_empty()),
     ] {

@@ -494,7 +494,10 @@ struct Out { @location(0) @blend_src(0) a: vec4<f32>, @location(0) @blend_src(1)
     // With the second colour and one target it renders.
     let dir = scratch(
         "dual-ok",
-        &[("scene.toml", &scene_with("", blend)), ("shader.wgsl", dual)],
+        &[
+            ("scene.toml", &scene_with("", blend)),
+            ("shader.wgsl", dual),
+        ],
     );
     let options = SceneOptions {
         size: Some([8, 8]),
@@ -504,4 +507,36 @@ struct Out { @location(0) @blend_src(0) a: vec4<f32>, @location(0) @blend_src(1)
         .unwrap()
         .render(&options)
         .unwrap();
+}
+
+#[test]
+fn immediates_are_a_buffer_range_the_shader_needs() {
+    let shader = "var<immediate> k: vec4<f32>;
+@vertex fn vs(@location(0) p: vec3<f32>) -> @builtin(position) vec4<f32> { return vec4(p, 1.0); }
+@fragment fn fs() -> @location(0) vec4<f32> { return k; }
+";
+    let (err, _) = error_of("immediates-missing", &scene_with("", ""), shader);
+    assert!(
+        err.contains("var<immediate> `k: vec4<f32>`") && err.contains("`immediates`"),
+        "{err}"
+    );
+    let head = "[buffers.push]\nsize = 32\n";
+    let scene = scene_with(head, "immediates = { buffer = \"push\", offset = 2 }");
+    let line = line_of(&scene, "immediates =");
+    let err = error_at("immediates-unaligned", &scene, shader, line);
+    assert!(err.contains("multiples of 4"), "{err}");
+    let scene = scene_with(head, "immediates = { buffer = \"push\", size = 8 }");
+    let (err, _) = error_of("immediates-short", &scene, shader);
+    assert!(
+        err.contains("8 bytes") && err.contains("needs at least 16"),
+        "{err}"
+    );
+    let scene = scene_with(head, "immediates = { buffer = \"nothing\" }");
+    let err = error_at(
+        "immediates-unknown",
+        &scene,
+        shader,
+        line_of(&scene, "immediates ="),
+    );
+    assert!(err.contains("no buffer named `nothing`"), "{err}");
 }

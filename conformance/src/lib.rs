@@ -134,8 +134,13 @@ impl Lavapipe {
                     | wgpu::Features::SUBGROUP
                     | wgpu::Features::SUBGROUP_BARRIER
                     | wgpu::Features::PRIMITIVE_INDEX
-                    | wgpu::Features::DUAL_SOURCE_BLENDING),
-            required_limits: wgpu::Limits::default(),
+                    | wgpu::Features::DUAL_SOURCE_BLENDING
+                    | wgpu::Features::IMMEDIATES),
+            // Immediate data up to wgsim's limit, where the adapter has it.
+            required_limits: wgpu::Limits {
+                max_immediate_size: adapter.limits().max_immediate_size.min(128),
+                ..wgpu::Limits::default()
+            },
             ..Default::default()
         }))
         .map_err(|e| format!("lavapipe: request_device failed: {e}"))?;
@@ -239,8 +244,16 @@ impl Lavapipe {
             gpu.push(buffer);
         }
 
+        // Immediate data is set on the pass, not bound (wgsim's key for it).
+        let is_immediate = |b: &BufferSpec| (b.0, b.1) == wgsim_vm::bytecode::IMMEDIATE_DATA;
+        let immediates = buffers.iter().find(|b| is_immediate(b)).map(|b| &b.2);
         // One bind group layout per group index up to the highest used.
-        let groups = buffers.iter().map(|b| b.0 + 1).max().unwrap_or(0);
+        let groups = buffers
+            .iter()
+            .filter(|b| !is_immediate(b))
+            .map(|b| b.0 + 1)
+            .max()
+            .unwrap_or(0);
         let mut layouts = Vec::new();
         let mut bind_groups = Vec::new();
         for g in 0..groups {
@@ -293,7 +306,7 @@ impl Lavapipe {
         let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
             label: None,
             bind_group_layouts: &layout_refs,
-            immediate_size: 0,
+            immediate_size: immediates.map_or(0, |d| d.len() as u32),
         });
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some(entry),
@@ -314,11 +327,14 @@ impl Lavapipe {
             for (g, bg) in bind_groups.iter().enumerate() {
                 pass.set_bind_group(g as u32, bg, &[]);
             }
+            if let Some(data) = immediates {
+                pass.set_immediates(0, data);
+            }
             pass.dispatch_workgroups(dispatch[0], dispatch[1], dispatch[2]);
         }
         let mut readbacks = Vec::new();
-        for (i, (_, _, _, kind)) in buffers.iter().enumerate() {
-            if *kind == BufferKind::Uniform {
+        for (i, b) in buffers.iter().enumerate() {
+            if b.3 == BufferKind::Uniform || is_immediate(b) {
                 readbacks.push(None);
                 continue;
             }

@@ -36,7 +36,7 @@ use std::collections::BTreeMap;
 use wgpu::util::DeviceExt;
 use wgsim_runtime::scene::run::{swap_entries, ComputePlan, DispatchSize, DrawPlan, Resource};
 use wgsim_runtime::scene::Scene;
-use wgsim_vm::bytecode::Program;
+use wgsim_vm::bytecode::{MemoryKind, Program};
 use wgsim_vm::texture::{ImageClass, ImageDim, TextureSlot};
 
 /// One target read back from the device.
@@ -446,6 +446,19 @@ impl<'a> Renderer<'a> {
 
     /// The bind groups of one draw, by group index: only the bindings its
     /// programs use (an automatic layout holds only those).
+    /// The bytes of a draw's or pass's `immediates` range, from the
+    /// buffer's contents as the scene loaded them (a conformance scene does
+    /// not write the buffers it takes immediates from).
+    fn immediates(&self, bindings: &BTreeMap<(u32, u32), Resource>) -> Option<Vec<u8>> {
+        match bindings.get(&wgsim_vm::bytecode::IMMEDIATE_DATA)? {
+            Resource::Buffer { name, offset, size } => {
+                let (start, size) = (*offset as usize, *size as usize);
+                Some(self.scene.buffers[name].read(start..start + size))
+            }
+            _ => None,
+        }
+    }
+
     fn bind_groups(
         &self,
         (label, programs, bindings): (&str, &[&Program], &BTreeMap<(u32, u32), Resource>),
@@ -458,7 +471,12 @@ impl<'a> Renderer<'a> {
         }
         let mut used: BTreeMap<(u32, u32), Used> = BTreeMap::new();
         for program in programs {
-            for slot in &program.memories {
+            // Immediate data is set on the pass (`immediates`), not bound.
+            for slot in program
+                .memories
+                .iter()
+                .filter(|s| s.kind != MemoryKind::Immediate)
+            {
                 if let Some(key) = slot.binding {
                     used.insert(key, Used::Buffer);
                 }
@@ -670,6 +688,9 @@ impl<'a> Renderer<'a> {
                 rp.set_pipeline(pipeline);
                 for (g, group) in groups {
                     rp.set_bind_group(*g, group, &[]);
+                }
+                if let Some(data) = self.immediates(&plan.bindings) {
+                    rp.set_immediates(0, &data);
                 }
                 let [r, g, b, a] = plan.blend_constant;
                 rp.set_blend_constant(wgpu::Color { r, g, b, a });
@@ -907,6 +928,9 @@ impl<'a> Renderer<'a> {
         cp.set_pipeline(&pipeline);
         for (g, group) in &groups {
             cp.set_bind_group(*g, group, &[]);
+        }
+        if let Some(data) = self.immediates(&plan.bindings) {
+            cp.set_immediates(0, &data);
         }
         match &plan.dispatch {
             DispatchSize::Direct([x, y, z]) => cp.dispatch_workgroups(*x, *y, *z),

@@ -368,6 +368,17 @@ pub fn bind_with(
                 workgroup_size = workgroup_size.max(slot.min_size as usize);
                 backing.push(None);
             }
+            (MemoryKind::Immediate, Some((g, b))) => {
+                let (i, size) = find(g, b).ok_or_else(|| RuntimeError::MissingBinding {
+                    group: g,
+                    binding: b,
+                    name: slot.name.clone(),
+                    type_name: slot.type_name.clone(),
+                    kind: slot.kind,
+                })?;
+                check_immediates(slot, size)?;
+                backing.push(Some(i));
+            }
             (kind, Some((g, b))) => {
                 let var = || format!("@group({g}) @binding({b}) `{}`", slot.name);
                 // The limits count groups and bindings: indices are below them.
@@ -455,6 +466,38 @@ pub fn bind_with(
         backing,
         shared_words: workgroup_size.div_ceil(4),
     })
+}
+
+/// The immediate data (`size` bytes) set for `slot`, a `var<immediate>`:
+/// at least its type's size, a multiple of 4 bytes (WebGPU
+/// `setImmediates`), within [`crate::limits::MAX_IMMEDIATE_SIZE`].
+pub(crate) fn check_immediates(
+    slot: &wgsim_vm::bytecode::MemorySlot,
+    size: usize,
+) -> Result<(), RuntimeError> {
+    RuntimeError::check_limit(
+        crate::limits::MAX_IMMEDIATE_SIZE,
+        || "the immediate data's size (bytes)".into(),
+        size as u64,
+    )?;
+    if !size.is_multiple_of(4) {
+        return Err(RuntimeError::Render {
+            message: format!(
+                "the immediate data is {size} bytes: WebGPU sets immediates in multiples of 4 bytes"
+            ),
+        });
+    }
+    if size < slot.min_size as usize {
+        return Err(RuntimeError::BufferTooSmall {
+            group: wgsim_vm::bytecode::IMMEDIATE_DATA.0,
+            binding: wgsim_vm::bytecode::IMMEDIATE_DATA.1,
+            name: slot.name.clone(),
+            type_name: slot.type_name.clone(),
+            size,
+            min_size: slot.min_size as usize,
+        });
+    }
+    Ok(())
 }
 
 /// What every worker thread of one dispatch shares.

@@ -153,12 +153,27 @@ fn space(kind: MemoryKind) -> &'static str {
         MemoryKind::Storage { read_only: true } => "storage, read",
         MemoryKind::Storage { read_only: false } => "storage, read_write",
         MemoryKind::Workgroup => "workgroup",
+        MemoryKind::Immediate => "immediate",
     }
 }
 
 impl fmt::Display for RuntimeError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
+            RuntimeError::MissingBinding { name, type_name, kind: MemoryKind::Immediate, .. } => write!(
+                f,
+                "the shader needs var<immediate> {name}: {type_name}, but no immediate data is set \
+                 (give it with --immediates FILE, or `immediates` in the scene's draw or pass)"
+            ),
+            RuntimeError::BufferTooSmall { group, name, type_name, size, min_size, .. }
+                if *group == wgsim_vm::bytecode::IMMEDIATE_DATA.0 =>
+            {
+                write!(
+                    f,
+                    "the immediate data is {size} bytes, but var<immediate> {name}: {type_name} \
+                     needs at least {min_size}"
+                )
+            }
             RuntimeError::MissingBinding { group, binding, name, type_name, kind } => {
                 let flag = if *kind == MemoryKind::Uniform { "--uniform" } else { "--buffer" };
                 write!(

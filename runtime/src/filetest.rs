@@ -10,6 +10,7 @@
 //! //! buffer G:B size N                zero-filled storage buffer of N bytes
 //! //! buffer G:B u32|i32|f32 v0 v1 ..  storage buffer holding these words
 //! //! uniform G:B u32|i32|f32 v0 ..    uniform buffer holding these words
+//! //! immediates u32|i32|f32 v0 ..     the dispatch's immediate data (`var<immediate>`)
 //! //! expect G:B u32|i32|f32 v0 ..     the buffer starts with these words; for f32
 //! //!                                  the same bits, except `nan` (any NaN) and
 //! //!                                  `~v` (within 4 ULP of v)
@@ -180,6 +181,10 @@ pub fn parse(file: &str, source: &str) -> Result<FileTest, String> {
                 let (g, b) = binding(gb)?;
                 let size = size.parse().map_err(|_| bad("bad size"))?;
                 t.buffers.push(Buffer::zeroed(g, b, size));
+            }
+            ["immediates", k, values @ ..] => {
+                let (g, b) = wgsim_vm::bytecode::IMMEDIATE_DATA;
+                t.buffers.push(Buffer::from_u32(g, b, &words(k, values)?));
             }
             [space @ ("buffer" | "uniform"), gb, k, values @ ..] => {
                 let (g, b) = binding(gb)?;

@@ -69,6 +69,10 @@ pub const MAX_STORAGE_BUFFER_BINDING_SIZE: Limit =
 /// `maxUniformBufferBindingSize`: bytes a uniform binding sees.
 pub const MAX_UNIFORM_BUFFER_BINDING_SIZE: Limit =
     Limit::webgpu("maxUniformBufferBindingSize", 65_536);
+/// `maxImmediateSize`: bytes of immediate data (`var<immediate>`); WebGPU
+/// sets no default (the feature is optional), wgsim offers Vulkan's
+/// guaranteed push-constant size.
+pub const MAX_IMMEDIATE_SIZE: Limit = Limit::webgpu("maxImmediateSize", 128);
 /// `maxBindGroups`: group indices are below it.
 pub const MAX_BIND_GROUPS: Limit = Limit::webgpu("maxBindGroups", 4);
 /// `maxBindingsPerBindGroup`: binding numbers are below it.

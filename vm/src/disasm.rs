@@ -231,8 +231,10 @@ pub fn disassemble(program: &Program, source: Option<&str>) -> String {
             MemoryKind::Storage { read_only: true } => "storage, read".to_string(),
             MemoryKind::Storage { read_only: false } => "storage, read_write".to_string(),
             MemoryKind::Workgroup => "workgroup".to_string(),
+            MemoryKind::Immediate => "immediate".to_string(),
         };
         let binding = match m.binding {
+            Some(_) if m.kind == MemoryKind::Immediate => String::new(),
             Some((g, b)) => format!("@group({g}) @binding({b}) "),
             None => String::new(),
         };

@@ -1219,7 +1219,8 @@ fn buffer_type(kind: MemoryKind) -> Option<wgpu::BufferBindingType> {
     match kind {
         MemoryKind::Uniform => Some(wgpu::BufferBindingType::Uniform),
         MemoryKind::Storage { read_only } => Some(wgpu::BufferBindingType::Storage { read_only }),
-        MemoryKind::Workgroup => None,
+        // Immediate data is set by the pass, not bound in a group.
+        MemoryKind::Workgroup | MemoryKind::Immediate => None,
     }
 }
 

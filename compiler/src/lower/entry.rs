@@ -133,7 +133,9 @@ impl<'a> Lowerer<'a> {
                     init?;
                 }
                 AddressSpace::WorkGroup => workgroup.push(h),
-                AddressSpace::Uniform | AddressSpace::Storage { .. } => bound.push(h),
+                AddressSpace::Uniform | AddressSpace::Storage { .. } | AddressSpace::Immediate => {
+                    bound.push(h)
+                }
                 AddressSpace::Handle => handles.push(h),
                 // Errors where they are used: textures, push constants, ...
                 _ => {}
@@ -157,6 +159,7 @@ impl<'a> Lowerer<'a> {
                 AddressSpace::Storage { access } => MemoryKind::Storage {
                     read_only: !access.contains(naga::StorageAccess::STORE),
                 },
+                AddressSpace::Immediate => MemoryKind::Immediate,
                 _ => MemoryKind::Uniform,
             };
             let inner = &module.types[var.ty].inner;
@@ -168,7 +171,10 @@ impl<'a> Lowerer<'a> {
             let ty = layout::mem_type(&module.types, inner).ok();
             self.memories.push(MemorySlot {
                 kind,
-                binding: var.binding.as_ref().map(|b| (b.group, b.binding)),
+                binding: match kind {
+                    MemoryKind::Immediate => Some(wgsim_vm::bytecode::IMMEDIATE_DATA),
+                    _ => var.binding.as_ref().map(|b| (b.group, b.binding)),
+                },
                 min_size,
                 runtime_stride,
                 name: name.clone(),

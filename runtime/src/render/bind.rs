@@ -105,6 +105,13 @@ impl BindGroups {
         );
     }
 
+    /// Set the draw's immediate data (`var<immediate>`, WebGPU
+    /// `setImmediates`): `data` from byte 0.
+    pub fn set_immediates(&mut self, data: &[u8]) {
+        let (g, b) = wgsim_vm::bytecode::IMMEDIATE_DATA;
+        self.bind_buffer(g, b, Arc::new(GpuBuffer::new(data)));
+    }
+
     /// Bind `size` bytes of `buffer` from `offset` (both multiples of 4,
     /// inside the buffer: an error otherwise).
     pub fn bind_range(
@@ -166,6 +173,20 @@ impl ProgramMemories {
         let mut backing = Vec::with_capacity(program.memories.len());
         for slot in &program.memories {
             match (slot.kind, slot.binding) {
+                (MemoryKind::Immediate, Some((g, b))) => {
+                    let Some(bound) = groups.buffers.get(&(g, b)) else {
+                        return Err(RuntimeError::MissingBinding {
+                            group: g,
+                            binding: b,
+                            name: slot.name.clone(),
+                            type_name: slot.type_name.clone(),
+                            kind: slot.kind,
+                        });
+                    };
+                    crate::compute::check_immediates(slot, bound.size)?;
+                    let words = bound.offset / 4..(bound.offset + bound.size).div_ceil(4);
+                    backing.push(Backing::Bound(bound.buffer.clone(), words));
+                }
                 (MemoryKind::Uniform | MemoryKind::Storage { .. }, Some((g, b))) => {
                     let Some(bound) = groups.buffers.get(&(g, b)) else {
                         return Err(RuntimeError::MissingBinding {

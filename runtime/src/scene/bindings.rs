@@ -8,7 +8,7 @@ use super::place::Place;
 use super::state::{Resource, Scene};
 use crate::error::RuntimeError;
 use std::collections::BTreeMap;
-use wgsim_vm::bytecode::Program;
+use wgsim_vm::bytecode::{MemoryKind, Program, IMMEDIATE_DATA};
 use wgsim_vm::texture::ImageClass;
 
 impl Scene {
@@ -121,6 +121,47 @@ impl Scene {
         Ok(bindings)
     }
 
+    /// Add the `immediates` range of a draw or compute pass to `bindings`,
+    /// under [`IMMEDIATE_DATA`] (where the program's `var<immediate>`
+    /// finds it).
+    pub(super) fn bind_immediates(
+        &self,
+        place: &Place,
+        immediates: Option<&Spanned<file::BufferRangeDesc>>,
+        bindings: &mut BTreeMap<(u32, u32), Resource>,
+    ) -> Result<(), RuntimeError> {
+        let Some(at) = immediates else {
+            return Ok(());
+        };
+        let r = at.get_ref();
+        let Some(b) = self.buffers.get(&r.buffer) else {
+            return Err(place.at(at, format!("immediates: no buffer named `{}`", r.buffer)));
+        };
+        let len = b.len() as u64;
+        let size = r.size.unwrap_or(len.saturating_sub(r.offset));
+        if r.offset.checked_add(size).is_none_or(|end| end > len)
+            || !r.offset.is_multiple_of(4)
+            || !size.is_multiple_of(4)
+        {
+            return Err(place.at(
+                at,
+                format!(
+                    "immediates: {size} bytes at offset {} of buffer `{}` ({len} bytes): a range inside the buffer, offset and size multiples of 4",
+                    r.offset, r.buffer
+                ),
+            ));
+        }
+        bindings.insert(
+            IMMEDIATE_DATA,
+            Resource::Buffer {
+                name: r.buffer.clone(),
+                offset: r.offset,
+                size,
+            },
+        );
+        Ok(())
+    }
+
     /// Every binding `program` declares must be bound by `bindings`
     /// (`who`: "the draw", "the pass"), with a resource of the right kind.
     pub(super) fn check_bindings(
@@ -132,6 +173,12 @@ impl Scene {
         who: &str,
     ) -> Result<(), RuntimeError> {
         for slot in &program.memories {
+            if slot.kind == MemoryKind::Immediate && !bindings.contains_key(&IMMEDIATE_DATA) {
+                return Err(place.at(shader, format!(
+                    "the shader needs var<immediate> `{}: {}`, but {who} sets no `immediates` (a buffer range)",
+                    slot.name, slot.type_name
+                )));
+            }
             if let Some(key) = slot.binding {
                 match bindings.get(&key) {
                     Some(Resource::Buffer { .. }) => {}

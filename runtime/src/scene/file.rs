@@ -463,6 +463,8 @@ pub struct PassDesc {
     pub copies: Vec<Spanned<CopyDesc>>,
     /// Its workgroup counts `[x, y, z]` (`dispatchWorkgroups`).
     pub dispatch: Option<Spanned<[u32; 3]>>,
+    /// A compute pass's immediate data (`var<immediate>`), as a draw's.
+    pub immediates: Option<Spanned<BufferRangeDesc>>,
     /// Or the counts read, when the pass runs, from three `u32`s of a
     /// buffer (`dispatchWorkgroupsIndirect`), which earlier passes may
     /// have written.
@@ -719,6 +721,10 @@ pub struct DrawDesc {
     pub scissor: Option<Spanned<[u32; 4]>>,
     /// The multisample mask (every sample if absent).
     pub sample_mask: Option<u32>,
+    /// The draw's immediate data (`var<immediate>`, WebGPU
+    /// `setImmediates`): the bytes of a range of a buffer, read when the
+    /// draw runs.
+    pub immediates: Option<Spanned<BufferRangeDesc>>,
     /// An occlusion query: the samples of this draw that pass the depth
     /// and stencil tests, added to the `u64` at `offset` of `buffer`
     /// (zeroed when the pass begins, as `beginOcclusionQuery` does).

@@ -685,7 +685,8 @@ impl Scene {
         };
         let program = compile(module, Some(&entry), &options)
             .map_err(|diag| place.at(shader, diag.to_string()))?;
-        let bindings = self.resolve_bindings(place, &pass.bind)?;
+        let mut bindings = self.resolve_bindings(place, &pass.bind)?;
+        self.bind_immediates(place, pass.immediates.as_ref(), &mut bindings)?;
         self.check_bindings(place, shader, &program, &bindings, "the pass")?;
         // Checked here as a dispatch checks it, so that the error names the
         // scene and the pass before anything runs.
@@ -933,7 +934,8 @@ impl Scene {
                     place.at(&draw.shader, e)
                 }
             })?;
-        let bindings = self.resolve_bindings(place, &draw.bind)?;
+        let mut bindings = self.resolve_bindings(place, &draw.bind)?;
+        self.bind_immediates(place, draw.immediates.as_ref(), &mut bindings)?;
         for program in std::iter::once(&vertex).chain(fragment.as_ref()) {
             self.check_bindings(place, &draw.shader, program, &bindings, "the draw")?;
         }

@@ -112,7 +112,16 @@ pub enum MemoryKind {
     Storage { read_only: bool },
     /// The workgroup's shared memory (all `var<workgroup>` variables).
     Workgroup,
+    /// `var<immediate>`: the pipeline's immediate data (WebGPU
+    /// `setImmediates`, push constants), the variable at byte 0; read-only.
+    /// Bound under [`IMMEDIATE_DATA`].
+    Immediate,
 }
+
+/// The `(group, binding)` key under which a dispatch or draw finds its
+/// immediate data, as if it were a buffer binding (no real group reaches
+/// it: WebGPU has at most 4).
+pub const IMMEDIATE_DATA: (u32, u32) = (u32::MAX, 0);
 
 /// A memory the program addresses ([`Mem`](crate::bytecode::Mem) indexes these).
 #[derive(Clone, PartialEq, Debug)]

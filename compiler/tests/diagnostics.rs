@@ -431,3 +431,15 @@ fn main() {
     assert!(d.message.contains("Invalid access"), "{d}");
     assert!(d.to_string().contains("out[0] = x[1];"), "{d}");
 }
+
+#[test]
+fn subgroup_operations_in_a_vertex_shader_are_an_error_at_the_entry_point() {
+    let src = "fn helper(x: f32) -> f32 { return subgroupAdd(x); }
+@vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    return vec4<f32>(helper(f32(i)), 0.0, 0.0, 1.0);
+}
+";
+    let d = compile_error(src, Some("vs"), &CompileOptions::default());
+    assert_eq!(d.line, 2, "{d}");
+    assert!(d.message.contains("not allowed in vertex shaders"), "{d}");
+}

@@ -59,6 +59,14 @@ impl<'a> Lowerer<'a> {
 
         // Known before lowering: it changes how `discard` lowers.
         self.uses_derivatives = super::image::needs_quads(module, fun, stage == Stage::Fragment);
+        // WGSL allows subgroup operations in compute and fragment shaders.
+        if stage == Stage::Vertex && super::image::uses_subgroups(module, fun) {
+            return Err(self.error(format!(
+                "entry point `{}`: subgroup operations are not allowed in vertex shaders \
+                 (WGSL allows them in compute and fragment shaders only)",
+                ep.name
+            )));
+        }
         // Private variables are in scope for the whole program.
         self.open_scope();
         self.globals_and_memories(ep_info)?;

@@ -497,6 +497,36 @@ impl<'a> Lowerer<'a> {
 /// an implicit level of detail (so the program needs 2x2 quads), or, with
 /// `subgroups` (fragment shaders), a subgroup operation.
 pub(super) fn needs_quads(module: &naga::Module, fun: &naga::Function, subgroups: bool) -> bool {
+    reaches(module, fun, |e| {
+        (subgroups && is_subgroup(e))
+            || matches!(
+                e,
+                E::Derivative { .. }
+                    | E::ImageSample {
+                        gather: None,
+                        level: SampleLevel::Auto | SampleLevel::Bias(_),
+                        ..
+                    }
+            )
+    })
+}
+
+/// Whether `fun` or a function it calls uses a subgroup operation.
+pub(super) fn uses_subgroups(module: &naga::Module, fun: &naga::Function) -> bool {
+    reaches(module, fun, is_subgroup)
+}
+
+/// The result of a subgroup operation.
+fn is_subgroup(e: &E) -> bool {
+    matches!(
+        e,
+        E::SubgroupBallotResult | E::SubgroupOperationResult { .. }
+    )
+}
+
+/// Whether an expression of `fun` or of a function it calls satisfies
+/// `pred`.
+fn reaches(module: &naga::Module, fun: &naga::Function, pred: impl Fn(&E) -> bool) -> bool {
     fn calls(block: &naga::Block, out: &mut Vec<Handle<naga::Function>>) {
         for stmt in block.iter() {
             match *stmt {
@@ -527,24 +557,7 @@ pub(super) fn needs_quads(module: &naga::Module, fun: &naga::Function, subgroups
             }
         }
     }
-    let uses = |f: &naga::Function| {
-        f.expressions.iter().any(|(_, e)| {
-            let subgroup = matches!(
-                e,
-                E::SubgroupBallotResult | E::SubgroupOperationResult { .. }
-            );
-            (subgroups && subgroup)
-                || matches!(
-                    e,
-                    E::Derivative { .. }
-                        | E::ImageSample {
-                            gather: None,
-                            level: SampleLevel::Auto | SampleLevel::Bias(_),
-                            ..
-                        }
-                )
-        })
-    };
+    let uses = |f: &naga::Function| f.expressions.iter().any(|(_, e)| pred(e));
     let mut seen = HashSet::new();
     let mut todo = Vec::new();
     calls(&fun.body, &mut todo);

@@ -239,6 +239,8 @@ struct Writer {
     queries: HashMap<*const crate::render::QuerySetShared, String>,
     shaders: HashMap<String, String>,
     outputs: Vec<String>,
+    /// Buffers made for immediate data so far.
+    immediate_count: usize,
 }
 
 impl Writer {
@@ -259,6 +261,7 @@ impl Writer {
             queries: HashMap::new(),
             shaders: HashMap::new(),
             outputs: Vec::new(),
+            immediate_count: 0,
         })
     }
 
@@ -432,6 +435,21 @@ impl Writer {
 
     /// A resource's `file = ...` line and its file `DIR/NAME.bin`, unless
     /// every byte is zero (the contents a scene starts from without one).
+    /// A buffer of the scene holding immediate data `bytes` (one per
+    /// dispatch or draw that has some).
+    fn immediates(&mut self, bytes: &[u8]) -> Result<String, String> {
+        let name = format!("immediates{}", self.immediate_count);
+        self.immediate_count += 1;
+        let _ = write!(
+            self.decls,
+            "\n[buffers.{}]\nsize = {}\n",
+            key(&name),
+            bytes.len()
+        );
+        self.contents("buffers", &name, bytes)?;
+        Ok(name)
+    }
+
     fn contents(&mut self, dir: &str, name: &str, bytes: &[u8]) -> Result<(), String> {
         if bytes.iter().any(|&x| x != 0) {
             let rel = format!("{dir}/{name}.bin");
@@ -636,6 +654,10 @@ impl Writer {
             val(&program.entry)
         );
         push_overrides(&mut pass, &source.overrides);
+        if !d.immediates.is_empty() {
+            let name = self.immediates(&d.immediates)?;
+            let _ = writeln!(pass, "immediates = {{ buffer = {} }}", val(&name));
+        }
         match &d.size {
             DispatchSize::Direct([x, y, z]) => {
                 let _ = writeln!(pass, "dispatch = [{x}, {y}, {z}]");
@@ -1046,6 +1068,10 @@ impl Writer {
         let _ = writeln!(out, "blend-constant = [{r:?}, {g:?}, {b:?}, {a:?}]");
         let bind = self.bind(&d.groups)?;
         let _ = writeln!(out, "bind = {bind}");
+        if !d.immediates.is_empty() {
+            let name = self.immediates(&d.immediates)?;
+            let _ = writeln!(out, "immediates = {{ buffer = {} }}", val(&name));
+        }
         if let Some(ds) = &p.depth_stencil {
             let _ = writeln!(
                 out,

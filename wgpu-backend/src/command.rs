@@ -24,6 +24,8 @@ pub(crate) struct Dispatch {
     /// Per bind group index: the group and its dynamic offsets.
     pub(crate) groups: Vec<Option<(Arc<GroupShared>, Vec<u32>)>>,
     pub(crate) size: DispatchSize,
+    /// The pass's immediate data when it was recorded (`set_immediates`).
+    pub(crate) immediates: Vec<u8>,
 }
 
 #[derive(Debug)]
@@ -461,6 +463,7 @@ impl CommandEncoderInterface for CommandEncoder {
             commands: Vec::new(),
             pipeline: None,
             groups: Vec::new(),
+            immediates: Vec::new(),
             invalid: false,
         })
     }
@@ -687,6 +690,8 @@ pub struct ComputePass {
     commands: Vec<Command>,
     pipeline: Option<Arc<ComputeShared>>,
     groups: Vec<Option<(Arc<GroupShared>, Vec<u32>)>>,
+    /// The immediate data set so far (`set_immediates`), from byte 0.
+    immediates: Vec<u8>,
     invalid: bool,
 }
 
@@ -714,6 +719,7 @@ impl ComputePass {
             pipeline: pipeline.clone(),
             groups: self.groups.clone(),
             size: DispatchSize::Direct([0; 3]),
+            immediates: self.immediates.clone(),
         })
     }
 }
@@ -744,8 +750,12 @@ impl ComputePassInterface for ComputePass {
         }
     }
 
-    fn set_immediates(&mut self, _offset: u32, _data: &[u8]) {
-        self.fail("set_immediates: immediates (not supported by wgsim-wgpu yet)".into());
+    fn set_immediates(&mut self, offset: u32, data: &[u8]) {
+        let max = immediate_limit(&self.device);
+        match set_immediates(&mut self.immediates, offset, data, max) {
+            Ok(()) => {}
+            Err(e) => self.fail(e),
+        }
     }
 
     fn insert_debug_marker(&mut self, _label: &str) {}
@@ -1067,6 +1077,45 @@ fn run(device: &Shared, command: Command) -> Result<(), String> {
 
 /// Run a dispatch on the runtime: each binding of the program is the range
 /// of its buffer the bind group (and its dynamic offset) exposes.
+/// How many bytes of immediate data `device` takes: none without the
+/// `IMMEDIATES` feature.
+pub(crate) fn immediate_limit(device: &Shared) -> u32 {
+    if device.features.contains(wgpu::Features::IMMEDIATES) {
+        device.limits.max_immediate_size
+    } else {
+        0
+    }
+}
+
+/// `set_immediates(offset, data)` into a pass's immediate data `state`:
+/// WebGPU's rules (offset and size multiples of 4, within the device's
+/// `max_immediate_size`).
+pub(crate) fn set_immediates(
+    state: &mut Vec<u8>,
+    offset: u32,
+    data: &[u8],
+    max: u32,
+) -> Result<(), String> {
+    let end = offset as u64 + data.len() as u64;
+    if !offset.is_multiple_of(4) || !data.len().is_multiple_of(4) {
+        return Err(format!(
+            "set_immediates({offset}, {} bytes): offset and size must be multiples of 4",
+            data.len()
+        ));
+    }
+    if end > u64::from(max) {
+        return Err(format!(
+            "set_immediates({offset}, {} bytes): beyond the device's max_immediate_size of {max} (request the IMMEDIATES feature and the limit)",
+            data.len()
+        ));
+    }
+    if state.len() < end as usize {
+        state.resize(end as usize, 0);
+    }
+    state[offset as usize..end as usize].copy_from_slice(data);
+    Ok(())
+}
+
 fn dispatch(device: &Shared, d: Dispatch) -> Result<(), String> {
     let Some(program) = &d.pipeline.program else {
         return Ok(());
@@ -1101,19 +1150,27 @@ fn dispatch(device: &Shared, d: Dispatch) -> Result<(), String> {
     };
     let mut ranges: Vec<BoundBuffer> = Vec::new();
     let mut index = std::collections::BTreeMap::new();
+    let immediates = wgsim_runtime::render::bind::GpuBuffer::new(&d.immediates);
     for slot in &program.memories {
+        if slot.kind == wgsim_vm::bytecode::MemoryKind::Immediate {
+            continue;
+        }
         if let Some((g, b)) = slot.binding {
             let r = bound(g, b).ok_or_else(|| format!("@group({g}) @binding({b}) is not bound"))?;
             index.insert((g, b), ranges.len());
             ranges.push(r);
         }
     }
+    // The immediate data is the memory after the bound ranges.
     let binding = wgsim_runtime::compute::bind_with(program, groups, |g, b| {
+        if (g, b) == wgsim_vm::bytecode::IMMEDIATE_DATA {
+            return Some((ranges.len(), d.immediates.len()));
+        }
         let i = *index.get(&(g, b))?;
         Some((i, ranges[i].size as usize))
     })
     .map_err(|e| e.to_string())?;
-    let memories: Vec<Memory> = ranges
+    let mut memories: Vec<Memory> = ranges
         .iter()
         .map(|r| {
             let start = (r.offset / 4) as usize;
@@ -1121,6 +1178,7 @@ fn dispatch(device: &Shared, d: Dispatch) -> Result<(), String> {
             &r.buffer.gpu.words()[start..end]
         })
         .collect();
+    memories.push(immediates.words());
     let bound = crate::render::bound_textures(program, &d.groups)?;
     let unit = crate::render::texture_unit(program, &bound)?;
     let textures: &dyn wgsim_vm::texture::TextureUnit = match &unit {
@@ -1238,8 +1296,9 @@ impl RenderPassInterface for RenderPass {
         self.check(r);
     }
 
-    fn set_immediates(&mut self, _offset: u32, _data: &[u8]) {
-        self.refuse("set_immediates", "immediates");
+    fn set_immediates(&mut self, offset: u32, data: &[u8]) {
+        let r = self.recorder.set_immediates(offset, data);
+        self.check(r);
     }
 
     fn set_blend_constant(&mut self, c: wgpu::Color) {

@@ -98,7 +98,8 @@ pub struct Adapter {
 fn features(options: &Options) -> wgpu::Features {
     let mut f = wgpu::Features::INDIRECT_FIRST_INSTANCE
         | wgpu::Features::CLEAR_TEXTURE
-        | wgpu::Features::PRIMITIVE_INDEX;
+        | wgpu::Features::PRIMITIVE_INDEX
+        | wgpu::Features::IMMEDIATES;
     if options.warp_size >= 4 {
         f |= wgpu::Features::SUBGROUP | wgpu::Features::SUBGROUP_BARRIER;
     }
@@ -107,7 +108,10 @@ fn features(options: &Options) -> wgpu::Features {
 
 /// WebGPU's default limits: those the runtime checks (`runtime/src/limits.rs`).
 fn limits() -> wgpu::Limits {
-    wgpu::Limits::default()
+    wgpu::Limits {
+        max_immediate_size: 128,
+        ..wgpu::Limits::default()
+    }
 }
 
 /// What wgsim does with `format`: WebGPU's guaranteed features, less what

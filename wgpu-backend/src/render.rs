@@ -217,6 +217,8 @@ pub(crate) struct Draw {
     pub(crate) vertex_buffers: Vec<Option<BufferRange>>,
     pub(crate) index: Option<(BufferRange, wgpu::IndexFormat)>,
     pub(crate) state: PassState,
+    /// The immediate data it runs with (`set_immediates`).
+    pub(crate) immediates: Vec<u8>,
     /// The occlusion query it counts passing samples into.
     pub(crate) occlusion: Option<(Arc<QuerySetShared>, u32)>,
     pub(crate) kind: DrawKind,
@@ -693,7 +695,10 @@ fn run_draw(device: &Shared, draw: &Draw, mut fb: Framebuffer) -> Result<u64, St
     if vertices.is_empty() || instances.is_empty() {
         return Ok(0);
     }
-    let groups = runtime_groups(&draw.groups)?;
+    let mut groups = runtime_groups(&draw.groups)?;
+    if !draw.immediates.is_empty() {
+        groups.set_immediates(&draw.immediates);
+    }
     let vertex_bound = bound_textures(vertex, &draw.groups)?;
     let vertex_unit = texture_unit(vertex, &vertex_bound)?;
     let fragment_bound = match fragment {
@@ -1022,6 +1027,9 @@ pub(crate) struct Recorder {
     index: Option<(BufferRange, wgpu::IndexFormat)>,
     /// Pass state (a bundle's draws take the executing pass's).
     pub(crate) state: PassState,
+    /// The immediate data set so far, from byte 0 (a bundle's draws keep
+    /// the bundle's own).
+    pub(crate) immediates: Vec<u8>,
     /// The occlusion query the draws count samples into.
     pub(crate) occlusion: Option<(Arc<QuerySetShared>, u32)>,
     pub(crate) draws: Vec<Draw>,
@@ -1041,6 +1049,7 @@ impl Recorder {
             vertex_buffers: Vec::new(),
             index: None,
             state: PassState::default(),
+            immediates: Vec::new(),
             occlusion: None,
             draws: Vec::new(),
         }
@@ -1052,6 +1061,13 @@ impl Recorder {
         self.groups.clear();
         self.vertex_buffers.clear();
         self.index = None;
+        self.immediates.clear();
+    }
+
+    /// `set_immediates` on the pass or bundle.
+    pub(crate) fn set_immediates(&mut self, offset: u32, data: &[u8]) -> Checked<()> {
+        let max = crate::command::immediate_limit(&self.device);
+        crate::command::set_immediates(&mut self.immediates, offset, data, max)
     }
 
     pub(crate) fn set_pipeline(&mut self, pipeline: &DispatchRenderPipeline) -> Checked<()> {
@@ -1204,6 +1220,7 @@ impl Recorder {
             vertex_buffers: self.vertex_buffers.clone(),
             index: self.index.clone(),
             state: self.state,
+            immediates: self.immediates.clone(),
             occlusion: self.occlusion.clone(),
             kind,
         });
@@ -1351,10 +1368,9 @@ impl RenderBundleEncoderInterface for RenderBundleEncoder {
         self.check(r);
     }
 
-    fn set_immediates(&mut self, _offset: u32, _data: &[u8]) {
-        self.check(Err(
-            "set_immediates: immediates (not supported by wgsim-wgpu yet)".into(),
-        ));
+    fn set_immediates(&mut self, offset: u32, data: &[u8]) {
+        let r = self.recorder.set_immediates(offset, data);
+        self.check(r);
     }
 
     fn draw(&mut self, vertices: std::ops::Range<u32>, instances: std::ops::Range<u32>) {

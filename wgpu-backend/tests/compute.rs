@@ -682,3 +682,130 @@ fn a_subgroup_program_gives_lavapipes_buffers() {
         }
     }
 }
+
+const IMMEDIATES: &str = r#"
+var<immediate> p: vec4<u32>;
+@group(0) @binding(0) var<storage, read_write> out: array<u32>;
+
+@compute @workgroup_size(32)
+fn main(@builtin(local_invocation_index) i: u32) {
+    out[p.z + i] = i * p.x + p.y + p.w;
+}
+"#;
+
+/// Two dispatches of one pass with immediate data, the second after a
+/// `set_immediates` of part of it (the rest is kept).
+fn immediates(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("immediates.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(IMMEDIATES.into()),
+    });
+    let group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: None,
+        entries: &[wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: false },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        }],
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: None,
+        bind_group_layouts: &[Some(&group_layout)],
+        immediate_size: 16,
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("immediates"),
+        layout: Some(&layout),
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let out = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("out"),
+        size: 256,
+        usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+        mapped_at_creation: false,
+    });
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &group_layout,
+        entries: &[wgpu::BindGroupEntry {
+            binding: 0,
+            resource: out.as_entire_binding(),
+        }],
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.set_immediates(0, &bytes_of_u32(&[3, 5, 0, 0]));
+        pass.dispatch_workgroups(1, 1, 1);
+        pass.set_immediates(8, &bytes_of_u32(&[32, 100]));
+        pass.dispatch_workgroups(1, 1, 1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    read(gpu, &out)
+}
+
+#[test]
+fn immediate_data_gives_lavapipes_buffer_and_replays() {
+    let limits = wgpu::Limits {
+        max_immediate_size: 16,
+        ..Default::default()
+    };
+    let instance = wgsim_wgpu::instance();
+    let adapter =
+        pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions::default()))
+            .unwrap();
+    assert!(adapter.features().contains(wgpu::Features::IMMEDIATES));
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_features: wgpu::Features::IMMEDIATES,
+        required_limits: limits,
+        ..Default::default()
+    }))
+    .unwrap();
+    let mut gpus = vec![Gpu {
+        name: "wgsim",
+        device,
+        queue,
+    }];
+    gpus.extend(both().into_iter().skip(1));
+    let ours = immediates(&gpus[0]);
+    let want: Vec<u32> = (0..32)
+        .map(|i| i * 3 + 5)
+        .chain((0..32).map(|i| i * 3 + 5 + 100))
+        .collect();
+    assert_eq!(words(&ours), want);
+    for gpu in &gpus[1..] {
+        assert_eq!(words(&immediates(gpu)), want, "{}", gpu.name);
+    }
+    let (data, replays) = captured_with("immediates", wgpu::Features::IMMEDIATES, immediates);
+    assert_eq!(data, ours);
+    let found = replays
+        .iter()
+        .flat_map(|r| &r.buffers)
+        .any(|(_, b)| *b == data);
+    assert!(found, "no replayed buffer holds the data");
+    // Without the feature, set_immediates is a validation error.
+    let plain = wgsim();
+    let err = validation_error(&plain, || {
+        let mut encoder = plain.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_immediates(0, &[0; 4]);
+        }
+        plain.queue.submit([encoder.finish()]);
+    });
+    assert!(
+        err.is_some_and(|e| e.contains("IMMEDIATES")),
+        "no error without the feature"
+    );
+}

@@ -2039,3 +2039,123 @@ fn captures_run_on_lavapipe_through_the_conformance_runner() {
         );
     }
 }
+
+/// Two draws with their own immediate data (a colour and an offset), one
+/// of them from a render bundle that sets its own.
+fn immediates(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("immediates.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(
+            "struct P { color: vec4<f32>, shift: vec2<f32> }\n\
+             var<immediate> p: P;\n\
+             @vertex fn vs(@builtin(vertex_index) v: u32) -> @builtin(position) vec4<f32> {\n\
+                 let c = array<vec2<f32>, 3>(vec2<f32>(-0.5, -0.5), vec2<f32>(0.5, -0.5), vec2<f32>(-0.5, 0.5));\n\
+                 return vec4<f32>(c[v] + p.shift, 0.0, 1.0);\n\
+             }\n\
+             @fragment fn fs() -> @location(0) vec4<f32> { return p.color; }\n"
+                .into(),
+        ),
+    });
+    let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+        label: None,
+        bind_group_layouts: &[],
+        immediate_size: 32,
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("immediates"),
+        layout: Some(&layout),
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let data =
+        |c: [f32; 4], s: [f32; 2]| bytes_of_f32(&[c[0], c[1], c[2], c[3], s[0], s[1], 0.0, 0.0]);
+    let mut bundle = device.create_render_bundle_encoder(&wgpu::RenderBundleEncoderDescriptor {
+        label: None,
+        color_formats: &[Some(wgpu::TextureFormat::Rgba8Unorm)],
+        depth_stencil: None,
+        sample_count: 1,
+        multiview: None,
+    });
+    bundle.set_pipeline(&pipeline);
+    bundle.set_immediates(0, &data([0.0, 0.0, 1.0, 1.0], [0.4, -0.4]));
+    bundle.draw(0..3, 0..1);
+    let bundle = bundle.finish(&Default::default());
+    let out = target(
+        gpu,
+        "out",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+    );
+    let view = out.create_view(&Default::default());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("immediates"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: Default::default(),
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.set_immediates(0, &data([1.0, 0.0, 0.0, 1.0], [-0.4, 0.4]));
+        pass.draw(0..3, 0..1);
+        // Only the colour's green changes; the shift stays.
+        pass.set_immediates(4, &bytes_of_f32(&[1.0]));
+        pass.draw(0..3, 0..1);
+        pass.execute_bundles([&bundle]);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    pixels(gpu, &out)
+}
+
+#[test]
+fn draws_and_bundles_with_immediate_data_match_lavapipe() {
+    let instance = wgsim_wgpu::instance();
+    let adapter = pollster::block_on(instance.request_adapter(&Default::default())).unwrap();
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_features: wgpu::Features::IMMEDIATES,
+        required_limits: wgpu::Limits {
+            max_immediate_size: 32,
+            ..Default::default()
+        },
+        ..Default::default()
+    }))
+    .unwrap();
+    let ours = immediates(&Gpu {
+        name: "wgsim",
+        device,
+        queue,
+    });
+    // The pass's triangle is yellow (the second draw), the bundle's blue.
+    let px = |x: u32, y: u32| &ours[((y * SIZE + x) * 4) as usize..][..4];
+    assert_eq!(px(12, 20), [255, 255, 0, 255]);
+    assert_eq!(px(40, 44), [0, 0, 255, 255]);
+    for gpu in both().into_iter().skip(1) {
+        let theirs = immediates(&gpu);
+        let (max, over) = diff(&ours, &theirs);
+        assert_eq!((max, over), (0, 0), "wgsim vs {}", gpu.name);
+    }
+}

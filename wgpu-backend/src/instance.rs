@@ -93,13 +93,15 @@ pub struct Adapter {
 }
 
 /// The optional features wgsim has: indirect draws with a first
-/// instance, clearing textures from an encoder, `primitive_index`, and
-/// subgroups when the warps (the subgroups) have at least 4 lanes.
+/// instance, clearing textures from an encoder, `primitive_index`,
+/// immediate data, dual-source blending, and subgroups when the warps (the
+/// subgroups) have at least 4 lanes.
 fn features(options: &Options) -> wgpu::Features {
     let mut f = wgpu::Features::INDIRECT_FIRST_INSTANCE
         | wgpu::Features::CLEAR_TEXTURE
         | wgpu::Features::PRIMITIVE_INDEX
-        | wgpu::Features::IMMEDIATES;
+        | wgpu::Features::IMMEDIATES
+        | wgpu::Features::DUAL_SOURCE_BLENDING;
     if options.warp_size >= 4 {
         f |= wgpu::Features::SUBGROUP | wgpu::Features::SUBGROUP_BARRIER;
     }

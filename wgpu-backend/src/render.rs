@@ -127,6 +127,20 @@ impl RenderPipeline {
             )?),
             None => None,
         };
+        // Dual-source blend factors need their feature (WebGPU).
+        let targets = desc.fragment.as_ref().map_or(&[][..], |f| f.targets);
+        let dual = targets.iter().flatten().filter_map(|t| t.blend).any(|b| {
+            [b.color, b.alpha].iter().any(|c| {
+                c.src_factor.ref_second_blend_source() || c.dst_factor.ref_second_blend_source()
+            })
+        });
+        if dual
+            && !device
+                .features
+                .contains(wgpu::Features::DUAL_SOURCE_BLENDING)
+        {
+            return Err("a blend factor reads the second source colour (src1), which needs the DUAL_SOURCE_BLENDING feature".into());
+        }
         let limits = &device.limits;
         if v.buffers.len() > limits.max_vertex_buffers as usize {
             return Err(format!(

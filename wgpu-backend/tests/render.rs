@@ -2159,3 +2159,126 @@ fn draws_and_bundles_with_immediate_data_match_lavapipe() {
         assert_eq!((max, over), (0, 0), "wgsim vs {}", gpu.name);
     }
 }
+
+/// A triangle blended with its second colour (`src + dst * (1 - src1)`)
+/// over the clear colour.
+fn dual_source(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("dual.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(
+            "enable dual_source_blending;\n\
+             struct O { @location(0) @blend_src(0) c: vec4<f32>, @location(0) @blend_src(1) m: vec4<f32> }\n\
+             @vertex fn vs(@builtin(vertex_index) v: u32) -> @builtin(position) vec4<f32> {\n\
+                 let c = array<vec2<f32>, 3>(vec2<f32>(-1.0, -1.0), vec2<f32>(3.0, -1.0), vec2<f32>(-1.0, 3.0));\n\
+                 return vec4<f32>(c[v], 0.0, 1.0);\n\
+             }\n\
+             @fragment fn fs(@builtin(position) p: vec4<f32>) -> O {\n\
+                 let m = vec4<f32>(fract(p.x / 8.0), fract(p.y / 8.0), 0.5, 0.25);\n\
+                 return O(vec4<f32>(0.25, 0.5, 0.125, 1.0) * m, m);\n\
+             }\n"
+                .into(),
+        ),
+    });
+    let blend = wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::OneMinusSrc1,
+        operation: wgpu::BlendOperation::Add,
+    };
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("dual"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: wgpu::TextureFormat::Rgba8Unorm,
+                blend: Some(wgpu::BlendState {
+                    color: blend,
+                    alpha: blend,
+                }),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    let out = target(
+        gpu,
+        "out",
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+    );
+    let view = out.create_view(&Default::default());
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("dual"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(wgpu::Color {
+                        r: 0.5,
+                        g: 0.25,
+                        b: 1.0,
+                        a: 1.0,
+                    }),
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&pipeline);
+        pass.draw(0..3, 0..1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    pixels(gpu, &out)
+}
+
+#[test]
+fn dual_source_blending_matches_lavapipe_and_needs_its_feature() {
+    let plain = wgsim();
+    let err = validation_error(&plain, || {
+        dual_source(&plain);
+    });
+    assert!(
+        err.is_some_and(|e| e.contains("DUAL_SOURCE_BLENDING")),
+        "no error without the feature"
+    );
+    let instance = wgsim_wgpu::instance();
+    let adapter = pollster::block_on(instance.request_adapter(&Default::default())).unwrap();
+    let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_features: wgpu::Features::DUAL_SOURCE_BLENDING,
+        ..Default::default()
+    }))
+    .unwrap();
+    let ours = dual_source(&Gpu {
+        name: "wgsim",
+        device,
+        queue,
+    });
+    // Pixel (0, 0): m = (1/16, 1/16, 0.5, 0.25), so
+    // 0.25/16 + 0.5 * 15/16, 0.5/16 + 0.25 * 15/16, 0.0625 + 0.5, 0.25 + 0.75.
+    assert_eq!(&ours[..4], &[124, 68, 143, 255]);
+    for gpu in both().into_iter().skip(1) {
+        let theirs = dual_source(&gpu);
+        let (max, _) = diff(&ours, &theirs);
+        assert!(max <= 1, "wgsim vs {}: {max}", gpu.name);
+    }
+}

@@ -1080,8 +1080,8 @@ impl Recorder {
 
     /// `set_immediates` on the pass or bundle.
     pub(crate) fn set_immediates(&mut self, offset: u32, data: &[u8]) -> Checked<()> {
-        let max = crate::command::immediate_limit(&self.device);
-        crate::command::set_immediates(&mut self.immediates, offset, data, max)
+        let max = crate::resource::immediate_limit(&self.device);
+        crate::resource::set_immediates(&mut self.immediates, offset, data, max)
     }
 
     pub(crate) fn set_pipeline(&mut self, pipeline: &DispatchRenderPipeline) -> Checked<()> {

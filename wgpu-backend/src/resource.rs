@@ -1646,3 +1646,42 @@ impl PipelineCacheInterface for PipelineCache {
         None
     }
 }
+
+/// How many bytes of immediate data `device` takes: none without the
+/// `IMMEDIATES` feature.
+pub(crate) fn immediate_limit(device: &Shared) -> u32 {
+    if device.features.contains(wgpu::Features::IMMEDIATES) {
+        device.limits.max_immediate_size
+    } else {
+        0
+    }
+}
+
+/// `set_immediates(offset, data)` into a pass's immediate data `state`:
+/// WebGPU's rules (offset and size multiples of 4, within the device's
+/// `max_immediate_size`).
+pub(crate) fn set_immediates(
+    state: &mut Vec<u8>,
+    offset: u32,
+    data: &[u8],
+    max: u32,
+) -> Result<(), String> {
+    let end = offset as u64 + data.len() as u64;
+    if !offset.is_multiple_of(4) || !data.len().is_multiple_of(4) {
+        return Err(format!(
+            "set_immediates({offset}, {} bytes): offset and size must be multiples of 4",
+            data.len()
+        ));
+    }
+    if end > u64::from(max) {
+        return Err(format!(
+            "set_immediates({offset}, {} bytes): beyond the device's max_immediate_size of {max} (request the IMMEDIATES feature and the limit)",
+            data.len()
+        ));
+    }
+    if state.len() < end as usize {
+        state.resize(end as usize, 0);
+    }
+    state[offset as usize..end as usize].copy_from_slice(data);
+    Ok(())
+}

@@ -32,7 +32,14 @@ fn the_adapter_says_what_it_is_and_refuses_what_it_cannot_give() {
         "{info:?}"
     );
     assert_eq!(info.device_type, wgpu::DeviceType::Cpu);
-    assert_eq!(adapter.limits(), wgpu::Limits::default());
+    // WebGPU's defaults, and 128 bytes of immediate data.
+    assert_eq!(
+        adapter.limits(),
+        wgpu::Limits {
+            max_immediate_size: 128,
+            ..wgpu::Limits::default()
+        }
+    );
     let e = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
         required_features: wgpu::Features::SHADER_F64,
         ..Default::default()
@@ -48,6 +55,16 @@ fn the_adapter_says_what_it_is_and_refuses_what_it_cannot_give() {
     }))
     .expect_err("refused");
     assert!(e.to_string().contains("max_bind_groups"), "{e}");
+    let e = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+        required_features: wgpu::Features::IMMEDIATES,
+        required_limits: wgpu::Limits {
+            max_immediate_size: 256,
+            ..Default::default()
+        },
+        ..Default::default()
+    }))
+    .expect_err("refused");
+    assert!(e.to_string().contains("max_immediate_size"), "{e}");
 }
 
 #[test]

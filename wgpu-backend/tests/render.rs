@@ -1207,6 +1207,43 @@ fn a_shadow_map_sampled_with_a_comparison_sampler_matches_lavapipe() {
 /// A triangle drawn indirectly with `first_instance` 1 (its colour from
 /// the instance index), on a device with or without
 /// `INDIRECT_FIRST_INSTANCE`.
+/// One render pass labelled `label` into a fresh `SIZE`x`SIZE` rgba8unorm
+/// target with `ops`, recorded by `record`, submitted; the target's pixels.
+fn draw_into_target(
+    gpu: &Gpu,
+    label: &str,
+    ops: wgpu::Operations<wgpu::Color>,
+    record: impl FnOnce(&mut wgpu::RenderPass<'_>),
+) -> Vec<u8> {
+    let out = target(
+        gpu,
+        label,
+        wgpu::TextureFormat::Rgba8Unorm,
+        1,
+        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+    );
+    let view = out.create_view(&Default::default());
+    let mut encoder = gpu.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some(label),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: &view,
+                depth_slice: None,
+                resolve_target: None,
+                ops,
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        record(&mut pass);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    pixels(gpu, &out)
+}
+
 fn first_instance(gpu: &Gpu) -> Vec<u8> {
     let device = &gpu.device;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -1247,34 +1284,10 @@ fn first_instance(gpu: &Gpu) -> Vec<u8> {
         contents: &bytes_of_u32(&[3, 1, 0, 1]),
         usage: wgpu::BufferUsages::INDIRECT,
     });
-    let out = target(
-        gpu,
-        "out",
-        wgpu::TextureFormat::Rgba8Unorm,
-        1,
-        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-    );
-    let view = out.create_view(&Default::default());
-    let mut encoder = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("instance"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: Default::default(),
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+    draw_into_target(gpu, "instance", Default::default(), |pass| {
         pass.set_pipeline(&pipeline);
         pass.draw_indirect(&args, 0);
-    }
-    gpu.queue.submit([encoder.finish()]);
-    pixels(gpu, &out)
+    })
 }
 
 #[test]
@@ -2096,29 +2109,7 @@ fn immediates(gpu: &Gpu) -> Vec<u8> {
     bundle.set_immediates(0, &data([0.0, 0.0, 1.0, 1.0], [0.4, -0.4]));
     bundle.draw(0..3, 0..1);
     let bundle = bundle.finish(&Default::default());
-    let out = target(
-        gpu,
-        "out",
-        wgpu::TextureFormat::Rgba8Unorm,
-        1,
-        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-    );
-    let view = out.create_view(&Default::default());
-    let mut encoder = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("immediates"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: Default::default(),
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+    draw_into_target(gpu, "immediates", Default::default(), |pass| {
         pass.set_pipeline(&pipeline);
         pass.set_immediates(0, &data([1.0, 0.0, 0.0, 1.0], [-0.4, 0.4]));
         pass.draw(0..3, 0..1);
@@ -2126,9 +2117,7 @@ fn immediates(gpu: &Gpu) -> Vec<u8> {
         pass.set_immediates(4, &bytes_of_f32(&[1.0]));
         pass.draw(0..3, 0..1);
         pass.execute_bundles([&bundle]);
-    }
-    gpu.queue.submit([encoder.finish()]);
-    pixels(gpu, &out)
+    })
 }
 
 #[test]
@@ -2213,42 +2202,23 @@ fn dual_source(gpu: &Gpu) -> Vec<u8> {
         multiview_mask: None,
         cache: None,
     });
-    let out = target(
+    draw_into_target(
         gpu,
-        "out",
-        wgpu::TextureFormat::Rgba8Unorm,
-        1,
-        wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
-    );
-    let view = out.create_view(&Default::default());
-    let mut encoder = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("dual"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: &view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(wgpu::Color {
-                        r: 0.5,
-                        g: 0.25,
-                        b: 1.0,
-                        a: 1.0,
-                    }),
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&pipeline);
-        pass.draw(0..3, 0..1);
-    }
-    gpu.queue.submit([encoder.finish()]);
-    pixels(gpu, &out)
+        "dual",
+        wgpu::Operations {
+            load: wgpu::LoadOp::Clear(wgpu::Color {
+                r: 0.5,
+                g: 0.25,
+                b: 1.0,
+                a: 1.0,
+            }),
+            store: wgpu::StoreOp::Store,
+        },
+        |pass| {
+            pass.set_pipeline(&pipeline);
+            pass.draw(0..3, 0..1);
+        },
+    )
 }
 
 #[test]

@@ -23,6 +23,8 @@ pub(crate) struct Blend {
     clamp: bool,
     /// The blend constant, clamped for unorm targets.
     constant: [f32; 4],
+    /// A factor reads the second source colour (dual-source blending).
+    reads_second: bool,
 }
 
 /// `v` clamped to `[0, 1]`, NaN as 0.
@@ -122,17 +124,24 @@ impl Blend {
                 c
             }
         });
+        let reads_second = [state.color, state.alpha].iter().any(|c| {
+            c.src_factor.ref_second_blend_source() || c.dst_factor.ref_second_blend_source()
+        });
         Blend {
             color: state.color,
             alpha: state.alpha,
             clamp,
             constant,
+            reads_second,
         }
     }
 
     /// The first factor that reads the second source colour, if any (as
     /// `"colour src_factor Src1"`).
     pub(crate) fn second_source_factor(&self) -> Option<String> {
+        if !self.reads_second {
+            return None;
+        }
         [("colour", &self.color), ("alpha", &self.alpha)]
             .into_iter()
             .flat_map(|(which, c)| {
@@ -147,10 +156,16 @@ impl Blend {
     /// (all decoded, linear).
     #[inline]
     pub(crate) fn apply(&self, s: [f32; 4], s1: [f32; 4], d: [f32; 4]) -> [f32; 4] {
-        let (s, s1, d) = if self.clamp {
-            (s.map(clamp01), s1.map(clamp01), d.map(clamp01))
+        let (s, d) = if self.clamp {
+            (s.map(clamp01), d.map(clamp01))
         } else {
-            (s, s1, d)
+            (s, d)
+        };
+        // Only dual-source factors read `s1`: clamp it only for them.
+        let s1 = if self.clamp && self.reads_second {
+            s1.map(clamp01)
+        } else {
+            s1
         };
         let k = Colors {
             s: &s,

@@ -547,8 +547,13 @@ impl Session {
             .collect();
         let divergent_before = warp.stats().divergent_branches;
         let memories = memories(&self.backing, &self.words, &self.shared);
+        // One instruction always completes: a stop request is seen between
+        // steps (`stop_requested`) and pauses there. Were the warp to watch
+        // it too, a request landing during this step would trap the warp
+        // and end the invocation instead.
         let step = ExecOptions {
             step_limit: Some(1),
+            stop: None,
             ..self.options.clone()
         };
         let unit = match texture_unit(&self.program, &self.textures) {

@@ -326,11 +326,25 @@ fn scene_buffers(args: &ComputeArgs) -> Result<ExitCode, String> {
 }
 
 /// Words eight to a line, as floats when the type is made of `f32`s,
-/// as signed integers for `i32`s, else as unsigned integers.
+/// as signed integers for `i32`s, else as unsigned integers; a type made
+/// of `f16`s only as halves, sixteen to a line.
 fn format_words(words: &[u32], type_name: &str) -> String {
     let floats = type_name.contains("f32");
     let signed = !floats && type_name.contains("i32");
     let mut out = String::new();
+    if type_name.contains("f16") && !floats && !signed && !type_name.contains("u32") {
+        for (row, chunk) in words.chunks(8).enumerate() {
+            let _ = write!(out, "  [{:>5}]", row * 16);
+            for &w in chunk {
+                for h in [w as u16, (w >> 16) as u16] {
+                    let x = half::f16::from_bits(h).to_f32();
+                    let _ = write!(out, " {:>9}", format!("{x}"));
+                }
+            }
+            out.push('\n');
+        }
+        return out;
+    }
     for (row, chunk) in words.chunks(8).enumerate() {
         let _ = write!(out, "  [{:>5}]", row * 8);
         for &w in chunk {

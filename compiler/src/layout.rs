@@ -8,11 +8,13 @@
 //! **Memory.** Uniform, storage and workgroup memory use WGSL's memory
 //! layout (WGSL §"Memory Layout"): struct member offsets and array strides
 //! come from the naga types (the front end computed them), a vector's
-//! components are 4 bytes apart, a matrix's columns are `AlignOf(vecR)`
-//! apart (8 bytes for two rows, 16 for three or four).
+//! components are 4 bytes apart (2 for `f16`), a matrix's columns are
+//! `AlignOf(vecR)` apart (8 bytes for two rows, 16 for three or four; 4
+//! and 8 for `f16`).
 //!
-//! Only 32-bit scalars and `bool` are supported; anything else is an
-//! [`Unsupported`] naming the feature.
+//! 32-bit scalars, `f16` and `bool` are supported; anything else is an
+//! [`Unsupported`] naming the feature. An `f16` takes one register (its
+//! `f32` value, see [`ScalarKind::Half`]) and 2 bytes of memory.
 
 use naga::{ArraySize, Scalar, ScalarKind as NagaKind, Type, TypeInner, UniqueArena, VectorSize};
 use std::borrow::Cow;
@@ -38,9 +40,10 @@ pub(crate) fn scalar_kind(scalar: Scalar) -> Result<ScalarKind, Unsupported> {
         (NagaKind::Sint, 4) => Ok(ScalarKind::Sint),
         (NagaKind::Uint, 4) => Ok(ScalarKind::Uint),
         (NagaKind::Bool, _) => Ok(ScalarKind::Bool),
-        (NagaKind::Float, 2) => Err(Unsupported::new("f16")),
+        (NagaKind::Float, 2) => Ok(ScalarKind::Half),
         (NagaKind::Float, 8) => Err(Unsupported::new("f64")),
         (NagaKind::Sint | NagaKind::Uint, 8) => Err(Unsupported::new("64-bit integers")),
+        (NagaKind::Sint | NagaKind::Uint, 2) => Err(Unsupported::new("16-bit integers")),
         (NagaKind::AbstractInt | NagaKind::AbstractFloat, _) => {
             Err(Unsupported::new("abstract numeric type at run time"))
         }
@@ -155,12 +158,14 @@ pub(crate) fn component_kinds(
     Ok(())
 }
 
-/// The byte stride between matrix columns of `rows` rows of 32-bit scalars.
-pub(crate) fn column_stride(rows: VectorSize) -> u32 {
+/// The byte stride between matrix columns of `rows` rows of `scalar`s
+/// (`AlignOf(vecR<T>)`).
+pub(crate) fn column_stride(rows: VectorSize, scalar: Scalar) -> u32 {
+    let e = u32::from(scalar.width);
     if rows == VectorSize::Bi {
-        8
+        2 * e
     } else {
-        16
+        4 * e
     }
 }
 
@@ -178,18 +183,18 @@ pub(crate) fn mem_offsets(
             out.push(base);
         }
         TypeInner::Vector { size, scalar } => {
-            scalar_kind(scalar)?;
-            out.extend((0..size as u32).map(|i| base + 4 * i));
+            let e = scalar_kind(scalar)?.mem_bytes();
+            out.extend((0..size as u32).map(|i| base + e * i));
         }
         TypeInner::Matrix {
             columns,
             rows,
             scalar,
         } => {
-            scalar_kind(scalar)?;
-            let stride = column_stride(rows);
+            let e = scalar_kind(scalar)?.mem_bytes();
+            let stride = column_stride(rows, scalar);
             for c in 0..columns as u32 {
-                out.extend((0..rows_of(rows)).map(|r| base + c * stride + 4 * r));
+                out.extend((0..rows_of(rows)).map(|r| base + c * stride + e * r));
             }
         }
         TypeInner::Array {
@@ -232,8 +237,8 @@ pub(crate) fn reg_member(types: &Types, inner: &TypeInner, index: u32) -> Result
 /// The byte offset of component `index` within a value of type `inner` in memory.
 pub(crate) fn mem_member(inner: &TypeInner, index: u32) -> Result<u32, Unsupported> {
     Ok(match *inner {
-        TypeInner::Vector { .. } => 4 * index,
-        TypeInner::Matrix { rows, .. } => index * column_stride(rows),
+        TypeInner::Vector { scalar, .. } => u32::from(scalar.width) * index,
+        TypeInner::Matrix { rows, scalar, .. } => index * column_stride(rows, scalar),
         TypeInner::Array { stride, .. } => index * stride,
         TypeInner::Struct { ref members, .. } => match members.get(index as usize) {
             Some(m) => m.offset,
@@ -262,8 +267,12 @@ pub(crate) fn reg_indexing(types: &Types, inner: &TypeInner) -> Result<(u32, u32
 /// for a runtime-sized array (its length is `arrayLength`).
 pub(crate) fn mem_indexing(inner: &TypeInner) -> Result<(u32, Option<u32>), Unsupported> {
     Ok(match *inner {
-        TypeInner::Vector { size, .. } => (4, Some(size as u32)),
-        TypeInner::Matrix { columns, rows, .. } => (column_stride(rows), Some(columns as u32)),
+        TypeInner::Vector { size, scalar } => (u32::from(scalar.width), Some(size as u32)),
+        TypeInner::Matrix {
+            columns,
+            rows,
+            scalar,
+        } => (column_stride(rows, scalar), Some(columns as u32)),
         TypeInner::Array {
             size: ArraySize::Constant(n),
             stride,
@@ -351,10 +360,15 @@ pub(crate) fn mem_type(types: &Types, inner: &TypeInner) -> Result<MemType, Unsu
             size: size as u8,
             kind: scalar_kind(scalar)?,
         },
-        TypeInner::Matrix { columns, rows, .. } => MemType::Matrix {
+        TypeInner::Matrix {
+            columns,
+            rows,
+            scalar,
+        } => MemType::Matrix {
             columns: columns as u8,
             rows: rows as u8,
-            column_stride: column_stride(rows),
+            column_stride: column_stride(rows, scalar),
+            kind: scalar_kind(scalar)?,
         },
         TypeInner::Array { base, size, stride } => MemType::Array {
             element: Box::new(mem_type(types, &types[base].inner)?),
@@ -471,8 +485,48 @@ mod tests {
     }
 
     #[test]
+    fn f16_values_take_two_bytes_with_their_alignments() {
+        let source = "
+            enable f16;
+            struct H { a: f16, v: vec3<f16>, m: mat2x3<f16>, n: mat3x2<f16>, c: u32 }
+            @group(0) @binding(0) var<storage, read_write> h: H;
+        ";
+        let (module, ty) = global_type(source, "h");
+        let inner = &module.types[ty].inner;
+        let mut offsets = Vec::new();
+        mem_offsets(&module.types, inner, 0, &mut offsets).unwrap();
+        // a at 0; v at 8 (vec3<f16> is 8-aligned); m's columns 8 bytes
+        // apart from 16; n's columns 4 bytes apart from 32; c at 44.
+        assert_eq!(
+            offsets,
+            [0, 8, 10, 12, 16, 18, 20, 24, 26, 28, 32, 34, 36, 38, 40, 42, 44]
+        );
+        let mut kinds = Vec::new();
+        component_kinds(&module.types, inner, &mut kinds).unwrap();
+        assert_eq!(kinds[..16], [ScalarKind::Half; 16]);
+        assert_eq!(kinds[16], ScalarKind::Uint);
+        let TypeInner::Struct { ref members, .. } = *inner else {
+            panic!()
+        };
+        let m = &module.types[members[2].ty].inner;
+        assert_eq!(mem_member(m, 1), Ok(8));
+        assert_eq!(mem_indexing(m), Ok((8, Some(2))));
+        let v = &module.types[members[1].ty].inner;
+        assert_eq!(mem_member(v, 2), Ok(4));
+        assert_eq!(mem_indexing(v), Ok((2, Some(3))));
+        // The debugger's view names the halves.
+        let t = mem_type(&module.types, inner).unwrap();
+        let mut name = String::from("h");
+        t.describe(26, &mut name);
+        assert_eq!(name, "h.m[1][1]");
+        assert_eq!(t.scalar_at(42), Some(ScalarKind::Half));
+        assert_eq!(t.scalar_at(44), Some(ScalarKind::Uint));
+    }
+
+    #[test]
     fn unsupported_scalars_are_named() {
-        assert_eq!(scalar_kind(Scalar::F16), Err(Unsupported("f16".into())));
+        assert_eq!(scalar_kind(Scalar::F16), Ok(ScalarKind::Half));
+        assert_eq!(scalar_kind(Scalar::F64), Err(Unsupported("f64".into())));
         assert_eq!(
             scalar_kind(Scalar::I64),
             Err(Unsupported("64-bit integers".into()))

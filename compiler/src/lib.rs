@@ -113,6 +113,16 @@ impl ShaderModule {
         })
     }
 
+    /// Whether the module uses `f16` (`enable f16;`): WebGPU requires the
+    /// device's `shader-f16` feature for it.
+    pub fn uses_f16(&self) -> bool {
+        self.module.types.iter().any(|(_, t)| {
+            t.inner
+                .scalar()
+                .is_some_and(|s| s.kind == naga::ScalarKind::Float && s.width == 2)
+        })
+    }
+
     /// The entry points of a stage wgsim runs (vertex, fragment, compute),
     /// in source order.
     pub fn entry_points(&self) -> Vec<(String, Stage)> {

@@ -69,17 +69,16 @@ fn type_error_is_a_diagnostic() {
 
 #[test]
 fn unsupported_features_are_named_with_their_line() {
-    let half = "enable f16;
-@group(0) @binding(0) var<storage, read_write> o: array<f32>;
+    let double = "@group(0) @binding(0) var<storage, read_write> o: array<f32>;
 @compute @workgroup_size(1)
 fn main() {
     let x = 2.0;
-    o[0] = f32(f16(x) * 1.5h);
+    o[0] = f32(f64(x) * 1.5lf);
 }
 ";
-    let d = unsupported(half);
-    assert_eq!(d.message, "unsupported: f16");
-    assert_eq!(d.line, 6, "{d}");
+    let d = unsupported(double);
+    assert_eq!(d.message, "unsupported: f64");
+    assert_eq!(d.line, 5, "{d}");
 
     let external = "@group(0) @binding(0) var t: texture_external;
 @fragment
@@ -102,18 +101,6 @@ fn main(@location(0) uv: vec2<f32>) -> @location(0) vec4<f32> {
     let d = unsupported(arrays);
     assert_eq!(d.message, "unsupported: binding arrays");
     assert_eq!(d.line, 6, "{d}");
-
-    let f16 = "enable f16;
-@group(0) @binding(0) var<storage, read_write> out: array<f32>;
-@compute @workgroup_size(1)
-fn main() {
-    let h = f16(out[0]);
-    out[1] = f32(h * h);
-}
-";
-    let d = unsupported(f16);
-    assert_eq!(d.message, "unsupported: f16");
-    assert_eq!(d.line, 5, "{d}");
 
     let builtin = "enable clip_distances;
 struct Out { @builtin(position) p: vec4<f32>, @builtin(clip_distances) c: array<f32, 1> }

@@ -33,6 +33,7 @@ macro_rules! golden {
 }
 
 golden!(
+    f16,
     subgroups,
     texture_gather,
     arithmetic,

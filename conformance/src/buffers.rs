@@ -50,6 +50,7 @@ fn kind_at(vars: &[MemVar], offset: u32) -> Option<ScalarKind> {
 fn show(word: u32, kind: ScalarKind) -> String {
     match kind {
         ScalarKind::Float => format!("{:?}", f32::from_bits(word)),
+        ScalarKind::Half => format!("{:?}h", half::f16::from_bits(word as u16).to_f32()),
         ScalarKind::Sint => format!("{}", word as i32),
         ScalarKind::Uint | ScalarKind::Bool => format!("{word}"),
     }
@@ -69,13 +70,42 @@ impl FloatTolerance {
     };
 }
 
-/// Whether two words of `kind` agree within `tol`; for floats (not NaN)
-/// their ULP distance and absolute difference, recorded in `c`.
+/// The distance of two `f16`s in `f16` ULPs (`u64::MAX` if either is NaN
+/// and they are not both NaN; 0 for two NaNs, as [`ulp_distance`]).
+fn half_ulp_distance(a: half::f16, b: half::f16) -> u64 {
+    match (a.is_nan(), b.is_nan()) {
+        (true, true) => 0,
+        (true, false) | (false, true) => u64::MAX,
+        (false, false) => {
+            let ordered = |h: half::f16| {
+                let bits = i64::from(h.to_bits());
+                if bits & 0x8000 != 0 {
+                    -(bits & 0x7fff)
+                } else {
+                    bits
+                }
+            };
+            ordered(a).abs_diff(ordered(b))
+        }
+    }
+}
+
+/// Whether two words (for `f16`, the low 16 bits) of `kind` agree within
+/// `tol`; for floats (not NaN) their ULP distance, in ULPs of their own
+/// type, and absolute difference, recorded in `c`.
 fn agree(x: u32, y: u32, kind: ScalarKind, tol: FloatTolerance, c: &mut BufferComparison) -> bool {
     match kind {
-        ScalarKind::Float => {
-            let (a, b) = (f32::from_bits(x), f32::from_bits(y));
-            let d = ulp_distance(a, b);
+        ScalarKind::Float | ScalarKind::Half => {
+            let (a, b, d) = if kind == ScalarKind::Half {
+                let (a, b) = (
+                    half::f16::from_bits(x as u16),
+                    half::f16::from_bits(y as u16),
+                );
+                (a.to_f32(), b.to_f32(), half_ulp_distance(a, b))
+            } else {
+                let (a, b) = (f32::from_bits(x), f32::from_bits(y));
+                (a, b, ulp_distance(a, b))
+            };
             let abs = (f64::from(a) - f64::from(b)).abs();
             if d != u64::MAX {
                 c.max_ulp = c.max_ulp.max(d);
@@ -140,7 +170,16 @@ pub fn compare_typed(
             format!("{} bytes", reference.len()),
         ));
     }
-    let kinds: Vec<Option<ScalarKind>> = (0..n).map(|i| kind_at(vars, 4 * i as u32)).collect();
+    // Word by word for the unordered case (a word starting with an `f16`
+    // is compared exactly, as bits).
+    let kinds: Vec<Option<ScalarKind>> = (0..n)
+        .map(|i| {
+            kind_at(vars, 4 * i as u32).map(|k| match k {
+                ScalarKind::Half => ScalarKind::Uint,
+                k => k,
+            })
+        })
+        .collect();
     let element = match (order, vars) {
         (
             BufferOrder::Unordered,
@@ -153,14 +192,23 @@ pub fn compare_typed(
         _ => None,
     };
     let Some(words_per) = element else {
-        for i in 0..n {
-            let Some(kind) = kinds[i] else { continue };
+        // Scalar by scalar: a word may hold two `f16`s, or one and padding.
+        for at in (0..4 * n).step_by(2) {
+            let Some(kind) = kind_at(vars, at as u32) else {
+                continue;
+            };
+            let shift = 8 * (at % 4);
+            let (x, y) = match kind {
+                ScalarKind::Half => (ours[at / 4] >> shift, theirs[at / 4] >> shift),
+                _ if shift == 0 => (ours[at / 4], theirs[at / 4]),
+                _ => continue,
+            };
             c.scalars += 1;
-            if !agree(ours[i], theirs[i], kind, tol, &mut c) {
+            if !agree(x, y, kind, tol, &mut c) {
                 c.mismatches += 1;
                 if c.first.is_none() {
-                    let path = describe_offset(vars, 4 * i as u64).unwrap_or_default();
-                    c.first = Some((path, show(ours[i], kind), show(theirs[i], kind)));
+                    let path = describe_offset(vars, at as u64).unwrap_or_default();
+                    c.first = Some((path, show(x, kind), show(y, kind)));
                 }
             }
         }

@@ -140,6 +140,41 @@ fn compute(args: &ConformArgs, dispatch: &str, lavapipe: &Lavapipe) -> Result<Ex
         if *kind != BufferKind::Storage {
             continue;
         }
+        if slot.type_name.contains("f16") {
+            // Halves, two to a word: compared scalar by scalar in the
+            // buffer's WGSL type (ULPs of f16 for the f16s).
+            let tol = crate::buffers::FloatTolerance {
+                max_ulp: args.max_ulp,
+                max_abs: 0.0,
+            };
+            let c = crate::buffers::compare_typed(
+                &ours.data,
+                theirs,
+                &slot.vars,
+                tol,
+                crate::buffers::BufferOrder::InPlace,
+            );
+            all_pass &= c.is_match();
+            if !args.json {
+                println!(
+                    "{name} @group({g}) @binding({b}) {}: {} of {} scalars differ, max {} ULP, {}",
+                    slot.name,
+                    c.mismatches,
+                    c.scalars,
+                    c.max_ulp,
+                    if c.is_match() { "PASS" } else { "FAIL" }
+                );
+                if let Some((path, x, y)) = &c.first {
+                    println!("  first: {path}: wgsim {x}, lavapipe {y}");
+                }
+            }
+            rows.push(serde_json::json!({
+                "shader": name, "group": g, "binding": b, "name": slot.name,
+                "elements": c.scalars, "mismatches": c.mismatches, "max_ulp": c.max_ulp,
+                "pass": c.is_match(),
+            }));
+            continue;
+        }
         let elem = if slot.type_name.contains("f32") {
             ElemKind::F32 {
                 max_ulp: args.max_ulp,

@@ -49,6 +49,7 @@ const fn e(
 
 const BLEND: &str = "llvmpipe blends unorm8 targets in 8-bit fixed point (src * factor rounded per step); wgsim blends in f32 and rounds once, as Vulkan allows";
 const ROUNDING: &str = "1 LSB where a shaded value lands within rounding of a half step: float operations (transcendentals, FMA contraction by LLVM) differ by a few ULP";
+const F16_POW: &str = "f16 shading: llvmpipe's `pow(x, 24.0h)` on f16 is up to 3 ULP of f16 from wgsim's (pow computed in f32, rounded once to f16), and normalize/dot up to 2 ULP; the specular highlight amplifies it (`wgsim conform` of a pow sweep shows the 3 ULP)";
 const ANISOTROPY: &str = "anisotropic filtering: both sides filter anisotropically (lavapipe too: its image changes with the sampler's anisotropy), with different filters; Vulkan leaves the anisotropic filter to the implementation";
 const FILTER: &str = "texture filtering: implicit LOD (llvmpipe computes derivatives and log2 with approximations) and trilinear blending weights in fixed point";
 
@@ -64,6 +65,8 @@ pub const EXPECTED: &[Expected] = &[
         tol(0.00049, 0.0, "1 ULP of f16 in a blended value (`src + dst * (1 - src1)`): the same inputs (from the pixel position, exact on both sides), rounded differently in llvmpipe's float blending (not traced further)"),
     ),
     e("deferred.toml", "color", 1.0, tol(1.0, 0.0, ROUNDING)),
+    e("f16.toml", "color", 2.0, tol(2.0, 0.0, F16_POW)),
+    e("f16.toml", "hdr", 0.037109375, tol(0.0372, 0.0, F16_POW)),
     e(
         "deferred.toml",
         "normal",

@@ -184,6 +184,8 @@ fn file_case(path: &Path) -> Option<Case> {
                 filetest::ElemKind::U32 => ElemKind::U32,
                 filetest::ElemKind::I32 => ElemKind::I32,
                 filetest::ElemKind::F32 => ElemKind::F32 { max_ulp: 0 },
+                // Both halves of each word, bit for bit.
+                filetest::ElemKind::F16 => ElemKind::U32,
             };
             ((e.group, e.binding), Elems::Plain(kind))
         })

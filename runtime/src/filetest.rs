@@ -9,11 +9,13 @@
 //! //! dispatch X[,Y[,Z]]               workgroups (default 1,1,1)
 //! //! buffer G:B size N                zero-filled storage buffer of N bytes
 //! //! buffer G:B u32|i32|f32 v0 v1 ..  storage buffer holding these words
+//! //!                                  (`f16`: these halves, two to a word)
 //! //! uniform G:B u32|i32|f32 v0 ..    uniform buffer holding these words
 //! //! immediates u32|i32|f32 v0 ..     the dispatch's immediate data (`var<immediate>`)
 //! //! expect G:B u32|i32|f32 v0 ..     the buffer starts with these words; for f32
 //! //!                                  the same bits, except `nan` (any NaN) and
-//! //!                                  `~v` (within 4 ULP of v)
+//! //!                                  `~v` (within 4 ULP of v); `f16`: these
+//! //!                                  halves (two to a word), exact or `nan`
 //! //! error TEXT                       compiling or running fails with TEXT in the message
 //! //! budget N                         instruction budget per warp
 //! //! subgroup-size N                  run with warps of N lanes only (the
@@ -29,6 +31,8 @@ pub enum ElemKind {
     U32,
     I32,
     F32,
+    /// `f16`s, two to a word (the first in the low half).
+    F16,
 }
 
 /// One expected word.
@@ -101,7 +105,24 @@ fn word(kind: ElemKind, v: &str) -> Option<u32> {
         }),
         ElemKind::I32 => v.parse::<i32>().ok().map(|x| x as u32),
         ElemKind::F32 => v.parse::<f32>().ok().map(f32::to_bits),
+        // Rounded once, from the decimal's f64 value.
+        ElemKind::F16 => match v {
+            "inf" => Some(0x7c00),
+            "-inf" => Some(0xfc00),
+            _ => v
+                .parse::<f64>()
+                .ok()
+                .map(|x| u32::from(half::f16::from_f64(x).to_bits())),
+        },
     }
+}
+
+/// Halves, two to a word (a last odd one in the low half).
+fn pack_halves(halves: &[u32]) -> Vec<u32> {
+    halves
+        .chunks(2)
+        .map(|pair| pair[0] | pair.get(1).map_or(0, |h| h << 16))
+        .collect()
 }
 
 fn kind(text: &str) -> Option<ElemKind> {
@@ -109,6 +130,7 @@ fn kind(text: &str) -> Option<ElemKind> {
         "u32" => Some(ElemKind::U32),
         "i32" => Some(ElemKind::I32),
         "f32" => Some(ElemKind::F32),
+        "f16" => Some(ElemKind::F16),
         _ => None,
     }
 }
@@ -140,11 +162,16 @@ pub fn parse(file: &str, source: &str) -> Result<FileTest, String> {
             ))
         };
         let words = |k: &str, values: &[&str]| -> Result<Vec<u32>, String> {
-            let k = kind(k).ok_or_else(|| bad("expected u32, i32 or f32"))?;
-            values
+            let k = kind(k).ok_or_else(|| bad("expected u32, i32, f32 or f16"))?;
+            let words = values
                 .iter()
                 .map(|v| word(k, v).ok_or_else(|| bad(&format!("`{v}` is not a {k:?}"))))
-                .collect()
+                .collect::<Result<Vec<u32>, String>>()?;
+            Ok(if k == ElemKind::F16 {
+                pack_halves(&words)
+            } else {
+                words
+            })
         };
         let parts: Vec<&str> = d.split_whitespace().collect();
         match parts.as_slice() {
@@ -195,11 +222,11 @@ pub fn parse(file: &str, source: &str) -> Result<FileTest, String> {
             }
             ["expect", gb, k, values @ ..] => {
                 let (group, binding) = binding(gb)?;
-                let kind = kind(k).ok_or_else(|| bad("expected u32, i32 or f32"))?;
+                let kind = kind(k).ok_or_else(|| bad("expected u32, i32, f32 or f16"))?;
                 let values = values
                     .iter()
                     .map(|v| match (kind, *v) {
-                        (ElemKind::F32, "nan") => Ok(Expected::AnyNan),
+                        (ElemKind::F32 | ElemKind::F16, "nan") => Ok(Expected::AnyNan),
                         (ElemKind::F32, v) if v.starts_with('~') => v[1..]
                             .parse()
                             .map(Expected::Near)
@@ -227,13 +254,19 @@ pub fn parse(file: &str, source: &str) -> Result<FileTest, String> {
 impl Expect {
     /// Check `words` (the buffer's contents) against this line.
     pub fn check(&self, words: &[u32]) -> Result<(), String> {
-        if words.len() < self.values.len() {
+        let needed = match self.kind {
+            ElemKind::F16 => self.values.len().div_ceil(2),
+            _ => self.values.len(),
+        };
+        if words.len() < needed {
             return Err(format!(
-                "{}: the buffer has {} words, {} expected",
+                "{}: the buffer has {} words, {needed} expected",
                 self.at,
                 words.len(),
-                self.values.len()
             ));
+        }
+        if self.kind == ElemKind::F16 {
+            return self.check_halves(words);
         }
         for (i, (&got, want)) in words.iter().zip(&self.values).enumerate() {
             let g = f32::from_bits(got);
@@ -245,12 +278,14 @@ impl Expect {
             if !ok {
                 let shown = match self.kind {
                     ElemKind::I32 => format!("{}", got as i32),
-                    ElemKind::F32 => format!("{g:?}"),
+                    ElemKind::F32 | ElemKind::F16 => format!("{g:?}"),
                     ElemKind::U32 => format!("{got}"),
                 };
                 let wanted = match (*want, self.kind) {
                     (Expected::Bits(b), ElemKind::I32) => format!("{}", b as i32),
-                    (Expected::Bits(b), ElemKind::F32) => format!("{:?}", f32::from_bits(b)),
+                    (Expected::Bits(b), ElemKind::F32 | ElemKind::F16) => {
+                        format!("{:?}", f32::from_bits(b))
+                    }
                     (Expected::Bits(b), ElemKind::U32) => format!("{b}"),
                     (Expected::AnyNan, _) => "NaN".into(),
                     (Expected::Near(v), _) => format!("~{v:?}"),
@@ -258,6 +293,33 @@ impl Expect {
                 return Err(format!(
                     "{}: word {i} of @group({}) @binding({}): got {shown}, expected {wanted}",
                     self.at, self.group, self.binding
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// [`Expect::check`] of `f16` values, two to a word.
+    fn check_halves(&self, words: &[u32]) -> Result<(), String> {
+        let half = |b: u32| half::f16::from_bits(b as u16).to_f32();
+        for (i, want) in self.values.iter().enumerate() {
+            let got = words[i / 2] >> (16 * (i % 2)) & 0xffff;
+            let ok = match *want {
+                Expected::Bits(b) => got == b,
+                Expected::AnyNan => half(got).is_nan(),
+                Expected::Near(_) => false,
+            };
+            if !ok {
+                let wanted = match *want {
+                    Expected::Bits(b) => format!("{:?}", half(b)),
+                    _ => "NaN".into(),
+                };
+                return Err(format!(
+                    "{}: f16 {i} of @group({}) @binding({}): got {:?}, expected {wanted}",
+                    self.at,
+                    self.group,
+                    self.binding,
+                    half(got)
                 ));
             }
         }

@@ -104,12 +104,7 @@ fn lower(value: &impl fmt::Debug) -> String {
 }
 
 fn kind_name(kind: ScalarKind) -> &'static str {
-    match kind {
-        ScalarKind::Bool => "bool",
-        ScalarKind::Sint => "i32",
-        ScalarKind::Uint => "u32",
-        ScalarKind::Float => "f32",
-    }
+    kind.wgsl_name()
 }
 
 impl fmt::Display for ImageOp {

@@ -25,7 +25,8 @@
 
 use crate::command::{Command, DispatchSize, Work};
 use crate::render::{Draw, DrawKind, RenderPassCommands};
-use crate::resource::{BufferShared, GroupShared, StageSource};
+use crate::resource::{BufferShared, GroupShared};
+use crate::shader::StageSource;
 use crate::texture::{Image, Storage, TextureShared, TextureView};
 use std::collections::{BTreeMap, HashMap, HashSet};
 use std::fmt::Write as _;

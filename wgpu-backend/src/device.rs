@@ -2,11 +2,9 @@
 //! validates it), submissions, and the callbacks `poll` runs.
 
 use crate::command::{CommandBuffer, CommandEncoder};
-use crate::error::ErrorSink;
-use crate::resource::{
-    self, BindGroup, BindGroupLayout, Buffer, ComputePipeline, Invalid, PipelineLayout,
-    ShaderModule,
-};
+use crate::error::{ErrorSink, Invalid};
+use crate::resource::{self, BindGroup, BindGroupLayout, Buffer, ComputePipeline, PipelineLayout};
+use crate::shader::ShaderModule;
 use crate::shared::{Shared, DEVICES};
 use crate::Options;
 use std::future::ready;

@@ -6,6 +6,21 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::thread::ThreadId;
 
+/// An object of a call that failed validation.
+pub(crate) trait Invalid {
+    fn invalid() -> Self;
+}
+
+/// How a message names an object: `the KIND` without a label, else
+/// ``KIND `LABEL` ``.
+pub(crate) fn named(kind: &str, label: &str) -> String {
+    if label.is_empty() {
+        format!("the {kind}")
+    } else {
+        format!("{kind} `{label}`")
+    }
+}
+
 /// A validation error's message, as the error's source.
 #[derive(Debug)]
 pub(crate) struct Message(pub String);

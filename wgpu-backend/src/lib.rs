@@ -49,6 +49,7 @@ mod error;
 mod instance;
 mod render;
 mod resource;
+mod shader;
 mod shared;
 mod texture;
 

@@ -6,9 +6,10 @@
 
 use crate::error::Checked;
 use crate::resource::{
-    check_groups, check_layout, compile_stage as compile, default_layout, set_bind_group,
-    BufferShared, GroupShared, LayoutShared, PipelineLayout,
+    check_groups, check_layout, default_layout, set_bind_group, BufferShared, GroupShared,
+    LayoutShared, PipelineLayout,
 };
+use crate::shader::compile_stage as compile;
 use crate::shared::Shared;
 use crate::texture::{Image, Storage, TextureView};
 use std::sync::Arc;
@@ -34,8 +35,8 @@ pub(crate) struct RenderShared {
     pub(crate) groups: Vec<Arc<LayoutShared>>,
     /// The vertex and fragment stages' sources.
     pub(crate) sources: (
-        Option<crate::resource::StageSource>,
-        Option<crate::resource::StageSource>,
+        Option<crate::shader::StageSource>,
+        Option<crate::shader::StageSource>,
     ),
 }
 
@@ -93,12 +94,12 @@ impl RenderPipeline {
                     .unwrap_or_default(),
                 groups,
                 sources: (
-                    crate::resource::stage_source(
+                    crate::shader::stage_source(
                         desc.vertex.module,
                         &desc.vertex.compilation_options,
                     ),
                     desc.fragment.as_ref().and_then(|f| {
-                        crate::resource::stage_source(f.module, &f.compilation_options)
+                        crate::shader::stage_source(f.module, &f.compilation_options)
                     }),
                 ),
             }),

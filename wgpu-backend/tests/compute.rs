@@ -809,3 +809,165 @@ fn immediate_data_gives_lavapipes_buffer_and_replays() {
         "no error without the feature"
     );
 }
+
+const HALVES: &str = r#"
+enable f16;
+
+struct Particle {
+    pos: vec3<f16>,
+    mass: f16,
+}
+
+@group(0) @binding(0) var<storage, read> input: array<f16>;
+@group(0) @binding(1) var<storage, read_write> out: array<f16>;
+@group(0) @binding(2) var<storage, read_write> particles: array<Particle>;
+
+@compute @workgroup_size(64)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    let x = input[i];
+    // Rounding after each operation: sums of a small and a large value,
+    // products that overflow or become subnormal, a division, and
+    // conversions through i32 (kept in range, and off the i2f(f2i(x))
+    // pattern llvmpipe folds into a truncation, which makes -0.0 of
+    // i32(-0.5)).
+    out[4u * i] = x + 1024.0h;
+    out[4u * i + 1u] = x * x * x;
+    out[4u * i + 2u] = x / 7.0h;
+    out[4u * i + 3u] = f16(i32(clamp(x, -300.0h, 300.0h) * 100.0h) + 1);
+    var p: Particle;
+    p.pos = vec3<f16>(x, -x, x * 0.5h);
+    // (Not `fma`: wgsim fuses it, rounding once; llvmpipe rounds the
+    // product to f16 first. WGSL allows both.)
+    p.mass = x * 3.0h + 0.25h;
+    particles[i] = p;
+}
+"#;
+
+/// The `HALVES` kernel over 256 halves of every magnitude (its three
+/// output buffers).
+fn halves(gpu: &Gpu) -> Vec<Vec<u8>> {
+    let device = &gpu.device;
+    // Halves from tiny subnormals to 65504, both signs, and NaN/inf.
+    let input: Vec<u8> = (0..256u32)
+        .flat_map(|i| ((i.wrapping_mul(2654435761) >> 16) as u16).to_le_bytes())
+        .collect();
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("halves.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(HALVES.into()),
+    });
+    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some("halves"),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    });
+    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("input"),
+        contents: &input,
+        usage: wgpu::BufferUsages::STORAGE,
+    });
+    let out = |label, size| {
+        device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        })
+    };
+    let outputs = [out("out", 256 * 4 * 2), out("particles", 256 * 8)];
+    let entries = [
+        wgpu::BindGroupEntry {
+            binding: 0,
+            resource: input.as_entire_binding(),
+        },
+        wgpu::BindGroupEntry {
+            binding: 1,
+            resource: outputs[0].as_entire_binding(),
+        },
+        wgpu::BindGroupEntry {
+            binding: 2,
+            resource: outputs[1].as_entire_binding(),
+        },
+    ];
+    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: None,
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &entries,
+    });
+    let mut encoder = device.create_command_encoder(&Default::default());
+    {
+        let mut pass = encoder.begin_compute_pass(&Default::default());
+        pass.set_pipeline(&pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.dispatch_workgroups(4, 1, 1);
+    }
+    gpu.queue.submit([encoder.finish()]);
+    outputs.iter().map(|b| read(gpu, b)).collect()
+}
+
+#[test]
+fn an_f16_program_gives_lavapipes_halves_and_needs_its_feature() {
+    let mut gpus = vec![wgsim_with_features(
+        wgsim_wgpu::Options::default(),
+        wgpu::Features::SHADER_F16,
+    )];
+    gpus.extend(both().into_iter().skip(1));
+    let results: Vec<Vec<Vec<u8>>> = gpus.iter().map(halves).collect();
+    let ours = &results[0];
+    let half = |bytes: &[u8], k: usize| half::f16::from_le_bytes([bytes[2 * k], bytes[2 * k + 1]]);
+    // The values are right: x + 1024 rounded once from the exact sum.
+    for i in 0..256usize {
+        let x = half::f16::from_bits(((i as u32).wrapping_mul(2654435761) >> 16) as u16).to_f32();
+        let want = half::f16::from_f64(f64::from(x) + 1024.0);
+        let got = half(&ours[0], 4 * i);
+        assert!(
+            got == want || (got.is_nan() && want.is_nan()),
+            "x = {x}: x + 1024 is {got}, not {want}"
+        );
+        // The particle's layout: pos at 0 (three halves), mass at 6.
+        let pos_y = half(&ours[1], 4 * i + 1);
+        assert!(
+            pos_y.to_f32() == -x || x.is_nan(),
+            "particle {i}: pos.y {pos_y}"
+        );
+    }
+    // Bit for bit, but for NaNs' payloads: WGSL leaves them open, and
+    // llvmpipe quiets a signalling NaN it negates (its f16 -> f32
+    // conversion does) where wgsim flips the sign bit only. Copies keep
+    // the bits on both.
+    let same =
+        |a: half::f16, b: half::f16| a.to_bits() == b.to_bits() || (a.is_nan() && b.is_nan());
+    for (gpu, theirs) in gpus.iter().zip(&results).skip(1) {
+        for (k, name) in ["out", "particles"].iter().enumerate() {
+            assert_eq!(theirs[k].len(), ours[k].len());
+            for h in 0..ours[k].len() / 2 {
+                let (a, b) = (half(&ours[k], h), half(&theirs[k], h));
+                assert!(
+                    same(a, b),
+                    "{name} half {h}: wgsim {a:?}, {} {b:?}",
+                    gpu.name
+                );
+            }
+        }
+    }
+    // A copy keeps a NaN's payload: pos.x = x.
+    for i in 0..256usize {
+        let x = ((i as u32).wrapping_mul(2654435761) >> 16) as u16;
+        assert_eq!(half(&ours[1], 4 * i).to_bits(), x, "particle {i}: pos.x");
+    }
+    // Without the feature the module is a validation error.
+    let gpu = wgsim();
+    let error = validation_error(&gpu, || {
+        let _ = gpu
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("halves.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(HALVES.into()),
+            });
+    });
+    let error = error.expect("f16 without SHADER_F16 is refused");
+    assert!(error.contains("SHADER_F16"), "{error}");
+}

@@ -83,7 +83,19 @@ impl<'a> Lowerer<'a> {
                 first,
                 &mut inputs,
             )?;
-            args.push(Lowered::Value((0..n).map(|i| first.offset(i)).collect()));
+            // The pipeline hands `f16` inputs over as `f32` (an attribute's
+            // value, an interpolated varying): rounded here, once.
+            let mut kinds = Vec::new();
+            layout::component_kinds(&module.types, &module.types[arg.ty].inner, &mut kinds)
+                .map_err(|e| self.layout_error(e))?;
+            let mut value = Vec::with_capacity(n as usize);
+            for (i, kind) in (0..n).zip(kinds) {
+                value.push(match kind {
+                    ScalarKind::Half => self.round_half(first.offset(i))?,
+                    _ => first.offset(i),
+                });
+            }
+            args.push(Lowered::Value(value));
         }
         let mut outputs = Vec::new();
         let result = match fun.result {
@@ -378,7 +390,7 @@ impl<'a> Lowerer<'a> {
                 ..
             } => {
                 let interpolation = match interpolation {
-                    None if kind == ScalarKind::Float => Interpolation::Perspective,
+                    None if kind.is_float() => Interpolation::Perspective,
                     None => Interpolation::Flat,
                     Some(naga::Interpolation::Perspective) => Interpolation::Perspective,
                     Some(naga::Interpolation::Linear) => Interpolation::Linear,

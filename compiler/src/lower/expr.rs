@@ -15,9 +15,34 @@
 use super::{FnCtx, Lowered, Lowerer, Place, Result};
 use crate::layout;
 use naga::{
-    BinaryOperator as Bo, Expression as E, Handle, Literal, TypeInner, UnaryOperator as Uo,
+    BinaryOperator as Bo, Expression as E, Handle, Literal, MathFunction as Mf, TypeInner,
+    UnaryOperator as Uo,
 };
-use wgsim_vm::bytecode::{Op, Reg, ScalarKind};
+use wgsim_vm::bytecode::{Math1, Op, Reg, ScalarKind};
+
+/// `x` rounded to the nearest `f16` (ties to even, overflow to infinity),
+/// as an `f32`: what [`Math1::QuantizeToF16`] computes.
+fn round_to_half(x: f32) -> f32 {
+    half::f16::from_f32(x).to_f32()
+}
+
+/// Builtins whose result, on `f16` arguments, is always an `f16` already
+/// (no rounding needed after computing them in `f32`).
+fn exact_on_halves(fun: Mf) -> bool {
+    matches!(
+        fun,
+        Mf::Abs
+            | Mf::Min
+            | Mf::Max
+            | Mf::Clamp
+            | Mf::Saturate
+            | Mf::Sign
+            | Mf::Floor
+            | Mf::Ceil
+            | Mf::Trunc
+            | Mf::Round
+    )
+}
 
 /// A scalar of a constant expression; abstract numbers are converted to the
 /// concrete kind their use needs.
@@ -53,7 +78,9 @@ impl<'a> Lowerer<'a> {
         info[h].ty.inner_with(&module.types)
     }
 
-    /// The register interpretation of the scalars of `h`'s type.
+    /// How instructions treat the scalars of `h`'s type: `Float` for `f32`
+    /// and `f16` alike (an `f16` register holds its `f32` value; results are
+    /// rounded to `f16` where expressions are lowered, [`Self::round_halves`]).
     pub(super) fn kind_of(&self, ctx: &FnCtx<'a>, h: Handle<E>) -> Result<ScalarKind> {
         let inner = self.type_of(ctx, h);
         let scalar = match *inner {
@@ -62,7 +89,49 @@ impl<'a> Lowerer<'a> {
                 .scalar()
                 .ok_or_else(|| self.internal("expected a scalar, vector or matrix"))?,
         };
-        layout::scalar_kind(scalar).map_err(|e| self.layout_error(e))
+        match layout::scalar_kind(scalar).map_err(|e| self.layout_error(e))? {
+            ScalarKind::Half => Ok(ScalarKind::Float),
+            kind => Ok(kind),
+        }
+    }
+
+    /// `v`, the value of `h` computed in `f32`, with its `f16` components
+    /// rounded to `f16` (round to nearest even, overflow to infinity): each
+    /// WGSL operator, conversion and builtin call on `f16` rounds its result
+    /// once. For `+ - * /` and `sqrt` this is the correctly rounded `f16`
+    /// result (`f32`'s 24 bits are at least 2 * 11 + 2, so the double
+    /// rounding is innocuous); results that are always exact (`abs`, `min`,
+    /// `floor`, ...) are left as they are.
+    fn round_halves(&mut self, ctx: &FnCtx<'a>, h: Handle<E>, v: Vec<Reg>) -> Result<Vec<Reg>> {
+        let kinds = self.kinds(ctx, h)?;
+        if !kinds.contains(&ScalarKind::Half) {
+            return Ok(v);
+        }
+        if kinds.len() != v.len() {
+            return Err(self.internal("value does not match its type"));
+        }
+        v.iter()
+            .zip(kinds)
+            .map(|(&r, kind)| match kind {
+                ScalarKind::Half => self.round_half(r),
+                _ => Ok(r),
+            })
+            .collect()
+    }
+
+    /// `f32(f16(r))` into a fresh register.
+    pub(super) fn round_half(&mut self, r: Reg) -> Result<Reg> {
+        match self.const_value(r) {
+            Some(bits) => self.konst(round_to_half(f32::from_bits(bits)).to_bits()),
+            None => self.op1(
+                |dst, a| Op::Math1 {
+                    f: Math1::QuantizeToF16,
+                    dst,
+                    a,
+                },
+                r,
+            ),
+        }
     }
 
     /// The scalar kinds of the registers of `h`'s value.
@@ -214,7 +283,10 @@ impl<'a> Lowerer<'a> {
             E::ImageLoad { .. } => value(self.image_load(ctx, h)?),
             E::ImageQuery { image, query } => value(self.image_query(ctx, h, image, query)?),
             E::Unary { op, expr } => value(self.unary(ctx, op, expr)?),
-            E::Binary { op, left, right } => value(self.binary(ctx, op, left, right)?),
+            E::Binary { op, left, right } => {
+                let v = self.binary(ctx, op, left, right)?;
+                value(self.round_halves(ctx, h, v)?)
+            }
             E::Select {
                 condition,
                 accept,
@@ -228,8 +300,27 @@ impl<'a> Lowerer<'a> {
                 arg1,
                 arg2,
                 arg3,
-            } => value(self.math(ctx, fun, arg, [arg1, arg2, arg3])?),
-            E::As { expr, convert, .. } => value(self.convert(ctx, h, expr, convert)?),
+            } => {
+                let v = self.math(ctx, fun, arg, [arg1, arg2, arg3])?;
+                if exact_on_halves(fun) {
+                    value(v)
+                } else {
+                    value(self.round_halves(ctx, h, v)?)
+                }
+            }
+            E::As {
+                expr,
+                convert: Some(_),
+                ..
+            } => {
+                let v = self.convert(ctx, h, expr, true)?;
+                value(self.round_halves(ctx, h, v)?)
+            }
+            E::As {
+                expr,
+                convert: None,
+                ..
+            } => value(self.convert(ctx, h, expr, false)?),
             E::CallResult(_) | E::AtomicResult { .. } | E::WorkGroupUniformLoadResult { .. } => {
                 Err(self.internal("result expression used before its statement"))
             }
@@ -257,7 +348,7 @@ impl<'a> Lowerer<'a> {
             // naga concretises abstract literals in function bodies.
             Literal::AbstractInt(v) => v as u32,
             Literal::AbstractFloat(v) => (v as f32).to_bits(),
-            Literal::F16(_) => return Err(self.unsupported("f16")),
+            Literal::F16(v) => v.to_f32().to_bits(),
             Literal::F64(_) => return Err(self.unsupported("f64")),
             Literal::I64(_) | Literal::U64(_) => return Err(self.unsupported("64-bit integers")),
             Literal::I16(_) | Literal::U16(_) => return Err(self.unsupported("16-bit integers")),
@@ -283,11 +374,13 @@ impl<'a> Lowerer<'a> {
                 ConstScalar::Bits(b) => b,
                 ConstScalar::Int(i) => match kind {
                     ScalarKind::Float => (i as f32).to_bits(),
+                    ScalarKind::Half => half::f16::from_f64(i as f64).to_f32().to_bits(),
                     ScalarKind::Bool => (i != 0) as u32,
                     ScalarKind::Sint | ScalarKind::Uint => i as u32,
                 },
                 ConstScalar::Float(f) => match kind {
                     ScalarKind::Float => (f as f32).to_bits(),
+                    ScalarKind::Half => half::f16::from_f64(f).to_f32().to_bits(),
                     ScalarKind::Bool => (f != 0.0) as u32,
                     ScalarKind::Sint => f as i32 as u32,
                     ScalarKind::Uint => f as u32,
@@ -441,6 +534,11 @@ impl<'a> Lowerer<'a> {
         use ScalarKind::{Bool, Float, Sint, Uint};
         let direct = |make: fn(Reg, Reg, Reg) -> Op| Ok((make, false));
         let swapped = |make: fn(Reg, Reg, Reg) -> Op| Ok((make, true));
+        let kind = if kind == ScalarKind::Half {
+            Float
+        } else {
+            kind
+        };
         match (op, kind) {
             (Bo::Add, Float) => direct(|dst, a, b| Op::FAdd { dst, a, b }),
             (Bo::Add, _) => direct(|dst, a, b| Op::IAdd { dst, a, b }),
@@ -477,6 +575,7 @@ impl<'a> Lowerer<'a> {
             (Bo::ShiftRight, Sint) => direct(|dst, a, b| Op::ShrS { dst, a, b }),
             (Bo::ShiftRight, _) => direct(|dst, a, b| Op::ShrU { dst, a, b }),
             (op, Bool) => Err(self.internal(format!("{op:?} on booleans"))),
+            (_, ScalarKind::Half) => Err(self.internal("f16 operands were made Float")),
         }
     }
 
@@ -634,28 +733,34 @@ impl<'a> Lowerer<'a> {
         Ok(out)
     }
 
-    /// `as` conversions (`convert: Some`) and bitcasts (`convert: None`).
+    /// Value conversions (`convert`; the caller rounds `f16` results) and
+    /// bitcasts.
     fn convert(
         &mut self,
         ctx: &mut FnCtx<'a>,
         h: Handle<E>,
         expr: Handle<E>,
-        convert: Option<u8>,
+        convert: bool,
     ) -> Result<Vec<Reg>> {
         let from = self.kind_of(ctx, expr)?;
-        // Checks that the result type is supported (32-bit).
+        // Checks that the result type is supported.
         let result_kinds = self.kinds(ctx, h)?;
         let v = self.value(ctx, expr)?;
-        if convert.is_none() {
+        if !convert {
+            // (naga 30 types `bitcast` between `vec2<f16>` and 32-bit
+            // scalars component by component and rejects it: every bitcast
+            // it accepts keeps the number of components.)
             return if v.len() == result_kinds.len() {
                 Ok(v)
             } else {
                 Err(self.internal("bitcast changes the number of components"))
             };
         }
-        let to = *result_kinds
-            .first()
-            .ok_or_else(|| self.internal("conversion to an empty type"))?;
+        let to = match result_kinds.first() {
+            Some(ScalarKind::Half) => ScalarKind::Float,
+            Some(&kind) => kind,
+            None => return Err(self.internal("conversion to an empty type")),
+        };
         v.iter()
             .map(|&a| self.convert_scalar(a, from, to))
             .collect()

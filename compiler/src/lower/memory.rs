@@ -262,6 +262,19 @@ impl<'a> Lowerer<'a> {
         self.load_place(place, &ty)
     }
 
+    /// The byte offset (from `base`) and kind of each scalar of a value of
+    /// type `ty` in memory, in register order.
+    fn mem_scalars(&self, ty: &TypeInner, base: u32) -> Result<(Vec<u32>, Vec<ScalarKind>)> {
+        let (mut offsets, mut kinds) = (Vec::new(), Vec::new());
+        layout::mem_offsets(&self.module.types, ty, base, &mut offsets)
+            .and_then(|()| layout::component_kinds(&self.module.types, ty, &mut kinds))
+            .map_err(|e| self.layout_error(e))?;
+        if offsets.len() != kinds.len() {
+            return Err(self.internal("memory layout and kinds differ"));
+        }
+        Ok((offsets, kinds))
+    }
+
     /// Copy the value of type `ty` at `place` into fresh registers.
     pub(super) fn load_place(&mut self, place: Place, ty: &TypeInner) -> Result<Vec<Reg>> {
         match place {
@@ -300,16 +313,22 @@ impl<'a> Lowerer<'a> {
                     });
                     return Ok(vec![dst]);
                 }
-                let mut offsets = Vec::new();
-                layout::mem_offsets(&self.module.types, ty, offset, &mut offsets)
-                    .map_err(|e| self.layout_error(e))?;
+                let (offsets, kinds) = self.mem_scalars(ty, offset)?;
                 let dst = self.alloc_value(offsets.len() as u32)?;
-                for (&d, &offset) in dst.iter().zip(&offsets) {
-                    self.emit(Op::Load {
-                        dst: d,
-                        mem,
-                        addr,
-                        offset,
+                for ((&d, &offset), &kind) in dst.iter().zip(&offsets).zip(&kinds) {
+                    self.emit(match kind {
+                        ScalarKind::Half => Op::LoadF16 {
+                            dst: d,
+                            mem,
+                            addr,
+                            offset,
+                        },
+                        _ => Op::Load {
+                            dst: d,
+                            mem,
+                            addr,
+                            offset,
+                        },
                     });
                 }
                 Ok(dst)
@@ -380,18 +399,24 @@ impl<'a> Lowerer<'a> {
                     });
                     return Ok(());
                 }
-                let mut offsets = Vec::new();
-                layout::mem_offsets(&self.module.types, ty, offset, &mut offsets)
-                    .map_err(|e| self.layout_error(e))?;
+                let (offsets, kinds) = self.mem_scalars(ty, offset)?;
                 if offsets.len() != v.len() {
                     return Err(self.internal("stored value does not match its pointer's type"));
                 }
-                for (&src, &offset) in v.iter().zip(&offsets) {
-                    self.emit(Op::Store {
-                        mem,
-                        addr,
-                        offset,
-                        src,
+                for ((&src, &offset), &kind) in v.iter().zip(&offsets).zip(&kinds) {
+                    self.emit(match kind {
+                        ScalarKind::Half => Op::StoreF16 {
+                            mem,
+                            addr,
+                            offset,
+                            src,
+                        },
+                        _ => Op::Store {
+                            mem,
+                            addr,
+                            offset,
+                            src,
+                        },
                     });
                 }
             }

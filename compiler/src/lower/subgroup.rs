@@ -60,10 +60,20 @@ impl<'a> Lowerer<'a> {
         let kinds = self.kinds(ctx, argument)?;
         let mut out = Vec::with_capacity(values.len());
         for (&a, &kind) in values.iter().zip(&kinds) {
-            let op = reduction(op, kind);
             let dst = self.alloc(1)?;
-            self.emit(Op::SubgroupReduce { op, scan, dst, a });
-            out.push(dst);
+            self.emit(Op::SubgroupReduce {
+                op: reduction(op, kind),
+                scan,
+                dst,
+                a,
+            });
+            // An `f16` sum or product is folded in `f32` and rounded once.
+            let float = matches!(op, SubgroupOperation::Add | SubgroupOperation::Mul);
+            out.push(if kind == ScalarKind::Half && float {
+                self.round_half(dst)?
+            } else {
+                dst
+            });
         }
         self.bind(ctx, result, out)
     }
@@ -111,7 +121,7 @@ impl<'a> Lowerer<'a> {
 /// The VM's combining operation for WGSL's `op` on a component of `kind`.
 fn reduction(op: SubgroupOperation, kind: ScalarKind) -> SubgroupOp {
     use SubgroupOperation as S;
-    let float = kind == ScalarKind::Float;
+    let float = kind.is_float();
     let signed = kind == ScalarKind::Sint;
     match op {
         S::All | S::And => SubgroupOp::And,

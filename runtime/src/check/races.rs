@@ -905,7 +905,10 @@ const EPOCH_ENTRY_BYTES: u64 = 64;
 
 impl Observer for RaceChecker {
     fn access(&mut self, a: Access) {
-        if a.kind == AccessKind::Atomic || !a.addr.is_multiple_of(4) {
+        // Shadow state is kept per 32-bit word: the 2-byte accesses of
+        // `f16` values are not tracked (two invocations writing the two
+        // halves of one word are no race, and would look like one).
+        if a.kind == AccessKind::Atomic || a.bytes != 4 || !a.addr.is_multiple_of(4) {
             return;
         }
         let Some(space) = self.programs.get(self.program) else {
@@ -1252,6 +1255,7 @@ mod tests {
             checker.access(Access {
                 mem: wgsim_vm::bytecode::Mem(0),
                 addr: w * 4,
+                bytes: 4,
                 lane: 0,
                 pc: 0,
                 kind: AccessKind::Write,

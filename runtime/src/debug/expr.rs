@@ -245,7 +245,9 @@ fn eval_scalar(
             let v = lookup(path).map_err(|e| e.to_string())?;
             match v.as_scalar() {
                 Some((ScalarKind::Bool, bits)) => Scalar::Bool(bits != 0),
-                Some((ScalarKind::Float, bits)) => Scalar::Num(f32::from_bits(bits) as f64),
+                Some((ScalarKind::Float | ScalarKind::Half, bits)) => {
+                    Scalar::Num(f32::from_bits(bits) as f64)
+                }
                 Some((ScalarKind::Sint, bits)) => Scalar::Num(bits as i32 as f64),
                 Some((ScalarKind::Uint, bits)) => Scalar::Num(bits as f64),
                 None => {

@@ -70,7 +70,7 @@ fn line_of(program: &Program, pc: Pc) -> u32 {
 fn to_rgba(v: &Value) -> Result<[f32; 4], String> {
     let channel = |k: ScalarKind, bits: u32| {
         let x = match k {
-            ScalarKind::Float => f32::from_bits(bits),
+            ScalarKind::Float | ScalarKind::Half => f32::from_bits(bits),
             ScalarKind::Sint => bits as i32 as f32,
             ScalarKind::Uint => bits as f32,
             ScalarKind::Bool => (bits != 0) as u32 as f32,

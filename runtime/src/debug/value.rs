@@ -37,12 +37,7 @@ pub enum Ty {
 }
 
 fn kind_name(k: ScalarKind) -> &'static str {
-    match k {
-        ScalarKind::Bool => "bool",
-        ScalarKind::Sint => "i32",
-        ScalarKind::Uint => "u32",
-        ScalarKind::Float => "f32",
-    }
+    k.wgsl_name()
 }
 
 impl fmt::Display for Ty {
@@ -157,6 +152,7 @@ impl TypeTable {
         let word = t.get(i)?.as_str();
         let scalar = |s: &str| match s {
             "f32" | "f" => Some(ScalarKind::Float),
+            "f16" | "h" => Some(ScalarKind::Half),
             "i32" | "i" => Some(ScalarKind::Sint),
             "u32" | "u" => Some(ScalarKind::Uint),
             "bool" => Some(ScalarKind::Bool),
@@ -505,6 +501,17 @@ pub fn format_scalar(kind: ScalarKind, bits: u32) -> String {
                 // `{:?}` is the shortest text that reads back to the same
                 // f32, always with a `.` or an exponent: a WGSL literal.
                 format!("{x:?}")
+            }
+        }
+        // The `f32` an `f16` register holds, with the `h` suffix (the text
+        // reads back to the same `f16`: the value is exact).
+        ScalarKind::Half => {
+            let x = f32::from_bits(bits);
+            let text = format_scalar(ScalarKind::Float, bits);
+            if x.is_finite() {
+                text + "h"
+            } else {
+                text
             }
         }
     }

@@ -168,7 +168,11 @@ impl VertexInput {
                 )));
             };
             let attribute = &layouts[b].attributes[a];
-            if info.kind != input.kind {
+            // Float formats feed `f32` and `f16` inputs (an `f16` input
+            // rounds the value itself, on entry).
+            let compatible = info.kind == input.kind
+                || (info.kind == ScalarKind::Float && input.kind == ScalarKind::Half);
+            if !compatible {
                 return Err(render_error(format!(
                     "vertex buffer {b} attribute {a} (shader location {location}) has format \
                      {:?}, which converts to {}, but the shader's @location({location}) `{}` \
@@ -384,12 +388,7 @@ fn validate_layout(
 
 /// The WGSL scalar type of a kind, for messages.
 fn kind_name(kind: ScalarKind) -> &'static str {
-    match kind {
-        ScalarKind::Float => "f32",
-        ScalarKind::Uint => "u32",
-        ScalarKind::Sint => "i32",
-        ScalarKind::Bool => "bool",
-    }
+    kind.wgsl_name()
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@
 
 use crate::error::RuntimeError;
 use crate::raster::varying::{Interpolation, Sampling};
-use wgsim_vm::bytecode::{self, IoBinding, IoSlot, Program, Reg, ScalarKind};
+use wgsim_vm::bytecode::{self, IoBinding, IoSlot, Program, Reg};
 
 /// One scalar component of a varying the fragment shader reads.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -88,8 +88,8 @@ impl FragmentLayout {
                     ),
                 });
             }
-            let flat = input.interpolation == bytecode::Interpolation::Flat
-                || input.kind != ScalarKind::Float;
+            let flat =
+                input.interpolation == bytecode::Interpolation::Flat || !input.kind.is_float();
             for c in 0..input.components {
                 let fragment_reg = input.first.offset(c);
                 let read = used.get(fragment_reg.idx()).copied().unwrap_or(false);

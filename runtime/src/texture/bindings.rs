@@ -221,7 +221,7 @@ fn bind_texture<'a>(
                     matches!(sample_type(format), SampleType::Float | SampleType::Depth)
                 }
                 ScalarKind::Uint => sample_type(format) == SampleType::Uint,
-                ScalarKind::Sint | ScalarKind::Bool => false,
+                ScalarKind::Sint | ScalarKind::Bool | ScalarKind::Half => false,
             };
             if !ok || ms != multisampled {
                 return class_error(&format!(

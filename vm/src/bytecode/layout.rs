@@ -10,18 +10,19 @@ use std::fmt::Write;
 /// A WGSL type as it is laid out in memory.
 #[derive(Clone, PartialEq, Debug)]
 pub enum MemType {
-    /// A 32-bit scalar.
+    /// A scalar: 4 bytes, 2 for `f16`.
     Scalar(ScalarKind),
     /// `atomic<T>`.
     Atomic(ScalarKind),
-    /// `vecN<T>`: components 4 bytes apart.
+    /// `vecN<T>`: components `kind.mem_bytes()` apart.
     Vector { size: u8, kind: ScalarKind },
-    /// `matCxR<f32>`: `columns` column vectors of `rows`, `column_stride`
-    /// bytes apart.
+    /// `matCxR<T>` (`T` is `f32` or `f16`): `columns` column vectors of
+    /// `rows`, `column_stride` bytes apart.
     Matrix {
         columns: u8,
         rows: u8,
         column_stride: u32,
+        kind: ScalarKind,
     },
     /// `array<T, len>`, or a runtime-sized `array<T>` (`len` is `None`).
     Array {
@@ -56,13 +57,14 @@ impl MemType {
                     let _ = write!(out, "+{offset}");
                 }
             }
-            MemType::Vector { size, .. } => {
-                let i = offset / 4;
+            MemType::Vector { size, kind } => {
+                let e = kind.mem_bytes();
+                let i = offset / e;
                 match COMPONENTS.get(i as usize) {
                     Some(c) if i < *size as u32 => {
                         let _ = write!(out, ".{c}");
-                        if !offset.is_multiple_of(4) {
-                            let _ = write!(out, "+{}", offset % 4);
+                        if !offset.is_multiple_of(e) {
+                            let _ = write!(out, "+{}", offset % e);
                         }
                     }
                     _ => {
@@ -74,6 +76,7 @@ impl MemType {
                 columns,
                 rows,
                 column_stride,
+                kind,
             } => {
                 let stride = (*column_stride).max(1);
                 let (c, within) = (offset / stride, offset % stride);
@@ -82,11 +85,12 @@ impl MemType {
                     return;
                 }
                 let _ = write!(out, "[{c}]");
-                let row = within / 4;
+                let e = kind.mem_bytes();
+                let row = within / e;
                 if row < *rows as u32 {
                     let _ = write!(out, "[{row}]");
-                    if within % 4 != 0 {
-                        let _ = write!(out, "+{}", within % 4);
+                    if within % e != 0 {
+                        let _ = write!(out, "+{}", within % e);
                     }
                 } else {
                     let _ = write!(out, "+{within}");
@@ -116,23 +120,26 @@ impl MemType {
         }
     }
 
-    /// The kind of the 32-bit scalar at byte `offset` (a multiple of 4),
-    /// or `None` where the type has padding there or ends before it.
+    /// The kind of the scalar that starts at byte `offset` (a 32-bit one,
+    /// or an `f16`), or `None` where the type has padding there, no scalar
+    /// starts there, or the type ends before it.
     pub fn scalar_at(&self, offset: u32) -> Option<ScalarKind> {
         match self {
             MemType::Scalar(k) | MemType::Atomic(k) => (offset == 0).then_some(*k),
             MemType::Vector { size, kind } => {
-                (offset.is_multiple_of(4) && offset / 4 < u32::from(*size)).then_some(*kind)
+                let e = kind.mem_bytes();
+                (offset.is_multiple_of(e) && offset / e < u32::from(*size)).then_some(*kind)
             }
             MemType::Matrix {
                 columns,
                 rows,
                 column_stride,
+                kind,
             } => {
-                let stride = (*column_stride).max(1);
+                let (stride, e) = ((*column_stride).max(1), kind.mem_bytes());
                 let (c, within) = (offset / stride, offset % stride);
-                (c < u32::from(*columns) && within % 4 == 0 && within / 4 < u32::from(*rows))
-                    .then_some(ScalarKind::Float)
+                (c < u32::from(*columns) && within % e == 0 && within / e < u32::from(*rows))
+                    .then_some(*kind)
             }
             MemType::Array {
                 element,
@@ -206,10 +213,32 @@ mod tests {
             columns: 2,
             rows: 3,
             column_stride: 16,
+            kind: ScalarKind::Float,
         };
         assert_eq!(m.scalar_at(20), Some(ScalarKind::Float));
         assert_eq!(m.scalar_at(28), None);
         assert_eq!(m.scalar_at(32), None);
+        // mat2x3<f16>: columns 8 bytes apart, rows 2.
+        let h = MemType::Matrix {
+            columns: 2,
+            rows: 3,
+            column_stride: 8,
+            kind: ScalarKind::Half,
+        };
+        assert_eq!(h.scalar_at(2), Some(ScalarKind::Half));
+        assert_eq!(h.scalar_at(6), None, "padding after the column");
+        assert_eq!(h.scalar_at(12), Some(ScalarKind::Half));
+        assert_eq!(h.scalar_at(3), None);
+        let v = MemType::Vector {
+            size: 3,
+            kind: ScalarKind::Half,
+        };
+        assert_eq!(v.scalar_at(4), Some(ScalarKind::Half));
+        assert_eq!(v.scalar_at(6), None);
+        let mut name = String::from("v");
+        v.describe(2, &mut name);
+        h.describe(8 + 4, &mut name);
+        assert_eq!(name, "v.y[1][2]");
     }
 
     fn data() -> Vec<MemVar> {
@@ -282,6 +311,7 @@ mod tests {
                     columns: 3,
                     rows: 3,
                     column_stride: 16,
+                    kind: ScalarKind::Float,
                 },
             },
         ];

@@ -381,6 +381,27 @@ macro_rules! for_each_op {
                 offset: u32,
                 src: Use,
             } = Memory ("store {mem}[{addr} + {offset}], {src}") mem(store);
+            /// `dst[l] = f32(load16(mem, addr[l] + offset) as f16)`: an `f16` in
+            /// memory (2 bytes, 2-aligned) widened exactly to the `f32` that
+            /// registers hold for it (a NaN keeps its payload, so loading and
+            /// storing copies the bits); `0` when out of bounds or misaligned.
+            LoadF16 {
+                dst: Def,
+                mem: Mem,
+                addr: Use,
+                offset: u32,
+            } = Memory ("load.f16 {dst}, {mem}[{addr} + {offset}]") mem(load_f16);
+            /// `store16(mem, addr[l] + offset, f16(src[l]))` for active lanes in
+            /// lane order (round to nearest even; exact for the `f16` values
+            /// registers hold; a NaN keeps its payload's top 10 bits); the
+            /// other half of the word is kept. Skipped when out of bounds or
+            /// misaligned.
+            StoreF16 {
+                mem: Mem,
+                addr: Use,
+                offset: u32,
+                src: Use,
+            } = Memory ("store.f16 {mem}[{addr} + {offset}], {src}") mem(store_f16);
             /// `--check bounds`: for every active lane with `index[l] >= len[l]`,
             /// tell the run's observer that the access of
             /// [`DebugInfo::bounds`](crate::bytecode::DebugInfo::bounds)`[site]` was out of

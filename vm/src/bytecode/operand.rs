@@ -349,4 +349,37 @@ pub enum ScalarKind {
     Sint,
     Uint,
     Float,
+    /// `f16`: a register holds the `f32` equal to the `f16` value (every
+    /// `f16` is exactly an `f32`; the compiler rounds each result to `f16`
+    /// with `Math1::QuantizeToF16`), memory holds its 2 bytes
+    /// ([`Op::LoadF16`](crate::bytecode::Op::LoadF16) /
+    /// [`Op::StoreF16`](crate::bytecode::Op::StoreF16)).
+    Half,
+}
+
+impl ScalarKind {
+    /// `f32` or `f16`: registers of both hold `f32` bits.
+    pub fn is_float(self) -> bool {
+        matches!(self, ScalarKind::Float | ScalarKind::Half)
+    }
+
+    /// The WGSL name of the scalar type.
+    pub fn wgsl_name(self) -> &'static str {
+        match self {
+            ScalarKind::Bool => "bool",
+            ScalarKind::Sint => "i32",
+            ScalarKind::Uint => "u32",
+            ScalarKind::Float => "f32",
+            ScalarKind::Half => "f16",
+        }
+    }
+
+    /// The size of the scalar in host-shareable memory.
+    pub fn mem_bytes(self) -> u32 {
+        if self == ScalarKind::Half {
+            2
+        } else {
+            4
+        }
+    }
 }

@@ -126,6 +126,19 @@ impl<const W: usize> Lanes<W> {
             });
             return;
         }
+        // Rounding to f16 (also every f16 result): flushing makes f16
+        // subnormals zero of the same sign, as f32 ones.
+        if func == QuantizeToF16 && mode.flush_denormals {
+            unf!(self, dst, a, |x| {
+                let r = half::f16::from_f32(precision::flush(x));
+                if r.classify() == std::num::FpCategory::Subnormal {
+                    0.0f32.copysign(x)
+                } else {
+                    r.to_f32()
+                }
+            });
+            return;
+        }
         // Exact in every precision: run the usual code, flushing around it.
         let saved = std::mem::take(&mut self.state.math);
         if mode.flush_denormals {

@@ -93,7 +93,92 @@ fn word(mem: &[AtomicU32], addr: u64) -> Option<&AtomicU32> {
     mem.get(usize::try_from(addr / 4).ok()?)
 }
 
+/// An `f16`'s bits widened to the `f32` equal to it; a NaN keeps its sign
+/// and payload (quiet or signalling), so a copy through registers keeps
+/// the bits.
+#[inline(always)]
+pub(crate) fn widen_half(h: u16) -> u32 {
+    if h & 0x7c00 == 0x7c00 && h & 0x03ff != 0 {
+        u32::from(h & 0x8000) << 16 | 0x7f80_0000 | u32::from(h & 0x03ff) << 13
+    } else {
+        half::f16::from_bits(h).to_f32().to_bits()
+    }
+}
+
+/// An `f32` (for registers of `f16`s: one equal to an `f16`) rounded to
+/// `f16` bits; a NaN keeps its sign and the payload's top 10 bits (the
+/// inverse of [`widen_half`]), staying a NaN.
+#[inline(always)]
+pub(crate) fn narrow_half(bits: u32) -> u16 {
+    let x = f32::from_bits(bits);
+    if x.is_nan() {
+        let payload = (bits >> 13 & 0x03ff) as u16;
+        ((bits >> 16) as u16 & 0x8000) | 0x7c00 | if payload == 0 { 0x0200 } else { payload }
+    } else {
+        half::f16::from_f32(x).to_bits()
+    }
+}
+
+/// The word holding the 16-bit half at byte address `addr` and the half's
+/// bit shift in it, if `addr` is 2-aligned and inside `mem`.
+#[inline(always)]
+fn half_word(mem: &[AtomicU32], addr: u64) -> Option<(&AtomicU32, u32)> {
+    if !addr.is_multiple_of(2) {
+        return None;
+    }
+    let w = mem.get(usize::try_from(addr / 4).ok()?)?;
+    Some((w, (addr % 4) as u32 * 8))
+}
+
 impl<const W: usize> Lanes<W> {
+    /// [`Op::LoadF16`].
+    pub(super) fn load_f16(
+        &mut self,
+        run: &mut Run<'_>,
+        dst: Reg,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+    ) {
+        self.observe_sized(run, AccessKind::Read, mem, addr, offset, 2);
+        let m = run.memories[mem.0 as usize];
+        let av = self.regs[addr.idx()];
+        let mut d = [0u32; W];
+        for l in 0..W {
+            if let Some((w, shift)) = half_word(m, av[l] as u64 + offset as u64) {
+                d[l] = widen_half((w.load(Ordering::Relaxed) >> shift) as u16);
+            }
+        }
+        self.regs[dst.idx()] = d;
+    }
+
+    /// [`Op::StoreF16`].
+    pub(super) fn store_f16(
+        &mut self,
+        run: &mut Run<'_>,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+        src: Reg,
+    ) {
+        self.observe_sized(run, AccessKind::Write, mem, addr, offset, 2);
+        let m = run.memories[mem.0 as usize];
+        let (av, sv) = (self.regs[addr.idx()], self.regs[src.idx()]);
+        let exec = self.state.exec & !self.state.helpers;
+        for l in 0..W {
+            if exec >> l & 1 != 0 {
+                if let Some((w, shift)) = half_word(m, av[l] as u64 + offset as u64) {
+                    let bits = u32::from(narrow_half(sv[l]));
+                    // Only this half changes, also when another thread
+                    // writes the other half of the word at the same time.
+                    let _ = w.fetch_update(Ordering::Relaxed, Ordering::Relaxed, |old| {
+                        Some(old & !(0xffff << shift) | bits << shift)
+                    });
+                }
+            }
+        }
+    }
+
     /// [`Op::Load`].
     #[inline(always)]
     pub(super) fn load(&mut self, run: &mut Run<'_>, dst: Reg, mem: Mem, addr: Reg, offset: u32) {
@@ -242,34 +327,53 @@ impl<const W: usize> Lanes<W> {
     /// reads the word sees the value it had).
     #[inline(always)]
     fn observe(&self, run: &mut Run<'_>, kind: AccessKind, mem: Mem, addr: Reg, offset: u32) {
+        self.observe_sized(run, kind, mem, addr, offset, 4);
+    }
+
+    /// [`Lanes::observe`] for an access of `bytes` bytes.
+    #[inline(always)]
+    fn observe_sized(
+        &self,
+        run: &mut Run<'_>,
+        kind: AccessKind,
+        mem: Mem,
+        addr: Reg,
+        offset: u32,
+        bytes: u8,
+    ) {
         if run.observe_accesses {
             if let Some(observer) = run.observer.as_deref_mut() {
-                self.observe_lanes(observer, run.this, kind, mem, addr, offset);
+                let access = Access {
+                    mem,
+                    addr: offset as u64,
+                    bytes,
+                    lane: 0,
+                    pc: run.this,
+                    kind,
+                };
+                self.observe_lanes(observer, access, addr);
             }
         }
     }
 
+    /// `access` (its `addr` the instruction's offset) for every active,
+    /// non-helper lane, at that lane's address `addr[l] + offset`.
     #[inline(never)]
     #[cold]
     fn observe_lanes(
         &self,
         observer: &mut dyn super::observe::Observer,
-        pc: crate::bytecode::Pc,
-        kind: AccessKind,
-        mem: Mem,
+        access: Access,
         addr: Reg,
-        offset: u32,
     ) {
         let lanes = self.state.exec & !self.state.helpers;
         let av = &self.regs[addr.idx()];
         for (lane, &a) in av.iter().enumerate() {
             if lanes >> lane & 1 != 0 {
                 observer.access(Access {
-                    mem,
-                    addr: a as u64 + offset as u64,
+                    addr: a as u64 + access.addr,
                     lane: lane as u32,
-                    pc,
-                    kind,
+                    ..access
                 });
             }
         }

@@ -27,6 +27,8 @@ pub struct Access {
     /// The byte address (`addr + offset` of the instruction): inside the
     /// memory or not (an out-of-bounds access reads zero and writes nothing).
     pub addr: u64,
+    /// The access's size: 4 bytes (a 32-bit word), or 2 for an `f16`.
+    pub bytes: u8,
     /// The lane of the warp.
     pub lane: u32,
     /// The instruction.

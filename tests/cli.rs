@@ -336,3 +336,34 @@ fn bare_shader_flags_are_refused_with_a_scene() {
         );
     }
 }
+
+#[test]
+fn compute_prints_an_f16_buffer_as_halves() {
+    let shader = scratch(
+        "halves.wgsl",
+        "enable f16;
+@group(0) @binding(0) var<storage, read_write> out: array<f16>;
+@compute @workgroup_size(4)
+fn main(@builtin(local_invocation_index) i: u32) {
+    out[i] = f16(i) * 0.5h - 0.25h;
+}
+",
+    );
+    let o = wgsim(&[
+        "compute",
+        shader.to_str().unwrap(),
+        "--dispatch",
+        "1",
+        "--buffer",
+        "0:0:8",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = stdout(&o);
+    assert!(text.contains("out: array<f16> (8 bytes)"), "{text}");
+    let row = text
+        .lines()
+        .find(|l| l.trim_start().starts_with("[    0]"))
+        .unwrap();
+    let values: Vec<&str> = row.split_whitespace().skip(2).collect();
+    assert_eq!(values, ["-0.25", "0.25", "0.75", "1.25"], "{text}");
+}

@@ -564,3 +564,34 @@ fn cli_render_rejects_bad_input_with_one_line() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+#[test]
+fn f16_varyings_and_colour_outputs_round_to_f16_and_reach_the_target() {
+    // WebGPU allows an f16 colour output for a float target (wgpu 30
+    // refuses it; wgsim takes it). The varying is interpolated in f32 and
+    // rounded to f16 when the fragment shader reads it.
+    let source = "
+enable f16;
+struct V {
+    @builtin(position) p: vec4<f32>,
+    @location(0) @interpolate(flat) c: vec4<f16>,
+}
+@vertex fn vs(@builtin(vertex_index) i: u32) -> V {
+    let x = f32(i & 1u) * 4.0 - 1.0;
+    let y = f32(i >> 1u) * 4.0 - 1.0;
+    return V(vec4<f32>(x, y, 0.0, 1.0), vec4<f16>(0.5h, 0.25h, 1.0h / 3.0h, 1.0h));
+}
+@fragment fn fs(in: V) -> @location(0) vec4<f16> {
+    return in.c * 2.0h - vec4<f16>(0.0h, 0.0h, 0.0h, 1.0h);
+}
+";
+    let (target, report) = render(source, 3, 4, 4, 32);
+    assert_eq!(report.fragments, 16);
+    // (1.0, 0.5, 2 * f16(1/3) = 0.66650390625, 1.0) in unorm8.
+    let b = (0.666_503_906_25f32 * 255.0).round() as u8;
+    for y in 0..4 {
+        for x in 0..4 {
+            assert_eq!(target.pixel(x, y), [255, 128, b, 255], "({x}, {y})");
+        }
+    }
+}

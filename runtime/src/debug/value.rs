@@ -619,6 +619,15 @@ mod tests {
         assert_eq!(format_scalar(Float, 0xffc0_0001), "nan");
         assert_eq!(format_scalar(Float, f(f32::INFINITY)), "inf");
         assert_eq!(format_scalar(Float, f(f32::NEG_INFINITY)), "-inf");
+        // An f16 register holds the f32 equal to it; shown with `h`.
+        let h = |x: f32| half::f16::from_f32(x).to_f32().to_bits();
+        assert_eq!(format_scalar(ScalarKind::Half, h(0.1)), "0.099975586h");
+        assert_eq!(format_scalar(ScalarKind::Half, h(-2.5)), "-2.5h");
+        assert_eq!(format_scalar(ScalarKind::Half, h(65504.0)), "65504.0h");
+        assert_eq!(format_scalar(ScalarKind::Half, h(1e9)), "inf");
+        let t = TypeTable::from_source("");
+        assert_eq!(t.parse("vec3<f16>"), Some(Ty::Vector(3, ScalarKind::Half)));
+        assert_eq!(t.parse("vec2h"), Some(Ty::Vector(2, ScalarKind::Half)));
         assert_eq!(format_scalar(Sint, (-7i32) as u32), "-7i");
         assert_eq!(format_scalar(Sint, 0x8000_0000), "-2147483648i");
         assert_eq!(format_scalar(Uint, 0xffff_ffff), "4294967295u");

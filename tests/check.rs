@@ -23,10 +23,9 @@ const OK: &str = "override scale: f32;
 @vertex fn vs() -> @builtin(position) vec4<f32> { return vec4<f32>(0.0); }
 ";
 
-const HALF: &str = "enable f16;
-@group(0) @binding(0) var<storage, read_write> o: array<f32>;
+const DOUBLE: &str = "@group(0) @binding(0) var<storage, read_write> o: array<f32>;
 @compute @workgroup_size(1) fn fs() {
-    let h: f16 = 1.5h; o[0] = f32(h * h);
+    let h: f64 = 1.5lf; o[0] = f32(h * h);
 }
 @fragment fn plain() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }
 ";
@@ -53,7 +52,7 @@ fn check(dir: &std::path::Path, files: &[&str], json: bool) -> (i32, String) {
 
 #[test]
 fn each_entry_point_gets_a_line_and_the_run_a_summary() {
-    let dir = scratch(&[("ok.wgsl", OK), ("half.wgsl", HALF), ("bad.wgsl", BAD)]);
+    let dir = scratch(&[("ok.wgsl", OK), ("double.wgsl", DOUBLE), ("bad.wgsl", BAD)]);
     let (code, text) = check(&dir, &["ok.wgsl"], false);
     assert_eq!(code, 0, "{text}");
     assert_eq!(
@@ -63,16 +62,16 @@ fn each_entry_point_gets_a_line_and_the_run_a_summary() {
     );
     let (code, text) = check(
         &dir,
-        &["ok.wgsl", "half.wgsl", "bad.wgsl", "missing.wgsl"],
+        &["ok.wgsl", "double.wgsl", "bad.wgsl", "missing.wgsl"],
         false,
     );
     assert_eq!(code, 1, "{text}");
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(
-        lines[2], "half.wgsl: fs (compute): unsupported: f16 (half.wgsl:4:18)",
+        lines[2], "double.wgsl: fs (compute): unsupported: f64 (double.wgsl:3:18)",
         "{text}"
     );
-    assert_eq!(lines[3], "half.wgsl: plain (fragment): ok");
+    assert_eq!(lines[3], "double.wgsl: plain (fragment): ok");
     assert!(
         lines[4].starts_with("bad.wgsl: error: bad.wgsl:1:"),
         "a naga diagnostic with its place: {text}"
@@ -93,8 +92,8 @@ fn each_entry_point_gets_a_line_and_the_run_a_summary() {
 
 #[test]
 fn json_names_every_entry_point_and_the_totals() {
-    let dir = scratch(&[("ok.wgsl", OK), ("half.wgsl", HALF)]);
-    let (code, text) = check(&dir, &["ok.wgsl", "half.wgsl"], true);
+    let dir = scratch(&[("ok.wgsl", OK), ("double.wgsl", DOUBLE)]);
+    let (code, text) = check(&dir, &["ok.wgsl", "double.wgsl"], true);
     assert_eq!(code, 1);
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["summary"]["entry_points"], 4);
@@ -104,7 +103,7 @@ fn json_names_every_entry_point_and_the_totals() {
     assert_eq!(fs["name"], "fs");
     assert_eq!(fs["stage"], "compute");
     assert_eq!(fs["status"], "unsupported");
-    assert!(fs["message"].as_str().unwrap().starts_with("f16"));
+    assert!(fs["message"].as_str().unwrap().starts_with("f64"));
 }
 
 #[test]

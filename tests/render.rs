@@ -587,8 +587,8 @@ struct V {
 ";
     let (target, report) = render(source, 3, 4, 4, 32);
     assert_eq!(report.fragments, 16);
-    // (1.0, 0.5, 2 * f16(1/3) = 0.66650390625, 1.0) in unorm8.
-    let b = (0.666_503_906_25f32 * 255.0).round() as u8;
+    // (1.0, 0.5, 2 * f16(1/3), 1.0) in unorm8.
+    let b = (half::f16::from_f32(1.0 / 3.0).to_f32() * 2.0 * 255.0).round() as u8;
     for y in 0..4 {
         for x in 0..4 {
             assert_eq!(target.pixel(x, y), [255, 128, b, 255], "({x}, {y})");

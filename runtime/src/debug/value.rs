@@ -662,10 +662,10 @@ mod tests {
         );
         assert_eq!(t.parse("array<f32, 4u>").map(|t| t.registers()), Some(4));
         assert_eq!(t.parse("atomic<i32>"), Some(Ty::Scalar(Sint)));
-        // Runtime-sized arrays, f16, unknown names and trailing junk fail.
+        // Runtime-sized arrays, f64, unknown names and trailing junk fail.
         for bad in [
             "array<f32>",
-            "vec3<f16>",
+            "vec3<f64>",
             "vec5<f32>",
             "Foo",
             "f32 f32",

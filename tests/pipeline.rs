@@ -312,6 +312,59 @@ fn a_triangle_crossing_the_near_plane_is_cut_and_its_visible_part_drawn() {
 }
 
 #[test]
+fn clip_distances_cut_triangles_lines_and_points_at_their_zero() {
+    // Two user planes over a full-screen quad: x >= 0 and y <= 0.5 (NDC,
+    // linear in clip space since w = 1).
+    let src = "enable clip_distances;
+struct V { @builtin(position) p: vec4<f32>, @builtin(clip_distances) d: array<f32, 2> }
+@vertex fn vs(@location(0) p: vec4<f32>) -> V {
+    var d: array<f32, 2>;
+    d[0] = p.x;
+    d[1] = 0.5 - p.y;
+    return V(p, d);
+}
+@fragment fn fs() -> @location(0) vec4<f32> { return vec4(1.0); }
+";
+    let mut fb = Fb::rgba8(16, 16);
+    let report = quad_draw(src, 0.5).run(&mut fb);
+    assert_eq!(report.clipped, 2);
+    assert!(report.stages.clipping_planes);
+    for y in 0..16 {
+        for x in 0..16 {
+            let (nx, ny) = ((x as f32 + 0.5) / 8.0 - 1.0, 1.0 - (y as f32 + 0.5) / 8.0);
+            let inside = nx >= 0.0 && ny <= 0.5;
+            assert_eq!(fb.px(x, y)[0] != 0, inside, "({x}, {y})");
+        }
+    }
+    // Points: dropped where a distance is negative.
+    let points: Vec<[f32; 4]> = [-0.5f32, 0.5]
+        .iter()
+        .flat_map(|&x| [0.0f32, 0.75].map(|y| [x, y, 0.5, 1.0]))
+        .collect();
+    let mut fb = Fb::rgba8(16, 16);
+    let report = Draw::new(src, vec![positions(&points)], 4)
+        .topology(PrimitiveTopology::PointList)
+        .run(&mut fb);
+    assert_eq!(
+        report.clip_rejected, 3,
+        "only (0.5, 0) is inside both planes"
+    );
+    assert_eq!(lit(&fb), 1);
+    // A horizontal line across x = 0 keeps its right half.
+    let line = [[-1.0, 0.0, 0.5, 1.0], [1.0, 0.0, 0.5, 1.0]];
+    let mut fb = Fb::rgba8(16, 16);
+    let report = Draw::new(src, vec![positions(&line)], 2)
+        .topology(PrimitiveTopology::LineList)
+        .run(&mut fb);
+    assert_eq!(report.clipped, 1);
+    let lit = lit_set(&fb);
+    assert!(
+        !lit.is_empty() && lit.iter().all(|&(x, _)| x >= 8),
+        "{lit:?}"
+    );
+}
+
+#[test]
 fn the_far_plane_clips_and_unclipped_depth_does_not() {
     // z from 0 (left) to 2 (right): the right half is beyond the far plane.
     let band = [

@@ -123,6 +123,28 @@ impl ShaderModule {
         })
     }
 
+    /// Whether an entry point writes `@builtin(clip_distances)`: WebGPU
+    /// requires the device's `clip-distances` feature for it.
+    pub fn uses_clip_distances(&self) -> bool {
+        let clip = |b: &Option<naga::Binding>| {
+            matches!(
+                b,
+                Some(naga::Binding::BuiltIn(naga::BuiltIn::ClipDistances))
+            )
+        };
+        self.module.entry_points.iter().any(|ep| {
+            ep.function.result.as_ref().is_some_and(|r| {
+                clip(&r.binding)
+                    || match self.module.types[r.ty].inner {
+                        naga::TypeInner::Struct { ref members, .. } => {
+                            members.iter().any(|m| clip(&m.binding))
+                        }
+                        _ => false,
+                    }
+            })
+        })
+    }
+
     /// The entry points of a stage wgsim runs (vertex, fragment, compute),
     /// in source order.
     pub fn entry_points(&self) -> Vec<(String, Stage)> {
@@ -452,5 +474,24 @@ fn override_error(
         ),
         P::ValidationError(e) => Diagnostic::from_validation(file, source, &e),
         other => Diagnostic::without_location(file, format!("invalid override value: {other}")),
+    }
+}
+#[cfg(test)]
+mod feature_use_tests {
+    #[test]
+    fn clip_distance_and_f16_use_is_seen() {
+        let src = "enable clip_distances;
+struct O { @builtin(position) p: vec4<f32>, @builtin(clip_distances) d: array<f32, 3> }
+@vertex fn vs() -> O { var o: O; return o; }";
+        let m = crate::ShaderModule::parse("t.wgsl", src).unwrap();
+        assert!(m.uses_clip_distances());
+        assert!(!m.uses_f16());
+        let m = crate::ShaderModule::parse(
+            "t.wgsl",
+            "enable f16;\n@compute @workgroup_size(1) fn main() { var h = 1.0h; }",
+        )
+        .unwrap();
+        assert!(m.uses_f16());
+        assert!(!m.uses_clip_distances());
     }
 }

@@ -102,16 +102,14 @@ fn main(@location(0) uv: vec2<f32>) -> @location(0) vec4<f32> {
     assert_eq!(d.message, "unsupported: binding arrays");
     assert_eq!(d.line, 6, "{d}");
 
-    let builtin = "enable clip_distances;
-struct Out { @builtin(position) p: vec4<f32>, @builtin(clip_distances) c: array<f32, 1> }
-@vertex
-fn main() -> Out {
-    return Out(vec4<f32>(0.0), array<f32, 1>(1.0));
+    let builtin = "@fragment
+fn main(@builtin(view_index) v: u32) -> @location(0) vec4<f32> {
+    return vec4<f32>(f32(v));
 }
 ";
     let d = unsupported(builtin);
-    assert_eq!(d.message, "unsupported: builtin `clip_distances`");
-    assert_eq!(d.line, 4, "{d}");
+    assert_eq!(d.message, "unsupported: builtin `view_index`");
+    assert_eq!(d.line, 2, "{d}");
 }
 
 #[test]

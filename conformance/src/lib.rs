@@ -136,7 +136,8 @@ impl Lavapipe {
                     | wgpu::Features::PRIMITIVE_INDEX
                     | wgpu::Features::DUAL_SOURCE_BLENDING
                     | wgpu::Features::IMMEDIATES
-                    | wgpu::Features::SHADER_F16),
+                    | wgpu::Features::SHADER_F16
+                    | wgpu::Features::CLIP_DISTANCES),
             // Immediate data up to wgsim's limit, where the adapter has it.
             required_limits: wgpu::Limits {
                 max_immediate_size: adapter.limits().max_immediate_size.min(128),

@@ -430,7 +430,7 @@ proptest! {
         let kinds = [Interpolation::Perspective, Interpolation::Linear];
         let tri = [0, 1, 2].map(|i| ClipVertex { position: pos[i], varyings: &vary[i] });
         let mut clipper = Clipper::new();
-        clipper.clip_triangle(tri, &ClipOptions { depth_clip, interpolation: &kinds });
+        clipper.clip_triangle(tri, &ClipOptions { depth_clip, interpolation: &kinds, clip_distances: 0 });
         for i in 0..clipper.len() {
             prop_assert!(clipper.position(i).iter().all(|c| c.is_finite()));
             prop_assert!(clipper.varyings(i).iter().all(|c| c.is_finite()));
@@ -481,7 +481,7 @@ proptest! {
         let vary = [[0.0f32], [1.0], [2.0]];
         let tri = [0, 1, 2].map(|i| ClipVertex { position: pos[i], varyings: &vary[i] });
         let mut c = Clipper::new();
-        let outcome = c.clip_triangle(tri, &ClipOptions { depth_clip, interpolation: &[] });
+        let outcome = c.clip_triangle(tri, &ClipOptions { depth_clip, interpolation: &[], clip_distances: 0 });
         let m = pos.iter().flatten().fold(0.0f32, |m, x| m.max(x.abs()));
         let s = 2f32.powi(c.scale_exponent());
         let tol = m * s * 2f32.powi(-18);

@@ -94,15 +94,16 @@ pub struct Adapter {
 
 /// The optional features wgsim has: indirect draws with a first
 /// instance, clearing textures from an encoder, `primitive_index`,
-/// immediate data, dual-source blending, `f16` in shaders, and subgroups
-/// when the warps (the subgroups) have at least 4 lanes.
+/// immediate data, dual-source blending, `f16` in shaders, clip distances,
+/// and subgroups when the warps (the subgroups) have at least 4 lanes.
 fn features(options: &Options) -> wgpu::Features {
     let mut f = wgpu::Features::INDIRECT_FIRST_INSTANCE
         | wgpu::Features::CLEAR_TEXTURE
         | wgpu::Features::PRIMITIVE_INDEX
         | wgpu::Features::IMMEDIATES
         | wgpu::Features::DUAL_SOURCE_BLENDING
-        | wgpu::Features::SHADER_F16;
+        | wgpu::Features::SHADER_F16
+        | wgpu::Features::CLIP_DISTANCES;
     if options.warp_size >= 4 {
         f |= wgpu::Features::SUBGROUP | wgpu::Features::SUBGROUP_BARRIER;
     }

@@ -48,6 +48,25 @@ impl Invalid for ShaderModule {
     }
 }
 
+/// Why WebGPU refuses `module` on a device with `features`, if it does: a
+/// WGSL extension it uses needs a feature the device lacks.
+fn missing_feature(
+    module: &wgsim_compiler::ShaderModule,
+    features: wgpu::Features,
+) -> Option<&'static str> {
+    if module.uses_f16() && !features.contains(wgpu::Features::SHADER_F16) {
+        return Some(
+            "the module uses f16 (`enable f16;`), which needs the device's Features::SHADER_F16",
+        );
+    }
+    if module.uses_clip_distances() && !features.contains(wgpu::Features::CLIP_DISTANCES) {
+        return Some(
+            "the module writes @builtin(clip_distances), which needs the device's Features::CLIP_DISTANCES",
+        );
+    }
+    None
+}
+
 impl ShaderModule {
     pub(crate) fn new(device: &Shared, desc: wgpu::ShaderModuleDescriptor<'_>) -> ShaderModule {
         let label = desc.label.unwrap_or_default().to_string();
@@ -68,33 +87,36 @@ impl ShaderModule {
                 return m;
             }
         };
+        // The failure, and the validation error's text (naga's whole
+        // diagnostic, with its excerpt).
         let parsed = match wgsim_compiler::ShaderModule::parse(&file, &source) {
-            Ok(m) if m.uses_f16() && !device.features.contains(wgpu::Features::SHADER_F16) => {
-                let message = "the module uses f16 (`enable f16;`), which needs the device's \
-                               Features::SHADER_F16";
-                device.errors.validation(format!(
-                    "create_shader_module ({}): {message}",
-                    named("shader module", &label)
-                ));
-                Err(Failure {
-                    message: message.into(),
-                    line: 0,
-                    column: 0,
-                })
-            }
-            Ok(m) => Ok(Arc::new(m)),
-            Err(d) => {
-                device.errors.validation(format!(
-                    "create_shader_module ({}): {d}",
-                    named("shader module", &label)
-                ));
-                Err(Failure {
+            Ok(m) => match missing_feature(&m, device.features) {
+                Some(message) => Err((
+                    Failure {
+                        message: message.into(),
+                        line: 0,
+                        column: 0,
+                    },
+                    message.to_string(),
+                )),
+                None => Ok(Arc::new(m)),
+            },
+            Err(d) => Err((
+                Failure {
                     message: d.message.clone(),
                     line: d.line,
                     column: d.column,
-                })
-            }
+                },
+                d.to_string(),
+            )),
         };
+        let parsed = parsed.map_err(|(failure, text)| {
+            device.errors.validation(format!(
+                "create_shader_module ({}): {text}",
+                named("shader module", &label)
+            ));
+            failure
+        });
         ShaderModule {
             label,
             source,

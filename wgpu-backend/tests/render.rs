@@ -2252,3 +2252,95 @@ fn dual_source_blending_matches_lavapipe_and_needs_its_feature() {
         assert!(max <= 1, "wgsim vs {}: {max}", gpu.name);
     }
 }
+
+const CLIP_DISTANCES: &str = "enable clip_distances;
+struct O { @builtin(position) p: vec4<f32>, @builtin(clip_distances) d: array<f32, 3>, @location(0) c: vec2<f32> }
+@vertex fn vs(@builtin(vertex_index) v: u32) -> O {
+    let c = array<vec2<f32>, 3>(vec2<f32>(-1.0, -1.0), vec2<f32>(3.0, -1.0), vec2<f32>(-1.0, 3.0));
+    let p = c[v];
+    // A disc-like region: three planes, one of them a curve sampled at
+    // the vertices (so clipped linearly).
+    var d: array<f32, 3>;
+    d[0] = p.x + 0.4;
+    d[1] = 0.6 - p.y;
+    d[2] = 1.5 - p.x - p.y * 0.5;
+    return O(vec4<f32>(p, 0.5, 1.0), d, p);
+}
+@fragment fn fs(@location(0) c: vec2<f32>) -> @location(0) vec4<f32> { return vec4<f32>(c * 0.5 + 0.5, 1.0, 1.0); }
+";
+
+/// A full-screen triangle cut by three clip distances.
+fn clip_distances(gpu: &Gpu) -> Vec<u8> {
+    let device = &gpu.device;
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("clip.wgsl"),
+        source: wgpu::ShaderSource::Wgsl(CLIP_DISTANCES.into()),
+    });
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("clip"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    draw_into_target(gpu, "clip", Default::default(), |pass| {
+        pass.set_pipeline(&pipeline);
+        pass.draw(0..3, 0..1);
+    })
+}
+
+#[test]
+fn clip_distances_match_lavapipe_and_need_their_feature() {
+    let plain = wgsim();
+    let err = validation_error(&plain, || {
+        let _ = plain
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some("clip.wgsl"),
+                source: wgpu::ShaderSource::Wgsl(CLIP_DISTANCES.into()),
+            });
+    });
+    assert!(
+        err.as_ref().is_some_and(|e| e.contains("CLIP_DISTANCES")),
+        "no feature error: {err:?}"
+    );
+    let ours = clip_distances(&wgsim_with_features(
+        Default::default(),
+        wgpu::Features::CLIP_DISTANCES,
+    ));
+    // Covered only where every distance is >= 0 at the pixel centre
+    // (the distances are linear in the pixel here: w = 1).
+    let n = SIZE as usize;
+    for y in 0..n {
+        for x in 0..n {
+            let (nx, ny) = (
+                (x as f32 + 0.5) / n as f32 * 2.0 - 1.0,
+                1.0 - (y as f32 + 0.5) / n as f32 * 2.0,
+            );
+            let inside = nx + 0.4 > 0.0 && 0.6 - ny > 0.0 && 1.5 - nx - ny * 0.5 > 0.0;
+            let outside = nx + 0.4 < 0.0 || 0.6 - ny < 0.0 || 1.5 - nx - ny * 0.5 < 0.0;
+            let lit = ours[(y * n + x) * 4 + 3] != 0;
+            // (A centre exactly on a plane may go either way.)
+            if inside || outside {
+                assert_eq!(lit, inside, "({x}, {y})");
+            }
+        }
+    }
+    for gpu in both().into_iter().skip(1) {
+        assert_eq!(clip_distances(&gpu), ours, "wgsim vs {}", gpu.name);
+    }
+}

@@ -438,6 +438,7 @@ impl<'a> Lowerer<'a> {
             N::SubgroupInvocationId => BuiltIn::SubgroupInvocationId,
             N::SubgroupId => BuiltIn::SubgroupId,
             N::NumSubgroups => BuiltIn::NumSubgroups,
+            N::ClipDistances => BuiltIn::ClipDistances,
             other => return Err(self.unsupported(format!("builtin `{}`", builtin_name(other)))),
         })
     }
@@ -448,7 +449,7 @@ fn builtin_name(b: naga::BuiltIn) -> String {
     use naga::BuiltIn as N;
     match b {
         N::ViewIndex => "view_index".into(),
-        N::ClipDistances => "clip_distances".into(),
+        N::DrawIndex => "draw_index".into(),
         N::Barycentric { .. } => "barycentric".into(),
         other => format!("{other:?}"),
     }

@@ -61,6 +61,17 @@
 //! against the near and far planes with `do_clip_line`'s parametric
 //! clipping. Points are dropped if outside the near or far plane or
 //! behind the eye, otherwise kept whole ([`clip_point`]).
+//!
+//! **User clip planes** (`@builtin(clip_distances)`, up to
+//! [`MAX_CLIP_DISTANCES`]): the last [`ClipOptions::clip_distances`]
+//! varyings of each vertex are its clip distances, planes `6 + i` after the
+//! view volume's, inside where the distance is `>= 0`. As in lavapipe
+//! (`draw_pipe_clip.c`'s `getclipdist`), the distance is the vertex's value
+//! itself, a new vertex's is interpolated with the position's `t` like any
+//! varying, the outcode bit is set for a negative or non-finite distance,
+//! and a non-finite distance met while clipping drops the primitive (so
+//! does one in a line's planes); a point is dropped when any of its
+//! distances is negative or not finite.
 
 use super::varying::Interpolation;
 
@@ -80,6 +91,25 @@ pub const XY_PLANES: u8 = 0b00_1111;
 
 /// Outcode bits of the near and far planes.
 pub const Z_PLANES: u8 = 0b11_0000;
+
+/// The first user clip plane's outcode bit (clip distance `i` is plane
+/// `USER_PLANES + i`).
+pub const USER_PLANES: usize = 6;
+
+/// The most clip distances a vertex may have (WebGPU's
+/// `@builtin(clip_distances)`: an `array<f32, N>` with `N <= 8`).
+pub const MAX_CLIP_DISTANCES: usize = 8;
+
+/// Whether a clip distance puts its vertex outside its plane: negative, or
+/// not finite (NaN or infinite), as lavapipe's clip test.
+fn outside_user_plane(d: f32) -> bool {
+    !(d.is_finite() && d >= 0.0)
+}
+
+/// Whether a point with these clip distances is dropped.
+pub fn clips_point(clip_distances: &[f32]) -> bool {
+    clip_distances.iter().any(|&d| outside_user_plane(d))
+}
 
 /// The most vertices a clipped polygon may have (lavapipe's
 /// `MAX_CLIPPED_VERTICES`).
@@ -152,6 +182,9 @@ pub struct ClipOptions<'a> {
     /// The interpolation of each varying component; components past the end
     /// are [`Interpolation::Perspective`].
     pub interpolation: &'a [Interpolation],
+    /// How many of each vertex's varyings, at the end, are its clip
+    /// distances (at most [`MAX_CLIP_DISTANCES`]).
+    pub clip_distances: usize,
 }
 
 impl Default for ClipOptions<'_> {
@@ -159,6 +192,7 @@ impl Default for ClipOptions<'_> {
         ClipOptions {
             depth_clip: true,
             interpolation: &[],
+            clip_distances: 0,
         }
     }
 }
@@ -177,7 +211,8 @@ pub enum ClipOutcome {
 /// Why a primitive was dropped by clipping.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum ClipRejection {
-    /// A position component is NaN or infinite.
+    /// A position component is NaN or infinite, or a clip distance met
+    /// while clipping is.
     NonFinite,
     /// Every vertex is outside one plane (trivial reject), or a line or point
     /// is entirely behind the eye.
@@ -216,10 +251,10 @@ impl Clipper {
         triangle: [ClipVertex<'_>; 3],
         options: &ClipOptions<'_>,
     ) -> ClipOutcome {
-        if let Some(rejected) = self.start(&triangle) {
+        if let Some(rejected) = self.start(&triangle, options) {
             return rejected;
         }
-        let codes = [0, 1, 2].map(|i| outcode(self.positions[i], options.depth_clip));
+        let codes = [0, 1, 2].map(|i| self.code(i, options));
         let or = codes[0] | codes[1] | codes[2];
         let and = codes[0] & codes[1] & codes[2];
         if and != 0 {
@@ -253,13 +288,14 @@ impl Clipper {
         line: [ClipVertex<'_>; 2],
         options: &ClipOptions<'_>,
     ) -> ClipOutcome {
-        if let Some(rejected) = self.start(&line) {
+        if let Some(rejected) = self.start(&line, options) {
             return rejected;
         }
-        let c0 = outcode(self.positions[0], options.depth_clip);
-        let c1 = outcode(self.positions[1], options.depth_clip);
+        let (c0, c1) = (self.code(0, options), self.code(1, options));
         let or = c0 | c1;
-        if or & Z_PLANES == 0 {
+        // The planes lines are clipped against: near, far and the user's.
+        let clipped = or & !u16::from(XY_PLANES);
+        if clipped == 0 {
             // Inside, or outside in x/y only: drawn whole unless entirely
             // behind the eye.
             if or != 0 && self.positions[0][3] <= 0.0 && self.positions[1][3] <= 0.0 {
@@ -273,12 +309,15 @@ impl Clipper {
             return ClipOutcome::Rejected(ClipRejection::Outside);
         }
         let (mut t0, mut t1) = (0.0f32, 0.0f32);
-        let mut mask = or & Z_PLANES;
+        let mut mask = clipped;
         while mask != 0 {
             let plane = mask.trailing_zeros() as usize;
             mask &= mask - 1;
-            let dp0 = plane_distance(self.positions[0], plane);
-            let dp1 = plane_distance(self.positions[1], plane);
+            let dp0 = self.distance(0, plane, options);
+            let dp1 = self.distance(1, plane, options);
+            if !dp0.is_finite() || !dp1.is_finite() {
+                return ClipOutcome::Rejected(ClipRejection::NonFinite);
+            }
             if dp1 < 0.0 {
                 t1 = t1.max(dp1 / (dp1 - dp0));
             }
@@ -345,13 +384,49 @@ impl Clipper {
         (2..self.len().max(2)).map(|i| [0, i - 1, i])
     }
 
+    /// Store vertex `vert`'s outcode: the view volume's planes
+    /// ([`outcode`]), then bit `USER_PLANES + i` where clip distance `i`
+    /// is negative or not finite.
+    fn code(&self, vert: usize, options: &ClipOptions<'_>) -> u16 {
+        let frustum = u16::from(outcode(self.positions[vert], options.depth_clip));
+        self.clip_distances(vert, options)
+            .iter()
+            .enumerate()
+            .filter(|(_, &d)| outside_user_plane(d))
+            .fold(frustum, |code, (i, _)| code | 1 << (USER_PLANES + i))
+    }
+
+    /// Store vertex `vert`'s clip distances: its last varyings.
+    fn clip_distances(&self, vert: usize, options: &ClipOptions<'_>) -> &[f32] {
+        let nv = self.num_varyings;
+        &self.varyings[vert * nv + nv - options.clip_distances..(vert + 1) * nv]
+    }
+
+    /// Store vertex `vert`'s signed distance to `plane`: a view-volume
+    /// plane's [`plane_distance`], or a user plane's clip distance.
+    fn distance(&self, vert: usize, plane: usize, options: &ClipOptions<'_>) -> f32 {
+        if plane < USER_PLANES {
+            plane_distance(self.positions[vert], plane)
+        } else {
+            self.clip_distances(vert, options)[plane - USER_PLANES]
+        }
+    }
+
     /// Resets the store and copies the inputs in, scaled; `Some` if they are
     /// not finite.
-    fn start(&mut self, input: &[ClipVertex<'_>]) -> Option<ClipOutcome> {
+    fn start(
+        &mut self,
+        input: &[ClipVertex<'_>],
+        options: &ClipOptions<'_>,
+    ) -> Option<ClipOutcome> {
         let nv = input[0].varyings.len();
         assert!(
             input.iter().all(|v| v.varyings.len() == nv),
             "every vertex of a primitive must have the same number of varyings"
+        );
+        assert!(
+            options.clip_distances <= nv.min(MAX_CLIP_DISTANCES),
+            "the clip distances are among the varyings, at most 8 of them"
         );
         self.num_varyings = nv;
         self.positions.clear();
@@ -382,10 +457,11 @@ impl Clipper {
     }
 
     /// Sutherland–Hodgman over the planes in `mask`, lowest bit first, on
-    /// `self.polygon`.
+    /// `self.polygon`. A non-finite distance (a user plane's) drops the
+    /// primitive, as lavapipe's `do_clip_tri` does.
     fn sutherland_hodgman(
         &mut self,
-        mut mask: u8,
+        mut mask: u16,
         options: &ClipOptions<'_>,
     ) -> Result<(), ClipRejection> {
         let mut new_vertices = 0;
@@ -399,10 +475,16 @@ impl Clipper {
             let mut out = std::mem::take(&mut self.scratch);
             out.clear();
             let mut prev = self.polygon[0];
-            let mut dp_prev = plane_distance(self.positions[prev], plane);
+            let mut dp_prev = self.distance(prev, plane, options);
+            if !dp_prev.is_finite() {
+                return Err(ClipRejection::NonFinite);
+            }
             for i in 1..=n {
                 let vert = self.polygon[i % n];
-                let dp = plane_distance(self.positions[vert], plane);
+                let dp = self.distance(vert, plane, options);
+                if !dp.is_finite() {
+                    return Err(ClipRejection::NonFinite);
+                }
                 let crosses = if dp_prev >= 0.0 {
                     if out.len() >= MAX_POLYGON_VERTICES {
                         return Err(ClipRejection::TooManyVertices);
@@ -546,6 +628,129 @@ mod tests {
 
     fn inside(p: [f32; 4], tol: f32) -> bool {
         (0..6).all(|i| plane_distance(p, i) >= -tol)
+    }
+
+    /// A triangle inside the view volume with one varying `u` and one
+    /// clip distance per vertex.
+    fn user_clipped(c: &mut Clipper, distances: [f32; 3]) -> ClipOutcome {
+        let data = [
+            [0.0, distances[0]],
+            [1.0, distances[1]],
+            [2.0, distances[2]],
+        ];
+        let p = [
+            [-0.5, -0.5, 0.5, 1.0],
+            [0.5, -0.5, 0.5, 1.0],
+            [0.0, 0.5, 0.5, 1.0],
+        ];
+        let tri = [0, 1, 2].map(|i| ClipVertex {
+            position: p[i],
+            varyings: &data[i],
+        });
+        let options = ClipOptions {
+            clip_distances: 1,
+            ..ClipOptions::default()
+        };
+        c.clip_triangle(tri, &options)
+    }
+
+    #[test]
+    fn clip_distances_cut_triangles_like_a_plane() {
+        let mut c = Clipper::new();
+        // Vertex 1 outside (-3): the edges from vertices 0 and 2 are cut a
+        // quarter of the way to it; a quadrilateral is left.
+        assert_eq!(user_clipped(&mut c, [1.0, -3.0, 1.0]), ClipOutcome::Clipped);
+        assert_eq!(c.len(), 4);
+        let positions: Vec<[f32; 4]> = (0..4).map(|i| c.position(i)).collect();
+        assert!(
+            positions.contains(&[-0.25, -0.5, 0.5, 1.0]),
+            "{positions:?}"
+        );
+        assert!(
+            positions.contains(&[0.125, 0.25, 0.5, 1.0]),
+            "{positions:?}"
+        );
+        for i in 0..4 {
+            let [u, d] = c.varyings(i) else { panic!() };
+            assert!(*d >= 0.0, "vertex {i}: distance {d}");
+            assert!(
+                *u == 0.0 || *u == 2.0 || *u == 0.25 || *u == 1.75,
+                "vertex {i}: u {u}"
+            );
+        }
+        // Everything inside, on the plane included: unchanged.
+        assert_eq!(
+            user_clipped(&mut c, [0.0, 2.0, 0.5]),
+            ClipOutcome::Unclipped
+        );
+        // Everything outside: trivially rejected.
+        assert_eq!(
+            user_clipped(&mut c, [-1.0, -2.0, -0.5]),
+            ClipOutcome::Rejected(ClipRejection::Outside)
+        );
+        assert!(c.is_empty());
+    }
+
+    #[test]
+    fn a_non_finite_clip_distance_drops_the_primitive() {
+        let mut c = Clipper::new();
+        for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+            assert_eq!(
+                user_clipped(&mut c, [1.0, bad, 1.0]),
+                ClipOutcome::Rejected(ClipRejection::NonFinite),
+                "{bad}"
+            );
+            assert!(c.is_empty());
+        }
+        assert_eq!(
+            user_clipped(&mut c, [f32::NAN; 3]),
+            ClipOutcome::Rejected(ClipRejection::Outside)
+        );
+        let data = [[1.0f32], [f32::NAN]];
+        let line = [0, 1].map(|i| ClipVertex {
+            position: [i as f32 - 0.5, 0.0, 0.5, 1.0],
+            varyings: &data[i],
+        });
+        let options = ClipOptions {
+            clip_distances: 1,
+            ..ClipOptions::default()
+        };
+        assert_eq!(
+            c.clip_line(line, &options),
+            ClipOutcome::Rejected(ClipRejection::NonFinite)
+        );
+        assert!(clips_point(&[0.5, f32::NAN]));
+        assert!(clips_point(&[-0.0001]));
+        assert!(!clips_point(&[0.0, 3.0]));
+        assert!(!clips_point(&[]));
+    }
+
+    #[test]
+    fn clip_distances_cut_lines_where_they_cross_zero() {
+        let mut c = Clipper::new();
+        let data = [[5.0f32, 1.0], [7.0, -3.0]];
+        let line = [0, 1].map(|i| ClipVertex {
+            position: [i as f32 * 2.0 - 1.0, 0.0, 0.5, 1.0],
+            varyings: &data[i],
+        });
+        let options = ClipOptions {
+            clip_distances: 1,
+            ..ClipOptions::default()
+        };
+        assert_eq!(c.clip_line(line, &options), ClipOutcome::Clipped);
+        // t = 1 / (1 + 3) from vertex 0.
+        assert_eq!(c.position(0), [-1.0, 0.0, 0.5, 1.0]);
+        assert_eq!(c.position(1), [-0.5, 0.0, 0.5, 1.0]);
+        assert_eq!(c.varyings(1)[0], 5.5);
+        let data = [[0.0f32, -1.0], [0.0, -3.0]];
+        let line = [0, 1].map(|i| ClipVertex {
+            position: [i as f32 * 2.0 - 1.0, 0.0, 0.5, 1.0],
+            varyings: &data[i],
+        });
+        assert_eq!(
+            c.clip_line(line, &options),
+            ClipOutcome::Rejected(ClipRejection::Outside)
+        );
     }
 
     #[test]
@@ -726,6 +931,7 @@ mod tests {
         let opts = ClipOptions {
             depth_clip: true,
             interpolation: &kinds,
+            ..ClipOptions::default()
         };
         assert_eq!(c.clip_triangle(tri, &opts), ClipOutcome::Clipped);
         let cut = c.varyings(1);
@@ -799,7 +1005,7 @@ mod tests {
                 l,
                 &ClipOptions {
                     depth_clip: false,
-                    interpolation: &[]
+                    ..ClipOptions::default()
                 }
             ),
             ClipOutcome::Rejected(ClipRejection::Outside)

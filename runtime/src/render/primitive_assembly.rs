@@ -11,7 +11,9 @@
 use super::interstage::FragmentLayout;
 use super::report::DrawReport;
 use super::vertex_processing::Vertices;
-use crate::raster::clipping::{clip_point, ClipOptions, ClipOutcome, ClipVertex, Clipper};
+use crate::raster::clipping::{
+    clip_point, clips_point, ClipOptions, ClipOutcome, ClipVertex, Clipper,
+};
 use crate::raster::interpolation::{Interpolator, PlaneEquation};
 use crate::raster::line::setup_line;
 use crate::raster::point::setup_point;
@@ -56,6 +58,41 @@ pub struct Assembler<'a> {
     interpolation: Vec<Interpolation>,
     clipper: Clipper,
     prepared: Vec<PreparedTriangle>,
+    /// A primitive's vertices' varyings followed by their clip distances,
+    /// as the clipper takes them (only for shaders that write clip
+    /// distances).
+    joined: Vec<f32>,
+}
+
+/// The clipper's input for shaded vertices `v`: each one's position and
+/// smooth varyings, with its clip distances after them (copied into
+/// `joined`) when the shader writes any.
+fn clip_vertices<'v, const N: usize>(
+    vertices: &'v Vertices,
+    v: [usize; N],
+    joined: &'v mut Vec<f32>,
+) -> [ClipVertex<'v>; N] {
+    if vertices.clip_stride == 0 {
+        return v.map(|i| ClipVertex {
+            position: vertices.positions[i],
+            varyings: vertices.smooth(i),
+        });
+    }
+    joined.clear();
+    for &i in &v {
+        joined.extend_from_slice(vertices.smooth(i));
+        joined.extend_from_slice(vertices.clip(i));
+    }
+    let stride = vertices.smooth_stride + vertices.clip_stride;
+    let joined: &'v [f32] = joined;
+    let mut k = 0;
+    v.map(|i| {
+        k += 1;
+        ClipVertex {
+            position: vertices.positions[i],
+            varyings: &joined[(k - 1) * stride..k * stride],
+        }
+    })
 }
 
 impl<'a> Assembler<'a> {
@@ -75,6 +112,7 @@ impl<'a> Assembler<'a> {
             interpolation: layout.smooth.iter().map(|v| v.interpolation).collect(),
             clipper: Clipper::new(),
             prepared: Vec::new(),
+            joined: Vec::new(),
         }
     }
 
@@ -89,13 +127,11 @@ impl<'a> Assembler<'a> {
         report: &mut DrawReport,
     ) {
         report.primitives += 1;
-        let tri = v.map(|i| ClipVertex {
-            position: vertices.positions[i],
-            varyings: vertices.smooth(i),
-        });
+        let tri = clip_vertices(vertices, v, &mut self.joined);
         let options = ClipOptions {
             depth_clip: self.depth_clip,
             interpolation: &self.interpolation,
+            clip_distances: vertices.clip_stride,
         };
         match self.clipper.clip_triangle(tri, &options) {
             ClipOutcome::Unclipped => {}
@@ -153,13 +189,11 @@ impl<'a> Assembler<'a> {
         report: &mut DrawReport,
     ) {
         report.primitives += 1;
-        let line = v.map(|i| ClipVertex {
-            position: vertices.positions[i],
-            varyings: vertices.smooth(i),
-        });
+        let line = clip_vertices(vertices, v, &mut self.joined);
         let options = ClipOptions {
             depth_clip: self.depth_clip,
             interpolation: &self.interpolation,
+            clip_distances: vertices.clip_stride,
         };
         let outcome = self.clipper.clip_line(line, &options);
         match outcome {
@@ -224,7 +258,7 @@ impl<'a> Assembler<'a> {
     ) {
         report.primitives += 1;
         let position = vertices.positions[v];
-        if !clip_point(position, self.depth_clip) {
+        if !clip_point(position, self.depth_clip) || clips_point(vertices.clip(v)) {
             report.clip_rejected += 1;
             return;
         }

@@ -29,9 +29,13 @@ pub struct Vertices {
     /// Flat varying components (raw bits), [`FragmentLayout::flat`] of them
     /// per vertex.
     pub flat: Vec<u32>,
-    /// Components per vertex in `smooth` and `flat`.
+    /// `@builtin(clip_distances)`, `clip_stride` of them per vertex (none
+    /// when the shader writes none).
+    pub clip: Vec<f32>,
+    /// Components per vertex in `smooth`, `flat` and `clip`.
     pub smooth_stride: usize,
     pub flat_stride: usize,
+    pub clip_stride: usize,
 }
 
 impl Vertices {
@@ -43,6 +47,11 @@ impl Vertices {
     /// Vertex `i`'s flat varyings.
     pub fn flat(&self, i: usize) -> &[u32] {
         &self.flat[i * self.flat_stride..(i + 1) * self.flat_stride]
+    }
+
+    /// Vertex `i`'s clip distances.
+    pub fn clip(&self, i: usize) -> &[f32] {
+        &self.clip[i * self.clip_stride..(i + 1) * self.clip_stride]
     }
 }
 
@@ -77,6 +86,15 @@ pub fn check_interface(program: &Program) -> Result<(), RuntimeError> {
                 entry: program.entry.clone(),
                 name: input.name.clone(),
                 binding: input.binding,
+            });
+        }
+    }
+    if let Some(s) = slot(&program.outputs, IoBinding::BuiltIn(BuiltIn::ClipDistances)) {
+        if s.components as usize > crate::raster::clipping::MAX_CLIP_DISTANCES {
+            return Err(RuntimeError::MissingOutput {
+                file: program.debug.file.clone(),
+                entry: program.entry.clone(),
+                what: "@builtin(clip_distances) of at most 8 elements".into(),
             });
         }
     }
@@ -118,12 +136,16 @@ pub fn shade(
         n,
     )?;
     let n = n as usize;
+    let clip = slot(&program.outputs, IoBinding::BuiltIn(BuiltIn::ClipDistances));
+    let clip_stride = clip.map_or(0, |s| s.components as usize);
     let mut out = Vertices {
         positions: Vec::with_capacity(n),
         smooth: Vec::with_capacity(n * layout.smooth.len()),
         flat: Vec::with_capacity(n * layout.flat.len()),
+        clip: Vec::with_capacity(n * clip_stride),
         smooth_stride: layout.smooth.len(),
         flat_stride: layout.flat.len(),
+        clip_stride,
     };
     if n == 0 {
         return Ok(out);
@@ -218,6 +240,12 @@ pub fn shade(
                 }
                 for v in &layout.flat {
                     out.flat.push(warp.reg(v.vertex_reg)[lane]);
+                }
+                if let Some(s) = clip {
+                    for c in 0..s.components {
+                        out.clip
+                            .push(f32::from_bits(warp.reg(s.first.offset(c))[lane]));
+                    }
                 }
             }
         }

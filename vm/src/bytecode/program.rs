@@ -57,6 +57,9 @@ pub enum BuiltIn {
     SubgroupId,
     /// The number of warps of a workgroup (compute).
     NumSubgroups,
+    /// `@builtin(clip_distances)`: a vertex output `array<f32, N>`
+    /// (`N <= 8`), one user clip plane per element.
+    ClipDistances,
 }
 
 /// Where a stage input or output lives.

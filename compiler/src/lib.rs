@@ -477,7 +477,7 @@ fn override_error(
     }
 }
 #[cfg(test)]
-mod feature_use_tests {
+mod tests {
     #[test]
     fn clip_distance_and_f16_use_is_seen() {
         let src = "enable clip_distances;

@@ -329,6 +329,54 @@ proptest! {
         }
         hits.exactly_once()?;
     }
+
+    #[test]
+    fn a_clip_distance_and_its_negation_split_a_mesh_without_gaps_or_overlaps(
+        w in 4u32..32, h in 4u32..32, nx in 1usize..7, ny in 1usize..7,
+        jitter in prop::collection::vec((-0.2f32..0.2, -0.2f32..0.2), 1..64),
+        depth in prop::collection::vec((0.25f32..4.0, 0.01f32..0.99), 1..64),
+        flags in prop::collection::vec(any::<u8>(), 1..49),
+        plane in (-1.0f32..1.0, -1.0f32..1.0, -0.5f32..0.5),
+        samples in prop_oneof![Just(1u32), Just(4u32)], tile in tile_strategy(),
+    ) {
+        // The perspective grid above, drawn twice: once cut by the user
+        // plane a*x + b*y + c*w >= 0 (a clip distance per vertex) and once
+        // by its negation. The cut edges are the same bits from both sides
+        // (the same base vertex and t), so the two halves cover every
+        // sample of the view volume's image exactly once together.
+        let st = state(w, h, samples, 8);
+        let viewport = Viewport::covering(w, h);
+        let (ndc, tris) = grid_mesh(16, 16, nx, ny, &jitter, &flags);
+        let clip: Vec<[f32; 4]> = ndc
+            .iter()
+            .enumerate()
+            .map(|(i, p)| {
+                let (wv, z) = depth[i % depth.len()];
+                let x = (p[0] - 8.0) / 11.0 * 1.6;
+                let y = (p[1] - 8.0) / 11.0 * 1.6;
+                [x * wv, y * wv, z * wv, wv]
+            })
+            .collect();
+        let (a, b, c) = plane;
+        let distance: Vec<f32> = clip.iter().map(|p| a * p[0] + b * p[1] + c * p[3]).collect();
+        let mut clipper = Clipper::new();
+        let mut prepared = Vec::new();
+        let mut hits = Hits::new(&st);
+        let options = ClipOptions { clip_distances: 1, ..ClipOptions::default() };
+        for sign in [1.0f32, -1.0] {
+            for t in &tris {
+                let d = t.map(|i| [sign * distance[i]]);
+                let tri = [0, 1, 2].map(|k| ClipVertex { position: clip[t[k]], varyings: &d[k] });
+                clipper.clip_triangle(tri, &options);
+                prepared.clear();
+                prepare_triangles(&clipper, &viewport, &st, &mut prepared);
+                for p in &prepared {
+                    rasterize(&p.setup.edges, p.setup.bounds, st.pattern(), tile, |q| hits.add(&q));
+                }
+            }
+        }
+        hits.exactly_once()?;
+    }
 }
 
 proptest! {

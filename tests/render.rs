@@ -595,3 +595,23 @@ struct V {
         }
     }
 }
+
+#[test]
+fn a_colour_output_of_the_wrong_scalar_type_is_an_error() {
+    let source = "
+@vertex fn vs(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    return vec4<f32>(f32(i & 1u) * 4.0 - 1.0, f32(i >> 1u) * 4.0 - 1.0, 0.0, 1.0);
+}
+@fragment fn fs() -> @location(0) vec4<u32> { return vec4<u32>(7u); }
+";
+    let mut target = Target::new(4, 4);
+    let err = try_render(source, 3, &mut target, 32)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("colour target 0 (Rgba8Unorm) takes f32 or f16 values")
+            && err.contains("output is u32"),
+        "{err}"
+    );
+    assert!(target.pixels().iter().all(|&b| b == 0), "nothing is drawn");
+}

@@ -142,6 +142,8 @@ impl RenderPipeline {
         {
             return Err("a blend factor reads the second source colour (src1), which needs the DUAL_SOURCE_BLENDING feature".into());
         }
+        wgsim_runtime::render::check_output_types(fragment.as_ref(), targets)
+            .map_err(|e| e.to_string())?;
         let limits = &device.limits;
         if v.buffers.len() > limits.max_vertex_buffers as usize {
             return Err(format!(

@@ -2344,3 +2344,48 @@ fn clip_distances_match_lavapipe_and_need_their_feature() {
         assert_eq!(clip_distances(&gpu), ours, "wgsim vs {}", gpu.name);
     }
 }
+
+#[test]
+fn a_colour_output_that_does_not_suit_its_target_is_a_pipeline_error() {
+    let gpu = wgsim();
+    let module = gpu
+        .device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("uint.wgsl"),
+            source: wgpu::ShaderSource::Wgsl(
+                "@vertex fn vs() -> @builtin(position) vec4<f32> { return vec4<f32>(0.0); }\n\
+             @fragment fn fs() -> @location(0) vec4<u32> { return vec4<u32>(1u); }\n"
+                    .into(),
+            ),
+        });
+    let err = validation_error(&gpu, || {
+        let _ = gpu
+            .device
+            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+                label: Some("uint"),
+                layout: None,
+                vertex: wgpu::VertexState {
+                    module: &module,
+                    entry_point: None,
+                    compilation_options: Default::default(),
+                    buffers: &[],
+                },
+                primitive: Default::default(),
+                depth_stencil: None,
+                multisample: Default::default(),
+                fragment: Some(wgpu::FragmentState {
+                    module: &module,
+                    entry_point: None,
+                    compilation_options: Default::default(),
+                    targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+                }),
+                multiview_mask: None,
+                cache: None,
+            });
+    });
+    assert!(
+        err.as_ref()
+            .is_some_and(|e| e.contains("takes f32 or f16 values") && e.contains("is u32")),
+        "{err:?}"
+    );
+}

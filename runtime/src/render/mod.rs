@@ -469,6 +469,7 @@ fn merge_state(
             });
         }
     }
+    check_output_types(pipeline.fragment, &pipeline.targets)?;
     for (t, att) in framebuffer.colors.iter().enumerate() {
         if let Some(att) = att {
             merge.check_color_attachment(t, att)?;
@@ -480,6 +481,48 @@ fn merge_state(
         }
     }
     Ok(merge)
+}
+
+/// WebGPU's "validating GPUFragmentState": each colour output's scalar
+/// type suits its target's format (a float format takes `f32` or `f16`, a
+/// `uint` one `u32`, a `sint` one `i32`).
+pub fn check_output_types(
+    fragment: Option<&Program>,
+    targets: &[Option<ColorTargetState>],
+) -> Result<(), RuntimeError> {
+    use wgsim_vm::bytecode::{IoBinding, ScalarKind};
+    let Some(fragment) = fragment else {
+        return Ok(());
+    };
+    for o in &fragment.outputs {
+        let IoBinding::Location(l) = o.binding else {
+            continue;
+        };
+        let Some(Some(target)) = targets.get(l as usize) else {
+            continue;
+        };
+        let (ok, wanted) = match target.format.sample_type(None, None) {
+            Some(wgpu_types::TextureSampleType::Uint) => (o.kind == ScalarKind::Uint, "u32"),
+            Some(wgpu_types::TextureSampleType::Sint) => (o.kind == ScalarKind::Sint, "i32"),
+            _ => (o.kind.is_float(), "f32 or f16"),
+        };
+        if !ok {
+            let name = if o.name.is_empty() {
+                String::new()
+            } else {
+                format!(" `{}`", o.name)
+            };
+            return Err(RuntimeError::Render {
+                message: format!(
+                    "colour target {l} ({:?}) takes {wanted} values, but the fragment shader's \
+                     @location({l}) output{name} is {}",
+                    target.format,
+                    o.kind.wgsl_name()
+                ),
+            });
+        }
+    }
+    Ok(())
 }
 
 /// The varyings the draw carries from the vertex to the fragment stage.

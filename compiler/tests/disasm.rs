@@ -34,6 +34,7 @@ macro_rules! golden {
 
 golden!(
     f16,
+    clip_distances,
     subgroups,
     texture_gather,
     arithmetic,

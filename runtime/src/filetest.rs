@@ -105,15 +105,11 @@ fn word(kind: ElemKind, v: &str) -> Option<u32> {
         }),
         ElemKind::I32 => v.parse::<i32>().ok().map(|x| x as u32),
         ElemKind::F32 => v.parse::<f32>().ok().map(f32::to_bits),
-        // Rounded once, from the decimal's f64 value.
-        ElemKind::F16 => match v {
-            "inf" => Some(0x7c00),
-            "-inf" => Some(0xfc00),
-            _ => v
-                .parse::<f64>()
-                .ok()
-                .map(|x| u32::from(half::f16::from_f64(x).to_bits())),
-        },
+        // Rounded once, from the decimal's f64 value (`inf` too).
+        ElemKind::F16 => v
+            .parse::<f64>()
+            .ok()
+            .map(|x| u32::from(half::f16::from_f64(x).to_bits())),
     }
 }
 

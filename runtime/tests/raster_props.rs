@@ -150,6 +150,31 @@ fn tile_strategy() -> impl Strategy<Value = TileSize> {
     (1u32..=6).prop_map(|k| TileSize::new(1 << k).unwrap())
 }
 
+/// A jittered grid over NDC [-1.6, 1.6]^2 in clip space, each vertex at its
+/// own w (perspective) and z inside [0, w] (`depth`: (w, z / w) pairs,
+/// cycled), and its triangles.
+fn perspective_grid(
+    nx: usize,
+    ny: usize,
+    jitter: &[(f32, f32)],
+    depth: &[(f32, f32)],
+    flags: &[u8],
+) -> (Vec<[f32; 4]>, Vec<[usize; 3]>) {
+    let (ndc, tris) = grid_mesh(16, 16, nx, ny, jitter, flags);
+    let clip = ndc
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let (wv, z) = depth[i % depth.len()];
+            // grid_mesh spans [-3, 19]; map to [-1.6, 1.6].
+            let x = (p[0] - 8.0) / 11.0 * 1.6;
+            let y = (p[1] - 8.0) / 11.0 * 1.6;
+            [x * wv, y * wv, z * wv, wv]
+        })
+        .collect();
+    (clip, tris)
+}
+
 /// A jittered grid of `nx` x `ny` cells over `[-3, w + 3] x [-3, h + 3]`:
 /// vertices, then triangles as vertex indices. Interior vertices move by up
 /// to 0.2 of a cell, which keeps every cell convex, so the triangles tile the
@@ -303,18 +328,7 @@ proptest! {
         // volume, whose image is exactly the framebuffer.
         let st = state(w, h, samples, 8);
         let viewport = Viewport::covering(w, h);
-        let (ndc, tris) = grid_mesh(16, 16, nx, ny, &jitter, &flags);
-        let clip: Vec<[f32; 4]> = ndc
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let (wv, z) = depth[i % depth.len()];
-                // grid_mesh spans [-3, 19]; map to [-1.6, 1.6].
-                let x = (p[0] - 8.0) / 11.0 * 1.6;
-                let y = (p[1] - 8.0) / 11.0 * 1.6;
-                [x * wv, y * wv, z * wv, wv]
-            })
-            .collect();
+        let (clip, tris) = perspective_grid(nx, ny, &jitter, &depth, &flags);
         let mut clipper = Clipper::new();
         let mut prepared = Vec::new();
         let mut hits = Hits::new(&st);
@@ -346,17 +360,7 @@ proptest! {
         // sample of the view volume's image exactly once together.
         let st = state(w, h, samples, 8);
         let viewport = Viewport::covering(w, h);
-        let (ndc, tris) = grid_mesh(16, 16, nx, ny, &jitter, &flags);
-        let clip: Vec<[f32; 4]> = ndc
-            .iter()
-            .enumerate()
-            .map(|(i, p)| {
-                let (wv, z) = depth[i % depth.len()];
-                let x = (p[0] - 8.0) / 11.0 * 1.6;
-                let y = (p[1] - 8.0) / 11.0 * 1.6;
-                [x * wv, y * wv, z * wv, wv]
-            })
-            .collect();
+        let (clip, tris) = perspective_grid(nx, ny, &jitter, &depth, &flags);
         let (a, b, c) = plane;
         let distance: Vec<f32> = clip.iter().map(|p| a * p[0] + b * p[1] + c * p[3]).collect();
         let mut clipper = Clipper::new();

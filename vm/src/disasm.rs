@@ -3,7 +3,7 @@
 
 use crate::bytecode::op::for_each_op;
 use crate::bytecode::{
-    DerivAxis, ImageClass, ImageOp, ImageQuery, MemoryKind, Op, Program, SampleLod, ScalarKind,
+    DerivAxis, ImageClass, ImageOp, ImageQuery, MemoryKind, Op, Program, SampleLod,
 };
 use std::fmt::{self, Write};
 
@@ -101,10 +101,6 @@ fn lower(value: &impl fmt::Debug) -> String {
         }
     }
     out
-}
-
-fn kind_name(kind: ScalarKind) -> &'static str {
-    kind.wgsl_name()
 }
 
 impl fmt::Display for ImageOp {
@@ -248,7 +244,7 @@ pub fn disassemble(program: &Program, source: Option<&str>) -> String {
         let class = match t.class {
             ImageClass::Sampled { kind, multisampled } => {
                 let ms = if multisampled { ", multisampled" } else { "" };
-                format!("sampled {}{ms}", kind_name(kind))
+                format!("sampled {}{ms}", kind.wgsl_name())
             }
             ImageClass::Depth { multisampled } => {
                 let ms = if multisampled { ", multisampled" } else { "" };
@@ -302,7 +298,7 @@ pub fn disassemble(program: &Program, source: Option<&str>) -> String {
                 s.binding,
                 s.name,
                 s.components,
-                kind_name(s.kind),
+                s.kind.wgsl_name(),
                 s.first
             );
         }

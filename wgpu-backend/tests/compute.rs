@@ -580,16 +580,35 @@ fn main(
 /// program asks for them (the `SUBGROUP` feature, the adapter's subgroup
 /// size); wgsim's warps of 8 are lavapipe's subgroups.
 fn subgroups(gpu: &Gpu) -> Vec<Vec<u8>> {
-    let device = &gpu.device;
     let input: Vec<u32> = (0..256u32)
         .map(|i| i.wrapping_mul(2654435761) >> 20)
         .collect();
+    storage_kernel(
+        gpu,
+        "subgroups",
+        SUBGROUPS,
+        &bytes_of_u32(&input),
+        &[("sums", 16), ("compacted", 1024), ("info", 1024)],
+    )
+}
+
+/// `source`'s `main` over 4 workgroups, with `input` (read-only storage)
+/// at binding 0 and zeroed storage buffers of `outputs` (label, size) at
+/// bindings 1, 2, ...: the outputs' bytes afterwards.
+fn storage_kernel(
+    gpu: &Gpu,
+    label: &str,
+    source: &str,
+    input: &[u8],
+    outputs: &[(&str, u64)],
+) -> Vec<Vec<u8>> {
+    let device = &gpu.device;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("subgroups.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(SUBGROUPS.into()),
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
     });
     let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("subgroups"),
+        label: Some(label),
         layout: None,
         module: &module,
         entry_point: Some("main"),
@@ -598,28 +617,28 @@ fn subgroups(gpu: &Gpu) -> Vec<Vec<u8>> {
     });
     let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("input"),
-        contents: &bytes_of_u32(&input),
+        contents: input,
         usage: wgpu::BufferUsages::STORAGE,
     });
-    let out = |label, size| {
-        device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
+    let outputs: Vec<wgpu::Buffer> = outputs
+        .iter()
+        .map(|&(label, size)| {
+            device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                mapped_at_creation: false,
+            })
         })
-    };
-    let outputs = [out("sums", 16), out("compacted", 1024), out("info", 1024)];
-    let mut entries = vec![wgpu::BindGroupEntry {
-        binding: 0,
-        resource: input.as_entire_binding(),
-    }];
-    for (k, b) in outputs.iter().enumerate() {
-        entries.push(wgpu::BindGroupEntry {
-            binding: k as u32 + 1,
+        .collect();
+    let entries: Vec<wgpu::BindGroupEntry> = std::iter::once(&input)
+        .chain(&outputs)
+        .enumerate()
+        .map(|(k, b)| wgpu::BindGroupEntry {
+            binding: k as u32,
             resource: b.as_entire_binding(),
-        });
-    }
+        })
+        .collect();
     let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: None,
         layout: &pipeline.get_bind_group_layout(0),
@@ -847,65 +866,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
 /// The `HALVES` kernel over 256 halves of every magnitude (its three
 /// output buffers).
 fn halves(gpu: &Gpu) -> Vec<Vec<u8>> {
-    let device = &gpu.device;
     // Halves from tiny subnormals to 65504, both signs, and NaN/inf.
     let input: Vec<u8> = (0..256u32)
         .flat_map(|i| ((i.wrapping_mul(2654435761) >> 16) as u16).to_le_bytes())
         .collect();
-    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-        label: Some("halves.wgsl"),
-        source: wgpu::ShaderSource::Wgsl(HALVES.into()),
-    });
-    let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-        label: Some("halves"),
-        layout: None,
-        module: &module,
-        entry_point: Some("main"),
-        compilation_options: Default::default(),
-        cache: None,
-    });
-    let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("input"),
-        contents: &input,
-        usage: wgpu::BufferUsages::STORAGE,
-    });
-    let out = |label, size| {
-        device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        })
-    };
-    let outputs = [out("out", 256 * 4 * 2), out("particles", 256 * 8)];
-    let entries = [
-        wgpu::BindGroupEntry {
-            binding: 0,
-            resource: input.as_entire_binding(),
-        },
-        wgpu::BindGroupEntry {
-            binding: 1,
-            resource: outputs[0].as_entire_binding(),
-        },
-        wgpu::BindGroupEntry {
-            binding: 2,
-            resource: outputs[1].as_entire_binding(),
-        },
-    ];
-    let group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: None,
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &entries,
-    });
-    let mut encoder = device.create_command_encoder(&Default::default());
-    {
-        let mut pass = encoder.begin_compute_pass(&Default::default());
-        pass.set_pipeline(&pipeline);
-        pass.set_bind_group(0, &group, &[]);
-        pass.dispatch_workgroups(4, 1, 1);
-    }
-    gpu.queue.submit([encoder.finish()]);
-    outputs.iter().map(|b| read(gpu, b)).collect()
+    storage_kernel(
+        gpu,
+        "halves",
+        HALVES,
+        &input,
+        &[("out", 256 * 4 * 2), ("particles", 256 * 8)],
+    )
 }
 
 #[test]

@@ -1244,6 +1244,36 @@ fn draw_into_target(
     pixels(gpu, &out)
 }
 
+/// A pipeline of `module`'s one vertex and one fragment entry point,
+/// without vertex buffers, drawing into one rgba8unorm target.
+fn plain_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    label: &str,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: Default::default(),
+        depth_stencil: None,
+        multisample: Default::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: None,
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
 fn first_instance(gpu: &Gpu) -> Vec<u8> {
     let device = &gpu.device;
     let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -1258,27 +1288,7 @@ fn first_instance(gpu: &Gpu) -> Vec<u8> {
                 .into(),
         ),
     });
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("instance"),
-        layout: None,
-        vertex: wgpu::VertexState {
-            module: &module,
-            entry_point: None,
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: Default::default(),
-        depth_stencil: None,
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: None,
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
+    let pipeline = plain_pipeline(device, &module, "instance");
     let args = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
         label: Some("args"),
         contents: &bytes_of_u32(&[3, 1, 0, 1]),
@@ -2276,27 +2286,7 @@ fn clip_distances(gpu: &Gpu) -> Vec<u8> {
         label: Some("clip.wgsl"),
         source: wgpu::ShaderSource::Wgsl(CLIP_DISTANCES.into()),
     });
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some("clip"),
-        layout: None,
-        vertex: wgpu::VertexState {
-            module: &module,
-            entry_point: None,
-            compilation_options: Default::default(),
-            buffers: &[],
-        },
-        primitive: Default::default(),
-        depth_stencil: None,
-        multisample: Default::default(),
-        fragment: Some(wgpu::FragmentState {
-            module: &module,
-            entry_point: None,
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
+    let pipeline = plain_pipeline(device, &module, "clip");
     draw_into_target(gpu, "clip", Default::default(), |pass| {
         pass.set_pipeline(&pipeline);
         pass.draw(0..3, 0..1);
@@ -2359,29 +2349,7 @@ fn a_colour_output_that_does_not_suit_its_target_is_a_pipeline_error() {
             ),
         });
     let err = validation_error(&gpu, || {
-        let _ = gpu
-            .device
-            .create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-                label: Some("uint"),
-                layout: None,
-                vertex: wgpu::VertexState {
-                    module: &module,
-                    entry_point: None,
-                    compilation_options: Default::default(),
-                    buffers: &[],
-                },
-                primitive: Default::default(),
-                depth_stencil: None,
-                multisample: Default::default(),
-                fragment: Some(wgpu::FragmentState {
-                    module: &module,
-                    entry_point: None,
-                    compilation_options: Default::default(),
-                    targets: &[Some(wgpu::TextureFormat::Rgba8Unorm.into())],
-                }),
-                multiview_mask: None,
-                cache: None,
-            });
+        let _ = plain_pipeline(&gpu.device, &module, "uint");
     });
     assert!(
         err.as_ref()

@@ -36,15 +36,11 @@ pub enum Ty {
     Flat(String, Vec<ScalarKind>),
 }
 
-fn kind_name(k: ScalarKind) -> &'static str {
-    k.wgsl_name()
-}
-
 impl fmt::Display for Ty {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            Ty::Scalar(k) => f.write_str(kind_name(*k)),
-            Ty::Vector(n, k) => write!(f, "vec{n}<{}>", kind_name(*k)),
+            Ty::Scalar(k) => f.write_str(k.wgsl_name()),
+            Ty::Vector(n, k) => write!(f, "vec{n}<{}>", k.wgsl_name()),
             Ty::Matrix { columns, rows } => write!(f, "mat{columns}x{rows}<f32>"),
             Ty::Array(e, n) => write!(f, "array<{e}, {n}>"),
             Ty::Struct(name, _) | Ty::Flat(name, _) => f.write_str(name),

@@ -178,9 +178,9 @@ impl VertexInput {
                      {:?}, which converts to {}, but the shader's @location({location}) `{}` \
                      is {}",
                     attribute.format,
-                    kind_name(info.kind),
+                    info.kind.wgsl_name(),
                     input.name,
-                    kind_name(input.kind)
+                    input.kind.wgsl_name()
                 )));
             }
             buffers[b].fetches.push(AttributeFetch {
@@ -384,11 +384,6 @@ fn validate_layout(
         last_stride = last_stride.max(end);
     }
     Ok(last_stride)
-}
-
-/// The WGSL scalar type of a kind, for messages.
-fn kind_name(kind: ScalarKind) -> &'static str {
-    kind.wgsl_name()
 }
 
 #[cfg(test)]

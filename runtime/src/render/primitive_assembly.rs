@@ -85,13 +85,9 @@ fn clip_vertices<'v, const N: usize>(
     }
     let stride = vertices.smooth_stride + vertices.clip_stride;
     let joined: &'v [f32] = joined;
-    let mut k = 0;
-    v.map(|i| {
-        k += 1;
-        ClipVertex {
-            position: vertices.positions[i],
-            varyings: &joined[(k - 1) * stride..k * stride],
-        }
+    std::array::from_fn(|k| ClipVertex {
+        position: vertices.positions[v[k]],
+        varyings: &joined[k * stride..(k + 1) * stride],
     })
 }
 

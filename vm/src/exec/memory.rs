@@ -97,7 +97,7 @@ fn word(mem: &[AtomicU32], addr: u64) -> Option<&AtomicU32> {
 /// and payload (quiet or signalling), so a copy through registers keeps
 /// the bits.
 #[inline(always)]
-pub(crate) fn widen_half(h: u16) -> u32 {
+fn widen_half(h: u16) -> u32 {
     if h & 0x7c00 == 0x7c00 && h & 0x03ff != 0 {
         u32::from(h & 0x8000) << 16 | 0x7f80_0000 | u32::from(h & 0x03ff) << 13
     } else {
@@ -109,7 +109,7 @@ pub(crate) fn widen_half(h: u16) -> u32 {
 /// `f16` bits; a NaN keeps its sign and the payload's top 10 bits (the
 /// inverse of [`widen_half`]), staying a NaN.
 #[inline(always)]
-pub(crate) fn narrow_half(bits: u32) -> u16 {
+fn narrow_half(bits: u32) -> u16 {
     let x = f32::from_bits(bits);
     if x.is_nan() {
         let payload = (bits >> 13 & 0x03ff) as u16;
